@@ -1,0 +1,1 @@
+//! (in progress: the plant work replaces this file)

@@ -1,0 +1,18 @@
+//! astsmc-fmu: adaptive super-twisting sliding-mode control for robot manipulators, as FMI 2.0
+//! Co-Simulation FMUs.
+//!
+//! Layers, from the bottom: [`math`], [`dynamics`] (manipulator models), [`plant`] (the
+//! simulated arm), [`control`] (the control laws) and [`trajectory`] (reference profiles) are
+//! pure Rust and know nothing of FMI; [`fmi`] is the export layer, which knows nothing of
+//! control; [`models`] declares each FMU's variables over a pure-Rust model;
+//! [`closed_loop`] couples the pure-Rust parts without FMI, as the reference for the
+//! co-simulation.
+
+pub mod closed_loop;
+pub mod control;
+pub mod dynamics;
+pub mod fmi;
+pub mod math;
+pub mod models;
+pub mod plant;
+pub mod trajectory;
