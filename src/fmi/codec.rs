@@ -137,7 +137,9 @@ impl<'a> StateReader<'a> {
         match self.array::<1>()?[0] {
             0 => Ok(false),
             1 => Ok(true),
-            b => Err(format!("serialized state holds {b} where a boolean is expected")),
+            b => Err(format!(
+                "serialized state holds {b} where a boolean is expected"
+            )),
         }
     }
 

@@ -2,8 +2,14 @@
 //!
 //! - [`model`]: what a model implements ([`model::FmuModel`]) and how it declares variables;
 //! - [`values`]: the variable store;
-//! - [`codec`]: the serialized FMU state format.
+//! - [`instance`]: the state machine, argument checks and dispatch, in safe Rust;
+//! - [`ffi`]: the 34 C functions (the only `unsafe` code of the crate);
+//! - [`codec`]: the serialized FMU state format;
+//! - [`xml`]: `modelDescription.xml` and the HTML documentation, generated from the declaration.
 
 pub mod codec;
+pub mod ffi;
+pub mod instance;
 pub mod model;
 pub mod values;
+pub mod xml;

@@ -131,7 +131,11 @@ impl VarDecl {
     }
 
     /// A fixed Integer parameter.
-    pub const fn integer_parameter(name: &'static str, start: i32, description: &'static str) -> Self {
+    pub const fn integer_parameter(
+        name: &'static str,
+        start: i32,
+        description: &'static str,
+    ) -> Self {
         Self::base(
             name,
             VarType::Integer,
@@ -144,7 +148,11 @@ impl VarDecl {
     }
 
     /// A fixed Boolean parameter.
-    pub const fn boolean_parameter(name: &'static str, start: bool, description: &'static str) -> Self {
+    pub const fn boolean_parameter(
+        name: &'static str,
+        start: bool,
+        description: &'static str,
+    ) -> Self {
         Self::base(
             name,
             VarType::Boolean,
@@ -310,7 +318,12 @@ pub trait FmuModel: Clone + Send + 'static {
 
     /// Called by `fmi2ExitInitializationMode`, after the importer has set parameters and
     /// start values: validate them (an `Err` rejects initialization) and set up internal state.
-    fn initialize(&mut self, time: f64, values: &mut Values, diag: &mut dyn Diagnostics) -> ModelResult;
+    fn initialize(
+        &mut self,
+        time: f64,
+        values: &mut Values,
+        diag: &mut dyn Diagnostics,
+    ) -> ModelResult;
 
     /// Recompute the outputs from the inputs, the parameters and the internal state at `time`.
     /// Called after set-calls, before get-calls, and after every step.

@@ -1,1 +1,72 @@
-//! (in progress)
+//! The FMUs: each is a thin declaration of variables over a pure-Rust model. This registry is
+//! the only list of them: the C layer picks a model by the GUID passed to `fmi2Instantiate`,
+//! and `fmu-meta` writes each one's `modelDescription.xml` and documentation from it.
+
+use crate::fmi::instance::{Host, ModelHost};
+use crate::fmi::model::{EnumType, FmuModel, VarDecl};
+
+pub mod joint_trajectory;
+
+/// What the layer needs to know of one model, without its type.
+pub struct ModelEntry {
+    pub identifier: &'static str,
+    pub description: &'static str,
+    pub documentation: &'static str,
+    pub variables: &'static [VarDecl],
+    pub enums: &'static [&'static EnumType],
+    pub new_host: fn() -> Box<dyn ModelHost>,
+}
+
+fn new_host<M: FmuModel>() -> Box<dyn ModelHost> {
+    Box::new(Host::<M>::new())
+}
+
+/// The registry entry of model `M`.
+pub const fn entry<M: FmuModel>() -> ModelEntry {
+    ModelEntry {
+        identifier: M::IDENTIFIER,
+        description: M::DESCRIPTION,
+        documentation: M::DOCUMENTATION,
+        variables: M::VARIABLES,
+        enums: M::ENUMS,
+        new_host: new_host::<M>,
+    }
+}
+
+/// Bumped when the layer changes what a GUID must cover (capabilities, state format).
+const LAYER_REVISION: &str = "astsmc-fmi2-layer-1";
+
+impl ModelEntry {
+    /// The model's GUID: a hash of everything its modelDescription declares, so it is fixed
+    /// for a model and changes whenever its variables change.
+    pub fn guid(&self) -> String {
+        let mut text = format!("{LAYER_REVISION}|{}|", self.identifier);
+        for v in self.variables {
+            text.push_str(&format!("{v:?}|"));
+        }
+        for e in self.enums {
+            text.push_str(&format!("{e:?}|"));
+        }
+        let a = crate::fmi::codec::fnv1a64(text.as_bytes());
+        let b = crate::fmi::codec::fnv1a64(format!("{text}#").as_bytes());
+        format!(
+            "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+            a >> 32,
+            (a >> 16) & 0xffff,
+            a & 0xffff,
+            b >> 48,
+            b & 0xffff_ffff_ffff
+        )
+    }
+}
+
+/// Every model this binary exports.
+pub static MODELS: &[ModelEntry] = &[entry::<joint_trajectory::JointTrajectory>()];
+
+pub fn find_by_guid(guid: &str) -> Option<&'static ModelEntry> {
+    MODELS.iter().find(|m| m.guid() == guid)
+}
+
+pub fn find_by_identifier(identifier: &str) -> Option<&'static ModelEntry> {
+    MODELS.iter().find(|m| m.identifier == identifier)
+}

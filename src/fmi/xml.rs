@@ -1,0 +1,349 @@
+//! `modelDescription.xml` and `documentation/index.html`, generated from a model's variable
+//! declaration: the only description of the variables is the one in the code.
+
+use std::fmt::Write;
+
+use super::instance::LOG_CATEGORIES;
+use super::model::{Causality, EnumType, VarDecl, VarType, Variability};
+use crate::models::ModelEntry;
+
+/// SI decomposition of every unit a model may use: `(name, [(base unit, exponent)])`.
+pub const UNITS: &[(&str, &[(&str, i32)])] = &[
+    ("rad", &[("rad", 1)]),
+    ("rad/s", &[("rad", 1), ("s", -1)]),
+    ("rad/s2", &[("rad", 1), ("s", -2)]),
+    ("N.m", &[("kg", 1), ("m", 2), ("s", -2)]),
+    ("N.m.s", &[("kg", 1), ("m", 2), ("s", -1)]),
+    ("J", &[("kg", 1), ("m", 2), ("s", -2)]),
+    ("s", &[("s", 1)]),
+    ("Hz", &[("s", -1)]),
+    ("1/s", &[("s", -1)]),
+    ("1/s2", &[("s", -2)]),
+    ("kg", &[("kg", 1)]),
+    ("m", &[("m", 1)]),
+    ("kg.m2", &[("kg", 1), ("m", 2)]),
+    ("m/s2", &[("m", 1), ("s", -2)]),
+];
+
+/// Version of this generator, written as `generationTool`.
+pub const GENERATION_TOOL: &str = concat!("astsmc-fmu ", env!("CARGO_PKG_VERSION"));
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Shortest text that reads back as exactly `x`.
+fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn causality(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+fn variability(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+/// `initial` as FMI 2.0 requires it for the causality (inputs have none).
+fn initial(d: &VarDecl) -> Option<&'static str> {
+    match d.causality {
+        Causality::Input => None,
+        Causality::Parameter => Some("exact"),
+        Causality::Output | Causality::Local => Some("calculated"),
+    }
+}
+
+/// The units used by `vars`, in declaration order, checked against [`UNITS`].
+fn used_units(vars: &[VarDecl]) -> Result<Vec<&'static str>, String> {
+    let mut used: Vec<&'static str> = Vec::new();
+    for v in vars {
+        if let Some(u) = v.unit {
+            if !UNITS.iter().any(|(n, _)| *n == u) {
+                return Err(format!(
+                    "variable {} uses unit \"{u}\", which UNITS does not define",
+                    v.name
+                ));
+            }
+            if !used.contains(&u) {
+                used.push(u);
+            }
+        }
+    }
+    Ok(used)
+}
+
+fn type_element(d: &VarDecl) -> String {
+    let mut attrs = String::new();
+    let tag = match d.ty {
+        VarType::Real => "Real",
+        VarType::Integer => "Integer",
+        VarType::Boolean => "Boolean",
+        VarType::Enumeration(e) => {
+            write!(attrs, " declaredType=\"{}\"", esc(e.name)).unwrap();
+            "Enumeration"
+        }
+    };
+    if let Some(s) = d.start {
+        let text = match d.ty {
+            VarType::Real => num(s),
+            VarType::Boolean => (s != 0.0).to_string(),
+            VarType::Integer | VarType::Enumeration(_) => format!("{}", s as i64),
+        };
+        write!(attrs, " start=\"{text}\"").unwrap();
+    }
+    if let Some(u) = d.unit {
+        write!(attrs, " unit=\"{}\"", esc(u)).unwrap();
+    }
+    let bound = |x: f64| match d.ty {
+        VarType::Real => num(x),
+        _ => format!("{}", x as i64),
+    };
+    if let Some(m) = d.min {
+        write!(attrs, " min=\"{}\"", bound(m)).unwrap();
+    }
+    if let Some(m) = d.max {
+        write!(attrs, " max=\"{}\"", bound(m)).unwrap();
+    }
+    format!("<{tag}{attrs}/>")
+}
+
+/// The complete `modelDescription.xml` of a model.
+pub fn model_description(m: &ModelEntry) -> Result<String, String> {
+    let mut x = String::new();
+    let w = &mut x;
+    writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#).unwrap();
+    writeln!(
+        w,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{desc}" generationTool="{tool}" version="{ver}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
+        id = m.identifier,
+        guid = m.guid(),
+        desc = esc(m.description),
+        tool = GENERATION_TOOL,
+        ver = env!("CARGO_PKG_VERSION"),
+    )
+    .unwrap();
+    writeln!(
+        w,
+        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
+        m.identifier
+    )
+    .unwrap();
+
+    let units = used_units(m.variables)?;
+    if !units.is_empty() {
+        writeln!(w, "  <UnitDefinitions>").unwrap();
+        for u in &units {
+            let (_, base) = UNITS.iter().find(|(n, _)| n == u).expect("checked above");
+            let attrs: String = base.iter().map(|(b, e)| format!(" {b}=\"{e}\"")).collect();
+            writeln!(w, "    <Unit name=\"{}\"><BaseUnit{attrs}/></Unit>", esc(u)).unwrap();
+        }
+        writeln!(w, "  </UnitDefinitions>").unwrap();
+    }
+
+    let enums: Vec<&EnumType> = m.enums.to_vec();
+    for v in m.variables {
+        if let VarType::Enumeration(e) = v.ty
+            && !enums.iter().any(|k| std::ptr::eq(*k, e))
+        {
+            return Err(format!(
+                "variable {} uses enumeration {}, which the model's ENUMS does not list",
+                v.name, e.name
+            ));
+        }
+    }
+    if !enums.is_empty() {
+        writeln!(w, "  <TypeDefinitions>").unwrap();
+        for e in &enums {
+            writeln!(
+                w,
+                "    <SimpleType name=\"{}\" description=\"{}\">",
+                esc(e.name),
+                esc(e.description)
+            )
+            .unwrap();
+            writeln!(w, "      <Enumeration>").unwrap();
+            for (i, (n, d)) in e.items.iter().enumerate() {
+                writeln!(
+                    w,
+                    "        <Item name=\"{}\" value=\"{}\" description=\"{}\"/>",
+                    esc(n),
+                    i + 1,
+                    esc(d)
+                )
+                .unwrap();
+            }
+            writeln!(w, "      </Enumeration>").unwrap();
+            writeln!(w, "    </SimpleType>").unwrap();
+        }
+        writeln!(w, "  </TypeDefinitions>").unwrap();
+    }
+
+    writeln!(w, "  <LogCategories>").unwrap();
+    for (n, d) in LOG_CATEGORIES {
+        writeln!(w, "    <Category name=\"{n}\" description=\"{}\"/>", esc(d)).unwrap();
+    }
+    writeln!(w, "  </LogCategories>").unwrap();
+    writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>"#
+    )
+    .unwrap();
+
+    writeln!(w, "  <ModelVariables>").unwrap();
+    for (vr, d) in m.variables.iter().enumerate() {
+        if d.description.is_empty() {
+            return Err(format!("variable {} has no description", d.name));
+        }
+        write!(
+            w,
+            "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
+            vr + 1,
+            esc(d.name),
+            esc(d.description),
+            causality(d.causality),
+            variability(d.variability)
+        )
+        .unwrap();
+        if let Some(i) = initial(d) {
+            write!(w, " initial=\"{i}\"").unwrap();
+        }
+        writeln!(w, ">").unwrap();
+        writeln!(w, "      {}", type_element(d)).unwrap();
+        writeln!(w, "    </ScalarVariable>").unwrap();
+    }
+    writeln!(w, "  </ModelVariables>").unwrap();
+
+    // ModelStructure indices are 1-based positions in ModelVariables.
+    let inputs: Vec<String> = m
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.causality == Causality::Input)
+        .map(|(i, _)| (i + 1).to_string())
+        .collect();
+    let outputs: Vec<(usize, &VarDecl)> = m
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.causality == Causality::Output)
+        .collect();
+    writeln!(w, "  <ModelStructure>").unwrap();
+    if !outputs.is_empty() {
+        writeln!(w, "    <Outputs>").unwrap();
+        for (i, d) in &outputs {
+            let deps = if d.depends_on_inputs {
+                inputs.join(" ")
+            } else {
+                String::new()
+            };
+            writeln!(
+                w,
+                "      <Unknown index=\"{}\" dependencies=\"{deps}\"/>",
+                i + 1
+            )
+            .unwrap();
+        }
+        writeln!(w, "    </Outputs>").unwrap();
+        writeln!(w, "    <InitialUnknowns>").unwrap();
+        for (i, _) in &outputs {
+            writeln!(w, "      <Unknown index=\"{}\"/>", i + 1).unwrap();
+        }
+        writeln!(w, "    </InitialUnknowns>").unwrap();
+    }
+    writeln!(w, "  </ModelStructure>").unwrap();
+    writeln!(w, "</fmiModelDescription>").unwrap();
+    Ok(x)
+}
+
+/// `documentation/index.html`: what the FMU does and its variables with units and defaults.
+pub fn documentation_html(m: &ModelEntry) -> String {
+    let mut h = String::new();
+    let w = &mut h;
+    writeln!(
+        w,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{id}</title>\n<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:.2em .5em;text-align:left;vertical-align:top}}</style></head><body>",
+        id = m.identifier
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "<h1>{}</h1>\n<p>{}</p>",
+        m.identifier,
+        esc(m.description)
+    )
+    .unwrap();
+    for para in m.documentation.split("\n\n") {
+        writeln!(w, "<p>{}</p>", esc(para.trim())).unwrap();
+    }
+    writeln!(
+        w,
+        "<p>FMI 2.0 Co-Simulation. GUID <code>{}</code>. Generated by {GENERATION_TOOL}.</p>",
+        m.guid()
+    )
+    .unwrap();
+    for e in m.enums {
+        writeln!(w, "<h2>Enumeration {}</h2>\n<p>{}</p>\n<table><tr><th>value</th><th>item</th><th>meaning</th></tr>", esc(e.name), esc(e.description)).unwrap();
+        for (i, (n, d)) in e.items.iter().enumerate() {
+            writeln!(
+                w,
+                "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
+                i + 1,
+                esc(n),
+                esc(d)
+            )
+            .unwrap();
+        }
+        writeln!(w, "</table>").unwrap();
+    }
+    writeln!(w, "<h2>Variables</h2>\n<table><tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>start</th><th>unit</th><th>description</th></tr>").unwrap();
+    for d in m.variables {
+        let ty = match d.ty {
+            VarType::Real => "Real".to_string(),
+            VarType::Integer => "Integer".to_string(),
+            VarType::Boolean => "Boolean".to_string(),
+            VarType::Enumeration(e) => e.name.to_string(),
+        };
+        let start = match (d.start, d.ty) {
+            (None, _) => String::new(),
+            (Some(s), VarType::Enumeration(e)) => {
+                let i = s as usize;
+                format!(
+                    "{} ({})",
+                    i,
+                    e.items.get(i.wrapping_sub(1)).map_or("?", |x| x.0)
+                )
+            }
+            (Some(s), VarType::Boolean) => (s != 0.0).to_string(),
+            (Some(s), _) => num(s),
+        };
+        writeln!(
+            w,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(d.name),
+            causality(d.causality),
+            variability(d.variability),
+            esc(&ty),
+            esc(&start),
+            esc(d.unit.unwrap_or("1")),
+            esc(d.description)
+        )
+        .unwrap();
+    }
+    writeln!(w, "</table>\n</body></html>").unwrap();
+    h
+}
