@@ -7,7 +7,7 @@ use nalgebra::{SMatrix, SVector};
 
 pub mod two_link;
 
-// pub use two_link::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
+pub use two_link::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
 
 /// `M(q)`, `C(q, q̇)` and `G(q)` evaluated together, so that the trigonometric terms they
 /// share are computed once per evaluation.
