@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Every test: builds and validates the FMUs, then formatting, clippy (-D warnings), the Rust
+# tests (unit, integration against the built FMUs) and the Python tests (fmpy, SSP, harness).
+# Fails on the first failure.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+./build-fmu.sh
+source scripts/setup.sh
+
+echo "==> cargo fmt --check"
+cargo fmt --all -- --check
+echo "==> cargo clippy --all-targets -- -D warnings"
+cargo clippy --quiet --all-targets -- -D warnings
+echo "==> cargo test"
+cargo test --quiet
+echo "==> pytest"
+"$VENV/bin/python" -m pytest -q tests/python

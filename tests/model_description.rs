@@ -1,0 +1,84 @@
+//! The committed `modelDescription/<Model>.xml` must be exactly what the code declares: the
+//! variable declaration is the single source of truth, and this test catches drift.
+//! After changing variables, run `./build-fmu.sh --update` and commit the XML.
+
+use astsmc_fmu::fmi::model::Causality;
+use astsmc_fmu::fmi::xml::{documentation_html, model_description};
+use astsmc_fmu::models::MODELS;
+
+#[test]
+fn committed_model_descriptions_match_the_declarations() {
+    for m in MODELS {
+        let path = format!(
+            "{}/modelDescription/{}.xml",
+            env!("CARGO_MANIFEST_DIR"),
+            m.identifier
+        );
+        let committed = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{path}: {e} (run ./build-fmu.sh --update)"));
+        let generated = model_description(m).expect("the declaration is valid");
+        assert!(
+            committed == generated,
+            "{path} is out of date: run ./build-fmu.sh --update and commit it"
+        );
+    }
+}
+
+#[test]
+fn guids_are_distinct_and_names_unique() {
+    let guids: Vec<String> = MODELS.iter().map(|m| m.guid()).collect();
+    for (i, g) in guids.iter().enumerate() {
+        assert!(!guids[..i].contains(g), "two models share GUID {g}");
+    }
+    for m in MODELS {
+        let names: Vec<&str> = m.variables.iter().map(|v| v.name).collect();
+        for (i, n) in names.iter().enumerate() {
+            assert!(
+                !names[..i].contains(n),
+                "{}: {n} declared twice",
+                m.identifier
+            );
+        }
+    }
+}
+
+#[test]
+fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
+    for m in MODELS {
+        for v in m.variables {
+            assert!(
+                !v.description.is_empty(),
+                "{}: {} has no description",
+                m.identifier,
+                v.name
+            );
+            match v.causality {
+                Causality::Input | Causality::Parameter => {
+                    assert!(
+                        v.start.is_some(),
+                        "{}: {} has no start",
+                        m.identifier,
+                        v.name
+                    )
+                }
+                Causality::Output | Causality::Local => {
+                    assert!(
+                        v.start.is_none(),
+                        "{}: {} is calculated",
+                        m.identifier,
+                        v.name
+                    )
+                }
+            }
+        }
+        let html = documentation_html(m);
+        for v in m.variables {
+            assert!(
+                html.contains(v.name),
+                "{}: docs lack {}",
+                m.identifier,
+                v.name
+            );
+        }
+    }
+}
