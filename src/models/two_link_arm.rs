@@ -1,0 +1,617 @@
+//! The `TwoLinkArm` FMU: the paper's 2-link arm (eq. 37) with its Section 5.2 disturbance and
+//! optional sensor noise, over [`crate::plant`].
+
+use nalgebra::Vector2;
+
+use crate::declare_variables;
+use crate::dynamics::{TwoLinkForm, TwoLinkParams};
+use crate::fmi::codec::{StateReader, StateWriter};
+use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
+use crate::fmi::values::Values;
+use crate::plant::rng::Xoshiro256;
+use crate::plant::{
+    DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, Plant, PlantParams,
+    PlantState, RK4_DEFAULT_MAX_STEP,
+};
+
+pub static MODEL_FORM: EnumType = EnumType {
+    name: "ModelForm",
+    description: "Equations of motion of the arm",
+    items: &[
+        (
+            "consistent",
+            "physically consistent form of eq. (37) (see the documentation)",
+        ),
+        (
+            "paper_printed",
+            "eq. (37) literally as printed in the paper, typos included",
+        ),
+    ],
+};
+
+pub static DISTURBANCE: EnumType = EnumType {
+    name: "Disturbance",
+    description: "Built-in disturbance torque",
+    items: &[
+        ("none", "no disturbance"),
+        (
+            "paper_5_2",
+            "tau_d1 = 8 sin t + 0.5 sin 200 pi t, tau_d2 = 6 cos 2t + 0.5 sin 200 pi t (Section 5.2)",
+        ),
+    ],
+};
+
+pub static INTEGRATOR: EnumType = EnumType {
+    name: "Integrator",
+    description: "Integration method",
+    items: &[
+        (
+            "rk4",
+            "classical Runge-Kutta 4, ceil(h / max_step) equal sub-steps per communication step",
+        ),
+        (
+            "dopri54",
+            "adaptive Dormand-Prince 5(4), steps at most dopri_max_step",
+        ),
+    ],
+};
+
+declare_variables! {
+    pub enum Var: VARIABLES {
+        Tau1 => VarDecl::input("tau[1]", 0.0, "N.m", "Torque applied at joint 1 (held over the step)"),
+        Tau2 => VarDecl::input("tau[2]", 0.0, "N.m", "Torque applied at joint 2 (held over the step)"),
+        TauExt1 => VarDecl::input("tau_ext[1]", 0.0, "N.m", "Extra external torque at joint 1 (held over the step)"),
+        TauExt2 => VarDecl::input("tau_ext[2]", 0.0, "N.m", "Extra external torque at joint 2 (held over the step)"),
+        Q1 => VarDecl::output("q[1]", "rad", "Measured angle of joint 1 (true + noise)"),
+        Q2 => VarDecl::output("q[2]", "rad", "Measured angle of joint 2 (true + noise)"),
+        Dq1 => VarDecl::output("dq[1]", "rad/s", "Measured velocity of joint 1 (true + noise)"),
+        Dq2 => VarDecl::output("dq[2]", "rad/s", "Measured velocity of joint 2 (true + noise)"),
+        QTrue1 => VarDecl::output("q_true[1]", "rad", "True angle of joint 1"),
+        QTrue2 => VarDecl::output("q_true[2]", "rad", "True angle of joint 2"),
+        DqTrue1 => VarDecl::output("dq_true[1]", "rad/s", "True velocity of joint 1"),
+        DqTrue2 => VarDecl::output("dq_true[2]", "rad/s", "True velocity of joint 2"),
+        Energy => VarDecl::output("energy", "J", "Total mechanical energy 1/2 dq' M dq + V of the true state (consistent model)"),
+        M1 => VarDecl::parameter("m1", 0.5, "kg", "Point mass at the end of link 1 (> 0)"),
+        M2 => VarDecl::parameter("m2", 1.5, "kg", "Point mass at the end of link 2 (> 0)"),
+        L1 => VarDecl::parameter("l1", 1.0, "m", "Length of link 1 (> 0)"),
+        L2 => VarDecl::parameter("l2", 0.8, "m", "Length of link 2 (> 0)"),
+        J1 => VarDecl::parameter("J1", 5.0, "kg.m2", "Rotational inertia at joint 1 (> 0)"),
+        J2 => VarDecl::parameter("J2", 5.0, "kg.m2", "Rotational inertia at joint 2 (> 0)"),
+        G => VarDecl::parameter("g", 9.8, "m/s2", "Gravitational acceleration (angles from the horizontal)"),
+        Q0_1 => VarDecl::parameter("q0[1]", 0.7, "rad", "Initial angle of joint 1"),
+        Q0_2 => VarDecl::parameter("q0[2]", -0.1, "rad", "Initial angle of joint 2"),
+        Dq0_1 => VarDecl::parameter("dq0[1]", 0.0, "rad/s", "Initial velocity of joint 1"),
+        Dq0_2 => VarDecl::parameter("dq0[2]", 0.0, "rad/s", "Initial velocity of joint 2"),
+        ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, 1, "Equations of motion: consistent (default) or as printed in the paper"),
+        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, 2, "Built-in disturbance torque tau_d"),
+        DisturbanceScale => VarDecl::parameter_1("disturbance_scale", 1.0, "Factor applied to the built-in disturbance"),
+        NoiseQ => VarDecl::parameter("noise_q", 0.0, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
+        NoiseDq => VarDecl::parameter("noise_dq", 0.0, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
+        Seed => VarDecl::integer_parameter("seed", 0, "Seed of the noise generator"),
+        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, 1, "Integration method"),
+        MaxStep => VarDecl::parameter("max_step", RK4_DEFAULT_MAX_STEP, "s", "Largest rk4 step (> 0)"),
+        DopriMaxStep => VarDecl::parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
+        RelTol => VarDecl::parameter_1("rel_tol", 1e-8, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
+        AbsTol => VarDecl::parameter_1("abs_tol", 1e-10, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
+    }
+}
+
+/// The plant FMU. The plant exists from initialization on; before that it is `None`.
+#[derive(Clone, Debug)]
+pub struct TwoLinkArm {
+    plant: Option<Plant>,
+    /// Tolerance given by `fmi2SetupExperiment`, if any.
+    tolerance: Option<f64>,
+}
+
+/// Version of this model's part of the serialized state.
+const STATE_VERSION: u32 = 1;
+
+/// The plant parameters the variables describe. The dopri54 relative tolerance is the
+/// smaller of `rel_tol` and the experiment's tolerance, so a tool's loose default tolerance
+/// never degrades the plant and a tighter request is honoured.
+pub fn params_from(v: &Values, tolerance: Option<f64>) -> PlantParams {
+    let rel_tol = v.get(Var::RelTol);
+    let rtol = tolerance.map_or(rel_tol, |t| t.min(rel_tol));
+    PlantParams {
+        arm: TwoLinkParams {
+            m1: v.get(Var::M1),
+            m2: v.get(Var::M2),
+            l1: v.get(Var::L1),
+            l2: v.get(Var::L2),
+            j1: v.get(Var::J1),
+            j2: v.get(Var::J2),
+            g: v.get(Var::G),
+        },
+        form: match v.get_int(Var::ModelForm) {
+            2 => TwoLinkForm::PaperPrinted,
+            _ => TwoLinkForm::Consistent,
+        },
+        q0: v.get_array(Var::Q0_1),
+        dq0: v.get_array(Var::Dq0_1),
+        disturbance: Disturbance {
+            kind: match v.get_int(Var::DisturbanceSel) {
+                1 => DisturbanceKind::None,
+                _ => DisturbanceKind::Paper52,
+            },
+            scale: v.get(Var::DisturbanceScale),
+        },
+        noise_q: v.get(Var::NoiseQ),
+        noise_dq: v.get(Var::NoiseDq),
+        // Any Integer names a sequence; negative seeds are as good as positive ones.
+        seed: i64::from(v.get_int(Var::Seed)) as u64,
+        integrator: match v.get_int(Var::IntegratorSel) {
+            2 => Integrator::DormandPrince54 {
+                rtol,
+                atol: v.get(Var::AbsTol),
+                max_step: v.get(Var::DopriMaxStep),
+            },
+            _ => Integrator::Rk4 {
+                max_step: v.get(Var::MaxStep),
+            },
+        },
+    }
+}
+
+fn write_params(w: &mut StateWriter, p: &PlantParams) {
+    let a = &p.arm;
+    for x in [a.m1, a.m2, a.l1, a.l2, a.j1, a.j2, a.g] {
+        w.f64(x);
+    }
+    w.u32(match p.form {
+        TwoLinkForm::Consistent => 1,
+        TwoLinkForm::PaperPrinted => 2,
+    });
+    for x in [p.q0[0], p.q0[1], p.dq0[0], p.dq0[1]] {
+        w.f64(x);
+    }
+    w.u32(match p.disturbance.kind {
+        DisturbanceKind::None => 1,
+        DisturbanceKind::Paper52 => 2,
+    });
+    w.f64(p.disturbance.scale);
+    w.f64(p.noise_q);
+    w.f64(p.noise_dq);
+    w.u64(p.seed);
+    match p.integrator {
+        Integrator::Rk4 { max_step } => {
+            w.u32(1);
+            for x in [max_step, 0.0, 0.0] {
+                w.f64(x);
+            }
+        }
+        Integrator::DormandPrince54 {
+            rtol,
+            atol,
+            max_step,
+        } => {
+            w.u32(2);
+            for x in [max_step, rtol, atol] {
+                w.f64(x);
+            }
+        }
+    }
+}
+
+fn read_params(r: &mut StateReader) -> Result<PlantParams, String> {
+    let mut a = [0.0; 7];
+    for x in &mut a {
+        *x = r.f64()?;
+    }
+    let form = match r.u32()? {
+        1 => TwoLinkForm::Consistent,
+        2 => TwoLinkForm::PaperPrinted,
+        k => return Err(format!("serialized state holds unknown model form {k}")),
+    };
+    let mut init = [0.0; 4];
+    for x in &mut init {
+        *x = r.f64()?;
+    }
+    let kind = match r.u32()? {
+        1 => DisturbanceKind::None,
+        2 => DisturbanceKind::Paper52,
+        k => return Err(format!("serialized state holds unknown disturbance {k}")),
+    };
+    let scale = r.f64()?;
+    let noise_q = r.f64()?;
+    let noise_dq = r.f64()?;
+    let seed = r.u64()?;
+    let tag = r.u32()?;
+    let (max_step, rtol, atol) = (r.f64()?, r.f64()?, r.f64()?);
+    let integrator = match tag {
+        1 => Integrator::Rk4 { max_step },
+        2 => Integrator::DormandPrince54 {
+            rtol,
+            atol,
+            max_step,
+        },
+        k => return Err(format!("serialized state holds unknown integrator {k}")),
+    };
+    Ok(PlantParams {
+        arm: TwoLinkParams {
+            m1: a[0],
+            m2: a[1],
+            l1: a[2],
+            l2: a[3],
+            j1: a[4],
+            j2: a[5],
+            g: a[6],
+        },
+        form,
+        q0: [init[0], init[1]],
+        dq0: [init[2], init[3]],
+        disturbance: Disturbance { kind, scale },
+        noise_q,
+        noise_dq,
+        seed,
+        integrator,
+    })
+}
+
+impl FmuModel for TwoLinkArm {
+    const IDENTIFIER: &'static str = "TwoLinkArm";
+    const DESCRIPTION: &'static str = "The 2-link manipulator of the paper (eq. 37) with its Section 5.2 disturbance and optional sensor noise";
+    const DOCUMENTATION: &'static str = "\
+Equations of motion (model_form = consistent, the default): M(q) q'' + C(q, q') q' + G(q) = \
+tau + tau_ext + tau_d(t), with angles from the horizontal, point masses m1, m2 at the link ends \
+plus inertias J1, J2 at the joints: \
+M11 = (m1+m2) l1^2 + m2 l2^2 + 2 m2 l1 l2 cos q2 + J1, M12 = M21 = m2 l2^2 + m2 l1 l2 cos q2, \
+M22 = m2 l2^2 + J2; C = h [[-q2', -(q1'+q2')], [q1', 0]] with h = m2 l1 l2 sin q2; \
+G = g [(m1+m2) l1 cos q1 + m2 l2 cos(q1+q2), m2 l2 cos(q1+q2)]. \
+q'' is obtained by a Cholesky solve of M q'' = tau + tau_ext + tau_d - C q' - G (no inverse).
+
+model_form = paper_printed integrates eq. (37) exactly as printed, typos included: M22 replaced by \
+M11, C = h [[-q1', -2 q1'], [0, q2']] and cos q2 instead of cos q1 in G1. It is not a mechanical \
+system (its energy is not conserved); use it only to reproduce the printed equations.
+
+Defaults are the paper's true arm: m1 = 0.5 kg, m2 = 1.5 kg, l1 = 1 m, l2 = 0.8 m, \
+J1 = J2 = 5 kg.m2, g = 9.8 m/s2, and the Section 5.2 initial state q0 = (0.7, -0.1) rad, dq0 = 0. \
+Non-positive or non-finite masses, lengths or inertias, a non-positive max_step or \
+dopri_max_step, non-positive tolerances and negative noise amplitudes are rejected at \
+fmi2ExitInitializationMode with the parameter's name.
+
+Disturbance (disturbance = paper_5_2, the default): tau_d1 = s (8 sin t + 0.5 sin 200 pi t), \
+tau_d2 = s (6 cos 2t + 0.5 sin 200 pi t) N.m, s = disturbance_scale (default 1), t the simulation \
+time; evaluated at every stage of the integrator. disturbance = none sets tau_d = 0.
+
+Inputs tau and tau_ext (N.m) are held constant over each communication step: the outputs have \
+no direct feedthrough, a torque set at time t acts on [t, t + h].
+
+Integration (integrator): rk4 (default) splits each communication step h into ceil(h / max_step) \
+equal classical Runge-Kutta steps, max_step default 1e-4 s (100 steps per period of the 100 Hz \
+disturbance term). dopri54 is the adaptive Dormand-Prince 5(4) pair with error test \
+|err_i| <= abs_tol + rtol max(|x_i|, |x_i,new|) (RMS over q1, q2, q1', q2'), steps at most \
+dopri_max_step (default 1e-3 s, 10 steps per period of the 100 Hz term, so the error estimate \
+cannot step over it), the step size carried across communication steps and saved in the FMU \
+state. rtol is the smaller of rel_tol (default 1e-8) and the tolerance passed to \
+fmi2SetupExperiment, if one is given; abs_tol default 1e-10.
+
+Outputs: q_true, dq_true are the integrated state; q, dq are the measurements q_true + n_q, \
+dq_true + n_dq with n uniform in [-noise_q, noise_q] (rad) and [-noise_dq, noise_dq] (rad/s), \
+independent per joint (defaults 0; the paper's Section 5.3 uses noise_q = 1e-3 rad). The noise \
+is drawn once per communication point (at initialization, then after each successful step, \
+four draws each time whatever the amplitudes) from a xoshiro256** generator seeded by seed \
+through splitmix64; its state is part of the FMU state, so same seed gives identical outputs \
+and a rollback with fmi2SetFMUstate reproduces them exactly. energy = 1/2 q'^T M q' + V with \
+V = g [(m1+m2) l1 sin q1 + m2 l2 sin(q1+q2)] (so G = dV/dq), always with the consistent M.
+
+A state that becomes non-finite (or a mass matrix that loses positive definiteness, possible \
+only in the printed form) makes fmi2DoStep return fmi2Error with the time and the reason; the \
+state is left as it was before the step.";
+    const VARIABLES: &'static [VarDecl] = VARIABLES;
+    const ENUMS: &'static [&'static EnumType] = &[&MODEL_FORM, &DISTURBANCE, &INTEGRATOR];
+
+    fn new(_values: &Values) -> Self {
+        Self {
+            plant: None,
+            tolerance: None,
+        }
+    }
+
+    fn setup_experiment(&mut self, tolerance: Option<f64>, _start_time: f64) {
+        self.tolerance = tolerance;
+    }
+
+    fn initialize(
+        &mut self,
+        time: f64,
+        values: &mut Values,
+        diag: &mut dyn Diagnostics,
+    ) -> ModelResult {
+        // Both step bounds are checked whichever integrator is chosen: a bad value is a bad
+        // value even when unused.
+        for (name, v) in [
+            ("max_step", values.get(Var::MaxStep)),
+            ("dopri_max_step", values.get(Var::DopriMaxStep)),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "{name} = {v} s is invalid: the internal step must be positive and finite"
+                ));
+            }
+        }
+        let params = params_from(values, self.tolerance);
+        if let (Some(tol), Integrator::DormandPrince54 { rtol, .. }) =
+            (self.tolerance, params.integrator)
+            && tol > rtol
+        {
+            diag.info(&format!(
+                "the experiment tolerance {tol} is looser than rel_tol; dopri54 uses rel_tol = {rtol}"
+            ));
+        }
+        self.plant = Some(Plant::new(params, time)?);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, _time: f64, values: &mut Values) {
+        let Some(p) = &self.plant else { return };
+        values.set_array(Var::Q1, &p.q_measured().into());
+        values.set_array(Var::Dq1, &p.dq_measured().into());
+        values.set_array(Var::QTrue1, &p.q_true().into());
+        values.set_array(Var::DqTrue1, &p.dq_true().into());
+        values.set(Var::Energy, p.energy());
+    }
+
+    fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
+        let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
+        let tau = Vector2::from(values.get_array::<_, 2>(Var::Tau1));
+        let tau_ext = Vector2::from(values.get_array::<_, 2>(Var::TauExt1));
+        plant
+            .step(time, h, tau, tau_ext)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        w.u32(STATE_VERSION);
+        match self.tolerance {
+            Some(t) => {
+                w.bool(true);
+                w.f64(t);
+            }
+            None => {
+                w.bool(false);
+                w.f64(0.0);
+            }
+        }
+        let Some(p) = &self.plant else {
+            w.bool(false);
+            return;
+        };
+        w.bool(true);
+        write_params(w, p.params());
+        let s = p.state();
+        for x in [s.t, s.q[0], s.q[1], s.dq[0], s.dq[1]] {
+            w.f64(x);
+        }
+        for x in s.rng.s {
+            w.u64(x);
+        }
+        for x in s.noise {
+            w.f64(x);
+        }
+        w.f64(s.h_next);
+    }
+
+    fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
+        let version = r.u32()?;
+        if version != STATE_VERSION {
+            return Err(format!(
+                "serialized TwoLinkArm state has version {version}, this FMU reads {STATE_VERSION}"
+            ));
+        }
+        let has_tol = r.bool()?;
+        let tol = r.f64()?;
+        let tolerance = has_tol.then_some(tol);
+        if !r.bool()? {
+            *self = Self {
+                plant: None,
+                tolerance,
+            };
+            return Ok(());
+        }
+        let params = read_params(r)?;
+        let mut x = [0.0; 5];
+        for v in &mut x {
+            *v = r.f64()?;
+        }
+        let mut s = [0u64; 4];
+        for v in &mut s {
+            *v = r.u64()?;
+        }
+        let rng = Xoshiro256::from_state(s)
+            .ok_or("serialized state holds the all-zero noise generator state")?;
+        let mut noise = [0.0; 4];
+        for v in &mut noise {
+            *v = r.f64()?;
+        }
+        let h_next = r.f64()?;
+        // Plant::new validates the parameters; set_state checks the state is finite.
+        let mut plant = Plant::new(params, x[0])?;
+        plant.set_state(PlantState {
+            t: x[0],
+            q: Vector2::new(x[1], x[2]),
+            dq: Vector2::new(x[3], x[4]),
+            rng,
+            noise,
+            h_next,
+        })?;
+        *self = Self {
+            plant: Some(plant),
+            tolerance,
+        };
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct NoDiag;
+    impl Diagnostics for NoDiag {
+        fn warning(&mut self, _: &str) {}
+        fn info(&mut self, _: &str) {}
+    }
+
+    fn started(set: &[(Var, f64)]) -> (TwoLinkArm, Values) {
+        let mut v = Values::from_start(VARIABLES);
+        for &(var, x) in set {
+            v.set(var, x);
+        }
+        let mut m = TwoLinkArm::new(&v);
+        m.initialize(0.0, &mut v, &mut NoDiag).unwrap();
+        m.update_outputs(0.0, &mut v);
+        (m, v)
+    }
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let v = Values::from_start(VARIABLES);
+        let p = params_from(&v, None);
+        assert_eq!(p.arm, TwoLinkParams::paper_true());
+        assert_eq!(p.form, TwoLinkForm::Consistent);
+        assert_eq!(p.q0, [0.7, -0.1]);
+        assert_eq!(p.dq0, [0.0, 0.0]);
+        assert_eq!(p.disturbance, Disturbance::default());
+        assert_eq!((p.noise_q, p.noise_dq), (0.0, 0.0));
+        assert_eq!(p.integrator, Integrator::Rk4 { max_step: 1e-4 });
+        // Names the other parts of the project code against.
+        let names: Vec<&str> = VARIABLES.iter().map(|d| d.name).collect();
+        for n in [
+            "tau[1]",
+            "tau[2]",
+            "tau_ext[1]",
+            "tau_ext[2]",
+            "q[1]",
+            "q[2]",
+            "dq[1]",
+            "dq[2]",
+            "q_true[1]",
+            "q_true[2]",
+            "dq_true[1]",
+            "dq_true[2]",
+            "energy",
+            "m1",
+            "m2",
+            "l1",
+            "l2",
+            "J1",
+            "J2",
+            "g",
+            "q0[1]",
+            "q0[2]",
+            "dq0[1]",
+            "dq0[2]",
+            "model_form",
+            "disturbance",
+            "disturbance_scale",
+            "noise_q",
+            "noise_dq",
+            "seed",
+            "integrator",
+            "max_step",
+            "rel_tol",
+            "abs_tol",
+        ] {
+            assert!(names.contains(&n), "missing {n}");
+        }
+        // No output depends directly on the inputs.
+        assert!(VARIABLES.iter().all(|d| !d.depends_on_inputs));
+    }
+
+    #[test]
+    fn tolerance_precedence_is_the_stricter() {
+        let mut v = Values::from_start(VARIABLES);
+        v.set(Var::IntegratorSel, 2.0);
+        let rtol = |t| match params_from(&v, t).integrator {
+            Integrator::DormandPrince54 { rtol, .. } => rtol,
+            _ => unreachable!(),
+        };
+        assert_eq!(rtol(None), 1e-8);
+        assert_eq!(rtol(Some(1e-4)), 1e-8);
+        assert_eq!(rtol(Some(1e-11)), 1e-11);
+    }
+
+    #[test]
+    fn outputs_at_start_and_after_a_step() {
+        let (mut m, mut v) = started(&[]);
+        assert_eq!(v.get_array::<_, 2>(Var::Q1), [0.7, -0.1]);
+        assert_eq!(v.get_array::<_, 2>(Var::QTrue1), [0.7, -0.1]);
+        let e0 = v.get(Var::Energy);
+        let arm =
+            crate::dynamics::TwoLinkArm::new(TwoLinkParams::paper_true(), TwoLinkForm::Consistent);
+        assert_eq!(e0, arm.energy(&Vector2::new(0.7, -0.1), &Vector2::zeros()));
+        v.set(Var::Tau1, 30.0);
+        m.do_step(0.0, 1e-3, &mut v).unwrap();
+        m.update_outputs(1e-3, &mut v);
+        // Positive torque on joint 1 accelerates it positively (gravity is 19.3 N.m there).
+        assert!(v.get(Var::DqTrue1) > 0.0);
+        assert_eq!(v.get(Var::Q1), v.get(Var::QTrue1));
+    }
+
+    #[test]
+    fn bad_parameters_fail_initialization_with_the_name() {
+        for (var, x, name) in [
+            (Var::M1, 0.0, "m1"),
+            (Var::L2, -0.8, "l2"),
+            (Var::J1, 0.0, "J1"),
+            (Var::MaxStep, 0.0, "max_step"),
+            (Var::DopriMaxStep, -1.0, "dopri_max_step"),
+            (Var::NoiseQ, -1e-3, "noise_q"),
+        ] {
+            let mut v = Values::from_start(VARIABLES);
+            v.set(var, x);
+            let mut m = TwoLinkArm::new(&v);
+            let e = m.initialize(0.0, &mut v, &mut NoDiag).unwrap_err();
+            assert!(e.contains(name), "{name}: {e}");
+        }
+    }
+
+    #[test]
+    fn non_finite_state_fails_the_step_with_time_and_reason() {
+        let (mut m, mut v) = started(&[]);
+        v.set(Var::Tau1, 1e300);
+        v.set(Var::Tau2, 1e300);
+        let e = m.do_step(0.0, 1.0, &mut v).unwrap_err();
+        assert!(e.contains("at t = ") && e.contains("non-finite"), "{e}");
+    }
+
+    #[test]
+    fn save_and_load_roll_back_exactly() {
+        for integ in [1.0, 2.0] {
+            let (mut m, mut v) = started(&[
+                (Var::NoiseQ, 1e-3),
+                (Var::NoiseDq, 1e-2),
+                (Var::Seed, -7.0),
+                (Var::IntegratorSel, integ),
+            ]);
+            v.set(Var::Tau1, 5.0);
+            for i in 0..20 {
+                m.do_step(i as f64 * 1e-3, 1e-3, &mut v).unwrap();
+            }
+            let mut w = StateWriter::new();
+            m.save_state(&mut w);
+            let bytes = w.into_bytes();
+            let mut outs = vec![];
+            for i in 20..40 {
+                m.do_step(i as f64 * 1e-3, 1e-3, &mut v).unwrap();
+                m.update_outputs((i + 1) as f64 * 1e-3, &mut v);
+                outs.push(v.as_slice()[..13].to_vec());
+            }
+            // Into a fresh instance, as fmi2SetFMUstate on another instance would.
+            let mut other = TwoLinkArm::new(&v);
+            let mut r = StateReader::new(&bytes);
+            other.load_state(&mut r).unwrap();
+            r.finish().unwrap();
+            for (k, i) in (20..40).enumerate() {
+                other.do_step(i as f64 * 1e-3, 1e-3, &mut v).unwrap();
+                other.update_outputs((i + 1) as f64 * 1e-3, &mut v);
+                assert_eq!(v.as_slice()[..13], outs[k][..]);
+            }
+            // Truncated bytes are rejected.
+            let mut r = StateReader::new(&bytes[..bytes.len() - 3]);
+            assert!(TwoLinkArm::new(&v).load_state(&mut r).is_err());
+        }
+    }
+}
