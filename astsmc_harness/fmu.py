@@ -1,0 +1,403 @@
+"""One FMU of the closed loop: extracted once, instantiated through fmpy's ``FMU2Slave``.
+
+Value references, types and enumeration items come from the FMU's modelDescription.xml
+(``fmpy.read_model_description``); nothing here knows a value reference by heart.
+
+The hot loop calls the FMI functions fmpy loaded (``FMU2Slave._functions``) directly with
+preallocated ctypes/NumPy buffers: fmpy's convenience ``getReal``/``setReal`` allocate new
+arrays on every call, which would dominate a 20 000-step run. Every status is checked here;
+anything worse than ``fmi2Warning`` raises :class:`~astsmc_harness.errors.FmuCallError`
+naming the component, the function, the status, the simulation time and the FMU's last log
+messages.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import difflib
+import re
+import shutil
+import tempfile
+from collections import deque
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy import calloc, free
+
+from .errors import FmuCallError, ScenarioError
+from .values import number
+
+try:  # fmpy's native proxy that formats the variadic log message
+    from fmpy.logging import addLoggerProxy
+except Exception:  # pragma: no cover - the proxy ships with fmpy's wheels
+    addLoggerProxy = None
+
+_c_double_p = ctypes.POINTER(ctypes.c_double)
+_c_int_p = ctypes.POINTER(ctypes.c_int)
+_ARRAY_RE = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
+_STATUS_LABELS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+class ModelInfo:
+    """What a modelDescription says about an FMU in a role: variables, types, enumerations.
+
+    Enough to resolve parameter values and to write SSP archives, without instantiating.
+    """
+
+    def __init__(self, role: str, fmu_path: str | Path):
+        self.role = role
+        self.path = Path(fmu_path)
+        if not self.path.is_file():
+            raise FileNotFoundError(
+                f"{role}: FMU not found at {self.path} (build the FMUs with ./build-fmu.sh)"
+            )
+        md = read_model_description(str(self.path), validate=False)
+        if md.coSimulation is None:
+            raise FmuCallError(role, md.modelName, "read_model_description", None, None,
+                               ["the FMU does not support Co-Simulation"])
+        if not str(md.fmiVersion).startswith("2."):
+            raise FmuCallError(role, md.modelName, "read_model_description", None, None,
+                               [f"FMI {md.fmiVersion} is not supported (FMI 2.0 only)"])
+        self.model_description = md
+        self.model = md.modelName
+        self.variables = {v.name: v for v in md.modelVariables}
+
+    # ----- variables ----------------------------------------------------------------------
+
+    def names(self, causality: str | Iterable[str], types: Iterable[str] = ("Real",)) -> list[str]:
+        """Variable names with the given causality (and type), in modelDescription order."""
+        caus = {causality} if isinstance(causality, str) else set(causality)
+        ts = set(types)
+        return [v.name for v in self.model_description.modelVariables if v.causality in caus and v.type in ts]
+
+    def vr(self, name: str) -> int:
+        return self.variable(name).valueReference
+
+    def variable(self, name: str):
+        try:
+            return self.variables[name]
+        except KeyError:
+            close = difflib.get_close_matches(name, list(self.variables), n=3)
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            raise ScenarioError(f"{self.role} ({self.model}) has no variable {name!r}{hint}") from None
+
+    def expand(self, name: str, value: Any) -> list[tuple[str, Any]]:
+        """``theta=[0.1, 0.2]`` → ``[("theta[1]", 0.1), ("theta[2]", 0.2)]``; a scalar for an
+        array name goes to every element; a plain name stays as it is."""
+        if name in self.variables:
+            if isinstance(value, (list, tuple)):
+                raise ScenarioError(f"{self.role}.{name} is a scalar; got a list {value!r}")
+            return [(name, value)]
+        elements = []
+        i = 1
+        while f"{name}[{i}]" in self.variables:
+            elements.append(f"{name}[{i}]")
+            i += 1
+        if not elements:
+            self.variable(name)  # raises with a hint
+        if isinstance(value, (list, tuple)):
+            if len(value) != len(elements):
+                raise ScenarioError(f"{self.role}.{name} has {len(elements)} elements; got {len(value)} values")
+            return list(zip(elements, value))
+        return [(e, value) for e in elements]
+
+    def convert(self, name: str, value: Any):
+        """A value of the variable's FMI type (enumeration items by name, numbers from text)."""
+        v = self.variable(name)
+        where = f"{self.role}.{name}"
+        if v.type == "Real":
+            return number(value, where)
+        if v.type == "Enumeration":
+            items = list(v.declaredType.items) if v.declaredType is not None else []
+            if isinstance(value, str):
+                for it in items:
+                    if it.name.lower() == value.strip().lower():
+                        return int(it.value)
+                try:
+                    return int(value)
+                except ValueError:
+                    names = ", ".join(f"{it.name} ({it.value})" for it in items)
+                    raise ScenarioError(f"{where}: {value!r} is not an item of the enumeration; items: {names}") from None
+            if isinstance(value, bool) or not float(value).is_integer():
+                raise ScenarioError(f"{where}: enumeration value must be an item name or an integer, got {value!r}")
+            return int(value)
+        if v.type == "Integer":
+            if isinstance(value, bool):
+                raise ScenarioError(f"{where}: expected an integer, got a boolean")
+            x = number(value, where)
+            if not x.is_integer():
+                raise ScenarioError(f"{where}: expected an integer, got {value!r}")
+            return int(x)
+        if v.type == "Boolean":
+            if isinstance(value, bool):
+                return value
+            if isinstance(value, str) and value.lower() in ("true", "false", "1", "0"):
+                return value.lower() in ("true", "1")
+            if isinstance(value, (int, float)) and value in (0, 1):
+                return bool(value)
+            raise ScenarioError(f"{where}: expected a boolean, got {value!r}")
+        raise ScenarioError(f"{where}: variables of type {v.type} are not supported")
+
+    def enumeration_name(self, name: str, value: int) -> str:
+        v = self.variable(name)
+        if v.declaredType is not None:
+            for it in v.declaredType.items:
+                if int(it.value) == int(value):
+                    return it.name
+        return str(value)
+
+    def resolve(self, params: dict[str, Any]) -> dict[str, Any]:
+        """Expand and convert a ``{name: value}`` table to ``{variable name: FMI value}``."""
+        out: dict[str, Any] = {}
+        for name, value in params.items():
+            for elem, val in self.expand(name, value):
+                var = self.variable(elem)
+                if var.causality not in ("parameter", "input"):
+                    raise ScenarioError(
+                        f"{self.role}.{elem} has causality {var.causality}; only parameters and inputs can be set"
+                    )
+                out[elem] = self.convert(elem, val)
+        return out
+
+
+class FmuComponent(ModelInfo):
+    """An extracted, instantiated FMU in the role ``role`` (``Trajectory``, ``Controller``, ``Plant``).
+
+    Use :meth:`setup` (fresh or after :meth:`reset`), :meth:`set_values` (parameters, in the
+    instantiated state), :meth:`enter_initialization`, :meth:`exit_initialization`, then the
+    buffer-based calls of :class:`~astsmc_harness.system.ClosedLoop`. :meth:`close` frees the
+    instance and deletes the extraction folder (also on garbage collection, as a last resort).
+    """
+
+    def __init__(self, role: str, fmu_path: str | Path, instance_name: str | None = None,
+                 logging_on: bool = False, echo_log: bool = False):
+        self.unzipdir: Path | None = None
+        self.slave: FMU2Slave | None = None
+        self._instantiated = False
+        super().__init__(role, fmu_path)
+        md = self.model_description
+        self.log: deque[str] = deque(maxlen=40)
+        self.warnings = 0
+        self.echo_log = echo_log
+        self.time: float | None = None  # simulation time of the current call, for errors
+
+        self.unzipdir = Path(tempfile.mkdtemp(prefix=f"astsmc_{role}_"))
+        try:
+            extract(str(self.path), unzipdir=str(self.unzipdir))
+            self.slave = FMU2Slave(
+                guid=md.guid,
+                unzipDirectory=str(self.unzipdir),
+                modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName=instance_name or role,
+            )
+            self._callbacks = self._make_callbacks()
+            try:
+                self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+            except Exception as exc:
+                raise FmuCallError(role, self.model, "fmi2Instantiate", None, None, list(self.log) + [str(exc)]) from None
+            self._instantiated = True
+            fn = self.slave._functions
+            self._c = self.slave.component
+            self._get_real = fn["fmi2GetReal"]
+            self._set_real = fn["fmi2SetReal"]
+            self._get_integer = fn["fmi2GetInteger"]
+            self._set_integer = fn["fmi2SetInteger"]
+            self._get_boolean = fn["fmi2GetBoolean"]
+            self._set_boolean = fn["fmi2SetBoolean"]
+            self._do_step = fn["fmi2DoStep"]
+        except BaseException:
+            self.close()
+            raise
+
+    # ----- logging ------------------------------------------------------------------------
+
+    def _make_callbacks(self) -> fmi2CallbackFunctions:
+        def logger(_env, instance, status, category, message):
+            label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
+            text = f"[{label}] {message.decode('utf-8', 'replace') if message else ''}"
+            self.log.append(text)
+            if self.echo_log:
+                print(f"{self.role}: {text}")
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        if addLoggerProxy is not None:
+            addLoggerProxy(ctypes.byref(cb))
+        self._logger_ref = logger  # keep the Python callable alive with the struct
+        return cb
+
+    # ----- status checking -------------------------------------------------------------------
+
+    def check(self, status: int, function: str) -> None:
+        if status == 0:
+            return
+        if status == 1:
+            self.warnings += 1
+            return
+        raise FmuCallError(self.role, self.model, function, status, self.time, list(self.log))
+
+    def _call(self, function: str, *args) -> None:
+        """A life-cycle call through fmpy's wrappers, with the harness's error message."""
+        try:
+            getattr(self.slave, function)(*args)
+        except FmuCallError:
+            raise
+        except Exception as exc:
+            status = getattr(exc, "status", None)
+            name = getattr(exc, "function", function)
+            raise FmuCallError(self.role, self.model, name, status, self.time, list(self.log) + ([] if status is not None else [str(exc)])) from None
+
+    # ----- life cycle ---------------------------------------------------------------------
+
+    def setup(self, start: float, stop: float | None) -> None:
+        self.time = None
+        self._call("setupExperiment", None, start, stop)
+
+    def enter_initialization(self) -> None:
+        self._call("enterInitializationMode")
+
+    def exit_initialization(self) -> None:
+        self._call("exitInitializationMode")
+
+    def reset(self) -> None:
+        """fmi2Reset: back to the instantiated state with the FMU's own start values."""
+        self.time = None
+        self.warnings = 0
+        self.log.clear()
+        self._call("reset")
+
+    def terminate(self) -> None:
+        self._call("terminate")
+
+    def close(self) -> None:
+        """Free the instance, unload the library and delete the extracted files."""
+        slave, self.slave = self.slave, None
+        if slave is not None:
+            try:
+                if self._instantiated:
+                    try:
+                        slave.fmi2FreeInstance(slave.component)
+                    except Exception:
+                        pass
+                slave.freeLibrary()
+            except Exception:
+                pass
+        self._instantiated = False
+        if self.unzipdir is not None:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            self.unzipdir = None
+
+    def __del__(self):  # pragma: no cover - last resort only
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def set_values(self, values: dict[str, Any]) -> None:
+        """Set already-resolved values (see :meth:`resolve`), grouped by type."""
+        reals, ints, bools = [], [], []
+        for name, val in values.items():
+            v = self.variables[name]
+            if v.type == "Real":
+                reals.append((v.valueReference, float(val)))
+            elif v.type in ("Integer", "Enumeration"):
+                ints.append((v.valueReference, int(val)))
+            elif v.type == "Boolean":
+                bools.append((v.valueReference, 1 if val else 0))
+        if reals:
+            vr = (ctypes.c_uint * len(reals))(*[r for r, _ in reals])
+            val = (ctypes.c_double * len(reals))(*[x for _, x in reals])
+            self.check(self._set_real(self._c, vr, len(reals), val), "fmi2SetReal")
+        if ints:
+            vr = (ctypes.c_uint * len(ints))(*[r for r, _ in ints])
+            val = (ctypes.c_int * len(ints))(*[x for _, x in ints])
+            self.check(self._set_integer(self._c, vr, len(ints), val), "fmi2SetInteger")
+        if bools:
+            vr = (ctypes.c_uint * len(bools))(*[r for r, _ in bools])
+            val = (ctypes.c_int * len(bools))(*[x for _, x in bools])
+            self.check(self._set_boolean(self._c, vr, len(bools), val), "fmi2SetBoolean")
+
+    def get_values(self, names: Sequence[str]) -> dict[str, Any]:
+        """Read variables of any supported type (slow path: for parameters and checks)."""
+        out = {}
+        for name in names:
+            v = self.variable(name)
+            vr = (ctypes.c_uint * 1)(v.valueReference)
+            if v.type == "Real":
+                val = (ctypes.c_double * 1)()
+                self.check(self._get_real(self._c, vr, 1, val), "fmi2GetReal")
+                out[name] = float(val[0])
+            elif v.type in ("Integer", "Enumeration"):
+                val = (ctypes.c_int * 1)()
+                self.check(self._get_integer(self._c, vr, 1, val), "fmi2GetInteger")
+                out[name] = int(val[0])
+            elif v.type == "Boolean":
+                val = (ctypes.c_int * 1)()
+                self.check(self._get_boolean(self._c, vr, 1, val), "fmi2GetBoolean")
+                out[name] = bool(val[0])
+        return out
+
+    # ----- fast buffer calls (the co-simulation loop) ---------------------------------------
+
+    def real_reader(self, names: Sequence[str], out: np.ndarray):
+        """A function that fills ``out`` (float64, contiguous) with the Real variables ``names``."""
+        if out.dtype != np.float64 or not out.flags.c_contiguous or out.size != len(names):
+            raise ValueError("out must be a contiguous float64 array of len(names)")
+        n = len(names)
+        vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
+        ptr = out.ctypes.data_as(_c_double_p)
+        fn, c, check = self._get_real, self._c, self.check
+
+        def read():
+            status = fn(c, vr, n, ptr)
+            if status:
+                check(status, "fmi2GetReal")
+
+        read.keep = (vr, out)  # keep buffers alive with the closure
+        return read
+
+    def real_writer(self, names: Sequence[str], src: np.ndarray):
+        """A function that sets the Real variables ``names`` from ``src`` (float64, contiguous)."""
+        if src.dtype != np.float64 or not src.flags.c_contiguous or src.size != len(names):
+            raise ValueError("src must be a contiguous float64 array of len(names)")
+        n = len(names)
+        vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
+        ptr = src.ctypes.data_as(_c_double_p)
+        fn, c, check = self._set_real, self._c, self.check
+
+        def write():
+            status = fn(c, vr, n, ptr)
+            if status:
+                check(status, "fmi2SetReal")
+
+        write.keep = (vr, src)
+        return write
+
+    def stepper(self):
+        """A function ``step(t, h)`` calling fmi2DoStep with status checking."""
+        fn, c, check = self._do_step, self._c, self.check
+
+        def step(t: float, h: float):
+            status = fn(c, t, h, 1)
+            if status:
+                self.time = t
+                check(status, "fmi2DoStep")
+
+        return step
+
+
+def array_base(name: str) -> tuple[str, int | None]:
+    """``"tau[2]"`` → ``("tau", 2)``; ``"L"`` → ``("L", None)``."""
+    m = _ARRAY_RE.match(name)
+    return (m.group("base"), int(m.group("index"))) if m else (name, None)

@@ -1,0 +1,363 @@
+"""The closed loop JointTrajectory → SlidingModeController ↔ TwoLinkArm and its masters.
+
+Connections are made by variable name: every Real input of the controller is fed by the
+output of the same name of the trajectory or the plant (``q_ref[i]``, ``dq_ref[i]``,
+``ddq_ref[i]`` from the trajectory, ``q[i]``, ``dq[i]`` from the plant), and every Real input
+of the plant by the controller output of the same name (``tau[i]``). Inputs without a source
+of that name (the plant's ``tau_ext[i]``) keep the value they were given (their start value,
+or a ``--set``). :func:`connections` derives the list from the modelDescriptions; the SSP
+writer uses the same list.
+
+Masters (fixed communication step ``h``, ``t_k`` = communication points):
+
+``gauss-seidel`` (default)
+    At each ``t_k``: trajectory outputs and plant outputs → controller inputs; read the
+    controller's ``tau`` (direct feedthrough, so it reflects the inputs just set) → plant
+    inputs; then ``doStep(t_k, h)`` on all three. This is the order of the pure-Rust loop
+    ``ref = traj(t); tau = ctrl.output(q(t), dq(t), ref); plant.step(t, h, tau);
+    ctrl.advance(h)`` and reproduces it.
+``jacobi``
+    Every FMU reads its inputs from the outputs all FMUs had at ``t_k`` (read after the
+    previous step, before any input of ``t_k`` is set), then all step. The controller's
+    ``tau`` applied on ``[t_k, t_k+1)`` is therefore computed from the measurements of
+    ``t_{k-1}``: one step of delay, as in fmpy's SSP master and libcosim's fixed-step one.
+    ``jacobi_init`` chooses the values on the connections before the first step:
+    ``"consistent"`` (default; repeated exchange at ``t_0`` in initialization mode until the
+    direct feedthrough settles, as libcosim's ``initialize()`` does) or ``"zero"`` (all
+    connections start at 0, as ``fmpy.ssp.simulate_ssp`` does).
+
+Time grid: ``"accumulate"`` (default) gives ``t_{k+1} = t_k + h`` in floating point, as the
+Rust loop and fmpy do; ``"ns"`` gives ``t_k = t_0 + (k·h_ns)/1e9`` on an integer nanosecond grid,
+as libcosim does. They differ by rounding only.
+
+Recording: row ``k`` holds every Real output of every FMU at ``t_k`` — for Gauss–Seidel after
+the inputs of ``t_k`` are set (so ``Controller.tau`` is the torque applied on ``[t_k, t_k+1)``),
+for Jacobi the values read at ``t_k`` (the same holds). The last row (``t_N``) is recorded
+after the final exchange, without a further step.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .errors import FmuCallError, ScenarioError
+from .fmu import FmuComponent
+from .paths import FMU_FILES, canonical_role, fmu_paths
+from .progress import Progress
+from .results import SimulationResult
+from .scenario import Experiment, ParamSet
+
+ROLES = tuple(FMU_FILES)  # ("Trajectory", "Controller", "Plant")
+#: The order in which inputs are fed, per role (Gauss–Seidel: trajectory, controller, plant).
+GS_ORDER = ("Trajectory", "Controller", "Plant")
+TIME_GRIDS = ("accumulate", "ns")
+JACOBI_INITS = ("consistent", "zero")
+
+
+@dataclass(frozen=True)
+class Connection:
+    source: str  # role
+    output: str  # variable name
+    target: str
+    input: str
+
+    def __str__(self) -> str:
+        return f"{self.source}.{self.output} -> {self.target}.{self.input}"
+
+
+def connections(components: Mapping[str, FmuComponent]) -> list[Connection]:
+    """Connections by name (see the module docstring). Raises if a name is ambiguous."""
+    outputs: dict[str, list[str]] = {}
+    for role, comp in components.items():
+        for name in comp.names("output"):
+            outputs.setdefault(name, []).append(role)
+    result = []
+    for role in GS_ORDER:
+        comp = components[role]
+        for name in comp.names("input"):
+            sources = [r for r in outputs.get(name, []) if r != role]
+            if len(sources) > 1:
+                raise ScenarioError(f"input {role}.{name} matches outputs of {sources}: ambiguous")
+            if sources:
+                result.append(Connection(sources[0], name, role, name))
+    return result
+
+
+def _time_grid(exp: Experiment, grid: str) -> np.ndarray:
+    n = exp.n_steps
+    if grid == "accumulate":
+        t = np.empty(n + 1)
+        x = exp.start
+        for k in range(n + 1):
+            t[k] = x
+            x += exp.step
+        return t
+    if grid == "ns":
+        h_ns = round(exp.step * 1e9)
+        if abs(h_ns / 1e9 - exp.step) > 1e-15 * max(1.0, exp.step):
+            raise ScenarioError(f"time grid 'ns' needs a step that is a whole number of ns (got {exp.step})")
+        t0_ns = round(exp.start * 1e9)
+        return np.array([(t0_ns + k * h_ns) / 1e9 for k in range(n + 1)])
+    raise ScenarioError(f"time grid must be one of {TIME_GRIDS} (got {grid!r})")
+
+
+class ClosedLoop:
+    """The three FMUs, extracted and instantiated once; :meth:`run` runs one experiment.
+
+    Reuse: each :meth:`run` after the first resets the instances with ``fmi2Reset`` (the FMUs
+    return to their start values) before applying the run's parameters, so a worker can run
+    many scenarios/parameter sets on one set of instances::
+
+        with ClosedLoop() as loop:                 # FMUs from dist/
+            for sigma in (0.01, 0.05):
+                res = loop.run(exp, {"Controller": {"sigma": sigma}})
+                print(res.metrics()["joints"][0]["rms_e_ss"])
+
+    ``fmus`` maps role → FMU path (default: ``dist/``); ``fmu_dir`` picks another folder.
+    """
+
+    def __init__(self, fmu_dir: str | Path | None = None, fmus: Mapping[str, str | Path] | None = None,
+                 logging_on: bool = False, echo_log: bool = False, instance_prefix: str = ""):
+        paths = fmu_paths(fmu_dir)
+        if fmus:
+            for role, p in fmus.items():
+                paths[canonical_role(role)] = Path(p)
+        self.paths = paths
+        self.components: dict[str, FmuComponent] = {}
+        try:
+            for role in ROLES:
+                self.components[role] = FmuComponent(
+                    role, paths[role], instance_name=instance_prefix + role, logging_on=logging_on, echo_log=echo_log
+                )
+        except BaseException:
+            self.close()
+            raise
+        self.connections = connections(self.components)
+        self._used = False
+        self.runs = 0
+        self._build_buffers()
+
+    # ----- context manager / cleanup --------------------------------------------------------
+
+    def close(self) -> None:
+        for comp in self.components.values():
+            comp.close()
+        self.components = {}
+
+    def __enter__(self) -> "ClosedLoop":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ----- signals ------------------------------------------------------------------------
+
+    def _build_buffers(self) -> None:
+        self.output_names: dict[str, list[str]] = {r: c.names("output") for r, c in self.components.items()}
+        self.columns: list[str] = []
+        self._slices: dict[str, slice] = {}
+        pos = 0
+        for role in ROLES:
+            names = self.output_names[role]
+            self._slices[role] = slice(pos, pos + len(names))
+            self.columns += [f"{role}.{n}" for n in names]
+            pos += len(names)
+        self._row = np.zeros(pos)  # all outputs at the current communication point
+        col_index = {c: i for i, c in enumerate(self.columns)}
+        self._readers = {}
+        for role, comp in self.components.items():
+            view = self._row[self._slices[role]]  # contiguous view into the row
+            self._readers[role] = comp.real_reader(self.output_names[role], view) if len(view) else (lambda: None)
+        # Input gathering per target: indices into the row, and the setter.
+        self._gather: dict[str, tuple[np.ndarray, np.ndarray, Callable[[], None]]] = {}
+        for role, comp in self.components.items():
+            conns = [c for c in self.connections if c.target == role]
+            if not conns:
+                continue
+            idx = np.array([col_index[f"{c.source}.{c.output}"] for c in conns], dtype=np.intp)
+            buf = np.zeros(len(conns))
+            writer = comp.real_writer([c.input for c in conns], buf)
+            self._gather[role] = (idx, buf, writer)
+        self.n_joints = sum(1 for n in self.output_names["Controller"] if n.startswith("tau["))
+
+    # ----- one run ------------------------------------------------------------------------
+
+    def _prepare(self, exp: Experiment, params: ParamSet) -> dict[str, dict[str, Any]]:
+        """Reset if used, set up, resolve and apply parameters (instantiated state)."""
+        resolved: dict[str, dict[str, Any]] = {}
+        for comp_name, table in params.items():
+            role = canonical_role(comp_name)
+            resolved[role] = self.components[role].resolve(table)  # validate all before touching FMUs
+        for role, comp in self.components.items():
+            if self._used:
+                comp.reset()
+            comp.setup(exp.start, exp.stop)
+        self._used = True
+        for role, values in resolved.items():
+            self.components[role].set_values(values)
+        return resolved
+
+    def _exchange(self, role: str) -> None:
+        g = self._gather.get(role)
+        if g is not None:
+            idx, buf, writer = g
+            np.take(self._row, idx, out=buf)
+            writer()
+
+    def run(
+        self,
+        experiment: Experiment,
+        parameters: ParamSet | None = None,
+        master: str | None = None,
+        time_grid: str = "accumulate",
+        jacobi_init: str = "consistent",
+        progress: Progress | bool | None = None,
+        label: str = "run",
+        record: bool = True,
+    ) -> SimulationResult:
+        """Run one experiment with ``parameters`` (``{"Controller": {"sigma": 0.02}, ...}``)."""
+        if not self.components:
+            raise RuntimeError("ClosedLoop is closed")
+        master = (master or experiment.master).lower()
+        if master not in ("gauss-seidel", "jacobi"):
+            raise ScenarioError(f"master must be gauss-seidel or jacobi (got {master!r})")
+        if jacobi_init not in JACOBI_INITS:
+            raise ScenarioError(f"jacobi_init must be one of {JACOBI_INITS}")
+        times = _time_grid(experiment, time_grid)
+        h = experiment.step
+        n = len(times) - 1
+        wall0 = _time.perf_counter()
+        resolved = self._prepare(experiment, parameters or {})
+        comps = self.components
+        readers = self._readers
+        row = self._row
+        data = np.empty((n + 1, row.size)) if record else np.empty((1, row.size))
+        steppers = {r: c.stepper() for r, c in comps.items()}
+        if progress is True or progress is None:
+            prog = Progress(label, experiment.start, experiment.stop, enabled=progress is True or None)
+        elif progress is False:
+            prog = Progress(label, experiment.start, experiment.stop, enabled=False)
+        else:
+            prog = progress
+        chunk = max(1, n // 200)
+        t = times[0]
+        try:
+            for c in comps.values():
+                c.enter_initialization()
+            if master == "gauss-seidel":
+                self._gs_exchange()
+            elif jacobi_init == "consistent":
+                # Propagate the initial values through the direct feedthrough (as libcosim).
+                for _ in range(len(comps)):
+                    for r in ROLES:
+                        readers[r]()
+                    for r in ROLES:
+                        self._exchange(r)
+            for c in comps.values():
+                c.exit_initialization()
+            step_t, step_c, step_p = steppers["Trajectory"], steppers["Controller"], steppers["Plant"]
+            if master == "gauss-seidel":
+                gs = self._gs_exchange
+                for k in range(n):
+                    t = times[k]
+                    gs()
+                    if record:
+                        data[k] = row
+                    step_t(t, h)
+                    step_c(t, h)
+                    step_p(t, h)
+                    if k % chunk == 0:
+                        prog.update(t)
+                t = times[n]
+                gs()
+            else:
+                rt, rc, rp = readers["Trajectory"], readers["Controller"], readers["Plant"]
+                ex = self._exchange
+                zero_start = jacobi_init == "zero"
+                for k in range(n):
+                    t = times[k]
+                    rt(); rc(); rp()  # noqa: E702 - the outputs at t_k, before any input of t_k
+                    if record:
+                        data[k] = row
+                    if k == 0 and zero_start:
+                        # fmpy's SSP master: every connection holds 0 for the first step.
+                        for idx, buf, writer in self._gather.values():
+                            buf[:] = 0.0
+                            writer()
+                    else:
+                        ex("Controller")
+                        ex("Plant")
+                    step_t(t, h)
+                    step_c(t, h)
+                    step_p(t, h)
+                    if k % chunk == 0:
+                        prog.update(t)
+                t = times[n]
+                rt(); rc(); rp()  # noqa: E702
+            data[n if record else 0] = row
+        except FmuCallError as exc:
+            if exc.time is None:
+                raise FmuCallError(exc.component, exc.model, exc.function, exc.status, float(t), exc.log) from None
+            raise
+        finally:
+            wall = prog.finish(t)
+        for c in comps.values():
+            c.terminate()
+        self.runs += 1
+        params_used = {}
+        for role, values in resolved.items():
+            params_used[role] = dict(values)
+        meta = {
+            "master": master,
+            "time_grid": time_grid,
+            "jacobi_init": jacobi_init if master == "jacobi" else None,
+            "start": experiment.start,
+            "stop": experiment.stop,
+            "step": h,
+            "n_steps": n,
+            "t_ss": experiment.t_ss,
+            "wall_time_s": _time.perf_counter() - wall0,
+            "loop_wall_time_s": wall,
+            "parameters": params_used,
+            "warnings": {r: c.warnings for r, c in comps.items()},
+            "connections": [str(c) for c in self.connections],
+            "controller_law": self._controller_law(),
+            "n_joints": self.n_joints,
+        }
+        cols = {"time": times if record else times[-1:]}
+        for i, name in enumerate(self.columns):
+            cols[name] = data[:, i]
+        return SimulationResult(cols, meta)
+
+    def _gs_exchange(self) -> None:
+        r = self._readers
+        r["Trajectory"]()
+        r["Plant"]()
+        self._exchange("Controller")
+        r["Controller"]()
+        self._exchange("Plant")
+
+    def _controller_law(self) -> str | None:
+        ctrl = self.components["Controller"]
+        if "controller" not in ctrl.variables:
+            return None
+        value = ctrl.get_values(["controller"])["controller"]
+        return ctrl.enumeration_name("controller", value)
+
+
+def run_scenario(loop: ClosedLoop, scenario, run: str | None = None, overrides: Mapping[str, Any] | None = None,
+                 experiment: Experiment | None = None, **kwargs) -> SimulationResult:
+    """Run one run of a :class:`~astsmc_harness.scenario.Scenario` on an existing loop."""
+    spec = scenario.run(run) if run is not None else scenario.runs[0]
+    params = scenario.run_parameters(spec, overrides)
+    exp = experiment or scenario.experiment
+    res = loop.run(exp, params, label=kwargs.pop("label", f"{scenario.id} {spec.name}"), **kwargs)
+    res.meta["scenario"] = scenario.id
+    res.meta["run"] = spec.name
+    return res
