@@ -228,3 +228,21 @@ fn wrong_calls_are_refused_and_the_instance_recovers() {
         );
     }
 }
+
+#[test]
+fn library_loaded_twice_under_different_paths_keeps_instances_apart() {
+    for m in MODELS {
+        // Each import extracts the archive into its own folder, so the same binary is loaded
+        // from two file names into this process.
+        let (a, b) = (import(m.identifier), import(m.identifier));
+        let (mut ia, mut ib) = (start(&a, "a"), start(&b, "b"));
+        let mut ya = Vec::new();
+        let mut yb = Vec::new();
+        for k in 0..100 {
+            ya.push(step_once(&mut ia, m, k as f64 * H));
+            yb.push(step_once(&mut ib, m, k as f64 * H));
+        }
+        assert_eq!(ya, yb, "{}: interleaved instances differ", m.identifier);
+        assert_eq!(ya, run(&a, m, 100, "ref"), "{}", m.identifier);
+    }
+}

@@ -200,6 +200,19 @@ impl VarDecl {
         )
     }
 
+    /// A dimensionless continuous Real input.
+    pub const fn input_1(name: &'static str, start: f64, description: &'static str) -> Self {
+        Self::base(
+            name,
+            VarType::Real,
+            Causality::Input,
+            Variability::Continuous,
+            Some(start),
+            None,
+            description,
+        )
+    }
+
     /// A continuous Real output (initial = "calculated").
     pub const fn output(name: &'static str, unit: &'static str, description: &'static str) -> Self {
         Self::base(

@@ -5,6 +5,7 @@
 use crate::fmi::instance::{Host, ModelHost};
 use crate::fmi::model::{EnumType, FmuModel, VarDecl};
 
+pub mod feedthrough;
 pub mod joint_trajectory;
 
 /// What the layer needs to know of one model, without its type.
@@ -60,13 +61,21 @@ impl ModelEntry {
     }
 }
 
-/// Every model this binary exports.
+/// Every model this binary exports and `build-fmu.sh` packages into `dist/`.
 pub static MODELS: &[ModelEntry] = &[entry::<joint_trajectory::JointTrajectory>()];
 
-pub fn find_by_guid(guid: &str) -> Option<&'static ModelEntry> {
-    MODELS.iter().find(|m| m.guid() == guid)
+/// Models the binary also serves but that are not shipped: the benchmarks' FFI floor.
+pub static UNSHIPPED: &[ModelEntry] = &[entry::<feedthrough::Feedthrough>()];
+
+fn all() -> impl Iterator<Item = &'static ModelEntry> {
+    MODELS.iter().chain(UNSHIPPED)
 }
 
+pub fn find_by_guid(guid: &str) -> Option<&'static ModelEntry> {
+    all().find(|m| m.guid() == guid)
+}
+
+/// A model by `modelIdentifier`, shipped or not.
 pub fn find_by_identifier(identifier: &str) -> Option<&'static ModelEntry> {
-    MODELS.iter().find(|m| m.identifier == identifier)
+    all().find(|m| m.identifier == identifier)
 }
