@@ -222,7 +222,7 @@ impl ClosedLoop {
             time: spec.t0,
             message,
         };
-        if !(spec.h > 0.0 && spec.h.is_finite()) || !spec.t0.is_finite() {
+        if !(spec.h > 0.0 && spec.h.is_finite() && spec.t0.is_finite()) {
             return Err(fail(format!(
                 "t0 = {} and h = {} must be finite with h > 0",
                 spec.t0, spec.h
