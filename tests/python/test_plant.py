@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from scipy.integrate import solve_ivp
 
@@ -148,7 +149,7 @@ def arm():
 class Arm:
     """One TwoLinkArm instance driven step by step."""
 
-    def __init__(self, arm, params=None, tolerance=None, name="arm"):
+    def __init__(self, arm, params=None, tolerance=None, name="arm", initialize=True):
         md, unzipdir = arm
         self.vars = {v.name: v for v in md.modelVariables}
         self.fmu = FMU2Slave(
@@ -169,10 +170,11 @@ class Arm:
                 self.fmu.setInteger([var.valueReference], [items[key][value]])
             else:
                 self.fmu.setInteger([var.valueReference], [int(value)])
-        self.fmu.exitInitializationMode()
         self.out_vrs = [self.vars[n].valueReference for n in OUTPUTS]
         self.tau_vrs = [self.vars[n].valueReference for n in ("tau[1]", "tau[2]")]
         self.t = 0.0
+        if initialize:
+            self.fmu.exitInitializationMode()
 
     def outputs(self):
         return dict(zip(OUTPUTS, self.fmu.getReal(self.out_vrs)))
@@ -331,3 +333,38 @@ def test_rollback_reproduces_noisy_outputs(arm, integrator):
     finally:
         a.close()
     np.testing.assert_array_equal(first, second)
+
+
+# ----- failures -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "name, value",
+    [("m1", 0.0), ("m2", -1.5), ("l1", 0.0), ("l2", -0.8), ("J1", 0.0), ("J2", -5.0),
+     ("max_step", 0.0), ("dopri_max_step", -1e-3), ("noise_q", -1e-3)],
+)
+def test_bad_parameters_are_rejected_with_a_logged_reason(arm, capfd, name, value):
+    a = Arm(arm, {name: value}, initialize=False)
+    try:
+        with pytest.raises(FMICallException):
+            a.fmu.exitInitializationMode()
+    finally:
+        a.fmu.freeInstance()
+    log = capfd.readouterr().out
+    assert f"{name} = " in log and "invalid" in log, log
+
+
+def test_non_finite_state_fails_the_step_and_keeps_the_state(arm, capfd):
+    a = Arm(arm, {})
+    try:
+        a.step(1e-3, (0.0, 0.0))
+        before = a.outputs()
+        with pytest.raises(FMICallException):
+            a.step(1.0, (1e300, 1e300))
+        log = capfd.readouterr().out
+        assert "at t = " in log and "non-finite" in log, log
+        # The outputs are those of the last good communication point, not garbage.
+        assert a.outputs() == before
+        assert all(math.isfinite(v) for v in before.values())
+    finally:
+        a.fmu.freeInstance()
