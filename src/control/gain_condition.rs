@@ -52,12 +52,13 @@ impl<const N: usize> GainCondition<N> {
             if i > 0 {
                 out.push_str("; ");
             }
+            // ASCII only: the text goes to FMI loggers, which may not expect UTF-8.
             out.push_str(&format!(
-                "joint {}: 9k1²k2² + 8k2²k3 = {} {} 4k3k4 = {} ({}); λmin(Ω1) = {:.4} \
-                 (printed (18): {:.4}), λmin(Λ1) = {:.4}",
+                "joint {}: 9 k1^2 k2^2 + 8 k2^2 k3 = {} {} 4 k3 k4 = {} ({}); \
+                 min eig Omega1 = {:.4} (as printed in (18): {:.4}), min eig Lambda1 = {:.4}",
                 i + 1,
                 j.lhs,
-                if j.holds { "<" } else { "≥" },
+                if j.holds { "<" } else { ">=" },
                 j.rhs,
                 if j.holds { "holds" } else { "VIOLATED" },
                 j.omega1_consistent_min_eig,

@@ -281,12 +281,18 @@ impl<const N: usize, M: Manipulator<N>> Controller<N, M> {
         out
     }
 
+    /// Whether `out` was evaluated for the current state and gains (so that
+    /// [`Controller::advance`] will accept it).
+    pub fn is_current(&self, out: &Output<N>) -> bool {
+        out.epoch == self.epoch
+    }
+
     /// Advances the internal state over `h` by forward Euler, with the derivatives of `out`
     /// (the evaluation at the start of the step, inputs held). Fails, leaving the state as it
     /// was, if `out` belongs to an earlier state or configuration, if `h` is not positive, or
     /// if the new state would be non-finite or have L ≤ 0 (h ≥ L_min/r can do that).
     pub fn advance(&mut self, out: &Output<N>, h: f64) -> Result<(), ControlError> {
-        if out.epoch != self.epoch {
+        if !self.is_current(out) {
             return Err(ControlError(
                 "the evaluation passed to advance() was made before the controller's state or \
                  gains changed"

@@ -1,0 +1,874 @@
+//! The `SlidingModeController` FMU: the paper's controllers over [`crate::control`], with the
+//! nominal 2-link model of [`crate::dynamics`].
+
+use crate::control::{
+    AdaptiveLaw, AnftsmcParams, AnsmcParams, ChiForm, CompensationParams, Controller,
+    ControllerConfig, CtcParams, Inputs, Law, Output, State, SuperTwistingParams, SurfaceParams,
+    TorqueLimits, config::DEFAULT_SIGMA, config::DEFAULT_TAU_LIMIT,
+};
+use crate::declare_variables;
+use crate::dynamics::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
+use crate::fmi::codec::{StateReader, StateWriter};
+use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
+use crate::fmi::values::Values;
+use nalgebra::SVector;
+
+pub static CONTROLLER: EnumType = EnumType {
+    name: "Controller",
+    description: "Control law",
+    items: &[
+        (
+            "ASTSMC",
+            "adaptive super-twisting sliding-mode control, eq. (7)",
+        ),
+        (
+            "ASTSMCSC",
+            "ASTSMC with saturation compensation, eqs. (25)-(30)",
+        ),
+        (
+            "ANFTSMC",
+            "adaptive non-singular fast terminal SMC, eq. (38) (ref. [26])",
+        ),
+        ("ANSMC", "adaptive nonlinear SMC, eq. (39) (ref. [36])"),
+        (
+            "CTC_PD",
+            "computed-torque PD baseline tau = C0 dq + G0 + M0 (ddq_ref - Kd de - Kp e)",
+        ),
+    ],
+};
+
+pub static ADAPTIVE_LAW: EnumType = EnumType {
+    name: "AdaptiveLaw",
+    description: "Adaptive law of L for ASTSMC and ASTSMCSC",
+    items: &[
+        (
+            "paper_eq8",
+            "eq. (8)/(30): dL = r sign(|s| - sigma) while L >= L_min, kappa below",
+        ),
+        (
+            "ref29_eq40",
+            "eq. (40), ref. [29]: dL = r while |s| > 0, else 0",
+        ),
+    ],
+};
+
+pub static CHI_FORM: EnumType = EnumType {
+    name: "ChiForm",
+    description: "Auxiliary system (26) of ASTSMCSC",
+    items: &[
+        ("printed", "as printed: dchi = -a chi + (tau - tau_cmd)"),
+        (
+            "m0_scaled",
+            "dchi = -a chi + M0^-1 (tau - tau_cmd), exact cancellation in ds_bar",
+        ),
+    ],
+};
+
+declare_variables! {
+    pub enum Var: VARIABLES {
+        Q1 => VarDecl::input("q[1]", 0.0, "rad", "Measured angle of joint 1"),
+        Q2 => VarDecl::input("q[2]", 0.0, "rad", "Measured angle of joint 2"),
+        Dq1 => VarDecl::input("dq[1]", 0.0, "rad/s", "Measured velocity of joint 1"),
+        Dq2 => VarDecl::input("dq[2]", 0.0, "rad/s", "Measured velocity of joint 2"),
+        QRef1 => VarDecl::input("q_ref[1]", 0.0, "rad", "Reference angle of joint 1"),
+        QRef2 => VarDecl::input("q_ref[2]", 0.0, "rad", "Reference angle of joint 2"),
+        DqRef1 => VarDecl::input("dq_ref[1]", 0.0, "rad/s", "Reference velocity of joint 1"),
+        DqRef2 => VarDecl::input("dq_ref[2]", 0.0, "rad/s", "Reference velocity of joint 2"),
+        DdqRef1 => VarDecl::input("ddq_ref[1]", 0.0, "rad/s2", "Reference acceleration of joint 1"),
+        DdqRef2 => VarDecl::input("ddq_ref[2]", 0.0, "rad/s2", "Reference acceleration of joint 2"),
+
+        Tau1 => VarDecl::output("tau[1]", "N.m", "Saturated torque of joint 1 (what the plant gets), eq. (25)").feedthrough(),
+        Tau2 => VarDecl::output("tau[2]", "N.m", "Saturated torque of joint 2 (what the plant gets), eq. (25)").feedthrough(),
+        TauCmd1 => VarDecl::output("tau_cmd[1]", "N.m", "Commanded torque of joint 1 before saturation").feedthrough(),
+        TauCmd2 => VarDecl::output("tau_cmd[2]", "N.m", "Commanded torque of joint 2 before saturation").feedthrough(),
+        E1 => VarDecl::output("e[1]", "rad", "Tracking error q - q_ref of joint 1").feedthrough(),
+        E2 => VarDecl::output("e[2]", "rad", "Tracking error q - q_ref of joint 2").feedthrough(),
+        S1 => VarDecl::output("s[1]", "rad/s", "Sliding variable of joint 1 (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
+        S2 => VarDecl::output("s[2]", "rad/s", "Sliding variable of joint 2 (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
+        LOut => VarDecl::output_1("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)"),
+        Delta1 => VarDecl::output("delta[1]", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint 1"),
+        Delta2 => VarDecl::output("delta[2]", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint 2"),
+        Chi1 => VarDecl::output("chi[1]", "rad/s", "Auxiliary state chi of eq. (26), joint 1 (ASTSMCSC; 0 otherwise)"),
+        Chi2 => VarDecl::output("chi[2]", "rad/s", "Auxiliary state chi of eq. (26), joint 2 (ASTSMCSC; 0 otherwise)"),
+        BHat1 => VarDecl::output_1("b_hat[1]", "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)"),
+        BHat2 => VarDecl::output_1("b_hat[2]", "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)"),
+        BHat3 => VarDecl::output_1("b_hat[3]", "Adaptive gain b2_hat of eq. (38) (ANFTSMC; 0 otherwise)"),
+        GainConditionOk => VarDecl::boolean_output("gain_condition_ok", "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints"),
+
+        ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, 1, "Control law"),
+        AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, 1, "Adaptive law of L (ASTSMC, ASTSMCSC)"),
+        ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, 1, "Form of the auxiliary system (26) (ASTSMCSC)"),
+        Alpha => VarDecl::parameter_1("alpha", 0.5, "Exponent alpha of the surface (2), 0 < alpha < 1"),
+        Theta1 => VarDecl::parameter_1("theta[1]", 0.1, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint 1 (> 0)"),
+        Theta2 => VarDecl::parameter_1("theta[2]", 0.1, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint 2 (> 0)"),
+        Hbar1_1 => VarDecl::parameter("hbar1[1]", 1.0, "1/s", "Linear gain hbar1 of the surface (2), joint 1").tunable(),
+        Hbar1_2 => VarDecl::parameter("hbar1[2]", 1.0, "1/s", "Linear gain hbar1 of the surface (2), joint 2").tunable(),
+        Hbar2_1 => VarDecl::parameter_1("hbar2[1]", 1.0, "Gain hbar2 of the terminal term of the surface (2), joint 1").tunable(),
+        Hbar2_2 => VarDecl::parameter_1("hbar2[2]", 1.0, "Gain hbar2 of the terminal term of the surface (2), joint 2").tunable(),
+        K1_1 => VarDecl::parameter_1("k1[1]", 1.0, "Gain k1 of eq. (7), joint 1").tunable(),
+        K1_2 => VarDecl::parameter_1("k1[2]", 1.0, "Gain k1 of eq. (7), joint 2").tunable(),
+        K2_1 => VarDecl::parameter_1("k2[1]", 1.0, "Gain k2 of eq. (7), joint 1").tunable(),
+        K2_2 => VarDecl::parameter_1("k2[2]", 1.0, "Gain k2 of eq. (7), joint 2").tunable(),
+        K3_1 => VarDecl::parameter_1("k3[1]", 1.0, "Gain k3 of eq. (7), joint 1").tunable(),
+        K3_2 => VarDecl::parameter_1("k3[2]", 1.0, "Gain k3 of eq. (7), joint 2").tunable(),
+        K4_1 => VarDecl::parameter_1("k4[1]", 1.0, "Gain k4 of eq. (7), joint 1").tunable(),
+        K4_2 => VarDecl::parameter_1("k4[2]", 1.0, "Gain k4 of eq. (7), joint 2").tunable(),
+        L0 => VarDecl::parameter_1("L0", 1.0, "Initial adaptive coefficient L (> 0)"),
+        LMin => VarDecl::parameter_1("L_min", 0.1, "Floor L_min of law (8) (> 0)"),
+        R => VarDecl::parameter("r", 10.0, "1/s", "Rate r of laws (8) and (40) (> 0); the step must be shorter than L_min/r"),
+        Kappa => VarDecl::parameter("kappa", 2.0, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
+        Sigma => VarDecl::parameter("sigma", DEFAULT_SIGMA, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
+        A1 => VarDecl::parameter("a[1]", 5.0, "1/s", "Decay rate a of the auxiliary system (26), joint 1").tunable(),
+        A2 => VarDecl::parameter("a[2]", 5.0, "1/s", "Decay rate a of the auxiliary system (26), joint 2").tunable(),
+        TauMax1 => VarDecl::parameter("tau_max[1]", DEFAULT_TAU_LIMIT, "N.m", "Upper torque limit tau_u of joint 1, eq. (25)"),
+        TauMax2 => VarDecl::parameter("tau_max[2]", DEFAULT_TAU_LIMIT, "N.m", "Upper torque limit tau_u of joint 2, eq. (25)"),
+        TauMin1 => VarDecl::parameter("tau_min[1]", -DEFAULT_TAU_LIMIT, "N.m", "Lower torque limit tau_l of joint 1, eq. (25) (<= tau_max[1])"),
+        TauMin2 => VarDecl::parameter("tau_min[2]", -DEFAULT_TAU_LIMIT, "N.m", "Lower torque limit tau_l of joint 2, eq. (25) (<= tau_max[2])"),
+        M1Nom => VarDecl::parameter("m1_nom", 0.3, "kg", "Nominal point mass of link 1 (m10, > 0)"),
+        M2Nom => VarDecl::parameter("m2_nom", 1.0, "kg", "Nominal point mass of link 2 (m20, > 0)"),
+        L1Nom => VarDecl::parameter("l1_nom", 1.0, "m", "Nominal length of link 1 (l10, > 0)"),
+        L2Nom => VarDecl::parameter("l2_nom", 0.8, "m", "Nominal length of link 2 (l20, > 0)"),
+        J1Nom => VarDecl::parameter("J1_nom", 3.0, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
+        J2Nom => VarDecl::parameter("J2_nom", 3.0, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
+        GNom => VarDecl::parameter("g_nom", 9.8, "m/s2", "Nominal gravitational acceleration"),
+        AnL1_1 => VarDecl::parameter_1("anftsmc_l1[1]", 0.1, "ANFTSMC surface gain l1, joint 1").tunable(),
+        AnL1_2 => VarDecl::parameter_1("anftsmc_l1[2]", 0.1, "ANFTSMC surface gain l1, joint 2").tunable(),
+        AnL2_1 => VarDecl::parameter_1("anftsmc_l2[1]", 0.1, "ANFTSMC surface gain l2, joint 1 (> 0)").tunable(),
+        AnL2_2 => VarDecl::parameter_1("anftsmc_l2[2]", 0.1, "ANFTSMC surface gain l2, joint 2 (> 0)").tunable(),
+        AnBeta1 => VarDecl::parameter_1("anftsmc_beta1", 2.0, "ANFTSMC exponent beta1 (>= 1)"),
+        AnBeta2 => VarDecl::parameter_1("anftsmc_beta2", 1.5, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
+        AnH1 => VarDecl::parameter("anftsmc_h[1]", 5.0, "1/s", "ANFTSMC linear reaching gain h, joint 1").tunable(),
+        AnH2 => VarDecl::parameter("anftsmc_h[2]", 5.0, "1/s", "ANFTSMC linear reaching gain h, joint 2").tunable(),
+        AnLambda0 => VarDecl::parameter_1("anftsmc_lambda0", 50.0, "ANFTSMC adaptation rate of b0_hat").tunable(),
+        AnLambda1 => VarDecl::parameter_1("anftsmc_lambda1", 50.0, "ANFTSMC adaptation rate of b1_hat").tunable(),
+        AnLambda2 => VarDecl::parameter_1("anftsmc_lambda2", 20.0, "ANFTSMC adaptation rate of b2_hat").tunable(),
+        AsRho1 => VarDecl::parameter("ansmc_rho[1]", 5.0, "1/s", "ANSMC surface gain rho, joint 1").tunable(),
+        AsRho2 => VarDecl::parameter("ansmc_rho[2]", 5.0, "1/s", "ANSMC surface gain rho, joint 2").tunable(),
+        AsG1 => VarDecl::parameter_1("ansmc_G[1]", 1.0, "ANSMC surface matrix G (diagonal), joint 1").tunable(),
+        AsG2 => VarDecl::parameter_1("ansmc_G[2]", 1.0, "ANSMC surface matrix G (diagonal), joint 2").tunable(),
+        AsVs1_1 => VarDecl::parameter("ansmc_varsigma1[1]", 20.0, "1/s", "ANSMC reaching gain varsigma1, joint 1").tunable(),
+        AsVs1_2 => VarDecl::parameter("ansmc_varsigma1[2]", 20.0, "1/s", "ANSMC reaching gain varsigma1, joint 2").tunable(),
+        AsVs2_1 => VarDecl::parameter_1("ansmc_varsigma2[1]", 10.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint 1").tunable(),
+        AsVs2_2 => VarDecl::parameter_1("ansmc_varsigma2[2]", 10.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint 2").tunable(),
+        CtcKp1 => VarDecl::parameter("ctc_kp[1]", 100.0, "1/s2", "CTC_PD proportional gain Kp, joint 1 (not in the paper)").tunable(),
+        CtcKp2 => VarDecl::parameter("ctc_kp[2]", 100.0, "1/s2", "CTC_PD proportional gain Kp, joint 2 (not in the paper)").tunable(),
+        CtcKd1 => VarDecl::parameter("ctc_kd[1]", 20.0, "1/s", "CTC_PD derivative gain Kd, joint 1 (not in the paper)").tunable(),
+        CtcKd2 => VarDecl::parameter("ctc_kd[2]", 20.0, "1/s", "CTC_PD derivative gain Kd, joint 2 (not in the paper)").tunable(),
+    }
+}
+
+type Ctrl = Controller<2, TwoLinkArm>;
+
+/// The controller FMU. The controller exists from initialization on.
+#[derive(Clone, Debug, Default)]
+pub struct SlidingModeController {
+    ctrl: Option<Ctrl>,
+    /// The last evaluation and the inputs it was made for: `do_step` integrates with it when
+    /// the inputs have not changed since (the usual case), so a step costs no second
+    /// evaluation and uses exactly the derivatives behind the outputs read at t.
+    last: Option<(Inputs<2>, Output<2>)>,
+    /// (11) for the current gains (recomputed only when they change).
+    gain_ok: bool,
+    /// A state read by `load_state`, applied when the restored values are next available.
+    restored: Option<State<2>>,
+    /// Why the last change of tunable gains was refused; fails the next step.
+    pending: Option<String>,
+}
+
+/// Version of this model's part of the serialized state.
+const STATE_VERSION: u32 = 1;
+
+fn vec2(v: &Values, first: Var) -> SVector<f64, 2> {
+    SVector::from(v.get_array::<_, 2>(first))
+}
+
+/// The controller configuration the variables describe.
+pub fn config_from(v: &Values) -> ControllerConfig<2> {
+    ControllerConfig {
+        law: match v.get_int(Var::ControllerSel) {
+            2 => Law::Astsmcsc,
+            3 => Law::Anftsmc,
+            4 => Law::Ansmc,
+            5 => Law::CtcPd,
+            _ => Law::Astsmc,
+        },
+        surface: SurfaceParams {
+            alpha: v.get(Var::Alpha),
+            theta: vec2(v, Var::Theta1),
+            hbar1: vec2(v, Var::Hbar1_1),
+            hbar2: vec2(v, Var::Hbar2_1),
+        },
+        st: SuperTwistingParams {
+            k1: vec2(v, Var::K1_1),
+            k2: vec2(v, Var::K2_1),
+            k3: vec2(v, Var::K3_1),
+            k4: vec2(v, Var::K4_1),
+            l0: v.get(Var::L0),
+            l_min: v.get(Var::LMin),
+            r: v.get(Var::R),
+            kappa: v.get(Var::Kappa),
+            sigma: v.get(Var::Sigma),
+            adaptive_law: match v.get_int(Var::AdaptiveLawSel) {
+                2 => AdaptiveLaw::Ref29Eq40,
+                _ => AdaptiveLaw::PaperEq8,
+            },
+        },
+        comp: CompensationParams {
+            a: vec2(v, Var::A1),
+            form: match v.get_int(Var::ChiFormSel) {
+                2 => ChiForm::M0Scaled,
+                _ => ChiForm::Printed,
+            },
+        },
+        anftsmc: AnftsmcParams {
+            l1: vec2(v, Var::AnL1_1),
+            l2: vec2(v, Var::AnL2_1),
+            beta1: v.get(Var::AnBeta1),
+            beta2: v.get(Var::AnBeta2),
+            h: vec2(v, Var::AnH1),
+            lambda0: v.get(Var::AnLambda0),
+            lambda1: v.get(Var::AnLambda1),
+            lambda2: v.get(Var::AnLambda2),
+        },
+        ansmc: AnsmcParams {
+            rho: vec2(v, Var::AsRho1),
+            g: vec2(v, Var::AsG1),
+            varsigma1: vec2(v, Var::AsVs1_1),
+            varsigma2: vec2(v, Var::AsVs2_1),
+        },
+        ctc: CtcParams {
+            kp: vec2(v, Var::CtcKp1),
+            kd: vec2(v, Var::CtcKd1),
+        },
+        limits: TorqueLimits {
+            tau_min: vec2(v, Var::TauMin1),
+            tau_max: vec2(v, Var::TauMax1),
+        },
+    }
+}
+
+/// The nominal model the variables describe, after checking it.
+pub fn nominal_from(v: &Values) -> Result<TwoLinkParams, String> {
+    let p = TwoLinkParams {
+        m1: v.get(Var::M1Nom),
+        m2: v.get(Var::M2Nom),
+        l1: v.get(Var::L1Nom),
+        l2: v.get(Var::L2Nom),
+        j1: v.get(Var::J1Nom),
+        j2: v.get(Var::J2Nom),
+        g: v.get(Var::GNom),
+    };
+    for (name, x) in [
+        ("m1_nom", p.m1),
+        ("m2_nom", p.m2),
+        ("l1_nom", p.l1),
+        ("l2_nom", p.l2),
+        ("J1_nom", p.j1),
+        ("J2_nom", p.j2),
+    ] {
+        if !(x > 0.0 && x.is_finite()) {
+            return Err(format!(
+                "{name} = {x} is invalid: a nominal mass, length or inertia must be positive and finite"
+            ));
+        }
+    }
+    if !p.g.is_finite() {
+        return Err(format!("g_nom = {} is invalid: it must be finite", p.g));
+    }
+    Ok(p)
+}
+
+fn inputs_from(v: &Values) -> Inputs<2> {
+    Inputs::from_arrays(
+        v.get_array(Var::Q1),
+        v.get_array(Var::Dq1),
+        v.get_array(Var::QRef1),
+        v.get_array(Var::DqRef1),
+        v.get_array(Var::DdqRef1),
+    )
+}
+
+fn build(v: &Values) -> Result<Ctrl, String> {
+    let nominal = TwoLinkArm::new(nominal_from(v)?, TwoLinkForm::Consistent);
+    Controller::new(config_from(v), nominal).map_err(|e| e.0)
+}
+
+fn same_inputs(a: &Inputs<2>, b: &Inputs<2>) -> bool {
+    // Bitwise, so that -0.0 vs 0.0 or a changed NaN payload forces a fresh evaluation.
+    let bits = |i: &Inputs<2>| {
+        [i.q, i.dq, i.q_ref, i.dq_ref, i.ddq_ref].map(|v| [v[0].to_bits(), v[1].to_bits()])
+    };
+    bits(a) == bits(b)
+}
+
+impl SlidingModeController {
+    /// Rebuilds the controller after `load_state`, from the values restored with it.
+    fn apply_restored(&mut self, v: &Values) {
+        let Some(state) = self.restored.take() else {
+            return;
+        };
+        match build(v).and_then(|mut c| c.set_state(state).map(|_| c).map_err(|e| e.0)) {
+            Ok(c) => {
+                self.gain_ok = c.gain_condition().all_hold();
+                self.ctrl = Some(c);
+                self.pending = None;
+            }
+            Err(e) => self.pending = Some(format!("restoring the controller failed: {e}")),
+        }
+        self.last = None;
+    }
+
+    /// Takes over tunable gains changed between steps.
+    fn follow_gains(&mut self, v: &Values) {
+        let Some(c) = self.ctrl.as_mut() else { return };
+        let cfg = config_from(v);
+        if cfg == *c.config() {
+            return;
+        }
+        match c.set_gains(cfg) {
+            Ok(()) => {
+                self.gain_ok = c.gain_condition().all_hold();
+                self.pending = None;
+            }
+            Err(e) => self.pending = Some(format!("new gains refused: {e}")),
+        }
+    }
+}
+
+impl FmuModel for SlidingModeController {
+    const IDENTIFIER: &'static str = "SlidingModeController";
+    const DESCRIPTION: &'static str = "Adaptive super-twisting sliding-mode control (ASTSMC, ASTSMCSC) of a 2-link arm, with the paper's comparison controllers";
+    const DOCUMENTATION: &'static str = "\
+Sampling: the controller is sampled at communication points. At a communication point t the \
+outputs tau, tau_cmd, e and s are functions of the inputs at t and of the internal state at t \
+(direct feedthrough, declared in ModelStructure): fmi2GetReal after fmi2SetReal returns the \
+torque for the inputs just set, and may be called any number of times. fmi2DoStep(t, h) \
+advances the internal states (delta, L, chi, b_hat, delta_hat) over h by one forward-Euler \
+step with the inputs held at their values at t, using the derivatives of the same evaluation \
+that produced the outputs at t. L, delta, chi and b_hat are those states at t (no \
+feedthrough). Torques are N.m, angles rad.
+
+Notation: e = q - q_ref, de = dq - dq_ref, M0, C0, G0 the nominal model (m1_nom ... g_nom, \
+consistent form of eq. (37), evaluated once per update), mu and wp of eqs. (2)-(3), \
+sig^a(x) = |x|^a sign(x), sign(0) = 0. Every law computes tau_cmd = C0 dq + G0 + M0 v and \
+tau = min(max(tau_cmd, tau_min), tau_max) per joint, eq. (25); default limits +-1e6 N.m do not \
+bind.
+
+ASTSMC (eq. 7): s = de + hbar1 e + hbar2 mu(e) sig^alpha(e); v = ddq_ref - hbar1 de - dwp \
+- k1 sqrt(L) sig^(1/2)(s) - k2 L s - (dL/L) s + delta; ddelta = -k3 L sign(s) - k4 L^2 s. \
+dwp is eq. (6): alpha hbar2 |e|^(alpha-1) de if |e|^(1-alpha) >= theta; \
+alpha hbar2 sin(x)|e|^(alpha-1) de + cos(x) hbar2 pi (1-alpha)/(2 theta) de with \
+x = (pi/2)|e|^(1-alpha)/theta if 0 < |e|^(1-alpha) < theta (computed as \
+hbar2 de (pi/(2 theta)) (alpha sin(x)/x + (1-alpha) cos(x)), the same value without overflow \
+for tiny e); hbar2 pi/(2 theta) de at e = 0. dL is the adaptive law evaluated at t: \
+adaptive_law = paper_eq8: dL = r sign(||s|| - sigma) while L >= L_min, kappa below; \
+ref29_eq40: dL = r while ||s|| > 0, else 0. L(0) = L0, delta(0) = 0.
+
+ASTSMCSC (eqs. 25-30): s_bar = s - chi replaces s in v, ddelta and the adaptive law (30), and \
+v has the extra term -a chi. chi_form = printed: dchi = -a chi + (tau - tau_cmd) as printed in \
+(26); m0_scaled: dchi = -a chi + M0^-1 (tau - tau_cmd), with which the chi terms cancel \
+exactly in ds_bar (with the printed form they cancel only if M0 = I). chi(0) = 0. Without \
+saturation and with chi = 0 ASTSMCSC equals ASTSMC exactly.
+
+ANFTSMC (eq. 38): s = e + l1 sig^beta1(e) + l2 sig^beta2(de); v = ddq_ref \
+- |de|^(2-beta2) (1 + beta1 l1 |e|^(beta1-1)) sign(de)/(beta2 l2) - h s \
+- (b0 + b1 ||q|| + b2 ||dq||^2) sign(s); db_j = lambda_j ||s|| ||de||^(beta2-1) times \
+(1, ||q||, ||dq||^2); b_hat(0) = 0.
+
+ANSMC (eq. 39, read with tau'0 = C0 dq + G0 + M0 ddq_ref, the printed 'M0 ddq_d sign(s)' being \
+a typesetting slip): s = G (de + rho e); v = ddq_ref - rho de + G (-varsigma1 s \
+- delta_hat sign(s)); ddelta_hat = varsigma2 ||G s||; delta_hat(0) = 0 (output as delta).
+
+CTC_PD (baseline, not in the paper): v = ddq_ref - ctc_kd de - ctc_kp e; s reports the \
+surface (2).
+
+Gain condition (11), 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 per joint: logged at initialization \
+with the numbers (a warning when it fails for ASTSMC/ASTSMCSC) and output as \
+gain_condition_ok; it is never a reason to refuse. Table 1's gains (all 1) violate it \
+(17 >= 4). (11) is exactly positive definiteness of Omega1 with entry (2,2) = 5 k2^2 + 2 k4; \
+the Omega1 printed in (18) has k2^2 + 2 k4 there, which would need 16 k2^2 k3 instead of 8.
+
+Defaults are Table 1 (alpha = 0.5, theta = 0.1, hbar1 = hbar2 = k1..k4 = 1, L0 = 1, L_min = 0.1, \
+r = 10, kappa = 2; ANFTSMC l1 = l2 = 0.1, beta1 = 2, beta2 = 1.5, h = 5, lambda = 50, 50, 20; \
+ANSMC rho = 5, G = 1, varsigma1 = 20, varsigma2 = 10), the nominal model of Section 5.2 \
+(m1_nom = 0.3 kg, m2_nom = 1 kg, l1_nom = 1 m, l2_nom = 0.8 m, J1_nom = J2_nom = 3 kg.m2, \
+g_nom = 9.8 m/s2) and, where the paper gives nothing: sigma = 0.05 rad/s, a = 5 1/s \
+(Section 5.4), ctc_kp = 100 1/s2, ctc_kd = 20 1/s, tau limits +-1e6 N.m.
+
+Rejected at fmi2ExitInitializationMode with the reason: alpha outside (0, 1); theta, L0, \
+L_min, r or kappa not positive; sigma negative; tau_min > tau_max; anftsmc_l2 not positive, \
+anftsmc_beta1 < 1, anftsmc_beta2 outside (1, 2); non-positive nominal masses, lengths or \
+inertias; any non-finite parameter. fmi2DoStep fails with the reason on non-finite inputs, on \
+a step h >= L_min/r that would drive L to zero or below, on a non-finite state, and after a \
+refused change of tunable gains (the previous gains stay in use). Tunable between steps: \
+hbar1, hbar2, k1..k4, kappa, sigma, a and the ANFTSMC, ANSMC and CTC_PD gains; structural \
+choices (controller, adaptive_law, chi_form), alpha, theta, L0, L_min, r, the exponents, the \
+limits and the nominal model are fixed.";
+    const VARIABLES: &'static [VarDecl] = VARIABLES;
+    const ENUMS: &'static [&'static EnumType] = &[&CONTROLLER, &ADAPTIVE_LAW, &CHI_FORM];
+
+    fn new(_values: &Values) -> Self {
+        Self::default()
+    }
+
+    fn initialize(
+        &mut self,
+        _time: f64,
+        values: &mut Values,
+        diag: &mut dyn Diagnostics,
+    ) -> ModelResult {
+        let c = build(values)?;
+        inputs_from(values).check_finite().map_err(|e| e.0)?;
+        let g = c.gain_condition();
+        let text = format!("gain condition (11): {}", g.describe());
+        if g.all_hold() {
+            diag.info(&text);
+        } else if c.config().law.is_super_twisting() {
+            diag.warning(&format!(
+                "{text}. Theorem 1's condition does not hold for these gains; running anyway"
+            ));
+        } else {
+            diag.info(&format!("{text} (not used by {})", c.config().law.name()));
+        }
+        self.gain_ok = g.all_hold();
+        self.ctrl = Some(c);
+        self.last = None;
+        self.restored = None;
+        self.pending = None;
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, _time: f64, values: &mut Values) {
+        self.apply_restored(values);
+        self.follow_gains(values);
+        let Some(c) = &self.ctrl else { return };
+        let inp = inputs_from(values);
+        let out = c.output(&inp);
+        let x = c.state();
+        values.set_array(Var::Tau1, &out.tau.into());
+        values.set_array(Var::TauCmd1, &out.tau_cmd.into());
+        values.set_array(Var::E1, &out.e.into());
+        values.set_array(Var::S1, &out.s.into());
+        values.set(Var::LOut, x.l);
+        values.set_array(Var::Delta1, &x.delta.into());
+        values.set_array(Var::Chi1, &x.chi.into());
+        values.set_array(Var::BHat1, &x.b_hat);
+        values.set_bool(Var::GainConditionOk, self.gain_ok);
+        self.last = Some((inp, out));
+    }
+
+    fn do_step(&mut self, _time: f64, h: f64, values: &mut Values) -> ModelResult {
+        self.apply_restored(values);
+        self.follow_gains(values);
+        if let Some(e) = &self.pending {
+            return Err(e.clone());
+        }
+        let c = self
+            .ctrl
+            .as_mut()
+            .ok_or("the controller is not initialized")?;
+        let inp = inputs_from(values);
+        inp.check_finite().map_err(|e| e.0)?;
+        let out = match &self.last {
+            Some((i, o)) if same_inputs(i, &inp) && c.is_current(o) => *o,
+            _ => c.output(&inp),
+        };
+        c.advance(&out, h).map_err(|e| e.0)?;
+        self.last = None;
+        Ok(())
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        w.u32(STATE_VERSION);
+        // A state restored but not yet applied is still the state of this instance.
+        let state = self
+            .restored
+            .or_else(|| self.ctrl.as_ref().map(|c| *c.state()));
+        let Some(x) = state else {
+            w.bool(false);
+            return;
+        };
+        w.bool(true);
+        for v in [x.delta[0], x.delta[1], x.l, x.chi[0], x.chi[1]] {
+            w.f64(v);
+        }
+        for v in x.b_hat {
+            w.f64(v);
+        }
+    }
+
+    fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
+        let version = r.u32()?;
+        if version != STATE_VERSION {
+            return Err(format!(
+                "serialized SlidingModeController state has version {version}, this FMU reads {STATE_VERSION}"
+            ));
+        }
+        if !r.bool()? {
+            *self = Self::default();
+            return Ok(());
+        }
+        let mut x = [0.0; 8];
+        for v in &mut x {
+            *v = r.f64()?;
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err("serialized controller state holds a non-finite value".into());
+        }
+        *self = Self {
+            restored: Some(State {
+                delta: SVector::from([x[0], x[1]]),
+                l: x[2],
+                chi: SVector::from([x[3], x[4]]),
+                b_hat: [x[5], x[6], x[7]],
+            }),
+            ..Self::default()
+        };
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closed_loop::{LoopSpec, run};
+    use crate::fmi::model::Causality;
+    use crate::models::joint_trajectory::{self, JointTrajectory};
+    use crate::models::two_link_arm::{self, TwoLinkArm as ArmFmu};
+
+    #[derive(Default)]
+    struct Log {
+        warnings: Vec<String>,
+        infos: Vec<String>,
+    }
+    impl Diagnostics for Log {
+        fn warning(&mut self, m: &str) {
+            self.warnings.push(m.to_string());
+        }
+        fn info(&mut self, m: &str) {
+            self.infos.push(m.to_string());
+        }
+    }
+
+    fn start(set: &[(Var, f64)]) -> (SlidingModeController, Values, Log) {
+        let mut v = Values::from_start(VARIABLES);
+        for &(var, x) in set {
+            v.set(var, x);
+        }
+        let mut m = SlidingModeController::new(&v);
+        let mut log = Log::default();
+        m.initialize(0.0, &mut v, &mut log).unwrap();
+        m.update_outputs(0.0, &mut v);
+        (m, v, log)
+    }
+
+    fn rejected(set: &[(Var, f64)], needle: &str) {
+        let mut v = Values::from_start(VARIABLES);
+        for &(var, x) in set {
+            v.set(var, x);
+        }
+        let mut m = SlidingModeController::new(&v);
+        let e = m
+            .initialize(0.0, &mut v, &mut Log::default())
+            .expect_err(needle);
+        assert!(e.contains(needle), "'{e}' should mention '{needle}'");
+    }
+
+    #[test]
+    fn defaults_are_table_1_and_the_names_are_the_agreed_ones() {
+        let v = Values::from_start(VARIABLES);
+        assert_eq!(config_from(&v), ControllerConfig::table1(Law::Astsmc));
+        assert_eq!(nominal_from(&v).unwrap(), TwoLinkParams::paper_nominal());
+        let names: Vec<&str> = VARIABLES.iter().map(|d| d.name).collect();
+        for n in [
+            "q[1]",
+            "q[2]",
+            "dq[1]",
+            "dq[2]",
+            "q_ref[1]",
+            "q_ref[2]",
+            "dq_ref[1]",
+            "dq_ref[2]",
+            "ddq_ref[1]",
+            "ddq_ref[2]",
+            "tau[1]",
+            "tau[2]",
+            "tau_cmd[1]",
+            "tau_cmd[2]",
+            "e[1]",
+            "e[2]",
+            "s[1]",
+            "s[2]",
+            "L",
+            "delta[1]",
+            "delta[2]",
+            "chi[1]",
+            "chi[2]",
+            "gain_condition_ok",
+            "controller",
+            "adaptive_law",
+            "alpha",
+            "theta[1]",
+            "hbar1[1]",
+            "hbar2[2]",
+            "k1[1]",
+            "k4[2]",
+            "L0",
+            "L_min",
+            "r",
+            "kappa",
+            "sigma",
+            "a[1]",
+            "chi_form",
+            "tau_max[1]",
+            "tau_min[2]",
+            "m1_nom",
+            "m2_nom",
+            "l1_nom",
+            "l2_nom",
+            "J1_nom",
+            "J2_nom",
+            "g_nom",
+            "anftsmc_l1[1]",
+            "anftsmc_l2[2]",
+            "anftsmc_beta1",
+            "anftsmc_beta2",
+            "anftsmc_h[1]",
+            "anftsmc_lambda0",
+            "anftsmc_lambda1",
+            "anftsmc_lambda2",
+            "ansmc_rho[1]",
+            "ansmc_G[2]",
+            "ansmc_varsigma1[1]",
+            "ansmc_varsigma2[2]",
+            "ctc_kp[1]",
+            "ctc_kd[2]",
+        ] {
+            assert!(names.contains(&n), "missing {n}");
+        }
+        for (i, a) in names.iter().enumerate() {
+            assert!(!names[i + 1..].contains(a), "duplicate {a}");
+        }
+        // Feedthrough exactly on the outputs computed from the inputs at t.
+        for d in VARIABLES
+            .iter()
+            .filter(|d| d.causality == Causality::Output)
+        {
+            let ft = ["tau[", "tau_cmd[", "e[", "s["]
+                .iter()
+                .any(|p| d.name.starts_with(p));
+            assert_eq!(d.depends_on_inputs, ft, "{}", d.name);
+        }
+        assert_eq!(CONTROLLER.value_of("CTC_PD"), Some(5));
+        assert_eq!(ADAPTIVE_LAW.value_of("ref29_eq40"), Some(2));
+        assert_eq!(CHI_FORM.value_of("m0_scaled"), Some(2));
+    }
+
+    #[test]
+    fn invalid_parameters_are_rejected_with_reasons() {
+        rejected(&[(Var::Alpha, 1.0)], "alpha");
+        rejected(&[(Var::Alpha, 0.0)], "alpha");
+        rejected(&[(Var::Theta2, 0.0)], "theta[2]");
+        rejected(&[(Var::LMin, -0.1)], "L_min");
+        rejected(&[(Var::L0, 0.0)], "L0");
+        rejected(&[(Var::R, 0.0)], "r must");
+        rejected(
+            &[(Var::TauMin1, 40.0), (Var::TauMax1, 35.0)],
+            "tau_min[1] = 40 exceeds tau_max[1] = 35",
+        );
+        rejected(&[(Var::M1Nom, 0.0)], "m1_nom");
+        rejected(&[(Var::K2_1, f64::NAN)], "k2[1]");
+        rejected(&[(Var::Dq2, f64::INFINITY)], "dq[2]");
+    }
+
+    #[test]
+    fn the_gain_condition_is_logged_with_numbers_and_never_refuses() {
+        let (_, v, log) = start(&[]);
+        assert!(!v.get_bool(Var::GainConditionOk));
+        assert_eq!(log.warnings.len(), 1);
+        let w = &log.warnings[0];
+        assert!(
+            w.contains("= 17 >= 4 k3 k4 = 4") && w.contains("VIOLATED"),
+            "{w}"
+        );
+        // Gains satisfying (11): k4 = 10 gives 4 k3 k4 = 40 > 17.
+        let (_, v, log) = start(&[(Var::K4_1, 10.0), (Var::K4_2, 10.0)]);
+        assert!(v.get_bool(Var::GainConditionOk));
+        assert!(log.warnings.is_empty());
+        assert!(log.infos.iter().any(|m| m.contains("holds")));
+        // Not a warning for laws that do not use the gains.
+        let (_, _, log) = start(&[(Var::ControllerSel, 4.0)]);
+        assert!(log.warnings.is_empty());
+    }
+
+    #[test]
+    fn outputs_follow_the_inputs_set_and_steps_reject_non_finite_inputs() {
+        let (mut m, mut v, _) = start(&[]);
+        let tau0 = v.get_array::<_, 2>(Var::Tau1);
+        v.set(Var::Q1, 0.3);
+        m.update_outputs(0.0, &mut v);
+        let tau1 = v.get_array::<_, 2>(Var::Tau1);
+        assert_ne!(tau0, tau1);
+        m.update_outputs(0.0, &mut v);
+        assert_eq!(
+            v.get_array::<_, 2>(Var::Tau1),
+            tau1,
+            "repeated evaluation is pure"
+        );
+        assert_eq!(v.get(Var::E1), 0.3);
+        assert_eq!(v.get(Var::LOut), 1.0);
+        m.do_step(0.0, 1e-3, &mut v).unwrap();
+        m.update_outputs(1e-3, &mut v);
+        assert_eq!(v.get(Var::LOut), 1.0 + 10.0 * 1e-3, "‖s‖ > σ: L rises at r");
+        v.set(Var::QRef2, f64::NAN);
+        m.update_outputs(1e-3, &mut v);
+        let e = m.do_step(1e-3, 1e-3, &mut v).unwrap_err();
+        assert!(e.contains("q_ref[2]"), "{e}");
+    }
+
+    #[test]
+    fn tunable_gains_take_effect_and_bad_ones_fail_the_next_step() {
+        let (mut m, mut v, _) = start(&[(Var::Q1, 0.2)]);
+        let before = v.get_array::<_, 2>(Var::Tau1);
+        v.set(Var::K2_1, 5.0);
+        m.update_outputs(0.0, &mut v);
+        assert_ne!(v.get_array::<_, 2>(Var::Tau1), before);
+        m.do_step(0.0, 1e-3, &mut v).unwrap();
+        v.set(Var::Sigma, -1.0);
+        m.update_outputs(1e-3, &mut v);
+        let e = m.do_step(1e-3, 1e-3, &mut v).unwrap_err();
+        assert!(e.contains("sigma"), "{e}");
+        v.set(Var::Sigma, 0.01);
+        m.update_outputs(1e-3, &mut v);
+        m.do_step(1e-3, 1e-3, &mut v).unwrap();
+    }
+
+    /// Runs trajectory → controller → plant through the three models' FmuModel callbacks,
+    /// in the order an FMU master uses (Gauss–Seidel, outputs refreshed after each set and
+    /// step), and returns the torque applied at each communication point.
+    fn cosim(
+        ctrl_set: &[(Var, f64)],
+        plant_set: &[(two_link_arm::Var, f64)],
+        traj_profile: f64,
+        steps: usize,
+    ) -> Vec<[f64; 2]> {
+        let mut log = Log::default();
+        let mut tv = Values::from_start(joint_trajectory::VARIABLES);
+        tv.set(joint_trajectory::Var::Profile, traj_profile);
+        let mut tm = JointTrajectory::new(&tv);
+        tm.initialize(0.0, &mut tv, &mut log).unwrap();
+        let mut pv = Values::from_start(two_link_arm::VARIABLES);
+        for &(var, x) in plant_set {
+            pv.set(var, x);
+        }
+        let mut pm = ArmFmu::new(&pv);
+        pm.initialize(0.0, &mut pv, &mut log).unwrap();
+        let mut cv = Values::from_start(VARIABLES);
+        for &(var, x) in ctrl_set {
+            cv.set(var, x);
+        }
+        let mut cm = SlidingModeController::new(&cv);
+        cm.initialize(0.0, &mut cv, &mut log).unwrap();
+        let (mut t, h) = (0.0, 1e-3);
+        tm.update_outputs(t, &mut tv);
+        pm.update_outputs(t, &mut pv);
+        let mut taus = Vec::new();
+        for _ in 0..steps {
+            use joint_trajectory::Var as T;
+            use two_link_arm::Var as P;
+            cv.set_array(Var::Q1, &pv.get_array::<_, 2>(P::Q1));
+            cv.set_array(Var::Dq1, &pv.get_array::<_, 2>(P::Dq1));
+            cv.set_array(Var::QRef1, &tv.get_array::<_, 2>(T::QRef1));
+            cv.set_array(Var::DqRef1, &tv.get_array::<_, 2>(T::DqRef1));
+            cv.set_array(Var::DdqRef1, &tv.get_array::<_, 2>(T::DdqRef1));
+            cm.update_outputs(t, &mut cv);
+            let tau = cv.get_array::<_, 2>(Var::Tau1);
+            taus.push(tau);
+            pv.set_array(P::Tau1, &tau);
+            pm.update_outputs(t, &mut pv);
+            tm.do_step(t, h, &mut tv).unwrap();
+            cm.do_step(t, h, &mut cv).unwrap();
+            pm.do_step(t, h, &mut pv).unwrap();
+            let end = t + h;
+            tm.update_outputs(end, &mut tv);
+            cm.update_outputs(end, &mut cv);
+            pm.update_outputs(end, &mut pv);
+            t = end;
+        }
+        taus
+    }
+
+    #[test]
+    fn the_three_models_reproduce_the_pure_rust_loop_bit_for_bit() {
+        let steps = 3000;
+        for (law, chi) in [(1.0, 1.0), (2.0, 2.0), (3.0, 1.0), (4.0, 1.0), (5.0, 1.0)] {
+            // Scenario 5.4 (saturating), so that ASTSMCSC's compensation is exercised.
+            let ctrl_set = [
+                (Var::ControllerSel, law),
+                (Var::ChiFormSel, chi),
+                (Var::TauMax1, 35.0),
+                (Var::TauMax2, 35.0),
+                (Var::TauMin1, -35.0),
+                (Var::TauMin2, -35.0),
+            ];
+            let plant_set = [
+                (two_link_arm::Var::Q0_1, 0.3),
+                (two_link_arm::Var::Q0_2, 0.2),
+            ];
+            let taus = cosim(&ctrl_set, &plant_set, 2.0, steps);
+            let mut spec = LoopSpec::paper_5_4(Law::ALL[law as usize - 1]);
+            spec.controller.comp.form = if chi == 2.0 {
+                ChiForm::M0Scaled
+            } else {
+                ChiForm::Printed
+            };
+            spec.steps = steps;
+            let r = run(&spec).unwrap();
+            assert!(
+                taus.iter().zip(&r.tau).any(|(a, _)| a[0].abs() == 35.0),
+                "saturates"
+            );
+            for (k, (a, b)) in taus.iter().zip(&r.tau).enumerate() {
+                assert_eq!(a, b, "law {law}: step {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_saved_state_continues_bit_for_bit() {
+        let (mut m, mut v, _) = start(&[(Var::ControllerSel, 2.0), (Var::TauMax1, 5.0)]);
+        let drive = |v: &mut Values, k: usize| {
+            let t = k as f64 * 1e-3;
+            v.set(Var::Q1, 0.5 * t.sin() - 0.3);
+            v.set(Var::Dq2, 0.2 * t.cos());
+        };
+        for k in 0..200 {
+            drive(&mut v, k);
+            m.update_outputs(0.0, &mut v);
+            m.do_step(0.0, 1e-3, &mut v).unwrap();
+        }
+        m.update_outputs(0.0, &mut v);
+        let mut w = StateWriter::new();
+        m.save_state(&mut w);
+        let bytes = w.into_bytes();
+        let mut m2 = SlidingModeController::new(&v);
+        let mut v2 = v.clone();
+        let mut r = StateReader::new(&bytes);
+        m2.load_state(&mut r).unwrap();
+        r.finish().unwrap();
+        for k in 200..400 {
+            drive(&mut v, k);
+            drive(&mut v2, k);
+            m.update_outputs(0.0, &mut v);
+            m2.update_outputs(0.0, &mut v2);
+            assert_eq!(v, v2, "k = {k}");
+            m.do_step(0.0, 1e-3, &mut v).unwrap();
+            m2.do_step(0.0, 1e-3, &mut v2).unwrap();
+        }
+        assert!(v.get(Var::Chi1) != 0.0);
+        // Corrupted state is refused.
+        let mut bad = bytes.clone();
+        bad[0] = 9;
+        assert!(m2.load_state(&mut StateReader::new(&bad)).is_err());
+    }
+}
