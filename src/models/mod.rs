@@ -7,6 +7,7 @@ use crate::fmi::model::{EnumType, FmuModel, VarDecl};
 
 pub mod feedthrough;
 pub mod joint_trajectory;
+pub mod two_link_arm;
 
 /// What the layer needs to know of one model, without its type.
 pub struct ModelEntry {
@@ -62,7 +63,10 @@ impl ModelEntry {
 }
 
 /// Every model this binary exports and `build-fmu.sh` packages into `dist/`.
-pub static MODELS: &[ModelEntry] = &[entry::<joint_trajectory::JointTrajectory>()];
+pub static MODELS: &[ModelEntry] = &[
+    entry::<joint_trajectory::JointTrajectory>(),
+    entry::<two_link_arm::TwoLinkArm>(),
+];
 
 /// Models the binary also serves but that are not shipped: the benchmarks' FFI floor.
 pub static UNSHIPPED: &[ModelEntry] = &[entry::<feedthrough::Feedthrough>()];

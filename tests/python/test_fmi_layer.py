@@ -22,7 +22,6 @@ from fmpy.fmi2 import (
     fmi2LastSuccessfulTime,
     free,
 )
-from fmpy.logging import addLoggerProxy
 
 DIST = pathlib.Path(__file__).resolve().parents[2] / "dist"
 MODELS = ["JointTrajectory", "TwoLinkArm", "SlidingModeController"]
@@ -38,25 +37,36 @@ def built_models():
     return [m for m in MODELS if (DIST / f"{m}.fmu").exists()] or MODELS[:1]
 
 
+# The FMU calls the logger as logger(env, name, status, category, "%s", message). On x86_64
+# Linux the first variadic argument travels in the same register as a sixth fixed one, so a
+# six-argument callback reads the message without fmpy's native proxy (whose single global
+# slot would outlive these test loggers).
+_Logger6 = ctypes.CFUNCTYPE(
+    None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p
+)
+
+
 class Capture:
-    """A logger that records (status, category, message) and formats like fmpy's own."""
+    """A logger that records (status, category, message, instance name) and the format used."""
 
     def __init__(self):
         self.messages = []
+        self.formats = set()
         self.callbacks = fmi2CallbackFunctions()
 
-        def log(env, name, status, category, message):
+        def log(env, name, status, category, fmt, arg):
+            self.formats.add(fmt)
             self.messages.append(
-                (status, category.decode(), message.decode(errors="replace"), name.decode(errors="replace"))
+                (status, category.decode(), (arg or b"").decode(errors="replace"), name.decode(errors="replace"))
             )
 
-        self._log = fmi2CallbackLoggerTYPE(log)  # keep a reference: ctypes does not
-        self.callbacks.logger = self._log
+        self._log = _Logger6(log)  # keep a reference: ctypes does not
+        self.callbacks.logger = ctypes.cast(self._log, fmi2CallbackLoggerTYPE)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self.callbacks))
 
     def text(self):
+        assert self.formats <= {b"%s"}, f"the logger was called with formats {self.formats}"
         return "\n".join(m[2] for m in self.messages)
 
 
