@@ -1,0 +1,1401 @@
+//! FMI 2.0.4 Co-Simulation conformance matrix, through the raw C API of the built FMUs.
+//!
+//! What is loaded: for every model in `MODELS`, the `binaries/linux64/<id>.so` extracted from
+//! `dist/<id>.fmu` (the file an importer loads; `./test.sh` runs `./build-fmu.sh` first). A
+//! missing FMU fails the test. Each model's copy is extracted to its own directory, so the
+//! library is also loaded several times in one process under different file names.
+//!
+//! The table of allowed calls (FMI 2.0.4, section 4.2.4) is written out here independently of
+//! the layer's own masks. Every one of the 34 functions is called in every reachable state
+//! and the status is checked against the table; the state the instance is in afterwards is
+//! identified by probe calls (each on a fresh copy of the same call sequence) and compared
+//! with the state the standard prescribes. States that cannot be reached:
+//! - stepInProgress / stepCanceled: only after `fmi2DoStep` returned `fmi2Pending`
+//!   (`canRunAsynchronuously` is false: every step completes before `fmi2DoStep` returns);
+//! - stepFailed: only after `fmi2DoStep` returned `fmi2Discard`; these FMUs report a failed
+//!   step with `fmi2Error` (then the instance is in the error state, as the standard allows);
+//! - fatal: never entered; even a panic inside the layer is caught and reported as `fmi2Error`.
+//!
+//! Then: null pointers for every pointer argument, `nvr = 0`, unknown value references, type
+//! and causality mismatches, NaN/±Inf/±1e308 for every Real input and parameter, bad step
+//! sizes and communication points, FMU state misuse, instantiation arguments and the logger.
+//! Each group prints how many cases it ran; every case asserts its status and, where the
+//! standard says the instance stays usable, that it is.
+//!
+//! The logger: Rust cannot define a C-variadic function on stable. The layer always calls the
+//! logger as `logger(env, name, status, category, "%s", text)`; on x86_64 System V a variadic
+//! call passes those six pointer/integer arguments in the same registers as a non-variadic
+//! call, so a non-variadic six-argument function receives them unchanged. The recorder checks
+//! that the format is exactly `"%s"` before it reads the sixth argument as the text (with any
+//! other format the extra argument would not exist). Hence this file is x86_64 Linux only.
+#![cfg(all(target_arch = "x86_64", target_os = "linux"))]
+
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::path::PathBuf;
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+use astsmc_fmu::fmi::model::{Causality, VarType, Variability};
+use astsmc_fmu::models::{MODELS, ModelEntry};
+use fmi::fmi2::import::Fmi2Import;
+use fmi::traits::FmiImport;
+use fmi_sys::fmi2::*;
+use libloading::Library;
+
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
+const ERROR: fmi2Status = fmi2Status_fmi2Error;
+/// Not an FMI status: a function without a status (fmi2GetVersion, ...) gave a wrong result.
+const WRONG: fmi2Status = 99;
+const H: f64 = 1e-3;
+
+// ----- the library -----------------------------------------------------------------------
+
+/// The function type inside a header's `Option<fn>` type alias.
+trait FnType {
+    type F: Copy;
+}
+impl<F: Copy> FnType for Option<F> {
+    type F = F;
+}
+
+macro_rules! api {
+    ($($field:ident: $ty:ident = $name:literal,)*) => {
+        /// The 34 exports of one loaded copy of the library.
+        struct Api {
+            _lib: Library,
+            _fmu: Fmi2Import,
+            $($field: <$ty as FnType>::F,)*
+        }
+
+        /// The names looked up, in the header's order.
+        const SYMBOLS: &[&str] = &[$($name),*];
+
+        impl Api {
+            fn load(fmu: Fmi2Import, path: &std::path::Path) -> Api {
+                // SAFETY: loading our own library runs no initializer of concern; each symbol
+                // is read with the exact type the FMI 2.0 header declares for it (fmi-sys).
+                unsafe {
+                    let lib = Library::new(path)
+                        .unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()));
+                    $(let $field = *lib
+                        .get::<<$ty as FnType>::F>(concat!($name, "\0").as_bytes())
+                        .unwrap_or_else(|e| panic!("{} is not exported: {e}", $name));)*
+                    Api { _lib: lib, _fmu: fmu, $($field,)* }
+                }
+            }
+        }
+    };
+}
+
+api! {
+    get_types_platform: fmi2GetTypesPlatformTYPE = "fmi2GetTypesPlatform",
+    get_version: fmi2GetVersionTYPE = "fmi2GetVersion",
+    set_debug_logging: fmi2SetDebugLoggingTYPE = "fmi2SetDebugLogging",
+    instantiate: fmi2InstantiateTYPE = "fmi2Instantiate",
+    free_instance: fmi2FreeInstanceTYPE = "fmi2FreeInstance",
+    setup_experiment: fmi2SetupExperimentTYPE = "fmi2SetupExperiment",
+    enter_init: fmi2EnterInitializationModeTYPE = "fmi2EnterInitializationMode",
+    exit_init: fmi2ExitInitializationModeTYPE = "fmi2ExitInitializationMode",
+    terminate: fmi2TerminateTYPE = "fmi2Terminate",
+    reset: fmi2ResetTYPE = "fmi2Reset",
+    get_real: fmi2GetRealTYPE = "fmi2GetReal",
+    get_integer: fmi2GetIntegerTYPE = "fmi2GetInteger",
+    get_boolean: fmi2GetBooleanTYPE = "fmi2GetBoolean",
+    get_string: fmi2GetStringTYPE = "fmi2GetString",
+    set_real: fmi2SetRealTYPE = "fmi2SetReal",
+    set_integer: fmi2SetIntegerTYPE = "fmi2SetInteger",
+    set_boolean: fmi2SetBooleanTYPE = "fmi2SetBoolean",
+    set_string: fmi2SetStringTYPE = "fmi2SetString",
+    get_fmu_state: fmi2GetFMUstateTYPE = "fmi2GetFMUstate",
+    set_fmu_state: fmi2SetFMUstateTYPE = "fmi2SetFMUstate",
+    free_fmu_state: fmi2FreeFMUstateTYPE = "fmi2FreeFMUstate",
+    serialized_size: fmi2SerializedFMUstateSizeTYPE = "fmi2SerializedFMUstateSize",
+    serialize: fmi2SerializeFMUstateTYPE = "fmi2SerializeFMUstate",
+    deserialize: fmi2DeSerializeFMUstateTYPE = "fmi2DeSerializeFMUstate",
+    get_directional_derivative: fmi2GetDirectionalDerivativeTYPE = "fmi2GetDirectionalDerivative",
+    set_real_input_derivatives: fmi2SetRealInputDerivativesTYPE = "fmi2SetRealInputDerivatives",
+    get_real_output_derivatives: fmi2GetRealOutputDerivativesTYPE = "fmi2GetRealOutputDerivatives",
+    do_step: fmi2DoStepTYPE = "fmi2DoStep",
+    cancel_step: fmi2CancelStepTYPE = "fmi2CancelStep",
+    get_status: fmi2GetStatusTYPE = "fmi2GetStatus",
+    get_real_status: fmi2GetRealStatusTYPE = "fmi2GetRealStatus",
+    get_integer_status: fmi2GetIntegerStatusTYPE = "fmi2GetIntegerStatus",
+    get_boolean_status: fmi2GetBooleanStatusTYPE = "fmi2GetBooleanStatus",
+    get_string_status: fmi2GetStringStatusTYPE = "fmi2GetStringStatus",
+}
+
+/// Extracts `dist/<id>.fmu` and loads its binary; panics (fails) if the FMU is missing.
+fn load(m: &ModelEntry) -> Api {
+    let fmu = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("dist/{}.fmu", m.identifier));
+    assert!(
+        fmu.exists(),
+        "{} is missing: run ./build-fmu.sh first",
+        fmu.display()
+    );
+    let imp: Fmi2Import = fmi::import::from_path(&fmu).expect("the FMU unpacks");
+    let so = imp
+        .archive_path()
+        .join(imp.shared_lib_path(m.identifier).expect("linux64"));
+    assert!(so.exists(), "{} has no {}", fmu.display(), so.display());
+    Api::load(imp, &so)
+}
+
+// ----- the logger ------------------------------------------------------------------------
+
+/// One call of the logger, as received.
+#[derive(Clone, Debug)]
+struct Rec {
+    name: Option<String>,
+    status: fmi2Status,
+    category: Option<String>,
+    fmt: Option<String>,
+    /// The text, read only when `fmt` is exactly "%s".
+    message: Option<String>,
+}
+
+/// Where one instance's logger calls go; its address is the componentEnvironment.
+struct Sink {
+    magic: u64,
+    recs: Mutex<Vec<Rec>>,
+}
+const SINK_MAGIC: u64 = 0x5349_4e4b_5349_4e4b;
+
+type Fixed6 = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    fmi2String,
+);
+type Variadic = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    ...
+);
+
+/// # Safety
+/// Called by the FMU with our `Sink` as `env` and C strings (or null) for the string
+/// arguments; `arg` is read only when `fmt` is "%s" (see the module comment).
+unsafe extern "C" fn record(
+    env: fmi2ComponentEnvironment,
+    name: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    fmt: fmi2String,
+    arg: fmi2String,
+) {
+    let text = |p: *const c_char| {
+        // SAFETY: null or a NUL-terminated string passed by the FMU for this call.
+        (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    };
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: env is the address of the live Sink we passed in fmi2CallbackFunctions; the
+    // magic check guards against a foreign pointer before the Mutex is touched.
+    let sink = unsafe { &*(env as *const Sink) };
+    if sink.magic != SINK_MAGIC {
+        return;
+    }
+    let fmt_s = text(fmt);
+    let message = if fmt_s.as_deref() == Some("%s") {
+        text(arg)
+    } else {
+        None
+    };
+    if let Ok(mut recs) = sink.recs.lock() {
+        recs.push(Rec {
+            name: text(name),
+            status,
+            category: text(category),
+            fmt: fmt_s,
+            message,
+        });
+    }
+}
+
+fn logger() -> fmi2CallbackLogger {
+    // SAFETY: same size (fn pointers); on x86_64 SysV the FMU's variadic call with a "%s"
+    // format and one string passes exactly the six arguments `record` reads (module comment).
+    Some(unsafe { std::mem::transmute::<Fixed6, Variadic>(record) })
+}
+
+// ----- one instance ----------------------------------------------------------------------
+
+/// One instance with its own logger sink; freed on drop.
+struct Inst<'a> {
+    api: &'a Api,
+    c: fmi2Component,
+    sink: Box<Sink>,
+    _cb: Box<fmi2CallbackFunctions>,
+    name: String,
+    /// The communication point reached, tracked on our side.
+    t: f64,
+    states: Vec<fmi2FMUstate>,
+}
+
+fn callbacks(sink: &Sink) -> Box<fmi2CallbackFunctions> {
+    Box::new(fmi2CallbackFunctions {
+        logger: logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: sink as *const Sink as *mut c_void,
+    })
+}
+
+fn new_sink() -> Box<Sink> {
+    Box::new(Sink {
+        magic: SINK_MAGIC,
+        recs: Mutex::new(Vec::new()),
+    })
+}
+
+impl<'a> Inst<'a> {
+    fn new(api: &'a Api, m: &ModelEntry, name: &str, logging_on: bool) -> Option<Inst<'a>> {
+        let sink = new_sink();
+        let cb = callbacks(&sink);
+        let cname = CString::new(name).unwrap();
+        let guid = CString::new(m.guid()).unwrap();
+        // SAFETY: valid C strings and a callbacks struct that outlive the instance.
+        let c = unsafe {
+            (api.instantiate)(
+                cname.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                c"file:///nonexistent/resources".as_ptr(),
+                &*cb,
+                0,
+                logging_on as fmi2Boolean,
+            )
+        };
+        (!c.is_null()).then(|| Inst {
+            api,
+            c,
+            sink,
+            _cb: cb,
+            name: name.to_string(),
+            t: 0.0,
+            states: Vec::new(),
+        })
+    }
+
+    fn recs(&self) -> Vec<Rec> {
+        self.sink.recs.lock().unwrap().clone()
+    }
+
+    fn n_recs(&self) -> usize {
+        self.sink.recs.lock().unwrap().len()
+    }
+
+    /// The last logged message (text), or "".
+    fn last_message(&self) -> String {
+        self.recs()
+            .last()
+            .and_then(|r| r.message.clone())
+            .unwrap_or_default()
+    }
+
+    /// Whether a record since `from` is an error whose text contains every one of `words`.
+    fn logged_error(&self, from: usize, words: &[&str]) -> bool {
+        self.recs()[from..].iter().any(|r| {
+            r.status == ERROR
+                && r.category.as_deref() == Some("logStatusError")
+                && r.message
+                    .as_deref()
+                    .is_some_and(|t| words.iter().all(|w| t.contains(w)))
+        })
+    }
+
+    fn logged_status_since(&self, from: usize, status: fmi2Status) -> bool {
+        self.recs()[from..].iter().any(|r| r.status == status)
+    }
+
+    // The calls. SAFETY for all of them: `self.c` is a live instance of this library (or
+    // null, which the FMU must refuse); every pointer passed is null or valid for the count.
+
+    fn setup(&mut self, stop: Option<f64>) -> fmi2Status {
+        // SAFETY: see above.
+        let s = unsafe {
+            (self.api.setup_experiment)(
+                self.c,
+                0,
+                0.0,
+                0.0,
+                stop.is_some() as fmi2Boolean,
+                stop.unwrap_or(0.0),
+            )
+        };
+        if s == OK {
+            self.t = 0.0;
+        }
+        s
+    }
+    fn enter(&mut self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.enter_init)(self.c) }
+    }
+    fn exit(&mut self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.exit_init)(self.c) }
+    }
+    fn terminate(&mut self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.terminate)(self.c) }
+    }
+    fn reset(&mut self) -> fmi2Status {
+        // SAFETY: see above.
+        let s = unsafe { (self.api.reset)(self.c) };
+        if s == OK {
+            self.t = 0.0;
+        }
+        s
+    }
+    fn step_at(&mut self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: see above.
+        let s = unsafe { (self.api.do_step)(self.c, t, h, 1) };
+        if s == OK {
+            self.t = t + h;
+        }
+        s
+    }
+    fn step(&mut self, h: f64) -> fmi2Status {
+        self.step_at(self.t, h)
+    }
+    fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vrs.len()];
+        // SAFETY: see above.
+        let s = unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+    fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), vals.len());
+        // SAFETY: see above.
+        unsafe { (self.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+    fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![i32::MIN; vrs.len()];
+        // SAFETY: see above.
+        let s =
+            unsafe { (self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+    fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.set_integer)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+    fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![-7; vrs.len()];
+        // SAFETY: see above.
+        let s =
+            unsafe { (self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+    fn set_boolean(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+    fn get_string(&self, vrs: &[u32]) -> fmi2Status {
+        let mut out = vec![null::<c_char>(); vrs.len()];
+        // SAFETY: see above.
+        unsafe { (self.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+    fn set_string(&self, vrs: &[u32]) -> fmi2Status {
+        let vals = vec![c"x".as_ptr(); vrs.len()];
+        // SAFETY: see above.
+        unsafe { (self.api.set_string)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+    /// A new FMU state (kept, freed on drop).
+    fn get_state(&mut self) -> (fmi2Status, fmi2FMUstate) {
+        let mut s: fmi2FMUstate = null_mut();
+        // SAFETY: see above; a writable slot holding NULL asks for a new state.
+        let st = unsafe { (self.api.get_fmu_state)(self.c, &mut s) };
+        if !s.is_null() {
+            self.states.push(s);
+        }
+        (st, s)
+    }
+    fn set_state(&mut self, s: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: see above; `s` is a state of this library (or null).
+        unsafe { (self.api.set_fmu_state)(self.c, s) }
+    }
+    fn free_state(&mut self, s: fmi2FMUstate) -> fmi2Status {
+        let mut slot = s;
+        // SAFETY: see above; the slot holds a state of this library.
+        let st = unsafe { (self.api.free_fmu_state)(self.c, &mut slot) };
+        if slot.is_null() {
+            self.states.retain(|&x| x != s);
+        }
+        st
+    }
+    fn serialized_size(&self, s: fmi2FMUstate) -> (fmi2Status, usize) {
+        let mut n = 0usize;
+        // SAFETY: see above.
+        let st = unsafe { (self.api.serialized_size)(self.c, s, &mut n) };
+        (st, n)
+    }
+    fn serialize(&self, s: fmi2FMUstate, size: usize) -> (fmi2Status, Vec<u8>) {
+        let mut buf = vec![0u8; size];
+        // SAFETY: see above; `buf` has `size` writable bytes.
+        let st = unsafe { (self.api.serialize)(self.c, s, buf.as_mut_ptr().cast(), size) };
+        (st, buf)
+    }
+    /// Serializes a state completely (size, then bytes); None if either call fails.
+    fn state_bytes(&self, s: fmi2FMUstate) -> Option<Vec<u8>> {
+        let (st, n) = self.serialized_size(s);
+        if st != OK {
+            return None;
+        }
+        let (st, b) = self.serialize(s, n);
+        (st == OK).then_some(b)
+    }
+    fn deserialize(&mut self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
+        let mut s: fmi2FMUstate = null_mut();
+        // SAFETY: see above.
+        let st =
+            unsafe { (self.api.deserialize)(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s) };
+        if !s.is_null() {
+            self.states.push(s);
+        }
+        (st, s)
+    }
+    fn set_debug_logging(&self, on: bool, cats: &[&CStr]) -> fmi2Status {
+        let ptrs: Vec<fmi2String> = cats.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: see above.
+        unsafe {
+            (self.api.set_debug_logging)(self.c, on as fmi2Boolean, ptrs.len(), ptrs.as_ptr())
+        }
+    }
+    fn real_status(&self, kind: fmi2StatusKind) -> (fmi2Status, f64) {
+        let mut x = f64::NAN;
+        // SAFETY: see above.
+        let s = unsafe { (self.api.get_real_status)(self.c, kind, &mut x) };
+        (s, x)
+    }
+    fn free(&mut self) {
+        if !self.c.is_null() {
+            for s in std::mem::take(&mut self.states) {
+                self.free_state(s);
+            }
+            // SAFETY: see above; freed once, then forgotten.
+            unsafe { (self.api.free_instance)(self.c) };
+            self.c = null_mut();
+        }
+    }
+
+    /// Reset, then a full initialization and one step: the instance is usable again.
+    fn recovers(&mut self) -> Result<(), String> {
+        let steps = [
+            ("reset", self.reset()),
+            ("setup", self.setup(None)),
+            ("enter", self.enter()),
+            ("exit", self.exit()),
+            ("step", self.step(H)),
+        ];
+        match steps.iter().find(|(_, s)| *s != OK) {
+            None => Ok(()),
+            Some((what, s)) => Err(format!("not usable after reset: {what} gave {s}")),
+        }
+    }
+
+    /// Every logger call so far used "%s", our instance name and a declared category.
+    fn log_is_well_formed(&self) -> Result<(), String> {
+        const CATEGORIES: [&str; 6] = [
+            "logEvents",
+            "logStatusWarning",
+            "logStatusError",
+            "logStatusFatal",
+            "logCalls",
+            "logAll",
+        ];
+        for r in self.recs() {
+            if r.fmt.as_deref() != Some("%s") {
+                return Err(format!("logger called with format {:?}", r.fmt));
+            }
+            if r.name.as_deref() != Some(self.name.as_str()) {
+                return Err(format!("logger called with instance name {:?}", r.name));
+            }
+            if !r
+                .category
+                .as_deref()
+                .is_some_and(|c| CATEGORIES.contains(&c))
+            {
+                return Err(format!("undeclared log category {:?}", r.category));
+            }
+            if r.message.is_none() {
+                return Err("logger called without a message".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Inst<'_> {
+    fn drop(&mut self) {
+        self.free();
+    }
+}
+
+// ----- model facts -----------------------------------------------------------------------
+
+fn vrs_where(m: &ModelEntry, f: impl Fn(&astsmc_fmu::fmi::model::VarDecl) -> bool) -> Vec<u32> {
+    m.variables
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| f(d))
+        .map(|(i, _)| i as u32)
+        .collect()
+}
+
+fn is_int(ty: VarType) -> bool {
+    matches!(ty, VarType::Integer | VarType::Enumeration(_))
+}
+
+/// Variables of `kind` settable before initialization is exited (parameters and inputs).
+fn settable_before(m: &ModelEntry, kind: fn(VarType) -> bool) -> Vec<u32> {
+    vrs_where(m, |d| {
+        kind(d.ty)
+            && matches!(d.causality, Causality::Parameter | Causality::Input)
+            && d.variability != Variability::Constant
+    })
+}
+
+/// Variables of `kind` settable in step-complete state (inputs and tunable parameters).
+fn settable_in_step(m: &ModelEntry, kind: fn(VarType) -> bool) -> Vec<u32> {
+    vrs_where(m, |d| {
+        kind(d.ty)
+            && (d.causality == Causality::Input
+                || (d.causality == Causality::Parameter && d.variability == Variability::Tunable))
+    })
+}
+
+fn real_outputs(m: &ModelEntry) -> Vec<u32> {
+    vrs_where(m, |d| {
+        d.causality == Causality::Output && d.ty == VarType::Real
+    })
+}
+
+fn is_real(t: VarType) -> bool {
+    t == VarType::Real
+}
+fn is_bool(t: VarType) -> bool {
+    t == VarType::Boolean
+}
+
+fn start_of(m: &ModelEntry, vr: u32) -> f64 {
+    m.variables[vr as usize].start.unwrap_or(0.0)
+}
+
+// ----- the standard's table --------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum St {
+    Start,
+    Instantiated,
+    InitMode,
+    StepComplete,
+    StepInProgress,
+    StepFailed,
+    StepCanceled,
+    Terminated,
+    Error,
+    Fatal,
+}
+use St::*;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum F {
+    GetTypesPlatform,
+    GetVersion,
+    SetDebugLogging,
+    Instantiate,
+    FreeInstance,
+    SetupExperiment,
+    EnterInit,
+    ExitInit,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFmuState,
+    SetFmuState,
+    FreeFmuState,
+    SerializedSize,
+    Serialize,
+    DeSerialize,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+}
+
+const ALL_F: [F; 34] = [
+    F::GetTypesPlatform,
+    F::GetVersion,
+    F::SetDebugLogging,
+    F::Instantiate,
+    F::FreeInstance,
+    F::SetupExperiment,
+    F::EnterInit,
+    F::ExitInit,
+    F::Terminate,
+    F::Reset,
+    F::GetReal,
+    F::GetInteger,
+    F::GetBoolean,
+    F::GetString,
+    F::SetReal,
+    F::SetInteger,
+    F::SetBoolean,
+    F::SetString,
+    F::GetFmuState,
+    F::SetFmuState,
+    F::FreeFmuState,
+    F::SerializedSize,
+    F::Serialize,
+    F::DeSerialize,
+    F::GetDirectionalDerivative,
+    F::SetRealInputDerivatives,
+    F::GetRealOutputDerivatives,
+    F::DoStep,
+    F::CancelStep,
+    F::GetStatus,
+    F::GetRealStatus,
+    F::GetIntegerStatus,
+    F::GetBooleanStatus,
+    F::GetStringStatus,
+];
+
+/// The C name; `SYMBOLS` (loaded) is in the same order.
+fn c_name(f: F) -> &'static str {
+    SYMBOLS[ALL_F.iter().position(|&g| g == f).unwrap()]
+}
+
+/// FMI 2.0.4 section 4.2.4, "state machine of calling sequence from master to slave" (the
+/// Co-Simulation table): the states in which each function may be called. Written from the
+/// standard, not from the layer.
+fn allowed_in(f: F) -> &'static [St] {
+    const LIVE_NOT_IN_PROGRESS: &[St] = &[
+        Instantiated,
+        InitMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+    ];
+    const GETTERS: &[St] = &[
+        InitMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+    ];
+    const SETTERS: &[St] = &[Instantiated, InitMode, StepComplete];
+    match f {
+        F::GetTypesPlatform | F::GetVersion => &[
+            Start,
+            Instantiated,
+            InitMode,
+            StepComplete,
+            StepInProgress,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+            Fatal,
+        ],
+        F::SetDebugLogging => &[
+            Instantiated,
+            InitMode,
+            StepComplete,
+            StepInProgress,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+        ],
+        F::Instantiate => &[Start],
+        F::FreeInstance | F::Reset => LIVE_NOT_IN_PROGRESS,
+        F::SetupExperiment | F::EnterInit => &[Instantiated],
+        F::ExitInit => &[InitMode],
+        F::Terminate => &[StepComplete, StepFailed],
+        F::GetReal | F::GetInteger | F::GetBoolean | F::GetString => GETTERS,
+        F::SetReal | F::SetInteger | F::SetBoolean | F::SetString => SETTERS,
+        F::GetFmuState
+        | F::SetFmuState
+        | F::FreeFmuState
+        | F::SerializedSize
+        | F::Serialize
+        | F::DeSerialize => LIVE_NOT_IN_PROGRESS,
+        F::GetDirectionalDerivative => GETTERS,
+        F::SetRealInputDerivatives => SETTERS,
+        F::GetRealOutputDerivatives => &[StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        F::DoStep => &[StepComplete],
+        F::CancelStep => &[StepInProgress],
+        F::GetStatus
+        | F::GetRealStatus
+        | F::GetIntegerStatus
+        | F::GetBooleanStatus
+        | F::GetStringStatus => &[StepComplete, StepInProgress, StepFailed, Terminated],
+    }
+}
+
+fn allowed(f: F, s: St) -> bool {
+    allowed_in(f).contains(&s)
+}
+
+/// The status of an allowed call with valid arguments, as these FMUs document it: the
+/// optional functions they do not provide (capability flags false) return fmi2Error with a
+/// reason; status kinds they cannot report give fmi2Discard (standard, section 4.2.3).
+fn status_when_allowed(f: F) -> fmi2Status {
+    match f {
+        F::GetDirectionalDerivative | F::SetRealInputDerivatives | F::GetRealOutputDerivatives => {
+            ERROR
+        }
+        // Asked for fmi2DoStepStatus / fmi2PendingStatus, which exist only after fmi2Pending.
+        F::GetStatus | F::GetIntegerStatus | F::GetStringStatus => DISCARD,
+        _ => OK,
+    }
+}
+
+/// The state after a call in `s` that returned `status`; None: the instance is gone.
+fn next_state(f: F, s: St, status: fmi2Status) -> Option<St> {
+    if status == ERROR {
+        return Some(Error);
+    }
+    if status != OK {
+        return Some(s);
+    }
+    Some(match f {
+        F::FreeInstance => return None,
+        F::EnterInit => InitMode,
+        F::ExitInit | F::DoStep => StepComplete,
+        F::Terminate => Terminated,
+        F::Reset => Instantiated,
+        _ => s,
+    })
+}
+
+/// Reachable states, with how the instance is driven there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Reach {
+    Instantiated,
+    InitMode,
+    StepComplete,
+    Terminated,
+    /// fmi2Error from an illegal call in the instantiated state.
+    ErrorFromInstantiated,
+    /// fmi2Error from an unknown value reference after a step.
+    ErrorFromStepComplete,
+}
+
+const REACHABLE: [Reach; 6] = [
+    Reach::Instantiated,
+    Reach::InitMode,
+    Reach::StepComplete,
+    Reach::Terminated,
+    Reach::ErrorFromInstantiated,
+    Reach::ErrorFromStepComplete,
+];
+
+impl Reach {
+    fn state(self) -> St {
+        match self {
+            Reach::Instantiated => Instantiated,
+            Reach::InitMode => InitMode,
+            Reach::StepComplete => StepComplete,
+            Reach::Terminated => Terminated,
+            Reach::ErrorFromInstantiated | Reach::ErrorFromStepComplete => Error,
+        }
+    }
+}
+
+/// A new instance driven to `r`, each call checked.
+fn reach<'a>(api: &'a Api, m: &ModelEntry, r: Reach) -> Result<Inst<'a>, String> {
+    let mut i = Inst::new(api, m, "conformance", false).ok_or("fmi2Instantiate gave NULL")?;
+    let expect = |what: &str, s: fmi2Status| {
+        if s == OK {
+            Ok(())
+        } else {
+            Err(format!("driving to {r:?}: {what} gave {s}"))
+        }
+    };
+    match r {
+        Reach::Instantiated => {}
+        Reach::ErrorFromInstantiated => {
+            let s = i.step(H);
+            if s != ERROR {
+                return Err(format!("fmi2DoStep when instantiated gave {s}"));
+            }
+        }
+        _ => {
+            expect("setup", i.setup(None))?;
+            expect("enter", i.enter())?;
+            if r != Reach::InitMode {
+                expect("exit", i.exit())?;
+                expect("step", i.step(H))?;
+            }
+            match r {
+                Reach::Terminated => expect("terminate", i.terminate())?,
+                Reach::ErrorFromStepComplete => {
+                    let (s, _) = i.get_real(&[m.variables.len() as u32]);
+                    if s != ERROR {
+                        return Err(format!("unknown value reference gave {s}"));
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    Ok(i)
+}
+
+/// Probe calls that tell the reachable states apart; each runs on a fresh copy.
+const PROBES: [F; 5] = [
+    F::SetupExperiment,
+    F::ExitInit,
+    F::DoStep,
+    F::GetReal,
+    F::GetRealStatus,
+];
+const IDENTIFIABLE: [St; 5] = [Instantiated, InitMode, StepComplete, Terminated, Error];
+
+fn probe(i: &mut Inst, f: F) -> fmi2Status {
+    match f {
+        F::SetupExperiment => i.setup(None),
+        F::ExitInit => i.exit(),
+        F::DoStep => i.step(H),
+        F::GetReal => i.get_real(&[]).0,
+        F::GetRealStatus => i.real_status(fmi2StatusKind_fmi2LastSuccessfulTime).0,
+        _ => unreachable!(),
+    }
+}
+
+fn signature(s: St) -> [bool; 5] {
+    PROBES.map(|p| allowed(p, s))
+}
+
+/// The state an instance made by `make` is in, from the probes' statuses.
+fn identify<'a>(make: &dyn Fn() -> Result<Inst<'a>, String>) -> Result<St, String> {
+    let mut sig = [false; 5];
+    for (k, &p) in PROBES.iter().enumerate() {
+        let mut i = make()?;
+        let s = probe(&mut i, p);
+        if s != OK && s != ERROR {
+            return Err(format!("probe {} gave {s}", c_name(p)));
+        }
+        sig[k] = s == OK;
+    }
+    IDENTIFIABLE
+        .iter()
+        .copied()
+        .find(|&st| signature(st) == sig)
+        .ok_or_else(|| format!("probe statuses {sig:?} fit no state"))
+}
+
+// ----- cases -----------------------------------------------------------------------------
+
+#[derive(Default)]
+struct Case {
+    errs: Vec<String>,
+}
+
+impl Case {
+    fn expect(&mut self, ok: bool, what: impl FnOnce() -> String) {
+        if !ok {
+            self.errs.push(what());
+        }
+    }
+    fn status(&mut self, got: fmi2Status, want: fmi2Status, what: &str) {
+        self.expect(got == want, || {
+            format!("{what}: status {got}, expected {want}")
+        });
+    }
+    fn result(&mut self, r: Result<(), String>) {
+        if let Err(e) = r {
+            self.errs.push(e);
+        }
+    }
+}
+
+struct Cases {
+    group: &'static str,
+    run: usize,
+    failed: Vec<String>,
+}
+
+impl Cases {
+    fn new(group: &'static str) -> Self {
+        Self {
+            group,
+            run: 0,
+            failed: Vec::new(),
+        }
+    }
+    fn case(&mut self, name: impl Into<String>, f: impl FnOnce(&mut Case)) {
+        self.run += 1;
+        let mut c = Case::default();
+        f(&mut c);
+        if !c.errs.is_empty() {
+            self.failed
+                .push(format!("{}: {}", name.into(), c.errs.join("; ")));
+        }
+    }
+    fn finish(self) {
+        println!(
+            "conformance/{}: {} cases run, {} passed, {} failed",
+            self.group,
+            self.run,
+            self.run - self.failed.len(),
+            self.failed.len()
+        );
+        assert!(self.run > 0, "no case ran");
+        assert!(
+            self.failed.is_empty(),
+            "{} of {} cases failed:\n{}",
+            self.failed.len(),
+            self.run,
+            self.failed.join("\n")
+        );
+    }
+}
+
+fn models() -> &'static [ModelEntry] {
+    assert!(!MODELS.is_empty());
+    MODELS
+}
+
+// ----- the matrix ------------------------------------------------------------------------
+
+/// Calls `f` with valid arguments in the instance's current state `s`; returns its status
+/// (WRONG for a status-less function that gave a wrong result) and what went wrong besides.
+fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) {
+    let mut notes = Vec::new();
+    let in_step = matches!(s, StepComplete | Terminated | Error);
+    let pick = |kind: fn(VarType) -> bool| -> Vec<u32> {
+        let v = if in_step {
+            settable_in_step(m, kind)
+        } else {
+            settable_before(m, kind)
+        };
+        v.into_iter().take(1).collect()
+    };
+    let first_of = |kind: fn(VarType) -> bool| -> Vec<u32> {
+        vrs_where(m, |d| kind(d.ty)).into_iter().take(1).collect()
+    };
+    let status = match f {
+        F::GetTypesPlatform => {
+            // SAFETY: no arguments; returns a static string.
+            let p = unsafe { (i.api.get_types_platform)() };
+            // SAFETY: non-null results are static NUL-terminated strings.
+            if !p.is_null() && unsafe { CStr::from_ptr(p) } == c"default" {
+                OK
+            } else {
+                WRONG
+            }
+        }
+        F::GetVersion => {
+            // SAFETY: as above.
+            let p = unsafe { (i.api.get_version)() };
+            // SAFETY: as above.
+            if !p.is_null() && unsafe { CStr::from_ptr(p) } == c"2.0" {
+                OK
+            } else {
+                WRONG
+            }
+        }
+        F::Instantiate => match Inst::new(i.api, m, "second", false) {
+            Some(mut other) => {
+                let ok = other.setup(None) == OK;
+                other.free();
+                if ok { OK } else { WRONG }
+            }
+            None => WRONG,
+        },
+        F::SetDebugLogging => i.set_debug_logging(true, &[c"logAll"]),
+        F::FreeInstance => {
+            i.free();
+            OK
+        }
+        F::SetupExperiment => i.setup(None),
+        F::EnterInit => i.enter(),
+        F::ExitInit => i.exit(),
+        F::Terminate => i.terminate(),
+        F::Reset => i.reset(),
+        F::GetReal => {
+            let vrs = first_of(is_real);
+            let (st, y) = i.get_real(&vrs);
+            if st == OK && !y.iter().all(|x| x.is_finite()) {
+                notes.push(format!("fmi2GetReal gave {y:?}"));
+            }
+            st
+        }
+        F::GetInteger => i.get_integer(&first_of(is_int)).0,
+        F::GetBoolean => {
+            let (st, y) = i.get_boolean(&first_of(is_bool));
+            if st == OK && !y.iter().all(|&b| b == 0 || b == 1) {
+                notes.push(format!("fmi2GetBoolean gave {y:?}"));
+            }
+            st
+        }
+        F::GetString => i.get_string(&[]),
+        F::SetReal => {
+            let vrs = pick(is_real);
+            let vals: Vec<f64> = vrs.iter().map(|&v| start_of(m, v)).collect();
+            i.set_real(&vrs, &vals)
+        }
+        F::SetInteger => {
+            let vrs = pick(is_int);
+            let vals: Vec<i32> = vrs.iter().map(|&v| start_of(m, v) as i32).collect();
+            i.set_integer(&vrs, &vals)
+        }
+        F::SetBoolean => {
+            let vrs = pick(is_bool);
+            let vals: Vec<i32> = vrs.iter().map(|&v| start_of(m, v) as i32).collect();
+            i.set_boolean(&vrs, &vals)
+        }
+        F::SetString => i.set_string(&[]),
+        F::GetFmuState => {
+            let (st, p) = i.get_state();
+            if st == OK && p.is_null() {
+                notes.push("fmi2GetFMUstate gave OK and NULL".into());
+            }
+            st
+        }
+        F::SetFmuState | F::FreeFmuState | F::SerializedSize | F::Serialize | F::DeSerialize => {
+            // A state of this instance taken in this very state (allowed in every live state).
+            let (st, p) = i.get_state();
+            let Some(bytes) = (st == OK).then(|| i.state_bytes(p)).flatten() else {
+                notes.push("could not prepare an FMU state".into());
+                return (WRONG, notes);
+            };
+            let before = i.n_recs();
+            let st = match f {
+                F::SetFmuState => i.set_state(p),
+                F::FreeFmuState => i.free_state(p),
+                F::SerializedSize => {
+                    let (st, n) = i.serialized_size(p);
+                    if st == OK && n != bytes.len() {
+                        notes.push(format!("size {n} != {}", bytes.len()));
+                    }
+                    st
+                }
+                F::Serialize => {
+                    let (st, b) = i.serialize(p, bytes.len());
+                    if st == OK && b != bytes {
+                        notes.push("serializing twice gave different bytes".into());
+                    }
+                    st
+                }
+                _ => {
+                    let (st, q) = i.deserialize(&bytes);
+                    if st == OK && i.state_bytes(q).as_ref() != Some(&bytes) {
+                        notes.push("deserialized state serializes differently".into());
+                    }
+                    st
+                }
+            };
+            if i.n_recs() < before {
+                notes.push("log shrank".into());
+            }
+            st
+        }
+        F::GetDirectionalDerivative => {
+            let unknown = real_outputs(m);
+            let known = first_of(is_real);
+            let dv = [1.0];
+            let mut out = [0.0];
+            // SAFETY: one-element arrays for counts of one.
+            unsafe {
+                (i.api.get_directional_derivative)(
+                    i.c,
+                    unknown.as_ptr(),
+                    1,
+                    known.as_ptr(),
+                    1,
+                    dv.as_ptr(),
+                    out.as_mut_ptr(),
+                )
+            }
+        }
+        F::SetRealInputDerivatives => {
+            let vrs = first_of(is_real);
+            let order = [1];
+            let v = [0.0];
+            // SAFETY: one-element arrays for a count of one.
+            unsafe {
+                (i.api.set_real_input_derivatives)(i.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_ptr())
+            }
+        }
+        F::GetRealOutputDerivatives => {
+            let vrs = real_outputs(m);
+            let order = [1];
+            let mut v = [0.0];
+            // SAFETY: one-element arrays for a count of one.
+            unsafe {
+                (i.api.get_real_output_derivatives)(
+                    i.c,
+                    vrs.as_ptr(),
+                    1,
+                    order.as_ptr(),
+                    v.as_mut_ptr(),
+                )
+            }
+        }
+        F::DoStep => i.step(H),
+        // SAFETY: live instance.
+        F::CancelStep => unsafe { (i.api.cancel_step)(i.c) },
+        F::GetStatus => {
+            let mut v: fmi2Status = 77;
+            // SAFETY: a writable slot.
+            unsafe { (i.api.get_status)(i.c, fmi2StatusKind_fmi2DoStepStatus, &mut v) }
+        }
+        F::GetRealStatus => {
+            let (st, x) = i.real_status(fmi2StatusKind_fmi2LastSuccessfulTime);
+            if st == OK && x != i.t {
+                notes.push(format!("fmi2LastSuccessfulTime {x}, expected {}", i.t));
+            }
+            st
+        }
+        F::GetIntegerStatus => {
+            let mut v = 77;
+            // SAFETY: a writable slot.
+            unsafe { (i.api.get_integer_status)(i.c, fmi2StatusKind_fmi2DoStepStatus, &mut v) }
+        }
+        F::GetBooleanStatus => {
+            let mut v = 77;
+            // SAFETY: a writable slot.
+            let st =
+                unsafe { (i.api.get_boolean_status)(i.c, fmi2StatusKind_fmi2Terminated, &mut v) };
+            if st == OK && v != 0 {
+                notes.push(format!(
+                    "fmi2Terminated status is {v}; the slave never asks to stop"
+                ));
+            }
+            st
+        }
+        F::GetStringStatus => {
+            let mut v: fmi2String = null();
+            // SAFETY: a writable slot.
+            unsafe { (i.api.get_string_status)(i.c, fmi2StatusKind_fmi2PendingStatus, &mut v) }
+        }
+    };
+    (status, notes)
+}
+
+/// The status the standard (and these FMUs' documented choices) give `f` in state `s`.
+fn expected_status(f: F, s: St) -> fmi2Status {
+    match f {
+        // No instance argument: valid whatever state an existing instance is in.
+        F::GetTypesPlatform | F::GetVersion | F::Instantiate => OK,
+        _ if allowed(f, s) => status_when_allowed(f),
+        _ => ERROR,
+    }
+}
+
+#[test]
+fn all_34_functions_are_exported_under_the_standard_names() {
+    let mut cases = Cases::new("exports");
+    assert_eq!(SYMBOLS.len(), 34);
+    let layer: std::collections::BTreeSet<&str> =
+        astsmc_fmu::fmi::ffi::EXPORTED.iter().copied().collect();
+    let ours: std::collections::BTreeSet<&str> = SYMBOLS.iter().copied().collect();
+    cases.case(
+        "the layer exports exactly the header's 34 CS functions",
+        |c| {
+            c.expect(layer == ours, || {
+                format!("layer {layer:?} vs header {ours:?}")
+            });
+        },
+    );
+    for m in models() {
+        // Loading resolves every symbol (a missing one panics there).
+        cases.case(format!("{}: 34 symbols resolve", m.identifier), |_| {
+            let _ = load(m);
+        });
+    }
+    cases.finish();
+}
+
+#[test]
+fn every_function_in_every_state_follows_the_standard_table() {
+    let mut cases = Cases::new("state-matrix");
+    // A test of the test: the probes tell every identifiable state apart.
+    for (a, &sa) in IDENTIFIABLE.iter().enumerate() {
+        for &sb in &IDENTIFIABLE[a + 1..] {
+            assert_ne!(signature(sa), signature(sb), "{sa:?} and {sb:?} look alike");
+        }
+    }
+    for m in models() {
+        let api = load(m);
+        // The start state: no instance. Every function taking one is refused for NULL.
+        for f in ALL_F {
+            if matches!(f, F::GetTypesPlatform | F::GetVersion | F::Instantiate) {
+                continue;
+            }
+            cases.case(
+                format!("{} start: {} on NULL", m.identifier, c_name(f)),
+                |c| {
+                    let s = null_component_call(&api, f);
+                    if f == F::FreeInstance {
+                        // void: surviving the call is the check.
+                    } else {
+                        c.status(s, ERROR, c_name(f));
+                    }
+                },
+            );
+        }
+        cases.case(format!("{} start: fmi2Instantiate", m.identifier), |c| {
+            c.expect(Inst::new(&api, m, "start", false).is_some(), || {
+                "NULL".into()
+            });
+        });
+        for r in REACHABLE {
+            let s = r.state();
+            for f in ALL_F {
+                let name = format!("{} {r:?}: {}", m.identifier, c_name(f));
+                cases.case(name, |c| {
+                    let mut i = match reach(&api, m, r) {
+                        Ok(i) => i,
+                        Err(e) => return c.errs.push(e),
+                    };
+                    let before = i.n_recs();
+                    let (got, notes) = call(&mut i, m, f, s);
+                    c.errs.extend(notes);
+                    let want = expected_status(f, s);
+                    c.status(got, want, c_name(f));
+                    if got == ERROR && f != F::FreeInstance {
+                        let mut words = vec![c_name(f)];
+                        if !allowed(f, s) {
+                            words.push("illegal call sequence");
+                        }
+                        c.expect(i.logged_error(before, &words), || {
+                            format!("no error logged naming {words:?}: {:?}", i.last_message())
+                        });
+                    }
+                    if got == OK || got == DISCARD {
+                        c.expect(!i.logged_status_since(before, ERROR), || {
+                            format!("an error was logged: {:?}", i.last_message())
+                        });
+                    }
+                    c.result(i.log_is_well_formed());
+                    // The state afterwards, from fresh copies of the same sequence.
+                    let Some(want_state) = next_state(f, s, want) else {
+                        c.expect(i.c.is_null(), || "instance not freed".into());
+                        return;
+                    };
+                    drop(i);
+                    let make = || {
+                        let mut i = reach(&api, m, r)?;
+                        call(&mut i, m, f, s);
+                        Ok(i)
+                    };
+                    match identify(&make) {
+                        Ok(st) => c.expect(st == want_state, || {
+                            format!("afterwards in {st:?}, the standard says {want_state:?}")
+                        }),
+                        Err(e) => c.errs.push(e),
+                    }
+                    // Wherever it is, fmi2Reset (allowed in every live state) makes it usable.
+                    match make() {
+                        Ok(mut i) => c.result(i.recovers()),
+                        Err(e) => c.errs.push(e),
+                    }
+                });
+            }
+        }
+    }
+    cases.finish();
+}
+
+/// Calls `f` with a NULL instance and otherwise harmless arguments.
+fn null_component_call(api: &Api, f: F) -> fmi2Status {
+    let c = null_mut();
+    let vr = [0u32];
+    let mut r = [0.0f64];
+    let mut n = [0i32];
+    let mut sz = 0usize;
+    let mut st: fmi2FMUstate = null_mut();
+    let mut s: fmi2String = null();
+    let mut stat: fmi2Status = 0;
+    // SAFETY: every pointer is valid for a count of one; the component is NULL, which the
+    // FMU must refuse before touching anything.
+    unsafe {
+        match f {
+            F::SetDebugLogging => (api.set_debug_logging)(c, 1, 0, null()),
+            F::FreeInstance => {
+                (api.free_instance)(c);
+                OK
+            }
+            F::SetupExperiment => (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
+            F::EnterInit => (api.enter_init)(c),
+            F::ExitInit => (api.exit_init)(c),
+            F::Terminate => (api.terminate)(c),
+            F::Reset => (api.reset)(c),
+            F::GetReal => (api.get_real)(c, vr.as_ptr(), 1, r.as_mut_ptr()),
+            F::GetInteger => (api.get_integer)(c, vr.as_ptr(), 1, n.as_mut_ptr()),
+            F::GetBoolean => (api.get_boolean)(c, vr.as_ptr(), 1, n.as_mut_ptr()),
+            F::GetString => (api.get_string)(c, vr.as_ptr(), 1, &mut s),
+            F::SetReal => (api.set_real)(c, vr.as_ptr(), 1, r.as_ptr()),
+            F::SetInteger => (api.set_integer)(c, vr.as_ptr(), 1, n.as_ptr()),
+            F::SetBoolean => (api.set_boolean)(c, vr.as_ptr(), 1, n.as_ptr()),
+            F::SetString => (api.set_string)(c, vr.as_ptr(), 1, &s),
+            F::GetFmuState => (api.get_fmu_state)(c, &mut st),
+            F::SetFmuState => (api.set_fmu_state)(c, st),
+            F::FreeFmuState => (api.free_fmu_state)(c, &mut st),
+            F::SerializedSize => (api.serialized_size)(c, st, &mut sz),
+            F::Serialize => (api.serialize)(c, st, null_mut(), 0),
+            F::DeSerialize => (api.deserialize)(c, null(), 0, &mut st),
+            F::GetDirectionalDerivative => (api.get_directional_derivative)(
+                c,
+                vr.as_ptr(),
+                1,
+                vr.as_ptr(),
+                1,
+                r.as_ptr(),
+                r.as_mut_ptr(),
+            ),
+            F::SetRealInputDerivatives => {
+                (api.set_real_input_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_ptr())
+            }
+            F::GetRealOutputDerivatives => {
+                (api.get_real_output_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_mut_ptr())
+            }
+            F::DoStep => (api.do_step)(c, 0.0, H, 1),
+            F::CancelStep => (api.cancel_step)(c),
+            F::GetStatus => (api.get_status)(c, fmi2StatusKind_fmi2DoStepStatus, &mut stat),
+            F::GetRealStatus => {
+                (api.get_real_status)(c, fmi2StatusKind_fmi2LastSuccessfulTime, r.as_mut_ptr())
+            }
+            F::GetIntegerStatus => {
+                (api.get_integer_status)(c, fmi2StatusKind_fmi2DoStepStatus, n.as_mut_ptr())
+            }
+            F::GetBooleanStatus => {
+                (api.get_boolean_status)(c, fmi2StatusKind_fmi2Terminated, n.as_mut_ptr())
+            }
+            F::GetStringStatus => {
+                (api.get_string_status)(c, fmi2StatusKind_fmi2PendingStatus, &mut s)
+            }
+            F::GetTypesPlatform | F::GetVersion | F::Instantiate => unreachable!(),
+        }
+    }
+}
