@@ -1399,3 +1399,853 @@ fn null_component_call(api: &Api, f: F) -> fmi2Status {
         }
     }
 }
+
+// ----- pointer arguments -----------------------------------------------------------------
+
+/// A fresh instance in `r` (panics if it cannot be reached: the matrix reports why).
+fn at<'a>(api: &'a Api, m: &ModelEntry, r: Reach) -> Inst<'a> {
+    reach(api, m, r).unwrap_or_else(|e| panic!("{}: {e}", m.identifier))
+}
+
+/// Runs `f` on a fresh instance in `r`; expects `want`, an error log naming `words` when
+/// `want` is fmi2Error, and that the instance recovers after fmi2Reset.
+fn refused(
+    c: &mut Case,
+    api: &Api,
+    m: &ModelEntry,
+    r: Reach,
+    want: fmi2Status,
+    words: &[&str],
+    f: impl FnOnce(&mut Inst) -> fmi2Status,
+) {
+    let mut i = at(api, m, r);
+    let before = i.n_recs();
+    let got = f(&mut i);
+    c.status(got, want, words.first().copied().unwrap_or("call"));
+    if want == ERROR {
+        c.expect(i.logged_error(before, words), || {
+            format!("no error logged with {words:?}: {:?}", i.last_message())
+        });
+    }
+    c.result(i.log_is_well_formed());
+    c.result(i.recovers());
+}
+
+#[test]
+fn null_pointers_are_refused_for_every_pointer_argument() {
+    let mut cases = Cases::new("null-pointers");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        let any_real = vrs_where(m, |d| is_real(d.ty))[0];
+        let vr = [any_real];
+        let sc = Reach::StepComplete;
+        let ins = Reach::Instantiated;
+        macro_rules! case {
+            ($name:expr, $r:expr, $want:expr, $words:expr, $f:expr) => {
+                cases.case(format!("{id}: {}", $name), |c| {
+                    refused(c, &api, m, $r, $want, $words, $f)
+                })
+            };
+        }
+        // SAFETY (all closures below): live instance; each non-null pointer is valid for the
+        // count passed; the null ones are what the case is about.
+        case!(
+            "SetDebugLogging categories=NULL, n=1",
+            sc,
+            ERROR,
+            &["fmi2SetDebugLogging", "categories"],
+            |i| unsafe { (i.api.set_debug_logging)(i.c, 1, 1, null()) }
+        );
+        case!(
+            "SetDebugLogging categories[0]=NULL",
+            sc,
+            ERROR,
+            &["fmi2SetDebugLogging", "categories[0]"],
+            |i| unsafe {
+                let cats = [null::<c_char>()];
+                (i.api.set_debug_logging)(i.c, 1, 1, cats.as_ptr())
+            }
+        );
+        case!(
+            "SetDebugLogging categories=NULL, n=0",
+            sc,
+            OK,
+            &[],
+            |i| unsafe { (i.api.set_debug_logging)(i.c, 1, 0, null()) }
+        );
+        type Get<T> = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut T) -> fmi2Status;
+        type Set<T> =
+            unsafe extern "C" fn(fmi2Component, *const u32, usize, *const T) -> fmi2Status;
+        fn get_cases<T: Copy>(
+            cases: &mut Cases,
+            api: &Api,
+            m: &ModelEntry,
+            name: &str,
+            g: Get<T>,
+            vr: &[u32],
+            zero: T,
+        ) {
+            let id = m.identifier;
+            let mut out = [zero];
+            cases.case(format!("{id}: {name} vr=NULL, nvr=1"), |c| {
+                // SAFETY: value valid for one element; vr is the NULL under test.
+                refused(
+                    c,
+                    api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &[name, "vr[]"],
+                    |i| unsafe { g(i.c, null(), 1, out.as_mut_ptr()) },
+                )
+            });
+            cases.case(format!("{id}: {name} value=NULL, nvr=1"), |c| {
+                // SAFETY: vr valid for one element; value is the NULL under test.
+                refused(
+                    c,
+                    api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &[name, "value[]"],
+                    |i| unsafe { g(i.c, vr.as_ptr(), 1, null_mut()) },
+                )
+            });
+            cases.case(format!("{id}: {name} vr=value=NULL, nvr=0"), |c| {
+                // SAFETY: nothing is read or written for nvr = 0.
+                refused(c, api, m, Reach::StepComplete, OK, &[], |i| unsafe {
+                    g(i.c, null(), 0, null_mut())
+                })
+            });
+        }
+        fn set_cases<T: Copy>(
+            cases: &mut Cases,
+            api: &Api,
+            m: &ModelEntry,
+            name: &str,
+            s: Set<T>,
+            vr: &[u32],
+            zero: T,
+        ) {
+            let id = m.identifier;
+            let val = [zero];
+            cases.case(format!("{id}: {name} vr=NULL, nvr=1"), |c| {
+                // SAFETY: value valid for one element; vr is the NULL under test.
+                refused(
+                    c,
+                    api,
+                    m,
+                    Reach::Instantiated,
+                    ERROR,
+                    &[name, "vr[]"],
+                    |i| unsafe { s(i.c, null(), 1, val.as_ptr()) },
+                )
+            });
+            cases.case(format!("{id}: {name} value=NULL, nvr=1"), |c| {
+                // SAFETY: vr valid for one element; value is the NULL under test.
+                refused(
+                    c,
+                    api,
+                    m,
+                    Reach::Instantiated,
+                    ERROR,
+                    &[name, "value[]"],
+                    |i| unsafe { s(i.c, vr.as_ptr(), 1, null()) },
+                )
+            });
+            cases.case(format!("{id}: {name} vr=value=NULL, nvr=0"), |c| {
+                // SAFETY: nothing is read for nvr = 0.
+                refused(c, api, m, Reach::Instantiated, OK, &[], |i| unsafe {
+                    s(i.c, null(), 0, null())
+                })
+            });
+        }
+        get_cases(&mut cases, &api, m, "fmi2GetReal", api.get_real, &vr, 0.0);
+        get_cases(
+            &mut cases,
+            &api,
+            m,
+            "fmi2GetInteger",
+            api.get_integer,
+            &vr,
+            0,
+        );
+        get_cases(
+            &mut cases,
+            &api,
+            m,
+            "fmi2GetBoolean",
+            api.get_boolean,
+            &vr,
+            0,
+        );
+        get_cases(
+            &mut cases,
+            &api,
+            m,
+            "fmi2GetString",
+            api.get_string,
+            &vr,
+            null(),
+        );
+        let param = settable_before(m, is_real);
+        let pv = [param[0]];
+        set_cases(
+            &mut cases,
+            &api,
+            m,
+            "fmi2SetReal",
+            api.set_real,
+            &pv,
+            start_of(m, pv[0]),
+        );
+        set_cases(
+            &mut cases,
+            &api,
+            m,
+            "fmi2SetInteger",
+            api.set_integer,
+            &pv,
+            0,
+        );
+        set_cases(
+            &mut cases,
+            &api,
+            m,
+            "fmi2SetBoolean",
+            api.set_boolean,
+            &pv,
+            0,
+        );
+        set_cases(
+            &mut cases,
+            &api,
+            m,
+            "fmi2SetString",
+            api.set_string,
+            &pv,
+            c"x".as_ptr(),
+        );
+
+        case!(
+            "GetFMUstate FMUstate=NULL",
+            sc,
+            ERROR,
+            &["fmi2GetFMUstate", "NULL"],
+            |i| unsafe { (i.api.get_fmu_state)(i.c, null_mut()) }
+        );
+        case!(
+            "SetFMUstate FMUstate=NULL",
+            sc,
+            ERROR,
+            &["fmi2SetFMUstate", "NULL"],
+            |i| unsafe { (i.api.set_fmu_state)(i.c, null_mut()) }
+        );
+        // The standard frees nothing for a NULL *FMUstate; with no slot at all there is
+        // nowhere to write the NULL it returns: documented as an error.
+        case!(
+            "FreeFMUstate FMUstate=NULL",
+            sc,
+            ERROR,
+            &["fmi2FreeFMUstate", "NULL"],
+            |i| unsafe { (i.api.free_fmu_state)(i.c, null_mut()) }
+        );
+        case!("FreeFMUstate *FMUstate=NULL", sc, OK, &[], |i| unsafe {
+            let mut s: fmi2FMUstate = null_mut();
+            (i.api.free_fmu_state)(i.c, &mut s)
+        });
+        case!(
+            "SerializedFMUstateSize FMUstate=NULL",
+            sc,
+            ERROR,
+            &["fmi2SerializedFMUstateSize", "NULL"],
+            |i| unsafe {
+                let mut n = 0usize;
+                (i.api.serialized_size)(i.c, null_mut(), &mut n)
+            }
+        );
+        case!(
+            "SerializedFMUstateSize size=NULL",
+            sc,
+            ERROR,
+            &["fmi2SerializedFMUstateSize", "size"],
+            |i| {
+                let (_, s) = i.get_state();
+                // SAFETY: s is a live state of this instance; size is the NULL under test.
+                unsafe { (i.api.serialized_size)(i.c, s, null_mut()) }
+            }
+        );
+        case!(
+            "SerializeFMUstate FMUstate=NULL",
+            sc,
+            ERROR,
+            &["fmi2SerializeFMUstate", "NULL"],
+            |i| unsafe {
+                let mut b = [0 as fmi2Byte; 4096];
+                (i.api.serialize)(i.c, null_mut(), b.as_mut_ptr(), b.len())
+            }
+        );
+        case!(
+            "SerializeFMUstate serializedState=NULL",
+            sc,
+            ERROR,
+            &["fmi2SerializeFMUstate", "serializedState"],
+            |i| {
+                let (_, s) = i.get_state();
+                let (_, n) = i.serialized_size(s);
+                // SAFETY: s is a live state; the buffer is the NULL under test.
+                unsafe { (i.api.serialize)(i.c, s, null_mut(), n) }
+            }
+        );
+        case!(
+            "DeSerializeFMUstate serializedState=NULL",
+            sc,
+            ERROR,
+            &["fmi2DeSerializeFMUstate", "serializedState"],
+            |i| {
+                let (_, s) = i.get_state();
+                let n = i.state_bytes(s).map_or(64, |b| b.len());
+                let mut out: fmi2FMUstate = null_mut();
+                // SAFETY: the bytes pointer is the NULL under test.
+                unsafe { (i.api.deserialize)(i.c, null(), n, &mut out) }
+            }
+        );
+        case!(
+            "DeSerializeFMUstate FMUstate=NULL",
+            sc,
+            ERROR,
+            &["fmi2DeSerializeFMUstate", "NULL"],
+            |i| {
+                let (_, s) = i.get_state();
+                let b = i.state_bytes(s).unwrap_or_default();
+                // SAFETY: b is readable for its length; the slot is the NULL under test.
+                unsafe { (i.api.deserialize)(i.c, b.as_ptr().cast(), b.len(), null_mut()) }
+            }
+        );
+        case!(
+            "GetDirectionalDerivative all NULL",
+            sc,
+            ERROR,
+            &["fmi2GetDirectionalDerivative"],
+            |i| unsafe {
+                (i.api.get_directional_derivative)(i.c, null(), 1, null(), 1, null(), null_mut())
+            }
+        );
+        case!(
+            "SetRealInputDerivatives all NULL",
+            ins,
+            ERROR,
+            &["fmi2SetRealInputDerivatives"],
+            |i| unsafe { (i.api.set_real_input_derivatives)(i.c, null(), 1, null(), null()) }
+        );
+        case!(
+            "GetRealOutputDerivatives all NULL",
+            sc,
+            ERROR,
+            &["fmi2GetRealOutputDerivatives"],
+            |i| unsafe { (i.api.get_real_output_derivatives)(i.c, null(), 1, null(), null_mut()) }
+        );
+        case!(
+            "GetStatus value=NULL",
+            sc,
+            ERROR,
+            &["fmi2GetStatus", "NULL"],
+            |i| unsafe { (i.api.get_status)(i.c, fmi2StatusKind_fmi2DoStepStatus, null_mut()) }
+        );
+        case!(
+            "GetRealStatus value=NULL",
+            sc,
+            ERROR,
+            &["fmi2GetRealStatus", "NULL"],
+            |i| unsafe {
+                (i.api.get_real_status)(i.c, fmi2StatusKind_fmi2LastSuccessfulTime, null_mut())
+            }
+        );
+        case!(
+            "GetIntegerStatus value=NULL",
+            sc,
+            ERROR,
+            &["fmi2GetIntegerStatus", "NULL"],
+            |i| unsafe {
+                (i.api.get_integer_status)(i.c, fmi2StatusKind_fmi2DoStepStatus, null_mut())
+            }
+        );
+        case!(
+            "GetBooleanStatus value=NULL",
+            sc,
+            ERROR,
+            &["fmi2GetBooleanStatus", "NULL"],
+            |i| unsafe {
+                (i.api.get_boolean_status)(i.c, fmi2StatusKind_fmi2Terminated, null_mut())
+            }
+        );
+        case!(
+            "GetStringStatus value=NULL",
+            sc,
+            ERROR,
+            &["fmi2GetStringStatus", "NULL"],
+            |i| unsafe {
+                (i.api.get_string_status)(i.c, fmi2StatusKind_fmi2PendingStatus, null_mut())
+            }
+        );
+        // Our own pointers passed where the other kind is expected (both are checked by a
+        // tag in their first word before use).
+        case!("an FMU state passed as the instance", sc, ERROR, &[], |i| {
+            let (_, s) = i.get_state();
+            // SAFETY: s is a live allocation of this library; the FMU must not take it for
+            // an instance.
+            let st = unsafe { (i.api.do_step)(s, i.t, H, 1) };
+            // The instance itself was not involved: restore the expected error state.
+            i.step_at(-1.0, H);
+            st
+        });
+        case!(
+            "an instance passed as the FMU state",
+            sc,
+            ERROR,
+            &["fmi2SetFMUstate"],
+            |i| unsafe { (i.api.set_fmu_state)(i.c, i.c) }
+        );
+    }
+    cases.finish();
+}
+
+// ----- value references and values ------------------------------------------------------
+
+#[test]
+fn value_references_types_and_causalities_are_checked() {
+    let mut cases = Cases::new("value-references");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        let n = m.variables.len() as u32;
+        let param = settable_before(m, is_real)[0];
+        let pname = m.variables[param as usize].name;
+        for bad in [n, n + 1, 1000, u32::MAX] {
+            let word = format!("unknown value reference {bad}");
+            let w = word.as_str();
+            cases.case(format!("{id}: GetReal vr={bad}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &["fmi2GetReal", w],
+                    |i| i.get_real(&[bad]).0,
+                )
+            });
+            cases.case(format!("{id}: GetInteger vr={bad}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &["fmi2GetInteger", w],
+                    |i| i.get_integer(&[bad]).0,
+                )
+            });
+            cases.case(format!("{id}: GetBoolean vr={bad}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &["fmi2GetBoolean", w],
+                    |i| i.get_boolean(&[bad]).0,
+                )
+            });
+            cases.case(format!("{id}: GetString vr={bad}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &["fmi2GetString", w],
+                    |i| i.get_string(&[bad]),
+                )
+            });
+            cases.case(format!("{id}: SetString vr={bad}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    Reach::Instantiated,
+                    ERROR,
+                    &["fmi2SetString", w],
+                    |i| i.set_string(&[bad]),
+                )
+            });
+            for (what, call) in [("SetReal", 0), ("SetInteger", 1), ("SetBoolean", 2)] {
+                cases.case(
+                    format!("{id}: {what} [{pname}, {bad}] stores nothing"),
+                    |c| {
+                        let mut i = at(&api, m, Reach::Instantiated);
+                        let before = i.n_recs();
+                        let st = match call {
+                            0 => i.set_real(&[param, bad], &[start_of(m, param) + 0.5, 1.0]),
+                            1 => i.set_integer(&[bad], &[1]),
+                            _ => i.set_boolean(&[bad], &[1]),
+                        };
+                        c.status(st, ERROR, what);
+                        c.expect(i.logged_error(before, &[w]), || i.last_message());
+                        // In the error state the getters still answer: the value is the start.
+                        let (s, y) = i.get_real(&[param]);
+                        c.status(s, OK, "GetReal in the error state");
+                        c.expect(y[0] == start_of(m, param), || {
+                            format!("{pname} changed to {}", y[0])
+                        });
+                        c.result(i.recovers());
+                    },
+                );
+            }
+        }
+        for f in [
+            F::GetReal,
+            F::GetInteger,
+            F::GetBoolean,
+            F::GetString,
+            F::SetReal,
+            F::SetInteger,
+            F::SetBoolean,
+            F::SetString,
+        ] {
+            let r = if matches!(f, F::SetReal | F::SetInteger | F::SetBoolean | F::SetString) {
+                Reach::Instantiated
+            } else {
+                Reach::StepComplete
+            };
+            cases.case(format!("{id}: {} nvr=0", c_name(f)), |c| {
+                refused(c, &api, m, r, OK, &[], |i| match f {
+                    F::GetReal => i.get_real(&[]).0,
+                    F::GetInteger => i.get_integer(&[]).0,
+                    F::GetBoolean => i.get_boolean(&[]).0,
+                    F::GetString => i.get_string(&[]),
+                    F::SetReal => i.set_real(&[], &[]),
+                    F::SetInteger => i.set_integer(&[], &[]),
+                    F::SetBoolean => i.set_boolean(&[], &[]),
+                    _ => i.set_string(&[]),
+                })
+            });
+        }
+        // Type mismatches: every variable through every getter of another type.
+        for (vr, d) in m.variables.iter().enumerate() {
+            let vr = vr as u32;
+            let nm = d.name;
+            if !is_real(d.ty) {
+                cases.case(format!("{id}: GetReal on {nm}"), |c| {
+                    refused(
+                        c,
+                        &api,
+                        m,
+                        Reach::StepComplete,
+                        ERROR,
+                        &["fmi2GetReal", nm],
+                        |i| i.get_real(&[vr]).0,
+                    )
+                });
+            }
+            if !is_int(d.ty) {
+                cases.case(format!("{id}: GetInteger on {nm}"), |c| {
+                    refused(
+                        c,
+                        &api,
+                        m,
+                        Reach::StepComplete,
+                        ERROR,
+                        &["fmi2GetInteger", nm],
+                        |i| i.get_integer(&[vr]).0,
+                    )
+                });
+            }
+            if !is_bool(d.ty) {
+                cases.case(format!("{id}: GetBoolean on {nm}"), |c| {
+                    refused(
+                        c,
+                        &api,
+                        m,
+                        Reach::StepComplete,
+                        ERROR,
+                        &["fmi2GetBoolean", nm],
+                        |i| i.get_boolean(&[vr]).0,
+                    )
+                });
+            }
+            cases.case(format!("{id}: GetString on {nm}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &["fmi2GetString", nm],
+                    |i| i.get_string(&[vr]),
+                )
+            });
+            // Every variable read twice in one call gives the same value twice.
+            if is_real(d.ty) {
+                cases.case(format!("{id}: GetReal [{nm}, {nm}]"), |c| {
+                    let i = at(&api, m, Reach::StepComplete);
+                    let (s, y) = i.get_real(&[vr, vr]);
+                    c.status(s, OK, "GetReal");
+                    c.expect(y[0].to_bits() == y[1].to_bits() && y[0].is_finite(), || {
+                        format!("{y:?}")
+                    });
+                });
+            }
+            // Causality: outputs never settable; fixed parameters only before init exit;
+            // inputs and tunable parameters also in step-complete state.
+            let settable_before_exit =
+                matches!(d.causality, Causality::Parameter | Causality::Input);
+            let settable_in_step = d.causality == Causality::Input
+                || (d.causality == Causality::Parameter && d.variability == Variability::Tunable);
+            for (r, ok) in [
+                (Reach::Instantiated, settable_before_exit),
+                (Reach::InitMode, settable_before_exit),
+                (Reach::StepComplete, settable_in_step),
+            ] {
+                let x = d.start.unwrap_or(0.0);
+                let want = if ok { OK } else { ERROR };
+                cases.case(format!("{id}: set {nm} in {r:?}"), |c| {
+                    refused(c, &api, m, r, want, &[nm], |i| match d.ty {
+                        VarType::Real => i.set_real(&[vr], &[x]),
+                        VarType::Boolean => i.set_boolean(&[vr], &[x as i32]),
+                        _ => i.set_integer(&[vr], &[x as i32]),
+                    })
+                });
+            }
+            // Enumerations: every item accepted, everything else refused unchanged.
+            if let VarType::Enumeration(e) = d.ty
+                && settable_before_exit
+            {
+                let k = e.items.len() as i32;
+                for v in [0, -1, k + 1, i32::MAX, i32::MIN] {
+                    cases.case(format!("{id}: {nm} = {v}"), |c| {
+                        let mut i = at(&api, m, Reach::InitMode);
+                        c.status(i.set_integer(&[vr], &[v]), ERROR, "SetInteger");
+                        c.expect(i.last_message().contains("not an item"), || {
+                            i.last_message()
+                        });
+                        let (_, y) = i.get_integer(&[vr]);
+                        c.expect(y[0] as f64 == x_start(d), || {
+                            format!("{nm} is now {}", y[0])
+                        });
+                        c.result(i.recovers());
+                    });
+                }
+                for v in 1..=k {
+                    cases.case(format!("{id}: {nm} = {v}"), |c| {
+                        let mut i = at(&api, m, Reach::Instantiated);
+                        c.status(i.set_integer(&[vr], &[v]), OK, "SetInteger");
+                        c.status(i.setup(None), OK, "setup");
+                        c.status(i.enter(), OK, "enter");
+                        let (s, y) = i.get_integer(&[vr]);
+                        c.status(s, OK, "GetInteger");
+                        c.expect(y[0] == v, || format!("read back {}", y[0]));
+                    });
+                }
+            }
+            if d.ty == VarType::Integer && settable_before_exit {
+                for v in [i32::MIN, -1, 0, i32::MAX] {
+                    cases.case(format!("{id}: {nm} = {v} reads back exactly"), |c| {
+                        let i = at(&api, m, Reach::InitMode);
+                        let want = if d.min.is_some_and(|lo| (v as f64) < lo)
+                            || d.max.is_some_and(|hi| (v as f64) > hi)
+                        {
+                            ERROR
+                        } else {
+                            OK
+                        };
+                        c.status(i.set_integer(&[vr], &[v]), want, "SetInteger");
+                        if want == OK {
+                            let (s, y) = i.get_integer(&[vr]);
+                            c.status(s, OK, "GetInteger");
+                            c.expect(y[0] == v, || format!("read back {}", y[0]));
+                        }
+                    });
+                }
+            }
+            if d.ty == VarType::Boolean && settable_before_exit {
+                cases.case(format!("{id}: {nm} = 2 reads back as fmi2True"), |c| {
+                    let i = at(&api, m, Reach::InitMode);
+                    c.status(i.set_boolean(&[vr], &[2]), OK, "SetBoolean");
+                    let (s, y) = i.get_boolean(&[vr]);
+                    c.status(s, OK, "GetBoolean");
+                    c.expect(y[0] == 1, || format!("read back {}", y[0]));
+                });
+            }
+        }
+    }
+    cases.finish();
+}
+
+fn x_start(d: &astsmc_fmu::fmi::model::VarDecl) -> f64 {
+    d.start.unwrap_or(0.0)
+}
+
+/// Steps a few times; every step either succeeds with finite Real outputs or fails with
+/// fmi2Error and a logged reason. Never fmi2OK with a non-finite output.
+fn steps_are_finite_or_refused(c: &mut Case, i: &mut Inst, m: &ModelEntry, what: &str) {
+    let outs = real_outputs(m);
+    for _ in 0..5 {
+        let before = i.n_recs();
+        match i.step(H) {
+            OK => {
+                let (s, y) = i.get_real(&outs);
+                c.status(s, OK, "GetReal after a step");
+                if let Some(k) = y.iter().position(|x| !x.is_finite()) {
+                    c.errs.push(format!(
+                        "{what}: fmi2DoStep gave fmi2OK with {} = {}",
+                        m.variables[outs[k] as usize].name, y[k]
+                    ));
+                    return;
+                }
+            }
+            ERROR => {
+                c.expect(i.logged_error(before, &["fmi2DoStep"]), || {
+                    "step failed silently".into()
+                });
+                return;
+            }
+            s => return c.errs.push(format!("{what}: fmi2DoStep gave {s}")),
+        }
+    }
+}
+
+#[test]
+fn non_finite_values_are_refused_unchanged() {
+    let mut cases = Cases::new("non-finite-values");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        for (r, vrs) in [
+            (Reach::Instantiated, settable_before(m, is_real)),
+            (Reach::InitMode, settable_before(m, is_real)),
+            (Reach::StepComplete, settable_in_step(m, is_real)),
+        ] {
+            for vr in vrs {
+                let d = &m.variables[vr as usize];
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    cases.case(format!("{id}: {} = {bad} in {r:?}", d.name), |c| {
+                        let mut i = at(&api, m, r);
+                        // The value before, readable where the getters are allowed.
+                        let old = if r == Reach::Instantiated {
+                            x_start(d)
+                        } else {
+                            i.get_real(&[vr]).1[0]
+                        };
+                        let before = i.n_recs();
+                        c.status(i.set_real(&[vr], &[bad]), ERROR, "SetReal");
+                        c.expect(
+                            i.logged_error(before, &["fmi2SetReal", d.name, "not finite"]),
+                            || i.last_message(),
+                        );
+                        let (s, y) = i.get_real(&[vr]);
+                        c.status(s, OK, "GetReal in the error state");
+                        c.expect(y[0].to_bits() == old.to_bits(), || {
+                            format!("stored {} (was {old})", y[0])
+                        });
+                        c.result(i.recovers());
+                    });
+                }
+            }
+        }
+    }
+    cases.finish();
+}
+
+/// ±1e308 for every Real parameter and input: a declared min/max refuses it at fmi2SetReal;
+/// otherwise it is stored, and the model either refuses it at initialization (fmi2Error with
+/// a reason) or runs, in which case every fmi2OK must come with finite outputs.
+#[test]
+fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
+    let mut cases = Cases::new("huge-values");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        // Each enumeration parameter at each of its items (the others at their start), so
+        // that every profile / integrator / form is exercised.
+        let mut selections: Vec<Option<(u32, i32)>> = vec![None];
+        for (vr, d) in m.variables.iter().enumerate() {
+            if let VarType::Enumeration(e) = d.ty
+                && d.causality == Causality::Parameter
+            {
+                for k in 1..=e.items.len() as i32 {
+                    if k as f64 != x_start(d) {
+                        selections.push(Some((vr as u32, k)));
+                    }
+                }
+            }
+        }
+        for sel in selections {
+            let label = sel.map_or(String::new(), |(v, k)| {
+                format!(" with {} = {k}", m.variables[v as usize].name)
+            });
+            let select = |i: &Inst, c: &mut Case| {
+                if let Some((v, k)) = sel {
+                    c.status(i.set_integer(&[v], &[k]), OK, "select the enumeration item");
+                }
+            };
+            for vr in settable_before(m, is_real) {
+                let d = &m.variables[vr as usize];
+                for x in [1e308, -1e308] {
+                    let what = format!("{} = {x:e}{label}", d.name);
+                    cases.case(format!("{id}: {what} before initialization"), |c| {
+                        let mut i = at(&api, m, Reach::Instantiated);
+                        select(&i, c);
+                        let outside =
+                            d.min.is_some_and(|lo| x < lo) || d.max.is_some_and(|hi| x > hi);
+                        let before = i.n_recs();
+                        let s = i.set_real(&[vr], &[x]);
+                        if outside {
+                            c.status(s, ERROR, "SetReal outside [min, max]");
+                            c.expect(i.logged_error(before, &[d.name, "outside"]), || {
+                                i.last_message()
+                            });
+                            return c.result(i.recovers());
+                        }
+                        c.status(s, OK, "SetReal");
+                        c.status(i.setup(None), OK, "setup");
+                        c.status(i.enter(), OK, "enter");
+                        let before = i.n_recs();
+                        match i.exit() {
+                            OK => steps_are_finite_or_refused(c, &mut i, m, &what),
+                            ERROR => c.expect(
+                                i.logged_error(before, &["fmi2ExitInitializationMode"]),
+                                || "refused silently".into(),
+                            ),
+                            s => c.errs.push(format!("fmi2ExitInitializationMode gave {s}")),
+                        }
+                        c.result(i.recovers());
+                    });
+                }
+            }
+            for vr in settable_in_step(m, is_real) {
+                let d = &m.variables[vr as usize];
+                for x in [1e308, -1e308] {
+                    let what = format!("{} = {x:e}{label}", d.name);
+                    cases.case(format!("{id}: {what} between steps"), |c| {
+                        let mut i = at(&api, m, Reach::Instantiated);
+                        select(&i, c);
+                        for (w, s) in [
+                            ("setup", i.setup(None)),
+                            ("enter", i.enter()),
+                            ("exit", i.exit()),
+                        ] {
+                            c.status(s, OK, w);
+                        }
+                        c.status(i.step(H), OK, "first step");
+                        c.status(i.set_real(&[vr], &[x]), OK, "SetReal");
+                        steps_are_finite_or_refused(c, &mut i, m, &what);
+                        c.result(i.recovers());
+                    });
+                }
+            }
+        }
+    }
+    cases.finish();
+}
