@@ -86,7 +86,9 @@ class ModelInfo:
         try:
             return self.variables[name]
         except KeyError:
-            close = difflib.get_close_matches(name, list(self.variables), n=3)
+            # offer array names once (theta, not theta[1], theta[2])
+            candidates = sorted({array_base(v)[0] for v in self.variables} | set(self.variables))
+            close = difflib.get_close_matches(array_base(name)[0], candidates, n=3)
             hint = f"; did you mean {', '.join(close)}?" if close else ""
             raise ScenarioError(f"{self.role} ({self.model}) has no variable {name!r}{hint}") from None
 

@@ -29,6 +29,7 @@ Choices forced by the consumers (read from their sources):
 Command line (used by ``build-fmu.sh``)::
 
     python -m astsmc_harness ssp [--fmu-dir dist] [--out dist] [scenario ...]
+    python -m astsmc_harness.ssp --dist dist   # what build-fmu.sh runs
     python tools/build_ssp.py ...            # the same
 """
 
@@ -240,8 +241,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("scenarios", nargs="*", help="scenario ids or files (default: every robot scenario)")
     ap.add_argument("--fmu-dir", default=None, help="folder with the three FMUs (default: dist/)")
     ap.add_argument("--out", default=None, help="output folder (default: the FMU folder)")
+    ap.add_argument("--dist", default=None, help="shorthand for --fmu-dir DIST --out DIST")
     ap.add_argument("--no-validate", action="store_true", help="skip the pyssp-standard validation")
     args = ap.parse_args(argv)
+    if args.dist is not None:
+        args.fmu_dir = args.fmu_dir or args.dist
+        args.out = args.out or args.dist
     out = args.out if args.out is not None else args.fmu_dir
     status = 0
     for sc in robot_scenarios(args.scenarios):

@@ -239,12 +239,10 @@ class ClosedLoop:
         row = self._row
         data = np.empty((n + 1, row.size)) if record else np.empty((1, row.size))
         steppers = {r: c.stepper() for r, c in comps.items()}
-        if progress is True or progress is None:
-            prog = Progress(label, experiment.start, experiment.stop, enabled=progress is True or None)
-        elif progress is False:
-            prog = Progress(label, experiment.start, experiment.stop, enabled=False)
-        else:
+        if isinstance(progress, Progress):
             prog = progress
+        else:  # None: on unless ASTSMC_PROGRESS=0
+            prog = Progress(label, experiment.start, experiment.stop, enabled=None if progress is None else bool(progress))
         chunk = max(1, n // 200)
         t = times[0]
         try:
@@ -307,6 +305,11 @@ class ClosedLoop:
             raise
         finally:
             wall = prog.finish(t)
+        final_outputs = {}
+        for role, c in comps.items():  # outputs the Real buffers do not carry (flags, counters)
+            other = c.names("output", types=("Integer", "Enumeration", "Boolean"))
+            for name, value in c.get_values(other).items():
+                final_outputs[name if role == "Controller" else f"{role}.{name}"] = value
         for c in comps.values():
             c.terminate()
         self.runs += 1
@@ -328,6 +331,7 @@ class ClosedLoop:
             "warnings": {r: c.warnings for r, c in comps.items()},
             "connections": [str(c) for c in self.connections],
             "controller_law": self._controller_law(),
+            "final_outputs": final_outputs,
             "n_joints": self.n_joints,
         }
         cols = {"time": times if record else times[-1:]}

@@ -1,0 +1,152 @@
+"""Command line: ``python -m astsmc_harness {run,paper,demo,ssp,list}``.
+
+Examples::
+
+    python -m astsmc_harness list
+    python -m astsmc_harness run 5.2 --run ASTSMC --set Controller.sigma=0.02 --out out/sigma
+    python -m astsmc_harness run 5.1
+    python -m astsmc_harness paper                  # every scenario -> docs/report/
+    python -m astsmc_harness demo                   # 5.2: ASTSMC vs ANFTSMC vs ANSMC
+    python -m astsmc_harness ssp --dist dist        # SSP archives of 5.2, 5.3, 5.4
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import HarnessError
+from .paths import REPO_ROOT, REPORT_DIR
+
+
+def _overrides(pairs: list[str]) -> dict:
+    from .errors import ScenarioError
+    from .values import parse_cli_value
+
+    out = {}
+    for pair in pairs or []:
+        if "=" not in pair:
+            raise ScenarioError(f"--set {pair!r}: expected Component.name=value")
+        key, value = pair.split("=", 1)
+        out[key.strip()] = parse_cli_value(value)
+    return out
+
+
+def cmd_list(args) -> int:
+    from .scenario import list_scenarios
+
+    for sc in list_scenarios():
+        runs = ", ".join(r.name for r in sc.runs) if sc.kind == "closed_loop" else "(surface dynamics, no FMU)"
+        print(f"{sc.id:5} {sc.slug:22} {sc.title}  [{runs}]")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .report import Runner, metrics_rows, run_scenario_outcome, surface_params, surface_rows, text_table, Outcome
+    from .results import write_json
+    from .scenario import load_scenario
+    from .surface import simulate_surfaces
+
+    sc = load_scenario(args.scenario)
+    out_dir = Path(args.out) if args.out else REPO_ROOT / "out" / sc.slug
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if sc.kind == "surface":
+        res = simulate_surfaces(**surface_params(sc))
+        from .results import SimulationResult
+
+        SimulationResult(res.to_columns()).to_csv(out_dir / "surface.csv")
+        write_json(out_dir / "metrics.json", {"scenario": sc.id, "params": res.params,
+                                              "curves": {c.label: c.metrics for c in res.curves}})
+        print(text_table(*surface_rows(Outcome(sc, surface=res))))
+        print(f"\nwrote {out_dir / 'surface.csv'} and {out_dir / 'metrics.json'}")
+        return 0
+    overrides = _overrides(args.set)
+    runner = Runner(args.fmu_dir, stop=args.stop, master=args.master, total=None)
+    names = args.run or [r.name for r in sc.runs]
+    results = {}
+    try:
+        for name in names:
+            res = runner.run(sc, name, overrides)
+            path = res.to_csv(out_dir / f"{sc.run(name).name}.csv")
+            results[sc.run(name).name] = {"label": sc.run(name).label, "metrics": res.metrics(),
+                                          "parameters": res.meta["parameters"], "final_outputs": res.meta.get("final_outputs"),
+                                          "wall_time_s": res.meta["wall_time_s"], "csv": str(path),
+                                          "master": res.meta["master"], "stop": res.meta["stop"], "step": res.meta["step"]}
+            print(f"wrote {path} ({res.meta['wall_time_s']:.2f} s)", file=sys.stderr)
+    finally:
+        runner.close()
+    write_json(out_dir / "metrics.json", {"scenario": sc.id, "overrides": overrides, "runs": results})
+    o = Outcome(sc, runs={n: {"metrics": r["metrics"], "label": r["label"]} for n, r in results.items()})
+    print(text_table(*metrics_rows(o)))
+    print(f"\nmetrics: {out_dir / 'metrics.json'}")
+    return 0
+
+
+def cmd_paper(args) -> int:
+    from .report import paper
+
+    path = paper(args.out or REPORT_DIR, stop=args.stop, scenarios=args.scenarios or None, sweeps=not args.no_sweeps,
+                 fmu_dir=args.fmu_dir)
+    print(f"report: {path}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .report import demo
+
+    return demo(args.out, stop=args.stop, fmu_dir=args.fmu_dir)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m astsmc_harness", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("list", help="list the scenarios and their runs")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("run", help="run a scenario: CSV of all signals per run + metrics JSON")
+    p.add_argument("scenario", help="id (5.2), file stem (5.2-robustness) or path of a scenario file")
+    p.add_argument("--run", action="append", help="run name(s) of the scenario (default: all)")
+    p.add_argument("--set", action="append", metavar="Component.name=value",
+                   help="override a parameter (repeatable), e.g. Controller.sigma=0.02, Plant.q0=0.1,0.2")
+    p.add_argument("--out", help="output folder (default: out/<scenario>)")
+    p.add_argument("--stop", type=float, help="stop time instead of the scenario's")
+    p.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="co-simulation master")
+    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("paper", help="run every scenario and write the report (Markdown + PNG) to docs/report/")
+    p.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
+    p.add_argument("--out", help=f"report folder (default: {REPORT_DIR})")
+    p.add_argument("--stop", type=float, help="shorten every run to this stop time (tests)")
+    p.add_argument("--no-sweeps", action="store_true", help="skip the parameter sweeps")
+    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.set_defaults(func=cmd_paper)
+
+    p = sub.add_parser("demo", help="5.2: ASTSMC vs ANFTSMC vs ANSMC, print the metrics table and write the figures")
+    p.add_argument("--out", help="figure folder (default: out/demo)")
+    p.add_argument("--stop", type=float, help="stop time instead of 20 s")
+    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.ssp)", add_help=False)
+    p.set_defaults(func=None)
+
+    args, rest = ap.parse_known_args(argv)
+    try:
+        if args.command == "ssp":
+            from .ssp import main as ssp_main
+
+            return ssp_main(rest)
+        if rest:
+            ap.error(f"unrecognized arguments: {' '.join(rest)}")
+        return args.func(args)
+    except (HarnessError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,386 @@
+"""Running scenarios and writing the report of ``python -m astsmc_harness paper``.
+
+Everything in the report is computed by this module from the runs: the metrics tables, the
+claims' verdicts and the figures. Nothing is typed in by hand, so regenerating the report
+regenerates its numbers.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from . import figures
+from .claims import ClaimResult, Context, evaluate_all, fmt
+from .metrics import LABELS, PER_JOINT_KEYS
+from .paths import REPO_ROOT, REPORT_DIR
+from .results import SimulationResult, write_json
+from .scenario import Scenario, list_scenarios, load_scenario
+from .surface import SurfaceResult, simulate_surfaces
+from .system import ClosedLoop
+from .values import number
+
+TABLE_KEYS = ("rms_e", "rms_e_ss", "max_abs_e_ss", "iae", "itae", "tau_sq", "tv_tau", "sat_time", "peak_tau")
+
+
+class Runner:
+    """One :class:`ClosedLoop` shared by every run (reset between runs), with a run counter."""
+
+    def __init__(self, fmu_dir: str | Path | None = None, stop: float | None = None, progress: bool | None = None,
+                 total: int | None = None, master: str | None = None):
+        self.fmu_dir = fmu_dir
+        self.stop = stop
+        self.progress = progress
+        self.total = total
+        self.master = master
+        self.count = 0
+        self._loop: ClosedLoop | None = None
+
+    @property
+    def loop(self) -> ClosedLoop:
+        if self._loop is None:
+            self._loop = ClosedLoop(self.fmu_dir)
+        return self._loop
+
+    def close(self) -> None:
+        if self._loop is not None:
+            self._loop.close()
+            self._loop = None
+
+    def experiment(self, sc: Scenario):
+        exp = sc.experiment
+        if self.stop is not None:
+            exp = exp.replace(stop=min(self.stop, exp.stop), t_ss=min(exp.t_ss, 0.5 * min(self.stop, exp.stop)))
+        return exp
+
+    def run(self, sc: Scenario, run: str, overrides: Mapping[str, Any] | None = None, tag: str = "") -> SimulationResult:
+        self.count += 1
+        spec = sc.run(run)
+        counter = f"[{self.count}/{self.total}] " if self.total else ""
+        label = f"{counter}{sc.id} {spec.name}{(' ' + tag) if tag else ''}"
+        params = sc.run_parameters(spec, overrides)
+        res = self.loop.run(self.experiment(sc), params, master=self.master, progress=self.progress, label=label)
+        res.meta.update(scenario=sc.id, run=spec.name, label=spec.label)
+        return res
+
+
+@dataclass
+class Outcome:
+    scenario: Scenario
+    runs: dict[str, dict] = field(default_factory=dict)
+    sweeps: dict[str, dict] = field(default_factory=dict)
+    surface: SurfaceResult | None = None
+    claims: list[ClaimResult] = field(default_factory=list)
+    figures: list[Path] = field(default_factory=list)
+
+    def context(self) -> Context:
+        return Context(self.runs, self.sweeps, self.surface)
+
+
+def count_runs(scenarios: Iterable[Scenario], sweeps: bool = True) -> int:
+    n = 0
+    for sc in scenarios:
+        if sc.kind != "closed_loop":
+            continue
+        n += len(sc.runs)
+        if sweeps:
+            n += sum(len(s.values) * len(s.runs) for s in sc.sweeps)
+    return n
+
+
+def surface_params(sc: Scenario) -> dict:
+    s = dict(sc.surface)
+    out = {k: number(s[k], f"5.1 {k}") for k in ("e0", "alpha", "hbar1", "hbar2", "c1", "c2", "b1", "b2", "stop", "dt") if k in s}
+    if "thetas" in s:
+        out["thetas"] = tuple(number(x, "5.1 theta") for x in s["thetas"])
+    return out
+
+
+def run_scenario_outcome(sc: Scenario, runner: Runner | None, sweeps: bool = True, keep_signals: bool = True,
+                         only_runs: Iterable[str] | None = None) -> Outcome:
+    out = Outcome(sc)
+    if sc.kind == "surface":
+        out.surface = simulate_surfaces(**surface_params(sc))
+    else:
+        wanted = [r.name for r in sc.runs] if only_runs is None else [sc.run(r).name for r in only_runs]
+        for name in wanted:
+            res = runner.run(sc, name)
+            out.runs[name] = {"metrics": res.metrics(), "result": res if keep_signals else None,
+                              "label": sc.run(name).label, "wall_time_s": res.meta["wall_time_s"],
+                              "final_outputs": res.meta.get("final_outputs", {})}
+        if sweeps:
+            for sw in sc.sweeps:
+                entry = {"parameter": sw.parameter, "label": sw.label, "values": list(sw.values), "runs": {}, "baseline": {},
+                         "wall_time_s": 0.0}
+                for name in sw.runs:
+                    series = []
+                    for v in sw.values:
+                        res = runner.run(sc, name, {sw.parameter: v}, tag=f"{sw.parameter}={v:g}")
+                        series.append(res.metrics())
+                        entry["wall_time_s"] += res.meta["wall_time_s"]
+                    entry["runs"][name] = series
+                for name in sw.baseline:
+                    entry["baseline"][name] = out.runs[name]["metrics"] if name in out.runs else runner.run(sc, name).metrics()
+                out.sweeps[sw.name] = entry
+    out.claims = evaluate_all(sc.claims, out.context())
+    return out
+
+
+def draw_figures(out: Outcome, fig_dir: Path) -> list[Path]:
+    sc = out.scenario
+    paths = []
+    labels = {n: r["label"] for n, r in out.runs.items()}
+    for f in sc.figures:
+        kind, file = f["kind"], fig_dir / f["file"]
+        title = f.get("title", f"{sc.id}: {sc.title}")
+        if kind == "surface" and out.surface is not None:
+            paths.append(figures.surface_figure(out.surface, file, title=title))
+            continue
+        runs = {n: out.runs[n]["result"] for n in f.get("runs", []) if n in out.runs and out.runs[n]["result"] is not None}
+        sigma = None
+        if runs:
+            first = next(iter(runs.values()))
+            sigma = first.meta.get("parameters", {}).get("Controller", {}).get("sigma")
+        if kind == "tracking" and runs:
+            limits = None
+            if f.get("limits"):
+                p = next(iter(runs.values())).meta["parameters"]["Controller"]
+                nj = next(iter(runs.values())).meta["n_joints"]
+                limits = [(p.get(f"tau_min[{j}]", -math.inf), p.get(f"tau_max[{j}]", math.inf)) for j in range(1, nj + 1)]
+            paths.append(figures.tracking_figure(runs, labels, file, title=title, limits=limits))
+        elif kind == "adaptation" and runs:
+            paths.append(figures.adaptation_figure(runs, labels, file, sigma=sigma, title=title))
+        elif kind == "noise" and runs:
+            paths.append(figures.noise_figure(runs, labels, file, sigma=sigma, title=title))
+        elif kind == "sweep" and f["sweep"] in out.sweeps:
+            sw = out.sweeps[f["sweep"]]
+            metrics = next(s.metrics for s in sc.sweeps if s.name == f["sweep"])
+            paths.append(figures.sweep_figure(sw, labels, file, metrics, title=title if "title" in f else f"{sc.id}: sweep of {sw['parameter']}"))
+    out.figures = paths
+    return paths
+
+
+# ----- text output --------------------------------------------------------------------------
+
+
+def metrics_rows(out: Outcome, keys: Iterable[str] = TABLE_KEYS) -> tuple[list[str], list[list[str]]]:
+    keys = list(keys)
+    header = ["run", "joint"] + [f"{LABELS[k][0]} [{LABELS[k][1]}]" for k in keys] + ["L(T)", "max L"]
+    rows = []
+    for name, r in out.runs.items():
+        m = r["metrics"]
+        for j, jm in enumerate(m["joints"]):
+            row = [r["label"], str(j + 1)] + [fmt(jm[k]) for k in keys]
+            row += [fmt(m["L_final"]), fmt(m["L_peak"])] if j == 0 else ["", ""]
+            rows.append(row)
+    return header, rows
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def text_table(header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
+    sep = "  ".join("-" * w for w in widths)
+    body = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join([line, sep] + body)
+
+
+def surface_rows(out: Outcome) -> tuple[list[str], list[list[str]]]:
+    header = ["surface", "t(|e|≤1e-2) [s]", "t(|e|≤1e-3) [s]", "t(|e|≤1e-6) [s]", "max|e−e_FT|", "max|ė−ė_FT|", "max|℘̇|"]
+    rows = []
+    for c in out.surface.curves:
+        m = c.metrics
+        name = "fast terminal" if c.theta is None else f"proposed θ = {c.theta:g}"
+        rows.append([name, fmt(m["t_reach_0.01"]), fmt(m["t_reach_0.001"]), fmt(m["t_reach_1e-06"]),
+                     fmt(m["max_diff_e_vs_ft"]), fmt(m["max_diff_edot_vs_ft"]),
+                     "unbounded" if c.theta is None else fmt(m["max_abs_wp_dot"])])
+    return header, rows
+
+
+def sweep_rows(sw: Mapping) -> tuple[list[str], list[list[str]]]:
+    any_run = next(iter(sw["runs"].values()))
+    metrics = [k for k in ("rms_e_ss", "max_abs_e_ss", "tv_tau") if k in any_run[0]["joints"][0]]
+    header = ["run", sw["parameter"]] + [f"{LABELS[k][0]} j{j + 1}" for k in metrics for j in range(len(any_run[0]["joints"]))] + ["max L"]
+    rows = []
+    for name, series in sw["runs"].items():
+        for v, m in zip(sw["values"], series):
+            rows.append([name, fmt(float(v))] + [fmt(jm[k]) for k in metrics for jm in m["joints"]] + [fmt(m["L_peak"])])
+    for name, m in sw["baseline"].items():
+        rows.append([name, "(not used)"] + [fmt(jm[k]) for k in metrics for jm in m["joints"]] + [fmt(m["L_peak"])])
+    return header, rows
+
+
+_VERDICT_MARK = {"holds": "✅ holds", "partly": "⚠️ partly", "does not hold": "❌ does not hold", "not evaluated": "— not evaluated"}
+
+
+def _git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return out.stdout.strip() + (" (with uncommitted changes)" if dirty else "")
+    except Exception:
+        return "unknown"
+
+
+def _rel(path: Path, base: Path) -> str:
+    try:
+        return str(path.relative_to(base))
+    except ValueError:
+        return str(path)
+
+
+def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None, wall: float) -> Path:
+    lines: list[str] = []
+    add = lines.append
+    add("# Section 5 of the ASTSMC paper, reproduced with the FMUs")
+    add("")
+    add("Generated by `python -m astsmc_harness paper` — every number, verdict and figure below is computed")
+    add("by that command from co-simulation runs of `dist/JointTrajectory.fmu`, `dist/SlidingModeController.fmu`")
+    add("and `dist/TwoLinkArm.fmu` in fmpy (Gauss–Seidel master, 1 ms communication step). Do not edit by hand.")
+    add("")
+    stop_note = f" **Shortened run: stop time {runner.stop:g} s** (not the scenarios' own)." if runner and runner.stop else ""
+    add(f"- commit: `{_git_commit()}`; Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs in {wall:.1f} s wall time.{stop_note}")
+    add("- scenario files: `scenarios/*.toml`; metrics and verdicts as JSON: [`metrics.json`](metrics.json).")
+    add("- tracking error `e = q_true − q_ref` (noise-free position); integrals of `e` by the trapezoidal rule, of `τ` exactly under the")
+    add("  zero-order hold; \"t≥t_ss\" is the steady-state window (t_ss = 10 s); `TV(τ)` = Σ|τ_{k+1} − τ_k| (chattering index);")
+    add("  `t_sat` = time with the command outside the torque limits; `L` only for the super-twisting controllers.")
+    add("")
+    add("## The paper's claims against our numbers")
+    add("")
+    add("| section | claim | verdict |")
+    add("|---|---|---|")
+    for o in outcomes:
+        for c in o.claims:
+            src = "" if c.source == "paper" else f" *({c.source})*"
+            add(f"| {o.scenario.id} | {c.text}{src} | {_VERDICT_MARK.get(c.verdict, c.verdict)} |")
+    add("")
+    for o in outcomes:
+        sc = o.scenario
+        add(f"## {sc.id} {sc.title} ({sc.figure})")
+        add("")
+        if sc.description:
+            add(sc.description)
+            add("")
+        for p in o.figures:
+            add(f"![{p.stem}]({_rel(p, out_dir)})")
+            add("")
+        if o.surface is not None:
+            add(markdown_table(*surface_rows(o)))
+            add("")
+        if o.runs:
+            exp = next(iter(o.runs.values()))["result"].meta if next(iter(o.runs.values()))["result"] is not None else {}
+            if exp:
+                add(f"Runs: {exp.get('stop'):g} s at h = {exp.get('step'):g} s, master {exp.get('master')}. Wall time per run: "
+                    + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s" for r in o.runs.values()) + ".")
+                add("")
+            add(markdown_table(*metrics_rows(o)))
+            add("")
+            gc = {r["label"]: r["final_outputs"].get("gain_condition_ok") for r in o.runs.values() if "gain_condition_ok" in r["final_outputs"]}
+            if gc:
+                add("Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU (`gain_condition_ok`): "
+                    + ", ".join(f"{k}: {v}" for k, v in gc.items()) + ".")
+                add("")
+        for name, sw in o.sweeps.items():
+            add(f"### Sweep of {sw['parameter']} ({sw.get('label', '')})")
+            add("")
+            add(markdown_table(*sweep_rows(sw)))
+            add("")
+        if o.claims:
+            add("### Claims")
+            add("")
+            for c in o.claims:
+                src = "" if c.source == "paper" else f" *(source: {c.source})*"
+                add(f"- **{c.text}**{src} — {_VERDICT_MARK.get(c.verdict, c.verdict)}.")
+                if c.criterion:
+                    add(f"  Criterion: {c.criterion}.")
+                for e in c.evidence:
+                    add(f"  - {e}")
+            add("")
+    path = out_dir / "README.md"
+    path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+    return path
+
+
+def outcome_json(o: Outcome) -> dict:
+    d: dict[str, Any] = {"id": o.scenario.id, "title": o.scenario.title, "claims": [c.as_dict() for c in o.claims]}
+    if o.surface is not None:
+        d["surface"] = {"params": o.surface.params, "curves": {c.label: c.metrics for c in o.surface.curves}}
+    if o.runs:
+        d["runs"] = {n: {"label": r["label"], "metrics": r["metrics"], "wall_time_s": r["wall_time_s"],
+                         "final_outputs": r["final_outputs"],
+                         "parameters": r["result"].meta.get("parameters") if r["result"] is not None else None}
+                     for n, r in o.runs.items()}
+    if o.sweeps:
+        d["sweeps"] = o.sweeps
+    return d
+
+
+def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios: Iterable[str] | None = None,
+          sweeps: bool = True, fmu_dir: str | Path | None = None, progress: bool | None = None) -> Path:
+    """Run every scenario (or the given ones), write ``README.md``, ``metrics.json`` and figures."""
+    out_dir = Path(out_dir)
+    fig_dir = out_dir / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    scs = [load_scenario(s) for s in scenarios] if scenarios else list_scenarios()
+    runner = Runner(fmu_dir, stop=stop, progress=progress, total=count_runs(scs, sweeps))
+    t0 = time.perf_counter()
+    outcomes = []
+    try:
+        for sc in scs:
+            o = run_scenario_outcome(sc, runner, sweeps=sweeps)
+            draw_figures(o, fig_dir)
+            outcomes.append(o)
+            for r in o.runs.values():  # free the signals once drawn
+                r["result"] = _light(r["result"])
+    finally:
+        runner.close()
+    wall = time.perf_counter() - t0
+    write_json(out_dir / "metrics.json", {"stop_override": stop, "wall_time_s": wall, "runs": runner.count,
+                                           "scenarios": [outcome_json(o) for o in outcomes]})
+    return write_markdown(outcomes, out_dir, runner, wall)
+
+
+def _light(res: SimulationResult | None) -> SimulationResult | None:
+    """Keep a result's metadata, drop its signals (the report needs only the metadata)."""
+    if res is None:
+        return None
+    return SimulationResult({"time": res["time"][-1:]}, res.meta)
+
+
+def demo(out_dir: str | Path | None = None, stop: float | None = None, fmu_dir: str | Path | None = None,
+         stream=None) -> int:
+    """The 5.2 comparison of ASTSMC, ANFTSMC and ANSMC with the defaults: table + figures."""
+    stream = stream or sys.stdout
+    out_dir = Path(out_dir) if out_dir is not None else REPO_ROOT / "out" / "demo"
+    sc = load_scenario("5.2")
+    runner = Runner(fmu_dir, stop=stop, total=len(sc.runs))
+    try:
+        o = run_scenario_outcome(sc, runner, sweeps=False, only_runs=["ASTSMC", "ANFTSMC", "ANSMC"])
+        draw_figures(o, out_dir)
+    finally:
+        runner.close()
+    header, rows = metrics_rows(o)
+    print(f"Section 5.2: {sc.title} — {runner.experiment(sc).stop:g} s at 1 ms, Gauss–Seidel, fmpy", file=stream)
+    print(text_table(header, rows), file=stream)
+    print("", file=stream)
+    for c in o.claims:
+        print(f"[{c.verdict}] {c.text}", file=stream)
+    print("", file=stream)
+    for p in o.figures:
+        print(f"figure: {p}", file=stream)
+    write_json(out_dir / "metrics.json", outcome_json(o))
+    print(f"metrics: {out_dir / 'metrics.json'}", file=stream)
+    return 0

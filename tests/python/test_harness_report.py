@@ -1,0 +1,91 @@
+"""Every scenario runs, its figures are written and every claim gets a computed verdict;
+the command line writes CSV + metrics JSON; the demo prints the table.
+
+The runs use the scenarios' own stop times unless ``ASTSMC_TEST_STOP`` shortens them.
+"""
+
+import io
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from astsmc_harness.paths import REPO_ROOT
+from astsmc_harness.report import demo, paper
+from astsmc_harness.results import SimulationResult
+from astsmc_harness.scenario import list_scenarios
+
+VERDICTS = {"holds", "partly", "does not hold"}
+
+
+@pytest.fixture(scope="module")
+def report(dist, tmp_path_factory, test_stop):
+    out = tmp_path_factory.mktemp("report")
+    path = paper(out, stop=test_stop, fmu_dir=dist, progress=False)
+    return out, path
+
+
+def test_every_scenario_is_in_the_report_with_its_figures(report):
+    out, path = report
+    text = path.read_text(encoding="utf-8")
+    data = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    by_id = {s["id"]: s for s in data["scenarios"]}
+    for sc in list_scenarios():
+        assert f"## {sc.id} " in text
+        assert sc.id in by_id
+        for f in sc.figures:
+            png = out / "figures" / f["file"]
+            assert png.is_file() and png.stat().st_size > 10_000, png
+            assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+            assert f"figures/{f['file']}" in text
+        if sc.kind == "closed_loop":
+            runs = by_id[sc.id]["runs"]
+            assert set(runs) == {r.name for r in sc.runs}
+            for r in runs.values():
+                for j in r["metrics"]["joints"]:
+                    assert all(v is None or np.isfinite(v) for v in j.values())
+
+
+def test_every_claim_has_a_computed_verdict_with_numbers(report):
+    out, path = report
+    data = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    n = 0
+    for s in data["scenarios"]:
+        for c in s["claims"]:
+            assert c["verdict"] in VERDICTS, c
+            assert c["evidence"] and any(ch.isdigit() for ch in " ".join(c["evidence"]))
+            n += 1
+    assert n == sum(len(sc.claims) for sc in list_scenarios())
+
+
+def test_cli_run_writes_csv_and_metrics(dist, tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC", "--set", "Controller.sigma=0.02",
+           "--set", "Plant.q0=0.6,-0.1", "--stop", "0.5", "--out", str(out), "--fmu-dir", str(dist)]
+    done = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, env={"ASTSMC_PROGRESS": "0", "PATH": ""})
+    assert done.returncode == 0, done.stderr
+    res = SimulationResult.from_csv(out / "ASTSMC.csv")
+    assert len(res["time"]) == 501 and res["Plant.q_true[1]"][0] == pytest.approx(0.6)
+    m = json.loads((out / "metrics.json").read_text())
+    run = m["runs"]["ASTSMC"]
+    assert run["parameters"]["Controller"]["sigma"] == 0.02
+    assert m["overrides"] == {"Controller.sigma": 0.02, "Plant.q0": [0.6, -0.1]}
+    assert "RMS e" in done.stdout
+
+
+def test_cli_reports_bad_overrides(dist, tmp_path):
+    cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC", "--set", "Controller.sigmaa=1",
+           "--stop", "0.1", "--out", str(tmp_path), "--fmu-dir", str(dist)]
+    done = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True)
+    assert done.returncode == 2 and "sigma" in done.stderr
+
+
+def test_demo_prints_the_table_and_figure_paths(dist, tmp_path):
+    buf = io.StringIO()
+    assert demo(tmp_path, stop=1.0, fmu_dir=dist, stream=buf) == 0
+    text = buf.getvalue()
+    for name in ("ASTSMC", "ANFTSMC", "ANSMC", "RMS e", "figure:"):
+        assert name in text
+    assert (tmp_path / "fig3_tracking.png").is_file()
