@@ -227,3 +227,30 @@ fn a_control_update_does_not_allocate() {
     drop(v);
     assert!(allocations() > before);
 }
+
+#[test]
+fn under_noise_law_40_keeps_raising_l_and_law_8_does_not() {
+    // Section 5.3: uniform noise in [-1e-3, 1e-3] rad on the measured angles.
+    let mut spec = LoopSpec::paper_5_2(Law::Astsmc);
+    spec.plant.noise_q = 1e-3;
+    spec.plant.seed = 1;
+    let r8 = run_ok(&spec);
+    spec.controller.st.adaptive_law = AdaptiveLaw::Ref29Eq40;
+    let r40 = run_ok(&spec);
+    let st = spec.controller.st;
+    let l8_max = r8.l.iter().cloned().fold(0.0, f64::max);
+    let l40_end = *r40.l.last().unwrap();
+    println!(
+        "noise 1e-3: law (8) max|e| [10,20] = {:.3e} rad, L max {l8_max:.3}, L(20) {:.3}; \
+         law (40) max|e| [10,20] = {:.3e} rad, L(20) {l40_end:.3}",
+        r8.max_abs_error(10.0, 20.0),
+        r8.l.last().unwrap(),
+        r40.max_abs_error(10.0, 20.0)
+    );
+    // Noise keeps ‖s‖ > 0, so (40) raises L at r on every step: L(20) = L0 + 20 r.
+    assert!((l40_end - (st.l0 + 20.0 * st.r)).abs() < 1e-9, "{l40_end}");
+    assert!(
+        l8_max < 0.1 * l40_end,
+        "(8) must stay far below (40): {l8_max}"
+    );
+}
