@@ -79,8 +79,10 @@ def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path:
             col = COLORS[i % len(COLORS)]
             e = r[f"Plant.q_true[{j}]"] - r[f"Trajectory.q_ref[{j}]"]
             ax_q.plot(r["time"], r[f"Plant.q_true[{j}]"], color=col, lw=1.0, label=labels.get(name, name))
-            ax_e.plot(r["time"], e, color=col, lw=0.9, label=labels.get(name, name))
-            ax_tau.plot(r["time"], r[f"Controller.tau[{j}]"], color=col, lw=0.7, label=labels.get(name, name))
+            ax_e.plot(r["time"], e, color=col, lw=0.9, label=labels.get(name, name), zorder=2 + len(names) - i)
+            # the first run (the proposed controller) is drawn on top of the others
+            z = 2 + len(names) - i
+            ax_tau.plot(r["time"], r[f"Controller.tau[{j}]"], color=col, lw=0.7, label=labels.get(name, name), zorder=z)
         if limits:
             lo, hi = limits[j - 1]
             ax_tau.axhline(hi, color="gray", ls=":", lw=1, label="limits")

@@ -44,6 +44,7 @@ except Exception:  # pragma: no cover - the proxy ships with fmpy's wheels
 _c_double_p = ctypes.POINTER(ctypes.c_double)
 _c_int_p = ctypes.POINTER(ctypes.c_int)
 _ARRAY_RE = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
+_ITEM_RE = re.compile(r"(?<![\w.])(\d+)\s*(?:=|:)?\s*([A-Za-z][A-Za-z0-9_]*)")
 _STATUS_LABELS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 
@@ -118,17 +119,17 @@ class ModelInfo:
         where = f"{self.role}.{name}"
         if v.type == "Real":
             return number(value, where)
+        if v.type in ("Enumeration", "Integer") and isinstance(value, str) and self.items(name):
+            items = self.items(name)
+            for item, number_ in items:
+                if item.lower() == value.strip().lower():
+                    return number_
+            try:
+                return int(value)
+            except ValueError:
+                names = ", ".join(f"{it} ({n})" for it, n in items)
+                raise ScenarioError(f"{where}: {value!r} is not one of the items: {names}") from None
         if v.type == "Enumeration":
-            items = list(v.declaredType.items) if v.declaredType is not None else []
-            if isinstance(value, str):
-                for it in items:
-                    if it.name.lower() == value.strip().lower():
-                        return int(it.value)
-                try:
-                    return int(value)
-                except ValueError:
-                    names = ", ".join(f"{it.name} ({it.value})" for it in items)
-                    raise ScenarioError(f"{where}: {value!r} is not an item of the enumeration; items: {names}") from None
             if isinstance(value, bool) or not float(value).is_integer():
                 raise ScenarioError(f"{where}: enumeration value must be an item name or an integer, got {value!r}")
             return int(value)
@@ -149,12 +150,22 @@ class ModelInfo:
             raise ScenarioError(f"{where}: expected a boolean, got {value!r}")
         raise ScenarioError(f"{where}: variables of type {v.type} are not supported")
 
-    def enumeration_name(self, name: str, value: int) -> str:
+    def items(self, name: str) -> list[tuple[str, int]]:
+        """The named values of a selector: the items of an Enumeration, or, for an Integer
+        selector, the pairs ``<number> <name>`` listed in its description (e.g. ``"Control
+        law: 1 ASTSMC, 2 ASTSMCSC"``; some importers, libcosim among them, ignore FMI 2.0
+        enumerations, so a selector may be declared as an Integer)."""
         v = self.variable(name)
-        if v.declaredType is not None:
-            for it in v.declaredType.items:
-                if int(it.value) == int(value):
-                    return it.name
+        if v.type == "Enumeration" and v.declaredType is not None:
+            return [(it.name, int(it.value)) for it in v.declaredType.items]
+        if v.type == "Integer" and v.description:
+            return [(m.group(2), int(m.group(1))) for m in _ITEM_RE.finditer(v.description)]
+        return []
+
+    def enumeration_name(self, name: str, value: int) -> str:
+        for item, number_ in self.items(name):
+            if number_ == int(value):
+                return item
         return str(value)
 
     def resolve(self, params: dict[str, Any]) -> dict[str, Any]:

@@ -31,7 +31,7 @@ class Progress:
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.interval = interval if not self.tty else 0.2
         self.t0 = time.perf_counter()
-        self._last = -1e9
+        self._last = -1e9 if self.tty else self.t0  # logs: no 0 % line
         self._done = False
 
     def _fraction(self, t: float) -> float:

@@ -184,8 +184,11 @@ def metrics_rows(out: Outcome, keys: Iterable[str] = TABLE_KEYS) -> tuple[list[s
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    def cell(x: str) -> str:
+        return x.replace("|", "\\|")  # "max|e|" must not split the column
+
+    lines = ["| " + " | ".join(map(cell, header)) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(map(cell, r)) + " |" for r in rows]
     return "\n".join(lines)
 
 

@@ -158,12 +158,15 @@ def build_ssp(scenario: Scenario, fmu_dir: str | Path | None = None, out: str | 
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{scenario.slug}.ssp"
     tmp = target.with_suffix(".ssp.tmp")
+    entries = [("SystemStructure.ssd", ssd_document(scenario, infos, ssv_names))]
+    entries += [(name, ssv_document(role, infos[role], resolved[role])) for role, name in ssv_names.items()]
+    entries += [(f"resources/{FMU_FILES[role]}", paths[role].read_bytes()) for role in ROLES]
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("SystemStructure.ssd", ssd_document(scenario, infos, ssv_names))
-        for role, name in ssv_names.items():
-            zf.writestr(name, ssv_document(role, infos[role], resolved[role]))
-        for role in ROLES:
-            zf.write(paths[role], f"resources/{FMU_FILES[role]}")
+        for name, data in entries:  # fixed time stamps: unchanged inputs give the same bytes
+            info = zipfile.ZipInfo(name, date_time=(2024, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, data)
     tmp.replace(target)
     return target
 
@@ -213,6 +216,30 @@ def validate_ssp(path: str | Path) -> list[str]:
     return problems
 
 
+def libcosim_ignored_parameters(path: str | Path) -> list[str]:
+    """Parameters of the archive that libcosim will not apply although they change the run:
+    libcosim drops every FMI 2.0 Enumeration variable of an FMU ("Enumeration variable type
+    not supported ... will be ignored"), so a parameter set entry for one only logs a warning
+    there. Entries equal to the FMU's start value are not listed (they change nothing)."""
+    ignored = []
+    with tempfile.TemporaryDirectory(prefix="astsmc_ssp_") as tmp:
+        with zipfile.ZipFile(path) as zf:
+            zf.extractall(tmp)
+        root = etree.parse(str(Path(tmp, "SystemStructure.ssd"))).getroot()
+        for comp in root.iter(_q("ssd", "Component")):
+            info = ModelInfo(comp.get("name"), Path(tmp, comp.get("source")))
+            for b in comp.iter(_q("ssd", "ParameterBinding")):
+                pset = etree.parse(str(Path(tmp, b.get("source")))).getroot()
+                for p in pset.iter(_q("ssv", "Parameter")):
+                    v = info.variables.get(p.get("name"))
+                    if v is None or v.type != "Enumeration":
+                        continue
+                    value = p[0].get("value")
+                    if v.start is None or str(int(value)) != str(int(v.start)):  # a default changes nothing
+                        ignored.append(f"{comp.get('name')}.{p.get('name')} = {value} (FMU default {v.start})")
+    return ignored
+
+
 def fmpy_parameter_set(ssp_path: str | Path):
     """The archive's per-component parameter sets merged into one fmpy ``ParameterSet``
     with ``Component.variable`` names, as ``fmpy.ssp.simulate_ssp(parameter_set=...)`` wants."""
@@ -252,6 +279,10 @@ def main(argv: list[str] | None = None) -> int:
     for sc in robot_scenarios(args.scenarios):
         path = build_ssp(sc, args.fmu_dir, out)
         msg = f"wrote {path}"
+        ignored = libcosim_ignored_parameters(path)
+        if ignored:
+            print(f"warning: {path.name}: libcosim ignores FMI Enumeration variables; it will not apply "
+                  f"{', '.join(ignored)}", file=sys.stderr)
         if not args.no_validate:
             problems = validate_ssp(path)
             if problems:

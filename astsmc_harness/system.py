@@ -26,9 +26,9 @@ Masters (fixed communication step ``h``, ``t_k`` = communication points):
     direct feedthrough settles, as libcosim's ``initialize()`` does) or ``"zero"`` (all
     connections start at 0, as ``fmpy.ssp.simulate_ssp`` does).
 
-Time grid: ``"accumulate"`` (default) gives ``t_{k+1} = t_k + h`` in floating point, as the
-Rust loop and fmpy do; ``"ns"`` gives ``t_k = t_0 + (k·h_ns)/1e9`` on an integer nanosecond grid,
-as libcosim does. They differ by rounding only.
+Time grid: ``"accumulate"`` (default) gives ``t_{k+1} = t_k + h`` in floating point and steps
+by ``h``, as the Rust loop and fmpy do; ``"ns"`` gives ``t_k = t_0 + (k·h_ns)/1e9`` on an integer
+nanosecond grid and steps by ``t_{k+1} − t_k``, as libcosim does. They differ by rounding only.
 
 Recording: row ``k`` holds every Real output of every FMU at ``t_k`` — for Gauss–Seidel after
 the inputs of ``t_k`` are set (so ``Controller.tau`` is the torque applied on ``[t_k, t_k+1)``),
@@ -232,6 +232,8 @@ class ClosedLoop:
         times = _time_grid(experiment, time_grid)
         h = experiment.step
         n = len(times) - 1
+        # "ns" (libcosim): each step is the difference of two grid points, not h itself
+        steps = np.full(n, h) if time_grid == "accumulate" else np.diff(times)
         wall0 = _time.perf_counter()
         resolved = self._prepare(experiment, parameters or {})
         comps = self.components
@@ -267,9 +269,10 @@ class ClosedLoop:
                     gs()
                     if record:
                         data[k] = row
-                    step_t(t, h)
-                    step_c(t, h)
-                    step_p(t, h)
+                    hk = steps[k]
+                    step_t(t, hk)
+                    step_c(t, hk)
+                    step_p(t, hk)
                     if k % chunk == 0:
                         prog.update(t)
                 t = times[n]
@@ -291,9 +294,10 @@ class ClosedLoop:
                     else:
                         ex("Controller")
                         ex("Plant")
-                    step_t(t, h)
-                    step_c(t, h)
-                    step_p(t, h)
+                    hk = steps[k]
+                    step_t(t, hk)
+                    step_c(t, hk)
+                    step_p(t, hk)
                     if k % chunk == 0:
                         prog.update(t)
                 t = times[n]

@@ -81,7 +81,7 @@ def test_jacobi_lags_one_step_behind_gauss_seidel(loop):
 def test_unknown_parameter_names_the_component_and_suggests(loop):
     with pytest.raises(ScenarioError, match=r"Controller .*sigm"):
         loop.run(SHORT, {"Controller": {"sigm": 0.1}}, progress=False)
-    with pytest.raises(ScenarioError, match="enumeration"):
+    with pytest.raises(ScenarioError, match="not one of the items"):
         loop.run(SHORT, {"Controller": {"controller": "PID"}}, progress=False)
 
 

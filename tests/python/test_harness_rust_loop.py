@@ -96,8 +96,12 @@ def rust_loop(tmp_path_factory):
     (proj / "src" / "main.rs").write_text(_source())
     target = os.environ.get("ASTSMC_RUST_TARGET", str(REPO_ROOT / "target" / "harness-rustloop"))
     env = dict(os.environ, CARGO_TARGET_DIR=target)
-    done = subprocess.run([cargo, "build", "--release", "--quiet", "--locked"], cwd=proj, env=env,
-                          capture_output=True, text=True)
+    # --offline first: the crate's own build has already fetched every dependency
+    for flags in (["--offline"], []):
+        done = subprocess.run([cargo, "build", "--release", "--quiet", *flags], cwd=proj, env=env,
+                              capture_output=True, text=True)
+        if done.returncode == 0:
+            break
     if done.returncode != 0:
         pytest.fail(f"building the reference loop failed:\n{done.stderr[-4000:]}", pytrace=False)
     return os.path.join(target, "release", "harness_rustloop")

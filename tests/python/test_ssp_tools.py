@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
-from astsmc_harness.ssp import build_ssp, fmpy_parameter_set, robot_scenarios, validate_ssp
+from astsmc_harness.ssp import build_ssp, fmpy_parameter_set, libcosim_ignored_parameters, robot_scenarios, validate_ssp
 
 TOL = 1e-12
 ROBOT = [s.id for s in robot_scenarios()]
@@ -71,7 +71,7 @@ def test_fmpy_simulate_ssp_agrees_with_jacobi(sc_id, archives, loop):
     out = simulate_ssp(str(path), stop_time=exp.stop, step_size=exp.step, parameter_set=fmpy_parameter_set(path))
     n = exp.n_steps
     assert len(out) >= n
-    names = [c for c in out.dtype.names if c != "time"]
+    names = [c for c in out.dtype.names if c in res.columns and c != "time"]  # outputs (fmpy also lists inputs)
     assert len(names) >= 30
     worst, name = _worst((c, out[c][:n], res[c][1:n + 1]) for c in names)
     assert worst <= TOL, f"fmpy vs harness: {worst:.3e} in {name}"
@@ -80,10 +80,14 @@ def test_fmpy_simulate_ssp_agrees_with_jacobi(sc_id, archives, loop):
 def _libcosim_run(path: Path, stop: float, step: float, names_by_slave):
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
+    log_output_level(CosimLogLevel.WARNING)
+
+    n = int(round(stop / step))
     ex = CosimExecution.from_ssp_file(str(path), step_size=int(round(step * 1e9)))
-    obs = CosimObserver.create_time_series()
+    obs = CosimObserver.create_time_series(buffer_size=n + 10)  # the default keeps 10 000 samples
     ex.add_observer(obs)
     refs = {}
     for slave, names in names_by_slave.items():
@@ -93,7 +97,6 @@ def _libcosim_run(path: Path, stop: float, step: float, names_by_slave):
             v = by_name[name]
             refs[f"{slave}.{name}"] = (idx, v.reference)
             assert obs.start_time_series(idx, v.reference, CosimVariableType.REAL)
-    n = int(round(stop / step))
     assert ex.simulate_until(int(round(stop * 1e9)))
     series = {}
     for col, (idx, ref) in refs.items():
@@ -105,6 +108,11 @@ def _libcosim_run(path: Path, stop: float, step: float, names_by_slave):
 @pytest.mark.parametrize("sc_id", ROBOT)
 def test_libcosim_agrees_with_jacobi(sc_id, archives, loop):
     path = archives[sc_id]
+    ignored = libcosim_ignored_parameters(path)
+    assert not ignored, (
+        "libcosim drops FMI 2.0 Enumeration variables, so these parameters of the archive would not be "
+        f"applied there and the run would be another scenario: {', '.join(ignored)} (declare the selectors as Integer)"
+    )
     sc, res = _harness(loop, sc_id, jacobi_init="consistent", time_grid="ns")
     exp = sc.experiment
     names = {role: comp.names("output") for role, comp in loop.components.items()}
