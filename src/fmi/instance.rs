@@ -548,7 +548,7 @@ impl Instance {
             }
         }
         result?;
-        self.host.update_outputs(self.time);
+        self.outputs_at(self.time)?;
         self.dirty = false;
         self.state = MachineState::StepComplete;
         Ok(())
@@ -588,9 +588,9 @@ impl Instance {
             MachineState::InitializationMode => {
                 // Outputs in initialization mode follow the parameters set so far.
                 self.host.initialize(self.time, &mut Collected::default())?;
-                self.host.update_outputs(self.time);
+                self.outputs_at(self.time)?;
             }
-            MachineState::StepComplete => self.host.update_outputs(self.time),
+            MachineState::StepComplete => self.outputs_at(self.time)?,
             // Elsewhere the values are what the last completed step left.
             _ => {}
         }
@@ -700,11 +700,26 @@ impl Instance {
         if let Err(reason) = self.host.do_step(t, h) {
             return Err(format!("step from t = {t} by h = {h} failed: {reason}"));
         }
+        self.outputs_at(end)?;
         self.time = end;
         self.last_successful_time = end;
-        self.host.update_outputs(end);
         self.dirty = false;
         Ok(())
+    }
+
+    /// Recomputes the outputs at `time` and refuses to hand out a non-finite one: whatever a
+    /// model does, an importer never reads NaN or infinity from this layer.
+    fn outputs_at(&mut self, time: f64) -> Outcome {
+        self.host.update_outputs(time);
+        let values = self.host.values().as_slice();
+        match values.iter().position(|x| !x.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(format!(
+                "at t = {time}, {} = {} is not finite (parameters out of the model's range?)",
+                self.host.decls()[i].name,
+                values[i]
+            )),
+        }
     }
 
     pub fn last_successful_time(&self) -> f64 {

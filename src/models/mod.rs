@@ -7,6 +7,7 @@ use crate::fmi::model::{EnumType, FmuModel, VarDecl};
 
 pub mod feedthrough;
 pub mod joint_trajectory;
+pub mod sliding_mode_controller;
 pub mod two_link_arm;
 
 /// What the layer needs to know of one model, without its type.
@@ -66,6 +67,7 @@ impl ModelEntry {
 pub static MODELS: &[ModelEntry] = &[
     entry::<joint_trajectory::JointTrajectory>(),
     entry::<two_link_arm::TwoLinkArm>(),
+    entry::<sliding_mode_controller::SlidingModeController>(),
 ];
 
 /// Models the binary also serves but that are not shipped: the benchmarks' FFI floor.
