@@ -68,7 +68,7 @@ def cmd_run(args) -> int:
     try:
         for name in names:
             res = runner.run(sc, name, overrides)
-            path = res.to_csv(out_dir / f"{sc.run(name).name}.csv")
+            path = res.to_csv(out_dir / f"{sc.run(name).name}.csv", precision=args.precision)
             results[sc.run(name).name] = {"label": sc.run(name).label, "metrics": res.metrics(),
                                           "parameters": res.meta["parameters"], "final_outputs": res.meta.get("final_outputs"),
                                           "wall_time_s": res.meta["wall_time_s"], "csv": str(path),
@@ -87,7 +87,7 @@ def cmd_paper(args) -> int:
     from .report import paper
 
     path = paper(args.out or REPORT_DIR, stop=args.stop, scenarios=args.scenarios or None, sweeps=not args.no_sweeps,
-                 fmu_dir=args.fmu_dir)
+                 fmu_dir=args.fmu_dir, tools=not args.no_tools)
     print(f"report: {path}")
     return 0
 
@@ -114,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="output folder (default: out/<scenario>)")
     p.add_argument("--stop", type=float, help="stop time instead of the scenario's")
     p.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="co-simulation master")
+    p.add_argument("--precision", type=int, default=17, help="significant digits in the CSV (default 17: exact)")
     p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
     p.set_defaults(func=cmd_run)
 
@@ -122,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help=f"report folder (default: {REPORT_DIR})")
     p.add_argument("--stop", type=float, help="shorten every run to this stop time (tests)")
     p.add_argument("--no-sweeps", action="store_true", help="skip the parameter sweeps")
+    p.add_argument("--no-tools", action="store_true", help="skip running the SSP archives in fmpy and libcosim")
     p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
     p.set_defaults(func=cmd_paper)
 

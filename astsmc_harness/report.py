@@ -245,7 +245,38 @@ def _rel(path: Path, base: Path) -> str:
         return str(path)
 
 
-def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None, wall: float) -> Path:
+def crosscheck_markdown(checks: list[dict]) -> list[str]:
+    lines = ["## Co-simulation masters, and the SSP archives in fmpy and libcosim", ""]
+    lines.append("Each robot scenario's SSP archive (`dist/<scenario>.ssp`, run named in `[ssp]`) runs in")
+    lines.append("`fmpy.ssp.simulate_ssp` and in libcosim (`libcosimpy` `CosimExecution.from_ssp_file`). Both are Jacobi")
+    lines.append("masters: they are compared with the harness's Jacobi master set up as each tool is (fmpy: connections at 0")
+    lines.append("for the first step, `t += h`; libcosim: consistent initial values, integer-ns clock). Differences are")
+    lines.append("max |a − b| over every output of every FMU at every communication point. The first columns show how")
+    lines.append("much the master itself matters: Gauss–Seidel (the report's runs) against Jacobi (one step of delay).")
+    lines.append("")
+    header = ["section", "run", "max\|Δq\| GS vs Jacobi [rad]", "RMS e (t≥t_ss) GS", "RMS e (t≥t_ss) Jacobi",
+              "fmpy vs harness", "libcosim vs harness", "max\|Δq\| ns vs t+=h clock", "fmpy wall [s]", "libcosim wall [s]"]
+    lines.append("| " + " | ".join(header) + " |")
+    lines.append("|" + "|".join("---" for _ in header) + "|")
+    for c in checks:
+        lib = fmt(c.get("libcosim_vs_jacobi_ns"))
+        if c.get("libcosim_ignored"):
+            lib += " ⚠️ libcosim ignores " + ", ".join(x.split(" ")[0] for x in c["libcosim_ignored"]) + " (FMI Enumeration): another scenario"
+        row = [c["scenario"], c["run"], fmt(c["gs_vs_jacobi_q"]), "/".join(fmt(x) for x in c["gs_rms_e_ss"]),
+               "/".join(fmt(x) for x in c["jacobi_rms_e_ss"]), fmt(c.get("fmpy_vs_jacobi_zero")), lib,
+               fmt(c.get("ns_vs_accumulate_grid_q")), fmt(c.get("fmpy_wall_s")), fmt(c.get("libcosim_wall_s"))]
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append("")
+    lines.append("The closed loop is sensitive to rounding: the two clocks (`t += h` and libcosim's nanoseconds) differ by")
+    lines.append("rounding only, yet move q by the amount in the \"ns vs t+=h\" column, so only the same algorithm can")
+    lines.append("agree closely. The Gauss–Seidel master reproduces the pure-Rust loop of `src/closed_loop.rs` (test")
+    lines.append("`tests/python/test_harness_rust_loop.py`, tolerance 1e-12).")
+    lines.append("")
+    return lines
+
+
+def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None, wall: float,
+                   checks: list[dict] | None = None) -> Path:
     lines: list[str] = []
     add = lines.append
     add("# Section 5 of the ASTSMC paper, reproduced with the FMUs")
@@ -312,6 +343,8 @@ def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None
                 for e in c.evidence:
                     add(f"  - {e}")
             add("")
+    if checks:
+        lines += crosscheck_markdown(checks)
     path = out_dir / "README.md"
     path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
     return path
@@ -332,8 +365,12 @@ def outcome_json(o: Outcome) -> dict:
 
 
 def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios: Iterable[str] | None = None,
-          sweeps: bool = True, fmu_dir: str | Path | None = None, progress: bool | None = None) -> Path:
-    """Run every scenario (or the given ones), write ``README.md``, ``metrics.json`` and figures."""
+          sweeps: bool = True, fmu_dir: str | Path | None = None, progress: bool | None = None,
+          tools: bool = True) -> Path:
+    """Run every scenario (or the given ones), write ``README.md``, ``metrics.json`` and figures.
+
+    ``tools``: also run each robot scenario's SSP archive in fmpy and libcosim and report how
+    they agree with the harness's masters (:mod:`astsmc_harness.crosscheck`)."""
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -341,6 +378,7 @@ def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios
     runner = Runner(fmu_dir, stop=stop, progress=progress, total=count_runs(scs, sweeps))
     t0 = time.perf_counter()
     outcomes = []
+    checks = []
     try:
         for sc in scs:
             o = run_scenario_outcome(sc, runner, sweeps=sweeps)
@@ -348,12 +386,19 @@ def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios
             outcomes.append(o)
             for r in o.runs.values():  # free the signals once drawn
                 r["result"] = _light(r["result"])
+        if tools and stop is None:
+            from .crosscheck import crosscheck
+
+            for sc in scs:
+                if sc.kind == "closed_loop" and sc.ssp:
+                    print(f"cross-check of the {sc.id} SSP archive (fmpy, libcosim)", file=sys.stderr)
+                    checks.append(crosscheck(sc, runner.loop, fmu_dir))
     finally:
         runner.close()
     wall = time.perf_counter() - t0
     write_json(out_dir / "metrics.json", {"stop_override": stop, "wall_time_s": wall, "runs": runner.count,
-                                           "scenarios": [outcome_json(o) for o in outcomes]})
-    return write_markdown(outcomes, out_dir, runner, wall)
+                                           "scenarios": [outcome_json(o) for o in outcomes], "crosscheck": checks})
+    return write_markdown(outcomes, out_dir, runner, wall, checks)
 
 
 def _light(res: SimulationResult | None) -> SimulationResult | None:
@@ -380,7 +425,9 @@ def demo(out_dir: str | Path | None = None, stop: float | None = None, fmu_dir: 
     print(text_table(header, rows), file=stream)
     print("", file=stream)
     for c in o.claims:
-        print(f"[{c.verdict}] {c.text}", file=stream)
+        if c.verdict != "not evaluated":
+            print(f"[{c.verdict}] {c.text}", file=stream)
+    print("(the comparison over σ and the other sections: python -m astsmc_harness paper)", file=stream)
     print("", file=stream)
     for p in o.figures:
         print(f"figure: {p}", file=stream)

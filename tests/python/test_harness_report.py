@@ -23,7 +23,7 @@ VERDICTS = {"holds", "partly", "does not hold"}
 @pytest.fixture(scope="module")
 def report(dist, tmp_path_factory, test_stop):
     out = tmp_path_factory.mktemp("report")
-    path = paper(out, stop=test_stop, fmu_dir=dist, progress=False)
+    path = paper(out, stop=test_stop, fmu_dir=dist, progress=False, tools=False)  # tools: test_ssp_tools.py
     return out, path
 
 
