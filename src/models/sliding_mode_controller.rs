@@ -473,6 +473,22 @@ limits and the nominal model are fixed.";
             Some((i, o)) if same_inputs(i, &inp) && c.is_current(o) => *o,
             _ => c.output(&inp),
         };
+        // Finite but huge inputs can overflow the law; a step must not succeed behind
+        // non-finite outputs (the state check in `advance` misses stateless CTC_PD).
+        for (name, v) in [
+            ("tau_cmd", &out.tau_cmd),
+            ("tau", &out.tau),
+            ("e", &out.e),
+            ("s", &out.s),
+        ] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(format!(
+                    "output {name}[{}] = {} is not finite for these inputs (out of range)",
+                    i + 1,
+                    v[i]
+                ));
+            }
+        }
         c.advance(&out, h).map_err(|e| e.0)?;
         self.last = None;
         Ok(())
@@ -724,6 +740,15 @@ mod tests {
         m.update_outputs(1e-3, &mut v);
         let e = m.do_step(1e-3, 1e-3, &mut v).unwrap_err();
         assert!(e.contains("q_ref[2]"), "{e}");
+        // Huge finite inputs overflow the law: the step fails instead of hiding an inf.
+        for law in 1..=5 {
+            let (mut m, mut v, _) = start(&[(Var::ControllerSel, law as f64)]);
+            v.set(Var::Q1, 1e308);
+            v.set(Var::QRef1, -1e308);
+            m.update_outputs(0.0, &mut v);
+            let e = m.do_step(0.0, 1e-3, &mut v).unwrap_err();
+            assert!(e.contains("not finite"), "law {law}: {e}");
+        }
     }
 
     #[test]
