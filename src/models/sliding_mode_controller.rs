@@ -383,8 +383,8 @@ CTC_PD (baseline, not in the paper): v = ddq_ref - ctc_kd de - ctc_kp e; s repor
 surface (2).
 
 Gain condition (11), 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 per joint: logged at initialization \
-with the numbers (a warning when it fails for ASTSMC/ASTSMCSC) and output as \
-gain_condition_ok; it is never a reason to refuse. Table 1's gains (all 1) violate it \
+with the numbers (a warning when it fails for ASTSMC/ASTSMCSC, so that \
+fmi2ExitInitializationMode returns fmi2Warning) and output as gain_condition_ok; it is never a reason to refuse. Table 1's gains (all 1) violate it \
 (17 >= 4). (11) is exactly positive definiteness of Omega1 with entry (2,2) = 5 k2^2 + 2 k4; \
 the Omega1 printed in (18) has k2^2 + 2 k4 there, which would need 16 k2^2 k3 instead of 8.
 
@@ -399,7 +399,7 @@ Rejected at fmi2ExitInitializationMode with the reason: alpha outside (0, 1); th
 L_min, r or kappa not positive; sigma negative; tau_min > tau_max; anftsmc_l2 not positive, \
 anftsmc_beta1 < 1, anftsmc_beta2 outside (1, 2); non-positive nominal masses, lengths or \
 inertias; any non-finite parameter. fmi2DoStep fails with the reason on non-finite inputs, on \
-a step h >= L_min/r that would drive L to zero or below, on a non-finite state, and after a \
+finite inputs so large that tau_cmd, tau, e or s overflow, on a step h >= L_min/r that would drive L to zero or below, on a non-finite state, and after a \
 refused change of tunable gains (the previous gains stay in use). Tunable between steps: \
 hbar1, hbar2, k1..k4, kappa, sigma, a and the ANFTSMC, ANSMC and CTC_PD gains; structural \
 choices (controller, adaptive_law, chi_form), alpha, theta, L0, L_min, r, the exponents, the \
