@@ -133,6 +133,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
     p.set_defaults(func=cmd_demo)
 
+    from .sweep_cli import add_parser as add_sweep_parser  # issue 7: parameter studies on Dask
+
+    add_sweep_parser(sub)
+
     p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.ssp)", add_help=False)
     p.set_defaults(func=None)
 
