@@ -43,11 +43,18 @@ use fmi_sys::fmi2::*;
 use libloading::Library;
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
+const WARNING: fmi2Status = fmi2Status_fmi2Warning;
 const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
 /// Not an FMI status: a function without a status (fmi2GetVersion, ...) gave a wrong result.
 const WRONG: fmi2Status = 99;
 const H: f64 = 1e-3;
+
+/// A call that succeeded: fmi2OK, or fmi2Warning (e.g. the controller's initialization when
+/// its gains miss the gain condition), which the standard lets the computation go on after.
+fn success(s: fmi2Status) -> bool {
+    s == OK || s == WARNING
+}
 
 // ----- the library -----------------------------------------------------------------------
 
@@ -359,7 +366,7 @@ impl<'a> Inst<'a> {
     fn step_at(&mut self, t: f64, h: f64) -> fmi2Status {
         // SAFETY: see above.
         let s = unsafe { (self.api.do_step)(self.c, t, h, 1) };
-        if s == OK {
+        if success(s) {
             self.t = t + h;
         }
         s
@@ -497,7 +504,7 @@ impl<'a> Inst<'a> {
             ("exit", self.exit()),
             ("step", self.step(H)),
         ];
-        match steps.iter().find(|(_, s)| *s != OK) {
+        match steps.iter().find(|(_, s)| !success(*s)) {
             None => Ok(()),
             Some((what, s)) => Err(format!("not usable after reset: {what} gave {s}")),
         }
@@ -833,7 +840,7 @@ impl Reach {
 fn reach<'a>(api: &'a Api, m: &ModelEntry, r: Reach) -> Result<Inst<'a>, String> {
     let mut i = Inst::new(api, m, "conformance", false).ok_or("fmi2Instantiate gave NULL")?;
     let expect = |what: &str, s: fmi2Status| {
-        if s == OK {
+        if success(s) {
             Ok(())
         } else {
             Err(format!("driving to {r:?}: {what} gave {s}"))
@@ -900,10 +907,10 @@ fn identify<'a>(make: &dyn Fn() -> Result<Inst<'a>, String>) -> Result<St, Strin
     for (k, &p) in PROBES.iter().enumerate() {
         let mut i = make()?;
         let s = probe(&mut i, p);
-        if s != OK && s != ERROR {
+        if !success(s) && s != ERROR {
             return Err(format!("probe {} gave {s}", c_name(p)));
         }
-        sig[k] = s == OK;
+        sig[k] = success(s);
     }
     IDENTIFIABLE
         .iter()
@@ -925,10 +932,10 @@ impl Case {
             self.errs.push(what());
         }
     }
+    /// fmi2Warning counts as the success it is where fmi2OK is expected.
     fn status(&mut self, got: fmi2Status, want: fmi2Status, what: &str) {
-        self.expect(got == want, || {
-            format!("{what}: status {got}, expected {want}")
-        });
+        let fits = got == want || (want == OK && got == WARNING);
+        self.expect(fits, || format!("{what}: status {got}, expected {want}"));
     }
     fn result(&mut self, r: Result<(), String>) {
         if let Err(e) = r {
@@ -1292,7 +1299,7 @@ fn every_function_in_every_state_follows_the_standard_table() {
                             format!("no error logged naming {words:?}: {:?}", i.last_message())
                         });
                     }
-                    if got == OK || got == DISCARD {
+                    if success(got) || got == DISCARD {
                         c.expect(!i.logged_status_since(before, ERROR), || {
                             format!("an error was logged: {:?}", i.last_message())
                         });
@@ -2094,7 +2101,7 @@ fn steps_are_finite_or_refused(c: &mut Case, i: &mut Inst, m: &ModelEntry, what:
     for _ in 0..5 {
         let before = i.n_recs();
         match i.step(H) {
-            OK => {
+            OK | WARNING => {
                 let (s, y) = i.get_real(&outs);
                 c.status(s, OK, "GetReal after a step");
                 if let Some(k) = y.iter().position(|x| !x.is_finite()) {
@@ -2213,7 +2220,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                         c.status(i.enter(), OK, "enter");
                         let before = i.n_recs();
                         match i.exit() {
-                            OK => steps_are_finite_or_refused(c, &mut i, m, &what),
+                            OK | WARNING => steps_are_finite_or_refused(c, &mut i, m, &what),
                             ERROR => c.expect(
                                 i.logged_error(before, &["fmi2ExitInitializationMode"]),
                                 || "refused silently".into(),
@@ -2246,6 +2253,717 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                 }
             }
         }
+    }
+    cases.finish();
+}
+
+// ----- stepping --------------------------------------------------------------------------
+
+/// How long a single fmi2DoStep may take before it is reported as a hang. Not a timing
+/// requirement: a step of any size must return (succeed or fail) in well under a second;
+/// this only keeps a hung call from hanging the whole test run.
+const HANG: std::time::Duration = std::time::Duration::from_secs(30);
+
+const GUARD_ENV: &str = "ASTSMC_CONFORMANCE_GUARDED";
+
+/// Runs `job` (see [`run_job`]) in a child process, this test binary filtered to
+/// `guarded_child`, so that a hang can be killed after [`HANG`] and a crash is reported as a
+/// failed case instead of taking the run down.
+fn guarded(c: &mut Case, job: String) {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "guarded_child",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(GUARD_ENV, &job)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn the guarded child");
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().expect("wait") {
+            break st;
+        }
+        if start.elapsed() > HANG {
+            let _ = child.kill();
+            let _ = child.wait();
+            return c.errs.push(format!(
+                "{job}: had not returned after {} s: it hangs",
+                HANG.as_secs()
+            ));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    let mut out = String::new();
+    let _ = child.stdout.take().unwrap().read_to_string(&mut out);
+    for line in out.lines() {
+        if let Some(e) = line.strip_prefix("GUARDED-ERR: ") {
+            c.errs.push(e.to_string());
+        }
+    }
+    c.expect(out.lines().any(|l| l == "GUARDED-DONE"), || {
+        format!("{job}: the child process died ({status})")
+    });
+}
+
+/// A guarded job: `step1e9|<model>` or `forged|<model>|<offset>`.
+fn run_job(job: &str) -> Vec<String> {
+    let parts: Vec<&str> = job.split('|').collect();
+    let m = MODELS.iter().find(|e| e.identifier == parts[1]).unwrap();
+    let api = load(m);
+    let mut c = Case::default();
+    let mut i = at(&api, m, Reach::StepComplete);
+    let before = i.n_recs();
+    match parts[0] {
+        "step1e9" => match i.step(1e9) {
+            OK | WARNING => {
+                let (s, y) = i.get_real(&real_outputs(m));
+                c.status(s, OK, "GetReal");
+                c.expect(y.iter().all(|x| x.is_finite()), || format!("outputs {y:?}"));
+            }
+            ERROR => c.expect(i.logged_error(before, &["fmi2DoStep"]), || "silent".into()),
+            s => c.errs.push(format!("DoStep gave {s}")),
+        },
+        "forged" => {
+            let offset: usize = parts[2].parse().unwrap();
+            let forged = forge_nan(&mut i, offset);
+            let before = i.n_recs();
+            let (s, st) = i.deserialize(&forged);
+            match s {
+                ERROR => c.expect(i.logged_error(before, &["fmi2DeSerializeFMUstate"]), || {
+                    "silent".into()
+                }),
+                OK => {
+                    c.status(i.set_state(st), OK, "SetFMUstate");
+                    let (_, t) = i.real_status(fmi2StatusKind_fmi2LastSuccessfulTime);
+                    i.t = t;
+                    steps_are_finite_or_refused(&mut c, &mut i, m, "forged state");
+                }
+                s => c.errs.push(format!("DeSerialize gave {s}")),
+            }
+        }
+        other => panic!("unknown job {other}"),
+    }
+    c.result(i.recovers());
+    c.errs
+}
+
+/// The state of `i` serialized, with a NaN written over the 8 payload bytes at `offset` and
+/// the checksum fixed up (a well-formed but forged state).
+fn forge_nan(i: &mut Inst, offset: usize) -> Vec<u8> {
+    let (_, s) = i.get_state();
+    let good = i.state_bytes(s).expect("serialize");
+    let mut body = good[..good.len() - 8].to_vec();
+    let k = payload_start(&body) + offset;
+    body[k..k + 8].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
+    with_checksum(body)
+}
+
+/// Where the payload starts: after magic (8), version (4), GUID length (4), GUID and the
+/// payload length (8).
+fn payload_start(body: &[u8]) -> usize {
+    let guid_len = u32::from_le_bytes(body[12..16].try_into().unwrap()) as usize;
+    16 + guid_len + 8
+}
+
+/// The child side of [`guarded`]; does nothing in a normal run.
+#[test]
+fn guarded_child() {
+    let Ok(job) = std::env::var(GUARD_ENV) else {
+        return;
+    };
+    // The harness has printed "test guarded_child ... " without a newline.
+    println!();
+    for e in run_job(&job) {
+        println!("GUARDED-ERR: {}", e.replace('\n', " "));
+    }
+    println!("GUARDED-DONE");
+}
+
+#[test]
+fn step_sizes_and_communication_points_are_checked() {
+    let mut cases = Cases::new("steps");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        let sc = Reach::StepComplete;
+        for h in [
+            0.0,
+            -0.0,
+            -1e-3,
+            -1e308,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            cases.case(format!("{id}: h = {h}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    sc,
+                    ERROR,
+                    &["fmi2DoStep", "communicationStepSize"],
+                    |i| i.step(h),
+                )
+            });
+        }
+        for dt in [1e-3, -1e-3, 1e-6, -1e-6, 1.0] {
+            cases.case(format!("{id}: communication point off by {dt:e}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    sc,
+                    ERROR,
+                    &["fmi2DoStep", "differs from the time reached"],
+                    |i| i.step_at(i.t + dt, H),
+                )
+            });
+        }
+        for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            cases.case(format!("{id}: communication point {t}"), |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    sc,
+                    ERROR,
+                    &["fmi2DoStep", "currentCommunicationPoint"],
+                    |i| i.step_at(t, H),
+                )
+            });
+        }
+        cases.case(
+            format!("{id}: communication point off by rounding (1e-13) is accepted"),
+            |c| {
+                let mut i = at(&api, m, sc);
+                let t = i.t + 1e-13;
+                c.status(i.step_at(t, H), OK, "DoStep");
+                let (s, x) = i.real_status(fmi2StatusKind_fmi2LastSuccessfulTime);
+                c.status(s, OK, "GetRealStatus");
+                c.expect(x == t + H, || format!("last successful time {x}"));
+            },
+        );
+        cases.case(format!("{id}: the smallest positive step (5e-324)"), |c| {
+            let mut i = at(&api, m, Reach::InitMode);
+            c.status(i.exit(), OK, "exit");
+            c.status(i.step(5e-324), OK, "DoStep");
+            let (_, x) = i.real_status(fmi2StatusKind_fmi2LastSuccessfulTime);
+            c.expect(x == 5e-324, || format!("last successful time {x}"));
+            steps_are_finite_or_refused(c, &mut i, m, "after h = 5e-324");
+        });
+        cases.case(format!("{id}: a step past the stop time"), |c| {
+            let mut i = at(&api, m, Reach::Instantiated);
+            c.status(i.setup(Some(20.0)), OK, "setup with stop time 20");
+            c.status(i.enter(), OK, "enter");
+            c.status(i.exit(), OK, "exit");
+            let before = i.n_recs();
+            c.status(i.step(1e9), ERROR, "DoStep h = 1e9 past the stop time");
+            c.expect(i.logged_error(before, &["past the stop time"]), || {
+                i.last_message()
+            });
+            c.result(i.recovers());
+        });
+        // h = 1e9 without a stop time: the model must either take the step (finite outputs)
+        // or refuse it with a reason, and return. Run on its own thread to catch a hang.
+        cases.case(format!("{id}: h = 1e9 returns"), |c| {
+            guarded(c, format!("step1e9|{id}"))
+        });
+        cases.case(
+            format!("{id}: after fmi2Terminate the final values stay readable"),
+            |c| {
+                let mut i = at(&api, m, sc);
+                let outs = real_outputs(m);
+                let (_, y0) = i.get_real(&outs);
+                c.status(i.terminate(), OK, "terminate");
+                let (s, y1) = i.get_real(&outs);
+                c.status(s, OK, "GetReal when terminated");
+                c.expect(
+                    y0.iter().zip(&y1).all(|(a, b)| a.to_bits() == b.to_bits()),
+                    || format!("{y0:?} became {y1:?}"),
+                );
+                let (s, x) = i.real_status(fmi2StatusKind_fmi2LastSuccessfulTime);
+                c.status(s, OK, "GetRealStatus when terminated");
+                c.expect(x == i.t, || format!("last successful time {x}"));
+                c.result(i.recovers());
+            },
+        );
+        cases.case(format!("{id}: status kinds that cannot be reported give fmi2Discard and leave the instance usable"), |c| {
+            let mut i = at(&api, m, sc);
+            for kind in [fmi2StatusKind_fmi2DoStepStatus, fmi2StatusKind_fmi2PendingStatus, fmi2StatusKind_fmi2Terminated, 42] {
+                let (s, _) = i.real_status(kind);
+                c.status(s, DISCARD, "GetRealStatus");
+            }
+            c.status(i.step(H), OK, "DoStep after the Discards");
+        });
+    }
+    cases.finish();
+}
+
+// ----- FMU states ------------------------------------------------------------------------
+
+/// FNV-1a 64, the checksum of the serialized format (to forge well-formed corrupt states).
+fn fnv(bytes: &[u8]) -> u64 {
+    astsmc_fmu::fmi::codec::fnv1a64(bytes)
+}
+
+fn with_checksum(mut body: Vec<u8>) -> Vec<u8> {
+    let s = fnv(&body);
+    body.extend_from_slice(&s.to_le_bytes());
+    body
+}
+
+#[test]
+fn fmu_states_are_checked_and_never_trusted() {
+    let mut cases = Cases::new("fmu-states");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        let sc = Reach::StepComplete;
+        let good = {
+            let mut i = at(&api, m, sc);
+            let (_, s) = i.get_state();
+            i.state_bytes(s).expect("serialize")
+        };
+        cases.case(
+            format!("{id}: fmi2GetFMUstate into an existing state overwrites it"),
+            |c| {
+                let mut i = at(&api, m, sc);
+                let (_, s) = i.get_state();
+                c.status(i.step(H), OK, "step");
+                let t2 = i.t;
+                let mut slot = s;
+                // SAFETY: the slot holds a live state of this instance.
+                c.status(
+                    unsafe { (i.api.get_fmu_state)(i.c, &mut slot) },
+                    OK,
+                    "GetFMUstate",
+                );
+                c.expect(slot == s, || "a new state was allocated".into());
+                c.status(i.step(H), OK, "step");
+                c.status(i.set_state(s), OK, "SetFMUstate");
+                let (_, x) = i.real_status(fmi2StatusKind_fmi2LastSuccessfulTime);
+                c.expect(x == t2, || format!("restored to {x}, expected {t2}"));
+                i.t = x;
+                c.status(i.step(H), OK, "step after restore");
+            },
+        );
+        cases.case(format!("{id}: fmi2FreeFMUstate clears the slot"), |c| {
+            let mut i = at(&api, m, sc);
+            let (_, s) = i.get_state();
+            let mut slot = s;
+            // SAFETY: the slot holds a live state of this instance.
+            c.status(
+                unsafe { (i.api.free_fmu_state)(i.c, &mut slot) },
+                OK,
+                "FreeFMUstate",
+            );
+            c.expect(slot.is_null(), || "slot not cleared".into());
+            i.states.retain(|&x| x != s);
+            // SAFETY: freeing the now-NULL slot again is ignored by the standard.
+            c.status(
+                unsafe { (i.api.free_fmu_state)(i.c, &mut slot) },
+                OK,
+                "FreeFMUstate(NULL)",
+            );
+        });
+        cases.case(format!("{id}: fmi2SerializeFMUstate buffer sizes"), |c| {
+            let mut i = at(&api, m, sc);
+            let (_, s) = i.get_state();
+            let (_, n) = i.serialized_size(s);
+            let (st, big) = i.serialize(s, n + 64);
+            c.status(st, OK, "a larger buffer");
+            c.expect(big[..n] == good[..], || "bytes differ".into());
+            let before = i.n_recs();
+            c.status(i.serialize(s, n - 1).0, ERROR, "one byte too small");
+            c.expect(
+                i.logged_error(before, &["fmi2SerializeFMUstate", "smaller"]),
+                || i.last_message(),
+            );
+            c.result(i.recovers());
+        });
+        cases.case(
+            format!("{id}: fmi2DeSerializeFMUstate into an existing state"),
+            |c| {
+                let mut i = at(&api, m, sc);
+                c.status(i.step(H), OK, "step");
+                let (_, s) = i.get_state();
+                let mut slot = s;
+                // SAFETY: readable bytes; the slot holds a live state of this instance.
+                let st = unsafe {
+                    (i.api.deserialize)(i.c, good.as_ptr().cast(), good.len(), &mut slot)
+                };
+                c.status(st, OK, "DeSerializeFMUstate");
+                c.expect(slot == s, || "a new state was allocated".into());
+                c.expect(i.state_bytes(s).as_ref() == Some(&good), || {
+                    "not overwritten".into()
+                });
+            },
+        );
+        // Every truncation and every single-bit flip is refused, with a reason.
+        for len in 0..good.len() {
+            cases.case(format!("{id}: the first {len} bytes of a state"), |c| {
+                refused(c, &api, m, sc, ERROR, &["fmi2DeSerializeFMUstate"], |i| {
+                    i.deserialize(&good[..len]).0
+                })
+            });
+        }
+        for pos in 0..good.len() {
+            for bit in [0u8, 7] {
+                cases.case(format!("{id}: bit {bit} of byte {pos} flipped"), |c| {
+                    let mut b = good.clone();
+                    b[pos] ^= 1 << bit;
+                    refused(c, &api, m, sc, ERROR, &["fmi2DeSerializeFMUstate"], |i| {
+                        i.deserialize(&b).0
+                    })
+                });
+            }
+        }
+        cases.case(format!("{id}: a trailing byte"), |c| {
+            let mut b = good.clone();
+            b.push(0);
+            refused(c, &api, m, sc, ERROR, &["fmi2DeSerializeFMUstate"], |i| {
+                i.deserialize(&b).0
+            })
+        });
+        // Well-formed (checksum fixed up) but wrong: another format version, a trailing
+        // payload byte, a non-finite value in the payload.
+        let body = good[..good.len() - 8].to_vec();
+        let mut v = body.clone();
+        v[8] = v[8].wrapping_add(1);
+        let wrong_version = with_checksum(v);
+        cases.case(format!("{id}: another format version"), |c| {
+            refused(
+                c,
+                &api,
+                m,
+                sc,
+                ERROR,
+                &["fmi2DeSerializeFMUstate", "format version"],
+                |i| i.deserialize(&wrong_version).0,
+            )
+        });
+        let guid_len = u32::from_le_bytes(body[12..16].try_into().unwrap()) as usize;
+        let payload_at = 16 + guid_len + 8;
+        let mut p = body.clone();
+        p.push(0);
+        let n = (p.len() - payload_at) as u64;
+        p[16 + guid_len..payload_at].copy_from_slice(&n.to_le_bytes());
+        let longer = with_checksum(p);
+        cases.case(format!("{id}: a payload one byte longer"), |c| {
+            refused(c, &api, m, sc, ERROR, &["fmi2DeSerializeFMUstate"], |i| {
+                i.deserialize(&longer).0
+            })
+        });
+        for k in (payload_at..body.len() - 7).step_by(8) {
+            let offset = k - payload_at;
+            cases.case(
+                format!("{id}: NaN written at payload offset {offset}"),
+                |c| {
+                    // Refused, or (where those bytes are not one Real) accepted and harmless.
+                    guarded(c, format!("forged|{id}|{offset}"))
+                },
+            );
+        }
+        // States of another model: as bytes and as a state object.
+        for other in models().iter().filter(|o| o.identifier != m.identifier) {
+            let oid = other.identifier;
+            cases.case(format!("{id}: bytes of a {oid} state"), |c| {
+                let mut o = at(&api, other, sc);
+                let (_, s) = o.get_state();
+                let b = o.state_bytes(s).unwrap();
+                refused(
+                    c,
+                    &api,
+                    m,
+                    sc,
+                    ERROR,
+                    &["fmi2DeSerializeFMUstate", "GUID"],
+                    |i| i.deserialize(&b).0,
+                )
+            });
+            cases.case(format!("{id}: a {oid} state object"), |c| {
+                let mut o = at(&api, other, sc);
+                let (_, s) = o.get_state();
+                refused(
+                    c,
+                    &api,
+                    m,
+                    sc,
+                    ERROR,
+                    &["fmi2SetFMUstate", "another model"],
+                    |i| i.set_state(s),
+                )
+            });
+        }
+    }
+    cases.finish();
+}
+
+// ----- instantiation ---------------------------------------------------------------------
+
+#[test]
+fn instantiation_arguments_are_checked() {
+    let mut cases = Cases::new("instantiate");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        let guid = CString::new(m.guid()).unwrap();
+        // Calls fmi2Instantiate with the given arguments; returns the component and the log.
+        let inst = |name: fmi2String,
+                    ty: fmi2Type,
+                    guid: fmi2String,
+                    res: fmi2String,
+                    with_cb: bool,
+                    with_logger: bool| {
+            let sink = new_sink();
+            let mut cb = callbacks(&sink);
+            if !with_logger {
+                cb.logger = None;
+            }
+            let p: *const fmi2CallbackFunctions = if with_cb { &*cb } else { null() };
+            // SAFETY: every pointer is null or a valid C string / struct for the call.
+            let c = unsafe { (api.instantiate)(name, ty, guid, res, p, 1, 1) };
+            let recs = sink.recs.lock().unwrap().clone();
+            if !c.is_null() {
+                // SAFETY: a live instance, freed once.
+                unsafe { (api.free_instance)(c) };
+            }
+            (!c.is_null(), recs)
+        };
+        let cs = fmi2Type_fmi2CoSimulation;
+        let res = c"file:///tmp".as_ptr();
+        let name = c"i".as_ptr();
+        let g = guid.as_ptr();
+        let errs_with = |recs: &[Rec], w: &str| {
+            recs.iter()
+                .any(|r| r.status == ERROR && r.message.as_deref().is_some_and(|t| t.contains(w)))
+        };
+        for (what, args, made, word) in [
+            ("valid", (name, cs, g, res, true, true), true, ""),
+            (
+                "resource location NULL (not used)",
+                (name, cs, g, null(), true, true),
+                true,
+                "",
+            ),
+            (
+                "instanceName NULL",
+                (null(), cs, g, res, true, true),
+                false,
+                "instanceName",
+            ),
+            (
+                "instanceName empty",
+                (c"".as_ptr(), cs, g, res, true, true),
+                false,
+                "instanceName",
+            ),
+            (
+                "GUID NULL",
+                (name, cs, null(), res, true, true),
+                false,
+                "fmuGUID",
+            ),
+            (
+                "GUID unknown",
+                (
+                    name,
+                    cs,
+                    c"{00000000-0000-0000-0000-000000000000}".as_ptr(),
+                    res,
+                    true,
+                    true,
+                ),
+                false,
+                "matches no model",
+            ),
+            (
+                "GUID empty",
+                (name, cs, c"".as_ptr(), res, true, true),
+                false,
+                "matches no model",
+            ),
+            (
+                "fmuType ModelExchange",
+                (name, fmi2Type_fmi2ModelExchange, g, res, true, true),
+                false,
+                "Co-Simulation",
+            ),
+            (
+                "fmuType 7",
+                (name, 7, g, res, true, true),
+                false,
+                "Co-Simulation",
+            ),
+            ("functions NULL", (name, cs, g, res, false, true), false, ""),
+            ("logger NULL", (name, cs, g, res, true, false), false, ""),
+        ] {
+            cases.case(format!("{id}: fmi2Instantiate {what}"), |c| {
+                let (ok, recs) = inst(args.0, args.1, args.2, args.3, args.4, args.5);
+                c.expect(ok == made, || format!("instance made: {ok}"));
+                if !word.is_empty() {
+                    c.expect(errs_with(&recs, word), || {
+                        format!("no error naming {word:?}: {recs:?}")
+                    });
+                }
+                c.expect(recs.iter().all(|r| r.fmt.as_deref() == Some("%s")), || {
+                    "format not %s".into()
+                });
+            });
+        }
+        cases.case(format!("{id}: non-UTF-8 instance name"), |c| {
+            let (ok, recs) = inst(c"bad\xff\xfe".as_ptr(), cs, g, res, true, true);
+            c.expect(ok || errs_with(&recs, "instanceName"), || {
+                "refused silently".into()
+            });
+        });
+        // One binary serves every model: each model instantiates from each model's copy.
+        for other in models() {
+            cases.case(
+                format!("{id}'s binary instantiates {}", other.identifier),
+                |c| {
+                    let mut i = at(&api, other, Reach::StepComplete);
+                    c.result(i.recovers());
+                },
+            );
+        }
+        cases.case(
+            format!("{id}: 100 instances alive at once are independent"),
+            |c| {
+                let mut all: Vec<Inst> = (0..100)
+                    .map(|k| {
+                        at(
+                            &api,
+                            m,
+                            if k % 2 == 0 {
+                                Reach::StepComplete
+                            } else {
+                                Reach::Instantiated
+                            },
+                        )
+                    })
+                    .collect();
+                for (k, i) in all.iter_mut().enumerate() {
+                    let want = if k % 2 == 0 { OK } else { ERROR };
+                    c.status(i.step(H), want, "DoStep");
+                }
+            },
+        );
+    }
+    cases.finish();
+}
+
+// ----- the logger and fmi2SetDebugLogging ------------------------------------------------
+
+#[test]
+fn logging_uses_percent_s_and_follows_the_categories() {
+    let mut cases = Cases::new("logging");
+    for m in models() {
+        let api = load(m);
+        let id = m.identifier;
+        let calls_logged = |i: &Inst, from: usize| {
+            i.recs()[from..]
+                .iter()
+                .filter(|r| r.category.as_deref() == Some("logCalls"))
+                .count()
+        };
+        for (what, on, cats, expect_calls) in [
+            ("on, all categories (n = 0)", true, vec![], true),
+            ("on, logAll", true, vec![c"logAll"], true),
+            ("on, logCalls", true, vec![c"logCalls"], true),
+            ("on, logEvents only", true, vec![c"logEvents"], false),
+            ("off", false, vec![], false),
+        ] {
+            cases.case(format!("{id}: SetDebugLogging {what}"), |c| {
+                let mut i = at(&api, m, Reach::StepComplete);
+                c.status(i.set_debug_logging(on, &cats), OK, "SetDebugLogging");
+                let before = i.n_recs();
+                c.status(i.step(H), OK, "DoStep");
+                let n = calls_logged(&i, before);
+                c.expect((n > 0) == expect_calls, || format!("{n} logCalls messages"));
+                if expect_calls {
+                    c.expect(
+                        i.recs()[before..].iter().any(|r| {
+                            r.status == OK
+                                && r.message
+                                    .as_deref()
+                                    .is_some_and(|t| t.starts_with("fmi2DoStep("))
+                        }),
+                        || "no fmi2DoStep call logged".into(),
+                    );
+                }
+                // Errors are logged whatever the settings.
+                let before = i.n_recs();
+                c.status(i.step_at(-5.0, H), ERROR, "bad DoStep");
+                c.expect(i.logged_error(before, &["fmi2DoStep"]), || {
+                    "error not logged".into()
+                });
+                c.result(i.log_is_well_formed());
+            });
+        }
+        cases.case(
+            format!("{id}: loggingOn = false at instantiation still logs errors"),
+            |c| {
+                let mut i = Inst::new(&api, m, "quiet", false).unwrap();
+                c.status(i.step(H), ERROR, "DoStep when instantiated");
+                c.expect(i.logged_error(0, &["illegal call sequence"]), || {
+                    "error not logged".into()
+                });
+                c.expect(i.recs().iter().all(|r| r.status == ERROR), || {
+                    format!("{:?}", i.recs())
+                });
+            },
+        );
+        // FMI 2.0.4 section 2.1.3: with fmi2Warning "function logger was called in the model";
+        // unlike fmi2Discard, this is not conditional on debug logging being on.
+        for on in [false, true] {
+            cases.case(format!("{id}: fmi2Warning comes with a logged warning (loggingOn = {on})"), |c| {
+                let mut i = Inst::new(&api, m, "warn", on).unwrap();
+                c.status(i.setup(None), OK, "setup");
+                c.status(i.enter(), OK, "enter");
+                let before = i.n_recs();
+                let s = i.exit();
+                if s == WARNING {
+                    c.expect(i.logged_status_since(before, WARNING), || {
+                        "fmi2ExitInitializationMode returned fmi2Warning without calling the logger".into()
+                    });
+                }
+            });
+        }
+        cases.case(
+            format!("{id}: an unknown category is refused and quoted verbatim"),
+            |c| {
+                refused(
+                    c,
+                    &api,
+                    m,
+                    Reach::StepComplete,
+                    ERROR,
+                    &["fmi2SetDebugLogging", "no%s%n%d such"],
+                    |i| i.set_debug_logging(true, &[c"no%s%n%d such"]),
+                )
+            },
+        );
+        cases.case(
+            format!("{id}: instance name with %, quotes and UTF-8 comes back verbatim"),
+            |c| {
+                let name = "m\u{fc}ller %s %n \"q\"";
+                let mut i = Inst::new(&api, m, name, true).unwrap();
+                c.status(i.step(H), ERROR, "DoStep when instantiated");
+                c.result(i.log_is_well_formed());
+                c.expect(
+                    i.recs().iter().all(|r| r.name.as_deref() == Some(name)),
+                    || "name altered".into(),
+                );
+            },
+        );
     }
     cases.finish();
 }
