@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import ctypes
 import difflib
+import itertools
 import re
 import shutil
 import tempfile
+import weakref
 from collections import deque
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -32,6 +34,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 from fmpy import calloc, free
+from fmpy.fmi1 import printLogMessage
 
 from .errors import FmuCallError, ScenarioError
 from .values import number
@@ -46,6 +49,35 @@ _c_int_p = ctypes.POINTER(ctypes.c_int)
 _ARRAY_RE = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
 _ITEM_RE = re.compile(r"(?<![\w.])(\d+)\s*(?:=|:)?\s*([A-Za-z][A-Za-z0-9_]*)")
 _STATUS_LABELS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+# fmpy's logger proxy (it formats the variadic message in C) keeps ONE process-wide pointer to
+# the Python logger it forwards to, replaced by every addLoggerProxy call. So the harness
+# registers one dispatcher that lives as long as the process and routes each message by the
+# componentEnvironment of its instance; messages of instances it does not know (other fmpy
+# users in the same process) are printed as fmpy's default logger prints them.
+_LOG_SINKS: dict[int, "weakref.ref"] = {}
+_LOG_KEYS = itertools.count(1)
+
+
+def _dispatch_log(env, instance, status, category, message) -> None:
+    ref = _LOG_SINKS.get(env) if env is not None else None
+    sink = ref() if ref is not None else None
+    if sink is None:
+        printLogMessage(env, instance, status, category, message)
+        return
+    sink._on_log(status, message.decode("utf-8", "replace") if message else "")
+
+
+_DISPATCH_LOGGER = fmi2CallbackLoggerTYPE(_dispatch_log)
+_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
+_FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
+def _register_log_sink(component) -> int:
+    key = next(_LOG_KEYS)
+    _LOG_SINKS[key] = weakref.ref(component)
+    return key
 
 
 class ModelInfo:
@@ -234,21 +266,22 @@ class FmuComponent(ModelInfo):
     # ----- logging ------------------------------------------------------------------------
 
     def _make_callbacks(self) -> fmi2CallbackFunctions:
-        def logger(_env, instance, status, category, message):
-            label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
-            text = f"[{label}] {message.decode('utf-8', 'replace') if message else ''}"
-            self.log.append(text)
-            if self.echo_log:
-                print(f"{self.role}: {text}")
-
+        self._log_key = _register_log_sink(self)
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        cb.logger = _DISPATCH_LOGGER
+        cb.allocateMemory = _ALLOCATE
+        cb.freeMemory = _FREE
+        cb.componentEnvironment = self._log_key  # how the dispatcher finds this component
         if addLoggerProxy is not None:
             addLoggerProxy(ctypes.byref(cb))
-        self._logger_ref = logger  # keep the Python callable alive with the struct
         return cb
+
+    def _on_log(self, status: int, message: str) -> None:
+        label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
+        text = f"[{label}] {message}"
+        self.log.append(text)
+        if self.echo_log:
+            print(f"{self.role}: {text}")
 
     # ----- status checking -------------------------------------------------------------------
 
@@ -307,6 +340,7 @@ class FmuComponent(ModelInfo):
             except Exception:
                 pass
         self._instantiated = False
+        _LOG_SINKS.pop(getattr(self, "_log_key", None), None)
         if self.unzipdir is not None:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             self.unzipdir = None

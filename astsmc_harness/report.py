@@ -286,7 +286,8 @@ def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None
     add("and `dist/TwoLinkArm.fmu` in fmpy (Gauss–Seidel master, 1 ms communication step). Do not edit by hand.")
     add("")
     stop_note = f" **Shortened run: stop time {runner.stop:g} s** (not the scenarios' own)." if runner and runner.stop else ""
-    add(f"- commit: `{_git_commit()}`; Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs in {wall:.1f} s wall time.{stop_note}")
+    add(f"- commit: `{_git_commit()}`; Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs (scenarios and sweeps) "
+        f"in {wall:.1f} s wall time, 5.1 included.{stop_note}")
     add("- scenario files: `scenarios/*.toml`; metrics and verdicts as JSON: [`metrics.json`](metrics.json).")
     add("- tracking error `e = q_true − q_ref` (noise-free position); integrals of `e` by the trapezoidal rule, of `τ` exactly under the")
     add("  zero-order hold; \"t≥t_ss\" is the steady-state window (t_ss = 10 s); `TV(τ)` = Σ|τ_{k+1} − τ_k| (chattering index);")
@@ -386,6 +387,7 @@ def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios
             outcomes.append(o)
             for r in o.runs.values():  # free the signals once drawn
                 r["result"] = _light(r["result"])
+        runs_wall = time.perf_counter() - t0
         if tools and stop is None:
             from .crosscheck import crosscheck
 
@@ -395,8 +397,9 @@ def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios
                     checks.append(crosscheck(sc, runner.loop, fmu_dir))
     finally:
         runner.close()
-    wall = time.perf_counter() - t0
+    wall = runs_wall
     write_json(out_dir / "metrics.json", {"stop_override": stop, "wall_time_s": wall, "runs": runner.count,
+                                           "crosscheck_wall_time_s": time.perf_counter() - t0 - runs_wall,
                                            "scenarios": [outcome_json(o) for o in outcomes], "crosscheck": checks})
     return write_markdown(outcomes, out_dir, runner, wall, checks)
 

@@ -52,8 +52,9 @@ that the process made once (the FMUs are shipped to each worker by a
 :class:`~distributed.WorkerPlugin`, extracted and instantiated once, and reset with
 ``fmi2Reset`` between runs). A run that fails is a row with ``status = error`` and the error
 text; after a failed run the worker makes a fresh loop, so the failure cannot leak into the
-next run. A task lost with its worker (a crash) is split into single runs and resubmitted; a
-run that still cannot finish is recorded with that error.
+next run. Failed runs count as done when resuming (``--retry-failed`` runs them again). A task
+lost with its worker (a crash) is split into single runs and resubmitted; a run that still
+cannot finish is a row with ``status = lost`` and the error, and resuming runs it again.
 
 **Results**: ``<out>/results.csv``, one row per run (``run_id, digest, run, grid_index, draw,
 seed``, the varied parameters, ``status, error``, the metrics, ``sim_s`` (the stepping loop),
@@ -97,6 +98,7 @@ DEFAULT_METRICS = ("rms_e_ss", "max_abs_e_ss", "tv_tau", "rms_tau")
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "randint", "choice")
 STATUS_OK = "ok"
 STATUS_ERROR = "error"
+STATUS_LOST = "lost"  # the task died (worker crash, package missing on the worker): retried on resume
 _PLUGIN_PREFIX = "astsmc-sweep-fmus-"
 #: Columns read back as text (a digest may look like a number).
 TEXT_COLUMNS = frozenset({"run_id", "digest", "run", "status", "error", "worker", "session"})
@@ -838,7 +840,7 @@ def _done_ids(rows: list[dict], points: Mapping[str, RunPoint], retry_failed: bo
                 f"{path}: run {rid} was made with other parameters or experiment (digest {r.get('digest')} vs "
                 f"{p.digest}): the study, its scenario or --stop changed; use another --out"
             )
-        if retry_failed and r.get("status") != STATUS_OK:
+        if r.get("status") == STATUS_LOST or (retry_failed and r.get("status") != STATUS_OK):
             continue
         done.add(rid)
     return done
@@ -1001,7 +1003,7 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
                         futures[f2] = [p]
                         ac.add(f2)
                     continue
-                results = [{"run_id": chunk[0].run_id, "status": STATUS_ERROR,
+                results = [{"run_id": chunk[0].run_id, "status": STATUS_LOST,
                             "error": _one_line(f"task failed: {type(exc).__name__}: {exc}")}]
             finally:
                 fut.release()

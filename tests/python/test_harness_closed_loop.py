@@ -110,6 +110,9 @@ def test_a_failing_step_names_the_time(dist):
             comp.stepper()(3.25, 1e-3)  # not the time the FMU has reached
         assert info.value.time == 3.25 and "t = 3.25 s" in str(info.value)
         assert info.value.function == "fmi2DoStep"
+        # each instance's log holds its own messages only
+        assert any("3.25" in m for m in comp.log)
+        assert not any("3.25" in m for m in lp.components["Plant"].log)
 
 
 def test_extraction_folders_are_removed(dist):
@@ -124,3 +127,34 @@ def test_extraction_folders_are_removed(dist):
 def test_missing_fmu_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="build-fmu.sh"):
         ClosedLoop(tmp_path)
+
+
+def test_fmpy_default_logging_still_works_after_a_loop_is_gone(dist, capfd):
+    """fmpy's logger proxy keeps one process-wide Python logger: the harness must not leave a
+    dangling one behind (that crashed the next fmpy user with default callbacks)."""
+    import gc
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    lp = ClosedLoop(dist)
+    lp.run(SHORT, {}, progress=False)
+    lp.close()
+    del lp
+    gc.collect()
+    path = dist / "TwoLinkArm.fmu"
+    md = read_model_description(str(path))
+    unzip = extract(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    vr = next(v.valueReference for v in md.modelVariables if v.name == "m1")
+    fmu.setReal([vr], [-1.0])
+    fmu.enterInitializationMode()
+    with pytest.raises(Exception):
+        fmu.exitInitializationMode()
+    fmu.freeInstance()
+    import shutil
+
+    shutil.rmtree(unzip, ignore_errors=True)
+    assert "m1" in capfd.readouterr().out  # printed by fmpy's default logger
