@@ -43,7 +43,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .report import Runner, metrics_rows, run_scenario_outcome, surface_params, surface_rows, text_table, Outcome
+    from .report import Outcome, Runner, metrics_rows, surface_params, surface_rows, text_table
     from .results import write_json
     from .scenario import load_scenario
     from .surface import simulate_surfaces

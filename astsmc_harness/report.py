@@ -7,7 +7,6 @@ regenerates its numbers.
 
 from __future__ import annotations
 
-import datetime as _dt
 import math
 import platform
 import subprocess
@@ -19,7 +18,7 @@ from typing import Any, Iterable, Mapping
 
 from . import figures
 from .claims import ClaimResult, Context, evaluate_all, fmt
-from .metrics import LABELS, PER_JOINT_KEYS
+from .metrics import LABELS
 from .paths import REPO_ROOT, REPORT_DIR
 from .results import SimulationResult, write_json
 from .scenario import Scenario, list_scenarios, load_scenario

@@ -38,9 +38,8 @@ after the final exchange, without a further step.
 
 from __future__ import annotations
 
-import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 

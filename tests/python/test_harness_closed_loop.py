@@ -1,7 +1,5 @@
 """The co-simulation master on the real FMUs: wiring, reuse, clean-up, errors."""
 
-import math
-import os
 from pathlib import Path
 
 import numpy as np

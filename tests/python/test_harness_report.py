@@ -6,6 +6,7 @@ The runs use the scenarios' own stop times unless ``ASTSMC_TEST_STOP`` shortens 
 
 import io
 import json
+import os
 import subprocess
 import sys
 
@@ -64,7 +65,7 @@ def test_cli_run_writes_csv_and_metrics(dist, tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC", "--set", "Controller.sigma=0.02",
            "--set", "Plant.q0=0.6,-0.1", "--stop", "0.5", "--out", str(out), "--fmu-dir", str(dist)]
-    done = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, env={"ASTSMC_PROGRESS": "0", "PATH": ""})
+    done = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, env=dict(os.environ, ASTSMC_PROGRESS="0"))
     assert done.returncode == 0, done.stderr
     res = SimulationResult.from_csv(out / "ASTSMC.csv")
     assert len(res["time"]) == 501 and res["Plant.q_true[1]"][0] == pytest.approx(0.6)
