@@ -253,10 +253,9 @@ def crosscheck_markdown(checks: list[dict]) -> list[str]:
     lines.append("max |a − b| over every output of every FMU at every communication point. The first columns show how")
     lines.append("much the master itself matters: Gauss–Seidel (the report's runs) against Jacobi (one step of delay).")
     lines.append("")
-    header = ["section", "run", "max\|Δq\| GS vs Jacobi [rad]", "RMS e (t≥t_ss) GS", "RMS e (t≥t_ss) Jacobi",
-              "fmpy vs harness", "libcosim vs harness", "max\|Δq\| ns vs t+=h clock", "fmpy wall [s]", "libcosim wall [s]"]
-    lines.append("| " + " | ".join(header) + " |")
-    lines.append("|" + "|".join("---" for _ in header) + "|")
+    header = ["section", "run", "max|Δq| GS vs Jacobi [rad]", "RMS e (t≥t_ss) GS", "RMS e (t≥t_ss) Jacobi",
+              "fmpy vs harness", "libcosim vs harness", "max|Δq| ns vs t+=h clock", "fmpy wall [s]", "libcosim wall [s]"]
+    rows = []
     for c in checks:
         lib = fmt(c.get("libcosim_vs_jacobi_ns"))
         if c.get("libcosim_ignored"):
@@ -264,7 +263,8 @@ def crosscheck_markdown(checks: list[dict]) -> list[str]:
         row = [c["scenario"], c["run"], fmt(c["gs_vs_jacobi_q"]), "/".join(fmt(x) for x in c["gs_rms_e_ss"]),
                "/".join(fmt(x) for x in c["jacobi_rms_e_ss"]), fmt(c.get("fmpy_vs_jacobi_zero")), lib,
                fmt(c.get("ns_vs_accumulate_grid_q")), fmt(c.get("fmpy_wall_s")), fmt(c.get("libcosim_wall_s"))]
-        lines.append("| " + " | ".join(row) + " |")
+        rows.append(row)
+    lines += markdown_table(header, rows).split("\n")
     lines.append("")
     lines.append("The closed loop is sensitive to rounding: the two clocks (`t += h` and libcosim's nanoseconds) differ by")
     lines.append("rounding only, yet move q by the amount in the \"ns vs t+=h\" column, so only the same algorithm can")
