@@ -283,7 +283,8 @@ impl fmt::Display for StepError {
             ),
             StepFailure::TooManySteps => write!(
                 f,
-                "at t = {t} s: more than {} adaptive steps in one communication step",
+                "at t = {t} s: the communication step needs more than {} internal steps; \
+                 use shorter communication steps or a larger max_step",
                 integrate::MAX_STEPS_PER_CALL
             ),
         }
@@ -431,6 +432,14 @@ impl Plant {
         let result = match self.params.integrator {
             Integrator::Rk4 { max_step } => {
                 let n = integrate::rk4_substeps(h, max_step);
+                // Refuse up front rather than hold the importer for hours (h = 1e9 s would
+                // need 1e13 sub-steps); the same bound as the adaptive integrator's.
+                if n > integrate::MAX_STEPS_PER_CALL {
+                    return Err(StepError {
+                        time: t,
+                        failure: StepFailure::TooManySteps,
+                    });
+                }
                 integrate::rk4(&mut rhs, t, &x0, h, n, &mut work)
             }
             Integrator::DormandPrince54 {
@@ -788,6 +797,11 @@ mod tests {
                 let err = plant.step(1e-3, h, zero(), zero()).unwrap_err();
                 assert!(matches!(err.failure, StepFailure::BadStepSize(_)));
             }
+            assert_eq!(plant, before);
+            // A step that would take hours is refused, not attempted.
+            let err = plant.step(1e-3, 1e9, zero(), zero()).unwrap_err();
+            assert_eq!(err.failure, StepFailure::TooManySteps, "{integrator:?}");
+            assert!(err.to_string().contains("internal steps"), "{err}");
             assert_eq!(plant, before);
             // And the plant still works afterwards.
             plant.step(1e-3, 1e-3, zero(), zero()).unwrap();
