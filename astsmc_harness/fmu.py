@@ -13,6 +13,7 @@ messages.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import difflib
 import itertools
@@ -72,6 +73,20 @@ def _dispatch_log(env, instance, status, category, message) -> None:
 _DISPATCH_LOGGER = fmi2CallbackLoggerTYPE(_dispatch_log)
 _ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
 _FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
+# Components still open at interpreter exit are closed then, so that their extraction folders
+# go even when a caller forgot close() (garbage collection at exit is not guaranteed).
+_OPEN: "weakref.WeakSet" = weakref.WeakSet()
+
+
+@atexit.register
+def _close_all() -> None:
+    for comp in list(_OPEN):
+        try:
+            comp.close()
+        except Exception:
+            pass
 
 
 def _register_log_sink(component) -> int:
@@ -236,6 +251,7 @@ class FmuComponent(ModelInfo):
         self.time: float | None = None  # simulation time of the current call, for errors
 
         self.unzipdir = Path(tempfile.mkdtemp(prefix=f"astsmc_{role}_"))
+        _OPEN.add(self)
         try:
             extract(str(self.path), unzipdir=str(self.unzipdir))
             self.slave = FMU2Slave(
