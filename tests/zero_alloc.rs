@@ -1,0 +1,407 @@
+//! Zero heap allocations per communication step: `fmi2SetReal`, `fmi2DoStep` and
+//! `fmi2GetReal` allocate nothing in steady state, for every model and every controller law.
+//!
+//! The exported C functions of `astsmc_fmu::fmi::ffi` are called in-process (the crate is also
+//! an rlib), so this binary's `#[global_allocator]` sees every allocation the layer and the
+//! models make. The allocator counts per thread, and only while a test switches counting on
+//! around the calls, so the test harness's own threads and output do not disturb the counts.
+//! A count, not a time: nothing here depends on the machine's speed.
+//!
+//! Logging is off (`loggingOn = fmi2False`), as in production: the only logger calls left are
+//! errors, and the logger counts them, so the test also asserts that no error is logged.
+//! The logger is a Rust `extern "C"` function with the five fixed arguments; the layer calls it
+//! variadically (`logger(env, name, status, category, "%s", text)`), which on x86_64 System V
+//! passes the fixed arguments in the same registers, and it never reads a variadic one.
+#![cfg(all(target_arch = "x86_64", target_os = "linux"))]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::ffi::{CString, c_void};
+
+use astsmc_fmu::fmi::ffi::{
+    fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
+    fmi2GetReal, fmi2Instantiate, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
+};
+use astsmc_fmu::fmi::model::{Causality, VarType};
+use astsmc_fmu::models::{ModelEntry, find_by_identifier};
+use fmi_sys::fmi2::*;
+
+// ----- the counting allocator ------------------------------------------------------------
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+    /// Logger calls received on this thread (the layer logs on the caller's thread).
+    static LOGGED: Cell<u64> = const { Cell::new(0) };
+}
+
+/// The system allocator, counting allocations (and reallocations) of the current thread
+/// while counting is on.
+struct Counting;
+
+impl Counting {
+    fn note() {
+        // try_with: the allocator may run while the thread-locals are being torn down.
+        let on = COUNTING.try_with(Cell::get).unwrap_or(false);
+        if on {
+            let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        }
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; counting only touches
+// const-initialized thread-locals, which never allocate.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        Self::note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        Self::note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        Self::note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Allocations made on this thread by `f`.
+fn allocations_in<T>(f: impl FnOnce() -> T) -> (u64, T) {
+    let before = ALLOCATIONS.with(Cell::get);
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    (ALLOCATIONS.with(Cell::get) - before, r)
+}
+
+#[test]
+fn the_counter_sees_allocations_inside_the_c_functions() {
+    // Without this the zero counts below would prove nothing.
+    let (n, v) = allocations_in(|| std::hint::black_box(vec![1.0f64; 8]));
+    assert_eq!(n, 1);
+    drop(v);
+    // A failing step formats its reason and logs it: both allocate, inside fmi2DoStep.
+    let m = model("Feedthrough");
+    let inst = Inst::new(m, &[], &[]);
+    let logged = LOGGED.with(Cell::get);
+    let (n, s) = allocations_in(|| fmi2DoStep(inst.c, 0.0, -1.0, fmi2True as fmi2Boolean));
+    assert_eq!(s, fmi2Status_fmi2Error);
+    assert!(n >= 1, "the error path of fmi2DoStep allocated {n} times");
+    assert_eq!(LOGGED.with(Cell::get), logged + 1, "the error was logged");
+}
+
+// ----- the logger ------------------------------------------------------------------------
+
+type Fixed5 =
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+type Variadic = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    ...
+);
+
+/// Counts the call; reads none of its arguments.
+unsafe extern "C" fn count_log(
+    _env: fmi2ComponentEnvironment,
+    _name: fmi2String,
+    _status: fmi2Status,
+    _category: fmi2String,
+    _fmt: fmi2String,
+) {
+    let _ = LOGGED.try_with(|n| n.set(n.get() + 1));
+}
+
+fn callbacks() -> Box<fmi2CallbackFunctions> {
+    Box::new(fmi2CallbackFunctions {
+        // SAFETY: both are function pointers of the same size; a variadic call on x86_64
+        // SysV passes the five fixed arguments where `count_log` reads them (module comment).
+        logger: Some(unsafe { std::mem::transmute::<Fixed5, Variadic>(count_log) }),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut::<c_void>(),
+    })
+}
+
+// ----- one instance, through the C functions ---------------------------------------------
+
+const H: f64 = 1e-3;
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const WARNING: fmi2Status = fmi2Status_fmi2Warning;
+
+/// Value references of `m`'s variables with `causality` and type Real.
+fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
+    m.variables
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.causality == causality && d.ty == VarType::Real)
+        .map(|(i, _)| i as u32)
+        .collect()
+}
+
+fn vr_of(m: &ModelEntry, name: &str) -> u32 {
+    m.variables
+        .iter()
+        .position(|d| d.name == name)
+        .unwrap_or_else(|| panic!("{} has no variable {name}", m.identifier)) as u32
+}
+
+/// An initialized instance of `m` (logging off) with `ints` and `reals` set before
+/// initialization; freed on drop.
+struct Inst {
+    c: fmi2Component,
+    _cb: Box<fmi2CallbackFunctions>,
+}
+
+impl Inst {
+    fn new(m: &ModelEntry, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Inst {
+        let cb = callbacks();
+        let name = CString::new(format!("{}-zero-alloc", m.identifier)).unwrap();
+        let guid = CString::new(m.guid()).unwrap();
+        let c = fmi2Instantiate(
+            name.as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            c"file:///nonexistent".as_ptr(),
+            &*cb,
+            fmi2False as fmi2Boolean,
+            fmi2False as fmi2Boolean,
+        );
+        assert!(!c.is_null(), "{}: fmi2Instantiate failed", m.identifier);
+        let inst = Inst { c, _cb: cb };
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        for &(n, v) in ints {
+            let vr = vr_of(m, n);
+            assert_eq!(fmi2SetInteger(c, &vr, 1, &v), OK, "{n} = {v}");
+        }
+        for &(n, v) in reals {
+            let vr = vr_of(m, n);
+            assert_eq!(fmi2SetReal(c, &vr, 1, &v), OK, "{n} = {v}");
+        }
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        // The controller warns about the gain condition (11) with Table 1's gains.
+        let s = fmi2ExitInitializationMode(c);
+        assert!(
+            s == OK || s == WARNING,
+            "{}: exit init gave {s}",
+            m.identifier
+        );
+        inst
+    }
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        fmi2FreeInstance(self.c);
+    }
+}
+
+/// Allocations counted in each of the three calls over the measured steps.
+#[derive(Debug, Default, PartialEq)]
+struct Counts {
+    set_real: u64,
+    do_step: u64,
+    get_real: u64,
+}
+
+/// Warm-up steps (first evaluations, any lazily built state), then measured steps.
+const WARMUP: usize = 200;
+const MEASURED: usize = 2000;
+
+/// Runs `WARMUP + MEASURED` communication steps of "set every Real input, fmi2DoStep, get
+/// every Real output", with inputs that change every step (so every step recomputes), and
+/// counts the allocations of each call over the measured ones.
+fn count_steps(inst: &Inst, m: &ModelEntry, input: impl Fn(usize, f64) -> f64) -> Counts {
+    let ins = reals(m, Causality::Input);
+    let outs = reals(m, Causality::Output);
+    let mut u = vec![0.0; ins.len()];
+    let mut y = vec![0.0; outs.len()];
+    let mut counts = Counts::default();
+    let logged = LOGGED.with(Cell::get);
+    for k in 0..WARMUP + MEASURED {
+        let t = k as f64 * H;
+        for (i, x) in u.iter_mut().enumerate() {
+            *x = input(i, t);
+        }
+        let (a, s1) = allocations_in(|| {
+            if ins.is_empty() {
+                OK
+            } else {
+                fmi2SetReal(inst.c, ins.as_ptr(), ins.len(), u.as_ptr())
+            }
+        });
+        let (b, s2) = allocations_in(|| fmi2DoStep(inst.c, t, H, fmi2True as fmi2Boolean));
+        let (c, s3) =
+            allocations_in(|| fmi2GetReal(inst.c, outs.as_ptr(), outs.len(), y.as_mut_ptr()));
+        assert_eq!(
+            (s1, s2, s3),
+            (OK, OK, OK),
+            "{}: step {k} at t = {t}",
+            m.identifier
+        );
+        if k >= WARMUP {
+            counts.set_real += a;
+            counts.do_step += b;
+            counts.get_real += c;
+        }
+    }
+    assert!(y.iter().all(|x| x.is_finite()), "{}: {y:?}", m.identifier);
+    assert_eq!(
+        LOGGED.with(Cell::get),
+        logged,
+        "{}: the logger was called on the hot path",
+        m.identifier
+    );
+    counts
+}
+
+fn model(id: &str) -> &'static ModelEntry {
+    find_by_identifier(id).unwrap_or_else(|| panic!("no model {id}"))
+}
+
+fn assert_none(what: &str, c: Counts) {
+    assert_eq!(
+        c,
+        Counts::default(),
+        "{what}: allocations over {MEASURED} steady-state steps"
+    );
+    println!("{what}: 0 allocations in {MEASURED} x (fmi2SetReal, fmi2DoStep, fmi2GetReal)");
+}
+
+#[test]
+fn joint_trajectory_steps_without_allocating() {
+    let m = model("JointTrajectory");
+    for (profile, name) in [
+        (1, "sinusoid"),
+        (2, "exponential"),
+        (3, "constant"),
+        (4, "quintic"),
+    ] {
+        let inst = Inst::new(m, &[("profile", profile)], &[]);
+        assert_none(
+            &format!("JointTrajectory {name}"),
+            count_steps(&inst, m, |_, _| 0.0),
+        );
+    }
+}
+
+#[test]
+fn two_link_arm_steps_without_allocating() {
+    let m = model("TwoLinkArm");
+    let torque = |i: usize, t: f64| match i {
+        0 => 20.0 + 5.0 * t.sin(),
+        1 => 8.0 * (2.0 * t).cos(),
+        _ => 0.1 * t.cos(), // tau_ext
+    };
+    for (integrator, name) in [(1, "rk4"), (2, "dopri54")] {
+        for noise in [0.0, 1e-3] {
+            let inst = Inst::new(
+                m,
+                &[("integrator", integrator), ("seed", 3)],
+                &[("noise_q", noise), ("noise_dq", noise)],
+            );
+            assert_none(
+                &format!("TwoLinkArm {name} noise {noise}"),
+                count_steps(&inst, m, torque),
+            );
+        }
+    }
+}
+
+#[test]
+fn the_controller_steps_without_allocating_for_every_law() {
+    let m = model("SlidingModeController");
+    // Inputs near a tracking run: q, dq, q_ref, dq_ref, ddq_ref with errors that cross zero,
+    // so both branches of the surface and the adaptive law are taken.
+    let input = |i: usize, t: f64| {
+        let j = (i % 2) as f64;
+        match i / 2 {
+            0 => 0.5 * (0.2 * t).cos() + 0.05 * (7.0 * t + j).sin(),
+            1 => -0.1 * (0.2 * t).sin() + 0.3 * (5.0 * t + j).cos(),
+            2 => 0.5 * (0.2 * t).cos(),
+            3 => -0.1 * (0.2 * t).sin(),
+            _ => -0.02 * (0.2 * t).cos(),
+        }
+    };
+    let laws = [
+        (1, 1, 1, "ASTSMC law (8)"),
+        (1, 2, 1, "ASTSMC law (40)"),
+        (2, 1, 1, "ASTSMCSC printed chi"),
+        (2, 1, 2, "ASTSMCSC M0-scaled chi"),
+        (3, 1, 1, "ANFTSMC"),
+        (4, 1, 1, "ANSMC"),
+        (5, 1, 1, "CTC_PD"),
+    ];
+    for (law, adaptive, chi, name) in laws {
+        // Limits of 5 N.m saturate, so ASTSMCSC's compensation (and its Cholesky solve for
+        // the M0-scaled form) runs.
+        for limit in [1e6, 5.0] {
+            let inst = Inst::new(
+                m,
+                &[
+                    ("controller", law),
+                    ("adaptive_law", adaptive),
+                    ("chi_form", chi),
+                ],
+                &[
+                    ("tau_max[1]", limit),
+                    ("tau_max[2]", limit),
+                    ("tau_min[1]", -limit),
+                    ("tau_min[2]", -limit),
+                ],
+            );
+            assert_none(
+                &format!("SlidingModeController {name}, limits {limit}"),
+                count_steps(&inst, m, input),
+            );
+        }
+    }
+}
+
+#[test]
+fn the_feedthrough_floor_steps_without_allocating() {
+    let m = model("Feedthrough");
+    let inst = Inst::new(m, &[], &[]);
+    assert_none("Feedthrough", count_steps(&inst, m, |i, t| i as f64 + t));
+}
+
+#[test]
+fn a_tunable_gain_changed_between_steps_allocates_nothing() {
+    // The controller follows tunable gains set between steps (set, then step): that path
+    // must not allocate either.
+    let m = model("SlidingModeController");
+    let inst = Inst::new(m, &[], &[]);
+    let k1 = vr_of(m, "k1[1]");
+    let ins = reals(m, Causality::Input);
+    let u = vec![0.1; ins.len()];
+    let mut total = 0;
+    for k in 0..WARMUP + MEASURED {
+        let t = k as f64 * H;
+        let gain = 1.0 + 0.5 * (k % 2) as f64;
+        let (n, s) = allocations_in(|| {
+            let a = fmi2SetReal(inst.c, &k1, 1, &gain);
+            let b = fmi2SetReal(inst.c, ins.as_ptr(), ins.len(), u.as_ptr());
+            let c = fmi2DoStep(inst.c, t, H, fmi2True as fmi2Boolean);
+            (a, b, c)
+        });
+        assert_eq!(s, (OK, OK, OK), "step {k}");
+        if k >= WARMUP {
+            total += n;
+        }
+    }
+    assert_eq!(total, 0, "allocations while changing k1[1] every step");
+}
