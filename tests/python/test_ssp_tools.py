@@ -57,7 +57,22 @@ def test_fmpy_simulate_ssp_agrees_with_jacobi(sc_id, archives, loop):
     assert worst <= TOL, f"fmpy vs harness: {worst:.3e} in {name}"
 
 
-@pytest.mark.parametrize("sc_id", ROBOT)
+def _libcosim_cases():
+    """5.4 selects its reference profile and controller through FMI Enumeration parameters,
+    which libcosim (libcosimpy 0.0.6) drops from the model description: it cannot run that
+    scenario at all. The selectors stay Enumerations, as the FMUs' interface specifies; the
+    case is a strict expected failure, so it turns red the day libcosim applies them."""
+    cases = []
+    for sc in robot_scenarios():
+        if sc.id.startswith("5.4"):
+            reason = "libcosim ignores FMI 2.0 Enumeration variables (profile, controller)"
+            cases.append(pytest.param(sc.id, marks=pytest.mark.xfail(reason=reason, strict=True)))
+        else:
+            cases.append(sc.id)
+    return cases
+
+
+@pytest.mark.parametrize("sc_id", _libcosim_cases())
 def test_libcosim_agrees_with_jacobi(sc_id, archives, loop):
     path = archives[sc_id]
     ignored = libcosim_ignored_parameters(path)
