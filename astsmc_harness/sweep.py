@@ -869,13 +869,19 @@ def write_manifest(out_dir: Path, study: Study, fmu_digests: Mapping[str, str], 
             "parameters": {k: d.describe() for k, d in study.distributions.items()}},
         "n_runs": study.n_runs, "n_joints": n_joints, "metrics": study.metrics, "fmu_sha256": dict(fmu_digests),
     }
-    if summary is not None:
-        data["last_session"] = {
+    path = out_dir / MANIFEST_FILE
+    try:
+        sessions = list(json.loads(path.read_text(encoding="utf-8")).get("sessions", []))
+    except (OSError, ValueError):
+        sessions = []
+    if summary is not None and summary.ran:  # a session that only read the results is not one
+        sessions.append({
             "mode": summary.mode, "workers": summary.workers, "batches": summary.batches, "ran": summary.ran,
             "skipped": summary.skipped, "failed": summary.failed, "wall_s": summary.wall_s,
             "runs_per_s": summary.rate, "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        }
-    return write_json(out_dir / MANIFEST_FILE, data)
+        })
+    data["sessions"] = sessions
+    return write_json(path, data)
 
 
 def run_study(

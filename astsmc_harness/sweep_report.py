@@ -211,6 +211,15 @@ def _log_ok(a: np.ndarray) -> bool:
     return a.size > 0 and a.min() > 0 and a.max() / a.min() > 20
 
 
+def _is_metric(key: str) -> bool:
+    return key.split("[", 1)[0] in PER_JOINT_KEYS or key in RUN_KEYS
+
+
+#: Styles that keep identical groups visible on top of each other (e.g. ASTSMCSC = ASTSMC).
+_LINES = [("-", 2.6), ("--", 1.8), ("-.", 1.6), (":", 2.0), ("-", 1.2)]
+_MARKERS = ["o", "x", "s", "+", "^", "D", "v", "*"]
+
+
 def histogram_figure(rows: Sequence[Mapping], metrics: Sequence[str], by: str, path: Path, title: str = "",
                      order: Sequence[Any] | None = None) -> Path:
     ok = _ok(rows)
@@ -230,8 +239,8 @@ def histogram_figure(rows: Sequence[Mapping], metrics: Sequence[str], by: str, p
             a = _finite(value(r, m) for r in grows)
             if a.size == 0:
                 continue
-            ls = "--" if i >= len(COLORS) else "-"
-            ax.hist(a, bins=bins, histtype="step", lw=1.6, color=COLORS[i % len(COLORS)], ls=ls,
+            ls, lw = _LINES[i % len(_LINES)]
+            ax.hist(a, bins=bins, histtype="step", lw=lw, color=COLORS[i % len(COLORS)], ls=ls,
                     label=f"{by}={g}: median {fmt(float(np.median(a)))} (n={a.size})" if by != "run"
                     else f"{g}: median {fmt(float(np.median(a)))} (n={a.size})")
         if log:
@@ -258,11 +267,13 @@ def scatter_figure(rows: Sequence[Mapping], x: str, y: str, color: str | None, p
         if not pts:
             continue
         a = np.array(pts)
-        ax.scatter(a[:, 0], a[:, 1], s=9, alpha=0.6, color=COLORS[i % len(COLORS)],
+        marker = _MARKERS[i % len(_MARKERS)]
+        ax.scatter(a[:, 0], a[:, 1], s=14 if marker in "x+" else 9, alpha=0.6, color=COLORS[i % len(COLORS)], marker=marker,
+                   facecolors="none" if marker in "sD^v" else None,
                    label=(f"{color}={g}" if color != "run" else str(g)) if color else None)
-    if _log_ok(all_x):
+    if _is_metric(x) and _log_ok(all_x):  # parameters keep the linear axis of their distribution
         ax.set_xscale("log")
-    if _log_ok(all_y):
+    if _is_metric(y) and _log_ok(all_y):
         ax.set_yscale("log")
     ax.set_xlabel(label(x))
     ax.set_ylabel(label(y))
@@ -465,10 +476,9 @@ def write_summary(study, rows: Sequence[Mapping], fig_dir: str | Path, manifest:
     if study.set:
         lines.append("- fixed: " + ", ".join(f"`{k}` = {v}" for k, v in study.set.items()))
     lines.append(f"- results: {len(rows)} of {study.n_runs} runs recorded, {n_ok} ok, {len(rows) - n_ok} failed")
-    sess = man.get("last_session")
-    if sess and sess.get("ran"):
-        lines.append(f"- last session: {sess['ran']} runs in {sess['wall_s']:.0f} s = {sess['runs_per_s']:.2f} runs/s "
-                     f"({sess['mode']}, {sess['batches']} tasks)")
+    for sess in man.get("sessions", [])[-3:]:
+        lines.append(f"- session {sess.get('finished', '')}: {sess['ran']} runs in {sess['wall_s']:.0f} s = "
+                     f"{sess['runs_per_s']:.2f} runs/s ({sess['mode']}, {sess['batches']} tasks, {sess['failed']} failed)")
     if man.get("fmu_sha256"):
         lines.append("- FMUs (sha256): " + ", ".join(f"{r} {d[:12]}" for r, d in man["fmu_sha256"].items()))
     lines += ["", "Per-joint metrics are combined over the joints: √Σ of squares for RMS values, Σ for totals "
