@@ -962,6 +962,24 @@ def run_study(
     return summary
 
 
+def _importable() -> str:
+    """Run on the scheduler and the workers: is this package there? (Its own unpickling fails if not.)"""
+    return str(Path(__file__).resolve().parent)
+
+
+def _check_cluster_environment(client) -> None:
+    """The scheduler (it unpickles the task graph) and every worker need this package importable."""
+    hint = ("start the scheduler and each worker with this package importable and the venv's packages, e.g. "
+            "`cd <repo> && PYTHONPATH=$PWD .venv/bin/dask scheduler` and "
+            "`cd <repo> && PYTHONPATH=$PWD .venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)")
+    for where, call in (("scheduler", client.run_on_scheduler), ("workers", client.run)):
+        try:
+            call(_importable)
+        except Exception as exc:  # noqa: BLE001 - turned into one clear message
+            raise StudyError(f"the Dask {where} cannot import astsmc_harness "
+                             f"({type(exc).__name__}: {_one_line(str(exc))[:200]}); {hint}") from None
+
+
 def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: Callable, client=None,
               scheduler: str | None = None, workers: int | None = None, batch_size: int | None = None):
     from distributed import Client, LocalCluster, as_completed
@@ -984,9 +1002,18 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
         if n_workers == 0:
             print("note: the scheduler has no workers yet; tasks wait until workers join", file=sys.stderr)
         n_workers = max(1, n_workers)
+        if scheduler:
+            _check_cluster_environment(client)
         plugin_name = _PLUGIN_PREFIX + hashlib.sha256("".join(sorted(digests.values())).encode()).hexdigest()[:12]
         plugin = SweepFmus(plugin_name, blobs)
-        client.register_plugin(plugin, name=plugin_name)
+        try:
+            client.register_plugin(plugin, name=plugin_name)
+        except Exception as exc:  # typically: the workers cannot import this package
+            raise StudyError(
+                f"the Dask workers could not load the FMUs ({type(exc).__name__}: {_one_line(str(exc))}); "
+                "start each worker with this package importable and the venv's packages, e.g. "
+                "`cd <repo> && PYTHONPATH=$PWD .venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)"
+            ) from None
         size = batch_size or auto_batch_size(len(pending), n_workers)
         token = uuid.uuid4().hex[:8]
         futures = {}
