@@ -1,0 +1,236 @@
+//! Random call sequences with random arguments through the C API (the `extern "C"` exports,
+//! linked from the rlib): up to 3 instances of any model, FMU states, every function, null
+//! pointers, unknown references, special values. Findings: a crash, a sanitizer report, a
+//! caught panic or a badly formed log call (see common.rs), a leak at the end of an input.
+//!
+//! Step sizes are kept <= 1 s: larger steps of the plant's fixed-step integrator take time
+//! proportional to h (a known finding, covered by tests/conformance.rs) and would only time out.
+#![no_main]
+
+#[path = "common.rs"]
+mod common;
+
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+use astsmc_fmu::fmi::ffi::*;
+use astsmc_fmu::models::MODELS;
+use common::{Bytes, callbacks};
+use fmi_sys::fmi2::*;
+use libfuzzer_sys::fuzz_target;
+
+struct Slot {
+    c: fmi2Component,
+    n_vars: u32,
+    t: f64,
+}
+
+fuzz_target!(|data: &[u8]| {
+    let mut b = Bytes::new(data);
+    let cb = callbacks();
+    let guids: Vec<CString> = MODELS.iter().map(|m| CString::new(m.guid()).unwrap()).collect();
+    let mut inst: Vec<Slot> = Vec::new();
+    let mut states: Vec<fmi2FMUstate> = Vec::new();
+    let mut ops = 0;
+    while !b.done() && ops < 200 {
+        ops += 1;
+        let op = b.u8() % 24;
+        if op == 0 || inst.is_empty() {
+            if inst.len() < 3 {
+                let k = b.u8() as usize;
+                let m = k % MODELS.len();
+                let guid = if k & 0x80 != 0 { c"{bad}".as_ptr() } else { guids[m].as_ptr() };
+                let name = if k & 0x40 != 0 { c"".as_ptr() } else { c"fuzz".as_ptr() };
+                let ty = if k & 0x20 != 0 { fmi2Type_fmi2ModelExchange } else { fmi2Type_fmi2CoSimulation };
+                let c = fmi2Instantiate(name, ty, guid, null(), &cb, 0, (k & 1) as fmi2Boolean);
+                if !c.is_null() {
+                    inst.push(Slot { c, n_vars: MODELS[m].variables.len() as u32, t: 0.0 });
+                }
+            }
+            continue;
+        }
+        let i = b.u8() as usize % inst.len();
+        let c = inst[i].c;
+        let nv = inst[i].n_vars;
+        let n = (b.u8() % 4) as usize;
+        let mut vrs: Vec<u32> = (0..n)
+            .map(|_| match b.u8() % 8 {
+                0 => b.u32(),
+                _ => b.u8() as u32 % (nv + 2),
+            })
+            .collect();
+        vrs.shrink_to_fit();
+        let null_vr = b.u8() % 16 == 0;
+        let vr_p = if null_vr { null() } else { vrs.as_ptr() };
+        match op {
+            1 => {
+                // Free the states through this instance first, then the instance.
+                for mut s in states.drain(..) {
+                    fmi2FreeFMUstate(c, &mut s);
+                }
+                fmi2FreeInstance(c);
+                inst.remove(i);
+            }
+            2 => {
+                let (td, tol, st, sd, sp) = (b.u8() & 1, b.real(), b.real(), b.u8() & 1, b.real());
+                if fmi2SetupExperiment(c, td as i32, tol, st, sd as i32, sp) == fmi2Status_fmi2OK {
+                    inst[i].t = st;
+                }
+            }
+            3 => {
+                fmi2EnterInitializationMode(c);
+            }
+            4 => {
+                fmi2ExitInitializationMode(c);
+            }
+            5 => {
+                fmi2Terminate(c);
+            }
+            6 => {
+                if fmi2Reset(c) == fmi2Status_fmi2OK {
+                    inst[i].t = 0.0;
+                }
+            }
+            7 => {
+                let mut out = vec![0.0; n];
+                fmi2GetReal(c, vr_p, n, if b.u8() % 16 == 0 { null_mut() } else { out.as_mut_ptr() });
+            }
+            8 => {
+                let v: Vec<f64> = (0..n).map(|_| b.real()).collect();
+                fmi2SetReal(c, vr_p, n, v.as_ptr());
+            }
+            9 => {
+                let mut out = vec![0; n];
+                fmi2GetInteger(c, vr_p, n, out.as_mut_ptr());
+            }
+            10 => {
+                let v: Vec<i32> = (0..n).map(|_| b.u32() as i32).collect();
+                fmi2SetInteger(c, vr_p, n, v.as_ptr());
+            }
+            11 => {
+                let mut out = vec![0; n];
+                fmi2GetBoolean(c, vr_p, n, out.as_mut_ptr());
+            }
+            12 => {
+                let v: Vec<i32> = (0..n).map(|_| b.u8() as i32 - 1).collect();
+                fmi2SetBoolean(c, vr_p, n, v.as_ptr());
+            }
+            13 => {
+                let mut out = vec![null(); n];
+                fmi2GetString(c, vr_p, n, out.as_mut_ptr());
+                let v = vec![c"s".as_ptr(); n];
+                fmi2SetString(c, vr_p, n, v.as_ptr());
+            }
+            14 => {
+                if states.len() < 4 || b.u8() & 1 == 0 {
+                    let mut s = if !states.is_empty() && b.u8() & 1 == 1 {
+                        states[b.u8() as usize % states.len()]
+                    } else {
+                        null_mut()
+                    };
+                    let fresh = s.is_null();
+                    if fmi2GetFMUstate(c, &mut s) == fmi2Status_fmi2OK && fresh {
+                        states.push(s);
+                    }
+                }
+            }
+            15 if !states.is_empty() => {
+                let s = states[b.u8() as usize % states.len()];
+                fmi2SetFMUstate(c, s);
+            }
+            16 if !states.is_empty() => {
+                let k = b.u8() as usize % states.len();
+                let mut s = states[k];
+                if fmi2FreeFMUstate(c, &mut s) == fmi2Status_fmi2OK && s.is_null() {
+                    states.swap_remove(k);
+                }
+            }
+            17 if !states.is_empty() => {
+                let s = states[b.u8() as usize % states.len()];
+                let mut size = 0usize;
+                if fmi2SerializedFMUstateSize(c, s, &mut size) == fmi2Status_fmi2OK {
+                    let mut buf = vec![0 as fmi2Byte; size];
+                    let cut = b.u8() as usize;
+                    let give = if cut < 200 { size } else { size.saturating_sub(cut - 199) };
+                    fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), give);
+                    if b.u8() & 1 == 1 && !buf.is_empty() {
+                        let at = b.u32() as usize % buf.len();
+                        buf[at] ^= b.u8() as fmi2Byte;
+                    }
+                    let mut d: fmi2FMUstate = null_mut();
+                    if fmi2DeSerializeFMUstate(c, buf.as_ptr(), buf.len(), &mut d)
+                        == fmi2Status_fmi2OK
+                    {
+                        states.push(d);
+                    }
+                }
+            }
+            18 => {
+                let t = if b.u8() % 8 == 0 { b.real() } else { inst[i].t };
+                let h = match b.u8() % 8 {
+                    0 => b.real().min(1.0),
+                    1 => 0.1,
+                    _ => 1e-3,
+                };
+                if fmi2DoStep(c, t, h, 1) <= fmi2Status_fmi2Warning {
+                    inst[i].t = t + h;
+                }
+            }
+            19 => {
+                let kind = b.u8() as u32 % 5;
+                let mut st = 0;
+                let mut r = 0.0;
+                let mut iv = 0;
+                let mut s = null();
+                fmi2GetStatus(c, kind, &mut st);
+                fmi2GetRealStatus(c, kind, &mut r);
+                fmi2GetIntegerStatus(c, kind, &mut iv);
+                fmi2GetBooleanStatus(c, kind, &mut iv);
+                fmi2GetStringStatus(c, kind, &mut s);
+            }
+            20 => {
+                let all = [c"logAll".as_ptr(), c"logCalls".as_ptr(), c"nonsense%s".as_ptr(), null()];
+                let k = (b.u8() % 5) as usize;
+                fmi2SetDebugLogging(c, (b.u8() & 1) as i32, k, all.as_ptr());
+            }
+            21 => {
+                let mut out = vec![0.0; n];
+                let dv = vec![1.0; n];
+                let order = vec![1; n];
+                fmi2GetDirectionalDerivative(c, vr_p, n, vr_p, n, dv.as_ptr(), out.as_mut_ptr());
+                fmi2SetRealInputDerivatives(c, vr_p, n, order.as_ptr(), dv.as_ptr());
+                fmi2GetRealOutputDerivatives(c, vr_p, n, order.as_ptr(), out.as_mut_ptr());
+                fmi2CancelStep(c);
+            }
+            22 => {
+                // Our own pointers of the other kind, and NULLs.
+                if let Some(&s) = states.first() {
+                    fmi2DoStep(s, 0.0, 1e-3, 1);
+                }
+                fmi2SetFMUstate(c, c);
+                fmi2DoStep(null_mut(), 0.0, 1e-3, 1);
+                fmi2FreeInstance(null_mut());
+            }
+            _ => {
+                let mut out = vec![0.0; nv as usize];
+                let all: Vec<u32> = (0..nv).collect();
+                fmi2GetReal(c, all.as_ptr(), all.len(), out.as_mut_ptr());
+            }
+        }
+    }
+    // Everything is released, so that a leak is a finding.
+    if let Some(first) = inst.first() {
+        for mut s in states.drain(..) {
+            fmi2FreeFMUstate(first.c, &mut s);
+        }
+    } else if !states.is_empty() {
+        let c = fmi2Instantiate(c"cleanup".as_ptr(), fmi2Type_fmi2CoSimulation, guids[0].as_ptr(), null(), &cb, 0, 0);
+        for mut s in states.drain(..) {
+            fmi2FreeFMUstate(c, &mut s);
+        }
+        fmi2FreeInstance(c);
+    }
+    for s in inst {
+        fmi2FreeInstance(s.c);
+    }
+});

@@ -1,0 +1,104 @@
+//! Shared by the fuzz targets: a logger that enforces the layer's logging contract, the
+//! callbacks, and a byte reader.
+#![allow(dead_code)]
+
+use std::ffi::{CStr, c_void};
+
+use fmi_sys::fmi2::*;
+
+type Fixed6 = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    fmi2String,
+);
+type Variadic =
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+
+/// Aborts (a finding) if the FMU logs with a format other than "%s", or logs a caught panic:
+/// every panic inside the layer is a bug even though the host survives it.
+unsafe extern "C" fn strict_logger(
+    _env: fmi2ComponentEnvironment,
+    _name: fmi2String,
+    _status: fmi2Status,
+    category: fmi2String,
+    fmt: fmi2String,
+    text: fmi2String,
+) {
+    // SAFETY: the FMU passes NUL-terminated strings; `text` is read only after the format
+    // was checked to be "%s" (x86_64 SysV: the sixth argument is then that string).
+    unsafe {
+        if fmt.is_null() || CStr::from_ptr(fmt) != c"%s" || category.is_null() || text.is_null() {
+            eprintln!("logger called without a \"%s\" format, category or text");
+            std::process::abort();
+        }
+        let t = CStr::from_ptr(text).to_string_lossy();
+        if t.contains("panic") {
+            eprintln!("the layer caught a panic: {t}");
+            std::process::abort();
+        }
+    }
+}
+
+pub fn callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        // SAFETY: same size; ABI-compatible for the FMU's "%s" calls (see tests/conformance.rs).
+        logger: Some(unsafe { std::mem::transmute::<Fixed6, Variadic>(strict_logger) }),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut::<c_void>(),
+    }
+}
+
+/// Reads the fuzz input front to back; past its end everything is zero.
+pub struct Bytes<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Bytes<'a> {
+    pub fn new(data: &'a [u8]) -> Self {
+        Self { data, pos: 0 }
+    }
+    pub fn done(&self) -> bool {
+        self.pos >= self.data.len()
+    }
+    pub fn u8(&mut self) -> u8 {
+        let b = self.data.get(self.pos).copied().unwrap_or(0);
+        self.pos += 1;
+        b
+    }
+    pub fn u32(&mut self) -> u32 {
+        u32::from_le_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
+    }
+    pub fn f64_raw(&mut self) -> f64 {
+        let mut b = [0u8; 8];
+        for x in &mut b {
+            *x = self.u8();
+        }
+        f64::from_le_bytes(b)
+    }
+    /// A Real argument: mostly plausible values, sometimes special or raw bits.
+    pub fn real(&mut self) -> f64 {
+        match self.u8() % 12 {
+            0 => self.f64_raw(),
+            1 => f64::NAN,
+            2 => f64::INFINITY,
+            3 => f64::NEG_INFINITY,
+            4 => 1e308,
+            5 => -1e308,
+            6 => 0.0,
+            7 => -0.0,
+            8 => 5e-324,
+            _ => (self.u8() as f64 - 128.0) / 16.0,
+        }
+    }
+    pub fn rest(&mut self) -> &'a [u8] {
+        let r = self.data.get(self.pos..).unwrap_or(&[]);
+        self.pos = self.data.len();
+        r
+    }
+}

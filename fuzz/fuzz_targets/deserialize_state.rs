@@ -1,0 +1,100 @@
+//! Random bytes into fmi2DeSerializeFMUstate, then fmi2SetFMUstate and steps. Three ways to
+//! build the bytes from the input, so that the checks behind the checksum are reached too:
+//! raw bytes; a valid header for the model with the input as payload and a correct checksum;
+//! a valid state of the model with input-chosen bytes overwritten and the checksum fixed up.
+//! Findings: a crash, a sanitizer report, a caught panic (common.rs), a leak, a timeout, or
+//! fmi2OK with a non-finite Real output after an accepted state.
+#![no_main]
+
+#[path = "common.rs"]
+mod common;
+
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+use astsmc_fmu::fmi::codec::{FORMAT_VERSION, MAGIC, fnv1a64};
+use astsmc_fmu::fmi::ffi::*;
+use astsmc_fmu::fmi::model::{Causality, VarType};
+use astsmc_fmu::models::MODELS;
+use common::{Bytes, callbacks};
+use fmi_sys::fmi2::*;
+use libfuzzer_sys::fuzz_target;
+
+fn with_checksum(mut body: Vec<u8>) -> Vec<u8> {
+    let s = fnv1a64(&body);
+    body.extend_from_slice(&s.to_le_bytes());
+    body
+}
+
+fuzz_target!(|data: &[u8]| {
+    let mut b = Bytes::new(data);
+    let cb = callbacks();
+    let m = &MODELS[b.u8() as usize % MODELS.len()];
+    let mode = b.u8() % 3;
+    let guid = CString::new(m.guid()).unwrap();
+    let c = fmi2Instantiate(c"fuzz".as_ptr(), fmi2Type_fmi2CoSimulation, guid.as_ptr(), null(), &cb, 0, 0);
+    assert!(!c.is_null());
+    fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
+    fmi2EnterInitializationMode(c);
+    fmi2ExitInitializationMode(c);
+    let steps_before = b.u8() % 4;
+    let mut t = 0.0;
+    for _ in 0..steps_before {
+        fmi2DoStep(c, t, 1e-3, 1);
+        t += 1e-3;
+    }
+    let bytes: Vec<u8> = match mode {
+        0 => b.rest().to_vec(),
+        1 => {
+            let payload = b.rest();
+            let mut w = Vec::new();
+            w.extend_from_slice(MAGIC);
+            w.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+            w.extend_from_slice(&(guid.as_bytes().len() as u32).to_le_bytes());
+            w.extend_from_slice(guid.as_bytes());
+            w.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+            w.extend_from_slice(payload);
+            with_checksum(w)
+        }
+        _ => {
+            let mut s: fmi2FMUstate = null_mut();
+            fmi2GetFMUstate(c, &mut s);
+            let mut size = 0usize;
+            fmi2SerializedFMUstateSize(c, s, &mut size);
+            let mut buf = vec![0u8; size];
+            fmi2SerializeFMUstate(c, s, buf.as_mut_ptr().cast(), size);
+            fmi2FreeFMUstate(c, &mut s);
+            let mut body = buf[..size - 8].to_vec();
+            while !b.done() {
+                let at = ((b.u8() as usize) << 8 | b.u8() as usize) % body.len();
+                body[at] = b.u8();
+            }
+            with_checksum(body)
+        }
+    };
+    let mut st: fmi2FMUstate = null_mut();
+    if fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), bytes.len(), &mut st) == fmi2Status_fmi2OK {
+        fmi2SetFMUstate(c, st);
+        let mut now = 0.0;
+        fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut now);
+        let outs: Vec<u32> = m
+            .variables
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.causality == Causality::Output && d.ty == VarType::Real)
+            .map(|(i, _)| i as u32)
+            .collect();
+        let mut y = vec![0.0; outs.len()];
+        for _ in 0..3 {
+            if fmi2DoStep(c, now, 1e-3, 1) > fmi2Status_fmi2Warning {
+                break;
+            }
+            now += 1e-3;
+            if fmi2GetReal(c, outs.as_ptr(), outs.len(), y.as_mut_ptr()) == fmi2Status_fmi2OK {
+                assert!(y.iter().all(|x| x.is_finite()), "fmi2OK with non-finite outputs {y:?}");
+            }
+        }
+        fmi2FreeFMUstate(c, &mut st);
+    }
+    fmi2FreeInstance(c);
+});

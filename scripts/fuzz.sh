@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Fuzzes the FMI layer with cargo fuzz (libFuzzer + AddressSanitizer), two targets (fuzz/):
+#   call_sequences     random call sequences with random arguments through the C API
+#   deserialize_state  random bytes into fmi2DeSerializeFMUstate, then set state and step
+#
+#   scripts/fuzz.sh --smoke      30 s per target (what ./test.sh runs)
+#   scripts/fuzz.sh              the long run: FUZZ_SECONDS per target (default 1800)
+#   FUZZ_SECONDS=7200 scripts/fuzz.sh
+#
+# Installs cargo-fuzz (pinned) if missing. Uses a nightly toolchain if rustup has one;
+# otherwise the machine's one stable toolchain with RUSTC_BOOTSTRAP=1 (cargo fuzz needs
+# -Z flags for the sanitizer; the stable toolchain ships the sanitizer runtimes). The
+# nightly/bootstrap compiler is used for this fuzz build only.
+# Fails on any finding (crash, sanitizer report, leak, timeout, caught panic); the input
+# that found it is written to fuzz/artifacts/<target>/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+CARGO_FUZZ_VERSION=0.13.2
+
+seconds=${FUZZ_SECONDS:-1800}
+[ "${1:-}" = "--smoke" ] && seconds=30
+
+if ! cargo fuzz --version 2>/dev/null | grep -q "$CARGO_FUZZ_VERSION"; then
+    echo "==> installing cargo-fuzz $CARGO_FUZZ_VERSION"
+    cargo install cargo-fuzz --version "$CARGO_FUZZ_VERSION" --locked --quiet
+fi
+
+if rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+    fuzz=(cargo +nightly fuzz)
+    echo "==> toolchain: $(rustup run nightly rustc --version)"
+else
+    export RUSTC_BOOTSTRAP=1
+    fuzz=(cargo fuzz)
+    echo "==> toolchain: $(rustc --version) with RUSTC_BOOTSTRAP=1"
+fi
+# The fuzz build has its own target dir (sanitizer flags differ from every other build).
+export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
+
+start=$(date +%s)
+echo "==> cargo fuzz build"
+(cd fuzz && "${fuzz[@]}" build -O --debug-assertions)
+echo "    built in $(( $(date +%s) - start )) s"
+
+fail=0
+for target in call_sequences deserialize_state; do
+    mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
+    log=$(mktemp)
+    echo "==> fuzzing $target for $seconds s"
+    set +e
+    (cd fuzz && "${fuzz[@]}" run -O --debug-assertions "$target" -- \
+        -max_total_time="$seconds" -seed=1 -timeout=10 -rss_limit_mb=2048 \
+        -print_final_stats=1) >"$log" 2>&1
+    rc=$?
+    set -e
+    execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
+    corpus=$(find "fuzz/corpus/$target" -type f | wc -l)
+    if [ $rc = 0 ]; then
+        echo "fuzz $target: ${execs:-?} executions in $seconds s, corpus $corpus, no finding"
+    else
+        fail=1
+        grep -E "ERROR|panicked|SUMMARY|Test unit written|timeout|abort|logger" "$log" | head -20
+        echo "fuzz $target: FINDING after ${execs:-?} executions (exit $rc); see fuzz/artifacts/$target/"
+    fi
+    rm -f "$log"
+done
+echo "==> fuzzing took $(( $(date +%s) - start )) s in all"
+[ $fail = 0 ] || exit 1
