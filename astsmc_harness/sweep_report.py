@@ -28,6 +28,9 @@ column to get one joint (``"rms_e_ss[1]"``).
                runs at the same point, and how many points agree exactly.
 ``reference``  ``where`` (``{column = value}``), ``metrics``: the matching rows and their rank
                among all successful rows (1 = lowest).
+``sensitivity`` ``metrics``, ``parameters`` (default: the varied ones), ``runs``: Spearman's rank
+               correlation ρ of each metric with each parameter, per run (+1: the metric grows
+               with the parameter, 0: no monotonic relation).
 
 Every summary starts with the per-run table (successes, failures, median [p10–p90] and max
 of each kept metric) and ends with the failed runs and their errors.
@@ -411,6 +414,29 @@ def reference_table(rows: Sequence[Mapping], where: Mapping[str, Any], metrics: 
     return _markdown_table(header, body)
 
 
+def sensitivity_table(rows: Sequence[Mapping], metrics: Sequence[str], parameters: Sequence[str],
+                      runs: Sequence[str]) -> str:
+    from scipy.stats import spearmanr
+
+    header = ["run", "parameter"] + [f"ρ with {label(m)}" for m in metrics]
+    body = []
+    for name in runs:
+        rr = [r for r in _ok(rows) if r.get("run") == name]
+        for p in parameters:
+            line = [name, p]
+            for m in metrics:
+                pairs = [(r.get(p), value(r, m)) for r in rr]
+                pairs = [(float(a), float(b)) for a, b in pairs if isinstance(a, (int, float)) and b is not None
+                         and math.isfinite(float(b))]
+                if len(pairs) < 3 or len({a for a, _ in pairs}) < 2 or len({b for _, b in pairs}) < 2:
+                    line.append("—")
+                    continue
+                rho = spearmanr([a for a, _ in pairs], [b for _, b in pairs]).statistic
+                line.append(f"{rho:+.2f}")
+            body.append(line)
+    return _markdown_table(header, body)
+
+
 def make_table(spec: Mapping, rows: Sequence[Mapping], varied: Sequence[str], runs: Sequence[str]) -> str:
     kind = spec.get("kind")
     metrics = spec.get("metrics", ["rms_e_ss", "tv_tau"])
@@ -424,7 +450,9 @@ def make_table(spec: Mapping, rows: Sequence[Mapping], varied: Sequence[str], ru
         return same_table(rows, spec["a"], spec["b"], metrics)
     if kind == "reference":
         return reference_table(rows, spec["where"], metrics)
-    raise ValueError(f"unknown table kind {kind!r} (by, top, wins, same, reference)")
+    if kind == "sensitivity":
+        return sensitivity_table(rows, metrics, spec.get("parameters", list(varied)), spec.get("runs", list(runs)))
+    raise ValueError(f"unknown table kind {kind!r} (by, top, wins, same, reference, sensitivity)")
 
 
 def _default_title(spec: Mapping) -> str:

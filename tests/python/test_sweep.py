@@ -253,3 +253,22 @@ def test_summary_counts_failures(tmp_path, dist):
     path = write_summary(study, read_results(res.results), tmp_path / "fig")
     text = path.read_text()
     assert "| ASTSMC | 1 | 1 |" in text and "## Failed runs" in text and "m1 = -1" in text
+
+
+def test_summary_tables_on_synthetic_rows():
+    from astsmc_harness.sweep_report import by_table, same_table, sensitivity_table, wins_table
+
+    rows = []
+    for d in range(4):
+        x = float(d)
+        rows.append({"run": "A", "grid_index": None, "draw": d, "status": "ok", "p": x, "rms_e_ss[1]": 1.0 + x, "rms_e_ss[2]": 0.0})
+        rows.append({"run": "B", "grid_index": None, "draw": d, "status": "ok", "p": x, "rms_e_ss[1]": 2.5 - x, "rms_e_ss[2]": 0.0})
+        rows.append({"run": "C", "grid_index": None, "draw": d, "status": "ok", "p": x, "rms_e_ss[1]": 1.0 + x, "rms_e_ss[2]": 0.0})
+    # A: 1, 2, 3, 4; B: 2.5, 1.5, 0.5, -0.5 -> A best at d = 0, B at d = 1..3
+    text = wins_table(rows, ["rms_e_ss[1]"], ["A", "B"])
+    assert "| 4 | 1 (25 %) | 3 (75 %) | 0 |" in text
+    assert "| 4 | 0 (0 %) | 3 (75 %) | 0 (0 %) | 1 |" in wins_table(rows, ["rms_e_ss[1]"], ["A", "B", "C"])  # A = C: a tie
+    assert "| 4 | 4 | 0 |" in same_table(rows, "A", "C", ["rms_e_ss[1]"])
+    sens = sensitivity_table(rows, ["rms_e_ss[1]"], ["p"], ["A", "B"])
+    assert "| A | p | +1.00 |" in sens and "| B | p | -1.00 |" in sens
+    assert "| 0 | 3 |" in by_table(rows, "p", ["rms_e_ss[1]"])
