@@ -1,0 +1,1133 @@
+//! Where the time of a communication step goes, measured side by side in one run and printed
+//! as ratios (issue 8):
+//!
+//! - (a) one step of each built FMU (`dist/*.fmu`, loaded with the `fmi` crate) through the C
+//!   API: `fmi2SetReal` of every Real input, `fmi2DoStep`, `fmi2GetReal` of every Real output;
+//! - (b) the same call sequence (same numbers of values set and read) on `Feedthrough`, the
+//!   trivial y = u model served by the same library: the FFI floor. Its FMU is packaged for
+//!   this run in a temporary folder from its modelDescription (the code that `fmu-meta xml`
+//!   runs) and the very binary inside `dist/JointTrajectory.fmu`, so (a) and (b) run the same
+//!   machine code;
+//! - (c) the same update with the pure-Rust models and laws, no FMI;
+//! - (d) the 20 s closed loop of scenario 5.2 at 1 ms (20 000 steps) with the three FMUs, per
+//!   controller law, in the harness's Gauss–Seidel order, against the pure-Rust loop, and the
+//!   plant's share of each.
+//!
+//! Inputs are not synthetic: every replay feeds the inputs the model sees in the pure-Rust
+//! closed loop of 5.2 (its recorded torques for the plant, its measurements and references for
+//! the controller), so the branches of the laws are taken as in a real run; a replay restarts
+//! (outside the timed region) after the 20 000 recorded steps.
+//!
+//! Timing: the cases are measured in interleaved rounds (each round times one batch of every
+//! case, batches of about 2 ms), so slow drifts of a shared machine hit every case alike;
+//! figures are medians over rounds, and ratios are medians of the per-round ratios.
+//!
+//!     ./build-fmu.sh && cargo bench --bench fmu_step
+//!     cargo bench --bench fmu_step -- --quick            # fewer rounds
+//!     cargo bench --bench fmu_step -- --json out.json    # also write the figures as JSON
+//!     cargo bench --bench fmu_step -- --only loop        # only (d) (or: --only step)
+//!     cargo bench --bench fmu_step -- --profile "(a) SlidingModeController ASTSMC"
+//!                                     # only that case, 5 s, e.g. under `perf record`
+
+use std::fmt::Write as _;
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use astsmc_fmu::closed_loop::{self, ClosedLoop, LoopSpec, Record};
+use astsmc_fmu::control::{Controller, Inputs, Law};
+use astsmc_fmu::dynamics::TwoLinkArm;
+use astsmc_fmu::fmi::model::{Causality, VarType};
+use astsmc_fmu::models::{ModelEntry, find_by_identifier, sliding_mode_controller};
+use astsmc_fmu::plant::Plant;
+use astsmc_fmu::trajectory::Trajectory;
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::traits::FmiImport;
+use nalgebra::Vector2;
+
+const H: f64 = 1e-3;
+/// Communication steps of the 20 s run of 5.2 (and the length of every replay).
+const N: usize = 20_000;
+/// Target duration of one timed batch, ns.
+const BATCH_NS: f64 = 2e6;
+
+// ----- options -----------------------------------------------------------------------------
+
+struct Options {
+    rounds: usize,
+    loop_rounds: usize,
+    json: Option<PathBuf>,
+    steps: bool,
+    loops: bool,
+    /// Only run the step case whose name contains this, for about 5 s (for `perf record`).
+    profile: Option<String>,
+}
+
+fn options() -> Options {
+    let mut o = Options {
+        rounds: 60,
+        loop_rounds: 7,
+        json: None,
+        steps: true,
+        loops: true,
+        profile: None,
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--quick" => {
+                o.rounds = 15;
+                o.loop_rounds = 3;
+            }
+            "--rounds" => {
+                o.rounds = args
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .expect("--rounds N")
+            }
+            "--profile" => {
+                o.profile = Some(args.next().expect("--profile CASE"));
+                o.loops = false;
+            }
+            "--json" => o.json = Some(args.next().expect("--json FILE").into()),
+            "--only" => match args.next().as_deref() {
+                Some("step") => o.loops = false,
+                Some("loop") => o.steps = false,
+                other => panic!("--only step|loop, got {other:?}"),
+            },
+            // `cargo bench` passes --bench; criterion-style filters are not used here.
+            _ => {}
+        }
+    }
+    o
+}
+
+// ----- FMUs ----------------------------------------------------------------------------------
+
+/// `dist/<id>.fmu`, or `$ASTSMC_DIST/<id>.fmu` (as the harness; e.g. FMUs of another build).
+fn dist(id: &str) -> PathBuf {
+    let dir = std::env::var_os("ASTSMC_DIST").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist"),
+        PathBuf::from,
+    );
+    let p = dir.join(format!("{id}.fmu"));
+    assert!(
+        p.exists(),
+        "{} is missing: run ./build-fmu.sh first",
+        p.display()
+    );
+    p
+}
+
+fn model(id: &str) -> &'static ModelEntry {
+    find_by_identifier(id).unwrap_or_else(|| panic!("no model {id}"))
+}
+
+fn vrs(m: &ModelEntry, causality: Causality) -> Vec<u32> {
+    m.variables
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.causality == causality && d.ty == VarType::Real)
+        .map(|(i, _)| i as u32)
+        .collect()
+}
+
+fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<&'static str> {
+    vrs.iter().map(|&v| m.variables[v as usize].name).collect()
+}
+
+fn vr_of(m: &ModelEntry, name: &str) -> u32 {
+    m.variables.iter().position(|d| d.name == name).expect(name) as u32
+}
+
+/// The temporary folder of this run (the Feedthrough FMU); removed on drop.
+struct TempDir(PathBuf);
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// CRC-32 (IEEE), for the zip entries.
+fn crc32(data: &[u8]) -> u32 {
+    let mut table = [0u32; 256];
+    for (i, e) in table.iter_mut().enumerate() {
+        let mut c = i as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+        *e = c;
+    }
+    let mut c = !0u32;
+    for &b in data {
+        c = table[((c ^ u32::from(b)) & 0xff) as usize] ^ (c >> 8);
+    }
+    !c
+}
+
+/// Writes a zip archive of uncompressed ("stored") entries `(name, unix mode, bytes)`.
+fn write_zip(path: &Path, entries: &[(&str, u32, &[u8])]) {
+    let mut out = Vec::new();
+    let mut central = Vec::new();
+    let le16 = |v: &mut Vec<u8>, x: u16| v.extend_from_slice(&x.to_le_bytes());
+    let le32 = |v: &mut Vec<u8>, x: u32| v.extend_from_slice(&x.to_le_bytes());
+    for &(name, mode, data) in entries {
+        let offset = out.len() as u32;
+        let (crc, size) = (crc32(data), data.len() as u32);
+        le32(&mut out, 0x0403_4b50);
+        for x in [20, 0, 0, 0, 0x21] {
+            le16(&mut out, x); // version 2.0, no flags, stored, time 0, date 1980-01-01
+        }
+        for x in [crc, size, size] {
+            le32(&mut out, x);
+        }
+        le16(&mut out, name.len() as u16);
+        le16(&mut out, 0);
+        out.extend_from_slice(name.as_bytes());
+        out.extend_from_slice(data);
+        le32(&mut central, 0x0201_4b50);
+        for x in [(3 << 8) | 20, 20, 0, 0, 0, 0x21] {
+            le16(&mut central, x); // made by unix 2.0, needs 2.0, flags, method, time, date
+        }
+        for x in [crc, size, size] {
+            le32(&mut central, x);
+        }
+        for x in [name.len() as u16, 0, 0, 0, 0] {
+            le16(&mut central, x);
+        }
+        le32(&mut central, mode << 16);
+        le32(&mut central, offset);
+        central.extend_from_slice(name.as_bytes());
+    }
+    let (cd_offset, cd_size, n) = (out.len() as u32, central.len() as u32, entries.len() as u16);
+    out.extend_from_slice(&central);
+    le32(&mut out, 0x0605_4b50);
+    for x in [0, 0, n, n] {
+        le16(&mut out, x);
+    }
+    le32(&mut out, cd_size);
+    le32(&mut out, cd_offset);
+    le16(&mut out, 0);
+    std::fs::write(path, out).expect("write the Feedthrough FMU");
+}
+
+/// Packages `Feedthrough.fmu` in a temporary folder with the binary found in `shipped` (an
+/// extracted dist FMU) and the modelDescription generated from the declaration.
+fn feedthrough_fmu(shipped: &Fmi2Import, shipped_id: &str) -> (TempDir, PathBuf) {
+    let so = shipped
+        .archive_path()
+        .join(shipped.shared_lib_path(shipped_id).expect("linux64"));
+    let bin = std::fs::read(&so).expect("the binary of the shipped FMU");
+    let xml = astsmc_fmu::fmi::xml::model_description(model("Feedthrough")).expect("xml");
+    let dir = std::env::temp_dir().join(format!("astsmc-fmu-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let fmu = dir.join("Feedthrough.fmu");
+    write_zip(
+        &fmu,
+        &[
+            ("modelDescription.xml", 0o100644, xml.as_bytes()),
+            ("binaries/linux64/Feedthrough.so", 0o100755, &bin),
+        ],
+    );
+    (TempDir(dir), fmu)
+}
+
+/// One instance with the settings applied at each (re)start.
+struct Fmu {
+    inst: InstanceCS,
+    ints: Vec<(u32, i32)>,
+}
+
+impl Fmu {
+    fn new(imp: &Fmi2Import, name: &str, ints: Vec<(u32, i32)>) -> Self {
+        let inst = imp.instantiate_cs(name, false, false).unwrap_or_else(|e| {
+            panic!("{name}: fmi2Instantiate failed ({e:?}); a stale dist/? run ./build-fmu.sh")
+        });
+        let mut f = Fmu { inst, ints };
+        f.init();
+        f
+    }
+
+    fn init(&mut self) {
+        let i = &mut self.inst;
+        i.setup_experiment(None, 0.0, None).expect("setup");
+        for &(vr, v) in &self.ints {
+            i.set_integer(&[vr], &[v]).expect("set parameter");
+        }
+        i.enter_initialization_mode().expect("enter init");
+        i.exit_initialization_mode().expect("exit init");
+    }
+
+    fn restart(&mut self) {
+        self.inst.reset().expect("reset");
+        self.init();
+    }
+}
+
+// ----- the recorded closed loop ----------------------------------------------------------------
+
+/// Per step of the pure-Rust 5.2 loop: the controller's inputs and the applied torque.
+struct Recorded {
+    rec: Record,
+}
+
+impl Recorded {
+    fn new(law: Law) -> Self {
+        Self {
+            rec: closed_loop::run(&LoopSpec::paper_5_2(law)).expect("the 5.2 loop runs"),
+        }
+    }
+
+    /// The value at step k of an FMU input called `name` (controller or plant inputs).
+    fn input(&self, name: &str, k: usize) -> f64 {
+        let r = &self.rec;
+        let (base, i) = name.split_once('[').expect("an array input");
+        let i = i.trim_end_matches(']').parse::<usize>().unwrap() - 1;
+        let series = match base {
+            "q" => &r.q_meas,
+            "dq" => &r.dq_meas,
+            "q_ref" => &r.q_ref,
+            "dq_ref" => &r.dq_ref,
+            "ddq_ref" => &r.ddq_ref,
+            "tau" => &r.tau,
+            "tau_ext" => return 0.0,
+            _ => panic!("no recorded series for {name}"),
+        };
+        series[k][i]
+    }
+
+    /// `names` at every step, flattened (step-major).
+    fn table(&self, names: &[&str]) -> Vec<f64> {
+        (0..N)
+            .flat_map(|k| names.iter().map(move |n| self.input(n, k)))
+            .collect()
+    }
+
+    fn inputs(&self, k: usize) -> Inputs<2> {
+        let r = &self.rec;
+        Inputs::from_arrays(
+            r.q_meas[k],
+            r.dq_meas[k],
+            r.q_ref[k],
+            r.dq_ref[k],
+            r.ddq_ref[k],
+        )
+    }
+}
+
+// ----- cases ---------------------------------------------------------------------------------
+
+/// Something stepped in batches: replays restart after `N` steps, outside the timed region.
+trait Case {
+    fn left(&self) -> usize;
+    fn restart(&mut self);
+    fn run(&mut self, n: usize);
+}
+
+/// (a) and (b): set inputs, step, get outputs, through the `fmi` crate and the C API.
+struct FmuStep {
+    fmu: Fmu,
+    ins: Vec<u32>,
+    outs: Vec<u32>,
+    /// Input values, `ins.len()` per step.
+    u: Vec<f64>,
+    y: Vec<f64>,
+    k: usize,
+    t: f64,
+}
+
+impl FmuStep {
+    fn new(fmu: Fmu, ins: Vec<u32>, outs: Vec<u32>, u: Vec<f64>) -> Self {
+        assert_eq!(u.len(), ins.len() * N);
+        let y = vec![0.0; outs.len()];
+        Self {
+            fmu,
+            ins,
+            outs,
+            u,
+            y,
+            k: 0,
+            t: 0.0,
+        }
+    }
+}
+
+impl Case for FmuStep {
+    fn left(&self) -> usize {
+        N - self.k
+    }
+    fn restart(&mut self) {
+        self.fmu.restart();
+        self.k = 0;
+        self.t = 0.0;
+    }
+    fn run(&mut self, n: usize) {
+        let m = self.ins.len();
+        let inst = &mut self.fmu.inst;
+        for _ in 0..n {
+            if m > 0 {
+                let u = &self.u[self.k * m..(self.k + 1) * m];
+                inst.set_real(&self.ins, u).expect("fmi2SetReal");
+            }
+            inst.do_step(self.t, H, true).expect("fmi2DoStep");
+            inst.get_real(&self.outs, &mut self.y).expect("fmi2GetReal");
+            black_box(&self.y);
+            self.t += H;
+            self.k += 1;
+        }
+    }
+}
+
+/// (c) JointTrajectory: the reference at the time reached.
+struct RustTrajectory {
+    traj: Trajectory<2>,
+    y: [f64; 6],
+    k: usize,
+    t: f64,
+}
+
+impl Case for RustTrajectory {
+    fn left(&self) -> usize {
+        N - self.k
+    }
+    fn restart(&mut self) {
+        self.k = 0;
+        self.t = 0.0;
+    }
+    fn run(&mut self, n: usize) {
+        for _ in 0..n {
+            self.t += H;
+            let r = self.traj.eval(black_box(self.t));
+            self.y = [r.q[0], r.q[1], r.dq[0], r.dq[1], r.ddq[0], r.ddq[1]];
+            black_box(&self.y);
+            self.k += 1;
+        }
+    }
+}
+
+/// (c) TwoLinkArm: one plant step with the recorded torque, then the FMU's outputs
+/// (measured and true state, energy).
+struct RustPlant {
+    spec: LoopSpec,
+    plant: Plant,
+    tau: Vec<Vector2<f64>>,
+    y: [f64; 9],
+    k: usize,
+    t: f64,
+}
+
+impl RustPlant {
+    fn new(rec: &Recorded) -> Self {
+        let spec = LoopSpec::paper_5_2(Law::Astsmc);
+        Self {
+            plant: Plant::new(spec.plant, 0.0).unwrap(),
+            spec,
+            tau: rec.rec.tau.iter().map(|t| Vector2::from(*t)).collect(),
+            y: [0.0; 9],
+            k: 0,
+            t: 0.0,
+        }
+    }
+}
+
+impl Case for RustPlant {
+    fn left(&self) -> usize {
+        N - self.k
+    }
+    fn restart(&mut self) {
+        self.plant = Plant::new(self.spec.plant, 0.0).unwrap();
+        self.k = 0;
+        self.t = 0.0;
+    }
+    fn run(&mut self, n: usize) {
+        for _ in 0..n {
+            let p = &mut self.plant;
+            p.step(self.t, H, black_box(self.tau[self.k]), Vector2::zeros())
+                .expect("plant step");
+            let (q, dq, qt, dqt) = (p.q_measured(), p.dq_measured(), p.q_true(), p.dq_true());
+            self.y = [
+                q[0],
+                q[1],
+                dq[0],
+                dq[1],
+                qt[0],
+                qt[1],
+                dqt[0],
+                dqt[1],
+                p.energy(),
+            ];
+            black_box(&self.y);
+            self.t += H;
+            self.k += 1;
+        }
+    }
+}
+
+/// (c) SlidingModeController: the law's evaluation at t, the Euler step of its state, then
+/// the FMU's outputs (torques, errors, surface, states). With `again` (c'), the outputs are
+/// those of a second evaluation at t + h for the same inputs: what `fmi2GetReal` returns
+/// after `fmi2DoStep` when no input was set in between, which the layer computes after
+/// every step.
+struct RustController {
+    ctrl: Controller<2, TwoLinkArm>,
+    inputs: Vec<Inputs<2>>,
+    again: bool,
+    y: [f64; 16],
+    k: usize,
+}
+
+impl RustController {
+    fn new(law: Law, rec: &Recorded, again: bool) -> Self {
+        let spec = LoopSpec::paper_5_2(law);
+        let nominal = TwoLinkArm::new(spec.nominal, spec.nominal_form);
+        Self {
+            ctrl: Controller::new(spec.controller, nominal).unwrap(),
+            inputs: (0..N).map(|k| rec.inputs(k)).collect(),
+            again,
+            y: [0.0; 16],
+            k: 0,
+        }
+    }
+}
+
+impl Case for RustController {
+    fn left(&self) -> usize {
+        N - self.k
+    }
+    fn restart(&mut self) {
+        self.ctrl.reset();
+        self.k = 0;
+    }
+    fn run(&mut self, n: usize) {
+        for _ in 0..n {
+            let inp = black_box(&self.inputs[self.k]);
+            inp.check_finite().expect("finite inputs");
+            let mut o = self.ctrl.output(inp);
+            self.ctrl.advance(&o, H).expect("advance");
+            if self.again {
+                o = self.ctrl.output(inp);
+            }
+            let x = self.ctrl.state();
+            self.y = [
+                o.tau[0],
+                o.tau[1],
+                o.tau_cmd[0],
+                o.tau_cmd[1],
+                o.e[0],
+                o.e[1],
+                o.s[0],
+                o.s[1],
+                x.l,
+                x.delta[0],
+                x.delta[1],
+                x.chi[0],
+                x.chi[1],
+                x.b_hat[0],
+                x.b_hat[1],
+                x.b_hat[2],
+            ];
+            black_box(&self.y);
+            self.k += 1;
+        }
+    }
+}
+
+// ----- (d) the closed loop -----------------------------------------------------------------------
+
+/// Where an input of the loop comes from: (component, index in its output buffer).
+#[derive(Clone, Copy)]
+enum Src {
+    Traj(usize),
+    Plant(usize),
+}
+
+/// The three FMUs in the harness's Gauss–Seidel order (astsmc_harness/system.py): read the
+/// trajectory's and the plant's Real outputs, set the controller's inputs, read the
+/// controller's Real outputs, set the plant's torque, step all three.
+struct FmuLoop {
+    traj: Fmu,
+    ctrl: Fmu,
+    plant: Fmu,
+    traj_outs: Vec<u32>,
+    plant_outs: Vec<u32>,
+    ctrl_ins: Vec<u32>,
+    ctrl_outs: Vec<u32>,
+    plant_tau: Vec<u32>,
+    ctrl_src: Vec<Src>,
+    /// Index of tau[i] in the controller's outputs.
+    tau_idx: Vec<usize>,
+    ty: Vec<f64>,
+    py: Vec<f64>,
+    cu: Vec<f64>,
+    cy: Vec<f64>,
+    pu: Vec<f64>,
+    /// The torque applied at each step.
+    tau: Vec<[f64; 2]>,
+}
+
+impl FmuLoop {
+    fn new(imps: &[Fmi2Import; 3], law: Law) -> Self {
+        let [jt, smc, arm] = imps;
+        let (mt, mc, mp) = (
+            model("JointTrajectory"),
+            model("SlidingModeController"),
+            model("TwoLinkArm"),
+        );
+        let law_vr = vr_of(mc, "controller");
+        let law_value = sliding_mode_controller::CONTROLLER
+            .value_of(law.name())
+            .unwrap();
+        let traj_outs = vrs(mt, Causality::Output);
+        let plant_outs = vrs(mp, Causality::Output);
+        let ctrl_ins = vrs(mc, Causality::Input);
+        let ctrl_outs = vrs(mc, Causality::Output);
+        let plant_tau = vec![vr_of(mp, "tau[1]"), vr_of(mp, "tau[2]")];
+        let (tn, pn, cn) = (
+            names(mt, &traj_outs),
+            names(mp, &plant_outs),
+            names(mc, &ctrl_outs),
+        );
+        let ctrl_src = names(mc, &ctrl_ins)
+            .iter()
+            .map(|n| {
+                match (
+                    tn.iter().position(|x| x == n),
+                    pn.iter().position(|x| x == n),
+                ) {
+                    (Some(i), None) => Src::Traj(i),
+                    (None, Some(i)) => Src::Plant(i),
+                    _ => panic!("controller input {n} has no unique source"),
+                }
+            })
+            .collect();
+        let tau_idx = ["tau[1]", "tau[2]"]
+            .iter()
+            .map(|n| cn.iter().position(|x| x == n).unwrap())
+            .collect();
+        Self {
+            traj: Fmu::new(jt, "Trajectory", vec![]),
+            ctrl: Fmu::new(smc, "Controller", vec![(law_vr, law_value)]),
+            plant: Fmu::new(arm, "Plant", vec![]),
+            ty: vec![0.0; traj_outs.len()],
+            py: vec![0.0; plant_outs.len()],
+            cu: vec![0.0; ctrl_ins.len()],
+            cy: vec![0.0; ctrl_outs.len()],
+            pu: vec![0.0; 2],
+            tau: Vec::with_capacity(N),
+            traj_outs,
+            plant_outs,
+            ctrl_ins,
+            ctrl_outs,
+            plant_tau,
+            ctrl_src,
+            tau_idx,
+        }
+    }
+
+    fn restart(&mut self) {
+        self.traj.restart();
+        self.ctrl.restart();
+        self.plant.restart();
+        self.tau.clear();
+    }
+
+    fn exchange(&mut self) {
+        self.traj
+            .inst
+            .get_real(&self.traj_outs, &mut self.ty)
+            .expect("get");
+        self.plant
+            .inst
+            .get_real(&self.plant_outs, &mut self.py)
+            .expect("get");
+        for (u, s) in self.cu.iter_mut().zip(&self.ctrl_src) {
+            *u = match *s {
+                Src::Traj(i) => self.ty[i],
+                Src::Plant(i) => self.py[i],
+            };
+        }
+        self.ctrl
+            .inst
+            .set_real(&self.ctrl_ins, &self.cu)
+            .expect("set");
+        self.ctrl
+            .inst
+            .get_real(&self.ctrl_outs, &mut self.cy)
+            .expect("get");
+        self.pu[0] = self.cy[self.tau_idx[0]];
+        self.pu[1] = self.cy[self.tau_idx[1]];
+        self.plant
+            .inst
+            .set_real(&self.plant_tau, &self.pu)
+            .expect("set");
+    }
+
+    /// The 20 s run from a fresh start.
+    fn run(&mut self) {
+        let mut t = 0.0;
+        for _ in 0..N {
+            self.exchange();
+            self.tau.push([self.pu[0], self.pu[1]]);
+            self.traj.inst.do_step(t, H, true).expect("step");
+            self.ctrl.inst.do_step(t, H, true).expect("step");
+            self.plant.inst.do_step(t, H, true).expect("step");
+            t += H;
+        }
+        self.exchange();
+        black_box(&self.cy);
+    }
+}
+
+/// The plant's own calls in the FMU loop (set tau, step, get outputs), with the loop's
+/// recorded torques: the plant's share of (d).
+fn fmu_plant_replay(p: &mut Fmu, tau_vr: &[u32], outs: &[u32], tau: &[[f64; 2]], y: &mut [f64]) {
+    let mut t = 0.0;
+    for tk in tau {
+        p.inst.set_real(tau_vr, tk).expect("set");
+        p.inst.do_step(t, H, true).expect("step");
+        p.inst.get_real(outs, y).expect("get");
+        t += H;
+    }
+    black_box(y);
+}
+
+fn rust_plant_replay(spec: &LoopSpec, tau: &[[f64; 2]]) -> f64 {
+    let mut p = Plant::new(spec.plant, 0.0).unwrap();
+    let mut t = 0.0;
+    for tk in tau {
+        p.step(t, H, Vector2::from(*tk), Vector2::zeros()).unwrap();
+        t += H;
+    }
+    p.q_true()[0]
+}
+
+fn rust_loop_no_record(spec: &LoopSpec) -> f64 {
+    let mut lp = ClosedLoop::new(spec).unwrap();
+    let mut acc = 0.0;
+    for _ in 0..spec.steps {
+        acc += lp.step().unwrap().tau[0];
+    }
+    acc
+}
+
+// ----- statistics --------------------------------------------------------------------------------
+
+fn median(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The `p`-quantile (0..1) by linear interpolation between order statistics.
+fn quantile(xs: &[f64], p: f64) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let x = p * (v.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    if i + 1 < v.len() {
+        v[i] + f * (v[i + 1] - v[i])
+    } else {
+        v[i]
+    }
+}
+
+fn min(xs: &[f64]) -> f64 {
+    xs.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+fn time_ns(f: impl FnOnce()) -> f64 {
+    let t0 = Instant::now();
+    f();
+    t0.elapsed().as_nanos() as f64
+}
+
+/// Times every case in `rounds` interleaved rounds; returns ns per step, per case per round.
+fn measure(cases: &mut [(String, Box<dyn Case>)], rounds: usize) -> Vec<Vec<f64>> {
+    let batches: Vec<usize> = cases
+        .iter_mut()
+        .map(|(_, c)| {
+            c.restart();
+            c.run(1000); // warm-up
+            c.restart();
+            let per = time_ns(|| c.run(2000)) / 2000.0;
+            ((BATCH_NS / per) as usize).clamp(200, N)
+        })
+        .collect();
+    let mut ns = vec![Vec::with_capacity(rounds); cases.len()];
+    for _ in 0..rounds {
+        for (i, (_, c)) in cases.iter_mut().enumerate() {
+            let n = batches[i];
+            if c.left() < n {
+                c.restart();
+            }
+            ns[i].push(time_ns(|| c.run(n)) / n as f64);
+        }
+    }
+    ns
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let n = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default();
+    format!("{cpu}, {n} CPUs available, load average {load}")
+}
+
+// ----- main ----------------------------------------------------------------------------------------
+
+fn main() {
+    let opt = options();
+    println!("fmu_step: {}", machine());
+    let mut json = String::from("{\n");
+    let _ = writeln!(json, "  \"machine\": \"{}\",", machine().replace('"', "'"));
+
+    let imps: [Fmi2Import; 3] = ["JointTrajectory", "SlidingModeController", "TwoLinkArm"]
+        .map(|id| fmi::import::from_path(dist(id)).expect("the FMU imports"));
+    let (_tmp, ft_path) = feedthrough_fmu(&imps[0], "JointTrajectory");
+    let ft: Fmi2Import = fmi::import::from_path(&ft_path).expect("the Feedthrough FMU imports");
+    let (mt, mc, mp, mf) = (
+        model("JointTrajectory"),
+        model("SlidingModeController"),
+        model("TwoLinkArm"),
+        model("Feedthrough"),
+    );
+    let recorded: Vec<(Law, Recorded)> = Law::ALL.iter().map(|&l| (l, Recorded::new(l))).collect();
+    let rec0 = &recorded[0].1;
+
+    if opt.steps {
+        let mut cases: Vec<(String, Box<dyn Case>)> = Vec::new();
+        // Feedthrough with the numbers of inputs set and outputs read of each FMU; its 10
+        // outputs are read cyclically when more are asked for.
+        let ft_ins = vrs(mf, Causality::Input);
+        let ft_outs = vrs(mf, Causality::Output);
+        let floor = |label: &str, nin: usize, nout: usize, u: Vec<f64>| {
+            let outs = (0..nout).map(|i| ft_outs[i % ft_outs.len()]).collect();
+            let c = FmuStep::new(
+                Fmu::new(&ft, label, vec![]),
+                ft_ins[..nin].to_vec(),
+                outs,
+                u,
+            );
+            (
+                format!("(b) Feedthrough {nin} in / {nout} out"),
+                Box::new(c) as Box<dyn Case>,
+            )
+        };
+        let jt_outs = vrs(mt, Causality::Output);
+        let arm_ins = vrs(mp, Causality::Input);
+        let arm_outs = vrs(mp, Causality::Output);
+        let smc_ins = vrs(mc, Causality::Input);
+        let smc_outs = vrs(mc, Causality::Output);
+        let arm_u = rec0.table(&names(mp, &arm_ins));
+        let smc_u = rec0.table(&names(mc, &smc_ins));
+
+        // Groups: (FMU label, index of (a), of (b), of (c), of (c') if any).
+        let mut groups: Vec<(String, usize, usize, usize, Option<usize>)> = Vec::new();
+        let push = |cases: &mut Vec<(String, Box<dyn Case>)>, c: (String, Box<dyn Case>)| {
+            cases.push(c);
+            cases.len() - 1
+        };
+
+        let a = push(
+            &mut cases,
+            (
+                "(a) JointTrajectory".into(),
+                Box::new(FmuStep::new(
+                    Fmu::new(&imps[0], "JointTrajectory", vec![]),
+                    vec![],
+                    jt_outs.clone(),
+                    vec![],
+                )),
+            ),
+        );
+        let b = push(&mut cases, floor("ft-jt", 0, jt_outs.len(), vec![]));
+        let c = push(
+            &mut cases,
+            (
+                "(c) Trajectory::eval".into(),
+                Box::new(RustTrajectory {
+                    traj: Trajectory::paper_5_2(),
+                    y: [0.0; 6],
+                    k: 0,
+                    t: 0.0,
+                }),
+            ),
+        );
+        groups.push(("JointTrajectory".into(), a, b, c, None));
+
+        let a = push(
+            &mut cases,
+            (
+                "(a) TwoLinkArm".into(),
+                Box::new(FmuStep::new(
+                    Fmu::new(&imps[2], "TwoLinkArm", vec![]),
+                    arm_ins.clone(),
+                    arm_outs.clone(),
+                    arm_u.clone(),
+                )),
+            ),
+        );
+        let b = push(
+            &mut cases,
+            floor("ft-arm", arm_ins.len(), arm_outs.len(), arm_u.clone()),
+        );
+        let c = push(
+            &mut cases,
+            (
+                "(c) Plant::step + outputs".into(),
+                Box::new(RustPlant::new(rec0)),
+            ),
+        );
+        groups.push(("TwoLinkArm (rk4, 10 x 0.1 ms)".into(), a, b, c, None));
+
+        let b_smc = push(
+            &mut cases,
+            floor("ft-smc", smc_ins.len(), smc_outs.len(), smc_u.clone()),
+        );
+        let law_vr = vr_of(mc, "controller");
+        for (law, rec) in &recorded {
+            let value = sliding_mode_controller::CONTROLLER
+                .value_of(law.name())
+                .unwrap();
+            let u = rec.table(&names(mc, &smc_ins));
+            let a = push(
+                &mut cases,
+                (
+                    format!("(a) SlidingModeController {}", law.name()),
+                    Box::new(FmuStep::new(
+                        Fmu::new(&imps[1], law.name(), vec![(law_vr, value)]),
+                        smc_ins.clone(),
+                        smc_outs.clone(),
+                        u,
+                    )),
+                ),
+            );
+            let c = push(
+                &mut cases,
+                (
+                    format!("(c) Controller {} output+advance", law.name()),
+                    Box::new(RustController::new(*law, rec, false)),
+                ),
+            );
+            let c2 = push(
+                &mut cases,
+                (
+                    format!("(c') Controller {} + output at t+h", law.name()),
+                    Box::new(RustController::new(*law, rec, true)),
+                ),
+            );
+            groups.push((
+                format!("SlidingModeController {}", law.name()),
+                a,
+                b_smc,
+                c,
+                Some(c2),
+            ));
+        }
+
+        if let Some(want) = &opt.profile {
+            let (name, c) = cases
+                .iter_mut()
+                .find(|(n, _)| n.contains(want.as_str()))
+                .expect("no case of that name");
+            println!("profiling {name} for 5 s");
+            let t0 = Instant::now();
+            while t0.elapsed().as_secs_f64() < 5.0 {
+                c.restart();
+                c.run(N);
+            }
+            // Without destructors, so the extracted binaries stay for `perf report` (they are
+            // in the system's temporary folder, fmi-rs*).
+            std::process::exit(0);
+        }
+        let ns = measure(&mut cases, opt.rounds);
+        println!(
+            "\none communication step (h = 1 ms), ns, median [min] of {} interleaved rounds:",
+            opt.rounds
+        );
+        for (i, (name, _)) in cases.iter().enumerate() {
+            println!(
+                "  {name:<46} {:>9.1}  [{:>8.1}]",
+                median(&ns[i]),
+                min(&ns[i])
+            );
+        }
+        println!(
+            "\nlayer cost = (a) - (c); goal: layer cost <= 1.5 x (b) (the same calls on Feedthrough);"
+        );
+        println!(
+            "ratios: median over rounds of the per-round ratio [interquartile range]; (c') for the\n\
+             controller: (c) plus the evaluation at t+h that the get after the step returns"
+        );
+        println!(
+            "  {:<36} {:>8} {:>8} {:>8} {:>8} {:>7} {:>18} {:>5}",
+            "FMU", "(a) ns", "(b) ns", "(c) ns", "(a)-(c)", "(a)/(c)", "((a)-(c))/(b)", "goal"
+        );
+        let rounds = opt.rounds;
+        let per_round = |f: &dyn Fn(usize) -> f64| (0..rounds).map(f).collect::<Vec<f64>>();
+        let mut rows = Vec::new();
+        for (label, a, b, c, c2) in &groups {
+            let (a, b) = (&ns[*a], &ns[*b]);
+            for (tag, c) in std::iter::once(("", *c)).chain(c2.map(|i| ("'", i))) {
+                let c = &ns[c];
+                let layer = median(&per_round(&|r| a[r] - c[r]));
+                let ratio = per_round(&|r| (a[r] - c[r]) / b[r]);
+                let (q1, mr, q3) = (
+                    quantile(&ratio, 0.25),
+                    median(&ratio),
+                    quantile(&ratio, 0.75),
+                );
+                let met = mr <= 1.5;
+                let name = if tag.is_empty() {
+                    label.clone()
+                } else {
+                    format!("  vs (c'): {label}")
+                };
+                println!(
+                    "  {name:<36} {:>8.1} {:>8.1} {:>8.1} {layer:>8.1} {:>7.2} {mr:>6.2} [{q1:>4.2}-{q3:>4.2}] {:>5}",
+                    median(a),
+                    median(b),
+                    median(c),
+                    median(a) / median(c),
+                    if met { "met" } else { "NOT" }
+                );
+                rows.push(format!(
+                    "    {{\"fmu\": \"{label}\", \"versus\": \"(c{tag})\", \"a_ns\": {:.2}, \"b_ns\": {:.2}, \"c_ns\": {:.2}, \"layer_ns\": {layer:.2}, \"layer_over_floor\": {mr:.4}, \"layer_over_floor_q1\": {q1:.4}, \"layer_over_floor_q3\": {q3:.4}, \"goal_met\": {met}}}",
+                    median(a),
+                    median(b),
+                    median(c)
+                ));
+            }
+        }
+        json.push_str("  \"step\": [\n");
+        json.push_str(&rows.join(",\n"));
+        json.push('\n');
+        json.push_str("  ],\n");
+    }
+
+    if opt.loops {
+        println!(
+            "\n(d) 20 s closed loop of 5.2 at 1 ms ({N} steps), ms per run, median [min] of {} rounds:",
+            opt.loop_rounds
+        );
+        println!(
+            "  {:<10} {:>10} {:>10} {:>10} {:>8} {:>12} {:>12} {:>11} {:>11}",
+            "law",
+            "3 FMUs",
+            "Rust run()",
+            "Rust bare",
+            "FMU/run",
+            "FMU plant",
+            "Rust plant",
+            "plant/FMU",
+            "plant/Rust"
+        );
+        json.push_str("  \"loop\": [\n");
+        for (li, (law, rec)) in recorded.iter().enumerate() {
+            let spec = LoopSpec::paper_5_2(*law);
+            let mut lp = FmuLoop::new(&imps, *law);
+            lp.run();
+            let identical = lp.tau == rec.rec.tau[..N];
+            let tau_rec = lp.tau.clone();
+            let mut plant_only = Fmu::new(&imps[2], "PlantOnly", vec![]);
+            let tau_vr = lp.plant_tau.clone();
+            let outs = lp.plant_outs.clone();
+            let mut y = vec![0.0; outs.len()];
+            let (mut fmu, mut run, mut bare, mut fp, mut rp) =
+                (vec![], vec![], vec![], vec![], vec![]);
+            for _ in 0..opt.loop_rounds {
+                lp.restart();
+                fmu.push(time_ns(|| lp.run()) / 1e6);
+                run.push(
+                    time_ns(|| {
+                        black_box(closed_loop::run(black_box(&spec)).unwrap());
+                    }) / 1e6,
+                );
+                bare.push(
+                    time_ns(|| {
+                        black_box(rust_loop_no_record(black_box(&spec)));
+                    }) / 1e6,
+                );
+                plant_only.restart();
+                fp.push(
+                    time_ns(|| fmu_plant_replay(&mut plant_only, &tau_vr, &outs, &tau_rec, &mut y))
+                        / 1e6,
+                );
+                rp.push(
+                    time_ns(|| {
+                        black_box(rust_plant_replay(&spec, black_box(&tau_rec)));
+                    }) / 1e6,
+                );
+            }
+            let r = opt.loop_rounds;
+            let fmu_over_run = median(&(0..r).map(|i| fmu[i] / run[i]).collect::<Vec<_>>());
+            let share_fmu = median(&(0..r).map(|i| fp[i] / fmu[i]).collect::<Vec<_>>());
+            let share_rust = median(&(0..r).map(|i| rp[i] / bare[i]).collect::<Vec<_>>());
+            println!(
+                "  {:<10} {:>6.2} [{:>5.2}] {:>6.2} [{:>5.2}] {:>6.2} [{:>5.2}] {:>7.2}x {:>12.2} {:>12.2} {:>10.0}% {:>10.0}%{}",
+                law.name(),
+                median(&fmu),
+                min(&fmu),
+                median(&run),
+                min(&run),
+                median(&bare),
+                min(&bare),
+                fmu_over_run,
+                median(&fp),
+                median(&rp),
+                100.0 * share_fmu,
+                100.0 * share_rust,
+                if identical {
+                    ""
+                } else {
+                    "  (torques differ from the Rust loop!)"
+                }
+            );
+            let _ = writeln!(
+                json,
+                "    {{\"law\": \"{}\", \"fmu_loop_ms\": {:.4}, \"rust_run_ms\": {:.4}, \"rust_bare_ms\": {:.4}, \"fmu_over_rust_run\": {fmu_over_run:.4}, \"fmu_plant_ms\": {:.4}, \"rust_plant_ms\": {:.4}, \"plant_share_fmu\": {share_fmu:.4}, \"plant_share_rust\": {share_rust:.4}, \"bit_identical\": {identical}}}{}",
+                law.name(),
+                median(&fmu),
+                median(&run),
+                median(&bare),
+                median(&fp),
+                median(&rp),
+                if li + 1 < recorded.len() { "," } else { "" }
+            );
+        }
+        json.push_str("  ],\n");
+        println!(
+            "  (3 FMUs: the harness's Gauss-Seidel calls through the C API; Rust run(): closed_loop::run,\n   \
+             recording every signal; Rust bare: ClosedLoop::step only; plant columns: the plant's\n   \
+             calls (FMU) or Plant::step (Rust) alone with the loop's torques, and their share)"
+        );
+    }
+
+    if let Some(path) = opt.json {
+        let _ = writeln!(json, "  \"rounds\": {}", opt.rounds);
+        json.push_str("}\n");
+        std::fs::write(&path, json).expect("write the JSON");
+        println!("\nwrote {}", path.display());
+    }
+}
