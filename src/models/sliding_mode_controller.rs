@@ -173,7 +173,17 @@ pub struct SlidingModeController {
     restored: Option<State<2>>,
     /// Why the last change of tunable gains was refused; fails the next step.
     pending: Option<String>,
+    /// The parameter values `follow_gains` last compared with the configuration in use
+    /// (`None` after the controller is rebuilt). While they are unchanged so is the outcome,
+    /// so a step need not rebuild and compare the whole configuration (which cost about a
+    /// tenth of a step through the C API, three times per step).
+    params_seen: Option<[u64; N_PARAMS]>,
 }
+
+/// Value reference of the first parameter: every variable from here on is a parameter, and
+/// none before (checked by a test), so `config_from` reads only `values[FIRST_PARAM..]`.
+const FIRST_PARAM: usize = Var::ControllerSel as usize;
+const N_PARAMS: usize = VARIABLES.len() - FIRST_PARAM;
 
 /// Version of this model's part of the serialized state.
 const STATE_VERSION: u32 = 1;
@@ -316,11 +326,29 @@ impl SlidingModeController {
             Err(e) => self.pending = Some(format!("restoring the controller failed: {e}")),
         }
         self.last = None;
+        self.params_seen = None;
     }
 
     /// Takes over tunable gains changed between steps.
     fn follow_gains(&mut self, v: &Values) {
         let Some(c) = self.ctrl.as_mut() else { return };
+        let params = &v.as_slice()[FIRST_PARAM..];
+        // Bitwise, without an early exit, so that it vectorizes (a few ns); bitwise equal
+        // values give the same configuration, and a -0.0 for 0.0 only costs a comparison.
+        if let Some(seen) = &self.params_seen
+            && params
+                .iter()
+                .zip(seen)
+                .fold(0, |acc, (x, s)| acc | (x.to_bits() ^ s))
+                == 0
+        {
+            return;
+        }
+        let mut seen = [0u64; N_PARAMS];
+        for (s, x) in seen.iter_mut().zip(params) {
+            *s = x.to_bits();
+        }
+        self.params_seen = Some(seen);
         let cfg = config_from(v);
         if cfg == *c.config() {
             return;
@@ -435,6 +463,7 @@ limits and the nominal model are fixed.";
         self.last = None;
         self.restored = None;
         self.pending = None;
+        self.params_seen = None;
         Ok(())
     }
 
@@ -675,6 +704,15 @@ mod tests {
                 .any(|p| d.name.starts_with(p));
             assert_eq!(d.depends_on_inputs, ft, "{}", d.name);
         }
+        // follow_gains compares values[FIRST_PARAM..]: exactly the parameters.
+        for (i, d) in VARIABLES.iter().enumerate() {
+            assert_eq!(
+                d.causality == Causality::Parameter,
+                i >= FIRST_PARAM,
+                "{}",
+                d.name
+            );
+        }
         assert_eq!(CONTROLLER.value_of("CTC_PD"), Some(5));
         assert_eq!(ADAPTIVE_LAW.value_of("ref29_eq40"), Some(2));
         assert_eq!(CHI_FORM.value_of("m0_scaled"), Some(2));
@@ -760,6 +798,10 @@ mod tests {
         assert_ne!(v.get_array::<_, 2>(Var::Tau1), before);
         m.do_step(0.0, 1e-3, &mut v).unwrap();
         v.set(Var::Sigma, -1.0);
+        m.update_outputs(1e-3, &mut v);
+        let e = m.do_step(1e-3, 1e-3, &mut v).unwrap_err();
+        assert!(e.contains("sigma"), "{e}");
+        // Still refused while the value stays (the parameters are compared once).
         m.update_outputs(1e-3, &mut v);
         let e = m.do_step(1e-3, 1e-3, &mut v).unwrap_err();
         assert!(e.contains("sigma"), "{e}");
