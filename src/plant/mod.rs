@@ -408,11 +408,17 @@ impl Plant {
         }
         let arm = self.arm;
         let dist = self.params.disturbance;
+        // RK4's second and third stages are at the same time: the disturbance (three sines)
+        // is evaluated once for both, the same value as twice (same time, same function).
+        let mut last_dist = (f64::NAN, Vector2::zeros());
         let mut rhs = |tt: f64, x: &Vector4<f64>| -> Result<Vector4<f64>, StepFailure> {
             let q = Vector2::new(x[0], x[1]);
             let dq = Vector2::new(x[2], x[3]);
             let d = arm.terms(&q, &dq);
-            let b = applied + dist.torque(tt) - d.c * dq - d.g;
+            if tt.to_bits() != last_dist.0.to_bits() {
+                last_dist = (tt, dist.torque(tt));
+            }
+            let b = applied + last_dist.1 - d.c * dq - d.g;
             match solve_spd2(&d.m, &b) {
                 Some(ddq) => Ok(Vector4::new(dq[0], dq[1], ddq[0], ddq[1])),
                 None if all_finite(x) && all_finite(&b) => {
