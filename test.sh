@@ -16,3 +16,9 @@ echo "==> cargo test"
 cargo test --quiet
 echo "==> pytest"
 "$VENV/bin/python" -m pytest -q tests/python
+
+# --- reliability (issue 6): memory check of every FMU, fuzz smoke run (30 s per target) ---
+echo "==> valgrind memcheck"
+scripts/valgrind.sh
+echo "==> fuzz smoke run"
+scripts/fuzz.sh --smoke

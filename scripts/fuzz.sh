@@ -6,6 +6,7 @@
 #   scripts/fuzz.sh --smoke      30 s per target (what ./test.sh runs)
 #   scripts/fuzz.sh              the long run: FUZZ_SECONDS per target (default 1800)
 #   FUZZ_SECONDS=7200 scripts/fuzz.sh
+#   FUZZ_TOOLCHAIN=stable scripts/fuzz.sh --smoke   force the stable + RUSTC_BOOTSTRAP path
 #
 # Installs cargo-fuzz (pinned) if missing. Uses a nightly toolchain if rustup has one;
 # otherwise the machine's one stable toolchain with RUSTC_BOOTSTRAP=1 (cargo fuzz needs
@@ -25,7 +26,7 @@ if ! cargo fuzz --version 2>/dev/null | grep -q "$CARGO_FUZZ_VERSION"; then
     cargo install cargo-fuzz --version "$CARGO_FUZZ_VERSION" --locked --quiet
 fi
 
-if rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+if [ "${FUZZ_TOOLCHAIN:-}" != stable ] && rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
     fuzz=(cargo +nightly fuzz)
     echo "==> toolchain: $(rustup run nightly rustc --version)"
 else

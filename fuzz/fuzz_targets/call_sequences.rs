@@ -28,7 +28,10 @@ struct Slot {
 fuzz_target!(|data: &[u8]| {
     let mut b = Bytes::new(data);
     let cb = callbacks();
-    let guids: Vec<CString> = MODELS.iter().map(|m| CString::new(m.guid()).unwrap()).collect();
+    let guids: Vec<CString> = MODELS
+        .iter()
+        .map(|m| CString::new(m.guid()).unwrap())
+        .collect();
     let mut inst: Vec<Slot> = Vec::new();
     let mut states: Vec<fmi2FMUstate> = Vec::new();
     let mut ops = 0;
@@ -39,12 +42,28 @@ fuzz_target!(|data: &[u8]| {
             if inst.len() < 3 {
                 let k = b.u8() as usize;
                 let m = k % MODELS.len();
-                let guid = if k & 0x80 != 0 { c"{bad}".as_ptr() } else { guids[m].as_ptr() };
-                let name = if k & 0x40 != 0 { c"".as_ptr() } else { c"fuzz".as_ptr() };
-                let ty = if k & 0x20 != 0 { fmi2Type_fmi2ModelExchange } else { fmi2Type_fmi2CoSimulation };
+                let guid = if k & 0x80 != 0 {
+                    c"{bad}".as_ptr()
+                } else {
+                    guids[m].as_ptr()
+                };
+                let name = if k & 0x40 != 0 {
+                    c"".as_ptr()
+                } else {
+                    c"fuzz".as_ptr()
+                };
+                let ty = if k & 0x20 != 0 {
+                    fmi2Type_fmi2ModelExchange
+                } else {
+                    fmi2Type_fmi2CoSimulation
+                };
                 let c = fmi2Instantiate(name, ty, guid, null(), &cb, 0, (k & 1) as fmi2Boolean);
                 if !c.is_null() {
-                    inst.push(Slot { c, n_vars: MODELS[m].variables.len() as u32, t: 0.0 });
+                    inst.push(Slot {
+                        c,
+                        n_vars: MODELS[m].variables.len() as u32,
+                        t: 0.0,
+                    });
                 }
             }
             continue;
@@ -93,7 +112,16 @@ fuzz_target!(|data: &[u8]| {
             }
             7 => {
                 let mut out = vec![0.0; n];
-                fmi2GetReal(c, vr_p, n, if b.u8() % 16 == 0 { null_mut() } else { out.as_mut_ptr() });
+                fmi2GetReal(
+                    c,
+                    vr_p,
+                    n,
+                    if b.u8() % 16 == 0 {
+                        null_mut()
+                    } else {
+                        out.as_mut_ptr()
+                    },
+                );
             }
             8 => {
                 let v: Vec<f64> = (0..n).map(|_| b.real()).collect();
@@ -151,7 +179,11 @@ fuzz_target!(|data: &[u8]| {
                 if fmi2SerializedFMUstateSize(c, s, &mut size) == fmi2Status_fmi2OK {
                     let mut buf = vec![0 as fmi2Byte; size];
                     let cut = b.u8() as usize;
-                    let give = if cut < 200 { size } else { size.saturating_sub(cut - 199) };
+                    let give = if cut < 200 {
+                        size
+                    } else {
+                        size.saturating_sub(cut - 199)
+                    };
                     fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), give);
                     if b.u8() & 1 == 1 && !buf.is_empty() {
                         let at = b.u32() as usize % buf.len();
@@ -189,7 +221,12 @@ fuzz_target!(|data: &[u8]| {
                 fmi2GetStringStatus(c, kind, &mut s);
             }
             20 => {
-                let all = [c"logAll".as_ptr(), c"logCalls".as_ptr(), c"nonsense%s".as_ptr(), null()];
+                let all = [
+                    c"logAll".as_ptr(),
+                    c"logCalls".as_ptr(),
+                    c"nonsense%s".as_ptr(),
+                    null(),
+                ];
                 let k = (b.u8() % 5) as usize;
                 fmi2SetDebugLogging(c, (b.u8() & 1) as i32, k, all.as_ptr());
             }
@@ -224,7 +261,15 @@ fuzz_target!(|data: &[u8]| {
             fmi2FreeFMUstate(first.c, &mut s);
         }
     } else if !states.is_empty() {
-        let c = fmi2Instantiate(c"cleanup".as_ptr(), fmi2Type_fmi2CoSimulation, guids[0].as_ptr(), null(), &cb, 0, 0);
+        let c = fmi2Instantiate(
+            c"cleanup".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guids[0].as_ptr(),
+            null(),
+            &cb,
+            0,
+            0,
+        );
         for mut s in states.drain(..) {
             fmi2FreeFMUstate(c, &mut s);
         }

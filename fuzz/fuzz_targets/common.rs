@@ -14,8 +14,14 @@ type Fixed6 = unsafe extern "C" fn(
     fmi2String,
     fmi2String,
 );
-type Variadic =
-    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+type Variadic = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    ...
+);
 
 /// Aborts (a finding) if the FMU logs with a format other than "%s", or logs a caught panic:
 /// every panic inside the layer is a bug even though the host survives it.

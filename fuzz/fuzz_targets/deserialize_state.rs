@@ -32,7 +32,15 @@ fuzz_target!(|data: &[u8]| {
     let m = &MODELS[b.u8() as usize % MODELS.len()];
     let mode = b.u8() % 3;
     let guid = CString::new(m.guid()).unwrap();
-    let c = fmi2Instantiate(c"fuzz".as_ptr(), fmi2Type_fmi2CoSimulation, guid.as_ptr(), null(), &cb, 0, 0);
+    let c = fmi2Instantiate(
+        c"fuzz".as_ptr(),
+        fmi2Type_fmi2CoSimulation,
+        guid.as_ptr(),
+        null(),
+        &cb,
+        0,
+        0,
+    );
     assert!(!c.is_null());
     fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
     fmi2EnterInitializationMode(c);
@@ -73,7 +81,8 @@ fuzz_target!(|data: &[u8]| {
         }
     };
     let mut st: fmi2FMUstate = null_mut();
-    if fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), bytes.len(), &mut st) == fmi2Status_fmi2OK {
+    if fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), bytes.len(), &mut st) == fmi2Status_fmi2OK
+    {
         fmi2SetFMUstate(c, st);
         let mut now = 0.0;
         fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut now);
@@ -91,7 +100,10 @@ fuzz_target!(|data: &[u8]| {
             }
             now += 1e-3;
             if fmi2GetReal(c, outs.as_ptr(), outs.len(), y.as_mut_ptr()) == fmi2Status_fmi2OK {
-                assert!(y.iter().all(|x| x.is_finite()), "fmi2OK with non-finite outputs {y:?}");
+                assert!(
+                    y.iter().all(|x| x.is_finite()),
+                    "fmi2OK with non-finite outputs {y:?}"
+                );
             }
         }
         fmi2FreeFMUstate(c, &mut st);
