@@ -18,9 +18,11 @@
 //! the controller), so the branches of the laws are taken as in a real run; a replay restarts
 //! (outside the timed region) after the 20 000 recorded steps.
 //!
-//! Timing: the cases are measured in interleaved rounds (each round times one batch of every
-//! case, batches of about 2 ms), so slow drifts of a shared machine hit every case alike;
-//! figures are medians over rounds, and ratios are medians of the per-round ratios.
+//! Timing: the thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`), so that the time the thread
+//! waits for a core on a shared machine is not counted. The cases are measured in interleaved
+//! rounds (each round times one batch of every case, batches of about 2 ms), so slow drifts
+//! hit every case alike; figures are medians over rounds, and ratios are medians of the
+//! per-round ratios.
 //!
 //!     ./build-fmu.sh && cargo bench --bench fmu_step
 //!     cargo bench --bench fmu_step -- --quick            # fewer rounds
@@ -67,7 +69,7 @@ struct Options {
 fn options() -> Options {
     let mut o = Options {
         rounds: 60,
-        loop_rounds: 7,
+        loop_rounds: 9,
         json: None,
         steps: true,
         loops: true,
@@ -746,10 +748,24 @@ fn min(xs: &[f64]) -> f64 {
     xs.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
+/// CPU time of this thread, ns. On a shared machine the wall clock also counts the time the
+/// thread waits for a core; its CPU time does not.
+fn cpu_ns() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64
+}
+
+/// Thread CPU time of `f`, ns.
 fn time_ns(f: impl FnOnce()) -> f64 {
-    let t0 = Instant::now();
+    let t0 = cpu_ns();
     f();
-    t0.elapsed().as_nanos() as f64
+    cpu_ns() - t0
 }
 
 /// Times every case in `rounds` interleaved rounds; returns ns per step, per case per round.
