@@ -8,8 +8,10 @@
 //!     cargo bench --bench closed_loop
 //!
 //! One iteration is a whole run (tens of ms), so the groups use flat sampling with 10
-//! samples: about 15 s for the five laws. `benches/fmu_step.rs` times the same loop through
-//! the three FMUs side by side with this one.
+//! samples: under a minute for the five laws. Times are the thread's CPU time
+//! (`CLOCK_THREAD_CPUTIME_ID`, through `iter_custom`), so that waiting for a core on a shared
+//! machine is not counted. `benches/fmu_step.rs` times the same loop through the three FMUs
+//! side by side with this one.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -20,6 +22,27 @@ use astsmc_fmu::dynamics::TwoLinkArm;
 use astsmc_fmu::plant::Plant;
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use nalgebra::Vector2;
+
+/// CPU time of this thread.
+fn cpu() -> Duration {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+/// `iters` runs of `f`, timed on the thread's CPU clock.
+fn cpu_iters<T>(iters: u64, mut f: impl FnMut() -> T) -> Duration {
+    let t0 = cpu();
+    for _ in 0..iters {
+        black_box(f());
+    }
+    cpu() - t0
+}
 
 fn bench(c: &mut Criterion) {
     for law in Law::ALL {
@@ -47,45 +70,51 @@ fn bench(c: &mut Criterion) {
             .warm_up_time(Duration::from_millis(300))
             .measurement_time(Duration::from_secs(1));
         g.bench_function("run (records every signal)", |b| {
-            b.iter(|| black_box(closed_loop::run(black_box(&spec)).unwrap()))
+            b.iter_custom(|iters| cpu_iters(iters, || closed_loop::run(black_box(&spec)).unwrap()))
         });
         g.bench_function("ClosedLoop::step (no record)", |b| {
-            b.iter(|| {
-                let mut lp = ClosedLoop::new(black_box(&spec)).unwrap();
-                for _ in 0..n {
-                    black_box(lp.step().unwrap());
-                }
-                lp.plant.q_true()
+            b.iter_custom(|iters| {
+                cpu_iters(iters, || {
+                    let mut lp = ClosedLoop::new(black_box(&spec)).unwrap();
+                    for _ in 0..n {
+                        black_box(lp.step().unwrap());
+                    }
+                    lp.plant.q_true()
+                })
             })
         });
         g.bench_function("plant alone", |b| {
-            b.iter(|| {
-                let mut p = Plant::new(spec.plant, 0.0).unwrap();
-                let mut t = 0.0;
-                for &tk in &tau {
-                    p.step(t, spec.h, black_box(tk), Vector2::zeros()).unwrap();
-                    t += spec.h;
-                }
-                p.q_true()
+            b.iter_custom(|iters| {
+                cpu_iters(iters, || {
+                    let mut p = Plant::new(spec.plant, 0.0).unwrap();
+                    let mut t = 0.0;
+                    for &tk in &tau {
+                        p.step(t, spec.h, black_box(tk), Vector2::zeros()).unwrap();
+                        t += spec.h;
+                    }
+                    p.q_true()
+                })
             })
         });
         g.bench_function("controller alone", |b| {
-            b.iter(|| {
-                let mut ctrl = ctrl0.clone();
-                for inp in &inputs {
-                    let o = ctrl.output(black_box(inp));
-                    ctrl.advance(&o, spec.h).unwrap();
-                }
-                ctrl.state().l
+            b.iter_custom(|iters| {
+                cpu_iters(iters, || {
+                    let mut ctrl = ctrl0.clone();
+                    for inp in &inputs {
+                        let o = ctrl.output(black_box(inp));
+                        ctrl.advance(&o, spec.h).unwrap();
+                    }
+                    ctrl.state().l
+                })
             })
         });
         g.bench_function("trajectory alone", |b| {
-            b.iter(|| {
-                let mut acc = 0.0;
-                for k in 0..n {
-                    acc += spec.trajectory.eval(black_box(k as f64 * spec.h)).q[0];
-                }
-                acc
+            b.iter_custom(|iters| {
+                cpu_iters(iters, || {
+                    for k in 0..n {
+                        black_box(spec.trajectory.eval(black_box(k as f64 * spec.h)));
+                    }
+                })
             })
         });
         g.finish();
