@@ -769,8 +769,15 @@ fn time_ns(f: impl FnOnce()) -> f64 {
 }
 
 /// Times every case in `rounds` interleaved rounds; returns ns per step, per case per round.
-fn measure(cases: &mut [(String, Box<dyn Case>)], rounds: usize) -> Vec<Vec<f64>> {
-    let batches: Vec<usize> = cases
+/// The cases of each set in `lockstep` run batches of the same length, so that they replay
+/// the same stretch of the run in every round (the cost of a step depends on where in the
+/// run it is: branches of the laws, sizes of the arguments of the sines).
+fn measure(
+    cases: &mut [(String, Box<dyn Case>)],
+    rounds: usize,
+    lockstep: &[Vec<usize>],
+) -> Vec<Vec<f64>> {
+    let mut batches: Vec<usize> = cases
         .iter_mut()
         .map(|(_, c)| {
             c.restart();
@@ -780,6 +787,12 @@ fn measure(cases: &mut [(String, Box<dyn Case>)], rounds: usize) -> Vec<Vec<f64>
             ((BATCH_NS / per) as usize).clamp(200, N)
         })
         .collect();
+    for set in lockstep {
+        let n = set.iter().map(|&i| batches[i]).min().unwrap_or(N);
+        for &i in set {
+            batches[i] = n;
+        }
+    }
     let mut ns = vec![Vec::with_capacity(rounds); cases.len()];
     for _ in 0..rounds {
         for (i, (_, c)) in cases.iter_mut().enumerate() {
@@ -977,7 +990,12 @@ fn main() {
             // in the system's temporary folder, fmi-rs*).
             std::process::exit(0);
         }
-        let ns = measure(&mut cases, opt.rounds);
+        // (a), (c) and (c') of an FMU replay the same steps; Feedthrough does not care.
+        let lockstep: Vec<Vec<usize>> = groups
+            .iter()
+            .map(|(_, a, _, c, c2)| [Some(*a), Some(*c), *c2].into_iter().flatten().collect())
+            .collect();
+        let ns = measure(&mut cases, opt.rounds, &lockstep);
         println!(
             "\none communication step (h = 1 ms), ns, median [min] of {} interleaved rounds:",
             opt.rounds
