@@ -174,7 +174,7 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ),
     (
         "logStatusWarning",
-        "Messages of calls that return fmi2Warning",
+        "Messages of calls that return fmi2Warning (always passed to the logger)",
     ),
     (
         "logStatusError",
@@ -403,11 +403,13 @@ impl Instance {
         self.time
     }
 
-    /// Whether messages of `category` reach the logger. Errors always do, so that a failed
-    /// call is never silent.
+    /// Whether messages of `category` reach the logger. Warnings and errors always do, so
+    /// that a call returning fmi2Warning or worse is never silent.
     pub fn log_enabled(&self, category: Category) -> bool {
-        matches!(category, Category::Error | Category::Fatal)
-            || (self.logging_on && self.categories & (1 << category as u32) != 0)
+        matches!(
+            category,
+            Category::Warning | Category::Error | Category::Fatal
+        ) || (self.logging_on && self.categories & (1 << category as u32) != 0)
     }
 
     pub fn log(&self, status: Status, category: Category, message: &str) {
