@@ -10,7 +10,8 @@ same 20 s, 1 ms closed loop of scenario 5.2 (ASTSMC, ANFTSMC, ANSMC), it times:
 * (i) a plain NumPy implementation of the same closed loop written below (arm of eq. (37),
   RK4 with 10 sub-steps, the three laws): what a researcher would otherwise write;
 * (ii) ``fmpy.ssp.simulate_ssp`` and libcosimpy on ``dist/5.2-robustness.ssp`` (its ASTSMC
-  run), libcosim with no observer and with a time-series observer of every output;
+  run), libcosim with no observer and with a time-series observer of every output (its
+  set-up, loading the three FMUs, timed apart; libcosim's own threads are counted);
 * (iii) fmpy's per-call floor: the harness's FMI calls of one communication step (three
   ``fmi2GetReal`` of 6, 9 and 16 values, two ``fmi2SetReal`` of 10 and 2 values, three
   ``fmi2DoStep``), made in a bare loop on three instances of the trivial ``Feedthrough``
@@ -406,6 +407,7 @@ def run_libcosim(path: Path, stop: float, step: float, observe: dict | None):
     from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.ERROR)
+    c0 = time.process_time()
     ex = CosimExecution.from_ssp_file(str(path), step_size=int(round(step * 1e9)))
     if observe:
         n = int(round(stop / step))
@@ -416,9 +418,10 @@ def run_libcosim(path: Path, stop: float, step: float, observe: dict | None):
             by_name = {v.name.decode() if isinstance(v.name, bytes) else v.name: v for v in ex.slave_variables(idx)}
             for name in names:
                 obs.start_time_series(idx, by_name[name].reference, CosimVariableType.REAL)
+    c1 = time.process_time()
     if not ex.simulate_until(int(round(stop * 1e9))):
         raise RuntimeError("libcosim: simulate_until failed")
-    return ex
+    return c1 - c0, time.process_time() - c1  # CPU s of the set-up, of the run
 
 
 # ----- the Rust side -------------------------------------------------------------------------------
@@ -525,14 +528,19 @@ def main(argv=None) -> int:
     ssp = dist / SSP
     m = int(round(args.ssp_stop / h))
     fm = timed(lambda: run_simulate_ssp(ssp, args.ssp_stop, h), 1)
-    lc0 = timed(lambda: run_libcosim(ssp, args.ssp_stop, h, None), max(1, args.repeat // 2))
-    lc1 = timed(lambda: run_libcosim(ssp, args.ssp_stop, h, names), max(1, args.repeat // 2))
-    print(f"\n(ii) {SSP} (ASTSMC, Jacobi), {args.ssp_stop:g} s, set-up included:")
-    for label, r in [("fmpy.ssp.simulate_ssp", fm), ("libcosim, no observer", lc0),
-                     ("libcosim, time series of every output", lc1)]:
-        print(f"  {label:<38} {r[0] * 1e3:9.1f} ms ({r[1] * 1e3:.1f})  {r[0] / m * 1e6:7.2f} us/step")
-    out["ssp"] = {"stop": args.ssp_stop, "fmpy_cpu_s": fm[0], "fmpy_wall_s": fm[1], "libcosim_cpu_s": lc0[0],
-                  "libcosim_wall_s": lc0[1], "libcosim_observed_cpu_s": lc1[0], "libcosim_observed_wall_s": lc1[1]}
+    lc = {}
+    for label, obs in (("no observer", None), ("time series of every output", names)):
+        runs = [run_libcosim(ssp, args.ssp_stop, h, obs) for _ in range(args.repeat)]
+        lc[label] = (statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs))
+    print(f"\n(ii) {SSP} (ASTSMC, Jacobi), {args.ssp_stop:g} s:")
+    print(f"  {'fmpy.ssp.simulate_ssp (set-up included)':<44} {fm[0] * 1e3:9.1f} ms ({fm[1] * 1e3:.1f})"
+          f"  {fm[0] / m * 1e6:7.2f} us/step")
+    for label, (setup, run) in lc.items():
+        print(f"  libcosim, {label:<34} {run * 1e3:9.1f} ms + {setup * 1e3:.1f} ms set-up  {run / m * 1e6:7.2f} us/step")
+    out["ssp"] = {"stop": args.ssp_stop, "fmpy_cpu_s": fm[0], "fmpy_wall_s": fm[1],
+                  "libcosim_setup_cpu_s": lc["no observer"][0], "libcosim_run_cpu_s": lc["no observer"][1],
+                  "libcosim_observed_setup_cpu_s": lc["time series of every output"][0],
+                  "libcosim_observed_run_cpu_s": lc["time series of every output"][1]}
 
     # (i) the NumPy loop.
     numpy_res = {}
@@ -586,8 +594,9 @@ def main(argv=None) -> int:
           f" (with the exchange: {hs / (b1[0] / n):5.2f}x)")
     goals["harness_over_bare_real"] = hs / (b0[0] / n)
     sim = fm[0] / m
-    print(f"  fmpy.ssp.simulate_ssp / harness = {sim / hs:5.1f}x; libcosim / harness = {lc0[0] / m / hs:5.2f}x"
-          f" (no observer), {lc1[0] / m / hs:5.2f}x (observed); both include their set-up")
+    l0, l1 = lc["no observer"][1] / m, lc["time series of every output"][1] / m
+    print(f"  fmpy.ssp.simulate_ssp / harness = {sim / hs:5.1f}x (set-up included); libcosim / harness ="
+          f" {l0 / hs:5.2f}x (no observer), {l1 / hs:5.2f}x (observed), set-up excluded")
     out["goals"] = goals
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2, default=float))
