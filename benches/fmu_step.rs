@@ -986,8 +986,13 @@ fn main() {
                 c.restart();
                 c.run(N);
             }
-            // Without destructors, so the extracted binaries stay for `perf report` (they are
-            // in the system's temporary folder, fmi-rs*).
+            // Without destructors, so the extracted binaries stay for `perf report`.
+            println!(
+                "left for perf report (delete afterwards): {} and the fmi-rs* folders of this \
+                 run in {}",
+                _tmp.0.display(),
+                std::env::temp_dir().display()
+            );
             std::process::exit(0);
         }
         // (a), (c) and (c') of an FMU replay the same steps; Feedthrough does not care.
