@@ -592,7 +592,7 @@ impl Instance {
                 self.host.initialize(self.time, &mut Collected::default())?;
                 self.outputs_at(self.time)?;
             }
-            MachineState::StepComplete => self.outputs_at(self.time)?,
+            MachineState::StepComplete | MachineState::Terminated => self.outputs_at(self.time)?,
             // Elsewhere the values are what the last completed step left.
             _ => {}
         }
@@ -702,10 +702,11 @@ impl Instance {
         if let Err(reason) = self.host.do_step(t, h) {
             return Err(format!("step from t = {t} by h = {h} failed: {reason}"));
         }
-        self.outputs_at(end)?;
         self.time = end;
         self.last_successful_time = end;
-        self.dirty = false;
+        // Outputs at the new time are computed when first read: in a Gauss-Seidel master the
+        // next inputs usually arrive before that, and one evaluation then serves both.
+        self.dirty = true;
         Ok(())
     }
 
