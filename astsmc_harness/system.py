@@ -55,6 +55,10 @@ from .scenario import Experiment, ParamSet
 ROLES = tuple(FMU_FILES)  # ("Trajectory", "Controller", "Plant")
 #: The order in which inputs are fed, per role (Gauss–Seidel: trajectory, controller, plant).
 GS_ORDER = ("Trajectory", "Controller", "Plant")
+#: The order of the outputs in the row (and the recorded columns): each consumer's sources
+#: then lie side by side (the controller reads the trajectory's outputs and the plant's q, dq;
+#: the plant reads the controller's tau), so inputs are set straight from the row.
+ROW_ORDER = ("Trajectory", "Plant", "Controller")
 TIME_GRIDS = ("accumulate", "ns")
 JACOBI_INITS = ("consistent", "zero")
 
@@ -162,7 +166,7 @@ class ClosedLoop:
         self.columns: list[str] = []
         self._slices: dict[str, slice] = {}
         pos = 0
-        for role in ROLES:
+        for role in ROW_ORDER:
             names = self.output_names[role]
             self._slices[role] = slice(pos, pos + len(names))
             self.columns += [f"{role}.{n}" for n in names]
@@ -173,16 +177,22 @@ class ClosedLoop:
         for role, comp in self.components.items():
             view = self._row[self._slices[role]]  # contiguous view into the row
             self._readers[role] = comp.real_reader(self.output_names[role], view) if len(view) else (lambda: None)
-        # Input gathering per target: indices into the row, and the setter.
+        # Input gathering per target: indices into the row, and the setter from a buffer.
         self._gather: dict[str, tuple[np.ndarray, np.ndarray, Callable[[], None]]] = {}
+        # Where a target's sources lie side by side in the row, its inputs are set straight
+        # from that slice (value references listed in row order): no copy per step.
+        self._direct: dict[str, Callable[[], None]] = {}
         for role, comp in self.components.items():
             conns = [c for c in self.connections if c.target == role]
             if not conns:
                 continue
+            conns.sort(key=lambda c: col_index[f"{c.source}.{c.output}"])
             idx = np.array([col_index[f"{c.source}.{c.output}"] for c in conns], dtype=np.intp)
             buf = np.zeros(len(conns))
-            writer = comp.real_writer([c.input for c in conns], buf)
-            self._gather[role] = (idx, buf, writer)
+            inputs = [c.input for c in conns]
+            self._gather[role] = (idx, buf, comp.real_writer(inputs, buf))
+            if np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+                self._direct[role] = comp.real_writer(inputs, self._row[idx[0] : idx[0] + len(idx)])
         self.n_joints = sum(1 for n in self.output_names["Controller"] if n.startswith("tau["))
 
     # ----- one run ------------------------------------------------------------------------
@@ -203,6 +213,10 @@ class ClosedLoop:
         return resolved
 
     def _exchange(self, role: str) -> None:
+        direct = self._direct.get(role)
+        if direct is not None:
+            direct()
+            return
         g = self._gather.get(role)
         if g is not None:
             idx, buf, writer = g
