@@ -22,7 +22,7 @@ seconds=${FUZZ_SECONDS:-1800}
 [ "${1:-}" = "--smoke" ] && seconds=30
 
 if ! cargo fuzz --version 2>/dev/null | grep -q "$CARGO_FUZZ_VERSION"; then
-    echo "==> installing cargo-fuzz $CARGO_FUZZ_VERSION"
+    echo "==> installing cargo-fuzz $CARGO_FUZZ_VERSION (cargo install, from crates.io)"
     cargo install cargo-fuzz --version "$CARGO_FUZZ_VERSION" --locked --quiet
 fi
 
@@ -30,6 +30,8 @@ if [ "${FUZZ_TOOLCHAIN:-}" != stable ] && rustup toolchain list 2>/dev/null | gr
     fuzz=(cargo +nightly fuzz)
     echo "==> toolchain: $(rustup run nightly rustc --version)"
 else
+    # No nightly to be had (a machine of this kind fetches no toolchain): use stable with
+    # RUSTC_BOOTSTRAP=1 rather than try to install one.
     export RUSTC_BOOTSTRAP=1
     fuzz=(cargo fuzz)
     echo "==> toolchain: $(rustc --version) with RUSTC_BOOTSTRAP=1"

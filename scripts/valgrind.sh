@@ -11,10 +11,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 repeat=${REPEAT:-3}
 
-if ! command -v valgrind >/dev/null; then
-    echo "==> installing valgrind"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq valgrind >/dev/null
-fi
+# shellcheck source=scripts/setup.sh
+source scripts/setup.sh
+ensure_valgrind
 ls dist/*.fmu >/dev/null 2>&1 || { echo "error: no dist/*.fmu: run ./build-fmu.sh first" >&2; exit 1; }
 
 echo "==> cargo build --release --example valgrind_driver"
