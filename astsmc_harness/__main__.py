@@ -62,12 +62,15 @@ def cmd_run(args) -> int:
         print(f"\nwrote {out_dir / 'surface.csv'} and {out_dir / 'metrics.json'}")
         return 0
     overrides = _overrides(args.set)
-    runner = Runner(args.fmu_dir, stop=args.stop, master=args.master, total=None)
+    runner = Runner(args.fmu_dir, stop=args.stop, master=args.master, total=None, connect=_connect(args.connect))
     names = args.run or [r.name for r in sc.runs]
     results = {}
+    signals = {}  # for --plot
     try:
         for name in names:
             res = runner.run(sc, name, overrides)
+            if args.plot:
+                signals[sc.run(name).name] = res
             path = res.to_csv(out_dir / f"{sc.run(name).name}.csv", precision=args.precision)
             results[sc.run(name).name] = {"label": sc.run(name).label, "metrics": res.metrics(),
                                           "parameters": res.meta["parameters"], "final_outputs": res.meta.get("final_outputs"),
@@ -80,7 +83,27 @@ def cmd_run(args) -> int:
     o = Outcome(sc, runs={n: {"metrics": r["metrics"], "label": r["label"]} for n, r in results.items()})
     print(text_table(*metrics_rows(o)))
     print(f"\nmetrics: {out_dir / 'metrics.json'}")
+    if args.plot:
+        from .report import plot_runs
+
+        for path in plot_runs(sc, signals, out_dir, overrides):
+            print(f"figure: {path}")
     return 0
+
+
+def _connect(pairs: list[str] | None) -> dict:
+    """``--connect Plant.theta[1]=q[1]`` (repeatable) -> ``{"Plant.theta[1]": "q[1]"}``."""
+    from .errors import ScenarioError
+
+    out = {}
+    for pair in pairs or []:
+        if "=" not in pair:
+            raise ScenarioError(f"--connect {pair!r}: expected Component.fmu_name=harness_name (e.g. Plant.theta[1]=q[1])")
+        key, value = pair.split("=", 1)
+        if key.strip() in out:
+            raise ScenarioError(f"--connect: {key.strip()} is mapped twice")
+        out[key.strip()] = value.strip()
+    return out
 
 
 def cmd_paper(args) -> int:
@@ -116,6 +139,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="co-simulation master")
     p.add_argument("--precision", type=int, default=17, help="significant digits in the CSV (default 17: exact)")
     p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.add_argument("--connect", action="append", metavar="Component.fmu_name=name",
+                   help="know an FMU's variable by another name, so the connections by name find it (repeatable), "
+                        "e.g. Plant.theta[1]=q[1], or a whole array: Plant.theta=q (astsmc_harness/README.md)")
+    p.add_argument("--plot", action="store_true", help="also draw the runs' figures (PNG) into the output folder")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("paper", help="run every scenario and write the report (Markdown + PNG) to docs/report/")

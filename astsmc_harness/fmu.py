@@ -23,7 +23,7 @@ import tempfile
 import weakref
 from collections import deque
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -101,7 +101,7 @@ class ModelInfo:
     Enough to resolve parameter values and to write SSP archives, without instantiating.
     """
 
-    def __init__(self, role: str, fmu_path: str | Path):
+    def __init__(self, role: str, fmu_path: str | Path, renames: Mapping[str, str] | None = None):
         self.role = role
         self.path = Path(fmu_path)
         if not self.path.is_file():
@@ -117,7 +117,53 @@ class ModelInfo:
                                [f"FMI {md.fmiVersion} is not supported (FMI 2.0 only)"])
         self.model_description = md
         self.model = md.modelName
-        self.variables = {v.name: v for v in md.modelVariables}
+        #: The harness's name of each variable -> the name in the FMU's modelDescription.xml.
+        self.fmu_names: dict[str, str] = {}
+        self._order = [(v.name, v) for v in md.modelVariables]
+        self.variables = dict(self._order)
+        if renames:
+            self._rename(renames)
+
+    def _rename(self, renames: Mapping[str, str]) -> None:
+        """Give variables another name in the harness (``{"theta[1]": "q[1]"}``; an array
+        name renames every element: ``{"theta": "q"}``). Value references are untouched."""
+        mapping: dict[str, str] = {}  # FMU name -> harness name
+        problems = []
+        for old, new in renames.items():
+            new = str(new).strip()
+            if not new:
+                problems.append(f"{old}: empty new name")
+            elif old in self.variables:
+                mapping[old] = new
+            elif f"{old}[1]" in self.variables:
+                if array_base(new)[1] is not None:
+                    problems.append(f"{old} is an array; map it to an array name ({array_base(new)[0]}), not to {new}")
+                    continue
+                i = 1
+                while f"{old}[{i}]" in self.variables:
+                    mapping[f"{old}[{i}]"] = f"{new}[{i}]"
+                    i += 1
+            else:
+                try:
+                    self.variable(old)
+                except ScenarioError as exc:
+                    problems.append(str(exc))
+        taken: dict[str, str] = {}
+        for name, _ in self._order:
+            harness = mapping.get(name, name)
+            if harness in taken:
+                problems.append(f"{harness!r} would name both {taken[harness]} and {name} of the FMU")
+            taken[harness] = name
+        if problems:
+            raise ScenarioError(f"{self.role} ({self.model}): cannot rename: " + "; ".join(problems))
+        self.fmu_names = {new: old for old, new in mapping.items()}
+        self._order = [(mapping.get(name, name), v) for name, v in self._order]
+        self.variables = dict(self._order)
+
+    def described(self, name: str) -> str:
+        """``Plant.q[1]``, or ``Plant.q[1] (the FMU's theta[1])`` for a renamed variable."""
+        fmu = self.fmu_names.get(name)
+        return f"{self.role}.{name}" + (f" (the FMU's {fmu})" if fmu else "")
 
     # ----- variables ----------------------------------------------------------------------
 
@@ -125,7 +171,7 @@ class ModelInfo:
         """Variable names with the given causality (and type), in modelDescription order."""
         caus = {causality} if isinstance(causality, str) else set(causality)
         ts = set(types)
-        return [v.name for v in self.model_description.modelVariables if v.causality in caus and v.type in ts]
+        return [n for n, v in self._order if v.causality in caus and v.type in ts]
 
     def vr(self, name: str) -> int:
         return self.variable(name).valueReference
@@ -239,11 +285,11 @@ class FmuComponent(ModelInfo):
     """
 
     def __init__(self, role: str, fmu_path: str | Path, instance_name: str | None = None,
-                 logging_on: bool = False, echo_log: bool = False):
+                 logging_on: bool = False, echo_log: bool = False, renames: Mapping[str, str] | None = None):
         self.unzipdir: Path | None = None
         self.slave: FMU2Slave | None = None
         self._instantiated = False
-        super().__init__(role, fmu_path)
+        super().__init__(role, fmu_path, renames)
         md = self.model_description
         self.log: deque[str] = deque(maxlen=40)
         self.warnings = 0

@@ -21,7 +21,7 @@ from .claims import ClaimResult, Context, evaluate_all, fmt
 from .metrics import LABELS
 from .paths import REPO_ROOT, REPORT_DIR
 from .results import SimulationResult, write_json
-from .scenario import Scenario, list_scenarios, load_scenario
+from .scenario import Scenario, list_scenarios, load_scenario, parse_connect
 from .surface import SurfaceResult, simulate_surfaces
 from .system import ClosedLoop
 from .values import number
@@ -33,8 +33,9 @@ class Runner:
     """One :class:`ClosedLoop` shared by every run (reset between runs), with a run counter."""
 
     def __init__(self, fmu_dir: str | Path | None = None, stop: float | None = None, progress: bool | None = None,
-                 total: int | None = None, master: str | None = None):
+                 total: int | None = None, master: str | None = None, connect: Mapping[str, Any] | None = None):
         self.fmu_dir = fmu_dir
+        self.connect = parse_connect(connect or {})  # on top of each scenario's [connect]
         self.stop = stop
         self.progress = progress
         self.total = total
@@ -45,7 +46,19 @@ class Runner:
     @property
     def loop(self) -> ClosedLoop:
         if self._loop is None:
-            self._loop = ClosedLoop(self.fmu_dir)
+            self._loop = ClosedLoop(self.fmu_dir, connect=self.connect)
+        return self._loop
+
+    def _loop_for(self, sc: Scenario) -> ClosedLoop:
+        """The loop with the scenario's ``[connect]`` renames (and the runner's on top)."""
+        renames = {r: dict(m) for r, m in sc.connect.items()}
+        for r, m in self.connect.items():
+            renames.setdefault(r, {}).update(m)
+        renames = {r: m for r, m in renames.items() if m}
+        if self._loop is not None and self._loop.renames != renames:
+            self.close()
+        if self._loop is None:
+            self._loop = ClosedLoop(self.fmu_dir, connect=renames)
         return self._loop
 
     def close(self) -> None:
@@ -65,7 +78,7 @@ class Runner:
         counter = f"[{self.count}/{self.total}] " if self.total else ""
         label = f"{counter}{sc.id} {spec.name}{(' ' + tag) if tag else ''}"
         params = sc.run_parameters(spec, overrides)
-        res = self.loop.run(self.experiment(sc), params, master=self.master, progress=self.progress, label=label)
+        res = self._loop_for(sc).run(self.experiment(sc), params, master=self.master, progress=self.progress, label=label)
         res.meta.update(scenario=sc.id, run=spec.name, label=spec.label)
         return res
 
@@ -132,13 +145,14 @@ def run_scenario_outcome(sc: Scenario, runner: Runner | None, sweeps: bool = Tru
     return out
 
 
-def draw_figures(out: Outcome, fig_dir: Path) -> list[Path]:
+def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = None, note: str = "") -> list[Path]:
+    """Draw ``specs`` (default: the scenario's ``[[figures]]``); ``note`` is added to every title."""
     sc = out.scenario
     paths = []
     labels = {n: r["label"] for n, r in out.runs.items()}
-    for f in sc.figures:
+    for f in (sc.figures if specs is None else specs):
         kind, file = f["kind"], fig_dir / f["file"]
-        title = f.get("title", f"{sc.id}: {sc.title}")
+        title = f.get("title", f"{sc.id}: {sc.title}") + (f"\n{note}" if note else "")
         if kind == "surface" and out.surface is not None:
             paths.append(figures.surface_figure(out.surface, file, title=title))
             continue
@@ -164,6 +178,25 @@ def draw_figures(out: Outcome, fig_dir: Path) -> list[Path]:
             paths.append(figures.sweep_figure(sw, labels, file, metrics, title=title if "title" in f else f"{sc.id}: sweep of {sw['parameter']}"))
     out.figures = paths
     return paths
+
+
+_RUN_FIGURES = ("tracking", "adaptation", "noise")
+
+
+def plot_runs(sc: Scenario, results: Mapping[str, SimulationResult], out_dir: Path,
+              overrides: Mapping[str, Any] | None = None) -> list[Path]:
+    """The figures of ``run --plot``: the scenario's figures of runs (tracking, adaptation,
+    noise) drawn with the runs that were run, or, for a scenario without any, the tracking
+    figure of every run (plus L and ‖s‖ when the controller adapts L)."""
+    out = Outcome(sc, runs={n: {"result": r, "label": sc.run(n).label, "metrics": r.metrics()}
+                            for n, r in results.items()})
+    specs = [f for f in sc.figures if f.get("kind") in _RUN_FIGURES and set(f.get("runs", [])) & set(results)]
+    if not specs and results:
+        specs = [{"kind": "tracking", "file": "tracking.png", "runs": list(results)}]
+        if any(r.meta.get("controller_law") in ("ASTSMC", "ASTSMCSC") for r in results.values()):
+            specs.append({"kind": "adaptation", "file": "adaptation.png", "runs": list(results)})
+    note = ", ".join(f"{k} = {v}" for k, v in (overrides or {}).items())
+    return draw_figures(out, Path(out_dir), specs, note=f"overrides: {note}" if note else "")
 
 
 # ----- text output --------------------------------------------------------------------------

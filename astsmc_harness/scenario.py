@@ -100,6 +100,8 @@ class Scenario:
     claims: list[dict] = field(default_factory=list)
     figures: list[dict] = field(default_factory=list)
     surface: dict = field(default_factory=dict)
+    #: ``[connect]``: role -> {the FMU's variable name: the name the harness connects it by}
+    connect: dict[str, dict[str, str]] = field(default_factory=dict)
 
     @property
     def slug(self) -> str:
@@ -152,6 +154,45 @@ def merge_overrides(params: ParamSet, overrides: Mapping[str, Any], what: str) -
     return params
 
 
+def parse_connect(table: Mapping[str, Any], what: str = "connect") -> dict[str, dict[str, str]]:
+    """``{"Plant.theta[1]": "q[1]"}`` (or ``{"Plant": {"theta[1]": "q[1]"}}``) -> ``{"Plant":
+    {"theta[1]": "q[1]"}}``: the Plant's variable ``theta[1]`` is known to the harness as
+    ``q[1]``, so the connections by name feed it to ``Controller.q[1]``. The new name may repeat
+    the component (``"Plant.q[1]"``); it is a rename within one component, never across."""
+    out: dict[str, dict[str, str]] = {}
+
+    def add(role: str, old: str, new: Any, key: str) -> None:
+        if not isinstance(new, str) or not new.strip():
+            raise ScenarioError(f"{what} {key}: expected the new variable name as text, got {new!r}")
+        new = new.strip()
+        if "." in new:
+            try:
+                other = canonical_role(new.split(".", 1)[0])
+            except KeyError:
+                other = None  # a dotted variable name
+            if other is not None and other != role:
+                raise ScenarioError(f"{what} {key} = {new!r}: a mapping renames a variable of {role}; "
+                                    f"it cannot name a variable of {other}")
+            if other == role:
+                new = new.split(".", 1)[1]
+        if old in out.setdefault(role, {}):
+            raise ScenarioError(f"{what}: {role}.{old} is mapped twice")
+        out[role][old] = new
+
+    for key, value in table.items():
+        if isinstance(value, Mapping):
+            try:
+                role = canonical_role(key)
+            except KeyError as exc:
+                raise ScenarioError(f"{what}: {exc.args[0]}") from None
+            for name, new in value.items():
+                add(role, name, new, f"{role}.{name}")
+            continue
+        role, name = split_key(key, what)
+        add(role, name, value, key)
+    return out
+
+
 def make_experiment(data: Mapping[str, Any], where: str) -> Experiment:
     unknown = set(data) - {"start", "stop", "step", "master", "t_ss"}
     if unknown:
@@ -175,7 +216,8 @@ def make_experiment(data: Mapping[str, Any], where: str) -> Experiment:
     return Experiment(start=start, stop=stop, step=step, master=master, t_ss=t_ss)
 
 
-_TOP_KEYS = {"scenario", "experiment", "parameters", "runs", "sweeps", "ssp", "claims", "figures", "surface", "fast_terminal"}
+_TOP_KEYS = {"scenario", "experiment", "parameters", "runs", "sweeps", "ssp", "claims", "figures", "surface", "fast_terminal",
+             "connect"}
 
 
 def load_scenario(source: str | Path) -> Scenario:
@@ -225,6 +267,7 @@ def scenario_from_dict(data: Mapping[str, Any], path: Path | None = None) -> Sce
             raise ScenarioError(f"{where} [parameters.{comp}] must be a table")
         params.setdefault(role, {}).update(values)
     sc.parameters = params
+    sc.connect = parse_connect(data.get("connect", {}), f"{where} [connect]")
 
     names = set()
     for i, r in enumerate(data.get("runs", [])):
@@ -285,5 +328,5 @@ def list_scenarios() -> list[Scenario]:
 
 __all__ = [
     "Experiment", "RunSpec", "SweepSpec", "Scenario", "ParamSet", "FMU_FILES",
-    "load_scenario", "list_scenarios", "merge_overrides", "split_key", "resolve_scenario_path",
+    "load_scenario", "list_scenarios", "merge_overrides", "split_key", "resolve_scenario_path", "parse_connect",
 ]

@@ -3,10 +3,13 @@
 Connections are made by variable name: every Real input of the controller is fed by the
 output of the same name of the trajectory or the plant (``q_ref[i]``, ``dq_ref[i]``,
 ``ddq_ref[i]`` from the trajectory, ``q[i]``, ``dq[i]`` from the plant), and every Real input
-of the plant by the controller output of the same name (``tau[i]``). Inputs without a source
-of that name (the plant's ``tau_ext[i]``) keep the value they were given (their start value,
-or a ``--set``). :func:`connections` derives the list from the modelDescriptions; the SSP
-writer uses the same list.
+of the plant by the controller output of the same name (``tau[i]``). Before a run,
+:func:`check_wiring` refuses an open loop: every other input must be set by the run's
+parameters or be *held* at its start value on purpose (:data:`HELD_INPUTS`: the plant's
+``tau_ext[i]``), and every connection must join an output to an input of the same (Real) type.
+``connect`` renames variables of a component for the harness (``{"Plant.theta": "q"}``), so
+that an FMU naming them differently is connected by the same rule. :func:`connections`
+derives the list from the modelDescriptions; the SSP writer uses the same list.
 
 Masters (fixed communication step ``h``, ``t_k`` = communication points):
 
@@ -41,16 +44,16 @@ from __future__ import annotations
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from .errors import FmuCallError, ScenarioError
-from .fmu import FmuComponent
+from .fmu import FmuComponent, ModelInfo, array_base
 from .paths import FMU_FILES, canonical_role, fmu_paths
 from .progress import Progress
 from .results import SimulationResult
-from .scenario import Experiment, ParamSet
+from .scenario import Experiment, ParamSet, parse_connect
 
 ROLES = tuple(FMU_FILES)  # ("Trajectory", "Controller", "Plant")
 #: The order in which inputs are fed, per role (Gauss–Seidel: trajectory, controller, plant).
@@ -61,6 +64,7 @@ GS_ORDER = ("Trajectory", "Controller", "Plant")
 ROW_ORDER = ("Trajectory", "Plant", "Controller")
 TIME_GRIDS = ("accumulate", "ns")
 JACOBI_INITS = ("consistent", "zero")
+_ALL_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
 
 
 @dataclass(frozen=True)
@@ -74,22 +78,99 @@ class Connection:
         return f"{self.source}.{self.output} -> {self.target}.{self.input}"
 
 
-def connections(components: Mapping[str, FmuComponent]) -> list[Connection]:
-    """Connections by name (see the module docstring). Raises if a name is ambiguous."""
-    outputs: dict[str, list[str]] = {}
-    for role, comp in components.items():
-        for name in comp.names("output"):
-            outputs.setdefault(name, []).append(role)
-    result = []
+#: Inputs the standard loop leaves at their start value on purpose: the plant's extra
+#: external torque (0 N·m unless set). Every other input must be connected or set.
+HELD_INPUTS = ("Plant.tau_ext",)
+
+
+def plan_connections(components: Mapping[str, ModelInfo]) -> tuple[list[Connection], list[tuple[tuple[str, str], str]]]:
+    """Connections by name (see the module docstring), and what is wrong with the wiring.
+
+    An input is fed by the output of the same name of another component; the two must have
+    the same type, and only Real connections are exchanged. A same-named variable that is not
+    an output (a parameter, a local) cannot feed it; two outputs of that name make it ambiguous.
+    Inputs that no variable of another component names are not problems here: whether they
+    are set is a question of the run's parameters (:func:`check_wiring`)."""
+    result: list[Connection] = []
+    problems: list[tuple[tuple[str, str], str]] = []  # ((target role, input), what is wrong)
     for role in GS_ORDER:
         comp = components[role]
-        for name in comp.names("input"):
-            sources = [r for r in outputs.get(name, []) if r != role]
-            if len(sources) > 1:
-                raise ScenarioError(f"input {role}.{name} matches outputs of {sources}: ambiguous")
-            if sources:
-                result.append(Connection(sources[0], name, role, name))
-    return result
+        for name in comp.names("input", types=_ALL_TYPES):
+            target = comp.variables[name]
+            others = [(r, components[r]) for r in GS_ORDER if r != role and name in components[r].variables]
+            outs = [(r, c) for r, c in others if c.variables[name].causality == "output"]
+            if len(outs) > 1:
+                problems.append(((role, name), f"{comp.described(name)} matches outputs of {', '.join(r for r, _ in outs)}: ambiguous"))
+            elif outs:
+                r, src = outs[0]
+                stype = src.variables[name].type
+                if stype != target.type:
+                    problems.append(((role, name), f"{src.described(name)} -> {comp.described(name)}: "
+                                                   f"type {stype} feeds {target.type}"))
+                elif target.type != "Real":
+                    problems.append(((role, name), f"{src.described(name)} -> {comp.described(name)}: "
+                                                   f"{target.type} connections are not supported (Real only)"))
+                else:
+                    result.append(Connection(r, name, role, name))
+            elif others:
+                r, src = others[0]
+                v = src.variables[name]
+                problems.append(((role, name), f"{comp.described(name)} would be fed by {src.described(name)}, "
+                                               f"but that is a {v.causality} ({v.type}), not an output"))
+    return result, problems
+
+
+def connections(components: Mapping[str, ModelInfo]) -> list[Connection]:
+    """The connections by name; raises :class:`ScenarioError` if any is wrong (see
+    :func:`plan_connections`)."""
+    conns, problems = plan_connections(components)
+    if problems:
+        raise ScenarioError("the connections by name are wrong:\n  " + "\n  ".join(t for _, t in problems))
+    return conns
+
+
+def _is_held(role: str, name: str, held: Sequence[str]) -> bool:
+    return f"{role}.{name}" in held or f"{role}.{array_base(name)[0]}" in held
+
+
+def check_wiring(components: Mapping[str, ModelInfo], resolved: Mapping[str, Mapping[str, Any]],
+                 held: Sequence[str] = HELD_INPUTS, conns: Sequence[Connection] | None = None,
+                 problems: Sequence[tuple[tuple[str, str], str]] | None = None) -> None:
+    """Refuse an open loop: every input must be connected, set by the run's parameters
+    (``resolved``: role -> {variable: value}) or listed in ``held``; every connection must
+    join an output to an input of the same type. Raises one :class:`ScenarioError` listing
+    every unconnected input and every wrong connection."""
+    if conns is None or problems is None:
+        conns, problems = plan_connections(components)
+    fed = {(c.target, c.input) for c in conns}
+    read = {(c.source, c.output) for c in conns}
+    inputs = [(r, n) for r in GS_ORDER for n in components[r].names("input", types=_ALL_TYPES)]
+    wrong = {target for target, _ in problems}
+    n_held = sum(1 for r, n in inputs if (r, n) not in fed and _is_held(r, n, held))
+    open_ = [(r, n) for r, n in inputs if (r, n) not in fed and (r, n) not in wrong
+             and n not in resolved.get(r, {}) and not _is_held(r, n, held)]
+    if not open_ and not problems:
+        return
+    lines = [f"the closed loop is not fully connected: {len(conns)} connections for {len(inputs)} inputs "
+             f"({len(open_)} unconnected, {len(problems)} wrong, {n_held} held at their start value: "
+             f"{', '.join(held) or 'none'})"]
+    if open_:
+        lines.append("unconnected inputs (nothing feeds them, nothing sets them):")
+        for r, n in open_:
+            line = f"  {components[r].described(n)}"
+            idx = array_base(n)[1]
+            unread = [] if idx is None else [f"{o}.{m}" for o in GS_ORDER if o != r for m in components[o].names("output")
+                                             if (o, m) not in read and array_base(m)[1] == idx]
+            if unread:
+                line += f"; unread outputs of index {idx}: {', '.join(unread)}"
+            lines.append(line)
+    if problems:
+        lines.append("wrong connections:")
+        lines += [f"  {text}" for _, text in problems]
+    lines.append("Connections are made by name. Map a variable named differently with --connect "
+                 "'Plant.theta[1]=q[1]' (or a [connect] table in the scenario file; an array at once: "
+                 "'Plant.theta=q'), or set the input (--set Component.name=value).")
+    raise ScenarioError("\n".join(lines))
 
 
 def _time_grid(exp: Experiment, grid: str) -> np.ndarray:
@@ -126,22 +207,28 @@ class ClosedLoop:
     """
 
     def __init__(self, fmu_dir: str | Path | None = None, fmus: Mapping[str, str | Path] | None = None,
-                 logging_on: bool = False, echo_log: bool = False, instance_prefix: str = ""):
+                 logging_on: bool = False, echo_log: bool = False, instance_prefix: str = "",
+                 connect: Mapping[str, Any] | None = None, held_inputs: Sequence[str] = HELD_INPUTS):
         paths = fmu_paths(fmu_dir)
         if fmus:
             for role, p in fmus.items():
                 paths[canonical_role(role)] = Path(p)
         self.paths = paths
+        #: role -> {FMU's name: harness name}, from ``connect`` (see :func:`~astsmc_harness.scenario.parse_connect`)
+        self.renames = parse_connect(connect or {}, "connect")
+        self.held_inputs = tuple(held_inputs)
         self.components: dict[str, FmuComponent] = {}
         try:
             for role in ROLES:
                 self.components[role] = FmuComponent(
-                    role, paths[role], instance_name=instance_prefix + role, logging_on=logging_on, echo_log=echo_log
+                    role, paths[role], instance_name=instance_prefix + role, logging_on=logging_on, echo_log=echo_log,
+                    renames=self.renames.get(role),
                 )
         except BaseException:
             self.close()
             raise
-        self.connections = connections(self.components)
+        # Wrong connections are reported with the unconnected inputs before the first run.
+        self.connections, self.wiring_problems = plan_connections(self.components)
         self._used = False
         self.runs = 0
         self._build_buffers()
@@ -203,6 +290,7 @@ class ClosedLoop:
         for comp_name, table in params.items():
             role = canonical_role(comp_name)
             resolved[role] = self.components[role].resolve(table)  # validate all before touching FMUs
+        check_wiring(self.components, resolved, self.held_inputs, self.connections, self.wiring_problems)
         for role, comp in self.components.items():
             if self._used:
                 comp.reset()
@@ -347,6 +435,7 @@ class ClosedLoop:
             "parameters": params_used,
             "warnings": {r: c.warnings for r, c in comps.items()},
             "connections": [str(c) for c in self.connections],
+            "renames": {r: dict(m) for r, m in self.renames.items() if m},
             "controller_law": self._controller_law(),
             "final_outputs": final_outputs,
             "n_joints": self.n_joints,
