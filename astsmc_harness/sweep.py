@@ -72,6 +72,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import sys
 import tempfile
 import threading
@@ -311,6 +312,20 @@ class Study:
             role, name = split_key(self.seed_parameter)
             if infos[role].variable(name).type != "Integer":
                 raise StudyError(f"study {self.name}: seed_parameter {self.seed_parameter} must be an Integer parameter")
+        # The loop of every run must be closed: resolve one point per run (the grid and the draws
+        # set the same names at every point) and check the wiring, as each run would.
+        from .system import check_wiring
+
+        seen: set[str] = set()
+        for p in self.points():
+            if p.run in seen:
+                continue
+            seen.add(p.run)
+            resolved = {role: infos[role].resolve(table) for role, table in p.parameters.items()}
+            try:
+                check_wiring(infos, resolved)
+            except ScenarioError as exc:
+                raise StudyError(f"study {self.name}, run {p.run}: {exc}") from None
         finals = {n for n in infos["Controller"].names("output", types=("Integer", "Enumeration", "Boolean"))}
         for role in ("Trajectory", "Plant"):
             finals |= {f"{role}.{n}" for n in infos[role].names("output", types=("Integer", "Enumeration", "Boolean"))}
@@ -458,17 +473,137 @@ def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: flo
     if unknown:
         raise StudyError(f"{where} [output]: unknown keys {sorted(unknown)}")
     metrics = list(out.get("metrics", DEFAULT_METRICS))
+    if not metrics or not all(isinstance(m, str) for m in metrics):
+        raise StudyError(f"{where} [output]: metrics must be a non-empty list of names")
     batch = out.get("batch_size")
     if batch is not None and (not isinstance(batch, int) or batch < 1):
         raise StudyError(f"{where} [output]: batch_size must be a positive integer")
 
-    return Study(
+    study = Study(
         name=name, title=str(head.get("title", name)), description=str(head.get("description", "")).strip(),
         path=path, scenario=sc, experiment=exp, runs=runs, set=_check_keys(data.get("set", {}), f"{where} [set]"),
         grid=grid, draws=n_draws, seed=seed, seed_parameter=seed_parameter, distributions=dists, metrics=metrics,
         batch_size=batch, figures=list(data.get("figures", [])), tables=list(data.get("tables", [])),
         reductions=reductions,
     )
+    problems = summary_spec_problems(study)
+    if problems:
+        raise StudyError(f"{where}: the summary's figures and tables are invalid:\n  " + "\n  ".join(problems))
+    return study
+
+
+#: The keys of each ``[[figures]]`` / ``[[tables]]`` kind (see :mod:`astsmc_harness.sweep_report`):
+#: required, optional. Every spec may also have ``title``; figures a ``file``.
+FIGURE_KINDS = {
+    "heatmap": (("x", "y"), ("metrics", "agg")),
+    "histogram": ((), ("metrics", "by")),
+    "scatter": (("x", "y"), ("color",)),
+}
+TABLE_KINDS = {
+    "by": (("column",), ("metrics",)),
+    "top": ((), ("metric", "n", "metrics")),
+    "wins": ((), ("metrics", "among")),
+    "same": (("a", "b"), ("metrics",)),
+    "reference": (("where",), ("metrics",)),
+    "sensitivity": ((), ("metrics", "parameters", "runs")),
+}
+AGGREGATES = ("median", "mean", "min", "max")
+#: Columns of every results row a figure or table may name (besides parameters and metrics).
+ROW_COLUMNS = ("run", "grid_index", "draw", "seed", "status", "sim_s", "run_s")
+
+
+def summary_spec_problems(study: "Study") -> list[str]:
+    """What is wrong with the study's ``[[figures]]`` and ``[[tables]]`` (empty: all good).
+
+    Checked when the study is loaded, so that a bad figure stops the sweep before its first
+    run, not after the last."""
+    problems: list[str] = []
+    runs = [r.name for r in study.runs]
+    kept = set(study.metrics)
+
+    def is_metric(key: str) -> bool:
+        base, _, rest = key.partition("[")
+        if key in kept:
+            return True
+        return bool(rest) and base in kept and base in PER_JOINT_KEYS and rest[:-1].isdigit() and rest.endswith("]")
+
+    def column_ok(key: Any) -> bool:
+        return isinstance(key, str) and (key in ROW_COLUMNS or key in study.varied or is_metric(key))
+
+    known_columns = f"run, draw, seed, the varied parameters ({', '.join(study.varied) or 'none'}), the kept metrics " \
+                    f"({', '.join(study.metrics)})"
+    files: dict[str, str] = {}
+    for section, kinds in (("figures", FIGURE_KINDS), ("tables", TABLE_KINDS)):
+        specs = study.figures if section == "figures" else study.tables
+        for i, spec in enumerate(specs, start=1):
+            where = f"[[{section}]] #{i}"
+            if not isinstance(spec, Mapping):
+                problems.append(f"{where}: expected a table")
+                continue
+            kind = spec.get("kind")
+            if kind not in kinds:
+                problems.append(f"{where}: kind must be one of {', '.join(kinds)} (got {kind!r})")
+                continue
+            where = f"[[{section}]] #{i} ({kind})"
+            need, optional = kinds[kind]
+            allowed = {"kind", "title", *need, *optional} | ({"file"} if section == "figures" else set())
+            missing = [k for k in need if k not in spec]
+            if missing:
+                problems.append(f"{where}: needs {', '.join(missing)}")
+            unknown = sorted(set(spec) - allowed)
+            if unknown:
+                problems.append(f"{where}: unknown keys {unknown} (it takes {', '.join(sorted(allowed - {'kind'}))})")
+            for key in ("x", "y", "by", "color", "column"):
+                if key in spec and not column_ok(spec[key]):
+                    problems.append(f"{where}: {key} = {spec[key]!r} is not a column of the results; known: {known_columns}")
+            if kind == "heatmap":
+                for key in ("x", "y"):
+                    if key in spec and spec[key] not in study.grid:
+                        problems.append(f"{where}: {key} = {spec[key]!r} must be a grid parameter "
+                                        f"({', '.join(study.grid) or 'the study has no [grid]'})")
+                if spec.get("agg", "median") not in AGGREGATES:
+                    problems.append(f"{where}: agg must be one of {', '.join(AGGREGATES)} (got {spec.get('agg')!r})")
+            metrics = spec.get("metrics", [])
+            if not isinstance(metrics, list) or not metrics and "metrics" in spec:
+                problems.append(f"{where}: metrics must be a non-empty list")
+                metrics = []
+            for m in list(metrics) + ([spec["metric"]] if "metric" in spec else []):
+                if not isinstance(m, str) or not is_metric(m):
+                    problems.append(f"{where}: metric {m!r} is not kept by the study ([output] metrics: "
+                                    f"{', '.join(study.metrics)})")
+            if "metrics" not in spec and section == "figures" and kind != "scatter":
+                defaults = ["rms_e_ss"] if kind == "heatmap" else ["rms_e_ss", "tv_tau"]
+                for m in defaults:
+                    if not is_metric(m):
+                        problems.append(f"{where}: without metrics it plots {', '.join(defaults)}, but the study does "
+                                        f"not keep {m}; give metrics")
+            if "n" in spec and (not isinstance(spec["n"], int) or isinstance(spec["n"], bool) or spec["n"] < 1):
+                problems.append(f"{where}: n must be a positive integer")
+            for key in ("among", "runs"):
+                for r in spec.get(key, []) if isinstance(spec.get(key, []), list) else [spec.get(key)]:
+                    if r not in runs:
+                        problems.append(f"{where}: {key} names {r!r}, not a run of the study ({', '.join(runs)})")
+            for key in ("a", "b"):
+                if key in spec and spec[key] not in runs:
+                    problems.append(f"{where}: {key} = {spec[key]!r} is not a run of the study ({', '.join(runs)})")
+            if "where" in spec:
+                if not isinstance(spec["where"], Mapping) or not spec["where"]:
+                    problems.append(f"{where}: where must be a table {{column = value}}")
+                else:
+                    for col in spec["where"]:
+                        if not column_ok(col):
+                            problems.append(f"{where}: where names {col!r}, not a column; known: {known_columns}")
+            for p_ in spec.get("parameters", []) if isinstance(spec.get("parameters", []), list) else ["?"]:
+                if p_ not in study.varied:
+                    problems.append(f"{where}: parameter {p_!r} is not varied by the study ({', '.join(study.varied)})")
+            if section == "figures":
+                fname = str(spec.get("file", f"{kind}.png"))
+                if not fname.endswith(".png") or "/" in fname or "\\" in fname:
+                    problems.append(f"{where}: file {fname!r} must be a .png name without a folder")
+                elif fname in files:
+                    problems.append(f"{where}: file {fname} is also written by {files[fname]}; give each figure its file")
+                files.setdefault(fname, where)
+    return problems
 
 
 def list_studies() -> list[Path]:
@@ -478,9 +613,10 @@ def list_studies() -> list[Path]:
 # ----- running batches (in a worker process, or here) ------------------------------------------
 
 
-def _task(p: RunPoint, metric_keys: Sequence[str]) -> dict:
+def _task(p: RunPoint, metric_keys: Sequence[str], connect: Mapping | None = None) -> dict:
     """What a worker gets for one run (plain data and an Experiment)."""
-    return {"run_id": p.run_id, "parameters": p.parameters, "experiment": p.experiment, "metrics": list(metric_keys)}
+    return {"run_id": p.run_id, "parameters": p.parameters, "experiment": p.experiment, "metrics": list(metric_keys),
+            "connect": connect or {}}
 
 
 def _one_line(text: str) -> str:
@@ -501,11 +637,13 @@ class BatchRunner:
         self.sessions = 0
         self.runs = 0
 
-    def _get_loop(self):
+    def _get_loop(self, connect: Mapping | None = None):
+        if self._loop is not None and self._loop.renames != (connect or {}):
+            self.close()  # another study's [connect]: another view of the FMUs
         if self._loop is None:
             from .system import ClosedLoop
 
-            self._loop = ClosedLoop(fmus=self.fmus)
+            self._loop = ClosedLoop(fmus=self.fmus, connect=connect)
             self.sessions += 1
         return self._loop
 
@@ -520,7 +658,7 @@ class BatchRunner:
         sim = float("nan")
         session = ""
         try:
-            loop = self._get_loop()
+            loop = self._get_loop(task.get("connect"))
             session = f"{os.getpid()}-{self.sessions}"
             res = loop.run(task["experiment"], task["parameters"], progress=False, label=task["run_id"])
             sim = float(res.meta.get("loop_wall_time_s", float("nan")))
@@ -804,6 +942,9 @@ class SweepSummary:
     workers: int
     batches: int
     mode: str  # "serial", "local", or the scheduler address
+    saved: int = 0  # runs of the study with a row in the results (every session)
+    failed_total: int = 0  # of those, failed (latest row per run)
+    parquet: Path | None = None
 
     @property
     def rate(self) -> float:
@@ -906,7 +1047,8 @@ def run_study(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = fmu_paths(fmu_dir)
-    infos = {role: ModelInfo(role, p) for role, p in paths.items()}
+    connect = study.scenario.connect
+    infos = {role: ModelInfo(role, p, connect.get(role)) for role, p in paths.items()}
     study.validate(infos)
     n_joints = sum(1 for n in infos["Controller"].names("output") if n.startswith("tau["))
     points = study.points()
@@ -926,18 +1068,22 @@ def run_study(
     t0 = time.perf_counter()
     state = {"ran": 0, "failed": 0, "batches": 0}
 
-    def record(batch_points: Sequence[RunPoint], results: Sequence[Mapping]) -> None:
+    def record(batch_points: Sequence[RunPoint], results: Sequence[Mapping], task_done: bool = True) -> None:
         rows = [_row(p, r) for p, r in zip(batch_points, results)]
-        writer.append(rows)
+        with _sigint_deferred():  # Ctrl-C lands after the rows, never inside one
+            writer.append(rows)
         nfail = sum(1 for r in rows if r["status"] != STATUS_OK)
         state["ran"] += len(rows)
         state["failed"] += nfail
-        state["batches"] += 1
+        state["batches"] += int(task_done)
         prog.update(len(rows), nfail)
 
     metric_keys = study.metrics
     mode = "serial"
     n_workers = 1
+    interrupted = False
+    main_thread = threading.current_thread() is threading.main_thread()
+    sigint_handler = signal.getsignal(signal.SIGINT) if main_thread else None
     try:
         write_manifest(out_dir, study, digests, None, n_joints)
         if pending:
@@ -946,20 +1092,101 @@ def run_study(
                 try:
                     size = batch_size or study.batch_size or 8
                     for chunk in _batches(pending, size):
-                        record(chunk, runner.run([_task(p, metric_keys) for p in chunk]))
+                        for i, p in enumerate(chunk):  # each run recorded as it ends: Ctrl-C loses none
+                            record([p], [runner.run_one(_task(p, metric_keys, connect))], task_done=i == len(chunk) - 1)
                 finally:
                     runner.close()
             else:
                 mode, n_workers = _run_dask(pending, metric_keys, blobs, digests, record, client=client,
                                             scheduler=scheduler, workers=workers,
-                                            batch_size=batch_size or study.batch_size)
+                                            batch_size=batch_size or study.batch_size, connect=connect)
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
         writer.close()
+        if interrupted:
+            prog.enabled = False  # no final progress line over the interruption's message
         prog.finish()
     summary = SweepSummary(study.name, out_dir, results_path, len(points), len(done), state["ran"], state["failed"],
                            time.perf_counter() - t0, n_workers, state["batches"], mode)
-    write_manifest(out_dir, study, digests, summary, n_joints)
+    if interrupted:
+        _ignore_sigint()  # finish writing in peace
+    try:
+        write_manifest(out_dir, study, digests, summary, n_joints)
+        latest = {str(r["run_id"]): r for r in read_results(results_path) if str(r["run_id"]) in by_id}
+        summary.saved = len(latest)
+        summary.failed_total = sum(1 for r in latest.values() if r.get("status") != STATUS_OK)
+        summary.parquet = write_parquet(results_path)
+    finally:
+        if interrupted and sigint_handler is not None:
+            signal.signal(signal.SIGINT, sigint_handler)
+    if interrupted:
+        raise SweepInterrupted(summary)
     return summary
+
+
+def _ignore_sigint() -> None:
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class _sigint_deferred:
+    """Hold SIGINT back for the block (main thread, POSIX); it is delivered right after."""
+
+    def __enter__(self):
+        self.on = hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
+        if self.on:
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        return self
+
+    def __exit__(self, *exc):
+        if self.on:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        return False
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_study`: the workers are stopped, every finished run is in the
+    results (CSV and Parquet); ``summary`` says how many. Rerunning resumes."""
+
+    def __init__(self, summary: SweepSummary):
+        super().__init__(f"{summary.saved} of {summary.total} runs saved; rerun the same command to resume")
+        self.summary = summary
+
+
+def write_parquet(csv_path: str | Path) -> Path | None:
+    """``results.parquet`` beside ``results.csv``: the same rows in the same order (every
+    session's, as the CSV), typed columns: text for the text columns, int64 where every value
+    is an integer, float64 for other numbers, text otherwise; empty cells are nulls. None (and a
+    note) without pyarrow, which the sweeps need only for this file."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        print("note: pyarrow is not installed: no results.parquet (the CSV has every result)", file=sys.stderr)
+        return None
+    csv_path = Path(csv_path)
+    with open(csv_path, newline="", encoding="utf-8") as f:
+        header = next(csv.reader(f), [])
+    rows = read_results(csv_path, latest=False)
+    arrays = []
+    for col in header:
+        vals = [r.get(col) for r in rows]
+        present = [v for v in vals if v is not None]
+        if col in TEXT_COLUMNS or any(isinstance(v, (str, list, dict)) for v in present):
+            typ = pa.string()
+            vals = [None if v is None else (v if isinstance(v, str) else json.dumps(v)) for v in vals]
+        elif present and all(isinstance(v, int) for v in present):
+            typ = pa.int64()
+        else:
+            typ = pa.float64()
+        arrays.append(pa.array(vals, type=typ))
+    table = pa.Table.from_arrays(arrays, names=header)
+    path = csv_path.with_suffix(".parquet")
+    tmp = path.with_suffix(".parquet.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)  # never a half-written file
+    return path
 
 
 def _importable() -> str:
@@ -981,10 +1208,12 @@ def _check_cluster_environment(client) -> None:
 
 
 def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: Callable, client=None,
-              scheduler: str | None = None, workers: int | None = None, batch_size: int | None = None):
+              scheduler: str | None = None, workers: int | None = None, batch_size: int | None = None,
+              connect: Mapping | None = None):
     from distributed import Client, LocalCluster, as_completed
 
     own_cluster = own_client = None
+    futures: dict = {}
     try:
         if client is None:
             if scheduler:
@@ -992,8 +1221,17 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
                 mode = scheduler
             else:
                 n = workers or os.cpu_count() or 1
-                own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=":0", silence_logs=40)
+                # The worker processes share the terminal's process group, so Ctrl-C reaches them
+                # too; started with SIGINT ignored (inherited), they leave stopping to this
+                # process, which closes the cluster, instead of each printing a traceback.
+                main = threading.current_thread() is threading.main_thread()
+                handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+                try:
+                    own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                               dashboard_address=":0", silence_logs=40)
+                finally:
+                    if main:
+                        signal.signal(signal.SIGINT, handler)
                 client = own_client = Client(own_cluster)
                 mode = f"local:{n}"
         else:
@@ -1016,9 +1254,8 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
             ) from None
         size = batch_size or auto_batch_size(len(pending), n_workers)
         token = uuid.uuid4().hex[:8]
-        futures = {}
         for i, chunk in enumerate(_batches(pending, size)):
-            fut = client.submit(run_batch_on_worker, plugin_name, [_task(p, metric_keys) for p in chunk],
+            fut = client.submit(run_batch_on_worker, plugin_name, [_task(p, metric_keys, connect) for p in chunk],
                                 key=f"astsmc-sweep-{token}-{i}", pure=False)
             futures[fut] = chunk
         ac = as_completed(list(futures))
@@ -1031,7 +1268,7 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
                 if len(chunk) > 1:  # find the culprit: resubmit one run per task
                     for p in chunk:
                         retried += 1
-                        f2 = client.submit(run_batch_on_worker, plugin_name, [_task(p, metric_keys)],
+                        f2 = client.submit(run_batch_on_worker, plugin_name, [_task(p, metric_keys, connect)],
                                            key=f"astsmc-sweep-{token}-r{retried}", pure=False)
                         futures[f2] = [p]
                         ac.add(f2)
@@ -1042,6 +1279,14 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
                 fut.release()
             record(chunk, results)
         return mode, n_workers
+    except KeyboardInterrupt:
+        _ignore_sigint()  # a second Ctrl-C must not cut the shutdown short
+        if client is not None and futures:
+            try:  # a shared cluster stops working for us too
+                client.cancel(list(futures), force=True)
+            except Exception:  # noqa: BLE001 - best effort on the way out
+                pass
+        raise
     finally:
         if own_client is not None:
             own_client.close()

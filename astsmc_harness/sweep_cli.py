@@ -55,6 +55,26 @@ def _command_line(args, study) -> str:
 
 
 def cmd_sweep(args) -> int:
+    """Exit status: 0 when every run of the study succeeded, 1 when any failed (the summary and
+    ``results.csv`` say which), 2 for an invalid study or set-up, 130 after Ctrl-C."""
+    from .sweep import SweepInterrupted
+
+    try:
+        return _cmd_sweep(args)
+    except SweepInterrupted as exc:
+        print(f"{_eol()}interrupted: {exc}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:  # before the first run (loading, validating, starting the cluster)
+        print(f"{_eol()}interrupted before any run; rerun the same command to start", file=sys.stderr)
+        return 130
+
+
+def _eol() -> str:
+    """A newline after a progress bar redrawn in place on a terminal."""
+    return "\n" if sys.stderr.isatty() else ""
+
+
+def _cmd_sweep(args) -> int:
     from .sweep import MANIFEST_FILE, RESULTS_FILE, default_out_dir, load_study, read_results, run_study
 
     study = load_study(args.study, stop=args.stop, draws=args.draws)
@@ -69,6 +89,7 @@ def cmd_sweep(args) -> int:
                   batch_size=args.batch_size, retry_failed=args.retry_failed, fmu_dir=args.fmu_dir)
     print(f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}, {s.batches} tasks); "
           f"{s.skipped} already done; {s.failed} failed in this session")
+    ok = s.saved - s.failed_total
     if not args.no_figures:
         from .sweep_report import write_summary
 
@@ -76,7 +97,11 @@ def cmd_sweep(args) -> int:
         path = write_summary(study, read_results(s.results), fig_dir, manifest=out_dir / MANIFEST_FILE,
                              command=_command_line(args, study))
         print(f"summary: {path}")
-    print(f"results: {s.results}")
+    print(f"results: {s.results}" + (f" and {s.parquet.name}" if s.parquet else ""))
+    if s.failed_total:
+        print(f"FAILED: {s.failed_total} of {s.total} runs failed ({ok} ok, {s.total - s.saved} not run); the errors "
+              f"are in the summary's last section and in results.csv (--retry-failed runs them again)", file=sys.stderr)
+        return 1
     return 0
 
 
