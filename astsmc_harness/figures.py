@@ -3,8 +3,10 @@
 ``[[figures]]`` entries of a scenario file pick a ``kind``:
 
 ``surface``    5.1: e(t), ė(t) and |e(t)| (log) for each θ and the fast terminal surface.
-``tracking``   positions vs references, errors (symlog scale), torques per joint (Fig. 3 /
-               Fig. 6 layout); ``limits = true`` draws the torque limits of the first run.
+``tracking``   positions vs references, errors (symlog scale, linear below 1e-3 rad, said on
+               the axis), torques per joint (Fig. 3 / Fig. 6 layout), the smoothest torque on
+               top; a run whose torque varies 5× more than the smoothest run's gets a torque
+               row of its own (same scale); ``limits = true`` draws the torque limits of the first run.
 ``adaptation`` L(t) and ‖s‖(t) with the dead zone σ (Fig. 4).
 ``noise``      error of joint 1, L(t) and ‖s‖(t) under measurement noise (Fig. 5).
 ``sweep``      a swept parameter against the steady-state metrics, with the baseline runs.
@@ -63,37 +65,96 @@ def surface_figure(result, path: Path, title: str = "5.1: convergence on the sli
     return _save(fig, path)
 
 
+#: Linear range of the symmetric-log error axes [rad]: errors below it are drawn linearly.
+ERROR_LINTHRESH = 1e-3
+#: A run whose torque varies this many times more than the smoothest run's (total variation)
+#: gets a torque panel of its own: drawn with the others, its band would hide them.
+OWN_PANEL_RATIO = 5.0
+
+
+def _symlog_error_axis(ax, label: str, linthresh: float = ERROR_LINTHRESH) -> None:
+    """A symmetric-log error axis that says so: the label names the scale and its linear
+    band, which is shaded."""
+    ax.set_yscale("symlog", linthresh=linthresh)
+    ax.axhspan(-linthresh, linthresh, color="0.5", alpha=0.08, lw=0, zorder=0)
+    ax.set_ylabel(f"{label}\nsymlog: linear for |e| < {linthresh:g} rad", fontsize=9)
+
+
+def total_variation(x: np.ndarray) -> float:
+    return float(np.sum(np.abs(np.diff(np.asarray(x, dtype=float)))))
+
+
+def _smooth_on_top(tvs: Sequence[float]) -> list[int]:
+    """zorders: the signal that varies least on top, the most chattering one at the back."""
+    rank = np.argsort(np.argsort(-np.asarray(tvs, dtype=float), kind="stable"), kind="stable")
+    return [3 + int(r) for r in rank]
+
+
+def own_panel_runs(tvs: Mapping[str, float], ratio: float = OWN_PANEL_RATIO) -> list[str]:
+    """The runs that get a torque panel each: those whose total variation exceeds the
+    smoothest run's ``ratio`` times (the caller sums it over the joints)."""
+    if len(tvs) < 2:
+        return []
+    least = min(tvs.values())
+    return [n for n, v in tvs.items() if v > ratio * least]
+
+
 def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, title: str = "",
                     limits: Sequence[tuple[float, float]] | None = None) -> Path:
-    """``limits``: per joint ``(tau_min, tau_max)`` to draw, or None."""
+    """Positions, errors (symlog) and torques per joint. ``limits``: per joint ``(tau_min,
+    tau_max)`` to draw, or None.
+
+    Torques are drawn smoothest on top (least total variation), and a run that chatters
+    :data:`OWN_PANEL_RATIO` times more than every other gets a torque row of its own, on the
+    same time axis, so that its band does not hide the others."""
     names = list(runs)
     first = runs[names[0]]
     nj = _n_joints(first)
-    fig, axes = plt.subplots(3, nj, figsize=(6.5 * nj, 9), sharex=True, squeeze=False)
+    tv = {n: [total_variation(runs[n][f"Controller.tau[{j}]"]) for j in range(1, nj + 1)] for n in names}
+    apart = own_panel_runs({n: sum(v) for n, v in tv.items()})
+    shared = [n for n in names if n not in apart]
+    rows = 3 + len(apart)
+    fig, axes = plt.subplots(rows, nj, figsize=(6.5 * nj, 9 if rows == 3 else 2.5 * rows), sharex=True,
+                             squeeze=False)
     for j in range(1, nj + 1):
-        ax_q, ax_e, ax_tau = axes[0, j - 1], axes[1, j - 1], axes[2, j - 1]
+        ax_q, ax_e = axes[0, j - 1], axes[1, j - 1]
+        tau_axes = {n: axes[2, j - 1] for n in shared} | {n: axes[3 + k, j - 1] for k, n in enumerate(apart)}
         t = first["time"]
-        ax_q.plot(t, first[f"Trajectory.q_ref[{j}]"], "k--", lw=1.4, label="reference")
+        ax_q.plot(t, first[f"Trajectory.q_ref[{j}]"], "k--", lw=1.4, label="reference", zorder=10)
+        errors = {n: runs[n][f"Plant.q_true[{j}]"] - runs[n][f"Trajectory.q_ref[{j}]"] for n in names}
+        z_e = dict(zip(names, _smooth_on_top([total_variation(errors[n]) for n in names])))
+        z_tau = dict(zip(names, _smooth_on_top([tv[n][j - 1] for n in names])))
         for i, name in enumerate(names):
             r = runs[name]
             col = COLORS[i % len(COLORS)]
-            e = r[f"Plant.q_true[{j}]"] - r[f"Trajectory.q_ref[{j}]"]
-            ax_q.plot(r["time"], r[f"Plant.q_true[{j}]"], color=col, lw=1.0, label=labels.get(name, name))
-            ax_e.plot(r["time"], e, color=col, lw=0.9, label=labels.get(name, name), zorder=2 + len(names) - i)
-            # the first run (the proposed controller) is drawn on top of the others
-            z = 2 + len(names) - i
-            ax_tau.plot(r["time"], r[f"Controller.tau[{j}]"], color=col, lw=0.7, label=labels.get(name, name), zorder=z)
-        if limits:
-            lo, hi = limits[j - 1]
-            ax_tau.axhline(hi, color="gray", ls=":", lw=1, label="limits")
-            ax_tau.axhline(lo, color="gray", ls=":", lw=1)
+            lab = labels.get(name, name)
+            ax_q.plot(r["time"], r[f"Plant.q_true[{j}]"], color=col, lw=1.0, label=lab)
+            ax_e.plot(r["time"], errors[name], color=col, lw=0.9, label=lab, zorder=z_e[name])
+            tau_axes[name].plot(r["time"], r[f"Controller.tau[{j}]"], color=col, lw=0.7, label=lab, zorder=z_tau[name])
+        torque_rows = [axes[k, j - 1] for k in range(2, rows)]
+        lo_all = min(float(np.min(runs[n][f"Controller.tau[{j}]"])) for n in names)
+        hi_all = max(float(np.max(runs[n][f"Controller.tau[{j}]"])) for n in names)
+        pad = 0.05 * (hi_all - lo_all or 1.0)
+        for ax in torque_rows:
+            if limits:
+                lo, hi = limits[j - 1]
+                ax.axhline(hi, color="gray", ls=":", lw=1, label="limits")
+                ax.axhline(lo, color="gray", ls=":", lw=1)
+            ax.set_ylabel(f"τ{j} [N·m]")
+            if apart:  # one scale in every torque row of the joint: amplitudes compare
+                ax.set_ylim(lo_all - pad, hi_all + pad)
+                ax.legend(fontsize=8, loc="upper right")
+        if apart:
+            base = min(tv[n][j - 1] for n in shared)
+            for k, n in enumerate(apart):
+                axes[3 + k, j - 1].set_title(f"τ{j} of {labels.get(n, n)} alone: it varies {tv[n][j - 1] / base:.0f}× "
+                                             f"more than {labels.get(shared[0], shared[0])}'s" if len(shared) == 1 else
+                                             f"τ{j} of {labels.get(n, n)} alone (it chatters)", fontsize=9)
         ax_q.set_ylabel(f"q{j} [rad]")
-        ax_e.set_ylabel(f"e{j} = q{j} − q{j},ref [rad]")
-        ax_e.set_yscale("symlog", linthresh=1e-3)
-        ax_tau.set_ylabel(f"τ{j} [N·m]")
-        ax_tau.set_xlabel("t [s]")
+        _symlog_error_axis(ax_e, f"e{j} = q{j} − q{j},ref [rad]")
+        axes[rows - 1, j - 1].set_xlabel("t [s]")
         ax_q.set_title(f"joint {j}")
-        for ax in (ax_q, ax_e, ax_tau):
+        for ax in axes[:, j - 1]:
             ax.grid(True, alpha=0.3)
         ax_q.legend(fontsize=8)
     if title:
@@ -106,17 +167,32 @@ def _s_norm(r) -> np.ndarray:
     return np.sqrt(sum(r[f"Controller.s[{j}]"] ** 2 for j in range(1, nj + 1)))
 
 
+L_LABEL = "adaptive coefficient L [1] (dimensionless)"
+S_LABEL = "‖s‖ [rad/s] (log scale)"
+
+
+def _log_s(r) -> np.ndarray:
+    return np.maximum(_s_norm(r), 1e-16)
+
+
+def _s_zorders(runs: Mapping[str, object]) -> dict[str, int]:
+    """The noisiest ‖s‖ (total variation of log ‖s‖) at the back."""
+    names = list(runs)
+    return dict(zip(names, _smooth_on_top([total_variation(np.log10(_log_s(runs[n]))) for n in names])))
+
+
 def adaptation_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None,
                       title: str = "") -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(13, 4))
+    z = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
         col = COLORS[i % len(COLORS)]
         axes[0].plot(r["time"], r["Controller.L"], color=col, label=labels.get(name, name))
-        axes[1].semilogy(r["time"], np.maximum(_s_norm(r), 1e-16), color=col, lw=0.6, label=labels.get(name, name))
+        axes[1].semilogy(r["time"], _log_s(r), color=col, lw=0.6, label=labels.get(name, name), zorder=z[name])
     if sigma is not None:
-        axes[1].axhline(sigma, color="k", ls=":", label=f"σ = {sigma:g}")
-    axes[0].set_ylabel("L")
-    axes[1].set_ylabel("‖s‖ (log)")
+        axes[1].axhline(sigma, color="k", ls=":", label=f"σ = {sigma:g} rad/s", zorder=20)
+    axes[0].set_ylabel(L_LABEL)
+    axes[1].set_ylabel(S_LABEL)
     for ax in axes:
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
@@ -129,18 +205,20 @@ def adaptation_figure(runs: Mapping[str, object], labels: Mapping[str, str], pat
 def noise_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None,
                  title: str = "") -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(16, 4))
+    names = list(runs)
+    e1 = {n: runs[n]["Plant.q_true[1]"] - runs[n]["Trajectory.q_ref[1]"] for n in names}
+    z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names])))
+    z_s = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
         col = COLORS[i % len(COLORS)]
-        e1 = r["Plant.q_true[1]"] - r["Trajectory.q_ref[1]"]
-        axes[0].plot(r["time"], e1, color=col, lw=0.7, label=labels.get(name, name))
+        axes[0].plot(r["time"], e1[name], color=col, lw=0.7, label=labels.get(name, name), zorder=z_e[name])
         axes[1].plot(r["time"], r["Controller.L"], color=col, label=labels.get(name, name))
-        axes[2].semilogy(r["time"], np.maximum(_s_norm(r), 1e-16), color=col, lw=0.5, label=labels.get(name, name))
+        axes[2].semilogy(r["time"], _log_s(r), color=col, lw=0.5, label=labels.get(name, name), zorder=z_s[name])
     if sigma is not None:
-        axes[2].axhline(sigma, color="k", ls=":", label=f"σ = {sigma:g}")
-    axes[0].set_ylabel("e1 [rad]")
-    axes[0].set_yscale("symlog", linthresh=1e-3)
-    axes[1].set_ylabel("L")
-    axes[2].set_ylabel("‖s‖ (log)")
+        axes[2].axhline(sigma, color="k", ls=":", label=f"σ = {sigma:g} rad/s", zorder=20)
+    _symlog_error_axis(axes[0], "e1 = q1 − q1,ref [rad]")
+    axes[1].set_ylabel(L_LABEL)
+    axes[2].set_ylabel(S_LABEL)
     for ax, tag in zip(axes, "abc"):
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
