@@ -180,3 +180,27 @@ def test_ctrl_c_keeps_finished_runs_says_so_and_exits_130(tmp_path, dist, mode):
     assert f"; {saved} already done; 0 failed" in again.stdout
     rows = read_results(results)
     assert len(rows) == 40 and len({r["run_id"] for r in rows}) == 40
+
+
+def test_a_scenario_connect_table_maps_a_renamed_plant_in_a_sweep(tmp_path, dist):
+    from test_harness_wiring import rename_outputs
+
+    d = tmp_path / "renamed"
+    d.mkdir()
+    for role, name in FMU_FILES.items():
+        if role == "Plant":
+            rename_outputs(dist / name, d / name, {"q": "theta", "dq": "omega"})
+        else:
+            shutil.copy(dist / name, d / name)
+    scenario = tmp_path / "5.2-renamed.toml"
+    scenario.write_text((REPO / "scenarios" / "5.2-robustness.toml").read_text(encoding="utf-8")
+                        + '\n[connect.Plant]\ntheta = "q"\nomega = "dq"\n', encoding="utf-8")
+    data = study_data()
+    mapped = run_study(study_from_dict(dict(data, study=dict(data["study"], scenario=str(scenario)))),
+                       tmp_path / "mapped", serial=True, fmu_dir=d, progress=False)
+    plain = run_study(study_from_dict(data), tmp_path / "plain", serial=True, fmu_dir=dist, progress=False)
+    assert mapped.failed_total == plain.failed_total == 0 and mapped.saved == plain.saved == 4
+    skip = {"sim_s", "run_s", "worker", "session"}
+    a = {r["run_id"]: {k: v for k, v in r.items() if k not in skip} for r in read_results(mapped.results)}
+    b = {r["run_id"]: {k: v for k, v in r.items() if k not in skip} for r in read_results(plain.results)}
+    assert a == b  # the same metrics, bit for bit, and the same digests
