@@ -25,6 +25,10 @@ A closed-loop scenario file has these tables (see ``scenarios/*.toml``):
     The paper's claims and how they are checked (see :mod:`astsmc_harness.claims`).
 ``[[figures]]``
     Which plots the report draws (see :mod:`astsmc_harness.figures`).
+``[connect]``
+    ``"Component.fmu_name" = "name"`` (or ``[connect.Component]`` ``fmu_name = "name"``): the
+    component's variable ``fmu_name`` is known to the harness as ``name``, so that an FMU
+    naming its variables differently is connected by name (see :func:`parse_connect`).
 
 Precedence of parameter values: ``[parameters]`` < the run's ``set`` < command-line ``--set``.
 """

@@ -16,7 +16,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "sweep", help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
         description="Run a study file (studies/*.toml) on a LocalCluster or an existing Dask cluster; "
-                    "rerunning resumes. See docs/sweeps.md and astsmc_harness/sweep.py.")
+                    "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
+                    "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep.py.")
     p.add_argument("study", help="study file (.toml) or the name of a built-in study in studies/")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port); default: a LocalCluster")
     p.add_argument("--workers", type=int, help="LocalCluster worker processes, 1 thread each (default: CPU count)")
