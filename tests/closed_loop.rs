@@ -84,7 +84,7 @@ fn scenario_5_2_every_law_keeps_the_error_bounded_and_converging() {
 
 #[test]
 fn the_dead_zone_sigma_sets_the_accuracy_of_astsmc() {
-    // NOTES.md: under law (8) the error settles where ‖s‖ is of order σ.
+    // docs/paper-notes.md: under law (8) the error settles where ‖s‖ is of order σ.
     let tail = |sigma: f64| {
         let mut spec = LoopSpec::paper_5_2(Law::Astsmc);
         spec.controller.st.sigma = sigma;

@@ -2,7 +2,7 @@
 //! variable declaration is the single source of truth, and this test catches drift.
 //! After changing variables, run `./build-fmu.sh --update` and commit the XML.
 
-use astsmc_fmu::fmi::model::Causality;
+use astsmc_fmu::fmi::model::{Causality, VarType};
 use astsmc_fmu::fmi::xml::{documentation_html, model_description};
 use astsmc_fmu::models::MODELS;
 
@@ -72,6 +72,27 @@ fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
             }
         }
         let html = documentation_html(m);
+        // Importers such as fmpy take an enumeration's integer: the docs list each item with it.
+        for e in m.enums {
+            for (i, (item, _)) in e.items.iter().enumerate() {
+                let row = format!("<tr><td>{}</td><td>{}</td>", i + 1, item);
+                assert!(html.contains(&row), "{}: docs lack {row}", m.identifier);
+            }
+            // The enumeration's section (up to its table) names the variables that use it.
+            let head = format!("<h2>Enumeration {}</h2>", e.name);
+            let start = html.find(&head).expect("enumeration section");
+            let section = &html[start..start + html[start..].find("<table>").expect("table")];
+            for v in m.variables {
+                if matches!(v.ty, VarType::Enumeration(t) if t.name == e.name) {
+                    let named = format!("<code>{}</code>", v.name);
+                    assert!(
+                        section.contains(&named),
+                        "{}: {head} lacks {named}",
+                        m.identifier
+                    );
+                }
+            }
+        }
         for v in m.variables {
             assert!(
                 html.contains(v.name),

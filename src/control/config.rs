@@ -13,7 +13,7 @@ pub enum Law {
     Astsmcsc,
     /// Adaptive non-singular fast terminal SMC, (38) (ref. [26]).
     Anftsmc,
-    /// Adaptive nonlinear SMC, (39) (ref. [36]), read as in NOTES.md.
+    /// Adaptive nonlinear SMC, (39) (ref. [36]), read as in `docs/paper-notes.md`.
     Ansmc,
     /// Computed-torque PD baseline `τ = C0 q̇ + G0 + M0 (q̈d − Kd ė − Kp e)`.
     CtcPd,
@@ -59,7 +59,7 @@ pub enum AdaptiveLaw {
 pub enum ChiForm {
     /// As printed: `χ̇ = −a χ + τ̃`.
     Printed,
-    /// `χ̇ = −a χ + M0⁻¹ τ̃`, with which the χ terms cancel exactly in `s̄̇` (NOTES.md).
+    /// `χ̇ = −a χ + M0⁻¹ τ̃`, with which the χ terms cancel exactly in `s̄̇` (`docs/paper-notes.md`).
     M0Scaled,
 }
 

@@ -11,7 +11,7 @@
 //! - ANFTSMC (38): `s = e + l1 sig^β1(e) + l2 sig^β2(ė)`,
 //!   `v = q̈d − |ė|^(2−β2) (1 + β1 l1 |e|^(β1−1)) sign(ė)/(β2 l2) − h s
 //!   − (b̂0 + b̂1 ‖q‖ + b̂2 ‖q̇‖²) sign(s)`, `b̂̇_j = λ_j ‖s‖ ‖ė‖^(β2−1) (1, ‖q‖, ‖q̇‖²)_j`;
-//! - ANSMC (39, read as in NOTES.md): `s = G (ė + ρ e)`,
+//! - ANSMC (39, read as in `docs/paper-notes.md`): `s = G (ė + ρ e)`,
 //!   `v = q̈d − ρ ė + G (−ς1 s − δ̂ sign(s))`, `δ̂̇ = ς2 ‖G s‖`;
 //! - CTC_PD: `v = q̈d − Kd ė − Kp e`.
 

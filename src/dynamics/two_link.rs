@@ -1,8 +1,8 @@
 //! The paper's planar 2-link arm, eq. (37).
 //!
 //! Angles are measured from the horizontal; each link is a point mass at its end plus a
-//! rotational inertia J about its joint. The consistent form (default) is the one written in
-//! `NOTES.md`:
+//! rotational inertia J about its joint. The consistent form (default) is the one derived in
+//! `docs/paper-notes.md`:
 //!
 //! - `M11 = (m1+m2) l1² + m2 l2² + 2 m2 l1 l2 cos q2 + J1`
 //! - `M12 = M21 = m2 l2² + m2 l1 l2 cos q2`, `M22 = m2 l2² + J2`
@@ -74,7 +74,7 @@ impl Default for TwoLinkParams {
 /// Which equations of motion the arm uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum TwoLinkForm {
-    /// Physically consistent equations (`NOTES.md`); the default.
+    /// Physically consistent equations (`docs/paper-notes.md`); the default.
     #[default]
     Consistent,
     /// Eq. (37) literally as printed in the paper, typos included.

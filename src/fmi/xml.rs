@@ -297,7 +297,41 @@ pub fn documentation_html(m: &ModelEntry) -> String {
     )
     .unwrap();
     for e in m.enums {
-        writeln!(w, "<h2>Enumeration {}</h2>\n<p>{}</p>\n<table><tr><th>value</th><th>item</th><th>meaning</th></tr>", esc(e.name), esc(e.description)).unwrap();
+        writeln!(
+            w,
+            "<h2>Enumeration {}</h2>\n<p>{}</p>",
+            esc(e.name),
+            esc(e.description)
+        )
+        .unwrap();
+        // Importers differ in how they take an enumeration (fmpy: the integer value only),
+        // so say which variables use it and that the value is what to set.
+        let users: Vec<&str> = m
+            .variables
+            .iter()
+            .filter(|d| matches!(d.ty, VarType::Enumeration(t) if t.name == e.name))
+            .map(|d| d.name)
+            .collect();
+        let codes: Vec<String> = users
+            .iter()
+            .map(|n| format!("<code>{}</code>", esc(n)))
+            .collect();
+        writeln!(
+            w,
+            "<p>Variables: {}. Set the integer value, e.g. <code>{}</code> = {} for {} (fmpy: <code>start_values={{'{}': {}}}</code>).</p>",
+            codes.join(", "),
+            esc(users.first().copied().unwrap_or("name")),
+            e.items.len(),
+            esc(e.items.last().map_or("", |x| x.0)),
+            esc(users.first().copied().unwrap_or("name")),
+            e.items.len()
+        )
+        .unwrap();
+        writeln!(
+            w,
+            "<table><tr><th>value</th><th>item</th><th>meaning</th></tr>"
+        )
+        .unwrap();
         for (i, (n, d)) in e.items.iter().enumerate() {
             writeln!(
                 w,

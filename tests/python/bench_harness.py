@@ -203,7 +203,7 @@ class Anftsmc:
 
 
 class Ansmc:
-    """Eq. (39) as read in NOTES.md, Table 1 gains."""
+    """Eq. (39) as read in docs/paper-notes.md, Table 1 gains."""
 
     def __init__(self):
         self.delta = np.zeros(2)
