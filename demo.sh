@@ -6,4 +6,5 @@ set -euo pipefail
 cd "$(dirname "$0")"
 ./build-fmu.sh
 source scripts/setup.sh
-"$VENV/bin/python" -m astsmc_harness demo "$@"
+# out/demo is the demo's own folder: each run replaces it (--force).
+"$VENV/bin/python" -m astsmc_harness demo --force "$@"

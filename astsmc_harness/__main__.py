@@ -1,13 +1,18 @@
-"""Command line: ``python -m astsmc_harness {run,paper,demo,ssp,list}``.
+"""Command line: ``astsmc {run,paper,demo,sweep,ssp,list}`` (or ``python -m astsmc_harness``).
 
 Examples::
 
-    python -m astsmc_harness list
-    python -m astsmc_harness run 5.2 --run ASTSMC --set Controller.sigma=0.02 --out out/sigma
-    python -m astsmc_harness run 5.1
-    python -m astsmc_harness paper                  # every scenario -> docs/report/
-    python -m astsmc_harness demo                   # 5.2: ASTSMC vs ANFTSMC vs ANSMC
-    python -m astsmc_harness ssp --dist dist        # SSP archives of 5.2, 5.3, 5.4
+    astsmc list
+    astsmc run 5.2 --run ASTSMC --set Controller.sigma=0.02 --out out/sigma
+    astsmc run 5.1
+    astsmc run 5.2 --fmus path/to/dist --stop 2      # FMUs from another folder
+    astsmc paper                                     # every scenario -> out/report/
+    astsmc paper --out docs/report --force           # regenerate the committed report
+    astsmc demo                                      # 5.2: ASTSMC vs ANFTSMC vs ANSMC
+    astsmc ssp --dist dist                           # SSP archives of 5.2, 5.3, 5.4
+
+The FMUs are read from ./dist (or $ASTSMC_DIST, or --fmus DIR); outputs go under ./out.
+An output folder must be new or empty: --force empties a non-empty one first.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import sys
 from pathlib import Path
 
 from .errors import HarnessError
-from .paths import REPO_ROOT, REPORT_DIR
+from .paths import OUT_DIR
 
 
 def _overrides(pairs: list[str]) -> dict:
@@ -48,9 +53,10 @@ def cmd_run(args) -> int:
     from .scenario import load_scenario
     from .surface import simulate_surfaces
 
+    from .results import prepare_output_folder
+
     sc = load_scenario(args.scenario)
-    out_dir = Path(args.out) if args.out else REPO_ROOT / "out" / sc.slug
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = prepare_output_folder(Path(args.out) if args.out else OUT_DIR / sc.slug, force=args.force)
     if sc.kind == "surface":
         res = simulate_surfaces(**surface_params(sc))
         from .results import SimulationResult
@@ -86,8 +92,8 @@ def cmd_run(args) -> int:
 def cmd_paper(args) -> int:
     from .report import paper
 
-    path = paper(args.out or REPORT_DIR, stop=args.stop, scenarios=args.scenarios or None, sweeps=not args.no_sweeps,
-                 fmu_dir=args.fmu_dir, tools=not args.no_tools)
+    path = paper(args.out or OUT_DIR / "report", stop=args.stop, scenarios=args.scenarios or None, sweeps=not args.no_sweeps,
+                 fmu_dir=args.fmu_dir, tools=not args.no_tools, force=args.force, allow_dirty=args.allow_dirty)
     print(f"report: {path}")
     return 0
 
@@ -95,11 +101,11 @@ def cmd_paper(args) -> int:
 def cmd_demo(args) -> int:
     from .report import demo
 
-    return demo(args.out, stop=args.stop, fmu_dir=args.fmu_dir)
+    return demo(args.out, stop=args.stop, fmu_dir=args.fmu_dir, force=args.force)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m astsmc_harness", description=__doc__,
+    ap = argparse.ArgumentParser(prog="astsmc", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -111,26 +117,31 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--run", action="append", help="run name(s) of the scenario (default: all)")
     p.add_argument("--set", action="append", metavar="Component.name=value",
                    help="override a parameter (repeatable), e.g. Controller.sigma=0.02, Plant.q0=0.1,0.2")
-    p.add_argument("--out", help="output folder (default: out/<scenario>)")
+    p.add_argument("--out", help="output folder, new or empty (default: out/<scenario>)")
+    p.add_argument("--force", action="store_true", help="empty a non-empty output folder first")
     p.add_argument("--stop", type=float, help="stop time instead of the scenario's")
     p.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="co-simulation master")
     p.add_argument("--precision", type=int, default=17, help="significant digits in the CSV (default 17: exact)")
-    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("paper", help="run every scenario and write the report (Markdown + PNG) to docs/report/")
+    p = sub.add_parser("paper", help="run every scenario and write the report (Markdown + PNG) to out/report/")
     p.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
-    p.add_argument("--out", help=f"report folder (default: {REPORT_DIR})")
+    p.add_argument("--out", help="report folder, new or empty (default: out/report; the committed one: docs/report)")
+    p.add_argument("--force", action="store_true", help="empty a non-empty report folder first")
+    p.add_argument("--allow-dirty", action="store_true",
+                   help="write into a folder tracked by git although the tree has uncommitted changes (the report says so)")
     p.add_argument("--stop", type=float, help="shorten every run to this stop time (tests)")
     p.add_argument("--no-sweeps", action="store_true", help="skip the parameter sweeps")
     p.add_argument("--no-tools", action="store_true", help="skip running the SSP archives in fmpy and libcosim")
-    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
     p.set_defaults(func=cmd_paper)
 
     p = sub.add_parser("demo", help="5.2: ASTSMC vs ANFTSMC vs ANSMC, print the metrics table and write the figures")
-    p.add_argument("--out", help="figure folder (default: out/demo)")
+    p.add_argument("--out", help="figure folder, new or empty (default: out/demo)")
+    p.add_argument("--force", action="store_true", help="empty a non-empty figure folder first")
     p.add_argument("--stop", type=float, help="stop time instead of 20 s")
-    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
     p.set_defaults(func=cmd_demo)
 
     from .sweep_cli import add_parser as add_sweep_parser  # issue 7: parameter studies on Dask

@@ -34,3 +34,7 @@ class FmuCallError(HarnessError):
         if self.log:
             msg += "; FMU log: " + " | ".join(self.log[-5:])
         super().__init__(msg)
+
+
+class OutputFolderError(HarnessError):
+    """An output folder holds results already (and ``--force`` was not given), or may not be emptied."""

@@ -106,7 +106,7 @@ class ModelInfo:
         self.path = Path(fmu_path)
         if not self.path.is_file():
             raise FileNotFoundError(
-                f"{role}: FMU not found at {self.path} (build the FMUs with ./build-fmu.sh)"
+                f"{role}: FMU not found at {self.path} (build them with ./build-fmu.sh, or name their folder with --fmus DIR or $ASTSMC_DIST)"
             )
         md = read_model_description(str(self.path), validate=False)
         if md.coSimulation is None:

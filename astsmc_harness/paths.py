@@ -1,18 +1,26 @@
-"""Where things live: the repository root, the built FMUs, the scenario files, the report."""
+"""Where things live: the scenario and study files (package data), the built FMUs, outputs.
+
+Nothing here depends on where the package sits: the scenario and study files ship inside the
+package, and the FMUs and the outputs are found relative to the current directory (or where
+the user says), so an installed ``astsmc`` works from any folder.
+"""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-#: The repository root (the package sits at the root, so ``python -m astsmc_harness`` works there).
-REPO_ROOT = Path(__file__).resolve().parent.parent
+_PACKAGE = Path(__file__).resolve().parent
 
-#: Scenario data files shipped with the repository.
-SCENARIO_DIR = REPO_ROOT / "scenarios"
+#: The paper's scenarios, shipped as package data (``astsmc list``).
+SCENARIO_DIR = _PACKAGE / "scenarios"
 
-#: Where the generated report goes (``python -m astsmc_harness paper``).
-REPORT_DIR = REPO_ROOT / "docs" / "report"
+#: The built-in parameter studies, shipped as package data (``astsmc sweep NAME``).
+STUDY_DIR = _PACKAGE / "studies"
+
+#: Default root of every output (``run``, ``paper``, ``demo``, ``sweep``): ``out/`` of the
+#: current directory.
+OUT_DIR = Path("out")
 
 #: The three FMUs of the closed loop, by role. The role names are the component (element)
 #: names used everywhere: ``--set Controller.sigma=0.02``, CSV columns, SSP elements.
@@ -39,9 +47,17 @@ ROLE_ALIASES = {
 
 
 def dist_dir() -> Path:
-    """The folder with the built FMUs: ``$ASTSMC_DIST`` if set, else ``<repo>/dist``."""
+    """The folder with the built FMUs: ``$ASTSMC_DIST`` if set, else ``dist/`` of the current
+    directory (where ``./build-fmu.sh`` writes them). ``--fmus DIR`` overrides both."""
     env = os.environ.get("ASTSMC_DIST")
-    return Path(env).resolve() if env else REPO_ROOT / "dist"
+    return Path(env).resolve() if env else Path.cwd() / "dist"
+
+
+def display_path(path: Path | str) -> str:
+    """``path`` relative to the current directory when inside it, else absolute (for records)."""
+    p = Path(path).resolve()
+    cwd = Path.cwd().resolve()
+    return str(p.relative_to(cwd)) if p.is_relative_to(cwd) else str(p)
 
 
 def fmu_paths(directory: Path | str | None = None) -> dict[str, Path]:

@@ -82,3 +82,36 @@ def write_json(path: str | Path, data: Any) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(jsonable(data), indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
     return path
+
+
+def prepare_output_folder(path: str | Path, force: bool = False, option: str = "--force") -> Path:
+    """The folder one command writes its results into, so that results are never mixed.
+
+    A missing folder is created and an empty one used as it is. A non-empty one is refused
+    (:class:`OutputFolderError`) unless ``force``, which first empties it. Emptying refuses a
+    folder that holds the current directory or a ``.git`` (a repository, not an output).
+    """
+    import shutil
+
+    from .errors import OutputFolderError
+
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise OutputFolderError(f"{out} exists and is not a folder")
+    entries = sorted(out.iterdir()) if out.is_dir() else []
+    if entries:
+        if not force:
+            shown = ", ".join(e.name for e in entries[:5]) + (", ..." if len(entries) > 5 else "")
+            raise OutputFolderError(
+                f"{out} is not empty ({shown}): results of another run would be mixed with these; "
+                f"choose a new folder with --out, or give {option} to empty it first")
+        resolved, cwd = out.resolve(), Path.cwd().resolve()
+        if cwd == resolved or cwd.is_relative_to(resolved) or (out / ".git").exists():
+            raise OutputFolderError(f"{out} holds the current directory or a repository: not emptying it")
+        for e in entries:
+            if e.is_dir() and not e.is_symlink():
+                shutil.rmtree(e)
+            else:
+                e.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    return out

@@ -1,6 +1,6 @@
 """Scenario files: data (TOML) naming the experiment, the FMU parameters and the runs.
 
-A closed-loop scenario file has these tables (see ``scenarios/*.toml``):
+A closed-loop scenario file has these tables (see ``astsmc_harness/scenarios/*.toml``):
 
 ``[scenario]``
     ``id`` (``"5.2"``), ``title``, ``figure``, ``description``, ``kind`` (``"closed_loop"``
@@ -279,7 +279,7 @@ def resolve_scenario_path(source: str | Path) -> Path:
 
 
 def list_scenarios() -> list[Scenario]:
-    """Every scenario in ``scenarios/``, in file-name order (5.1, 5.2, ...)."""
+    """Every scenario shipped in ``astsmc_harness/scenarios/``, in file-name order (5.1, 5.2, ...)."""
     return [load_scenario(p) for p in sorted(SCENARIO_DIR.glob("*.toml"))]
 
 

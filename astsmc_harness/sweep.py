@@ -2,7 +2,7 @@
 
 ``python -m astsmc_harness sweep <study> [--scheduler tcp://host:port] [--workers N] [--out DIR]``
 
-A *study file* (TOML, ``studies/*.toml``) is data: which scenario, which runs (controllers),
+A *study file* (TOML, ``astsmc_harness/studies/*.toml``) is data: which scenario, which runs (controllers),
 fixed overrides, a grid and/or Monte Carlo draws over ``Component.name`` parameters, the metrics
 to keep, and the figures and tables of its summary. Its tables:
 
@@ -88,10 +88,9 @@ from distributed import WorkerPlugin
 from .errors import HarnessError, ScenarioError
 from .fmu import ModelInfo
 from .metrics import PER_JOINT_KEYS, RUN_KEYS
-from .paths import REPO_ROOT, canonical_role, fmu_paths
+from .paths import OUT_DIR, STUDY_DIR, canonical_role, display_path, fmu_paths
 from .scenario import Experiment, ParamSet, Scenario, load_scenario, merge_overrides, resolve_scenario_path, split_key
 
-STUDY_DIR = REPO_ROOT / "studies"
 RESULTS_FILE = "results.csv"
 MANIFEST_FILE = "study.json"
 DEFAULT_METRICS = ("rms_e_ss", "max_abs_e_ss", "tv_tau", "rms_tau")
@@ -346,7 +345,7 @@ def resolve_study_path(source: str | Path) -> Path:
 
 
 def load_study(source: str | Path, stop: float | None = None, draws: int | None = None) -> Study:
-    """Load a study file (path or name in ``studies/``); ``stop``/``draws`` reduce it (recorded)."""
+    """Load a study file (path or name in ``astsmc_harness/studies/``); ``stop``/``draws`` reduce it (recorded)."""
     path = resolve_study_path(source)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -860,7 +859,7 @@ def write_manifest(out_dir: Path, study: Study, fmu_digests: Mapping[str, str], 
 
     data = {
         "study": study.name, "title": study.title,
-        "file": str(study.path.relative_to(REPO_ROOT) if study.path and study.path.is_relative_to(REPO_ROOT) else study.path),
+        "file": display_path(study.path) if study.path else None,
         "file_sha256": hashlib.sha256(study.path.read_bytes()).hexdigest() if study.path else None,
         "scenario": study.scenario.id, "experiment": asdict(study.experiment), "reductions": study.reductions,
         "runs": [r.name for r in study.runs], "grid": study.grid,
@@ -1056,7 +1055,7 @@ def default_out_dir(study: Study) -> Path:
     suffix = ""
     if "stop" in study.reductions:
         suffix += f"-stop{study.reductions['stop']['used']:g}"
-    return REPO_ROOT / "out" / "sweeps" / (study.name + suffix)
+    return OUT_DIR / "sweeps" / (study.name + suffix)
 
 
 def main(argv: list[str] | None = None) -> int:

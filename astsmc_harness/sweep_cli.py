@@ -15,9 +15,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     """Register ``sweep`` on the harness's subcommand parser."""
     p = sub.add_parser(
         "sweep", help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
-        description="Run a study file (studies/*.toml) on a LocalCluster or an existing Dask cluster; "
+        description="Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster; "
                     "rerunning resumes. See docs/sweeps.md and astsmc_harness/sweep.py.")
-    p.add_argument("study", help="study file (.toml) or the name of a built-in study in studies/")
+    p.add_argument("study", help="study file (.toml) or the name of a built-in study (astsmc_harness/studies/)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port); default: a LocalCluster")
     p.add_argument("--workers", type=int, help="LocalCluster worker processes, 1 thread each (default: CPU count)")
     p.add_argument("--out", help="output folder (default: out/sweeps/<study>[-stop<T>])")
@@ -26,7 +26,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--draws", type=int, help="REDUCED study: only the first N Monte Carlo draws (recorded as such)")
     p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
-    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/); they are shipped to the workers")
+    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist); they are shipped to the workers")
     p.add_argument("--figures", help="folder of the summary (summary.md + PNG; default: <out>/figures)")
     p.add_argument("--no-figures", action="store_true", help="do not write the summary and its figures")
     p.set_defaults(func=cmd_sweep)
@@ -34,16 +34,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _command_line(args, study) -> str:
-    """The command that regenerates a summary (paths relative to the repository when inside)."""
-    from .paths import REPO_ROOT
-    from .sweep import STUDY_DIR
-
-    def rel(p) -> str:
-        q = Path(p).resolve()
-        return str(q.relative_to(REPO_ROOT)) if q.is_relative_to(REPO_ROOT) else str(q)
+    """The command that regenerates a summary (paths relative to the current directory when inside)."""
+    from .paths import STUDY_DIR, display_path as rel
 
     builtin = study.path is not None and study.path.parent == STUDY_DIR
-    parts = ["python -m astsmc_harness sweep", study.name if builtin else rel(study.path)]
+    parts = ["astsmc sweep", study.name if builtin else rel(study.path)]
     for flag, v in (("--stop", args.stop), ("--draws", args.draws)):
         if v is not None:
             parts.append(f"{flag} {v:g}")

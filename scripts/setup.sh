@@ -2,7 +2,8 @@
 # Installs only what is missing, so a second run costs nothing, and says what it installs.
 #
 #   ensure_system_packages   libclang for bindgen (fmi-sys), the Python venv module
-#   ensure_venv              the pinned Python environment in $VENV (requirements.txt)
+#   ensure_venv              the pinned Python environment in $VENV (requirements.txt) and the
+#                            harness installed in it (editable; pyproject.toml)
 #   ensure_valgrind          valgrind (scripts/valgrind.sh)
 #   missing_system_packages [ROOT]   prints the Debian packages missing under ROOT (default /);
 #                                    the detection the functions above act on, testable on a fake root
@@ -71,6 +72,10 @@ ensure_valgrind() {
     command -v valgrind >/dev/null 2>&1 || apt_install valgrind
 }
 
+# The pinned set (requirements.txt), then the harness itself, editable, so that `astsmc` and
+# `import astsmc_harness` work from any folder. The pinned set includes the build backend, so
+# the package installs without a build environment (--no-build-isolation) and without pip
+# re-resolving what is pinned (--no-deps).
 ensure_venv() {
     local stamp="$VENV/.requirements.sha256"
     local want f inputs=()
@@ -80,6 +85,10 @@ ensure_venv() {
         echo "==> creating $VENV: pinned packages from requirements.txt (pip install)"
         python3 -m venv "$VENV"
         "$VENV/bin/pip" install --quiet --disable-pip-version-check -r requirements.txt
+        if [ -f pyproject.toml ]; then
+            echo "==> installing the harness into $VENV (pip install --editable .)"
+            "$VENV/bin/pip" install --quiet --disable-pip-version-check --no-deps --no-build-isolation --editable .
+        fi
         echo "$want" > "$stamp"
     fi
 }

@@ -56,12 +56,10 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
 
-from astsmc_harness import ClosedLoop, load_scenario, run_scenario  # noqa: E402
-from astsmc_harness.fmu import FmuComponent  # noqa: E402
-from astsmc_harness.paths import dist_dir  # noqa: E402
+from astsmc_harness import ClosedLoop, load_scenario, run_scenario
+from astsmc_harness.fmu import FmuComponent
+from astsmc_harness.paths import dist_dir
 
 LAWS = ("ASTSMC", "ANFTSMC", "ANSMC")
 SSP = "5.2-robustness.ssp"

@@ -1,7 +1,9 @@
 """Shared fixtures of the Python tests.
 
 Nothing is skipped: a test that needs the built FMUs fails (with the command to build them)
-when ``dist/`` lacks them. ``ASTSMC_DIST`` points the tests at another folder.
+when ``dist/`` lacks them. ``ASTSMC_DIST`` points the tests at another folder. The tests import
+the installed package (``scripts/setup.sh`` installs it into ``.venv``), never the source tree
+by path.
 
 ``ASTSMC_TEST_STOP`` (seconds) shortens the closed-loop runs of the "every scenario runs"
 tests; by default they run the scenarios' own stop times.
@@ -10,17 +12,17 @@ tests; by default they run the scenarios' own stop times.
 from __future__ import annotations
 
 import os
-import sys
 import zipfile
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+from astsmc_harness.paths import FMU_FILES, dist_dir
 
-from astsmc_harness.paths import FMU_FILES, dist_dir  # noqa: E402
+REPO = Path(__file__).resolve().parents[2]
+
+# The harness looks for the FMUs in ./dist; the tests mean this repository's, from any folder.
+os.environ.setdefault("ASTSMC_DIST", str(REPO / "dist"))
 
 
 @pytest.fixture(scope="session")

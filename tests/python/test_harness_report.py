@@ -13,7 +13,6 @@ import sys
 import numpy as np
 import pytest
 
-from astsmc_harness.paths import REPO_ROOT
 from astsmc_harness.report import demo, paper
 from astsmc_harness.results import SimulationResult
 from astsmc_harness.scenario import list_scenarios
@@ -61,11 +60,11 @@ def test_every_claim_has_a_computed_verdict_with_numbers(report):
     assert n == sum(len(sc.claims) for sc in list_scenarios())
 
 
-def test_cli_run_writes_csv_and_metrics(dist, tmp_path):
+def test_cli_run_writes_csv_and_metrics(dist, tmp_path, repo_root):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC", "--set", "Controller.sigma=0.02",
            "--set", "Plant.q0=0.6,-0.1", "--stop", "0.5", "--out", str(out), "--fmu-dir", str(dist)]
-    done = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, env=dict(os.environ, ASTSMC_PROGRESS="0"))
+    done = subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True, env=dict(os.environ, ASTSMC_PROGRESS="0"))
     assert done.returncode == 0, done.stderr
     res = SimulationResult.from_csv(out / "ASTSMC.csv")
     assert len(res["time"]) == 501 and res["Plant.q_true[1]"][0] == pytest.approx(0.6)
@@ -76,10 +75,10 @@ def test_cli_run_writes_csv_and_metrics(dist, tmp_path):
     assert "RMS e" in done.stdout
 
 
-def test_cli_reports_bad_overrides(dist, tmp_path):
+def test_cli_reports_bad_overrides(dist, tmp_path, repo_root):
     cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC", "--set", "Controller.sigmaa=1",
            "--stop", "0.1", "--out", str(tmp_path), "--fmu-dir", str(dist)]
-    done = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True)
+    done = subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True)
     assert done.returncode == 2 and "sigma" in done.stderr
 
 

@@ -7,21 +7,22 @@ harness's column names; its case list is the reference for which runs are compar
 
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
-from astsmc_harness.paths import REPO_ROOT
 from astsmc_harness.results import SimulationResult
 
 CARGO = shutil.which("cargo")
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _example(*args):
     assert CARGO, "cargo is needed to run the pure-Rust reference loop"
     cmd = [CARGO, "run", "--release", "--quiet", "--example", "closed_loop_csv", "--", *args]
-    return subprocess.run(cmd, cwd=REPO_ROOT, check=True, capture_output=True, text=True).stdout
+    return subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True).stdout
 
 
 @pytest.fixture(scope="module")

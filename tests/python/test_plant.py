@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
@@ -26,10 +25,8 @@ from fmpy.fmi2 import FMU2Slave
 from scipy.integrate import solve_ivp
 
 REPO = Path(__file__).resolve().parents[2]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
 
-from astsmc_harness.paths import dist_dir  # noqa: E402
+from astsmc_harness.paths import dist_dir
 
 # The paper's true arm (below eq. 37).
 TRUE = dict(m1=0.5, m2=1.5, l1=1.0, l2=0.8, J1=5.0, J2=5.0, g=9.8)
