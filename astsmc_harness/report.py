@@ -240,14 +240,15 @@ def source_state(out_dir: str | Path) -> dict:
     the one of the current directory (where the FMUs were built).
 
     ``commit`` (full hash, or ``None`` outside a repository), ``dirty`` (tracked files with
-    uncommitted changes, the output folder itself not counted), ``tracked_output`` (the output
+    uncommitted changes, relative to the repository; the output folder itself not counted),
+    ``tracked_output`` (the output
     folder is inside that repository and not ignored: a committed report such as docs/report).
     """
     out = Path(out_dir).resolve()
     probe = out
     while not probe.is_dir():  # the folder may not exist yet
         probe = probe.parent
-    state: dict = {"repository": None, "commit": None, "dirty": [], "tracked_output": False}
+    state: dict = {"commit": None, "dirty": [], "tracked_output": False}
     for base in (probe, Path.cwd()):
         top = _git(base, "rev-parse", "--show-toplevel")
         if top is not None and top.returncode == 0:
@@ -256,7 +257,6 @@ def source_state(out_dir: str | Path) -> dict:
         return state
     root = Path(top.stdout.strip()).resolve()
     head = _git(root, "rev-parse", "HEAD")
-    state["repository"] = str(root)
     state["commit"] = head.stdout.strip() if head is not None and head.returncode == 0 else None
     spec = ["."]
     if out.is_relative_to(root):
