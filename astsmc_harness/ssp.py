@@ -266,7 +266,7 @@ def robot_scenarios(names: Iterable[str] | None = None) -> list[Scenario]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="astsmc_harness ssp", description="Write the SSP 1.0 archives of the robot scenarios.")
     ap.add_argument("scenarios", nargs="*", help="scenario ids or files (default: every robot scenario)")
-    ap.add_argument("--fmu-dir", default=None, help="folder with the three FMUs (default: dist/)")
+    ap.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", default=None, help="folder with the three built FMUs (default: ./dist)")
     ap.add_argument("--out", default=None, help="output folder (default: the FMU folder)")
     ap.add_argument("--dist", default=None, help="shorthand for --fmu-dir DIST --out DIST")
     ap.add_argument("--no-validate", action="store_true", help="skip the pyssp-standard validation")
