@@ -6,5 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")"
 ./build-fmu.sh
 source scripts/setup.sh
-# out/demo is the demo's own folder: each run replaces it (--force).
+# out/demo is the demo's own folder: each run replaces it (--force), as it replaces a folder
+# given with --out.
 "$VENV/bin/python" -m astsmc_harness demo --force "$@"

@@ -5,12 +5,12 @@ Library use (the same pieces the command line uses)::
     from astsmc_harness import ClosedLoop, load_scenario, run_scenario
 
     sc = load_scenario("5.2")
-    with ClosedLoop() as loop:                       # extracts dist/*.fmu once
+    with ClosedLoop() as loop:                       # extracts ./dist/*.fmu once (or ClosedLoop("path/to/dist"))
         for sigma in (0.01, 0.05, 0.1):              # each run after the first: fmi2Reset
             res = run_scenario(loop, sc, "ASTSMC", {"Controller.sigma": sigma})
             print(sigma, res.metrics()["joints"][0]["rms_e_ss"])
 
-Command line: ``python -m astsmc_harness --help``.
+Command line: ``astsmc --help`` (the same as ``python -m astsmc_harness --help``).
 """
 
 from .errors import FmuCallError, HarnessError, ScenarioError
