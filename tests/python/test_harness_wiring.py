@@ -20,6 +20,7 @@ import pytest
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
 from astsmc_harness.errors import ScenarioError
 from astsmc_harness.fmu import ModelInfo
+from astsmc_harness.paths import SCENARIO_DIR
 from astsmc_harness.paths import FMU_FILES
 from astsmc_harness.system import HELD_INPUTS, check_wiring, plan_connections
 
@@ -115,7 +116,7 @@ def test_cli_refuses_then_runs_with_connect_and_with_a_connect_table(dist, renam
     assert (tmp_path / "mapped" / "ASTSMC.csv").read_bytes() == expected
 
     # the same mapping as a [connect] table of a copy of the scenario file
-    text = (REPO / "scenarios" / "5.2-robustness.toml").read_text(encoding="utf-8")
+    text = (SCENARIO_DIR / "5.2-robustness.toml").read_text(encoding="utf-8")
     table = '\n[connect]\n"Plant.theta[1]" = "q[1]"\n"Plant.theta[2]" = "q[2]"\n\n[connect.Plant]\nomega = "dq"\n'
     scenario = tmp_path / "5.2-renamed.toml"
     scenario.write_text(text + table, encoding="utf-8")

@@ -15,7 +15,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from astsmc_harness.paths import FMU_FILES
+from astsmc_harness.paths import FMU_FILES, SCENARIO_DIR
 from astsmc_harness.sweep import RESULTS_FILE, StudyError, read_results, run_study, study_from_dict
 
 REPO = Path(__file__).resolve().parents[2]
@@ -193,7 +193,7 @@ def test_a_scenario_connect_table_maps_a_renamed_plant_in_a_sweep(tmp_path, dist
         else:
             shutil.copy(dist / name, d / name)
     scenario = tmp_path / "5.2-renamed.toml"
-    scenario.write_text((REPO / "scenarios" / "5.2-robustness.toml").read_text(encoding="utf-8")
+    scenario.write_text((SCENARIO_DIR / "5.2-robustness.toml").read_text(encoding="utf-8")
                         + '\n[connect.Plant]\ntheta = "q"\nomega = "dq"\n', encoding="utf-8")
     data = study_data()
     mapped = run_study(study_from_dict(dict(data, study=dict(data["study"], scenario=str(scenario)))),
