@@ -34,7 +34,7 @@
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Model messages: initialization diagnostics such as the gain condition"/>
-    <Category name="logStatusWarning" description="Messages of calls that return fmi2Warning (always passed to the logger)"/>
+    <Category name="logStatusWarning" description="Warnings: findings logged with status fmi2Warning by a call that did its job and returns fmi2OK (always passed to the logger)"/>
     <Category name="logStatusError" description="Messages of calls that return fmi2Error (always passed to the logger)"/>
     <Category name="logStatusFatal" description="Messages of calls that return fmi2Fatal (always passed to the logger)"/>
     <Category name="logCalls" description="Every FMI function call with its arguments"/>

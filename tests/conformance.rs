@@ -50,10 +50,11 @@ const ERROR: fmi2Status = fmi2Status_fmi2Error;
 const WRONG: fmi2Status = 99;
 const H: f64 = 1e-3;
 
-/// A call that succeeded: fmi2OK, or fmi2Warning (e.g. the controller's initialization when
-/// its gains miss the gain condition), which the standard lets the computation go on after.
+/// A call that succeeded: fmi2OK. A call that did its job never returns fmi2Warning, even
+/// when it logged a warning (the controller's gain condition), because strict importers treat
+/// anything else as a failure.
 fn success(s: fmi2Status) -> bool {
-    s == OK || s == WARNING
+    s == OK
 }
 
 // ----- the library -----------------------------------------------------------------------
@@ -932,10 +933,10 @@ impl Case {
             self.errs.push(what());
         }
     }
-    /// fmi2Warning counts as the success it is where fmi2OK is expected.
     fn status(&mut self, got: fmi2Status, want: fmi2Status, what: &str) {
-        let fits = got == want || (want == OK && got == WARNING);
-        self.expect(fits, || format!("{what}: status {got}, expected {want}"));
+        self.expect(got == want, || {
+            format!("{what}: status {got}, expected {want}")
+        });
     }
     fn result(&mut self, r: Result<(), String>) {
         if let Err(e) = r {
@@ -2101,7 +2102,7 @@ fn steps_are_finite_or_refused(c: &mut Case, i: &mut Inst, m: &ModelEntry, what:
     for _ in 0..5 {
         let before = i.n_recs();
         match i.step(H) {
-            OK | WARNING => {
+            OK => {
                 let (s, y) = i.get_real(&outs);
                 c.status(s, OK, "GetReal after a step");
                 if let Some(k) = y.iter().position(|x| !x.is_finite()) {
@@ -2220,7 +2221,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                         c.status(i.enter(), OK, "enter");
                         let before = i.n_recs();
                         match i.exit() {
-                            OK | WARNING => steps_are_finite_or_refused(c, &mut i, m, &what),
+                            OK => steps_are_finite_or_refused(c, &mut i, m, &what),
                             ERROR => c.expect(
                                 i.logged_error(before, &["fmi2ExitInitializationMode"]),
                                 || "refused silently".into(),
@@ -2321,7 +2322,7 @@ fn run_job(job: &str) -> Vec<String> {
     let before = i.n_recs();
     match parts[0] {
         "step1e9" => match i.step(1e9) {
-            OK | WARNING => {
+            OK => {
                 let (s, y) = i.get_real(&real_outputs(m));
                 c.status(s, OK, "GetReal");
                 c.expect(y.iter().all(|x| x.is_finite()), || format!("outputs {y:?}"));
@@ -2921,20 +2922,28 @@ fn logging_uses_percent_s_and_follows_the_categories() {
                 });
             },
         );
-        // FMI 2.0.4 section 2.1.3: with fmi2Warning "function logger was called in the model";
-        // unlike fmi2Discard, this is not conditional on debug logging being on.
+        // A finding (the controller's gain condition (11), violated by Table 1's gains) is
+        // logged with status fmi2Warning in logStatusWarning whatever the logging settings,
+        // but the call did its job and returns fmi2OK: strict importers (OMSimulator) treat
+        // anything else from fmi2ExitInitializationMode as a failed initialization.
         for on in [false, true] {
-            cases.case(format!("{id}: fmi2Warning comes with a logged warning (loggingOn = {on})"), |c| {
+            cases.case(format!("{id}: a finding is logged as a warning, the call returns fmi2OK (loggingOn = {on})"), |c| {
                 let mut i = Inst::new(&api, m, "warn", on).unwrap();
                 c.status(i.setup(None), OK, "setup");
                 c.status(i.enter(), OK, "enter");
                 let before = i.n_recs();
-                let s = i.exit();
-                if s == WARNING {
-                    c.expect(i.logged_status_since(before, WARNING), || {
-                        "fmi2ExitInitializationMode returned fmi2Warning without calling the logger".into()
-                    });
-                }
+                c.status(i.exit(), OK, "fmi2ExitInitializationMode");
+                let warned = i.recs()[before..].iter().any(|r| {
+                    r.status == WARNING
+                        && r.category.as_deref() == Some("logStatusWarning")
+                        && r.message.as_deref().is_some_and(|t| {
+                            t.contains("gain condition (11)") && t.contains("VIOLATED")
+                        })
+                });
+                let expected = m.identifier == "SlidingModeController";
+                c.expect(warned == expected, || {
+                    format!("gain-condition warning logged: {warned}, expected {expected}")
+                });
             });
         }
         cases.case(

@@ -141,7 +141,6 @@ fn callbacks() -> Box<fmi2CallbackFunctions> {
 
 const H: f64 = 1e-3;
 const OK: fmi2Status = fmi2Status_fmi2OK;
-const WARNING: fmi2Status = fmi2Status_fmi2Warning;
 
 /// Value references of `m`'s variables with `causality` and type Real.
 fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
@@ -193,13 +192,9 @@ impl Inst {
             assert_eq!(fmi2SetReal(c, &vr, 1, &v), OK, "{n} = {v}");
         }
         assert_eq!(fmi2EnterInitializationMode(c), OK);
-        // The controller warns about the gain condition (11) with Table 1's gains.
+        // The controller logs the gain condition (11) as a warning, and returns fmi2OK.
         let s = fmi2ExitInitializationMode(c);
-        assert!(
-            s == OK || s == WARNING,
-            "{}: exit init gave {s}",
-            m.identifier
-        );
+        assert_eq!(s, OK, "{}: exit init gave {s}", m.identifier);
         inst
     }
 }

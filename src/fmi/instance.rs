@@ -174,7 +174,7 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ),
     (
         "logStatusWarning",
-        "Messages of calls that return fmi2Warning (always passed to the logger)",
+        "Warnings: findings logged with status fmi2Warning by a call that did its job and returns fmi2OK (always passed to the logger)",
     ),
     (
         "logStatusError",
@@ -365,8 +365,6 @@ pub struct Instance {
     last_successful_time: f64,
     /// Outputs are stale after a set-call.
     dirty: bool,
-    /// Whether the current call logged a warning (its status is then fmi2Warning).
-    warned: bool,
 }
 
 impl Instance {
@@ -391,7 +389,6 @@ impl Instance {
             stop_time: None,
             last_successful_time: 0.0,
             dirty: true,
-            warned: false,
         }
     }
 
@@ -404,7 +401,7 @@ impl Instance {
     }
 
     /// Whether messages of `category` reach the logger. Warnings and errors always do, so
-    /// that a call returning fmi2Warning or worse is never silent.
+    /// that neither a finding nor a failure is ever silent.
     pub fn log_enabled(&self, category: Category) -> bool {
         matches!(
             category,
@@ -445,20 +442,17 @@ impl Instance {
             );
             return Err(self.fail(&msg));
         }
-        self.warned = false;
         match f(self) {
             Ok(v) => Ok(v),
             Err(reason) => Err(self.fail(&format!("{}: {reason}", call.name()))),
         }
     }
 
-    /// The status of a call that succeeded: `Warning` if it logged a warning.
+    /// The status of a call that succeeded. A warning it logged (a finding such as the
+    /// controller's gain condition) does not make it `fmi2Warning`: the call did its job, and
+    /// strict importers treat anything but `fmi2OK` from initialization as a failure.
     pub fn ok_status(&self) -> Status {
-        if self.warned {
-            Status::Warning
-        } else {
-            Status::Ok
-        }
+        Status::Ok
     }
 
     fn fail(&mut self, message: &str) -> Status {
@@ -543,7 +537,6 @@ impl Instance {
         let result = self.host.initialize(self.time, &mut diag);
         for (status, message) in &diag.messages {
             if *status == Status::Warning {
-                self.warned = true;
                 self.log(*status, Category::Warning, message);
             } else {
                 self.log(*status, Category::Events, message);
