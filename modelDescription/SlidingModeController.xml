@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SlidingModeController" guid="{43a9709b-a115-63b7-0e4d-ec72b758347c}" description="Adaptive super-twisting sliding-mode control (ASTSMC, ASTSMCSC) of a 2-link arm, with the paper's comparison controllers" generationTool="astsmc-fmu 0.1.0" version="0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SlidingModeController" guid="{61536c25-9d3c-88e5-9d49-89ea2ddc6872}" description="Adaptive super-twisting sliding-mode control (ASTSMC, ASTSMCSC) of a 2-link arm, with the paper's comparison controllers" generationTool="astsmc-fmu 0.1.0" version="0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SlidingModeController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -12,6 +12,7 @@
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
     <Unit name="1/s2"><BaseUnit s="-2"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <SimpleType name="Controller" description="Control law">
@@ -235,7 +236,7 @@
       <Real start="0.1"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="r" valueReference="47" description="Rate r of laws (8) and (40) (&gt; 0); the step must be shorter than L_min/r" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="r" valueReference="47" description="Rate r of laws (8) and (40) (&gt; 0); with (8), sample_period must be shorter than L_min/r" causality="parameter" variability="fixed" initial="exact">
       <Real start="10.0" unit="1/s"/>
     </ScalarVariable>
     <!-- index 49 -->
@@ -389,6 +390,10 @@
     <!-- index 86 -->
     <ScalarVariable name="ctc_kd[2]" valueReference="85" description="CTC_PD derivative gain Kd, joint 2 (not in the paper)" causality="parameter" variability="tunable" initial="exact">
       <Real start="20.0" unit="1/s"/>
+    </ScalarVariable>
+    <!-- index 87 -->
+    <ScalarVariable name="sample_period" valueReference="86" description="Sample period Ts of the controller (&gt; 0; &lt; L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.001" unit="s"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

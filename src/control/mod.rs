@@ -1,11 +1,12 @@
 //! The paper's controllers (ASTSMC, ASTSMCSC, ANFTSMC, ANSMC) and a computed-torque PD
 //! baseline, generic over the number of joints N and the nominal model, with no FMI.
 //!
-//! Sampling semantics (docs/controller.md): a controller is sampled at communication points.
-//! [`Controller::output`] is pure: the torque at t is a function of the inputs at t and the
-//! internal state at t, and may be evaluated any number of times. [`Controller::advance`]
-//! moves the internal state (δ, L, χ, b̂, δ̂) from t to t + h by one forward-Euler step, with
-//! the derivatives of that same evaluation (inputs held over the step). Neither allocates.
+//! Sampling semantics (docs/controller.md): [`Controller::output`] is pure: the torque at t is
+//! a function of the inputs at t and the internal state at t, and may be evaluated any number
+//! of times. [`Controller::advance`] moves the internal state (δ, L, χ, b̂, δ̂) from t to t + h
+//! by one forward-Euler step, with the derivatives of that same evaluation (inputs held over
+//! the step). Neither allocates. [`SampledController`] runs them once per sample period,
+//! whatever the communication step.
 //!
 //! ```
 //! use astsmc_fmu::control::{Controller, ControllerConfig, Inputs, Law};
@@ -33,6 +34,7 @@ pub mod adaptive;
 pub mod config;
 pub mod gain_condition;
 mod laws;
+pub mod sampled;
 pub mod surface;
 
 pub use config::{
@@ -40,6 +42,7 @@ pub use config::{
     CtcParams, Law, SuperTwistingParams, SurfaceParams, TorqueLimits,
 };
 pub use gain_condition::{GainCondition, JointGainCondition};
+pub use sampled::{Sample, SampleClock, SampledController};
 
 /// Why a configuration, an input or a step was rejected.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -188,6 +191,28 @@ pub struct Output<const N: usize> {
     pub rate: State<N>,
     /// Which state/configuration this evaluation belongs to.
     epoch: u64,
+}
+
+impl<const N: usize> Output<N> {
+    /// Rejects an evaluation whose torques, error or surface overflowed (finite but huge
+    /// inputs can do that); a step must not succeed behind non-finite outputs.
+    pub fn check_finite(&self) -> Result<(), ControlError> {
+        for (name, v) in [
+            ("tau_cmd", &self.tau_cmd),
+            ("tau", &self.tau),
+            ("e", &self.e),
+            ("s", &self.s),
+        ] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(ControlError(format!(
+                    "output {name}[{}] = {} is not finite for these inputs (out of range)",
+                    i + 1,
+                    v[i]
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A controller: configuration, nominal model and internal state.

@@ -3,8 +3,9 @@
 
 use crate::control::{
     AdaptiveLaw, AnftsmcParams, AnsmcParams, ChiForm, CompensationParams, Controller,
-    ControllerConfig, CtcParams, Inputs, Law, Output, State, SuperTwistingParams, SurfaceParams,
-    TorqueLimits, config::DEFAULT_SIGMA, config::DEFAULT_TAU_LIMIT,
+    ControllerConfig, CtcParams, Inputs, Law, Output, Sample, SampledController, State,
+    SuperTwistingParams, SurfaceParams, TorqueLimits, config::DEFAULT_SIGMA,
+    config::DEFAULT_TAU_LIMIT,
 };
 use crate::declare_variables;
 use crate::dynamics::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
@@ -115,7 +116,7 @@ declare_variables! {
         K4_2 => VarDecl::parameter_1("k4[2]", 1.0, "Gain k4 of eq. (7), joint 2").tunable(),
         L0 => VarDecl::parameter_1("L0", 1.0, "Initial adaptive coefficient L (> 0)"),
         LMin => VarDecl::parameter_1("L_min", 0.1, "Floor L_min of law (8) (> 0)"),
-        R => VarDecl::parameter("r", 10.0, "1/s", "Rate r of laws (8) and (40) (> 0); the step must be shorter than L_min/r"),
+        R => VarDecl::parameter("r", 10.0, "1/s", "Rate r of laws (8) and (40) (> 0); with (8), sample_period must be shorter than L_min/r"),
         Kappa => VarDecl::parameter("kappa", 2.0, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
         Sigma => VarDecl::parameter("sigma", DEFAULT_SIGMA, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
         A1 => VarDecl::parameter("a[1]", 5.0, "1/s", "Decay rate a of the auxiliary system (26), joint 1").tunable(),
@@ -154,10 +155,23 @@ declare_variables! {
         CtcKp2 => VarDecl::parameter("ctc_kp[2]", 100.0, "1/s2", "CTC_PD proportional gain Kp, joint 2 (not in the paper)").tunable(),
         CtcKd1 => VarDecl::parameter("ctc_kd[1]", 20.0, "1/s", "CTC_PD derivative gain Kd, joint 1 (not in the paper)").tunable(),
         CtcKd2 => VarDecl::parameter("ctc_kd[2]", 20.0, "1/s", "CTC_PD derivative gain Kd, joint 2 (not in the paper)").tunable(),
+        SamplePeriod => VarDecl::parameter("sample_period", DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans"),
     }
 }
 
-type Ctrl = Controller<2, TwoLinkArm>;
+type Ctrl = SampledController<2, TwoLinkArm>;
+
+/// Default sample period, s: a 1 kHz torque loop, the DefaultExperiment's step.
+pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
+
+/// What `load_state` read, applied once the restored values are available.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Restored {
+    state: State<2>,
+    t0: f64,
+    next: u64,
+    held: Option<Sample<2>>,
+}
 
 /// The controller FMU. The controller exists from initialization on.
 #[derive(Clone, Debug, Default)]
@@ -170,7 +184,7 @@ pub struct SlidingModeController {
     /// (11) for the current gains (recomputed only when they change).
     gain_ok: bool,
     /// A state read by `load_state`, applied when the restored values are next available.
-    restored: Option<State<2>>,
+    restored: Option<Restored>,
     /// Why the last change of tunable gains was refused; fails the next step.
     pending: Option<String>,
     /// The parameter values `follow_gains` last compared with the configuration in use
@@ -186,7 +200,7 @@ const FIRST_PARAM: usize = Var::ControllerSel as usize;
 const N_PARAMS: usize = VARIABLES.len() - FIRST_PARAM;
 
 /// Version of this model's part of the serialized state.
-const STATE_VERSION: u32 = 1;
+const STATE_VERSION: u32 = 2;
 
 fn vec2(v: &Values, first: Var) -> SVector<f64, 2> {
     SVector::from(v.get_array::<_, 2>(first))
@@ -298,9 +312,10 @@ fn inputs_from(v: &Values) -> Inputs<2> {
     )
 }
 
-fn build(v: &Values) -> Result<Ctrl, String> {
+fn build(v: &Values, t0: f64) -> Result<Ctrl, String> {
     let nominal = TwoLinkArm::new(nominal_from(v)?, TwoLinkForm::Consistent);
-    Controller::new(config_from(v), nominal).map_err(|e| e.0)
+    let c = Controller::new(config_from(v), nominal).map_err(|e| e.0)?;
+    SampledController::new(c, v.get(Var::SamplePeriod), t0).map_err(|e| e.0)
 }
 
 fn same_inputs(a: &Inputs<2>, b: &Inputs<2>) -> bool {
@@ -314,12 +329,17 @@ fn same_inputs(a: &Inputs<2>, b: &Inputs<2>) -> bool {
 impl SlidingModeController {
     /// Rebuilds the controller after `load_state`, from the values restored with it.
     fn apply_restored(&mut self, v: &Values) {
-        let Some(state) = self.restored.take() else {
+        let Some(r) = self.restored.take() else {
             return;
         };
-        match build(v).and_then(|mut c| c.set_state(state).map(|_| c).map_err(|e| e.0)) {
+        let restored = build(v, r.t0).and_then(|mut c| {
+            c.restore(r.state, r.next, r.held)
+                .map(|_| c)
+                .map_err(|e| e.0)
+        });
+        match restored {
             Ok(c) => {
-                self.gain_ok = c.gain_condition().all_hold();
+                self.gain_ok = c.controller().gain_condition().all_hold();
                 self.ctrl = Some(c);
                 self.pending = None;
             }
@@ -331,7 +351,9 @@ impl SlidingModeController {
 
     /// Takes over tunable gains changed between steps.
     fn follow_gains(&mut self, v: &Values) {
-        let Some(c) = self.ctrl.as_mut() else { return };
+        let Some(c) = self.ctrl.as_mut().map(Ctrl::controller_mut) else {
+            return;
+        };
         let params = &v.as_slice()[FIRST_PARAM..];
         // Bitwise, without an early exit, so that it vectorizes (a few ns); bitwise equal
         // values give the same configuration, and a -0.0 for 0.0 only costs a comparison.
@@ -367,14 +389,21 @@ impl FmuModel for SlidingModeController {
     const IDENTIFIER: &'static str = "SlidingModeController";
     const DESCRIPTION: &'static str = "Adaptive super-twisting sliding-mode control (ASTSMC, ASTSMCSC) of a 2-link arm, with the paper's comparison controllers";
     const DOCUMENTATION: &'static str = "\
-Sampling: the controller is sampled at communication points. At a communication point t the \
-outputs tau, tau_cmd, e and s are functions of the inputs at t and of the internal state at t \
-(direct feedthrough, declared in ModelStructure): fmi2GetReal after fmi2SetReal returns the \
-torque for the inputs just set, and may be called any number of times. fmi2DoStep(t, h) \
-advances the internal states (delta, L, chi, b_hat, delta_hat) over h by one forward-Euler \
-step with the inputs held at their values at t, using the derivatives of the same evaluation \
-that produced the outputs at t. L, delta, chi and b_hat are those states at t (no \
-feedthrough). Torques are N.m, angles rad.
+Sampling: the controller is a sampled-data controller with period sample_period (Ts, default \
+1 ms) on the grid t_k = t0 + k Ts from the start time t0, independent of the communication \
+step. At each sample instant it evaluates the law for its inputs and advances its internal \
+states (delta, L, chi, b_hat, delta_hat) by one forward-Euler step of Ts with the derivatives \
+of that evaluation; every output is then held until the next sample (zero-order hold). \
+fmi2DoStep(t, h) takes every sample instant in [t, t + h), each with the inputs held at their \
+values at t, so any communication step works: h = Ts gives one sample per step; h = n Ts \
+gives n; h < Ts or h not a multiple of Ts gives the samples that fall inside the step (none \
+for some steps). At a communication point that is a sample instant, tau, tau_cmd, e and s are \
+functions of the inputs at that point and of the internal state there (direct feedthrough, \
+declared in ModelStructure: fmi2GetReal after fmi2SetReal returns the torque for the inputs \
+just set, any number of times), and L, delta, chi and b_hat are that state. At a point between \
+samples every output is that of the last sample, whatever the inputs set since. A sample \
+instant within 1e-6 Ts of a communication point counts as that point. Tunable gains changed \
+between samples take effect at the next sample. Torques are N.m, angles rad.
 
 Notation: e = q - q_ref, de = dq - dq_ref, M0, C0, G0 the nominal model (m1_nom ... g_nom, \
 consistent form of eq. (37), evaluated once per update), mu and wp of eqs. (2)-(3), \
@@ -411,9 +440,10 @@ CTC_PD (baseline, not in the paper): v = ddq_ref - ctc_kd de - ctc_kp e; s repor
 surface (2).
 
 Gain condition (11), 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 per joint: logged at initialization \
-with the numbers (a warning when it fails for ASTSMC/ASTSMCSC, so that \
-fmi2ExitInitializationMode returns fmi2Warning) and output as gain_condition_ok; it is never a reason to refuse. Table 1's gains (all 1) violate it \
-(17 >= 4). (11) is exactly positive definiteness of Omega1 with entry (2,2) = 5 k2^2 + 2 k4; \
+with the numbers (with status fmi2Warning in category logStatusWarning when it fails for \
+ASTSMC/ASTSMCSC, info in logEvents otherwise; fmi2ExitInitializationMode returns fmi2OK \
+either way) and output as gain_condition_ok; it is never a reason to refuse. Table 1's gains \
+(all 1) violate it (17 >= 4). (11) is exactly positive definiteness of Omega1 with entry (2,2) = 5 k2^2 + 2 k4; \
 the Omega1 printed in (18) has k2^2 + 2 k4 there, which would need 16 k2^2 k3 instead of 8.
 
 Defaults are Table 1 (alpha = 0.5, theta = 0.1, hbar1 = hbar2 = k1..k4 = 1, L0 = 1, L_min = 0.1, \
@@ -421,17 +451,21 @@ r = 10, kappa = 2; ANFTSMC l1 = l2 = 0.1, beta1 = 2, beta2 = 1.5, h = 5, lambda 
 ANSMC rho = 5, G = 1, varsigma1 = 20, varsigma2 = 10), the nominal model of Section 5.2 \
 (m1_nom = 0.3 kg, m2_nom = 1 kg, l1_nom = 1 m, l2_nom = 0.8 m, J1_nom = J2_nom = 3 kg.m2, \
 g_nom = 9.8 m/s2) and, where the paper gives nothing: sigma = 0.05 rad/s, a = 5 1/s \
-(Section 5.4), ctc_kp = 100 1/s2, ctc_kd = 20 1/s, tau limits +-1e6 N.m.
+(Section 5.4), ctc_kp = 100 1/s2, ctc_kd = 20 1/s, tau limits +-1e6 N.m, sample_period = \
+1 ms (the DefaultExperiment's step).
 
 Rejected at fmi2ExitInitializationMode with the reason: alpha outside (0, 1); theta, L0, \
 L_min, r or kappa not positive; sigma negative; tau_min > tau_max; anftsmc_l2 not positive, \
 anftsmc_beta1 < 1, anftsmc_beta2 outside (1, 2); non-positive nominal masses, lengths or \
-inertias; any non-finite parameter. fmi2DoStep fails with the reason on non-finite inputs, on \
-finite inputs so large that tau_cmd, tau, e or s overflow, on a step h >= L_min/r that would drive L to zero or below, on a non-finite state, and after a \
-refused change of tunable gains (the previous gains stay in use). Tunable between steps: \
+inertias; a sample_period that is not positive, or for ASTSMC/ASTSMCSC with paper_eq8 not \
+shorter than L_min/r (inside the dead zone L falls by r Ts per sample); any non-finite \
+parameter. fmi2DoStep fails with the reason on non-finite inputs, on finite inputs so large \
+that tau_cmd, tau, e or s overflow, on a step spanning more than 1e6 samples (1000 s at \
+1 ms), on a non-finite state, and after a refused change of tunable gains (the previous gains \
+stay in use). Tunable between steps: \
 hbar1, hbar2, k1..k4, kappa, sigma, a and the ANFTSMC, ANSMC and CTC_PD gains; structural \
 choices (controller, adaptive_law, chi_form), alpha, theta, L0, L_min, r, the exponents, the \
-limits and the nominal model are fixed.";
+limits, the nominal model and sample_period are fixed.";
     const VARIABLES: &'static [VarDecl] = VARIABLES;
     const ENUMS: &'static [&'static EnumType] = &[&CONTROLLER, &ADAPTIVE_LAW, &CHI_FORM];
 
@@ -441,22 +475,23 @@ limits and the nominal model are fixed.";
 
     fn initialize(
         &mut self,
-        _time: f64,
+        time: f64,
         values: &mut Values,
         diag: &mut dyn Diagnostics,
     ) -> ModelResult {
-        let c = build(values)?;
+        let c = build(values, time)?;
         inputs_from(values).check_finite().map_err(|e| e.0)?;
-        let g = c.gain_condition();
+        let g = c.controller().gain_condition();
+        let law = c.controller().config().law;
         let text = format!("gain condition (11): {}", g.describe());
         if g.all_hold() {
             diag.info(&text);
-        } else if c.config().law.is_super_twisting() {
+        } else if law.is_super_twisting() {
             diag.warning(&format!(
                 "{text}. Theorem 1's condition does not hold for these gains; running anyway"
             ));
         } else {
-            diag.info(&format!("{text} (not used by {})", c.config().law.name()));
+            diag.info(&format!("{text} (not used by {})", law.name()));
         }
         self.gain_ok = g.all_hold();
         self.ctrl = Some(c);
@@ -472,21 +507,22 @@ limits and the nominal model are fixed.";
         self.follow_gains(values);
         let Some(c) = &self.ctrl else { return };
         let inp = inputs_from(values);
-        let out = c.output(&inp);
-        let x = c.state();
-        values.set_array(Var::Tau1, &out.tau.into());
-        values.set_array(Var::TauCmd1, &out.tau_cmd.into());
-        values.set_array(Var::E1, &out.e.into());
-        values.set_array(Var::S1, &out.s.into());
+        // A fresh evaluation at a sample instant, the last sample's values between samples.
+        let (shown, out) = c.shown(&inp);
+        let x = &shown.state;
+        values.set_array(Var::Tau1, &shown.tau.into());
+        values.set_array(Var::TauCmd1, &shown.tau_cmd.into());
+        values.set_array(Var::E1, &shown.e.into());
+        values.set_array(Var::S1, &shown.s.into());
         values.set(Var::LOut, x.l);
         values.set_array(Var::Delta1, &x.delta.into());
         values.set_array(Var::Chi1, &x.chi.into());
         values.set_array(Var::BHat1, &x.b_hat);
         values.set_bool(Var::GainConditionOk, self.gain_ok);
-        self.last = Some((inp, out));
+        self.last = out.map(|o| (inp, o));
     }
 
-    fn do_step(&mut self, _time: f64, h: f64, values: &mut Values) -> ModelResult {
+    fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
         self.apply_restored(values);
         self.follow_gains(values);
         if let Some(e) = &self.pending {
@@ -498,27 +534,13 @@ limits and the nominal model are fixed.";
             .ok_or("the controller is not initialized")?;
         let inp = inputs_from(values);
         inp.check_finite().map_err(|e| e.0)?;
-        let out = match &self.last {
-            Some((i, o)) if same_inputs(i, &inp) && c.is_current(o) => *o,
-            _ => c.output(&inp),
+        let at_t = match &self.last {
+            Some((i, o)) if same_inputs(i, &inp) => Some(*o),
+            _ => None,
         };
-        // Finite but huge inputs can overflow the law; a step must not succeed behind
-        // non-finite outputs (the state check in `advance` misses stateless CTC_PD).
-        for (name, v) in [
-            ("tau_cmd", &out.tau_cmd),
-            ("tau", &out.tau),
-            ("e", &out.e),
-            ("s", &out.s),
-        ] {
-            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                return Err(format!(
-                    "output {name}[{}] = {} is not finite for these inputs (out of range)",
-                    i + 1,
-                    v[i]
-                ));
-            }
-        }
-        c.advance(&out, h).map_err(|e| e.0)?;
+        // Every sample instant in [time, time + h), with the inputs held. Finite but huge
+        // inputs can overflow the law: a sample then fails instead of hiding an inf.
+        c.step(time, h, &inp, at_t).map_err(|e| e.0)?;
         self.last = None;
         Ok(())
     }
@@ -526,19 +548,29 @@ limits and the nominal model are fixed.";
     fn save_state(&self, w: &mut StateWriter) {
         w.u32(STATE_VERSION);
         // A state restored but not yet applied is still the state of this instance.
-        let state = self
-            .restored
-            .or_else(|| self.ctrl.as_ref().map(|c| *c.state()));
-        let Some(x) = state else {
+        let saved = self.restored.or_else(|| {
+            self.ctrl.as_ref().map(|c| Restored {
+                state: *c.controller().state(),
+                t0: c.clock().t0(),
+                next: c.clock().next(),
+                held: c.held().copied(),
+            })
+        });
+        let Some(r) = saved else {
             w.bool(false);
             return;
         };
         w.bool(true);
-        for v in [x.delta[0], x.delta[1], x.l, x.chi[0], x.chi[1]] {
-            w.f64(v);
-        }
-        for v in x.b_hat {
-            w.f64(v);
+        write_state(w, &r.state);
+        w.f64(r.t0);
+        w.u64(r.next);
+        w.bool(r.held.is_some());
+        if let Some(h) = &r.held {
+            for v in [h.tau, h.tau_cmd, h.e, h.s] {
+                w.f64(v[0]);
+                w.f64(v[1]);
+            }
+            write_state(w, &h.state);
         }
     }
 
@@ -553,24 +585,72 @@ limits and the nominal model are fixed.";
             *self = Self::default();
             return Ok(());
         }
-        let mut x = [0.0; 8];
-        for v in &mut x {
-            *v = r.f64()?;
-        }
-        if x.iter().any(|v| !v.is_finite()) {
+        let state = read_state(r)?;
+        let t0 = r.f64()?;
+        let next = r.u64()?;
+        let held = if r.bool()? {
+            let mut v = [SVector::zeros(); 4];
+            for x in &mut v {
+                *x = SVector::from([r.f64()?, r.f64()?]);
+            }
+            Some(Sample {
+                tau: v[0],
+                tau_cmd: v[1],
+                e: v[2],
+                s: v[3],
+                state: read_state(r)?,
+            })
+        } else {
+            None
+        };
+        if !t0.is_finite()
+            || held.is_some_and(|h| {
+                !h.tau
+                    .iter()
+                    .chain(&h.tau_cmd)
+                    .chain(&h.e)
+                    .chain(&h.s)
+                    .all(|x| x.is_finite())
+            })
+        {
             return Err("serialized controller state holds a non-finite value".into());
         }
         *self = Self {
-            restored: Some(State {
-                delta: SVector::from([x[0], x[1]]),
-                l: x[2],
-                chi: SVector::from([x[3], x[4]]),
-                b_hat: [x[5], x[6], x[7]],
+            restored: Some(Restored {
+                state,
+                t0,
+                next,
+                held,
             }),
             ..Self::default()
         };
         Ok(())
     }
+}
+
+fn write_state(w: &mut StateWriter, x: &State<2>) {
+    for v in [x.delta[0], x.delta[1], x.l, x.chi[0], x.chi[1]] {
+        w.f64(v);
+    }
+    for v in x.b_hat {
+        w.f64(v);
+    }
+}
+
+fn read_state(r: &mut StateReader) -> ModelResult<State<2>> {
+    let mut x = [0.0; 8];
+    for v in &mut x {
+        *v = r.f64()?;
+    }
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err("serialized controller state holds a non-finite value".into());
+    }
+    Ok(State {
+        delta: SVector::from([x[0], x[1]]),
+        l: x[2],
+        chi: SVector::from([x[3], x[4]]),
+        b_hat: [x[5], x[6], x[7]],
+    })
 }
 
 #[cfg(test)]
@@ -688,6 +768,7 @@ mod tests {
             "ansmc_varsigma2[2]",
             "ctc_kp[1]",
             "ctc_kd[2]",
+            "sample_period",
         ] {
             assert!(names.contains(&n), "missing {n}");
         }
@@ -733,6 +814,78 @@ mod tests {
         rejected(&[(Var::M1Nom, 0.0)], "m1_nom");
         rejected(&[(Var::K2_1, f64::NAN)], "k2[1]");
         rejected(&[(Var::Dq2, f64::INFINITY)], "dq[2]");
+        rejected(
+            &[(Var::SamplePeriod, 0.0)],
+            "sample_period must be positive",
+        );
+        rejected(&[(Var::SamplePeriod, f64::NAN)], "sample_period");
+        // Table 1: L_min / r = 0.01 s; law (8) would drive L to zero with Ts = 10 ms.
+        rejected(
+            &[(Var::SamplePeriod, 0.01)],
+            "shorter than L_min/r = 0.01 s",
+        );
+        rejected(
+            &[(Var::SamplePeriod, 0.005), (Var::LMin, 0.04)],
+            "L_min/r = 0.004",
+        );
+        // Laws without L take any period.
+        start(&[(Var::SamplePeriod, 0.05), (Var::ControllerSel, 3.0)]);
+    }
+
+    #[test]
+    fn every_communication_step_runs_and_one_period_steps_equal_the_loop_at_that_period() {
+        let steps_in = |h: f64| (2.0 / h).round() as usize;
+        let plant_set = [];
+        // Scenario 5.2 for 2 s at 1 ms is the reference; the error at 2 s is what it gives.
+        let (_, e_ref) = cosim_at(&[], &plant_set, 1.0, steps_in(1e-3), 1e-3);
+        let end_ref = e_ref.last().unwrap()[0]
+            .abs()
+            .max(e_ref.last().unwrap()[1].abs());
+        for h in [0.5e-3, 3e-3, 32e-3, 0.1] {
+            for law in 1..=5 {
+                let ctrl_set = [(Var::ControllerSel, f64::from(law))];
+                let (taus, errs) = cosim_at(&ctrl_set, &plant_set, 1.0, steps_in(h), h);
+                assert!(
+                    taus.iter().chain(&errs).flatten().all(|x| x.is_finite()),
+                    "h = {h}, law {law}"
+                );
+            }
+            let (_, errs) = cosim_at(&[], &plant_set, 1.0, steps_in(h), h);
+            let end = errs.last().unwrap()[0]
+                .abs()
+                .max(errs.last().unwrap()[1].abs());
+            eprintln!("h = {h}: |e(2 s)| = {end:.3e} (1 ms: {end_ref:.3e})");
+            assert!(end < 0.05, "h = {h}: ASTSMC lost track, |e(2 s)| = {end}");
+        }
+        // A sample period of 2 ms stepped at 2 ms is the controller stepped at 2 ms.
+        let ctrl_set = [(Var::SamplePeriod, 2e-3)];
+        let (taus, _) = cosim_at(&ctrl_set, &plant_set, 1.0, 200, 2e-3);
+        let mut spec = LoopSpec::paper_5_2(Law::Astsmc);
+        spec.h = 2e-3;
+        spec.steps = 200;
+        let r = run(&spec).unwrap();
+        for (k, (a, b)) in taus.iter().zip(&r.tau).enumerate() {
+            assert_eq!(a, b, "step {k}");
+        }
+    }
+
+    #[test]
+    fn between_samples_the_outputs_hold_the_last_sample() {
+        let (mut m, mut v, _) = start(&[(Var::Q1, 0.2)]);
+        let tau0 = v.get_array::<_, 2>(Var::Tau1);
+        m.do_step(0.0, 0.5e-3, &mut v).unwrap();
+        // 0.5 ms: no sample since 0; new inputs change nothing shown.
+        v.set(Var::Q1, 0.4);
+        m.update_outputs(0.5e-3, &mut v);
+        assert_eq!(v.get_array::<_, 2>(Var::Tau1), tau0);
+        assert_eq!(v.get(Var::E1), 0.2);
+        assert_eq!(v.get(Var::LOut), 1.0);
+        m.do_step(0.5e-3, 0.5e-3, &mut v).unwrap();
+        // 1 ms: a sample instant; the outputs follow the inputs at 1 ms and the state there.
+        m.update_outputs(1e-3, &mut v);
+        assert_eq!(v.get(Var::E1), 0.4);
+        assert_eq!(v.get(Var::LOut), 1.0 + 10.0 * 1e-3);
+        assert_ne!(v.get_array::<_, 2>(Var::Tau1), tau0);
     }
 
     #[test]
@@ -819,6 +972,17 @@ mod tests {
         traj_profile: f64,
         steps: usize,
     ) -> Vec<[f64; 2]> {
+        cosim_at(ctrl_set, plant_set, traj_profile, steps, 1e-3).0
+    }
+
+    /// [`cosim`] at communication step `h`; also returns the true tracking error at each point.
+    fn cosim_at(
+        ctrl_set: &[(Var, f64)],
+        plant_set: &[(two_link_arm::Var, f64)],
+        traj_profile: f64,
+        steps: usize,
+        h: f64,
+    ) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
         let mut log = Log::default();
         let mut tv = Values::from_start(joint_trajectory::VARIABLES);
         tv.set(joint_trajectory::Var::Profile, traj_profile);
@@ -836,10 +1000,11 @@ mod tests {
         }
         let mut cm = SlidingModeController::new(&cv);
         cm.initialize(0.0, &mut cv, &mut log).unwrap();
-        let (mut t, h) = (0.0, 1e-3);
+        let mut t = 0.0;
         tm.update_outputs(t, &mut tv);
         pm.update_outputs(t, &mut pv);
         let mut taus = Vec::new();
+        let mut errors = Vec::new();
         for _ in 0..steps {
             use joint_trajectory::Var as T;
             use two_link_arm::Var as P;
@@ -851,6 +1016,11 @@ mod tests {
             cm.update_outputs(t, &mut cv);
             let tau = cv.get_array::<_, 2>(Var::Tau1);
             taus.push(tau);
+            let (q, q_ref) = (
+                pv.get_array::<_, 2>(P::QTrue1),
+                tv.get_array::<_, 2>(T::QRef1),
+            );
+            errors.push([q[0] - q_ref[0], q[1] - q_ref[1]]);
             pv.set_array(P::Tau1, &tau);
             pm.update_outputs(t, &mut pv);
             tm.do_step(t, h, &mut tv).unwrap();
@@ -862,7 +1032,7 @@ mod tests {
             pm.update_outputs(end, &mut pv);
             t = end;
         }
-        taus
+        (taus, errors)
     }
 
     #[test]
@@ -933,6 +1103,33 @@ mod tests {
             m2.do_step(0.0, 1e-3, &mut v2).unwrap();
         }
         assert!(v.get(Var::Chi1) != 0.0);
+        // Saved between samples: the held values and the sample grid are restored too.
+        let (mut m, mut v, _) = start(&[(Var::ControllerSel, 2.0), (Var::TauMax1, 5.0)]);
+        let mut t = 0.0;
+        for k in 0..41 {
+            drive(&mut v, k);
+            m.update_outputs(t, &mut v);
+            m.do_step(t, 0.75e-3, &mut v).unwrap();
+            t += 0.75e-3;
+        }
+        m.update_outputs(t, &mut v);
+        assert!(m.ctrl.as_ref().unwrap().held().is_some(), "between samples");
+        let mut w = StateWriter::new();
+        m.save_state(&mut w);
+        let mut m2 = SlidingModeController::new(&v);
+        let mut v2 = v.clone();
+        m2.load_state(&mut StateReader::new(&w.into_bytes()))
+            .unwrap();
+        for k in 41..200 {
+            drive(&mut v, k);
+            drive(&mut v2, k);
+            m.update_outputs(t, &mut v);
+            m2.update_outputs(t, &mut v2);
+            assert_eq!(v, v2, "k = {k}");
+            m.do_step(t, 0.75e-3, &mut v).unwrap();
+            m2.do_step(t, 0.75e-3, &mut v2).unwrap();
+            t += 0.75e-3;
+        }
         // Corrupted state is refused.
         let mut bad = bytes.clone();
         bad[0] = 9;
