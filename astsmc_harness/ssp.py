@@ -22,6 +22,13 @@ Choices forced by the consumers (read from their sources):
   through its integer value.
 * Only connected inputs get a connector: fmpy's ``simulate_ssp`` looks up a source for every
   input connector.
+* The SSD, its system and its components are named with identifiers
+  (``[A-Za-z_][A-Za-z0-9_]*``, :func:`ssd_name`: ``astsmc_5_2_robustness``): OMSimulator's
+  import refuses any other name ("not a valid ident"). Connector names are the FMUs' own
+  variable names (``q[1]``), as they must be. The archive's file name keeps the slug.
+* fmpy's ``simulate_ssp`` reads no ``DefaultExperiment`` either: without arguments it runs
+  from 0 to 1 s in steps of 10 ms with every FMU's defaults, which the FMUs accept (the
+  controller takes the 1 ms samples each 10 ms step spans).
 * fmpy applies no parameter binding from the SSD (only a parameter set passed to
   ``simulate_ssp``), so :func:`fmpy_parameter_set` builds that set from the archive's own
   ``.ssv`` files, with names prefixed by the component (``Controller.sigma``).
@@ -36,6 +43,7 @@ Command line (used by ``build-fmu.sh``)::
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import tempfile
 import zipfile
@@ -56,6 +64,14 @@ NS = {
 }
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 SYSTEM_NAME = "ClosedLoop"
+IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
+def ssd_name(scenario: Scenario) -> str:
+    """The SSD's name for a scenario: ``astsmc_<slug>`` made an identifier (``astsmc_5_2_robustness``)."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", f"astsmc_{scenario.slug}")
+    assert IDENT.match(name), name
+    return name
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -96,7 +112,7 @@ def ssd_document(scenario: Scenario, infos: dict[str, ModelInfo], ssv_names: dic
         nsmap={"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS},
     )
     root.set("version", "1.0")
-    root.set("name", f"astsmc-{scenario.slug}")
+    root.set("name", ssd_name(scenario))
     root.set("description", f"Section {scenario.id} of the ASTSMC paper: {scenario.title}")
     root.set("generationTool", "astsmc_harness")
     system = etree.SubElement(root, _q("ssd", "System"))
@@ -204,6 +220,9 @@ def validate_ssp(path: str | Path) -> list[str]:
         problems.append("LinearTransformation present")
     if root.find(_q("ssd", "DefaultExperiment")) is None:
         problems.append("no DefaultExperiment")
+    for el in [root, *root.iter(_q("ssd", "System")), *root.iter(_q("ssd", "Component"))]:
+        if not IDENT.match(el.get("name") or ""):
+            problems.append(f"{etree.QName(el).localname} name {el.get('name')!r} is not an identifier")
     for comp in root.iter(_q("ssd", "Component")):
         if comp.get("source") not in names:
             problems.append(f"component {comp.get('name')}: source {comp.get('source')} not in the archive")
