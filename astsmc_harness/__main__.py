@@ -164,6 +164,11 @@ def main(argv: list[str] | None = None) -> int:
 
     add_sweep_parser(sub)
 
+    from .sweep_cli import add_sensitivity_parser, add_tune_parser  # gain tuning and global sensitivity
+
+    add_tune_parser(sub)
+    add_sensitivity_parser(sub)
+
     p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.ssp)", add_help=False)
     p.set_defaults(func=None)
 

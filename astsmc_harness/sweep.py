@@ -34,6 +34,9 @@ to keep, and the figures and tables of its summary. Its tables:
     ``batch_size``: runs per Dask task (default: chosen from the number of runs and workers).
 ``[[figures]]``, ``[[tables]]``
     The summary (see :mod:`astsmc_harness.sweep_report`).
+``[cluster]``
+    Batch-job settings (cores, memory, walltime, queue, ...) for ``--cluster slurm|pbs``
+    (see :mod:`astsmc_harness.cluster`); ignored on a LocalCluster.
 
 Precedence of values: scenario ``[parameters]`` < the scenario run's ``set`` < the study's
 ``[set]`` < the study run's ``set`` < grid and drawn values.
@@ -215,6 +218,8 @@ class Study:
     tables: list[dict] = field(default_factory=list)
     #: What was reduced relative to the study file (``--stop``, ``--draws``), for the record.
     reductions: dict[str, Any] = field(default_factory=dict)
+    #: ``[cluster]``: batch-job settings for ``--cluster slurm|pbs`` (:mod:`astsmc_harness.cluster`).
+    cluster: dict[str, Any] = field(default_factory=dict)
 
     # -- shape -------------------------------------------------------------------------------
 
@@ -346,7 +351,7 @@ def run_digest(exp: Experiment, params: Mapping) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-_STUDY_KEYS = {"study", "experiment", "set", "grid", "montecarlo", "output", "figures", "tables"}
+_STUDY_KEYS = {"study", "experiment", "set", "grid", "montecarlo", "output", "figures", "tables", "cluster"}
 
 
 def resolve_study_path(source: str | Path) -> Path:
@@ -484,12 +489,21 @@ def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: flo
         path=path, scenario=sc, experiment=exp, runs=runs, set=_check_keys(data.get("set", {}), f"{where} [set]"),
         grid=grid, draws=n_draws, seed=seed, seed_parameter=seed_parameter, distributions=dists, metrics=metrics,
         batch_size=batch, figures=list(data.get("figures", [])), tables=list(data.get("tables", [])),
-        reductions=reductions,
+        reductions=reductions, cluster=_cluster_spec(data.get("cluster"), where),
     )
     problems = summary_spec_problems(study)
     if problems:
         raise StudyError(f"{where}: the summary's figures and tables are invalid:\n  " + "\n  ".join(problems))
     return study
+
+
+def _cluster_spec(spec: Any, where: str) -> dict[str, Any]:
+    from .cluster import ClusterError, check_spec
+
+    try:
+        return check_spec(spec, f"{where} [cluster]")
+    except ClusterError as exc:
+        raise StudyError(str(exc)) from None
 
 
 #: The keys of each ``[[figures]]`` / ``[[tables]]`` kind (see :mod:`astsmc_harness.sweep_report`):

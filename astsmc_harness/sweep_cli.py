@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 
@@ -19,8 +20,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                     "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
                     "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep.py.")
     p.add_argument("study", help="study file (.toml) or the name of a built-in study in studies/")
-    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port); default: a LocalCluster")
-    p.add_argument("--workers", type=int, help="LocalCluster worker processes, 1 thread each (default: CPU count)")
+    _cluster_args(p)
     p.add_argument("--out", help="output folder (default: out/sweeps/<study>[-stop<T>])")
     p.add_argument("--batch-size", type=int, help="runs per Dask task (default: the study's, else automatic)")
     p.add_argument("--stop", type=float, help="REDUCED study: this stop time instead of the study's (recorded as such)")
@@ -32,6 +32,26 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="do not write the summary and its figures")
     p.set_defaults(func=cmd_sweep)
     return p
+
+
+def _cluster_args(p) -> None:
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port); default: a LocalCluster")
+    p.add_argument("--cluster", choices=["local", "slurm", "pbs"],
+                   help="start the workers: local (default: a LocalCluster), slurm or pbs (batch jobs through "
+                        "dask-jobqueue, settings in the study's [cluster] table; docs/sweeps.md)")
+    p.add_argument("--workers", type=int, help="LocalCluster worker processes, 1 thread each (default: CPU count)")
+
+
+def _start_cluster(args, spec):
+    """``(client, cluster)`` for ``--cluster slurm|pbs``, else ``(None, None)`` (run_study's own)."""
+    if args.cluster in (None, "local") or args.scheduler or getattr(args, "serial", False):
+        return None, None
+    from .cluster import start
+
+    client, cluster, mode = start(args.cluster, spec)
+    print(f"cluster {mode}: {cluster.job_script().count(chr(10))}-line job script submitted; workers join as the "
+          "jobs start", file=sys.stderr)
+    return client, cluster
 
 
 def _command_line(args, study) -> str:
@@ -86,8 +106,14 @@ def _cmd_sweep(args) -> int:
         print(f"note: REDUCED study: {what} = {r['used']:g} instead of {r['study']:g}", file=sys.stderr)
     print(f"study {study.name}: {study.n_runs} runs ({len(study.runs)} runs x {len(study.grid_points())} grid points x "
           f"{study.n_draws} draws), stop {study.experiment.stop:g} s -> {out_dir / RESULTS_FILE}", file=sys.stderr)
-    s = run_study(study, out_dir, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
-                  batch_size=args.batch_size, retry_failed=args.retry_failed, fmu_dir=args.fmu_dir)
+    client, cluster = _start_cluster(args, study.cluster)
+    try:
+        s = run_study(study, out_dir, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
+                      batch_size=args.batch_size, retry_failed=args.retry_failed, fmu_dir=args.fmu_dir, client=client)
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
     print(f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}, {s.batches} tasks); "
           f"{s.skipped} already done; {s.failed} failed in this session")
     ok = s.saved - s.failed_total
@@ -104,6 +130,168 @@ def _cmd_sweep(args) -> int:
               f"are in the summary's last section and in results.csv (--retry-failed runs them again)", file=sys.stderr)
         return 1
     return 0
+
+
+def add_tune_parser(sub) -> argparse.ArgumentParser:
+    """Register ``tune``: gain tuning with Optuna, every trial co-simulations on Dask."""
+    p = sub.add_parser(
+        "tune", help="tune a controller's gains with Optuna, every trial co-simulations of the FMUs on Dask",
+        description="Tune the gains of a study's run (a study file with a [tune] table, e.g. studies/tune-astsmc.toml) "
+                    "over its Monte Carlo draws, then validate on held-out draws. Rerunning resumes. Exit status: 0 "
+                    "done, 1 no trial completed, 2 invalid study, 130 interrupted. See docs/tuning.md and "
+                    "astsmc_harness/tune.py.")
+    p.add_argument("study", help="tune study file (.toml) or the name of one in studies/")
+    _cluster_args(p)
+    p.add_argument("--run", help="the study run to tune (default: [tune] run, else the first)")
+    p.add_argument("--trials", type=int, help="trials in all (default: [tune] trials); more continues a finished study")
+    p.add_argument("--stop", type=float, help="REDUCED: this stop time instead of the study's (recorded as such)")
+    p.add_argument("--draws", type=int, help="REDUCED: only the first N tuning draws (recorded as such)")
+    p.add_argument("--out", help="output folder (default: out/tune/<study>[-<run>][-stop<T>])")
+    p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    p.add_argument("--no-validate", action="store_true", help="skip the held-out validation")
+    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/); they are shipped to the workers")
+    p.add_argument("--figures", help="folder of summary.md, search.png, trials.csv and the tuned scenario "
+                                     "(default: <out>/figures)")
+    p.set_defaults(func=cmd_tune)
+    return p
+
+
+def _rel(p) -> str:
+    from .paths import REPO_ROOT
+
+    q = Path(p).resolve()
+    return str(q.relative_to(REPO_ROOT)) if q.is_relative_to(REPO_ROOT) else str(q)
+
+
+def _study_command(verb: str, args, path, name: str, extra: list[str]) -> str:
+    from .sweep import STUDY_DIR
+
+    builtin = path is not None and Path(path).parent == STUDY_DIR
+    parts = [f"python -m astsmc_harness {verb}", name if builtin else _rel(path)] + extra
+    for flag in ("stop", "draws", "trials"):
+        v = getattr(args, flag, None)
+        if v is not None:
+            parts.append(f"--{flag} {v:g}")
+    for flag in ("out", "figures"):
+        if getattr(args, flag, None):
+            parts.append(f"--{flag} {_rel(getattr(args, flag))}")
+    return " ".join(parts)
+
+
+def _interrupted(what: str) -> int:
+    print(f"{_eol()}interrupted: every finished run and trial is saved; rerun the same command to resume {what}",
+          file=sys.stderr)
+    return 130
+
+
+def cmd_tune(args) -> int:
+    try:
+        return _cmd_tune(args)
+    except KeyboardInterrupt:
+        return _interrupted("the tuning")
+
+
+def _cmd_tune(args) -> int:
+    from .paths import REPO_ROOT
+    from .tune import load_tune_study, tune, tuned_scenario_text, validate, write_outputs
+
+    ts = load_tune_study(args.study, stop=args.stop, draws=args.draws, trials=args.trials, run=args.run)
+    suffix = (f"-{ts.run.name}" if args.run else "") + (f"-stop{args.stop:g}" if args.stop is not None else "")
+    out_dir = Path(args.out) if args.out else REPO_ROOT / "out" / "tune" / (ts.name + suffix)
+    for what, r in ts.study.reductions.items():
+        print(f"note: REDUCED study: {what} = {r['used']:g} instead of {r['study']:g}", file=sys.stderr)
+    print(f"tune {ts.name}: {ts.run.name}, {ts.trials} trials x {ts.study.n_draws} draws of {ts.duration:g} s, "
+          f"{len(ts.parameters)} parameters -> {out_dir}", file=sys.stderr)
+    client, cluster = _start_cluster(args, ts.cluster)
+    try:
+        s = tune(ts, out_dir, client=client, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
+                 fmu_dir=args.fmu_dir, cluster=args.cluster)
+        print(f"{s.ran_trials} trials in {s.wall_s:.1f} s ({s.mode}); {len(s.trials)} in storage")
+        if s.best is None:
+            print("FAILED: no trial completed (trials.csv has the errors)", file=sys.stderr)
+        v = None
+        if s.best is not None and not args.no_validate and ts.validation is not None:
+            t0 = time.perf_counter()
+            kw = {"fmu_dir": args.fmu_dir}
+            kw.update({"serial": True} if args.serial else {"client": client} if client else
+                      {"scheduler": args.scheduler, "workers": args.workers})
+            v = validate(ts, s.best.params, out_dir, kw)
+            print(f"validation: {v['draws']} held-out draws x {len(v['runs'])} runs in {time.perf_counter() - t0:.1f} s")
+            print(v["verdict"]["text"])
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
+    fig_dir = Path(args.figures) if args.figures else out_dir / "figures"
+    cmd = _study_command("tune", args, ts.study.path, ts.name, [f"--run {args.run}"] if args.run else [])
+    path = write_outputs(ts, s, fig_dir, v, cmd)
+    if s.best is not None:
+        sc_path = fig_dir / f"{ts.study.scenario.slug}-tuned-{ts.run.name}.toml"
+        sc_path.write_text(tuned_scenario_text(ts, s.best.params, f"Trial {s.best.number}, cost {s.best.value:.5g}."),
+                           encoding="utf-8")
+        print(f"tuned scenario: {sc_path}  (run it: python -m astsmc_harness run {_rel(sc_path)} --run {ts.run.name}-tuned)")
+        print(f"best trial #{s.best.number}: cost {s.best.value:.5g}, (11) {'holds' if s.best_feasible else 'VIOLATED'}; "
+              + ", ".join(f"{k} = {v_:.4g}" for k, v_ in s.best.params.items()))
+    print(f"summary: {path}")
+    return 0 if s.best is not None else 1
+
+
+def add_sensitivity_parser(sub) -> argparse.ArgumentParser:
+    """Register ``sensitivity``: Sobol indices (SALib) of the metrics, the sample run on Dask."""
+    p = sub.add_parser(
+        "sensitivity", help="global sensitivity (Sobol indices, SALib) of the metrics to gains, sigma, payload, disturbance",
+        description="Sobol indices of a study's metrics with respect to the parameters of its [sensitivity] table; the "
+                    "Saltelli sample runs on Dask like a sweep (resumable). See docs/tuning.md and "
+                    "astsmc_harness/sensitivity.py.")
+    p.add_argument("study", help="study file (.toml) with a [sensitivity] table, or its name in studies/")
+    _cluster_args(p)
+    p.add_argument("--n", type=int, help="base sample size N (default: [sensitivity] n); runs = N (D + 2)")
+    p.add_argument("--stop", type=float, help="REDUCED: this stop time instead of the study's (recorded as such)")
+    p.add_argument("--out", help="output folder (default: out/sensitivity/<study>[-stop<T>])")
+    p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/)")
+    p.add_argument("--figures", help="folder of summary.md, sobol.png and sobol.csv (default: <out>/figures)")
+    p.set_defaults(func=cmd_sensitivity)
+    return p
+
+
+def cmd_sensitivity(args) -> int:
+    from .sweep import SweepInterrupted
+
+    try:
+        return _cmd_sensitivity(args)
+    except SweepInterrupted as exc:
+        print(f"{_eol()}interrupted: {exc}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        return _interrupted("the sample")
+
+
+def _cmd_sensitivity(args) -> int:
+    from .paths import REPO_ROOT
+    from .sensitivity import analyze, load_sensitivity_study, run_sample, write_outputs
+
+    ss = load_sensitivity_study(args.study, stop=args.stop, n=args.n)
+    out_dir = Path(args.out) if args.out else REPO_ROOT / "out" / "sensitivity" / (
+        ss.name + (f"-stop{args.stop:g}" if args.stop is not None else ""))
+    print(f"sensitivity {ss.name}: {ss.run.name}, {len(ss.parameters)} parameters, N = {ss.n}: {ss.n_runs} runs of "
+          f"{ss.duration:g} s -> {out_dir}", file=sys.stderr)
+    client, cluster = _start_cluster(args, ss.study.cluster)
+    try:
+        s = run_sample(ss, out_dir, client=client, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
+                       fmu_dir=args.fmu_dir)
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
+    print(f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}); {s.skipped} already done; "
+          f"{s.failed} failed")
+    result = analyze(ss, out_dir)
+    fig_dir = Path(args.figures) if args.figures else out_dir / "figures"
+    extra = [f"--n {args.n}"] if args.n else []
+    path = write_outputs(ss, result, fig_dir, _study_command("sensitivity", args, ss.study.path, ss.name, extra), s)
+    print(f"summary: {path}")
+    return 1 if result["failed"] else 0
 
 
 def main(argv: list[str] | None = None) -> int:
