@@ -15,6 +15,7 @@ from the study file's ``[cluster]`` table (every key optional)::
     queue = "compute"        # Slurm partition / PBS queue
     account = "proj123"      # optional
     interface = "ib0"        # optional: network interface of the workers
+    scheduler_host = "..."   # optional: the address the scheduler (here) listens on
     job_extra_directives = ["--exclusive"]
     job_script_prologue = ["module load python/3.12"]
 
@@ -37,7 +38,8 @@ from .paths import REPO_ROOT
 
 KINDS = ("local", "slurm", "pbs")
 CLUSTER_KEYS = ("jobs", "cores", "processes", "memory", "walltime", "queue", "account", "interface",
-                "job_extra_directives", "job_script_prologue", "local_directory", "log_directory")
+                "job_extra_directives", "job_script_prologue", "local_directory", "log_directory",
+                "scheduler_host")
 
 
 class ClusterError(HarnessError):
@@ -71,7 +73,8 @@ def jobqueue_kwargs(spec: Mapping[str, Any]) -> dict[str, Any]:
         "job_script_prologue": [f"cd {REPO_ROOT}", f"export PYTHONPATH={REPO_ROOT}${{PYTHONPATH:+:$PYTHONPATH}}",
                                 *spec.get("job_script_prologue", [])],
         "job_extra_directives": list(spec.get("job_extra_directives", [])),
-        "scheduler_options": {"dashboard_address": ":0"},
+        "scheduler_options": {"dashboard_address": ":0",
+                              **({"host": spec["scheduler_host"]} if "scheduler_host" in spec else {})},
     }
     for key in ("queue", "account", "interface", "local_directory", "log_directory"):
         if key in spec:

@@ -352,6 +352,9 @@ def run_digest(exp: Experiment, params: Mapping) -> str:
 
 
 _STUDY_KEYS = {"study", "experiment", "set", "grid", "montecarlo", "output", "figures", "tables", "cluster"}
+#: Tables of the ``tune`` and ``sensitivity`` commands (checked by them): a sweep of such a
+#: file runs its runs over its draws with the scenario's gains.
+_OTHER_COMMANDS_KEYS = {"tune", "validation", "sensitivity"}
 
 
 def resolve_study_path(source: str | Path) -> Path:
@@ -394,7 +397,7 @@ def _check_keys(table: Mapping, where: str) -> dict[str, Any]:
 def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: float | None = None,
                     draws: int | None = None) -> Study:
     where = str(path) if path else "study"
-    unknown = set(data) - _STUDY_KEYS
+    unknown = set(data) - _STUDY_KEYS - _OTHER_COMMANDS_KEYS
     if unknown:
         raise StudyError(f"{where}: unknown top-level tables {sorted(unknown)}")
     head = dict(data.get("study", {}))
@@ -1051,13 +1054,16 @@ def run_study(
     fmu_dir: str | Path | None = None,
     progress: bool | None = None,
     limit: int | None = None,
+    runner: "BatchRunner | None" = None,
 ) -> SweepSummary:
     """Run the runs of ``study`` that ``out_dir/results.csv`` lacks; return what was done.
 
     ``client``: an existing :class:`distributed.Client` (used as is, not closed); else
     ``scheduler`` (an address) to connect to; else a ``LocalCluster`` of ``workers`` processes
     with one thread each (default: the number of CPUs); ``serial=True`` runs here, without
-    Dask. ``limit`` runs at most that many of the pending runs (tests of resuming)."""
+    Dask. ``limit`` runs at most that many of the pending runs (tests of resuming). ``runner``:
+    with ``serial``, a :class:`BatchRunner` kept by the caller across studies (its FMU instances
+    are reused, and it is not closed here)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = fmu_paths(fmu_dir)
@@ -1102,14 +1108,17 @@ def run_study(
         write_manifest(out_dir, study, digests, None, n_joints)
         if pending:
             if serial:
-                runner = BatchRunner(paths)
+                own_runner = runner is None
+                serial_runner = BatchRunner(paths) if own_runner else runner
                 try:
                     size = batch_size or study.batch_size or 8
                     for chunk in _batches(pending, size):
                         for i, p in enumerate(chunk):  # each run recorded as it ends: Ctrl-C loses none
-                            record([p], [runner.run_one(_task(p, metric_keys, connect))], task_done=i == len(chunk) - 1)
+                            record([p], [serial_runner.run_one(_task(p, metric_keys, connect))],
+                                   task_done=i == len(chunk) - 1)
                 finally:
-                    runner.close()
+                    if own_runner:
+                        serial_runner.close()
             else:
                 mode, n_workers = _run_dask(pending, metric_keys, blobs, digests, record, client=client,
                                             scheduler=scheduler, workers=workers,

@@ -202,7 +202,20 @@ def _cmd_tune(args) -> int:
         print(f"note: REDUCED study: {what} = {r['used']:g} instead of {r['study']:g}", file=sys.stderr)
     print(f"tune {ts.name}: {ts.run.name}, {ts.trials} trials x {ts.study.n_draws} draws of {ts.duration:g} s, "
           f"{len(ts.parameters)} parameters -> {out_dir}", file=sys.stderr)
-    client, cluster = _start_cluster(args, ts.cluster)
+    client = cluster = None
+    if not args.serial:  # one cluster for the trials and the validation: workers keep their FMU instances
+        if args.scheduler:
+            from distributed import Client
+
+            from .sweep import _check_cluster_environment
+
+            client = Client(args.scheduler)
+            _check_cluster_environment(client)
+        else:
+            from .cluster import start
+
+            client, cluster, mode = start(args.cluster, ts.cluster, args.workers)
+            print(f"cluster {mode}", file=sys.stderr)
     try:
         s = tune(ts, out_dir, client=client, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
                  fmu_dir=args.fmu_dir, cluster=args.cluster)
@@ -213,14 +226,14 @@ def _cmd_tune(args) -> int:
         if s.best is not None and not args.no_validate and ts.validation is not None:
             t0 = time.perf_counter()
             kw = {"fmu_dir": args.fmu_dir}
-            kw.update({"serial": True} if args.serial else {"client": client} if client else
-                      {"scheduler": args.scheduler, "workers": args.workers})
+            kw.update({"serial": True} if args.serial else {"client": client})
             v = validate(ts, s.best.params, out_dir, kw)
             print(f"validation: {v['draws']} held-out draws x {len(v['runs'])} runs in {time.perf_counter() - t0:.1f} s")
             print(v["verdict"]["text"])
     finally:
         if client is not None:
             client.close()
+        if cluster is not None:
             cluster.close()
     fig_dir = Path(args.figures) if args.figures else out_dir / "figures"
     cmd = _study_command("tune", args, ts.study.path, ts.name, [f"--run {args.run}"] if args.run else [])

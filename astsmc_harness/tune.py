@@ -417,6 +417,7 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
     if ts.enqueue_defaults and defaults is not None and not study.trials:
         study.enqueue_trial(defaults)
     own = None
+    serial_runner = None
     mode = "serial" if serial else (scheduler or cluster or "local")
     run_kw: dict[str, Any] = {"fmu_dir": fmu_dir}
     t0 = time.perf_counter()
@@ -440,21 +441,27 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
                     study.sampler = _sampler(ts, len(study.get_trials(deepcopy=False)))
                     trial = study.ask()
                     batch.append((trial, {p.key: _suggest(trial, p) for p in ts.parameters}))
-            if not serial and client is None and own is None:
-                from .cluster import start
+            if serial:
+                if serial_runner is None:  # one loop for every trial, as a Dask worker keeps its own
+                    from .paths import fmu_paths
+                    from .sweep import BatchRunner
 
-                if scheduler:
-                    from distributed import Client
-
-                    own = (Client(scheduler), None)
-                else:
-                    c, cl, mode = start(cluster, ts.cluster, workers)
-                    own = (c, cl)
-                run_kw = {"fmu_dir": fmu_dir, "client": own[0]}
+                    serial_runner = BatchRunner(fmu_paths(fmu_dir))
+                run_kw = {"fmu_dir": fmu_dir, "serial": True, "runner": serial_runner}
             elif client is not None:
                 run_kw = {"fmu_dir": fmu_dir, "client": client}
             else:
-                run_kw = {"fmu_dir": fmu_dir, "serial": serial}
+                if own is None:  # one cluster for every trial: its workers keep their FMU instances
+                    if scheduler:
+                        from distributed import Client
+
+                        own = (Client(scheduler), None)
+                    else:
+                        from .cluster import start
+
+                        c, cl, mode = start(cluster, ts.cluster, workers)
+                        own = (c, cl)
+                run_kw = {"fmu_dir": fmu_dir, "client": own[0]}
             runs = [trial_run(ts, f"t{trial.number:05d}", params, f"trial {trial.number}") for trial, params in batch]
             costs = _evaluate_batch(ts, runs, out_dir, run_kw)
             for (trial, _), r in zip(batch, runs):
@@ -466,6 +473,9 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
                 for k in ("e_ss", "tv_per_s", "sat_share"):
                     trial.set_user_attr(k, d.get(k))
                 trial.set_user_attr("failed_draws", d["failed"])
+                # tell() runs the sampler's after_trial (the constraint is stored there): the same
+                # sampler whether this trial was asked in this session or an interrupted one
+                study.sampler = _sampler(ts, trial.number)
                 if d["cost"] is None:
                     trial.set_user_attr("error", "; ".join(d.get("errors", []))[:500])
                     study.tell(trial, state=TrialState.FAIL)
@@ -475,6 +485,8 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
             prog.update(len(batch), sum(1 for r in runs if costs[r.name]["cost"] is None))
     finally:
         prog.finish()
+        if serial_runner is not None:
+            serial_runner.close()
         if own is not None:
             own[0].close()
             if own[1] is not None:
@@ -634,7 +646,8 @@ def tuned_scenario_text(ts: TuneStudy, best_params: Mapping[str, float], note: s
         out.append(line)
     if section is not None:
         out += _missing(section, by_role, seen)
-    run_set = {k: v for k, v in ts.run.set.items() if k not in best_params}
+    base_set = sc.run(ts.run.base_run).set if ts.run.base_run else {}
+    run_set = {k: v for k, v in {**base_set, **ts.run.set}.items() if k not in best_params}
     out += ["", "[[runs]]", f'name = "{ts.run.name}-{TUNED}"', f'label = "{ts.run.label} (tuned)"',
             f'description = "the gains tuned by the study {ts.name}"',
             "set = {" + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in run_set.items()) + "}"]
