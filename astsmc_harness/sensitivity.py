@@ -203,7 +203,7 @@ def sobol_figure(path: Path, ss: SensitivityStudy, result: Mapping) -> Path:
     import matplotlib.pyplot as plt
 
     metrics = [m for m, v in result["metrics"].items() if v is not None]
-    names = [p.key.split(".", 1)[1] + (" (log)" if p.log else "") for p in ss.parameters]
+    names = [p.key.removeprefix("Controller.") + (" (log)" if p.log else "") for p in ss.parameters]
     fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(4.2 * max(1, len(metrics)), 3.4), squeeze=False)
     x = np.arange(len(names))
     for ax, m in zip(axes[0], metrics):
@@ -249,9 +249,17 @@ def write_outputs(ss: SensitivityStudy, result: Mapping, fig_dir: Path, command:
               "S1: first-order index (the share of the variance explained by the parameter alone); ST: total index "
               "(with all its interactions). Intervals: 95 % bootstrap; at this N they are wide, and small negative "
               "S1 values are estimator noise around 0.", ""]
-    if sweep_summary is not None and sweep_summary.ran:
-        lines += [f"This session: {sweep_summary.ran} runs in {sweep_summary.wall_s:.1f} s "
-                  f"({sweep_summary.rate:.2f} runs/s, {sweep_summary.mode}).", ""]
+    if sweep_summary is not None:  # every session that ran part of the sample (the sweep's record)
+        import json
+
+        try:
+            sessions = json.loads((sweep_summary.out_dir / "study.json").read_text(encoding="utf-8"))["sessions"]
+        except (OSError, ValueError, KeyError):
+            sessions = []
+        for x in sessions:
+            lines.append(f"* Session of {x['finished']}: {x['ran']} runs in {x['wall_s']:.1f} s "
+                         f"({x['runs_per_s']:.2f} runs/s, {x['mode']}, {x['workers']} workers).")
+        lines += [""] if sessions else []
     lines += ["| parameter | range |", "|---|---|"]
     lines += [f"| `{p.key}` | [{p.low:g}, {p.high:g}]{' (log-uniform)' if p.log else ''} |" for p in ss.parameters]
     for m, v in result["metrics"].items():

@@ -62,7 +62,6 @@ import hashlib
 import json
 import math
 import re
-import sys
 import time
 import tomllib
 import warnings
@@ -349,7 +348,15 @@ def _sampler(ts: TuneStudy, number: int):
 
 def _constraints(trial) -> list[float]:
     """Optuna's constraint (feasible when <= 0): the worst joint's margin of (11)."""
-    return [float(trial.user_attrs.get("condition_margin", math.inf))]
+    return [float(result_of(trial).get("condition_margin", math.inf))]
+
+
+RESULT = "result"
+
+
+def result_of(trial) -> dict:
+    """What the tuner recorded for a trial: (11) (port and FMU), the cost's terms, failures."""
+    return trial.user_attrs.get(RESULT) or {}
 
 
 def _suggest(trial, p: SearchParam) -> float:
@@ -466,18 +473,17 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
             costs = _evaluate_batch(ts, runs, out_dir, run_kw)
             for (trial, _), r in zip(batch, runs):
                 d = costs[r.name]
-                trial.set_user_attr("condition_margin", d["condition_margin"])
-                trial.set_user_attr("condition_holds", d["condition_holds"])
                 fmu = [v for v in d.get("fmu_ok", []) if v is not None]
-                trial.set_user_attr("fmu_gain_condition_ok", bool(all(fmu)) if fmu else None)
-                for k in ("e_ss", "tv_per_s", "sat_share"):
-                    trial.set_user_attr(k, d.get(k))
-                trial.set_user_attr("failed_draws", d["failed"])
+                result = {"condition_margin": d["condition_margin"], "condition_holds": d["condition_holds"],
+                          "fmu_gain_condition_ok": bool(all(fmu)) if fmu else None, "failed_draws": d["failed"],
+                          **{k: d.get(k) for k in ("e_ss", "tv_per_s", "sat_share")}}
+                if d["cost"] is None:
+                    result["error"] = "; ".join(d.get("errors", []))[:500]
+                trial.set_user_attr(RESULT, result)  # one write to the storage per trial
                 # tell() runs the sampler's after_trial (the constraint is stored there): the same
                 # sampler whether this trial was asked in this session or an interrupted one
                 study.sampler = _sampler(ts, trial.number)
                 if d["cost"] is None:
-                    trial.set_user_attr("error", "; ".join(d.get("errors", []))[:500])
                     study.tell(trial, state=TrialState.FAIL)
                 else:
                     study.tell(trial, d["cost"])
@@ -510,10 +516,10 @@ def best_trial(ts: TuneStudy, trials: Sequence) -> tuple[Any, bool]:
         return None, False
     pool = done
     if ts.gain_condition == "constraint":
-        feasible = [t for t in done if t.user_attrs.get("condition_holds")]
+        feasible = [t for t in done if result_of(t).get("condition_holds")]
         pool = feasible or done
     best = min(pool, key=lambda t: (t.value, t.number))
-    return best, bool(best.user_attrs.get("condition_holds"))
+    return best, bool(result_of(best).get("condition_holds"))
 
 
 # ----- held-out validation --------------------------------------------------------------------
@@ -681,8 +687,12 @@ def write_trials_csv(path: Path, ts: TuneStudy, trials: Sequence) -> Path:
         w.writerow(["number", "state", "cost", *keys, *attrs])
         for t in trials:
             w.writerow([t.number, t.state.name, "" if t.value is None else repr(t.value),
-                        *[repr(t.params.get(k, "")) for k in keys], *[t.user_attrs.get(a, "") for a in attrs]])
+                        *[repr(t.params.get(k, "")) for k in keys], *[_cell(result_of(t).get(a)) for a in attrs]])
     return path
+
+
+def _cell(v: Any) -> Any:
+    return "" if v is None else repr(v) if isinstance(v, float) else v
 
 
 def search_figure(path: Path, ts: TuneStudy, trials: Sequence, best) -> Path:
@@ -699,8 +709,8 @@ def search_figure(path: Path, ts: TuneStudy, trials: Sequence, best) -> Path:
     fig = plt.figure(figsize=(3.2 * ncol + 1, 2.6 * nrow + 0.4))
     gs = fig.add_gridspec(nrow, ncol)
     ax = fig.add_subplot(gs[0, :])
-    ok = [t for t in done if t.user_attrs.get("condition_holds")]
-    bad = [t for t in done if not t.user_attrs.get("condition_holds")]
+    ok = [t for t in done if result_of(t).get("condition_holds")]
+    bad = [t for t in done if not result_of(t).get("condition_holds")]
     ax.scatter([t.number for t in ok], [t.value for t in ok], s=18, c="tab:blue", label="(11) holds")
     ax.scatter([t.number for t in bad], [t.value for t in bad], s=18, c="tab:red", marker="x", label="(11) violated")
     failed = [t.number for t in trials if t.state == TrialState.FAIL]
@@ -799,7 +809,7 @@ def write_outputs(ts: TuneStudy, s: TuneSummary, fig_dir: Path, v: Mapping | Non
 
     n_ok = sum(1 for t in s.trials if t.state == TrialState.COMPLETE)
     n_fail = sum(1 for t in s.trials if t.state == TrialState.FAIL)
-    n_hold = sum(1 for t in s.trials if t.state == TrialState.COMPLETE and t.user_attrs.get("condition_holds"))
+    n_hold = sum(1 for t in s.trials if t.state == TrialState.COMPLETE and result_of(t).get("condition_holds"))
     lines += [f"* {len(s.trials)} trials ({n_ok} complete, {n_fail} failed; (11) holds in {n_hold}), each "
               f"{ts.study.n_draws} draw(s) of {ts.duration:g} s (tuning seed {ts.study.seed}); sampler {ts.sampler}, "
               f"seed {ts.seed}, {ts.parallel} trials at a time; gain condition (11): {ts.gain_condition}.",

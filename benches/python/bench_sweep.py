@@ -6,15 +6,20 @@ per-run overhead beyond the simulation itself.
 A script, not a test (never collected by pytest). The same study (5.2, ASTSMC, ``--runs``
 values of σ) is run
 
-* ``direct``: in this process on one ClosedLoop (no Dask, no CSV), the floor;
+* ``fresh``: in this process, a new ClosedLoop per run (extract and instantiate the three
+  FMUs for every run, no Dask, no CSV): what a worker would cost without keeping its FMU
+  instances between runs;
+* ``direct``: in this process on one ClosedLoop reset with ``fmi2Reset`` between runs (no Dask,
+  no CSV), the floor and what every worker does;
 * ``serial``: through :func:`run_study` with ``serial=True`` (CSV, no Dask);
 * ``dask-1``, ``dask-2``: through :func:`run_study` on a LocalCluster of 1 and 2 worker
   processes (1 thread each), started before the clock starts (its start-up is reported apart).
 
-Reported per mode: wall time, runs/s, the mean stepping-loop time per run (``sim_s``: the
-simulation itself), and the overhead per run = ``workers × wall / runs − sim_s``, split into
-the part on the worker (``run_s − sim_s``: fmi2Reset, setup, parameters, metrics) and the rest
-(scheduling, transfer, CSV). The machine's load average is printed: other processes on a
+Reported per mode: wall time, runs/s, runs/s per worker, the mean stepping-loop time per run
+(``sim_s``: the co-simulation itself), the overhead per run = ``workers × wall / runs − sim_s``,
+split into the part on the worker (``run_s − sim_s``: fmi2Reset or the new instances, setup,
+parameters, metrics) and the rest (scheduling, transfer, CSV), and the share of the run that is
+not the co-simulation, ``1 − sim_s / (workers × wall / runs)``. The machine's load average is printed: other processes on a
 shared machine take cores from the workers.
 """
 
@@ -55,6 +60,7 @@ def summarize(mode: str, workers: int, wall: float, rows: list[dict]) -> dict:
     per_run = workers * wall / n
     return {
         "mode": mode, "workers": workers, "runs": n, "failed": n - len(ok), "wall_s": wall, "runs_per_s": n / wall,
+        "runs_per_s_per_worker": n / wall / workers, "not_cosim_share": 1.0 - sim / per_run,
         "sim_s_per_run": sim, "worker_s_per_run": run, "overhead_s_per_run": per_run - sim,
         "overhead_on_worker_s": run - sim, "overhead_elsewhere_s": per_run - run,
     }
@@ -67,6 +73,7 @@ def main() -> int:
     ap.add_argument("--batch-size", type=int, default=8)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--json", help="write the numbers to this file")
+    ap.add_argument("--no-fresh", dest="fresh", action="store_false", help="skip the fresh-loop-per-run mode")
     args = ap.parse_args()
     os.environ.setdefault("ASTSMC_PROGRESS", "0")
     study = study_from_dict(bench_study(args.runs, args.stop))
@@ -74,15 +81,28 @@ def main() -> int:
     print(f"{args.runs} runs of 5.2 ASTSMC, {args.stop:g} s at 1 ms; cores: {os.cpu_count()}, "
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
 
+    # fresh: a new loop (extraction + instantiation of the three FMUs) for every run
+    pts = study.points()
+    tasks = [{"run_id": p.run_id, "parameters": p.parameters, "experiment": p.experiment, "metrics": study.metrics}
+             for p in pts]
+    if args.fresh:
+        rows = []
+        t0 = time.perf_counter()
+        for t in tasks:
+            fresh = BatchRunner(fmu_paths())
+            try:
+                rows.append(fresh.run_one(t))  # its run_s includes extracting and instantiating
+            finally:
+                fresh.close()  # "elsewhere": freeing the instances, deleting the extraction
+        out.append(summarize("fresh", 1, time.perf_counter() - t0, rows))
+
     # direct: the floor (one loop, no CSV, no Dask)
     runner = BatchRunner(fmu_paths())
     try:
-        pts = study.points()
         runner.run_one({"run_id": "warm", "parameters": pts[0].parameters, "experiment": pts[0].experiment,
                         "metrics": study.metrics})
         t0 = time.perf_counter()
-        rows = runner.run([{"run_id": p.run_id, "parameters": p.parameters, "experiment": p.experiment,
-                            "metrics": study.metrics} for p in pts])
+        rows = runner.run(tasks)
         out.append(summarize("direct", 1, time.perf_counter() - t0, rows))
     finally:
         runner.close()
@@ -109,11 +129,13 @@ def main() -> int:
                 client.close()
                 cluster.close()
 
-    head = f"{'mode':8} {'wall s':>7} {'runs/s':>7} {'sim s/run':>10} {'overhead s/run':>15} {'on worker':>10} {'elsewhere':>10}"
+    head = (f"{'mode':8} {'wall s':>7} {'runs/s':>7} {'/worker':>8} {'sim s/run':>10} {'overhead s/run':>15} "
+            f"{'on worker':>10} {'elsewhere':>10} {'not co-sim':>10}")
     print(head)
     for r in out:
-        print(f"{r['mode']:8} {r['wall_s']:7.2f} {r['runs_per_s']:7.2f} {r['sim_s_per_run']:10.3f} "
-              f"{r['overhead_s_per_run']:15.3f} {r['overhead_on_worker_s']:10.4f} {r['overhead_elsewhere_s']:10.4f}"
+        print(f"{r['mode']:8} {r['wall_s']:7.2f} {r['runs_per_s']:7.2f} {r['runs_per_s_per_worker']:8.2f} "
+              f"{r['sim_s_per_run']:10.3f} {r['overhead_s_per_run']:15.3f} {r['overhead_on_worker_s']:10.4f} "
+              f"{r['overhead_elsewhere_s']:10.4f} {100 * r['not_cosim_share']:9.1f}%"
               + (f"   (cluster start {r['cluster_startup_s']:.1f} s, {r['tasks']} tasks)" if "tasks" in r else ""))
     d1 = next((r for r in out if r["mode"] == "dask-1"), None)
     d2 = next((r for r in out if r["mode"] == "dask-2"), None)

@@ -20,7 +20,7 @@ from astsmc_harness import gain_condition as gc
 from astsmc_harness import tune as tune_mod
 from astsmc_harness.scenario import load_scenario
 from astsmc_harness.sweep import StudyError, read_results, run_study, study_from_dict
-from astsmc_harness.tune import best_trial, tune, tune_study_from_dict, tuned_scenario_text, validate
+from astsmc_harness.tune import best_trial, result_of, tune, tune_study_from_dict, tuned_scenario_text, validate
 
 STOP = 0.3
 
@@ -45,7 +45,7 @@ def tune_data(**tune_changes) -> dict:
 
 
 def trial_record(trials) -> list:
-    return [(t.number, t.state.name, t.value, dict(t.params), t.user_attrs.get("condition_margin")) for t in trials]
+    return [(t.number, t.state.name, t.value, dict(t.params), result_of(t).get("condition_margin")) for t in trials]
 
 
 # ----- the gain condition (11) ---------------------------------------------------------------
@@ -146,12 +146,12 @@ def test_constraint_mode_gives_optuna_the_margin_and_picks_a_feasible_best(tmp_p
     s = tune(ts, tmp_path / "c", serial=True, fmu_dir=dist, progress=False)
     holds = {t.number: t.params["Controller.k1"] ** 2 * 9 + 8 < 4 * t.params["Controller.k4"]
              for t in s.trials}
-    assert {t.number: t.user_attrs["condition_holds"] for t in s.trials} == holds
-    assert {t.number: t.user_attrs["fmu_gain_condition_ok"] for t in s.trials} == holds  # the FMU agrees
+    assert {t.number: result_of(t)["condition_holds"] for t in s.trials} == holds
+    assert {t.number: result_of(t)["fmu_gain_condition_ok"] for t in s.trials} == holds  # the FMU agrees
     assert any(holds.values()) and not all(holds.values())
     for t in s.trials:
-        assert t.system_attrs["constraints"] == [t.user_attrs["condition_margin"]]
-        assert (t.user_attrs["condition_margin"] <= 0) == holds[t.number]
+        assert t.system_attrs["constraints"] == [result_of(t)["condition_margin"]]
+        assert (result_of(t)["condition_margin"] <= 0) == holds[t.number]
     assert s.best_feasible and holds[s.best.number]
     assert s.best.value == min(t.value for t in s.trials if holds[t.number])
 
@@ -167,9 +167,9 @@ def test_best_trial_prefers_feasible_only_in_constraint_mode():
 
     dist_ = {"Controller.k4": FloatDistribution(0.5, 20.0)}
     t_bad = create_trial(value=0.1, params={"Controller.k4": 1.0}, distributions=dist_,
-                         user_attrs={"condition_holds": False})
+                         user_attrs={"result": {"condition_holds": False}})
     t_ok = create_trial(value=0.2, params={"Controller.k4": 5.0}, distributions=dist_,
-                        user_attrs={"condition_holds": True})
+                        user_attrs={"result": {"condition_holds": True}})
     t_fail = create_trial(state=TrialState.FAIL, params={"Controller.k4": 9.0}, distributions=dist_)
     ts = tune_study_from_dict(tune_data())
     assert best_trial(ts, [t_bad, t_ok, t_fail]) == (t_ok, True)
