@@ -433,7 +433,7 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
     def finished() -> list:
         return [t for t in study.get_trials(deepcopy=False) if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
 
-    prog = SweepProgress(f"tune {ts.name}", ts.trials, done=min(len(finished()), ts.trials), enabled=progress)
+    prog = TrialProgress(f"tune {ts.name}", ts.trials, done=min(len(finished()), ts.trials), enabled=progress)
     try:
         while True:
             running = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.RUNNING]
@@ -500,6 +500,13 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
     trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
     best, feasible = best_trial(ts, trials)
     return TuneSummary(ts.name, out_dir, trials, best, feasible, ran, time.perf_counter() - t0, mode, defaults)
+
+
+class TrialProgress(SweepProgress):
+    """The sweeps' progress line, counting trials."""
+
+    def text(self) -> str:
+        return super().text().replace(" runs", " trials", 1).replace("runs/s", "trials/s", 1)
 
 
 def _evaluate_batch(ts: TuneStudy, runs: Sequence[StudyRun], out_dir: Path, run_kw: Mapping[str, Any]) -> dict:
