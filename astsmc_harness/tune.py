@@ -42,7 +42,7 @@ runs of every trial in ``<out>/runs/results.csv``. Rerunning the same command re
 trials are kept, trials left running by an interrupted session are evaluated again (their
 finished runs are read back, not rerun), then new trials are asked until ``trials`` are done.
 Raising ``--trials`` continues a finished study. A study file changed since the first session
-(search box, cost, seed, draws, stop) is refused for the same ``--out``.
+(search box, cost, seed, sampler, parallel, draws, stop, run) is refused for the same ``--out``.
 
 **Reproducible**: each trial is sampled by a sampler seeded from ``(seed, trial number)``, and
 a batch's trials are told in trial order, so the same study and seed give the same trials,
