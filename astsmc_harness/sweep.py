@@ -34,6 +34,9 @@ to keep, and the figures and tables of its summary. Its tables:
     ``batch_size``: runs per Dask task (default: chosen from the number of runs and workers).
 ``[[figures]]``, ``[[tables]]``
     The summary (see :mod:`astsmc_harness.sweep_report`).
+``[cluster]``
+    Batch-job settings (cores, memory, walltime, queue, ...) for ``--cluster slurm|pbs``
+    (see :mod:`astsmc_harness.cluster`); ignored on a LocalCluster.
 
 Precedence of values: scenario ``[parameters]`` < the scenario run's ``set`` < the study's
 ``[set]`` < the study run's ``set`` < grid and drawn values.
@@ -214,6 +217,8 @@ class Study:
     tables: list[dict] = field(default_factory=list)
     #: What was reduced relative to the study file (``--stop``, ``--draws``), for the record.
     reductions: dict[str, Any] = field(default_factory=dict)
+    #: ``[cluster]``: batch-job settings for ``--cluster slurm|pbs`` (:mod:`astsmc_harness.cluster`).
+    cluster: dict[str, Any] = field(default_factory=dict)
 
     # -- shape -------------------------------------------------------------------------------
 
@@ -345,7 +350,10 @@ def run_digest(exp: Experiment, params: Mapping) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-_STUDY_KEYS = {"study", "experiment", "set", "grid", "montecarlo", "output", "figures", "tables"}
+_STUDY_KEYS = {"study", "experiment", "set", "grid", "montecarlo", "output", "figures", "tables", "cluster"}
+#: Tables of the ``tune`` and ``sensitivity`` commands (checked by them): a sweep of such a
+#: file runs its runs over its draws with the scenario's gains.
+_OTHER_COMMANDS_KEYS = {"tune", "validation", "sensitivity"}
 
 
 def resolve_study_path(source: str | Path) -> Path:
@@ -388,7 +396,7 @@ def _check_keys(table: Mapping, where: str) -> dict[str, Any]:
 def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: float | None = None,
                     draws: int | None = None) -> Study:
     where = str(path) if path else "study"
-    unknown = set(data) - _STUDY_KEYS
+    unknown = set(data) - _STUDY_KEYS - _OTHER_COMMANDS_KEYS
     if unknown:
         raise StudyError(f"{where}: unknown top-level tables {sorted(unknown)}")
     head = dict(data.get("study", {}))
@@ -483,12 +491,21 @@ def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: flo
         path=path, scenario=sc, experiment=exp, runs=runs, set=_check_keys(data.get("set", {}), f"{where} [set]"),
         grid=grid, draws=n_draws, seed=seed, seed_parameter=seed_parameter, distributions=dists, metrics=metrics,
         batch_size=batch, figures=list(data.get("figures", [])), tables=list(data.get("tables", [])),
-        reductions=reductions,
+        reductions=reductions, cluster=_cluster_spec(data.get("cluster"), where),
     )
     problems = summary_spec_problems(study)
     if problems:
         raise StudyError(f"{where}: the summary's figures and tables are invalid:\n  " + "\n  ".join(problems))
     return study
+
+
+def _cluster_spec(spec: Any, where: str) -> dict[str, Any]:
+    from .cluster import ClusterError, check_spec
+
+    try:
+        return check_spec(spec, f"{where} [cluster]")
+    except ClusterError as exc:
+        raise StudyError(str(exc)) from None
 
 
 #: The keys of each ``[[figures]]`` / ``[[tables]]`` kind (see :mod:`astsmc_harness.sweep_report`):
@@ -1036,13 +1053,16 @@ def run_study(
     fmu_dir: str | Path | None = None,
     progress: bool | None = None,
     limit: int | None = None,
+    runner: "BatchRunner | None" = None,
 ) -> SweepSummary:
     """Run the runs of ``study`` that ``out_dir/results.csv`` lacks; return what was done.
 
     ``client``: an existing :class:`distributed.Client` (used as is, not closed); else
     ``scheduler`` (an address) to connect to; else a ``LocalCluster`` of ``workers`` processes
     with one thread each (default: the number of CPUs); ``serial=True`` runs here, without
-    Dask. ``limit`` runs at most that many of the pending runs (tests of resuming)."""
+    Dask. ``limit`` runs at most that many of the pending runs (tests of resuming). ``runner``:
+    with ``serial``, a :class:`BatchRunner` kept by the caller across studies (its FMU instances
+    are reused, and it is not closed here)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = fmu_paths(fmu_dir)
@@ -1087,14 +1107,17 @@ def run_study(
         write_manifest(out_dir, study, digests, None, n_joints)
         if pending:
             if serial:
-                runner = BatchRunner(paths)
+                own_runner = runner is None
+                serial_runner = BatchRunner(paths) if own_runner else runner
                 try:
                     size = batch_size or study.batch_size or 8
                     for chunk in _batches(pending, size):
                         for i, p in enumerate(chunk):  # each run recorded as it ends: Ctrl-C loses none
-                            record([p], [runner.run_one(_task(p, metric_keys, connect))], task_done=i == len(chunk) - 1)
+                            record([p], [serial_runner.run_one(_task(p, metric_keys, connect))],
+                                   task_done=i == len(chunk) - 1)
                 finally:
-                    runner.close()
+                    if own_runner:
+                        serial_runner.close()
             else:
                 mode, n_workers = _run_dask(pending, metric_keys, blobs, digests, record, client=client,
                                             scheduler=scheduler, workers=workers,
@@ -1196,8 +1219,8 @@ def _importable() -> str:
 def _check_cluster_environment(client) -> None:
     """The scheduler (it unpickles the task graph) and every worker need this package importable."""
     hint = ("start the scheduler and each worker with this package importable and the venv's packages, e.g. "
-            "`cd <repo> && PYTHONPATH=$PWD .venv/bin/dask scheduler` and "
-            "`cd <repo> && PYTHONPATH=$PWD .venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)")
+            "`.venv/bin/dask scheduler` and "
+            "`.venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)")
     for where, call in (("scheduler", client.run_on_scheduler), ("workers", client.run)):
         try:
             call(_importable)
@@ -1249,7 +1272,7 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
             raise StudyError(
                 f"the Dask workers could not load the FMUs ({type(exc).__name__}: {_one_line(str(exc))}); "
                 "start each worker with this package importable and the venv's packages, e.g. "
-                "`cd <repo> && PYTHONPATH=$PWD .venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)"
+                "`.venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)"
             ) from None
         size = batch_size or auto_batch_size(len(pending), n_workers)
         token = uuid.uuid4().hex[:8]
