@@ -20,7 +20,7 @@ ensure_system_packages
 ensure_venv
 
 echo "==> cargo build --release"
-cargo build --release --quiet --lib --bin fmu-meta
+cargo build --release --quiet -p astsmc_fmu --lib --bin fmu-meta
 meta=target/release/fmu-meta
 lib=target/release/libastsmc_fmu.so
 

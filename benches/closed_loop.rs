@@ -20,29 +20,9 @@ use astsmc_fmu::closed_loop::{self, ClosedLoop, LoopSpec};
 use astsmc_fmu::control::{Controller, Inputs, Law};
 use astsmc_fmu::dynamics::TwoLinkArm;
 use astsmc_fmu::plant::Plant;
+use astsmc_testkit::timing::cpu_iters;
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use nalgebra::Vector2;
-
-/// CPU time of this thread.
-fn cpu() -> Duration {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
-    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
-}
-
-/// `iters` runs of `f`, timed on the thread's CPU clock.
-fn cpu_iters<T>(iters: u64, mut f: impl FnMut() -> T) -> Duration {
-    let t0 = cpu();
-    for _ in 0..iters {
-        black_box(f());
-    }
-    cpu() - t0
-}
 
 fn bench(c: &mut Criterion) {
     for law in Law::ALL {

@@ -39,10 +39,13 @@ use std::time::Instant;
 use astsmc_fmu::closed_loop::{self, ClosedLoop, LoopSpec, Record};
 use astsmc_fmu::control::{Controller, Inputs, Law};
 use astsmc_fmu::dynamics::TwoLinkArm;
-use astsmc_fmu::fmi::model::{Causality, VarType};
-use astsmc_fmu::models::{ModelEntry, find_by_identifier, sliding_mode_controller};
+use astsmc_fmu::fmi::model::Causality;
+use astsmc_fmu::models::sliding_mode_controller;
 use astsmc_fmu::plant::Plant;
 use astsmc_fmu::trajectory::Trajectory;
+use astsmc_testkit::stats::{median, min, quantile};
+use astsmc_testkit::timing::time_ns;
+use astsmc_testkit::{import, model, names, reals as vrs, vr_of};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
@@ -106,42 +109,6 @@ fn options() -> Options {
 }
 
 // ----- FMUs ----------------------------------------------------------------------------------
-
-/// `dist/<id>.fmu`, or `$ASTSMC_DIST/<id>.fmu` (as the harness; e.g. FMUs of another build).
-fn dist(id: &str) -> PathBuf {
-    let dir = std::env::var_os("ASTSMC_DIST").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist"),
-        PathBuf::from,
-    );
-    let p = dir.join(format!("{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run ./build-fmu.sh first",
-        p.display()
-    );
-    p
-}
-
-fn model(id: &str) -> &'static ModelEntry {
-    find_by_identifier(id).unwrap_or_else(|| panic!("no model {id}"))
-}
-
-fn vrs(m: &ModelEntry, causality: Causality) -> Vec<u32> {
-    m.variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == causality && d.ty == VarType::Real)
-        .map(|(i, _)| i as u32)
-        .collect()
-}
-
-fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<&'static str> {
-    vrs.iter().map(|&v| m.variables[v as usize].name).collect()
-}
-
-fn vr_of(m: &ModelEntry, name: &str) -> u32 {
-    m.variables.iter().position(|d| d.name == name).expect(name) as u32
-}
 
 /// The temporary folder of this run (the Feedthrough FMU); removed on drop.
 struct TempDir(PathBuf);
@@ -718,55 +685,7 @@ fn rust_loop_no_record(spec: &LoopSpec) -> f64 {
     acc
 }
 
-// ----- statistics --------------------------------------------------------------------------------
-
-fn median(xs: &[f64]) -> f64 {
-    let mut v = xs.to_vec();
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-/// The `p`-quantile (0..1) by linear interpolation between order statistics.
-fn quantile(xs: &[f64], p: f64) -> f64 {
-    let mut v = xs.to_vec();
-    v.sort_by(|a, b| a.total_cmp(b));
-    let x = p * (v.len() - 1) as f64;
-    let (i, f) = (x.floor() as usize, x - x.floor());
-    if i + 1 < v.len() {
-        v[i] + f * (v[i + 1] - v[i])
-    } else {
-        v[i]
-    }
-}
-
-fn min(xs: &[f64]) -> f64 {
-    xs.iter().copied().fold(f64::INFINITY, f64::min)
-}
-
-/// CPU time of this thread, ns. On a shared machine the wall clock also counts the time the
-/// thread waits for a core; its CPU time does not.
-fn cpu_ns() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
-    ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64
-}
-
-/// Thread CPU time of `f`, ns.
-fn time_ns(f: impl FnOnce()) -> f64 {
-    let t0 = cpu_ns();
-    f();
-    cpu_ns() - t0
-}
+// ----- measuring -----------------------------------------------------------------------------
 
 /// Times every case in `rounds` interleaved rounds; returns ns per step, per case per round.
 /// The cases of each set in `lockstep` run batches of the same length, so that they replay
@@ -831,8 +750,8 @@ fn main() {
     let mut json = String::from("{\n");
     let _ = writeln!(json, "  \"machine\": \"{}\",", machine().replace('"', "'"));
 
-    let imps: [Fmi2Import; 3] = ["JointTrajectory", "SlidingModeController", "TwoLinkArm"]
-        .map(|id| fmi::import::from_path(dist(id)).expect("the FMU imports"));
+    let imps: [Fmi2Import; 3] =
+        ["JointTrajectory", "SlidingModeController", "TwoLinkArm"].map(import);
     let (_tmp, ft_path) = feedthrough_fmu(&imps[0], "JointTrajectory");
     let ft: Fmi2Import = fmi::import::from_path(&ft_path).expect("the Feedthrough FMU imports");
     let (mt, mc, mp, mf) = (

@@ -22,25 +22,19 @@
 //! Each group prints how many cases it ran; every case asserts its status and, where the
 //! standard says the instance stays usable, that it is.
 //!
-//! The logger: Rust cannot define a C-variadic function on stable. The layer always calls the
-//! logger as `logger(env, name, status, category, "%s", text)`; on x86_64 System V a variadic
-//! call passes those six pointer/integer arguments in the same registers as a non-variadic
-//! call, so a non-variadic six-argument function receives them unchanged. The recorder checks
-//! that the format is exactly `"%s"` before it reads the sixth argument as the text (with any
-//! other format the extra argument would not exist). Hence this file is x86_64 Linux only.
+//! The logger is the test kit's (`astsmc_testkit::logger`): C code formats each message with
+//! the C library, as a C importer would, and the recorder keeps the format string beside the
+//! text, so the tests check that the layer always passes exactly `"%s"`. The FMUs ship
+//! `binaries/linux64` only, hence this file is x86_64 Linux only.
 #![cfg(all(target_arch = "x86_64", target_os = "linux"))]
 
-use std::ffi::{CStr, CString, c_char, c_void};
-use std::path::PathBuf;
+use std::ffi::{CStr, CString, c_char};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
 use astsmc_fmu::fmi::model::{Causality, VarType, Variability};
-use astsmc_fmu::models::{MODELS, ModelEntry};
-use fmi::fmi2::import::Fmi2Import;
-use fmi::traits::FmiImport;
+use astsmc_testkit::dist::{Api, SYMBOLS};
+use astsmc_testkit::{ModelEntry, Recorder, reals, vrs_where};
 use fmi_sys::fmi2::*;
-use libloading::Library;
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
 const WARNING: fmi2Status = fmi2Status_fmi2Warning;
@@ -58,179 +52,18 @@ fn success(s: fmi2Status) -> bool {
 
 // ----- the library -----------------------------------------------------------------------
 
-/// The function type inside a header's `Option<fn>` type alias.
-trait FnType {
-    type F: Copy;
-}
-impl<F: Copy> FnType for Option<F> {
-    type F = F;
-}
-
-macro_rules! api {
-    ($($field:ident: $ty:ident = $name:literal,)*) => {
-        /// The 34 exports of one loaded copy of the library.
-        struct Api {
-            _lib: Library,
-            _fmu: Fmi2Import,
-            $($field: <$ty as FnType>::F,)*
-        }
-
-        /// The names looked up, in the header's order.
-        const SYMBOLS: &[&str] = &[$($name),*];
-
-        impl Api {
-            fn load(fmu: Fmi2Import, path: &std::path::Path) -> Api {
-                // SAFETY: loading our own library runs no initializer of concern; each symbol
-                // is read with the exact type the FMI 2.0 header declares for it (fmi-sys).
-                unsafe {
-                    let lib = Library::new(path)
-                        .unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()));
-                    $(let $field = *lib
-                        .get::<<$ty as FnType>::F>(concat!($name, "\0").as_bytes())
-                        .unwrap_or_else(|e| panic!("{} is not exported: {e}", $name));)*
-                    Api { _lib: lib, _fmu: fmu, $($field,)* }
-                }
-            }
-        }
-    };
-}
-
-api! {
-    get_types_platform: fmi2GetTypesPlatformTYPE = "fmi2GetTypesPlatform",
-    get_version: fmi2GetVersionTYPE = "fmi2GetVersion",
-    set_debug_logging: fmi2SetDebugLoggingTYPE = "fmi2SetDebugLogging",
-    instantiate: fmi2InstantiateTYPE = "fmi2Instantiate",
-    free_instance: fmi2FreeInstanceTYPE = "fmi2FreeInstance",
-    setup_experiment: fmi2SetupExperimentTYPE = "fmi2SetupExperiment",
-    enter_init: fmi2EnterInitializationModeTYPE = "fmi2EnterInitializationMode",
-    exit_init: fmi2ExitInitializationModeTYPE = "fmi2ExitInitializationMode",
-    terminate: fmi2TerminateTYPE = "fmi2Terminate",
-    reset: fmi2ResetTYPE = "fmi2Reset",
-    get_real: fmi2GetRealTYPE = "fmi2GetReal",
-    get_integer: fmi2GetIntegerTYPE = "fmi2GetInteger",
-    get_boolean: fmi2GetBooleanTYPE = "fmi2GetBoolean",
-    get_string: fmi2GetStringTYPE = "fmi2GetString",
-    set_real: fmi2SetRealTYPE = "fmi2SetReal",
-    set_integer: fmi2SetIntegerTYPE = "fmi2SetInteger",
-    set_boolean: fmi2SetBooleanTYPE = "fmi2SetBoolean",
-    set_string: fmi2SetStringTYPE = "fmi2SetString",
-    get_fmu_state: fmi2GetFMUstateTYPE = "fmi2GetFMUstate",
-    set_fmu_state: fmi2SetFMUstateTYPE = "fmi2SetFMUstate",
-    free_fmu_state: fmi2FreeFMUstateTYPE = "fmi2FreeFMUstate",
-    serialized_size: fmi2SerializedFMUstateSizeTYPE = "fmi2SerializedFMUstateSize",
-    serialize: fmi2SerializeFMUstateTYPE = "fmi2SerializeFMUstate",
-    deserialize: fmi2DeSerializeFMUstateTYPE = "fmi2DeSerializeFMUstate",
-    get_directional_derivative: fmi2GetDirectionalDerivativeTYPE = "fmi2GetDirectionalDerivative",
-    set_real_input_derivatives: fmi2SetRealInputDerivativesTYPE = "fmi2SetRealInputDerivatives",
-    get_real_output_derivatives: fmi2GetRealOutputDerivativesTYPE = "fmi2GetRealOutputDerivatives",
-    do_step: fmi2DoStepTYPE = "fmi2DoStep",
-    cancel_step: fmi2CancelStepTYPE = "fmi2CancelStep",
-    get_status: fmi2GetStatusTYPE = "fmi2GetStatus",
-    get_real_status: fmi2GetRealStatusTYPE = "fmi2GetRealStatus",
-    get_integer_status: fmi2GetIntegerStatusTYPE = "fmi2GetIntegerStatus",
-    get_boolean_status: fmi2GetBooleanStatusTYPE = "fmi2GetBooleanStatus",
-    get_string_status: fmi2GetStringStatusTYPE = "fmi2GetStringStatus",
-}
-
 /// Extracts `dist/<id>.fmu` and loads its binary; panics (fails) if the FMU is missing.
 fn load(m: &ModelEntry) -> Api {
-    let fmu = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("dist/{}.fmu", m.identifier));
-    assert!(
-        fmu.exists(),
-        "{} is missing: run ./build-fmu.sh first",
-        fmu.display()
-    );
-    let imp: Fmi2Import = fmi::import::from_path(&fmu).expect("the FMU unpacks");
-    let so = imp
-        .archive_path()
-        .join(imp.shared_lib_path(m.identifier).expect("linux64"));
-    assert!(so.exists(), "{} has no {}", fmu.display(), so.display());
-    Api::load(imp, &so)
+    Api::from_dist(m.identifier)
 }
 
 // ----- the logger ------------------------------------------------------------------------
 
-/// One call of the logger, as received.
-#[derive(Clone, Debug)]
-struct Rec {
-    name: Option<String>,
-    status: fmi2Status,
-    category: Option<String>,
-    fmt: Option<String>,
-    /// The text, read only when `fmt` is exactly "%s".
-    message: Option<String>,
-}
+/// One call of the logger, as received (the message formatted by the C library).
+type Rec = astsmc_testkit::Record;
 
 /// Where one instance's logger calls go; its address is the componentEnvironment.
-struct Sink {
-    magic: u64,
-    recs: Mutex<Vec<Rec>>,
-}
-const SINK_MAGIC: u64 = 0x5349_4e4b_5349_4e4b;
-
-type Fixed6 = unsafe extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    fmi2String,
-);
-type Variadic = unsafe extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    ...
-);
-
-/// # Safety
-/// Called by the FMU with our `Sink` as `env` and C strings (or null) for the string
-/// arguments; `arg` is read only when `fmt` is "%s" (see the module comment).
-unsafe extern "C" fn record(
-    env: fmi2ComponentEnvironment,
-    name: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    fmt: fmi2String,
-    arg: fmi2String,
-) {
-    let text = |p: *const c_char| {
-        // SAFETY: null or a NUL-terminated string passed by the FMU for this call.
-        (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
-    };
-    if env.is_null() {
-        return;
-    }
-    // SAFETY: env is the address of the live Sink we passed in fmi2CallbackFunctions; the
-    // magic check guards against a foreign pointer before the Mutex is touched.
-    let sink = unsafe { &*(env as *const Sink) };
-    if sink.magic != SINK_MAGIC {
-        return;
-    }
-    let fmt_s = text(fmt);
-    let message = if fmt_s.as_deref() == Some("%s") {
-        text(arg)
-    } else {
-        None
-    };
-    if let Ok(mut recs) = sink.recs.lock() {
-        recs.push(Rec {
-            name: text(name),
-            status,
-            category: text(category),
-            fmt: fmt_s,
-            message,
-        });
-    }
-}
-
-fn logger() -> fmi2CallbackLogger {
-    // SAFETY: same size (fn pointers); on x86_64 SysV the FMU's variadic call with a "%s"
-    // format and one string passes exactly the six arguments `record` reads (module comment).
-    Some(unsafe { std::mem::transmute::<Fixed6, Variadic>(record) })
-}
+type Sink = astsmc_testkit::Sink<Recorder>;
 
 // ----- one instance ----------------------------------------------------------------------
 
@@ -247,20 +80,11 @@ struct Inst<'a> {
 }
 
 fn callbacks(sink: &Sink) -> Box<fmi2CallbackFunctions> {
-    Box::new(fmi2CallbackFunctions {
-        logger: logger(),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: sink as *const Sink as *mut c_void,
-    })
+    Box::new(sink.callbacks())
 }
 
 fn new_sink() -> Box<Sink> {
-    Box::new(Sink {
-        magic: SINK_MAGIC,
-        recs: Mutex::new(Vec::new()),
-    })
+    Sink::new(Recorder::default())
 }
 
 impl<'a> Inst<'a> {
@@ -550,15 +374,6 @@ impl Drop for Inst<'_> {
 
 // ----- model facts -----------------------------------------------------------------------
 
-fn vrs_where(m: &ModelEntry, f: impl Fn(&astsmc_fmu::fmi::model::VarDecl) -> bool) -> Vec<u32> {
-    m.variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| f(d))
-        .map(|(i, _)| i as u32)
-        .collect()
-}
-
 fn is_int(ty: VarType) -> bool {
     matches!(ty, VarType::Integer | VarType::Enumeration(_))
 }
@@ -582,9 +397,7 @@ fn settable_in_step(m: &ModelEntry, kind: fn(VarType) -> bool) -> Vec<u32> {
 }
 
 fn real_outputs(m: &ModelEntry) -> Vec<u32> {
-    vrs_where(m, |d| {
-        d.causality == Causality::Output && d.ty == VarType::Real
-    })
+    reals(m, Causality::Output)
 }
 
 fn is_real(t: VarType) -> bool {
@@ -987,8 +800,8 @@ impl Cases {
 }
 
 fn models() -> &'static [ModelEntry] {
-    assert!(!MODELS.is_empty());
-    MODELS
+    assert!(!astsmc_testkit::models().is_empty());
+    astsmc_testkit::models()
 }
 
 // ----- the matrix ------------------------------------------------------------------------
@@ -2314,7 +2127,7 @@ fn guarded(c: &mut Case, job: String) {
 /// A guarded job: `step1e9|<model>` or `forged|<model>|<offset>`.
 fn run_job(job: &str) -> Vec<String> {
     let parts: Vec<&str> = job.split('|').collect();
-    let m = MODELS.iter().find(|e| e.identifier == parts[1]).unwrap();
+    let m = astsmc_testkit::model(parts[1]);
     let api = load(m);
     let mut c = Case::default();
     let mut i = at(&api, m, Reach::StepComplete);

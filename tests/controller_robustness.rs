@@ -11,10 +11,8 @@
 //! f64, otherwise still tested); velocities in {0, ±1e-6, ±1, ±1e3} rad/s; reference
 //! accelerations in {0, ±1e3} rad/s2.
 
-use std::path::PathBuf;
-
 use astsmc_fmu::fmi::model::{Causality, VarType};
-use astsmc_fmu::models::{MODELS, ModelEntry};
+use astsmc_testkit::{ModelEntry, reals, vr_of as vr};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 
@@ -22,17 +20,7 @@ const ID: &str = "SlidingModeController";
 const H: f64 = 1e-3;
 
 fn model() -> &'static ModelEntry {
-    MODELS
-        .iter()
-        .find(|m| m.identifier == ID)
-        .expect("SlidingModeController is registered in MODELS")
-}
-
-fn vr(m: &ModelEntry, name: &str) -> u32 {
-    m.variables
-        .iter()
-        .position(|d| d.name == name)
-        .unwrap_or_else(|| panic!("{ID} has no variable {name}")) as u32
+    astsmc_testkit::model(ID)
 }
 
 fn start(m: &ModelEntry, name: &str) -> f64 {
@@ -58,13 +46,7 @@ fn switching_points(alpha: f64, theta: f64) -> Vec<f64> {
 #[test]
 fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
     let m = model();
-    let fmu = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("dist/{ID}.fmu"));
-    assert!(
-        fmu.exists(),
-        "{} is missing: run ./build-fmu.sh",
-        fmu.display()
-    );
-    let imp: Fmi2Import = fmi::import::from_path(&fmu).expect("import");
+    let imp: Fmi2Import = astsmc_testkit::import(ID);
 
     // Every combination of the enumeration parameters.
     let enums: Vec<(u32, i32)> = m
@@ -114,13 +96,7 @@ fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
         "ddq_ref[2]",
     ]
     .map(|n| vr(m, n));
-    let outs: Vec<u32> = m
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == Causality::Output && d.ty == VarType::Real)
-        .map(|(i, _)| i as u32)
-        .collect();
+    let outs: Vec<u32> = reals(m, Causality::Output);
     let tau = [vr(m, "tau[1]"), vr(m, "tau[2]")];
     let limit_vrs = ["tau_min[1]", "tau_max[1]", "tau_min[2]", "tau_max[2]"].map(|n| vr(m, n));
     let theta = [start(m, "theta[1]"), start(m, "theta[2]")];

@@ -4,44 +4,18 @@
 //!
 //! Needs `./build-fmu.sh` first (`./test.sh` runs it); a missing FMU fails the test.
 
-use std::path::PathBuf;
-
-use astsmc_fmu::fmi::model::{Causality, VarType};
-use astsmc_fmu::models::{MODELS, ModelEntry};
+use astsmc_fmu::fmi::model::Causality;
+use astsmc_testkit::{ModelEntry, fmu_path, import, models, reals, vrs_where};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiStatus;
 
-fn fmu_path(id: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("dist/{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run ./build-fmu.sh first",
-        p.display()
-    );
-    p
-}
-
-fn import(id: &str) -> Fmi2Import {
-    fmi::import::from_path(fmu_path(id)).expect("the FMU imports")
-}
-
 fn real_outputs(m: &ModelEntry) -> Vec<u32> {
-    m.variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == Causality::Output && d.ty == VarType::Real)
-        .map(|(i, _)| i as u32)
-        .collect()
+    reals(m, Causality::Output)
 }
 
 fn real_inputs(m: &ModelEntry) -> Vec<u32> {
-    m.variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == Causality::Input)
-        .map(|(i, _)| i as u32)
-        .collect()
+    vrs_where(m, |d| d.causality == Causality::Input)
 }
 
 const H: f64 = 1e-3;
@@ -78,14 +52,14 @@ fn run(imp: &Fmi2Import, m: &ModelEntry, n: usize, name: &str) -> Vec<Vec<f64>> 
 
 #[test]
 fn every_model_is_built() {
-    for m in MODELS {
+    for m in models() {
         fmu_path(m.identifier);
     }
 }
 
 #[test]
 fn life_cycle_and_reset_give_identical_runs() {
-    for m in MODELS {
+    for m in models() {
         let imp = import(m.identifier);
         let a = run(&imp, m, 200, "a");
         // Same run after fmi2Reset on one instance.
@@ -117,7 +91,7 @@ fn life_cycle_and_reset_give_identical_runs() {
 
 #[test]
 fn state_restore_continues_bit_identically() {
-    for m in MODELS {
+    for m in models() {
         let imp = import(m.identifier);
         let mut inst = start(&imp, "s");
         for k in 0..100 {
@@ -174,7 +148,7 @@ fn state_restore_continues_bit_identically() {
 
 #[test]
 fn instances_on_threads_match_sequential_runs() {
-    for m in MODELS {
+    for m in models() {
         let imp = import(m.identifier);
         let seq: Vec<_> = (0..2)
             .map(|i| run(&imp, m, 300, &format!("seq{i}")))
@@ -194,7 +168,7 @@ fn instances_on_threads_match_sequential_runs() {
 
 #[test]
 fn wrong_calls_are_refused_and_the_instance_recovers() {
-    for m in MODELS {
+    for m in models() {
         let imp = import(m.identifier);
         let mut inst = imp.instantiate_cs("w", false, false).expect("instantiate");
         // Stepping before initialization is an illegal call sequence.
@@ -231,7 +205,7 @@ fn wrong_calls_are_refused_and_the_instance_recovers() {
 
 #[test]
 fn library_loaded_twice_under_different_paths_keeps_instances_apart() {
-    for m in MODELS {
+    for m in models() {
         // Each import extracts the archive into its own folder, so the same binary is loaded
         // from two file names into this process.
         let (a, b) = (import(m.identifier), import(m.identifier));

@@ -10,10 +10,8 @@
 //! is part of what must be reproduced and restored. The eight runs differ (seed, input
 //! amplitudes), so that an instance reading another's data would show.
 
-use std::path::PathBuf;
-
 use astsmc_fmu::fmi::model::{Causality, VarType};
-use astsmc_fmu::models::{MODELS, ModelEntry};
+use astsmc_testkit::{ModelEntry, models, reals, vrs_where as vrs};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiStatus;
@@ -23,22 +21,7 @@ const STEPS: usize = 400;
 const THREADS: usize = 8;
 
 fn import(m: &ModelEntry) -> Fmi2Import {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("dist/{}.fmu", m.identifier));
-    assert!(
-        p.exists(),
-        "{} is missing: run ./build-fmu.sh first",
-        p.display()
-    );
-    fmi::import::from_path(p).expect("the FMU imports")
-}
-
-fn vrs(m: &ModelEntry, f: impl Fn(&astsmc_fmu::fmi::model::VarDecl) -> bool) -> Vec<u32> {
-    m.variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| f(d))
-        .map(|(i, _)| i as u32)
-        .collect()
+    astsmc_testkit::import(m.identifier)
 }
 
 /// One communication point: every Real output, as bits, and every Boolean output.
@@ -84,17 +67,13 @@ fn start(imp: &Fmi2Import, m: &ModelEntry, k: usize) -> InstanceCS {
 /// Sets run `k`'s inputs for communication point `n`, steps, and samples the outputs.
 fn step(inst: &mut InstanceCS, m: &ModelEntry, k: usize, n: usize) -> Sample {
     let t = n as f64 * H;
-    let ins = vrs(m, |d| {
-        d.causality == Causality::Input && d.ty == VarType::Real
-    });
+    let ins = reals(m, Causality::Input);
     let u: Vec<f64> = (0..ins.len())
         .map(|j| 0.05 * (k + 1) as f64 * ((j + 1) as f64 * 3.0 * t).sin())
         .collect();
     inst.set_real(&ins, &u).expect("inputs");
     inst.do_step(t, H, true).expect("step");
-    let outs = vrs(m, |d| {
-        d.causality == Causality::Output && d.ty == VarType::Real
-    });
+    let outs = reals(m, Causality::Output);
     let mut y = vec![0.0; outs.len()];
     inst.get_real(&outs, &mut y).expect("outputs");
     let bools = vrs(m, |d| {
@@ -117,7 +96,7 @@ fn run(imp: &Fmi2Import, m: &ModelEntry, k: usize) -> Vec<Sample> {
 #[test]
 fn eight_threads_match_eight_sequential_runs_bit_for_bit() {
     let mut checks = 0;
-    for m in MODELS {
+    for m in models() {
         let imp = import(m);
         let seq: Vec<_> = (0..THREADS).map(|k| run(&imp, m, k)).collect();
         // The runs differ from each other, so a mix-up between instances would show.
@@ -150,14 +129,14 @@ fn eight_threads_match_eight_sequential_runs_bit_for_bit() {
         checks += 1;
     }
     println!("threads/determinism: {checks} bit-identical comparisons of {STEPS} steps");
-    assert_eq!(checks, MODELS.len() * (THREADS + 1));
+    assert_eq!(checks, models().len() * (THREADS + 1));
 }
 
 #[test]
 fn rollback_to_a_saved_state_repeats_bit_for_bit_with_noise() {
     const T1: usize = 150;
     let mut checks = 0;
-    for m in MODELS {
+    for m in models() {
         let imp = import(m);
         let k = 5;
         let mut inst = start(&imp, m, k);
@@ -211,5 +190,5 @@ fn rollback_to_a_saved_state_repeats_bit_for_bit_with_noise() {
         checks += 1;
     }
     println!("threads/rollback: {checks} bit-identical continuations");
-    assert_eq!(checks, MODELS.len() * 4);
+    assert_eq!(checks, models().len() * 4);
 }

@@ -9,21 +9,19 @@
 //!
 //! Logging is off (`loggingOn = fmi2False`), as in production: the only logger calls left are
 //! errors, and the logger counts them, so the test also asserts that no error is logged.
-//! The logger is a Rust `extern "C"` function with the five fixed arguments; the layer calls it
-//! variadically (`logger(env, name, status, category, "%s", text)`), which on x86_64 System V
-//! passes the fixed arguments in the same registers, and it never reads a variadic one.
-#![cfg(all(target_arch = "x86_64", target_os = "linux"))]
+//! The logger is the test kit's (it formats in C, into a stack buffer): its receiver only
+//! counts, on the calling thread.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::ffi::{CString, c_void};
+use std::ffi::CString;
 
 use astsmc_fmu::fmi::ffi::{
     fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
     fmi2GetReal, fmi2Instantiate, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
 };
-use astsmc_fmu::fmi::model::{Causality, VarType};
-use astsmc_fmu::models::{ModelEntry, find_by_identifier};
+use astsmc_fmu::fmi::model::Causality;
+use astsmc_testkit::{LogCall, ModelEntry, Receiver, Sink, model, reals, vr_of};
 use fmi_sys::fmi2::*;
 
 // ----- the counting allocator ------------------------------------------------------------
@@ -103,38 +101,13 @@ fn the_counter_sees_allocations_inside_the_c_functions() {
 
 // ----- the logger ------------------------------------------------------------------------
 
-type Fixed5 =
-    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
-type Variadic = unsafe extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    ...
-);
+/// Counts the call on the calling thread; reads none of its arguments.
+struct CountOnThread;
 
-/// Counts the call; reads none of its arguments.
-unsafe extern "C" fn count_log(
-    _env: fmi2ComponentEnvironment,
-    _name: fmi2String,
-    _status: fmi2Status,
-    _category: fmi2String,
-    _fmt: fmi2String,
-) {
-    let _ = LOGGED.try_with(|n| n.set(n.get() + 1));
-}
-
-fn callbacks() -> Box<fmi2CallbackFunctions> {
-    Box::new(fmi2CallbackFunctions {
-        // SAFETY: both are function pointers of the same size; a variadic call on x86_64
-        // SysV passes the five fixed arguments where `count_log` reads them (module comment).
-        logger: Some(unsafe { std::mem::transmute::<Fixed5, Variadic>(count_log) }),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut::<c_void>(),
-    })
+impl Receiver for CountOnThread {
+    fn receive(&self, _call: &LogCall) {
+        let _ = LOGGED.try_with(|n| n.set(n.get() + 1));
+    }
 }
 
 // ----- one instance, through the C functions ---------------------------------------------
@@ -143,33 +116,18 @@ const H: f64 = 1e-3;
 const OK: fmi2Status = fmi2Status_fmi2OK;
 const WARNING: fmi2Status = fmi2Status_fmi2Warning;
 
-/// Value references of `m`'s variables with `causality` and type Real.
-fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
-    m.variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == causality && d.ty == VarType::Real)
-        .map(|(i, _)| i as u32)
-        .collect()
-}
-
-fn vr_of(m: &ModelEntry, name: &str) -> u32 {
-    m.variables
-        .iter()
-        .position(|d| d.name == name)
-        .unwrap_or_else(|| panic!("{} has no variable {name}", m.identifier)) as u32
-}
-
 /// An initialized instance of `m` (logging off) with `ints` and `reals` set before
 /// initialization; freed on drop.
 struct Inst {
     c: fmi2Component,
     _cb: Box<fmi2CallbackFunctions>,
+    _sink: Box<Sink<CountOnThread>>,
 }
 
 impl Inst {
     fn new(m: &ModelEntry, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Inst {
-        let cb = callbacks();
+        let sink = Sink::new(CountOnThread);
+        let cb = Box::new(sink.callbacks());
         let name = CString::new(format!("{}-zero-alloc", m.identifier)).unwrap();
         let guid = CString::new(m.guid()).unwrap();
         let c = fmi2Instantiate(
@@ -182,7 +140,11 @@ impl Inst {
             fmi2False as fmi2Boolean,
         );
         assert!(!c.is_null(), "{}: fmi2Instantiate failed", m.identifier);
-        let inst = Inst { c, _cb: cb };
+        let inst = Inst {
+            c,
+            _cb: cb,
+            _sink: sink,
+        };
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
         for &(n, v) in ints {
             let vr = vr_of(m, n);
@@ -267,10 +229,6 @@ fn count_steps(inst: &Inst, m: &ModelEntry, input: impl Fn(usize, f64) -> f64) -
         m.identifier
     );
     counts
-}
-
-fn model(id: &str) -> &'static ModelEntry {
-    find_by_identifier(id).unwrap_or_else(|| panic!("no model {id}"))
 }
 
 fn assert_none(what: &str, c: Counts) {

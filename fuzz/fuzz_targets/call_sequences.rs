@@ -14,7 +14,7 @@ use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use astsmc_fmu::fmi::ffi::*;
-use astsmc_fmu::models::MODELS;
+use astsmc_testkit::{models, n_vrs};
 use common::{Bytes, callbacks};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -28,7 +28,7 @@ struct Slot {
 fuzz_target!(|data: &[u8]| {
     let mut b = Bytes::new(data);
     let cb = callbacks();
-    let guids: Vec<CString> = MODELS
+    let guids: Vec<CString> = models()
         .iter()
         .map(|m| CString::new(m.guid()).unwrap())
         .collect();
@@ -41,7 +41,7 @@ fuzz_target!(|data: &[u8]| {
         if op == 0 || inst.is_empty() {
             if inst.len() < 3 {
                 let k = b.u8() as usize;
-                let m = k % MODELS.len();
+                let m = k % models().len();
                 let guid = if k & 0x80 != 0 {
                     c"{bad}".as_ptr()
                 } else {
@@ -61,7 +61,7 @@ fuzz_target!(|data: &[u8]| {
                 if !c.is_null() {
                     inst.push(Slot {
                         c,
-                        n_vars: MODELS[m].variables.len() as u32,
+                        n_vars: n_vrs(&models()[m]),
                         t: 0.0,
                     });
                 }

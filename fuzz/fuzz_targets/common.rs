@@ -2,45 +2,26 @@
 //! callbacks, and a byte reader.
 #![allow(dead_code)]
 
-use std::ffi::{CStr, c_void};
+use std::sync::OnceLock;
 
+use astsmc_testkit::{LogCall, Receiver, Sink};
 use fmi_sys::fmi2::*;
-
-type Fixed6 = unsafe extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    fmi2String,
-);
-type Variadic = unsafe extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    ...
-);
 
 /// Aborts (a finding) if the FMU logs with a format other than "%s", or logs a caught panic:
 /// every panic inside the layer is a bug even though the host survives it.
-unsafe extern "C" fn strict_logger(
-    _env: fmi2ComponentEnvironment,
-    _name: fmi2String,
-    _status: fmi2Status,
-    category: fmi2String,
-    fmt: fmi2String,
-    text: fmi2String,
-) {
-    // SAFETY: the FMU passes NUL-terminated strings; `text` is read only after the format
-    // was checked to be "%s" (x86_64 SysV: the sixth argument is then that string).
-    unsafe {
-        if fmt.is_null() || CStr::from_ptr(fmt) != c"%s" || category.is_null() || text.is_null() {
-            eprintln!("logger called without a \"%s\" format, category or text");
+struct Strict;
+
+impl Receiver for Strict {
+    fn receive(&self, call: &LogCall) {
+        let (Some(format), Some(_), Some(text)) = (call.format, call.category, call.message) else {
+            eprintln!("logger called without a format, category or text");
+            std::process::abort();
+        };
+        if format != c"%s" {
+            eprintln!("logger called with the format {format:?}, not \"%s\"");
             std::process::abort();
         }
-        let t = CStr::from_ptr(text).to_string_lossy();
+        let t = text.to_string_lossy();
         if t.contains("panic") {
             eprintln!("the layer caught a panic: {t}");
             std::process::abort();
@@ -48,15 +29,10 @@ unsafe extern "C" fn strict_logger(
     }
 }
 
+/// Callbacks with the kit's logger and the strict receiver (one sink for the process).
 pub fn callbacks() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        // SAFETY: same size; ABI-compatible for the FMU's "%s" calls (see tests/conformance.rs).
-        logger: Some(unsafe { std::mem::transmute::<Fixed6, Variadic>(strict_logger) }),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut::<c_void>(),
-    }
+    static SINK: OnceLock<Box<Sink<Strict>>> = OnceLock::new();
+    SINK.get_or_init(|| Sink::new(Strict)).callbacks()
 }
 
 /// Reads the fuzz input front to back; past its end everything is zero.

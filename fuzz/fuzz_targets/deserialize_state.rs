@@ -14,8 +14,8 @@ use std::ptr::{null, null_mut};
 
 use astsmc_fmu::fmi::codec::{FORMAT_VERSION, MAGIC, fnv1a64};
 use astsmc_fmu::fmi::ffi::*;
-use astsmc_fmu::fmi::model::{Causality, VarType};
-use astsmc_fmu::models::MODELS;
+use astsmc_fmu::fmi::model::Causality;
+use astsmc_testkit::{models, reals};
 use common::{Bytes, callbacks};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -29,7 +29,7 @@ fn with_checksum(mut body: Vec<u8>) -> Vec<u8> {
 fuzz_target!(|data: &[u8]| {
     let mut b = Bytes::new(data);
     let cb = callbacks();
-    let m = &MODELS[b.u8() as usize % MODELS.len()];
+    let m = &models()[b.u8() as usize % models().len()];
     let mode = b.u8() % 3;
     let guid = CString::new(m.guid()).unwrap();
     let c = fmi2Instantiate(
@@ -86,13 +86,7 @@ fuzz_target!(|data: &[u8]| {
         fmi2SetFMUstate(c, st);
         let mut now = 0.0;
         fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut now);
-        let outs: Vec<u32> = m
-            .variables
-            .iter()
-            .enumerate()
-            .filter(|(_, d)| d.causality == Causality::Output && d.ty == VarType::Real)
-            .map(|(i, _)| i as u32)
-            .collect();
+        let outs: Vec<u32> = reals(m, Causality::Output);
         let mut y = vec![0.0; outs.len()];
         for _ in 0..3 {
             if fmi2DoStep(c, now, 1e-3, 1) > fmi2Status_fmi2Warning {

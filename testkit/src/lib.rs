@@ -1,0 +1,29 @@
+//! Test support for `astsmc_fmu`, shared by its integration tests, benchmarks and examples and
+//! by the fuzz targets (`fuzz/`), so that each helper is written once:
+//!
+//! - [`dist`] (feature `fmu`, default): where the built FMUs are (`dist/<id>.fmu`, or
+//!   `$ASTSMC_DIST/<id>.fmu` for the FMUs of another build), importing them with the `fmi`
+//!   crate, and loading a binary's 34 exports ([`dist::Api`]);
+//! - [`logger`]: an FMI logger that formats each message with the C library, and receivers
+//!   that record or count the calls;
+//! - [`registry`]: the models and their value references (the one place the kit reads the
+//!   crate's model registry);
+//! - [`timing`] and [`stats`]: the thread's CPU clock and order statistics for the benches.
+//!
+//! Why this crate has `unsafe` although the product keeps it to `src/fmi/ffi.rs`: test support
+//! must do what an importer does, and that is unsafe by nature: load a shared library and call
+//! its C functions (`libloading`), receive C callbacks with raw pointers (the logger), read
+//! the CPU clock (`clock_gettime`). Each block says why it is sound. None of it is linked into
+//! the FMU binary.
+
+#[cfg(feature = "fmu")]
+pub mod dist;
+pub mod logger;
+pub mod registry;
+pub mod stats;
+pub mod timing;
+
+#[cfg(feature = "fmu")]
+pub use dist::{Api, dist_dir, fmu_path, import, shared_lib};
+pub use logger::{Counter, LogCall, Receiver, Record, Recorder, Sink, logger};
+pub use registry::{ModelEntry, model, models, n_vrs, names, reals, vr_of, vrs_where};

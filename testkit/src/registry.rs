@@ -1,0 +1,55 @@
+//! The model registry, as the tests see it. Every use of `astsmc_fmu::models` and of a
+//! model's variable list in the kit is in this file, so that a change of the registry's shape
+//! is adapted here once.
+
+use astsmc_fmu::fmi::model::{Causality, VarDecl, VarType};
+pub use astsmc_fmu::models::ModelEntry;
+use astsmc_fmu::models::{MODELS, find_by_identifier};
+
+/// The shipped models (those `build-fmu.sh` packages into `dist/`).
+pub fn models() -> &'static [ModelEntry] {
+    MODELS
+}
+
+/// The model called `id` (shipped or not); panics (fails the test) if there is none.
+pub fn model(id: &str) -> &'static ModelEntry {
+    find_by_identifier(id).unwrap_or_else(|| panic!("no model {id}"))
+}
+
+/// Value references of `m`'s variables for which `f` holds, in declaration order.
+pub fn vrs_where(m: &ModelEntry, f: impl Fn(&VarDecl) -> bool) -> Vec<u32> {
+    m.variables
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| f(d))
+        .map(|(i, _)| i as u32)
+        .collect()
+}
+
+/// Value references of `m`'s Real variables with `causality`.
+pub fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
+    vrs_where(m, |d| d.causality == causality && d.ty == VarType::Real)
+}
+
+/// The value reference of the variable called `name`; panics if `m` has none.
+pub fn vr_of(m: &ModelEntry, name: &str) -> u32 {
+    m.variables
+        .iter()
+        .position(|d| d.name == name)
+        .unwrap_or_else(|| panic!("{} has no variable {name}", m.identifier)) as u32
+}
+
+/// The declaration behind value reference `vr`.
+pub fn var(m: &ModelEntry, vr: u32) -> &'static VarDecl {
+    &m.variables[vr as usize]
+}
+
+/// The names of the variables `vrs`.
+pub fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<&'static str> {
+    vrs.iter().map(|&v| var(m, v).name).collect()
+}
+
+/// The number of value references `m` declares (one past the largest).
+pub fn n_vrs(m: &ModelEntry) -> u32 {
+    m.variables.len() as u32
+}
