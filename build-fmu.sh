@@ -44,7 +44,7 @@ for id in $($meta list); do
     fi
     $meta html "$id" > "$stage/documentation/index.html"
     cp "$lib" "$stage/binaries/linux64/$id.so"
-    "$VENV/bin/python" scripts/zipdir.py "$stage" "dist/$id.fmu"
+    $meta package "$stage" "dist/$id.fmu" >/dev/null
     echo "==> dist/$id.fmu"
 done
 [ $stale = 0 ] || exit 1

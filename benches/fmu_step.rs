@@ -5,9 +5,9 @@
 //!   API: `fmi2SetReal` of every Real input, `fmi2DoStep`, `fmi2GetReal` of every Real output;
 //! - (b) the same call sequence (same numbers of values set and read) on `Feedthrough`, the
 //!   trivial y = u model served by the same library: the FFI floor. Its FMU is packaged for
-//!   this run in a temporary folder from its modelDescription (the code that `fmu-meta xml`
-//!   runs) and the very binary inside `dist/JointTrajectory.fmu`, so (a) and (b) run the same
-//!   machine code;
+//!   this run in a temporary folder (by `fmu-meta package`) from its modelDescription (the
+//!   code that `fmu-meta xml` runs) and the very binary inside `dist/JointTrajectory.fmu`, so
+//!   (a) and (b) run the same machine code;
 //! - (c) the same update with the pure-Rust models and laws, no FMI;
 //! - (d) the 20 s closed loop of scenario 5.2 at 1 ms (20 000 steps) with the three FMUs, per
 //!   controller law, in the harness's Gauss–Seidel order, against the pure-Rust loop, and the
@@ -33,7 +33,7 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use astsmc_fmu::closed_loop::{self, ClosedLoop, LoopSpec, Record};
@@ -45,10 +45,9 @@ use astsmc_fmu::plant::Plant;
 use astsmc_fmu::trajectory::Trajectory;
 use astsmc_testkit::stats::{median, min, quantile};
 use astsmc_testkit::timing::time_ns;
-use astsmc_testkit::{import, model, names, reals as vrs, vr_of};
+use astsmc_testkit::{import, model, names, reals as vrs, shared_lib, vr_of};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use fmi::traits::FmiImport;
 use nalgebra::Vector2;
 
 const H: f64 = 1e-3;
@@ -119,92 +118,30 @@ impl Drop for TempDir {
     }
 }
 
-/// CRC-32 (IEEE), for the zip entries.
-fn crc32(data: &[u8]) -> u32 {
-    let mut table = [0u32; 256];
-    for (i, e) in table.iter_mut().enumerate() {
-        let mut c = i as u32;
-        for _ in 0..8 {
-            c = if c & 1 != 0 {
-                0xEDB8_8320 ^ (c >> 1)
-            } else {
-                c >> 1
-            };
-        }
-        *e = c;
-    }
-    let mut c = !0u32;
-    for &b in data {
-        c = table[((c ^ u32::from(b)) & 0xff) as usize] ^ (c >> 8);
-    }
-    !c
-}
-
-/// Writes a zip archive of uncompressed ("stored") entries `(name, unix mode, bytes)`.
-fn write_zip(path: &Path, entries: &[(&str, u32, &[u8])]) {
-    let mut out = Vec::new();
-    let mut central = Vec::new();
-    let le16 = |v: &mut Vec<u8>, x: u16| v.extend_from_slice(&x.to_le_bytes());
-    let le32 = |v: &mut Vec<u8>, x: u32| v.extend_from_slice(&x.to_le_bytes());
-    for &(name, mode, data) in entries {
-        let offset = out.len() as u32;
-        let (crc, size) = (crc32(data), data.len() as u32);
-        le32(&mut out, 0x0403_4b50);
-        for x in [20, 0, 0, 0, 0x21] {
-            le16(&mut out, x); // version 2.0, no flags, stored, time 0, date 1980-01-01
-        }
-        for x in [crc, size, size] {
-            le32(&mut out, x);
-        }
-        le16(&mut out, name.len() as u16);
-        le16(&mut out, 0);
-        out.extend_from_slice(name.as_bytes());
-        out.extend_from_slice(data);
-        le32(&mut central, 0x0201_4b50);
-        for x in [(3 << 8) | 20, 20, 0, 0, 0, 0x21] {
-            le16(&mut central, x); // made by unix 2.0, needs 2.0, flags, method, time, date
-        }
-        for x in [crc, size, size] {
-            le32(&mut central, x);
-        }
-        for x in [name.len() as u16, 0, 0, 0, 0] {
-            le16(&mut central, x);
-        }
-        le32(&mut central, mode << 16);
-        le32(&mut central, offset);
-        central.extend_from_slice(name.as_bytes());
-    }
-    let (cd_offset, cd_size, n) = (out.len() as u32, central.len() as u32, entries.len() as u16);
-    out.extend_from_slice(&central);
-    le32(&mut out, 0x0605_4b50);
-    for x in [0, 0, n, n] {
-        le16(&mut out, x);
-    }
-    le32(&mut out, cd_size);
-    le32(&mut out, cd_offset);
-    le16(&mut out, 0);
-    std::fs::write(path, out).expect("write the Feedthrough FMU");
-}
-
 /// Packages `Feedthrough.fmu` in a temporary folder with the binary found in `shipped` (an
-/// extracted dist FMU) and the modelDescription generated from the declaration.
+/// extracted dist FMU) and the modelDescription generated from the declaration, with the
+/// packager `build-fmu.sh` uses (`fmu-meta package`).
 fn feedthrough_fmu(shipped: &Fmi2Import, shipped_id: &str) -> (TempDir, PathBuf) {
-    let so = shipped
-        .archive_path()
-        .join(shipped.shared_lib_path(shipped_id).expect("linux64"));
-    let bin = std::fs::read(&so).expect("the binary of the shipped FMU");
+    let bin = std::fs::read(shared_lib(shipped, shipped_id)).expect("the shipped binary");
     let xml = astsmc_fmu::fmi::xml::model_description(model("Feedthrough")).expect("xml");
-    let dir = std::env::temp_dir().join(format!("astsmc-fmu-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let fmu = dir.join("Feedthrough.fmu");
-    write_zip(
-        &fmu,
-        &[
-            ("modelDescription.xml", 0o100644, xml.as_bytes()),
-            ("binaries/linux64/Feedthrough.so", 0o100755, &bin),
-        ],
+    let dir =
+        TempDir(std::env::temp_dir().join(format!("astsmc-fmu-bench-{}", std::process::id())));
+    let stage = dir.0.join("Feedthrough");
+    std::fs::create_dir_all(stage.join("binaries/linux64")).expect("temp dir");
+    std::fs::write(stage.join("modelDescription.xml"), xml).expect("modelDescription.xml");
+    std::fs::write(stage.join("binaries/linux64/Feedthrough.so"), bin).expect("the binary");
+    let fmu = dir.0.join("Feedthrough.fmu");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fmu-meta"))
+        .arg("package")
+        .args([&stage, &fmu])
+        .output()
+        .expect("run fmu-meta package");
+    assert!(
+        out.status.success(),
+        "fmu-meta package: {}",
+        String::from_utf8_lossy(&out.stderr)
     );
-    (TempDir(dir), fmu)
+    (dir, fmu)
 }
 
 /// One instance with the settings applied at each (re)start.
@@ -753,7 +690,7 @@ fn main() {
     let imps: [Fmi2Import; 3] =
         ["JointTrajectory", "SlidingModeController", "TwoLinkArm"].map(import);
     let (_tmp, ft_path) = feedthrough_fmu(&imps[0], "JointTrajectory");
-    let ft: Fmi2Import = fmi::import::from_path(&ft_path).expect("the Feedthrough FMU imports");
+    let ft: Fmi2Import = astsmc_testkit::dist::import_path(&ft_path);
     let (mt, mc, mp, mf) = (
         model("JointTrajectory"),
         model("SlidingModeController"),

@@ -1,7 +1,11 @@
-//! Writes what an FMU archive holds besides its binary, from the models' declarations:
-//! `fmu-meta list` prints the model identifiers; `fmu-meta xml ID` and `fmu-meta html ID`
-//! print the `modelDescription.xml` and `documentation/index.html` of model ID.
+//! Writes what an FMU archive holds besides its binary, from the models' declarations, and
+//! packages archives: `fmu-meta list` prints the model identifiers; `fmu-meta xml ID` and
+//! `fmu-meta html ID` print the `modelDescription.xml` and `documentation/index.html` of model
+//! ID; `fmu-meta package DIR OUT` zips the staging folder DIR into the archive OUT (an FMU).
 
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use astsmc_fmu::fmi::xml;
@@ -9,7 +13,7 @@ use astsmc_fmu::models::{MODELS, find_by_identifier};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: fmu-meta list | xml MODEL | html MODEL";
+    let usage = "usage: fmu-meta list | xml MODEL | html MODEL | package DIR OUT";
     match args
         .iter()
         .map(String::as_str)
@@ -41,9 +45,69 @@ fn main() -> ExitCode {
             print!("{text}");
             ExitCode::SUCCESS
         }
+        ["package", dir, out] => match package(Path::new(dir), Path::new(out)) {
+            Ok(n) => {
+                println!("{out}: {n} files");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("fmu-meta: packaging {dir} into {out}: {e}");
+                ExitCode::FAILURE
+            }
+        },
         _ => {
             eprintln!("{usage}");
             ExitCode::FAILURE
         }
     }
+}
+
+/// Every file below `dir` (relative paths with `/`): each folder's files in name order, then
+/// its subfolders in name order, so that the archive's order does not depend on the file
+/// system and `modelDescription.xml` comes first.
+fn files_below(dir: &Path) -> std::io::Result<Vec<(String, PathBuf)>> {
+    fn walk(root: &Path, d: &Path, out: &mut Vec<(String, PathBuf)>) -> std::io::Result<()> {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(d)?
+            .map(|e| e.map(|e| e.path()))
+            .collect::<Result<_, _>>()?;
+        entries.sort();
+        let (dirs, files): (Vec<_>, Vec<_>) = entries.into_iter().partition(|p| p.is_dir());
+        for p in files {
+            let rel = p.strip_prefix(root).expect("below the root");
+            let name: Vec<_> = rel.iter().map(|c| c.to_string_lossy()).collect();
+            out.push((name.join("/"), p));
+        }
+        for p in dirs {
+            walk(root, &p, out)?;
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out)?;
+    Ok(out)
+}
+
+/// Zips the files below `dir` into `out` (deflated, fixed timestamps and modes, sorted), so
+/// that the same inputs give the same bytes: an FMU rebuilt from unchanged sources is
+/// unchanged. Written to `out.tmp` first, so an interrupted run leaves no half archive.
+/// Returns the number of files.
+fn package(dir: &Path, out: &Path) -> Result<usize, Box<dyn std::error::Error>> {
+    use zip::write::SimpleFileOptions;
+    let files = files_below(dir)?;
+    if files.is_empty() {
+        return Err("no files to package".into());
+    }
+    let opts = SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::from_date_and_time(2024, 1, 1, 0, 0, 0)?)
+        .unix_permissions(0o644);
+    let tmp = out.with_extension("tmp");
+    let mut z = zip::ZipWriter::new(File::create(&tmp)?);
+    for (name, path) in &files {
+        z.start_file(name.as_str(), opts)?;
+        z.write_all(&std::fs::read(path)?)?;
+    }
+    z.finish()?.sync_all()?;
+    std::fs::rename(&tmp, out)?;
+    Ok(files.len())
 }
