@@ -6,6 +6,10 @@
 #   scripts/fuzz.sh --smoke      30 s per target (what ./test.sh runs)
 #   scripts/fuzz.sh              the long run: FUZZ_SECONDS per target (default 1800)
 #   FUZZ_SECONDS=7200 scripts/fuzz.sh
+#   FUZZ_RUNS=10000000 scripts/fuzz.sh   a number of executions per target instead of a time
+#
+# Each target starts from the committed seeds (fuzz/seeds/<target>/, read only) and the
+# local corpus (fuzz/corpus/<target>/, where new inputs are written).
 #   FUZZ_TOOLCHAIN=stable scripts/fuzz.sh --smoke   force the stable + RUSTC_BOOTSTRAP path
 #
 # Installs cargo-fuzz (pinned) if missing. Uses a nightly toolchain if rustup has one;
@@ -20,6 +24,13 @@ CARGO_FUZZ_VERSION=0.13.2
 
 seconds=${FUZZ_SECONDS:-1800}
 [ "${1:-}" = "--smoke" ] && seconds=30
+if [ -n "${FUZZ_RUNS:-}" ] && [ "${1:-}" != "--smoke" ]; then
+    limit=(-runs="$FUZZ_RUNS")
+    what="$FUZZ_RUNS executions"
+else
+    limit=(-max_total_time="$seconds")
+    what="$seconds s"
+fi
 
 if ! cargo fuzz --version 2>/dev/null | grep -q "$CARGO_FUZZ_VERSION"; then
     echo "==> installing cargo-fuzz $CARGO_FUZZ_VERSION (cargo install, from crates.io)"
@@ -48,17 +59,21 @@ fail=0
 for target in call_sequences deserialize_state; do
     mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
     log=$(mktemp)
-    echo "==> fuzzing $target for $seconds s"
+    echo "==> fuzzing $target for $what"
+    t0=$(date +%s)
     set +e
-    (cd fuzz && "${fuzz[@]}" run -O --debug-assertions "$target" -- \
-        -max_total_time="$seconds" -seed=1 -timeout=10 -rss_limit_mb=2048 \
+    (cd fuzz && "${fuzz[@]}" run -O --debug-assertions "$target" \
+        "corpus/$target" "seeds/$target" -- \
+        "${limit[@]}" -seed=1 -timeout=10 -rss_limit_mb=2048 \
         -print_final_stats=1) >"$log" 2>&1
     rc=$?
     set -e
+    took=$(( $(date +%s) - t0 ))
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
+    rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     corpus=$(find "fuzz/corpus/$target" -type f | wc -l)
     if [ $rc = 0 ]; then
-        echo "fuzz $target: ${execs:-?} executions in $seconds s, corpus $corpus, no finding"
+        echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s), corpus $corpus, no finding"
     else
         fail=1
         grep -E "ERROR|panicked|SUMMARY|Test unit written|timeout|abort|logger" "$log" | head -20

@@ -3,6 +3,9 @@
 //! pointers, unknown references, special values. Findings: a crash, a sanitizer report, a
 //! caught panic or a badly formed log call (see common.rs), a leak at the end of an input.
 //!
+//! Speed: GUIDs are computed once, and instances made with valid arguments are reset and
+//! reused by later inputs (see `Pool`).
+//!
 //! Step sizes are kept <= 1 s: larger steps of the plant's fixed-step integrator take time
 //! proportional to h (a known finding, covered by tests/conformance.rs) and would only time out.
 #![no_main]
@@ -12,6 +15,7 @@ mod common;
 
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
+use std::sync::{Mutex, OnceLock};
 
 use astsmc_fmu::fmi::ffi::*;
 use astsmc_testkit::{models, n_vrs};
@@ -23,15 +27,61 @@ struct Slot {
     c: fmi2Component,
     n_vars: u32,
     t: f64,
+    /// (model, loggingOn) when made with valid arguments: it may go back to the pool.
+    pooled: Option<(usize, bool)>,
 }
 
+/// Instances left by earlier inputs, reset, by (model, loggingOn). An "instantiate" with
+/// valid arguments takes one if there is one: fmi2Instantiate recomputes every model's GUID,
+/// which was most of an input's time. fmi2Instantiate still runs when the pool has none and
+/// for every invalid argument, and fmi2FreeInstance for every "free" in the input.
+struct Pool(Vec<(usize, bool, fmi2Component)>);
+// SAFETY: an instance may move between threads, used by one at a time (the Mutex).
+unsafe impl Send for Pool {}
+static POOL: Mutex<Pool> = Mutex::new(Pool(Vec::new()));
+const POOL_MAX: usize = 6;
+
+fn from_pool(m: usize, logging: bool) -> Option<fmi2Component> {
+    let mut pool = POOL.lock().unwrap();
+    let i = pool
+        .0
+        .iter()
+        .position(|&(pm, pl, _)| (pm, pl) == (m, logging))?;
+    Some(pool.0.swap_remove(i).2)
+}
+
+/// Back to the state fmi2Instantiate leaves (reset, logging as at instantiation) and into
+/// the pool; freed if that fails or the pool is full.
+fn to_pool(s: Slot) {
+    let mut pool = POOL.lock().unwrap();
+    if let Some((m, logging)) = s.pooled
+        && pool.0.len() < POOL_MAX
+        && fmi2Reset(s.c) == fmi2Status_fmi2OK
+        && fmi2SetDebugLogging(s.c, logging as fmi2Boolean, 0, null()) == fmi2Status_fmi2OK
+    {
+        pool.0.push((m, logging, s.c));
+    } else {
+        fmi2FreeInstance(s.c);
+    }
+}
+
+/// Each model's GUID, computed once for the process (it hashes every declaration). In a
+/// static: LeakSanitizer does not scan thread-local storage.
+static GUIDS: OnceLock<Vec<CString>> = OnceLock::new();
+
 fuzz_target!(|data: &[u8]| {
+    let guids = GUIDS.get_or_init(|| {
+        models()
+            .iter()
+            .map(|m| CString::new(m.guid()).unwrap())
+            .collect()
+    });
+    one_input(data, guids)
+});
+
+fn one_input(data: &[u8], guids: &[CString]) {
     let mut b = Bytes::new(data);
     let cb = callbacks();
-    let guids: Vec<CString> = models()
-        .iter()
-        .map(|m| CString::new(m.guid()).unwrap())
-        .collect();
     let mut inst: Vec<Slot> = Vec::new();
     let mut states: Vec<fmi2FMUstate> = Vec::new();
     let mut ops = 0;
@@ -57,12 +107,18 @@ fuzz_target!(|data: &[u8]| {
                 } else {
                     fmi2Type_fmi2CoSimulation
                 };
-                let c = fmi2Instantiate(name, ty, guid, null(), &cb, 0, (k & 1) as fmi2Boolean);
+                let logging = k & 1 == 1;
+                let valid = k & 0xE0 == 0;
+                let c = match valid.then(|| from_pool(m, logging)).flatten() {
+                    Some(c) => c,
+                    None => fmi2Instantiate(name, ty, guid, null(), cb, 0, logging as fmi2Boolean),
+                };
                 if !c.is_null() {
                     inst.push(Slot {
                         c,
                         n_vars: n_vrs(&models()[m]),
                         t: 0.0,
+                        pooled: valid.then_some((m, logging)),
                     });
                 }
             }
@@ -266,7 +322,7 @@ fuzz_target!(|data: &[u8]| {
             fmi2Type_fmi2CoSimulation,
             guids[0].as_ptr(),
             null(),
-            &cb,
+            cb,
             0,
             0,
         );
@@ -276,6 +332,6 @@ fuzz_target!(|data: &[u8]| {
         fmi2FreeInstance(c);
     }
     for s in inst {
-        fmi2FreeInstance(s.c);
+        to_pool(s);
     }
-});
+}

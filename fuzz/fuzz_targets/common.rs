@@ -29,10 +29,20 @@ impl Receiver for Strict {
     }
 }
 
-/// Callbacks with the kit's logger and the strict receiver (one sink for the process).
-pub fn callbacks() -> fmi2CallbackFunctions {
-    static SINK: OnceLock<Box<Sink<Strict>>> = OnceLock::new();
-    SINK.get_or_init(|| Sink::new(Strict)).callbacks()
+/// Callbacks with the kit's logger and the strict receiver, one set for the process, so
+/// that they outlive the instances kept across inputs. In a static, not a thread-local:
+/// LeakSanitizer does not scan thread-local storage and would report what they point to.
+pub fn callbacks() -> &'static fmi2CallbackFunctions {
+    struct Shared(fmi2CallbackFunctions);
+    // SAFETY: never written after creation; the environment it points to is a leaked
+    // Sink<Strict>, which is Sync.
+    unsafe impl Sync for Shared {}
+    // SAFETY: as above: read-only, pointing to Send + Sync data that lives forever.
+    unsafe impl Send for Shared {}
+    static SHARED: OnceLock<Shared> = OnceLock::new();
+    &SHARED
+        .get_or_init(|| Shared(Box::leak(Sink::new(Strict)).callbacks()))
+        .0
 }
 
 /// Reads the fuzz input front to back; past its end everything is zero.

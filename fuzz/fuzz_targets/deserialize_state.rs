@@ -4,6 +4,10 @@
 //! a valid state of the model with input-chosen bytes overwritten and the checksum fixed up.
 //! Findings: a crash, a sanitizer report, a caught panic (common.rs), a leak, a timeout, or
 //! fmi2OK with a non-finite Real output after an accepted state.
+//!
+//! Speed: one instance per model lives for the whole process; each input resets it
+//! (fmi2Reset, which the conformance and import tests show gives a run identical to a fresh
+//! instance) instead of instantiating, which recomputes every model's GUID.
 #![no_main]
 
 #[path = "common.rs"]
@@ -11,11 +15,12 @@ mod common;
 
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
+use std::sync::Mutex;
 
 use astsmc_fmu::fmi::codec::{FORMAT_VERSION, MAGIC, fnv1a64};
 use astsmc_fmu::fmi::ffi::*;
 use astsmc_fmu::fmi::model::Causality;
-use astsmc_testkit::{models, reals};
+use astsmc_testkit::{ModelEntry, models, reals};
 use common::{Bytes, callbacks};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -26,22 +31,68 @@ fn with_checksum(mut body: Vec<u8>) -> Vec<u8> {
     body
 }
 
+/// One model's instance, kept across inputs, with what each input needs of the model.
+struct Fixture {
+    guid: CString,
+    outs: Vec<u32>,
+    c: fmi2Component,
+}
+
+impl Fixture {
+    fn new(m: &'static ModelEntry) -> Fixture {
+        let mut f = Fixture {
+            guid: CString::new(m.guid()).unwrap(),
+            outs: reals(m, Causality::Output),
+            c: null_mut(),
+        };
+        f.instantiate();
+        f
+    }
+
+    fn instantiate(&mut self) {
+        self.c = fmi2Instantiate(
+            c"fuzz".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            self.guid.as_ptr(),
+            null(),
+            callbacks(),
+            0,
+            0,
+        );
+        assert!(!self.c.is_null());
+    }
+
+    /// The instance, back in the instantiated state; a new one if fmi2Reset refuses.
+    fn reset(&mut self) -> fmi2Component {
+        if fmi2Reset(self.c) != fmi2Status_fmi2OK {
+            fmi2FreeInstance(self.c);
+            self.instantiate();
+        }
+        self.c
+    }
+}
+
+// SAFETY: an instance may move between threads, used by one at a time (the Mutex).
+unsafe impl Send for Fixture {}
+
+/// In a static, not a thread-local: LeakSanitizer does not scan thread-local storage and
+/// would report the instances as leaked.
+static FIXTURES: Mutex<Vec<Fixture>> = Mutex::new(Vec::new());
+
 fuzz_target!(|data: &[u8]| {
+    let mut fixtures = FIXTURES.lock().unwrap();
+    if fixtures.is_empty() {
+        *fixtures = models().iter().map(Fixture::new).collect();
+    }
     let mut b = Bytes::new(data);
-    let cb = callbacks();
-    let m = &models()[b.u8() as usize % models().len()];
+    let k = b.u8() as usize % fixtures.len();
+    one_input(&mut fixtures[k], b);
+});
+
+fn one_input(f: &mut Fixture, mut b: Bytes) {
+    let c = f.reset();
+    let (guid, outs) = (&f.guid, &f.outs);
     let mode = b.u8() % 3;
-    let guid = CString::new(m.guid()).unwrap();
-    let c = fmi2Instantiate(
-        c"fuzz".as_ptr(),
-        fmi2Type_fmi2CoSimulation,
-        guid.as_ptr(),
-        null(),
-        &cb,
-        0,
-        0,
-    );
-    assert!(!c.is_null());
     fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
     fmi2EnterInitializationMode(c);
     fmi2ExitInitializationMode(c);
@@ -86,7 +137,6 @@ fuzz_target!(|data: &[u8]| {
         fmi2SetFMUstate(c, st);
         let mut now = 0.0;
         fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut now);
-        let outs: Vec<u32> = reals(m, Causality::Output);
         let mut y = vec![0.0; outs.len()];
         for _ in 0..3 {
             if fmi2DoStep(c, now, 1e-3, 1) > fmi2Status_fmi2Warning {
@@ -102,5 +152,4 @@ fuzz_target!(|data: &[u8]| {
         }
         fmi2FreeFMUstate(c, &mut st);
     }
-    fmi2FreeInstance(c);
-});
+}
