@@ -135,7 +135,7 @@ fn one_input(data: &[u8], guids: &[CString]) {
             })
             .collect();
         vrs.shrink_to_fit();
-        let null_vr = b.u8() % 16 == 0;
+        let null_vr = b.u8().is_multiple_of(16);
         let vr_p = if null_vr { null() } else { vrs.as_ptr() };
         match op {
             1 => {
@@ -172,7 +172,7 @@ fn one_input(data: &[u8], guids: &[CString]) {
                     c,
                     vr_p,
                     n,
-                    if b.u8() % 16 == 0 {
+                    if b.u8().is_multiple_of(16) {
                         null_mut()
                     } else {
                         out.as_mut_ptr()
@@ -254,7 +254,11 @@ fn one_input(data: &[u8], guids: &[CString]) {
                 }
             }
             18 => {
-                let t = if b.u8() % 8 == 0 { b.real() } else { inst[i].t };
+                let t = if b.u8().is_multiple_of(8) {
+                    b.real()
+                } else {
+                    inst[i].t
+                };
                 let h = match b.u8() % 8 {
                     0 => b.real().min(1.0),
                     1 => 0.1,
