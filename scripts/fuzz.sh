@@ -57,7 +57,8 @@ echo "    built in $(( $(date +%s) - start )) s"
 
 fail=0
 for target in call_sequences deserialize_state; do
-    mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
+    # A target without committed seeds gets an empty folder (libFuzzer needs it to exist).
+    mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target" "fuzz/seeds/$target"
     log=$(mktemp)
     echo "==> fuzzing $target for $what"
     t0=$(date +%s)
