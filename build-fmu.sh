@@ -20,7 +20,7 @@ ensure_system_packages
 ensure_venv
 
 echo "==> cargo build --release"
-cargo build --release --quiet --lib --bin fmu-meta
+cargo build --release --quiet -p astsmc_fmu --lib --bin fmu-meta
 meta=target/release/fmu-meta
 lib=target/release/libastsmc_fmu.so
 
@@ -44,7 +44,7 @@ for id in $($meta list); do
     fi
     $meta html "$id" > "$stage/documentation/index.html"
     cp "$lib" "$stage/binaries/linux64/$id.so"
-    "$VENV/bin/python" scripts/zipdir.py "$stage" "dist/$id.fmu"
+    $meta package "$stage" "dist/$id.fmu" >/dev/null
     echo "==> dist/$id.fmu"
 done
 [ $stale = 0 ] || exit 1
