@@ -15,4 +15,5 @@ pub mod fmi;
 pub mod math;
 pub mod models;
 pub mod plant;
+pub mod robots;
 pub mod trajectory;

@@ -5,6 +5,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+pub mod rigid_body;
 pub mod two_link;
 
 pub use two_link::{TwoLinkArm, TwoLinkForm, TwoLinkParams};

@@ -1,0 +1,15 @@
+//! Rigid-body dynamics of serial chains of revolute and prismatic joints.
+//!
+//! [`spatial`] holds the spatial algebra (motions, forces, inertias, transforms); [`Chain`]
+//! the model and the algorithms: recursive Newton–Euler (inverse dynamics), the
+//! composite-rigid-body algorithm (`M`), a Christoffel-consistent Coriolis matrix (`C`, with
+//! `Ṁ − 2C` skew-symmetric), gravity `G`, and the articulated-body algorithm (forward
+//! dynamics). Joint armature (reflected rotor inertia) is part of `M`; viscous and Coulomb
+//! friction are a separate plant term. Robot descriptions (URDF, DH tables) that build a
+//! [`Chain`] are in `crate::robots`.
+
+pub mod chain;
+pub mod spatial;
+
+pub use chain::{Chain, JointKind, Link, Workspace};
+pub use spatial::{Force, Inertia, Motion, Se3};

@@ -1,0 +1,182 @@
+"""The Rust rigid-body dynamics against Pinocchio, built from the same URDF.
+
+For every shipped robot, the paper's 2-link arm and random chains (1 to 8 revolute and
+prismatic joints with random geometry, masses and inertias that satisfy the triangle
+inequality, fixed joints between some bodies), at 100 random states each: ``M``, ``C q̇``,
+``G``, inverse dynamics (RNEA) and forward dynamics (ABA) agree to 1e-10, relative to the
+largest entry of Pinocchio's value.
+
+The Rust side is ``examples/rigid_body_eval.rs`` (built here with cargo); its ``urdf``
+command writes the description as URDF, and the armature and gravity (which URDF cannot
+hold) are set on Pinocchio's model from its ``info`` command.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+TOL = 1e-10
+STATES = 100
+BUILTINS = ["puma560", "panda", "ur5", "two_link"]
+
+
+@pytest.fixture(scope="module")
+def exe() -> Path:
+    subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "--example", "rigid_body_eval"], cwd=REPO, check=True
+    )
+    return REPO / "target" / "release" / "examples" / "rigid_body_eval"
+
+
+def run(exe: Path, args: list[str], stdin: str = "") -> str:
+    p = subprocess.run([str(exe), *args], input=stdin, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    return p.stdout
+
+
+def info(exe: Path, args: list[str]) -> dict[str, np.ndarray]:
+    out = {}
+    for line in run(exe, ["info", *args]).splitlines():
+        key, *vals = line.split()
+        out[key] = np.array([float(v) for v in vals])
+    return out
+
+
+def pinocchio_model(exe: Path, args: list[str]) -> pin.Model:
+    model = pin.buildModelFromXML(run(exe, ["urdf", *args]))
+    meta = info(exe, args)
+    assert model.nq == model.nv == int(meta["dof"][0])
+    model.gravity.linear = meta["gravity"]
+    model.armature = meta["armature"]
+    return model
+
+
+def rel(a: np.ndarray, b: np.ndarray) -> float:
+    scale = np.max(np.abs(b))
+    return float(np.max(np.abs(a - b)) / scale) if scale > 1e-12 else float(np.max(np.abs(a - b)))
+
+
+def compare(exe: Path, args: list[str], seed: int) -> dict[str, float]:
+    """Largest relative error of each quantity over STATES random states."""
+    model = pinocchio_model(exe, args)
+    data = model.createData()
+    n = model.nv
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi, np.pi, (STATES, n))
+    dq = rng.uniform(-2.0, 2.0, (STATES, n))
+    ddq = rng.uniform(-5.0, 5.0, (STATES, n))
+    tau = rng.uniform(-20.0, 20.0, (STATES, n))
+    stdin = "\n".join(" ".join(repr(float(x)) for x in np.concatenate(row)) for row in zip(q, dq, ddq, tau)) + "\n"
+    rows = [np.array([float(x) for x in line.split()]) for line in run(exe, ["eval", *args], stdin).splitlines()]
+    assert len(rows) == STATES
+    worst = {"M": 0.0, "C dq": 0.0, "G": 0.0, "RNEA": 0.0, "ABA": 0.0}
+    for k, r in enumerate(rows):
+        m_r = r[: n * n].reshape(n, n)
+        c_r = r[n * n : 2 * n * n].reshape(n, n)
+        g_r, id_r, fd_r = r[2 * n * n :].reshape(3, n)
+        m_p = pin.crba(model, data, q[k]).copy()
+        m_p = np.triu(m_p) + np.triu(m_p, 1).T
+        g_p = pin.computeGeneralizedGravity(model, data, q[k]).copy()
+        cdq_p = pin.nonLinearEffects(model, data, q[k], dq[k]) - g_p
+        id_p = pin.rnea(model, data, q[k], dq[k], ddq[k]).copy()
+        fd_p = pin.aba(model, data, q[k], dq[k], tau[k]).copy()
+        for key, a, b in [
+            ("M", m_r, m_p),
+            ("C dq", c_r @ dq[k], cdq_p),
+            ("G", g_r, g_p),
+            ("RNEA", id_r, id_p),
+            ("ABA", fd_r, fd_p),
+        ]:
+            worst[key] = max(worst[key], rel(a, b))
+    return worst
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_shipped_robot_agrees_with_pinocchio(exe: Path, name: str) -> None:
+    worst = compare(exe, [f"builtin:{name}"], seed=zlib.crc32(name.encode()))
+    print(f"{name}: " + ", ".join(f"{k} {v:.2e}" for k, v in worst.items()))
+    for key, err in worst.items():
+        assert err < TOL, f"{name}: {key} differs from Pinocchio by {err:.3e} (relative)"
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    qr, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    qr = qr * np.sign(np.diag(r))
+    return qr if np.linalg.det(qr) > 0 else -qr
+
+
+def random_chain_urdf(rng: np.random.Generator, n: int) -> str:
+    """A serial chain of n moving joints; every other body carries a fixed child link."""
+
+    def v3(scale: float) -> str:
+        return " ".join(repr(float(x)) for x in rng.uniform(-scale, scale, 3))
+
+    def inertial() -> str:
+        a, b, c = rng.uniform(0.0, 1.0, 3)
+        moments = 0.1 * np.array([b + c, a + c, a + b])  # triangle inequality holds
+        rot = random_rotation(rng)
+        i = rot @ np.diag(moments) @ rot.T
+        return (
+            f'<inertial><origin xyz="{v3(0.3)}" rpy="{v3(3.0)}"/>'
+            f'<mass value="{float(rng.uniform(0.1, 5.0))!r}"/>'
+            f'<inertia ixx="{float(i[0, 0])!r}" ixy="{float(i[0, 1])!r}" ixz="{float(i[0, 2])!r}" '
+            f'iyy="{float(i[1, 1])!r}" iyz="{float(i[1, 2])!r}" izz="{float(i[2, 2])!r}"/></inertial>'
+        )
+
+    parts = ['<robot name="random">', '<link name="l0"/>']
+    for k in range(1, n + 1):
+        kind = "prismatic" if rng.uniform() < 0.3 else "revolute"
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        parts.append(f'<link name="l{k}">{inertial()}</link>')
+        parts.append(
+            f'<joint name="j{k}" type="{kind}"><parent link="l{k - 1}"/><child link="l{k}"/>'
+            f'<origin xyz="{v3(0.5)}" rpy="{v3(3.0)}"/>'
+            f'<axis xyz="{" ".join(repr(float(x)) for x in axis)}"/>'
+            '<limit lower="-10" upper="10" effort="50" velocity="5"/></joint>'
+        )
+        if k % 2 == 0:
+            parts.append(f'<link name="f{k}">{inertial()}</link>')
+            parts.append(
+                f'<joint name="fix{k}" type="fixed"><parent link="l{k}"/><child link="f{k}"/>'
+                f'<origin xyz="{v3(0.3)}" rpy="{v3(3.0)}"/></joint>'
+            )
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+@pytest.mark.parametrize("n", range(1, 9))
+@pytest.mark.parametrize("variant", range(3))
+def test_random_chain_agrees_with_pinocchio(exe: Path, tmp_path: Path, n: int, variant: int) -> None:
+    rng = np.random.default_rng(1000 * n + variant)
+    path = tmp_path / f"chain{n}_{variant}.urdf"
+    path.write_text(random_chain_urdf(rng, n))
+    armature = ",".join(repr(float(x)) for x in rng.uniform(0.0, 0.5, n))
+    args = [str(path), "--armature", armature, "--gravity", "0.3,-1.2,-9.7"]
+    worst = compare(exe, args, seed=n + 17 * variant)
+    print(f"chain n={n} #{variant}: " + ", ".join(f"{k} {v:.2e}" for k, v in worst.items()))
+    for key, err in worst.items():
+        assert err < TOL, f"n={n}: {key} differs from Pinocchio by {err:.3e} (relative)"
+
+
+def test_the_comparison_can_fail(exe: Path, tmp_path: Path) -> None:
+    """A changed mass on one side is seen: the check is not vacuous."""
+    rng = np.random.default_rng(7)
+    text = random_chain_urdf(rng, 3)
+    path = tmp_path / "chain.urdf"
+    path.write_text(text)
+    model = pin.buildModelFromXML(run(exe, ["urdf", str(path)]))
+    model.gravity.linear = info(exe, [str(path)])["gravity"]
+    model.inertias[2].mass *= 1.001
+    data = model.createData()
+    q = rng.uniform(-1, 1, 3)
+    row = " ".join(repr(float(x)) for x in np.concatenate([q, np.zeros(9)]))
+    r = np.array([float(x) for x in run(exe, ["eval", str(path)], row + "\n").split()])
+    assert rel(r[18:21], pin.computeGeneralizedGravity(model, data, q)) > 1e-5
