@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Fuzzes the FMI layer with cargo fuzz (libFuzzer + AddressSanitizer), two targets (fuzz/):
+# Fuzzes with cargo fuzz (libFuzzer + AddressSanitizer), three targets (fuzz/):
 #   call_sequences     random call sequences with random arguments through the C API
 #   deserialize_state  random bytes into fmi2DeSerializeFMUstate, then set state and step
+#   robot_description  random text into the URDF and DH parsers, accepted ones through the dynamics
 #
 #   scripts/fuzz.sh --smoke      30 s per target (what ./test.sh runs)
 #   scripts/fuzz.sh              the long run: FUZZ_SECONDS per target (default 1800)
@@ -45,7 +46,7 @@ echo "==> cargo fuzz build"
 echo "    built in $(( $(date +%s) - start )) s"
 
 fail=0
-for target in call_sequences deserialize_state; do
+for target in call_sequences deserialize_state robot_description; do
     mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
     log=$(mktemp)
     echo "==> fuzzing $target for $seconds s"

@@ -57,6 +57,9 @@ fn link_inertia(l: &urdf_rs::Link) -> Result<Option<Inertia>, DescriptionError> 
 pub fn from_urdf_str(text: &str) -> Result<RobotDescription, DescriptionError> {
     let robot =
         urdf_rs::read_from_string(text).map_err(|e| DescriptionError::Syntax(e.to_string()))?;
+    if robot.links.is_empty() {
+        return Err(DescriptionError::Syntax("no <link> element".into()));
+    }
     let mut links: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
         if links.insert(l.name.as_str(), i).is_some() {

@@ -1,0 +1,51 @@
+//! Random text into the robot-description parsers (URDF and DH), and every accepted
+//! description through the dynamics at one state. The first byte picks the parser; the rest
+//! is the text (lossy UTF-8). Findings: a crash, a sanitizer report, a panic, a leak or a
+//! timeout; a rejected description is the expected outcome for most inputs.
+#![no_main]
+
+use astsmc_fmu::dynamics::Manipulator;
+use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
+use astsmc_fmu::robots::{RobotDescription, from_dh_str, from_urdf_str, to_urdf_string};
+use libfuzzer_sys::fuzz_target;
+use nalgebra::SVector;
+
+fn exercise<const N: usize>(d: &RobotDescription) {
+    let Ok(chain) = d.chain::<N>() else {
+        panic!("a description of {} joints did not build Chain<{N}>", d.dof());
+    };
+    let chain: Chain<N> = chain;
+    let q = SVector::<f64, N>::from_element(0.5);
+    let mut ws = Workspace::<N>::default();
+    let t = chain.terms(&q, &q);
+    std::hint::black_box(t);
+    std::hint::black_box(chain.rnea(&mut ws, &q, &q, &q));
+    std::hint::black_box(chain.forward_dynamics(&mut ws, &q, &q, &q));
+}
+
+fuzz_target!(|data: &[u8]| {
+    let Some((&which, rest)) = data.split_first() else {
+        return;
+    };
+    let text = String::from_utf8_lossy(rest);
+    let parsed = if which % 2 == 0 {
+        from_urdf_str(&text)
+    } else {
+        from_dh_str(&text)
+    };
+    let Ok(d) = parsed else {
+        return;
+    };
+    // What is written back as URDF reads back.
+    let _ = from_urdf_str(&to_urdf_string(&d));
+    match d.dof() {
+        1 => exercise::<1>(&d),
+        2 => exercise::<2>(&d),
+        3 => exercise::<3>(&d),
+        4 => exercise::<4>(&d),
+        5 => exercise::<5>(&d),
+        6 => exercise::<6>(&d),
+        7 => exercise::<7>(&d),
+        _ => {}
+    }
+});
