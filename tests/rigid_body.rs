@@ -97,7 +97,7 @@ fn mdot_minus_2c_is_skew_symmetric_for_every_shipped_robot() {
         ("ur5", skew_error(&builtin::<6>(Builtin::Ur5), 3)),
         ("two_link", skew_error(&builtin::<2>(Builtin::TwoLink), 4)),
         ("random8", skew_error(&random_chain::<8>(5), 5)),
-        ("random3", skew_error(&random_chain::<3>(6), 6)),
+        ("random3", skew_error(&random_chain::<3>(8), 6)),
     ];
     for (name, e) in results {
         println!("{name}: max |N + Nᵀ| / max(|Ṁ|, |C|) = {e:.3e}");

@@ -18,7 +18,7 @@ P=$(find "$VENV/lib" -maxdepth 3 -type d -name cmeel.prefix | head -1)
 out=target/pinocchio-timing
 mkdir -p "$out"
 echo "==> building the Pinocchio timing program (g++ -O3)"
-g++ -O3 -DNDEBUG -std=c++17 \
+g++ -O3 -DNDEBUG -std=c++17 -w \
     -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
     -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
     -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION \

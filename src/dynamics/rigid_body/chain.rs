@@ -6,7 +6,7 @@
 
 use nalgebra::{Matrix6, SMatrix, SVector, Vector3, Vector6};
 
-use super::spatial::{Force, Inertia, Motion, Se3};
+use super::spatial::{Force, Inertia, Motion, Se3, rotation_matrix};
 use crate::dynamics::{DynamicsTerms, Manipulator};
 
 /// How a joint moves its child body.
@@ -90,11 +90,21 @@ impl<const N: usize> Chain<N> {
     pub fn kinematics(&self, ws: &mut Workspace<N>, q: &SVector<f64, N>) {
         let mut parent = Se3::IDENTITY;
         for (i, l) in self.links.iter().enumerate() {
-            let joint = match l.kind {
-                JointKind::Revolute => Se3::rotation(&l.axis, q[i]),
-                JointKind::Prismatic => Se3::translation(l.axis * q[i]),
-            };
-            let pose = parent.compose(&l.placement).compose(&joint);
+            let mut pose = parent.compose(&l.placement);
+            match l.kind {
+                // A rotation about the frame's z axis (every DH joint) mixes two columns.
+                JointKind::Revolute if l.axis == Vector3::z() => {
+                    let (s, c) = q[i].sin_cos();
+                    let (c0, c1) = (
+                        pose.rot.column(0).into_owned(),
+                        pose.rot.column(1).into_owned(),
+                    );
+                    pose.rot.set_column(0, &(c0 * c + c1 * s));
+                    pose.rot.set_column(1, &(c1 * c - c0 * s));
+                }
+                JointKind::Revolute => pose.rot *= rotation_matrix(&l.axis, q[i]),
+                JointKind::Prismatic => pose.trans += pose.rot * (l.axis * q[i]),
+            }
             let a = pose.rot * l.axis;
             ws.s[i] = match l.kind {
                 JointKind::Revolute => Motion::new(a, pose.trans.cross(&a)),

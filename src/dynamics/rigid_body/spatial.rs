@@ -244,13 +244,37 @@ impl Inertia {
     /// The same inertia expressed in the frame that `x` maps into (`x` maps coordinates of
     /// the inertia's frame into the new one).
     pub fn transformed(&self, x: &Se3) -> Inertia {
+        // I' = R I Rᵀ − [y]×[t]× − [t]×[y]× − m [t]×² with y = R h, written with
+        // [a]×[b]× = b aᵀ − (a·b) E so that no 3×3 product of skew matrices is formed.
+        let t = &x.trans;
         let y = x.rot * self.h;
-        let t = skew(&x.trans);
-        let ys = skew(&y);
+        let m = self.mass;
+        let diag = 2.0 * y.dot(t) + m * t.dot(t);
+        // R I Rᵀ is symmetric: form T = R I, then the six entries of T Rᵀ.
+        let tr = x.rot * self.i;
+        let r = &x.rot;
+        let e = |a: usize, b: usize| {
+            tr[(a, 0)] * r[(b, 0)] + tr[(a, 1)] * r[(b, 1)] + tr[(a, 2)] * r[(b, 2)]
+                - t[a] * y[b]
+                - y[a] * t[b]
+                - m * t[a] * t[b]
+        };
+        let (i01, i02, i12) = (e(0, 1), e(0, 2), e(1, 2));
+        let i = Matrix3::new(
+            e(0, 0) + diag,
+            i01,
+            i02,
+            i01,
+            e(1, 1) + diag,
+            i12,
+            i02,
+            i12,
+            e(2, 2) + diag,
+        );
         Inertia {
-            mass: self.mass,
-            h: y + x.trans * self.mass,
-            i: x.rot * self.i * x.rot.transpose() - ys * t - t * ys - t * t * self.mass,
+            mass: m,
+            h: y + t * m,
+            i,
         }
     }
 
@@ -399,9 +423,21 @@ impl Se3 {
 
 /// Rotation matrix by `angle` about the unit vector `axis`.
 pub fn rotation_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    // R = c E + s [a]× + (1 − c) a aᵀ (Rodrigues, with [a]×² = a aᵀ − E for a unit axis).
     let (s, c) = angle.sin_cos();
-    let k = skew(axis);
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
+    let v = 1.0 - c;
+    let (x, y, z) = (axis[0], axis[1], axis[2]);
+    Matrix3::new(
+        c + v * x * x,
+        v * x * y - s * z,
+        v * x * z + s * y,
+        v * x * y + s * z,
+        c + v * y * y,
+        v * y * z - s * x,
+        v * x * z - s * y,
+        v * y * z + s * x,
+        c + v * z * z,
+    )
 }
 
 #[cfg(test)]
