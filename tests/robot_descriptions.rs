@@ -340,3 +340,24 @@ fn dh_numbers_accept_multiples_of_pi() {
     assert_eq!(d.joints[0].lower, -3.0 * pi / 4.0);
     assert_eq!(d.joints[0].upper, pi / 2.0);
 }
+
+#[test]
+fn a_payload_adds_to_the_last_body_and_is_checked() {
+    use astsmc_fmu::robots::Builtin;
+    let d = Builtin::Panda.description().unwrap();
+    let m7 = d.joints[6].link.inertia.mass;
+    let i = [[1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0], [0.0, 0.0, 1e-3]];
+    let with = d.clone().with_payload(0.73, [0.0, 0.0, 0.17], i).unwrap();
+    assert!((with.joints[6].link.inertia.mass - (m7 + 0.73)).abs() < 1e-15);
+    assert_eq!(with.joints[..6], d.joints[..6]);
+    let bad = d.clone().with_payload(-1.0, [0.0; 3], i);
+    assert!(matches!(bad, Err(DescriptionError::NonPositiveMass { .. })));
+    let arm = d.with_armature(&[0.1; 3]);
+    assert!(matches!(
+        arm,
+        Err(DescriptionError::JointCount {
+            expected: 7,
+            found: 3
+        })
+    ));
+}
