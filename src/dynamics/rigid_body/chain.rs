@@ -91,9 +91,10 @@ impl<const N: usize> Chain<N> {
         let mut parent = Se3::IDENTITY;
         for (i, l) in self.links.iter().enumerate() {
             let mut pose = parent.compose(&l.placement);
+            let z_axis = l.axis == Vector3::z();
             match l.kind {
                 // A rotation about the frame's z axis (every DH joint) mixes two columns.
-                JointKind::Revolute if l.axis == Vector3::z() => {
+                JointKind::Revolute if z_axis => {
                     let (s, c) = q[i].sin_cos();
                     let (c0, c1) = (
                         pose.rot.column(0).into_owned(),
@@ -105,7 +106,11 @@ impl<const N: usize> Chain<N> {
                 JointKind::Revolute => pose.rot *= rotation_matrix(&l.axis, q[i]),
                 JointKind::Prismatic => pose.trans += pose.rot * (l.axis * q[i]),
             }
-            let a = pose.rot * l.axis;
+            let a = if z_axis {
+                pose.rot.column(2).into_owned()
+            } else {
+                pose.rot * l.axis
+            };
             ws.s[i] = match l.kind {
                 JointKind::Revolute => Motion::new(a, pose.trans.cross(&a)),
                 JointKind::Prismatic => Motion::new(Vector3::zeros(), a),
