@@ -1,7 +1,8 @@
 //! astsmc-fmu: adaptive super-twisting sliding-mode control for robot manipulators, as FMI 2.0
 //! Co-Simulation FMUs.
 //!
-//! Layers, from the bottom: [`math`], [`dynamics`] (manipulator models), [`plant`] (the
+//! Layers, from the bottom: [`math`], [`dynamics`] (manipulator models, rigid-body
+//! algorithms), [`robots`] (robot descriptions from URDF or DH tables), [`plant`] (the
 //! simulated arm), [`control`] (the control laws) and [`trajectory`] (reference profiles) are
 //! pure Rust and know nothing of FMI; [`fmi`] is the export layer, which knows nothing of
 //! control; [`models`] declares each FMU's variables over a pure-Rust model;

@@ -192,7 +192,8 @@ impl<const N: usize> Chain<N> {
         self.crba_from_composites(ws)
     }
 
-    /// `G_i = −S_i · (I^c_i a_0)`, the torque gravity needs held (after the composites).
+    /// `G_i = S_i · (I^c_i a_0)`, the torque that holds the arm against gravity (after the
+    /// composites).
     fn gravity_from_composites(&self, ws: &Workspace<N>) -> SVector<f64, N> {
         let a0 = self.base_acceleration();
         SVector::<f64, N>::from_fn(|i, _| ws.s[i].dot(&ws.composite[i].apply(&a0)))
