@@ -127,7 +127,7 @@ fn model(id: &str) -> &'static ModelEntry {
 }
 
 fn vrs(m: &ModelEntry, causality: Causality) -> Vec<u32> {
-    m.variables
+    m.variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == causality && d.ty == VarType::Real)
@@ -135,12 +135,18 @@ fn vrs(m: &ModelEntry, causality: Causality) -> Vec<u32> {
         .collect()
 }
 
-fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<&'static str> {
-    vrs.iter().map(|&v| m.variables[v as usize].name).collect()
+fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<String> {
+    let variables = m.variables();
+    vrs.iter()
+        .map(|&v| variables[v as usize].name.clone())
+        .collect()
 }
 
 fn vr_of(m: &ModelEntry, name: &str) -> u32 {
-    m.variables.iter().position(|d| d.name == name).expect(name) as u32
+    m.variables()
+        .iter()
+        .position(|d| d.name == name)
+        .expect(name) as u32
 }
 
 /// The temporary folder of this run (the Feedthrough FMU); removed on drop.
@@ -305,7 +311,7 @@ impl Recorded {
     }
 
     /// `names` at every step, flattened (step-major).
-    fn table(&self, names: &[&str]) -> Vec<f64> {
+    fn table(&self, names: &[String]) -> Vec<f64> {
         (0..N)
             .flat_map(|k| names.iter().map(move |n| self.input(n, k)))
             .collect()

@@ -550,8 +550,11 @@ impl Drop for Inst<'_> {
 
 // ----- model facts -----------------------------------------------------------------------
 
-fn vrs_where(m: &ModelEntry, f: impl Fn(&astsmc_fmu::fmi::model::VarDecl) -> bool) -> Vec<u32> {
-    m.variables
+fn vrs_where(
+    m: &ModelEntry,
+    f: impl Fn(&astsmc_fmu::fmi::model::ScalarVariable) -> bool,
+) -> Vec<u32> {
+    m.variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| f(d))
@@ -595,7 +598,7 @@ fn is_bool(t: VarType) -> bool {
 }
 
 fn start_of(m: &ModelEntry, vr: u32) -> f64 {
-    m.variables[vr as usize].start.unwrap_or(0.0)
+    m.variables()[vr as usize].start.unwrap_or(0.0)
 }
 
 // ----- the standard's table --------------------------------------------------------------
@@ -864,7 +867,7 @@ fn reach<'a>(api: &'a Api, m: &ModelEntry, r: Reach) -> Result<Inst<'a>, String>
             match r {
                 Reach::Terminated => expect("terminate", i.terminate())?,
                 Reach::ErrorFromStepComplete => {
-                    let (s, _) = i.get_real(&[m.variables.len() as u32]);
+                    let (s, _) = i.get_real(&[m.variables().len() as u32]);
                     if s != ERROR {
                         return Err(format!("unknown value reference gave {s}"));
                     }
@@ -1826,9 +1829,9 @@ fn value_references_types_and_causalities_are_checked() {
     for m in models() {
         let api = load(m);
         let id = m.identifier;
-        let n = m.variables.len() as u32;
+        let n = m.variables().len() as u32;
         let param = settable_before(m, is_real)[0];
-        let pname = m.variables[param as usize].name;
+        let pname = m.variables()[param as usize].name.clone();
         for bad in [n, n + 1, 1000, u32::MAX] {
             let word = format!("unknown value reference {bad}");
             let w = word.as_str();
@@ -1940,9 +1943,9 @@ fn value_references_types_and_causalities_are_checked() {
             });
         }
         // Type mismatches: every variable through every getter of another type.
-        for (vr, d) in m.variables.iter().enumerate() {
+        for (vr, d) in m.variables().iter().enumerate() {
             let vr = vr as u32;
-            let nm = d.name;
+            let nm = d.name.as_str();
             if !is_real(d.ty) {
                 cases.case(format!("{id}: GetReal on {nm}"), |c| {
                     refused(
@@ -2090,7 +2093,7 @@ fn value_references_types_and_causalities_are_checked() {
     cases.finish();
 }
 
-fn x_start(d: &astsmc_fmu::fmi::model::VarDecl) -> f64 {
+fn x_start(d: &astsmc_fmu::fmi::model::ScalarVariable) -> f64 {
     d.start.unwrap_or(0.0)
 }
 
@@ -2107,7 +2110,8 @@ fn steps_are_finite_or_refused(c: &mut Case, i: &mut Inst, m: &ModelEntry, what:
                 if let Some(k) = y.iter().position(|x| !x.is_finite()) {
                     c.errs.push(format!(
                         "{what}: fmi2DoStep gave fmi2OK with {} = {}",
-                        m.variables[outs[k] as usize].name, y[k]
+                        m.variables()[outs[k] as usize].name,
+                        y[k]
                     ));
                     return;
                 }
@@ -2135,7 +2139,7 @@ fn non_finite_values_are_refused_unchanged() {
             (Reach::StepComplete, settable_in_step(m, is_real)),
         ] {
             for vr in vrs {
-                let d = &m.variables[vr as usize];
+                let d = &m.variables()[vr as usize];
                 for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                     cases.case(format!("{id}: {} = {bad} in {r:?}", d.name), |c| {
                         let mut i = at(&api, m, r);
@@ -2148,7 +2152,7 @@ fn non_finite_values_are_refused_unchanged() {
                         let before = i.n_recs();
                         c.status(i.set_real(&[vr], &[bad]), ERROR, "SetReal");
                         c.expect(
-                            i.logged_error(before, &["fmi2SetReal", d.name, "not finite"]),
+                            i.logged_error(before, &["fmi2SetReal", &d.name, "not finite"]),
                             || i.last_message(),
                         );
                         let (s, y) = i.get_real(&[vr]);
@@ -2177,7 +2181,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
         // Each enumeration parameter at each of its items (the others at their start), so
         // that every profile / integrator / form is exercised.
         let mut selections: Vec<Option<(u32, i32)>> = vec![None];
-        for (vr, d) in m.variables.iter().enumerate() {
+        for (vr, d) in m.variables().iter().enumerate() {
             if let VarType::Enumeration(e) = d.ty
                 && d.causality == Causality::Parameter
             {
@@ -2190,7 +2194,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
         }
         for sel in selections {
             let label = sel.map_or(String::new(), |(v, k)| {
-                format!(" with {} = {k}", m.variables[v as usize].name)
+                format!(" with {} = {k}", m.variables()[v as usize].name)
             });
             let select = |i: &Inst, c: &mut Case| {
                 if let Some((v, k)) = sel {
@@ -2198,7 +2202,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                 }
             };
             for vr in settable_before(m, is_real) {
-                let d = &m.variables[vr as usize];
+                let d = &m.variables()[vr as usize];
                 for x in [1e308, -1e308] {
                     let what = format!("{} = {x:e}{label}", d.name);
                     cases.case(format!("{id}: {what} before initialization"), |c| {
@@ -2210,7 +2214,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                         let s = i.set_real(&[vr], &[x]);
                         if outside {
                             c.status(s, ERROR, "SetReal outside [min, max]");
-                            c.expect(i.logged_error(before, &[d.name, "outside"]), || {
+                            c.expect(i.logged_error(before, &[&d.name, "outside"]), || {
                                 i.last_message()
                             });
                             return c.result(i.recovers());
@@ -2232,7 +2236,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                 }
             }
             for vr in settable_in_step(m, is_real) {
-                let d = &m.variables[vr as usize];
+                let d = &m.variables()[vr as usize];
                 for x in [1e308, -1e308] {
                     let what = format!("{} = {x:e}{label}", d.name);
                     cases.case(format!("{id}: {what} between steps"), |c| {

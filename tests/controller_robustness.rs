@@ -29,14 +29,14 @@ fn model() -> &'static ModelEntry {
 }
 
 fn vr(m: &ModelEntry, name: &str) -> u32 {
-    m.variables
+    m.variables()
         .iter()
         .position(|d| d.name == name)
         .unwrap_or_else(|| panic!("{ID} has no variable {name}")) as u32
 }
 
 fn start(m: &ModelEntry, name: &str) -> f64 {
-    m.variables[vr(m, name) as usize]
+    m.variables()[vr(m, name) as usize]
         .start
         .expect("a start value")
 }
@@ -68,7 +68,7 @@ fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
 
     // Every combination of the enumeration parameters.
     let enums: Vec<(u32, i32)> = m
-        .variables
+        .variables()
         .iter()
         .enumerate()
         .filter_map(|(i, d)| match d.ty {
@@ -115,7 +115,7 @@ fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
     ]
     .map(|n| vr(m, n));
     let outs: Vec<u32> = m
-        .variables
+        .variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == Causality::Output && d.ty == VarType::Real)
@@ -158,7 +158,7 @@ fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
                         if !x.is_finite() {
                             failures.push(format!(
                                 "{label}, {what}: {} = {x}",
-                                m.variables[outs[k] as usize].name
+                                m.variables()[outs[k] as usize].name
                             ));
                         }
                     }

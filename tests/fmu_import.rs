@@ -27,7 +27,7 @@ fn import(id: &str) -> Fmi2Import {
 }
 
 fn real_outputs(m: &ModelEntry) -> Vec<u32> {
-    m.variables
+    m.variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == Causality::Output && d.ty == VarType::Real)
@@ -36,7 +36,7 @@ fn real_outputs(m: &ModelEntry) -> Vec<u32> {
 }
 
 fn real_inputs(m: &ModelEntry) -> Vec<u32> {
-    m.variables
+    m.variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == Causality::Input)
@@ -220,7 +220,7 @@ fn wrong_calls_are_refused_and_the_instance_recovers() {
             "output set accepted"
         );
         let mut inst = start(&imp, "w5");
-        let n = m.variables.len() as u32;
+        let n = m.variables().len() as u32;
         let mut y = [0.0];
         assert!(
             inst.get_real(&[n + 7], &mut y).is_err(),

@@ -31,7 +31,8 @@ fn guids_are_distinct_and_names_unique() {
         assert!(!guids[..i].contains(g), "two models share GUID {g}");
     }
     for m in MODELS {
-        let names: Vec<&str> = m.variables.iter().map(|v| v.name).collect();
+        let variables = m.variables();
+        let names: Vec<&str> = variables.iter().map(|v| v.name.as_str()).collect();
         for (i, n) in names.iter().enumerate() {
             assert!(
                 !names[..i].contains(n),
@@ -45,7 +46,7 @@ fn guids_are_distinct_and_names_unique() {
 #[test]
 fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
     for m in MODELS {
-        for v in m.variables {
+        for v in m.variables() {
             assert!(
                 !v.description.is_empty(),
                 "{}: {} has no description",
@@ -72,9 +73,9 @@ fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
             }
         }
         let html = documentation_html(m);
-        for v in m.variables {
+        for v in m.variables() {
             assert!(
-                html.contains(v.name),
+                html.contains(&v.name),
                 "{}: docs lack {}",
                 m.identifier,
                 v.name

@@ -32,8 +32,8 @@ fn import(m: &ModelEntry) -> Fmi2Import {
     fmi::import::from_path(p).expect("the FMU imports")
 }
 
-fn vrs(m: &ModelEntry, f: impl Fn(&astsmc_fmu::fmi::model::VarDecl) -> bool) -> Vec<u32> {
-    m.variables
+fn vrs(m: &ModelEntry, f: impl Fn(&astsmc_fmu::fmi::model::ScalarVariable) -> bool) -> Vec<u32> {
+    m.variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| f(d))
@@ -48,14 +48,14 @@ type Sample = Vec<u64>;
 /// 1 + k/100 (so that runs differ also for a model without inputs or noise).
 fn configure(inst: &mut InstanceCS, m: &ModelEntry, k: usize) {
     if let Some(vr) = m
-        .variables
+        .variables()
         .iter()
         .position(|d| d.causality == Causality::Parameter && d.ty == VarType::Real)
     {
-        let x = m.variables[vr].start.unwrap_or(0.0) * (1.0 + k as f64 / 100.0);
+        let x = m.variables()[vr].start.unwrap_or(0.0) * (1.0 + k as f64 / 100.0);
         inst.set_real(&[vr as u32], &[x]).expect("first parameter");
     }
-    for (vr, d) in m.variables.iter().enumerate() {
+    for (vr, d) in m.variables().iter().enumerate() {
         if d.causality != Causality::Parameter {
             continue;
         }

@@ -145,7 +145,7 @@ const WARNING: fmi2Status = fmi2Status_fmi2Warning;
 
 /// Value references of `m`'s variables with `causality` and type Real.
 fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
-    m.variables
+    m.variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == causality && d.ty == VarType::Real)
@@ -154,7 +154,7 @@ fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
 }
 
 fn vr_of(m: &ModelEntry, name: &str) -> u32 {
-    m.variables
+    m.variables()
         .iter()
         .position(|d| d.name == name)
         .unwrap_or_else(|| panic!("{} has no variable {name}", m.identifier)) as u32

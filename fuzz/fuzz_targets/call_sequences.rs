@@ -61,7 +61,7 @@ fuzz_target!(|data: &[u8]| {
                 if !c.is_null() {
                     inst.push(Slot {
                         c,
-                        n_vars: MODELS[m].variables.len() as u32,
+                        n_vars: MODELS[m].variables().len() as u32,
                         t: 0.0,
                     });
                 }

@@ -87,7 +87,7 @@ fuzz_target!(|data: &[u8]| {
         let mut now = 0.0;
         fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut now);
         let outs: Vec<u32> = m
-            .variables
+            .variables()
             .iter()
             .enumerate()
             .filter(|(_, d)| d.causality == Causality::Output && d.ty == VarType::Real)

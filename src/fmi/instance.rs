@@ -5,7 +5,10 @@
 use std::any::Any;
 
 use super::codec::{self, StateReader, StateWriter};
-use super::model::{Causality, Diagnostics, FmuModel, SetPhase, VarDecl, VarType};
+use super::model::{
+    Causality, Diagnostics, FmuModel, ScalarVariable, SetPhase, VarDecl, VarType, scalar_name,
+    scalar_variables,
+};
 use super::values::Values;
 
 /// FMI 2.0 status codes, as returned across the C ABI.
@@ -291,7 +294,7 @@ impl<M: FmuModel> ModelHost for Host<M> {
         {
             return Err(format!(
                 "serialized state holds a non-finite value for {}",
-                M::VARIABLES[i].name
+                scalar_name(M::VARIABLES, i).unwrap_or_default()
             ));
         }
         self.model.load_state(r)
@@ -359,6 +362,8 @@ pub struct Instance {
     categories: u32,
     sink: Box<dyn LogSink>,
     host: Box<dyn ModelHost>,
+    /// The model's scalar variables, indexed by value reference.
+    variables: Box<[ScalarVariable]>,
     time: f64,
     start_time: f64,
     stop_time: Option<f64>,
@@ -385,6 +390,7 @@ impl Instance {
             logging_on,
             categories: u32::MAX,
             sink,
+            variables: scalar_variables(host.decls()).into_boxed_slice(),
             host,
             time: 0.0,
             start_time: 0.0,
@@ -574,9 +580,8 @@ impl Instance {
 
     // ----- values -----------------------------------------------------------------------
 
-    fn decl(&self, vr: u32) -> Outcome<&'static VarDecl> {
-        self.host
-            .decls()
+    fn decl(&self, vr: u32) -> Outcome<&ScalarVariable> {
+        self.variables
             .get(vr as usize)
             .ok_or_else(|| format!("unknown value reference {vr}"))
     }
@@ -656,7 +661,7 @@ impl Instance {
     pub fn no_strings(&self, vrs: &[u32]) -> Outcome {
         match vrs.first() {
             None => Ok(()),
-            Some(&vr) => match self.host.decls().get(vr as usize) {
+            Some(&vr) => match self.variables.get(vr as usize) {
                 Some(d) => Err(format!(
                     "value reference {vr} ({}) is {}, not String",
                     d.name,
@@ -719,8 +724,7 @@ impl Instance {
             None => Ok(()),
             Some(i) => Err(format!(
                 "at t = {time}, {} = {} is not finite (parameters out of the model's range?)",
-                self.host.decls()[i].name,
-                values[i]
+                self.variables[i].name, values[i]
             )),
         }
     }
@@ -883,7 +887,7 @@ fn type_name(ty: VarType) -> &'static str {
 }
 
 /// Whether `x` may be stored into variable `vr` now, and why not.
-fn check_settable(vr: u32, d: &VarDecl, x: f64, kind: GetKind, phase: SetPhase) -> Outcome {
+fn check_settable(vr: u32, d: &ScalarVariable, x: f64, kind: GetKind, phase: SetPhase) -> Outcome {
     if !kind.matches(d.ty) {
         return Err(format!(
             "value reference {vr} ({}) is {}, not {}",

@@ -1,6 +1,39 @@
 //! What a model gives the export layer: one declaration of its variables and a few
 //! callbacks on plain Rust data. A model never sees a pointer, a status code or the state
 //! machine; all of that is in [`crate::fmi::instance`] and [`crate::fmi::ffi`].
+//!
+//! # Declaring variables
+//!
+//! A model lists its variables once, with [`declare_variables!`](crate::declare_variables):
+//! one line per scalar, one line per array.
+//!
+//! ```ignore
+//! declare_variables! {
+//!     pub struct Var: VARIABLES {
+//!         Tau[2] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i}"),
+//!         Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}")
+//!             .start_each(&[0.7, -0.1]),
+//!         Energy => VarDecl::output("energy", "J", "Total mechanical energy"),
+//!     }
+//! }
+//! ```
+//!
+//! - `Tau[2]` declares an array of two elements. FMI 2 sees them as the scalar variables
+//!   `tau[1]`, `tau[2]` (structured naming), at consecutive value references; in the
+//!   description `{i}` is the element's index. An FMI 3 face declares the same line as one
+//!   array variable `tau` with `<Dimension start="2"/>`.
+//! - Value references follow the order of the lines: `tau[1]` = 0, `tau[2]` = 1, `q0[1]` = 2,
+//!   ... The model never writes one: `Var::Tau` is an [`Array<2>`](super::values::Array)
+//!   handle and `Var::Energy` a [`Scalar`](super::values::Scalar) handle, and
+//!   [`Values`] reads and writes through them with the sizes in the types
+//!   (`values.get_array(Var::Tau)` is a `[f64; 2]`; `Var::Q0.element(2)` is `q0[2]`).
+//! - Start values are the same for every element unless given per element
+//!   ([`VarDecl::start_each`]); element descriptions that differ by more than the index are
+//!   given with [`VarDecl::describe_each`].
+//! - A model generic over its number of joints `N` declares `Q[N] => ...` in
+//!   `pub struct Var<const N: usize>: VARIABLES { ... }`; the table and the handles are then
+//!   associated items of `Var<N>`, fixed per monomorphisation, so a model dispatched on `N`
+//!   once at instantiation keeps static sizes on every call.
 
 use super::codec::{StateReader, StateWriter};
 use super::values::Values;
@@ -55,24 +88,52 @@ pub enum VarType {
     Enumeration(&'static EnumType),
 }
 
-/// One model variable, declared once. Its value reference is its position in the model's
-/// variable table, which the [`declare_variables!`](crate::declare_variables) macro also
-/// gives as an enum discriminant, so names in code and references in the XML cannot drift.
+/// How many values a declared variable holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// One value, named as declared (`energy`).
+    Scalar,
+    /// `n` values. FMI 2 sees `n` scalar variables `name[1]` ... `name[n]` (structured
+    /// naming); an FMI 3 face declares one array variable with `<Dimension start="n"/>`.
+    Array(usize),
+}
+
+/// The start value of a declared variable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    /// None: the value is computed (outputs, `initial="calculated"`).
+    Calculated,
+    /// The same start value for every element.
+    Value(f64),
+    /// One start value per element of an array (as many as it has elements).
+    Each(&'static [f64]),
+}
+
+/// One declared model variable: a scalar, or an array declared on one line. Its value
+/// references follow from its position in the model's table (see
+/// [`declare_variables!`](crate::declare_variables)), which also gives the typed handles the
+/// model reads and writes it by, so names in code and references in the XML cannot drift.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VarDecl {
+    /// The name, without index (`q` for `q[1]` ... `q[n]`).
     pub name: &'static str,
     pub ty: VarType,
     pub causality: Causality,
     pub variability: Variability,
-    /// Start value; `None` for outputs (initial = "calculated").
-    pub start: Option<f64>,
+    pub start: Start,
     pub unit: Option<&'static str>,
     pub min: Option<f64>,
     pub max: Option<f64>,
+    /// One line; in an array's description `{i}` stands for the element's index (1-based),
+    /// so `"Angle of joint {i}"` describes `q[2]` as `"Angle of joint 2"`.
     pub description: &'static str,
+    /// Element descriptions that differ by more than the index (one per element); they
+    /// replace [`description`](Self::description) for the scalar variables of FMI 2.
+    pub element_descriptions: Option<&'static [&'static str]>,
     /// For outputs: whether the output depends directly on the inputs at the same
     /// communication point (direct feedthrough, declared in ModelStructure).
     pub depends_on_inputs: bool,
+    pub shape: Shape,
 }
 
 impl VarDecl {
@@ -90,12 +151,17 @@ impl VarDecl {
             ty,
             causality,
             variability,
-            start,
+            start: match start {
+                Some(x) => Start::Value(x),
+                None => Start::Calculated,
+            },
             unit,
             min: None,
             max: None,
             description,
+            element_descriptions: None,
             depends_on_inputs: false,
+            shape: Shape::Scalar,
         }
     }
 
@@ -274,6 +340,102 @@ impl VarDecl {
         self
     }
 
+    /// Start values per element, for an array whose elements start differently.
+    pub const fn start_each(mut self, starts: &'static [f64]) -> Self {
+        self.start = Start::Each(starts);
+        self
+    }
+
+    /// Descriptions per element, for an array whose elements differ by more than the index.
+    pub const fn describe_each(mut self, descriptions: &'static [&'static str]) -> Self {
+        self.element_descriptions = Some(descriptions);
+        self
+    }
+
+    /// The declaration with its shape, checked: per-element starts and descriptions must
+    /// have one entry per element (a violation fails the build where the table is a const).
+    pub const fn shaped(mut self, shape: Shape) -> Self {
+        self.shape = shape;
+        let n = self.element_count();
+        if let Start::Each(s) = self.start {
+            assert!(
+                matches!(shape, Shape::Array(_)) && s.len() == n,
+                "start_each needs one start value per element of an array"
+            );
+        }
+        if let Some(d) = self.element_descriptions {
+            assert!(
+                matches!(shape, Shape::Array(_)) && d.len() == n,
+                "describe_each needs one description per element of an array"
+            );
+        }
+        self
+    }
+
+    /// Number of values (of FMI 2 scalar variables): 1 for a scalar.
+    pub const fn element_count(&self) -> usize {
+        match self.shape {
+            Shape::Scalar => 1,
+            Shape::Array(n) => n,
+        }
+    }
+
+    /// Start value of element `k` (0-based; 0 for a scalar).
+    pub const fn start_of(&self, k: usize) -> Option<f64> {
+        match self.start {
+            Start::Calculated => None,
+            Start::Value(x) => Some(x),
+            Start::Each(s) => Some(s[k]),
+        }
+    }
+
+    /// The FMI 2 scalar variable of element `k` (0-based; 0 for a scalar).
+    pub fn element(&self, k: usize) -> ScalarVariable {
+        let (name, description) = match self.shape {
+            Shape::Scalar => (self.name.to_string(), self.description.to_string()),
+            Shape::Array(_) => {
+                let i = (k + 1).to_string();
+                let description = match self.element_descriptions {
+                    Some(d) => d[k].to_string(),
+                    None => self.description.replace("{i}", &i),
+                };
+                (format!("{}[{i}]", self.name), description)
+            }
+        };
+        ScalarVariable {
+            name,
+            ty: self.ty,
+            causality: self.causality,
+            variability: self.variability,
+            start: self.start_of(k),
+            unit: self.unit,
+            min: self.min,
+            max: self.max,
+            description,
+            depends_on_inputs: self.depends_on_inputs,
+        }
+    }
+}
+
+/// One FMI 2 ScalarVariable: a scalar declaration, or one element of an array declaration.
+/// Its value reference is its position in [`scalar_variables`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarVariable {
+    /// The full name: `q[2]` for element 2 of array `q`.
+    pub name: String,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// Start value; `None` for outputs (initial = "calculated").
+    pub start: Option<f64>,
+    pub unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub description: String,
+    pub depends_on_inputs: bool,
+}
+
+impl ScalarVariable {
     /// Whether the standard lets an importer set this variable in `phase`.
     pub fn settable_in(&self, phase: SetPhase) -> bool {
         match (self.causality, self.variability, phase) {
@@ -285,6 +447,56 @@ impl VarDecl {
             _ => false,
         }
     }
+
+    /// The text the model's GUID hashes for this variable: every attribute the
+    /// modelDescription gives it. Its form is fixed (it is what GUIDs have always hashed), so
+    /// that a GUID changes when a variable does and only then.
+    pub fn guid_text(&self) -> String {
+        format!(
+            "VarDecl {{ name: {:?}, ty: {:?}, causality: {:?}, variability: {:?}, start: {:?}, unit: {:?}, min: {:?}, max: {:?}, description: {:?}, depends_on_inputs: {:?} }}",
+            self.name,
+            self.ty,
+            self.causality,
+            self.variability,
+            self.start,
+            self.unit,
+            self.min,
+            self.max,
+            self.description,
+            self.depends_on_inputs
+        )
+    }
+}
+
+/// Number of scalar values (FMI 2 value references) of a declaration table.
+pub const fn value_count(decls: &[VarDecl]) -> usize {
+    let mut n = 0;
+    let mut i = 0;
+    while i < decls.len() {
+        n += decls[i].element_count();
+        i += 1;
+    }
+    n
+}
+
+/// The FMI 2 scalar variables of a declaration table, in value-reference order.
+pub fn scalar_variables(decls: &[VarDecl]) -> Vec<ScalarVariable> {
+    decls
+        .iter()
+        .flat_map(|d| (0..d.element_count()).map(move |k| d.element(k)))
+        .collect()
+}
+
+/// The name of the scalar variable with value reference `vr` (for messages), if any.
+pub fn scalar_name(decls: &[VarDecl], vr: usize) -> Option<String> {
+    let mut first = 0;
+    for d in decls {
+        if vr < first + d.element_count() {
+            return Some(d.element(vr - first).name);
+        }
+        first += d.element_count();
+    }
+    None
 }
 
 /// When a set-call happens, as far as settability is concerned.
@@ -353,32 +565,166 @@ pub trait FmuModel: Clone + Send + 'static {
     fn load_state(&mut self, r: &mut StateReader) -> ModelResult;
 }
 
-/// Declares a model's variables once: an enum whose discriminants are the value references,
-/// and the table of declarations in the same order.
+/// Declares a model's variables once: the table of declarations in value-reference order and
+/// a unit struct whose associated constants are typed handles to them
+/// ([`Scalar`](crate::fmi::values::Scalar) for a scalar, [`Array<N>`](crate::fmi::values::Array)
+/// for `Name[N]`), with the value references worked out from the table.
 ///
 /// ```ignore
 /// declare_variables! {
-///     pub enum Var: VARIABLES {
-///         QRef1 => VarDecl::output("q_ref[1]", "rad", "Reference position of joint 1"),
+///     pub struct Var: VARIABLES {
+///         Q[2] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
+///         Energy => VarDecl::output("energy", "J", "Total mechanical energy"),
 ///     }
 /// }
+/// // Var::Q: Array<2> (q[1], q[2] at value references 0, 1); Var::Energy: Scalar (2).
+/// let q: [f64; 2] = values.get_array(Var::Q);
+/// ```
+///
+/// A model generic over its number of joints declares `q[1..N]` the same way; the table is
+/// then an associated constant, one per monomorphisation:
+///
+/// ```ignore
+/// declare_variables! {
+///     pub struct Var<const N: usize>: VARIABLES {
+///         Q[N] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
+///     }
+/// }
+/// // Var::<N>::VARIABLES, Var::<N>::Q: Array<N>.
 /// ```
 #[macro_export]
 macro_rules! declare_variables {
-    ($vis:vis enum $name:ident : $table:ident { $($variant:ident => $decl:expr),* $(,)? }) => {
-        /// Value references of this model's variables (the discriminant is the reference).
-        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-        #[repr(u32)]
-        $vis enum $name { $($variant),* }
+    ($vis:vis struct $name:ident : $table:ident { $($body:tt)* }) => {
+        /// Typed handles to this model's variables (value references worked out from the table).
+        #[derive(Clone, Copy, Debug)]
+        $vis struct $name;
 
         /// The variable declarations, in value-reference order.
-        $vis const $table: &[$crate::fmi::model::VarDecl] = &[$($decl),*];
+        $vis const $table: &[$crate::fmi::model::VarDecl] = $crate::__variable_table!($($body)*);
 
-        impl $crate::fmi::values::VarId for $name {
-            #[inline]
-            fn index(self) -> usize {
-                self as usize
-            }
+        #[allow(non_upper_case_globals)]
+        impl $name {
+            $crate::__variable_handles!(0usize; $($body)*);
         }
     };
+    ($vis:vis struct $name:ident < const $n:ident : usize > : $table:ident { $($body:tt)* }) => {
+        /// Typed handles to this model's variables (value references worked out from the table).
+        #[derive(Clone, Copy, Debug)]
+        $vis struct $name<const $n: usize>;
+
+        #[allow(non_upper_case_globals)]
+        impl<const $n: usize> $name<$n> {
+            /// The variable declarations, in value-reference order.
+            pub const $table: &'static [$crate::fmi::model::VarDecl] =
+                $crate::__variable_table!($($body)*);
+            $crate::__variable_handles!(0usize; $($body)*);
+        }
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variable_table {
+    ($($variant:ident $([$len:expr])? => $decl:expr),* $(,)?) => {
+        &[$($decl.shaped($crate::__variable_shape!($($len)?))),*]
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variable_shape {
+    () => {
+        $crate::fmi::model::Shape::Scalar
+    };
+    ($len:expr) => {
+        $crate::fmi::model::Shape::Array($len)
+    };
+}
+
+/// One handle per declaration, each at the sum of the lengths before it.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variable_handles {
+    ($first:expr ; $(,)?) => {};
+    ($first:expr ; $variant:ident [$len:expr] => $decl:expr $(, $($rest:tt)*)?) => {
+        pub const $variant: $crate::fmi::values::Array<{ $len }> =
+            $crate::fmi::values::Array::at($first);
+        $crate::__variable_handles!($first + $len ; $($($rest)*)?);
+    };
+    ($first:expr ; $variant:ident => $decl:expr $(, $($rest:tt)*)?) => {
+        pub const $variant: $crate::fmi::values::Scalar = $crate::fmi::values::Scalar::at($first);
+        $crate::__variable_handles!($first + 1 ; $($($rest)*)?);
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi::values::{Array, Scalar};
+
+    crate::declare_variables! {
+        struct Fixed: FIXED {
+            Q[2] => VarDecl::input("q", 0.0, "rad", "Angle of joint {i}"),
+            Energy => VarDecl::output("energy", "J", "Energy"),
+            Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}")
+                .start_each(&[0.7, -0.1])
+                .describe_each(&["First", "Second"]),
+        }
+    }
+
+    crate::declare_variables! {
+        struct Generic<const N: usize>: VARIABLES {
+            Q[N] => VarDecl::input("q", 0.0, "rad", "Angle of joint {i}"),
+            Energy => VarDecl::output("energy", "J", "Energy"),
+            Tau[N] => VarDecl::output("tau", "N.m", "Torque of joint {i}").feedthrough(),
+        }
+    }
+
+    /// What a model generic over N does with its handles: sizes come from the types.
+    fn copy_q_to_tau<const N: usize>(v: &mut Values) {
+        let q: [f64; N] = v.get_array(Generic::<N>::Q);
+        v.set_array(Generic::<N>::Tau, &q);
+    }
+
+    #[test]
+    fn arrays_are_scalar_variables_with_structured_names_at_consecutive_references() {
+        let vars = scalar_variables(FIXED);
+        let names: Vec<&str> = vars.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["q[1]", "q[2]", "energy", "q0[1]", "q0[2]"]);
+        assert_eq!(vars[1].description, "Angle of joint 2");
+        assert_eq!(vars[4].description, "Second");
+        let starts: Vec<Option<f64>> = vars.iter().map(|v| v.start).collect();
+        assert_eq!(starts, [Some(0.0), Some(0.0), None, Some(0.7), Some(-0.1)]);
+        assert_eq!(Fixed::Q, Array::<2>::at(0));
+        assert_eq!(Fixed::Energy, Scalar::at(2));
+        assert_eq!(Fixed::Q0.element(2), Scalar::at(4));
+        assert_eq!(value_count(FIXED), 5);
+        assert_eq!(scalar_name(FIXED, 3).as_deref(), Some("q0[1]"));
+        assert_eq!(scalar_name(FIXED, 5), None);
+        let v = Values::from_start(FIXED);
+        assert_eq!(v.get_array(Fixed::Q0), [0.7, -0.1]);
+        assert_eq!(v.len(), 5);
+    }
+
+    #[test]
+    fn a_model_generic_over_n_declares_q_1_to_n() {
+        for n in [3, 7] {
+            let (decls, tau) = match n {
+                3 => (Generic::<3>::VARIABLES, Generic::<3>::Tau.first()),
+                _ => (Generic::<7>::VARIABLES, Generic::<7>::Tau.first()),
+            };
+            let vars = scalar_variables(decls);
+            assert_eq!(vars.len(), 2 * n + 1);
+            assert_eq!(vars[n - 1].name, format!("q[{n}]"));
+            assert_eq!(vars[n].name, "energy");
+            assert_eq!(tau, n + 1);
+            assert_eq!(vars[tau].name, "tau[1]");
+            assert_eq!(decls[0].shape, Shape::Array(n));
+        }
+        let mut v = Values::from_start(Generic::<7>::VARIABLES);
+        v.set_array(Generic::<7>::Q, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        copy_q_to_tau::<7>(&mut v);
+        assert_eq!(v.as_slice()[8..], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        assert_eq!(v.get(Generic::<7>::Energy), 0.0);
+    }
 }

@@ -4,7 +4,7 @@
 use std::fmt::Write;
 
 use super::instance::LOG_CATEGORIES;
-use super::model::{Causality, EnumType, VarDecl, VarType, Variability};
+use super::model::{Causality, EnumType, ScalarVariable, VarType, Variability};
 use crate::models::ModelEntry;
 
 /// SI decomposition of every unit a model may use: `(name, [(base unit, exponent)])`.
@@ -60,7 +60,7 @@ fn variability(v: Variability) -> &'static str {
 }
 
 /// `initial` as FMI 2.0 requires it for the causality (inputs have none).
-fn initial(d: &VarDecl) -> Option<&'static str> {
+fn initial(d: &ScalarVariable) -> Option<&'static str> {
     match d.causality {
         Causality::Input => None,
         Causality::Parameter => Some("exact"),
@@ -69,7 +69,7 @@ fn initial(d: &VarDecl) -> Option<&'static str> {
 }
 
 /// The units used by `vars`, in declaration order, checked against [`UNITS`].
-fn used_units(vars: &[VarDecl]) -> Result<Vec<&'static str>, String> {
+fn used_units(vars: &[ScalarVariable]) -> Result<Vec<&'static str>, String> {
     let mut used: Vec<&'static str> = Vec::new();
     for v in vars {
         if let Some(u) = v.unit {
@@ -87,7 +87,7 @@ fn used_units(vars: &[VarDecl]) -> Result<Vec<&'static str>, String> {
     Ok(used)
 }
 
-fn type_element(d: &VarDecl) -> String {
+fn type_element(d: &ScalarVariable) -> String {
     let mut attrs = String::new();
     let tag = match d.ty {
         VarType::Real => "Real",
@@ -144,7 +144,8 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
     )
     .unwrap();
 
-    let units = used_units(m.variables)?;
+    let variables = m.variables();
+    let units = used_units(&variables)?;
     if !units.is_empty() {
         writeln!(w, "  <UnitDefinitions>").unwrap();
         for u in &units {
@@ -156,7 +157,7 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
     }
 
     let enums: Vec<&EnumType> = m.enums.to_vec();
-    for v in m.variables {
+    for v in &variables {
         if let VarType::Enumeration(e) = v.ty
             && !enums.iter().any(|k| std::ptr::eq(*k, e))
         {
@@ -205,7 +206,7 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
     .unwrap();
 
     writeln!(w, "  <ModelVariables>").unwrap();
-    for (vr, d) in m.variables.iter().enumerate() {
+    for (vr, d) in variables.iter().enumerate() {
         if d.description.is_empty() {
             return Err(format!("variable {} has no description", d.name));
         }
@@ -213,8 +214,8 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
             w,
             "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
             vr + 1,
-            esc(d.name),
-            esc(d.description),
+            esc(&d.name),
+            esc(&d.description),
             causality(d.causality),
             variability(d.variability)
         )
@@ -229,15 +230,13 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
     writeln!(w, "  </ModelVariables>").unwrap();
 
     // ModelStructure indices are 1-based positions in ModelVariables.
-    let inputs: Vec<String> = m
-        .variables
+    let inputs: Vec<String> = variables
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == Causality::Input)
         .map(|(i, _)| (i + 1).to_string())
         .collect();
-    let outputs: Vec<(usize, &VarDecl)> = m
-        .variables
+    let outputs: Vec<(usize, &ScalarVariable)> = variables
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == Causality::Output)
@@ -311,7 +310,7 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         writeln!(w, "</table>").unwrap();
     }
     writeln!(w, "<h2>Variables</h2>\n<table><tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>start</th><th>unit</th><th>description</th></tr>").unwrap();
-    for d in m.variables {
+    for d in &m.variables() {
         let ty = match d.ty {
             VarType::Real => "Real".to_string(),
             VarType::Integer => "Integer".to_string(),
@@ -334,13 +333,13 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         writeln!(
             w,
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(d.name),
+            esc(&d.name),
             causality(d.causality),
             variability(d.variability),
             esc(&ty),
             esc(&start),
             esc(d.unit.unwrap_or("1")),
-            esc(d.description)
+            esc(&d.description)
         )
         .unwrap();
     }

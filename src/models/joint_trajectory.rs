@@ -28,36 +28,25 @@ pub static PROFILE: EnumType = EnumType {
 };
 
 declare_variables! {
-    pub enum Var: VARIABLES {
-        QRef1 => VarDecl::output("q_ref[1]", "rad", "Reference position of joint 1"),
-        QRef2 => VarDecl::output("q_ref[2]", "rad", "Reference position of joint 2"),
-        DqRef1 => VarDecl::output("dq_ref[1]", "rad/s", "Reference velocity of joint 1"),
-        DqRef2 => VarDecl::output("dq_ref[2]", "rad/s", "Reference velocity of joint 2"),
-        DdqRef1 => VarDecl::output("ddq_ref[1]", "rad/s2", "Reference acceleration of joint 1"),
-        DdqRef2 => VarDecl::output("ddq_ref[2]", "rad/s2", "Reference acceleration of joint 2"),
+    pub struct Var: VARIABLES {
+        QRef[2] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}"),
+        DqRef[2] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}"),
+        DdqRef[2] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}"),
         Profile => VarDecl::enumeration_parameter("profile", &PROFILE, 1, "Which reference profile"),
-        Amplitude1 => VarDecl::parameter("amplitude[1]", 0.5, "rad", "Sinusoid amplitude, joint 1"),
-        Amplitude2 => VarDecl::parameter("amplitude[2]", 0.4, "rad", "Sinusoid amplitude, joint 2"),
-        Frequency1 => VarDecl::parameter("frequency[1]", 0.1, "Hz", "Sinusoid frequency, joint 1"),
-        Frequency2 => VarDecl::parameter("frequency[2]", 0.1, "Hz", "Sinusoid frequency, joint 2"),
-        Phase1 => VarDecl::parameter("phase[1]", std::f64::consts::FRAC_PI_2, "rad", "Sinusoid phase, joint 1 (pi/2: a cosine)"),
-        Phase2 => VarDecl::parameter("phase[2]", 0.0, "rad", "Sinusoid phase, joint 2"),
-        Offset1 => VarDecl::parameter("offset[1]", 0.0, "rad", "Sinusoid offset, joint 1"),
-        Offset2 => VarDecl::parameter("offset[2]", 0.0, "rad", "Sinusoid offset, joint 2"),
-        ExpC0_1 => VarDecl::parameter("exp_c0[1]", 1.25, "rad", "Exponential profile: constant term, joint 1"),
-        ExpC0_2 => VarDecl::parameter("exp_c0[2]", 1.25, "rad", "Exponential profile: constant term, joint 2"),
-        ExpC1_1 => VarDecl::parameter("exp_c1[1]", -1.4, "rad", "Exponential profile: coefficient of exp(-exp_rate1 t), joint 1"),
-        ExpC1_2 => VarDecl::parameter("exp_c1[2]", 1.0, "rad", "Exponential profile: coefficient of exp(-exp_rate1 t), joint 2"),
-        ExpC2_1 => VarDecl::parameter("exp_c2[1]", 0.35, "rad", "Exponential profile: coefficient of exp(-exp_rate2 t), joint 1"),
-        ExpC2_2 => VarDecl::parameter("exp_c2[2]", -0.25, "rad", "Exponential profile: coefficient of exp(-exp_rate2 t), joint 2"),
+        Amplitude[2] => VarDecl::parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}").start_each(&[0.5, 0.4]),
+        Frequency[2] => VarDecl::parameter("frequency", 0.1, "Hz", "Sinusoid frequency, joint {i}"),
+        Phase[2] => VarDecl::parameter("phase", 0.0, "rad", "Sinusoid phase, joint {i}")
+            .start_each(&[std::f64::consts::FRAC_PI_2, 0.0])
+            .describe_each(&["Sinusoid phase, joint 1 (pi/2: a cosine)", "Sinusoid phase, joint 2"]),
+        Offset[2] => VarDecl::parameter("offset", 0.0, "rad", "Sinusoid offset, joint {i}"),
+        ExpC0[2] => VarDecl::parameter("exp_c0", 1.25, "rad", "Exponential profile: constant term, joint {i}"),
+        ExpC1[2] => VarDecl::parameter("exp_c1", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate1 t), joint {i}").start_each(&[-1.4, 1.0]),
+        ExpC2[2] => VarDecl::parameter("exp_c2", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate2 t), joint {i}").start_each(&[0.35, -0.25]),
         ExpRate1 => VarDecl::parameter("exp_rate1", 1.0, "1/s", "Exponential profile: first decay rate"),
         ExpRate2 => VarDecl::parameter("exp_rate2", 4.0, "1/s", "Exponential profile: second decay rate"),
-        QConst1 => VarDecl::parameter("q_const[1]", 0.0, "rad", "Constant profile: set point of joint 1").tunable(),
-        QConst2 => VarDecl::parameter("q_const[2]", 0.0, "rad", "Constant profile: set point of joint 2").tunable(),
-        QStart1 => VarDecl::parameter("q_start[1]", 0.0, "rad", "Quintic profile: start position of joint 1"),
-        QStart2 => VarDecl::parameter("q_start[2]", 0.0, "rad", "Quintic profile: start position of joint 2"),
-        QEnd1 => VarDecl::parameter("q_end[1]", 1.0, "rad", "Quintic profile: end position of joint 1"),
-        QEnd2 => VarDecl::parameter("q_end[2]", 1.0, "rad", "Quintic profile: end position of joint 2"),
+        QConst[2] => VarDecl::parameter("q_const", 0.0, "rad", "Constant profile: set point of joint {i}").tunable(),
+        QStart[2] => VarDecl::parameter("q_start", 0.0, "rad", "Quintic profile: start position of joint {i}"),
+        QEnd[2] => VarDecl::parameter("q_end", 1.0, "rad", "Quintic profile: end position of joint {i}"),
         TStart => VarDecl::parameter("t_start", 0.0, "s", "Quintic profile: start time of the move"),
         Duration => VarDecl::parameter("duration", 5.0, "s", "Quintic profile: duration of the move").min(0.0),
     }
@@ -77,18 +66,18 @@ pub fn trajectory_from(v: &Values) -> Trajectory<2> {
     };
     Trajectory {
         kind,
-        amplitude: v.get_array(Var::Amplitude1),
-        frequency: v.get_array(Var::Frequency1),
-        phase: v.get_array(Var::Phase1),
-        offset: v.get_array(Var::Offset1),
-        exp_c0: v.get_array(Var::ExpC0_1),
-        exp_c1: v.get_array(Var::ExpC1_1),
-        exp_c2: v.get_array(Var::ExpC2_1),
+        amplitude: v.get_array(Var::Amplitude),
+        frequency: v.get_array(Var::Frequency),
+        phase: v.get_array(Var::Phase),
+        offset: v.get_array(Var::Offset),
+        exp_c0: v.get_array(Var::ExpC0),
+        exp_c1: v.get_array(Var::ExpC1),
+        exp_c2: v.get_array(Var::ExpC2),
         exp_rate1: v.get(Var::ExpRate1),
         exp_rate2: v.get(Var::ExpRate2),
-        q_const: v.get_array(Var::QConst1),
-        q_start: v.get_array(Var::QStart1),
-        q_end: v.get_array(Var::QEnd1),
+        q_const: v.get_array(Var::QConst),
+        q_start: v.get_array(Var::QStart),
+        q_end: v.get_array(Var::QEnd),
         t_start: v.get(Var::TStart),
         duration: v.get(Var::Duration),
     }
@@ -126,9 +115,9 @@ u = (t - t_start)/duration clamped to [0, 1].";
 
     fn update_outputs(&mut self, time: f64, values: &mut Values) {
         let r = trajectory_from(values).eval(time);
-        values.set_array(Var::QRef1, &r.q);
-        values.set_array(Var::DqRef1, &r.dq);
-        values.set_array(Var::DdqRef1, &r.ddq);
+        values.set_array(Var::QRef, &r.q);
+        values.set_array(Var::DqRef, &r.dq);
+        values.set_array(Var::DdqRef, &r.ddq);
     }
 
     fn do_step(&mut self, _time: f64, _h: f64, _values: &mut Values) -> ModelResult {

@@ -3,7 +3,7 @@
 //! and `fmu-meta` writes each one's `modelDescription.xml` and documentation from it.
 
 use crate::fmi::instance::{Host, ModelHost};
-use crate::fmi::model::{EnumType, FmuModel, VarDecl};
+use crate::fmi::model::{EnumType, FmuModel, ScalarVariable, VarDecl, scalar_variables};
 
 pub mod feedthrough;
 pub mod joint_trajectory;
@@ -15,7 +15,8 @@ pub struct ModelEntry {
     pub identifier: &'static str,
     pub description: &'static str,
     pub documentation: &'static str,
-    pub variables: &'static [VarDecl],
+    /// The declarations, scalars and arrays (see [`declare_variables!`](crate::declare_variables)).
+    pub declarations: &'static [VarDecl],
     pub enums: &'static [&'static EnumType],
     pub new_host: fn() -> Box<dyn ModelHost>,
 }
@@ -30,7 +31,7 @@ pub const fn entry<M: FmuModel>() -> ModelEntry {
         identifier: M::IDENTIFIER,
         description: M::DESCRIPTION,
         documentation: M::DOCUMENTATION,
-        variables: M::VARIABLES,
+        declarations: M::VARIABLES,
         enums: M::ENUMS,
         new_host: new_host::<M>,
     }
@@ -40,12 +41,18 @@ pub const fn entry<M: FmuModel>() -> ModelEntry {
 const LAYER_REVISION: &str = "astsmc-fmi2-layer-1";
 
 impl ModelEntry {
+    /// The FMI 2 scalar variables, in value-reference order.
+    pub fn variables(&self) -> Vec<ScalarVariable> {
+        scalar_variables(self.declarations)
+    }
+
     /// The model's GUID: a hash of everything its modelDescription declares, so it is fixed
     /// for a model and changes whenever its variables change.
     pub fn guid(&self) -> String {
         let mut text = format!("{LAYER_REVISION}|{}|", self.identifier);
-        for v in self.variables {
-            text.push_str(&format!("{v:?}|"));
+        for v in self.variables() {
+            text.push_str(&v.guid_text());
+            text.push('|');
         }
         for e in self.enums {
             text.push_str(&format!("{e:?}|"));

@@ -9,8 +9,8 @@ use crate::control::{
 use crate::declare_variables;
 use crate::dynamics::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
 use crate::fmi::codec::{StateReader, StateWriter};
-use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
-use crate::fmi::values::Values;
+use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl, value_count};
+use crate::fmi::values::{Array, Values};
 use nalgebra::SVector;
 
 pub static CONTROLLER: EnumType = EnumType {
@@ -65,65 +65,47 @@ pub static CHI_FORM: EnumType = EnumType {
 };
 
 declare_variables! {
-    pub enum Var: VARIABLES {
-        Q1 => VarDecl::input("q[1]", 0.0, "rad", "Measured angle of joint 1"),
-        Q2 => VarDecl::input("q[2]", 0.0, "rad", "Measured angle of joint 2"),
-        Dq1 => VarDecl::input("dq[1]", 0.0, "rad/s", "Measured velocity of joint 1"),
-        Dq2 => VarDecl::input("dq[2]", 0.0, "rad/s", "Measured velocity of joint 2"),
-        QRef1 => VarDecl::input("q_ref[1]", 0.0, "rad", "Reference angle of joint 1"),
-        QRef2 => VarDecl::input("q_ref[2]", 0.0, "rad", "Reference angle of joint 2"),
-        DqRef1 => VarDecl::input("dq_ref[1]", 0.0, "rad/s", "Reference velocity of joint 1"),
-        DqRef2 => VarDecl::input("dq_ref[2]", 0.0, "rad/s", "Reference velocity of joint 2"),
-        DdqRef1 => VarDecl::input("ddq_ref[1]", 0.0, "rad/s2", "Reference acceleration of joint 1"),
-        DdqRef2 => VarDecl::input("ddq_ref[2]", 0.0, "rad/s2", "Reference acceleration of joint 2"),
+    pub struct Var: VARIABLES {
+        Q[2] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
+        Dq[2] => VarDecl::input("dq", 0.0, "rad/s", "Measured velocity of joint {i}"),
+        QRef[2] => VarDecl::input("q_ref", 0.0, "rad", "Reference angle of joint {i}"),
+        DqRef[2] => VarDecl::input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}"),
+        DdqRef[2] => VarDecl::input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}"),
 
-        Tau1 => VarDecl::output("tau[1]", "N.m", "Saturated torque of joint 1 (what the plant gets), eq. (25)").feedthrough(),
-        Tau2 => VarDecl::output("tau[2]", "N.m", "Saturated torque of joint 2 (what the plant gets), eq. (25)").feedthrough(),
-        TauCmd1 => VarDecl::output("tau_cmd[1]", "N.m", "Commanded torque of joint 1 before saturation").feedthrough(),
-        TauCmd2 => VarDecl::output("tau_cmd[2]", "N.m", "Commanded torque of joint 2 before saturation").feedthrough(),
-        E1 => VarDecl::output("e[1]", "rad", "Tracking error q - q_ref of joint 1").feedthrough(),
-        E2 => VarDecl::output("e[2]", "rad", "Tracking error q - q_ref of joint 2").feedthrough(),
-        S1 => VarDecl::output("s[1]", "rad/s", "Sliding variable of joint 1 (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
-        S2 => VarDecl::output("s[2]", "rad/s", "Sliding variable of joint 2 (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
+        Tau[2] => VarDecl::output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough(),
+        TauCmd[2] => VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough(),
+        E[2] => VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough(),
+        S[2] => VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
         LOut => VarDecl::output_1("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)"),
-        Delta1 => VarDecl::output("delta[1]", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint 1"),
-        Delta2 => VarDecl::output("delta[2]", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint 2"),
-        Chi1 => VarDecl::output("chi[1]", "rad/s", "Auxiliary state chi of eq. (26), joint 1 (ASTSMCSC; 0 otherwise)"),
-        Chi2 => VarDecl::output("chi[2]", "rad/s", "Auxiliary state chi of eq. (26), joint 2 (ASTSMCSC; 0 otherwise)"),
-        BHat1 => VarDecl::output_1("b_hat[1]", "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)"),
-        BHat2 => VarDecl::output_1("b_hat[2]", "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)"),
-        BHat3 => VarDecl::output_1("b_hat[3]", "Adaptive gain b2_hat of eq. (38) (ANFTSMC; 0 otherwise)"),
+        Delta[2] => VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}"),
+        Chi[2] => VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)"),
+        BHat[3] => VarDecl::output_1("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
+            .describe_each(&[
+                "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)",
+                "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)",
+                "Adaptive gain b2_hat of eq. (38) (ANFTSMC; 0 otherwise)",
+            ]),
         GainConditionOk => VarDecl::boolean_output("gain_condition_ok", "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints"),
 
         ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, 1, "Control law"),
         AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, 1, "Adaptive law of L (ASTSMC, ASTSMCSC)"),
         ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, 1, "Form of the auxiliary system (26) (ASTSMCSC)"),
         Alpha => VarDecl::parameter_1("alpha", 0.5, "Exponent alpha of the surface (2), 0 < alpha < 1"),
-        Theta1 => VarDecl::parameter_1("theta[1]", 0.1, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint 1 (> 0)"),
-        Theta2 => VarDecl::parameter_1("theta[2]", 0.1, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint 2 (> 0)"),
-        Hbar1_1 => VarDecl::parameter("hbar1[1]", 1.0, "1/s", "Linear gain hbar1 of the surface (2), joint 1").tunable(),
-        Hbar1_2 => VarDecl::parameter("hbar1[2]", 1.0, "1/s", "Linear gain hbar1 of the surface (2), joint 2").tunable(),
-        Hbar2_1 => VarDecl::parameter_1("hbar2[1]", 1.0, "Gain hbar2 of the terminal term of the surface (2), joint 1").tunable(),
-        Hbar2_2 => VarDecl::parameter_1("hbar2[2]", 1.0, "Gain hbar2 of the terminal term of the surface (2), joint 2").tunable(),
-        K1_1 => VarDecl::parameter_1("k1[1]", 1.0, "Gain k1 of eq. (7), joint 1").tunable(),
-        K1_2 => VarDecl::parameter_1("k1[2]", 1.0, "Gain k1 of eq. (7), joint 2").tunable(),
-        K2_1 => VarDecl::parameter_1("k2[1]", 1.0, "Gain k2 of eq. (7), joint 1").tunable(),
-        K2_2 => VarDecl::parameter_1("k2[2]", 1.0, "Gain k2 of eq. (7), joint 2").tunable(),
-        K3_1 => VarDecl::parameter_1("k3[1]", 1.0, "Gain k3 of eq. (7), joint 1").tunable(),
-        K3_2 => VarDecl::parameter_1("k3[2]", 1.0, "Gain k3 of eq. (7), joint 2").tunable(),
-        K4_1 => VarDecl::parameter_1("k4[1]", 1.0, "Gain k4 of eq. (7), joint 1").tunable(),
-        K4_2 => VarDecl::parameter_1("k4[2]", 1.0, "Gain k4 of eq. (7), joint 2").tunable(),
+        Theta[2] => VarDecl::parameter_1("theta", 0.1, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)"),
+        Hbar1[2] => VarDecl::parameter("hbar1", 1.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable(),
+        Hbar2[2] => VarDecl::parameter_1("hbar2", 1.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable(),
+        K1[2] => VarDecl::parameter_1("k1", 1.0, "Gain k1 of eq. (7), joint {i}").tunable(),
+        K2[2] => VarDecl::parameter_1("k2", 1.0, "Gain k2 of eq. (7), joint {i}").tunable(),
+        K3[2] => VarDecl::parameter_1("k3", 1.0, "Gain k3 of eq. (7), joint {i}").tunable(),
+        K4[2] => VarDecl::parameter_1("k4", 1.0, "Gain k4 of eq. (7), joint {i}").tunable(),
         L0 => VarDecl::parameter_1("L0", 1.0, "Initial adaptive coefficient L (> 0)"),
         LMin => VarDecl::parameter_1("L_min", 0.1, "Floor L_min of law (8) (> 0)"),
         R => VarDecl::parameter("r", 10.0, "1/s", "Rate r of laws (8) and (40) (> 0); the step must be shorter than L_min/r"),
         Kappa => VarDecl::parameter("kappa", 2.0, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
         Sigma => VarDecl::parameter("sigma", DEFAULT_SIGMA, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
-        A1 => VarDecl::parameter("a[1]", 5.0, "1/s", "Decay rate a of the auxiliary system (26), joint 1").tunable(),
-        A2 => VarDecl::parameter("a[2]", 5.0, "1/s", "Decay rate a of the auxiliary system (26), joint 2").tunable(),
-        TauMax1 => VarDecl::parameter("tau_max[1]", DEFAULT_TAU_LIMIT, "N.m", "Upper torque limit tau_u of joint 1, eq. (25)"),
-        TauMax2 => VarDecl::parameter("tau_max[2]", DEFAULT_TAU_LIMIT, "N.m", "Upper torque limit tau_u of joint 2, eq. (25)"),
-        TauMin1 => VarDecl::parameter("tau_min[1]", -DEFAULT_TAU_LIMIT, "N.m", "Lower torque limit tau_l of joint 1, eq. (25) (<= tau_max[1])"),
-        TauMin2 => VarDecl::parameter("tau_min[2]", -DEFAULT_TAU_LIMIT, "N.m", "Lower torque limit tau_l of joint 2, eq. (25) (<= tau_max[2])"),
+        A[2] => VarDecl::parameter("a", 5.0, "1/s", "Decay rate a of the auxiliary system (26), joint {i}").tunable(),
+        TauMax[2] => VarDecl::parameter("tau_max", DEFAULT_TAU_LIMIT, "N.m", "Upper torque limit tau_u of joint {i}, eq. (25)"),
+        TauMin[2] => VarDecl::parameter("tau_min", -DEFAULT_TAU_LIMIT, "N.m", "Lower torque limit tau_l of joint {i}, eq. (25) (<= tau_max[{i}])"),
         M1Nom => VarDecl::parameter("m1_nom", 0.3, "kg", "Nominal point mass of link 1 (m10, > 0)"),
         M2Nom => VarDecl::parameter("m2_nom", 1.0, "kg", "Nominal point mass of link 2 (m20, > 0)"),
         L1Nom => VarDecl::parameter("l1_nom", 1.0, "m", "Nominal length of link 1 (l10, > 0)"),
@@ -131,29 +113,20 @@ declare_variables! {
         J1Nom => VarDecl::parameter("J1_nom", 3.0, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
         J2Nom => VarDecl::parameter("J2_nom", 3.0, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
         GNom => VarDecl::parameter("g_nom", 9.8, "m/s2", "Nominal gravitational acceleration"),
-        AnL1_1 => VarDecl::parameter_1("anftsmc_l1[1]", 0.1, "ANFTSMC surface gain l1, joint 1").tunable(),
-        AnL1_2 => VarDecl::parameter_1("anftsmc_l1[2]", 0.1, "ANFTSMC surface gain l1, joint 2").tunable(),
-        AnL2_1 => VarDecl::parameter_1("anftsmc_l2[1]", 0.1, "ANFTSMC surface gain l2, joint 1 (> 0)").tunable(),
-        AnL2_2 => VarDecl::parameter_1("anftsmc_l2[2]", 0.1, "ANFTSMC surface gain l2, joint 2 (> 0)").tunable(),
+        AnL1[2] => VarDecl::parameter_1("anftsmc_l1", 0.1, "ANFTSMC surface gain l1, joint {i}").tunable(),
+        AnL2[2] => VarDecl::parameter_1("anftsmc_l2", 0.1, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable(),
         AnBeta1 => VarDecl::parameter_1("anftsmc_beta1", 2.0, "ANFTSMC exponent beta1 (>= 1)"),
         AnBeta2 => VarDecl::parameter_1("anftsmc_beta2", 1.5, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
-        AnH1 => VarDecl::parameter("anftsmc_h[1]", 5.0, "1/s", "ANFTSMC linear reaching gain h, joint 1").tunable(),
-        AnH2 => VarDecl::parameter("anftsmc_h[2]", 5.0, "1/s", "ANFTSMC linear reaching gain h, joint 2").tunable(),
+        AnH[2] => VarDecl::parameter("anftsmc_h", 5.0, "1/s", "ANFTSMC linear reaching gain h, joint {i}").tunable(),
         AnLambda0 => VarDecl::parameter_1("anftsmc_lambda0", 50.0, "ANFTSMC adaptation rate of b0_hat").tunable(),
         AnLambda1 => VarDecl::parameter_1("anftsmc_lambda1", 50.0, "ANFTSMC adaptation rate of b1_hat").tunable(),
         AnLambda2 => VarDecl::parameter_1("anftsmc_lambda2", 20.0, "ANFTSMC adaptation rate of b2_hat").tunable(),
-        AsRho1 => VarDecl::parameter("ansmc_rho[1]", 5.0, "1/s", "ANSMC surface gain rho, joint 1").tunable(),
-        AsRho2 => VarDecl::parameter("ansmc_rho[2]", 5.0, "1/s", "ANSMC surface gain rho, joint 2").tunable(),
-        AsG1 => VarDecl::parameter_1("ansmc_G[1]", 1.0, "ANSMC surface matrix G (diagonal), joint 1").tunable(),
-        AsG2 => VarDecl::parameter_1("ansmc_G[2]", 1.0, "ANSMC surface matrix G (diagonal), joint 2").tunable(),
-        AsVs1_1 => VarDecl::parameter("ansmc_varsigma1[1]", 20.0, "1/s", "ANSMC reaching gain varsigma1, joint 1").tunable(),
-        AsVs1_2 => VarDecl::parameter("ansmc_varsigma1[2]", 20.0, "1/s", "ANSMC reaching gain varsigma1, joint 2").tunable(),
-        AsVs2_1 => VarDecl::parameter_1("ansmc_varsigma2[1]", 10.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint 1").tunable(),
-        AsVs2_2 => VarDecl::parameter_1("ansmc_varsigma2[2]", 10.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint 2").tunable(),
-        CtcKp1 => VarDecl::parameter("ctc_kp[1]", 100.0, "1/s2", "CTC_PD proportional gain Kp, joint 1 (not in the paper)").tunable(),
-        CtcKp2 => VarDecl::parameter("ctc_kp[2]", 100.0, "1/s2", "CTC_PD proportional gain Kp, joint 2 (not in the paper)").tunable(),
-        CtcKd1 => VarDecl::parameter("ctc_kd[1]", 20.0, "1/s", "CTC_PD derivative gain Kd, joint 1 (not in the paper)").tunable(),
-        CtcKd2 => VarDecl::parameter("ctc_kd[2]", 20.0, "1/s", "CTC_PD derivative gain Kd, joint 2 (not in the paper)").tunable(),
+        AsRho[2] => VarDecl::parameter("ansmc_rho", 5.0, "1/s", "ANSMC surface gain rho, joint {i}").tunable(),
+        AsG[2] => VarDecl::parameter_1("ansmc_G", 1.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable(),
+        AsVs1[2] => VarDecl::parameter("ansmc_varsigma1", 20.0, "1/s", "ANSMC reaching gain varsigma1, joint {i}").tunable(),
+        AsVs2[2] => VarDecl::parameter_1("ansmc_varsigma2", 10.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable(),
+        CtcKp[2] => VarDecl::parameter("ctc_kp", 100.0, "1/s2", "CTC_PD proportional gain Kp, joint {i} (not in the paper)").tunable(),
+        CtcKd[2] => VarDecl::parameter("ctc_kd", 20.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable(),
     }
 }
 
@@ -182,14 +155,14 @@ pub struct SlidingModeController {
 
 /// Value reference of the first parameter: every variable from here on is a parameter, and
 /// none before (checked by a test), so `config_from` reads only `values[FIRST_PARAM..]`.
-const FIRST_PARAM: usize = Var::ControllerSel as usize;
-const N_PARAMS: usize = VARIABLES.len() - FIRST_PARAM;
+const FIRST_PARAM: usize = Var::ControllerSel.index();
+const N_PARAMS: usize = value_count(VARIABLES) - FIRST_PARAM;
 
 /// Version of this model's part of the serialized state.
 const STATE_VERSION: u32 = 1;
 
-fn vec2(v: &Values, first: Var) -> SVector<f64, 2> {
-    SVector::from(v.get_array::<_, 2>(first))
+fn vec2(v: &Values, var: Array<2>) -> SVector<f64, 2> {
+    SVector::from(v.get_array(var))
 }
 
 /// The controller configuration the variables describe.
@@ -204,15 +177,15 @@ pub fn config_from(v: &Values) -> ControllerConfig<2> {
         },
         surface: SurfaceParams {
             alpha: v.get(Var::Alpha),
-            theta: vec2(v, Var::Theta1),
-            hbar1: vec2(v, Var::Hbar1_1),
-            hbar2: vec2(v, Var::Hbar2_1),
+            theta: vec2(v, Var::Theta),
+            hbar1: vec2(v, Var::Hbar1),
+            hbar2: vec2(v, Var::Hbar2),
         },
         st: SuperTwistingParams {
-            k1: vec2(v, Var::K1_1),
-            k2: vec2(v, Var::K2_1),
-            k3: vec2(v, Var::K3_1),
-            k4: vec2(v, Var::K4_1),
+            k1: vec2(v, Var::K1),
+            k2: vec2(v, Var::K2),
+            k3: vec2(v, Var::K3),
+            k4: vec2(v, Var::K4),
             l0: v.get(Var::L0),
             l_min: v.get(Var::LMin),
             r: v.get(Var::R),
@@ -224,35 +197,35 @@ pub fn config_from(v: &Values) -> ControllerConfig<2> {
             },
         },
         comp: CompensationParams {
-            a: vec2(v, Var::A1),
+            a: vec2(v, Var::A),
             form: match v.get_int(Var::ChiFormSel) {
                 2 => ChiForm::M0Scaled,
                 _ => ChiForm::Printed,
             },
         },
         anftsmc: AnftsmcParams {
-            l1: vec2(v, Var::AnL1_1),
-            l2: vec2(v, Var::AnL2_1),
+            l1: vec2(v, Var::AnL1),
+            l2: vec2(v, Var::AnL2),
             beta1: v.get(Var::AnBeta1),
             beta2: v.get(Var::AnBeta2),
-            h: vec2(v, Var::AnH1),
+            h: vec2(v, Var::AnH),
             lambda0: v.get(Var::AnLambda0),
             lambda1: v.get(Var::AnLambda1),
             lambda2: v.get(Var::AnLambda2),
         },
         ansmc: AnsmcParams {
-            rho: vec2(v, Var::AsRho1),
-            g: vec2(v, Var::AsG1),
-            varsigma1: vec2(v, Var::AsVs1_1),
-            varsigma2: vec2(v, Var::AsVs2_1),
+            rho: vec2(v, Var::AsRho),
+            g: vec2(v, Var::AsG),
+            varsigma1: vec2(v, Var::AsVs1),
+            varsigma2: vec2(v, Var::AsVs2),
         },
         ctc: CtcParams {
-            kp: vec2(v, Var::CtcKp1),
-            kd: vec2(v, Var::CtcKd1),
+            kp: vec2(v, Var::CtcKp),
+            kd: vec2(v, Var::CtcKd),
         },
         limits: TorqueLimits {
-            tau_min: vec2(v, Var::TauMin1),
-            tau_max: vec2(v, Var::TauMax1),
+            tau_min: vec2(v, Var::TauMin),
+            tau_max: vec2(v, Var::TauMax),
         },
     }
 }
@@ -290,11 +263,11 @@ pub fn nominal_from(v: &Values) -> Result<TwoLinkParams, String> {
 
 fn inputs_from(v: &Values) -> Inputs<2> {
     Inputs::from_arrays(
-        v.get_array(Var::Q1),
-        v.get_array(Var::Dq1),
-        v.get_array(Var::QRef1),
-        v.get_array(Var::DqRef1),
-        v.get_array(Var::DdqRef1),
+        v.get_array(Var::Q),
+        v.get_array(Var::Dq),
+        v.get_array(Var::QRef),
+        v.get_array(Var::DqRef),
+        v.get_array(Var::DdqRef),
     )
 }
 
@@ -474,14 +447,14 @@ limits and the nominal model are fixed.";
         let inp = inputs_from(values);
         let out = c.output(&inp);
         let x = c.state();
-        values.set_array(Var::Tau1, &out.tau.into());
-        values.set_array(Var::TauCmd1, &out.tau_cmd.into());
-        values.set_array(Var::E1, &out.e.into());
-        values.set_array(Var::S1, &out.s.into());
+        values.set_array(Var::Tau, &out.tau.into());
+        values.set_array(Var::TauCmd, &out.tau_cmd.into());
+        values.set_array(Var::E, &out.e.into());
+        values.set_array(Var::S, &out.s.into());
         values.set(Var::LOut, x.l);
-        values.set_array(Var::Delta1, &x.delta.into());
-        values.set_array(Var::Chi1, &x.chi.into());
-        values.set_array(Var::BHat1, &x.b_hat);
+        values.set_array(Var::Delta, &x.delta.into());
+        values.set_array(Var::Chi, &x.chi.into());
+        values.set_array(Var::BHat, &x.b_hat);
         values.set_bool(Var::GainConditionOk, self.gain_ok);
         self.last = Some((inp, out));
     }
@@ -577,7 +550,8 @@ limits and the nominal model are fixed.";
 mod tests {
     use super::*;
     use crate::closed_loop::{LoopSpec, run};
-    use crate::fmi::model::Causality;
+    use crate::fmi::model::{Causality, scalar_variables};
+    use crate::fmi::values::Scalar;
     use crate::models::joint_trajectory::{self, JointTrajectory};
     use crate::models::two_link_arm::{self, TwoLinkArm as ArmFmu};
 
@@ -595,7 +569,7 @@ mod tests {
         }
     }
 
-    fn start(set: &[(Var, f64)]) -> (SlidingModeController, Values, Log) {
+    fn start(set: &[(Scalar, f64)]) -> (SlidingModeController, Values, Log) {
         let mut v = Values::from_start(VARIABLES);
         for &(var, x) in set {
             v.set(var, x);
@@ -607,7 +581,7 @@ mod tests {
         (m, v, log)
     }
 
-    fn rejected(set: &[(Var, f64)], needle: &str) {
+    fn rejected(set: &[(Scalar, f64)], needle: &str) {
         let mut v = Values::from_start(VARIABLES);
         for &(var, x) in set {
             v.set(var, x);
@@ -624,7 +598,8 @@ mod tests {
         let v = Values::from_start(VARIABLES);
         assert_eq!(config_from(&v), ControllerConfig::table1(Law::Astsmc));
         assert_eq!(nominal_from(&v).unwrap(), TwoLinkParams::paper_nominal());
-        let names: Vec<&str> = VARIABLES.iter().map(|d| d.name).collect();
+        let variables = scalar_variables(VARIABLES);
+        let names: Vec<&str> = variables.iter().map(|d| d.name.as_str()).collect();
         for n in [
             "q[1]",
             "q[2]",
@@ -695,7 +670,7 @@ mod tests {
             assert!(!names[i + 1..].contains(a), "duplicate {a}");
         }
         // Feedthrough exactly on the outputs computed from the inputs at t.
-        for d in VARIABLES
+        for d in variables
             .iter()
             .filter(|d| d.causality == Causality::Output)
         {
@@ -705,7 +680,7 @@ mod tests {
             assert_eq!(d.depends_on_inputs, ft, "{}", d.name);
         }
         // follow_gains compares values[FIRST_PARAM..]: exactly the parameters.
-        for (i, d) in VARIABLES.iter().enumerate() {
+        for (i, d) in variables.iter().enumerate() {
             assert_eq!(
                 d.causality == Causality::Parameter,
                 i >= FIRST_PARAM,
@@ -722,17 +697,20 @@ mod tests {
     fn invalid_parameters_are_rejected_with_reasons() {
         rejected(&[(Var::Alpha, 1.0)], "alpha");
         rejected(&[(Var::Alpha, 0.0)], "alpha");
-        rejected(&[(Var::Theta2, 0.0)], "theta[2]");
+        rejected(&[(Var::Theta.element(2), 0.0)], "theta[2]");
         rejected(&[(Var::LMin, -0.1)], "L_min");
         rejected(&[(Var::L0, 0.0)], "L0");
         rejected(&[(Var::R, 0.0)], "r must");
         rejected(
-            &[(Var::TauMin1, 40.0), (Var::TauMax1, 35.0)],
+            &[
+                (Var::TauMin.element(1), 40.0),
+                (Var::TauMax.element(1), 35.0),
+            ],
             "tau_min[1] = 40 exceeds tau_max[1] = 35",
         );
         rejected(&[(Var::M1Nom, 0.0)], "m1_nom");
-        rejected(&[(Var::K2_1, f64::NAN)], "k2[1]");
-        rejected(&[(Var::Dq2, f64::INFINITY)], "dq[2]");
+        rejected(&[(Var::K2.element(1), f64::NAN)], "k2[1]");
+        rejected(&[(Var::Dq.element(2), f64::INFINITY)], "dq[2]");
     }
 
     #[test]
@@ -746,7 +724,7 @@ mod tests {
             "{w}"
         );
         // Gains satisfying (11): k4 = 10 gives 4 k3 k4 = 40 > 17.
-        let (_, v, log) = start(&[(Var::K4_1, 10.0), (Var::K4_2, 10.0)]);
+        let (_, v, log) = start(&[(Var::K4.element(1), 10.0), (Var::K4.element(2), 10.0)]);
         assert!(v.get_bool(Var::GainConditionOk));
         assert!(log.warnings.is_empty());
         assert!(log.infos.iter().any(|m| m.contains("holds")));
@@ -758,31 +736,27 @@ mod tests {
     #[test]
     fn outputs_follow_the_inputs_set_and_steps_reject_non_finite_inputs() {
         let (mut m, mut v, _) = start(&[]);
-        let tau0 = v.get_array::<_, 2>(Var::Tau1);
-        v.set(Var::Q1, 0.3);
+        let tau0 = v.get_array(Var::Tau);
+        v.set(Var::Q.element(1), 0.3);
         m.update_outputs(0.0, &mut v);
-        let tau1 = v.get_array::<_, 2>(Var::Tau1);
+        let tau1 = v.get_array(Var::Tau);
         assert_ne!(tau0, tau1);
         m.update_outputs(0.0, &mut v);
-        assert_eq!(
-            v.get_array::<_, 2>(Var::Tau1),
-            tau1,
-            "repeated evaluation is pure"
-        );
-        assert_eq!(v.get(Var::E1), 0.3);
+        assert_eq!(v.get_array(Var::Tau), tau1, "repeated evaluation is pure");
+        assert_eq!(v.get(Var::E.element(1)), 0.3);
         assert_eq!(v.get(Var::LOut), 1.0);
         m.do_step(0.0, 1e-3, &mut v).unwrap();
         m.update_outputs(1e-3, &mut v);
         assert_eq!(v.get(Var::LOut), 1.0 + 10.0 * 1e-3, "‖s‖ > σ: L rises at r");
-        v.set(Var::QRef2, f64::NAN);
+        v.set(Var::QRef.element(2), f64::NAN);
         m.update_outputs(1e-3, &mut v);
         let e = m.do_step(1e-3, 1e-3, &mut v).unwrap_err();
         assert!(e.contains("q_ref[2]"), "{e}");
         // Huge finite inputs overflow the law: the step fails instead of hiding an inf.
         for law in 1..=5 {
             let (mut m, mut v, _) = start(&[(Var::ControllerSel, law as f64)]);
-            v.set(Var::Q1, 1e308);
-            v.set(Var::QRef1, -1e308);
+            v.set(Var::Q.element(1), 1e308);
+            v.set(Var::QRef.element(1), -1e308);
             m.update_outputs(0.0, &mut v);
             let e = m.do_step(0.0, 1e-3, &mut v).unwrap_err();
             assert!(e.contains("not finite"), "law {law}: {e}");
@@ -791,11 +765,11 @@ mod tests {
 
     #[test]
     fn tunable_gains_take_effect_and_bad_ones_fail_the_next_step() {
-        let (mut m, mut v, _) = start(&[(Var::Q1, 0.2)]);
-        let before = v.get_array::<_, 2>(Var::Tau1);
-        v.set(Var::K2_1, 5.0);
+        let (mut m, mut v, _) = start(&[(Var::Q.element(1), 0.2)]);
+        let before = v.get_array(Var::Tau);
+        v.set(Var::K2.element(1), 5.0);
         m.update_outputs(0.0, &mut v);
-        assert_ne!(v.get_array::<_, 2>(Var::Tau1), before);
+        assert_ne!(v.get_array(Var::Tau), before);
         m.do_step(0.0, 1e-3, &mut v).unwrap();
         v.set(Var::Sigma, -1.0);
         m.update_outputs(1e-3, &mut v);
@@ -814,8 +788,8 @@ mod tests {
     /// in the order an FMU master uses (Gauss–Seidel, outputs refreshed after each set and
     /// step), and returns the torque applied at each communication point.
     fn cosim(
-        ctrl_set: &[(Var, f64)],
-        plant_set: &[(two_link_arm::Var, f64)],
+        ctrl_set: &[(Scalar, f64)],
+        plant_set: &[(Scalar, f64)],
         traj_profile: f64,
         steps: usize,
     ) -> Vec<[f64; 2]> {
@@ -843,15 +817,15 @@ mod tests {
         for _ in 0..steps {
             use joint_trajectory::Var as T;
             use two_link_arm::Var as P;
-            cv.set_array(Var::Q1, &pv.get_array::<_, 2>(P::Q1));
-            cv.set_array(Var::Dq1, &pv.get_array::<_, 2>(P::Dq1));
-            cv.set_array(Var::QRef1, &tv.get_array::<_, 2>(T::QRef1));
-            cv.set_array(Var::DqRef1, &tv.get_array::<_, 2>(T::DqRef1));
-            cv.set_array(Var::DdqRef1, &tv.get_array::<_, 2>(T::DdqRef1));
+            cv.set_array(Var::Q, &pv.get_array(P::Q));
+            cv.set_array(Var::Dq, &pv.get_array(P::Dq));
+            cv.set_array(Var::QRef, &tv.get_array(T::QRef));
+            cv.set_array(Var::DqRef, &tv.get_array(T::DqRef));
+            cv.set_array(Var::DdqRef, &tv.get_array(T::DdqRef));
             cm.update_outputs(t, &mut cv);
-            let tau = cv.get_array::<_, 2>(Var::Tau1);
+            let tau = cv.get_array(Var::Tau);
             taus.push(tau);
-            pv.set_array(P::Tau1, &tau);
+            pv.set_array(P::Tau, &tau);
             pm.update_outputs(t, &mut pv);
             tm.do_step(t, h, &mut tv).unwrap();
             cm.do_step(t, h, &mut cv).unwrap();
@@ -873,14 +847,14 @@ mod tests {
             let ctrl_set = [
                 (Var::ControllerSel, law),
                 (Var::ChiFormSel, chi),
-                (Var::TauMax1, 35.0),
-                (Var::TauMax2, 35.0),
-                (Var::TauMin1, -35.0),
-                (Var::TauMin2, -35.0),
+                (Var::TauMax.element(1), 35.0),
+                (Var::TauMax.element(2), 35.0),
+                (Var::TauMin.element(1), -35.0),
+                (Var::TauMin.element(2), -35.0),
             ];
             let plant_set = [
-                (two_link_arm::Var::Q0_1, 0.3),
-                (two_link_arm::Var::Q0_2, 0.2),
+                (two_link_arm::Var::Q0.element(1), 0.3),
+                (two_link_arm::Var::Q0.element(2), 0.2),
             ];
             let taus = cosim(&ctrl_set, &plant_set, 2.0, steps);
             let mut spec = LoopSpec::paper_5_4(Law::ALL[law as usize - 1]);
@@ -903,11 +877,11 @@ mod tests {
 
     #[test]
     fn a_saved_state_continues_bit_for_bit() {
-        let (mut m, mut v, _) = start(&[(Var::ControllerSel, 2.0), (Var::TauMax1, 5.0)]);
+        let (mut m, mut v, _) = start(&[(Var::ControllerSel, 2.0), (Var::TauMax.element(1), 5.0)]);
         let drive = |v: &mut Values, k: usize| {
             let t = k as f64 * 1e-3;
-            v.set(Var::Q1, 0.5 * t.sin() - 0.3);
-            v.set(Var::Dq2, 0.2 * t.cos());
+            v.set(Var::Q.element(1), 0.5 * t.sin() - 0.3);
+            v.set(Var::Dq.element(2), 0.2 * t.cos());
         };
         for k in 0..200 {
             drive(&mut v, k);
@@ -932,7 +906,7 @@ mod tests {
             m.do_step(0.0, 1e-3, &mut v).unwrap();
             m2.do_step(0.0, 1e-3, &mut v2).unwrap();
         }
-        assert!(v.get(Var::Chi1) != 0.0);
+        assert!(v.get(Var::Chi.element(1)) != 0.0);
         // Corrupted state is refused.
         let mut bad = bytes.clone();
         bad[0] = 9;

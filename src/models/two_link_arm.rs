@@ -57,19 +57,13 @@ pub static INTEGRATOR: EnumType = EnumType {
 };
 
 declare_variables! {
-    pub enum Var: VARIABLES {
-        Tau1 => VarDecl::input("tau[1]", 0.0, "N.m", "Torque applied at joint 1 (held over the step)"),
-        Tau2 => VarDecl::input("tau[2]", 0.0, "N.m", "Torque applied at joint 2 (held over the step)"),
-        TauExt1 => VarDecl::input("tau_ext[1]", 0.0, "N.m", "Extra external torque at joint 1 (held over the step)"),
-        TauExt2 => VarDecl::input("tau_ext[2]", 0.0, "N.m", "Extra external torque at joint 2 (held over the step)"),
-        Q1 => VarDecl::output("q[1]", "rad", "Measured angle of joint 1 (true + noise)"),
-        Q2 => VarDecl::output("q[2]", "rad", "Measured angle of joint 2 (true + noise)"),
-        Dq1 => VarDecl::output("dq[1]", "rad/s", "Measured velocity of joint 1 (true + noise)"),
-        Dq2 => VarDecl::output("dq[2]", "rad/s", "Measured velocity of joint 2 (true + noise)"),
-        QTrue1 => VarDecl::output("q_true[1]", "rad", "True angle of joint 1"),
-        QTrue2 => VarDecl::output("q_true[2]", "rad", "True angle of joint 2"),
-        DqTrue1 => VarDecl::output("dq_true[1]", "rad/s", "True velocity of joint 1"),
-        DqTrue2 => VarDecl::output("dq_true[2]", "rad/s", "True velocity of joint 2"),
+    pub struct Var: VARIABLES {
+        Tau[2] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)"),
+        TauExt[2] => VarDecl::input("tau_ext", 0.0, "N.m", "Extra external torque at joint {i} (held over the step)"),
+        Q[2] => VarDecl::output("q", "rad", "Measured angle of joint {i} (true + noise)"),
+        Dq[2] => VarDecl::output("dq", "rad/s", "Measured velocity of joint {i} (true + noise)"),
+        QTrue[2] => VarDecl::output("q_true", "rad", "True angle of joint {i}"),
+        DqTrue[2] => VarDecl::output("dq_true", "rad/s", "True velocity of joint {i}"),
         Energy => VarDecl::output("energy", "J", "Total mechanical energy 1/2 dq' M dq + V of the true state (consistent model)"),
         M1 => VarDecl::parameter("m1", 0.5, "kg", "Point mass at the end of link 1 (> 0)"),
         M2 => VarDecl::parameter("m2", 1.5, "kg", "Point mass at the end of link 2 (> 0)"),
@@ -78,10 +72,8 @@ declare_variables! {
         J1 => VarDecl::parameter("J1", 5.0, "kg.m2", "Rotational inertia at joint 1 (> 0)"),
         J2 => VarDecl::parameter("J2", 5.0, "kg.m2", "Rotational inertia at joint 2 (> 0)"),
         G => VarDecl::parameter("g", 9.8, "m/s2", "Gravitational acceleration (angles from the horizontal)"),
-        Q0_1 => VarDecl::parameter("q0[1]", 0.7, "rad", "Initial angle of joint 1"),
-        Q0_2 => VarDecl::parameter("q0[2]", -0.1, "rad", "Initial angle of joint 2"),
-        Dq0_1 => VarDecl::parameter("dq0[1]", 0.0, "rad/s", "Initial velocity of joint 1"),
-        Dq0_2 => VarDecl::parameter("dq0[2]", 0.0, "rad/s", "Initial velocity of joint 2"),
+        Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}").start_each(&[0.7, -0.1]),
+        Dq0[2] => VarDecl::parameter("dq0", 0.0, "rad/s", "Initial velocity of joint {i}"),
         ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, 1, "Equations of motion: consistent (default) or as printed in the paper"),
         DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, 2, "Built-in disturbance torque tau_d"),
         DisturbanceScale => VarDecl::parameter_1("disturbance_scale", 1.0, "Factor applied to the built-in disturbance"),
@@ -127,8 +119,8 @@ pub fn params_from(v: &Values, tolerance: Option<f64>) -> PlantParams {
             2 => TwoLinkForm::PaperPrinted,
             _ => TwoLinkForm::Consistent,
         },
-        q0: v.get_array(Var::Q0_1),
-        dq0: v.get_array(Var::Dq0_1),
+        q0: v.get_array(Var::Q0),
+        dq0: v.get_array(Var::Dq0),
         disturbance: Disturbance {
             kind: match v.get_int(Var::DisturbanceSel) {
                 1 => DisturbanceKind::None,
@@ -345,17 +337,17 @@ state is left as it was before the step.";
 
     fn update_outputs(&mut self, _time: f64, values: &mut Values) {
         let Some(p) = &self.plant else { return };
-        values.set_array(Var::Q1, &p.q_measured().into());
-        values.set_array(Var::Dq1, &p.dq_measured().into());
-        values.set_array(Var::QTrue1, &p.q_true().into());
-        values.set_array(Var::DqTrue1, &p.dq_true().into());
+        values.set_array(Var::Q, &p.q_measured().into());
+        values.set_array(Var::Dq, &p.dq_measured().into());
+        values.set_array(Var::QTrue, &p.q_true().into());
+        values.set_array(Var::DqTrue, &p.dq_true().into());
         values.set(Var::Energy, p.energy());
     }
 
     fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
         let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
-        let tau = Vector2::from(values.get_array::<_, 2>(Var::Tau1));
-        let tau_ext = Vector2::from(values.get_array::<_, 2>(Var::TauExt1));
+        let tau = Vector2::from(values.get_array(Var::Tau));
+        let tau_ext = Vector2::from(values.get_array(Var::TauExt));
         plant
             .step(time, h, tau, tau_ext)
             .map(|_| ())
@@ -447,6 +439,8 @@ state is left as it was before the step.";
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::model::scalar_variables;
+    use crate::fmi::values::Scalar;
 
     struct NoDiag;
     impl Diagnostics for NoDiag {
@@ -454,7 +448,7 @@ mod tests {
         fn info(&mut self, _: &str) {}
     }
 
-    fn started(set: &[(Var, f64)]) -> (TwoLinkArm, Values) {
+    fn started(set: &[(Scalar, f64)]) -> (TwoLinkArm, Values) {
         let mut v = Values::from_start(VARIABLES);
         for &(var, x) in set {
             v.set(var, x);
@@ -477,7 +471,8 @@ mod tests {
         assert_eq!((p.noise_q, p.noise_dq), (0.0, 0.0));
         assert_eq!(p.integrator, Integrator::Rk4 { max_step: 1e-4 });
         // Names the other parts of the project code against.
-        let names: Vec<&str> = VARIABLES.iter().map(|d| d.name).collect();
+        let variables = scalar_variables(VARIABLES);
+        let names: Vec<&str> = variables.iter().map(|d| d.name.as_str()).collect();
         for n in [
             "tau[1]",
             "tau[2]",
@@ -517,7 +512,7 @@ mod tests {
             assert!(names.contains(&n), "missing {n}");
         }
         // No output depends directly on the inputs.
-        assert!(VARIABLES.iter().all(|d| !d.depends_on_inputs));
+        assert!(variables.iter().all(|d| !d.depends_on_inputs));
     }
 
     #[test]
@@ -536,18 +531,18 @@ mod tests {
     #[test]
     fn outputs_at_start_and_after_a_step() {
         let (mut m, mut v) = started(&[]);
-        assert_eq!(v.get_array::<_, 2>(Var::Q1), [0.7, -0.1]);
-        assert_eq!(v.get_array::<_, 2>(Var::QTrue1), [0.7, -0.1]);
+        assert_eq!(v.get_array(Var::Q), [0.7, -0.1]);
+        assert_eq!(v.get_array(Var::QTrue), [0.7, -0.1]);
         let e0 = v.get(Var::Energy);
         let arm =
             crate::dynamics::TwoLinkArm::new(TwoLinkParams::paper_true(), TwoLinkForm::Consistent);
         assert_eq!(e0, arm.energy(&Vector2::new(0.7, -0.1), &Vector2::zeros()));
-        v.set(Var::Tau1, 30.0);
+        v.set(Var::Tau.element(1), 30.0);
         m.do_step(0.0, 1e-3, &mut v).unwrap();
         m.update_outputs(1e-3, &mut v);
         // Positive torque on joint 1 accelerates it positively (gravity is 19.3 N.m there).
-        assert!(v.get(Var::DqTrue1) > 0.0);
-        assert_eq!(v.get(Var::Q1), v.get(Var::QTrue1));
+        assert!(v.get(Var::DqTrue.element(1)) > 0.0);
+        assert_eq!(v.get(Var::Q.element(1)), v.get(Var::QTrue.element(1)));
     }
 
     #[test]
@@ -571,8 +566,7 @@ mod tests {
     #[test]
     fn non_finite_state_fails_the_step_with_time_and_reason() {
         let (mut m, mut v) = started(&[]);
-        v.set(Var::Tau1, 1e300);
-        v.set(Var::Tau2, 1e300);
+        v.set_array(Var::Tau, &[1e300, 1e300]);
         let e = m.do_step(0.0, 1.0, &mut v).unwrap_err();
         assert!(e.contains("at t = ") && e.contains("non-finite"), "{e}");
     }
@@ -586,7 +580,7 @@ mod tests {
                 (Var::Seed, -7.0),
                 (Var::IntegratorSel, integ),
             ]);
-            v.set(Var::Tau1, 5.0);
+            v.set(Var::Tau.element(1), 5.0);
             for i in 0..20 {
                 m.do_step(i as f64 * 1e-3, 1e-3, &mut v).unwrap();
             }
