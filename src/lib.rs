@@ -16,3 +16,6 @@ pub mod math;
 pub mod models;
 pub mod plant;
 pub mod trajectory;
+
+// The C entry points of the FMUs, over the models this binary serves.
+export_fmi2!(models::REGISTRY);

@@ -20,9 +20,10 @@ use std::ffi::{CString, c_void};
 
 use astsmc_fmu::fmi::ffi::{
     fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
-    fmi2GetReal, fmi2Instantiate, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
+    fmi2GetReal, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
 };
 use astsmc_fmu::fmi::model::{Causality, VarType};
+use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::models::{ModelEntry, find_by_identifier};
 use fmi_sys::fmi2::*;
 

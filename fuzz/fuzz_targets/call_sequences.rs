@@ -14,6 +14,7 @@ use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use astsmc_fmu::fmi::ffi::*;
+use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::models::MODELS;
 use common::{Bytes, callbacks};
 use fmi_sys::fmi2::*;

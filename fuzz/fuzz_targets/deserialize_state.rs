@@ -14,6 +14,7 @@ use std::ptr::{null, null_mut};
 
 use astsmc_fmu::fmi::codec::{FORMAT_VERSION, MAGIC, fnv1a64};
 use astsmc_fmu::fmi::ffi::*;
+use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::fmi::model::{Causality, VarType};
 use astsmc_fmu::models::MODELS;
 use common::{Bytes, callbacks};

@@ -5,7 +5,7 @@ use std::fmt::Write;
 
 use super::instance::LOG_CATEGORIES;
 use super::model::{Causality, EnumType, ScalarVariable, VarType, Variability};
-use crate::models::ModelEntry;
+use super::registry::ModelEntry;
 
 /// SI decomposition of every unit a model may use: `(name, [(base unit, exponent)])`.
 pub const UNITS: &[(&str, &[(&str, i32)])] = &[
