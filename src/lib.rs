@@ -8,6 +8,7 @@
 //! [`closed_loop`] couples the pure-Rust parts without FMI, as the reference for the
 //! co-simulation.
 
+pub mod choice;
 pub mod closed_loop;
 pub mod control;
 pub mod dynamics;

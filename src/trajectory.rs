@@ -19,13 +19,24 @@ pub struct Reference<const N: usize> {
     pub ddq: [f64; N],
 }
 
-/// Which family of reference signals.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ProfileKind {
-    Sinusoid,
-    Exponential,
-    Constant,
-    Quintic,
+crate::choice_enum! {
+    /// Which family of reference signals.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum ProfileKind {
+        Sinusoid => (
+            "sinusoid",
+            "offset + amplitude sin(2 pi frequency t + phase) (paper, Section 5.2)"
+        ),
+        Exponential => (
+            "exponential",
+            "exp_c0 + exp_c1 exp(-exp_rate1 t) + exp_c2 exp(-exp_rate2 t) (paper, Section 5.4)"
+        ),
+        Constant => ("constant", "q_const, zero velocity and acceleration"),
+        Quintic => (
+            "quintic",
+            "rest-to-rest minimum-jerk move from q_start to q_end over [t_start, t_start + duration]"
+        ),
+    }
 }
 
 /// All profile parameters (only those of the selected kind are used).

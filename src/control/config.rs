@@ -4,63 +4,59 @@ use nalgebra::SVector;
 
 use super::ControlError;
 
-/// Which control law computes the commanded torque.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Law {
-    /// Adaptive super-twisting SMC, (7) with (8) or (40).
-    Astsmc,
-    /// ASTSMC with saturation compensation, (25)-(30).
-    Astsmcsc,
-    /// Adaptive non-singular fast terminal SMC, (38) (ref. [26]).
-    Anftsmc,
-    /// Adaptive nonlinear SMC, (39) (ref. [36]), read as in NOTES.md.
-    Ansmc,
-    /// Computed-torque PD baseline `τ = C0 q̇ + G0 + M0 (q̈d − Kd ė − Kp e)`.
-    CtcPd,
+crate::choice_enum! {
+    /// Which control law computes the commanded torque.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Law {
+        /// Adaptive super-twisting SMC, (7) with (8) or (40).
+        Astsmc => ("ASTSMC", "adaptive super-twisting sliding-mode control, eq. (7)"),
+        /// ASTSMC with saturation compensation, (25)-(30).
+        Astsmcsc => ("ASTSMCSC", "ASTSMC with saturation compensation, eqs. (25)-(30)"),
+        /// Adaptive non-singular fast terminal SMC, (38) (ref. [26]).
+        Anftsmc => ("ANFTSMC", "adaptive non-singular fast terminal SMC, eq. (38) (ref. [26])"),
+        /// Adaptive nonlinear SMC, (39) (ref. [36]), read as in NOTES.md.
+        Ansmc => ("ANSMC", "adaptive nonlinear SMC, eq. (39) (ref. [36])"),
+        /// Computed-torque PD baseline `τ = C0 q̇ + G0 + M0 (q̈d − Kd ė − Kp e)`.
+        CtcPd => (
+            "CTC_PD",
+            "computed-torque PD baseline tau = C0 dq + G0 + M0 (ddq_ref - Kd de - Kp e)"
+        ),
+    }
 }
 
 impl Law {
-    pub const ALL: [Law; 5] = [
-        Law::Astsmc,
-        Law::Astsmcsc,
-        Law::Anftsmc,
-        Law::Ansmc,
-        Law::CtcPd,
-    ];
-
-    /// The name used in the FMU's enumeration and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Law::Astsmc => "ASTSMC",
-            Law::Astsmcsc => "ASTSMCSC",
-            Law::Anftsmc => "ANFTSMC",
-            Law::Ansmc => "ANSMC",
-            Law::CtcPd => "CTC_PD",
-        }
-    }
-
     /// Whether the law uses the adaptive coefficient L (and δ).
     pub fn is_super_twisting(self) -> bool {
         matches!(self, Law::Astsmc | Law::Astsmcsc)
     }
 }
 
-/// The adaptive law for L used by ASTSMC and ASTSMCSC.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum AdaptiveLaw {
-    /// (8)/(30): `L̇ = r sign(‖s‖ − σ)` while `L ≥ L_min`, `L̇ = κ` below.
-    PaperEq8,
-    /// (40), ref. [29]: `L̇ = r` while `‖s‖ > 0`, else 0 (L never falls).
-    Ref29Eq40,
+crate::choice_enum! {
+    /// The adaptive law for L used by ASTSMC and ASTSMCSC.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum AdaptiveLaw {
+        /// (8)/(30): `L̇ = r sign(‖s‖ − σ)` while `L ≥ L_min`, `L̇ = κ` below.
+        PaperEq8 => (
+            "paper_eq8",
+            "eq. (8)/(30): dL = r sign(|s| - sigma) while L >= L_min, kappa below"
+        ),
+        /// (40), ref. [29]: `L̇ = r` while `‖s‖ > 0`, else 0 (L never falls).
+        Ref29Eq40 => ("ref29_eq40", "eq. (40), ref. [29]: dL = r while |s| > 0, else 0"),
+    }
 }
 
-/// Which auxiliary system (26) ASTSMCSC integrates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ChiForm {
-    /// As printed: `χ̇ = −a χ + τ̃`.
-    Printed,
-    /// `χ̇ = −a χ + M0⁻¹ τ̃`, with which the χ terms cancel exactly in `s̄̇` (NOTES.md).
-    M0Scaled,
+crate::choice_enum! {
+    /// Which auxiliary system (26) ASTSMCSC integrates.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum ChiForm {
+        /// As printed: `χ̇ = −a χ + τ̃`.
+        Printed => ("printed", "as printed: dchi = -a chi + (tau - tau_cmd)"),
+        /// `χ̇ = −a χ + M0⁻¹ τ̃`, with which the χ terms cancel exactly in `s̄̇` (NOTES.md).
+        M0Scaled => (
+            "m0_scaled",
+            "dchi = -a chi + M0^-1 (tau - tau_cmd), exact cancellation in ds_bar"
+        ),
+    }
 }
 
 /// The sliding surface (2)-(3): `s = ė + ħ1 e + ħ2 μ(e) sig^α(e)`.

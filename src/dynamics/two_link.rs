@@ -71,14 +71,22 @@ impl Default for TwoLinkParams {
     }
 }
 
-/// Which equations of motion the arm uses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum TwoLinkForm {
-    /// Physically consistent equations (`NOTES.md`); the default.
-    #[default]
-    Consistent,
-    /// Eq. (37) literally as printed in the paper, typos included.
-    PaperPrinted,
+crate::choice_enum! {
+    /// Which equations of motion the arm uses.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub enum TwoLinkForm {
+        /// Physically consistent equations (`NOTES.md`); the default.
+        #[default]
+        Consistent => (
+            "consistent",
+            "physically consistent form of eq. (37) (see the documentation)"
+        ),
+        /// Eq. (37) literally as printed in the paper, typos included.
+        PaperPrinted => (
+            "paper_printed",
+            "eq. (37) literally as printed in the paper, typos included"
+        ),
+    }
 }
 
 /// The 2-link arm: parameters and form.

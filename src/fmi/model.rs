@@ -69,6 +69,11 @@ pub struct EnumType {
 }
 
 impl EnumType {
+    /// The FMI value of the item at position `ordinal` (from 0) of `items`.
+    pub const fn value_at(ordinal: usize) -> i32 {
+        ordinal as i32 + 1
+    }
+
     /// The 1-based value of the item called `name`.
     pub fn value_of(&self, name: &str) -> Option<i32> {
         self.items
@@ -230,19 +235,24 @@ impl VarDecl {
         )
     }
 
-    /// A fixed enumeration parameter; `start` is the item's name.
+    /// A fixed enumeration parameter starting at item `start` of `ty` (its position in
+    /// `ty.items`, from 0; the FMI value is one more).
     pub const fn enumeration_parameter(
         name: &'static str,
         ty: &'static EnumType,
-        start_item: i32,
+        start: usize,
         description: &'static str,
     ) -> Self {
+        assert!(
+            start < ty.items.len(),
+            "the start item must be an item of the type"
+        );
         Self::base(
             name,
             VarType::Enumeration(ty),
             Causality::Parameter,
             Variability::Fixed,
-            Some(start_item as f64),
+            Some(EnumType::value_at(start) as f64),
             None,
             description,
         )

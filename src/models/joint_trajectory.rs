@@ -7,32 +7,16 @@ use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
 use crate::fmi::values::Values;
 use crate::trajectory::{ProfileKind, Trajectory};
 
-pub static PROFILE: EnumType = EnumType {
-    name: "Profile",
-    description: "Family of reference signals",
-    items: &[
-        (
-            "sinusoid",
-            "offset + amplitude sin(2 pi frequency t + phase) (paper, Section 5.2)",
-        ),
-        (
-            "exponential",
-            "exp_c0 + exp_c1 exp(-exp_rate1 t) + exp_c2 exp(-exp_rate2 t) (paper, Section 5.4)",
-        ),
-        ("constant", "q_const, zero velocity and acceleration"),
-        (
-            "quintic",
-            "rest-to-rest minimum-jerk move from q_start to q_end over [t_start, t_start + duration]",
-        ),
-    ],
-};
+use super::enumerations::{enum_type, selected};
+
+pub static PROFILE: EnumType = enum_type::<ProfileKind>("Profile", "Family of reference signals");
 
 declare_variables! {
     pub struct Var: VARIABLES {
         QRef[2] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}"),
         DqRef[2] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}"),
         DdqRef[2] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}"),
-        Profile => VarDecl::enumeration_parameter("profile", &PROFILE, 1, "Which reference profile"),
+        Profile => VarDecl::enumeration_parameter("profile", &PROFILE, ProfileKind::Sinusoid.ordinal(), "Which reference profile"),
         Amplitude[2] => VarDecl::parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}").start_each(&[0.5, 0.4]),
         Frequency[2] => VarDecl::parameter("frequency", 0.1, "Hz", "Sinusoid frequency, joint {i}"),
         Phase[2] => VarDecl::parameter("phase", 0.0, "rad", "Sinusoid phase, joint {i}")
@@ -58,12 +42,7 @@ pub struct JointTrajectory;
 
 /// The trajectory the parameters describe.
 pub fn trajectory_from(v: &Values) -> Trajectory<2> {
-    let kind = match v.get_int(Var::Profile) {
-        2 => ProfileKind::Exponential,
-        3 => ProfileKind::Constant,
-        4 => ProfileKind::Quintic,
-        _ => ProfileKind::Sinusoid,
-    };
+    let kind = selected(v, Var::Profile, ProfileKind::Sinusoid);
     Trajectory {
         kind,
         amplitude: v.get_array(Var::Amplitude),

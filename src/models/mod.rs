@@ -5,6 +5,7 @@
 
 pub use crate::fmi::registry::{ModelEntry, Registry, entry};
 
+pub mod enumerations;
 pub mod feedthrough;
 pub mod joint_trajectory;
 pub mod sliding_mode_controller;

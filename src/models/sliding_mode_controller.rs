@@ -13,56 +13,13 @@ use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl, v
 use crate::fmi::values::{Array, Values};
 use nalgebra::SVector;
 
-pub static CONTROLLER: EnumType = EnumType {
-    name: "Controller",
-    description: "Control law",
-    items: &[
-        (
-            "ASTSMC",
-            "adaptive super-twisting sliding-mode control, eq. (7)",
-        ),
-        (
-            "ASTSMCSC",
-            "ASTSMC with saturation compensation, eqs. (25)-(30)",
-        ),
-        (
-            "ANFTSMC",
-            "adaptive non-singular fast terminal SMC, eq. (38) (ref. [26])",
-        ),
-        ("ANSMC", "adaptive nonlinear SMC, eq. (39) (ref. [36])"),
-        (
-            "CTC_PD",
-            "computed-torque PD baseline tau = C0 dq + G0 + M0 (ddq_ref - Kd de - Kp e)",
-        ),
-    ],
-};
+use super::enumerations::{enum_type, selected};
 
-pub static ADAPTIVE_LAW: EnumType = EnumType {
-    name: "AdaptiveLaw",
-    description: "Adaptive law of L for ASTSMC and ASTSMCSC",
-    items: &[
-        (
-            "paper_eq8",
-            "eq. (8)/(30): dL = r sign(|s| - sigma) while L >= L_min, kappa below",
-        ),
-        (
-            "ref29_eq40",
-            "eq. (40), ref. [29]: dL = r while |s| > 0, else 0",
-        ),
-    ],
-};
-
-pub static CHI_FORM: EnumType = EnumType {
-    name: "ChiForm",
-    description: "Auxiliary system (26) of ASTSMCSC",
-    items: &[
-        ("printed", "as printed: dchi = -a chi + (tau - tau_cmd)"),
-        (
-            "m0_scaled",
-            "dchi = -a chi + M0^-1 (tau - tau_cmd), exact cancellation in ds_bar",
-        ),
-    ],
-};
+pub static CONTROLLER: EnumType = enum_type::<Law>("Controller", "Control law");
+pub static ADAPTIVE_LAW: EnumType =
+    enum_type::<AdaptiveLaw>("AdaptiveLaw", "Adaptive law of L for ASTSMC and ASTSMCSC");
+pub static CHI_FORM: EnumType =
+    enum_type::<ChiForm>("ChiForm", "Auxiliary system (26) of ASTSMCSC");
 
 declare_variables! {
     pub struct Var: VARIABLES {
@@ -87,9 +44,9 @@ declare_variables! {
             ]),
         GainConditionOk => VarDecl::boolean_output("gain_condition_ok", "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints"),
 
-        ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, 1, "Control law"),
-        AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, 1, "Adaptive law of L (ASTSMC, ASTSMCSC)"),
-        ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, 1, "Form of the auxiliary system (26) (ASTSMCSC)"),
+        ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, Law::Astsmc.ordinal(), "Control law"),
+        AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, AdaptiveLaw::PaperEq8.ordinal(), "Adaptive law of L (ASTSMC, ASTSMCSC)"),
+        ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, ChiForm::Printed.ordinal(), "Form of the auxiliary system (26) (ASTSMCSC)"),
         Alpha => VarDecl::parameter_1("alpha", 0.5, "Exponent alpha of the surface (2), 0 < alpha < 1"),
         Theta[2] => VarDecl::parameter_1("theta", 0.1, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)"),
         Hbar1[2] => VarDecl::parameter("hbar1", 1.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable(),
@@ -168,13 +125,7 @@ fn vec2(v: &Values, var: Array<2>) -> SVector<f64, 2> {
 /// The controller configuration the variables describe.
 pub fn config_from(v: &Values) -> ControllerConfig<2> {
     ControllerConfig {
-        law: match v.get_int(Var::ControllerSel) {
-            2 => Law::Astsmcsc,
-            3 => Law::Anftsmc,
-            4 => Law::Ansmc,
-            5 => Law::CtcPd,
-            _ => Law::Astsmc,
-        },
+        law: selected(v, Var::ControllerSel, Law::Astsmc),
         surface: SurfaceParams {
             alpha: v.get(Var::Alpha),
             theta: vec2(v, Var::Theta),
@@ -191,17 +142,11 @@ pub fn config_from(v: &Values) -> ControllerConfig<2> {
             r: v.get(Var::R),
             kappa: v.get(Var::Kappa),
             sigma: v.get(Var::Sigma),
-            adaptive_law: match v.get_int(Var::AdaptiveLawSel) {
-                2 => AdaptiveLaw::Ref29Eq40,
-                _ => AdaptiveLaw::PaperEq8,
-            },
+            adaptive_law: selected(v, Var::AdaptiveLawSel, AdaptiveLaw::PaperEq8),
         },
         comp: CompensationParams {
             a: vec2(v, Var::A),
-            form: match v.get_int(Var::ChiFormSel) {
-                2 => ChiForm::M0Scaled,
-                _ => ChiForm::Printed,
-            },
+            form: selected(v, Var::ChiFormSel, ChiForm::Printed),
         },
         anftsmc: AnftsmcParams {
             l1: vec2(v, Var::AnL1),

@@ -10,51 +10,17 @@ use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
 use crate::fmi::values::Values;
 use crate::plant::rng::Xoshiro256;
 use crate::plant::{
-    DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, Plant, PlantParams,
-    PlantState, RK4_DEFAULT_MAX_STEP,
+    DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, IntegratorKind, Plant,
+    PlantParams, PlantState, RK4_DEFAULT_MAX_STEP,
 };
 
-pub static MODEL_FORM: EnumType = EnumType {
-    name: "ModelForm",
-    description: "Equations of motion of the arm",
-    items: &[
-        (
-            "consistent",
-            "physically consistent form of eq. (37) (see the documentation)",
-        ),
-        (
-            "paper_printed",
-            "eq. (37) literally as printed in the paper, typos included",
-        ),
-    ],
-};
+use super::enumerations::{FmiEnum, enum_type, selected};
 
-pub static DISTURBANCE: EnumType = EnumType {
-    name: "Disturbance",
-    description: "Built-in disturbance torque",
-    items: &[
-        ("none", "no disturbance"),
-        (
-            "paper_5_2",
-            "tau_d1 = 8 sin t + 0.5 sin 200 pi t, tau_d2 = 6 cos 2t + 0.5 sin 200 pi t (Section 5.2)",
-        ),
-    ],
-};
-
-pub static INTEGRATOR: EnumType = EnumType {
-    name: "Integrator",
-    description: "Integration method",
-    items: &[
-        (
-            "rk4",
-            "classical Runge-Kutta 4, ceil(h / max_step) equal sub-steps per communication step",
-        ),
-        (
-            "dopri54",
-            "adaptive Dormand-Prince 5(4), steps at most dopri_max_step",
-        ),
-    ],
-};
+pub static MODEL_FORM: EnumType =
+    enum_type::<TwoLinkForm>("ModelForm", "Equations of motion of the arm");
+pub static DISTURBANCE: EnumType =
+    enum_type::<DisturbanceKind>("Disturbance", "Built-in disturbance torque");
+pub static INTEGRATOR: EnumType = enum_type::<IntegratorKind>("Integrator", "Integration method");
 
 declare_variables! {
     pub struct Var: VARIABLES {
@@ -74,13 +40,13 @@ declare_variables! {
         G => VarDecl::parameter("g", 9.8, "m/s2", "Gravitational acceleration (angles from the horizontal)"),
         Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}").start_each(&[0.7, -0.1]),
         Dq0[2] => VarDecl::parameter("dq0", 0.0, "rad/s", "Initial velocity of joint {i}"),
-        ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, 1, "Equations of motion: consistent (default) or as printed in the paper"),
-        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, 2, "Built-in disturbance torque tau_d"),
+        ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, TwoLinkForm::Consistent.ordinal(), "Equations of motion: consistent (default) or as printed in the paper"),
+        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, DisturbanceKind::Paper52.ordinal(), "Built-in disturbance torque tau_d"),
         DisturbanceScale => VarDecl::parameter_1("disturbance_scale", 1.0, "Factor applied to the built-in disturbance"),
         NoiseQ => VarDecl::parameter("noise_q", 0.0, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
         NoiseDq => VarDecl::parameter("noise_dq", 0.0, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
         Seed => VarDecl::integer_parameter("seed", 0, "Seed of the noise generator"),
-        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, 1, "Integration method"),
+        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, IntegratorKind::Rk4.ordinal(), "Integration method"),
         MaxStep => VarDecl::parameter("max_step", RK4_DEFAULT_MAX_STEP, "s", "Largest rk4 step (> 0)"),
         DopriMaxStep => VarDecl::parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
         RelTol => VarDecl::parameter_1("rel_tol", 1e-8, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
@@ -115,30 +81,24 @@ pub fn params_from(v: &Values, tolerance: Option<f64>) -> PlantParams {
             j2: v.get(Var::J2),
             g: v.get(Var::G),
         },
-        form: match v.get_int(Var::ModelForm) {
-            2 => TwoLinkForm::PaperPrinted,
-            _ => TwoLinkForm::Consistent,
-        },
+        form: selected(v, Var::ModelForm, TwoLinkForm::Consistent),
         q0: v.get_array(Var::Q0),
         dq0: v.get_array(Var::Dq0),
         disturbance: Disturbance {
-            kind: match v.get_int(Var::DisturbanceSel) {
-                1 => DisturbanceKind::None,
-                _ => DisturbanceKind::Paper52,
-            },
+            kind: selected(v, Var::DisturbanceSel, DisturbanceKind::Paper52),
             scale: v.get(Var::DisturbanceScale),
         },
         noise_q: v.get(Var::NoiseQ),
         noise_dq: v.get(Var::NoiseDq),
         // Any Integer names a sequence; negative seeds are as good as positive ones.
         seed: i64::from(v.get_int(Var::Seed)) as u64,
-        integrator: match v.get_int(Var::IntegratorSel) {
-            2 => Integrator::DormandPrince54 {
+        integrator: match selected(v, Var::IntegratorSel, IntegratorKind::Rk4) {
+            IntegratorKind::DormandPrince54 => Integrator::DormandPrince54 {
                 rtol,
                 atol: v.get(Var::AbsTol),
                 max_step: v.get(Var::DopriMaxStep),
             },
-            _ => Integrator::Rk4 {
+            IntegratorKind::Rk4 => Integrator::Rk4 {
                 max_step: v.get(Var::MaxStep),
             },
         },
@@ -150,38 +110,26 @@ fn write_params(w: &mut StateWriter, p: &PlantParams) {
     for x in [a.m1, a.m2, a.l1, a.l2, a.j1, a.j2, a.g] {
         w.f64(x);
     }
-    w.u32(match p.form {
-        TwoLinkForm::Consistent => 1,
-        TwoLinkForm::PaperPrinted => 2,
-    });
+    w.u32(p.form.state_tag());
     for x in [p.q0[0], p.q0[1], p.dq0[0], p.dq0[1]] {
         w.f64(x);
     }
-    w.u32(match p.disturbance.kind {
-        DisturbanceKind::None => 1,
-        DisturbanceKind::Paper52 => 2,
-    });
+    w.u32(p.disturbance.kind.state_tag());
     w.f64(p.disturbance.scale);
     w.f64(p.noise_q);
     w.f64(p.noise_dq);
     w.u64(p.seed);
-    match p.integrator {
-        Integrator::Rk4 { max_step } => {
-            w.u32(1);
-            for x in [max_step, 0.0, 0.0] {
-                w.f64(x);
-            }
-        }
+    w.u32(p.integrator.kind().state_tag());
+    let settings = match p.integrator {
+        Integrator::Rk4 { max_step } => [max_step, 0.0, 0.0],
         Integrator::DormandPrince54 {
             rtol,
             atol,
             max_step,
-        } => {
-            w.u32(2);
-            for x in [max_step, rtol, atol] {
-                w.f64(x);
-            }
-        }
+        } => [max_step, rtol, atol],
+    };
+    for x in settings {
+        w.f64(x);
     }
 }
 
@@ -190,34 +138,30 @@ fn read_params(r: &mut StateReader) -> Result<PlantParams, String> {
     for x in &mut a {
         *x = r.f64()?;
     }
-    let form = match r.u32()? {
-        1 => TwoLinkForm::Consistent,
-        2 => TwoLinkForm::PaperPrinted,
-        k => return Err(format!("serialized state holds unknown model form {k}")),
-    };
+    let tag = r.u32()?;
+    let form = TwoLinkForm::from_state_tag(tag)
+        .ok_or_else(|| format!("serialized state holds unknown model form {tag}"))?;
     let mut init = [0.0; 4];
     for x in &mut init {
         *x = r.f64()?;
     }
-    let kind = match r.u32()? {
-        1 => DisturbanceKind::None,
-        2 => DisturbanceKind::Paper52,
-        k => return Err(format!("serialized state holds unknown disturbance {k}")),
-    };
+    let tag = r.u32()?;
+    let kind = DisturbanceKind::from_state_tag(tag)
+        .ok_or_else(|| format!("serialized state holds unknown disturbance {tag}"))?;
     let scale = r.f64()?;
     let noise_q = r.f64()?;
     let noise_dq = r.f64()?;
     let seed = r.u64()?;
     let tag = r.u32()?;
     let (max_step, rtol, atol) = (r.f64()?, r.f64()?, r.f64()?);
-    let integrator = match tag {
-        1 => Integrator::Rk4 { max_step },
-        2 => Integrator::DormandPrince54 {
+    let integrator = match IntegratorKind::from_state_tag(tag) {
+        Some(IntegratorKind::Rk4) => Integrator::Rk4 { max_step },
+        Some(IntegratorKind::DormandPrince54) => Integrator::DormandPrince54 {
             rtol,
             atol,
             max_step,
         },
-        k => return Err(format!("serialized state holds unknown integrator {k}")),
+        None => return Err(format!("serialized state holds unknown integrator {tag}")),
     };
     Ok(PlantParams {
         arm: TwoLinkParams {
@@ -569,6 +513,32 @@ mod tests {
         v.set_array(Var::Tau, &[1e300, 1e300]);
         let e = m.do_step(0.0, 1.0, &mut v).unwrap_err();
         assert!(e.contains("at t = ") && e.contains("non-finite"), "{e}");
+    }
+
+    #[test]
+    fn every_selection_survives_the_serialized_state() {
+        for form in TwoLinkForm::ALL {
+            for kind in DisturbanceKind::ALL {
+                for integrator in IntegratorKind::ALL {
+                    let (m, _) = started(&[
+                        (Var::ModelForm, f64::from(form.to_fmi())),
+                        (Var::DisturbanceSel, f64::from(kind.to_fmi())),
+                        (Var::IntegratorSel, f64::from(integrator.to_fmi())),
+                    ]);
+                    let mut w = StateWriter::new();
+                    m.save_state(&mut w);
+                    let bytes = w.into_bytes();
+                    let mut other = TwoLinkArm::new(&Values::from_start(VARIABLES));
+                    other.load_state(&mut StateReader::new(&bytes)).unwrap();
+                    let p = other.plant.as_ref().unwrap().params();
+                    assert_eq!(p, m.plant.as_ref().unwrap().params());
+                    assert_eq!(
+                        (p.form, p.disturbance.kind, p.integrator.kind()),
+                        (form, kind, integrator)
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -19,14 +19,19 @@ use crate::dynamics::{Manipulator, TwoLinkArm, TwoLinkForm, TwoLinkParams};
 use integrate::{Dopri54Settings, FailureKind, Work};
 use rng::Xoshiro256;
 
-/// The built-in disturbance torque τd(t).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum DisturbanceKind {
-    /// τd = 0.
-    None,
-    /// Section 5.2: `τd1 = 8 sin t + 0.5 sin 200πt`, `τd2 = 6 cos 2t + 0.5 sin 200πt`, N·m.
-    #[default]
-    Paper52,
+crate::choice_enum! {
+    /// The built-in disturbance torque τd(t).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub enum DisturbanceKind {
+        /// τd = 0.
+        None => ("none", "no disturbance"),
+        /// Section 5.2: `τd1 = 8 sin t + 0.5 sin 200πt`, `τd2 = 6 cos 2t + 0.5 sin 200πt`, N·m.
+        #[default]
+        Paper52 => (
+            "paper_5_2",
+            "tau_d1 = 8 sin t + 0.5 sin 200 pi t, tau_d2 = 6 cos 2t + 0.5 sin 200 pi t (Section 5.2)"
+        ),
+    }
 }
 
 /// The disturbance and its amplitude scale (τd is multiplied by `scale`).
@@ -73,6 +78,33 @@ pub enum Integrator {
     /// Adaptive Dormand–Prince 5(4) with mixed error tolerance `atol + rtol |x|` per state
     /// component, steps at most `max_step`, step size remembered across communication steps.
     DormandPrince54 { rtol: f64, atol: f64, max_step: f64 },
+}
+
+crate::choice_enum! {
+    /// Which integration method, without its settings.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum IntegratorKind {
+        /// [`Integrator::Rk4`].
+        Rk4 => (
+            "rk4",
+            "classical Runge-Kutta 4, ceil(h / max_step) equal sub-steps per communication step"
+        ),
+        /// [`Integrator::DormandPrince54`].
+        DormandPrince54 => (
+            "dopri54",
+            "adaptive Dormand-Prince 5(4), steps at most dopri_max_step"
+        ),
+    }
+}
+
+impl Integrator {
+    /// The method, without its settings.
+    pub fn kind(&self) -> IntegratorKind {
+        match self {
+            Integrator::Rk4 { .. } => IntegratorKind::Rk4,
+            Integrator::DormandPrince54 { .. } => IntegratorKind::DormandPrince54,
+        }
+    }
 }
 
 impl Default for Integrator {
