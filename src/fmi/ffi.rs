@@ -19,10 +19,13 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi_sys::fmi2::*;
 
-use super::instance::{
-    Call, Category, GetKind, INSTANCE_MAGIC, Instance, LogSink, SNAPSHOT_MAGIC, Snapshot, Status,
-};
+use super::access::GetKind;
+use super::capabilities::{CAPABILITIES, unsupported};
+use super::fmi2_machine::{Call, Status};
+use super::instance::{INSTANCE_MAGIC, Instance};
+use super::logging::{Category, LogSink};
 use super::registry::{ModelEntry, Registry};
+use super::snapshot::{SNAPSHOT_MAGIC, Snapshot};
 
 /// The FMI 2.0 types and function-pointer types (bindgen over the standard's headers).
 pub use fmi_sys::fmi2 as sys;
@@ -707,7 +710,10 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
     _dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
     call_status(c, Call::GetDirectionalDerivative, |_| {
-        Err("not supported (providesDirectionalDerivative is false)".into())
+        Err(unsupported(
+            "providesDirectionalDerivative",
+            CAPABILITIES.provides_directional_derivative,
+        ))
     })
 }
 
@@ -722,7 +728,10 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
     _value: *const fmi2Real,
 ) -> fmi2Status {
     call_status(c, Call::SetRealInputDerivatives, |_| {
-        Err("not supported (canInterpolateInputs is false)".into())
+        Err(unsupported(
+            "canInterpolateInputs",
+            CAPABILITIES.can_interpolate_inputs,
+        ))
     })
 }
 
@@ -735,7 +744,10 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
     _value: *mut fmi2Real,
 ) -> fmi2Status {
     call_status(c, Call::GetRealOutputDerivatives, |_| {
-        Err("not supported (maxOutputDerivativeOrder is 0)".into())
+        Err(unsupported(
+            "maxOutputDerivativeOrder",
+            CAPABILITIES.max_output_derivative_order,
+        ))
     })
 }
 

@@ -1,352 +1,34 @@
-//! One FMU instance: the FMI 2.0 Co-Simulation state machine, argument checks and the
-//! dispatch to a model, all in safe Rust. The C ABI in [`super::ffi`] only converts pointers
-//! into the slices and strings used here.
+//! One FMU instance: the FMI 2.0 Co-Simulation calls on the safe side of the C ABI, each run
+//! under the state machine of [`super::fmi2_machine`], with argument checks and the dispatch
+//! to a model. The C ABI in [`super::ffi`] only converts pointers into the slices and strings
+//! used here.
 
-use std::any::Any;
+use super::access::{GetKind, check_settable, type_name};
+use super::capabilities::{CAPABILITIES, unsupported};
+use super::codec::{StateReader, StateWriter};
+use super::fmi2_machine::{Call, MachineState, Status};
+use super::host::ModelHost;
+use super::logging::{Category, Collected, LOG_CATEGORIES, LogSink};
+use super::model::{ScalarVariable, SetPhase, scalar_variables};
+use super::snapshot::{self, SNAPSHOT_MAGIC, Snapshot};
 
-use super::codec::{self, StateReader, StateWriter};
-use super::model::{
-    Causality, Diagnostics, FmuModel, ScalarVariable, SetPhase, VarDecl, VarType, scalar_name,
-    scalar_variables,
-};
-use super::values::Values;
-
-/// FMI 2.0 status codes, as returned across the C ABI.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-    Fatal,
-}
-
-/// The states of the FMI 2.0 Co-Simulation state machine (the standard's figure 4.2.4;
-/// "start/end" is the absence of an instance).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MachineState {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-    Fatal,
-}
-
-impl MachineState {
-    const fn bit(self) -> u16 {
-        1 << (self as u16)
-    }
-}
-
-/// Sets of states, as in the standard's table of allowed calls.
-mod mask {
-    use super::MachineState::*;
-
-    pub const INSTANTIATED: u16 = Instantiated.bit();
-    pub const INIT: u16 = InitializationMode.bit();
-    pub const STEP_COMPLETE: u16 = StepComplete.bit();
-    pub const STEP_FAILED: u16 = StepFailed.bit();
-    pub const STEP_CANCELED: u16 = StepCanceled.bit();
-    pub const TERMINATED: u16 = Terminated.bit();
-    pub const ERROR: u16 = Error.bit();
-    /// Every state with an instance but `fatal`.
-    pub const ANY_BUT_FATAL: u16 =
-        INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const GET: u16 = INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const SET: u16 = INSTANTIATED | INIT | STEP_COMPLETE;
-    pub const STATUS: u16 = STEP_COMPLETE | STEP_FAILED | TERMINATED;
-}
-
-/// Every FMI 2.0 CS function that takes an instance, with the states it may be called in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Call {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFmuState,
-    SetFmuState,
-    FreeFmuState,
-    SerializedFmuStateSize,
-    SerializeFmuState,
-    DeSerializeFmuState,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-}
-
-impl Call {
-    /// The C name, for log messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            Call::SetDebugLogging => "fmi2SetDebugLogging",
-            Call::FreeInstance => "fmi2FreeInstance",
-            Call::SetupExperiment => "fmi2SetupExperiment",
-            Call::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Call::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Call::Terminate => "fmi2Terminate",
-            Call::Reset => "fmi2Reset",
-            Call::GetReal => "fmi2GetReal",
-            Call::GetInteger => "fmi2GetInteger",
-            Call::GetBoolean => "fmi2GetBoolean",
-            Call::GetString => "fmi2GetString",
-            Call::SetReal => "fmi2SetReal",
-            Call::SetInteger => "fmi2SetInteger",
-            Call::SetBoolean => "fmi2SetBoolean",
-            Call::SetString => "fmi2SetString",
-            Call::GetFmuState => "fmi2GetFMUstate",
-            Call::SetFmuState => "fmi2SetFMUstate",
-            Call::FreeFmuState => "fmi2FreeFMUstate",
-            Call::SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
-            Call::SerializeFmuState => "fmi2SerializeFMUstate",
-            Call::DeSerializeFmuState => "fmi2DeSerializeFMUstate",
-            Call::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Call::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Call::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Call::DoStep => "fmi2DoStep",
-            Call::CancelStep => "fmi2CancelStep",
-            Call::GetStatus => "fmi2GetStatus",
-            Call::GetRealStatus => "fmi2GetRealStatus",
-            Call::GetIntegerStatus => "fmi2GetIntegerStatus",
-            Call::GetBooleanStatus => "fmi2GetBooleanStatus",
-            Call::GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
-
-    /// The states in which the standard allows this call (FMI 2.0.4, section 4.2.4).
-    pub fn allowed(self) -> u16 {
-        use mask::*;
-        match self {
-            Call::SetDebugLogging => ANY_BUT_FATAL,
-            Call::FreeInstance | Call::Reset => ANY_BUT_FATAL,
-            Call::SetupExperiment | Call::EnterInitializationMode => INSTANTIATED,
-            Call::ExitInitializationMode => INIT,
-            Call::Terminate => STEP_COMPLETE | STEP_FAILED,
-            Call::GetReal | Call::GetInteger | Call::GetBoolean | Call::GetString => GET,
-            Call::SetReal => SET,
-            Call::SetInteger | Call::SetBoolean | Call::SetString => SET,
-            Call::GetFmuState
-            | Call::SetFmuState
-            | Call::FreeFmuState
-            | Call::SerializedFmuStateSize
-            | Call::SerializeFmuState
-            | Call::DeSerializeFmuState => ANY_BUT_FATAL,
-            Call::GetDirectionalDerivative => GET,
-            Call::SetRealInputDerivatives => SET,
-            Call::GetRealOutputDerivatives => {
-                STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR
-            }
-            Call::DoStep => STEP_COMPLETE,
-            // Only while a step is in progress, which never happens: this FMU steps synchronously.
-            Call::CancelStep => 0,
-            Call::GetStatus
-            | Call::GetRealStatus
-            | Call::GetIntegerStatus
-            | Call::GetBooleanStatus
-            | Call::GetStringStatus => STATUS,
-        }
-    }
-}
-
-/// Log categories declared in every modelDescription, in this order.
-pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logEvents",
-        "Model messages: initialization diagnostics such as the gain condition",
-    ),
-    (
-        "logStatusWarning",
-        "Messages of calls that return fmi2Warning (always passed to the logger)",
-    ),
-    (
-        "logStatusError",
-        "Messages of calls that return fmi2Error (always passed to the logger)",
-    ),
-    (
-        "logStatusFatal",
-        "Messages of calls that return fmi2Fatal (always passed to the logger)",
-    ),
-    ("logCalls", "Every FMI function call with its arguments"),
-    ("logAll", "All of the above"),
-];
-
-/// Index into [`LOG_CATEGORIES`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Category {
-    Events = 0,
-    Warning = 1,
-    Error = 2,
-    Fatal = 3,
-    Calls = 4,
-}
-
-impl Category {
-    pub fn name(self) -> &'static str {
-        LOG_CATEGORIES[self as usize].0
-    }
-}
-
-/// Where log messages go: the importer's logger, or a buffer in tests.
-pub trait LogSink {
-    fn log(&self, status: Status, category: Category, message: &str);
-}
-
-/// A model behind the layer, with its variable values; type-erased so that one `Instance`
-/// type and one set of C functions serve every model.
-pub trait ModelHost: Send {
-    fn decls(&self) -> &'static [VarDecl];
-    fn values(&self) -> &Values;
-    fn values_mut(&mut self) -> &mut Values;
-    fn reset(&mut self);
-    fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64);
-    fn initialize(&mut self, time: f64, diag: &mut dyn Diagnostics) -> Result<(), String>;
-    fn update_outputs(&mut self, time: f64);
-    fn do_step(&mut self, time: f64, h: f64) -> Result<(), String>;
-    fn save_state(&self, w: &mut StateWriter);
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), String>;
-    fn clone_box(&self) -> Box<dyn ModelHost>;
-    /// Copies `other` into `self` if both host the same model.
-    fn assign_from(&mut self, other: &dyn ModelHost) -> bool;
-    fn as_any(&self) -> &dyn Any;
-}
-
-/// The generic host of one [`FmuModel`].
-#[derive(Clone)]
-pub struct Host<M: FmuModel> {
-    model: M,
-    values: Values,
-}
-
-impl<M: FmuModel> Host<M> {
-    pub fn new() -> Self {
-        let values = Values::from_start(M::VARIABLES);
-        Self {
-            model: M::new(&values),
-            values,
-        }
-    }
-}
-
-impl<M: FmuModel> Default for Host<M> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl<M: FmuModel> ModelHost for Host<M> {
-    fn decls(&self) -> &'static [VarDecl] {
-        M::VARIABLES
-    }
-    fn values(&self) -> &Values {
-        &self.values
-    }
-    fn values_mut(&mut self) -> &mut Values {
-        &mut self.values
-    }
-    fn reset(&mut self) {
-        *self = Self::new();
-    }
-    fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64) {
-        self.model.setup_experiment(tolerance, start_time);
-    }
-    fn initialize(&mut self, time: f64, diag: &mut dyn Diagnostics) -> Result<(), String> {
-        self.model.initialize(time, &mut self.values, diag)
-    }
-    fn update_outputs(&mut self, time: f64) {
-        self.model.update_outputs(time, &mut self.values);
-    }
-    fn do_step(&mut self, time: f64, h: f64) -> Result<(), String> {
-        self.model.do_step(time, h, &mut self.values)
-    }
-    fn save_state(&self, w: &mut StateWriter) {
-        w.f64s(self.values.as_slice());
-        self.model.save_state(w);
-    }
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), String> {
-        r.f64s_into(self.values.as_mut_slice())?;
-        if let Some((i, _)) = self
-            .values
-            .as_slice()
-            .iter()
-            .enumerate()
-            .find(|(_, x)| !x.is_finite())
-        {
-            return Err(format!(
-                "serialized state holds a non-finite value for {}",
-                scalar_name(M::VARIABLES, i).unwrap_or_default()
-            ));
-        }
-        self.model.load_state(r)
-    }
-    fn clone_box(&self) -> Box<dyn ModelHost> {
-        Box::new(self.clone())
-    }
-    fn assign_from(&mut self, other: &dyn ModelHost) -> bool {
-        match other.as_any().downcast_ref::<Self>() {
-            Some(o) => {
-                self.model.clone_from(&o.model);
-                self.values.clone_from(&o.values);
-                true
-            }
-            None => false,
-        }
-    }
-    fn as_any(&self) -> &dyn Any {
-        self
-    }
-}
-
-/// Tag in the first word of every [`Snapshot`], checked before a pointer is used as one.
-pub const SNAPSHOT_MAGIC: u64 = 0x5354_4154_4553_4d43;
 /// Tag in the first word of every live [`Instance`]; cleared when it is freed.
 pub const INSTANCE_MAGIC: u64 = 0x494e_5354_4153_4d43;
-
-/// A saved FMU state (`fmi2FMUstate`): the model and values, the time, and whose it is.
-#[repr(C)]
-pub struct Snapshot {
-    pub(crate) magic: u64,
-    guid: String,
-    time: f64,
-    last_successful_time: f64,
-    host: Box<dyn ModelHost>,
-}
 
 /// Outcome of a call as seen by the layer: OK, or the reason it failed.
 type Outcome<T = ()> = Result<T, String>;
 
-/// Collects model diagnostics during a call, to be logged once the model returns.
-#[derive(Default)]
-struct Collected {
-    messages: Vec<(Status, String)>,
+fn can_get_and_set_state() -> Outcome {
+    match CAPABILITIES.can_get_and_set_fmu_state {
+        true => Ok(()),
+        false => Err(unsupported("canGetAndSetFMUstate", false)),
+    }
 }
 
-impl Diagnostics for Collected {
-    fn warning(&mut self, message: &str) {
-        self.messages.push((Status::Warning, message.to_string()));
-    }
-    fn info(&mut self, message: &str) {
-        self.messages.push((Status::Ok, message.to_string()));
+fn can_serialize_state() -> Outcome {
+    match CAPABILITIES.can_serialize_fmu_state {
+        true => Ok(()),
+        false => Err(unsupported("canSerializeFMUstate", false)),
     }
 }
 
@@ -443,7 +125,7 @@ impl Instance {
         call: Call,
         f: impl FnOnce(&mut Self) -> Outcome<T>,
     ) -> Result<T, Status> {
-        if call.allowed() & self.state.bit() == 0 {
+        if !call.allowed_in(self.state) {
             let msg = format!(
                 "{}: illegal call sequence: not allowed in state {:?}",
                 call.name(),
@@ -736,6 +418,7 @@ impl Instance {
     // ----- FMU state --------------------------------------------------------------------
 
     pub fn get_fmu_state(&mut self, into: Option<&mut Snapshot>) -> Outcome<Option<Box<Snapshot>>> {
+        can_get_and_set_state()?;
         self.refresh()?;
         match into {
             Some(s) => {
@@ -757,6 +440,7 @@ impl Instance {
     }
 
     pub fn set_fmu_state(&mut self, s: &Snapshot) -> Outcome {
+        can_get_and_set_state()?;
         if s.guid != self.guid || !self.host.assign_from(&*s.host) {
             return Err("the FMU state given belongs to another model".into());
         }
@@ -767,63 +451,21 @@ impl Instance {
     }
 
     pub fn serialize(&self, s: &Snapshot) -> Outcome<Vec<u8>> {
+        can_serialize_state()?;
         if s.guid != self.guid {
             return Err("the FMU state given belongs to another model".into());
         }
-        let mut w = StateWriter::new();
-        w.bytes(codec::MAGIC);
-        w.u32(codec::FORMAT_VERSION);
-        w.u32(self.guid.len() as u32);
-        w.bytes(self.guid.as_bytes());
         let mut payload = StateWriter::new();
         payload.f64(s.time);
         payload.f64(s.last_successful_time);
         s.host.save_state(&mut payload);
-        let payload = payload.into_bytes();
-        w.u64(payload.len() as u64);
-        w.bytes(&payload);
-        let mut bytes = w.into_bytes();
-        let sum = codec::fnv1a64(&bytes);
-        bytes.extend_from_slice(&sum.to_le_bytes());
-        Ok(bytes)
+        Ok(snapshot::frame(&self.guid, &payload.into_bytes()))
     }
 
     /// Decodes bytes written by [`serialize`](Self::serialize), checking every field.
     pub fn deserialize(&self, bytes: &[u8]) -> Outcome<Box<Snapshot>> {
-        if bytes.len() < codec::MAGIC.len() + 8 {
-            return Err(format!(
-                "serialized state is too short ({} bytes)",
-                bytes.len()
-            ));
-        }
-        let (body, sum) = bytes.split_at(bytes.len() - 8);
-        let mut r = StateReader::new(body);
-        if r.take(codec::MAGIC.len())? != codec::MAGIC {
-            return Err("these bytes are not a serialized state of this FMU".into());
-        }
-        let version = r.u32()?;
-        if version != codec::FORMAT_VERSION {
-            return Err(format!(
-                "serialized state has format version {version}; this FMU reads version {}",
-                codec::FORMAT_VERSION
-            ));
-        }
-        let guid_len = r.u32()? as usize;
-        let guid = r.take(guid_len)?;
-        if guid != self.guid.as_bytes() {
-            return Err(format!(
-                "serialized state belongs to the model with GUID {}, not {}",
-                String::from_utf8_lossy(guid),
-                self.guid
-            ));
-        }
-        let payload_len = r.u64()?;
-        let payload = r.take(usize::try_from(payload_len).map_err(|_| "payload too long")?)?;
-        r.finish()?;
-        let expected = u64::from_le_bytes(sum.try_into().map_err(|_| "bad checksum field")?);
-        if codec::fnv1a64(body) != expected {
-            return Err("serialized state is corrupted (checksum mismatch)".into());
-        }
+        can_serialize_state()?;
+        let payload = snapshot::unframe(&self.guid, bytes)?;
         let mut p = StateReader::new(payload);
         let time = p.f64()?;
         let last_successful_time = p.f64()?;
@@ -850,96 +492,230 @@ impl Instance {
     }
 }
 
-/// Which typed get/set call is used.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GetKind {
-    Real,
-    Integer,
-    Boolean,
-}
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+    use std::rc::Rc;
 
-impl GetKind {
-    fn matches(self, ty: VarType) -> bool {
-        matches!(
-            (self, ty),
-            (GetKind::Real, VarType::Real)
-                | (GetKind::Integer, VarType::Integer | VarType::Enumeration(_))
-                | (GetKind::Boolean, VarType::Boolean)
-        )
-    }
+    use super::*;
+    use crate::fmi::codec::{StateReader, StateWriter};
+    use crate::fmi::host::Host;
+    use crate::fmi::model::{Diagnostics, FmuModel, ModelResult, VarDecl};
+    use crate::fmi::values::Values;
 
-    fn name(self) -> &'static str {
-        match self {
-            GetKind::Real => "Real",
-            GetKind::Integer => "Integer",
-            GetKind::Boolean => "Boolean",
+    crate::declare_variables! {
+        struct Var: VARIABLES {
+            U => VarDecl::input_1("u", 0.0, "Input"),
+            Y => VarDecl::output_1("y", "Twice the input").feedthrough(),
+            Gain => VarDecl::parameter_1("gain", 2.0, "Factor").tunable(),
         }
     }
-}
 
-fn type_name(ty: VarType) -> &'static str {
-    match ty {
-        VarType::Real => "Real",
-        VarType::Integer => "Integer",
-        VarType::Boolean => "Boolean",
-        VarType::Enumeration(_) => "an Enumeration",
-    }
-}
+    /// y = gain u; a step fails when u is negative.
+    #[derive(Clone)]
+    struct Doubler;
 
-/// Whether `x` may be stored into variable `vr` now, and why not.
-fn check_settable(vr: u32, d: &ScalarVariable, x: f64, kind: GetKind, phase: SetPhase) -> Outcome {
-    if !kind.matches(d.ty) {
-        return Err(format!(
-            "value reference {vr} ({}) is {}, not {}",
-            d.name,
-            type_name(d.ty),
-            kind.name()
-        ));
+    impl FmuModel for Doubler {
+        const IDENTIFIER: &'static str = "Doubler";
+        const DESCRIPTION: &'static str = "y = gain u";
+        const DOCUMENTATION: &'static str = "";
+        const VARIABLES: &'static [VarDecl] = VARIABLES;
+        fn new(_: &Values) -> Self {
+            Doubler
+        }
+        fn initialize(&mut self, _: f64, _: &mut Values, d: &mut dyn Diagnostics) -> ModelResult {
+            d.info("initialized");
+            Ok(())
+        }
+        fn update_outputs(&mut self, _: f64, v: &mut Values) {
+            v.set(Var::Y, v.get(Var::Gain) * v.get(Var::U));
+        }
+        fn do_step(&mut self, _: f64, _: f64, v: &mut Values) -> ModelResult {
+            match v.get(Var::U) < 0.0 {
+                true => Err("u is negative".into()),
+                false => Ok(()),
+            }
+        }
+        fn save_state(&self, _: &mut StateWriter) {}
+        fn load_state(&mut self, _: &mut StateReader) -> ModelResult {
+            Ok(())
+        }
     }
-    if !d.settable_in(phase) {
-        let why = match (d.causality, phase) {
-            (Causality::Output | Causality::Local, _) => "it is an output".to_string(),
-            (_, SetPhase::StepComplete) => format!(
-                "it is a {:?} {:?}, which can only be set before initialization is exited",
-                d.variability, d.causality
-            )
-            .to_lowercase(),
-            _ => "its variability forbids it".to_string(),
-        };
-        return Err(format!(
-            "cannot set value reference {vr} ({}): {why}",
-            d.name
-        ));
+
+    #[derive(Clone, Default)]
+    struct Log(Rc<RefCell<Vec<(Status, String)>>>);
+
+    impl LogSink for Log {
+        fn log(&self, status: Status, _: Category, message: &str) {
+            self.0.borrow_mut().push((status, message.to_string()));
+        }
     }
-    if !x.is_finite() {
-        return Err(format!(
-            "value {x} for value reference {vr} ({}) is not finite; the value is unchanged",
-            d.name
-        ));
+
+    fn instance() -> (Instance, Log) {
+        let log = Log::default();
+        let inst = Instance::new(
+            "test".into(),
+            "{guid}".into(),
+            Box::new(Host::<Doubler>::new()),
+            Box::new(log.clone()),
+            false,
+        );
+        (inst, log)
     }
-    if let VarType::Enumeration(e) = d.ty
-        && (x < 1.0 || x > e.items.len() as f64)
-    {
-        let items: Vec<_> = e
-            .items
-            .iter()
-            .enumerate()
-            .map(|(i, (n, _))| format!("{} = {n}", i + 1))
-            .collect();
-        return Err(format!(
-            "value {x} for {} is not an item of {} ({})",
-            d.name,
-            e.name,
-            items.join(", ")
-        ));
+
+    fn initialized() -> (Instance, Log) {
+        let (mut i, log) = instance();
+        i.run(Call::SetupExperiment, |i| {
+            i.setup_experiment(None, 0.0, None)
+        })
+        .unwrap();
+        i.run(Call::EnterInitializationMode, |i| {
+            i.enter_initialization_mode()
+        })
+        .unwrap();
+        i.run(Call::ExitInitializationMode, |i| {
+            i.exit_initialization_mode()
+        })
+        .unwrap();
+        (i, log)
     }
-    if d.min.is_some_and(|m| x < m) || d.max.is_some_and(|m| x > m) {
-        return Err(format!(
-            "value {x} for {} is outside [{}, {}]",
-            d.name,
-            d.min.map_or("-inf".into(), |m| m.to_string()),
-            d.max.map_or("inf".into(), |m| m.to_string())
-        ));
+
+    #[test]
+    fn the_life_cycle_walks_the_standards_states() {
+        let (mut i, _) = instance();
+        assert_eq!(i.state(), MachineState::Instantiated);
+        i.run(Call::EnterInitializationMode, |i| {
+            i.enter_initialization_mode()
+        })
+        .unwrap();
+        assert_eq!(i.state(), MachineState::InitializationMode);
+        i.run(Call::ExitInitializationMode, |i| {
+            i.exit_initialization_mode()
+        })
+        .unwrap();
+        assert_eq!(i.state(), MachineState::StepComplete);
+        i.run(Call::DoStep, |i| i.do_step(0.0, 0.5)).unwrap();
+        assert_eq!((i.state(), i.time()), (MachineState::StepComplete, 0.5));
+        i.run(Call::Terminate, |i| i.terminate()).unwrap();
+        assert_eq!(i.state(), MachineState::Terminated);
+        i.run(Call::Reset, |i| i.reset()).unwrap();
+        assert_eq!((i.state(), i.time()), (MachineState::Instantiated, 0.0));
     }
-    Ok(())
+
+    #[test]
+    fn a_call_in_a_state_that_forbids_it_is_an_error_that_runs_nothing() {
+        for call in Call::ALL {
+            for state in [
+                MachineState::Instantiated,
+                MachineState::InitializationMode,
+                MachineState::StepComplete,
+                MachineState::StepFailed,
+                MachineState::Terminated,
+                MachineState::Error,
+                MachineState::Fatal,
+            ] {
+                let (mut i, log) = instance();
+                i.state = state;
+                let mut ran = false;
+                let r = i.run(call, |_| {
+                    ran = true;
+                    Ok(())
+                });
+                assert_eq!(r.is_ok(), call.allowed_in(state), "{call:?} in {state:?}");
+                assert_eq!(ran, r.is_ok());
+                if r.is_err() {
+                    assert_eq!(r, Err(Status::Error));
+                    assert_eq!(i.state(), MachineState::Error);
+                    let log = log.0.borrow();
+                    let (status, message) = log.last().unwrap();
+                    assert_eq!(*status, Status::Error);
+                    assert!(
+                        message.starts_with(call.name())
+                            && message.contains("illegal call sequence"),
+                        "{message}"
+                    );
+                } else {
+                    assert_eq!(i.state(), state, "a run alone changes no state");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_failed_call_moves_to_error_where_only_reset_brings_it_back() {
+        let (mut i, log) = initialized();
+        i.run(Call::SetReal, |i| {
+            i.set(&[Var::U.index() as u32], GetKind::Real, |_| -1.0)
+        })
+        .unwrap();
+        assert_eq!(
+            i.run(Call::DoStep, |i| i.do_step(0.0, 0.1)),
+            Err(Status::Error)
+        );
+        assert_eq!(i.state(), MachineState::Error);
+        assert!(log.0.borrow().last().unwrap().1.contains("u is negative"));
+        assert_eq!(
+            i.run(Call::DoStep, |i| i.do_step(0.0, 0.1)),
+            Err(Status::Error)
+        );
+        // Getters still answer, with the outputs as they were for the inputs of the failed step.
+        let mut y = f64::NAN;
+        i.run(Call::GetReal, |i| {
+            i.get(&[Var::Y.index() as u32], GetKind::Real, |_, x| y = x)
+        })
+        .unwrap();
+        assert_eq!(y, -2.0);
+        i.run(Call::Reset, |i| i.reset()).unwrap();
+        assert_eq!(i.state(), MachineState::Instantiated);
+    }
+
+    #[test]
+    fn a_set_is_checked_against_the_state_it_happens_in() {
+        let (mut i, _) = instance();
+        let gain = [Var::Gain.index() as u32];
+        i.run(Call::SetReal, |i| i.set(&gain, GetKind::Real, |_| 3.0))
+            .unwrap();
+        let (mut i, _) = initialized();
+        // Tunable: settable between steps too; an output never.
+        i.run(Call::SetReal, |i| i.set(&gain, GetKind::Real, |_| 4.0))
+            .unwrap();
+        let y = [Var::Y.index() as u32];
+        assert_eq!(
+            i.run(Call::SetReal, |i| i.set(&y, GetKind::Real, |_| 1.0)),
+            Err(Status::Error)
+        );
+    }
+
+    #[test]
+    fn a_state_saved_and_serialized_restores_the_time_and_values() {
+        let (mut i, _) = initialized();
+        let u = [Var::U.index() as u32];
+        i.run(Call::SetReal, |i| i.set(&u, GetKind::Real, |_| 1.5))
+            .unwrap();
+        i.run(Call::DoStep, |i| i.do_step(0.0, 0.25)).unwrap();
+        let s = i
+            .run(Call::GetFmuState, |i| i.get_fmu_state(None))
+            .unwrap()
+            .unwrap();
+        let bytes = i.serialize(&s).unwrap();
+        i.run(Call::SetReal, |i| i.set(&u, GetKind::Real, |_| 7.0))
+            .unwrap();
+        i.run(Call::DoStep, |i| i.do_step(0.25, 0.25)).unwrap();
+        let back = i.deserialize(&bytes).unwrap();
+        i.run(Call::SetFmuState, |i| i.set_fmu_state(&back))
+            .unwrap();
+        assert_eq!(i.time(), 0.25);
+        let mut y = 0.0;
+        i.run(Call::GetReal, |i| {
+            i.get(&[Var::Y.index() as u32], GetKind::Real, |_, x| y = x)
+        })
+        .unwrap();
+        assert_eq!(y, 3.0);
+        let mut bad = bytes.clone();
+        *bad.last_mut().unwrap() ^= 1;
+        match i.deserialize(&bad) {
+            Err(e) => assert!(e.contains("checksum"), "{e}"),
+            Ok(_) => panic!("corrupted bytes were accepted"),
+        }
+    }
 }

@@ -2,7 +2,7 @@
 //! them (see [`export_fmi2!`](crate::export_fmi2)), never imported from it.
 
 use super::codec::fnv1a64;
-use super::instance::{Host, ModelHost};
+use super::host::{Host, ModelHost};
 use super::model::{EnumType, FmuModel, ScalarVariable, VarDecl, scalar_variables};
 
 /// What the layer needs to know of one model, without its type.

@@ -3,7 +3,8 @@
 
 use std::fmt::Write;
 
-use super::instance::LOG_CATEGORIES;
+use super::capabilities::CAPABILITIES;
+use super::logging::LOG_CATEGORIES;
 use super::model::{Causality, EnumType, ScalarVariable, VarType, Variability};
 use super::registry::ModelEntry;
 
@@ -137,12 +138,7 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
         ver = env!("CARGO_PKG_VERSION"),
     )
     .unwrap();
-    writeln!(
-        w,
-        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
-        m.identifier
-    )
-    .unwrap();
+    writeln!(w, "  {}", CAPABILITIES.co_simulation_element(m.identifier)).unwrap();
 
     let variables = m.variables();
     let units = used_units(&variables)?;

@@ -55,7 +55,7 @@ mod tests {
     use crate::control::{AdaptiveLaw, ChiForm, Law};
     use crate::dynamics::TwoLinkForm;
     use crate::fmi::codec::{StateReader, StateWriter};
-    use crate::fmi::instance::{Host, ModelHost};
+    use crate::fmi::host::{Host, ModelHost};
     use crate::fmi::model::{Diagnostics, FmuModel};
     use crate::fmi::xml::model_description;
     use crate::models::{entry, joint_trajectory, sliding_mode_controller, two_link_arm};

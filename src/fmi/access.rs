@@ -1,0 +1,106 @@
+//! Which typed get/set call reads or writes which variable, and whether a set is allowed.
+
+use super::model::{Causality, ScalarVariable, SetPhase, VarType};
+
+/// Outcome of a check: OK, or the reason it failed.
+type Outcome<T = ()> = Result<T, String>;
+
+/// Which typed get/set call is used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GetKind {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl GetKind {
+    pub(super) fn matches(self, ty: VarType) -> bool {
+        matches!(
+            (self, ty),
+            (GetKind::Real, VarType::Real)
+                | (GetKind::Integer, VarType::Integer | VarType::Enumeration(_))
+                | (GetKind::Boolean, VarType::Boolean)
+        )
+    }
+
+    pub(super) fn name(self) -> &'static str {
+        match self {
+            GetKind::Real => "Real",
+            GetKind::Integer => "Integer",
+            GetKind::Boolean => "Boolean",
+        }
+    }
+}
+
+pub(super) fn type_name(ty: VarType) -> &'static str {
+    match ty {
+        VarType::Real => "Real",
+        VarType::Integer => "Integer",
+        VarType::Boolean => "Boolean",
+        VarType::Enumeration(_) => "an Enumeration",
+    }
+}
+
+/// Whether `x` may be stored into variable `vr` now, and why not.
+pub(super) fn check_settable(
+    vr: u32,
+    d: &ScalarVariable,
+    x: f64,
+    kind: GetKind,
+    phase: SetPhase,
+) -> Outcome {
+    if !kind.matches(d.ty) {
+        return Err(format!(
+            "value reference {vr} ({}) is {}, not {}",
+            d.name,
+            type_name(d.ty),
+            kind.name()
+        ));
+    }
+    if !d.settable_in(phase) {
+        let why = match (d.causality, phase) {
+            (Causality::Output | Causality::Local, _) => "it is an output".to_string(),
+            (_, SetPhase::StepComplete) => format!(
+                "it is a {:?} {:?}, which can only be set before initialization is exited",
+                d.variability, d.causality
+            )
+            .to_lowercase(),
+            _ => "its variability forbids it".to_string(),
+        };
+        return Err(format!(
+            "cannot set value reference {vr} ({}): {why}",
+            d.name
+        ));
+    }
+    if !x.is_finite() {
+        return Err(format!(
+            "value {x} for value reference {vr} ({}) is not finite; the value is unchanged",
+            d.name
+        ));
+    }
+    if let VarType::Enumeration(e) = d.ty
+        && (x < 1.0 || x > e.items.len() as f64)
+    {
+        let items: Vec<_> = e
+            .items
+            .iter()
+            .enumerate()
+            .map(|(i, (n, _))| format!("{} = {n}", i + 1))
+            .collect();
+        return Err(format!(
+            "value {x} for {} is not an item of {} ({})",
+            d.name,
+            e.name,
+            items.join(", ")
+        ));
+    }
+    if d.min.is_some_and(|m| x < m) || d.max.is_some_and(|m| x > m) {
+        return Err(format!(
+            "value {x} for {} is outside [{}, {}]",
+            d.name,
+            d.min.map_or("-inf".into(), |m| m.to_string()),
+            d.max.map_or("inf".into(), |m| m.to_string())
+        ));
+    }
+    Ok(())
+}

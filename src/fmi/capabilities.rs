@@ -1,0 +1,126 @@
+//! What the FMUs of this layer can do, written once: the `<CoSimulation>` attributes of every
+//! modelDescription are generated from [`CAPABILITIES`], and the calls obey the same flags.
+
+/// The FMI 2.0 Co-Simulation capability flags.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities {
+    pub needs_execution_tool: bool,
+    /// Any positive step, changing from step to step.
+    pub can_handle_variable_communication_step_size: bool,
+    /// `fmi2SetRealInputDerivatives` is supported.
+    pub can_interpolate_inputs: bool,
+    /// Highest order `fmi2GetRealOutputDerivatives` provides (0: none).
+    pub max_output_derivative_order: u32,
+    pub can_run_asynchronuously: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub can_not_use_memory_management_functions: bool,
+    /// `fmi2GetFMUstate`, `fmi2SetFMUstate` and `fmi2FreeFMUstate` are supported.
+    pub can_get_and_set_fmu_state: bool,
+    /// The serialization functions are supported.
+    pub can_serialize_fmu_state: bool,
+    /// `fmi2GetDirectionalDerivative` is supported.
+    pub provides_directional_derivative: bool,
+}
+
+/// The capabilities of every FMU of this layer.
+pub const CAPABILITIES: Capabilities = Capabilities {
+    needs_execution_tool: false,
+    can_handle_variable_communication_step_size: true,
+    can_interpolate_inputs: false,
+    max_output_derivative_order: 0,
+    can_run_asynchronuously: false,
+    can_be_instantiated_only_once_per_process: false,
+    can_not_use_memory_management_functions: true,
+    can_get_and_set_fmu_state: true,
+    can_serialize_fmu_state: true,
+    provides_directional_derivative: false,
+};
+
+impl Capabilities {
+    /// The `<CoSimulation>` attributes after `modelIdentifier`, in the order written.
+    pub fn attributes(&self) -> [(&'static str, String); 10] {
+        [
+            ("needsExecutionTool", self.needs_execution_tool.to_string()),
+            (
+                "canHandleVariableCommunicationStepSize",
+                self.can_handle_variable_communication_step_size.to_string(),
+            ),
+            (
+                "canInterpolateInputs",
+                self.can_interpolate_inputs.to_string(),
+            ),
+            (
+                "maxOutputDerivativeOrder",
+                self.max_output_derivative_order.to_string(),
+            ),
+            (
+                "canRunAsynchronuously",
+                self.can_run_asynchronuously.to_string(),
+            ),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                self.can_be_instantiated_only_once_per_process.to_string(),
+            ),
+            (
+                "canNotUseMemoryManagementFunctions",
+                self.can_not_use_memory_management_functions.to_string(),
+            ),
+            (
+                "canGetAndSetFMUstate",
+                self.can_get_and_set_fmu_state.to_string(),
+            ),
+            (
+                "canSerializeFMUstate",
+                self.can_serialize_fmu_state.to_string(),
+            ),
+            (
+                "providesDirectionalDerivative",
+                self.provides_directional_derivative.to_string(),
+            ),
+        ]
+    }
+
+    /// The `<CoSimulation>` element of model `identifier`.
+    pub fn co_simulation_element(&self, identifier: &str) -> String {
+        let attrs: String = self
+            .attributes()
+            .iter()
+            .map(|(name, value)| format!(" {name}=\"{value}\""))
+            .collect();
+        format!("<CoSimulation modelIdentifier=\"{identifier}\"{attrs}/>")
+    }
+}
+
+/// Why a call needing a capability the FMUs lack fails.
+pub fn unsupported(flag: &str, value: impl std::fmt::Display) -> String {
+    format!("not supported ({flag} is {value})")
+}
+
+// Flags whose behaviour is not a branch in the calls but the layer's design; changing one
+// needs code, so the build stops here first. `fmi2DoStep` takes any positive step; there is
+// no process-wide state, and memory comes from Rust's allocator; steps are synchronous
+// (`fmi2CancelStep` is allowed in no state); there is no input interpolation, no output
+// derivative and no directional derivative (those calls answer with `unsupported`).
+const _: () = assert!(
+    CAPABILITIES.can_handle_variable_communication_step_size
+        && !CAPABILITIES.can_be_instantiated_only_once_per_process
+        && CAPABILITIES.can_not_use_memory_management_functions
+        && !CAPABILITIES.needs_execution_tool
+        && !CAPABILITIES.can_run_asynchronuously
+        && !CAPABILITIES.can_interpolate_inputs
+        && CAPABILITIES.max_output_derivative_order == 0
+        && !CAPABILITIES.provides_directional_derivative
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_element_lists_every_flag_in_the_standard_order() {
+        assert_eq!(
+            CAPABILITIES.co_simulation_element("M"),
+            "<CoSimulation modelIdentifier=\"M\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>"
+        );
+    }
+}

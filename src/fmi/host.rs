@@ -1,0 +1,113 @@
+//! A model behind the layer with its variable values, type-erased so that one `Instance` type
+//! and one set of C functions serve every model.
+
+use std::any::Any;
+
+use super::codec::{StateReader, StateWriter};
+use super::model::{Diagnostics, FmuModel, VarDecl, scalar_name};
+use super::values::Values;
+
+/// A model behind the layer, with its variable values; type-erased so that one `Instance`
+/// type and one set of C functions serve every model.
+pub trait ModelHost: Send {
+    fn decls(&self) -> &'static [VarDecl];
+    fn values(&self) -> &Values;
+    fn values_mut(&mut self) -> &mut Values;
+    fn reset(&mut self);
+    fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64);
+    fn initialize(&mut self, time: f64, diag: &mut dyn Diagnostics) -> Result<(), String>;
+    fn update_outputs(&mut self, time: f64);
+    fn do_step(&mut self, time: f64, h: f64) -> Result<(), String>;
+    fn save_state(&self, w: &mut StateWriter);
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), String>;
+    fn clone_box(&self) -> Box<dyn ModelHost>;
+    /// Copies `other` into `self` if both host the same model.
+    fn assign_from(&mut self, other: &dyn ModelHost) -> bool;
+    fn as_any(&self) -> &dyn Any;
+}
+
+/// The generic host of one [`FmuModel`].
+#[derive(Clone)]
+pub struct Host<M: FmuModel> {
+    model: M,
+    values: Values,
+}
+
+impl<M: FmuModel> Host<M> {
+    pub fn new() -> Self {
+        let values = Values::from_start(M::VARIABLES);
+        Self {
+            model: M::new(&values),
+            values,
+        }
+    }
+}
+
+impl<M: FmuModel> Default for Host<M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<M: FmuModel> ModelHost for Host<M> {
+    fn decls(&self) -> &'static [VarDecl] {
+        M::VARIABLES
+    }
+    fn values(&self) -> &Values {
+        &self.values
+    }
+    fn values_mut(&mut self) -> &mut Values {
+        &mut self.values
+    }
+    fn reset(&mut self) {
+        *self = Self::new();
+    }
+    fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64) {
+        self.model.setup_experiment(tolerance, start_time);
+    }
+    fn initialize(&mut self, time: f64, diag: &mut dyn Diagnostics) -> Result<(), String> {
+        self.model.initialize(time, &mut self.values, diag)
+    }
+    fn update_outputs(&mut self, time: f64) {
+        self.model.update_outputs(time, &mut self.values);
+    }
+    fn do_step(&mut self, time: f64, h: f64) -> Result<(), String> {
+        self.model.do_step(time, h, &mut self.values)
+    }
+    fn save_state(&self, w: &mut StateWriter) {
+        w.f64s(self.values.as_slice());
+        self.model.save_state(w);
+    }
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), String> {
+        r.f64s_into(self.values.as_mut_slice())?;
+        if let Some((i, _)) = self
+            .values
+            .as_slice()
+            .iter()
+            .enumerate()
+            .find(|(_, x)| !x.is_finite())
+        {
+            return Err(format!(
+                "serialized state holds a non-finite value for {}",
+                scalar_name(M::VARIABLES, i).unwrap_or_default()
+            ));
+        }
+        self.model.load_state(r)
+    }
+    fn clone_box(&self) -> Box<dyn ModelHost> {
+        Box::new(self.clone())
+    }
+    fn assign_from(&mut self, other: &dyn ModelHost) -> bool {
+        match other.as_any().downcast_ref::<Self>() {
+            Some(o) => {
+                self.model.clone_from(&o.model);
+                self.values.clone_from(&o.values);
+                true
+            }
+            None => false,
+        }
+    }
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+}

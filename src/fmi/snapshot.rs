@@ -1,0 +1,73 @@
+//! Saved FMU states (`fmi2FMUstate`) and their serialized framing.
+
+use super::codec::{self, StateReader, StateWriter};
+use super::host::ModelHost;
+
+/// Tag in the first word of every [`Snapshot`], checked before a pointer is used as one.
+pub const SNAPSHOT_MAGIC: u64 = 0x5354_4154_4553_4d43;
+
+/// A saved FMU state (`fmi2FMUstate`): the model and values, the time, and whose it is.
+#[repr(C)]
+pub struct Snapshot {
+    pub(crate) magic: u64,
+    pub(super) guid: String,
+    pub(super) time: f64,
+    pub(super) last_successful_time: f64,
+    pub(super) host: Box<dyn ModelHost>,
+}
+
+/// Frames the `payload` of model `guid` as serialized-state bytes (see [`codec`] for the
+/// layout).
+pub fn frame(guid: &str, payload: &[u8]) -> Vec<u8> {
+    let mut w = StateWriter::new();
+    w.bytes(codec::MAGIC);
+    w.u32(codec::FORMAT_VERSION);
+    w.u32(guid.len() as u32);
+    w.bytes(guid.as_bytes());
+    w.u64(payload.len() as u64);
+    w.bytes(payload);
+    let mut bytes = w.into_bytes();
+    let sum = codec::fnv1a64(&bytes);
+    bytes.extend_from_slice(&sum.to_le_bytes());
+    bytes
+}
+
+/// The payload of `bytes` written by [`frame`] for model `guid`, after checking every field
+/// of the frame.
+pub fn unframe<'a>(guid: &str, bytes: &'a [u8]) -> Result<&'a [u8], String> {
+    if bytes.len() < codec::MAGIC.len() + 8 {
+        return Err(format!(
+            "serialized state is too short ({} bytes)",
+            bytes.len()
+        ));
+    }
+    let (body, sum) = bytes.split_at(bytes.len() - 8);
+    let mut r = StateReader::new(body);
+    if r.take(codec::MAGIC.len())? != codec::MAGIC {
+        return Err("these bytes are not a serialized state of this FMU".into());
+    }
+    let version = r.u32()?;
+    if version != codec::FORMAT_VERSION {
+        return Err(format!(
+            "serialized state has format version {version}; this FMU reads version {}",
+            codec::FORMAT_VERSION
+        ));
+    }
+    let guid_len = r.u32()? as usize;
+    let found = r.take(guid_len)?;
+    if found != guid.as_bytes() {
+        return Err(format!(
+            "serialized state belongs to the model with GUID {}, not {}",
+            String::from_utf8_lossy(found),
+            guid
+        ));
+    }
+    let payload_len = r.u64()?;
+    let payload = r.take(usize::try_from(payload_len).map_err(|_| "payload too long")?)?;
+    r.finish()?;
+    let expected = u64::from_le_bytes(sum.try_into().map_err(|_| "bad checksum field")?);
+    if codec::fnv1a64(body) != expected {
+        return Err("serialized state is corrupted (checksum mismatch)".into());
+    }
+    Ok(payload)
+}
