@@ -61,7 +61,7 @@ pub struct Trajectory<const N: usize> {
 
 impl Trajectory<2> {
     /// The reference of Section 5.2 (also 5.3).
-    pub fn paper_5_2() -> Self {
+    pub const fn paper_5_2() -> Self {
         Self {
             kind: ProfileKind::Sinusoid,
             amplitude: [0.5, 0.4],

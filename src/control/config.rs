@@ -1,6 +1,6 @@
 //! Controller parameters, their Table 1 defaults and their validation.
 
-use nalgebra::SVector;
+use nalgebra::{ArrayStorage, SVector};
 
 use super::ControlError;
 
@@ -161,8 +161,10 @@ pub const DEFAULT_CTC_KD: f64 = 20.0;
 
 impl<const N: usize> ControllerConfig<N> {
     /// Table 1 of the paper for every joint (plus σ = 0.05, a = 5, wide limits, CTC ω_n = 10).
-    pub fn table1(law: Law) -> Self {
-        let v = |x: f64| SVector::<f64, N>::repeat(x);
+    pub const fn table1(law: Law) -> Self {
+        const fn v<const N: usize>(x: f64) -> SVector<f64, N> {
+            SVector::from_array_storage(ArrayStorage([[x; N]; 1]))
+        }
         Self {
             law,
             surface: SurfaceParams {

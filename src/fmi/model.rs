@@ -350,7 +350,8 @@ impl VarDecl {
         self
     }
 
-    /// Start values per element, for an array whose elements start differently.
+    /// Start values per element (replacing the constructor's start value), for an array
+    /// whose start values come from a default vector or differ per element.
     pub const fn start_each(mut self, starts: &'static [f64]) -> Self {
         self.start = Start::Each(starts);
         self

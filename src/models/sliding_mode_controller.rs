@@ -4,7 +4,7 @@
 use crate::control::{
     AdaptiveLaw, AnftsmcParams, AnsmcParams, ChiForm, CompensationParams, Controller,
     ControllerConfig, CtcParams, Inputs, Law, Output, State, SuperTwistingParams, SurfaceParams,
-    TorqueLimits, config::DEFAULT_SIGMA, config::DEFAULT_TAU_LIMIT,
+    TorqueLimits,
 };
 use crate::declare_variables;
 use crate::dynamics::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
@@ -20,6 +20,16 @@ pub static ADAPTIVE_LAW: EnumType =
     enum_type::<AdaptiveLaw>("AdaptiveLaw", "Adaptive law of L for ASTSMC and ASTSMCSC");
 pub static CHI_FORM: EnumType =
     enum_type::<ChiForm>("ChiForm", "Auxiliary system (26) of ASTSMCSC");
+
+/// The start values: Table 1 (with the defaults where the paper gives none) and the nominal
+/// model of Section 5.2, from the pure-Rust configuration.
+const DEFAULT: ControllerConfig<2> = ControllerConfig::table1(Law::Astsmc);
+const NOMINAL: TwoLinkParams = TwoLinkParams::paper_nominal();
+
+/// The per-joint start values of a default vector.
+const fn per_joint(v: &'static SVector<f64, 2>) -> &'static [f64] {
+    &v.data.0[0]
+}
 
 declare_variables! {
     pub struct Var: VARIABLES {
@@ -44,46 +54,65 @@ declare_variables! {
             ]),
         GainConditionOk => VarDecl::boolean_output("gain_condition_ok", "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints"),
 
-        ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, Law::Astsmc.ordinal(), "Control law"),
-        AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, AdaptiveLaw::PaperEq8.ordinal(), "Adaptive law of L (ASTSMC, ASTSMCSC)"),
-        ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, ChiForm::Printed.ordinal(), "Form of the auxiliary system (26) (ASTSMCSC)"),
-        Alpha => VarDecl::parameter_1("alpha", 0.5, "Exponent alpha of the surface (2), 0 < alpha < 1"),
-        Theta[2] => VarDecl::parameter_1("theta", 0.1, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)"),
-        Hbar1[2] => VarDecl::parameter("hbar1", 1.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable(),
-        Hbar2[2] => VarDecl::parameter_1("hbar2", 1.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable(),
-        K1[2] => VarDecl::parameter_1("k1", 1.0, "Gain k1 of eq. (7), joint {i}").tunable(),
-        K2[2] => VarDecl::parameter_1("k2", 1.0, "Gain k2 of eq. (7), joint {i}").tunable(),
-        K3[2] => VarDecl::parameter_1("k3", 1.0, "Gain k3 of eq. (7), joint {i}").tunable(),
-        K4[2] => VarDecl::parameter_1("k4", 1.0, "Gain k4 of eq. (7), joint {i}").tunable(),
-        L0 => VarDecl::parameter_1("L0", 1.0, "Initial adaptive coefficient L (> 0)"),
-        LMin => VarDecl::parameter_1("L_min", 0.1, "Floor L_min of law (8) (> 0)"),
-        R => VarDecl::parameter("r", 10.0, "1/s", "Rate r of laws (8) and (40) (> 0); the step must be shorter than L_min/r"),
-        Kappa => VarDecl::parameter("kappa", 2.0, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
-        Sigma => VarDecl::parameter("sigma", DEFAULT_SIGMA, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
-        A[2] => VarDecl::parameter("a", 5.0, "1/s", "Decay rate a of the auxiliary system (26), joint {i}").tunable(),
-        TauMax[2] => VarDecl::parameter("tau_max", DEFAULT_TAU_LIMIT, "N.m", "Upper torque limit tau_u of joint {i}, eq. (25)"),
-        TauMin[2] => VarDecl::parameter("tau_min", -DEFAULT_TAU_LIMIT, "N.m", "Lower torque limit tau_l of joint {i}, eq. (25) (<= tau_max[{i}])"),
-        M1Nom => VarDecl::parameter("m1_nom", 0.3, "kg", "Nominal point mass of link 1 (m10, > 0)"),
-        M2Nom => VarDecl::parameter("m2_nom", 1.0, "kg", "Nominal point mass of link 2 (m20, > 0)"),
-        L1Nom => VarDecl::parameter("l1_nom", 1.0, "m", "Nominal length of link 1 (l10, > 0)"),
-        L2Nom => VarDecl::parameter("l2_nom", 0.8, "m", "Nominal length of link 2 (l20, > 0)"),
-        J1Nom => VarDecl::parameter("J1_nom", 3.0, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
-        J2Nom => VarDecl::parameter("J2_nom", 3.0, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
-        GNom => VarDecl::parameter("g_nom", 9.8, "m/s2", "Nominal gravitational acceleration"),
-        AnL1[2] => VarDecl::parameter_1("anftsmc_l1", 0.1, "ANFTSMC surface gain l1, joint {i}").tunable(),
-        AnL2[2] => VarDecl::parameter_1("anftsmc_l2", 0.1, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable(),
-        AnBeta1 => VarDecl::parameter_1("anftsmc_beta1", 2.0, "ANFTSMC exponent beta1 (>= 1)"),
-        AnBeta2 => VarDecl::parameter_1("anftsmc_beta2", 1.5, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
-        AnH[2] => VarDecl::parameter("anftsmc_h", 5.0, "1/s", "ANFTSMC linear reaching gain h, joint {i}").tunable(),
-        AnLambda0 => VarDecl::parameter_1("anftsmc_lambda0", 50.0, "ANFTSMC adaptation rate of b0_hat").tunable(),
-        AnLambda1 => VarDecl::parameter_1("anftsmc_lambda1", 50.0, "ANFTSMC adaptation rate of b1_hat").tunable(),
-        AnLambda2 => VarDecl::parameter_1("anftsmc_lambda2", 20.0, "ANFTSMC adaptation rate of b2_hat").tunable(),
-        AsRho[2] => VarDecl::parameter("ansmc_rho", 5.0, "1/s", "ANSMC surface gain rho, joint {i}").tunable(),
-        AsG[2] => VarDecl::parameter_1("ansmc_G", 1.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable(),
-        AsVs1[2] => VarDecl::parameter("ansmc_varsigma1", 20.0, "1/s", "ANSMC reaching gain varsigma1, joint {i}").tunable(),
-        AsVs2[2] => VarDecl::parameter_1("ansmc_varsigma2", 10.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable(),
-        CtcKp[2] => VarDecl::parameter("ctc_kp", 100.0, "1/s2", "CTC_PD proportional gain Kp, joint {i} (not in the paper)").tunable(),
-        CtcKd[2] => VarDecl::parameter("ctc_kd", 20.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable(),
+        ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, DEFAULT.law.ordinal(), "Control law"),
+        AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, DEFAULT.st.adaptive_law.ordinal(), "Adaptive law of L (ASTSMC, ASTSMCSC)"),
+        ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, DEFAULT.comp.form.ordinal(), "Form of the auxiliary system (26) (ASTSMCSC)"),
+        Alpha => VarDecl::parameter_1("alpha", DEFAULT.surface.alpha, "Exponent alpha of the surface (2), 0 < alpha < 1"),
+        Theta[2] => VarDecl::parameter_1("theta", 0.0, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)")
+            .start_each(per_joint(&DEFAULT.surface.theta)),
+        Hbar1[2] => VarDecl::parameter("hbar1", 0.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.surface.hbar1)),
+        Hbar2[2] => VarDecl::parameter_1("hbar2", 0.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.surface.hbar2)),
+        K1[2] => VarDecl::parameter_1("k1", 0.0, "Gain k1 of eq. (7), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.st.k1)),
+        K2[2] => VarDecl::parameter_1("k2", 0.0, "Gain k2 of eq. (7), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.st.k2)),
+        K3[2] => VarDecl::parameter_1("k3", 0.0, "Gain k3 of eq. (7), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.st.k3)),
+        K4[2] => VarDecl::parameter_1("k4", 0.0, "Gain k4 of eq. (7), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.st.k4)),
+        L0 => VarDecl::parameter_1("L0", DEFAULT.st.l0, "Initial adaptive coefficient L (> 0)"),
+        LMin => VarDecl::parameter_1("L_min", DEFAULT.st.l_min, "Floor L_min of law (8) (> 0)"),
+        R => VarDecl::parameter("r", DEFAULT.st.r, "1/s", "Rate r of laws (8) and (40) (> 0); the step must be shorter than L_min/r"),
+        Kappa => VarDecl::parameter("kappa", DEFAULT.st.kappa, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
+        Sigma => VarDecl::parameter("sigma", DEFAULT.st.sigma, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
+        A[2] => VarDecl::parameter("a", 0.0, "1/s", "Decay rate a of the auxiliary system (26), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.comp.a)),
+        TauMax[2] => VarDecl::parameter("tau_max", 0.0, "N.m", "Upper torque limit tau_u of joint {i}, eq. (25)")
+            .start_each(per_joint(&DEFAULT.limits.tau_max)),
+        TauMin[2] => VarDecl::parameter("tau_min", 0.0, "N.m", "Lower torque limit tau_l of joint {i}, eq. (25) (<= tau_max[{i}])")
+            .start_each(per_joint(&DEFAULT.limits.tau_min)),
+        M1Nom => VarDecl::parameter("m1_nom", NOMINAL.m1, "kg", "Nominal point mass of link 1 (m10, > 0)"),
+        M2Nom => VarDecl::parameter("m2_nom", NOMINAL.m2, "kg", "Nominal point mass of link 2 (m20, > 0)"),
+        L1Nom => VarDecl::parameter("l1_nom", NOMINAL.l1, "m", "Nominal length of link 1 (l10, > 0)"),
+        L2Nom => VarDecl::parameter("l2_nom", NOMINAL.l2, "m", "Nominal length of link 2 (l20, > 0)"),
+        J1Nom => VarDecl::parameter("J1_nom", NOMINAL.j1, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
+        J2Nom => VarDecl::parameter("J2_nom", NOMINAL.j2, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
+        GNom => VarDecl::parameter("g_nom", NOMINAL.g, "m/s2", "Nominal gravitational acceleration"),
+        AnL1[2] => VarDecl::parameter_1("anftsmc_l1", 0.0, "ANFTSMC surface gain l1, joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.anftsmc.l1)),
+        AnL2[2] => VarDecl::parameter_1("anftsmc_l2", 0.0, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable()
+            .start_each(per_joint(&DEFAULT.anftsmc.l2)),
+        AnBeta1 => VarDecl::parameter_1("anftsmc_beta1", DEFAULT.anftsmc.beta1, "ANFTSMC exponent beta1 (>= 1)"),
+        AnBeta2 => VarDecl::parameter_1("anftsmc_beta2", DEFAULT.anftsmc.beta2, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
+        AnH[2] => VarDecl::parameter("anftsmc_h", 0.0, "1/s", "ANFTSMC linear reaching gain h, joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.anftsmc.h)),
+        AnLambda0 => VarDecl::parameter_1("anftsmc_lambda0", DEFAULT.anftsmc.lambda0, "ANFTSMC adaptation rate of b0_hat").tunable(),
+        AnLambda1 => VarDecl::parameter_1("anftsmc_lambda1", DEFAULT.anftsmc.lambda1, "ANFTSMC adaptation rate of b1_hat").tunable(),
+        AnLambda2 => VarDecl::parameter_1("anftsmc_lambda2", DEFAULT.anftsmc.lambda2, "ANFTSMC adaptation rate of b2_hat").tunable(),
+        AsRho[2] => VarDecl::parameter("ansmc_rho", 0.0, "1/s", "ANSMC surface gain rho, joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.ansmc.rho)),
+        AsG[2] => VarDecl::parameter_1("ansmc_G", 0.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.ansmc.g)),
+        AsVs1[2] => VarDecl::parameter("ansmc_varsigma1", 0.0, "1/s", "ANSMC reaching gain varsigma1, joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.ansmc.varsigma1)),
+        AsVs2[2] => VarDecl::parameter_1("ansmc_varsigma2", 0.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable()
+            .start_each(per_joint(&DEFAULT.ansmc.varsigma2)),
+        CtcKp[2] => VarDecl::parameter("ctc_kp", 0.0, "1/s2", "CTC_PD proportional gain Kp, joint {i} (not in the paper)").tunable()
+            .start_each(per_joint(&DEFAULT.ctc.kp)),
+        CtcKd[2] => VarDecl::parameter("ctc_kd", 0.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable()
+            .start_each(per_joint(&DEFAULT.ctc.kd)),
     }
 }
 

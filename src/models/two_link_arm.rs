@@ -22,6 +22,18 @@ pub static DISTURBANCE: EnumType =
     enum_type::<DisturbanceKind>("Disturbance", "Built-in disturbance torque");
 pub static INTEGRATOR: EnumType = enum_type::<IntegratorKind>("Integrator", "Integration method");
 
+/// The start values, from the pure-Rust plant's defaults.
+const DEFAULT: PlantParams = PlantParams::DEFAULT;
+
+/// The dopri54 settings the variables start from.
+const DOPRI: Integrator = Integrator::dopri_default();
+const fn dopri_tolerances() -> (f64, f64) {
+    match DOPRI {
+        Integrator::DormandPrince54 { rtol, atol, .. } => (rtol, atol),
+        Integrator::Rk4 { .. } => panic!("dopri_default is a Dormand-Prince integrator"),
+    }
+}
+
 declare_variables! {
     pub struct Var: VARIABLES {
         Tau[2] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)"),
@@ -31,26 +43,26 @@ declare_variables! {
         QTrue[2] => VarDecl::output("q_true", "rad", "True angle of joint {i}"),
         DqTrue[2] => VarDecl::output("dq_true", "rad/s", "True velocity of joint {i}"),
         Energy => VarDecl::output("energy", "J", "Total mechanical energy 1/2 dq' M dq + V of the true state (consistent model)"),
-        M1 => VarDecl::parameter("m1", 0.5, "kg", "Point mass at the end of link 1 (> 0)"),
-        M2 => VarDecl::parameter("m2", 1.5, "kg", "Point mass at the end of link 2 (> 0)"),
-        L1 => VarDecl::parameter("l1", 1.0, "m", "Length of link 1 (> 0)"),
-        L2 => VarDecl::parameter("l2", 0.8, "m", "Length of link 2 (> 0)"),
-        J1 => VarDecl::parameter("J1", 5.0, "kg.m2", "Rotational inertia at joint 1 (> 0)"),
-        J2 => VarDecl::parameter("J2", 5.0, "kg.m2", "Rotational inertia at joint 2 (> 0)"),
-        G => VarDecl::parameter("g", 9.8, "m/s2", "Gravitational acceleration (angles from the horizontal)"),
-        Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}").start_each(&[0.7, -0.1]),
-        Dq0[2] => VarDecl::parameter("dq0", 0.0, "rad/s", "Initial velocity of joint {i}"),
-        ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, TwoLinkForm::Consistent.ordinal(), "Equations of motion: consistent (default) or as printed in the paper"),
-        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, DisturbanceKind::Paper52.ordinal(), "Built-in disturbance torque tau_d"),
-        DisturbanceScale => VarDecl::parameter_1("disturbance_scale", 1.0, "Factor applied to the built-in disturbance"),
-        NoiseQ => VarDecl::parameter("noise_q", 0.0, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
-        NoiseDq => VarDecl::parameter("noise_dq", 0.0, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
-        Seed => VarDecl::integer_parameter("seed", 0, "Seed of the noise generator"),
-        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, IntegratorKind::Rk4.ordinal(), "Integration method"),
+        M1 => VarDecl::parameter("m1", DEFAULT.arm.m1, "kg", "Point mass at the end of link 1 (> 0)"),
+        M2 => VarDecl::parameter("m2", DEFAULT.arm.m2, "kg", "Point mass at the end of link 2 (> 0)"),
+        L1 => VarDecl::parameter("l1", DEFAULT.arm.l1, "m", "Length of link 1 (> 0)"),
+        L2 => VarDecl::parameter("l2", DEFAULT.arm.l2, "m", "Length of link 2 (> 0)"),
+        J1 => VarDecl::parameter("J1", DEFAULT.arm.j1, "kg.m2", "Rotational inertia at joint 1 (> 0)"),
+        J2 => VarDecl::parameter("J2", DEFAULT.arm.j2, "kg.m2", "Rotational inertia at joint 2 (> 0)"),
+        G => VarDecl::parameter("g", DEFAULT.arm.g, "m/s2", "Gravitational acceleration (angles from the horizontal)"),
+        Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}").start_each(&DEFAULT.q0),
+        Dq0[2] => VarDecl::parameter("dq0", 0.0, "rad/s", "Initial velocity of joint {i}").start_each(&DEFAULT.dq0),
+        ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, DEFAULT.form.ordinal(), "Equations of motion: consistent (default) or as printed in the paper"),
+        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, DEFAULT.disturbance.kind.ordinal(), "Built-in disturbance torque tau_d"),
+        DisturbanceScale => VarDecl::parameter_1("disturbance_scale", DEFAULT.disturbance.scale, "Factor applied to the built-in disturbance"),
+        NoiseQ => VarDecl::parameter("noise_q", DEFAULT.noise_q, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
+        NoiseDq => VarDecl::parameter("noise_dq", DEFAULT.noise_dq, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
+        Seed => VarDecl::integer_parameter("seed", DEFAULT.seed as i32, "Seed of the noise generator"),
+        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, DEFAULT.integrator.kind().ordinal(), "Integration method"),
         MaxStep => VarDecl::parameter("max_step", RK4_DEFAULT_MAX_STEP, "s", "Largest rk4 step (> 0)"),
         DopriMaxStep => VarDecl::parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
-        RelTol => VarDecl::parameter_1("rel_tol", 1e-8, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
-        AbsTol => VarDecl::parameter_1("abs_tol", 1e-10, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
+        RelTol => VarDecl::parameter_1("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
+        AbsTol => VarDecl::parameter_1("abs_tol", dopri_tolerances().1, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
     }
 }
 

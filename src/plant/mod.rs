@@ -41,12 +41,17 @@ pub struct Disturbance {
     pub scale: f64,
 }
 
+impl Disturbance {
+    /// Section 5.2's disturbance at full scale.
+    pub const DEFAULT: Self = Self {
+        kind: DisturbanceKind::Paper52,
+        scale: 1.0,
+    };
+}
+
 impl Default for Disturbance {
     fn default() -> Self {
-        Self {
-            kind: DisturbanceKind::Paper52,
-            scale: 1.0,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -99,7 +104,7 @@ crate::choice_enum! {
 
 impl Integrator {
     /// The method, without its settings.
-    pub fn kind(&self) -> IntegratorKind {
+    pub const fn kind(&self) -> IntegratorKind {
         match self {
             Integrator::Rk4 { .. } => IntegratorKind::Rk4,
             Integrator::DormandPrince54 { .. } => IntegratorKind::DormandPrince54,
@@ -109,14 +114,18 @@ impl Integrator {
 
 impl Default for Integrator {
     fn default() -> Self {
-        Self::Rk4 {
-            max_step: RK4_DEFAULT_MAX_STEP,
-        }
+        Self::DEFAULT
     }
 }
 
 impl Integrator {
-    pub fn dopri_default() -> Self {
+    /// RK4 with its default largest step.
+    pub const DEFAULT: Self = Self::Rk4 {
+        max_step: RK4_DEFAULT_MAX_STEP,
+    };
+
+    /// Dormand-Prince with its default tolerances and largest step.
+    pub const fn dopri_default() -> Self {
         Self::DormandPrince54 {
             rtol: 1e-8,
             atol: 1e-10,
@@ -144,19 +153,24 @@ pub struct PlantParams {
     pub integrator: Integrator,
 }
 
+impl PlantParams {
+    /// The paper's true arm, the Section 5.2 initial state and disturbance, no noise, RK4.
+    pub const DEFAULT: Self = Self {
+        arm: TwoLinkParams::paper_true(),
+        form: TwoLinkForm::Consistent,
+        q0: [0.7, -0.1],
+        dq0: [0.0, 0.0],
+        disturbance: Disturbance::DEFAULT,
+        noise_q: 0.0,
+        noise_dq: 0.0,
+        seed: 0,
+        integrator: Integrator::DEFAULT,
+    };
+}
+
 impl Default for PlantParams {
     fn default() -> Self {
-        Self {
-            arm: TwoLinkParams::paper_true(),
-            form: TwoLinkForm::Consistent,
-            q0: [0.7, -0.1],
-            dq0: [0.0, 0.0],
-            disturbance: Disturbance::default(),
-            noise_q: 0.0,
-            noise_dq: 0.0,
-            seed: 0,
-            integrator: Integrator::default(),
-        }
+        Self::DEFAULT
     }
 }
 
