@@ -8,6 +8,11 @@
 //! [`closed_loop`] couples the pure-Rust parts without FMI, as the reference for the
 //! co-simulation.
 
+// `unsafe` is confined to the C API (`fmi::ffi`, which allows it), and every block there says
+// why it is sound.
+#![deny(unsafe_code)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod choice;
 pub mod closed_loop;
 pub mod control;
