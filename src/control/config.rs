@@ -14,7 +14,7 @@ crate::choice_enum! {
         Astsmcsc => ("ASTSMCSC", "ASTSMC with saturation compensation, eqs. (25)-(30)"),
         /// Adaptive non-singular fast terminal SMC, (38) (ref. [26]).
         Anftsmc => ("ANFTSMC", "adaptive non-singular fast terminal SMC, eq. (38) (ref. [26])"),
-        /// Adaptive nonlinear SMC, (39) (ref. [36]), read as in NOTES.md.
+        /// Adaptive nonlinear SMC, (39) (ref. [36]), read as docs/controller.md explains.
         Ansmc => ("ANSMC", "adaptive nonlinear SMC, eq. (39) (ref. [36])"),
         /// Computed-torque PD baseline `τ = C0 q̇ + G0 + M0 (q̈d − Kd ė − Kp e)`.
         CtcPd => (
@@ -51,7 +51,7 @@ crate::choice_enum! {
     pub enum ChiForm {
         /// As printed: `χ̇ = −a χ + τ̃`.
         Printed => ("printed", "as printed: dchi = -a chi + (tau - tau_cmd)"),
-        /// `χ̇ = −a χ + M0⁻¹ τ̃`, with which the χ terms cancel exactly in `s̄̇` (NOTES.md).
+        /// `χ̇ = −a χ + M0⁻¹ τ̃`, with which the χ terms cancel exactly in `s̄̇` (docs/controller.md).
         M0Scaled => (
             "m0_scaled",
             "dchi = -a chi + M0^-1 (tau - tau_cmd), exact cancellation in ds_bar"

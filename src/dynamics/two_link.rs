@@ -75,7 +75,7 @@ crate::choice_enum! {
     /// Which equations of motion the arm uses.
     #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
     pub enum TwoLinkForm {
-        /// Physically consistent equations (`NOTES.md`); the default.
+        /// Physically consistent equations (docs/plant.md); the default.
         #[default]
         Consistent => (
             "consistent",

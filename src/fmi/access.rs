@@ -5,29 +5,35 @@ use super::model::{Causality, ScalarVariable, SetPhase, VarType};
 /// Outcome of a check: OK, or the reason it failed.
 type Outcome<T = ()> = Result<T, String>;
 
-/// Which typed get/set call is used.
+/// The type of the values a get or set call passes (`fmi2GetReal` and `fmi2SetReal` pass
+/// Reals, ...), checked against each variable's declared [`VarType`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GetKind {
+pub enum ValueType {
     Real,
     Integer,
     Boolean,
 }
 
-impl GetKind {
+impl ValueType {
+    /// Whether values of this type read and write variables of type `ty` (enumerations are
+    /// read and written as Integers).
     pub(super) fn matches(self, ty: VarType) -> bool {
         matches!(
             (self, ty),
-            (GetKind::Real, VarType::Real)
-                | (GetKind::Integer, VarType::Integer | VarType::Enumeration(_))
-                | (GetKind::Boolean, VarType::Boolean)
+            (ValueType::Real, VarType::Real)
+                | (
+                    ValueType::Integer,
+                    VarType::Integer | VarType::Enumeration(_)
+                )
+                | (ValueType::Boolean, VarType::Boolean)
         )
     }
 
     pub(super) fn name(self) -> &'static str {
         match self {
-            GetKind::Real => "Real",
-            GetKind::Integer => "Integer",
-            GetKind::Boolean => "Boolean",
+            ValueType::Real => "Real",
+            ValueType::Integer => "Integer",
+            ValueType::Boolean => "Boolean",
         }
     }
 }
@@ -46,7 +52,7 @@ pub(super) fn check_settable(
     vr: u32,
     d: &ScalarVariable,
     x: f64,
-    kind: GetKind,
+    kind: ValueType,
     phase: SetPhase,
 ) -> Outcome {
     if !kind.matches(d.ty) {

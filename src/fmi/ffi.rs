@@ -21,7 +21,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi_sys::fmi2::*;
 
-use super::access::GetKind;
+use super::access::ValueType;
 use super::capabilities::{CAPABILITIES, unsupported};
 use super::fmi2_machine::{Call, Status};
 use super::instance::{INSTANCE_MAGIC, Instance};
@@ -438,7 +438,7 @@ pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 fn get_values<T>(
     c: fmi2Component,
     call: Call,
-    kind: GetKind,
+    kind: ValueType,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut T,
@@ -457,7 +457,7 @@ fn get_values<T>(
 fn set_values<T: Copy + std::fmt::Debug>(
     c: fmi2Component,
     call: Call,
-    kind: GetKind,
+    kind: ValueType,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const T,
@@ -480,7 +480,7 @@ pub extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    get_values(c, Call::GetReal, GetKind::Real, vr, nvr, value, |x| x)
+    get_values(c, Call::GetReal, ValueType::Real, vr, nvr, value, |x| x)
 }
 
 #[unsafe(no_mangle)]
@@ -490,9 +490,15 @@ pub extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    get_values(c, Call::GetInteger, GetKind::Integer, vr, nvr, value, |x| {
-        x as fmi2Integer
-    })
+    get_values(
+        c,
+        Call::GetInteger,
+        ValueType::Integer,
+        vr,
+        nvr,
+        value,
+        |x| x as fmi2Integer,
+    )
 }
 
 #[unsafe(no_mangle)]
@@ -502,9 +508,15 @@ pub extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    get_values(c, Call::GetBoolean, GetKind::Boolean, vr, nvr, value, |x| {
-        fmi2Boolean::from(x != 0.0)
-    })
+    get_values(
+        c,
+        Call::GetBoolean,
+        ValueType::Boolean,
+        vr,
+        nvr,
+        value,
+        |x| fmi2Boolean::from(x != 0.0),
+    )
 }
 
 #[unsafe(no_mangle)]
@@ -530,7 +542,7 @@ pub extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    set_values(c, Call::SetReal, GetKind::Real, vr, nvr, value, |x| x)
+    set_values(c, Call::SetReal, ValueType::Real, vr, nvr, value, |x| x)
 }
 
 #[unsafe(no_mangle)]
@@ -543,7 +555,7 @@ pub extern "C" fn fmi2SetInteger(
     set_values(
         c,
         Call::SetInteger,
-        GetKind::Integer,
+        ValueType::Integer,
         vr,
         nvr,
         value,
@@ -558,9 +570,17 @@ pub extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    set_values(c, Call::SetBoolean, GetKind::Boolean, vr, nvr, value, |b| {
-        if b != 0 { 1.0 } else { 0.0 }
-    })
+    set_values(
+        c,
+        Call::SetBoolean,
+        ValueType::Boolean,
+        vr,
+        nvr,
+        value,
+        |b| {
+            if b != 0 { 1.0 } else { 0.0 }
+        },
+    )
 }
 
 #[unsafe(no_mangle)]

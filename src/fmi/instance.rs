@@ -3,7 +3,7 @@
 //! to a model. The C ABI in [`super::ffi`] only converts pointers into the slices and strings
 //! used here.
 
-use super::access::{GetKind, check_settable, type_name};
+use super::access::{ValueType, check_settable, type_name};
 use super::capabilities::{CAPABILITIES, unsupported};
 use super::codec::{StateReader, StateWriter};
 use super::fmi2_machine::{Call, MachineState, Status};
@@ -292,7 +292,7 @@ impl Instance {
     pub fn get(
         &mut self,
         vrs: &[u32],
-        kind: GetKind,
+        kind: ValueType,
         mut write: impl FnMut(usize, f64),
     ) -> Outcome {
         if vrs.is_empty() {
@@ -320,7 +320,7 @@ impl Instance {
 
     /// Sets values of `kind`, the i-th being `read(i)`. All values are checked first: on any
     /// error nothing is stored.
-    pub fn set(&mut self, vrs: &[u32], kind: GetKind, read: impl Fn(usize) -> f64) -> Outcome {
+    pub fn set(&mut self, vrs: &[u32], kind: ValueType, read: impl Fn(usize) -> f64) -> Outcome {
         let phase = match self.state {
             MachineState::StepComplete => SetPhase::StepComplete,
             _ => SetPhase::BeforeInitExit,
@@ -505,9 +505,9 @@ mod tests {
 
     crate::declare_variables! {
         struct Var: VARIABLES {
-            U => VarDecl::input_1("u", 0.0, "Input"),
-            Y => VarDecl::output_1("y", "Twice the input").feedthrough(),
-            Gain => VarDecl::parameter_1("gain", 2.0, "Factor").tunable(),
+            U => VarDecl::dimensionless_input("u", 0.0, "Input"),
+            Y => VarDecl::dimensionless_output("y", "Twice the input").feedthrough(),
+            Gain => VarDecl::dimensionless_parameter("gain", 2.0, "Factor").tunable(),
         }
     }
 
@@ -645,7 +645,7 @@ mod tests {
     fn a_failed_call_moves_to_error_where_only_reset_brings_it_back() {
         let (mut i, log) = initialized();
         i.run(Call::SetReal, |i| {
-            i.set(&[Var::U.index() as u32], GetKind::Real, |_| -1.0)
+            i.set(&[Var::U.index() as u32], ValueType::Real, |_| -1.0)
         })
         .unwrap();
         assert_eq!(
@@ -661,7 +661,7 @@ mod tests {
         // Getters still answer, with the outputs as they were for the inputs of the failed step.
         let mut y = f64::NAN;
         i.run(Call::GetReal, |i| {
-            i.get(&[Var::Y.index() as u32], GetKind::Real, |_, x| y = x)
+            i.get(&[Var::Y.index() as u32], ValueType::Real, |_, x| y = x)
         })
         .unwrap();
         assert_eq!(y, -2.0);
@@ -673,15 +673,15 @@ mod tests {
     fn a_set_is_checked_against_the_state_it_happens_in() {
         let (mut i, _) = instance();
         let gain = [Var::Gain.index() as u32];
-        i.run(Call::SetReal, |i| i.set(&gain, GetKind::Real, |_| 3.0))
+        i.run(Call::SetReal, |i| i.set(&gain, ValueType::Real, |_| 3.0))
             .unwrap();
         let (mut i, _) = initialized();
         // Tunable: settable between steps too; an output never.
-        i.run(Call::SetReal, |i| i.set(&gain, GetKind::Real, |_| 4.0))
+        i.run(Call::SetReal, |i| i.set(&gain, ValueType::Real, |_| 4.0))
             .unwrap();
         let y = [Var::Y.index() as u32];
         assert_eq!(
-            i.run(Call::SetReal, |i| i.set(&y, GetKind::Real, |_| 1.0)),
+            i.run(Call::SetReal, |i| i.set(&y, ValueType::Real, |_| 1.0)),
             Err(Status::Error)
         );
     }
@@ -690,7 +690,7 @@ mod tests {
     fn a_state_saved_and_serialized_restores_the_time_and_values() {
         let (mut i, _) = initialized();
         let u = [Var::U.index() as u32];
-        i.run(Call::SetReal, |i| i.set(&u, GetKind::Real, |_| 1.5))
+        i.run(Call::SetReal, |i| i.set(&u, ValueType::Real, |_| 1.5))
             .unwrap();
         i.run(Call::DoStep, |i| i.do_step(0.0, 0.25)).unwrap();
         let s = i
@@ -698,7 +698,7 @@ mod tests {
             .unwrap()
             .unwrap();
         let bytes = i.serialize(&s).unwrap();
-        i.run(Call::SetReal, |i| i.set(&u, GetKind::Real, |_| 7.0))
+        i.run(Call::SetReal, |i| i.set(&u, ValueType::Real, |_| 7.0))
             .unwrap();
         i.run(Call::DoStep, |i| i.do_step(0.25, 0.25)).unwrap();
         let back = i.deserialize(&bytes).unwrap();
@@ -707,7 +707,7 @@ mod tests {
         assert_eq!(i.time(), 0.25);
         let mut y = 0.0;
         i.run(Call::GetReal, |i| {
-            i.get(&[Var::Y.index() as u32], GetKind::Real, |_, x| y = x)
+            i.get(&[Var::Y.index() as u32], ValueType::Real, |_, x| y = x)
         })
         .unwrap();
         assert_eq!(y, 3.0);

@@ -189,7 +189,11 @@ impl VarDecl {
     }
 
     /// A Real parameter without a unit (a dimensionless number).
-    pub const fn parameter_1(name: &'static str, start: f64, description: &'static str) -> Self {
+    pub const fn dimensionless_parameter(
+        name: &'static str,
+        start: f64,
+        description: &'static str,
+    ) -> Self {
         Self::base(
             name,
             VarType::Real,
@@ -277,7 +281,11 @@ impl VarDecl {
     }
 
     /// A dimensionless continuous Real input.
-    pub const fn input_1(name: &'static str, start: f64, description: &'static str) -> Self {
+    pub const fn dimensionless_input(
+        name: &'static str,
+        start: f64,
+        description: &'static str,
+    ) -> Self {
         Self::base(
             name,
             VarType::Real,
@@ -303,7 +311,7 @@ impl VarDecl {
     }
 
     /// A dimensionless continuous Real output.
-    pub const fn output_1(name: &'static str, description: &'static str) -> Self {
+    pub const fn dimensionless_output(name: &'static str, description: &'static str) -> Self {
         Self::base(
             name,
             VarType::Real,

@@ -43,10 +43,10 @@ declare_variables! {
         TauCmd[2] => VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough(),
         E[2] => VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough(),
         S[2] => VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
-        LOut => VarDecl::output_1("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)"),
+        LOut => VarDecl::dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)"),
         Delta[2] => VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}"),
         Chi[2] => VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)"),
-        BHat[3] => VarDecl::output_1("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
+        BHat[3] => VarDecl::dimensionless_output("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
             .describe_each(&[
                 "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                 "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)",
@@ -57,23 +57,23 @@ declare_variables! {
         ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, DEFAULT.law.ordinal(), "Control law"),
         AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, DEFAULT.st.adaptive_law.ordinal(), "Adaptive law of L (ASTSMC, ASTSMCSC)"),
         ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, DEFAULT.comp.form.ordinal(), "Form of the auxiliary system (26) (ASTSMCSC)"),
-        Alpha => VarDecl::parameter_1("alpha", DEFAULT.surface.alpha, "Exponent alpha of the surface (2), 0 < alpha < 1"),
-        Theta[2] => VarDecl::parameter_1("theta", 0.0, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)")
+        Alpha => VarDecl::dimensionless_parameter("alpha", DEFAULT.surface.alpha, "Exponent alpha of the surface (2), 0 < alpha < 1"),
+        Theta[2] => VarDecl::dimensionless_parameter("theta", 0.0, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)")
             .start_each(per_joint(&DEFAULT.surface.theta)),
         Hbar1[2] => VarDecl::parameter("hbar1", 0.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.surface.hbar1)),
-        Hbar2[2] => VarDecl::parameter_1("hbar2", 0.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable()
+        Hbar2[2] => VarDecl::dimensionless_parameter("hbar2", 0.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.surface.hbar2)),
-        K1[2] => VarDecl::parameter_1("k1", 0.0, "Gain k1 of eq. (7), joint {i}").tunable()
+        K1[2] => VarDecl::dimensionless_parameter("k1", 0.0, "Gain k1 of eq. (7), joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.st.k1)),
-        K2[2] => VarDecl::parameter_1("k2", 0.0, "Gain k2 of eq. (7), joint {i}").tunable()
+        K2[2] => VarDecl::dimensionless_parameter("k2", 0.0, "Gain k2 of eq. (7), joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.st.k2)),
-        K3[2] => VarDecl::parameter_1("k3", 0.0, "Gain k3 of eq. (7), joint {i}").tunable()
+        K3[2] => VarDecl::dimensionless_parameter("k3", 0.0, "Gain k3 of eq. (7), joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.st.k3)),
-        K4[2] => VarDecl::parameter_1("k4", 0.0, "Gain k4 of eq. (7), joint {i}").tunable()
+        K4[2] => VarDecl::dimensionless_parameter("k4", 0.0, "Gain k4 of eq. (7), joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.st.k4)),
-        L0 => VarDecl::parameter_1("L0", DEFAULT.st.l0, "Initial adaptive coefficient L (> 0)"),
-        LMin => VarDecl::parameter_1("L_min", DEFAULT.st.l_min, "Floor L_min of law (8) (> 0)"),
+        L0 => VarDecl::dimensionless_parameter("L0", DEFAULT.st.l0, "Initial adaptive coefficient L (> 0)"),
+        LMin => VarDecl::dimensionless_parameter("L_min", DEFAULT.st.l_min, "Floor L_min of law (8) (> 0)"),
         R => VarDecl::parameter("r", DEFAULT.st.r, "1/s", "Rate r of laws (8) and (40) (> 0); the step must be shorter than L_min/r"),
         Kappa => VarDecl::parameter("kappa", DEFAULT.st.kappa, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
         Sigma => VarDecl::parameter("sigma", DEFAULT.st.sigma, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
@@ -90,24 +90,24 @@ declare_variables! {
         J1Nom => VarDecl::parameter("J1_nom", NOMINAL.j1, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
         J2Nom => VarDecl::parameter("J2_nom", NOMINAL.j2, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
         GNom => VarDecl::parameter("g_nom", NOMINAL.g, "m/s2", "Nominal gravitational acceleration"),
-        AnL1[2] => VarDecl::parameter_1("anftsmc_l1", 0.0, "ANFTSMC surface gain l1, joint {i}").tunable()
+        AnL1[2] => VarDecl::dimensionless_parameter("anftsmc_l1", 0.0, "ANFTSMC surface gain l1, joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.anftsmc.l1)),
-        AnL2[2] => VarDecl::parameter_1("anftsmc_l2", 0.0, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable()
+        AnL2[2] => VarDecl::dimensionless_parameter("anftsmc_l2", 0.0, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable()
             .start_each(per_joint(&DEFAULT.anftsmc.l2)),
-        AnBeta1 => VarDecl::parameter_1("anftsmc_beta1", DEFAULT.anftsmc.beta1, "ANFTSMC exponent beta1 (>= 1)"),
-        AnBeta2 => VarDecl::parameter_1("anftsmc_beta2", DEFAULT.anftsmc.beta2, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
+        AnBeta1 => VarDecl::dimensionless_parameter("anftsmc_beta1", DEFAULT.anftsmc.beta1, "ANFTSMC exponent beta1 (>= 1)"),
+        AnBeta2 => VarDecl::dimensionless_parameter("anftsmc_beta2", DEFAULT.anftsmc.beta2, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
         AnH[2] => VarDecl::parameter("anftsmc_h", 0.0, "1/s", "ANFTSMC linear reaching gain h, joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.anftsmc.h)),
-        AnLambda0 => VarDecl::parameter_1("anftsmc_lambda0", DEFAULT.anftsmc.lambda0, "ANFTSMC adaptation rate of b0_hat").tunable(),
-        AnLambda1 => VarDecl::parameter_1("anftsmc_lambda1", DEFAULT.anftsmc.lambda1, "ANFTSMC adaptation rate of b1_hat").tunable(),
-        AnLambda2 => VarDecl::parameter_1("anftsmc_lambda2", DEFAULT.anftsmc.lambda2, "ANFTSMC adaptation rate of b2_hat").tunable(),
+        AnLambda0 => VarDecl::dimensionless_parameter("anftsmc_lambda0", DEFAULT.anftsmc.lambda0, "ANFTSMC adaptation rate of b0_hat").tunable(),
+        AnLambda1 => VarDecl::dimensionless_parameter("anftsmc_lambda1", DEFAULT.anftsmc.lambda1, "ANFTSMC adaptation rate of b1_hat").tunable(),
+        AnLambda2 => VarDecl::dimensionless_parameter("anftsmc_lambda2", DEFAULT.anftsmc.lambda2, "ANFTSMC adaptation rate of b2_hat").tunable(),
         AsRho[2] => VarDecl::parameter("ansmc_rho", 0.0, "1/s", "ANSMC surface gain rho, joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.ansmc.rho)),
-        AsG[2] => VarDecl::parameter_1("ansmc_G", 0.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable()
+        AsG[2] => VarDecl::dimensionless_parameter("ansmc_G", 0.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.ansmc.g)),
         AsVs1[2] => VarDecl::parameter("ansmc_varsigma1", 0.0, "1/s", "ANSMC reaching gain varsigma1, joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.ansmc.varsigma1)),
-        AsVs2[2] => VarDecl::parameter_1("ansmc_varsigma2", 0.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable()
+        AsVs2[2] => VarDecl::dimensionless_parameter("ansmc_varsigma2", 0.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable()
             .start_each(per_joint(&DEFAULT.ansmc.varsigma2)),
         CtcKp[2] => VarDecl::parameter("ctc_kp", 0.0, "1/s2", "CTC_PD proportional gain Kp, joint {i} (not in the paper)").tunable()
             .start_each(per_joint(&DEFAULT.ctc.kp)),

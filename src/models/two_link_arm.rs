@@ -54,15 +54,15 @@ declare_variables! {
         Dq0[2] => VarDecl::parameter("dq0", 0.0, "rad/s", "Initial velocity of joint {i}").start_each(&DEFAULT.dq0),
         ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, DEFAULT.form.ordinal(), "Equations of motion: consistent (default) or as printed in the paper"),
         DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, DEFAULT.disturbance.kind.ordinal(), "Built-in disturbance torque tau_d"),
-        DisturbanceScale => VarDecl::parameter_1("disturbance_scale", DEFAULT.disturbance.scale, "Factor applied to the built-in disturbance"),
+        DisturbanceScale => VarDecl::dimensionless_parameter("disturbance_scale", DEFAULT.disturbance.scale, "Factor applied to the built-in disturbance"),
         NoiseQ => VarDecl::parameter("noise_q", DEFAULT.noise_q, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
         NoiseDq => VarDecl::parameter("noise_dq", DEFAULT.noise_dq, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
         Seed => VarDecl::integer_parameter("seed", DEFAULT.seed as i32, "Seed of the noise generator"),
         IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, DEFAULT.integrator.kind().ordinal(), "Integration method"),
         MaxStep => VarDecl::parameter("max_step", RK4_DEFAULT_MAX_STEP, "s", "Largest rk4 step (> 0)"),
         DopriMaxStep => VarDecl::parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
-        RelTol => VarDecl::parameter_1("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
-        AbsTol => VarDecl::parameter_1("abs_tol", dopri_tolerances().1, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
+        RelTol => VarDecl::dimensionless_parameter("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
+        AbsTol => VarDecl::dimensionless_parameter("abs_tol", dopri_tolerances().1, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
     }
 }
 
