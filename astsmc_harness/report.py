@@ -19,9 +19,10 @@ from typing import Any, Iterable, Mapping
 from . import figures
 from .claims import ClaimResult, Context, evaluate_all, fmt
 from .metrics import LABELS
-from .paths import REPO_ROOT, REPORT_DIR
-from .results import SimulationResult, write_json
-from .scenario import Scenario, list_scenarios, load_scenario
+from .errors import OutputFolderError
+from .paths import OUT_DIR
+from .results import SimulationResult, prepare_output_folder, write_json
+from .scenario import Scenario, list_scenarios, load_scenario, parse_connect
 from .surface import SurfaceResult, simulate_surfaces
 from .system import ClosedLoop
 from .values import number
@@ -33,8 +34,9 @@ class Runner:
     """One :class:`ClosedLoop` shared by every run (reset between runs), with a run counter."""
 
     def __init__(self, fmu_dir: str | Path | None = None, stop: float | None = None, progress: bool | None = None,
-                 total: int | None = None, master: str | None = None):
+                 total: int | None = None, master: str | None = None, connect: Mapping[str, Any] | None = None):
         self.fmu_dir = fmu_dir
+        self.connect = parse_connect(connect or {})  # on top of each scenario's [connect]
         self.stop = stop
         self.progress = progress
         self.total = total
@@ -45,7 +47,19 @@ class Runner:
     @property
     def loop(self) -> ClosedLoop:
         if self._loop is None:
-            self._loop = ClosedLoop(self.fmu_dir)
+            self._loop = ClosedLoop(self.fmu_dir, connect=self.connect)
+        return self._loop
+
+    def _loop_for(self, sc: Scenario) -> ClosedLoop:
+        """The loop with the scenario's ``[connect]`` renames (and the runner's on top)."""
+        renames = {r: dict(m) for r, m in sc.connect.items()}
+        for r, m in self.connect.items():
+            renames.setdefault(r, {}).update(m)
+        renames = {r: m for r, m in renames.items() if m}
+        if self._loop is not None and self._loop.renames != renames:
+            self.close()
+        if self._loop is None:
+            self._loop = ClosedLoop(self.fmu_dir, connect=renames)
         return self._loop
 
     def close(self) -> None:
@@ -65,7 +79,7 @@ class Runner:
         counter = f"[{self.count}/{self.total}] " if self.total else ""
         label = f"{counter}{sc.id} {spec.name}{(' ' + tag) if tag else ''}"
         params = sc.run_parameters(spec, overrides)
-        res = self.loop.run(self.experiment(sc), params, master=self.master, progress=self.progress, label=label)
+        res = self._loop_for(sc).run(self.experiment(sc), params, master=self.master, progress=self.progress, label=label)
         res.meta.update(scenario=sc.id, run=spec.name, label=spec.label)
         return res
 
@@ -132,13 +146,14 @@ def run_scenario_outcome(sc: Scenario, runner: Runner | None, sweeps: bool = Tru
     return out
 
 
-def draw_figures(out: Outcome, fig_dir: Path) -> list[Path]:
+def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = None, note: str = "") -> list[Path]:
+    """Draw ``specs`` (default: the scenario's ``[[figures]]``); ``note`` is added to every title."""
     sc = out.scenario
     paths = []
     labels = {n: r["label"] for n, r in out.runs.items()}
-    for f in sc.figures:
+    for f in (sc.figures if specs is None else specs):
         kind, file = f["kind"], fig_dir / f["file"]
-        title = f.get("title", f"{sc.id}: {sc.title}")
+        title = f.get("title", f"{sc.id}: {sc.title}") + (f"\n{note}" if note else "")
         if kind == "surface" and out.surface is not None:
             paths.append(figures.surface_figure(out.surface, file, title=title))
             continue
@@ -164,6 +179,25 @@ def draw_figures(out: Outcome, fig_dir: Path) -> list[Path]:
             paths.append(figures.sweep_figure(sw, labels, file, metrics, title=title if "title" in f else f"{sc.id}: sweep of {sw['parameter']}"))
     out.figures = paths
     return paths
+
+
+_RUN_FIGURES = ("tracking", "adaptation", "noise")
+
+
+def plot_runs(sc: Scenario, results: Mapping[str, SimulationResult], out_dir: Path,
+              overrides: Mapping[str, Any] | None = None) -> list[Path]:
+    """The figures of ``run --plot``: the scenario's figures of runs (tracking, adaptation,
+    noise) drawn with the runs that were run, or, for a scenario without any, the tracking
+    figure of every run (plus L and ‖s‖ when the controller adapts L)."""
+    out = Outcome(sc, runs={n: {"result": r, "label": sc.run(n).label, "metrics": r.metrics()}
+                            for n, r in results.items()})
+    specs = [f for f in sc.figures if f.get("kind") in _RUN_FIGURES and set(f.get("runs", [])) & set(results)]
+    if not specs and results:
+        specs = [{"kind": "tracking", "file": "tracking.png", "runs": list(results)}]
+        if any(r.meta.get("controller_law") in ("ASTSMC", "ASTSMCSC") for r in results.values()):
+            specs.append({"kind": "adaptation", "file": "adaptation.png", "runs": list(results)})
+    note = ", ".join(f"{k} = {v}" for k, v in (overrides or {}).items())
+    return draw_figures(out, Path(out_dir), specs, note=f"overrides: {note}" if note else "")
 
 
 # ----- text output --------------------------------------------------------------------------
@@ -227,14 +261,59 @@ def sweep_rows(sw: Mapping) -> tuple[list[str], list[list[str]]]:
 _VERDICT_MARK = {"holds": "✅ holds", "partly": "⚠️ partly", "does not hold": "❌ does not hold", "not evaluated": "— not evaluated"}
 
 
-def _git_commit() -> str:
+def _git(cwd: Path, *args: str) -> subprocess.CompletedProcess | None:
     try:
-        out = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10)
-        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return out.stdout.strip() + (" (with uncommitted changes)" if dirty else "")
-    except Exception:
-        return "unknown"
+        return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, timeout=20)
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def source_state(out_dir: str | Path) -> dict:
+    """The git state the report comes from: the repository that holds the output folder, else
+    the one of the current directory (where the FMUs were built).
+
+    ``commit`` (full hash, or ``None`` outside a repository), ``dirty`` (tracked files with
+    uncommitted changes, relative to the repository; the output folder itself not counted),
+    ``tracked_output`` (the output
+    folder is inside that repository and not ignored: a committed report such as docs/report).
+    """
+    out = Path(out_dir).resolve()
+    probe = out
+    while not probe.is_dir():  # the folder may not exist yet
+        probe = probe.parent
+    state: dict = {"commit": None, "dirty": [], "tracked_output": False}
+    for base in (probe, Path.cwd()):
+        top = _git(base, "rev-parse", "--show-toplevel")
+        if top is not None and top.returncode == 0:
+            break
+    else:
+        return state
+    root = Path(top.stdout.strip()).resolve()
+    head = _git(root, "rev-parse", "HEAD")
+    state["commit"] = head.stdout.strip() if head is not None and head.returncode == 0 else None
+    spec = ["."]
+    if out.is_relative_to(root):
+        rel = out.relative_to(root).as_posix()
+        if rel != ".":
+            spec.append(f":(exclude){rel}")
+        ignored = _git(root, "check-ignore", "-q", "--no-index", rel)
+        state["tracked_output"] = ignored is not None and ignored.returncode == 1
+    status = _git(root, "status", "--porcelain", "--untracked-files=no", "--", *spec)
+    if status is not None and status.returncode == 0:
+        state["dirty"] = [line[3:] for line in status.stdout.splitlines() if line.strip()]
+    return state
+
+
+def commit_line(state: Mapping) -> str:
+    """The report's record of where it came from; loud when the tree had uncommitted changes."""
+    if not state.get("commit"):
+        return "- commit: **unknown** (not generated inside a git repository)"
+    line = f"- commit: `{state['commit']}`"
+    if state.get("dirty"):
+        files = ", ".join(f"`{f}`" for f in state["dirty"][:8]) + (", ..." if len(state["dirty"]) > 8 else "")
+        line = (f"- **⚠️ NOT REPRODUCIBLE FROM A COMMIT: generated from `{state['commit']}` with uncommitted changes to "
+                f"{len(state['dirty'])} tracked file(s)** ({files})")
+    return line
 
 
 def _rel(path: Path, base: Path) -> str:
@@ -275,19 +354,20 @@ def crosscheck_markdown(checks: list[dict]) -> list[str]:
 
 
 def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None, wall: float,
-                   checks: list[dict] | None = None) -> Path:
+                   checks: list[dict] | None = None, state: Mapping | None = None) -> Path:
     lines: list[str] = []
     add = lines.append
     add("# Section 5 of the ASTSMC paper, reproduced with the FMUs")
     add("")
-    add("Generated by `python -m astsmc_harness paper` — every number, verdict and figure below is computed")
+    add("Generated by `astsmc paper` — every number, verdict and figure below is computed")
     add("by that command from co-simulation runs of `dist/JointTrajectory.fmu`, `dist/SlidingModeController.fmu`")
     add("and `dist/TwoLinkArm.fmu` in fmpy (Gauss–Seidel master, 1 ms communication step). Do not edit by hand.")
     add("")
     stop_note = f" **Shortened run: stop time {runner.stop:g} s** (not the scenarios' own)." if runner and runner.stop else ""
-    add(f"- commit: `{_git_commit()}`; Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs (scenarios and sweeps) "
+    add(commit_line(state if state is not None else source_state(out_dir)))
+    add(f"- Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs (scenarios and sweeps) "
         f"in {wall:.1f} s wall time, 5.1 included.{stop_note}")
-    add("- scenario files: `scenarios/*.toml`; metrics and verdicts as JSON: [`metrics.json`](metrics.json).")
+    add("- scenario files: `astsmc_harness/scenarios/*.toml`; metrics and verdicts as JSON: [`metrics.json`](metrics.json).")
     add("- tracking error `e = q_true − q_ref` (noise-free position); integrals of `e` by the trapezoidal rule, of `τ` exactly under the")
     add("  zero-order hold; \"t≥t_ss\" is the steady-state window (t_ss = 10 s); `TV(τ)` = Σ|τ_{k+1} − τ_k| (chattering index);")
     add("  `t_sat` = time with the command outside the torque limits; `L` only for the super-twisting controllers.")
@@ -364,17 +444,28 @@ def outcome_json(o: Outcome) -> dict:
     return d
 
 
-def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios: Iterable[str] | None = None,
+def paper(out_dir: str | Path = OUT_DIR / "report", stop: float | None = None, scenarios: Iterable[str] | None = None,
           sweeps: bool = True, fmu_dir: str | Path | None = None, progress: bool | None = None,
-          tools: bool = True) -> Path:
+          tools: bool = True, force: bool = False, allow_dirty: bool = False) -> Path:
     """Run every scenario (or the given ones), write ``README.md``, ``metrics.json`` and figures.
+
+    ``out_dir`` must be new or empty (``force`` empties it first). The report records the git
+    commit it comes from; into a folder tracked by git (the committed ``docs/report``) it is
+    written only from a clean tree, unless ``allow_dirty`` (the report then says so loudly).
 
     ``tools``: also run each robot scenario's SSP archive in fmpy and libcosim and report how
     they agree with the harness's masters (:mod:`astsmc_harness.crosscheck`)."""
     out_dir = Path(out_dir)
+    scs = [load_scenario(s) for s in scenarios] if scenarios else list_scenarios()
+    state = source_state(out_dir)
+    if state["tracked_output"] and state["dirty"] and not allow_dirty:
+        raise OutputFolderError(
+            f"{out_dir} is tracked by git and the tree has uncommitted changes ({', '.join(state['dirty'][:5])}"
+            f"{', ...' if len(state['dirty']) > 5 else ''}): the committed report must come from a commit. "
+            "Commit first, or give --allow-dirty (the report is then marked as not reproducible)")
+    prepare_output_folder(out_dir, force=force)
     fig_dir = out_dir / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    scs = [load_scenario(s) for s in scenarios] if scenarios else list_scenarios()
     runner = Runner(fmu_dir, stop=stop, progress=progress, total=count_runs(scs, sweeps))
     t0 = time.perf_counter()
     outcomes = []
@@ -397,10 +488,10 @@ def paper(out_dir: str | Path = REPORT_DIR, stop: float | None = None, scenarios
     finally:
         runner.close()
     wall = runs_wall
-    write_json(out_dir / "metrics.json", {"stop_override": stop, "wall_time_s": wall, "runs": runner.count,
+    write_json(out_dir / "metrics.json", {"source": state, "stop_override": stop, "wall_time_s": wall, "runs": runner.count,
                                            "crosscheck_wall_time_s": time.perf_counter() - t0 - runs_wall,
                                            "scenarios": [outcome_json(o) for o in outcomes], "crosscheck": checks})
-    return write_markdown(outcomes, out_dir, runner, wall, checks)
+    return write_markdown(outcomes, out_dir, runner, wall, checks, state)
 
 
 def _light(res: SimulationResult | None) -> SimulationResult | None:
@@ -411,10 +502,12 @@ def _light(res: SimulationResult | None) -> SimulationResult | None:
 
 
 def demo(out_dir: str | Path | None = None, stop: float | None = None, fmu_dir: str | Path | None = None,
-         stream=None) -> int:
-    """The 5.2 comparison of ASTSMC, ANFTSMC and ANSMC with the defaults: table + figures."""
+         stream=None, force: bool = False) -> int:
+    """The 5.2 comparison of ASTSMC, ANFTSMC and ANSMC with the defaults: table + figures.
+
+    ``out_dir`` (default ``out/demo``) must be new or empty; ``force`` empties it first."""
     stream = stream or sys.stdout
-    out_dir = Path(out_dir) if out_dir is not None else REPO_ROOT / "out" / "demo"
+    out_dir = prepare_output_folder(Path(out_dir) if out_dir is not None else OUT_DIR / "demo", force=force)
     sc = load_scenario("5.2")
     runner = Runner(fmu_dir, stop=stop, total=len(sc.runs))
     try:
@@ -429,7 +522,7 @@ def demo(out_dir: str | Path | None = None, stop: float | None = None, fmu_dir: 
     for c in o.claims:
         if c.verdict != "not evaluated":
             print(f"[{c.verdict}] {c.text}", file=stream)
-    print("(the comparison over σ and the other sections: python -m astsmc_harness paper)", file=stream)
+    print("(the comparison over σ and the other sections: astsmc paper)", file=stream)
     print("", file=stream)
     for p in o.figures:
         print(f"figure: {p}", file=stream)

@@ -15,9 +15,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     """Register ``sweep`` on the harness's subcommand parser."""
     p = sub.add_parser(
         "sweep", help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
-        description="Run a study file (studies/*.toml) on a LocalCluster or an existing Dask cluster; "
-                    "rerunning resumes. See docs/sweeps.md and astsmc_harness/sweep.py.")
-    p.add_argument("study", help="study file (.toml) or the name of a built-in study in studies/")
+        description="Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster; "
+                    "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
+                    "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep.py.")
+    p.add_argument("study", help="study file (.toml) or the name of a built-in study (astsmc_harness/studies/)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port); default: a LocalCluster")
     p.add_argument("--workers", type=int, help="LocalCluster worker processes, 1 thread each (default: CPU count)")
     p.add_argument("--out", help="output folder (default: out/sweeps/<study>[-stop<T>])")
@@ -26,7 +27,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--draws", type=int, help="REDUCED study: only the first N Monte Carlo draws (recorded as such)")
     p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
-    p.add_argument("--fmu-dir", help="folder with the FMUs (default: dist/); they are shipped to the workers")
+    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist); they are shipped to the workers")
     p.add_argument("--figures", help="folder of the summary (summary.md + PNG; default: <out>/figures)")
     p.add_argument("--no-figures", action="store_true", help="do not write the summary and its figures")
     p.set_defaults(func=cmd_sweep)
@@ -34,16 +35,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _command_line(args, study) -> str:
-    """The command that regenerates a summary (paths relative to the repository when inside)."""
-    from .paths import REPO_ROOT
-    from .sweep import STUDY_DIR
-
-    def rel(p) -> str:
-        q = Path(p).resolve()
-        return str(q.relative_to(REPO_ROOT)) if q.is_relative_to(REPO_ROOT) else str(q)
+    """The command that regenerates a summary (paths relative to the current directory when inside)."""
+    from .paths import STUDY_DIR, display_path as rel
 
     builtin = study.path is not None and study.path.parent == STUDY_DIR
-    parts = ["python -m astsmc_harness sweep", study.name if builtin else rel(study.path)]
+    parts = ["astsmc sweep", study.name if builtin else rel(study.path)]
     for flag, v in (("--stop", args.stop), ("--draws", args.draws)):
         if v is not None:
             parts.append(f"{flag} {v:g}")
@@ -55,6 +51,26 @@ def _command_line(args, study) -> str:
 
 
 def cmd_sweep(args) -> int:
+    """Exit status: 0 when every run of the study succeeded, 1 when any failed (the summary and
+    ``results.csv`` say which), 2 for an invalid study or set-up, 130 after Ctrl-C."""
+    from .sweep import SweepInterrupted
+
+    try:
+        return _cmd_sweep(args)
+    except SweepInterrupted as exc:
+        print(f"{_eol()}interrupted: {exc}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:  # before the first run (loading, validating, starting the cluster)
+        print(f"{_eol()}interrupted before any run; rerun the same command to start", file=sys.stderr)
+        return 130
+
+
+def _eol() -> str:
+    """A newline after a progress bar redrawn in place on a terminal."""
+    return "\n" if sys.stderr.isatty() else ""
+
+
+def _cmd_sweep(args) -> int:
     from .sweep import MANIFEST_FILE, RESULTS_FILE, default_out_dir, load_study, read_results, run_study
 
     study = load_study(args.study, stop=args.stop, draws=args.draws)
@@ -69,6 +85,7 @@ def cmd_sweep(args) -> int:
                   batch_size=args.batch_size, retry_failed=args.retry_failed, fmu_dir=args.fmu_dir)
     print(f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}, {s.batches} tasks); "
           f"{s.skipped} already done; {s.failed} failed in this session")
+    ok = s.saved - s.failed_total
     if not args.no_figures:
         from .sweep_report import write_summary
 
@@ -76,7 +93,11 @@ def cmd_sweep(args) -> int:
         path = write_summary(study, read_results(s.results), fig_dir, manifest=out_dir / MANIFEST_FILE,
                              command=_command_line(args, study))
         print(f"summary: {path}")
-    print(f"results: {s.results}")
+    print(f"results: {s.results}" + (f" and {s.parquet.name}" if s.parquet else ""))
+    if s.failed_total:
+        print(f"FAILED: {s.failed_total} of {s.total} runs failed ({ok} ok, {s.total - s.saved} not run); the errors "
+              f"are in the summary's last section and in results.csv (--retry-failed runs them again)", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -52,8 +52,6 @@ pub struct Instance {
     last_successful_time: f64,
     /// Outputs are stale after a set-call.
     dirty: bool,
-    /// Whether the current call logged a warning (its status is then fmi2Warning).
-    warned: bool,
 }
 
 impl Instance {
@@ -79,7 +77,6 @@ impl Instance {
             stop_time: None,
             last_successful_time: 0.0,
             dirty: true,
-            warned: false,
         }
     }
 
@@ -92,7 +89,7 @@ impl Instance {
     }
 
     /// Whether messages of `category` reach the logger. Warnings and errors always do, so
-    /// that a call returning fmi2Warning or worse is never silent.
+    /// that neither a finding nor a failure is ever silent.
     pub fn log_enabled(&self, category: Category) -> bool {
         matches!(
             category,
@@ -133,20 +130,17 @@ impl Instance {
             );
             return Err(self.fail(&msg));
         }
-        self.warned = false;
         match f(self) {
             Ok(v) => Ok(v),
             Err(reason) => Err(self.fail(&format!("{}: {reason}", call.name()))),
         }
     }
 
-    /// The status of a call that succeeded: `Warning` if it logged a warning.
+    /// The status of a call that succeeded. A warning it logged (a finding such as the
+    /// controller's gain condition) does not make it `fmi2Warning`: the call did its job, and
+    /// strict importers treat anything but `fmi2OK` from initialization as a failure.
     pub fn ok_status(&self) -> Status {
-        if self.warned {
-            Status::Warning
-        } else {
-            Status::Ok
-        }
+        Status::Ok
     }
 
     fn fail(&mut self, message: &str) -> Status {
@@ -231,7 +225,6 @@ impl Instance {
         let result = self.host.initialize(self.time, &mut diag);
         for (status, message) in &diag.messages {
             if *status == Status::Warning {
-                self.warned = true;
                 self.log(*status, Category::Warning, message);
             } else {
                 self.log(*status, Category::Events, message);

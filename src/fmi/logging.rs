@@ -11,7 +11,7 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ),
     (
         "logStatusWarning",
-        "Messages of calls that return fmi2Warning (always passed to the logger)",
+        "Warnings: findings logged with status fmi2Warning by a call that did its job and returns fmi2OK (always passed to the logger)",
     ),
     (
         "logStatusError",
