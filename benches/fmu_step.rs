@@ -209,7 +209,7 @@ impl Recorded {
     }
 
     /// `names` at every step, flattened (step-major).
-    fn table(&self, names: &[&str]) -> Vec<f64> {
+    fn table(&self, names: &[String]) -> Vec<f64> {
         (0..N)
             .flat_map(|k| names.iter().map(move |n| self.input(n, k)))
             .collect()

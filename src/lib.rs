@@ -9,6 +9,12 @@
 //! [`closed_loop`] couples the pure-Rust parts without FMI, as the reference for the
 //! co-simulation.
 
+// `unsafe` is confined to the C API (`fmi::ffi`, which allows it), and every block there says
+// why it is sound.
+#![deny(unsafe_code)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+
+pub mod choice;
 pub mod closed_loop;
 pub mod control;
 pub mod dynamics;
@@ -18,3 +24,6 @@ pub mod models;
 pub mod plant;
 pub mod robots;
 pub mod trajectory;
+
+// The C entry points of the FMUs, over the models this binary serves.
+export_fmi2!(models::REGISTRY);

@@ -24,7 +24,7 @@ fn model() -> &'static ModelEntry {
 }
 
 fn start(m: &ModelEntry, name: &str) -> f64 {
-    m.variables[vr(m, name) as usize]
+    m.variables()[vr(m, name) as usize]
         .start
         .expect("a start value")
 }
@@ -50,7 +50,7 @@ fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
 
     // Every combination of the enumeration parameters.
     let enums: Vec<(u32, i32)> = m
-        .variables
+        .variables()
         .iter()
         .enumerate()
         .filter_map(|(i, d)| match d.ty {
@@ -134,7 +134,7 @@ fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
                         if !x.is_finite() {
                             failures.push(format!(
                                 "{label}, {what}: {} = {x}",
-                                m.variables[outs[k] as usize].name
+                                m.variables()[outs[k] as usize].name
                             ));
                         }
                     }

@@ -194,7 +194,7 @@ fn wrong_calls_are_refused_and_the_instance_recovers() {
             "output set accepted"
         );
         let mut inst = start(&imp, "w5");
-        let n = m.variables.len() as u32;
+        let n = m.variables().len() as u32;
         let mut y = [0.0];
         assert!(
             inst.get_real(&[n + 7], &mut y).is_err(),

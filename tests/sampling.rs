@@ -43,7 +43,7 @@ fn vrs(names: &[&str]) -> Vec<u32> {
     let m = find_by_identifier("SlidingModeController").unwrap();
     names
         .iter()
-        .map(|n| m.variables.iter().position(|d| d.name == *n).unwrap() as u32)
+        .map(|n| m.variables().iter().position(|d| d.name == *n).unwrap() as u32)
         .collect()
 }
 

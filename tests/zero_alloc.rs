@@ -18,9 +18,10 @@ use std::ffi::CString;
 
 use astsmc_fmu::fmi::ffi::{
     fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
-    fmi2GetReal, fmi2Instantiate, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
+    fmi2GetReal, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
 };
 use astsmc_fmu::fmi::model::Causality;
+use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{LogCall, ModelEntry, Receiver, Sink, model, reals, vr_of};
 use fmi_sys::fmi2::*;
 

@@ -17,6 +17,7 @@ use std::ffi::CString;
 use std::ptr::{null, null_mut};
 use std::sync::{Mutex, OnceLock};
 
+use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::fmi::ffi::*;
 use astsmc_testkit::{models, n_vrs};
 use common::{Bytes, callbacks};

@@ -3,9 +3,10 @@
 
 use std::fmt::Write;
 
-use super::instance::LOG_CATEGORIES;
-use super::model::{Causality, EnumType, VarDecl, VarType, Variability};
-use crate::models::ModelEntry;
+use super::capabilities::CAPABILITIES;
+use super::logging::LOG_CATEGORIES;
+use super::model::{Causality, EnumType, ScalarVariable, VarType, Variability};
+use super::registry::ModelEntry;
 
 /// SI decomposition of every unit a model may use: `(name, [(base unit, exponent)])`.
 pub const UNITS: &[(&str, &[(&str, i32)])] = &[
@@ -60,7 +61,7 @@ fn variability(v: Variability) -> &'static str {
 }
 
 /// `initial` as FMI 2.0 requires it for the causality (inputs have none).
-fn initial(d: &VarDecl) -> Option<&'static str> {
+fn initial(d: &ScalarVariable) -> Option<&'static str> {
     match d.causality {
         Causality::Input => None,
         Causality::Parameter => Some("exact"),
@@ -69,7 +70,7 @@ fn initial(d: &VarDecl) -> Option<&'static str> {
 }
 
 /// The units used by `vars`, in declaration order, checked against [`UNITS`].
-fn used_units(vars: &[VarDecl]) -> Result<Vec<&'static str>, String> {
+fn used_units(vars: &[ScalarVariable]) -> Result<Vec<&'static str>, String> {
     let mut used: Vec<&'static str> = Vec::new();
     for v in vars {
         if let Some(u) = v.unit {
@@ -87,7 +88,7 @@ fn used_units(vars: &[VarDecl]) -> Result<Vec<&'static str>, String> {
     Ok(used)
 }
 
-fn type_element(d: &VarDecl) -> String {
+fn type_element(d: &ScalarVariable) -> String {
     let mut attrs = String::new();
     let tag = match d.ty {
         VarType::Real => "Real",
@@ -137,14 +138,10 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
         ver = env!("CARGO_PKG_VERSION"),
     )
     .unwrap();
-    writeln!(
-        w,
-        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
-        m.identifier
-    )
-    .unwrap();
+    writeln!(w, "  {}", CAPABILITIES.co_simulation_element(m.identifier)).unwrap();
 
-    let units = used_units(m.variables)?;
+    let variables = m.variables();
+    let units = used_units(&variables)?;
     if !units.is_empty() {
         writeln!(w, "  <UnitDefinitions>").unwrap();
         for u in &units {
@@ -156,7 +153,7 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
     }
 
     let enums: Vec<&EnumType> = m.enums.to_vec();
-    for v in m.variables {
+    for v in &variables {
         if let VarType::Enumeration(e) = v.ty
             && !enums.iter().any(|k| std::ptr::eq(*k, e))
         {
@@ -205,7 +202,7 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
     .unwrap();
 
     writeln!(w, "  <ModelVariables>").unwrap();
-    for (vr, d) in m.variables.iter().enumerate() {
+    for (vr, d) in variables.iter().enumerate() {
         if d.description.is_empty() {
             return Err(format!("variable {} has no description", d.name));
         }
@@ -213,8 +210,8 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
             w,
             "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
             vr + 1,
-            esc(d.name),
-            esc(d.description),
+            esc(&d.name),
+            esc(&d.description),
             causality(d.causality),
             variability(d.variability)
         )
@@ -229,15 +226,13 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
     writeln!(w, "  </ModelVariables>").unwrap();
 
     // ModelStructure indices are 1-based positions in ModelVariables.
-    let inputs: Vec<String> = m
-        .variables
+    let inputs: Vec<String> = variables
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == Causality::Input)
         .map(|(i, _)| (i + 1).to_string())
         .collect();
-    let outputs: Vec<(usize, &VarDecl)> = m
-        .variables
+    let outputs: Vec<(usize, &ScalarVariable)> = variables
         .iter()
         .enumerate()
         .filter(|(_, d)| d.causality == Causality::Output)
@@ -306,11 +301,11 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         .unwrap();
         // Importers differ in how they take an enumeration (fmpy: the integer value only),
         // so say which variables use it and that the value is what to set.
-        let users: Vec<&str> = m
-            .variables
+        let variables = m.variables();
+        let users: Vec<&str> = variables
             .iter()
             .filter(|d| matches!(d.ty, VarType::Enumeration(t) if t.name == e.name))
-            .map(|d| d.name)
+            .map(|d| d.name.as_str())
             .collect();
         let codes: Vec<String> = users
             .iter()
@@ -345,7 +340,7 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         writeln!(w, "</table>").unwrap();
     }
     writeln!(w, "<h2>Variables</h2>\n<table><tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>start</th><th>unit</th><th>description</th></tr>").unwrap();
-    for d in m.variables {
+    for d in &m.variables() {
         let ty = match d.ty {
             VarType::Real => "Real".to_string(),
             VarType::Integer => "Integer".to_string(),
@@ -368,13 +363,13 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         writeln!(
             w,
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(d.name),
+            esc(&d.name),
             causality(d.causality),
             variability(d.variability),
             esc(&ty),
             esc(&start),
             esc(d.unit.unwrap_or("1")),
-            esc(d.description)
+            esc(&d.description)
         )
         .unwrap();
     }

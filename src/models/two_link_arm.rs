@@ -10,89 +10,59 @@ use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
 use crate::fmi::values::Values;
 use crate::plant::rng::Xoshiro256;
 use crate::plant::{
-    DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, Plant, PlantParams,
-    PlantState, RK4_DEFAULT_MAX_STEP,
+    DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, IntegratorKind, Plant,
+    PlantParams, PlantState, RK4_DEFAULT_MAX_STEP,
 };
 
-pub static MODEL_FORM: EnumType = EnumType {
-    name: "ModelForm",
-    description: "Equations of motion of the arm",
-    items: &[
-        (
-            "consistent",
-            "physically consistent form of eq. (37) (see the documentation)",
-        ),
-        (
-            "paper_printed",
-            "eq. (37) literally as printed in the paper, typos included",
-        ),
-    ],
-};
+use super::enumerations::{FmiEnum, enum_type, selected};
 
-pub static DISTURBANCE: EnumType = EnumType {
-    name: "Disturbance",
-    description: "Built-in disturbance torque",
-    items: &[
-        ("none", "no disturbance"),
-        (
-            "paper_5_2",
-            "tau_d1 = 8 sin t + 0.5 sin 200 pi t, tau_d2 = 6 cos 2t + 0.5 sin 200 pi t (Section 5.2)",
-        ),
-    ],
-};
+pub static MODEL_FORM: EnumType =
+    enum_type::<TwoLinkForm>("ModelForm", "Equations of motion of the arm");
+pub static DISTURBANCE: EnumType =
+    enum_type::<DisturbanceKind>("Disturbance", "Built-in disturbance torque");
+pub static INTEGRATOR: EnumType = enum_type::<IntegratorKind>("Integrator", "Integration method");
 
-pub static INTEGRATOR: EnumType = EnumType {
-    name: "Integrator",
-    description: "Integration method",
-    items: &[
-        (
-            "rk4",
-            "classical Runge-Kutta 4, ceil(h / max_step) equal sub-steps per communication step",
-        ),
-        (
-            "dopri54",
-            "adaptive Dormand-Prince 5(4), steps at most dopri_max_step",
-        ),
-    ],
-};
+/// The start values, from the pure-Rust plant's defaults.
+const DEFAULT: PlantParams = PlantParams::DEFAULT;
+
+/// The dopri54 settings the variables start from.
+const DOPRI: Integrator = Integrator::dopri_default();
+const fn dopri_tolerances() -> (f64, f64) {
+    match DOPRI {
+        Integrator::DormandPrince54 { rtol, atol, .. } => (rtol, atol),
+        Integrator::Rk4 { .. } => panic!("dopri_default is a Dormand-Prince integrator"),
+    }
+}
 
 declare_variables! {
-    pub enum Var: VARIABLES {
-        Tau1 => VarDecl::input("tau[1]", 0.0, "N.m", "Torque applied at joint 1 (held over the step)"),
-        Tau2 => VarDecl::input("tau[2]", 0.0, "N.m", "Torque applied at joint 2 (held over the step)"),
-        TauExt1 => VarDecl::input("tau_ext[1]", 0.0, "N.m", "Extra external torque at joint 1 (held over the step)"),
-        TauExt2 => VarDecl::input("tau_ext[2]", 0.0, "N.m", "Extra external torque at joint 2 (held over the step)"),
-        Q1 => VarDecl::output("q[1]", "rad", "Measured angle of joint 1 (true + noise)"),
-        Q2 => VarDecl::output("q[2]", "rad", "Measured angle of joint 2 (true + noise)"),
-        Dq1 => VarDecl::output("dq[1]", "rad/s", "Measured velocity of joint 1 (true + noise)"),
-        Dq2 => VarDecl::output("dq[2]", "rad/s", "Measured velocity of joint 2 (true + noise)"),
-        QTrue1 => VarDecl::output("q_true[1]", "rad", "True angle of joint 1"),
-        QTrue2 => VarDecl::output("q_true[2]", "rad", "True angle of joint 2"),
-        DqTrue1 => VarDecl::output("dq_true[1]", "rad/s", "True velocity of joint 1"),
-        DqTrue2 => VarDecl::output("dq_true[2]", "rad/s", "True velocity of joint 2"),
+    pub struct Var: VARIABLES {
+        Tau[2] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)"),
+        TauExt[2] => VarDecl::input("tau_ext", 0.0, "N.m", "Extra external torque at joint {i} (held over the step)"),
+        Q[2] => VarDecl::output("q", "rad", "Measured angle of joint {i} (true + noise)"),
+        Dq[2] => VarDecl::output("dq", "rad/s", "Measured velocity of joint {i} (true + noise)"),
+        QTrue[2] => VarDecl::output("q_true", "rad", "True angle of joint {i}"),
+        DqTrue[2] => VarDecl::output("dq_true", "rad/s", "True velocity of joint {i}"),
         Energy => VarDecl::output("energy", "J", "Total mechanical energy 1/2 dq' M dq + V of the true state (consistent model)"),
-        M1 => VarDecl::parameter("m1", 0.5, "kg", "Point mass at the end of link 1 (> 0)"),
-        M2 => VarDecl::parameter("m2", 1.5, "kg", "Point mass at the end of link 2 (> 0)"),
-        L1 => VarDecl::parameter("l1", 1.0, "m", "Length of link 1 (> 0)"),
-        L2 => VarDecl::parameter("l2", 0.8, "m", "Length of link 2 (> 0)"),
-        J1 => VarDecl::parameter("J1", 5.0, "kg.m2", "Rotational inertia at joint 1 (> 0)"),
-        J2 => VarDecl::parameter("J2", 5.0, "kg.m2", "Rotational inertia at joint 2 (> 0)"),
-        G => VarDecl::parameter("g", 9.8, "m/s2", "Gravitational acceleration (angles from the horizontal)"),
-        Q0_1 => VarDecl::parameter("q0[1]", 0.7, "rad", "Initial angle of joint 1"),
-        Q0_2 => VarDecl::parameter("q0[2]", -0.1, "rad", "Initial angle of joint 2"),
-        Dq0_1 => VarDecl::parameter("dq0[1]", 0.0, "rad/s", "Initial velocity of joint 1"),
-        Dq0_2 => VarDecl::parameter("dq0[2]", 0.0, "rad/s", "Initial velocity of joint 2"),
-        ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, 1, "Equations of motion: consistent (default) or as printed in the paper"),
-        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, 2, "Built-in disturbance torque tau_d"),
-        DisturbanceScale => VarDecl::parameter_1("disturbance_scale", 1.0, "Factor applied to the built-in disturbance"),
-        NoiseQ => VarDecl::parameter("noise_q", 0.0, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
-        NoiseDq => VarDecl::parameter("noise_dq", 0.0, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
-        Seed => VarDecl::integer_parameter("seed", 0, "Seed of the noise generator"),
-        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, 1, "Integration method"),
+        M1 => VarDecl::parameter("m1", DEFAULT.arm.m1, "kg", "Point mass at the end of link 1 (> 0)"),
+        M2 => VarDecl::parameter("m2", DEFAULT.arm.m2, "kg", "Point mass at the end of link 2 (> 0)"),
+        L1 => VarDecl::parameter("l1", DEFAULT.arm.l1, "m", "Length of link 1 (> 0)"),
+        L2 => VarDecl::parameter("l2", DEFAULT.arm.l2, "m", "Length of link 2 (> 0)"),
+        J1 => VarDecl::parameter("J1", DEFAULT.arm.j1, "kg.m2", "Rotational inertia at joint 1 (> 0)"),
+        J2 => VarDecl::parameter("J2", DEFAULT.arm.j2, "kg.m2", "Rotational inertia at joint 2 (> 0)"),
+        G => VarDecl::parameter("g", DEFAULT.arm.g, "m/s2", "Gravitational acceleration (angles from the horizontal)"),
+        Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}").start_each(&DEFAULT.q0),
+        Dq0[2] => VarDecl::parameter("dq0", 0.0, "rad/s", "Initial velocity of joint {i}").start_each(&DEFAULT.dq0),
+        ModelForm => VarDecl::enumeration_parameter("model_form", &MODEL_FORM, DEFAULT.form.ordinal(), "Equations of motion: consistent (default) or as printed in the paper"),
+        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &DISTURBANCE, DEFAULT.disturbance.kind.ordinal(), "Built-in disturbance torque tau_d"),
+        DisturbanceScale => VarDecl::dimensionless_parameter("disturbance_scale", DEFAULT.disturbance.scale, "Factor applied to the built-in disturbance"),
+        NoiseQ => VarDecl::parameter("noise_q", DEFAULT.noise_q, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
+        NoiseDq => VarDecl::parameter("noise_dq", DEFAULT.noise_dq, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
+        Seed => VarDecl::integer_parameter("seed", DEFAULT.seed as i32, "Seed of the noise generator"),
+        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, DEFAULT.integrator.kind().ordinal(), "Integration method"),
         MaxStep => VarDecl::parameter("max_step", RK4_DEFAULT_MAX_STEP, "s", "Largest rk4 step (> 0)"),
         DopriMaxStep => VarDecl::parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
-        RelTol => VarDecl::parameter_1("rel_tol", 1e-8, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
-        AbsTol => VarDecl::parameter_1("abs_tol", 1e-10, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
+        RelTol => VarDecl::dimensionless_parameter("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
+        AbsTol => VarDecl::dimensionless_parameter("abs_tol", dopri_tolerances().1, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
     }
 }
 
@@ -123,30 +93,24 @@ pub fn params_from(v: &Values, tolerance: Option<f64>) -> PlantParams {
             j2: v.get(Var::J2),
             g: v.get(Var::G),
         },
-        form: match v.get_int(Var::ModelForm) {
-            2 => TwoLinkForm::PaperPrinted,
-            _ => TwoLinkForm::Consistent,
-        },
-        q0: v.get_array(Var::Q0_1),
-        dq0: v.get_array(Var::Dq0_1),
+        form: selected(v, Var::ModelForm, TwoLinkForm::Consistent),
+        q0: v.get_array(Var::Q0),
+        dq0: v.get_array(Var::Dq0),
         disturbance: Disturbance {
-            kind: match v.get_int(Var::DisturbanceSel) {
-                1 => DisturbanceKind::None,
-                _ => DisturbanceKind::Paper52,
-            },
+            kind: selected(v, Var::DisturbanceSel, DisturbanceKind::Paper52),
             scale: v.get(Var::DisturbanceScale),
         },
         noise_q: v.get(Var::NoiseQ),
         noise_dq: v.get(Var::NoiseDq),
         // Any Integer names a sequence; negative seeds are as good as positive ones.
         seed: i64::from(v.get_int(Var::Seed)) as u64,
-        integrator: match v.get_int(Var::IntegratorSel) {
-            2 => Integrator::DormandPrince54 {
+        integrator: match selected(v, Var::IntegratorSel, IntegratorKind::Rk4) {
+            IntegratorKind::DormandPrince54 => Integrator::DormandPrince54 {
                 rtol,
                 atol: v.get(Var::AbsTol),
                 max_step: v.get(Var::DopriMaxStep),
             },
-            _ => Integrator::Rk4 {
+            IntegratorKind::Rk4 => Integrator::Rk4 {
                 max_step: v.get(Var::MaxStep),
             },
         },
@@ -158,38 +122,26 @@ fn write_params(w: &mut StateWriter, p: &PlantParams) {
     for x in [a.m1, a.m2, a.l1, a.l2, a.j1, a.j2, a.g] {
         w.f64(x);
     }
-    w.u32(match p.form {
-        TwoLinkForm::Consistent => 1,
-        TwoLinkForm::PaperPrinted => 2,
-    });
+    w.u32(p.form.state_tag());
     for x in [p.q0[0], p.q0[1], p.dq0[0], p.dq0[1]] {
         w.f64(x);
     }
-    w.u32(match p.disturbance.kind {
-        DisturbanceKind::None => 1,
-        DisturbanceKind::Paper52 => 2,
-    });
+    w.u32(p.disturbance.kind.state_tag());
     w.f64(p.disturbance.scale);
     w.f64(p.noise_q);
     w.f64(p.noise_dq);
     w.u64(p.seed);
-    match p.integrator {
-        Integrator::Rk4 { max_step } => {
-            w.u32(1);
-            for x in [max_step, 0.0, 0.0] {
-                w.f64(x);
-            }
-        }
+    w.u32(p.integrator.kind().state_tag());
+    let settings = match p.integrator {
+        Integrator::Rk4 { max_step } => [max_step, 0.0, 0.0],
         Integrator::DormandPrince54 {
             rtol,
             atol,
             max_step,
-        } => {
-            w.u32(2);
-            for x in [max_step, rtol, atol] {
-                w.f64(x);
-            }
-        }
+        } => [max_step, rtol, atol],
+    };
+    for x in settings {
+        w.f64(x);
     }
 }
 
@@ -198,34 +150,30 @@ fn read_params(r: &mut StateReader) -> Result<PlantParams, String> {
     for x in &mut a {
         *x = r.f64()?;
     }
-    let form = match r.u32()? {
-        1 => TwoLinkForm::Consistent,
-        2 => TwoLinkForm::PaperPrinted,
-        k => return Err(format!("serialized state holds unknown model form {k}")),
-    };
+    let tag = r.u32()?;
+    let form = TwoLinkForm::from_state_tag(tag)
+        .ok_or_else(|| format!("serialized state holds unknown model form {tag}"))?;
     let mut init = [0.0; 4];
     for x in &mut init {
         *x = r.f64()?;
     }
-    let kind = match r.u32()? {
-        1 => DisturbanceKind::None,
-        2 => DisturbanceKind::Paper52,
-        k => return Err(format!("serialized state holds unknown disturbance {k}")),
-    };
+    let tag = r.u32()?;
+    let kind = DisturbanceKind::from_state_tag(tag)
+        .ok_or_else(|| format!("serialized state holds unknown disturbance {tag}"))?;
     let scale = r.f64()?;
     let noise_q = r.f64()?;
     let noise_dq = r.f64()?;
     let seed = r.u64()?;
     let tag = r.u32()?;
     let (max_step, rtol, atol) = (r.f64()?, r.f64()?, r.f64()?);
-    let integrator = match tag {
-        1 => Integrator::Rk4 { max_step },
-        2 => Integrator::DormandPrince54 {
+    let integrator = match IntegratorKind::from_state_tag(tag) {
+        Some(IntegratorKind::Rk4) => Integrator::Rk4 { max_step },
+        Some(IntegratorKind::DormandPrince54) => Integrator::DormandPrince54 {
             rtol,
             atol,
             max_step,
         },
-        k => return Err(format!("serialized state holds unknown integrator {k}")),
+        None => return Err(format!("serialized state holds unknown integrator {tag}")),
     };
     Ok(PlantParams {
         arm: TwoLinkParams {
@@ -345,17 +293,17 @@ state is left as it was before the step.";
 
     fn update_outputs(&mut self, _time: f64, values: &mut Values) {
         let Some(p) = &self.plant else { return };
-        values.set_array(Var::Q1, &p.q_measured().into());
-        values.set_array(Var::Dq1, &p.dq_measured().into());
-        values.set_array(Var::QTrue1, &p.q_true().into());
-        values.set_array(Var::DqTrue1, &p.dq_true().into());
+        values.set_array(Var::Q, &p.q_measured().into());
+        values.set_array(Var::Dq, &p.dq_measured().into());
+        values.set_array(Var::QTrue, &p.q_true().into());
+        values.set_array(Var::DqTrue, &p.dq_true().into());
         values.set(Var::Energy, p.energy());
     }
 
     fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
         let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
-        let tau = Vector2::from(values.get_array::<_, 2>(Var::Tau1));
-        let tau_ext = Vector2::from(values.get_array::<_, 2>(Var::TauExt1));
+        let tau = Vector2::from(values.get_array(Var::Tau));
+        let tau_ext = Vector2::from(values.get_array(Var::TauExt));
         plant
             .step(time, h, tau, tau_ext)
             .map(|_| ())
@@ -447,6 +395,8 @@ state is left as it was before the step.";
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::model::scalar_variables;
+    use crate::fmi::values::Scalar;
 
     struct NoDiag;
     impl Diagnostics for NoDiag {
@@ -454,7 +404,7 @@ mod tests {
         fn info(&mut self, _: &str) {}
     }
 
-    fn started(set: &[(Var, f64)]) -> (TwoLinkArm, Values) {
+    fn started(set: &[(Scalar, f64)]) -> (TwoLinkArm, Values) {
         let mut v = Values::from_start(VARIABLES);
         for &(var, x) in set {
             v.set(var, x);
@@ -477,7 +427,8 @@ mod tests {
         assert_eq!((p.noise_q, p.noise_dq), (0.0, 0.0));
         assert_eq!(p.integrator, Integrator::Rk4 { max_step: 1e-4 });
         // Names the other parts of the project code against.
-        let names: Vec<&str> = VARIABLES.iter().map(|d| d.name).collect();
+        let variables = scalar_variables(VARIABLES);
+        let names: Vec<&str> = variables.iter().map(|d| d.name.as_str()).collect();
         for n in [
             "tau[1]",
             "tau[2]",
@@ -517,7 +468,7 @@ mod tests {
             assert!(names.contains(&n), "missing {n}");
         }
         // No output depends directly on the inputs.
-        assert!(VARIABLES.iter().all(|d| !d.depends_on_inputs));
+        assert!(variables.iter().all(|d| !d.depends_on_inputs));
     }
 
     #[test]
@@ -536,18 +487,18 @@ mod tests {
     #[test]
     fn outputs_at_start_and_after_a_step() {
         let (mut m, mut v) = started(&[]);
-        assert_eq!(v.get_array::<_, 2>(Var::Q1), [0.7, -0.1]);
-        assert_eq!(v.get_array::<_, 2>(Var::QTrue1), [0.7, -0.1]);
+        assert_eq!(v.get_array(Var::Q), [0.7, -0.1]);
+        assert_eq!(v.get_array(Var::QTrue), [0.7, -0.1]);
         let e0 = v.get(Var::Energy);
         let arm =
             crate::dynamics::TwoLinkArm::new(TwoLinkParams::paper_true(), TwoLinkForm::Consistent);
         assert_eq!(e0, arm.energy(&Vector2::new(0.7, -0.1), &Vector2::zeros()));
-        v.set(Var::Tau1, 30.0);
+        v.set(Var::Tau.element(1), 30.0);
         m.do_step(0.0, 1e-3, &mut v).unwrap();
         m.update_outputs(1e-3, &mut v);
         // Positive torque on joint 1 accelerates it positively (gravity is 19.3 N.m there).
-        assert!(v.get(Var::DqTrue1) > 0.0);
-        assert_eq!(v.get(Var::Q1), v.get(Var::QTrue1));
+        assert!(v.get(Var::DqTrue.element(1)) > 0.0);
+        assert_eq!(v.get(Var::Q.element(1)), v.get(Var::QTrue.element(1)));
     }
 
     #[test]
@@ -571,10 +522,35 @@ mod tests {
     #[test]
     fn non_finite_state_fails_the_step_with_time_and_reason() {
         let (mut m, mut v) = started(&[]);
-        v.set(Var::Tau1, 1e300);
-        v.set(Var::Tau2, 1e300);
+        v.set_array(Var::Tau, &[1e300, 1e300]);
         let e = m.do_step(0.0, 1.0, &mut v).unwrap_err();
         assert!(e.contains("at t = ") && e.contains("non-finite"), "{e}");
+    }
+
+    #[test]
+    fn every_selection_survives_the_serialized_state() {
+        for form in TwoLinkForm::ALL {
+            for kind in DisturbanceKind::ALL {
+                for integrator in IntegratorKind::ALL {
+                    let (m, _) = started(&[
+                        (Var::ModelForm, f64::from(form.to_fmi())),
+                        (Var::DisturbanceSel, f64::from(kind.to_fmi())),
+                        (Var::IntegratorSel, f64::from(integrator.to_fmi())),
+                    ]);
+                    let mut w = StateWriter::new();
+                    m.save_state(&mut w);
+                    let bytes = w.into_bytes();
+                    let mut other = TwoLinkArm::new(&Values::from_start(VARIABLES));
+                    other.load_state(&mut StateReader::new(&bytes)).unwrap();
+                    let p = other.plant.as_ref().unwrap().params();
+                    assert_eq!(p, m.plant.as_ref().unwrap().params());
+                    assert_eq!(
+                        (p.form, p.disturbance.kind, p.integrator.kind()),
+                        (form, kind, integrator)
+                    );
+                }
+            }
+        }
     }
 
     #[test]
@@ -586,7 +562,7 @@ mod tests {
                 (Var::Seed, -7.0),
                 (Var::IntegratorSel, integ),
             ]);
-            v.set(Var::Tau1, 5.0);
+            v.set(Var::Tau.element(1), 5.0);
             for i in 0..20 {
                 m.do_step(i as f64 * 1e-3, 1e-3, &mut v).unwrap();
             }

@@ -19,14 +19,19 @@ use crate::dynamics::{Manipulator, TwoLinkArm, TwoLinkForm, TwoLinkParams};
 use integrate::{Dopri54Settings, FailureKind, Work};
 use rng::Xoshiro256;
 
-/// The built-in disturbance torque τd(t).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum DisturbanceKind {
-    /// τd = 0.
-    None,
-    /// Section 5.2: `τd1 = 8 sin t + 0.5 sin 200πt`, `τd2 = 6 cos 2t + 0.5 sin 200πt`, N·m.
-    #[default]
-    Paper52,
+crate::choice_enum! {
+    /// The built-in disturbance torque τd(t).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub enum DisturbanceKind {
+        /// τd = 0.
+        None => ("none", "no disturbance"),
+        /// Section 5.2: `τd1 = 8 sin t + 0.5 sin 200πt`, `τd2 = 6 cos 2t + 0.5 sin 200πt`, N·m.
+        #[default]
+        Paper52 => (
+            "paper_5_2",
+            "tau_d1 = 8 sin t + 0.5 sin 200 pi t, tau_d2 = 6 cos 2t + 0.5 sin 200 pi t (Section 5.2)"
+        ),
+    }
 }
 
 /// The disturbance and its amplitude scale (τd is multiplied by `scale`).
@@ -36,12 +41,17 @@ pub struct Disturbance {
     pub scale: f64,
 }
 
+impl Disturbance {
+    /// Section 5.2's disturbance at full scale.
+    pub const DEFAULT: Self = Self {
+        kind: DisturbanceKind::Paper52,
+        scale: 1.0,
+    };
+}
+
 impl Default for Disturbance {
     fn default() -> Self {
-        Self {
-            kind: DisturbanceKind::Paper52,
-            scale: 1.0,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -75,16 +85,47 @@ pub enum Integrator {
     DormandPrince54 { rtol: f64, atol: f64, max_step: f64 },
 }
 
-impl Default for Integrator {
-    fn default() -> Self {
-        Self::Rk4 {
-            max_step: RK4_DEFAULT_MAX_STEP,
-        }
+crate::choice_enum! {
+    /// Which integration method, without its settings.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum IntegratorKind {
+        /// [`Integrator::Rk4`].
+        Rk4 => (
+            "rk4",
+            "classical Runge-Kutta 4, ceil(h / max_step) equal sub-steps per communication step"
+        ),
+        /// [`Integrator::DormandPrince54`].
+        DormandPrince54 => (
+            "dopri54",
+            "adaptive Dormand-Prince 5(4), steps at most dopri_max_step"
+        ),
     }
 }
 
 impl Integrator {
-    pub fn dopri_default() -> Self {
+    /// The method, without its settings.
+    pub const fn kind(&self) -> IntegratorKind {
+        match self {
+            Integrator::Rk4 { .. } => IntegratorKind::Rk4,
+            Integrator::DormandPrince54 { .. } => IntegratorKind::DormandPrince54,
+        }
+    }
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl Integrator {
+    /// RK4 with its default largest step.
+    pub const DEFAULT: Self = Self::Rk4 {
+        max_step: RK4_DEFAULT_MAX_STEP,
+    };
+
+    /// Dormand-Prince with its default tolerances and largest step.
+    pub const fn dopri_default() -> Self {
         Self::DormandPrince54 {
             rtol: 1e-8,
             atol: 1e-10,
@@ -112,19 +153,24 @@ pub struct PlantParams {
     pub integrator: Integrator,
 }
 
+impl PlantParams {
+    /// The paper's true arm, the Section 5.2 initial state and disturbance, no noise, RK4.
+    pub const DEFAULT: Self = Self {
+        arm: TwoLinkParams::paper_true(),
+        form: TwoLinkForm::Consistent,
+        q0: [0.7, -0.1],
+        dq0: [0.0, 0.0],
+        disturbance: Disturbance::DEFAULT,
+        noise_q: 0.0,
+        noise_dq: 0.0,
+        seed: 0,
+        integrator: Integrator::DEFAULT,
+    };
+}
+
 impl Default for PlantParams {
     fn default() -> Self {
-        Self {
-            arm: TwoLinkParams::paper_true(),
-            form: TwoLinkForm::Consistent,
-            q0: [0.7, -0.1],
-            dq0: [0.0, 0.0],
-            disturbance: Disturbance::default(),
-            noise_q: 0.0,
-            noise_dq: 0.0,
-            seed: 0,
-            integrator: Integrator::default(),
-        }
+        Self::DEFAULT
     }
 }
 

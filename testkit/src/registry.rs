@@ -2,7 +2,7 @@
 //! model's variable list in the kit is in this file, so that a change of the registry's shape
 //! is adapted here once.
 
-use astsmc_fmu::fmi::model::{Causality, VarDecl, VarType};
+use astsmc_fmu::fmi::model::{Causality, ScalarVariable, VarType};
 pub use astsmc_fmu::models::ModelEntry;
 use astsmc_fmu::models::{MODELS, find_by_identifier};
 
@@ -17,8 +17,8 @@ pub fn model(id: &str) -> &'static ModelEntry {
 }
 
 /// Value references of `m`'s variables for which `f` holds, in declaration order.
-pub fn vrs_where(m: &ModelEntry, f: impl Fn(&VarDecl) -> bool) -> Vec<u32> {
-    m.variables
+pub fn vrs_where(m: &ModelEntry, f: impl Fn(&ScalarVariable) -> bool) -> Vec<u32> {
+    m.variables()
         .iter()
         .enumerate()
         .filter(|(_, d)| f(d))
@@ -33,23 +33,29 @@ pub fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
 
 /// The value reference of the variable called `name`; panics if `m` has none.
 pub fn vr_of(m: &ModelEntry, name: &str) -> u32 {
-    m.variables
+    m.variables()
         .iter()
         .position(|d| d.name == name)
         .unwrap_or_else(|| panic!("{} has no variable {name}", m.identifier)) as u32
 }
 
-/// The declaration behind value reference `vr`.
-pub fn var(m: &ModelEntry, vr: u32) -> &'static VarDecl {
-    &m.variables[vr as usize]
+/// The scalar variable behind value reference `vr`.
+pub fn var(m: &ModelEntry, vr: u32) -> ScalarVariable {
+    m.variables()
+        .into_iter()
+        .nth(vr as usize)
+        .unwrap_or_else(|| panic!("{} has no value reference {vr}", m.identifier))
 }
 
 /// The names of the variables `vrs`.
-pub fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<&'static str> {
-    vrs.iter().map(|&v| var(m, v).name).collect()
+pub fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<String> {
+    let variables = m.variables();
+    vrs.iter()
+        .map(|&v| variables[v as usize].name.clone())
+        .collect()
 }
 
 /// The number of value references `m` declares (one past the largest).
 pub fn n_vrs(m: &ModelEntry) -> u32 {
-    m.variables.len() as u32
+    m.variables().len() as u32
 }
