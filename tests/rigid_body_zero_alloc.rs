@@ -3,63 +3,14 @@
 //! allocator counts the heap allocations made while counting is switched on; a count, not a
 //! time.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use astsmc_fmu::dynamics::Manipulator;
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
 use astsmc_fmu::robots::Builtin;
+use astsmc_testkit::{CountingAllocator, allocations_in};
 use nalgebra::SVector;
 
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-impl Counting {
-    fn note() {
-        if COUNTING.try_with(Cell::get).unwrap_or(false) {
-            let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        }
-    }
-}
-
-// SAFETY: every call is forwarded unchanged to the system allocator; counting only touches
-// const-initialized thread-locals, which never allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        Self::note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        Self::note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        Self::note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-fn allocations_in<T>(f: impl FnOnce() -> T) -> (u64, T) {
-    ALLOCATIONS.with(|n| n.set(0));
-    COUNTING.with(|c| c.set(true));
-    let out = std::hint::black_box(f());
-    COUNTING.with(|c| c.set(false));
-    (ALLOCATIONS.with(Cell::get), out)
-}
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 fn check<const N: usize>(b: Builtin) {
     let chain: Chain<N> = b.description().unwrap().chain().unwrap();

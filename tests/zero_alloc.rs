@@ -12,7 +12,6 @@
 //! The logger is the test kit's (it formats in C, into a stack buffer): its receiver only
 //! counts, on the calling thread.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::CString;
 
@@ -22,66 +21,19 @@ use astsmc_fmu::fmi::ffi::{
 };
 use astsmc_fmu::fmi::model::Causality;
 use astsmc_fmu::fmi2Instantiate;
-use astsmc_testkit::{LogCall, ModelEntry, Receiver, Sink, model, reals, vr_of};
+use astsmc_testkit::{
+    CountingAllocator, LogCall, ModelEntry, Receiver, Sink, allocations_in, model, reals, vr_of,
+};
 use fmi_sys::fmi2::*;
 
-// ----- the counting allocator ------------------------------------------------------------
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-    /// Logger calls received on this thread (the layer logs on the caller's thread).
-    static LOGGED: Cell<u64> = const { Cell::new(0) };
-}
-
-/// The system allocator, counting allocations (and reallocations) of the current thread
-/// while counting is on.
-struct Counting;
-
-impl Counting {
-    fn note() {
-        // try_with: the allocator may run while the thread-locals are being torn down.
-        let on = COUNTING.try_with(Cell::get).unwrap_or(false);
-        if on {
-            let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        }
-    }
-}
-
-// SAFETY: every call is forwarded unchanged to the system allocator; counting only touches
-// const-initialized thread-locals, which never allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        Self::note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        Self::note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        Self::note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+// ----- the counting allocator (the kit's) -----------------------------------------------
 
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
-/// Allocations made on this thread by `f`.
-fn allocations_in<T>(f: impl FnOnce() -> T) -> (u64, T) {
-    let before = ALLOCATIONS.with(Cell::get);
-    COUNTING.with(|c| c.set(true));
-    let r = f();
-    COUNTING.with(|c| c.set(false));
-    (ALLOCATIONS.with(Cell::get) - before, r)
+thread_local! {
+    /// Logger calls received on this thread (the layer logs on the caller's thread).
+    static LOGGED: Cell<u64> = const { Cell::new(0) };
 }
 
 #[test]

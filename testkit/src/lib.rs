@@ -8,6 +8,7 @@
 //!   that record or count the calls;
 //! - [`registry`]: the models and their value references (the one place the kit reads the
 //!   crate's model registry);
+//! - [`alloc_count`]: a counting global allocator for the zero-allocation tests;
 //! - [`timing`] and [`stats`]: the thread's CPU clock and order statistics for the benches.
 //!
 //! Why this crate has `unsafe` although the product keeps it to `src/fmi/ffi.rs`: test support
@@ -16,6 +17,7 @@
 //! the CPU clock (`clock_gettime`). Each block says why it is sound. None of it is linked into
 //! the FMU binary.
 
+pub mod alloc_count;
 #[cfg(feature = "fmu")]
 pub mod dist;
 pub mod logger;
@@ -23,6 +25,7 @@ pub mod registry;
 pub mod stats;
 pub mod timing;
 
+pub use alloc_count::{CountingAllocator, allocations_in};
 #[cfg(feature = "fmu")]
 pub use dist::{Api, dist_dir, fmu_path, import, shared_lib};
 pub use logger::{Counter, LogCall, Receiver, Record, Recorder, Sink, logger};
