@@ -6,11 +6,9 @@
 //!
 //! Needs `./build-fmu.sh` first; a missing FMU fails the test.
 
-use std::path::PathBuf;
-
 use astsmc_fmu::control::{Controller, ControllerConfig, Inputs, Law, SampledController};
 use astsmc_fmu::dynamics::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
-use astsmc_fmu::models::find_by_identifier;
+use astsmc_testkit::{model, vr_of};
 use fmi::fmi2::instance::{CoSimulation, Common};
 
 const INPUTS: [&str; 10] = [
@@ -40,11 +38,8 @@ const OUTPUTS: [&str; 11] = [
 ];
 
 fn vrs(names: &[&str]) -> Vec<u32> {
-    let m = find_by_identifier("SlidingModeController").unwrap();
-    names
-        .iter()
-        .map(|n| m.variables().iter().position(|d| d.name == *n).unwrap() as u32)
-        .collect()
+    let m = model("SlidingModeController");
+    names.iter().map(|n| vr_of(m, n)).collect()
 }
 
 /// A plant-like input signal: the error decays, so that L both rises and falls.
@@ -77,13 +72,7 @@ fn as_inputs(x: &[f64; 10]) -> Inputs<2> {
 
 #[test]
 fn every_step_size_gives_what_the_sampled_controller_gives() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist/SlidingModeController.fmu");
-    assert!(
-        path.exists(),
-        "{} is missing: run ./build-fmu.sh first",
-        path.display()
-    );
-    let imp: fmi::fmi2::import::Fmi2Import = fmi::import::from_path(path).expect("imports");
+    let imp = astsmc_testkit::import("SlidingModeController");
     let (ins, outs) = (vrs(&INPUTS), vrs(&OUTPUTS));
     for h in [0.5e-3_f64, 1e-3, 1.5e-3, 3e-3, 32e-3, 0.1] {
         let mut inst = imp
