@@ -345,9 +345,10 @@ def crosscheck_markdown(checks: list[dict]) -> list[str]:
         rows.append(row)
     lines += markdown_table(header, rows).split("\n")
     lines.append("")
-    lines.append("The closed loop is sensitive to rounding: the two clocks (`t += h` and libcosim's nanoseconds) differ by")
-    lines.append("rounding only, yet move q by the amount in the \"ns vs t+=h\" column, so only the same algorithm can")
-    lines.append("agree closely. The Gauss–Seidel master reproduces the pure-Rust loop of `src/closed_loop.rs` (test")
+    lines.append("The two clocks (`t += h` and libcosim's nanoseconds) differ by rounding only; the \"ns vs t+=h\" column")
+    lines.append("shows how far that moves q. The controller samples on its own grid and treats a sample instant within")
+    lines.append("1e-6 of a period of a communication point as that point, so clock rounding does not move its samples.")
+    lines.append("The Gauss–Seidel master reproduces the pure-Rust loop of `src/closed_loop.rs` (test")
     lines.append("`tests/python/test_harness_rust_loop.py`, tolerance 1e-12).")
     lines.append("")
     return lines
