@@ -123,7 +123,7 @@ impl Drop for TempDir {
 /// packager `build-fmu.sh` uses (`fmu-meta package`).
 fn feedthrough_fmu(shipped: &Fmi2Import, shipped_id: &str) -> (TempDir, PathBuf) {
     let bin = std::fs::read(shared_lib(shipped, shipped_id)).expect("the shipped binary");
-    let xml = astsmc_fmu::fmi::xml::model_description(model("Feedthrough")).expect("xml");
+    let xml = astsmc_fmu::fmi::xml::model_description(&model("Feedthrough").info()).expect("xml");
     let dir =
         TempDir(std::env::temp_dir().join(format!("astsmc-fmu-bench-{}", std::process::id())));
     let stage = dir.0.join("Feedthrough");

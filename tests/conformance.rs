@@ -2597,13 +2597,13 @@ fn instantiation_arguments_are_checked() {
                     true,
                 ),
                 false,
-                "matches no model",
+                "matches no built-in model",
             ),
             (
                 "GUID empty",
                 (name, cs, c"".as_ptr(), res, true, true),
                 false,
-                "matches no model",
+                "matches no built-in model",
             ),
             (
                 "fmuType ModelExchange",

@@ -8,7 +8,7 @@ use astsmc_fmu::models::MODELS;
 
 #[test]
 fn committed_model_descriptions_match_the_declarations() {
-    for m in MODELS {
+    for m in &MODELS {
         let path = format!(
             "{}/modelDescription/{}.xml",
             env!("CARGO_MANIFEST_DIR"),
@@ -16,7 +16,7 @@ fn committed_model_descriptions_match_the_declarations() {
         );
         let committed = std::fs::read_to_string(&path)
             .unwrap_or_else(|e| panic!("{path}: {e} (run ./build-fmu.sh --update)"));
-        let generated = model_description(m).expect("the declaration is valid");
+        let generated = model_description(&m.info()).expect("the declaration is valid");
         assert!(
             committed == generated,
             "{path} is out of date: run ./build-fmu.sh --update and commit it"
@@ -26,11 +26,11 @@ fn committed_model_descriptions_match_the_declarations() {
 
 #[test]
 fn guids_are_distinct_and_names_unique() {
-    let guids: Vec<String> = MODELS.iter().map(|m| m.guid()).collect();
+    let guids: Vec<&str> = MODELS.iter().map(|m| m.guid()).collect();
     for (i, g) in guids.iter().enumerate() {
         assert!(!guids[..i].contains(g), "two models share GUID {g}");
     }
-    for m in MODELS {
+    for m in &MODELS {
         let variables = m.variables();
         let names: Vec<&str> = variables.iter().map(|v| v.name.as_str()).collect();
         for (i, n) in names.iter().enumerate() {
@@ -45,7 +45,7 @@ fn guids_are_distinct_and_names_unique() {
 
 #[test]
 fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
-    for m in MODELS {
+    for m in &MODELS {
         for v in m.variables() {
             assert!(
                 !v.description.is_empty(),
@@ -72,7 +72,7 @@ fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
                 }
             }
         }
-        let html = documentation_html(m);
+        let html = documentation_html(&m.info());
         // Importers such as fmpy take an enumeration's integer: the docs list each item with it.
         for e in m.enums {
             for (i, (item, _)) in e.items.iter().enumerate() {

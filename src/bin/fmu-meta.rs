@@ -1,19 +1,23 @@
 //! Writes what an FMU archive holds besides its binary, from the models' declarations, and
 //! packages archives: `fmu-meta list` prints the model identifiers; `fmu-meta xml ID` and
 //! `fmu-meta html ID` print the `modelDescription.xml` and `documentation/index.html` of model
-//! ID; `fmu-meta package DIR OUT` zips the staging folder DIR into the archive OUT (an FMU).
+//! ID; `fmu-meta xml --resources DIR` and `fmu-meta html --resources DIR` do the same for the
+//! described model whose resources folder is DIR (the same loader an instance runs, so the
+//! XML agrees with what the binary builds); `fmu-meta package DIR OUT` zips the staging folder
+//! DIR into the archive OUT (an FMU).
 
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use astsmc_fmu::fmi::registry::ModelInfo;
 use astsmc_fmu::fmi::xml;
-use astsmc_fmu::models::{MODELS, find_by_identifier};
+use astsmc_fmu::models::{MODELS, REGISTRY, find_by_identifier};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: fmu-meta list | xml MODEL | html MODEL | package DIR OUT";
+    let usage = "usage: fmu-meta list | xml MODEL | html MODEL | xml --resources DIR | html --resources DIR | package DIR OUT";
     match args
         .iter()
         .map(String::as_str)
@@ -21,29 +25,26 @@ fn main() -> ExitCode {
         .as_slice()
     {
         ["list"] => {
-            for m in MODELS {
+            for m in &MODELS {
                 println!("{}", m.identifier);
             }
             ExitCode::SUCCESS
+        }
+        [kind @ ("xml" | "html"), "--resources", dir] => {
+            match REGISTRY.load_described(Path::new(dir)) {
+                Ok(d) => print_meta(kind, &d.info),
+                Err(e) => {
+                    eprintln!("fmu-meta: {dir}: {e}");
+                    ExitCode::FAILURE
+                }
+            }
         }
         [kind @ ("xml" | "html"), id] => {
             let Some(m) = find_by_identifier(id) else {
                 eprintln!("fmu-meta: no model called {id}");
                 return ExitCode::FAILURE;
             };
-            let text = if *kind == "xml" {
-                match xml::model_description(m) {
-                    Ok(t) => t,
-                    Err(e) => {
-                        eprintln!("fmu-meta: {e}");
-                        return ExitCode::FAILURE;
-                    }
-                }
-            } else {
-                xml::documentation_html(m)
-            };
-            print!("{text}");
-            ExitCode::SUCCESS
+            print_meta(kind, &m.info())
         }
         ["package", dir, out] => match package(Path::new(dir), Path::new(out)) {
             Ok(n) => {
@@ -60,6 +61,23 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Prints the `modelDescription.xml` (`kind` = "xml") or the documentation page of a model.
+fn print_meta(kind: &str, m: &ModelInfo) -> ExitCode {
+    let text = if kind == "xml" {
+        match xml::model_description(m) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("fmu-meta: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        xml::documentation_html(m)
+    };
+    print!("{text}");
+    ExitCode::SUCCESS
 }
 
 /// Every file below `dir` (relative paths with `/`): each folder's files in name order, then

@@ -26,7 +26,7 @@ use super::capabilities::{CAPABILITIES, unsupported};
 use super::fmi2_machine::{Call, Status};
 use super::instance::{INSTANCE_MAGIC, Instance};
 use super::logging::{Category, LogSink};
-use super::registry::{ModelEntry, Registry};
+use super::registry::Registry;
 use super::snapshot::{SNAPSHOT_MAGIC, Snapshot};
 
 /// The FMI 2.0 types and function-pointer types (bindgen over the standard's headers).
@@ -295,7 +295,7 @@ pub fn instantiate(
     instanceName: fmi2String,
     fmuType: fmi2Type,
     fmuGUID: fmi2String,
-    _fmuResourceLocation: fmi2String,
+    fmuResourceLocation: fmi2String,
     functions: *const fmi2CallbackFunctions,
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
@@ -347,21 +347,17 @@ pub fn instantiate(
             Ok(g) => g,
             Err(e) => return fail(&e),
         };
-        let Some(entry) = registry.find_by_guid(guid) else {
-            let known: Vec<String> = registry
-                .shipped
-                .iter()
-                .map(|m: &ModelEntry| format!("{} {}", m.identifier, m.guid()))
-                .collect();
-            return fail(&format!(
-                "GUID {guid} matches no model of this binary (known: {})",
-                known.join(", ")
-            ));
+        // SAFETY: fmuResourceLocation is null or NUL-terminated, per the standard.
+        // A missing or non-UTF-8 location only matters to a described model, which says so.
+        let resources = unsafe { str_arg(fmuResourceLocation, "fmuResourceLocation") }.ok();
+        let model = match registry.resolve(guid, resources) {
+            Ok(m) => m,
+            Err(e) => return fail(&e),
         };
         let inst = Instance::new(
             name,
             guid.to_string(),
-            (entry.new_host)(),
+            model.host,
             Box::new(log),
             loggingOn != 0,
         );

@@ -31,13 +31,22 @@ pub trait ModelHost: Send {
 pub struct Host<M: FmuModel> {
     model: M,
     values: Values,
+    /// What `fmi2Reset` returns to: the model and the values as instantiated.
+    initial: Box<(M, Values)>,
 }
 
 impl<M: FmuModel> Host<M> {
+    /// A built-in model at the start values of its declarations.
     pub fn new() -> Self {
         let values = Values::from_start(M::VARIABLES);
+        Self::from_parts(M::new(&values), values)
+    }
+
+    /// A model as built from a description, at the given start values (what reset returns to).
+    pub fn from_parts(model: M, values: Values) -> Self {
         Self {
-            model: M::new(&values),
+            initial: Box::new((model.clone(), values.clone())),
+            model,
             values,
         }
     }
@@ -60,7 +69,8 @@ impl<M: FmuModel> ModelHost for Host<M> {
         &mut self.values
     }
     fn reset(&mut self) {
-        *self = Self::new();
+        self.model.clone_from(&self.initial.0);
+        self.values.clone_from(&self.initial.1);
     }
     fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64) {
         self.model.setup_experiment(tolerance, start_time);

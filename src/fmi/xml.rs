@@ -6,7 +6,7 @@ use std::fmt::Write;
 use super::capabilities::CAPABILITIES;
 use super::logging::LOG_CATEGORIES;
 use super::model::{Causality, EnumType, ScalarVariable, VarType, Variability};
-use super::registry::ModelEntry;
+use super::registry::ModelInfo;
 
 /// SI decomposition of every unit a model may use: `(name, [(base unit, exponent)])`.
 pub const UNITS: &[(&str, &[(&str, i32)])] = &[
@@ -124,7 +124,8 @@ fn type_element(d: &ScalarVariable) -> String {
 }
 
 /// The complete `modelDescription.xml` of a model.
-pub fn model_description(m: &ModelEntry) -> Result<String, String> {
+pub fn model_description(m: &ModelInfo) -> Result<String, String> {
+    let guid = m.guid();
     let mut x = String::new();
     let w = &mut x;
     writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#).unwrap();
@@ -132,13 +133,12 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
         w,
         r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{desc}" generationTool="{tool}" version="{ver}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
         id = m.identifier,
-        guid = m.guid(),
-        desc = esc(m.description),
+        desc = esc(&m.description),
         tool = GENERATION_TOOL,
         ver = env!("CARGO_PKG_VERSION"),
     )
     .unwrap();
-    writeln!(w, "  {}", CAPABILITIES.co_simulation_element(m.identifier)).unwrap();
+    writeln!(w, "  {}", CAPABILITIES.co_simulation_element(&m.identifier)).unwrap();
 
     let variables = m.variables();
     let units = used_units(&variables)?;
@@ -266,7 +266,7 @@ pub fn model_description(m: &ModelEntry) -> Result<String, String> {
 }
 
 /// `documentation/index.html`: what the FMU does and its variables with units and defaults.
-pub fn documentation_html(m: &ModelEntry) -> String {
+pub fn documentation_html(m: &ModelInfo) -> String {
     let mut h = String::new();
     let w = &mut h;
     writeln!(
@@ -279,7 +279,7 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         w,
         "<h1>{}</h1>\n<p>{}</p>",
         m.identifier,
-        esc(m.description)
+        esc(&m.description)
     )
     .unwrap();
     for para in m.documentation.split("\n\n") {
@@ -291,6 +291,7 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         m.guid()
     )
     .unwrap();
+    let variables = m.variables();
     for e in m.enums {
         writeln!(
             w,
@@ -301,7 +302,6 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         .unwrap();
         // Importers differ in how they take an enumeration (fmpy: the integer value only),
         // so say which variables use it and that the value is what to set.
-        let variables = m.variables();
         let users: Vec<&str> = variables
             .iter()
             .filter(|d| matches!(d.ty, VarType::Enumeration(t) if t.name == e.name))
@@ -340,7 +340,7 @@ pub fn documentation_html(m: &ModelEntry) -> String {
         writeln!(w, "</table>").unwrap();
     }
     writeln!(w, "<h2>Variables</h2>\n<table><tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>start</th><th>unit</th><th>description</th></tr>").unwrap();
-    for d in &m.variables() {
+    for d in &variables {
         let ty = match d.ty {
             VarType::Real => "Real".to_string(),
             VarType::Integer => "Integer".to_string(),

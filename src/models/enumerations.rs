@@ -73,7 +73,7 @@ mod tests {
     /// it still selects it after its state went through the serialized bytes.
     fn round_trip<M: FmuModel, C: Choice>(var: Scalar, ty: &EnumType) {
         assert_eq!(ty.items, C::ITEMS, "{}", ty.name);
-        let xml = model_description(&entry::<M>()).unwrap();
+        let xml = model_description(&entry::<M>().info()).unwrap();
         for &c in C::VARIANTS {
             let (name, description) = C::ITEMS[c.ordinal()];
             let value = c.to_fmi();

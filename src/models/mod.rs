@@ -3,7 +3,7 @@
 //! GUID passed to `fmi2Instantiate`, and `fmu-meta` writes each one's `modelDescription.xml`
 //! and documentation from it.
 
-pub use crate::fmi::registry::{ModelEntry, Registry, entry};
+pub use crate::fmi::registry::{Family, ModelEntry, Registry, entry};
 
 pub mod enumerations;
 pub mod feedthrough;
@@ -12,20 +12,24 @@ pub mod sliding_mode_controller;
 pub mod two_link_arm;
 
 /// Every model this binary exports and `build-fmu.sh` packages into `dist/`.
-pub static MODELS: &[ModelEntry] = &[
+pub static MODELS: [ModelEntry; 3] = [
     entry::<joint_trajectory::JointTrajectory>(),
     entry::<two_link_arm::TwoLinkArm>(),
     entry::<sliding_mode_controller::SlidingModeController>(),
 ];
 
 /// Models the binary also serves but that are not shipped: the benchmarks' FFI floor.
-pub static UNSHIPPED: &[ModelEntry] = &[entry::<feedthrough::Feedthrough>()];
+pub static UNSHIPPED: [ModelEntry; 1] = [entry::<feedthrough::Feedthrough>()];
 
 /// Every model this binary serves, as handed to the FMI layer.
 pub static REGISTRY: Registry = Registry {
-    shipped: MODELS,
-    unshipped: UNSHIPPED,
+    shipped: &MODELS,
+    unshipped: &UNSHIPPED,
+    families: FAMILIES,
 };
+
+/// The families of models built from a robot description in the FMU's resources.
+pub static FAMILIES: &[Family] = &[];
 
 pub fn find_by_guid(guid: &str) -> Option<&'static ModelEntry> {
     REGISTRY.find_by_guid(guid)

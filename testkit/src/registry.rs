@@ -8,7 +8,7 @@ use astsmc_fmu::models::{MODELS, find_by_identifier};
 
 /// The shipped models (those `build-fmu.sh` packages into `dist/`).
 pub fn models() -> &'static [ModelEntry] {
-    MODELS
+    &MODELS
 }
 
 /// The model called `id` (shipped or not); panics (fails the test) if there is none.

@@ -226,7 +226,7 @@ def test_wrong_guid_and_model_exchange_are_refused(slave_factory, model):
     s = slave_factory(model, guid="{00000000-0000-0000-0000-000000000000}")
     with pytest.raises(Exception, match="Failed to instantiate"):
         s.instantiate()
-    assert "matches no model" in s.logger.text()
+    assert "matches no built-in model" in s.logger.text()
 
 
 def test_instance_name_with_percent_signs_is_logged_verbatim(slave_factory):
