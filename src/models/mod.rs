@@ -5,6 +5,7 @@
 
 pub use crate::fmi::registry::{Family, ModelEntry, Registry, entry};
 
+pub mod controller_core;
 pub mod enumerations;
 pub mod feedthrough;
 pub mod joint_trajectory;

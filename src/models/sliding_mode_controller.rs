@@ -1,337 +1,48 @@
 //! The `SlidingModeController` FMU: the paper's controllers over [`crate::control`], with the
-//! nominal 2-link model of [`crate::dynamics`].
+//! nominal 2-link model of [`crate::dynamics`]. Everything but the nominal model is shared
+//! with the controllers of other robots ([`super::controller_core`]).
 
-use crate::control::{
-    AdaptiveLaw, AnftsmcParams, AnsmcParams, ChiForm, CompensationParams, Controller,
-    ControllerConfig, CtcParams, Inputs, Law, Output, Sample, SampledController, State,
-    SuperTwistingParams, SurfaceParams, TorqueLimits,
-};
-use crate::declare_variables;
+use crate::control::ControllerConfig;
 use crate::dynamics::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
-use crate::fmi::codec::{StateReader, StateWriter};
-use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl, value_count};
-use crate::fmi::values::{Array, Values};
-use nalgebra::SVector;
+use crate::fmi::model::VarDecl;
+use crate::fmi::values::Values;
 
-use super::enumerations::{enum_type, selected};
+pub use super::controller_core::{
+    ADAPTIVE_LAW, CHI_FORM, CONTROLLER, ControllerFmu, ControllerLayout, DEFAULT_SAMPLE_PERIOD,
+    Handles,
+};
 
-pub static CONTROLLER: EnumType = enum_type::<Law>("Controller", "Control law");
-pub static ADAPTIVE_LAW: EnumType =
-    enum_type::<AdaptiveLaw>("AdaptiveLaw", "Adaptive law of L for ASTSMC and ASTSMCSC");
-pub static CHI_FORM: EnumType =
-    enum_type::<ChiForm>("ChiForm", "Auxiliary system (26) of ASTSMCSC");
-
-/// The start values: Table 1 (with the defaults where the paper gives none) and the nominal
-/// model of Section 5.2, from the pure-Rust configuration.
-const DEFAULT: ControllerConfig<2> = ControllerConfig::table1(Law::Astsmc);
+/// The start values of the nominal model: Section 5.2's.
 const NOMINAL: TwoLinkParams = TwoLinkParams::paper_nominal();
 
-/// The per-joint start values of a default vector.
-const fn per_joint(v: &'static SVector<f64, 2>) -> &'static [f64] {
-    &v.data.0[0]
-}
-
-declare_variables! {
-    pub struct Var: VARIABLES {
-        Q[2] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
-        Dq[2] => VarDecl::input("dq", 0.0, "rad/s", "Measured velocity of joint {i}"),
-        QRef[2] => VarDecl::input("q_ref", 0.0, "rad", "Reference angle of joint {i}"),
-        DqRef[2] => VarDecl::input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}"),
-        DdqRef[2] => VarDecl::input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}"),
-
-        Tau[2] => VarDecl::output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough(),
-        TauCmd[2] => VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough(),
-        E[2] => VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough(),
-        S[2] => VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
-        LOut => VarDecl::dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)"),
-        Delta[2] => VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}"),
-        Chi[2] => VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)"),
-        BHat[3] => VarDecl::dimensionless_output("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
-            .describe_each(&[
-                "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)",
-                "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)",
-                "Adaptive gain b2_hat of eq. (38) (ANFTSMC; 0 otherwise)",
-            ]),
-        GainConditionOk => VarDecl::boolean_output("gain_condition_ok", "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints"),
-
-        ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, DEFAULT.law.ordinal(), "Control law"),
-        AdaptiveLawSel => VarDecl::enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, DEFAULT.st.adaptive_law.ordinal(), "Adaptive law of L (ASTSMC, ASTSMCSC)"),
-        ChiFormSel => VarDecl::enumeration_parameter("chi_form", &CHI_FORM, DEFAULT.comp.form.ordinal(), "Form of the auxiliary system (26) (ASTSMCSC)"),
-        Alpha => VarDecl::dimensionless_parameter("alpha", DEFAULT.surface.alpha, "Exponent alpha of the surface (2), 0 < alpha < 1"),
-        Theta[2] => VarDecl::dimensionless_parameter("theta", 0.0, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)")
-            .start_each(per_joint(&DEFAULT.surface.theta)),
-        Hbar1[2] => VarDecl::parameter("hbar1", 0.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.surface.hbar1)),
-        Hbar2[2] => VarDecl::dimensionless_parameter("hbar2", 0.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.surface.hbar2)),
-        K1[2] => VarDecl::dimensionless_parameter("k1", 0.0, "Gain k1 of eq. (7), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.st.k1)),
-        K2[2] => VarDecl::dimensionless_parameter("k2", 0.0, "Gain k2 of eq. (7), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.st.k2)),
-        K3[2] => VarDecl::dimensionless_parameter("k3", 0.0, "Gain k3 of eq. (7), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.st.k3)),
-        K4[2] => VarDecl::dimensionless_parameter("k4", 0.0, "Gain k4 of eq. (7), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.st.k4)),
-        L0 => VarDecl::dimensionless_parameter("L0", DEFAULT.st.l0, "Initial adaptive coefficient L (> 0)"),
-        LMin => VarDecl::dimensionless_parameter("L_min", DEFAULT.st.l_min, "Floor L_min of law (8) (> 0)"),
-        R => VarDecl::parameter("r", DEFAULT.st.r, "1/s", "Rate r of laws (8) and (40) (> 0); with (8), sample_period must be shorter than L_min/r"),
-        Kappa => VarDecl::parameter("kappa", DEFAULT.st.kappa, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
-        Sigma => VarDecl::parameter("sigma", DEFAULT.st.sigma, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
-        A[2] => VarDecl::parameter("a", 0.0, "1/s", "Decay rate a of the auxiliary system (26), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.comp.a)),
-        TauMax[2] => VarDecl::parameter("tau_max", 0.0, "N.m", "Upper torque limit tau_u of joint {i}, eq. (25)")
-            .start_each(per_joint(&DEFAULT.limits.tau_max)),
-        TauMin[2] => VarDecl::parameter("tau_min", 0.0, "N.m", "Lower torque limit tau_l of joint {i}, eq. (25) (<= tau_max[{i}])")
-            .start_each(per_joint(&DEFAULT.limits.tau_min)),
-        M1Nom => VarDecl::parameter("m1_nom", NOMINAL.m1, "kg", "Nominal point mass of link 1 (m10, > 0)"),
-        M2Nom => VarDecl::parameter("m2_nom", NOMINAL.m2, "kg", "Nominal point mass of link 2 (m20, > 0)"),
-        L1Nom => VarDecl::parameter("l1_nom", NOMINAL.l1, "m", "Nominal length of link 1 (l10, > 0)"),
-        L2Nom => VarDecl::parameter("l2_nom", NOMINAL.l2, "m", "Nominal length of link 2 (l20, > 0)"),
-        J1Nom => VarDecl::parameter("J1_nom", NOMINAL.j1, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
-        J2Nom => VarDecl::parameter("J2_nom", NOMINAL.j2, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
-        GNom => VarDecl::parameter("g_nom", NOMINAL.g, "m/s2", "Nominal gravitational acceleration"),
-        AnL1[2] => VarDecl::dimensionless_parameter("anftsmc_l1", 0.0, "ANFTSMC surface gain l1, joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.anftsmc.l1)),
-        AnL2[2] => VarDecl::dimensionless_parameter("anftsmc_l2", 0.0, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable()
-            .start_each(per_joint(&DEFAULT.anftsmc.l2)),
-        AnBeta1 => VarDecl::dimensionless_parameter("anftsmc_beta1", DEFAULT.anftsmc.beta1, "ANFTSMC exponent beta1 (>= 1)"),
-        AnBeta2 => VarDecl::dimensionless_parameter("anftsmc_beta2", DEFAULT.anftsmc.beta2, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
-        AnH[2] => VarDecl::parameter("anftsmc_h", 0.0, "1/s", "ANFTSMC linear reaching gain h, joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.anftsmc.h)),
-        AnLambda0 => VarDecl::dimensionless_parameter("anftsmc_lambda0", DEFAULT.anftsmc.lambda0, "ANFTSMC adaptation rate of b0_hat").tunable(),
-        AnLambda1 => VarDecl::dimensionless_parameter("anftsmc_lambda1", DEFAULT.anftsmc.lambda1, "ANFTSMC adaptation rate of b1_hat").tunable(),
-        AnLambda2 => VarDecl::dimensionless_parameter("anftsmc_lambda2", DEFAULT.anftsmc.lambda2, "ANFTSMC adaptation rate of b2_hat").tunable(),
-        AsRho[2] => VarDecl::parameter("ansmc_rho", 0.0, "1/s", "ANSMC surface gain rho, joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.ansmc.rho)),
-        AsG[2] => VarDecl::dimensionless_parameter("ansmc_G", 0.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.ansmc.g)),
-        AsVs1[2] => VarDecl::parameter("ansmc_varsigma1", 0.0, "1/s", "ANSMC reaching gain varsigma1, joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.ansmc.varsigma1)),
-        AsVs2[2] => VarDecl::dimensionless_parameter("ansmc_varsigma2", 0.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable()
-            .start_each(per_joint(&DEFAULT.ansmc.varsigma2)),
-        CtcKp[2] => VarDecl::parameter("ctc_kp", 0.0, "1/s2", "CTC_PD proportional gain Kp, joint {i} (not in the paper)").tunable()
-            .start_each(per_joint(&DEFAULT.ctc.kp)),
-        CtcKd[2] => VarDecl::parameter("ctc_kd", 0.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable()
-            .start_each(per_joint(&DEFAULT.ctc.kd)),
-        SamplePeriod => VarDecl::parameter("sample_period", DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans"),
+crate::controller_variables!(
+    TwoLinkControllerVar,
+    gain_condition_doc: "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints",
+    nominal: {
+                M1Nom => VarDecl::parameter("m1_nom", NOMINAL.m1, "kg", "Nominal point mass of link 1 (m10, > 0)"),
+                M2Nom => VarDecl::parameter("m2_nom", NOMINAL.m2, "kg", "Nominal point mass of link 2 (m20, > 0)"),
+                L1Nom => VarDecl::parameter("l1_nom", NOMINAL.l1, "m", "Nominal length of link 1 (l10, > 0)"),
+                L2Nom => VarDecl::parameter("l2_nom", NOMINAL.l2, "m", "Nominal length of link 2 (l20, > 0)"),
+                J1Nom => VarDecl::parameter("J1_nom", NOMINAL.j1, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
+                J2Nom => VarDecl::parameter("J2_nom", NOMINAL.j2, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
+                GNom => VarDecl::parameter("g_nom", NOMINAL.g, "m/s2", "Nominal gravitational acceleration"),
     }
-}
+);
 
-type Ctrl = SampledController<2, TwoLinkArm>;
+/// Typed handles to the 2-link controller's variables.
+pub type Var = TwoLinkControllerVar<2>;
+/// The variable declarations, in value-reference order.
+pub const VARIABLES: &[VarDecl] = Var::VARIABLES;
 
-/// Default sample period, s: a 1 kHz torque loop, the DefaultExperiment's step.
-pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
+/// The 2-link controller: the nominal model is the paper's closed-form arm (eq. 37, consistent
+/// form) with the parameters `m1_nom` ... `g_nom`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TwoLinkNominal;
 
-/// What `load_state` read, applied once the restored values are available.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Restored {
-    state: State<2>,
-    t0: f64,
-    next: u64,
-    held: Option<Sample<2>>,
-}
+/// The controller FMU of the paper's 2-link arm.
+pub type SlidingModeController = ControllerFmu<2, TwoLinkNominal>;
 
-/// The controller FMU. The controller exists from initialization on.
-#[derive(Clone, Debug, Default)]
-pub struct SlidingModeController {
-    ctrl: Option<Ctrl>,
-    /// The last evaluation and the inputs it was made for: `do_step` integrates with it when
-    /// the inputs have not changed since (the usual case), so a step costs no second
-    /// evaluation and uses exactly the derivatives behind the outputs read at t.
-    last: Option<(Inputs<2>, Output<2>)>,
-    /// (11) for the current gains (recomputed only when they change).
-    gain_ok: bool,
-    /// A state read by `load_state`, applied when the restored values are next available.
-    restored: Option<Restored>,
-    /// Why the last change of tunable gains was refused; fails the next step.
-    pending: Option<String>,
-    /// The parameter values `follow_gains` last compared with the configuration in use
-    /// (`None` after the controller is rebuilt). While they are unchanged so is the outcome,
-    /// so a step need not rebuild and compare the whole configuration (which cost about a
-    /// tenth of a step through the C API, three times per step).
-    params_seen: Option<[u64; N_PARAMS]>,
-}
-
-/// Value reference of the first parameter: every variable from here on is a parameter, and
-/// none before (checked by a test), so `config_from` reads only `values[FIRST_PARAM..]`.
-const FIRST_PARAM: usize = Var::ControllerSel.index();
-const N_PARAMS: usize = value_count(VARIABLES) - FIRST_PARAM;
-
-/// Version of this model's part of the serialized state.
-const STATE_VERSION: u32 = 2;
-
-fn vec2(v: &Values, var: Array<2>) -> SVector<f64, 2> {
-    SVector::from(v.get_array(var))
-}
-
-/// The controller configuration the variables describe.
-pub fn config_from(v: &Values) -> ControllerConfig<2> {
-    ControllerConfig {
-        law: selected(v, Var::ControllerSel, Law::Astsmc),
-        surface: SurfaceParams {
-            alpha: v.get(Var::Alpha),
-            theta: vec2(v, Var::Theta),
-            hbar1: vec2(v, Var::Hbar1),
-            hbar2: vec2(v, Var::Hbar2),
-        },
-        st: SuperTwistingParams {
-            k1: vec2(v, Var::K1),
-            k2: vec2(v, Var::K2),
-            k3: vec2(v, Var::K3),
-            k4: vec2(v, Var::K4),
-            l0: v.get(Var::L0),
-            l_min: v.get(Var::LMin),
-            r: v.get(Var::R),
-            kappa: v.get(Var::Kappa),
-            sigma: v.get(Var::Sigma),
-            adaptive_law: selected(v, Var::AdaptiveLawSel, AdaptiveLaw::PaperEq8),
-        },
-        comp: CompensationParams {
-            a: vec2(v, Var::A),
-            form: selected(v, Var::ChiFormSel, ChiForm::Printed),
-        },
-        anftsmc: AnftsmcParams {
-            l1: vec2(v, Var::AnL1),
-            l2: vec2(v, Var::AnL2),
-            beta1: v.get(Var::AnBeta1),
-            beta2: v.get(Var::AnBeta2),
-            h: vec2(v, Var::AnH),
-            lambda0: v.get(Var::AnLambda0),
-            lambda1: v.get(Var::AnLambda1),
-            lambda2: v.get(Var::AnLambda2),
-        },
-        ansmc: AnsmcParams {
-            rho: vec2(v, Var::AsRho),
-            g: vec2(v, Var::AsG),
-            varsigma1: vec2(v, Var::AsVs1),
-            varsigma2: vec2(v, Var::AsVs2),
-        },
-        ctc: CtcParams {
-            kp: vec2(v, Var::CtcKp),
-            kd: vec2(v, Var::CtcKd),
-        },
-        limits: TorqueLimits {
-            tau_min: vec2(v, Var::TauMin),
-            tau_max: vec2(v, Var::TauMax),
-        },
-    }
-}
-
-/// The nominal model the variables describe, after checking it.
-pub fn nominal_from(v: &Values) -> Result<TwoLinkParams, String> {
-    let p = TwoLinkParams {
-        m1: v.get(Var::M1Nom),
-        m2: v.get(Var::M2Nom),
-        l1: v.get(Var::L1Nom),
-        l2: v.get(Var::L2Nom),
-        j1: v.get(Var::J1Nom),
-        j2: v.get(Var::J2Nom),
-        g: v.get(Var::GNom),
-    };
-    for (name, x) in [
-        ("m1_nom", p.m1),
-        ("m2_nom", p.m2),
-        ("l1_nom", p.l1),
-        ("l2_nom", p.l2),
-        ("J1_nom", p.j1),
-        ("J2_nom", p.j2),
-    ] {
-        if !(x > 0.0 && x.is_finite()) {
-            return Err(format!(
-                "{name} = {x} is invalid: a nominal mass, length or inertia must be positive and finite"
-            ));
-        }
-    }
-    if !p.g.is_finite() {
-        return Err(format!("g_nom = {} is invalid: it must be finite", p.g));
-    }
-    Ok(p)
-}
-
-fn inputs_from(v: &Values) -> Inputs<2> {
-    Inputs::from_arrays(
-        v.get_array(Var::Q),
-        v.get_array(Var::Dq),
-        v.get_array(Var::QRef),
-        v.get_array(Var::DqRef),
-        v.get_array(Var::DdqRef),
-    )
-}
-
-fn build(v: &Values, t0: f64) -> Result<Ctrl, String> {
-    let nominal = TwoLinkArm::new(nominal_from(v)?, TwoLinkForm::Consistent);
-    let c = Controller::new(config_from(v), nominal).map_err(|e| e.0)?;
-    SampledController::new(c, v.get(Var::SamplePeriod), t0).map_err(|e| e.0)
-}
-
-fn same_inputs(a: &Inputs<2>, b: &Inputs<2>) -> bool {
-    // Bitwise, so that -0.0 vs 0.0 or a changed NaN payload forces a fresh evaluation.
-    let bits = |i: &Inputs<2>| {
-        [i.q, i.dq, i.q_ref, i.dq_ref, i.ddq_ref].map(|v| [v[0].to_bits(), v[1].to_bits()])
-    };
-    bits(a) == bits(b)
-}
-
-impl SlidingModeController {
-    /// Rebuilds the controller after `load_state`, from the values restored with it.
-    fn apply_restored(&mut self, v: &Values) {
-        let Some(r) = self.restored.take() else {
-            return;
-        };
-        let restored = build(v, r.t0).and_then(|mut c| {
-            c.restore(r.state, r.next, r.held)
-                .map(|_| c)
-                .map_err(|e| e.0)
-        });
-        match restored {
-            Ok(c) => {
-                self.gain_ok = c.controller().gain_condition().all_hold();
-                self.ctrl = Some(c);
-                self.pending = None;
-            }
-            Err(e) => self.pending = Some(format!("restoring the controller failed: {e}")),
-        }
-        self.last = None;
-        self.params_seen = None;
-    }
-
-    /// Takes over tunable gains changed between steps.
-    fn follow_gains(&mut self, v: &Values) {
-        let Some(c) = self.ctrl.as_mut().map(Ctrl::controller_mut) else {
-            return;
-        };
-        let params = &v.as_slice()[FIRST_PARAM..];
-        // Bitwise, without an early exit, so that it vectorizes (a few ns); bitwise equal
-        // values give the same configuration, and a -0.0 for 0.0 only costs a comparison.
-        if let Some(seen) = &self.params_seen
-            && params
-                .iter()
-                .zip(seen)
-                .fold(0, |acc, (x, s)| acc | (x.to_bits() ^ s))
-                == 0
-        {
-            return;
-        }
-        let mut seen = [0u64; N_PARAMS];
-        for (s, x) in seen.iter_mut().zip(params) {
-            *s = x.to_bits();
-        }
-        self.params_seen = Some(seen);
-        let cfg = config_from(v);
-        if cfg == *c.config() {
-            return;
-        }
-        match c.set_gains(cfg) {
-            Ok(()) => {
-                self.gain_ok = c.gain_condition().all_hold();
-                self.pending = None;
-            }
-            Err(e) => self.pending = Some(format!("new gains refused: {e}")),
-        }
-    }
-}
-
-impl FmuModel for SlidingModeController {
+impl ControllerLayout<2> for TwoLinkNominal {
     const IDENTIFIER: &'static str = "SlidingModeController";
     const DESCRIPTION: &'static str = "Adaptive super-twisting sliding-mode control (ASTSMC, ASTSMCSC) of a 2-link arm, with the paper's comparison controllers";
     const DOCUMENTATION: &'static str = "\
@@ -413,197 +124,58 @@ hbar1, hbar2, k1..k4, kappa, sigma, a and the ANFTSMC, ANSMC and CTC_PD gains; s
 choices (controller, adaptive_law, chi_form), alpha, theta, L0, L_min, r, the exponents, the \
 limits, the nominal model and sample_period are fixed.";
     const VARIABLES: &'static [VarDecl] = VARIABLES;
-    const ENUMS: &'static [&'static EnumType] = &[&CONTROLLER, &ADAPTIVE_LAW, &CHI_FORM];
+    const HANDLES: Handles<2> = Var::HANDLES;
+    type Nominal = TwoLinkArm;
 
-    fn new(_values: &Values) -> Self {
-        Self::default()
+    fn nominal(&self, v: &Values) -> Result<TwoLinkArm, String> {
+        Ok(TwoLinkArm::new(nominal_from(v)?, TwoLinkForm::Consistent))
     }
+}
 
-    fn initialize(
-        &mut self,
-        time: f64,
-        values: &mut Values,
-        diag: &mut dyn Diagnostics,
-    ) -> ModelResult {
-        let c = build(values, time)?;
-        inputs_from(values).check_finite().map_err(|e| e.0)?;
-        let g = c.controller().gain_condition();
-        let law = c.controller().config().law;
-        let text = format!("gain condition (11): {}", g.describe());
-        if g.all_hold() {
-            diag.info(&text);
-        } else if law.is_super_twisting() {
-            diag.warning(&format!(
-                "{text}. Theorem 1's condition does not hold for these gains; running anyway"
-            ));
-        } else {
-            diag.info(&format!("{text} (not used by {})", law.name()));
-        }
-        self.gain_ok = g.all_hold();
-        self.ctrl = Some(c);
-        self.last = None;
-        self.restored = None;
-        self.pending = None;
-        self.params_seen = None;
-        Ok(())
-    }
+/// The controller configuration the variables describe.
+pub fn config_from(v: &Values) -> ControllerConfig<2> {
+    super::controller_core::config_from(&Var::HANDLES, v)
+}
 
-    fn update_outputs(&mut self, _time: f64, values: &mut Values) {
-        self.apply_restored(values);
-        self.follow_gains(values);
-        let Some(c) = &self.ctrl else { return };
-        let inp = inputs_from(values);
-        // A fresh evaluation at a sample instant, the last sample's values between samples.
-        let (shown, out) = c.shown(&inp);
-        let x = &shown.state;
-        values.set_array(Var::Tau, &shown.tau.into());
-        values.set_array(Var::TauCmd, &shown.tau_cmd.into());
-        values.set_array(Var::E, &shown.e.into());
-        values.set_array(Var::S, &shown.s.into());
-        values.set(Var::LOut, x.l);
-        values.set_array(Var::Delta, &x.delta.into());
-        values.set_array(Var::Chi, &x.chi.into());
-        values.set_array(Var::BHat, &x.b_hat);
-        values.set_bool(Var::GainConditionOk, self.gain_ok);
-        self.last = out.map(|o| (inp, o));
-    }
-
-    fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
-        self.apply_restored(values);
-        self.follow_gains(values);
-        if let Some(e) = &self.pending {
-            return Err(e.clone());
-        }
-        let c = self
-            .ctrl
-            .as_mut()
-            .ok_or("the controller is not initialized")?;
-        let inp = inputs_from(values);
-        inp.check_finite().map_err(|e| e.0)?;
-        let at_t = match &self.last {
-            Some((i, o)) if same_inputs(i, &inp) => Some(*o),
-            _ => None,
-        };
-        // Every sample instant in [time, time + h), with the inputs held. Finite but huge
-        // inputs can overflow the law: a sample then fails instead of hiding an inf.
-        c.step(time, h, &inp, at_t).map_err(|e| e.0)?;
-        self.last = None;
-        Ok(())
-    }
-
-    fn save_state(&self, w: &mut StateWriter) {
-        w.u32(STATE_VERSION);
-        // A state restored but not yet applied is still the state of this instance.
-        let saved = self.restored.or_else(|| {
-            self.ctrl.as_ref().map(|c| Restored {
-                state: *c.controller().state(),
-                t0: c.clock().t0(),
-                next: c.clock().next(),
-                held: c.held().copied(),
-            })
-        });
-        let Some(r) = saved else {
-            w.bool(false);
-            return;
-        };
-        w.bool(true);
-        write_state(w, &r.state);
-        w.f64(r.t0);
-        w.u64(r.next);
-        w.bool(r.held.is_some());
-        if let Some(h) = &r.held {
-            for v in [h.tau, h.tau_cmd, h.e, h.s] {
-                w.f64(v[0]);
-                w.f64(v[1]);
-            }
-            write_state(w, &h.state);
-        }
-    }
-
-    fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
-        let version = r.u32()?;
-        if version != STATE_VERSION {
+/// The nominal model the variables describe, after checking it.
+pub fn nominal_from(v: &Values) -> Result<TwoLinkParams, String> {
+    let p = TwoLinkParams {
+        m1: v.get(Var::M1Nom),
+        m2: v.get(Var::M2Nom),
+        l1: v.get(Var::L1Nom),
+        l2: v.get(Var::L2Nom),
+        j1: v.get(Var::J1Nom),
+        j2: v.get(Var::J2Nom),
+        g: v.get(Var::GNom),
+    };
+    for (name, x) in [
+        ("m1_nom", p.m1),
+        ("m2_nom", p.m2),
+        ("l1_nom", p.l1),
+        ("l2_nom", p.l2),
+        ("J1_nom", p.j1),
+        ("J2_nom", p.j2),
+    ] {
+        if !(x > 0.0 && x.is_finite()) {
             return Err(format!(
-                "serialized SlidingModeController state has version {version}, this FMU reads {STATE_VERSION}"
+                "{name} = {x} is invalid: a nominal mass, length or inertia must be positive and finite"
             ));
         }
-        if !r.bool()? {
-            *self = Self::default();
-            return Ok(());
-        }
-        let state = read_state(r)?;
-        let t0 = r.f64()?;
-        let next = r.u64()?;
-        let held = if r.bool()? {
-            let mut v = [SVector::zeros(); 4];
-            for x in &mut v {
-                *x = SVector::from([r.f64()?, r.f64()?]);
-            }
-            Some(Sample {
-                tau: v[0],
-                tau_cmd: v[1],
-                e: v[2],
-                s: v[3],
-                state: read_state(r)?,
-            })
-        } else {
-            None
-        };
-        if !t0.is_finite()
-            || held.is_some_and(|h| {
-                !h.tau
-                    .iter()
-                    .chain(&h.tau_cmd)
-                    .chain(&h.e)
-                    .chain(&h.s)
-                    .all(|x| x.is_finite())
-            })
-        {
-            return Err("serialized controller state holds a non-finite value".into());
-        }
-        *self = Self {
-            restored: Some(Restored {
-                state,
-                t0,
-                next,
-                held,
-            }),
-            ..Self::default()
-        };
-        Ok(())
     }
-}
-
-fn write_state(w: &mut StateWriter, x: &State<2>) {
-    for v in [x.delta[0], x.delta[1], x.l, x.chi[0], x.chi[1]] {
-        w.f64(v);
+    if !p.g.is_finite() {
+        return Err(format!("g_nom = {} is invalid: it must be finite", p.g));
     }
-    for v in x.b_hat {
-        w.f64(v);
-    }
-}
-
-fn read_state(r: &mut StateReader) -> ModelResult<State<2>> {
-    let mut x = [0.0; 8];
-    for v in &mut x {
-        *v = r.f64()?;
-    }
-    if x.iter().any(|v| !v.is_finite()) {
-        return Err("serialized controller state holds a non-finite value".into());
-    }
-    Ok(State {
-        delta: SVector::from([x[0], x[1]]),
-        l: x[2],
-        chi: SVector::from([x[3], x[4]]),
-        b_hat: [x[5], x[6], x[7]],
-    })
+    Ok(p)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::closed_loop::{LoopSpec, run};
+    use crate::control::{ChiForm, Law};
+    use crate::fmi::codec::{StateReader, StateWriter};
     use crate::fmi::model::{Causality, scalar_variables};
+    use crate::fmi::model::{Diagnostics, FmuModel};
     use crate::fmi::values::Scalar;
     use crate::models::joint_trajectory::{self, JointTrajectory};
     use crate::models::two_link_arm::{self, TwoLinkArm as ArmFmu};
@@ -733,11 +305,11 @@ mod tests {
                 .any(|p| d.name.starts_with(p));
             assert_eq!(d.depends_on_inputs, ft, "{}", d.name);
         }
-        // follow_gains compares values[FIRST_PARAM..]: exactly the parameters.
+        // follow_gains compares values[SlidingModeController::first_parameter()..]: exactly the parameters.
         for (i, d) in variables.iter().enumerate() {
             assert_eq!(
                 d.causality == Causality::Parameter,
-                i >= FIRST_PARAM,
+                i >= SlidingModeController::first_parameter(),
                 "{}",
                 d.name
             );
@@ -1057,7 +629,7 @@ mod tests {
             t += 0.75e-3;
         }
         m.update_outputs(t, &mut v);
-        assert!(m.ctrl.as_ref().unwrap().held().is_some(), "between samples");
+        assert!(m.sampled().unwrap().held().is_some(), "between samples");
         let mut w = StateWriter::new();
         m.save_state(&mut w);
         let mut m2 = SlidingModeController::new(&v);
