@@ -1,5 +1,6 @@
 //! Writes what an FMU archive holds besides its binary, from the models' declarations, and
-//! packages archives: `fmu-meta list` prints the model identifiers; `fmu-meta xml ID` and
+//! packages archives: `fmu-meta list` prints the built-in model identifiers, `fmu-meta
+//! families` the families of described models; `fmu-meta xml ID` and
 //! `fmu-meta html ID` print the `modelDescription.xml` and `documentation/index.html` of model
 //! ID; `fmu-meta xml --resources DIR` and `fmu-meta html --resources DIR` do the same for the
 //! described model whose resources folder is DIR (the same loader an instance runs, so the
@@ -17,13 +18,19 @@ use astsmc_fmu::models::{MODELS, REGISTRY, find_by_identifier};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: fmu-meta list | xml MODEL | html MODEL | xml --resources DIR | html --resources DIR | package DIR OUT";
+    let usage = "usage: fmu-meta list | families | xml MODEL | html MODEL | xml --resources DIR | html --resources DIR | package DIR OUT";
     match args
         .iter()
         .map(String::as_str)
         .collect::<Vec<_>>()
         .as_slice()
     {
+        ["families"] => {
+            for f in REGISTRY.families {
+                println!("{}", f.name);
+            }
+            ExitCode::SUCCESS
+        }
         ["list"] => {
             for m in &MODELS {
                 println!("{}", m.identifier);
