@@ -1,0 +1,152 @@
+//! The robot FMUs of `dist/<Robot>/`, through the C API as importers see them: each imports
+//! with the `fmi` crate and runs its life cycle at the robot's joint count; an FMU whose
+//! description was edited after packaging, or that lost it, is refused at `fmi2Instantiate`
+//! (NULL, with the reason logged), never run as another model than its XML declares.
+//!
+//! Needs `./build-fmu.sh` first (`./test.sh` runs it).
+
+use std::ffi::CString;
+
+use astsmc_testkit::{Api, Recorder, Sink, import, shared_lib};
+use fmi::fmi2::instance::{CoSimulation, Common};
+use fmi::traits::{FmiImport, FmiStatus};
+use fmi_sys::fmi2::fmi2Type_fmi2CoSimulation;
+
+/// The shipped robots: folder in dist/ and joint count.
+const ROBOTS: [(&str, usize); 3] = [("Puma560", 6), ("Panda", 7), ("UR5", 6)];
+const FMUS: [&str; 2] = ["SlidingModeController", "JointTrajectory"];
+
+/// Name, value reference and whether it is a Real output, of every variable.
+fn names(imp: &fmi::fmi2::import::Fmi2Import) -> Vec<(String, u32, bool)> {
+    use fmi::schema::fmi2::{Causality, ScalarVariableElement};
+    imp.model_description()
+        .model_variables
+        .variables
+        .iter()
+        .map(|v| {
+            let real_output = v.causality == Causality::Output
+                && matches!(v.elem, ScalarVariableElement::Real(_));
+            (v.name.clone(), v.value_reference, real_output)
+        })
+        .collect()
+}
+
+#[test]
+fn each_robot_fmu_declares_its_joints_and_runs_its_life_cycle() {
+    for (robot, n) in ROBOTS {
+        for id in FMUS {
+            let imp = import(&format!("{robot}/{id}"));
+            let vars = names(&imp);
+            let per_joint = if id == "JointTrajectory" {
+                "q_ref["
+            } else {
+                "tau["
+            };
+            let count = vars
+                .iter()
+                .filter(|(name, ..)| name.starts_with(per_joint))
+                .count();
+            assert_eq!(count, n, "{robot}/{id}: {per_joint}...] elements");
+            let outs: Vec<u32> = vars
+                .iter()
+                .filter(|(_, _, real_output)| *real_output)
+                .map(|(_, vr, _)| *vr)
+                .collect();
+            let run = |imp: &fmi::fmi2::import::Fmi2Import| {
+                let mut inst = imp.instantiate_cs("r", false, false).expect("instantiate");
+                inst.setup_experiment(None, 0.0, None).ok().expect("setup");
+                inst.enter_initialization_mode().ok().expect("enter");
+                inst.exit_initialization_mode().ok().expect("exit");
+                let mut y = vec![0.0; outs.len()];
+                let mut all = Vec::new();
+                for k in 0..50 {
+                    inst.do_step(k as f64 * 1e-3, 1e-3, true)
+                        .ok()
+                        .expect("step");
+                    inst.get_real(&outs, &mut y).ok().expect("get");
+                    assert!(y.iter().all(|x| x.is_finite()), "{robot}/{id}: {y:?}");
+                    all.push(y.clone());
+                }
+                all
+            };
+            // Two instances of one import give the same run: nothing is shared between them.
+            assert_eq!(run(&imp), run(&imp), "{robot}/{id}");
+        }
+    }
+}
+
+/// `fmi2Instantiate` of the extracted FMU `fmu` (dist-relative) after `edit` has changed its
+/// extracted files: the instance pointer (null or not) and the logged messages.
+fn instantiate_after(fmu: &str, id: &str, edit: impl FnOnce(&std::path::Path)) -> (bool, String) {
+    let imp = import(fmu);
+    let guid = CString::new(imp.model_description().guid.clone()).unwrap();
+    let resources = imp.archive_path().join("resources");
+    edit(&resources);
+    let api = Api::open(&shared_lib(&imp, id));
+    let sink = Sink::new(Recorder::default());
+    let cb = Box::new(sink.callbacks());
+    let uri = CString::new(format!("file://{}", resources.display())).unwrap();
+    // SAFETY: valid C strings and a callbacks struct that outlive the call and the instance.
+    let c = unsafe {
+        (api.instantiate)(
+            c"robot".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            uri.as_ptr(),
+            &*cb,
+            0,
+            0,
+        )
+    };
+    let ok = !c.is_null();
+    if ok {
+        // SAFETY: a live instance of this library, freed once.
+        unsafe { (api.free_instance)(c) };
+    }
+    let text: Vec<String> = sink
+        .records()
+        .into_iter()
+        .filter_map(|r| r.message)
+        .collect();
+    (ok, text.join("\n"))
+}
+
+#[test]
+fn an_unchanged_fmu_instantiates_and_an_edited_or_missing_description_is_refused() {
+    let fmu = "Panda/SlidingModeController";
+    let id = "SlidingModeController";
+    let (ok, log) = instantiate_after(fmu, id, |_| {});
+    assert!(ok, "the FMU as built must instantiate: {log}");
+
+    let (ok, log) = instantiate_after(fmu, id, |r| {
+        let p = r.join("panda.dh");
+        let text = std::fs::read_to_string(&p).unwrap();
+        std::fs::write(&p, text.replacen("effort=87", "effort=88", 1)).unwrap();
+    });
+    assert!(
+        !ok && log.contains("changed after the FMU was built"),
+        "{log}"
+    );
+
+    let (ok, log) = instantiate_after(fmu, id, |r| {
+        std::fs::write(
+            r.join("panda.dh"),
+            "convention standard\njoint j1 revolute a=0 alpha=0 d=0 theta=0 mass=0",
+        )
+        .unwrap();
+    });
+    assert!(
+        !ok && log.contains("panda.dh") && log.contains("mass"),
+        "{log}"
+    );
+
+    let (ok, log) = instantiate_after(fmu, id, |r| {
+        std::fs::remove_file(r.join("panda.dh")).unwrap();
+    });
+    assert!(!ok && log.contains("cannot read"), "{log}");
+
+    let (ok, log) = instantiate_after(fmu, id, |r| {
+        std::fs::remove_file(r.join("astsmc-model.cfg")).unwrap();
+    });
+    assert!(!ok && log.contains("matches no built-in model"), "{log}");
+}
