@@ -9,7 +9,7 @@ use std::ffi::CString;
 
 use astsmc_testkit::{Api, Recorder, Sink, import, shared_lib};
 use fmi::fmi2::instance::{CoSimulation, Common};
-use fmi::traits::{FmiImport, FmiStatus};
+use fmi::traits::FmiImport;
 use fmi_sys::fmi2::fmi2Type_fmi2CoSimulation;
 
 /// The shipped robots: folder in dist/ and joint count.
@@ -54,16 +54,14 @@ fn each_robot_fmu_declares_its_joints_and_runs_its_life_cycle() {
                 .collect();
             let run = |imp: &fmi::fmi2::import::Fmi2Import| {
                 let mut inst = imp.instantiate_cs("r", false, false).expect("instantiate");
-                inst.setup_experiment(None, 0.0, None).ok().expect("setup");
-                inst.enter_initialization_mode().ok().expect("enter");
-                inst.exit_initialization_mode().ok().expect("exit");
+                inst.setup_experiment(None, 0.0, None).expect("setup");
+                inst.enter_initialization_mode().expect("enter");
+                inst.exit_initialization_mode().expect("exit");
                 let mut y = vec![0.0; outs.len()];
                 let mut all = Vec::new();
                 for k in 0..50 {
-                    inst.do_step(k as f64 * 1e-3, 1e-3, true)
-                        .ok()
-                        .expect("step");
-                    inst.get_real(&outs, &mut y).ok().expect("get");
+                    inst.do_step(k as f64 * 1e-3, 1e-3, true).expect("step");
+                    inst.get_real(&outs, &mut y).expect("get");
                     assert!(y.iter().all(|x| x.is_finite()), "{robot}/{id}: {y:?}");
                     all.push(y.clone());
                 }
