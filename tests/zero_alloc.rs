@@ -22,7 +22,8 @@ use astsmc_fmu::fmi::ffi::{
 use astsmc_fmu::fmi::model::Causality;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{
-    CountingAllocator, LogCall, ModelEntry, Receiver, Sink, allocations_in, model, reals, vr_of,
+    CountingAllocator, LogCall, Model, Receiver, Sink, allocations_in, model, reals, robot_model,
+    vr_of,
 };
 use fmi_sys::fmi2::*;
 
@@ -77,21 +78,32 @@ struct Inst {
 }
 
 impl Inst {
-    fn new(m: &ModelEntry, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Inst {
+    fn new(m: &impl Model, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Inst {
+        Self::with_resources(m, "/nonexistent", ints, reals)
+    }
+
+    /// An instance whose `fmuResourceLocation` is the folder `resources`.
+    fn with_resources(
+        m: &impl Model,
+        resources: &str,
+        ints: &[(&str, i32)],
+        reals: &[(&str, f64)],
+    ) -> Inst {
         let sink = Sink::new(CountOnThread);
         let cb = Box::new(sink.callbacks());
-        let name = CString::new(format!("{}-zero-alloc", m.identifier)).unwrap();
+        let name = CString::new(format!("{}-zero-alloc", m.identifier())).unwrap();
         let guid = CString::new(m.guid()).unwrap();
+        let uri = CString::new(format!("file://{resources}")).unwrap();
         let c = fmi2Instantiate(
             name.as_ptr(),
             fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
-            c"file:///nonexistent".as_ptr(),
+            uri.as_ptr(),
             &*cb,
             fmi2False as fmi2Boolean,
             fmi2False as fmi2Boolean,
         );
-        assert!(!c.is_null(), "{}: fmi2Instantiate failed", m.identifier);
+        assert!(!c.is_null(), "{}: fmi2Instantiate failed", m.identifier());
         let inst = Inst {
             c,
             _cb: cb,
@@ -109,7 +121,7 @@ impl Inst {
         assert_eq!(fmi2EnterInitializationMode(c), OK);
         // The controller logs the gain condition (11) as a warning, and returns fmi2OK.
         let s = fmi2ExitInitializationMode(c);
-        assert_eq!(s, OK, "{}: exit init gave {s}", m.identifier);
+        assert_eq!(s, OK, "{}: exit init gave {s}", m.identifier());
         inst
     }
 }
@@ -135,7 +147,7 @@ const MEASURED: usize = 2000;
 /// Runs `WARMUP + MEASURED` communication steps of "set every Real input, fmi2DoStep, get
 /// every Real output", with inputs that change every step (so every step recomputes), and
 /// counts the allocations of each call over the measured ones.
-fn count_steps(inst: &Inst, m: &ModelEntry, input: impl Fn(usize, f64) -> f64) -> Counts {
+fn count_steps(inst: &Inst, m: &impl Model, input: impl Fn(usize, f64) -> f64) -> Counts {
     let ins = reals(m, Causality::Input);
     let outs = reals(m, Causality::Output);
     let mut u = vec![0.0; ins.len()];
@@ -161,7 +173,7 @@ fn count_steps(inst: &Inst, m: &ModelEntry, input: impl Fn(usize, f64) -> f64) -
             (s1, s2, s3),
             (OK, OK, OK),
             "{}: step {k} at t = {t}",
-            m.identifier
+            m.identifier()
         );
         if k >= WARMUP {
             counts.set_real += a;
@@ -169,12 +181,12 @@ fn count_steps(inst: &Inst, m: &ModelEntry, input: impl Fn(usize, f64) -> f64) -
             counts.get_real += c;
         }
     }
-    assert!(y.iter().all(|x| x.is_finite()), "{}: {y:?}", m.identifier);
+    assert!(y.iter().all(|x| x.is_finite()), "{}: {y:?}", m.identifier());
     assert_eq!(
         LOGGED.with(Cell::get),
         logged,
         "{}: the logger was called on the hot path",
-        m.identifier
+        m.identifier()
     );
     counts
 }
@@ -275,6 +287,39 @@ fn the_controller_steps_without_allocating_for_every_law() {
                 count_steps(&inst, m, input),
             );
         }
+    }
+}
+
+#[test]
+fn robot_controllers_and_trajectories_step_without_allocating_at_6_and_7_joints() {
+    for (robot, n) in [("puma560", 6usize), ("panda", 7)] {
+        let (m, dir) = robot_model(robot, "robot-controller", "SlidingModeController");
+        let dir = dir.display().to_string();
+        // Inputs q, dq, q_ref, dq_ref, ddq_ref of n joints each, errors crossing zero.
+        let input = move |i: usize, t: f64| {
+            let j = (i % n) as f64;
+            match i / n {
+                0 => 0.5 * (0.2 * t).cos() + 0.05 * (7.0 * t + j).sin(),
+                1 => -0.1 * (0.2 * t).sin() + 0.3 * (5.0 * t + j).cos(),
+                2 => 0.5 * (0.2 * t).cos(),
+                3 => -0.1 * (0.2 * t).sin(),
+                _ => -0.02 * (0.2 * t).cos(),
+            }
+        };
+        for law in 1..=5 {
+            // The description's effort limits bind for these errors on the wrist joints.
+            let inst = Inst::with_resources(&m, &dir, &[("controller", law)], &[]);
+            assert_none(
+                &format!("{robot} SlidingModeController law {law}"),
+                count_steps(&inst, &m, input),
+            );
+        }
+        let (m, dir) = robot_model(robot, "robot-trajectory", "JointTrajectory");
+        let inst = Inst::with_resources(&m, &dir.display().to_string(), &[], &[]);
+        assert_none(
+            &format!("{robot} JointTrajectory"),
+            count_steps(&inst, &m, |_, _| 0.0),
+        );
     }
 }
 

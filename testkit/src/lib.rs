@@ -29,4 +29,6 @@ pub use alloc_count::{CountingAllocator, allocations_in};
 #[cfg(feature = "fmu")]
 pub use dist::{Api, dist_dir, fmu_path, import, shared_lib};
 pub use logger::{Counter, LogCall, Receiver, Record, Recorder, Sink, logger};
-pub use registry::{ModelEntry, model, models, n_vrs, names, reals, vr_of, vrs_where};
+pub use registry::{
+    Model, ModelEntry, ModelInfo, model, models, n_vrs, names, reals, robot_model, vr_of, vrs_where,
+};

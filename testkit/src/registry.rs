@@ -2,9 +2,70 @@
 //! model's variable list in the kit is in this file, so that a change of the registry's shape
 //! is adapted here once.
 
+use std::path::{Path, PathBuf};
+
 use astsmc_fmu::fmi::model::{Causality, ScalarVariable, VarType};
+pub use astsmc_fmu::fmi::registry::ModelInfo;
 pub use astsmc_fmu::models::ModelEntry;
-use astsmc_fmu::models::{MODELS, find_by_identifier};
+use astsmc_fmu::models::{MODELS, REGISTRY, find_by_identifier};
+
+/// A model whose variables the helpers below can list: a built-in [`ModelEntry`] or the
+/// [`ModelInfo`] of any model (a robot's, built from its description).
+pub trait Model {
+    fn identifier(&self) -> &str;
+    fn variables(&self) -> Vec<ScalarVariable>;
+    fn guid(&self) -> String;
+}
+
+impl Model for ModelEntry {
+    fn identifier(&self) -> &str {
+        self.identifier
+    }
+    fn variables(&self) -> Vec<ScalarVariable> {
+        ModelEntry::variables(self)
+    }
+    fn guid(&self) -> String {
+        ModelEntry::guid(self).to_string()
+    }
+}
+
+impl Model for ModelInfo {
+    fn identifier(&self) -> &str {
+        &self.identifier
+    }
+    fn variables(&self) -> Vec<ScalarVariable> {
+        ModelInfo::variables(self)
+    }
+    fn guid(&self) -> String {
+        ModelInfo::guid(self)
+    }
+}
+
+/// A robot FMU's model as an instance builds it: family `family` (`robot-controller`,
+/// `robot-trajectory`, `robot-arm`) with identifier `id` over the shipped description
+/// `robots/<robot>/<robot>.dh`, staged in a resources folder of its own (returned, for the
+/// `fmuResourceLocation` of an in-process instance).
+pub fn robot_model(robot: &str, family: &str, id: &str) -> (ModelInfo, PathBuf) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let file = format!("{robot}.dh");
+    let text = std::fs::read_to_string(root.join("robots").join(robot).join(&file))
+        .unwrap_or_else(|e| panic!("robots/{robot}/{file}: {e}"));
+    let dir = std::env::temp_dir().join(format!(
+        "astsmc-testkit-{}-{robot}-{family}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    std::fs::write(dir.join(&file), text).expect("writable");
+    std::fs::write(
+        dir.join(astsmc_fmu::fmi::registry::MANIFEST),
+        format!("family = {family}\nidentifier = {id}\nrobot = {file}\n"),
+    )
+    .expect("writable");
+    let d = REGISTRY
+        .load_described(&dir)
+        .unwrap_or_else(|e| panic!("{robot} {family}: {e}"));
+    (d.info, dir)
+}
 
 /// The shipped models (those `build-fmu.sh` packages into `dist/`).
 pub fn models() -> &'static [ModelEntry] {
@@ -17,7 +78,7 @@ pub fn model(id: &str) -> &'static ModelEntry {
 }
 
 /// Value references of `m`'s variables for which `f` holds, in declaration order.
-pub fn vrs_where(m: &ModelEntry, f: impl Fn(&ScalarVariable) -> bool) -> Vec<u32> {
+pub fn vrs_where(m: &impl Model, f: impl Fn(&ScalarVariable) -> bool) -> Vec<u32> {
     m.variables()
         .iter()
         .enumerate()
@@ -27,28 +88,28 @@ pub fn vrs_where(m: &ModelEntry, f: impl Fn(&ScalarVariable) -> bool) -> Vec<u32
 }
 
 /// Value references of `m`'s Real variables with `causality`.
-pub fn reals(m: &ModelEntry, causality: Causality) -> Vec<u32> {
+pub fn reals(m: &impl Model, causality: Causality) -> Vec<u32> {
     vrs_where(m, |d| d.causality == causality && d.ty == VarType::Real)
 }
 
 /// The value reference of the variable called `name`; panics if `m` has none.
-pub fn vr_of(m: &ModelEntry, name: &str) -> u32 {
+pub fn vr_of(m: &impl Model, name: &str) -> u32 {
     m.variables()
         .iter()
         .position(|d| d.name == name)
-        .unwrap_or_else(|| panic!("{} has no variable {name}", m.identifier)) as u32
+        .unwrap_or_else(|| panic!("{} has no variable {name}", m.identifier())) as u32
 }
 
 /// The scalar variable behind value reference `vr`.
-pub fn var(m: &ModelEntry, vr: u32) -> ScalarVariable {
+pub fn var(m: &impl Model, vr: u32) -> ScalarVariable {
     m.variables()
         .into_iter()
         .nth(vr as usize)
-        .unwrap_or_else(|| panic!("{} has no value reference {vr}", m.identifier))
+        .unwrap_or_else(|| panic!("{} has no value reference {vr}", m.identifier()))
 }
 
 /// The names of the variables `vrs`.
-pub fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<String> {
+pub fn names(m: &impl Model, vrs: &[u32]) -> Vec<String> {
     let variables = m.variables();
     vrs.iter()
         .map(|&v| variables[v as usize].name.clone())
@@ -56,6 +117,6 @@ pub fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<String> {
 }
 
 /// The number of value references `m` declares (one past the largest).
-pub fn n_vrs(m: &ModelEntry) -> u32 {
+pub fn n_vrs(m: &impl Model) -> u32 {
     m.variables().len() as u32
 }
