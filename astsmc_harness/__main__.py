@@ -169,11 +169,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
     p.set_defaults(func=cmd_demo)
 
-    from .sweep_cli import add_parser as add_sweep_parser  # issue 7: parameter studies on Dask
+    from .sweep.cli import add_parser as add_sweep_parser  # issue 7: parameter studies on Dask
 
     add_sweep_parser(sub)
 
-    from .sweep_cli import add_sensitivity_parser, add_tune_parser  # gain tuning and global sensitivity
+    from .sweep.cli import add_sensitivity_parser, add_tune_parser  # gain tuning and global sensitivity
 
     add_tune_parser(sub)
     add_sensitivity_parser(sub)

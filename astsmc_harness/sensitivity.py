@@ -2,7 +2,7 @@
 
 ``python -m astsmc_harness sensitivity <study> [--n N] [--cluster ...] [--scheduler ADDR]``
 
-A study file (:mod:`astsmc_harness.sweep`) with a ``[sensitivity]`` table:
+A study file (:mod:`astsmc_harness.sweep.study`) with a ``[sensitivity]`` table:
 
 ``[sensitivity]``
     ``run``: the study run (default: the first); ``n``: the base sample size N (a power of 2;

@@ -2,7 +2,7 @@
 
 ``python -m astsmc_harness tune <study> [--cluster local|slurm|pbs] [--scheduler ADDR] [--trials N]``
 
-A *tune study* is a study file (:mod:`astsmc_harness.sweep`) with a ``[tune]`` table and an
+A *tune study* is a study file (:mod:`astsmc_harness.sweep.study`) with a ``[tune]`` table and an
 optional ``[validation]`` table. The study's ``[montecarlo]`` draws are the *tuning draws*
 (disturbance, noise seed, plant uncertainty): every trial runs the tuned controller once per
 draw, and its cost is the aggregate over the draws, so that the gains are not tuned to one
@@ -73,8 +73,8 @@ import numpy as np
 
 from . import gain_condition as gc
 from .scenario import split_key
-from .sweep import (STATUS_OK, Study, StudyError, StudyRun, SweepProgress, read_results, resolve_study_path, run_study,
-                    study_from_dict)
+from .progress import CountProgress
+from .sweep import STATUS_OK, Study, StudyError, StudyRun, read_results, resolve_study_path, run_study, study_from_dict
 
 TUNE_KEYS = {"run", "trials", "parallel", "seed", "sampler", "startup_trials", "enqueue_defaults", "gain_condition",
              "parameters", "cost"}
@@ -433,7 +433,8 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
     def finished() -> list:
         return [t for t in study.get_trials(deepcopy=False) if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
 
-    prog = TrialProgress(f"tune {ts.name}", ts.trials, done=min(len(finished()), ts.trials), enabled=progress)
+    prog = CountProgress(f"tune {ts.name}", ts.trials, done=min(len(finished()), ts.trials), enabled=progress,
+                         unit="trials")
     try:
         while True:
             running = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.RUNNING]
@@ -500,13 +501,6 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
     trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
     best, feasible = best_trial(ts, trials)
     return TuneSummary(ts.name, out_dir, trials, best, feasible, ran, time.perf_counter() - t0, mode, defaults)
-
-
-class TrialProgress(SweepProgress):
-    """The sweeps' progress line, counting trials."""
-
-    def text(self) -> str:
-        return super().text().replace(" runs", " trials", 1).replace("runs/s", "trials/s", 1)
 
 
 def _evaluate_batch(ts: TuneStudy, runs: Sequence[StudyRun], out_dir: Path, run_kw: Mapping[str, Any]) -> dict:

@@ -20,7 +20,8 @@ from astsmc_harness.sweep import (
     run_study,
     study_from_dict,
 )
-from astsmc_harness.sweep_report import value, write_summary
+from astsmc_harness.sweep.columns import value
+from astsmc_harness.sweep.summary import write_summary
 
 STOP = 0.5
 
@@ -256,7 +257,7 @@ def test_summary_counts_failures(tmp_path, dist):
 
 
 def test_summary_tables_on_synthetic_rows():
-    from astsmc_harness.sweep_report import by_table, same_table, sensitivity_table, wins_table
+    from astsmc_harness.sweep.summary import by_table, same_table, sensitivity_table, wins_table
 
     rows = []
     for d in range(4):

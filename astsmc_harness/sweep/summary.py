@@ -1,22 +1,10 @@
-"""The summary of a parameter study: ``summary.md`` with tables and PNG figures.
+"""The summary of a parameter study: ``summary.md`` with tables, and the figures
+(:mod:`astsmc_harness.sweep.figures`).
 
 Written by ``python -m astsmc_harness sweep`` after the runs (and again, from the CSV alone, when
-the command is repeated with every run done). Everything is computed from ``results.csv``.
-
-**Joints combined.** A per-joint metric named without a joint (``rms_e_ss``) means both joints
-combined: the root sum of squares for RMS values (``rms_e_ss`` = RMS of ‖e‖ over the same
-window, exactly), the sum for integrals and totals (``tv_tau`` = Σ_j TV(τ_j), ``iae``,
-``tau_sq``), the maximum for peaks (``max_abs_e_ss``, ``peak_tau``, ``sat_time``). Name a
-column to get one joint (``"rms_e_ss[1]"``).
-
-``[[figures]]`` of a study file (``kind``):
-
-``heatmap``    ``x``, ``y`` (grid parameters), ``metrics``, ``agg`` (``median``, ``mean``,
-               ``min``, ``max``) over the rows sharing the cell (the other parameters): one
-               panel per metric, log colour scale, values written in the cells.
-``histogram``  ``metrics``, ``by`` (a column: ``run``, ``gain_condition_ok``, ...): one panel per
-               metric, one step histogram per group (log bins when the values span decades).
-``scatter``    ``x``, ``y`` (columns or metrics), ``color`` (a column with few values).
+the command is repeated with every run done). Everything is computed from ``results.csv``;
+per-joint metrics named without a joint are combined over the joints
+(:mod:`astsmc_harness.sweep.columns`).
 
 ``[[tables]]`` (``kind``):
 
@@ -38,107 +26,25 @@ of each kept metric) and ends with the failed runs and their errors.
 
 from __future__ import annotations
 
+import json
 import math
 from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import LogNorm, Normalize  # noqa: E402
-
-from .metrics import LABELS, PER_JOINT_KEYS, RUN_KEYS  # noqa: E402
-
-COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:gray", "tab:olive"]
-_SAVE = {"dpi": 110, "metadata": {"Software": None}}
-_RSS = ("rms_e", "rms_e_ss", "rms_tau")
-_MAX = ("max_abs_e_ss", "peak_tau", "sat_time")
-COMBINE_TEXT = {"rss": "√Σ over joints", "sum": "Σ over joints", "max": "max over joints"}
-
-
-def combine_rule(key: str) -> str:
-    return "rss" if key in _RSS else "max" if key in _MAX else "sum"
-
-
-def value(row: Mapping[str, Any], key: str) -> Any:
-    """A column of ``row``, or a per-joint metric combined over the joints (see the module doc)."""
-    if key in row:
-        return row[key]
-    if key in PER_JOINT_KEYS:
-        vals = []
-        j = 1
-        while f"{key}[{j}]" in row:
-            v = row[f"{key}[{j}]"]
-            if v is None:
-                return None
-            vals.append(float(v))
-            j += 1
-        if not vals:
-            return None
-        rule = combine_rule(key)
-        if rule == "rss":
-            return math.sqrt(sum(v * v for v in vals))
-        if rule == "max":
-            return max(vals)
-        return sum(vals)
-    return None
-
-
-def label(key: str) -> str:
-    base = key.split("[", 1)[0]
-    if base in LABELS:
-        text, unit = LABELS[base]
-        if key == base and key in PER_JOINT_KEYS:
-            text += f" ({COMBINE_TEXT[combine_rule(key)]})"
-        elif key != base:
-            text += f", joint {key[len(base) + 1:-1]}"
-        return f"{text} [{unit}]"
-    return key
-
-
-def fmt(x: Any) -> str:
-    if x is None:
-        return "—"
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        if math.isnan(x):
-            return "nan"
-        if x == 0:
-            return "0"
-        return f"{x:.3g}"
-    return str(x)
-
-
-def _finite(xs: Iterable[Any]) -> np.ndarray:
-    arr = np.array([float(x) for x in xs if isinstance(x, (int, float)) and not isinstance(x, bool)], dtype=float)
-    return arr[np.isfinite(arr)]
-
+from ..metrics import PER_JOINT_KEYS, RUN_KEYS
+from .columns import finite, fmt, group_rows, label, ok_rows, value
+from .figures import draw_figure
 
 def _stats(xs: Iterable[Any]) -> str:
-    a = _finite(xs)
+    a = finite(xs)
     if a.size == 0:
         return "—"
     p10, p50, p90 = np.percentile(a, [10, 50, 90])
     return f"{fmt(p50)} [{fmt(p10)}–{fmt(p90)}]"
-
-
-def _ok(rows: Iterable[Mapping]) -> list[Mapping]:
-    return [r for r in rows if r.get("status") == "ok"]
-
-
-def _group_key(v: Any) -> Any:
-    return "—" if v is None else v
-
-
-def _sorted_values(vals: Iterable[Any]) -> list:
-    uniq = list(dict.fromkeys(vals))
-    try:
-        return sorted(uniq)
-    except TypeError:
-        return uniq
 
 
 def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -150,162 +56,6 @@ def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str
     return "\n".join(lines)
 
 
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, **_SAVE)
-    plt.close(fig)
-    return path
-
-
-# ----- figures -----------------------------------------------------------------------------
-
-
-def _agg(values: np.ndarray, how: str) -> float:
-    if values.size == 0:
-        return float("nan")
-    return float({"median": np.median, "mean": np.mean, "min": np.min, "max": np.max}[how](values))
-
-
-def heatmap_figure(rows: Sequence[Mapping], x: str, y: str, metrics: Sequence[str], path: Path, agg: str = "median",
-                   title: str = "") -> Path:
-    ok = _ok(rows)
-    xs = _sorted_values(r.get(x) for r in ok)
-    ys = _sorted_values(r.get(y) for r in ok)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.6 * len(metrics), 3.9), squeeze=False)
-    for ax, m in zip(axes[0], metrics):
-        cells: dict[tuple, list] = defaultdict(list)
-        for r in ok:
-            v = value(r, m)
-            if v is not None and math.isfinite(float(v)):
-                cells[(r.get(x), r.get(y))].append(float(v))
-        grid = np.full((len(ys), len(xs)), np.nan)
-        for (cx, cy), vals in cells.items():
-            grid[ys.index(cy), xs.index(cx)] = _agg(np.array(vals), agg)
-        finite = grid[np.isfinite(grid)]
-        norm = LogNorm(finite.min(), finite.max()) if finite.size and finite.min() > 0 and finite.max() > finite.min() \
-            else Normalize()
-        im = ax.imshow(grid, origin="lower", cmap="viridis", norm=norm, aspect="auto")
-        for i in range(len(ys)):
-            for j in range(len(xs)):
-                if math.isfinite(grid[i, j]):
-                    light = isinstance(norm, LogNorm) and float(norm(grid[i, j])) > 0.6  # yellow end of viridis
-                    ax.text(j, i, fmt(grid[i, j]), ha="center", va="center", fontsize=8, color="k" if light else "w")
-        ax.set_xticks(range(len(xs)), [fmt(v) for v in xs])
-        ax.set_yticks(range(len(ys)), [fmt(v) for v in ys])
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
-        ax.set_title(f"{label(m)}\n{agg} over the other parameters", fontsize=9)
-        fig.colorbar(im, ax=ax, shrink=0.85)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
-
-
-def _groups(rows: Sequence[Mapping], by: str) -> dict[Any, list[Mapping]]:
-    out: dict[Any, list[Mapping]] = {}
-    for r in rows:
-        out.setdefault(_group_key(r.get(by)), []).append(r)
-    order = _sorted_values(out) if by != "run" else list(out)
-    return {k: out[k] for k in order}
-
-
-def _log_ok(a: np.ndarray) -> bool:
-    return a.size > 0 and a.min() > 0 and a.max() / a.min() > 20
-
-
-def _is_metric(key: str) -> bool:
-    return key.split("[", 1)[0] in PER_JOINT_KEYS or key in RUN_KEYS
-
-
-#: Styles that keep identical groups visible on top of each other (e.g. ASTSMCSC = ASTSMC).
-_LINES = [("-", 2.6), ("--", 1.8), ("-.", 1.6), (":", 2.0), ("-", 1.2)]
-_MARKERS = ["o", "x", "s", "+", "^", "D", "v", "*"]
-
-
-def histogram_figure(rows: Sequence[Mapping], metrics: Sequence[str], by: str, path: Path, title: str = "",
-                     order: Sequence[Any] | None = None) -> Path:
-    ok = _ok(rows)
-    groups = _groups(ok, by)
-    if order:
-        groups = {k: groups[k] for k in order if k in groups} | {k: v for k, v in groups.items() if k not in order}
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5.6 * len(metrics), 4.0), squeeze=False)
-    for ax, m in zip(axes[0], metrics):
-        every = _finite(value(r, m) for r in ok)
-        log = _log_ok(every)
-        if every.size == 0:
-            continue
-        bins = np.geomspace(every.min(), every.max(), 40) if log else np.linspace(every.min(), every.max(), 40)
-        if every.min() == every.max():
-            bins = 10
-        for i, (g, grows) in enumerate(groups.items()):
-            a = _finite(value(r, m) for r in grows)
-            if a.size == 0:
-                continue
-            ls, lw = _LINES[i % len(_LINES)]
-            ax.hist(a, bins=bins, histtype="step", lw=lw, color=COLORS[i % len(COLORS)], ls=ls,
-                    label=f"{by}={g}: median {fmt(float(np.median(a)))} (n={a.size})" if by != "run"
-                    else f"{g}: median {fmt(float(np.median(a)))} (n={a.size})")
-        if log:
-            ax.set_xscale("log")
-        ax.set_xlabel(label(m))
-        ax.set_ylabel("runs")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
-
-
-def scatter_figure(rows: Sequence[Mapping], x: str, y: str, color: str | None, path: Path, title: str = "") -> Path:
-    ok = _ok(rows)
-    groups = _groups(ok, color) if color else {"": ok}
-    fig, ax = plt.subplots(figsize=(6.8, 4.6))
-    all_x = _finite(value(r, x) for r in ok)
-    all_y = _finite(value(r, y) for r in ok)
-    for i, (g, grows) in enumerate(groups.items()):
-        pts = [(value(r, x), value(r, y)) for r in grows]
-        pts = [(float(a), float(b)) for a, b in pts if a is not None and b is not None
-               and math.isfinite(float(a)) and math.isfinite(float(b))]
-        if not pts:
-            continue
-        a = np.array(pts)
-        marker = _MARKERS[i % len(_MARKERS)]
-        ax.scatter(a[:, 0], a[:, 1], s=14 if marker in "x+" else 9, alpha=0.6, color=COLORS[i % len(COLORS)], marker=marker,
-                   facecolors="none" if marker in "sD^v" else None,
-                   label=(f"{color}={g}" if color != "run" else str(g)) if color else None)
-    if _is_metric(x) and _log_ok(all_x):  # parameters keep the linear axis of their distribution
-        ax.set_xscale("log")
-    if _is_metric(y) and _log_ok(all_y):
-        ax.set_yscale("log")
-    ax.set_xlabel(label(x))
-    ax.set_ylabel(label(y))
-    ax.grid(True, alpha=0.3)
-    if color:
-        ax.legend(fontsize=8, markerscale=2)
-    ax.set_title(title or f"{label(y)} vs {label(x)}", fontsize=9)
-    return _save(fig, path)
-
-
-def draw_figure(spec: Mapping, rows: Sequence[Mapping], fig_dir: Path, run_order: Sequence[str]) -> Path:
-    kind = spec.get("kind")
-    path = fig_dir / spec.get("file", f"{kind}.png")
-    title = spec.get("title", "")
-    if kind == "heatmap":
-        return heatmap_figure(rows, spec["x"], spec["y"], spec.get("metrics", ["rms_e_ss"]), path,
-                              agg=spec.get("agg", "median"), title=title)
-    if kind == "histogram":
-        by = spec.get("by", "run")
-        return histogram_figure(rows, spec.get("metrics", ["rms_e_ss", "tv_tau"]), by, path, title=title,
-                                order=run_order if by == "run" else None)
-    if kind == "scatter":
-        return scatter_figure(rows, spec["x"], spec["y"], spec.get("color"), path, title=title)
-    raise ValueError(f"unknown figure kind {kind!r} (heatmap, histogram, scatter)")
-
-
-# ----- tables ------------------------------------------------------------------------------
-
-
 def per_run_table(rows: Sequence[Mapping], runs: Sequence[str], metrics: Sequence[str]) -> str:
     keys = [m for m in metrics if m in PER_JOINT_KEYS] + [m for m in metrics if m not in PER_JOINT_KEYS]
     header = ["run", "ok", "failed"] + [f"{label(m)}: median [p10–p90] / max" if m in PER_JOINT_KEYS or m in RUN_KEYS
@@ -313,11 +63,11 @@ def per_run_table(rows: Sequence[Mapping], runs: Sequence[str], metrics: Sequenc
     body = []
     for name in runs:
         rr = [r for r in rows if r.get("run") == name]
-        ok = _ok(rr)
+        ok = ok_rows(rr)
         line = [name, str(len(ok)), str(len(rr) - len(ok))]
         for m in keys:
             vals = [value(r, m) for r in ok]
-            a = _finite(vals)
+            a = finite(vals)
             if m not in PER_JOINT_KEYS and m not in RUN_KEYS:  # a flag at the end of the run
                 line.append(f"{100 * np.mean(a == 1):.0f} % true" if a.size else "—")
             else:
@@ -327,15 +77,15 @@ def per_run_table(rows: Sequence[Mapping], runs: Sequence[str], metrics: Sequenc
 
 
 def by_table(rows: Sequence[Mapping], column: str, metrics: Sequence[str]) -> str:
-    ok = _ok(rows)
-    groups = _groups(ok, column)
+    ok = ok_rows(rows)
+    groups = group_rows(ok, column)
     header = [column, "runs"] + [f"{label(m)}: median [p10–p90]" for m in metrics]
     body = [[fmt(g), str(len(gr))] + [_stats(value(r, m) for r in gr) for m in metrics] for g, gr in groups.items()]
     return _markdown_table(header, body)
 
 
 def top_table(rows: Sequence[Mapping], metric: str, n: int, metrics: Sequence[str], varied: Sequence[str]) -> str:
-    ok = [r for r in _ok(rows) if value(r, metric) is not None and math.isfinite(float(value(r, metric)))]
+    ok = [r for r in ok_rows(rows) if value(r, metric) is not None and math.isfinite(float(value(r, metric)))]
     ok.sort(key=lambda r: float(value(r, metric)))
     header = ["#", "run"] + list(varied) + [label(m) for m in metrics]
     body = [[str(i + 1), str(r.get("run"))] + [fmt(r.get(v)) for v in varied] + [fmt(value(r, m)) for m in metrics]
@@ -397,7 +147,7 @@ def same_table(rows: Sequence[Mapping], a: str, b: str, metrics: Sequence[str]) 
 
 
 def reference_table(rows: Sequence[Mapping], where: Mapping[str, Any], metrics: Sequence[str]) -> str:
-    ok = _ok(rows)
+    ok = ok_rows(rows)
     match = [r for r in ok if all(r.get(k) == v for k, v in where.items())]
     header = ["run"] + [f"{label(m)} (rank of {len(ok)})" for m in metrics]
     body = []
@@ -405,7 +155,7 @@ def reference_table(rows: Sequence[Mapping], where: Mapping[str, Any], metrics: 
         line = [str(r.get("run_id"))]
         for m in metrics:
             v = value(r, m)
-            allv = _finite(value(x, m) for x in ok)
+            allv = finite(value(x, m) for x in ok)
             rank = int(np.sum(allv < float(v))) + 1 if v is not None else None
             line.append(f"{fmt(v)} ({rank})")
         body.append(line)
@@ -421,7 +171,7 @@ def sensitivity_table(rows: Sequence[Mapping], metrics: Sequence[str], parameter
     header = ["run", "parameter"] + [f"ρ with {label(m)}" for m in metrics]
     body = []
     for name in runs:
-        rr = [r for r in _ok(rows) if r.get("run") == name]
+        rr = [r for r in ok_rows(rows) if r.get("run") == name]
         for p in parameters:
             line = [name, p]
             for m in metrics:
@@ -468,14 +218,9 @@ def _default_title(spec: Mapping) -> str:
     return str(kind)
 
 
-# ----- the summary -------------------------------------------------------------------------
-
-
 def write_summary(study, rows: Sequence[Mapping], fig_dir: str | Path, manifest: str | Path | None = None,
                   command: str | None = None) -> Path:
     """Write ``fig_dir/summary.md`` and the figures of ``study`` from its result rows."""
-    import json
-
     fig_dir = Path(fig_dir)
     fig_dir.mkdir(parents=True, exist_ok=True)
     man = json.loads(Path(manifest).read_text()) if manifest and Path(manifest).exists() else {}
@@ -483,7 +228,7 @@ def write_summary(study, rows: Sequence[Mapping], fig_dir: str | Path, manifest:
     rows = [r for r in rows if r.get("run_id") in wanted]
     runs = [r.name for r in study.runs]
     exp = study.experiment
-    n_ok = len(_ok(rows))
+    n_ok = len(ok_rows(rows))
     lines = [f"# {study.title}", ""]
     if study.reductions:
         red = "; ".join(f"{k} = {v['used']} instead of {v['study']}" for k, v in study.reductions.items())
@@ -510,7 +255,7 @@ def write_summary(study, rows: Sequence[Mapping], fig_dir: str | Path, manifest:
     if man.get("fmu_sha256"):
         lines.append("- FMUs (sha256): " + ", ".join(f"{r} {d[:12]}" for r, d in man["fmu_sha256"].items()))
     lines += ["", "Per-joint metrics are combined over the joints: √Σ of squares for RMS values, Σ for totals "
-              "(TV(τ), the chattering index), max for peaks (see `astsmc_harness/sweep_report.py`).", ""]
+              "(TV(τ), the chattering index), max for peaks (see `astsmc_harness/sweep/columns.py`).", ""]
     lines += ["## Per run", "", per_run_table(rows, runs, study.metrics), ""]
     varied = study.varied
     for spec in study.tables:

@@ -1,7 +1,8 @@
-"""``python -m astsmc_harness sweep``: the command line of :mod:`astsmc_harness.sweep`.
+"""The command lines of the studies run on the sweep runner: ``astsmc sweep``, ``astsmc tune``
+and ``astsmc sensitivity`` (the same as ``python -m astsmc_harness <command>``).
 
-Kept apart so that registering the subcommand imports nothing heavy (Dask, fmpy, NumPy are
-imported when the command runs).
+Registering the subcommands imports nothing heavy: Dask, Optuna, SALib and matplotlib are
+imported when a command runs.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "sweep", help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
         description="Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster; "
                     "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
-                    "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep.py.")
+                    "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep/.")
     p.add_argument("study", help="study file (.toml) or the name of a built-in study (astsmc_harness/studies/)")
     _cluster_args(p)
     p.add_argument("--out", help="output folder (default: out/sweeps/<study>[-stop<T>])")
@@ -46,7 +47,7 @@ def _start_cluster(args, spec):
     """``(client, cluster)`` for ``--cluster slurm|pbs``, else ``(None, None)`` (run_study's own)."""
     if args.cluster in (None, "local") or args.scheduler or getattr(args, "serial", False):
         return None, None
-    from .cluster import start
+    from ..cluster import start
 
     client, cluster, mode = start(args.cluster, spec)
     print(f"cluster {mode}: {cluster.job_script().count(chr(10))}-line job script submitted; workers join as the "
@@ -56,7 +57,7 @@ def _start_cluster(args, spec):
 
 def _command_line(args, study) -> str:
     """The command that regenerates a summary (paths relative to the current directory when inside)."""
-    from .paths import STUDY_DIR, display_path as rel
+    from ..paths import STUDY_DIR, display_path as rel
 
     builtin = study.path is not None and study.path.parent == STUDY_DIR
     parts = ["astsmc sweep", study.name if builtin else rel(study.path)]
@@ -73,7 +74,7 @@ def _command_line(args, study) -> str:
 def cmd_sweep(args) -> int:
     """Exit status: 0 when every run of the study succeeded, 1 when any failed (the summary and
     ``results.csv`` say which), 2 for an invalid study or set-up, 130 after Ctrl-C."""
-    from .sweep import SweepInterrupted
+    from .runner import SweepInterrupted
 
     try:
         return _cmd_sweep(args)
@@ -91,7 +92,9 @@ def _eol() -> str:
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import MANIFEST_FILE, RESULTS_FILE, default_out_dir, load_study, read_results, run_study
+    from .runner import run_study
+    from .storage import MANIFEST_FILE, RESULTS_FILE, default_out_dir, read_results
+    from .study import load_study
 
     study = load_study(args.study, stop=args.stop, draws=args.draws)
     out_dir = Path(args.out) if args.out else default_out_dir(study)
@@ -113,7 +116,7 @@ def _cmd_sweep(args) -> int:
           f"{s.skipped} already done; {s.failed} failed in this session")
     ok = s.saved - s.failed_total
     if not args.no_figures:
-        from .sweep_report import write_summary
+        from .summary import write_summary
 
         fig_dir = Path(args.figures) if args.figures else out_dir / "figures"
         path = write_summary(study, read_results(s.results), fig_dir, manifest=out_dir / MANIFEST_FILE,
@@ -153,13 +156,13 @@ def add_tune_parser(sub) -> argparse.ArgumentParser:
 
 
 def _rel(p) -> str:
-    from .paths import display_path
+    from ..paths import display_path
 
     return display_path(p)
 
 
 def _study_command(verb: str, args, path, name: str, extra: list[str]) -> str:
-    from .sweep import STUDY_DIR
+    from ..paths import STUDY_DIR
 
     builtin = path is not None and Path(path).parent == STUDY_DIR
     parts = [f"python -m astsmc_harness {verb}", name if builtin else _rel(path)] + extra
@@ -187,8 +190,8 @@ def cmd_tune(args) -> int:
 
 
 def _cmd_tune(args) -> int:
-    from .paths import OUT_DIR
-    from .tune import load_tune_study, tune, tuned_scenario_text, validate, write_outputs
+    from ..paths import OUT_DIR
+    from ..tune import load_tune_study, tune, tuned_scenario_text, validate, write_outputs
 
     ts = load_tune_study(args.study, stop=args.stop, draws=args.draws, trials=args.trials, run=args.run)
     suffix = (f"-{ts.run.name}" if args.run else "") + (f"-stop{args.stop:g}" if args.stop is not None else "")
@@ -202,12 +205,12 @@ def _cmd_tune(args) -> int:
         if args.scheduler:
             from distributed import Client
 
-            from .sweep import _check_cluster_environment
+            from .runner import check_cluster_environment
 
             client = Client(args.scheduler)
-            _check_cluster_environment(client)
+            check_cluster_environment(client)
         else:
-            from .cluster import start
+            from ..cluster import start
 
             client, cluster, mode = start(args.cluster, ts.cluster, args.workers)
             print(f"cluster {mode}", file=sys.stderr)
@@ -264,7 +267,7 @@ def add_sensitivity_parser(sub) -> argparse.ArgumentParser:
 
 
 def cmd_sensitivity(args) -> int:
-    from .sweep import SweepInterrupted
+    from .runner import SweepInterrupted
 
     try:
         return _cmd_sensitivity(args)
@@ -276,8 +279,8 @@ def cmd_sensitivity(args) -> int:
 
 
 def _cmd_sensitivity(args) -> int:
-    from .paths import OUT_DIR
-    from .sensitivity import analyze, load_sensitivity_study, run_sample, write_outputs
+    from ..paths import OUT_DIR
+    from ..sensitivity import analyze, load_sensitivity_study, run_sample, write_outputs
 
     ss = load_sensitivity_study(args.study, stop=args.stop, n=args.n)
     out_dir = Path(args.out) if args.out else OUT_DIR / "sensitivity" / (
@@ -304,7 +307,7 @@ def _cmd_sensitivity(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m astsmc_harness.sweep <study> ...`` (the same as the ``sweep`` subcommand)."""
-    from .errors import HarnessError
+    from ..errors import HarnessError
 
     ap = argparse.ArgumentParser(prog="python -m astsmc_harness")
     sub = ap.add_subparsers(dest="command", required=True)
