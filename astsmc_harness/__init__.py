@@ -20,6 +20,17 @@ from .scenario import Experiment, Scenario, list_scenarios, load_scenario
 from .system import ClosedLoop, connections, run_scenario
 
 __all__ = [
-    "ClosedLoop", "Experiment", "FmuCallError", "HarnessError", "Scenario", "ScenarioError", "SimulationResult",
-    "connections", "joint_metrics", "list_scenarios", "load_scenario", "run_metrics", "run_scenario",
+    "ClosedLoop",
+    "Experiment",
+    "FmuCallError",
+    "HarnessError",
+    "Scenario",
+    "ScenarioError",
+    "SimulationResult",
+    "connections",
+    "joint_metrics",
+    "list_scenarios",
+    "load_scenario",
+    "run_metrics",
+    "run_scenario",
 ]

@@ -60,8 +60,10 @@ def cmd_run(args) -> int:
         from .results import SimulationResult
 
         SimulationResult(res.to_columns()).to_csv(out_dir / "surface.csv")
-        write_json(out_dir / "metrics.json", {"scenario": sc.id, "params": res.params,
-                                              "curves": {c.label: c.metrics for c in res.curves}})
+        write_json(
+            out_dir / "metrics.json",
+            {"scenario": sc.id, "params": res.params, "curves": {c.label: c.metrics for c in res.curves}},
+        )
         print(text_table(*surface_rows(Outcome(sc, surface=res))))
         print(f"\nwrote {out_dir / 'surface.csv'} and {out_dir / 'metrics.json'}")
         return 0
@@ -76,10 +78,17 @@ def cmd_run(args) -> int:
             if args.plot:
                 signals[sc.run(name).name] = res
             path = res.to_csv(out_dir / f"{sc.run(name).name}.csv", precision=args.precision)
-            results[sc.run(name).name] = {"label": sc.run(name).label, "metrics": res.metrics(),
-                                          "parameters": res.meta["parameters"], "final_outputs": res.meta.get("final_outputs"),
-                                          "wall_time_s": res.meta["wall_time_s"], "csv": str(path),
-                                          "master": res.meta["master"], "stop": res.meta["stop"], "step": res.meta["step"]}
+            results[sc.run(name).name] = {
+                "label": sc.run(name).label,
+                "metrics": res.metrics(),
+                "parameters": res.meta["parameters"],
+                "final_outputs": res.meta.get("final_outputs"),
+                "wall_time_s": res.meta["wall_time_s"],
+                "csv": str(path),
+                "master": res.meta["master"],
+                "stop": res.meta["stop"],
+                "step": res.meta["step"],
+            }
             print(f"wrote {path} ({res.meta['wall_time_s']:.2f} s)", file=sys.stderr)
     finally:
         runner.close()
@@ -102,7 +111,9 @@ def _connect(pairs: list[str] | None) -> dict:
     out = {}
     for pair in pairs or []:
         if "=" not in pair:
-            raise ScenarioError(f"--connect {pair!r}: expected Component.fmu_name=harness_name (e.g. Plant.theta[1]=q[1])")
+            raise ScenarioError(
+                f"--connect {pair!r}: expected Component.fmu_name=harness_name (e.g. Plant.theta[1]=q[1])"
+            )
         key, value = pair.split("=", 1)
         if key.strip() in out:
             raise ScenarioError(f"--connect: {key.strip()} is mapped twice")
@@ -113,8 +124,16 @@ def _connect(pairs: list[str] | None) -> dict:
 def cmd_paper(args) -> int:
     from .report import paper
 
-    path = paper(args.out or OUT_DIR / "report", stop=args.stop, scenarios=args.scenarios or None, sweeps=not args.no_sweeps,
-                 fmu_dir=args.fmu_dir, tools=not args.no_tools, force=args.force, allow_dirty=args.allow_dirty)
+    path = paper(
+        args.out or OUT_DIR / "report",
+        stop=args.stop,
+        scenarios=args.scenarios or None,
+        sweeps=not args.no_sweeps,
+        fmu_dir=args.fmu_dir,
+        tools=not args.no_tools,
+        force=args.force,
+        allow_dirty=args.allow_dirty,
+    )
     print(f"report: {path}")
     return 0
 
@@ -126,8 +145,9 @@ def cmd_demo(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="astsmc", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="astsmc", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("list", help="list the scenarios and their runs")
@@ -136,17 +156,25 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("run", help="run a scenario: CSV of all signals per run + metrics JSON")
     p.add_argument("scenario", help="id (5.2), file stem (5.2-robustness) or path of a scenario file")
     p.add_argument("--run", action="append", help="run name(s) of the scenario (default: all)")
-    p.add_argument("--set", action="append", metavar="Component.name=value",
-                   help="override a parameter (repeatable), e.g. Controller.sigma=0.02, Plant.q0=0.1,0.2")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="Component.name=value",
+        help="override a parameter (repeatable), e.g. Controller.sigma=0.02, Plant.q0=0.1,0.2",
+    )
     p.add_argument("--out", help="output folder, new or empty (default: out/<scenario>)")
     p.add_argument("--force", action="store_true", help="empty a non-empty output folder first")
     p.add_argument("--stop", type=float, help="stop time instead of the scenario's")
     p.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="co-simulation master")
     p.add_argument("--precision", type=int, default=17, help="significant digits in the CSV (default 17: exact)")
     p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
-    p.add_argument("--connect", action="append", metavar="Component.fmu_name=name",
-                   help="know an FMU's variable by another name, so the connections by name find it (repeatable), "
-                        "e.g. Plant.theta[1]=q[1], or a whole array: Plant.theta=q (astsmc_harness/README.md)")
+    p.add_argument(
+        "--connect",
+        action="append",
+        metavar="Component.fmu_name=name",
+        help="know an FMU's variable by another name, so the connections by name find it (repeatable), "
+        "e.g. Plant.theta[1]=q[1], or a whole array: Plant.theta=q (astsmc_harness/README.md)",
+    )
     p.add_argument("--plot", action="store_true", help="also draw the runs' figures (PNG) into the output folder")
     p.set_defaults(func=cmd_run)
 
@@ -154,8 +182,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
     p.add_argument("--out", help="report folder, new or empty (default: out/report; the committed one: docs/report)")
     p.add_argument("--force", action="store_true", help="empty a non-empty report folder first")
-    p.add_argument("--allow-dirty", action="store_true",
-                   help="write into a folder tracked by git although the tree has uncommitted changes (the report says so)")
+    p.add_argument(
+        "--allow-dirty",
+        action="store_true",
+        help="write into a folder tracked by git although the tree has uncommitted changes (the report says so)",
+    )
     p.add_argument("--stop", type=float, help="shorten every run to this stop time (tests)")
     p.add_argument("--no-sweeps", action="store_true", help="skip the parameter sweeps")
     p.add_argument("--no-tools", action="store_true", help="skip running the SSP archives in fmpy and libcosim")

@@ -35,8 +35,14 @@ class ClaimResult:
     source: str = "paper"
 
     def as_dict(self) -> dict:
-        return {"id": self.id, "text": self.text, "verdict": self.verdict, "evidence": self.evidence,
-                "criterion": self.criterion, "source": self.source}
+        return {
+            "id": self.id,
+            "text": self.text,
+            "verdict": self.verdict,
+            "evidence": self.evidence,
+            "criterion": self.criterion,
+            "source": self.source,
+        }
 
 
 def fmt(x: Any) -> str:
@@ -111,7 +117,9 @@ def check_lowest(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
             ok = all(values[best][j] < x for x in others.values())
             flags.append(ok)
             parts = ", ".join(f"{ctx.label(r)} {fmt(values[r][j])}" for r in among)
-            ev.append(f"{_label(metric)}, joint {j + 1}: {parts} → {'lowest' if ok else 'not lowest'}: {ctx.label(best)}")
+            ev.append(
+                f"{_label(metric)}, joint {j + 1}: {parts} → {'lowest' if ok else 'not lowest'}: {ctx.label(best)}"
+            )
     return flags, ev, f"{best} has the lowest value of each metric on each joint"
 
 
@@ -124,7 +132,9 @@ def check_lower(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
             ok = x < y
             flags.append(ok)
             where = f", joint {j + 1}" if len(va) > 1 else ""
-            ev.append(f"{_label(metric)}{where}: {ctx.label(a)} {fmt(x)} vs {ctx.label(b)} {fmt(y)} → {'lower' if ok else 'not lower'}")
+            ev.append(
+                f"{_label(metric)}{where}: {ctx.label(a)} {fmt(x)} vs {ctx.label(b)} {fmt(y)} → {'lower' if ok else 'not lower'}"
+            )
     return flags, ev, f"{a} below {b} for each metric and joint"
 
 
@@ -175,7 +185,11 @@ def check_sweep_lowest(ctx: Context, c: dict) -> tuple[list[bool], list[str], st
                 + ", ".join(f"{r} " + "/".join(fmt(x) for x in base[r]) for r in among)
                 + (" → lowest" if ok else " → not lowest")
             )
-    summary = f"lowest for {sw['parameter']} ∈ {{{', '.join(fmt(float(v)) for v in holds_at)}}}" if holds_at else "lowest for no value"
+    summary = (
+        f"lowest for {sw['parameter']} ∈ {{{', '.join(fmt(float(v)) for v in holds_at)}}}"
+        if holds_at
+        else "lowest for no value"
+    )
     ev.insert(0, summary)
     return flags, ev, f"{best} lowest on every joint (joints separated by /), at each swept value"
 
@@ -190,8 +204,10 @@ def check_rises_and_falls(ctx: Context, c: dict) -> tuple[list[bool], list[str],
     peak = float(np.max(L))
     frac = float(c.get("min_fraction", 0.05))
     ok_r, ok_f = rise >= frac * peak, fall >= frac * peak
-    ev = [f"{ctx.label(c['run'])}: total rise of L {fmt(rise)}, total fall {fmt(fall)}, peak {fmt(peak)}, "
-          f"L(T) {fmt(float(L[-1]))}; falls on {int(np.count_nonzero(d < 0))} of {len(d)} steps"]
+    ev = [
+        f"{ctx.label(c['run'])}: total rise of L {fmt(rise)}, total fall {fmt(fall)}, peak {fmt(peak)}, "
+        f"L(T) {fmt(float(L[-1]))}; falls on {int(np.count_nonzero(d < 0))} of {len(d)} steps"
+    ]
     return [ok_r and ok_f], ev, f"L rises and falls, each in total ≥ {frac:g} × its peak"
 
 
@@ -200,8 +216,10 @@ def check_never_falls(ctx: Context, c: dict) -> tuple[list[bool], list[str], str
     d = np.diff(L)
     tol = 1e-12 * max(1.0, float(np.max(np.abs(L))))
     falls = int(np.count_nonzero(d < -tol))
-    ev = [f"{ctx.label(c['run'])}: L from {fmt(float(L[0]))} to {fmt(float(L[-1]))}; steps where L falls: {falls}; "
-          f"largest fall {fmt(float(-min(0.0, d.min())))}"]
+    ev = [
+        f"{ctx.label(c['run'])}: L from {fmt(float(L[0]))} to {fmt(float(L[-1]))}; steps where L falls: {falls}; "
+        f"largest fall {fmt(float(-min(0.0, d.min())))}"
+    ]
     return [falls == 0], ev, "L never decreases"
 
 
@@ -216,7 +234,9 @@ def check_settles(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
     w, tol = float(c.get("window", 5.0)), float(c.get("tolerance", 0.01))
     a, b, ta = _window_change(t, L, w)
     rel = abs(b - a) / max(abs(b), 1e-300)
-    ev = [f"{ctx.label(c['run'])}: L({fmt(ta)} s) = {fmt(a)}, L({fmt(float(t[-1]))} s) = {fmt(b)}: relative change {fmt(rel)}"]
+    ev = [
+        f"{ctx.label(c['run'])}: L({fmt(ta)} s) = {fmt(a)}, L({fmt(float(t[-1]))} s) = {fmt(b)}: relative change {fmt(rel)}"
+    ]
     return [rel < tol], ev, f"L changes by less than {tol:g} (relative) over the last {w:g} s"
 
 
@@ -226,8 +246,10 @@ def check_keeps_growing(ctx: Context, c: dict) -> tuple[list[bool], list[str], s
     a, b, ta = _window_change(t, L, w)
     rel = (b - a) / max(abs(b), 1e-300)
     slope = (b - a) / w
-    ev = [f"{ctx.label(c['run'])}: L({fmt(ta)} s) = {fmt(a)}, L({fmt(float(t[-1]))} s) = {fmt(b)}: "
-          f"relative rise {fmt(rel)}, mean slope {fmt(slope)} 1/s"]
+    ev = [
+        f"{ctx.label(c['run'])}: L({fmt(ta)} s) = {fmt(a)}, L({fmt(float(t[-1]))} s) = {fmt(b)}: "
+        f"relative rise {fmt(rel)}, mean slope {fmt(slope)} 1/s"
+    ]
     return [rel > tol], ev, f"L still rises by more than {tol:g} (relative) over the last {w:g} s"
 
 
@@ -276,8 +298,10 @@ def check_surface_faster(ctx: Context, c: dict) -> tuple[list[bool], list[str], 
     vals = [cv.metrics[metric] for cv in curves]
     ft = next(cv for cv in ctx.surface.curves if cv.theta is None)
     mono = all((not math.isnan(b)) and (math.isnan(a) or b < a) for a, b in zip(vals, vals[1:]))
-    ev = ["; ".join(f"θ = {fmt(cv.theta)}: {metric} = {fmt(v)} s" for cv, v in zip(curves, vals))
-          + f"; fast terminal: {fmt(ft.metrics[metric])} s (exact reaching time of e = 0: {fmt(ft.metrics['t_reach_exact'])} s)"]
+    ev = [
+        "; ".join(f"θ = {fmt(cv.theta)}: {metric} = {fmt(v)} s" for cv, v in zip(curves, vals))
+        + f"; fast terminal: {fmt(ft.metrics[metric])} s (exact reaching time of e = 0: {fmt(ft.metrics['t_reach_exact'])} s)"
+    ]
     return [mono], ev, f"{metric} (first time |e| ≤ threshold) decreases as θ decreases"
 
 
@@ -292,9 +316,14 @@ def check_surface_singularity(ctx: Context, c: dict) -> tuple[list[bool], list[s
         "fast terminal |d/dt(c2 e^(1/3))| along its trajectory at |e| = "
         + ", ".join(f"{k}: {fmt(v)}" for k, v in sorted(at.items(), key=lambda kv: -float(kv[0])))
         + " (∝ |e|^(-1/3), unbounded as e → 0)",
-        "proposed max |℘̇| along the trajectory: " + ", ".join(f"θ = {fmt(cv.theta)}: {fmt(cv.metrics['max_abs_wp_dot'])}" for cv in curves),
+        "proposed max |℘̇| along the trajectory: "
+        + ", ".join(f"θ = {fmt(cv.theta)}: {fmt(cv.metrics['max_abs_wp_dot'])}" for cv in curves),
     ]
-    return [ft_unbounded, bounded], ev, "the terminal term's derivative grows without bound as e → 0; the proposed one stays finite"
+    return (
+        [ft_unbounded, bounded],
+        ev,
+        "the terminal term's derivative grows without bound as e → 0; the proposed one stays finite",
+    )
 
 
 CHECKS: dict[str, Callable[[Context, dict], tuple[list[bool], list[str], str]]] = {

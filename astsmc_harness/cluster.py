@@ -36,9 +36,21 @@ from typing import Any, Mapping
 from .errors import HarnessError
 
 KINDS = ("local", "slurm", "pbs")
-CLUSTER_KEYS = ("jobs", "cores", "processes", "memory", "walltime", "queue", "account", "interface",
-                "job_extra_directives", "job_script_prologue", "local_directory", "log_directory",
-                "scheduler_host")
+CLUSTER_KEYS = (
+    "jobs",
+    "cores",
+    "processes",
+    "memory",
+    "walltime",
+    "queue",
+    "account",
+    "interface",
+    "job_extra_directives",
+    "job_script_prologue",
+    "local_directory",
+    "log_directory",
+    "scheduler_host",
+)
 
 
 class ClusterError(HarnessError):
@@ -71,8 +83,10 @@ def jobqueue_kwargs(spec: Mapping[str, Any]) -> dict[str, Any]:
         "python": sys.executable,
         "job_script_prologue": list(spec.get("job_script_prologue", [])),
         "job_extra_directives": list(spec.get("job_extra_directives", [])),
-        "scheduler_options": {"dashboard_address": ":0",
-                              **({"host": spec["scheduler_host"]} if "scheduler_host" in spec else {})},
+        "scheduler_options": {
+            "dashboard_address": ":0",
+            **({"host": spec["scheduler_host"]} if "scheduler_host" in spec else {}),
+        },
     }
     for key in ("queue", "account", "interface", "local_directory", "log_directory"):
         if key in spec:
@@ -115,8 +129,9 @@ def start(kind: str | None, spec: Mapping[str, Any] | None = None, workers: int 
         main = threading.current_thread() is threading.main_thread()
         handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
         try:
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                   silence_logs=40)
+            cluster = LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40
+            )
         finally:
             if main:
                 signal.signal(signal.SIGINT, handler)

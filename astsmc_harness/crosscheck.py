@@ -44,8 +44,9 @@ def max_abs_diff(pairs) -> tuple[float, str]:
 
 def max_rel_diff(pairs) -> tuple[float, str]:
     """Largest |a − b| / (1 + |b|) over ``(name, a, b)`` triples."""
-    return max_abs_diff((n, np.asarray(a, float) / (1.0 + np.abs(b)), np.asarray(b, float) / (1.0 + np.abs(b)))
-                        for n, a, b in pairs)
+    return max_abs_diff(
+        (n, np.asarray(a, float) / (1.0 + np.abs(b)), np.asarray(b, float) / (1.0 + np.abs(b))) for n, a, b in pairs
+    )
 
 
 def run_fmpy(path: str | Path, stop: float, step: float):
@@ -60,7 +61,7 @@ def run_fmpy(path: str | Path, stop: float, step: float):
 def fmpy_pairs(out, res: SimulationResult, n: int):
     """Aligned (name, fmpy, harness) for every harness output fmpy recorded (row k ↔ k+1)."""
     names = [c for c in out.dtype.names if c != "time" and c in res.columns]
-    return [(c, out[c][:n], res[c][1:n + 1]) for c in names]
+    return [(c, out[c][:n], res[c][1 : n + 1]) for c in names]
 
 
 def run_libcosim(path: str | Path, stop: float, step: float, names_by_slave: Mapping[str, list[str]]):

@@ -99,8 +99,13 @@ def own_panel_runs(tvs: Mapping[str, float], ratio: float = OWN_PANEL_RATIO) -> 
     return [n for n, v in tvs.items() if v > ratio * least]
 
 
-def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, title: str = "",
-                    limits: Sequence[tuple[float, float]] | None = None) -> Path:
+def tracking_figure(
+    runs: Mapping[str, object],
+    labels: Mapping[str, str],
+    path: Path,
+    title: str = "",
+    limits: Sequence[tuple[float, float]] | None = None,
+) -> Path:
     """Positions, errors (symlog) and torques per joint. ``limits``: per joint ``(tau_min,
     tau_max)`` to draw, or None.
 
@@ -114,8 +119,7 @@ def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path:
     apart = own_panel_runs({n: sum(v) for n, v in tv.items()})
     shared = [n for n in names if n not in apart]
     rows = 3 + len(apart)
-    fig, axes = plt.subplots(rows, nj, figsize=(6.5 * nj, 9 if rows == 3 else 2.5 * rows), sharex=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(rows, nj, figsize=(6.5 * nj, 9 if rows == 3 else 2.5 * rows), sharex=True, squeeze=False)
     for j in range(1, nj + 1):
         ax_q, ax_e = axes[0, j - 1], axes[1, j - 1]
         tau_axes = {n: axes[2, j - 1] for n in shared} | {n: axes[3 + k, j - 1] for k, n in enumerate(apart)}
@@ -147,9 +151,13 @@ def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path:
         if apart:
             base = min(tv[n][j - 1] for n in shared)
             for k, n in enumerate(apart):
-                axes[3 + k, j - 1].set_title(f"τ{j} of {labels.get(n, n)} alone: it varies {tv[n][j - 1] / base:.0f}× "
-                                             f"more than {labels.get(shared[0], shared[0])}'s" if len(shared) == 1 else
-                                             f"τ{j} of {labels.get(n, n)} alone (it chatters)", fontsize=9)
+                axes[3 + k, j - 1].set_title(
+                    f"τ{j} of {labels.get(n, n)} alone: it varies {tv[n][j - 1] / base:.0f}× "
+                    f"more than {labels.get(shared[0], shared[0])}'s"
+                    if len(shared) == 1
+                    else f"τ{j} of {labels.get(n, n)} alone (it chatters)",
+                    fontsize=9,
+                )
         ax_q.set_ylabel(f"q{j} [rad]")
         _symlog_error_axis(ax_e, f"e{j} = q{j} − q{j},ref [rad]")
         axes[rows - 1, j - 1].set_xlabel("t [s]")
@@ -181,8 +189,9 @@ def _s_zorders(runs: Mapping[str, object]) -> dict[str, int]:
     return dict(zip(names, _smooth_on_top([total_variation(np.log10(_log_s(runs[n]))) for n in names])))
 
 
-def adaptation_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None,
-                      title: str = "") -> Path:
+def adaptation_figure(
+    runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None, title: str = ""
+) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(13, 4))
     z = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
@@ -202,8 +211,9 @@ def adaptation_figure(runs: Mapping[str, object], labels: Mapping[str, str], pat
     return _save(fig, path)
 
 
-def noise_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None,
-                 title: str = "") -> Path:
+def noise_figure(
+    runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None, title: str = ""
+) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(16, 4))
     names = list(runs)
     e1 = {n: runs[n]["Plant.q_true[1]"] - runs[n]["Trajectory.q_ref[1]"] for n in names}
@@ -229,7 +239,9 @@ def noise_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Pa
     return _save(fig, path)
 
 
-def sweep_figure(sweep: Mapping, labels: Mapping[str, str], path: Path, metrics: Sequence[str], title: str = "") -> Path:
+def sweep_figure(
+    sweep: Mapping, labels: Mapping[str, str], path: Path, metrics: Sequence[str], title: str = ""
+) -> Path:
     from .metrics import LABELS
 
     values = np.array([float(v) for v in sweep["values"]])
@@ -240,12 +252,18 @@ def sweep_figure(sweep: Mapping, labels: Mapping[str, str], path: Path, metrics:
             nj = len(series[0]["joints"])
             for j in range(nj):
                 ys = [m["joints"][j][metric] for m in series]
-                ax.loglog(values, ys, "o-", color=COLORS[k % len(COLORS)], label=f"{labels.get(name, name)} joint {j + 1}")
+                ax.loglog(
+                    values, ys, "o-", color=COLORS[k % len(COLORS)], label=f"{labels.get(name, name)} joint {j + 1}"
+                )
                 k += 1
         for name, m in sweep["baseline"].items():
             for j, jm in enumerate(m["joints"]):
-                ax.axhline(jm[metric], color=COLORS[k % len(COLORS)], ls="--" if j == 0 else ":",
-                           label=f"{labels.get(name, name)} joint {j + 1}")
+                ax.axhline(
+                    jm[metric],
+                    color=COLORS[k % len(COLORS)],
+                    ls="--" if j == 0 else ":",
+                    label=f"{labels.get(name, name)} joint {j + 1}",
+                )
             k += 1
         label, unit = LABELS.get(metric, (metric, ""))
         ax.set_ylabel(f"{label} [{unit}]")

@@ -110,11 +110,18 @@ class ModelInfo:
             )
         md = read_model_description(str(self.path), validate=False)
         if md.coSimulation is None:
-            raise FmuCallError(role, md.modelName, "read_model_description", None, None,
-                               ["the FMU does not support Co-Simulation"])
+            raise FmuCallError(
+                role, md.modelName, "read_model_description", None, None, ["the FMU does not support Co-Simulation"]
+            )
         if not str(md.fmiVersion).startswith("2."):
-            raise FmuCallError(role, md.modelName, "read_model_description", None, None,
-                               [f"FMI {md.fmiVersion} is not supported (FMI 2.0 only)"])
+            raise FmuCallError(
+                role,
+                md.modelName,
+                "read_model_description",
+                None,
+                None,
+                [f"FMI {md.fmiVersion} is not supported (FMI 2.0 only)"],
+            )
         self.model_description = md
         self.model = md.modelName
         #: The harness's name of each variable -> the name in the FMU's modelDescription.xml.
@@ -284,8 +291,15 @@ class FmuComponent(ModelInfo):
     instance and deletes the extraction folder (also on garbage collection, as a last resort).
     """
 
-    def __init__(self, role: str, fmu_path: str | Path, instance_name: str | None = None,
-                 logging_on: bool = False, echo_log: bool = False, renames: Mapping[str, str] | None = None):
+    def __init__(
+        self,
+        role: str,
+        fmu_path: str | Path,
+        instance_name: str | None = None,
+        logging_on: bool = False,
+        echo_log: bool = False,
+        renames: Mapping[str, str] | None = None,
+    ):
         self.unzipdir: Path | None = None
         self.slave: FMU2Slave | None = None
         self._instantiated = False
@@ -310,7 +324,9 @@ class FmuComponent(ModelInfo):
             try:
                 self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
             except Exception as exc:
-                raise FmuCallError(role, self.model, "fmi2Instantiate", None, None, list(self.log) + [str(exc)]) from None
+                raise FmuCallError(
+                    role, self.model, "fmi2Instantiate", None, None, list(self.log) + [str(exc)]
+                ) from None
             self._instantiated = True
             fn = self.slave._functions
             self._c = self.slave.component
@@ -364,7 +380,14 @@ class FmuComponent(ModelInfo):
         except Exception as exc:
             status = getattr(exc, "status", None)
             name = getattr(exc, "function", function)
-            raise FmuCallError(self.role, self.model, name, status, self.time, list(self.log) + ([] if status is not None else [str(exc)])) from None
+            raise FmuCallError(
+                self.role,
+                self.model,
+                name,
+                status,
+                self.time,
+                list(self.log) + ([] if status is not None else [str(exc)]),
+            ) from None
 
     # ----- life cycle ---------------------------------------------------------------------
 

@@ -58,7 +58,7 @@ def condition(controller: Mapping[str, Any]) -> list[JointCondition]:
         vals = _per_joint(controller.get(g, 1.0), n)
         for k, v in controller.items():
             if k.startswith(g + "[") and k.endswith("]"):
-                vals[int(k[len(g) + 1:-1]) - 1] = number(v, k)
+                vals[int(k[len(g) + 1 : -1]) - 1] = number(v, k)
         per[g] = vals
     return [joint_condition(*(per[g][j] for g in GAINS)) for j in range(n)]
 

@@ -115,8 +115,16 @@ class CountProgress(_Line):
     ``done``: items finished before this session (resuming); they count towards the total,
     not towards the rate."""
 
-    def __init__(self, label: str, total: int, done: int = 0, stream=None, enabled: bool | None = None,
-                 interval: float = 10.0, unit: str = "runs"):
+    def __init__(
+        self,
+        label: str,
+        total: int,
+        done: int = 0,
+        stream=None,
+        enabled: bool | None = None,
+        interval: float = 10.0,
+        unit: str = "runs",
+    ):
         super().__init__(stream, enabled, interval)
         self.label = label
         self.total = total
@@ -137,8 +145,10 @@ class CountProgress(_Line):
         eta = _duration(left / rate) if rate > 0 else "?"
         fail = f", {self.failed} failed" if self.failed else ""
         wall = time.perf_counter() - self.t0
-        return (f"{self.label} [{_bar(f)}] {self.done}/{self.total} {self.unit}{fail}, {rate:.2f} {self.unit}/s, "
-                f"{_duration(wall)} elapsed, ETA {eta}")
+        return (
+            f"{self.label} [{_bar(f)}] {self.done}/{self.total} {self.unit}{fail}, {rate:.2f} {self.unit}/s, "
+            f"{_duration(wall)} elapsed, ETA {eta}"
+        )
 
     def update(self, n: int, failed: int = 0) -> None:
         self.done += n

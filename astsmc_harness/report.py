@@ -33,8 +33,15 @@ TABLE_KEYS = ("rms_e", "rms_e_ss", "max_abs_e_ss", "iae", "itae", "tau_sq", "tv_
 class Runner:
     """One :class:`ClosedLoop` shared by every run (reset between runs), with a run counter."""
 
-    def __init__(self, fmu_dir: str | Path | None = None, stop: float | None = None, progress: bool | None = None,
-                 total: int | None = None, master: str | None = None, connect: Mapping[str, Any] | None = None):
+    def __init__(
+        self,
+        fmu_dir: str | Path | None = None,
+        stop: float | None = None,
+        progress: bool | None = None,
+        total: int | None = None,
+        master: str | None = None,
+        connect: Mapping[str, Any] | None = None,
+    ):
         self.fmu_dir = fmu_dir
         self.connect = parse_connect(connect or {})  # on top of each scenario's [connect]
         self.stop = stop
@@ -73,13 +80,17 @@ class Runner:
             exp = exp.replace(stop=min(self.stop, exp.stop), t_ss=min(exp.t_ss, 0.5 * min(self.stop, exp.stop)))
         return exp
 
-    def run(self, sc: Scenario, run: str, overrides: Mapping[str, Any] | None = None, tag: str = "") -> SimulationResult:
+    def run(
+        self, sc: Scenario, run: str, overrides: Mapping[str, Any] | None = None, tag: str = ""
+    ) -> SimulationResult:
         self.count += 1
         spec = sc.run(run)
         counter = f"[{self.count}/{self.total}] " if self.total else ""
         label = f"{counter}{sc.id} {spec.name}{(' ' + tag) if tag else ''}"
         params = sc.run_parameters(spec, overrides)
-        res = self._loop_for(sc).run(self.experiment(sc), params, master=self.master, progress=self.progress, label=label)
+        res = self._loop_for(sc).run(
+            self.experiment(sc), params, master=self.master, progress=self.progress, label=label
+        )
         res.meta.update(scenario=sc.id, run=spec.name, label=spec.label)
         return res
 
@@ -110,14 +121,23 @@ def count_runs(scenarios: Iterable[Scenario], sweeps: bool = True) -> int:
 
 def surface_params(sc: Scenario) -> dict:
     s = dict(sc.surface)
-    out = {k: number(s[k], f"5.1 {k}") for k in ("e0", "alpha", "hbar1", "hbar2", "c1", "c2", "b1", "b2", "stop", "dt") if k in s}
+    out = {
+        k: number(s[k], f"5.1 {k}")
+        for k in ("e0", "alpha", "hbar1", "hbar2", "c1", "c2", "b1", "b2", "stop", "dt")
+        if k in s
+    }
     if "thetas" in s:
         out["thetas"] = tuple(number(x, "5.1 theta") for x in s["thetas"])
     return out
 
 
-def run_scenario_outcome(sc: Scenario, runner: Runner | None, sweeps: bool = True, keep_signals: bool = True,
-                         only_runs: Iterable[str] | None = None) -> Outcome:
+def run_scenario_outcome(
+    sc: Scenario,
+    runner: Runner | None,
+    sweeps: bool = True,
+    keep_signals: bool = True,
+    only_runs: Iterable[str] | None = None,
+) -> Outcome:
     out = Outcome(sc)
     if sc.kind == "surface":
         out.surface = simulate_surfaces(**surface_params(sc))
@@ -125,13 +145,23 @@ def run_scenario_outcome(sc: Scenario, runner: Runner | None, sweeps: bool = Tru
         wanted = [r.name for r in sc.runs] if only_runs is None else [sc.run(r).name for r in only_runs]
         for name in wanted:
             res = runner.run(sc, name)
-            out.runs[name] = {"metrics": res.metrics(), "result": res if keep_signals else None,
-                              "label": sc.run(name).label, "wall_time_s": res.meta["wall_time_s"],
-                              "final_outputs": res.meta.get("final_outputs", {})}
+            out.runs[name] = {
+                "metrics": res.metrics(),
+                "result": res if keep_signals else None,
+                "label": sc.run(name).label,
+                "wall_time_s": res.meta["wall_time_s"],
+                "final_outputs": res.meta.get("final_outputs", {}),
+            }
         if sweeps:
             for sw in sc.sweeps:
-                entry = {"parameter": sw.parameter, "label": sw.label, "values": list(sw.values), "runs": {}, "baseline": {},
-                         "wall_time_s": 0.0}
+                entry = {
+                    "parameter": sw.parameter,
+                    "label": sw.label,
+                    "values": list(sw.values),
+                    "runs": {},
+                    "baseline": {},
+                    "wall_time_s": 0.0,
+                }
                 for name in sw.runs:
                     series = []
                     for v in sw.values:
@@ -140,7 +170,9 @@ def run_scenario_outcome(sc: Scenario, runner: Runner | None, sweeps: bool = Tru
                         entry["wall_time_s"] += res.meta["wall_time_s"]
                     entry["runs"][name] = series
                 for name in sw.baseline:
-                    entry["baseline"][name] = out.runs[name]["metrics"] if name in out.runs else runner.run(sc, name).metrics()
+                    entry["baseline"][name] = (
+                        out.runs[name]["metrics"] if name in out.runs else runner.run(sc, name).metrics()
+                    )
                 out.sweeps[sw.name] = entry
     out.claims = evaluate_all(sc.claims, out.context())
     return out
@@ -151,13 +183,15 @@ def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = 
     sc = out.scenario
     paths = []
     labels = {n: r["label"] for n, r in out.runs.items()}
-    for f in (sc.figures if specs is None else specs):
+    for f in sc.figures if specs is None else specs:
         kind, file = f["kind"], fig_dir / f["file"]
         title = f.get("title", f"{sc.id}: {sc.title}") + (f"\n{note}" if note else "")
         if kind == "surface" and out.surface is not None:
             paths.append(figures.surface_figure(out.surface, file, title=title))
             continue
-        runs = {n: out.runs[n]["result"] for n in f.get("runs", []) if n in out.runs and out.runs[n]["result"] is not None}
+        runs = {
+            n: out.runs[n]["result"] for n in f.get("runs", []) if n in out.runs and out.runs[n]["result"] is not None
+        }
         sigma = None
         if runs:
             first = next(iter(runs.values()))
@@ -167,7 +201,9 @@ def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = 
             if f.get("limits"):
                 p = next(iter(runs.values())).meta["parameters"]["Controller"]
                 nj = next(iter(runs.values())).meta["n_joints"]
-                limits = [(p.get(f"tau_min[{j}]", -math.inf), p.get(f"tau_max[{j}]", math.inf)) for j in range(1, nj + 1)]
+                limits = [
+                    (p.get(f"tau_min[{j}]", -math.inf), p.get(f"tau_max[{j}]", math.inf)) for j in range(1, nj + 1)
+                ]
             paths.append(figures.tracking_figure(runs, labels, file, title=title, limits=limits))
         elif kind == "adaptation" and runs:
             paths.append(figures.adaptation_figure(runs, labels, file, sigma=sigma, title=title))
@@ -176,7 +212,11 @@ def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = 
         elif kind == "sweep" and f["sweep"] in out.sweeps:
             sw = out.sweeps[f["sweep"]]
             metrics = next(s.metrics for s in sc.sweeps if s.name == f["sweep"])
-            paths.append(figures.sweep_figure(sw, labels, file, metrics, title=title if "title" in f else f"{sc.id}: sweep of {sw['parameter']}"))
+            paths.append(
+                figures.sweep_figure(
+                    sw, labels, file, metrics, title=title if "title" in f else f"{sc.id}: sweep of {sw['parameter']}"
+                )
+            )
     out.figures = paths
     return paths
 
@@ -184,13 +224,15 @@ def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = 
 _RUN_FIGURES = ("tracking", "adaptation", "noise")
 
 
-def plot_runs(sc: Scenario, results: Mapping[str, SimulationResult], out_dir: Path,
-              overrides: Mapping[str, Any] | None = None) -> list[Path]:
+def plot_runs(
+    sc: Scenario, results: Mapping[str, SimulationResult], out_dir: Path, overrides: Mapping[str, Any] | None = None
+) -> list[Path]:
     """The figures of ``run --plot``: the scenario's figures of runs (tracking, adaptation,
     noise) drawn with the runs that were run, or, for a scenario without any, the tracking
     figure of every run (plus L and ‖s‖ when the controller adapts L)."""
-    out = Outcome(sc, runs={n: {"result": r, "label": sc.run(n).label, "metrics": r.metrics()}
-                            for n, r in results.items()})
+    out = Outcome(
+        sc, runs={n: {"result": r, "label": sc.run(n).label, "metrics": r.metrics()} for n, r in results.items()}
+    )
     specs = [f for f in sc.figures if f.get("kind") in _RUN_FIGURES and set(f.get("runs", [])) & set(results)]
     if not specs and results:
         specs = [{"kind": "tracking", "file": "tracking.png", "runs": list(results)}]
@@ -234,31 +276,58 @@ def text_table(header: list[str], rows: list[list[str]]) -> str:
 
 
 def surface_rows(out: Outcome) -> tuple[list[str], list[list[str]]]:
-    header = ["surface", "t(|e|≤1e-2) [s]", "t(|e|≤1e-3) [s]", "t(|e|≤1e-6) [s]", "max|e−e_FT|", "max|ė−ė_FT|", "max|℘̇|"]
+    header = [
+        "surface",
+        "t(|e|≤1e-2) [s]",
+        "t(|e|≤1e-3) [s]",
+        "t(|e|≤1e-6) [s]",
+        "max|e−e_FT|",
+        "max|ė−ė_FT|",
+        "max|℘̇|",
+    ]
     rows = []
     for c in out.surface.curves:
         m = c.metrics
         name = "fast terminal" if c.theta is None else f"proposed θ = {c.theta:g}"
-        rows.append([name, fmt(m["t_reach_0.01"]), fmt(m["t_reach_0.001"]), fmt(m["t_reach_1e-06"]),
-                     fmt(m["max_diff_e_vs_ft"]), fmt(m["max_diff_edot_vs_ft"]),
-                     "unbounded" if c.theta is None else fmt(m["max_abs_wp_dot"])])
+        rows.append(
+            [
+                name,
+                fmt(m["t_reach_0.01"]),
+                fmt(m["t_reach_0.001"]),
+                fmt(m["t_reach_1e-06"]),
+                fmt(m["max_diff_e_vs_ft"]),
+                fmt(m["max_diff_edot_vs_ft"]),
+                "unbounded" if c.theta is None else fmt(m["max_abs_wp_dot"]),
+            ]
+        )
     return header, rows
 
 
 def sweep_rows(sw: Mapping) -> tuple[list[str], list[list[str]]]:
     any_run = next(iter(sw["runs"].values()))
     metrics = [k for k in ("rms_e_ss", "max_abs_e_ss", "tv_tau") if k in any_run[0]["joints"][0]]
-    header = ["run", sw["parameter"]] + [f"{LABELS[k][0]} j{j + 1}" for k in metrics for j in range(len(any_run[0]["joints"]))] + ["max L"]
+    header = (
+        ["run", sw["parameter"]]
+        + [f"{LABELS[k][0]} j{j + 1}" for k in metrics for j in range(len(any_run[0]["joints"]))]
+        + ["max L"]
+    )
     rows = []
     for name, series in sw["runs"].items():
         for v, m in zip(sw["values"], series):
-            rows.append([name, fmt(float(v))] + [fmt(jm[k]) for k in metrics for jm in m["joints"]] + [fmt(m["L_peak"])])
+            rows.append(
+                [name, fmt(float(v))] + [fmt(jm[k]) for k in metrics for jm in m["joints"]] + [fmt(m["L_peak"])]
+            )
     for name, m in sw["baseline"].items():
         rows.append([name, "(not used)"] + [fmt(jm[k]) for k in metrics for jm in m["joints"]] + [fmt(m["L_peak"])])
     return header, rows
 
 
-_VERDICT_MARK = {"holds": "✅ holds", "partly": "⚠️ partly", "does not hold": "❌ does not hold", "not evaluated": "— not evaluated"}
+_VERDICT_MARK = {
+    "holds": "✅ holds",
+    "partly": "⚠️ partly",
+    "does not hold": "❌ does not hold",
+    "not evaluated": "— not evaluated",
+}
 
 
 def _git(cwd: Path, *args: str) -> subprocess.CompletedProcess | None:
@@ -311,8 +380,10 @@ def commit_line(state: Mapping) -> str:
     line = f"- commit: `{state['commit']}`"
     if state.get("dirty"):
         files = ", ".join(f"`{f}`" for f in state["dirty"][:8]) + (", ..." if len(state["dirty"]) > 8 else "")
-        line = (f"- **⚠️ NOT REPRODUCIBLE FROM A COMMIT: generated from `{state['commit']}` with uncommitted changes to "
-                f"{len(state['dirty'])} tracked file(s)** ({files})")
+        line = (
+            f"- **⚠️ NOT REPRODUCIBLE FROM A COMMIT: generated from `{state['commit']}` with uncommitted changes to "
+            f"{len(state['dirty'])} tracked file(s)** ({files})"
+        )
     return line
 
 
@@ -326,36 +397,77 @@ def _rel(path: Path, base: Path) -> str:
 def crosscheck_markdown(checks: list[dict]) -> list[str]:
     lines = ["## Co-simulation masters, and the SSP archives in fmpy and libcosim", ""]
     lines.append("Each robot scenario's SSP archive (`dist/<scenario>.ssp`, run named in `[ssp]`) runs in")
-    lines.append("`fmpy.ssp.simulate_ssp` and in libcosim (`libcosimpy` `CosimExecution.from_ssp_file`). Both are Jacobi")
-    lines.append("masters: they are compared with the harness's Jacobi master set up as each tool is (fmpy: connections at 0")
-    lines.append("for the first step, `t += h`; libcosim: consistent initial values, integer-ns clock). Differences are")
+    lines.append(
+        "`fmpy.ssp.simulate_ssp` and in libcosim (`libcosimpy` `CosimExecution.from_ssp_file`). Both are Jacobi"
+    )
+    lines.append(
+        "masters: they are compared with the harness's Jacobi master set up as each tool is (fmpy: connections at 0"
+    )
+    lines.append(
+        "for the first step, `t += h`; libcosim: consistent initial values, integer-ns clock). Differences are"
+    )
     lines.append("max |a − b| over every output of every FMU at every communication point. The first columns show how")
     lines.append("much the master itself matters: Gauss–Seidel (the report's runs) against Jacobi (one step of delay).")
     lines.append("")
-    header = ["section", "run", "max|Δq| GS vs Jacobi [rad]", "RMS e (t≥t_ss) GS", "RMS e (t≥t_ss) Jacobi",
-              "fmpy vs harness", "libcosim vs harness", "max|Δq| ns vs t+=h clock", "fmpy wall [s]", "libcosim wall [s]"]
+    header = [
+        "section",
+        "run",
+        "max|Δq| GS vs Jacobi [rad]",
+        "RMS e (t≥t_ss) GS",
+        "RMS e (t≥t_ss) Jacobi",
+        "fmpy vs harness",
+        "libcosim vs harness",
+        "max|Δq| ns vs t+=h clock",
+        "fmpy wall [s]",
+        "libcosim wall [s]",
+    ]
     rows = []
     for c in checks:
         lib = fmt(c.get("libcosim_vs_jacobi_ns"))
         if c.get("libcosim_ignored"):
-            lib += " ⚠️ libcosim ignores " + ", ".join(x.split(" ")[0] for x in c["libcosim_ignored"]) + " (FMI Enumeration): another scenario"
-        row = [c["scenario"], c["run"], fmt(c["gs_vs_jacobi_q"]), "/".join(fmt(x) for x in c["gs_rms_e_ss"]),
-               "/".join(fmt(x) for x in c["jacobi_rms_e_ss"]), fmt(c.get("fmpy_vs_jacobi_zero")), lib,
-               fmt(c.get("ns_vs_accumulate_grid_q")), fmt(c.get("fmpy_wall_s")), fmt(c.get("libcosim_wall_s"))]
+            lib += (
+                " ⚠️ libcosim ignores "
+                + ", ".join(x.split(" ")[0] for x in c["libcosim_ignored"])
+                + " (FMI Enumeration): another scenario"
+            )
+        row = [
+            c["scenario"],
+            c["run"],
+            fmt(c["gs_vs_jacobi_q"]),
+            "/".join(fmt(x) for x in c["gs_rms_e_ss"]),
+            "/".join(fmt(x) for x in c["jacobi_rms_e_ss"]),
+            fmt(c.get("fmpy_vs_jacobi_zero")),
+            lib,
+            fmt(c.get("ns_vs_accumulate_grid_q")),
+            fmt(c.get("fmpy_wall_s")),
+            fmt(c.get("libcosim_wall_s")),
+        ]
         rows.append(row)
     lines += markdown_table(header, rows).split("\n")
     lines.append("")
-    lines.append("The two clocks (`t += h` and libcosim's nanoseconds) differ by rounding only; the \"ns vs t+=h\" column")
-    lines.append("shows how far that moves q. The controller samples on its own grid and treats a sample instant within")
-    lines.append("1e-6 of a period of a communication point as that point, so clock rounding does not move its samples.")
+    lines.append(
+        'The two clocks (`t += h` and libcosim\'s nanoseconds) differ by rounding only; the "ns vs t+=h" column'
+    )
+    lines.append(
+        "shows how far that moves q. The controller samples on its own grid and treats a sample instant within"
+    )
+    lines.append(
+        "1e-6 of a period of a communication point as that point, so clock rounding does not move its samples."
+    )
     lines.append("The Gauss–Seidel master reproduces the pure-Rust loop of `src/closed_loop.rs` (test")
     lines.append("`tests/python/test_harness_rust_loop.py`, tolerance 1e-12).")
     lines.append("")
     return lines
 
 
-def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None, wall: float,
-                   checks: list[dict] | None = None, state: Mapping | None = None) -> Path:
+def write_markdown(
+    outcomes: list[Outcome],
+    out_dir: Path,
+    runner: Runner | None,
+    wall: float,
+    checks: list[dict] | None = None,
+    state: Mapping | None = None,
+) -> Path:
     lines: list[str] = []
     add = lines.append
     add("# Section 5 of the ASTSMC paper, reproduced with the FMUs")
@@ -364,13 +476,23 @@ def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None
     add("by that command from co-simulation runs of `dist/JointTrajectory.fmu`, `dist/SlidingModeController.fmu`")
     add("and `dist/TwoLinkArm.fmu` in fmpy (Gauss–Seidel master, 1 ms communication step). Do not edit by hand.")
     add("")
-    stop_note = f" **Shortened run: stop time {runner.stop:g} s** (not the scenarios' own)." if runner and runner.stop else ""
+    stop_note = (
+        f" **Shortened run: stop time {runner.stop:g} s** (not the scenarios' own)." if runner and runner.stop else ""
+    )
     add(commit_line(state if state is not None else source_state(out_dir)))
-    add(f"- Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs (scenarios and sweeps) "
-        f"in {wall:.1f} s wall time, 5.1 included.{stop_note}")
-    add("- scenario files: `astsmc_harness/scenarios/*.toml`; metrics and verdicts as JSON: [`metrics.json`](metrics.json).")
-    add("- tracking error `e = q_true − q_ref` (noise-free position); integrals of `e` by the trapezoidal rule, of `τ` exactly under the")
-    add("  zero-order hold; \"t≥t_ss\" is the steady-state window (t_ss = 10 s); `TV(τ)` = Σ|τ_{k+1} − τ_k| (chattering index);")
+    add(
+        f"- Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs (scenarios and sweeps) "
+        f"in {wall:.1f} s wall time, 5.1 included.{stop_note}"
+    )
+    add(
+        "- scenario files: `astsmc_harness/scenarios/*.toml`; metrics and verdicts as JSON: [`metrics.json`](metrics.json)."
+    )
+    add(
+        "- tracking error `e = q_true − q_ref` (noise-free position); integrals of `e` by the trapezoidal rule, of `τ` exactly under the"
+    )
+    add(
+        '  zero-order hold; "t≥t_ss" is the steady-state window (t_ss = 10 s); `TV(τ)` = Σ|τ_{k+1} − τ_k| (chattering index);'
+    )
     add("  `t_sat` = time with the command outside the torque limits; `L` only for the super-twisting controllers.")
     add("")
     add("## The paper's claims against our numbers")
@@ -396,17 +518,29 @@ def write_markdown(outcomes: list[Outcome], out_dir: Path, runner: Runner | None
             add(markdown_table(*surface_rows(o)))
             add("")
         if o.runs:
-            exp = next(iter(o.runs.values()))["result"].meta if next(iter(o.runs.values()))["result"] is not None else {}
+            exp = (
+                next(iter(o.runs.values()))["result"].meta if next(iter(o.runs.values()))["result"] is not None else {}
+            )
             if exp:
-                add(f"Runs: {exp.get('stop'):g} s at h = {exp.get('step'):g} s, master {exp.get('master')}. Wall time per run: "
-                    + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s" for r in o.runs.values()) + ".")
+                add(
+                    f"Runs: {exp.get('stop'):g} s at h = {exp.get('step'):g} s, master {exp.get('master')}. Wall time per run: "
+                    + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s" for r in o.runs.values())
+                    + "."
+                )
                 add("")
             add(markdown_table(*metrics_rows(o)))
             add("")
-            gc = {r["label"]: r["final_outputs"].get("gain_condition_ok") for r in o.runs.values() if "gain_condition_ok" in r["final_outputs"]}
+            gc = {
+                r["label"]: r["final_outputs"].get("gain_condition_ok")
+                for r in o.runs.values()
+                if "gain_condition_ok" in r["final_outputs"]
+            }
             if gc:
-                add("Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU (`gain_condition_ok`): "
-                    + ", ".join(f"{k}: {v}" for k, v in gc.items()) + ".")
+                add(
+                    "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU (`gain_condition_ok`): "
+                    + ", ".join(f"{k}: {v}" for k, v in gc.items())
+                    + "."
+                )
                 add("")
         for name, sw in o.sweeps.items():
             add(f"### Sweep of {sw['parameter']} ({sw.get('label', '')})")
@@ -436,18 +570,32 @@ def outcome_json(o: Outcome) -> dict:
     if o.surface is not None:
         d["surface"] = {"params": o.surface.params, "curves": {c.label: c.metrics for c in o.surface.curves}}
     if o.runs:
-        d["runs"] = {n: {"label": r["label"], "metrics": r["metrics"], "wall_time_s": r["wall_time_s"],
-                         "final_outputs": r["final_outputs"],
-                         "parameters": r["result"].meta.get("parameters") if r["result"] is not None else None}
-                     for n, r in o.runs.items()}
+        d["runs"] = {
+            n: {
+                "label": r["label"],
+                "metrics": r["metrics"],
+                "wall_time_s": r["wall_time_s"],
+                "final_outputs": r["final_outputs"],
+                "parameters": r["result"].meta.get("parameters") if r["result"] is not None else None,
+            }
+            for n, r in o.runs.items()
+        }
     if o.sweeps:
         d["sweeps"] = o.sweeps
     return d
 
 
-def paper(out_dir: str | Path = OUT_DIR / "report", stop: float | None = None, scenarios: Iterable[str] | None = None,
-          sweeps: bool = True, fmu_dir: str | Path | None = None, progress: bool | None = None,
-          tools: bool = True, force: bool = False, allow_dirty: bool = False) -> Path:
+def paper(
+    out_dir: str | Path = OUT_DIR / "report",
+    stop: float | None = None,
+    scenarios: Iterable[str] | None = None,
+    sweeps: bool = True,
+    fmu_dir: str | Path | None = None,
+    progress: bool | None = None,
+    tools: bool = True,
+    force: bool = False,
+    allow_dirty: bool = False,
+) -> Path:
     """Run every scenario (or the given ones), write ``README.md``, ``metrics.json`` and figures.
 
     ``out_dir`` must be new or empty (``force`` empties it first). The report records the git
@@ -463,7 +611,8 @@ def paper(out_dir: str | Path = OUT_DIR / "report", stop: float | None = None, s
         raise OutputFolderError(
             f"{out_dir} is tracked by git and the tree has uncommitted changes ({', '.join(state['dirty'][:5])}"
             f"{', ...' if len(state['dirty']) > 5 else ''}): the committed report must come from a commit. "
-            "Commit first, or give --allow-dirty (the report is then marked as not reproducible)")
+            "Commit first, or give --allow-dirty (the report is then marked as not reproducible)"
+        )
     prepare_output_folder(out_dir, force=force)
     fig_dir = out_dir / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -489,9 +638,18 @@ def paper(out_dir: str | Path = OUT_DIR / "report", stop: float | None = None, s
     finally:
         runner.close()
     wall = runs_wall
-    write_json(out_dir / "metrics.json", {"source": state, "stop_override": stop, "wall_time_s": wall, "runs": runner.count,
-                                           "crosscheck_wall_time_s": time.perf_counter() - t0 - runs_wall,
-                                           "scenarios": [outcome_json(o) for o in outcomes], "crosscheck": checks})
+    write_json(
+        out_dir / "metrics.json",
+        {
+            "source": state,
+            "stop_override": stop,
+            "wall_time_s": wall,
+            "runs": runner.count,
+            "crosscheck_wall_time_s": time.perf_counter() - t0 - runs_wall,
+            "scenarios": [outcome_json(o) for o in outcomes],
+            "crosscheck": checks,
+        },
+    )
     return write_markdown(outcomes, out_dir, runner, wall, checks, state)
 
 
@@ -502,8 +660,13 @@ def _light(res: SimulationResult | None) -> SimulationResult | None:
     return SimulationResult({"time": res["time"][-1:]}, res.meta)
 
 
-def demo(out_dir: str | Path | None = None, stop: float | None = None, fmu_dir: str | Path | None = None,
-         stream=None, force: bool = False) -> int:
+def demo(
+    out_dir: str | Path | None = None,
+    stop: float | None = None,
+    fmu_dir: str | Path | None = None,
+    stream=None,
+    force: bool = False,
+) -> int:
     """The 5.2 comparison of ASTSMC, ANFTSMC and ANSMC with the defaults: table + figures.
 
     ``out_dir`` (default ``out/demo``) must be new or empty; ``force`` empties it first."""

@@ -104,7 +104,8 @@ def prepare_output_folder(path: str | Path, force: bool = False, option: str = "
             shown = ", ".join(e.name for e in entries[:5]) + (", ..." if len(entries) > 5 else "")
             raise OutputFolderError(
                 f"{out} is not empty ({shown}): results of another run would be mixed with these; "
-                f"choose a new folder with --out, or give {option} to empty it first")
+                f"choose a new folder with --out, or give {option} to empty it first"
+            )
         resolved, cwd = out.resolve(), Path.cwd().resolve()
         if cwd == resolved or cwd.is_relative_to(resolved) or (out / ".git").exists():
             raise OutputFolderError(f"{out} holds the current directory or a repository: not emptying it")

@@ -175,8 +175,10 @@ def parse_connect(table: Mapping[str, Any], what: str = "connect") -> dict[str, 
             except KeyError:
                 other = None  # a dotted variable name
             if other is not None and other != role:
-                raise ScenarioError(f"{what} {key} = {new!r}: a mapping renames a variable of {role}; "
-                                    f"it cannot name a variable of {other}")
+                raise ScenarioError(
+                    f"{what} {key} = {new!r}: a mapping renames a variable of {role}; "
+                    f"it cannot name a variable of {other}"
+                )
             if other == role:
                 new = new.split(".", 1)[1]
         if old in out.setdefault(role, {}):
@@ -220,8 +222,19 @@ def make_experiment(data: Mapping[str, Any], where: str) -> Experiment:
     return Experiment(start=start, stop=stop, step=step, master=master, t_ss=t_ss)
 
 
-_TOP_KEYS = {"scenario", "experiment", "parameters", "runs", "sweeps", "ssp", "claims", "figures", "surface", "fast_terminal",
-             "connect"}
+_TOP_KEYS = {
+    "scenario",
+    "experiment",
+    "parameters",
+    "runs",
+    "sweeps",
+    "ssp",
+    "claims",
+    "figures",
+    "surface",
+    "fast_terminal",
+    "connect",
+}
 
 
 def load_scenario(source: str | Path) -> Scenario:
@@ -298,8 +311,12 @@ def scenario_from_dict(data: Mapping[str, Any], path: Path | None = None) -> Sce
             sc.run(rn)
         sc.sweeps.append(
             SweepSpec(
-                name=s["name"], parameter=s["parameter"], values=list(s["values"]), runs=list(s["runs"]),
-                baseline=list(s.get("baseline", [])), metrics=list(s.get("metrics", ["rms_e_ss", "tv_tau"])),
+                name=s["name"],
+                parameter=s["parameter"],
+                values=list(s["values"]),
+                runs=list(s["runs"]),
+                baseline=list(s.get("baseline", [])),
+                metrics=list(s.get("metrics", ["rms_e_ss", "tv_tau"])),
                 label=s.get("label", s["parameter"]),
             )
         )
@@ -331,6 +348,16 @@ def list_scenarios() -> list[Scenario]:
 
 
 __all__ = [
-    "Experiment", "RunSpec", "SweepSpec", "Scenario", "ParamSet", "FMU_FILES",
-    "load_scenario", "list_scenarios", "merge_overrides", "split_key", "resolve_scenario_path", "parse_connect",
+    "Experiment",
+    "RunSpec",
+    "SweepSpec",
+    "Scenario",
+    "ParamSet",
+    "FMU_FILES",
+    "load_scenario",
+    "list_scenarios",
+    "merge_overrides",
+    "split_key",
+    "resolve_scenario_path",
+    "parse_connect",
 ]

@@ -283,9 +283,13 @@ def robot_scenarios(names: Iterable[str] | None = None) -> list[Scenario]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="astsmc_harness ssp", description="Write the SSP 1.0 archives of the robot scenarios.")
+    ap = argparse.ArgumentParser(
+        prog="astsmc_harness ssp", description="Write the SSP 1.0 archives of the robot scenarios."
+    )
     ap.add_argument("scenarios", nargs="*", help="scenario ids or files (default: every robot scenario)")
-    ap.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", default=None, help="folder with the three built FMUs (default: ./dist)")
+    ap.add_argument(
+        "--fmus", "--fmu-dir", dest="fmu_dir", default=None, help="folder with the three built FMUs (default: ./dist)"
+    )
     ap.add_argument("--out", default=None, help="output folder (default: the FMU folder)")
     ap.add_argument("--dist", default=None, help="shorthand for --fmu-dir DIST --out DIST")
     ap.add_argument("--no-validate", action="store_true", help="skip the pyssp-standard validation")
@@ -300,8 +304,11 @@ def main(argv: list[str] | None = None) -> int:
         msg = f"wrote {path}"
         ignored = libcosim_ignored_parameters(path)
         if ignored:
-            print(f"warning: {path.name}: libcosim ignores FMI Enumeration variables; it will not apply "
-                  f"{', '.join(ignored)}", file=sys.stderr)
+            print(
+                f"warning: {path.name}: libcosim ignores FMI Enumeration variables; it will not apply "
+                f"{', '.join(ignored)}",
+                file=sys.stderr,
+            )
         if not args.no_validate:
             problems = validate_ssp(path)
             if problems:

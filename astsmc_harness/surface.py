@@ -132,8 +132,14 @@ def _integrate(rate, e0: float, t: np.ndarray, stop_at_zero: bool, rtol: float, 
         crossing.terminal = True
         events = [crossing]
     sol = solve_ivp(
-        rhs, (float(t[0]), float(t[-1])), [e0], method="DOP853", dense_output=True,
-        rtol=rtol, atol=atol, events=events,
+        rhs,
+        (float(t[0]), float(t[-1])),
+        [e0],
+        method="DOP853",
+        dense_output=True,
+        rtol=rtol,
+        atol=atol,
+        events=events,
     )
     if not sol.success:
         raise RuntimeError(f"surface integration failed: {sol.message}")
@@ -204,9 +210,8 @@ def simulate_surfaces(
     ft.metrics["max_err_vs_closed_form"] = float(np.max(np.abs(e_ft - closed)))
     # |℘̇| of the terminal surface along its own trajectory: c2 p (c1|e|^p + c2|e|^(2p-1)),
     # evaluated at small |e| to show the growth (for p < 1/2 the exponent 2p-1 is negative).
-    ft.metrics["wp_dot_at"] = {
-        f"{x:g}": c2 * p * (c1 * x**p + c2 * x ** (2 * p - 1)) for x in (1e-3, 1e-6, 1e-9)
-    }
-    params = dict(e0=e0, alpha=alpha, thetas=list(thetas), hbar1=hbar1, hbar2=hbar2,
-                  c1=c1, c2=c2, b1=b1, b2=b2, stop=stop, dt=dt)
+    ft.metrics["wp_dot_at"] = {f"{x:g}": c2 * p * (c1 * x**p + c2 * x ** (2 * p - 1)) for x in (1e-3, 1e-6, 1e-9)}
+    params = dict(
+        e0=e0, alpha=alpha, thetas=list(thetas), hbar1=hbar1, hbar2=hbar2, c1=c1, c2=c2, b1=b1, b2=b2, stop=stop, dt=dt
+    )
     return SurfaceResult(t, curves, params)

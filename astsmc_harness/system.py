@@ -100,23 +100,42 @@ def plan_connections(components: Mapping[str, ModelInfo]) -> tuple[list[Connecti
             others = [(r, components[r]) for r in GS_ORDER if r != role and name in components[r].variables]
             outs = [(r, c) for r, c in others if c.variables[name].causality == "output"]
             if len(outs) > 1:
-                problems.append(((role, name), f"{comp.described(name)} matches outputs of {', '.join(r for r, _ in outs)}: ambiguous"))
+                problems.append(
+                    (
+                        (role, name),
+                        f"{comp.described(name)} matches outputs of {', '.join(r for r, _ in outs)}: ambiguous",
+                    )
+                )
             elif outs:
                 r, src = outs[0]
                 stype = src.variables[name].type
                 if stype != target.type:
-                    problems.append(((role, name), f"{src.described(name)} -> {comp.described(name)}: "
-                                                   f"type {stype} feeds {target.type}"))
+                    problems.append(
+                        (
+                            (role, name),
+                            f"{src.described(name)} -> {comp.described(name)}: type {stype} feeds {target.type}",
+                        )
+                    )
                 elif target.type != "Real":
-                    problems.append(((role, name), f"{src.described(name)} -> {comp.described(name)}: "
-                                                   f"{target.type} connections are not supported (Real only)"))
+                    problems.append(
+                        (
+                            (role, name),
+                            f"{src.described(name)} -> {comp.described(name)}: "
+                            f"{target.type} connections are not supported (Real only)",
+                        )
+                    )
                 else:
                     result.append(Connection(r, name, role, name))
             elif others:
                 r, src = others[0]
                 v = src.variables[name]
-                problems.append(((role, name), f"{comp.described(name)} would be fed by {src.described(name)}, "
-                                               f"but that is a {v.causality} ({v.type}), not an output"))
+                problems.append(
+                    (
+                        (role, name),
+                        f"{comp.described(name)} would be fed by {src.described(name)}, "
+                        f"but that is a {v.causality} ({v.type}), not an output",
+                    )
+                )
     return result, problems
 
 
@@ -133,9 +152,13 @@ def _is_held(role: str, name: str, held: Sequence[str]) -> bool:
     return f"{role}.{name}" in held or f"{role}.{array_base(name)[0]}" in held
 
 
-def check_wiring(components: Mapping[str, ModelInfo], resolved: Mapping[str, Mapping[str, Any]],
-                 held: Sequence[str] = HELD_INPUTS, conns: Sequence[Connection] | None = None,
-                 problems: Sequence[tuple[tuple[str, str], str]] | None = None) -> None:
+def check_wiring(
+    components: Mapping[str, ModelInfo],
+    resolved: Mapping[str, Mapping[str, Any]],
+    held: Sequence[str] = HELD_INPUTS,
+    conns: Sequence[Connection] | None = None,
+    problems: Sequence[tuple[tuple[str, str], str]] | None = None,
+) -> None:
     """Refuse an open loop: every input must be connected, set by the run's parameters
     (``resolved``: role -> {variable: value}) or listed in ``held``; every connection must
     join an output to an input of the same type. Raises one :class:`ScenarioError` listing
@@ -147,29 +170,45 @@ def check_wiring(components: Mapping[str, ModelInfo], resolved: Mapping[str, Map
     inputs = [(r, n) for r in GS_ORDER for n in components[r].names("input", types=_ALL_TYPES)]
     wrong = {target for target, _ in problems}
     n_held = sum(1 for r, n in inputs if (r, n) not in fed and _is_held(r, n, held))
-    open_ = [(r, n) for r, n in inputs if (r, n) not in fed and (r, n) not in wrong
-             and n not in resolved.get(r, {}) and not _is_held(r, n, held)]
+    open_ = [
+        (r, n)
+        for r, n in inputs
+        if (r, n) not in fed and (r, n) not in wrong and n not in resolved.get(r, {}) and not _is_held(r, n, held)
+    ]
     if not open_ and not problems:
         return
-    lines = [f"the closed loop is not fully connected: {len(conns)} connections for {len(inputs)} inputs "
-             f"({len(open_)} unconnected, {len(problems)} wrong, {n_held} held at their start value: "
-             f"{', '.join(held) or 'none'})"]
+    lines = [
+        f"the closed loop is not fully connected: {len(conns)} connections for {len(inputs)} inputs "
+        f"({len(open_)} unconnected, {len(problems)} wrong, {n_held} held at their start value: "
+        f"{', '.join(held) or 'none'})"
+    ]
     if open_:
         lines.append("unconnected inputs (nothing feeds them, nothing sets them):")
         for r, n in open_:
             line = f"  {components[r].described(n)}"
             idx = array_base(n)[1]
-            unread = [] if idx is None else [f"{o}.{m}" for o in GS_ORDER if o != r for m in components[o].names("output")
-                                             if (o, m) not in read and array_base(m)[1] == idx]
+            unread = (
+                []
+                if idx is None
+                else [
+                    f"{o}.{m}"
+                    for o in GS_ORDER
+                    if o != r
+                    for m in components[o].names("output")
+                    if (o, m) not in read and array_base(m)[1] == idx
+                ]
+            )
             if unread:
                 line += f"; unread outputs of index {idx}: {', '.join(unread)}"
             lines.append(line)
     if problems:
         lines.append("wrong connections:")
         lines += [f"  {text}" for _, text in problems]
-    lines.append("Connections are made by name. Map a variable named differently with --connect "
-                 "'Plant.theta[1]=q[1]' (or a [connect] table in the scenario file; an array at once: "
-                 "'Plant.theta=q'), or set the input (--set Component.name=value).")
+    lines.append(
+        "Connections are made by name. Map a variable named differently with --connect "
+        "'Plant.theta[1]=q[1]' (or a [connect] table in the scenario file; an array at once: "
+        "'Plant.theta=q'), or set the input (--set Component.name=value)."
+    )
     raise ScenarioError("\n".join(lines))
 
 
@@ -206,9 +245,16 @@ class ClosedLoop:
     ``fmus`` maps role → FMU path (default: ``dist/``); ``fmu_dir`` picks another folder.
     """
 
-    def __init__(self, fmu_dir: str | Path | None = None, fmus: Mapping[str, str | Path] | None = None,
-                 logging_on: bool = False, echo_log: bool = False, instance_prefix: str = "",
-                 connect: Mapping[str, Any] | None = None, held_inputs: Sequence[str] = HELD_INPUTS):
+    def __init__(
+        self,
+        fmu_dir: str | Path | None = None,
+        fmus: Mapping[str, str | Path] | None = None,
+        logging_on: bool = False,
+        echo_log: bool = False,
+        instance_prefix: str = "",
+        connect: Mapping[str, Any] | None = None,
+        held_inputs: Sequence[str] = HELD_INPUTS,
+    ):
         paths = fmu_paths(fmu_dir)
         if fmus:
             for role, p in fmus.items():
@@ -221,7 +267,11 @@ class ClosedLoop:
         try:
             for role in ROLES:
                 self.components[role] = FmuComponent(
-                    role, paths[role], instance_name=instance_prefix + role, logging_on=logging_on, echo_log=echo_log,
+                    role,
+                    paths[role],
+                    instance_name=instance_prefix + role,
+                    logging_on=logging_on,
+                    echo_log=echo_log,
                     renames=self.renames.get(role),
                 )
         except BaseException:
@@ -345,7 +395,9 @@ class ClosedLoop:
         if isinstance(progress, Progress):
             prog = progress
         else:  # None: on unless ASTSMC_PROGRESS=0
-            prog = Progress(label, experiment.start, experiment.stop, enabled=None if progress is None else bool(progress))
+            prog = Progress(
+                label, experiment.start, experiment.stop, enabled=None if progress is None else bool(progress)
+            )
         chunk = max(1, n // 200)
         t = times[0]
         try:
@@ -384,7 +436,9 @@ class ClosedLoop:
                 zero_start = jacobi_init == "zero"
                 for k in range(n):
                     t = times[k]
-                    rt(); rc(); rp()  # noqa: E702 - the outputs at t_k, before any input of t_k
+                    rt()
+                    rc()
+                    rp()  # noqa: E702 - the outputs at t_k, before any input of t_k
                     if record:
                         data[k] = row
                     if k == 0 and zero_start:
@@ -402,7 +456,9 @@ class ClosedLoop:
                     if k % chunk == 0:
                         prog.update(t)
                 t = times[n]
-                rt(); rc(); rp()  # noqa: E702
+                rt()
+                rc()
+                rp()  # noqa: E702
             data[n if record else 0] = row
         except FmuCallError as exc:
             if exc.time is None:
@@ -461,8 +517,14 @@ class ClosedLoop:
         return ctrl.enumeration_name("controller", value)
 
 
-def run_scenario(loop: ClosedLoop, scenario, run: str | None = None, overrides: Mapping[str, Any] | None = None,
-                 experiment: Experiment | None = None, **kwargs) -> SimulationResult:
+def run_scenario(
+    loop: ClosedLoop,
+    scenario,
+    run: str | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    experiment: Experiment | None = None,
+    **kwargs,
+) -> SimulationResult:
     """Run one run of a :class:`~astsmc_harness.scenario.Scenario` on an existing loop."""
     spec = scenario.run(run) if run is not None else scenario.runs[0]
     params = scenario.run_parameters(spec, overrides)

@@ -76,8 +76,18 @@ from .scenario import split_key
 from .progress import CountProgress
 from .sweep import STATUS_OK, Study, StudyError, StudyRun, read_results, resolve_study_path, run_study, study_from_dict
 
-TUNE_KEYS = {"run", "trials", "parallel", "seed", "sampler", "startup_trials", "enqueue_defaults", "gain_condition",
-             "parameters", "cost"}
+TUNE_KEYS = {
+    "run",
+    "trials",
+    "parallel",
+    "seed",
+    "sampler",
+    "startup_trials",
+    "enqueue_defaults",
+    "gain_condition",
+    "parameters",
+    "cost",
+}
 COST_KEYS = {"rms_e_ss", "tv_tau", "sat_time", "aggregate"}
 DEFAULT_WEIGHTS = {"rms_e_ss": 1.0, "tv_tau": 1e-6, "sat_time": 0.01}
 AGGREGATES = ("mean", "median", "max")
@@ -115,8 +125,10 @@ class Cost:
 
     def describe(self) -> str:
         w = self.weights
-        return (f"J = {w['rms_e_ss']:g}·e_ss + {w['tv_tau']:g}·TV/T + {w['sat_time']:g}·t_sat/T per draw, "
-                f"{self.aggregate} over the draws")
+        return (
+            f"J = {w['rms_e_ss']:g}·e_ss + {w['tv_tau']:g}·TV/T + {w['sat_time']:g}·t_sat/T per draw, "
+            f"{self.aggregate} over the draws"
+        )
 
 
 @dataclass
@@ -152,18 +164,31 @@ class TuneStudy:
     def spec_digest(self) -> str:
         """What fixes the trials' meaning: refused on resume when it changed."""
         pts = self.study.points()
-        data = {"params": [dataclasses.asdict(p) for p in self.parameters], "cost": dataclasses.asdict(self.cost),
-                "seed": self.seed, "sampler": self.sampler, "startup": self.startup_trials, "run": self.run.name,
-                "enqueue": self.enqueue_defaults, "condition": self.gain_condition, "parallel": self.parallel,
-                "digests": [p.digest for p in pts if p.run == self.run.name]}
+        data = {
+            "params": [dataclasses.asdict(p) for p in self.parameters],
+            "cost": dataclasses.asdict(self.cost),
+            "seed": self.seed,
+            "sampler": self.sampler,
+            "startup": self.startup_trials,
+            "run": self.run.name,
+            "enqueue": self.enqueue_defaults,
+            "condition": self.gain_condition,
+            "parallel": self.parallel,
+            "digests": [p.digest for p in pts if p.run == self.run.name],
+        }
         return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 # ----- loading ---------------------------------------------------------------------------------
 
 
-def load_tune_study(source: str | Path, stop: float | None = None, draws: int | None = None,
-                    trials: int | None = None, run: str | None = None) -> TuneStudy:
+def load_tune_study(
+    source: str | Path,
+    stop: float | None = None,
+    draws: int | None = None,
+    trials: int | None = None,
+    run: str | None = None,
+) -> TuneStudy:
     """A tune study file (path or name in ``astsmc_harness/studies/``); ``stop``/``draws`` reduce it (recorded)."""
     path = resolve_study_path(source)
     try:
@@ -183,8 +208,14 @@ def _num(spec: Mapping, key: str, where: str, kind=float, minimum=None):
     return v
 
 
-def tune_study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: float | None = None,
-                         draws: int | None = None, trials: int | None = None, run: str | None = None) -> TuneStudy:
+def tune_study_from_dict(
+    data: Mapping[str, Any],
+    path: Path | None = None,
+    stop: float | None = None,
+    draws: int | None = None,
+    trials: int | None = None,
+    run: str | None = None,
+) -> TuneStudy:
     where = str(path) if path else "tune study"
     data = dict(data)
     tune = dict(data.pop("tune", None) or {})
@@ -283,8 +314,9 @@ def sub_study(ts: TuneStudy, runs: Sequence[StudyRun], **changes) -> Study:
 
 
 def _n_joints(rows: Sequence[Mapping]) -> int:
-    return max((int(m.group(1)) for r in rows[:1] for k in r if (m := re.fullmatch(r"rms_e_ss\[(\d+)\]", k))),
-               default=0)
+    return max(
+        (int(m.group(1)) for r in rows[:1] for k in r if (m := re.fullmatch(r"rms_e_ss\[(\d+)\]", k))), default=0
+    )
 
 
 def run_costs(ts: TuneStudy, rows: Sequence[Mapping]) -> dict[str, dict[str, Any]]:
@@ -292,8 +324,9 @@ def run_costs(ts: TuneStudy, rows: Sequence[Mapping]) -> dict[str, dict[str, Any
     nj = _n_joints(rows)
     out: dict[str, dict[str, Any]] = {}
     for r in rows:
-        d = out.setdefault(str(r["run"]), {"values": [], "terms": [], "failed": 0, "errors": [], "fmu_ok": [],
-                                           "draws": []})
+        d = out.setdefault(
+            str(r["run"]), {"values": [], "terms": [], "failed": 0, "errors": [], "fmu_ok": [], "draws": []}
+        )
         if r.get("status") != STATUS_OK:
             d["failed"] += 1
             d["errors"].append(str(r.get("error", ""))[:300])
@@ -342,8 +375,13 @@ def _sampler(ts: TuneStudy, number: int):
     constraints = _constraints if ts.gain_condition == "constraint" else None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # multivariate TPE's "experimental" note
-        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=ts.startup_trials, multivariate=True,
-                                          constant_liar=True, constraints_func=constraints)
+        return optuna.samplers.TPESampler(
+            seed=seed,
+            n_startup_trials=ts.startup_trials,
+            multivariate=True,
+            constant_liar=True,
+            constraints_func=constraints,
+        )
 
 
 def _constraints(trial) -> list[float]:
@@ -405,14 +443,24 @@ def _open_study(ts: TuneStudy, out_dir: Path):
         study.set_user_attr("cost", ts.cost.describe())
         study.set_user_attr("run", ts.run.name)
     elif stored != digest:
-        raise StudyError(f"{out_dir / 'optuna.db'}: its trials were made by another version of the study (search box, "
-                         "cost, seed, draws, stop or run changed); use another --out")
+        raise StudyError(
+            f"{out_dir / 'optuna.db'}: its trials were made by another version of the study (search box, "
+            "cost, seed, draws, stop or run changed); use another --out"
+        )
     return study
 
 
-def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None = None, workers: int | None = None,
-         serial: bool = False, fmu_dir: str | Path | None = None, progress: bool | None = None,
-         cluster: str | None = None) -> TuneSummary:
+def tune(
+    ts: TuneStudy,
+    out_dir: str | Path,
+    client=None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    serial: bool = False,
+    fmu_dir: str | Path | None = None,
+    progress: bool | None = None,
+    cluster: str | None = None,
+) -> TuneSummary:
     """Run the trials of ``ts`` that its storage lacks; return them all and the best."""
     import optuna
     from optuna.trial import TrialState
@@ -433,8 +481,9 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
     def finished() -> list:
         return [t for t in study.get_trials(deepcopy=False) if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
 
-    prog = CountProgress(f"tune {ts.name}", ts.trials, done=min(len(finished()), ts.trials), enabled=progress,
-                         unit="trials")
+    prog = CountProgress(
+        f"tune {ts.name}", ts.trials, done=min(len(finished()), ts.trials), enabled=progress, unit="trials"
+    )
     try:
         while True:
             running = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.RUNNING]
@@ -475,9 +524,13 @@ def tune(ts: TuneStudy, out_dir: str | Path, client=None, scheduler: str | None 
             for (trial, _), r in zip(batch, runs):
                 d = costs[r.name]
                 fmu = [v for v in d.get("fmu_ok", []) if v is not None]
-                result = {"condition_margin": d["condition_margin"], "condition_holds": d["condition_holds"],
-                          "fmu_gain_condition_ok": bool(all(fmu)) if fmu else None, "failed_draws": d["failed"],
-                          **{k: d.get(k) for k in ("e_ss", "tv_per_s", "sat_share")}}
+                result = {
+                    "condition_margin": d["condition_margin"],
+                    "condition_holds": d["condition_holds"],
+                    "fmu_gain_condition_ok": bool(all(fmu)) if fmu else None,
+                    "failed_draws": d["failed"],
+                    **{k: d.get(k) for k in ("e_ss", "tv_per_s", "sat_share")},
+                }
                 if d["cost"] is None:
                     result["error"] = "; ".join(d.get("errors", []))[:500]
                 trial.set_user_attr(RESULT, result)  # one write to the storage per trial
@@ -546,8 +599,16 @@ def validate(ts: TuneStudy, best_params: Mapping[str, Any], out_dir: Path, run_k
     s2 = run_study(ins, out_dir / "validation-tuning-draws", progress=False, **run_kw)
     rows_i = read_results(s2.results)
     names = [r.name for r in runs]
-    out = {"runs": names, "labels": {r.name: r.label for r in runs}, "held_out": {}, "tuning": {},
-           "draws": v.draws, "seed": v.seed, "tuning_draws": ts.study.n_draws, "tuning_seed": ts.study.seed}
+    out = {
+        "runs": names,
+        "labels": {r.name: r.label for r in runs},
+        "held_out": {},
+        "tuning": {},
+        "draws": v.draws,
+        "seed": v.seed,
+        "tuning_draws": ts.study.n_draws,
+        "tuning_seed": ts.study.seed,
+    }
     for key, rows in (("held_out", rows_h), ("tuning", rows_i)):
         rows = [r for r in rows if str(r["run"]) in names]
         costs = run_costs(ts, rows)
@@ -555,14 +616,21 @@ def validate(ts: TuneStudy, best_params: Mapping[str, Any], out_dir: Path, run_k
             by_draw = dict(zip(d["draws"], d["values"]))
             metric_rows = [r for r in rows if str(r["run"]) == name and r.get("status") == STATUS_OK]
             d["by_draw"] = by_draw
-            d["p10"], d["p90"] = (float(np.percentile(d["values"], 10)), float(np.percentile(d["values"], 90))) \
-                if d["values"] else (None, None)
+            d["p10"], d["p90"] = (
+                (float(np.percentile(d["values"], 10)), float(np.percentile(d["values"], 90)))
+                if d["values"]
+                else (None, None)
+            )
             d["mean"] = float(np.mean(d["values"])) if d["values"] else None
-            d["metrics"] = {k: float(np.median([float(r[k]) for r in metric_rows]))
-                            for k in (metric_rows[0] if metric_rows else {}) if "[" in k and _is_float(metric_rows[0][k])}
+            d["metrics"] = {
+                k: float(np.median([float(r[k]) for r in metric_rows]))
+                for k in (metric_rows[0] if metric_rows else {})
+                if "[" in k and _is_float(metric_rows[0][k])
+            }
             ctrl = next(p for p in held.points() if p.run == name).parameters.get("Controller", {})
-            d["condition_holds"] = gc.holds(gc.condition(ctrl)) if str(ctrl.get("controller", "")).startswith("ASTSMC") \
-                else None  # (11) is a condition of ASTSMC/ASTSMCSC only
+            d["condition_holds"] = (
+                gc.holds(gc.condition(ctrl)) if str(ctrl.get("controller", "")).startswith("ASTSMC") else None
+            )  # (11) is a condition of ASTSMC/ASTSMCSC only
         out[key] = costs
     out["verdict"] = verdict(ts, out)
     return out
@@ -576,8 +644,12 @@ def verdict(ts: TuneStudy, v: Mapping) -> dict[str, Any]:
     """Did tuning help on the held-out draws, and does it over-fit the tuning draws?"""
     tuned, default = f"{ts.run.name}-{TUNED}", ts.run.name
     h, i = v["held_out"], v["tuning"]
-    need = [h.get(tuned, {}).get("mean"), h.get(default, {}).get("mean"), i.get(tuned, {}).get("mean"),
-            i.get(default, {}).get("mean")]
+    need = [
+        h.get(tuned, {}).get("mean"),
+        h.get(default, {}).get("mean"),
+        i.get(tuned, {}).get("mean"),
+        i.get(default, {}).get("mean"),
+    ]
     if any(x is None for x in need):
         return {"text": "not judged: a validation run failed (see the tables)", "overfit": None, "helped": None}
     ht, hd, it, id_ = need
@@ -589,18 +661,29 @@ def verdict(ts: TuneStudy, v: Mapping) -> dict[str, Any]:
     # Over-fit: the tuned gains lose on unseen draws much more of their advantage than the
     # defaults' own change between the two sets of draws explains.
     overfit = (not helped) or (gap_t - gap_d > 0.10 and gap_t > 0.10)
-    text = (f"held-out mean cost {ht:.4g} (tuned) vs {hd:.4g} (defaults): tuned better in {wins} of {len(common)} "
-            f"held-out draws; from tuning to held-out draws the mean cost changed by {100 * gap_t:+.1f} % (tuned) and "
-            f"{100 * gap_d:+.1f} % (defaults). ")
+    text = (
+        f"held-out mean cost {ht:.4g} (tuned) vs {hd:.4g} (defaults): tuned better in {wins} of {len(common)} "
+        f"held-out draws; from tuning to held-out draws the mean cost changed by {100 * gap_t:+.1f} % (tuned) and "
+        f"{100 * gap_d:+.1f} % (defaults). "
+    )
     if not helped:
         text += "TUNING DID NOT HELP on held-out draws: the tuned gains are no better than the defaults there."
     elif overfit:
-        text += ("TUNING OVER-FITS: the tuned gains are still better than the defaults on held-out draws, but lose "
-                 "more than 10 % of their cost on draws the tuning never saw, more than the defaults do.")
+        text += (
+            "TUNING OVER-FITS: the tuned gains are still better than the defaults on held-out draws, but lose "
+            "more than 10 % of their cost on draws the tuning never saw, more than the defaults do."
+        )
     else:
         text += "No sign of over-fitting: the advantage holds on draws the tuning never saw."
-    return {"text": text, "overfit": bool(overfit), "helped": bool(helped), "wins": wins, "draws": len(common),
-            "gap_tuned": gap_t, "gap_default": gap_d}
+    return {
+        "text": text,
+        "overfit": bool(overfit),
+        "helped": bool(helped),
+        "wins": wins,
+        "draws": len(common),
+        "gap_tuned": gap_t,
+        "gap_default": gap_d,
+    }
 
 
 # ----- outputs --------------------------------------------------------------------------------
@@ -655,11 +738,18 @@ def tuned_scenario_text(ts: TuneStudy, best_params: Mapping[str, float], note: s
         out += _missing(section, by_role, seen)
     base_set = sc.run(ts.run.base_run).set if ts.run.base_run else {}
     run_set = {k: v for k, v in {**base_set, **ts.run.set}.items() if k not in best_params}
-    out += ["", "[[runs]]", f'name = "{ts.run.name}-{TUNED}"', f'label = "{ts.run.label} (tuned)"',
-            f'description = "the gains tuned by the study {ts.name}"',
-            "set = {" + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in run_set.items()) + "}"]
-    head = [f"# Generated by `python -m astsmc_harness tune {ts.name}` from {Path(sc.path).name}: the gains below",
-            f"# marked `# tuned` are the best trial's (or the tune study's [set]); run `{ts.run.name}-{TUNED}`. {note}".rstrip()]
+    out += [
+        "",
+        "[[runs]]",
+        f'name = "{ts.run.name}-{TUNED}"',
+        f'label = "{ts.run.label} (tuned)"',
+        f'description = "the gains tuned by the study {ts.name}"',
+        "set = {" + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in run_set.items()) + "}",
+    ]
+    head = [
+        f"# Generated by `python -m astsmc_harness tune {ts.name}` from {Path(sc.path).name}: the gains below",
+        f"# marked `# tuned` are the best trial's (or the tune study's [set]); run `{ts.run.name}-{TUNED}`. {note}".rstrip(),
+    ]
     return "\n".join(head + out) + "\n"
 
 
@@ -667,8 +757,11 @@ def _missing(section: str, by_role: Mapping, seen: set) -> list[str]:
     if not section.startswith("parameters."):
         return []
     role = section.split(".", 1)[1]
-    return [f"{k} = {_toml(v)}   # tuned" for k, v in by_role.get(role, {}).items() if (role, k) not in seen and
-            not seen.add((role, k))]
+    return [
+        f"{k} = {_toml(v)}   # tuned"
+        for k, v in by_role.get(role, {}).items()
+        if (role, k) not in seen and not seen.add((role, k))
+    ]
 
 
 def _toml(v: Any) -> str:
@@ -681,14 +774,28 @@ def _toml(v: Any) -> str:
 
 def write_trials_csv(path: Path, ts: TuneStudy, trials: Sequence) -> Path:
     keys = [p.key for p in ts.parameters]
-    attrs = ["e_ss", "tv_per_s", "sat_share", "condition_margin", "condition_holds", "fmu_gain_condition_ok",
-             "failed_draws"]
+    attrs = [
+        "e_ss",
+        "tv_per_s",
+        "sat_share",
+        "condition_margin",
+        "condition_holds",
+        "fmu_gain_condition_ok",
+        "failed_draws",
+    ]
     with open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["number", "state", "cost", *keys, *attrs])
         for t in trials:
-            w.writerow([t.number, t.state.name, "" if t.value is None else repr(t.value),
-                        *[repr(t.params.get(k, "")) for k in keys], *[_cell(result_of(t).get(a)) for a in attrs]])
+            w.writerow(
+                [
+                    t.number,
+                    t.state.name,
+                    "" if t.value is None else repr(t.value),
+                    *[repr(t.params.get(k, "")) for k in keys],
+                    *[_cell(result_of(t).get(a)) for a in attrs],
+                ]
+            )
     return path
 
 
@@ -716,8 +823,14 @@ def search_figure(path: Path, ts: TuneStudy, trials: Sequence, best) -> Path:
     ax.scatter([t.number for t in bad], [t.value for t in bad], s=18, c="tab:red", marker="x", label="(11) violated")
     failed = [t.number for t in trials if t.state == TrialState.FAIL]
     if failed:
-        ax.scatter(failed, [max((t.value for t in done), default=1.0)] * len(failed), s=18, c="k", marker="v",
-                   label="failed run")
+        ax.scatter(
+            failed,
+            [max((t.value for t in done), default=1.0)] * len(failed),
+            s=18,
+            c="k",
+            marker="v",
+            label="failed run",
+        )
     pool = ok if ts.gain_condition == "constraint" and ok else done
     nums, best_so_far, cur = [], [], math.inf
     for t in sorted(done, key=lambda t: t.number):
@@ -725,20 +838,30 @@ def search_figure(path: Path, ts: TuneStudy, trials: Sequence, best) -> Path:
             cur = min(cur, t.value)
         nums.append(t.number)
         best_so_far.append(cur if math.isfinite(cur) else np.nan)
-    ax.step(nums, best_so_far, where="post", c="k", lw=1.2,
-            label="best so far" + (" (satisfying (11))" if ts.gain_condition == "constraint" else ""))
+    ax.step(
+        nums,
+        best_so_far,
+        where="post",
+        c="k",
+        lw=1.2,
+        label="best so far" + (" (satisfying (11))" if ts.gain_condition == "constraint" else ""),
+    )
     if ts.enqueue_defaults and done and done[0].number == 0:
         ax.axhline(done[0].value, c="0.5", ls="--", lw=1, label="trial 0: default gains")
     ax.set_yscale("log")
     ax.set_xlabel("trial")
     ax.set_ylabel("cost J")
-    ax.set_title(f"{ts.name}: {ts.run.name}, {len(trials)} trials × {ts.study.n_draws} draws of "
-                 f"{ts.duration:g} s; {ts.cost.describe()}", fontsize=8)
+    ax.set_title(
+        f"{ts.name}: {ts.run.name}, {len(trials)} trials × {ts.study.n_draws} draws of "
+        f"{ts.duration:g} s; {ts.cost.describe()}",
+        fontsize=8,
+    )
     ax.legend(fontsize=7, loc="upper right")
     for i, p in enumerate(ts.parameters):
         a = fig.add_subplot(gs[1 + i // ncol, i % ncol])
-        a.scatter([t.params[p.key] for t in done], [t.value for t in done], s=10,
-                  c=[t.number for t in done], cmap="viridis")
+        a.scatter(
+            [t.params[p.key] for t in done], [t.value for t in done], s=10, c=[t.number for t in done], cmap="viridis"
+        )
         if best is not None:
             a.scatter([best.params[p.key]], [best.value], s=60, facecolors="none", edgecolors="r", label="best")
         if p.log:
@@ -770,19 +893,45 @@ def validation_tables(ts: TuneStudy, v: Mapping) -> str:
 
     names = v["runs"]
     tuned, default = names[0], ts.run.name
-    head = ["run", "(11) holds", f"cost on tuning draws ({v['tuning_draws']}), mean",
-            f"cost on held-out draws ({v['draws']}), mean [p10–p90]", "e_ss [rad]", "TV/T [N·m/s]", "t_sat/T"]
+    head = [
+        "run",
+        "(11) holds",
+        f"cost on tuning draws ({v['tuning_draws']}), mean",
+        f"cost on held-out draws ({v['draws']}), mean [p10–p90]",
+        "e_ss [rad]",
+        "TV/T [N·m/s]",
+        "t_sat/T",
+    ]
     rows = []
     for n in names:
         h = v["held_out"].get(n, {})
         i = v["tuning"].get(n, {}) if n in (tuned, default) else {}
-        cost_h = "failed" if h.get("failed") else (f"{_fmt(h.get('mean'))} [{_fmt(h.get('p10'))}–{_fmt(h.get('p90'))}]"
-                                                   if h.get("mean") is not None else "—")
-        rows.append([v["labels"].get(n, n), _fmt(h.get("condition_holds")), _fmt(i.get("mean")), cost_h,
-                     _fmt(h.get("e_ss")), _fmt(h.get("tv_per_s")), _fmt(h.get("sat_share"))])
+        cost_h = (
+            "failed"
+            if h.get("failed")
+            else (
+                f"{_fmt(h.get('mean'))} [{_fmt(h.get('p10'))}–{_fmt(h.get('p90'))}]"
+                if h.get("mean") is not None
+                else "—"
+            )
+        )
+        rows.append(
+            [
+                v["labels"].get(n, n),
+                _fmt(h.get("condition_holds")),
+                _fmt(i.get("mean")),
+                cost_h,
+                _fmt(h.get("e_ss")),
+                _fmt(h.get("tv_per_s")),
+                _fmt(h.get("sat_share")),
+            ]
+        )
     out = [markdown_table(head, rows), ""]
-    keys = [k for k in ("rms_e", "rms_e_ss", "max_abs_e_ss", "rms_tau", "tv_tau", "sat_time", "peak_tau")
-            if k in ts.study.metrics]
+    keys = [
+        k
+        for k in ("rms_e", "rms_e_ss", "max_abs_e_ss", "rms_tau", "tv_tau", "sat_time", "peak_tau")
+        if k in ts.study.metrics
+    ]
     head = ["run", "joint"] + [f"{LABELS[k][0]} [{LABELS[k][1]}]" for k in keys]
     rows = []
     for n in names:
@@ -790,8 +939,11 @@ def validation_tables(ts: TuneStudy, v: Mapping) -> str:
         nj = max((int(k.split("[")[1][:-1]) for k in m), default=0)
         for j in range(1, nj + 1):
             rows.append([v["labels"].get(n, n), str(j)] + [_fmt(m.get(f"{k}[{j}]")) for k in keys])
-    out += [f"Median over the {v['draws']} held-out draws, per joint (the report's metrics):", "",
-            markdown_table(head, rows)]
+    out += [
+        f"Median over the {v['draws']} held-out draws, per joint (the report's metrics):",
+        "",
+        markdown_table(head, rows),
+    ]
     return "\n".join(out)
 
 
@@ -801,26 +953,40 @@ def write_outputs(ts: TuneStudy, s: TuneSummary, fig_dir: Path, v: Mapping | Non
     fig_dir.mkdir(parents=True, exist_ok=True)
     write_trials_csv(fig_dir / "trials.csv", ts, s.trials)
     search_figure(fig_dir / "search.png", ts, s.trials, s.best)
-    lines = [f"# Tuning {ts.name}: {ts.run.name} on scenario {ts.study.scenario.id}", "",
-             f"Generated by `{command}`.", ""]
+    lines = [
+        f"# Tuning {ts.name}: {ts.run.name} on scenario {ts.study.scenario.id}",
+        "",
+        f"Generated by `{command}`.",
+        "",
+    ]
     if ts.study.reductions:
-        lines += ["**REDUCED STUDY**: " + ", ".join(f"{k} = {r['used']:g} instead of {r['study']:g}"
-                                                   for k, r in ts.study.reductions.items()), ""]
+        lines += [
+            "**REDUCED STUDY**: "
+            + ", ".join(f"{k} = {r['used']:g} instead of {r['study']:g}" for k, r in ts.study.reductions.items()),
+            "",
+        ]
     from optuna.trial import TrialState
 
     n_ok = sum(1 for t in s.trials if t.state == TrialState.COMPLETE)
     n_fail = sum(1 for t in s.trials if t.state == TrialState.FAIL)
     n_hold = sum(1 for t in s.trials if t.state == TrialState.COMPLETE and result_of(t).get("condition_holds"))
-    lines += [f"* {len(s.trials)} trials ({n_ok} complete, {n_fail} failed; (11) holds in {n_hold}), each "
-              f"{ts.study.n_draws} draw(s) of {ts.duration:g} s (tuning seed {ts.study.seed}); sampler {ts.sampler}, "
-              f"seed {ts.seed}, {ts.parallel} trials at a time; gain condition (11): {ts.gain_condition}.",
-              f"* Cost: {ts.cost.describe()}; e_ss = √Σ_j rms_e_ss[j]² [rad], TV = Σ_j TV(τ_j) [N·m], "
-              f"t_sat = Σ_j sat_time[j] [s], T = {ts.duration:g} s.",
-              f"* This session: {s.ran_trials} trials in {s.wall_s:.1f} s ({s.mode})."]
+    lines += [
+        f"* {len(s.trials)} trials ({n_ok} complete, {n_fail} failed; (11) holds in {n_hold}), each "
+        f"{ts.study.n_draws} draw(s) of {ts.duration:g} s (tuning seed {ts.study.seed}); sampler {ts.sampler}, "
+        f"seed {ts.seed}, {ts.parallel} trials at a time; gain condition (11): {ts.gain_condition}.",
+        f"* Cost: {ts.cost.describe()}; e_ss = √Σ_j rms_e_ss[j]² [rad], TV = Σ_j TV(τ_j) [N·m], "
+        f"t_sat = Σ_j sat_time[j] [s], T = {ts.duration:g} s.",
+        f"* This session: {s.ran_trials} trials in {s.wall_s:.1f} s ({s.mode}).",
+    ]
     if s.best is not None:
-        lines += ["", f"## Best trial: #{s.best.number}, cost {s.best.value:.5g}"
-                  + ("" if s.best_feasible else " — (11) does NOT hold for it"), "",
-                  "| parameter | default | tuned |", "|---|---|---|"]
+        lines += [
+            "",
+            f"## Best trial: #{s.best.number}, cost {s.best.value:.5g}"
+            + ("" if s.best_feasible else " — (11) does NOT hold for it"),
+            "",
+            "| parameter | default | tuned |",
+            "|---|---|---|",
+        ]
         for p in ts.parameters:
             lines.append(f"| `{p.key}` | {_fmt((s.defaults or {}).get(p.key))} | {s.best.params[p.key]:.5g} |")
         if ts.gain_condition == "constraint" and not s.best_feasible:
@@ -829,10 +995,17 @@ def write_outputs(ts: TuneStudy, s: TuneSummary, fig_dir: Path, v: Mapping | Non
         lines += ["", "No trial completed."]
     lines += ["", "![the search](search.png)", ""]
     if v is not None:
-        lines += ["## Held-out validation", "",
-                  f"{v['draws']} draws of the same distributions with seed {v['seed']} (the tuning used seed "
-                  f"{v['tuning_seed']}): draws the tuning never saw.", "", f"**{v['verdict']['text']}**", "",
-                  validation_tables(ts, v), ""]
+        lines += [
+            "## Held-out validation",
+            "",
+            f"{v['draws']} draws of the same distributions with seed {v['seed']} (the tuning used seed "
+            f"{v['tuning_seed']}): draws the tuning never saw.",
+            "",
+            f"**{v['verdict']['text']}**",
+            "",
+            validation_tables(ts, v),
+            "",
+        ]
         write_json(fig_dir / "validation.json", {k: val for k, val in v.items()})
     path = fig_dir / "summary.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")

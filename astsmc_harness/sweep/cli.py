@@ -16,10 +16,12 @@ from pathlib import Path
 def add_parser(sub) -> argparse.ArgumentParser:
     """Register ``sweep`` on the harness's subcommand parser."""
     p = sub.add_parser(
-        "sweep", help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
+        "sweep",
+        help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
         description="Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster; "
-                    "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
-                    "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep/.")
+        "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
+        "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep/.",
+    )
     p.add_argument("study", help="study file (.toml) or the name of a built-in study (astsmc_harness/studies/)")
     _cluster_args(p)
     p.add_argument("--out", help="output folder (default: out/sweeps/<study>[-stop<T>])")
@@ -28,7 +30,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--draws", type=int, help="REDUCED study: only the first N Monte Carlo draws (recorded as such)")
     p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
-    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist); they are shipped to the workers")
+    p.add_argument(
+        "--fmus",
+        "--fmu-dir",
+        dest="fmu_dir",
+        help="folder with the built FMUs (default: ./dist); they are shipped to the workers",
+    )
     p.add_argument("--figures", help="folder of the summary (summary.md + PNG; default: <out>/figures)")
     p.add_argument("--no-figures", action="store_true", help="do not write the summary and its figures")
     p.set_defaults(func=cmd_sweep)
@@ -37,9 +44,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def _cluster_args(p) -> None:
     p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:port); default: a LocalCluster")
-    p.add_argument("--cluster", choices=["local", "slurm", "pbs"],
-                   help="start the workers: local (default: a LocalCluster), slurm or pbs (batch jobs through "
-                        "dask-jobqueue, settings in the study's [cluster] table; docs/sweeps.md)")
+    p.add_argument(
+        "--cluster",
+        choices=["local", "slurm", "pbs"],
+        help="start the workers: local (default: a LocalCluster), slurm or pbs (batch jobs through "
+        "dask-jobqueue, settings in the study's [cluster] table; docs/sweeps.md)",
+    )
     p.add_argument("--workers", type=int, help="LocalCluster worker processes, 1 thread each (default: CPU count)")
 
 
@@ -50,8 +60,11 @@ def _start_cluster(args, spec):
     from ..cluster import start
 
     client, cluster, mode = start(args.cluster, spec)
-    print(f"cluster {mode}: {cluster.job_script().count(chr(10))}-line job script submitted; workers join as the "
-          "jobs start", file=sys.stderr)
+    print(
+        f"cluster {mode}: {cluster.job_script().count(chr(10))}-line job script submitted; workers join as the "
+        "jobs start",
+        file=sys.stderr,
+    )
     return client, cluster
 
 
@@ -102,30 +115,52 @@ def _cmd_sweep(args) -> int:
         print("note: --workers is ignored with --scheduler (the cluster has its own workers)", file=sys.stderr)
     for what, r in study.reductions.items():
         print(f"note: REDUCED study: {what} = {r['used']:g} instead of {r['study']:g}", file=sys.stderr)
-    print(f"study {study.name}: {study.n_runs} runs ({len(study.runs)} runs x {len(study.grid_points())} grid points x "
-          f"{study.n_draws} draws), stop {study.experiment.stop:g} s -> {out_dir / RESULTS_FILE}", file=sys.stderr)
+    print(
+        f"study {study.name}: {study.n_runs} runs ({len(study.runs)} runs x {len(study.grid_points())} grid points x "
+        f"{study.n_draws} draws), stop {study.experiment.stop:g} s -> {out_dir / RESULTS_FILE}",
+        file=sys.stderr,
+    )
     client, cluster = _start_cluster(args, study.cluster)
     try:
-        s = run_study(study, out_dir, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
-                      batch_size=args.batch_size, retry_failed=args.retry_failed, fmu_dir=args.fmu_dir, client=client)
+        s = run_study(
+            study,
+            out_dir,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            serial=args.serial,
+            batch_size=args.batch_size,
+            retry_failed=args.retry_failed,
+            fmu_dir=args.fmu_dir,
+            client=client,
+        )
     finally:
         if client is not None:
             client.close()
             cluster.close()
-    print(f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}, {s.batches} tasks); "
-          f"{s.skipped} already done; {s.failed} failed in this session")
+    print(
+        f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}, {s.batches} tasks); "
+        f"{s.skipped} already done; {s.failed} failed in this session"
+    )
     ok = s.saved - s.failed_total
     if not args.no_figures:
         from .summary import write_summary
 
         fig_dir = Path(args.figures) if args.figures else out_dir / "figures"
-        path = write_summary(study, read_results(s.results), fig_dir, manifest=out_dir / MANIFEST_FILE,
-                             command=_command_line(args, study))
+        path = write_summary(
+            study,
+            read_results(s.results),
+            fig_dir,
+            manifest=out_dir / MANIFEST_FILE,
+            command=_command_line(args, study),
+        )
         print(f"summary: {path}")
     print(f"results: {s.results}" + (f" and {s.parquet.name}" if s.parquet else ""))
     if s.failed_total:
-        print(f"FAILED: {s.failed_total} of {s.total} runs failed ({ok} ok, {s.total - s.saved} not run); the errors "
-              f"are in the summary's last section and in results.csv (--retry-failed runs them again)", file=sys.stderr)
+        print(
+            f"FAILED: {s.failed_total} of {s.total} runs failed ({ok} ok, {s.total - s.saved} not run); the errors "
+            f"are in the summary's last section and in results.csv (--retry-failed runs them again)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -133,11 +168,13 @@ def _cmd_sweep(args) -> int:
 def add_tune_parser(sub) -> argparse.ArgumentParser:
     """Register ``tune``: gain tuning with Optuna, every trial co-simulations on Dask."""
     p = sub.add_parser(
-        "tune", help="tune a controller's gains with Optuna, every trial co-simulations of the FMUs on Dask",
+        "tune",
+        help="tune a controller's gains with Optuna, every trial co-simulations of the FMUs on Dask",
         description="Tune the gains of a study's run (a study file with a [tune] table, e.g. studies/tune-astsmc.toml) "
-                    "over its Monte Carlo draws, then validate on held-out draws. Rerunning resumes. Exit status: 0 "
-                    "done, 1 no trial completed, 2 invalid study, 130 interrupted. See docs/tuning.md and "
-                    "astsmc_harness/tune.py.")
+        "over its Monte Carlo draws, then validate on held-out draws. Rerunning resumes. Exit status: 0 "
+        "done, 1 no trial completed, 2 invalid study, 130 interrupted. See docs/tuning.md and "
+        "astsmc_harness/tune.py.",
+    )
     p.add_argument("study", help="tune study file (.toml) or the name of one in studies/")
     _cluster_args(p)
     p.add_argument("--run", help="the study run to tune (default: [tune] run, else the first)")
@@ -147,10 +184,15 @@ def add_tune_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default: out/tune/<study>[-<run>][-stop<T>])")
     p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
     p.add_argument("--no-validate", action="store_true", help="skip the held-out validation")
-    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir",
-                   help="folder with the built FMUs (default: ./dist); they are shipped to the workers")
-    p.add_argument("--figures", help="folder of summary.md, search.png, trials.csv and the tuned scenario "
-                                     "(default: <out>/figures)")
+    p.add_argument(
+        "--fmus",
+        "--fmu-dir",
+        dest="fmu_dir",
+        help="folder with the built FMUs (default: ./dist); they are shipped to the workers",
+    )
+    p.add_argument(
+        "--figures", help="folder of summary.md, search.png, trials.csv and the tuned scenario (default: <out>/figures)"
+    )
     p.set_defaults(func=cmd_tune)
     return p
 
@@ -177,8 +219,10 @@ def _study_command(verb: str, args, path, name: str, extra: list[str]) -> str:
 
 
 def _interrupted(what: str) -> int:
-    print(f"{_eol()}interrupted: every finished run and trial is saved; rerun the same command to resume {what}",
-          file=sys.stderr)
+    print(
+        f"{_eol()}interrupted: every finished run and trial is saved; rerun the same command to resume {what}",
+        file=sys.stderr,
+    )
     return 130
 
 
@@ -198,8 +242,11 @@ def _cmd_tune(args) -> int:
     out_dir = Path(args.out) if args.out else OUT_DIR / "tune" / (ts.name + suffix)
     for what, r in ts.study.reductions.items():
         print(f"note: REDUCED study: {what} = {r['used']:g} instead of {r['study']:g}", file=sys.stderr)
-    print(f"tune {ts.name}: {ts.run.name}, {ts.trials} trials x {ts.study.n_draws} draws of {ts.duration:g} s, "
-          f"{len(ts.parameters)} parameters -> {out_dir}", file=sys.stderr)
+    print(
+        f"tune {ts.name}: {ts.run.name}, {ts.trials} trials x {ts.study.n_draws} draws of {ts.duration:g} s, "
+        f"{len(ts.parameters)} parameters -> {out_dir}",
+        file=sys.stderr,
+    )
     client = cluster = None
     if not args.serial:  # one cluster for the trials and the validation: workers keep their FMU instances
         if args.scheduler:
@@ -215,8 +262,16 @@ def _cmd_tune(args) -> int:
             client, cluster, mode = start(args.cluster, ts.cluster, args.workers)
             print(f"cluster {mode}", file=sys.stderr)
     try:
-        s = tune(ts, out_dir, client=client, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
-                 fmu_dir=args.fmu_dir, cluster=args.cluster)
+        s = tune(
+            ts,
+            out_dir,
+            client=client,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            serial=args.serial,
+            fmu_dir=args.fmu_dir,
+            cluster=args.cluster,
+        )
         print(f"{s.ran_trials} trials in {s.wall_s:.1f} s ({s.mode}); {len(s.trials)} in storage")
         if s.best is None:
             print("FAILED: no trial completed (trials.csv has the errors)", file=sys.stderr)
@@ -226,7 +281,9 @@ def _cmd_tune(args) -> int:
             kw = {"fmu_dir": args.fmu_dir}
             kw.update({"serial": True} if args.serial else {"client": client})
             v = validate(ts, s.best.params, out_dir, kw)
-            print(f"validation: {v['draws']} held-out draws x {len(v['runs'])} runs in {time.perf_counter() - t0:.1f} s")
+            print(
+                f"validation: {v['draws']} held-out draws x {len(v['runs'])} runs in {time.perf_counter() - t0:.1f} s"
+            )
             print(v["verdict"]["text"])
     finally:
         if client is not None:
@@ -238,11 +295,16 @@ def _cmd_tune(args) -> int:
     path = write_outputs(ts, s, fig_dir, v, cmd)
     if s.best is not None:
         sc_path = fig_dir / f"{ts.study.scenario.slug}-tuned-{ts.run.name}.toml"
-        sc_path.write_text(tuned_scenario_text(ts, s.best.params, f"Trial {s.best.number}, cost {s.best.value:.5g}."),
-                           encoding="utf-8")
-        print(f"tuned scenario: {sc_path}  (run it: python -m astsmc_harness run {_rel(sc_path)} --run {ts.run.name}-tuned)")
-        print(f"best trial #{s.best.number}: cost {s.best.value:.5g}, (11) {'holds' if s.best_feasible else 'VIOLATED'}; "
-              + ", ".join(f"{k} = {v_:.4g}" for k, v_ in s.best.params.items()))
+        sc_path.write_text(
+            tuned_scenario_text(ts, s.best.params, f"Trial {s.best.number}, cost {s.best.value:.5g}."), encoding="utf-8"
+        )
+        print(
+            f"tuned scenario: {sc_path}  (run it: python -m astsmc_harness run {_rel(sc_path)} --run {ts.run.name}-tuned)"
+        )
+        print(
+            f"best trial #{s.best.number}: cost {s.best.value:.5g}, (11) {'holds' if s.best_feasible else 'VIOLATED'}; "
+            + ", ".join(f"{k} = {v_:.4g}" for k, v_ in s.best.params.items())
+        )
     print(f"summary: {path}")
     return 0 if s.best is not None else 1
 
@@ -250,10 +312,12 @@ def _cmd_tune(args) -> int:
 def add_sensitivity_parser(sub) -> argparse.ArgumentParser:
     """Register ``sensitivity``: Sobol indices (SALib) of the metrics, the sample run on Dask."""
     p = sub.add_parser(
-        "sensitivity", help="global sensitivity (Sobol indices, SALib) of the metrics to gains, sigma, payload, disturbance",
+        "sensitivity",
+        help="global sensitivity (Sobol indices, SALib) of the metrics to gains, sigma, payload, disturbance",
         description="Sobol indices of a study's metrics with respect to the parameters of its [sensitivity] table; the "
-                    "Saltelli sample runs on Dask like a sweep (resumable). See docs/tuning.md and "
-                    "astsmc_harness/sensitivity.py.")
+        "Saltelli sample runs on Dask like a sweep (resumable). See docs/tuning.md and "
+        "astsmc_harness/sensitivity.py.",
+    )
     p.add_argument("study", help="study file (.toml) with a [sensitivity] table, or its name in studies/")
     _cluster_args(p)
     p.add_argument("--n", type=int, help="base sample size N (default: [sensitivity] n); runs = N (D + 2)")
@@ -283,20 +347,34 @@ def _cmd_sensitivity(args) -> int:
     from ..sensitivity import analyze, load_sensitivity_study, run_sample, write_outputs
 
     ss = load_sensitivity_study(args.study, stop=args.stop, n=args.n)
-    out_dir = Path(args.out) if args.out else OUT_DIR / "sensitivity" / (
-        ss.name + (f"-stop{args.stop:g}" if args.stop is not None else ""))
-    print(f"sensitivity {ss.name}: {ss.run.name}, {len(ss.parameters)} parameters, N = {ss.n}: {ss.n_runs} runs of "
-          f"{ss.duration:g} s -> {out_dir}", file=sys.stderr)
+    out_dir = (
+        Path(args.out)
+        if args.out
+        else OUT_DIR / "sensitivity" / (ss.name + (f"-stop{args.stop:g}" if args.stop is not None else ""))
+    )
+    print(
+        f"sensitivity {ss.name}: {ss.run.name}, {len(ss.parameters)} parameters, N = {ss.n}: {ss.n_runs} runs of "
+        f"{ss.duration:g} s -> {out_dir}",
+        file=sys.stderr,
+    )
     client, cluster = _start_cluster(args, ss.study.cluster)
     try:
-        s = run_sample(ss, out_dir, client=client, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
-                       fmu_dir=args.fmu_dir)
+        s = run_sample(
+            ss,
+            out_dir,
+            client=client,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            serial=args.serial,
+            fmu_dir=args.fmu_dir,
+        )
     finally:
         if client is not None:
             client.close()
             cluster.close()
-    print(f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}); {s.skipped} already done; "
-          f"{s.failed} failed")
+    print(
+        f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}); {s.skipped} already done; {s.failed} failed"
+    )
     result = analyze(ss, out_dir)
     fig_dir = Path(args.figures) if args.figures else out_dir / "figures"
     extra = [f"--n {args.n}"] if args.n else []

@@ -58,7 +58,7 @@ def label(key: str) -> str:
         if key == base and key in PER_JOINT_KEYS:
             text += f" ({COMBINE_TEXT[combine_rule(key)]})"
         elif key != base:
-            text += f", joint {key[len(base) + 1:-1]}"
+            text += f", joint {key[len(base) + 1 : -1]}"
         return f"{text} [{unit}]"
     return key
 

@@ -48,8 +48,9 @@ def _agg(values: np.ndarray, how: str) -> float:
     return float({"median": np.median, "mean": np.mean, "min": np.min, "max": np.max}[how](values))
 
 
-def heatmap_figure(rows: Sequence[Mapping], x: str, y: str, metrics: Sequence[str], path: Path, agg: str = "median",
-                   title: str = "") -> Path:
+def heatmap_figure(
+    rows: Sequence[Mapping], x: str, y: str, metrics: Sequence[str], path: Path, agg: str = "median", title: str = ""
+) -> Path:
     ok = ok_rows(rows)
     xs = sorted_values(r.get(x) for r in ok)
     ys = sorted_values(r.get(y) for r in ok)
@@ -64,8 +65,11 @@ def heatmap_figure(rows: Sequence[Mapping], x: str, y: str, metrics: Sequence[st
         for (cx, cy), vals in cells.items():
             grid[ys.index(cy), xs.index(cx)] = _agg(np.array(vals), agg)
         finite = grid[np.isfinite(grid)]
-        norm = LogNorm(finite.min(), finite.max()) if finite.size and finite.min() > 0 and finite.max() > finite.min() \
+        norm = (
+            LogNorm(finite.min(), finite.max())
+            if finite.size and finite.min() > 0 and finite.max() > finite.min()
             else Normalize()
+        )
         im = ax.imshow(grid, origin="lower", cmap="viridis", norm=norm, aspect="auto")
         for i in range(len(ys)):
             for j in range(len(xs)):
@@ -92,8 +96,14 @@ _LINES = [("-", 2.6), ("--", 1.8), ("-.", 1.6), (":", 2.0), ("-", 1.2)]
 _MARKERS = ["o", "x", "s", "+", "^", "D", "v", "*"]
 
 
-def histogram_figure(rows: Sequence[Mapping], metrics: Sequence[str], by: str, path: Path, title: str = "",
-                     order: Sequence[Any] | None = None) -> Path:
+def histogram_figure(
+    rows: Sequence[Mapping],
+    metrics: Sequence[str],
+    by: str,
+    path: Path,
+    title: str = "",
+    order: Sequence[Any] | None = None,
+) -> Path:
     ok = ok_rows(rows)
     groups = group_rows(ok, by)
     if order:
@@ -112,9 +122,17 @@ def histogram_figure(rows: Sequence[Mapping], metrics: Sequence[str], by: str, p
             if a.size == 0:
                 continue
             ls, lw = _LINES[i % len(_LINES)]
-            ax.hist(a, bins=bins, histtype="step", lw=lw, color=COLORS[i % len(COLORS)], ls=ls,
-                    label=f"{by}={g}: median {fmt(float(np.median(a)))} (n={a.size})" if by != "run"
-                    else f"{g}: median {fmt(float(np.median(a)))} (n={a.size})")
+            ax.hist(
+                a,
+                bins=bins,
+                histtype="step",
+                lw=lw,
+                color=COLORS[i % len(COLORS)],
+                ls=ls,
+                label=f"{by}={g}: median {fmt(float(np.median(a)))} (n={a.size})"
+                if by != "run"
+                else f"{g}: median {fmt(float(np.median(a)))} (n={a.size})",
+            )
         if log:
             ax.set_xscale("log")
         ax.set_xlabel(label(m))
@@ -134,15 +152,25 @@ def scatter_figure(rows: Sequence[Mapping], x: str, y: str, color: str | None, p
     all_y = finite(value(r, y) for r in ok)
     for i, (g, grows) in enumerate(groups.items()):
         pts = [(value(r, x), value(r, y)) for r in grows]
-        pts = [(float(a), float(b)) for a, b in pts if a is not None and b is not None
-               and math.isfinite(float(a)) and math.isfinite(float(b))]
+        pts = [
+            (float(a), float(b))
+            for a, b in pts
+            if a is not None and b is not None and math.isfinite(float(a)) and math.isfinite(float(b))
+        ]
         if not pts:
             continue
         a = np.array(pts)
         marker = _MARKERS[i % len(_MARKERS)]
-        ax.scatter(a[:, 0], a[:, 1], s=14 if marker in "x+" else 9, alpha=0.6, color=COLORS[i % len(COLORS)], marker=marker,
-                   facecolors="none" if marker in "sD^v" else None,
-                   label=(f"{color}={g}" if color != "run" else str(g)) if color else None)
+        ax.scatter(
+            a[:, 0],
+            a[:, 1],
+            s=14 if marker in "x+" else 9,
+            alpha=0.6,
+            color=COLORS[i % len(COLORS)],
+            marker=marker,
+            facecolors="none" if marker in "sD^v" else None,
+            label=(f"{color}={g}" if color != "run" else str(g)) if color else None,
+        )
     if is_metric(x) and _log_ok(all_x):  # parameters keep the linear axis of their distribution
         ax.set_xscale("log")
     if is_metric(y) and _log_ok(all_y):
@@ -161,12 +189,25 @@ def draw_figure(spec: Mapping, rows: Sequence[Mapping], fig_dir: Path, run_order
     path = fig_dir / spec.get("file", f"{kind}.png")
     title = spec.get("title", "")
     if kind == "heatmap":
-        return heatmap_figure(rows, spec["x"], spec["y"], spec.get("metrics", ["rms_e_ss"]), path,
-                              agg=spec.get("agg", "median"), title=title)
+        return heatmap_figure(
+            rows,
+            spec["x"],
+            spec["y"],
+            spec.get("metrics", ["rms_e_ss"]),
+            path,
+            agg=spec.get("agg", "median"),
+            title=title,
+        )
     if kind == "histogram":
         by = spec.get("by", "run")
-        return histogram_figure(rows, spec.get("metrics", ["rms_e_ss", "tv_tau"]), by, path, title=title,
-                                order=run_order if by == "run" else None)
+        return histogram_figure(
+            rows,
+            spec.get("metrics", ["rms_e_ss", "tv_tau"]),
+            by,
+            path,
+            title=title,
+            order=run_order if by == "run" else None,
+        )
     if kind == "scatter":
         return scatter_figure(rows, spec["x"], spec["y"], spec.get("color"), path, title=title)
     raise ValueError(f"unknown figure kind {kind!r} (heatmap, histogram, scatter)")

@@ -55,8 +55,13 @@ _PLUGIN_PREFIX = "astsmc-sweep-fmus-"
 
 def _task(p: RunPoint, metric_keys: Sequence[str], connect: Mapping | None = None) -> dict:
     """What a worker gets for one run (plain data and an Experiment)."""
-    return {"run_id": p.run_id, "parameters": p.parameters, "experiment": p.experiment, "metrics": list(metric_keys),
-            "connect": connect or {}}
+    return {
+        "run_id": p.run_id,
+        "parameters": p.parameters,
+        "experiment": p.experiment,
+        "metrics": list(metric_keys),
+        "connect": connect or {},
+    }
 
 
 def _one_line(text: str) -> str:
@@ -165,7 +170,7 @@ def _fmu_blobs(paths: Mapping[str, Path]) -> tuple[dict[str, tuple[str, bytes]],
 
 
 def _batches(items: Sequence, size: int) -> list[list]:
-    return [list(items[i:i + size]) for i in range(0, len(items), size)]
+    return [list(items[i : i + size]) for i in range(0, len(items), size)]
 
 
 def auto_batch_size(pending: int, workers: int) -> int:
@@ -245,15 +250,27 @@ def run_study(
                     size = batch_size or study.batch_size or 8
                     for chunk in _batches(pending, size):
                         for i, p in enumerate(chunk):  # each run recorded as it ends: Ctrl-C loses none
-                            record([p], [serial_runner.run_one(_task(p, metric_keys, connect))],
-                                   task_done=i == len(chunk) - 1)
+                            record(
+                                [p],
+                                [serial_runner.run_one(_task(p, metric_keys, connect))],
+                                task_done=i == len(chunk) - 1,
+                            )
                 finally:
                     if own_runner:
                         serial_runner.close()
             else:
-                mode, n_workers = _run_dask(pending, metric_keys, blobs, digests, record, client=client,
-                                            scheduler=scheduler, workers=workers,
-                                            batch_size=batch_size or study.batch_size, connect=connect)
+                mode, n_workers = _run_dask(
+                    pending,
+                    metric_keys,
+                    blobs,
+                    digests,
+                    record,
+                    client=client,
+                    scheduler=scheduler,
+                    workers=workers,
+                    batch_size=batch_size or study.batch_size,
+                    connect=connect,
+                )
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -261,8 +278,19 @@ def run_study(
         if interrupted:
             prog.enabled = False  # no final progress line over the interruption's message
         prog.finish()
-    summary = SweepSummary(study.name, out_dir, results_path, len(points), len(done), state["ran"], state["failed"],
-                           time.perf_counter() - t0, n_workers, state["batches"], mode)
+    summary = SweepSummary(
+        study.name,
+        out_dir,
+        results_path,
+        len(points),
+        len(done),
+        state["ran"],
+        state["failed"],
+        time.perf_counter() - t0,
+        n_workers,
+        state["batches"],
+        mode,
+    )
     if interrupted:
         _ignore_sigint()  # finish writing in peace
     try:
@@ -315,20 +343,33 @@ def _importable() -> str:
 
 def check_cluster_environment(client) -> None:
     """The scheduler (it unpickles the task graph) and every worker need this package importable."""
-    hint = ("start the scheduler and each worker with this package importable and the venv's packages, e.g. "
-            "`.venv/bin/dask scheduler` and "
-            "`.venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)")
+    hint = (
+        "start the scheduler and each worker with this package importable and the venv's packages, e.g. "
+        "`.venv/bin/dask scheduler` and "
+        "`.venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)"
+    )
     for where, call in (("scheduler", client.run_on_scheduler), ("workers", client.run)):
         try:
             call(_importable)
         except Exception as exc:  # noqa: BLE001 - turned into one clear message
-            raise StudyError(f"the Dask {where} cannot import astsmc_harness "
-                             f"({type(exc).__name__}: {_one_line(str(exc))[:200]}); {hint}") from None
+            raise StudyError(
+                f"the Dask {where} cannot import astsmc_harness "
+                f"({type(exc).__name__}: {_one_line(str(exc))[:200]}); {hint}"
+            ) from None
 
 
-def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: Callable, client=None,
-              scheduler: str | None = None, workers: int | None = None, batch_size: int | None = None,
-              connect: Mapping | None = None):
+def _run_dask(
+    pending: Sequence[RunPoint],
+    metric_keys,
+    blobs,
+    digests,
+    record: Callable,
+    client=None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    batch_size: int | None = None,
+    connect: Mapping | None = None,
+):
     from distributed import Client, LocalCluster, as_completed
 
     from .workers import SweepFmus, run_batch_on_worker
@@ -348,8 +389,9 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
                 main = threading.current_thread() is threading.main_thread()
                 handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
                 try:
-                    own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                               dashboard_address=":0", silence_logs=40)
+                    own_cluster = LocalCluster(
+                        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40
+                    )
                 finally:
                     if main:
                         signal.signal(signal.SIGINT, handler)
@@ -376,8 +418,13 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
         size = batch_size or auto_batch_size(len(pending), n_workers)
         token = uuid.uuid4().hex[:8]
         for i, chunk in enumerate(_batches(pending, size)):
-            fut = client.submit(run_batch_on_worker, plugin_name, [_task(p, metric_keys, connect) for p in chunk],
-                                key=f"astsmc-sweep-{token}-{i}", pure=False)
+            fut = client.submit(
+                run_batch_on_worker,
+                plugin_name,
+                [_task(p, metric_keys, connect) for p in chunk],
+                key=f"astsmc-sweep-{token}-{i}",
+                pure=False,
+            )
             futures[fut] = chunk
         ac = as_completed(list(futures))
         retried = 0
@@ -389,13 +436,23 @@ def _run_dask(pending: Sequence[RunPoint], metric_keys, blobs, digests, record: 
                 if len(chunk) > 1:  # find the culprit: resubmit one run per task
                     for p in chunk:
                         retried += 1
-                        f2 = client.submit(run_batch_on_worker, plugin_name, [_task(p, metric_keys, connect)],
-                                           key=f"astsmc-sweep-{token}-r{retried}", pure=False)
+                        f2 = client.submit(
+                            run_batch_on_worker,
+                            plugin_name,
+                            [_task(p, metric_keys, connect)],
+                            key=f"astsmc-sweep-{token}-r{retried}",
+                            pure=False,
+                        )
                         futures[f2] = [p]
                         ac.add(f2)
                     continue
-                results = [{"run_id": chunk[0].run_id, "status": STATUS_LOST,
-                            "error": _one_line(f"task failed: {type(exc).__name__}: {exc}")}]
+                results = [
+                    {
+                        "run_id": chunk[0].run_id,
+                        "status": STATUS_LOST,
+                        "error": _one_line(f"task failed: {type(exc).__name__}: {exc}"),
+                    }
+                ]
             finally:
                 fut.release()
             record(chunk, results)

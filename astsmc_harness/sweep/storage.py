@@ -205,27 +205,46 @@ def done_ids(rows: list[dict], points: Mapping[str, RunPoint], retry_failed: boo
 
 def result_row(p: RunPoint, result: Mapping) -> dict:
     """The results row of run ``p``: its identity, its varied values, then what the run returned."""
-    row = {"run_id": p.run_id, "digest": p.digest, "run": p.run, "grid_index": p.grid_index, "draw": p.draw,
-           "seed": p.seed}
+    row = {
+        "run_id": p.run_id,
+        "digest": p.digest,
+        "run": p.run,
+        "grid_index": p.grid_index,
+        "draw": p.draw,
+        "seed": p.seed,
+    }
     row.update(p.values)
     row.update(result)
     return row
 
 
-def write_manifest(out_dir: Path, study: Study, fmu_digests: Mapping[str, str], summary: SweepSummary | None,
-                   n_joints: int) -> Path:
+def write_manifest(
+    out_dir: Path, study: Study, fmu_digests: Mapping[str, str], summary: SweepSummary | None, n_joints: int
+) -> Path:
     from ..results import write_json
 
     data = {
-        "study": study.name, "title": study.title,
+        "study": study.name,
+        "title": study.title,
         "file": display_path(study.path) if study.path else None,
         "file_sha256": hashlib.sha256(study.path.read_bytes()).hexdigest() if study.path else None,
-        "scenario": study.scenario.id, "experiment": asdict(study.experiment), "reductions": study.reductions,
-        "runs": [r.name for r in study.runs], "grid": study.grid,
-        "montecarlo": None if study.draws is None else {
-            "draws": study.draws, "seed": study.seed, "seed_parameter": study.seed_parameter,
-            "parameters": {k: d.describe() for k, d in study.distributions.items()}},
-        "n_runs": study.n_runs, "n_joints": n_joints, "metrics": study.metrics, "fmu_sha256": dict(fmu_digests),
+        "scenario": study.scenario.id,
+        "experiment": asdict(study.experiment),
+        "reductions": study.reductions,
+        "runs": [r.name for r in study.runs],
+        "grid": study.grid,
+        "montecarlo": None
+        if study.draws is None
+        else {
+            "draws": study.draws,
+            "seed": study.seed,
+            "seed_parameter": study.seed_parameter,
+            "parameters": {k: d.describe() for k, d in study.distributions.items()},
+        },
+        "n_runs": study.n_runs,
+        "n_joints": n_joints,
+        "metrics": study.metrics,
+        "fmu_sha256": dict(fmu_digests),
     }
     path = out_dir / MANIFEST_FILE
     try:
@@ -233,10 +252,18 @@ def write_manifest(out_dir: Path, study: Study, fmu_digests: Mapping[str, str], 
     except (OSError, ValueError):
         sessions = []
     if summary is not None and summary.ran:  # a session that only read the results is not one
-        sessions.append({
-            "mode": summary.mode, "workers": summary.workers, "batches": summary.batches, "ran": summary.ran,
-            "skipped": summary.skipped, "failed": summary.failed, "wall_s": summary.wall_s,
-            "runs_per_s": summary.rate, "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        })
+        sessions.append(
+            {
+                "mode": summary.mode,
+                "workers": summary.workers,
+                "batches": summary.batches,
+                "ran": summary.ran,
+                "skipped": summary.skipped,
+                "failed": summary.failed,
+                "wall_s": summary.wall_s,
+                "runs_per_s": summary.rate,
+                "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            }
+        )
     data["sessions"] = sessions
     return write_json(path, data)

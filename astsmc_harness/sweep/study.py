@@ -86,16 +86,23 @@ class Distribution:
         if not isinstance(spec, Mapping) or "dist" not in spec:
             raise StudyError(f"{where}: expected a table {{dist = ..., ...}} (one of {', '.join(DISTRIBUTIONS)})")
         kind = str(spec["dist"]).lower()
-        need = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std"),
-                "randint": ("low", "high"), "choice": ("values",)}
+        need = {
+            "uniform": ("low", "high"),
+            "loguniform": ("low", "high"),
+            "normal": ("mean", "std"),
+            "randint": ("low", "high"),
+            "choice": ("values",),
+        }
         if kind not in need:
             raise StudyError(f"{where}: unknown dist {kind!r} (one of {', '.join(DISTRIBUTIONS)})")
         unknown = set(spec) - {"dist", *need[kind]}
         missing = [k for k in need[kind] if k not in spec]
         if unknown or missing:
-            raise StudyError(f"{where}: dist {kind} takes {', '.join(need[kind])}"
-                             + (f"; unknown {sorted(unknown)}" if unknown else "")
-                             + (f"; missing {missing}" if missing else ""))
+            raise StudyError(
+                f"{where}: dist {kind} takes {', '.join(need[kind])}"
+                + (f"; unknown {sorted(unknown)}" if unknown else "")
+                + (f"; missing {missing}" if missing else "")
+            )
         if kind == "choice":
             values = list(spec["values"])
             if not values:
@@ -229,8 +236,11 @@ class Study:
                 values = {**dvals, **gvals}
                 for spec in self.runs:
                     if spec.name not in base_cache:
-                        params = self.scenario.run_parameters(spec.base_run) if spec.base_run else \
-                            self.scenario.run_parameters(None)
+                        params = (
+                            self.scenario.run_parameters(spec.base_run)
+                            if spec.base_run
+                            else self.scenario.run_parameters(None)
+                        )
                         merge_overrides(params, self.set, f"study {self.name} [set]")
                         merge_overrides(params, spec.set, f"study {self.name} run {spec.name}")
                         base_cache[spec.name] = params
@@ -243,11 +253,20 @@ class Study:
                         parts.append(f"g{gi:05d}")
                     if mc:
                         parts.append(f"d{d:05d}")
-                    out.append(RunPoint(
-                        index=len(out), run_id="/".join(parts), digest=run_digest(self.experiment, params),
-                        run=spec.name, grid_index=gi if self.grid else None, draw=d if mc else None, seed=seed,
-                        values=values, parameters=params, experiment=self.experiment,
-                    ))
+                    out.append(
+                        RunPoint(
+                            index=len(out),
+                            run_id="/".join(parts),
+                            digest=run_digest(self.experiment, params),
+                            run=spec.name,
+                            grid_index=gi if self.grid else None,
+                            draw=d if mc else None,
+                            seed=seed,
+                            values=values,
+                            parameters=params,
+                            experiment=self.experiment,
+                        )
+                    )
         return out
 
     def metric_columns(self, n_joints: int) -> list[str]:
@@ -260,8 +279,13 @@ class Study:
         return cols
 
     def columns(self, n_joints: int) -> list[str]:
-        return (["run_id", "digest", "run", "grid_index", "draw", "seed"] + self.varied + ["status", "error"]
-                + self.metric_columns(n_joints) + ["sim_s", "run_s", "worker", "session"])
+        return (
+            ["run_id", "digest", "run", "grid_index", "draw", "seed"]
+            + self.varied
+            + ["status", "error"]
+            + self.metric_columns(n_joints)
+            + ["sim_s", "run_s", "worker", "session"]
+        )
 
     def validate(self, infos: Mapping[str, ModelInfo]) -> None:
         """Every parameter name exists on its FMU and every metric is known (fail before running)."""
@@ -277,7 +301,9 @@ class Study:
         if self.seed_parameter:
             role, name = split_key(self.seed_parameter)
             if infos[role].variable(name).type != "Integer":
-                raise StudyError(f"study {self.name}: seed_parameter {self.seed_parameter} must be an Integer parameter")
+                raise StudyError(
+                    f"study {self.name}: seed_parameter {self.seed_parameter} must be an Integer parameter"
+                )
         # The loop of every run must be closed: resolve one point per run (the grid and the draws
         # set the same names at every point) and check the wiring, as each run would.
         from ..system import check_wiring
@@ -297,8 +323,10 @@ class Study:
             finals |= {f"{role}.{n}" for n in infos[role].names("output", types=("Integer", "Enumeration", "Boolean"))}
         for key in self.metrics:
             if key not in PER_JOINT_KEYS and key not in RUN_KEYS and key not in finals:
-                raise StudyError(f"study {self.name}: unknown metric {key!r}; known: per joint {', '.join(PER_JOINT_KEYS)}; "
-                                 f"per run {', '.join(RUN_KEYS)}; final outputs {', '.join(sorted(finals))}")
+                raise StudyError(
+                    f"study {self.name}: unknown metric {key!r}; known: per joint {', '.join(PER_JOINT_KEYS)}; "
+                    f"per run {', '.join(RUN_KEYS)}; final outputs {', '.join(sorted(finals))}"
+                )
 
 
 def _key_code(key: str) -> int:
@@ -341,7 +369,7 @@ def load_study(source: str | Path, stop: float | None = None, draws: int | None 
 
 def _scenario_for(ref: str, base: Path | None) -> Scenario:
     if base is not None and ref.endswith(".toml"):
-        candidate = (base.parent / ref)
+        candidate = base.parent / ref
         if candidate.is_file():
             return load_scenario(candidate)
     return load_scenario(resolve_scenario_path(ref))
@@ -355,8 +383,9 @@ def _check_keys(table: Mapping, where: str) -> dict[str, Any]:
     return out
 
 
-def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: float | None = None,
-                    draws: int | None = None) -> Study:
+def study_from_dict(
+    data: Mapping[str, Any], path: Path | None = None, stop: float | None = None, draws: int | None = None
+) -> Study:
     where = str(path) if path else "study"
     unknown = set(data) - _STUDY_KEYS - _OTHER_COMMANDS_KEYS
     if unknown:
@@ -384,8 +413,14 @@ def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: flo
         if unknown:
             raise StudyError(f"{where} run {r['name']}: unknown keys {sorted(unknown)}")
         base = sc.run(r["run"]).name if r.get("run") else None
-        runs.append(StudyRun(str(r["name"]), str(r.get("label", r["name"])), base,
-                             _check_keys(r.get("set", {}), f"{where} run {r['name']}")))
+        runs.append(
+            StudyRun(
+                str(r["name"]),
+                str(r.get("label", r["name"])),
+                base,
+                _check_keys(r.get("set", {}), f"{where} run {r['name']}"),
+            )
+        )
     names = [r.name for r in runs]
     if len(set(names)) != len(names):
         raise StudyError(f"{where}: duplicate run names in {names}")
@@ -449,11 +484,25 @@ def study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: flo
         raise StudyError(f"{where} [output]: batch_size must be a positive integer")
 
     study = Study(
-        name=name, title=str(head.get("title", name)), description=str(head.get("description", "")).strip(),
-        path=path, scenario=sc, experiment=exp, runs=runs, set=_check_keys(data.get("set", {}), f"{where} [set]"),
-        grid=grid, draws=n_draws, seed=seed, seed_parameter=seed_parameter, distributions=dists, metrics=metrics,
-        batch_size=batch, figures=list(data.get("figures", [])), tables=list(data.get("tables", [])),
-        reductions=reductions, cluster=_cluster_spec(data.get("cluster"), where),
+        name=name,
+        title=str(head.get("title", name)),
+        description=str(head.get("description", "")).strip(),
+        path=path,
+        scenario=sc,
+        experiment=exp,
+        runs=runs,
+        set=_check_keys(data.get("set", {}), f"{where} [set]"),
+        grid=grid,
+        draws=n_draws,
+        seed=seed,
+        seed_parameter=seed_parameter,
+        distributions=dists,
+        metrics=metrics,
+        batch_size=batch,
+        figures=list(data.get("figures", [])),
+        tables=list(data.get("tables", [])),
+        reductions=reductions,
+        cluster=_cluster_spec(data.get("cluster"), where),
     )
     problems = summary_spec_problems(study)
     if problems:
@@ -508,8 +557,10 @@ def summary_spec_problems(study: "Study") -> list[str]:
     def column_ok(key: Any) -> bool:
         return isinstance(key, str) and (key in ROW_COLUMNS or key in study.varied or is_metric(key))
 
-    known_columns = f"run, draw, seed, the varied parameters ({', '.join(study.varied) or 'none'}), the kept metrics " \
-                    f"({', '.join(study.metrics)})"
+    known_columns = (
+        f"run, draw, seed, the varied parameters ({', '.join(study.varied) or 'none'}), the kept metrics "
+        f"({', '.join(study.metrics)})"
+    )
     files: dict[str, str] = {}
     for section, kinds in (("figures", FIGURE_KINDS), ("tables", TABLE_KINDS)):
         specs = study.figures if section == "figures" else study.tables
@@ -533,12 +584,16 @@ def summary_spec_problems(study: "Study") -> list[str]:
                 problems.append(f"{where}: unknown keys {unknown} (it takes {', '.join(sorted(allowed - {'kind'}))})")
             for key in ("x", "y", "by", "color", "column"):
                 if key in spec and not column_ok(spec[key]):
-                    problems.append(f"{where}: {key} = {spec[key]!r} is not a column of the results; known: {known_columns}")
+                    problems.append(
+                        f"{where}: {key} = {spec[key]!r} is not a column of the results; known: {known_columns}"
+                    )
             if kind == "heatmap":
                 for key in ("x", "y"):
                     if key in spec and spec[key] not in study.grid:
-                        problems.append(f"{where}: {key} = {spec[key]!r} must be a grid parameter "
-                                        f"({', '.join(study.grid) or 'the study has no [grid]'})")
+                        problems.append(
+                            f"{where}: {key} = {spec[key]!r} must be a grid parameter "
+                            f"({', '.join(study.grid) or 'the study has no [grid]'})"
+                        )
                 if spec.get("agg", "median") not in AGGREGATES:
                     problems.append(f"{where}: agg must be one of {', '.join(AGGREGATES)} (got {spec.get('agg')!r})")
             metrics = spec.get("metrics", [])
@@ -547,14 +602,17 @@ def summary_spec_problems(study: "Study") -> list[str]:
                 metrics = []
             for m in list(metrics) + ([spec["metric"]] if "metric" in spec else []):
                 if not isinstance(m, str) or not is_metric(m):
-                    problems.append(f"{where}: metric {m!r} is not kept by the study ([output] metrics: "
-                                    f"{', '.join(study.metrics)})")
+                    problems.append(
+                        f"{where}: metric {m!r} is not kept by the study ([output] metrics: {', '.join(study.metrics)})"
+                    )
             if "metrics" not in spec and section == "figures" and kind != "scatter":
                 defaults = ["rms_e_ss"] if kind == "heatmap" else ["rms_e_ss", "tv_tau"]
                 for m in defaults:
                     if not is_metric(m):
-                        problems.append(f"{where}: without metrics it plots {', '.join(defaults)}, but the study does "
-                                        f"not keep {m}; give metrics")
+                        problems.append(
+                            f"{where}: without metrics it plots {', '.join(defaults)}, but the study does "
+                            f"not keep {m}; give metrics"
+                        )
             if "n" in spec and (not isinstance(spec["n"], int) or isinstance(spec["n"], bool) or spec["n"] < 1):
                 problems.append(f"{where}: n must be a positive integer")
             for key in ("among", "runs"):
@@ -579,7 +637,9 @@ def summary_spec_problems(study: "Study") -> list[str]:
                 if not fname.endswith(".png") or "/" in fname or "\\" in fname:
                     problems.append(f"{where}: file {fname!r} must be a .png name without a folder")
                 elif fname in files:
-                    problems.append(f"{where}: file {fname} is also written by {files[fname]}; give each figure its file")
+                    problems.append(
+                        f"{where}: file {fname} is also written by {files[fname]}; give each figure its file"
+                    )
                 files.setdefault(fname, where)
     return problems
 

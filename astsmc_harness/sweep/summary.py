@@ -39,6 +39,7 @@ from ..metrics import PER_JOINT_KEYS, RUN_KEYS
 from .columns import finite, fmt, group_rows, label, ok_rows, value
 from .figures import draw_figure
 
+
 def _stats(xs: Iterable[Any]) -> str:
     a = finite(xs)
     if a.size == 0:
@@ -58,8 +59,9 @@ def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str
 
 def per_run_table(rows: Sequence[Mapping], runs: Sequence[str], metrics: Sequence[str]) -> str:
     keys = [m for m in metrics if m in PER_JOINT_KEYS] + [m for m in metrics if m not in PER_JOINT_KEYS]
-    header = ["run", "ok", "failed"] + [f"{label(m)}: median [p10–p90] / max" if m in PER_JOINT_KEYS or m in RUN_KEYS
-                                        else m for m in keys]
+    header = ["run", "ok", "failed"] + [
+        f"{label(m)}: median [p10–p90] / max" if m in PER_JOINT_KEYS or m in RUN_KEYS else m for m in keys
+    ]
     body = []
     for name in runs:
         rr = [r for r in rows if r.get("run") == name]
@@ -88,8 +90,10 @@ def top_table(rows: Sequence[Mapping], metric: str, n: int, metrics: Sequence[st
     ok = [r for r in ok_rows(rows) if value(r, metric) is not None and math.isfinite(float(value(r, metric)))]
     ok.sort(key=lambda r: float(value(r, metric)))
     header = ["#", "run"] + list(varied) + [label(m) for m in metrics]
-    body = [[str(i + 1), str(r.get("run"))] + [fmt(r.get(v)) for v in varied] + [fmt(value(r, m)) for m in metrics]
-            for i, r in enumerate(ok[:n])]
+    body = [
+        [str(i + 1), str(r.get("run"))] + [fmt(r.get(v)) for v in varied] + [fmt(value(r, m)) for m in metrics]
+        for i, r in enumerate(ok[:n])
+    ]
     return _markdown_table(header, body)
 
 
@@ -120,8 +124,11 @@ def wins_table(rows: Sequence[Mapping], metrics: Sequence[str], among: Sequence[
                 ties += 1
             else:
                 counts[winners[0]] += 1
-        body.append([label(m), str(used)] + [f"{counts[n]} ({100 * counts[n] / used:.0f} %)" if used else "0"
-                                             for n in among] + [str(ties)])
+        body.append(
+            [label(m), str(used)]
+            + [f"{counts[n]} ({100 * counts[n] / used:.0f} %)" if used else "0" for n in among]
+            + [str(ties)]
+        )
     return _markdown_table(header, body)
 
 
@@ -164,8 +171,9 @@ def reference_table(rows: Sequence[Mapping], where: Mapping[str, Any], metrics: 
     return _markdown_table(header, body)
 
 
-def sensitivity_table(rows: Sequence[Mapping], metrics: Sequence[str], parameters: Sequence[str],
-                      runs: Sequence[str]) -> str:
+def sensitivity_table(
+    rows: Sequence[Mapping], metrics: Sequence[str], parameters: Sequence[str], runs: Sequence[str]
+) -> str:
     from scipy.stats import spearmanr
 
     header = ["run", "parameter"] + [f"ρ with {label(m)}" for m in metrics]
@@ -176,8 +184,11 @@ def sensitivity_table(rows: Sequence[Mapping], metrics: Sequence[str], parameter
             line = [name, p]
             for m in metrics:
                 pairs = [(r.get(p), value(r, m)) for r in rr]
-                pairs = [(float(a), float(b)) for a, b in pairs if isinstance(a, (int, float)) and b is not None
-                         and math.isfinite(float(b))]
+                pairs = [
+                    (float(a), float(b))
+                    for a, b in pairs
+                    if isinstance(a, (int, float)) and b is not None and math.isfinite(float(b))
+                ]
                 if len(pairs) < 3 or len({a for a, _ in pairs}) < 2 or len({b for _, b in pairs}) < 2:
                     line.append("—")
                     continue
@@ -218,8 +229,9 @@ def _default_title(spec: Mapping) -> str:
     return str(kind)
 
 
-def write_summary(study, rows: Sequence[Mapping], fig_dir: str | Path, manifest: str | Path | None = None,
-                  command: str | None = None) -> Path:
+def write_summary(
+    study, rows: Sequence[Mapping], fig_dir: str | Path, manifest: str | Path | None = None, command: str | None = None
+) -> Path:
     """Write ``fig_dir/summary.md`` and the figures of ``study`` from its result rows."""
     fig_dir = Path(fig_dir)
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -240,22 +252,34 @@ def write_summary(study, rows: Sequence[Mapping], fig_dir: str | Path, manifest:
         f"- experiment: {exp.start:g}–{exp.stop:g} s, step {exp.step:g} s, {exp.master}; steady state t ≥ {exp.t_ss:g} s",
     ]
     if study.grid:
-        lines.append("- grid: " + "; ".join(f"`{k}` ∈ {{{', '.join(fmt(v) for v in vs)}}}" for k, vs in study.grid.items())
-                     + f" ({len(study.grid_points())} points)")
+        lines.append(
+            "- grid: "
+            + "; ".join(f"`{k}` ∈ {{{', '.join(fmt(v) for v in vs)}}}" for k, vs in study.grid.items())
+            + f" ({len(study.grid_points())} points)"
+        )
     if study.draws is not None:
-        lines.append(f"- Monte Carlo: {study.draws} draws, seed {study.seed}"
-                     + (f", per-draw seed → `{study.seed_parameter}`" if study.seed_parameter else "") + "; "
-                     + "; ".join(f"`{k}` ~ {d.describe()}" for k, d in study.distributions.items()))
+        lines.append(
+            f"- Monte Carlo: {study.draws} draws, seed {study.seed}"
+            + (f", per-draw seed → `{study.seed_parameter}`" if study.seed_parameter else "")
+            + "; "
+            + "; ".join(f"`{k}` ~ {d.describe()}" for k, d in study.distributions.items())
+        )
     if study.set:
         lines.append("- fixed: " + ", ".join(f"`{k}` = {v}" for k, v in study.set.items()))
     lines.append(f"- results: {len(rows)} of {study.n_runs} runs recorded, {n_ok} ok, {len(rows) - n_ok} failed")
     for sess in man.get("sessions", [])[-3:]:
-        lines.append(f"- session {sess.get('finished', '')}: {sess['ran']} runs in {sess['wall_s']:.0f} s = "
-                     f"{sess['runs_per_s']:.2f} runs/s ({sess['mode']}, {sess['batches']} tasks, {sess['failed']} failed)")
+        lines.append(
+            f"- session {sess.get('finished', '')}: {sess['ran']} runs in {sess['wall_s']:.0f} s = "
+            f"{sess['runs_per_s']:.2f} runs/s ({sess['mode']}, {sess['batches']} tasks, {sess['failed']} failed)"
+        )
     if man.get("fmu_sha256"):
         lines.append("- FMUs (sha256): " + ", ".join(f"{r} {d[:12]}" for r, d in man["fmu_sha256"].items()))
-    lines += ["", "Per-joint metrics are combined over the joints: √Σ of squares for RMS values, Σ for totals "
-              "(TV(τ), the chattering index), max for peaks (see `astsmc_harness/sweep/columns.py`).", ""]
+    lines += [
+        "",
+        "Per-joint metrics are combined over the joints: √Σ of squares for RMS values, Σ for totals "
+        "(TV(τ), the chattering index), max for peaks (see `astsmc_harness/sweep/columns.py`).",
+        "",
+    ]
     lines += ["## Per run", "", per_run_table(rows, runs, study.metrics), ""]
     varied = study.varied
     for spec in study.tables:
@@ -267,12 +291,15 @@ def write_summary(study, rows: Sequence[Mapping], fig_dir: str | Path, manifest:
         lines += ["## Figures", ""]
         for spec, path in figs:
             cap = spec.get("title") or f"{spec['kind']}: " + ", ".join(
-                str(spec[k]) for k in ("x", "y", "by", "color") if k in spec)
+                str(spec[k]) for k in ("x", "y", "by", "color") if k in spec
+            )
             lines += [f"![{cap}]({path.name})", ""]
     failed = [r for r in rows if r.get("status") != "ok"]
     lines += ["## Failed runs", ""]
     if failed:
-        lines += [_markdown_table(["run id", "error"], [[str(r["run_id"]), str(r.get("error"))[:300]] for r in failed[:30]])]
+        lines += [
+            _markdown_table(["run id", "error"], [[str(r["run_id"]), str(r.get("error"))[:300]] for r in failed[:30]])
+        ]
         if len(failed) > 30:
             lines.append(f"\n… and {len(failed) - 30} more (see results.csv)")
     else:

@@ -67,6 +67,7 @@ SSP = "5.2-robustness.ssp"
 
 # ----- timing ---------------------------------------------------------------------------------
 
+
 def timed(f, repeat: int):
     """(median CPU s, median wall s, last result) of ``repeat`` calls of ``f``."""
     cpu, wall, out = [], [], None
@@ -90,8 +91,14 @@ def machine() -> dict:
     load = " ".join(Path("/proc/loadavg").read_text().split()[:3]) if Path("/proc/loadavg").exists() else "?"
     import fmpy
 
-    return {"cpu": cpu, "nproc": os.cpu_count(), "load": load, "python": platform.python_version(),
-            "numpy": np.__version__, "fmpy": fmpy.__version__}
+    return {
+        "cpu": cpu,
+        "nproc": os.cpu_count(),
+        "load": load,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "fmpy": fmpy.__version__,
+    }
 
 
 # ----- (i) the closed loop in plain NumPy ---------------------------------------------------------
@@ -105,8 +112,7 @@ def arm_terms(p, q, dq):
     m1, m2, l1, l2, J1, J2, g = p
     c2, s2 = np.cos(q[1]), np.sin(q[1])
     m12 = m2 * l2**2 + m2 * l1 * l2 * c2
-    M = np.array([[(m1 + m2) * l1**2 + m2 * l2**2 + 2 * m2 * l1 * l2 * c2 + J1, m12],
-                  [m12, m2 * l2**2 + J2]])
+    M = np.array([[(m1 + m2) * l1**2 + m2 * l2**2 + 2 * m2 * l1 * l2 * c2 + J1, m12], [m12, m2 * l2**2 + J2]])
     h = m2 * l1 * l2 * s2
     C = h * np.array([[-dq[1], -(dq[0] + dq[1])], [dq[0], 0.0]])
     c12 = np.cos(q[0] + q[1])
@@ -154,8 +160,11 @@ def surface(e, de, alpha=0.5, theta=0.1, hbar1=1.0, hbar2=1.0):
         outer = p >= theta
         wp = np.where(outer, hbar2 * np.sign(e) * ae**alpha, hbar2 * np.sin(x) * np.sign(e) * ae**alpha)
         sinc = np.where(x == 0, 1.0, np.sin(x) / np.where(x == 0, 1.0, x))
-        wp_dot = np.where(outer, alpha * hbar2 * de / np.where(p == 0, 1.0, p),
-                          hbar2 * de * (np.pi / (2 * theta)) * (alpha * sinc + (1 - alpha) * np.cos(x)))
+        wp_dot = np.where(
+            outer,
+            alpha * hbar2 * de / np.where(p == 0, 1.0, p),
+            hbar2 * de * (np.pi / (2 * theta)) * (alpha * sinc + (1 - alpha) * np.cos(x)),
+        )
     return de + hbar1 * e + wp, wp_dot
 
 
@@ -235,10 +244,14 @@ def numpy_loop(law: str, stop: float, h: float = 1e-3):
 
 # ----- (iii) the per-call floor on Feedthrough -------------------------------------------------------
 
+
 def feedthrough_fmu(dist: Path, out_dir: Path) -> Path:
     xml = subprocess.run(
         ["cargo", "run", "--release", "--quiet", "--bin", "fmu-meta", "--", "xml", "Feedthrough"],
-        cwd=REPO, check=True, capture_output=True, text=True,
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+        text=True,
     ).stdout
     with zipfile.ZipFile(dist / "JointTrajectory.fmu") as z:
         so = z.read("binaries/linux64/JointTrajectory.so")
@@ -250,8 +263,7 @@ def feedthrough_fmu(dist: Path, out_dir: Path) -> Path:
 
 
 #: The harness's calls per Gauss-Seidel step (astsmc_harness/system.py): (role, kind, n values).
-GS_CALLS = [("traj", "get", 6), ("plant", "get", 9), ("ctrl", "set", 10), ("ctrl", "get", 16),
-            ("plant", "set", 2)]
+GS_CALLS = [("traj", "get", 6), ("plant", "get", 9), ("ctrl", "set", 10), ("ctrl", "get", 16), ("plant", "set", 2)]
 
 
 def floor_raw(comps: dict, n: int, h: float, t: float) -> float:
@@ -264,15 +276,27 @@ def floor_raw(comps: dict, n: int, h: float, t: float) -> float:
         c = comps[role]
         vrs = (ctypes.c_uint * m)(*[(ft_out if kind == "get" else ft_in)[i % 10] for i in range(m)])
         buf = np.zeros(m)
-        calls.append((c._get_real if kind == "get" else c._set_real, c._c, vrs, m,
-                      buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), buf))
-    (g1, c1, v1, n1, p1, _), (g2, c2, v2, n2, p2, _), (s3, c3, v3, n3, p3, _), \
-        (g4, c4, v4, n4, p4, _), (s5, c5, v5, n5, p5, _) = calls
+        calls.append(
+            (
+                c._get_real if kind == "get" else c._set_real,
+                c._c,
+                vrs,
+                m,
+                buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                buf,
+            )
+        )
+    (
+        (g1, c1, v1, n1, p1, _),
+        (g2, c2, v2, n2, p2, _),
+        (s3, c3, v3, n3, p3, _),
+        (g4, c4, v4, n4, p4, _),
+        (s5, c5, v5, n5, p5, _),
+    ) = calls
     steps = [(comps[r]._do_step, comps[r]._c) for r in ("traj", "ctrl", "plant")]
     (d1, e1), (d2, e2), (d3, e3) = steps
     for _ in range(n):
-        if g1(c1, v1, n1, p1) or g2(c2, v2, n2, p2) or s3(c3, v3, n3, p3) or g4(c4, v4, n4, p4) \
-                or s5(c5, v5, n5, p5):
+        if g1(c1, v1, n1, p1) or g2(c2, v2, n2, p2) or s3(c3, v3, n3, p3) or g4(c4, v4, n4, p4) or s5(c5, v5, n5, p5):
             raise RuntimeError("a get/set call failed")
         if d1(e1, t, h, 1) or d2(e2, t, h, 1) or d3(e3, t, h, 1):
             raise RuntimeError("fmi2DoStep failed")
@@ -340,7 +364,7 @@ def bare_zero_copy(comps: dict, n: int, h: float, t: float) -> float:
 
     def feed(target, first, count):
         # The inputs fed by row[first:first + count], by name, in row order.
-        names = cols[first:first + count]
+        names = cols[first : first + count]
         assert set(names) <= set(target.names("input")), names
         return target._c, (ctypes.c_uint * count)(*[target.vr(x) for x in names]), count, at(first)
 
@@ -392,6 +416,7 @@ def start_feedthrough(path: Path) -> dict:
 
 # ----- (ii) the SSP in other tools -----------------------------------------------------------------
 
+
 def run_simulate_ssp(path: Path, stop: float, step: float):
     from astsmc_harness.crosscheck import run_fmpy
 
@@ -424,18 +449,24 @@ def run_libcosim(path: Path, stop: float, step: float, observe: dict | None):
 
 # ----- the Rust side -------------------------------------------------------------------------------
 
+
 def rust_figures(path: str | None) -> dict:
     if path is None:
         fd, tmp = tempfile.mkstemp(suffix=".json")
         os.close(fd)
         print("running: cargo bench --bench fmu_step -- --quick --json ...", file=sys.stderr)
-        subprocess.run(["cargo", "bench", "--quiet", "--bench", "fmu_step", "--", "--quick", "--json", tmp],
-                       cwd=REPO, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(
+            ["cargo", "bench", "--quiet", "--bench", "fmu_step", "--", "--quick", "--json", tmp],
+            cwd=REPO,
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
         path = tmp
     return json.loads(Path(path).read_text())
 
 
 # ----- main ----------------------------------------------------------------------------------------
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -465,8 +496,10 @@ def main(argv=None) -> int:
     gs = {law: harness[(law, True)][2] for law in LAWS}
     print("harness (Gauss-Seidel, run_scenario):")
     for (law, record), (c, w, _) in harness.items():
-        print(f"  {law:<8} {'recording' if record else 'no record':<10} {c * 1e3:8.1f} ms ({w * 1e3:.1f})"
-              f"  {c / n * 1e6:6.2f} us/step")
+        print(
+            f"  {law:<8} {'recording' if record else 'no record':<10} {c * 1e3:8.1f} ms ({w * 1e3:.1f})"
+            f"  {c / n * 1e6:6.2f} us/step"
+        )
     out["harness"] = [{"law": law, "record": rec, "cpu_s": c, "wall_s": w} for (law, rec), (c, w, _) in harness.items()]
 
     # (iii) the floor.
@@ -485,8 +518,12 @@ def main(argv=None) -> int:
             for c in comps.values():
                 c.close()
     print("\n(iii) per-call floor: the harness's 8 FMI calls per step on Feedthrough:")
-    print(f"  raw (fmpy's function pointers)  {f_raw[0] * 1e3:8.1f} ms ({f_raw[1] * 1e3:.1f})  {f_raw[0] / n * 1e6:6.2f} us/step")
-    print(f"  fmpy FMU2Slave API              {f_api[0] * 1e3:8.1f} ms ({f_api[1] * 1e3:.1f})  {f_api[0] / n * 1e6:6.2f} us/step")
+    print(
+        f"  raw (fmpy's function pointers)  {f_raw[0] * 1e3:8.1f} ms ({f_raw[1] * 1e3:.1f})  {f_raw[0] / n * 1e6:6.2f} us/step"
+    )
+    print(
+        f"  fmpy FMU2Slave API              {f_api[0] * 1e3:8.1f} ms ({f_api[1] * 1e3:.1f})  {f_api[0] / n * 1e6:6.2f} us/step"
+    )
     out["floor"] = {"raw_cpu_s": f_raw[0], "raw_wall_s": f_raw[1], "api_cpu_s": f_api[0], "api_wall_s": f_api[1]}
 
     # The same calls on the three real FMUs, bare (the FMUs' defaults are the 5.2 ASTSMC run).
@@ -516,11 +553,23 @@ def main(argv=None) -> int:
         for c in real.values():
             c.close()
     print("\nthe same 8 calls per step on the three real FMUs, bare loop (5.2 ASTSMC):")
-    print(f"  calls only                       {b0[0] * 1e3:8.1f} ms ({b0[1] * 1e3:.1f})  {b0[0] / n * 1e6:6.2f} us/step")
-    print(f"  calls + the harness's exchange   {b1[0] * 1e3:8.1f} ms ({b1[1] * 1e3:.1f})  {b1[0] / n * 1e6:6.2f} us/step")
-    print(f"  calls + zero-copy exchange       {b2[0] * 1e3:8.1f} ms ({b2[1] * 1e3:.1f})  {b2[0] / n * 1e6:6.2f} us/step")
-    out["bare_real"] = {"calls_cpu_s": b0[0], "calls_wall_s": b0[1], "exchange_cpu_s": b1[0], "exchange_wall_s": b1[1],
-                        "zero_copy_cpu_s": b2[0], "zero_copy_wall_s": b2[1]}
+    print(
+        f"  calls only                       {b0[0] * 1e3:8.1f} ms ({b0[1] * 1e3:.1f})  {b0[0] / n * 1e6:6.2f} us/step"
+    )
+    print(
+        f"  calls + the harness's exchange   {b1[0] * 1e3:8.1f} ms ({b1[1] * 1e3:.1f})  {b1[0] / n * 1e6:6.2f} us/step"
+    )
+    print(
+        f"  calls + zero-copy exchange       {b2[0] * 1e3:8.1f} ms ({b2[1] * 1e3:.1f})  {b2[0] / n * 1e6:6.2f} us/step"
+    )
+    out["bare_real"] = {
+        "calls_cpu_s": b0[0],
+        "calls_wall_s": b0[1],
+        "exchange_cpu_s": b1[0],
+        "exchange_wall_s": b1[1],
+        "zero_copy_cpu_s": b2[0],
+        "zero_copy_wall_s": b2[1],
+    }
 
     # (ii) the SSP in fmpy and libcosim.
     ssp = dist / SSP
@@ -531,14 +580,23 @@ def main(argv=None) -> int:
         runs = [run_libcosim(ssp, args.ssp_stop, h, obs) for _ in range(args.repeat)]
         lc[label] = (statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs))
     print(f"\n(ii) {SSP} (ASTSMC, Jacobi), {args.ssp_stop:g} s:")
-    print(f"  {'fmpy.ssp.simulate_ssp (set-up included)':<44} {fm[0] * 1e3:9.1f} ms ({fm[1] * 1e3:.1f})"
-          f"  {fm[0] / m * 1e6:7.2f} us/step")
+    print(
+        f"  {'fmpy.ssp.simulate_ssp (set-up included)':<44} {fm[0] * 1e3:9.1f} ms ({fm[1] * 1e3:.1f})"
+        f"  {fm[0] / m * 1e6:7.2f} us/step"
+    )
     for label, (setup, run) in lc.items():
-        print(f"  libcosim, {label:<34} {run * 1e3:9.1f} ms + {setup * 1e3:.1f} ms set-up  {run / m * 1e6:7.2f} us/step")
-    out["ssp"] = {"stop": args.ssp_stop, "fmpy_cpu_s": fm[0], "fmpy_wall_s": fm[1],
-                  "libcosim_setup_cpu_s": lc["no observer"][0], "libcosim_run_cpu_s": lc["no observer"][1],
-                  "libcosim_observed_setup_cpu_s": lc["time series of every output"][0],
-                  "libcosim_observed_run_cpu_s": lc["time series of every output"][1]}
+        print(
+            f"  libcosim, {label:<34} {run * 1e3:9.1f} ms + {setup * 1e3:.1f} ms set-up  {run / m * 1e6:7.2f} us/step"
+        )
+    out["ssp"] = {
+        "stop": args.ssp_stop,
+        "fmpy_cpu_s": fm[0],
+        "fmpy_wall_s": fm[1],
+        "libcosim_setup_cpu_s": lc["no observer"][0],
+        "libcosim_run_cpu_s": lc["no observer"][1],
+        "libcosim_observed_setup_cpu_s": lc["time series of every output"][0],
+        "libcosim_observed_run_cpu_s": lc["time series of every output"][1],
+    }
 
     # (i) the NumPy loop.
     numpy_res = {}
@@ -550,8 +608,10 @@ def main(argv=None) -> int:
         dq = max(float(np.max(np.abs(qs[:, j] - ref[f"Plant.q_true[{j + 1}]"][:k]))) for j in range(2))
         numpy_res[law] = (c, w, dq)
         print(f"  {law:<8} {c:8.2f} s ({w:.2f})  {c / k * 1e6:8.1f} us/step; max |q - q_harness| = {dq:.2e} rad")
-    out["numpy"] = [{"law": law, "stop": args.numpy_stop, "cpu_s": c, "wall_s": w, "max_abs_dq_vs_harness": d}
-                    for law, (c, w, d) in numpy_res.items()]
+    out["numpy"] = [
+        {"law": law, "stop": args.numpy_stop, "cpu_s": c, "wall_s": w, "max_abs_dq_vs_harness": d}
+        for law, (c, w, d) in numpy_res.items()
+    ]
 
     # The Rust side.
     rust = rust_figures(args.rust_json)
@@ -570,31 +630,47 @@ def main(argv=None) -> int:
         hs = harness[(law, True)][0] / n
         ratio = np_s / rs
         goals[f"rust_vs_numpy_{law}"] = ratio
-        print(f"  {law:<8} NumPy / Rust loop = {ratio:7.0f}x (goal >= 1000x: {'met' if ratio >= 1000 else 'NOT met'});"
-              f" NumPy / Rust 3-FMU loop = {np_s / fs:6.0f}x; NumPy / harness = {np_s / hs:5.1f}x;"
-              f" harness / Rust 3-FMU loop = {hs / fs:5.1f}x")
+        print(
+            f"  {law:<8} NumPy / Rust loop = {ratio:7.0f}x (goal >= 1000x: {'met' if ratio >= 1000 else 'NOT met'});"
+            f" NumPy / Rust 3-FMU loop = {np_s / fs:6.0f}x; NumPy / harness = {np_s / hs:5.1f}x;"
+            f" harness / Rust 3-FMU loop = {hs / fs:5.1f}x"
+        )
     hs = harness[("ASTSMC", True)][0] / n
     hs_nr = harness[("ASTSMC", False)][0] / n
     fl = f_raw[0] / n
-    print(f"  harness / floor (raw)          = {hs / fl:5.2f}x recording, {hs_nr / fl:5.2f}x without"
-          f" (goal <= 1.3x: {'met' if hs / fl <= 1.3 else 'NOT met'})")
+    print(
+        f"  harness / floor (raw)          = {hs / fl:5.2f}x recording, {hs_nr / fl:5.2f}x without"
+        f" (goal <= 1.3x: {'met' if hs / fl <= 1.3 else 'NOT met'})"
+    )
     print(f"  harness / floor (fmpy API)     = {hs / (f_api[0] / n):5.2f}x")
     goals["harness_over_floor"] = hs / fl
     if "ASTSMC" in loops and steps:
         native_real = loops["ASTSMC"]["fmu_loop_ms"] * 1e-3 / n
-        native_ft = sum(s["b_ns"] for s in steps.values() if s["fmu"].startswith(("JointTrajectory", "TwoLinkArm",
-                                                                                  "SlidingModeController ASTSMC"))) * 1e-9
+        native_ft = (
+            sum(
+                s["b_ns"]
+                for s in steps.values()
+                if s["fmu"].startswith(("JointTrajectory", "TwoLinkArm", "SlidingModeController ASTSMC"))
+            )
+            * 1e-9
+        )
         adj = (hs - native_real) / (fl - native_ft)
         goals["harness_over_floor_python_side"] = adj
-        print(f"  same, the FMUs' native time ({native_real * 1e6:.2f} us real, {native_ft * 1e6:.2f} us Feedthrough,"
-              f" from Rust) taken out: {adj:5.2f}x (goal <= 1.3x: {'met' if adj <= 1.3 else 'NOT met'})")
-    print(f"  harness / the same calls on the real FMUs, bare = {hs / (b0[0] / n):5.2f}x"
-          f" (with the exchange: {hs / (b1[0] / n):5.2f}x)")
+        print(
+            f"  same, the FMUs' native time ({native_real * 1e6:.2f} us real, {native_ft * 1e6:.2f} us Feedthrough,"
+            f" from Rust) taken out: {adj:5.2f}x (goal <= 1.3x: {'met' if adj <= 1.3 else 'NOT met'})"
+        )
+    print(
+        f"  harness / the same calls on the real FMUs, bare = {hs / (b0[0] / n):5.2f}x"
+        f" (with the exchange: {hs / (b1[0] / n):5.2f}x)"
+    )
     goals["harness_over_bare_real"] = hs / (b0[0] / n)
     sim = fm[0] / m
     l0, l1 = lc["no observer"][1] / m, lc["time series of every output"][1] / m
-    print(f"  fmpy.ssp.simulate_ssp / harness = {sim / hs:5.1f}x (set-up included); libcosim / harness ="
-          f" {l0 / hs:5.2f}x (no observer), {l1 / hs:5.2f}x (observed), set-up excluded")
+    print(
+        f"  fmpy.ssp.simulate_ssp / harness = {sim / hs:5.1f}x (set-up included); libcosim / harness ="
+        f" {l0 / hs:5.2f}x (no observer), {l1 / hs:5.2f}x (observed), set-up excluded"
+    )
     out["goals"] = goals
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2, default=float))

@@ -80,7 +80,11 @@ def _fake_fmu(path: Path, name: str, variables: list[tuple], enums: dict[str, li
     )
     lines, outputs = [], []
     for i, (vname, causality, vtype, start) in enumerate(variables):
-        var = "fixed" if causality == "parameter" else ("discrete" if vtype in ("Integer", "Enumeration") else "continuous")
+        var = (
+            "fixed"
+            if causality == "parameter"
+            else ("discrete" if vtype in ("Integer", "Enumeration") else "continuous")
+        )
         if vtype == "Enumeration":
             body = f'<Enumeration declaredType="{start[0]}" start="{start[1]}"/>'
         elif causality == "output":
@@ -88,7 +92,9 @@ def _fake_fmu(path: Path, name: str, variables: list[tuple], enums: dict[str, li
         else:
             body = f'<{vtype} start="{start}"/>'
         extra = ' initial="calculated"' if causality == "output" else ""
-        lines.append(f'    <ScalarVariable name="{vname}" valueReference="{i}" causality="{causality}" variability="{var}"{extra}>{body}</ScalarVariable>')
+        lines.append(
+            f'    <ScalarVariable name="{vname}" valueReference="{i}" causality="{causality}" variability="{var}"{extra}>{body}</ScalarVariable>'
+        )
         if causality == "output":
             outputs.append(f'      <Unknown index="{i + 1}" dependencies=""/>')
     xml = _MD_HEAD.format(name=name, types=types, vars="\n".join(lines), outputs="\n".join(outputs))
@@ -114,15 +120,22 @@ def fake_fmu_dir(tmp_path) -> Path:
     for base in ("tau", "tau_cmd", "e", "s"):
         ctrl += [(f"{base}[{i}]", "output", "Real", None) for i in (1, 2)]
     ctrl += [("L", "output", "Real", None)]
-    plant = [("seed", "parameter", "Integer", 0), ("noise_q", "parameter", "Real", 0.0),
-             ("disturbance", "parameter", "Enumeration", ("Disturbance", 2))]
+    plant = [
+        ("seed", "parameter", "Integer", 0),
+        ("noise_q", "parameter", "Real", 0.0),
+        ("disturbance", "parameter", "Enumeration", ("Disturbance", 2)),
+    ]
     plant += [(f"q0[{i}]", "parameter", "Real", 0.0) for i in (1, 2)]
     for base in ("tau", "tau_ext"):
         plant += [(f"{base}[{i}]", "input", "Real", 0.0) for i in (1, 2)]
     for base in ("q", "dq", "q_true", "dq_true"):
         plant += [(f"{base}[{i}]", "output", "Real", None) for i in (1, 2)]
     _fake_fmu(d / FMU_FILES["Trajectory"], "JointTrajectory", traj, {"Profile": ["sinusoid", "exponential"]})
-    _fake_fmu(d / FMU_FILES["Controller"], "SlidingModeController", ctrl,
-              {"Law": ["ASTSMC", "ASTSMCSC", "ANFTSMC", "ANSMC", "CTC_PD"]})
+    _fake_fmu(
+        d / FMU_FILES["Controller"],
+        "SlidingModeController",
+        ctrl,
+        {"Law": ["ASTSMC", "ASTSMCSC", "ANFTSMC", "ANSMC", "CTC_PD"]},
+    )
     _fake_fmu(d / FMU_FILES["Plant"], "TwoLinkArm", plant, {"Disturbance": ["none", "paper_5_2"]})
     return d

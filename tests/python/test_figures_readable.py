@@ -87,9 +87,27 @@ def test_error_axes_say_they_are_symlog_and_l_and_s_have_units(tmp_path, drawn):
 
 def test_run_plot_draws_the_runs_figure(tmp_path, dist):
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "astsmc_harness", "run", "5.3", "--run", "law8", "--stop", "1",
-                           "--plot", "--out", str(out)], cwd=REPO, capture_output=True, text=True, timeout=300,
-                          env={"ASTSMC_PROGRESS": "0", "PATH": "/usr/bin:/bin"})
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "astsmc_harness",
+            "run",
+            "5.3",
+            "--run",
+            "law8",
+            "--stop",
+            "1",
+            "--plot",
+            "--out",
+            str(out),
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={"ASTSMC_PROGRESS": "0", "PATH": "/usr/bin:/bin"},
+    )
     assert proc.returncode == 0, proc.stderr
     # 5.3's figure of law8; the noise figure shows other runs (law8_noise, law40_noise): not drawn
     assert f"figure: {out / 'fig4_adaptation.png'}" in proc.stdout

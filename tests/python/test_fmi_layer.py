@@ -300,7 +300,9 @@ def test_serialized_state_rejects_foreign_bytes(slave_factory):
         f.reset()
         with pytest.raises(FMICallException):
             f.deSerializeFMUstate(bad)
-        assert any(w in s.logger.messages[-1][2] for w in (why, "truncated", "checksum", "too short")), s.logger.messages[-1]
+        assert any(w in s.logger.messages[-1][2] for w in (why, "truncated", "checksum", "too short")), (
+            s.logger.messages[-1]
+        )
 
 
 def analytic(profile, t):
@@ -326,7 +328,14 @@ def analytic(profile, t):
         }
     if profile == 3:
         z = np.zeros_like(t)
-        return {"q_ref[1]": z + 0.3, "q_ref[2]": z - 0.2, "dq_ref[1]": z, "dq_ref[2]": z, "ddq_ref[1]": z, "ddq_ref[2]": z}
+        return {
+            "q_ref[1]": z + 0.3,
+            "q_ref[2]": z - 0.2,
+            "dq_ref[1]": z,
+            "dq_ref[2]": z,
+            "ddq_ref[1]": z,
+            "ddq_ref[2]": z,
+        }
     # quintic from (0, 0) to (1, 1) over [0, 5] s, then at rest
     u = np.clip(t / 5.0, 0, 1)
     p = 10 * u**3 - 15 * u**4 + 6 * u**5

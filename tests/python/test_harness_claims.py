@@ -33,7 +33,9 @@ def test_missing_run_is_not_evaluated():
 def test_lower_greater_comparable():
     c = ctx_metrics(A=joints(1, 3), B=joints(2, 2))
     assert evaluate({"kind": "lower", "metrics": ["rms_e"], "a": "A", "b": "B"}, c).verdict == PARTLY
-    run_level = Context({"A": {"metrics": {"joints": [], "L_final": 50.0}}, "B": {"metrics": {"joints": [], "L_final": 20.0}}})
+    run_level = Context(
+        {"A": {"metrics": {"joints": [], "L_final": 50.0}}, "B": {"metrics": {"joints": [], "L_final": 20.0}}}
+    )
     g = {"kind": "greater", "metrics": ["L_final"], "a": "A", "b": "B", "factor": 2.0}
     assert evaluate(g, run_level).verdict == HOLDS
     g["factor"] = 3.0
@@ -67,16 +69,23 @@ def test_saturates_early():
     t = np.linspace(0.0, 10.0, 10001)
     cmd = np.where(t < 1.0, 50.0, 10.0)
     res = SimulationResult({"time": t, "Controller.tau[1]": np.clip(cmd, -35, 35), "Controller.tau_cmd[1]": cmd})
-    late = SimulationResult({"time": t, "Controller.tau[1]": np.full_like(t, 1.0), "Controller.tau_cmd[1]": np.full_like(t, 1.0)})
+    late = SimulationResult(
+        {"time": t, "Controller.tau[1]": np.full_like(t, 1.0), "Controller.tau_cmd[1]": np.full_like(t, 1.0)}
+    )
     ctx = Context({"a": {"metrics": {}, "result": res}, "b": {"metrics": {}, "result": late}})
     r = evaluate({"kind": "saturates_early", "runs": ["a", "b"], "window": 2.0}, ctx)
     assert r.verdict == PARTLY and "1 s" in r.evidence[0]
 
 
 def test_sweep_lowest_reports_where_it_holds():
-    sweeps = {"sigma": {"parameter": "Controller.sigma", "values": [0.01, 0.1, 1.0],
-                        "runs": {"A": [joints(1, 1), joints(2, 2), joints(9, 9)]},
-                        "baseline": {"B": joints(3, 3)}}}
+    sweeps = {
+        "sigma": {
+            "parameter": "Controller.sigma",
+            "values": [0.01, 0.1, 1.0],
+            "runs": {"A": [joints(1, 1), joints(2, 2), joints(9, 9)]},
+            "baseline": {"B": joints(3, 3)},
+        }
+    }
     ctx = Context({}, sweeps)
     r = evaluate({"kind": "sweep_lowest", "sweep": "sigma", "metrics": ["rms_e"], "best": "A", "among": ["B"]}, ctx)
     assert r.verdict == PARTLY

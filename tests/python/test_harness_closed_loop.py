@@ -49,7 +49,9 @@ def test_a_run_records_every_output_on_the_grid(loop):
 def test_reset_gives_the_same_run_again(loop):
     sc = load_scenario("5.2")
     a = run_scenario(loop, sc, "ASTSMC", experiment=SHORT, progress=False)
-    b = run_scenario(loop, sc, "ASTSMC", {"Controller.sigma": 0.2, "Plant.q0": [0.1, 0.1]}, experiment=SHORT, progress=False)
+    b = run_scenario(
+        loop, sc, "ASTSMC", {"Controller.sigma": 0.2, "Plant.q0": [0.1, 0.1]}, experiment=SHORT, progress=False
+    )
     c = run_scenario(loop, sc, "ASTSMC", experiment=SHORT, progress=False)
     assert not np.array_equal(a["Plant.q_true[1]"], b["Plant.q_true[1]"])
     for name in a.names:

@@ -62,8 +62,25 @@ def test_every_claim_has_a_computed_verdict_with_numbers(report):
 
 def test_cli_run_writes_csv_and_metrics(dist, tmp_path, repo_root):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC", "--set", "Controller.sigma=0.02",
-           "--set", "Plant.q0=0.6,-0.1", "--stop", "0.5", "--out", str(out), "--fmu-dir", str(dist)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "astsmc_harness",
+        "run",
+        "5.2",
+        "--run",
+        "ASTSMC",
+        "--set",
+        "Controller.sigma=0.02",
+        "--set",
+        "Plant.q0=0.6,-0.1",
+        "--stop",
+        "0.5",
+        "--out",
+        str(out),
+        "--fmu-dir",
+        str(dist),
+    ]
     done = subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True, env=dict(os.environ, ASTSMC_PROGRESS="0"))
     assert done.returncode == 0, done.stderr
     res = SimulationResult.from_csv(out / "ASTSMC.csv")
@@ -76,8 +93,23 @@ def test_cli_run_writes_csv_and_metrics(dist, tmp_path, repo_root):
 
 
 def test_cli_reports_bad_overrides(dist, tmp_path, repo_root):
-    cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC", "--set", "Controller.sigmaa=1",
-           "--stop", "0.1", "--out", str(tmp_path), "--fmu-dir", str(dist)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "astsmc_harness",
+        "run",
+        "5.2",
+        "--run",
+        "ASTSMC",
+        "--set",
+        "Controller.sigmaa=1",
+        "--stop",
+        "0.1",
+        "--out",
+        str(tmp_path),
+        "--fmu-dir",
+        str(dist),
+    ]
     done = subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True)
     assert done.returncode == 2 and "sigma" in done.stderr
 

@@ -31,9 +31,15 @@ def cases():
 
 
 CASES = [
-    ("5.2", "ASTSMC"), ("5.2", "ANFTSMC"), ("5.2", "ANSMC"),
-    ("5.3", "law40"), ("5.3", "law8_noise"), ("5.3", "law40_noise"),
-    ("5.4", "ASTSMCSC"), ("5.4", "ASTSMC"), ("5.4", "ASTSMCSC_m0"),
+    ("5.2", "ASTSMC"),
+    ("5.2", "ANFTSMC"),
+    ("5.2", "ANSMC"),
+    ("5.3", "law40"),
+    ("5.3", "law8_noise"),
+    ("5.3", "law40_noise"),
+    ("5.4", "ASTSMCSC"),
+    ("5.4", "ASTSMC"),
+    ("5.4", "ASTSMCSC_m0"),
 ]
 
 

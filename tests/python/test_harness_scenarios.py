@@ -6,7 +6,12 @@ import pytest
 
 from astsmc_harness.errors import ScenarioError
 from astsmc_harness.scenario import (
-    list_scenarios, load_scenario, make_experiment, merge_overrides, scenario_from_dict, split_key,
+    list_scenarios,
+    load_scenario,
+    make_experiment,
+    merge_overrides,
+    scenario_from_dict,
+    split_key,
 )
 from astsmc_harness.values import number, parse_cli_value
 

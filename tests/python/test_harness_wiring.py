@@ -94,8 +94,14 @@ def test_mapped_plant_runs_bit_for_bit_as_the_original(dist, renamed_dist):
 
 
 def _cli(*args, cwd=REPO) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "astsmc_harness", *args], cwd=cwd, capture_output=True, text=True,
-                          env={"ASTSMC_PROGRESS": "0", "PATH": "/usr/bin:/bin"}, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "astsmc_harness", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        env={"ASTSMC_PROGRESS": "0", "PATH": "/usr/bin:/bin"},
+        timeout=300,
+    )
 
 
 def test_cli_refuses_then_runs_with_connect_and_with_a_connect_table(dist, renamed_dist, tmp_path):
@@ -147,8 +153,10 @@ def test_a_non_output_or_a_wrong_type_is_a_wrong_connection(dist, renamed_dist, 
             run_scenario(lp, sc, "ASTSMC", experiment=exp.replace(stop=0.01, t_ss=0.005), progress=False)
     text = str(info.value)
     assert "(0 unconnected, 1 wrong" in text
-    assert ("Controller.dq[2] would be fed by Plant.dq[2] (the FMU's seed), but that is a parameter (Integer), "
-            "not an output") in text
+    assert (
+        "Controller.dq[2] would be fed by Plant.dq[2] (the FMU's seed), but that is a parameter (Integer), "
+        "not an output"
+    ) in text
 
     # an Integer output of the input's name: a type mismatch (modelDescriptions only)
     infos = {r: ModelInfo(r, fake_fmu_dir / FMU_FILES[r]) for r in FMU_FILES}
@@ -164,12 +172,15 @@ def test_a_non_output_or_a_wrong_type_is_a_wrong_connection(dist, renamed_dist, 
         check_wiring(infos, {}, conns=conns, problems=problems)
 
 
-@pytest.mark.parametrize("mapping, message", [
-    ({"Plant.thet": "q"}, "has no variable 'thet'; did you mean theta"),
-    ({"Plant.theta": "q[1]"}, "theta is an array; map it to an array name (q), not to q[1]"),
-    ({"Plant.theta": "q_true"}, "'q_true[1]' would name both theta[1] and q_true[1] of the FMU"),
-    ({"Plant.theta[1]": "Controller.q[1]"}, "it cannot name a variable of Controller"),
-])
+@pytest.mark.parametrize(
+    "mapping, message",
+    [
+        ({"Plant.thet": "q"}, "has no variable 'thet'; did you mean theta"),
+        ({"Plant.theta": "q[1]"}, "theta is an array; map it to an array name (q), not to q[1]"),
+        ({"Plant.theta": "q_true"}, "'q_true[1]' would name both theta[1] and q_true[1] of the FMU"),
+        ({"Plant.theta[1]": "Controller.q[1]"}, "it cannot name a variable of Controller"),
+    ],
+)
 def test_bad_mappings_are_refused(renamed_dist, mapping, message):
     with pytest.raises(ScenarioError) as info:
         ClosedLoop(renamed_dist, connect=mapping)

@@ -24,13 +24,16 @@ from astsmc_harness.results import prepare_output_folder
 
 def _cli(*args, cwd):
     env = dict(os.environ, ASTSMC_PROGRESS="0")
-    return subprocess.run([sys.executable, "-m", "astsmc_harness", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "astsmc_harness", *args], cwd=cwd, env=env, capture_output=True, text=True
+    )
 
 
 def test_run_refuses_a_non_empty_folder_and_force_empties_it(dist, tmp_path):
     out = tmp_path / "o"
-    first = _cli("run", "5.2", "--run", "ASTSMC", "--stop", "0.05", "--out", str(out), "--fmus", str(dist), cwd=tmp_path)
+    first = _cli(
+        "run", "5.2", "--run", "ASTSMC", "--stop", "0.05", "--out", str(out), "--fmus", str(dist), cwd=tmp_path
+    )
     assert first.returncode == 0, first.stderr
     assert sorted(p.name for p in out.iterdir()) == ["ASTSMC.csv", "metrics.json"]
     before = (out / "ASTSMC.csv").read_bytes()
@@ -40,8 +43,20 @@ def test_run_refuses_a_non_empty_folder_and_force_empties_it(dist, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["ASTSMC.csv", "metrics.json"]  # untouched
     assert (out / "ASTSMC.csv").read_bytes() == before
 
-    forced = _cli("run", "5.2", "--run", "ANSMC", "--stop", "0.05", "--out", str(out), "--fmus", str(dist), "--force",
-                  cwd=tmp_path)
+    forced = _cli(
+        "run",
+        "5.2",
+        "--run",
+        "ANSMC",
+        "--stop",
+        "0.05",
+        "--out",
+        str(out),
+        "--fmus",
+        str(dist),
+        "--force",
+        cwd=tmp_path,
+    )
     assert forced.returncode == 0, forced.stderr
     assert sorted(p.name for p in out.iterdir()) == ["ANSMC.csv", "metrics.json"]  # nothing of the first run
     assert list(json.loads((out / "metrics.json").read_text())["runs"]) == ["ANSMC"]
@@ -85,8 +100,9 @@ def test_paper_writes_to_out_report_of_the_current_folder_by_default(tmp_path):
 
 
 def _git(repo: Path, *args: str) -> str:
-    env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
-               GIT_COMMITTER_EMAIL="t@t")
+    env = dict(
+        os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@t"
+    )
     return subprocess.run(["git", *args], cwd=repo, env=env, check=True, capture_output=True, text=True).stdout.strip()
 
 
@@ -126,8 +142,7 @@ def test_paper_refuses_a_committed_report_from_a_dirty_tree(repo, monkeypatch):
     cli = _cli("paper", "5.1", "--no-tools", "--out", "docs/report", "--force", cwd=repo)
     assert cli.returncode == 2 and "uncommitted changes" in cli.stderr and "code.py" in cli.stderr
 
-    path = paper(repo / "docs" / "report", scenarios=["5.1"], tools=False, progress=False, force=True,
-                 allow_dirty=True)
+    path = paper(repo / "docs" / "report", scenarios=["5.1"], tools=False, progress=False, force=True, allow_dirty=True)
     assert "NOT REPRODUCIBLE FROM A COMMIT" in path.read_text() and "`code.py`" in path.read_text()
 
 

@@ -36,18 +36,40 @@ def test_pip_install_then_astsmc_list_and_run_from_another_folder(dist, tmp_path
     src = tmp_path / "src"
     src.mkdir()
     shutil.copy(REPO / "pyproject.toml", src)
-    shutil.copytree(REPO / "astsmc_harness", src / "astsmc_harness",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    shutil.copytree(
+        REPO / "astsmc_harness", src / "astsmc_harness", ignore=shutil.ignore_patterns("__pycache__", "*.pyc")
+    )
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     py = venv / "bin" / "python"
-    site = Path(subprocess.run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                               check=True, capture_output=True, text=True).stdout.strip())
+    site = Path(
+        subprocess.run(
+            [py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
+    )
     (site / "project-venv.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     env = _clean_env()
-    done = subprocess.run([py, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--no-index",
-                           "--no-deps", "--no-build-isolation", str(src)],
-                          cwd=tmp_path, env=env, capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            py,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "--no-index",
+            "--no-deps",
+            "--no-build-isolation",
+            str(src),
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     # The declared dependencies are all satisfied by the pinned set.
     check = subprocess.run([py, "-m", "pip", "check"], cwd=tmp_path, env=env, capture_output=True, text=True)
@@ -55,8 +77,14 @@ def test_pip_install_then_astsmc_list_and_run_from_another_folder(dist, tmp_path
 
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    where = subprocess.run([py, "-c", "import astsmc_harness; print(astsmc_harness.__file__)"],
-                           cwd=elsewhere, env=env, check=True, capture_output=True, text=True).stdout.strip()
+    where = subprocess.run(
+        [py, "-c", "import astsmc_harness; print(astsmc_harness.__file__)"],
+        cwd=elsewhere,
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
     assert Path(where).is_relative_to(venv), f"imported {where}, not the installed copy"
 
     astsmc = venv / "bin" / "astsmc"
@@ -67,20 +95,35 @@ def test_pip_install_then_astsmc_list_and_run_from_another_folder(dist, tmp_path
     same = subprocess.run([py, "-m", "astsmc_harness", "list"], cwd=elsewhere, env=env, capture_output=True, text=True)
     assert same.returncode == 0 and same.stdout == listed.stdout, same.stderr
 
-    run = subprocess.run([astsmc, "run", "5.2", "--run", "ASTSMC", "--stop", "0.2", "--fmus", str(dist)],
-                         cwd=elsewhere, env=env, capture_output=True, text=True)
+    run = subprocess.run(
+        [astsmc, "run", "5.2", "--run", "ASTSMC", "--stop", "0.2", "--fmus", str(dist)],
+        cwd=elsewhere,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     out = elsewhere / "out" / "5.2-robustness"
     rows = (out / "ASTSMC.csv").read_text().splitlines()
     assert len(rows) == 1 + 201, len(rows)  # header + t = 0, 1 ms, ..., 0.2 s
     assert (out / "metrics.json").is_file()
     # The old spelling of the option still works.
-    old = subprocess.run([astsmc, "run", "5.2", "--run", "ASTSMC", "--stop", "0.01", "--fmu-dir", str(dist),
-                          "--out", "old"], cwd=elsewhere, env=env, capture_output=True, text=True)
+    old = subprocess.run(
+        [astsmc, "run", "5.2", "--run", "ASTSMC", "--stop", "0.01", "--fmu-dir", str(dist), "--out", "old"],
+        cwd=elsewhere,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert old.returncode == 0 and (elsewhere / "old" / "ASTSMC.csv").is_file(), old.stderr
     # Without --fmus (and no ./dist) the error names the option.
-    missing = subprocess.run([astsmc, "run", "5.2", "--run", "ASTSMC", "--stop", "0.01", "--out", "none"],
-                             cwd=elsewhere, env=env, capture_output=True, text=True)
+    missing = subprocess.run(
+        [astsmc, "run", "5.2", "--run", "ASTSMC", "--stop", "0.01", "--out", "none"],
+        cwd=elsewhere,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert missing.returncode == 2 and "--fmus" in missing.stderr, missing.stderr
 
 

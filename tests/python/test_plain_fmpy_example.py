@@ -15,8 +15,12 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "plain_fmpy.py"
 
 
 def test_plain_fmpy_example_couples_the_three_fmus_like_the_harness(dist, tmp_path):
-    done = subprocess.run([sys.executable, str(EXAMPLE), "--dist", str(dist), "--stop", "2", "--out", str(tmp_path)],
-                          cwd=tmp_path, capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLE), "--dist", str(dist), "--stop", "2", "--out", str(tmp_path)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     png = (tmp_path / "plain_fmpy.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000

@@ -120,9 +120,7 @@ def reference(rhs, x0, h, n, p, disturbance=True):
     for k in range(n):
         t0 = k * h
         tau = torque_profile(t0)
-        sol = solve_ivp(
-            rhs, (t0, t0 + h), x, method="DOP853", rtol=1e-12, atol=1e-12, args=(tau, p, disturbance)
-        )
+        sol = solve_ivp(rhs, (t0, t0 + h), x, method="DOP853", rtol=1e-12, atol=1e-12, args=(tau, p, disturbance))
         assert sol.success, sol.message
         x = sol.y[:, -1]
         out[k] = x
@@ -337,8 +335,17 @@ def test_rollback_reproduces_noisy_outputs(arm, integrator):
 
 @pytest.mark.parametrize(
     "name, value",
-    [("m1", 0.0), ("m2", -1.5), ("l1", 0.0), ("l2", -0.8), ("J1", 0.0), ("J2", -5.0),
-     ("max_step", 0.0), ("dopri_max_step", -1e-3), ("noise_q", -1e-3)],
+    [
+        ("m1", 0.0),
+        ("m2", -1.5),
+        ("l1", 0.0),
+        ("l2", -0.8),
+        ("J1", 0.0),
+        ("J2", -5.0),
+        ("max_step", 0.0),
+        ("dopri_max_step", -1e-3),
+        ("noise_q", -1e-3),
+    ],
 )
 def test_bad_parameters_are_rejected_with_a_logged_reason(arm, capfd, name, value):
     a = Arm(arm, {name: value}, initialize=False)

@@ -62,7 +62,10 @@ def test_simulation_progress_line(clock):
     p = Progress("5.2 ASTSMC", 0.0, 20.0, stream=out, enabled=True, interval=1.0)
     clock.now += 2.0
     p.update(5.0)
-    assert out.getvalue() == "5.2 ASTSMC [######..................]  25.0% t=  5.000/20 s    2.0 s wall,    2.50x real time, ETA   6.0 s\n"
+    assert (
+        out.getvalue()
+        == "5.2 ASTSMC [######..................]  25.0% t=  5.000/20 s    2.0 s wall,    2.50x real time, ETA   6.0 s\n"
+    )
     clock.now += 2.0
     assert p.finish() == pytest.approx(4.0)
     assert out.getvalue().splitlines()[-1] == (

@@ -29,9 +29,7 @@ BUILTINS = ["puma560", "panda", "ur5", "two_link"]
 
 @pytest.fixture(scope="module")
 def exe() -> Path:
-    subprocess.run(
-        ["cargo", "build", "--release", "--quiet", "--example", "rigid_body_eval"], cwd=REPO, check=True
-    )
+    subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "rigid_body_eval"], cwd=REPO, check=True)
     return REPO / "target" / "release" / "examples" / "rigid_body_eval"
 
 

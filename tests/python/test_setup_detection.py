@@ -18,7 +18,10 @@ REPO = Path(__file__).resolve().parents[2]
 def missing(root: Path) -> list[str]:
     out = subprocess.run(
         ["bash", "-c", 'source scripts/setup.sh && missing_system_packages "$1"', "setup", str(root)],
-        cwd=REPO, check=True, capture_output=True, text=True,
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+        text=True,
         env={"PATH": "/usr/bin:/bin", "HOME": str(root)},
     )
     return out.stdout.split()
@@ -44,12 +47,15 @@ def test_empty_root_asks_for_libclang_dev(tmp_path):
     assert missing(tmp_path) == ["libclang-dev"]
 
 
-@pytest.mark.parametrize("lib", [
-    "usr/lib/llvm-14/lib/libclang.so.1",
-    "usr/lib/llvm-14/lib/libclang-14.so.1",
-    "usr/lib/llvm-14/lib/libclang.so",
-    "usr/lib/x86_64-linux-gnu/libclang-14.so.14.0.6",
-])
+@pytest.mark.parametrize(
+    "lib",
+    [
+        "usr/lib/llvm-14/lib/libclang.so.1",
+        "usr/lib/llvm-14/lib/libclang-14.so.1",
+        "usr/lib/llvm-14/lib/libclang.so",
+        "usr/lib/x86_64-linux-gnu/libclang-14.so.14.0.6",
+    ],
+)
 def test_loadable_libclang_with_headers_is_enough(tmp_path, lib):
     touch(tmp_path, "usr/lib/llvm-14/lib/libclang-cpp.so.14")
     touch(tmp_path, lib)

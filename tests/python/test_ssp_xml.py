@@ -31,9 +31,15 @@ def test_archive_layout_and_validation(fake_fmu_dir, tmp_path):
     with zipfile.ZipFile(path) as zf:
         names = set(zf.namelist())
         ssd = zf.read("SystemStructure.ssd").decode()
-    assert {"SystemStructure.ssd", "resources/JointTrajectory.fmu", "resources/SlidingModeController.fmu",
-            "resources/TwoLinkArm.fmu", "resources/Controller.ssv", "resources/Plant.ssv",
-            "resources/Trajectory.ssv"} <= names
+    assert {
+        "SystemStructure.ssd",
+        "resources/JointTrajectory.fmu",
+        "resources/SlidingModeController.fmu",
+        "resources/TwoLinkArm.fmu",
+        "resources/Controller.ssv",
+        "resources/Plant.ssv",
+        "resources/Trajectory.ssv",
+    } <= names
     assert validate_ssp(path) == []
     # literal prefixes, as libcosim matches them textually
     assert "<ssd:SystemStructureDescription" in ssd and "<ssd:Connection " in ssd and "<ssc:Real/>" in ssd
@@ -44,8 +50,10 @@ def test_connections_by_name_with_both_elements(fake_fmu_dir, tmp_path):
     path = build(fake_fmu_dir, tmp_path)
     with zipfile.ZipFile(path) as zf:
         root = etree.fromstring(zf.read("SystemStructure.ssd"))
-    conns = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
-             for c in root.iter(f"{{{NS['ssd']}}}Connection")]
+    conns = [
+        (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+        for c in root.iter(f"{{{NS['ssd']}}}Connection")
+    ]
     assert ("Trajectory", "q_ref[1]", "Controller", "q_ref[1]") in conns
     assert ("Plant", "dq[2]", "Controller", "dq[2]") in conns
     assert ("Controller", "tau[2]", "Plant", "tau[2]") in conns
@@ -56,7 +64,10 @@ def test_connections_by_name_with_both_elements(fake_fmu_dir, tmp_path):
     assert "tau_ext[1]" not in names
     de = root.find(f"{{{NS['ssd']}}}DefaultExperiment")
     assert float(de.get("stopTime")) == 2.0
-    assert de.find(".//{http://opensimulationplatform.com/SSP/OSPAnnotations}FixedStepAlgorithm").get("baseStepSize") == "0.001"
+    assert (
+        de.find(".//{http://opensimulationplatform.com/SSP/OSPAnnotations}FixedStepAlgorithm").get("baseStepSize")
+        == "0.001"
+    )
 
 
 def test_parameter_sets_types_and_values(fake_fmu_dir, tmp_path):

@@ -33,11 +33,17 @@ def small_study(tmp_path, **changes) -> dict:
         "experiment": {"stop": STOP, "t_ss": 0.25},
         "grid": {"Controller.sigma": [0.02, 0.1]},
         "montecarlo": {
-            "draws": 2, "seed": 11, "seed_parameter": "Plant.seed",
-            "parameters": {"Plant.noise_q": {"dist": "uniform", "low": 0.0, "high": 2e-3},
-                           "Controller.m1_nom": {"dist": "uniform", "low": 0.25, "high": 0.75}},
+            "draws": 2,
+            "seed": 11,
+            "seed_parameter": "Plant.seed",
+            "parameters": {
+                "Plant.noise_q": {"dist": "uniform", "low": 0.0, "high": 2e-3},
+                "Controller.m1_nom": {"dist": "uniform", "low": 0.25, "high": 0.75},
+            },
         },
-        "output": {"metrics": ["rms_e", "rms_e_ss", "max_abs_e_ss", "tv_tau", "tau_sq", "L_final", "gain_condition_ok"]},
+        "output": {
+            "metrics": ["rms_e", "rms_e_ss", "max_abs_e_ss", "tv_tau", "tau_sq", "L_final", "gain_condition_ok"]
+        },
     }
     for key, val in changes.items():
         data[key] = val
@@ -63,7 +69,9 @@ def test_draws_and_run_ids_do_not_depend_on_the_number_of_draws(tmp_path):
     for rid, p in a.items():
         assert b[rid].values == p.values and b[rid].seed == p.seed and b[rid].digest == p.digest
     again = study_from_dict(small_study(tmp_path))
-    assert [(p.run_id, p.digest, p.values) for p in again.points()] == [(p.run_id, p.digest, p.values) for p in small.points()]
+    assert [(p.run_id, p.digest, p.values) for p in again.points()] == [
+        (p.run_id, p.digest, p.values) for p in small.points()
+    ]
     # different draws differ, every controller sees the same draw (paired comparison)
     d0 = a["ASTSMC/g00000/d00000"]
     d1 = a["ASTSMC/g00000/d00001"]
@@ -83,8 +91,15 @@ def test_unknown_parameter_fails_before_running(tmp_path, dist):
 
 
 def test_joint_combination_of_metrics():
-    row = {"rms_e_ss[1]": 3.0, "rms_e_ss[2]": 4.0, "tv_tau[1]": 1.5, "tv_tau[2]": 2.0,
-           "max_abs_e_ss[1]": 0.1, "max_abs_e_ss[2]": 0.3, "run": "X"}
+    row = {
+        "rms_e_ss[1]": 3.0,
+        "rms_e_ss[2]": 4.0,
+        "tv_tau[1]": 1.5,
+        "tv_tau[2]": 2.0,
+        "max_abs_e_ss[1]": 0.1,
+        "max_abs_e_ss[2]": 0.3,
+        "run": "X",
+    }
     assert value(row, "rms_e_ss") == 5.0  # RMS of the norm: sqrt(3² + 4²)
     assert value(row, "tv_tau") == 3.5
     assert value(row, "max_abs_e_ss") == 0.3
@@ -131,13 +146,21 @@ def test_a_failing_run_is_a_row_with_its_error_and_the_next_run_is_unaffected(tm
     assert bad["rms_e_ss[1]"] is None
     assert good["status"] == STATUS_OK and good["error"] is None
     # the good run equals the same run on fresh instances
-    fresh = BatchRunner({r: dist / n for r, n in
-                         (("Trajectory", "JointTrajectory.fmu"), ("Controller", "SlidingModeController.fmu"),
-                          ("Plant", "TwoLinkArm.fmu"))})
+    fresh = BatchRunner(
+        {
+            r: dist / n
+            for r, n in (
+                ("Trajectory", "JointTrajectory.fmu"),
+                ("Controller", "SlidingModeController.fmu"),
+                ("Plant", "TwoLinkArm.fmu"),
+            )
+        }
+    )
     try:
         p = study.points()[1]
-        ref = fresh.run_one({"run_id": p.run_id, "parameters": p.parameters, "experiment": p.experiment,
-                             "metrics": study.metrics})
+        ref = fresh.run_one(
+            {"run_id": p.run_id, "parameters": p.parameters, "experiment": p.experiment, "metrics": study.metrics}
+        )
     finally:
         fresh.close()
     assert ref["status"] == STATUS_OK
@@ -262,13 +285,45 @@ def test_summary_tables_on_synthetic_rows():
     rows = []
     for d in range(4):
         x = float(d)
-        rows.append({"run": "A", "grid_index": None, "draw": d, "status": "ok", "p": x, "rms_e_ss[1]": 1.0 + x, "rms_e_ss[2]": 0.0})
-        rows.append({"run": "B", "grid_index": None, "draw": d, "status": "ok", "p": x, "rms_e_ss[1]": 2.5 - x, "rms_e_ss[2]": 0.0})
-        rows.append({"run": "C", "grid_index": None, "draw": d, "status": "ok", "p": x, "rms_e_ss[1]": 1.0 + x, "rms_e_ss[2]": 0.0})
+        rows.append(
+            {
+                "run": "A",
+                "grid_index": None,
+                "draw": d,
+                "status": "ok",
+                "p": x,
+                "rms_e_ss[1]": 1.0 + x,
+                "rms_e_ss[2]": 0.0,
+            }
+        )
+        rows.append(
+            {
+                "run": "B",
+                "grid_index": None,
+                "draw": d,
+                "status": "ok",
+                "p": x,
+                "rms_e_ss[1]": 2.5 - x,
+                "rms_e_ss[2]": 0.0,
+            }
+        )
+        rows.append(
+            {
+                "run": "C",
+                "grid_index": None,
+                "draw": d,
+                "status": "ok",
+                "p": x,
+                "rms_e_ss[1]": 1.0 + x,
+                "rms_e_ss[2]": 0.0,
+            }
+        )
     # A: 1, 2, 3, 4; B: 2.5, 1.5, 0.5, -0.5 -> A best at d = 0, B at d = 1..3
     text = wins_table(rows, ["rms_e_ss[1]"], ["A", "B"])
     assert "| 4 | 1 (25 %) | 3 (75 %) | 0 |" in text
-    assert "| 4 | 0 (0 %) | 3 (75 %) | 0 (0 %) | 1 |" in wins_table(rows, ["rms_e_ss[1]"], ["A", "B", "C"])  # A = C: a tie
+    assert "| 4 | 0 (0 %) | 3 (75 %) | 0 (0 %) | 1 |" in wins_table(
+        rows, ["rms_e_ss[1]"], ["A", "B", "C"]
+    )  # A = C: a tie
     assert "| 4 | 4 | 0 |" in same_table(rows, "A", "C", ["rms_e_ss[1]"])
     sens = sensitivity_table(rows, ["rms_e_ss[1]"], ["p"], ["A", "B"])
     assert "| A | p | +1.00 |" in sens and "| B | p | -1.00 |" in sens

@@ -35,31 +35,42 @@ def study_data(**changes) -> dict:
 
 def test_every_figure_and_table_is_checked_before_the_first_run(tmp_path, dist):
     bad = study_data(
-        figures=[{"kind": "heatmap", "x": "Controller.r", "metrics": ["rms_e_ss"], "file": "h.png"},  # no y
-                 {"kind": "scatter", "x": "tv_tau", "y": "rms_tau", "color": "run"},  # rms_tau not kept
-                 {"kind": "histogram", "by": "Controller.sigmaa", "file": "h.png"},  # typo, same file
-                 {"kind": "pie"}],
+        figures=[
+            {"kind": "heatmap", "x": "Controller.r", "metrics": ["rms_e_ss"], "file": "h.png"},  # no y
+            {"kind": "scatter", "x": "tv_tau", "y": "rms_tau", "color": "run"},  # rms_tau not kept
+            {"kind": "histogram", "by": "Controller.sigmaa", "file": "h.png"},  # typo, same file
+            {"kind": "pie"},
+        ],
         tables=[{"kind": "same", "a": "ASTSMC", "b": "ANSMC"}, {"kind": "top", "n": 0, "metrics": ["rms_e_ss"]}],
     )
     with pytest.raises(StudyError) as info:
         study_from_dict(bad)
     text = str(info.value)
-    for expected in ("[[figures]] #1 (heatmap): needs y",
-                     "[[figures]] #2 (scatter): y = 'rms_tau' is not a column of the results",
-                     "[[figures]] #3 (histogram): by = 'Controller.sigmaa' is not a column",
-                     "[[figures]] #3 (histogram): file h.png is also written by [[figures]] #1",
-                     "[[figures]] #4: kind must be one of heatmap, histogram, scatter (got 'pie')",
-                     "[[tables]] #1 (same): b = 'ANSMC' is not a run of the study (ASTSMC)",
-                     "[[tables]] #2 (top): n must be a positive integer"):
+    for expected in (
+        "[[figures]] #1 (heatmap): needs y",
+        "[[figures]] #2 (scatter): y = 'rms_tau' is not a column of the results",
+        "[[figures]] #3 (histogram): by = 'Controller.sigmaa' is not a column",
+        "[[figures]] #3 (histogram): file h.png is also written by [[figures]] #1",
+        "[[figures]] #4: kind must be one of heatmap, histogram, scatter (got 'pie')",
+        "[[tables]] #1 (same): b = 'ANSMC' is not a run of the study (ASTSMC)",
+        "[[tables]] #2 (top): n must be a positive integer",
+    ):
         assert expected in text, expected
 
     # from the command line: status 2, one message, no run made
     study = tmp_path / "bad.toml"
-    study.write_text('[study]\nscenario = "5.2"\nruns = ["ASTSMC"]\n[experiment]\nstop = 0.5\nt_ss = 0.25\n'
-                     '[grid]\n"Controller.r" = [5.0, 10.0]\n[[figures]]\nkind = "heatmap"\nx = "Controller.r"\n')
+    study.write_text(
+        '[study]\nscenario = "5.2"\nruns = ["ASTSMC"]\n[experiment]\nstop = 0.5\nt_ss = 0.25\n'
+        '[grid]\n"Controller.r" = [5.0, 10.0]\n[[figures]]\nkind = "heatmap"\nx = "Controller.r"\n'
+    )
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "astsmc_harness", "sweep", str(study), "--serial", "--out", str(out)],
-                          cwd=REPO, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "astsmc_harness", "sweep", str(study), "--serial", "--out", str(out)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 2
     assert "needs y" in proc.stderr and "Traceback" not in proc.stderr
     assert not (out / RESULTS_FILE).exists()
@@ -90,10 +101,12 @@ def test_failed_runs_give_a_non_zero_status_and_parquet_equals_the_csv(tmp_path,
     from astsmc_harness.__main__ import main
 
     study = tmp_path / "fail.toml"
-    study.write_text('[study]\nname = "fail"\nscenario = "5.2"\nruns = ["ASTSMC", "ANSMC"]\n'
-                     f'[experiment]\nstop = {STOP}\nt_ss = 0.25\n'
-                     '[grid]\n"Plant.m1" = [0.5, -1.0]\n"Controller.sigma" = [0.02, 0.1]\n'
-                     '[output]\nmetrics = ["rms_e_ss", "tv_tau", "L_final", "gain_condition_ok"]\n')
+    study.write_text(
+        '[study]\nname = "fail"\nscenario = "5.2"\nruns = ["ASTSMC", "ANSMC"]\n'
+        f"[experiment]\nstop = {STOP}\nt_ss = 0.25\n"
+        '[grid]\n"Plant.m1" = [0.5, -1.0]\n"Controller.sigma" = [0.02, 0.1]\n'
+        '[output]\nmetrics = ["rms_e_ss", "tv_tau", "L_final", "gain_condition_ok"]\n'
+    )
     out = tmp_path / "out"
     assert main(["sweep", str(study), "--serial", "--out", str(out)]) == 1  # 4 of 8 runs have m1 < 0
     summary = (out / "figures" / "summary.md").read_text()
@@ -152,8 +165,9 @@ def test_ctrl_c_keeps_finished_runs_says_so_and_exits_130(tmp_path, dist, mode):
     cmd = [sys.executable, "-m", "astsmc_harness", "sweep", str(study), "--out", str(out), "--no-figures", *mode]
     env = dict(os.environ, ASTSMC_PROGRESS="0")
     # its own process group, signalled as a whole: what Ctrl-C in a terminal does (workers included)
-    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True
+    )
     results = out / RESULTS_FILE
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
@@ -193,11 +207,19 @@ def test_a_scenario_connect_table_maps_a_renamed_plant_in_a_sweep(tmp_path, dist
         else:
             shutil.copy(dist / name, d / name)
     scenario = tmp_path / "5.2-renamed.toml"
-    scenario.write_text((SCENARIO_DIR / "5.2-robustness.toml").read_text(encoding="utf-8")
-                        + '\n[connect.Plant]\ntheta = "q"\nomega = "dq"\n', encoding="utf-8")
+    scenario.write_text(
+        (SCENARIO_DIR / "5.2-robustness.toml").read_text(encoding="utf-8")
+        + '\n[connect.Plant]\ntheta = "q"\nomega = "dq"\n',
+        encoding="utf-8",
+    )
     data = study_data()
-    mapped = run_study(study_from_dict(dict(data, study=dict(data["study"], scenario=str(scenario)))),
-                       tmp_path / "mapped", serial=True, fmu_dir=d, progress=False)
+    mapped = run_study(
+        study_from_dict(dict(data, study=dict(data["study"], scenario=str(scenario)))),
+        tmp_path / "mapped",
+        serial=True,
+        fmu_dir=d,
+        progress=False,
+    )
     plain = run_study(study_from_dict(data), tmp_path / "plain", serial=True, fmu_dir=dist, progress=False)
     assert mapped.failed_total == plain.failed_total == 0 and mapped.saved == plain.saved == 4
     skip = {"sim_s", "run_s", "worker", "session"}

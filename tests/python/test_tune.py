@@ -27,17 +27,34 @@ STOP = 0.3
 
 def tune_data(**tune_changes) -> dict:
     data = {
-        "study": {"name": "tt", "scenario": "5.2",
-                  "runs": ["ASTSMC", {"name": "CTC_PD", "set": {"Controller.controller": "CTC_PD"}}]},
+        "study": {
+            "name": "tt",
+            "scenario": "5.2",
+            "runs": ["ASTSMC", {"name": "CTC_PD", "set": {"Controller.controller": "CTC_PD"}}],
+        },
         "experiment": {"stop": STOP, "t_ss": 0.15},
-        "montecarlo": {"draws": 2, "seed": 5, "seed_parameter": "Plant.seed",
-                       "parameters": {"Plant.m2": {"dist": "uniform", "low": 1.2, "high": 1.8},
-                                      "Plant.noise_q": {"dist": "uniform", "low": 0.0, "high": 1e-3}}},
+        "montecarlo": {
+            "draws": 2,
+            "seed": 5,
+            "seed_parameter": "Plant.seed",
+            "parameters": {
+                "Plant.m2": {"dist": "uniform", "low": 1.2, "high": 1.8},
+                "Plant.noise_q": {"dist": "uniform", "low": 0.0, "high": 1e-3},
+            },
+        },
         "output": {"metrics": ["rms_e_ss", "tv_tau"]},
-        "tune": {"run": "ASTSMC", "trials": 4, "parallel": 2, "seed": 3, "startup_trials": 2,
-                 "parameters": {"Controller.k1": {"low": 0.2, "high": 5.0, "log": True},
-                                "Controller.k4": {"low": 0.5, "high": 20.0, "log": True},
-                                "Controller.sigma": {"low": 0.01, "high": 0.2}}},
+        "tune": {
+            "run": "ASTSMC",
+            "trials": 4,
+            "parallel": 2,
+            "seed": 3,
+            "startup_trials": 2,
+            "parameters": {
+                "Controller.k1": {"low": 0.2, "high": 5.0, "log": True},
+                "Controller.k4": {"low": 0.5, "high": 20.0, "log": True},
+                "Controller.sigma": {"low": 0.01, "high": 0.2},
+            },
+        },
         "validation": {"draws": 2, "seed": 6},
     }
     data["tune"].update(tune_changes)
@@ -61,11 +78,17 @@ def test_gain_condition_port_agrees_with_the_controller_fmu(tmp_path, dist):
         "big_k1": {"Controller.k1": 3.0, "Controller.k4": 40.0},  # 89 < 160
         "big_k1_fails": {"Controller.k1": 3.0, "Controller.k4": 20.0},  # 89 >= 80
     }
-    study = study_from_dict({
-        "study": {"name": "gc", "scenario": "5.2", "runs": [{"name": n, "run": "ASTSMC", "set": s} for n, s in sets.items()]},
-        "experiment": {"stop": 0.01, "t_ss": 0.0},
-        "output": {"metrics": ["gain_condition_ok"]},
-    })
+    study = study_from_dict(
+        {
+            "study": {
+                "name": "gc",
+                "scenario": "5.2",
+                "runs": [{"name": n, "run": "ASTSMC", "set": s} for n, s in sets.items()],
+            },
+            "experiment": {"stop": 0.01, "t_ss": 0.0},
+            "output": {"metrics": ["gain_condition_ok"]},
+        }
+    )
     s = run_study(study, tmp_path, serial=True, progress=False, fmu_dir=dist)
     rows = {r["run"]: r for r in read_results(s.results)}
     ported = {p.run: gc.holds(gc.condition(p.parameters["Controller"])) for p in study.points()}
@@ -97,8 +120,9 @@ def test_same_seed_same_trials_and_another_seed_other_trials(tmp_path, dist):
 
 
 def test_resume_after_an_interrupted_batch_and_more_trials_equal_one_session(tmp_path, dist, monkeypatch):
-    whole = tune(tune_study_from_dict(tune_data(trials=6)), tmp_path / "whole", serial=True, fmu_dir=dist,
-                 progress=False)
+    whole = tune(
+        tune_study_from_dict(tune_data(trials=6)), tmp_path / "whole", serial=True, fmu_dir=dist, progress=False
+    )
 
     real = tune_mod._evaluate_batch
     calls = {"n": 0}
@@ -117,16 +141,15 @@ def test_resume_after_an_interrupted_batch_and_more_trials_equal_one_session(tmp
 
     stored = optuna.load_study(study_name="tt", storage=f"sqlite:///{tmp_path / 'cut' / 'optuna.db'}").trials
     assert [t.state.name for t in stored] == ["COMPLETE", "COMPLETE", "RUNNING", "RUNNING"]
-    resumed = tune(tune_study_from_dict(tune_data(trials=4)), tmp_path / "cut", serial=True, fmu_dir=dist,
-                   progress=False)
+    resumed = tune(
+        tune_study_from_dict(tune_data(trials=4)), tmp_path / "cut", serial=True, fmu_dir=dist, progress=False
+    )
     assert resumed.ran_trials == 2  # only the two left running
-    more = tune(tune_study_from_dict(tune_data(trials=6)), tmp_path / "cut", serial=True, fmu_dir=dist,
-                progress=False)
+    more = tune(tune_study_from_dict(tune_data(trials=6)), tmp_path / "cut", serial=True, fmu_dir=dist, progress=False)
     assert more.ran_trials == 2
     assert trial_record(more.trials) == trial_record(whole.trials)
     # nothing left: a rerun runs nothing and the rows are not duplicated
-    again = tune(tune_study_from_dict(tune_data(trials=6)), tmp_path / "cut", serial=True, fmu_dir=dist,
-                 progress=False)
+    again = tune(tune_study_from_dict(tune_data(trials=6)), tmp_path / "cut", serial=True, fmu_dir=dist, progress=False)
     assert again.ran_trials == 0
     rows = read_results(tmp_path / "cut" / "runs" / "results.csv", latest=False)
     assert len(rows) == 12 and len({r["run_id"] for r in rows}) == 12
@@ -144,8 +167,7 @@ def test_constraint_mode_gives_optuna_the_margin_and_picks_a_feasible_best(tmp_p
     # k2 = k3 = 1: (11) holds iff 9 k1² + 8 < 4 k4; the box has both sides (all 6 trials are TPE's random start-up)
     ts = tune_study_from_dict(tune_data(trials=6, gain_condition="constraint", startup_trials=10))
     s = tune(ts, tmp_path / "c", serial=True, fmu_dir=dist, progress=False)
-    holds = {t.number: t.params["Controller.k1"] ** 2 * 9 + 8 < 4 * t.params["Controller.k4"]
-             for t in s.trials}
+    holds = {t.number: t.params["Controller.k1"] ** 2 * 9 + 8 < 4 * t.params["Controller.k4"] for t in s.trials}
     assert {t.number: result_of(t)["condition_holds"] for t in s.trials} == holds
     assert {t.number: result_of(t)["fmu_gain_condition_ok"] for t in s.trials} == holds  # the FMU agrees
     assert any(holds.values()) and not all(holds.values())
@@ -155,8 +177,13 @@ def test_constraint_mode_gives_optuna_the_margin_and_picks_a_feasible_best(tmp_p
     assert s.best_feasible and holds[s.best.number]
     assert s.best.value == min(t.value for t in s.trials if holds[t.number])
 
-    r = tune(tune_study_from_dict(tune_data(trials=6, gain_condition="report", startup_trials=10)), tmp_path / "r",
-             serial=True, fmu_dir=dist, progress=False)
+    r = tune(
+        tune_study_from_dict(tune_data(trials=6, gain_condition="report", startup_trials=10)),
+        tmp_path / "r",
+        serial=True,
+        fmu_dir=dist,
+        progress=False,
+    )
     assert all("constraints" not in t.system_attrs for t in r.trials)
     assert r.best.value == min(t.value for t in r.trials)
 
@@ -166,10 +193,12 @@ def test_best_trial_prefers_feasible_only_in_constraint_mode():
     from optuna.trial import TrialState, create_trial
 
     dist_ = {"Controller.k4": FloatDistribution(0.5, 20.0)}
-    t_bad = create_trial(value=0.1, params={"Controller.k4": 1.0}, distributions=dist_,
-                         user_attrs={"result": {"condition_holds": False}})
-    t_ok = create_trial(value=0.2, params={"Controller.k4": 5.0}, distributions=dist_,
-                        user_attrs={"result": {"condition_holds": True}})
+    t_bad = create_trial(
+        value=0.1, params={"Controller.k4": 1.0}, distributions=dist_, user_attrs={"result": {"condition_holds": False}}
+    )
+    t_ok = create_trial(
+        value=0.2, params={"Controller.k4": 5.0}, distributions=dist_, user_attrs={"result": {"condition_holds": True}}
+    )
     t_fail = create_trial(state=TrialState.FAIL, params={"Controller.k4": 9.0}, distributions=dist_)
     ts = tune_study_from_dict(tune_data())
     assert best_trial(ts, [t_bad, t_ok, t_fail]) == (t_ok, True)
@@ -227,10 +256,15 @@ def test_sobol_indices_of_an_unused_parameter_are_zero(tmp_path, dist):
     from astsmc_harness.sensitivity import analyze, run_sample, sensitivity_study_from_dict
 
     data = tune_data()
-    data["sensitivity"] = {"n": 4, "seed": 2, "metrics": ["e_ss", "tv_per_s", "cost"], "parameters": {
-        "Plant.disturbance_scale": {"low": 0.0, "high": 2.0},
-        "Controller.anftsmc_h": {"low": 1.0, "high": 9.0},  # ANFTSMC's: ASTSMC does not read it
-    }}
+    data["sensitivity"] = {
+        "n": 4,
+        "seed": 2,
+        "metrics": ["e_ss", "tv_per_s", "cost"],
+        "parameters": {
+            "Plant.disturbance_scale": {"low": 0.0, "high": 2.0},
+            "Controller.anftsmc_h": {"low": 1.0, "high": 9.0},  # ANFTSMC's: ASTSMC does not read it
+        },
+    }
     ss = sensitivity_study_from_dict(data)
     assert ss.n_runs == 16
     s = run_sample(ss, tmp_path, serial=True, fmu_dir=dist, progress=False)
@@ -248,8 +282,10 @@ def test_sensitivity_needs_a_power_of_two():
     from astsmc_harness.sensitivity import sensitivity_study_from_dict
 
     data = tune_data()
-    data["sensitivity"] = {"n": 6, "parameters": {"Plant.m2": {"low": 1.0, "high": 2.0},
-                                                  "Controller.k1": {"low": 0.5, "high": 2.0}}}
+    data["sensitivity"] = {
+        "n": 6,
+        "parameters": {"Plant.m2": {"low": 1.0, "high": 2.0}, "Controller.k1": {"low": 0.5, "high": 2.0}},
+    }
     with pytest.raises(StudyError, match="power of 2"):
         sensitivity_study_from_dict(data)
 
@@ -291,8 +327,27 @@ def test_the_hpc_study_file_runs_unchanged_on_a_local_cluster(tmp_path, dist):
     from astsmc_harness.__main__ import main
 
     out = tmp_path / "out"
-    code = main(["tune", "tune-2link", "--cluster", "local", "--workers", "1", "--trials", "2", "--stop", str(STOP),
-                 "--draws", "1", "--no-validate", "--out", str(out), "--fmu-dir", str(dist)])
+    code = main(
+        [
+            "tune",
+            "tune-2link",
+            "--cluster",
+            "local",
+            "--workers",
+            "1",
+            "--trials",
+            "2",
+            "--stop",
+            str(STOP),
+            "--draws",
+            "1",
+            "--no-validate",
+            "--out",
+            str(out),
+            "--fmu-dir",
+            str(dist),
+        ]
+    )
     assert code == 0
     rows = read_results(out / "runs" / "results.csv")
     assert len(rows) == 2 and all(r["status"] == "ok" for r in rows)
