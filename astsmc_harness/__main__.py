@@ -56,15 +56,15 @@ def cmd_run(args) -> int:
     sc = load_scenario(args.scenario)
     out_dir = prepare_output_folder(Path(args.out) if args.out else OUT_DIR / sc.slug, force=args.force)
     if sc.kind == "surface":
-        res = simulate_surfaces(**surface_params(sc))
+        surf = simulate_surfaces(**surface_params(sc))
         from .results import SimulationResult
 
-        SimulationResult(res.to_columns()).to_csv(out_dir / "surface.csv")
+        SimulationResult(surf.to_columns()).to_csv(out_dir / "surface.csv")
         write_json(
             out_dir / "metrics.json",
-            {"scenario": sc.id, "params": res.params, "curves": {c.label: c.metrics for c in res.curves}},
+            {"scenario": sc.id, "params": surf.params, "curves": {c.label: c.metrics for c in surf.curves}},
         )
-        print(text_table(*surface_rows(Outcome(sc, surface=res))))
+        print(text_table(*surface_rows(Outcome(sc, surface=surf))))
         print(f"\nwrote {out_dir / 'surface.csv'} and {out_dir / 'metrics.json'}")
         return 0
     overrides = _overrides(args.set)

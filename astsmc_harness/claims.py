@@ -14,9 +14,11 @@ numbers it rests on:
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -128,12 +130,13 @@ def check_lower(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
     flags, ev = [], []
     for metric in c["metrics"]:
         va, vb = _joint_values(ctx.metrics(a), metric), _joint_values(ctx.metrics(b), metric)
-        for j, (x, y) in enumerate(zip(va, vb)):
+        for j, (x, y) in enumerate(zip(va, vb, strict=True)):
             ok = x < y
             flags.append(ok)
             where = f", joint {j + 1}" if len(va) > 1 else ""
             ev.append(
-                f"{_label(metric)}{where}: {ctx.label(a)} {fmt(x)} vs {ctx.label(b)} {fmt(y)} → {'lower' if ok else 'not lower'}"
+                f"{_label(metric)}{where}: {ctx.label(a)} {fmt(x)} vs {ctx.label(b)} {fmt(y)} "
+                f"→ {'lower' if ok else 'not lower'}"
             )
     return flags, ev, f"{a} below {b} for each metric and joint"
 
@@ -143,7 +146,7 @@ def check_greater(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
     flags, ev = [], []
     for metric in c["metrics"]:
         va, vb = _joint_values(ctx.metrics(a), metric), _joint_values(ctx.metrics(b), metric)
-        for x, y in zip(va, vb):
+        for x, y in zip(va, vb, strict=True):
             ok = x is not None and y is not None and x >= factor * y
             flags.append(ok)
             ratio = x / y if (x is not None and y not in (None, 0)) else float("nan")
@@ -170,10 +173,11 @@ def check_sweep_lowest(ctx: Context, c: dict) -> tuple[list[bool], list[str], st
     sw = ctx.sweeps[c["sweep"]]
     best, among = c["best"], list(c["among"])
     flags, ev = [], []
-    holds_at, fails_at = [], []
+    holds_at: list[Any] = []
+    fails_at: list[Any] = []
     for metric in c["metrics"]:
         base = {r: _joint_values(sw["baseline"][r], metric) for r in among}
-        for value, m in zip(sw["values"], sw["runs"][best]):
+        for value, m in zip(sw["values"], sw["runs"][best], strict=True):
             vb = _joint_values(m, metric)
             ok = all(vb[j] < base[r][j] for r in among for j in range(len(vb)))
             flags.append(ok)
@@ -235,7 +239,8 @@ def check_settles(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
     a, b, ta = _window_change(t, L, w)
     rel = abs(b - a) / max(abs(b), 1e-300)
     ev = [
-        f"{ctx.label(c['run'])}: L({fmt(ta)} s) = {fmt(a)}, L({fmt(float(t[-1]))} s) = {fmt(b)}: relative change {fmt(rel)}"
+        f"{ctx.label(c['run'])}: L({fmt(ta)} s) = {fmt(a)}, L({fmt(float(t[-1]))} s) = {fmt(b)}: "
+        f"relative change {fmt(rel)}"
     ]
     return [rel < tol], ev, f"L changes by less than {tol:g} (relative) over the last {w:g} s"
 
@@ -287,8 +292,8 @@ def check_surface_closer(ctx: Context, c: dict) -> tuple[list[bool], list[str], 
     metric, thr = c["metric"], float(c["threshold"])
     curves = _theta_curves(ctx)
     vals = [cv.metrics[metric] for cv in curves]
-    mono = all(b < a for a, b in zip(vals, vals[1:]))
-    ev = ["; ".join(f"θ = {fmt(cv.theta)}: {metric} = {fmt(v)}" for cv, v in zip(curves, vals))]
+    mono = all(b < a for a, b in itertools.pairwise(vals))
+    ev = ["; ".join(f"θ = {fmt(cv.theta)}: {metric} = {fmt(v)}" for cv, v in zip(curves, vals, strict=True))]
     return [mono, vals[-1] < thr], ev, f"{metric} decreases as θ decreases, and is < {thr:g} for the smallest θ"
 
 
@@ -297,10 +302,11 @@ def check_surface_faster(ctx: Context, c: dict) -> tuple[list[bool], list[str], 
     curves = _theta_curves(ctx)
     vals = [cv.metrics[metric] for cv in curves]
     ft = next(cv for cv in ctx.surface.curves if cv.theta is None)
-    mono = all((not math.isnan(b)) and (math.isnan(a) or b < a) for a, b in zip(vals, vals[1:]))
+    mono = all((not math.isnan(b)) and (math.isnan(a) or b < a) for a, b in itertools.pairwise(vals))
     ev = [
-        "; ".join(f"θ = {fmt(cv.theta)}: {metric} = {fmt(v)} s" for cv, v in zip(curves, vals))
-        + f"; fast terminal: {fmt(ft.metrics[metric])} s (exact reaching time of e = 0: {fmt(ft.metrics['t_reach_exact'])} s)"
+        "; ".join(f"θ = {fmt(cv.theta)}: {metric} = {fmt(v)} s" for cv, v in zip(curves, vals, strict=True))
+        + f"; fast terminal: {fmt(ft.metrics[metric])} s "
+        f"(exact reaching time of e = 0: {fmt(ft.metrics['t_reach_exact'])} s)"
     ]
     return [mono], ev, f"{metric} (first time |e| ≤ threshold) decreases as θ decreases"
 
@@ -309,7 +315,7 @@ def check_surface_singularity(ctx: Context, c: dict) -> tuple[list[bool], list[s
     ft = next(cv for cv in ctx.surface.curves if cv.theta is None)
     at = ft.metrics["wp_dot_at"]
     grows = [at[k] for k in sorted(at, key=lambda s: -float(s))]
-    ft_unbounded = all(b > 5 * a for a, b in zip(grows, grows[1:]))
+    ft_unbounded = all(b > 5 * a for a, b in itertools.pairwise(grows))
     curves = _theta_curves(ctx)
     bounded = all(math.isfinite(cv.metrics["max_abs_wp_dot"]) for cv in curves)
     ev = [

@@ -31,7 +31,8 @@ import os
 import signal
 import sys
 import threading
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from .errors import HarnessError
 

@@ -14,14 +14,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+if TYPE_CHECKING:
+    from .results import SimulationResult
 
 COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
 _SAVE = {"dpi": 110, "metadata": {"Software": None}}  # no version string: stable files
@@ -56,7 +60,7 @@ def surface_figure(result, path: Path, title: str = "5.1: convergence on the sli
     axes[1].set_ylabel("ė")
     axes[2].set_ylabel("|e| (log)")
     axes[2].set_ylim(1e-12, 10)
-    for ax, tag in zip(axes, "abc"):
+    for ax, tag in zip(axes, "abc", strict=True):
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         ax.set_title(f"({tag})")
@@ -100,7 +104,7 @@ def own_panel_runs(tvs: Mapping[str, float], ratio: float = OWN_PANEL_RATIO) -> 
 
 
 def tracking_figure(
-    runs: Mapping[str, object],
+    runs: Mapping[str, SimulationResult],
     labels: Mapping[str, str],
     path: Path,
     title: str = "",
@@ -126,8 +130,8 @@ def tracking_figure(
         t = first["time"]
         ax_q.plot(t, first[f"Trajectory.q_ref[{j}]"], "k--", lw=1.4, label="reference", zorder=10)
         errors = {n: runs[n][f"Plant.q_true[{j}]"] - runs[n][f"Trajectory.q_ref[{j}]"] for n in names}
-        z_e = dict(zip(names, _smooth_on_top([total_variation(errors[n]) for n in names])))
-        z_tau = dict(zip(names, _smooth_on_top([tv[n][j - 1] for n in names])))
+        z_e = dict(zip(names, _smooth_on_top([total_variation(errors[n]) for n in names]), strict=True))
+        z_tau = dict(zip(names, _smooth_on_top([tv[n][j - 1] for n in names]), strict=True))
         for i, name in enumerate(names):
             r = runs[name]
             col = COLORS[i % len(COLORS)]
@@ -183,14 +187,18 @@ def _log_s(r) -> np.ndarray:
     return np.maximum(_s_norm(r), 1e-16)
 
 
-def _s_zorders(runs: Mapping[str, object]) -> dict[str, int]:
+def _s_zorders(runs: Mapping[str, SimulationResult]) -> dict[str, int]:
     """The noisiest ‖s‖ (total variation of log ‖s‖) at the back."""
     names = list(runs)
-    return dict(zip(names, _smooth_on_top([total_variation(np.log10(_log_s(runs[n]))) for n in names])))
+    return dict(zip(names, _smooth_on_top([total_variation(np.log10(_log_s(runs[n]))) for n in names]), strict=True))
 
 
 def adaptation_figure(
-    runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None, title: str = ""
+    runs: Mapping[str, SimulationResult],
+    labels: Mapping[str, str],
+    path: Path,
+    sigma: float | None = None,
+    title: str = "",
 ) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(13, 4))
     z = _s_zorders(runs)
@@ -212,12 +220,16 @@ def adaptation_figure(
 
 
 def noise_figure(
-    runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None, title: str = ""
+    runs: Mapping[str, SimulationResult],
+    labels: Mapping[str, str],
+    path: Path,
+    sigma: float | None = None,
+    title: str = "",
 ) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(16, 4))
     names = list(runs)
     e1 = {n: runs[n]["Plant.q_true[1]"] - runs[n]["Trajectory.q_ref[1]"] for n in names}
-    z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names])))
+    z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names]), strict=True))
     z_s = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
         col = COLORS[i % len(COLORS)]
@@ -229,7 +241,7 @@ def noise_figure(
     _symlog_error_axis(axes[0], "e1 = q1 − q1,ref [rad]")
     axes[1].set_ylabel(L_LABEL)
     axes[2].set_ylabel(S_LABEL)
-    for ax, tag in zip(axes, "abc"):
+    for ax, tag in zip(axes, "abc", strict=True):
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
@@ -246,7 +258,7 @@ def sweep_figure(
 
     values = np.array([float(v) for v in sweep["values"]])
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4), squeeze=False)
-    for ax, metric in zip(axes[0], metrics):
+    for ax, metric in zip(axes[0], metrics, strict=True):
         k = 0
         for name, series in sweep["runs"].items():
             nj = len(series[0]["joints"])

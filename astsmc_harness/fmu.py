@@ -22,11 +22,13 @@ import shutil
 import tempfile
 import weakref
 from collections import deque
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import printLogMessage
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -34,8 +36,6 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
-from fmpy import calloc, free
-from fmpy.fmi1 import printLogMessage
 
 from .errors import FmuCallError, ScenarioError
 from .values import number
@@ -57,7 +57,7 @@ _STATUS_LABELS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 # registers one dispatcher that lives as long as the process and routes each message by the
 # componentEnvironment of its instance; messages of instances it does not know (other fmpy
 # users in the same process) are printed as fmpy's default logger prints them.
-_LOG_SINKS: dict[int, "weakref.ref"] = {}
+_LOG_SINKS: dict[int, weakref.ref] = {}
 _LOG_KEYS = itertools.count(1)
 
 
@@ -77,7 +77,7 @@ _FREE = fmi2CallbackFreeMemoryTYPE(free)
 
 # Components still open at interpreter exit are closed then, so that their extraction folders
 # go even when a caller forgot close() (garbage collection at exit is not guaranteed).
-_OPEN: "weakref.WeakSet" = weakref.WeakSet()
+_OPEN: weakref.WeakSet = weakref.WeakSet()
 
 
 @atexit.register
@@ -106,7 +106,8 @@ class ModelInfo:
         self.path = Path(fmu_path)
         if not self.path.is_file():
             raise FileNotFoundError(
-                f"{role}: FMU not found at {self.path} (build them with ./build-fmu.sh, or name their folder with --fmus DIR or $ASTSMC_DIST)"
+                f"{role}: FMU not found at {self.path} (build them with ./build-fmu.sh, "
+                "or name their folder with --fmus DIR or $ASTSMC_DIST)"
             )
         md = read_model_description(str(self.path), validate=False)
         if md.coSimulation is None:
@@ -210,7 +211,7 @@ class ModelInfo:
         if isinstance(value, (list, tuple)):
             if len(value) != len(elements):
                 raise ScenarioError(f"{self.role}.{name} has {len(elements)} elements; got {len(value)} values")
-            return list(zip(elements, value))
+            return list(zip(elements, value, strict=True))
         return [(e, value) for e in elements]
 
     def convert(self, name: str, value: Any):
@@ -425,7 +426,9 @@ class FmuComponent(ModelInfo):
             except Exception:
                 pass
         self._instantiated = False
-        _LOG_SINKS.pop(getattr(self, "_log_key", None), None)
+        key = getattr(self, "_log_key", None)  # None when the instance failed before its callbacks
+        if key is not None:
+            _LOG_SINKS.pop(key, None)
         if self.unzipdir is not None:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             self.unzipdir = None
@@ -467,17 +470,17 @@ class FmuComponent(ModelInfo):
             v = self.variable(name)
             vr = (ctypes.c_uint * 1)(v.valueReference)
             if v.type == "Real":
-                val = (ctypes.c_double * 1)()
-                self.check(self._get_real(self._c, vr, 1, val), "fmi2GetReal")
-                out[name] = float(val[0])
+                real = (ctypes.c_double * 1)()
+                self.check(self._get_real(self._c, vr, 1, real), "fmi2GetReal")
+                out[name] = float(real[0])
             elif v.type in ("Integer", "Enumeration"):
-                val = (ctypes.c_int * 1)()
-                self.check(self._get_integer(self._c, vr, 1, val), "fmi2GetInteger")
-                out[name] = int(val[0])
+                integer = (ctypes.c_int * 1)()
+                self.check(self._get_integer(self._c, vr, 1, integer), "fmi2GetInteger")
+                out[name] = int(integer[0])
             elif v.type == "Boolean":
-                val = (ctypes.c_int * 1)()
-                self.check(self._get_boolean(self._c, vr, 1, val), "fmi2GetBoolean")
-                out[name] = bool(val[0])
+                flag = (ctypes.c_int * 1)()
+                self.check(self._get_boolean(self._c, vr, 1, flag), "fmi2GetBoolean")
+                out[name] = bool(flag[0])
         return out
 
     # ----- fast buffer calls (the co-simulation loop) ---------------------------------------
@@ -496,7 +499,7 @@ class FmuComponent(ModelInfo):
             if status:
                 check(status, "fmi2GetReal")
 
-        read.keep = (vr, out)  # keep buffers alive with the closure
+        read.keep = (vr, out)  # type: ignore[attr-defined]  # the buffers live as long as the closure
         return read
 
     def real_writer(self, names: Sequence[str], src: np.ndarray):
@@ -513,7 +516,7 @@ class FmuComponent(ModelInfo):
             if status:
                 check(status, "fmi2SetReal")
 
-        write.keep = (vr, src)
+        write.keep = (vr, src)  # type: ignore[attr-defined]  # the buffers live as long as the closure
         return write
 
     def stepper(self):

@@ -8,8 +8,9 @@ reports the same verdict as its output ``gain_condition_ok``;
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from .values import number
 

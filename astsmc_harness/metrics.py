@@ -33,7 +33,7 @@ controller without one) and ``tau_sq_total`` = ``∫ ‖τ‖² dt``.
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -150,7 +150,7 @@ def run_metrics(
 ) -> dict:
     """Metrics of a run: ``{"joints": [{...joint 1...}, ...], "L_final": .., ...}``."""
     joints = []
-    for j, (e, tau) in enumerate(zip(errors, taus)):
+    for j, (e, tau) in enumerate(zip(errors, taus, strict=True)):
         cmd = tau_cmds[j] if tau_cmds is not None else None
         joints.append(joint_metrics(t, e, tau, cmd, t_ss=t_ss))
     out: dict = {"t_ss": t_ss, "joints": joints}

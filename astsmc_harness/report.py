@@ -12,14 +12,15 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 from . import figures
 from .claims import ClaimResult, Context, evaluate_all, fmt
-from .metrics import LABELS
 from .errors import OutputFolderError
+from .metrics import LABELS
 from .paths import OUT_DIR
 from .results import SimulationResult, prepare_output_folder, write_json
 from .scenario import Scenario, list_scenarios, load_scenario, parse_connect
@@ -121,7 +122,7 @@ def count_runs(scenarios: Iterable[Scenario], sweeps: bool = True) -> int:
 
 def surface_params(sc: Scenario) -> dict:
     s = dict(sc.surface)
-    out = {
+    out: dict[str, Any] = {
         k: number(s[k], f"5.1 {k}")
         for k in ("e0", "alpha", "hbar1", "hbar2", "c1", "c2", "b1", "b2", "stop", "dt")
         if k in s
@@ -142,6 +143,8 @@ def run_scenario_outcome(
     if sc.kind == "surface":
         out.surface = simulate_surfaces(**surface_params(sc))
     else:
+        if runner is None:
+            raise ValueError(f"scenario {sc.id}: a closed-loop scenario needs a Runner")
         wanted = [r.name for r in sc.runs] if only_runs is None else [sc.run(r).name for r in only_runs]
         for name in wanted:
             res = runner.run(sc, name)
@@ -154,7 +157,7 @@ def run_scenario_outcome(
             }
         if sweeps:
             for sw in sc.sweeps:
-                entry = {
+                entry: dict[str, Any] = {
                     "parameter": sw.parameter,
                     "label": sw.label,
                     "values": list(sw.values),
@@ -249,7 +252,7 @@ def metrics_rows(out: Outcome, keys: Iterable[str] = TABLE_KEYS) -> tuple[list[s
     keys = list(keys)
     header = ["run", "joint"] + [f"{LABELS[k][0]} [{LABELS[k][1]}]" for k in keys] + ["L(T)", "max L"]
     rows = []
-    for name, r in out.runs.items():
+    for r in out.runs.values():
         m = r["metrics"]
         for j, jm in enumerate(m["joints"]):
             row = [r["label"], str(j + 1)] + [fmt(jm[k]) for k in keys]
@@ -269,13 +272,15 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
 
 def text_table(header: list[str], rows: list[list[str]]) -> str:
     widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
-    line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))
     sep = "  ".join("-" * w for w in widths)
-    body = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]
+    body = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     return "\n".join([line, sep] + body)
 
 
 def surface_rows(out: Outcome) -> tuple[list[str], list[list[str]]]:
+    if out.surface is None:
+        raise ValueError(f"scenario {out.scenario.id}: no surface result")
     header = [
         "surface",
         "t(|e|≤1e-2) [s]",
@@ -313,7 +318,7 @@ def sweep_rows(sw: Mapping) -> tuple[list[str], list[list[str]]]:
     )
     rows = []
     for name, series in sw["runs"].items():
-        for v, m in zip(sw["values"], series):
+        for v, m in zip(sw["values"], series, strict=True):
             rows.append(
                 [name, fmt(float(v))] + [fmt(jm[k]) for k in metrics for jm in m["joints"]] + [fmt(m["L_peak"])]
             )
@@ -481,17 +486,20 @@ def write_markdown(
     )
     add(commit_line(state if state is not None else source_state(out_dir)))
     add(
-        f"- Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs (scenarios and sweeps) "
-        f"in {wall:.1f} s wall time, 5.1 included.{stop_note}"
+        f"- Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs "
+        f"(scenarios and sweeps) in {wall:.1f} s wall time, 5.1 included.{stop_note}"
     )
     add(
-        "- scenario files: `astsmc_harness/scenarios/*.toml`; metrics and verdicts as JSON: [`metrics.json`](metrics.json)."
+        "- scenario files: `astsmc_harness/scenarios/*.toml`; "
+        "metrics and verdicts as JSON: [`metrics.json`](metrics.json)."
     )
     add(
-        "- tracking error `e = q_true − q_ref` (noise-free position); integrals of `e` by the trapezoidal rule, of `τ` exactly under the"
+        "- tracking error `e = q_true − q_ref` (noise-free position); "
+        "integrals of `e` by the trapezoidal rule, of `τ` exactly under the"
     )
     add(
-        '  zero-order hold; "t≥t_ss" is the steady-state window (t_ss = 10 s); `TV(τ)` = Σ|τ_{k+1} − τ_k| (chattering index);'
+        '  zero-order hold; "t≥t_ss" is the steady-state window (t_ss = 10 s); '
+        "`TV(τ)` = Σ|τ_{k+1} − τ_k| (chattering index);"
     )
     add("  `t_sat` = time with the command outside the torque limits; `L` only for the super-twisting controllers.")
     add("")
@@ -523,7 +531,8 @@ def write_markdown(
             )
             if exp:
                 add(
-                    f"Runs: {exp.get('stop'):g} s at h = {exp.get('step'):g} s, master {exp.get('master')}. Wall time per run: "
+                    f"Runs: {exp.get('stop'):g} s at h = {exp.get('step'):g} s, master {exp.get('master')}. "
+                    "Wall time per run: "
                     + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s" for r in o.runs.values())
                     + "."
                 )
@@ -537,12 +546,13 @@ def write_markdown(
             }
             if gc:
                 add(
-                    "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU (`gain_condition_ok`): "
+                    "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` "
+                    "as reported by the controller FMU (`gain_condition_ok`): "
                     + ", ".join(f"{k}: {v}" for k, v in gc.items())
                     + "."
                 )
                 add("")
-        for name, sw in o.sweeps.items():
+        for sw in o.sweeps.values():
             add(f"### Sweep of {sw['parameter']} ({sw.get('label', '')})")
             add("")
             add(markdown_table(*sweep_rows(sw)))

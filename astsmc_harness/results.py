@@ -5,8 +5,9 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class SimulationResult:
         return path
 
     @classmethod
-    def from_csv(cls, path: str | Path) -> "SimulationResult":
+    def from_csv(cls, path: str | Path) -> SimulationResult:
         with open(path, newline="") as f:
             header = next(csv.reader(f))
         arr = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)

@@ -37,9 +37,10 @@ from __future__ import annotations
 
 import copy
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from .errors import ScenarioError
 from .paths import FMU_FILES, SCENARIO_DIR, canonical_role
@@ -63,7 +64,7 @@ class Experiment:
     def n_steps(self) -> int:
         return int(round((self.stop - self.start) / self.step))
 
-    def replace(self, **changes) -> "Experiment":
+    def replace(self, **changes) -> Experiment:
         data = {k: getattr(self, k) for k in ("start", "stop", "step", "master", "t_ss")}
         data.update({k: v for k, v in changes.items() if v is not None})
         return make_experiment(data, "experiment")

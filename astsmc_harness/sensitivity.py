@@ -30,9 +30,10 @@ import csv
 import dataclasses
 import math
 import tomllib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -86,7 +87,7 @@ class SensitivityStudy:
     def runs(self) -> list[StudyRun]:
         out = []
         for i, row in enumerate(self.sample()):
-            values = {p.key: float(v) for p, v in zip(self.parameters, row)}
+            values = {p.key: float(v) for p, v in zip(self.parameters, row, strict=True)}
             out.append(StudyRun(f"s{i:05d}", f"sample {i}", self.run.base_run, {**self.run.set, **values}))
         return out
 
@@ -213,7 +214,7 @@ def sobol_figure(path: Path, ss: SensitivityStudy, result: Mapping) -> Path:
     names = [p.key.removeprefix("Controller.") + (" (log)" if p.log else "") for p in ss.parameters]
     fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(4.2 * max(1, len(metrics)), 3.4), squeeze=False)
     x = np.arange(len(names))
-    for ax, m in zip(axes[0], metrics):
+    for ax, m in zip(axes[0], metrics, strict=True):
         v = result["metrics"][m]
         ax.bar(x - 0.2, v["S1"], 0.4, yerr=v["S1_conf"], capsize=3, label="first order S1", color="tab:blue")
         ax.bar(x + 0.2, v["ST"], 0.4, yerr=v["ST_conf"], capsize=3, label="total ST", color="tab:orange")

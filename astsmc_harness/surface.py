@@ -129,7 +129,7 @@ def _integrate(rate, e0: float, t: np.ndarray, stop_at_zero: bool, rtol: float, 
         def crossing(_t, y):
             return y[0]
 
-        crossing.terminal = True
+        crossing.terminal = True  # type: ignore[attr-defined]  # solve_ivp reads the event function's attribute
         events = [crossing]
     sol = solve_ivp(
         rhs,
@@ -185,12 +185,14 @@ def simulate_surfaces(
     e_ft = _integrate(lambda e: fast_terminal_rate(e, c1, c2, p), e0, t, True, rtol, atol)
     ft_edot = np.array([fast_terminal_rate(x, c1, c2, p) for x in e_ft])
     with np.errstate(divide="ignore", invalid="ignore"):
-        ft_wp = np.array([fast_terminal_wp_dot(x, v, c2, p) if x != 0 else np.nan for x, v in zip(e_ft, ft_edot)])
+        ft_wp = np.array(
+            [fast_terminal_wp_dot(x, v, c2, p) if x != 0 else np.nan for x, v in zip(e_ft, ft_edot, strict=True)]
+        )
     ft = Curve("fast_terminal", None, e_ft, ft_edot, ft_wp)
     for theta in thetas:
         e = _integrate(lambda x, th=theta: proposed_rate(x, alpha, th, hbar1, hbar2), e0, t, False, rtol, atol)
         edot = np.array([proposed_rate(x, alpha, theta, hbar1, hbar2) for x in e])
-        wp = np.array([proposed_wp_dot(x, v, alpha, theta, hbar2) for x, v in zip(e, edot)])
+        wp = np.array([proposed_wp_dot(x, v, alpha, theta, hbar2) for x, v in zip(e, edot, strict=True)])
         curves.append(Curve(f"theta={theta:g}", float(theta), e, edot, wp))
     curves.append(ft)
 

@@ -42,9 +42,10 @@ after the final exchange, without a further step.
 from __future__ import annotations
 
 import time as _time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -290,7 +291,7 @@ class ClosedLoop:
             comp.close()
         self.components = {}
 
-    def __enter__(self) -> "ClosedLoop":
+    def __enter__(self) -> ClosedLoop:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -341,7 +342,7 @@ class ClosedLoop:
             role = canonical_role(comp_name)
             resolved[role] = self.components[role].resolve(table)  # validate all before touching FMUs
         check_wiring(self.components, resolved, self.held_inputs, self.connections, self.wiring_problems)
-        for role, comp in self.components.items():
+        for comp in self.components.values():
             if self._used:
                 comp.reset()
             comp.setup(exp.start, exp.stop)
@@ -436,14 +437,15 @@ class ClosedLoop:
                 zero_start = jacobi_init == "zero"
                 for k in range(n):
                     t = times[k]
+                    # the outputs at t_k, before any input of t_k
                     rt()
                     rc()
-                    rp()  # noqa: E702 - the outputs at t_k, before any input of t_k
+                    rp()
                     if record:
                         data[k] = row
                     if k == 0 and zero_start:
                         # fmpy's SSP master: every connection holds 0 for the first step.
-                        for idx, buf, writer in self._gather.values():
+                        for _, buf, writer in self._gather.values():
                             buf[:] = 0.0
                             writer()
                     else:
@@ -458,7 +460,7 @@ class ClosedLoop:
                 t = times[n]
                 rt()
                 rc()
-                rp()  # noqa: E702
+                rp()
             data[n if record else 0] = row
         except FmuCallError as exc:
             if exc.time is None:

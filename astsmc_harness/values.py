@@ -11,19 +11,20 @@ import ast
 import math
 import operator
 import tomllib
+from collections.abc import Callable
 from typing import Any
 
 from .errors import ScenarioError
 
 _CONSTANTS = {"pi": math.pi, "e": math.e}
-_BINOPS = {
+_BINOPS: dict[type[ast.operator], Callable[[float, float], float]] = {
     ast.Add: operator.add,
     ast.Sub: operator.sub,
     ast.Mult: operator.mul,
     ast.Div: operator.truediv,
     ast.Pow: operator.pow,
 }
-_UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+_UNARY: dict[type[ast.unaryop], Callable[[float], float]] = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 
 
 def _eval(node: ast.AST) -> float:

@@ -70,7 +70,8 @@ def _start_cluster(args, spec):
 
 def _command_line(args, study) -> str:
     """The command that regenerates a summary (paths relative to the current directory when inside)."""
-    from ..paths import STUDY_DIR, display_path as rel
+    from ..paths import STUDY_DIR
+    from ..paths import display_path as rel
 
     builtin = study.path is not None and study.path.parent == STUDY_DIR
     parts = ["astsmc sweep", study.name if builtin else rel(study.path)]
@@ -299,7 +300,8 @@ def _cmd_tune(args) -> int:
             tuned_scenario_text(ts, s.best.params, f"Trial {s.best.number}, cost {s.best.value:.5g}."), encoding="utf-8"
         )
         print(
-            f"tuned scenario: {sc_path}  (run it: python -m astsmc_harness run {_rel(sc_path)} --run {ts.run.name}-tuned)"
+            f"tuned scenario: {sc_path}  "
+            f"(run it: python -m astsmc_harness run {_rel(sc_path)} --run {ts.run.name}-tuned)"
         )
         print(
             f"best trial #{s.best.number}: cost {s.best.value:.5g}, (11) {'holds' if s.best_feasible else 'VIOLATED'}; "

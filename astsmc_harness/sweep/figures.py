@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -42,10 +42,18 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+_AGGREGATE: dict[str, Callable[[np.ndarray], Any]] = {
+    "median": np.median,
+    "mean": np.mean,
+    "min": np.min,
+    "max": np.max,
+}
+
+
 def _agg(values: np.ndarray, how: str) -> float:
     if values.size == 0:
         return float("nan")
-    return float({"median": np.median, "mean": np.mean, "min": np.min, "max": np.max}[how](values))
+    return float(_AGGREGATE[how](values))
 
 
 def heatmap_figure(
@@ -55,7 +63,7 @@ def heatmap_figure(
     xs = sorted_values(r.get(x) for r in ok)
     ys = sorted_values(r.get(y) for r in ok)
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.6 * len(metrics), 3.9), squeeze=False)
-    for ax, m in zip(axes[0], metrics):
+    for ax, m in zip(axes[0], metrics, strict=True):
         cells: dict[tuple, list] = defaultdict(list)
         for r in ok:
             v = value(r, m)
@@ -109,12 +117,14 @@ def histogram_figure(
     if order:
         groups = {k: groups[k] for k in order if k in groups} | {k: v for k, v in groups.items() if k not in order}
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.6 * len(metrics), 4.0), squeeze=False)
-    for ax, m in zip(axes[0], metrics):
+    for ax, m in zip(axes[0], metrics, strict=True):
         every = finite(value(r, m) for r in ok)
         log = _log_ok(every)
         if every.size == 0:
             continue
-        bins = np.geomspace(every.min(), every.max(), 40) if log else np.linspace(every.min(), every.max(), 40)
+        bins: np.ndarray | int = (
+            np.geomspace(every.min(), every.max(), 40) if log else np.linspace(every.min(), every.max(), 40)
+        )
         if every.min() == every.max():
             bins = 10
         for i, (g, grows) in enumerate(groups.items()):

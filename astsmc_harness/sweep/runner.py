@@ -29,7 +29,7 @@ import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ScenarioError
 from ..fmu import ModelInfo
@@ -49,6 +49,9 @@ from .storage import (
     write_parquet,
 )
 from .study import RunPoint, Study, StudyError
+
+if TYPE_CHECKING:
+    from ..system import ClosedLoop
 
 _PLUGIN_PREFIX = "astsmc-sweep-fmus-"
 
@@ -78,7 +81,7 @@ class BatchRunner:
     def __init__(self, fmus: Mapping[str, str | Path], worker: str = "local"):
         self.fmus = {canonical_role(r): Path(p) for r, p in fmus.items()}
         self.worker = worker
-        self._loop = None
+        self._loop: ClosedLoop | None = None
         self.sessions = 0
         self.runs = 0
 
@@ -190,7 +193,7 @@ def run_study(
     fmu_dir: str | Path | None = None,
     progress: bool | None = None,
     limit: int | None = None,
-    runner: "BatchRunner | None" = None,
+    runner: BatchRunner | None = None,
 ) -> SweepSummary:
     """Run the runs of ``study`` that ``out_dir/results.csv`` lacks; return what was done.
 
@@ -225,7 +228,7 @@ def run_study(
     state = {"ran": 0, "failed": 0, "batches": 0}
 
     def record(batch_points: Sequence[RunPoint], results: Sequence[Mapping], task_done: bool = True) -> None:
-        rows = [result_row(p, r) for p, r in zip(batch_points, results)]
+        rows = [result_row(p, r) for p, r in zip(batch_points, results, strict=True)]
         with _sigint_deferred():  # Ctrl-C lands after the rows, never inside one
             writer.append(rows)
         nfail = sum(1 for r in rows if r["status"] != STATUS_OK)
@@ -245,7 +248,7 @@ def run_study(
         if pending:
             if serial:
                 own_runner = runner is None
-                serial_runner = BatchRunner(paths) if own_runner else runner
+                serial_runner = runner if runner is not None else BatchRunner(paths)
                 try:
                     size = batch_size or study.batch_size or 8
                     for chunk in _batches(pending, size):

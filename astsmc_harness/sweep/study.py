@@ -82,7 +82,7 @@ class Distribution:
     args: tuple  # (low, high) | (mean, std) | (values,)
 
     @classmethod
-    def from_spec(cls, spec: Any, where: str) -> "Distribution":
+    def from_spec(cls, spec: Any, where: str) -> Distribution:
         if not isinstance(spec, Mapping) or "dist" not in spec:
             raise StudyError(f"{where}: expected a table {{dist = ..., ...}} (one of {', '.join(DISTRIBUTIONS)})")
         kind = str(spec["dist"]).lower()
@@ -200,7 +200,7 @@ class Study:
         if not self.grid:
             return [{}]
         keys = list(self.grid)
-        return [dict(zip(keys, combo)) for combo in itertools.product(*(self.grid[k] for k in keys))]
+        return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(self.grid[k] for k in keys))]
 
     @property
     def n_draws(self) -> int:
@@ -539,7 +539,7 @@ AGGREGATES = ("median", "mean", "min", "max")
 ROW_COLUMNS = ("run", "grid_index", "draw", "seed", "status", "sim_s", "run_s")
 
 
-def summary_spec_problems(study: "Study") -> list[str]:
+def summary_spec_problems(study: Study) -> list[str]:
     """What is wrong with the study's ``[[figures]]`` and ``[[tables]]`` (empty: all good).
 
     Checked when the study is loaded, so that a bad figure stops the sweep before its first

@@ -249,7 +249,8 @@ def write_summary(
         lines += [study.description, ""]
     lines += [
         f"- study file: `{man.get('file', study.path)}`; scenario {study.scenario.id}; runs: {', '.join(runs)}",
-        f"- experiment: {exp.start:g}–{exp.stop:g} s, step {exp.step:g} s, {exp.master}; steady state t ≥ {exp.t_ss:g} s",
+        f"- experiment: {exp.start:g}–{exp.stop:g} s, step {exp.step:g} s, {exp.master}; "
+        f"steady state t ≥ {exp.t_ss:g} s",
     ]
     if study.grid:
         lines.append(

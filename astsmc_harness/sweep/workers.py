@@ -74,6 +74,6 @@ def run_batch_on_worker(plugin_name: str, tasks: list[dict]) -> list[dict]:
 
     worker = get_worker()
     plugin = worker.plugins.get(plugin_name)
-    if plugin is None:
+    if not isinstance(plugin, SweepFmus):
         raise RuntimeError(f"worker {worker.name}: plugin {plugin_name} is not registered")
     return plugin.runner().run(tasks)

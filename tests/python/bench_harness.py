@@ -55,11 +55,11 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
-
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
 from astsmc_harness.fmu import FmuComponent
 from astsmc_harness.paths import dist_dir
+
+REPO = Path(__file__).resolve().parents[2]
 
 LAWS = ("ASTSMC", "ANFTSMC", "ANSMC")
 SSP = "5.2-robustness.ssp"
@@ -491,7 +491,10 @@ def main(argv=None) -> int:
         names = {role: comp.names("output") for role, comp in loop.components.items()}
         for law in LAWS:
             for record in (True, False):
-                c, w, res = timed(lambda: run_scenario(loop, sc, law, progress=False, record=record), args.repeat)
+                c, w, res = timed(
+                    lambda law=law, record=record: run_scenario(loop, sc, law, progress=False, record=record),
+                    args.repeat,
+                )
                 harness[(law, record)] = (c, w, res)
     gs = {law: harness[(law, True)][2] for law in LAWS}
     print("harness (Gauss-Seidel, run_scenario):")
@@ -519,10 +522,12 @@ def main(argv=None) -> int:
                 c.close()
     print("\n(iii) per-call floor: the harness's 8 FMI calls per step on Feedthrough:")
     print(
-        f"  raw (fmpy's function pointers)  {f_raw[0] * 1e3:8.1f} ms ({f_raw[1] * 1e3:.1f})  {f_raw[0] / n * 1e6:6.2f} us/step"
+        f"  raw (fmpy's function pointers)  {f_raw[0] * 1e3:8.1f} ms ({f_raw[1] * 1e3:.1f})  "
+        f"{f_raw[0] / n * 1e6:6.2f} us/step"
     )
     print(
-        f"  fmpy FMU2Slave API              {f_api[0] * 1e3:8.1f} ms ({f_api[1] * 1e3:.1f})  {f_api[0] / n * 1e6:6.2f} us/step"
+        f"  fmpy FMU2Slave API              {f_api[0] * 1e3:8.1f} ms ({f_api[1] * 1e3:.1f})  "
+        f"{f_api[0] / n * 1e6:6.2f} us/step"
     )
     out["floor"] = {"raw_cpu_s": f_raw[0], "raw_wall_s": f_raw[1], "api_cpu_s": f_api[0], "api_wall_s": f_api[1]}
 
@@ -603,7 +608,7 @@ def main(argv=None) -> int:
     k = int(round(args.numpy_stop / h))
     print(f"\n(i) plain NumPy loop, {args.numpy_stop:g} s per law:")
     for law in LAWS:
-        c, w, (ts, qs, taus) = timed(lambda: numpy_loop(law, args.numpy_stop, h), 1)
+        c, w, (ts, qs, taus) = timed(lambda law=law: numpy_loop(law, args.numpy_stop, h), 1)
         ref = gs[law]
         dq = max(float(np.max(np.abs(qs[:, j] - ref[f"Plant.q_true[{j + 1}]"][:k]))) for j in range(2))
         numpy_res[law] = (c, w, dq)

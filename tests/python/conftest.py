@@ -93,7 +93,8 @@ def _fake_fmu(path: Path, name: str, variables: list[tuple], enums: dict[str, li
             body = f'<{vtype} start="{start}"/>'
         extra = ' initial="calculated"' if causality == "output" else ""
         lines.append(
-            f'    <ScalarVariable name="{vname}" valueReference="{i}" causality="{causality}" variability="{var}"{extra}>{body}</ScalarVariable>'
+            f'    <ScalarVariable name="{vname}" valueReference="{i}" causality="{causality}" '
+            f'variability="{var}"{extra}>{body}</ScalarVariable>'
         )
         if causality == "output":
             outputs.append(f'      <Unknown index="{i + 1}" dependencies=""/>')

@@ -135,6 +135,7 @@ def test_fmpy_default_logging_still_works_after_a_loop_is_gone(dist, capfd):
     import gc
 
     from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
     from fmpy.fmi2 import FMU2Slave
 
     lp = ClosedLoop(dist)
@@ -151,7 +152,7 @@ def test_fmpy_default_logging_still_works_after_a_loop_is_gone(dist, capfd):
     vr = next(v.valueReference for v in md.modelVariables if v.name == "m1")
     fmu.setReal([vr], [-1.0])
     fmu.enterInitializationMode()
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException):
         fmu.exitInitializationMode()
     fmu.freeInstance()
     import shutil

@@ -20,8 +20,7 @@ import pytest
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
 from astsmc_harness.errors import ScenarioError
 from astsmc_harness.fmu import ModelInfo
-from astsmc_harness.paths import SCENARIO_DIR
-from astsmc_harness.paths import FMU_FILES
+from astsmc_harness.paths import FMU_FILES, SCENARIO_DIR
 from astsmc_harness.system import HELD_INPUTS, check_wiring, plan_connections
 
 REPO = Path(__file__).resolve().parents[2]

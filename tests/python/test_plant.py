@@ -24,9 +24,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from scipy.integrate import solve_ivp
 
-REPO = Path(__file__).resolve().parents[2]
-
 from astsmc_harness.paths import dist_dir
+
+REPO = Path(__file__).resolve().parents[2]
 
 # The paper's true arm (below eq. 37).
 TRUE = dict(m1=0.5, m2=1.5, l1=1.0, l2=0.8, J1=5.0, J2=5.0, g=9.8)
@@ -172,7 +172,7 @@ class Arm:
             self.fmu.exitInitializationMode()
 
     def outputs(self):
-        return dict(zip(OUTPUTS, self.fmu.getReal(self.out_vrs)))
+        return dict(zip(OUTPUTS, self.fmu.getReal(self.out_vrs), strict=True))
 
     def step(self, h, tau):
         self.fmu.setReal(self.tau_vrs, [float(tau[0]), float(tau[1])])

@@ -64,7 +64,8 @@ def test_simulation_progress_line(clock):
     p.update(5.0)
     assert (
         out.getvalue()
-        == "5.2 ASTSMC [######..................]  25.0% t=  5.000/20 s    2.0 s wall,    2.50x real time, ETA   6.0 s\n"
+        == "5.2 ASTSMC [######..................]  25.0% t=  5.000/20 s    2.0 s wall,    2.50x real time, "
+        "ETA   6.0 s\n"
     )
     clock.now += 2.0
     assert p.finish() == pytest.approx(4.0)

@@ -71,7 +71,10 @@ def compare(exe: Path, args: list[str], seed: int) -> dict[str, float]:
     dq = rng.uniform(-2.0, 2.0, (STATES, n))
     ddq = rng.uniform(-5.0, 5.0, (STATES, n))
     tau = rng.uniform(-20.0, 20.0, (STATES, n))
-    stdin = "\n".join(" ".join(repr(float(x)) for x in np.concatenate(row)) for row in zip(q, dq, ddq, tau)) + "\n"
+    stdin = (
+        "\n".join(" ".join(repr(float(x)) for x in np.concatenate(row)) for row in zip(q, dq, ddq, tau, strict=True))
+        + "\n"
+    )
     rows = [np.array([float(x) for x in line.split()]) for line in run(exe, ["eval", *args], stdin).splitlines()]
     assert len(rows) == STATES
     worst = {"M": 0.0, "C dq": 0.0, "G": 0.0, "RNEA": 0.0, "ABA": 0.0}

@@ -121,7 +121,7 @@ def test_failed_runs_give_a_non_zero_status_and_parquet_equals_the_csv(tmp_path,
     assert table.column_names == header
     pq_rows = table.to_pylist()
     assert len(pq_rows) == len(csv_rows) == 8
-    for a, b in zip(csv_rows, pq_rows):
+    for a, b in zip(csv_rows, pq_rows, strict=True):
         assert a.keys() == b.keys()
         for k in a:
             assert _same(a[k], b[k]), (k, a[k], b[k])
