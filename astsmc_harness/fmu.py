@@ -51,6 +51,19 @@ _ARRAY_RE = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
 _ITEM_RE = re.compile(r"(?<![\w.])(\d+)\s*(?:=|:)?\s*([A-Za-z][A-Za-z0-9_]*)")
 _STATUS_LABELS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
+#: The FMI functions called straight through fmpy's table of loaded ctypes functions
+#: (``FMU2Slave._functions``, private to fmpy; tests/python/test_fmpy_private_api.py checks
+#: that a new fmpy still has them).
+RAW_FUNCTIONS = (
+    "fmi2GetReal",
+    "fmi2SetReal",
+    "fmi2GetInteger",
+    "fmi2SetInteger",
+    "fmi2GetBoolean",
+    "fmi2SetBoolean",
+    "fmi2DoStep",
+)
+
 
 # fmpy's logger proxy (it formats the variadic message in C) keeps ONE process-wide pointer to
 # the Python logger it forwards to, replaced by every addLoggerProxy call. So the harness
@@ -329,7 +342,13 @@ class FmuComponent(ModelInfo):
                     role, self.model, "fmi2Instantiate", None, None, list(self.log) + [str(exc)]
                 ) from None
             self._instantiated = True
-            fn = self.slave._functions
+            # fmpy's private table of the library's functions, as ctypes function pointers with
+            # the C signature declared. Its wrappers (fmi2DoStep, getReal, ...) go through
+            # fmpy's _call on every call (table lookup, call-logger test, status check raising
+            # its own exception) and getReal/setReal also build new ctypes arrays and a Python
+            # list; called directly, a step costs the C call alone, on buffers made once, and
+            # check() turns the status into the harness's error. `component` is the fmi2Component.
+            fn = {name: self.slave._functions[name] for name in RAW_FUNCTIONS}
             self._c = self.slave.component
             self._get_real = fn["fmi2GetReal"]
             self._set_real = fn["fmi2SetReal"]
@@ -441,6 +460,8 @@ class FmuComponent(ModelInfo):
 
     def set_values(self, values: dict[str, Any]) -> None:
         """Set already-resolved values (see :meth:`resolve`), grouped by type."""
+        # One raw call per type (fmpy's private function table, see __init__): no per-call
+        # wrapper, and the harness's status check and error message.
         reals, ints, bools = [], [], []
         for name, val in values.items():
             v = self.variables[name]
@@ -465,6 +486,7 @@ class FmuComponent(ModelInfo):
 
     def get_values(self, names: Sequence[str]) -> dict[str, Any]:
         """Read variables of any supported type (slow path: for parameters and checks)."""
+        # The raw calls as set_values, so that a failed read is reported as the harness does.
         out = {}
         for name in names:
             v = self.variable(name)
@@ -492,6 +514,8 @@ class FmuComponent(ModelInfo):
         n = len(names)
         vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
         ptr = out.ctypes.data_as(_c_double_p)
+        # fmpy's raw fmi2GetReal (private table, see __init__) into ``out`` in place: no wrapper
+        # call, no array or list made per call; Python's call reaches only on a bad status.
         fn, c, check = self._get_real, self._c, self.check
 
         def read():
@@ -509,6 +533,7 @@ class FmuComponent(ModelInfo):
         n = len(names)
         vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
         ptr = src.ctypes.data_as(_c_double_p)
+        # fmpy's raw fmi2SetReal from ``src`` in place (private table, see __init__).
         fn, c, check = self._set_real, self._c, self.check
 
         def write():
@@ -521,6 +546,8 @@ class FmuComponent(ModelInfo):
 
     def stepper(self):
         """A function ``step(t, h)`` calling fmi2DoStep with status checking."""
+        # fmpy's raw fmi2DoStep (private table, see __init__): the wrapper's _call, with its
+        # logger test and exception on every step, is skipped; the status is checked here.
         fn, c, check = self._do_step, self._c, self.check
 
         def step(t: float, h: float):

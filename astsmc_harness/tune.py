@@ -494,6 +494,8 @@ def tune(
             running = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.RUNNING]
             batch: list[tuple[Any, dict]] = []
             if running:  # left by an interrupted session: evaluate again (saved runs are read back)
+                # Optuna has no public way back into a RUNNING trial: a Trial on its storage id
+                # (FrozenTrial._trial_id, private) is how its own ask() makes one.
                 batch = [(optuna.trial.Trial(study, t._trial_id), dict(t.params)) for t in running]
             else:
                 left = ts.trials - len(finished())
