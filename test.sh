@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Every test: builds and validates the FMUs, then formatting, clippy (-D warnings), the Rust
-# tests (unit, integration against the built FMUs) and the Python tests (fmpy, SSP, harness).
+# tests (unit, integration against the built FMUs), the Python lint, format and type checks
+# (ruff, mypy) and the Python tests (fmpy, SSP, harness).
 # Fails on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -14,6 +15,10 @@ echo "==> cargo clippy --all-targets -- -D warnings"
 cargo clippy --quiet --all-targets -- -D warnings
 echo "==> cargo test"
 cargo test --quiet
+echo "==> ruff check, ruff format --check, mypy (the Python harness; pyproject.toml)"
+"$VENV/bin/ruff" check astsmc_harness tests/python
+"$VENV/bin/ruff" format --check astsmc_harness tests/python
+"$VENV/bin/mypy" astsmc_harness
 echo "==> pytest"
 "$VENV/bin/python" -m pytest -q tests/python
 
