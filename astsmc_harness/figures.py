@@ -14,14 +14,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+if TYPE_CHECKING:
+    from .results import SimulationResult
 
 COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
 _SAVE = {"dpi": 110, "metadata": {"Software": None}}  # no version string: stable files
@@ -56,7 +60,7 @@ def surface_figure(result, path: Path, title: str = "5.1: convergence on the sli
     axes[1].set_ylabel("ė")
     axes[2].set_ylabel("|e| (log)")
     axes[2].set_ylim(1e-12, 10)
-    for ax, tag in zip(axes, "abc"):
+    for ax, tag in zip(axes, "abc", strict=True):
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         ax.set_title(f"({tag})")
@@ -99,8 +103,13 @@ def own_panel_runs(tvs: Mapping[str, float], ratio: float = OWN_PANEL_RATIO) -> 
     return [n for n, v in tvs.items() if v > ratio * least]
 
 
-def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, title: str = "",
-                    limits: Sequence[tuple[float, float]] | None = None) -> Path:
+def tracking_figure(
+    runs: Mapping[str, SimulationResult],
+    labels: Mapping[str, str],
+    path: Path,
+    title: str = "",
+    limits: Sequence[tuple[float, float]] | None = None,
+) -> Path:
     """Positions, errors (symlog) and torques per joint. ``limits``: per joint ``(tau_min,
     tau_max)`` to draw, or None.
 
@@ -114,16 +123,15 @@ def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path:
     apart = own_panel_runs({n: sum(v) for n, v in tv.items()})
     shared = [n for n in names if n not in apart]
     rows = 3 + len(apart)
-    fig, axes = plt.subplots(rows, nj, figsize=(6.5 * nj, 9 if rows == 3 else 2.5 * rows), sharex=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(rows, nj, figsize=(6.5 * nj, 9 if rows == 3 else 2.5 * rows), sharex=True, squeeze=False)
     for j in range(1, nj + 1):
         ax_q, ax_e = axes[0, j - 1], axes[1, j - 1]
         tau_axes = {n: axes[2, j - 1] for n in shared} | {n: axes[3 + k, j - 1] for k, n in enumerate(apart)}
         t = first["time"]
         ax_q.plot(t, first[f"Trajectory.q_ref[{j}]"], "k--", lw=1.4, label="reference", zorder=10)
         errors = {n: runs[n][f"Plant.q_true[{j}]"] - runs[n][f"Trajectory.q_ref[{j}]"] for n in names}
-        z_e = dict(zip(names, _smooth_on_top([total_variation(errors[n]) for n in names])))
-        z_tau = dict(zip(names, _smooth_on_top([tv[n][j - 1] for n in names])))
+        z_e = dict(zip(names, _smooth_on_top([total_variation(errors[n]) for n in names]), strict=True))
+        z_tau = dict(zip(names, _smooth_on_top([tv[n][j - 1] for n in names]), strict=True))
         for i, name in enumerate(names):
             r = runs[name]
             col = COLORS[i % len(COLORS)]
@@ -147,9 +155,13 @@ def tracking_figure(runs: Mapping[str, object], labels: Mapping[str, str], path:
         if apart:
             base = min(tv[n][j - 1] for n in shared)
             for k, n in enumerate(apart):
-                axes[3 + k, j - 1].set_title(f"τ{j} of {labels.get(n, n)} alone: it varies {tv[n][j - 1] / base:.0f}× "
-                                             f"more than {labels.get(shared[0], shared[0])}'s" if len(shared) == 1 else
-                                             f"τ{j} of {labels.get(n, n)} alone (it chatters)", fontsize=9)
+                axes[3 + k, j - 1].set_title(
+                    f"τ{j} of {labels.get(n, n)} alone: it varies {tv[n][j - 1] / base:.0f}× "
+                    f"more than {labels.get(shared[0], shared[0])}'s"
+                    if len(shared) == 1
+                    else f"τ{j} of {labels.get(n, n)} alone (it chatters)",
+                    fontsize=9,
+                )
         ax_q.set_ylabel(f"q{j} [rad]")
         _symlog_error_axis(ax_e, f"e{j} = q{j} − q{j},ref [rad]")
         axes[rows - 1, j - 1].set_xlabel("t [s]")
@@ -175,14 +187,19 @@ def _log_s(r) -> np.ndarray:
     return np.maximum(_s_norm(r), 1e-16)
 
 
-def _s_zorders(runs: Mapping[str, object]) -> dict[str, int]:
+def _s_zorders(runs: Mapping[str, SimulationResult]) -> dict[str, int]:
     """The noisiest ‖s‖ (total variation of log ‖s‖) at the back."""
     names = list(runs)
-    return dict(zip(names, _smooth_on_top([total_variation(np.log10(_log_s(runs[n]))) for n in names])))
+    return dict(zip(names, _smooth_on_top([total_variation(np.log10(_log_s(runs[n]))) for n in names]), strict=True))
 
 
-def adaptation_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None,
-                      title: str = "") -> Path:
+def adaptation_figure(
+    runs: Mapping[str, SimulationResult],
+    labels: Mapping[str, str],
+    path: Path,
+    sigma: float | None = None,
+    title: str = "",
+) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(13, 4))
     z = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
@@ -202,12 +219,17 @@ def adaptation_figure(runs: Mapping[str, object], labels: Mapping[str, str], pat
     return _save(fig, path)
 
 
-def noise_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Path, sigma: float | None = None,
-                 title: str = "") -> Path:
+def noise_figure(
+    runs: Mapping[str, SimulationResult],
+    labels: Mapping[str, str],
+    path: Path,
+    sigma: float | None = None,
+    title: str = "",
+) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(16, 4))
     names = list(runs)
     e1 = {n: runs[n]["Plant.q_true[1]"] - runs[n]["Trajectory.q_ref[1]"] for n in names}
-    z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names])))
+    z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names]), strict=True))
     z_s = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
         col = COLORS[i % len(COLORS)]
@@ -219,7 +241,7 @@ def noise_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Pa
     _symlog_error_axis(axes[0], "e1 = q1 − q1,ref [rad]")
     axes[1].set_ylabel(L_LABEL)
     axes[2].set_ylabel(S_LABEL)
-    for ax, tag in zip(axes, "abc"):
+    for ax, tag in zip(axes, "abc", strict=True):
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
@@ -229,23 +251,31 @@ def noise_figure(runs: Mapping[str, object], labels: Mapping[str, str], path: Pa
     return _save(fig, path)
 
 
-def sweep_figure(sweep: Mapping, labels: Mapping[str, str], path: Path, metrics: Sequence[str], title: str = "") -> Path:
+def sweep_figure(
+    sweep: Mapping, labels: Mapping[str, str], path: Path, metrics: Sequence[str], title: str = ""
+) -> Path:
     from .metrics import LABELS
 
     values = np.array([float(v) for v in sweep["values"]])
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4), squeeze=False)
-    for ax, metric in zip(axes[0], metrics):
+    for ax, metric in zip(axes[0], metrics, strict=True):
         k = 0
         for name, series in sweep["runs"].items():
             nj = len(series[0]["joints"])
             for j in range(nj):
                 ys = [m["joints"][j][metric] for m in series]
-                ax.loglog(values, ys, "o-", color=COLORS[k % len(COLORS)], label=f"{labels.get(name, name)} joint {j + 1}")
+                ax.loglog(
+                    values, ys, "o-", color=COLORS[k % len(COLORS)], label=f"{labels.get(name, name)} joint {j + 1}"
+                )
                 k += 1
         for name, m in sweep["baseline"].items():
             for j, jm in enumerate(m["joints"]):
-                ax.axhline(jm[metric], color=COLORS[k % len(COLORS)], ls="--" if j == 0 else ":",
-                           label=f"{labels.get(name, name)} joint {j + 1}")
+                ax.axhline(
+                    jm[metric],
+                    color=COLORS[k % len(COLORS)],
+                    ls="--" if j == 0 else ":",
+                    label=f"{labels.get(name, name)} joint {j + 1}",
+                )
             k += 1
         label, unit = LABELS.get(metric, (metric, ""))
         ax.set_ylabel(f"{label} [{unit}]")

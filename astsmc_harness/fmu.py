@@ -22,11 +22,13 @@ import shutil
 import tempfile
 import weakref
 from collections import deque
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import printLogMessage
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -34,8 +36,6 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
-from fmpy import calloc, free
-from fmpy.fmi1 import printLogMessage
 
 from .errors import FmuCallError, ScenarioError
 from .values import number
@@ -51,13 +51,26 @@ _ARRAY_RE = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
 _ITEM_RE = re.compile(r"(?<![\w.])(\d+)\s*(?:=|:)?\s*([A-Za-z][A-Za-z0-9_]*)")
 _STATUS_LABELS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
+#: The FMI functions called straight through fmpy's table of loaded ctypes functions
+#: (``FMU2Slave._functions``, private to fmpy; tests/python/test_fmpy_private_api.py checks
+#: that a new fmpy still has them).
+RAW_FUNCTIONS = (
+    "fmi2GetReal",
+    "fmi2SetReal",
+    "fmi2GetInteger",
+    "fmi2SetInteger",
+    "fmi2GetBoolean",
+    "fmi2SetBoolean",
+    "fmi2DoStep",
+)
+
 
 # fmpy's logger proxy (it formats the variadic message in C) keeps ONE process-wide pointer to
 # the Python logger it forwards to, replaced by every addLoggerProxy call. So the harness
 # registers one dispatcher that lives as long as the process and routes each message by the
 # componentEnvironment of its instance; messages of instances it does not know (other fmpy
 # users in the same process) are printed as fmpy's default logger prints them.
-_LOG_SINKS: dict[int, "weakref.ref"] = {}
+_LOG_SINKS: dict[int, weakref.ref] = {}
 _LOG_KEYS = itertools.count(1)
 
 
@@ -77,7 +90,7 @@ _FREE = fmi2CallbackFreeMemoryTYPE(free)
 
 # Components still open at interpreter exit are closed then, so that their extraction folders
 # go even when a caller forgot close() (garbage collection at exit is not guaranteed).
-_OPEN: "weakref.WeakSet" = weakref.WeakSet()
+_OPEN: weakref.WeakSet = weakref.WeakSet()
 
 
 @atexit.register
@@ -106,15 +119,23 @@ class ModelInfo:
         self.path = Path(fmu_path)
         if not self.path.is_file():
             raise FileNotFoundError(
-                f"{role}: FMU not found at {self.path} (build them with ./build-fmu.sh, or name their folder with --fmus DIR or $ASTSMC_DIST)"
+                f"{role}: FMU not found at {self.path} (build them with ./build-fmu.sh, "
+                "or name their folder with --fmus DIR or $ASTSMC_DIST)"
             )
         md = read_model_description(str(self.path), validate=False)
         if md.coSimulation is None:
-            raise FmuCallError(role, md.modelName, "read_model_description", None, None,
-                               ["the FMU does not support Co-Simulation"])
+            raise FmuCallError(
+                role, md.modelName, "read_model_description", None, None, ["the FMU does not support Co-Simulation"]
+            )
         if not str(md.fmiVersion).startswith("2."):
-            raise FmuCallError(role, md.modelName, "read_model_description", None, None,
-                               [f"FMI {md.fmiVersion} is not supported (FMI 2.0 only)"])
+            raise FmuCallError(
+                role,
+                md.modelName,
+                "read_model_description",
+                None,
+                None,
+                [f"FMI {md.fmiVersion} is not supported (FMI 2.0 only)"],
+            )
         self.model_description = md
         self.model = md.modelName
         #: The harness's name of each variable -> the name in the FMU's modelDescription.xml.
@@ -203,7 +224,7 @@ class ModelInfo:
         if isinstance(value, (list, tuple)):
             if len(value) != len(elements):
                 raise ScenarioError(f"{self.role}.{name} has {len(elements)} elements; got {len(value)} values")
-            return list(zip(elements, value))
+            return list(zip(elements, value, strict=True))
         return [(e, value) for e in elements]
 
     def convert(self, name: str, value: Any):
@@ -284,8 +305,15 @@ class FmuComponent(ModelInfo):
     instance and deletes the extraction folder (also on garbage collection, as a last resort).
     """
 
-    def __init__(self, role: str, fmu_path: str | Path, instance_name: str | None = None,
-                 logging_on: bool = False, echo_log: bool = False, renames: Mapping[str, str] | None = None):
+    def __init__(
+        self,
+        role: str,
+        fmu_path: str | Path,
+        instance_name: str | None = None,
+        logging_on: bool = False,
+        echo_log: bool = False,
+        renames: Mapping[str, str] | None = None,
+    ):
         self.unzipdir: Path | None = None
         self.slave: FMU2Slave | None = None
         self._instantiated = False
@@ -310,9 +338,17 @@ class FmuComponent(ModelInfo):
             try:
                 self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
             except Exception as exc:
-                raise FmuCallError(role, self.model, "fmi2Instantiate", None, None, list(self.log) + [str(exc)]) from None
+                raise FmuCallError(
+                    role, self.model, "fmi2Instantiate", None, None, list(self.log) + [str(exc)]
+                ) from None
             self._instantiated = True
-            fn = self.slave._functions
+            # fmpy's private table of the library's functions, as ctypes function pointers with
+            # the C signature declared. Its wrappers (fmi2DoStep, getReal, ...) go through
+            # fmpy's _call on every call (table lookup, call-logger test, status check raising
+            # its own exception) and getReal/setReal also build new ctypes arrays and a Python
+            # list; called directly, a step costs the C call alone, on buffers made once, and
+            # check() turns the status into the harness's error. `component` is the fmi2Component.
+            fn = {name: self.slave._functions[name] for name in RAW_FUNCTIONS}
             self._c = self.slave.component
             self._get_real = fn["fmi2GetReal"]
             self._set_real = fn["fmi2SetReal"]
@@ -364,7 +400,14 @@ class FmuComponent(ModelInfo):
         except Exception as exc:
             status = getattr(exc, "status", None)
             name = getattr(exc, "function", function)
-            raise FmuCallError(self.role, self.model, name, status, self.time, list(self.log) + ([] if status is not None else [str(exc)])) from None
+            raise FmuCallError(
+                self.role,
+                self.model,
+                name,
+                status,
+                self.time,
+                list(self.log) + ([] if status is not None else [str(exc)]),
+            ) from None
 
     # ----- life cycle ---------------------------------------------------------------------
 
@@ -402,7 +445,9 @@ class FmuComponent(ModelInfo):
             except Exception:
                 pass
         self._instantiated = False
-        _LOG_SINKS.pop(getattr(self, "_log_key", None), None)
+        key = getattr(self, "_log_key", None)  # None when the instance failed before its callbacks
+        if key is not None:
+            _LOG_SINKS.pop(key, None)
         if self.unzipdir is not None:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             self.unzipdir = None
@@ -415,6 +460,8 @@ class FmuComponent(ModelInfo):
 
     def set_values(self, values: dict[str, Any]) -> None:
         """Set already-resolved values (see :meth:`resolve`), grouped by type."""
+        # One raw call per type (fmpy's private function table, see __init__): no per-call
+        # wrapper, and the harness's status check and error message.
         reals, ints, bools = [], [], []
         for name, val in values.items():
             v = self.variables[name]
@@ -439,22 +486,23 @@ class FmuComponent(ModelInfo):
 
     def get_values(self, names: Sequence[str]) -> dict[str, Any]:
         """Read variables of any supported type (slow path: for parameters and checks)."""
+        # The raw calls as set_values, so that a failed read is reported as the harness does.
         out = {}
         for name in names:
             v = self.variable(name)
             vr = (ctypes.c_uint * 1)(v.valueReference)
             if v.type == "Real":
-                val = (ctypes.c_double * 1)()
-                self.check(self._get_real(self._c, vr, 1, val), "fmi2GetReal")
-                out[name] = float(val[0])
+                real = (ctypes.c_double * 1)()
+                self.check(self._get_real(self._c, vr, 1, real), "fmi2GetReal")
+                out[name] = float(real[0])
             elif v.type in ("Integer", "Enumeration"):
-                val = (ctypes.c_int * 1)()
-                self.check(self._get_integer(self._c, vr, 1, val), "fmi2GetInteger")
-                out[name] = int(val[0])
+                integer = (ctypes.c_int * 1)()
+                self.check(self._get_integer(self._c, vr, 1, integer), "fmi2GetInteger")
+                out[name] = int(integer[0])
             elif v.type == "Boolean":
-                val = (ctypes.c_int * 1)()
-                self.check(self._get_boolean(self._c, vr, 1, val), "fmi2GetBoolean")
-                out[name] = bool(val[0])
+                flag = (ctypes.c_int * 1)()
+                self.check(self._get_boolean(self._c, vr, 1, flag), "fmi2GetBoolean")
+                out[name] = bool(flag[0])
         return out
 
     # ----- fast buffer calls (the co-simulation loop) ---------------------------------------
@@ -466,6 +514,8 @@ class FmuComponent(ModelInfo):
         n = len(names)
         vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
         ptr = out.ctypes.data_as(_c_double_p)
+        # fmpy's raw fmi2GetReal (private table, see __init__) into ``out`` in place: no wrapper
+        # call, no array or list made per call; Python's call reaches only on a bad status.
         fn, c, check = self._get_real, self._c, self.check
 
         def read():
@@ -473,7 +523,7 @@ class FmuComponent(ModelInfo):
             if status:
                 check(status, "fmi2GetReal")
 
-        read.keep = (vr, out)  # keep buffers alive with the closure
+        read.keep = (vr, out)  # type: ignore[attr-defined]  # the buffers live as long as the closure
         return read
 
     def real_writer(self, names: Sequence[str], src: np.ndarray):
@@ -483,6 +533,7 @@ class FmuComponent(ModelInfo):
         n = len(names)
         vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
         ptr = src.ctypes.data_as(_c_double_p)
+        # fmpy's raw fmi2SetReal from ``src`` in place (private table, see __init__).
         fn, c, check = self._set_real, self._c, self.check
 
         def write():
@@ -490,11 +541,13 @@ class FmuComponent(ModelInfo):
             if status:
                 check(status, "fmi2SetReal")
 
-        write.keep = (vr, src)
+        write.keep = (vr, src)  # type: ignore[attr-defined]  # the buffers live as long as the closure
         return write
 
     def stepper(self):
         """A function ``step(t, h)`` calling fmi2DoStep with status checking."""
+        # fmpy's raw fmi2DoStep (private table, see __init__): the wrapper's _call, with its
+        # logger test and exception on every step, is skipped; the status is checked here.
         fn, c, check = self._do_step, self._c, self.check
 
         def step(t: float, h: float):

@@ -5,8 +5,9 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class SimulationResult:
         return path
 
     @classmethod
-    def from_csv(cls, path: str | Path) -> "SimulationResult":
+    def from_csv(cls, path: str | Path) -> SimulationResult:
         with open(path, newline="") as f:
             header = next(csv.reader(f))
         arr = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
@@ -104,7 +105,8 @@ def prepare_output_folder(path: str | Path, force: bool = False, option: str = "
             shown = ", ".join(e.name for e in entries[:5]) + (", ..." if len(entries) > 5 else "")
             raise OutputFolderError(
                 f"{out} is not empty ({shown}): results of another run would be mixed with these; "
-                f"choose a new folder with --out, or give {option} to empty it first")
+                f"choose a new folder with --out, or give {option} to empty it first"
+            )
         resolved, cwd = out.resolve(), Path.cwd().resolve()
         if cwd == resolved or cwd.is_relative_to(resolved) or (out / ".git").exists():
             raise OutputFolderError(f"{out} holds the current directory or a repository: not emptying it")

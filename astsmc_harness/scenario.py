@@ -37,9 +37,10 @@ from __future__ import annotations
 
 import copy
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from .errors import ScenarioError
 from .paths import FMU_FILES, SCENARIO_DIR, canonical_role
@@ -63,7 +64,7 @@ class Experiment:
     def n_steps(self) -> int:
         return int(round((self.stop - self.start) / self.step))
 
-    def replace(self, **changes) -> "Experiment":
+    def replace(self, **changes) -> Experiment:
         data = {k: getattr(self, k) for k in ("start", "stop", "step", "master", "t_ss")}
         data.update({k: v for k, v in changes.items() if v is not None})
         return make_experiment(data, "experiment")
@@ -175,8 +176,10 @@ def parse_connect(table: Mapping[str, Any], what: str = "connect") -> dict[str, 
             except KeyError:
                 other = None  # a dotted variable name
             if other is not None and other != role:
-                raise ScenarioError(f"{what} {key} = {new!r}: a mapping renames a variable of {role}; "
-                                    f"it cannot name a variable of {other}")
+                raise ScenarioError(
+                    f"{what} {key} = {new!r}: a mapping renames a variable of {role}; "
+                    f"it cannot name a variable of {other}"
+                )
             if other == role:
                 new = new.split(".", 1)[1]
         if old in out.setdefault(role, {}):
@@ -220,8 +223,19 @@ def make_experiment(data: Mapping[str, Any], where: str) -> Experiment:
     return Experiment(start=start, stop=stop, step=step, master=master, t_ss=t_ss)
 
 
-_TOP_KEYS = {"scenario", "experiment", "parameters", "runs", "sweeps", "ssp", "claims", "figures", "surface", "fast_terminal",
-             "connect"}
+_TOP_KEYS = {
+    "scenario",
+    "experiment",
+    "parameters",
+    "runs",
+    "sweeps",
+    "ssp",
+    "claims",
+    "figures",
+    "surface",
+    "fast_terminal",
+    "connect",
+}
 
 
 def load_scenario(source: str | Path) -> Scenario:
@@ -298,8 +312,12 @@ def scenario_from_dict(data: Mapping[str, Any], path: Path | None = None) -> Sce
             sc.run(rn)
         sc.sweeps.append(
             SweepSpec(
-                name=s["name"], parameter=s["parameter"], values=list(s["values"]), runs=list(s["runs"]),
-                baseline=list(s.get("baseline", [])), metrics=list(s.get("metrics", ["rms_e_ss", "tv_tau"])),
+                name=s["name"],
+                parameter=s["parameter"],
+                values=list(s["values"]),
+                runs=list(s["runs"]),
+                baseline=list(s.get("baseline", [])),
+                metrics=list(s.get("metrics", ["rms_e_ss", "tv_tau"])),
                 label=s.get("label", s["parameter"]),
             )
         )
@@ -331,6 +349,16 @@ def list_scenarios() -> list[Scenario]:
 
 
 __all__ = [
-    "Experiment", "RunSpec", "SweepSpec", "Scenario", "ParamSet", "FMU_FILES",
-    "load_scenario", "list_scenarios", "merge_overrides", "split_key", "resolve_scenario_path", "parse_connect",
+    "Experiment",
+    "RunSpec",
+    "SweepSpec",
+    "Scenario",
+    "ParamSet",
+    "FMU_FILES",
+    "load_scenario",
+    "list_scenarios",
+    "merge_overrides",
+    "split_key",
+    "resolve_scenario_path",
+    "parse_connect",
 ]

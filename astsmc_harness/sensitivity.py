@@ -2,7 +2,7 @@
 
 ``python -m astsmc_harness sensitivity <study> [--n N] [--cluster ...] [--scheduler ADDR]``
 
-A study file (:mod:`astsmc_harness.sweep`) with a ``[sensitivity]`` table:
+A study file (:mod:`astsmc_harness.sweep.study`) with a ``[sensitivity]`` table:
 
 ``[sensitivity]``
     ``run``: the study run (default: the first); ``n``: the base sample size N (a power of 2;
@@ -30,9 +30,10 @@ import csv
 import dataclasses
 import math
 import tomllib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -67,8 +68,11 @@ class SensitivityStudy:
         return self.n * (len(self.parameters) + 2)
 
     def problem(self) -> dict:
-        return {"num_vars": len(self.parameters), "names": [p.key for p in self.parameters],
-                "bounds": [[math.log(p.low), math.log(p.high)] if p.log else [p.low, p.high] for p in self.parameters]}
+        return {
+            "num_vars": len(self.parameters),
+            "names": [p.key for p in self.parameters],
+            "bounds": [[math.log(p.low), math.log(p.high)] if p.log else [p.low, p.high] for p in self.parameters],
+        }
 
     def sample(self) -> np.ndarray:
         """The Saltelli sample in the parameters' own units, ``N (D + 2)`` rows."""
@@ -83,13 +87,14 @@ class SensitivityStudy:
     def runs(self) -> list[StudyRun]:
         out = []
         for i, row in enumerate(self.sample()):
-            values = {p.key: float(v) for p, v in zip(self.parameters, row)}
+            values = {p.key: float(v) for p, v in zip(self.parameters, row, strict=True)}
             out.append(StudyRun(f"s{i:05d}", f"sample {i}", self.run.base_run, {**self.run.set, **values}))
         return out
 
     def sub_study(self) -> Study:
-        return dataclasses.replace(self.study, runs=self.runs(), figures=[], tables=[], draws=None, distributions={},
-                                   seed_parameter=None)
+        return dataclasses.replace(
+            self.study, runs=self.runs(), figures=[], tables=[], draws=None, distributions={}, seed_parameter=None
+        )
 
 
 def load_sensitivity_study(source: str | Path, stop: float | None = None, n: int | None = None) -> SensitivityStudy:
@@ -101,8 +106,9 @@ def load_sensitivity_study(source: str | Path, stop: float | None = None, n: int
     return sensitivity_study_from_dict(data, path, stop=stop, n=n)
 
 
-def sensitivity_study_from_dict(data: Mapping[str, Any], path: Path | None = None, stop: float | None = None,
-                                n: int | None = None) -> SensitivityStudy:
+def sensitivity_study_from_dict(
+    data: Mapping[str, Any], path: Path | None = None, stop: float | None = None, n: int | None = None
+) -> SensitivityStudy:
     from .tune import tune_study_from_dict
 
     where = str(path) if path else "sensitivity study"
@@ -112,7 +118,9 @@ def sensitivity_study_from_dict(data: Mapping[str, Any], path: Path | None = Non
         raise StudyError(f"{where}: no [sensitivity] table (see astsmc_harness/sensitivity.py)")
     unknown = set(spec) - SENS_KEYS
     if unknown:
-        raise StudyError(f"{where} [sensitivity]: unknown keys {sorted(unknown)} (known: {', '.join(sorted(SENS_KEYS))})")
+        raise StudyError(
+            f"{where} [sensitivity]: unknown keys {sorted(unknown)} (known: {', '.join(sorted(SENS_KEYS))})"
+        )
     if "tune" in data:  # the cost's weights (and a check of the whole [tune] table)
         cost = tune_study_from_dict(data, path, stop=stop).cost
     else:
@@ -206,7 +214,7 @@ def sobol_figure(path: Path, ss: SensitivityStudy, result: Mapping) -> Path:
     names = [p.key.removeprefix("Controller.") + (" (log)" if p.log else "") for p in ss.parameters]
     fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(4.2 * max(1, len(metrics)), 3.4), squeeze=False)
     x = np.arange(len(names))
-    for ax, m in zip(axes[0], metrics):
+    for ax, m in zip(axes[0], metrics, strict=True):
         v = result["metrics"][m]
         ax.bar(x - 0.2, v["S1"], 0.4, yerr=v["S1_conf"], capsize=3, label="first order S1", color="tab:blue")
         ax.bar(x + 0.2, v["ST"], 0.4, yerr=v["ST_conf"], capsize=3, label="total ST", color="tab:orange")
@@ -223,8 +231,12 @@ def sobol_figure(path: Path, ss: SensitivityStudy, result: Mapping) -> Path:
     return path
 
 
-_UNITS = {"e_ss": "steady-state RMS ‖e‖, rad", "tv_per_s": "Σ TV(τ)/T, N·m/s", "sat_share": "Σ t_sat/T",
-          "cost": "tune cost J"}
+_UNITS = {
+    "e_ss": "steady-state RMS ‖e‖, rad",
+    "tv_per_s": "Σ TV(τ)/T, N·m/s",
+    "sat_share": "Σ t_sat/T",
+    "cost": "tune cost J",
+}
 
 
 def write_outputs(ss: SensitivityStudy, result: Mapping, fig_dir: Path, command: str, sweep_summary=None) -> Path:
@@ -239,16 +251,26 @@ def write_outputs(ss: SensitivityStudy, result: Mapping, fig_dir: Path, command:
             for j, p in enumerate(ss.parameters):
                 w.writerow([m, p.key, *(f"{v[k][j]:.4g}" for k in ("S1", "S1_conf", "ST", "ST_conf"))])
     sobol_figure(fig_dir / "sobol.png", ss, result)
-    lines = [f"# Sobol sensitivity: {ss.name} ({ss.run.name} on scenario {ss.study.scenario.id})", "",
-             f"Generated by `{command}`.", ""]
+    lines = [
+        f"# Sobol sensitivity: {ss.name} ({ss.run.name} on scenario {ss.study.scenario.id})",
+        "",
+        f"Generated by `{command}`.",
+        "",
+    ]
     if ss.study.reductions:
-        lines += ["**REDUCED STUDY**: " + ", ".join(f"{k} = {r['used']:g} instead of {r['study']:g}"
-                                                   for k, r in ss.study.reductions.items()), ""]
-    lines += [f"Saltelli sample (SALib, scrambled Sobol sequence, seed {ss.seed}), N = {ss.n}, D = "
-              f"{len(ss.parameters)}: {ss.n_runs} runs of {ss.duration:g} s; {result['failed']} failed. "
-              "S1: first-order index (the share of the variance explained by the parameter alone); ST: total index "
-              "(with all its interactions). Intervals: 95 % bootstrap; at this N they are wide, and small negative "
-              "S1 values are estimator noise around 0.", ""]
+        lines += [
+            "**REDUCED STUDY**: "
+            + ", ".join(f"{k} = {r['used']:g} instead of {r['study']:g}" for k, r in ss.study.reductions.items()),
+            "",
+        ]
+    lines += [
+        f"Saltelli sample (SALib, scrambled Sobol sequence, seed {ss.seed}), N = {ss.n}, D = "
+        f"{len(ss.parameters)}: {ss.n_runs} runs of {ss.duration:g} s; {result['failed']} failed. "
+        "S1: first-order index (the share of the variance explained by the parameter alone); ST: total index "
+        "(with all its interactions). Intervals: 95 % bootstrap; at this N they are wide, and small negative "
+        "S1 values are estimator noise around 0.",
+        "",
+    ]
     if sweep_summary is not None:  # every session that ran part of the sample (the sweep's record)
         import json
 
@@ -257,8 +279,10 @@ def write_outputs(ss: SensitivityStudy, result: Mapping, fig_dir: Path, command:
         except (OSError, ValueError, KeyError):
             sessions = []
         for x in sessions:
-            lines.append(f"* Session of {x['finished']}: {x['ran']} runs in {x['wall_s']:.1f} s "
-                         f"({x['runs_per_s']:.2f} runs/s, {x['mode']}, {x['workers']} workers).")
+            lines.append(
+                f"* Session of {x['finished']}: {x['ran']} runs in {x['wall_s']:.1f} s "
+                f"({x['runs_per_s']:.2f} runs/s, {x['mode']}, {x['workers']} workers)."
+            )
         lines += [""] if sessions else []
     lines += ["| parameter | range |", "|---|---|"]
     lines += [f"| `{p.key}` | [{p.low:g}, {p.high:g}]{' (log-uniform)' if p.log else ''} |" for p in ss.parameters]
@@ -267,11 +291,18 @@ def write_outputs(ss: SensitivityStudy, result: Mapping, fig_dir: Path, command:
         if v is None:
             lines.append("Not analysed: some runs failed (Sobol's estimators need every run).")
             continue
-        lines += [f"Mean {v['mean']:.4g}, standard deviation {v['std']:.4g} over the sample.", "",
-                  "| parameter | S1 | ST |", "|---|---|---|"]
+        lines += [
+            f"Mean {v['mean']:.4g}, standard deviation {v['std']:.4g} over the sample.",
+            "",
+            "| parameter | S1 | ST |",
+            "|---|---|---|",
+        ]
         order = sorted(range(len(ss.parameters)), key=lambda j: -v["ST"][j])
-        lines += [f"| `{ss.parameters[j].key}` | {v['S1'][j]:.3f} ± {v['S1_conf'][j]:.3f} | "
-                  f"{v['ST'][j]:.3f} ± {v['ST_conf'][j]:.3f} |" for j in order]
+        lines += [
+            f"| `{ss.parameters[j].key}` | {v['S1'][j]:.3f} ± {v['S1_conf'][j]:.3f} | "
+            f"{v['ST'][j]:.3f} ± {v['ST_conf'][j]:.3f} |"
+            for j in order
+        ]
     lines += ["", "![Sobol indices](sobol.png)", ""]
     path = fig_dir / "summary.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -129,11 +129,17 @@ def _integrate(rate, e0: float, t: np.ndarray, stop_at_zero: bool, rtol: float, 
         def crossing(_t, y):
             return y[0]
 
-        crossing.terminal = True
+        crossing.terminal = True  # type: ignore[attr-defined]  # solve_ivp reads the event function's attribute
         events = [crossing]
     sol = solve_ivp(
-        rhs, (float(t[0]), float(t[-1])), [e0], method="DOP853", dense_output=True,
-        rtol=rtol, atol=atol, events=events,
+        rhs,
+        (float(t[0]), float(t[-1])),
+        [e0],
+        method="DOP853",
+        dense_output=True,
+        rtol=rtol,
+        atol=atol,
+        events=events,
     )
     if not sol.success:
         raise RuntimeError(f"surface integration failed: {sol.message}")
@@ -179,12 +185,14 @@ def simulate_surfaces(
     e_ft = _integrate(lambda e: fast_terminal_rate(e, c1, c2, p), e0, t, True, rtol, atol)
     ft_edot = np.array([fast_terminal_rate(x, c1, c2, p) for x in e_ft])
     with np.errstate(divide="ignore", invalid="ignore"):
-        ft_wp = np.array([fast_terminal_wp_dot(x, v, c2, p) if x != 0 else np.nan for x, v in zip(e_ft, ft_edot)])
+        ft_wp = np.array(
+            [fast_terminal_wp_dot(x, v, c2, p) if x != 0 else np.nan for x, v in zip(e_ft, ft_edot, strict=True)]
+        )
     ft = Curve("fast_terminal", None, e_ft, ft_edot, ft_wp)
     for theta in thetas:
         e = _integrate(lambda x, th=theta: proposed_rate(x, alpha, th, hbar1, hbar2), e0, t, False, rtol, atol)
         edot = np.array([proposed_rate(x, alpha, theta, hbar1, hbar2) for x in e])
-        wp = np.array([proposed_wp_dot(x, v, alpha, theta, hbar2) for x, v in zip(e, edot)])
+        wp = np.array([proposed_wp_dot(x, v, alpha, theta, hbar2) for x, v in zip(e, edot, strict=True)])
         curves.append(Curve(f"theta={theta:g}", float(theta), e, edot, wp))
     curves.append(ft)
 
@@ -204,9 +212,8 @@ def simulate_surfaces(
     ft.metrics["max_err_vs_closed_form"] = float(np.max(np.abs(e_ft - closed)))
     # |℘̇| of the terminal surface along its own trajectory: c2 p (c1|e|^p + c2|e|^(2p-1)),
     # evaluated at small |e| to show the growth (for p < 1/2 the exponent 2p-1 is negative).
-    ft.metrics["wp_dot_at"] = {
-        f"{x:g}": c2 * p * (c1 * x**p + c2 * x ** (2 * p - 1)) for x in (1e-3, 1e-6, 1e-9)
-    }
-    params = dict(e0=e0, alpha=alpha, thetas=list(thetas), hbar1=hbar1, hbar2=hbar2,
-                  c1=c1, c2=c2, b1=b1, b2=b2, stop=stop, dt=dt)
+    ft.metrics["wp_dot_at"] = {f"{x:g}": c2 * p * (c1 * x**p + c2 * x ** (2 * p - 1)) for x in (1e-3, 1e-6, 1e-9)}
+    params = dict(
+        e0=e0, alpha=alpha, thetas=list(thetas), hbar1=hbar1, hbar2=hbar2, c1=c1, c2=c2, b1=b1, b2=b2, stop=stop, dt=dt
+    )
     return SurfaceResult(t, curves, params)

@@ -49,7 +49,9 @@ def test_a_run_records_every_output_on_the_grid(loop):
 def test_reset_gives_the_same_run_again(loop):
     sc = load_scenario("5.2")
     a = run_scenario(loop, sc, "ASTSMC", experiment=SHORT, progress=False)
-    b = run_scenario(loop, sc, "ASTSMC", {"Controller.sigma": 0.2, "Plant.q0": [0.1, 0.1]}, experiment=SHORT, progress=False)
+    b = run_scenario(
+        loop, sc, "ASTSMC", {"Controller.sigma": 0.2, "Plant.q0": [0.1, 0.1]}, experiment=SHORT, progress=False
+    )
     c = run_scenario(loop, sc, "ASTSMC", experiment=SHORT, progress=False)
     assert not np.array_equal(a["Plant.q_true[1]"], b["Plant.q_true[1]"])
     for name in a.names:
@@ -133,6 +135,7 @@ def test_fmpy_default_logging_still_works_after_a_loop_is_gone(dist, capfd):
     import gc
 
     from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
     from fmpy.fmi2 import FMU2Slave
 
     lp = ClosedLoop(dist)
@@ -149,7 +152,7 @@ def test_fmpy_default_logging_still_works_after_a_loop_is_gone(dist, capfd):
     vr = next(v.valueReference for v in md.modelVariables if v.name == "m1")
     fmu.setReal([vr], [-1.0])
     fmu.enterInitializationMode()
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException):
         fmu.exitInitializationMode()
     fmu.freeInstance()
     import shutil
