@@ -6,18 +6,25 @@
 //! `M q̈ = τ + τ_ext + τd(t) − C q̇ − G`. Measured outputs are the true state plus noise drawn
 //! once per communication point (at construction, then after each successful step), so a
 //! rolled-back state reproduces exactly the same outputs.
+//!
+//! [`stepping`] holds what any simulated arm shares: integrators, step errors, the noise draw.
 
 pub mod integrate;
 pub mod rng;
+pub mod stepping;
 
-use std::fmt;
-
-use nalgebra::{SVector, Vector2, Vector4};
+use nalgebra::{Vector2, Vector4};
 
 use crate::dynamics::two_link::solve_spd2;
 use crate::dynamics::{Manipulator, TwoLinkArm, TwoLinkForm, TwoLinkParams};
-use integrate::{Dopri54Settings, FailureKind, Work};
 use rng::Xoshiro256;
+pub use stepping::{
+    DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAULT_MAX_STEP, StepError,
+    StepFailure, StepWork,
+};
+use stepping::{
+    all_finite, check_noise, check_request, draw_noise, integrate_step, positive_finite,
+};
 
 crate::choice_enum! {
     /// The built-in disturbance torque τd(t).
@@ -64,72 +71,6 @@ impl Disturbance {
                 let hf = 0.5 * (200.0 * std::f64::consts::PI * t).sin();
                 self.scale * Vector2::new(8.0 * t.sin() + hf, 6.0 * (2.0 * t).cos() + hf)
             }
-        }
-    }
-}
-
-/// Default largest RK4 step, s: 100 steps per period of the 100 Hz disturbance term.
-pub const RK4_DEFAULT_MAX_STEP: f64 = 1e-4;
-/// Default largest Dormand–Prince step, s: 10 steps per period of the 100 Hz term, so each
-/// period is sampled by 70 stages and the error estimate cannot step over the oscillation;
-/// within that bound the error controller picks the step.
-pub const DOPRI_DEFAULT_MAX_STEP: f64 = 1e-3;
-
-/// The integration method.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Integrator {
-    /// Classical RK4; a communication step `h` is split into `ceil(h / max_step)` equal steps.
-    Rk4 { max_step: f64 },
-    /// Adaptive Dormand–Prince 5(4) with mixed error tolerance `atol + rtol |x|` per state
-    /// component, steps at most `max_step`, step size remembered across communication steps.
-    DormandPrince54 { rtol: f64, atol: f64, max_step: f64 },
-}
-
-crate::choice_enum! {
-    /// Which integration method, without its settings.
-    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-    pub enum IntegratorKind {
-        /// [`Integrator::Rk4`].
-        Rk4 => (
-            "rk4",
-            "classical Runge-Kutta 4, ceil(h / max_step) equal sub-steps per communication step"
-        ),
-        /// [`Integrator::DormandPrince54`].
-        DormandPrince54 => (
-            "dopri54",
-            "adaptive Dormand-Prince 5(4), steps at most dopri_max_step"
-        ),
-    }
-}
-
-impl Integrator {
-    /// The method, without its settings.
-    pub const fn kind(&self) -> IntegratorKind {
-        match self {
-            Integrator::Rk4 { .. } => IntegratorKind::Rk4,
-            Integrator::DormandPrince54 { .. } => IntegratorKind::DormandPrince54,
-        }
-    }
-}
-
-impl Default for Integrator {
-    fn default() -> Self {
-        Self::DEFAULT
-    }
-}
-
-impl Integrator {
-    /// RK4 with its default largest step.
-    pub const DEFAULT: Self = Self::Rk4 {
-        max_step: RK4_DEFAULT_MAX_STEP,
-    };
-
-    /// Dormand-Prince with its default tolerances and largest step.
-    pub const fn dopri_default() -> Self {
-        Self::DormandPrince54 {
-            rtol: 1e-8,
-            atol: 1e-10,
-            max_step: DOPRI_DEFAULT_MAX_STEP,
         }
     }
 }
@@ -206,38 +147,9 @@ impl PlantParams {
                 return Err(format!("{name} = {v} is invalid: it must be finite"));
             }
         }
-        for (name, v) in [("noise_q", self.noise_q), ("noise_dq", self.noise_dq)] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err(format!(
-                    "{name} = {v} is invalid: a noise amplitude must be finite and >= 0"
-                ));
-            }
-        }
-        let max_step = match self.integrator {
-            Integrator::Rk4 { max_step } => max_step,
-            Integrator::DormandPrince54 {
-                rtol,
-                atol,
-                max_step,
-            } => {
-                if !positive_finite(rtol) {
-                    return Err(format!(
-                        "relative tolerance {rtol} is invalid: it must be positive and finite"
-                    ));
-                }
-                if !positive_finite(atol) {
-                    return Err(format!(
-                        "absolute tolerance {atol} is invalid: it must be positive and finite"
-                    ));
-                }
-                max_step
-            }
-        };
-        if !positive_finite(max_step) {
-            return Err(format!(
-                "max_step = {max_step} s is invalid: the internal step must be positive and finite"
-            ));
-        }
+        check_noise("noise_q", self.noise_q)?;
+        check_noise("noise_dq", self.noise_dq)?;
+        self.integrator.validate()?;
         // The consistent M is positive definite whenever the masses, lengths and inertias are
         // positive; the printed form's need not be, so check it at the initial angles.
         let arm = TwoLinkArm::new(self.arm, self.form);
@@ -275,70 +187,6 @@ pub struct PlantState {
     pub h_next: f64,
 }
 
-/// Why a step failed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum StepFailure {
-    /// The communication step size is not positive and finite.
-    BadStepSize(f64),
-    /// An input torque is NaN or infinite.
-    NonFiniteInput,
-    /// The state or its derivative became NaN or infinite.
-    NonFiniteState,
-    /// `M(q)` lost positive definiteness (possible only with the printed form).
-    MassNotPositiveDefinite,
-    /// The adaptive step fell below what the time resolution allows.
-    StepUnderflow(f64),
-    /// The adaptive integrator exceeded its step budget within one communication step.
-    TooManySteps,
-}
-
-/// A failed step: when (the integrator's time at failure) and why. The plant state is left
-/// as it was before the step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StepError {
-    pub time: f64,
-    pub failure: StepFailure,
-}
-
-impl fmt::Display for StepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let t = self.time;
-        match self.failure {
-            StepFailure::BadStepSize(h) => {
-                write!(
-                    f,
-                    "at t = {t} s: step size {h} s is not positive and finite"
-                )
-            }
-            StepFailure::NonFiniteInput => write!(f, "at t = {t} s: an input torque is not finite"),
-            StepFailure::NonFiniteState => {
-                write!(
-                    f,
-                    "at t = {t} s: the arm's state became non-finite (NaN or infinite)"
-                )
-            }
-            StepFailure::MassNotPositiveDefinite => {
-                write!(
-                    f,
-                    "at t = {t} s: the mass matrix is no longer positive definite"
-                )
-            }
-            StepFailure::StepUnderflow(h) => write!(
-                f,
-                "at t = {t} s: the adaptive step fell to {h} s; the tolerance cannot be met"
-            ),
-            StepFailure::TooManySteps => write!(
-                f,
-                "at t = {t} s: the communication step needs more than {} internal steps; \
-                 use shorter communication steps or a larger max_step",
-                integrate::MAX_STEPS_PER_CALL
-            ),
-        }
-    }
-}
-
-impl std::error::Error for StepError {}
-
 /// The simulated 2-link arm.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plant {
@@ -346,9 +194,6 @@ pub struct Plant {
     arm: TwoLinkArm,
     state: PlantState,
 }
-
-/// Work done by one communication step (for benchmarks and diagnostics).
-pub type StepWork = Work;
 
 impl Plant {
     /// A plant at time `t0` in its initial state, after validating `params`. The first noise
@@ -366,7 +211,7 @@ impl Plant {
             noise: [0.0; 4],
             h_next: 0.0,
         };
-        draw_noise(&params, &mut state);
+        state.noise = draw_noise(&mut state.rng, params.noise_q, params.noise_dq);
         Ok(Self {
             arm: TwoLinkArm::new(params.arm, params.form),
             params,
@@ -439,19 +284,8 @@ impl Plant {
         tau: Vector2<f64>,
         tau_ext: Vector2<f64>,
     ) -> Result<StepWork, StepError> {
-        if !positive_finite(h) || !t.is_finite() {
-            return Err(StepError {
-                time: t,
-                failure: StepFailure::BadStepSize(h),
-            });
-        }
         let applied = tau + tau_ext;
-        if !(applied[0].is_finite() && applied[1].is_finite()) {
-            return Err(StepError {
-                time: t,
-                failure: StepFailure::NonFiniteInput,
-            });
-        }
+        check_request(t, h, &applied)?;
         let arm = self.arm;
         let dist = self.params.disturbance;
         // RK4's second and third stages are at the same time: the disturbance (three sines)
@@ -479,82 +313,25 @@ impl Plant {
             self.state.dq[0],
             self.state.dq[1],
         );
-        let mut work = Work::default();
         let mut h_next = self.state.h_next;
-        let result = match self.params.integrator {
-            Integrator::Rk4 { max_step } => {
-                let n = integrate::rk4_substeps(h, max_step);
-                // Refuse up front rather than hold the importer for hours (h = 1e9 s would
-                // need 1e13 sub-steps); the same bound as the adaptive integrator's.
-                if n > integrate::MAX_STEPS_PER_CALL {
-                    return Err(StepError {
-                        time: t,
-                        failure: StepFailure::TooManySteps,
-                    });
-                }
-                integrate::rk4(&mut rhs, t, &x0, h, n, &mut work)
-            }
-            Integrator::DormandPrince54 {
-                rtol,
-                atol,
-                max_step,
-            } => {
-                let s = Dopri54Settings {
-                    rtol,
-                    atol,
-                    max_step,
-                };
-                integrate::dopri54(&mut rhs, t, &x0, h, &s, &mut h_next, &mut work)
-            }
-        };
-        let x = result.map_err(|f| StepError {
-            time: f.time,
-            failure: match f.kind {
-                FailureKind::Rhs(e) => e,
-                FailureKind::NonFinite => StepFailure::NonFiniteState,
-                FailureKind::StepUnderflow { h } => StepFailure::StepUnderflow(h),
-                FailureKind::TooManySteps => StepFailure::TooManySteps,
-            },
-        })?;
-        // Commit only a finite new state; the integrators already check, this keeps the
-        // invariant local to the commit.
-        if !all_finite(&x) {
-            return Err(StepError {
-                time: t + h,
-                failure: StepFailure::NonFiniteState,
-            });
-        }
+        let (x, work) = integrate_step(&self.params.integrator, &mut rhs, t, h, &x0, &mut h_next)?;
         self.state.t = t + h;
         self.state.q = Vector2::new(x[0], x[1]);
         self.state.dq = Vector2::new(x[2], x[3]);
         self.state.h_next = h_next;
-        draw_noise(&self.params, &mut self.state);
+        self.state.noise = draw_noise(
+            &mut self.state.rng,
+            self.params.noise_q,
+            self.params.noise_dq,
+        );
         Ok(work)
     }
-}
-
-fn positive_finite(x: f64) -> bool {
-    x.is_finite() && x > 0.0
-}
-
-fn all_finite<const D: usize>(x: &SVector<f64, D>) -> bool {
-    x.iter().all(|v| v.is_finite())
-}
-
-/// Draws this communication point's noise. Four draws every time, whatever the amplitudes,
-/// so that the sequence on q does not depend on whether q̇ is noisy and vice versa.
-fn draw_noise(p: &PlantParams, s: &mut PlantState) {
-    s.noise = [
-        s.rng.uniform_symmetric(p.noise_q),
-        s.rng.uniform_symmetric(p.noise_q),
-        s.rng.uniform_symmetric(p.noise_dq),
-        s.rng.uniform_symmetric(p.noise_dq),
-    ];
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use integrate::Work;
 
     fn zero() -> Vector2<f64> {
         Vector2::zeros()
