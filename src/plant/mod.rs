@@ -7,10 +7,12 @@
 //! once per communication point (at construction, then after each successful step), so a
 //! rolled-back state reproduces exactly the same outputs.
 //!
-//! [`stepping`] holds what any simulated arm shares: integrators, step errors, the noise draw.
+//! [`robot::RobotPlant`] is the same plant for any serial chain of N joints; both share
+//! [`stepping`] (integrators, step errors, the noise draw).
 
 pub mod integrate;
 pub mod rng;
+pub mod robot;
 pub mod stepping;
 
 use nalgebra::{Vector2, Vector4};

@@ -1,0 +1,766 @@
+//! The simulated n-joint arm, independent of FMI: any serial chain ([`Chain`]) with its
+//! friction and armature, a paper-style disturbance on every joint, sensor noise and the
+//! integrators of the 2-link [`Plant`](super::Plant), with the same step semantics.
+//!
+//! One communication step `step(t, h, τ, τ_ext)` holds the applied torques over `[t, t+h]`,
+//! evaluates the disturbance at the integrator's own stage times, and integrates
+//!
+//! ```text
+//! M(q) q̈ = τ + τ_ext + τ_d(t) − C(q, q̇) q̇ − G(q) − F(q̇)
+//! ```
+//!
+//! with the articulated-body algorithm ([`Chain::aba`]), state `x = (q, q̇)`, and the joint
+//! friction `F_i = b_i q̇_i + f_c,i tanh(q̇_i / v_s)` (viscous and regularised Coulomb;
+//! [`RobotPlantParams::coulomb_velocity`]).
+//! Measured outputs are the true state plus uniform noise drawn once per communication
+//! point (at construction, then after each successful step), so a rolled-back state
+//! reproduces exactly the same outputs. A failed step leaves the state as it was.
+
+use nalgebra::{SVector, Vector3};
+
+use super::rng::Xoshiro256;
+use super::stepping::{
+    Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
+    draw_noise, integrate_step,
+};
+use crate::dynamics::rigid_body::{Chain, Inertia, Workspace};
+use crate::robots::RobotDescription;
+
+/// Angular frequency of the disturbance's ripple term, rad/s (100 Hz, as in Section 5.2).
+pub const RIPPLE_FREQUENCY: f64 = 200.0 * std::f64::consts::PI;
+
+/// Share of a joint's effort limit taken as the amplitude `A_i` of the default disturbance.
+pub const PAPER_STYLE_AMPLITUDE_SHARE: f64 = 0.05;
+
+/// Default velocity scale of the regularised Coulomb friction, rad/s (m/s): see
+/// [`RobotPlantParams::coulomb_velocity`].
+pub const COULOMB_VELOCITY_DEFAULT: f64 = 0.01;
+
+crate::choice_enum! {
+    /// The built-in disturbance torque of an n-joint arm.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub enum JointDisturbanceKind {
+        /// τ_d = 0.
+        None => ("none", "no disturbance"),
+        /// Section 5.2's form on every joint.
+        #[default]
+        PaperStyle => (
+            "paper_style",
+            "tau_d,i = scale (A_i sin(omega_i t + phi_i) + B_i sin 200 pi t), the form of Section 5.2"
+        ),
+    }
+}
+
+/// The paper-style disturbance generalised to N joints:
+/// `τ_d,i(t) = scale · (A_i sin(ω_i t + φ_i) + B_i sin(200 π t))`, N·m (N for a prismatic
+/// joint). With `A = (8, 6)`, `ω = (1, 2)`, `φ = (0, π/2)`, `B = (0.5, 0.5)` it is Section
+/// 5.2's `τ_d1 = 8 sin t + 0.5 sin 200πt`, `τ_d2 = 6 cos 2t + 0.5 sin 200πt`
+/// ([`JointDisturbance::section_5_2`]), up to the rounding of `sin(2t + π/2)` against `cos 2t`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointDisturbance<const N: usize> {
+    pub kind: JointDisturbanceKind,
+    /// Factor on the whole disturbance (dimensionless).
+    pub scale: f64,
+    /// Amplitude `A_i` of the slow term, N·m.
+    pub amplitude: [f64; N],
+    /// Angular frequency `ω_i` of the slow term, rad/s.
+    pub frequency: [f64; N],
+    /// Phase `φ_i` of the slow term, rad.
+    pub phase: [f64; N],
+    /// Amplitude `B_i` of the 100 Hz ripple term, N·m.
+    pub ripple: [f64; N],
+}
+
+impl<const N: usize> JointDisturbance<N> {
+    /// No disturbance (every amplitude zero as well, so switching the kind on gives zero).
+    pub const fn none() -> Self {
+        Self {
+            kind: JointDisturbanceKind::None,
+            scale: 1.0,
+            amplitude: [0.0; N],
+            frequency: [0.0; N],
+            phase: [0.0; N],
+            ripple: [0.0; N],
+        }
+    }
+
+    /// The default disturbance of a robot with these effort limits (N·m):
+    /// `A_i = 0.05 × limit_i`, `ω_i` = 1, 2, 1, 2, … rad/s, `φ_i` = 0, π/2, 0, π/2, … (sin and
+    /// cos alternating, as in Section 5.2), `B_i = A_i / 16` (the paper's 0.5 against 8).
+    /// A joint without a finite positive limit gets no disturbance (`A_i = B_i = 0`): there
+    /// is nothing to scale it by.
+    ///
+    /// Why 5 % (a choice, the paper has one arm): a share of the effort limit is the one
+    /// scale every joint has (wrist joints carry almost no gravity load). The paper's own
+    /// proportions do not transfer: its 8 N·m is a quarter of its arm's largest gravity
+    /// torque (31 N·m) and 23 % of the 35 N·m limit of Section 5.4; on the Panda's shoulder,
+    /// which needs up to 58 % of its 87 N·m to hold the arm, that leaves a fifth of the range
+    /// for tracking, and 8 % of the limit would still be large. At 5 % (peak `A_i + B_i` ≈
+    /// 5.3 % of the limit) gravity and disturbance together take at most 64 % of any drive
+    /// of the shipped arms, and the disturbance stays of the order of the joints' friction
+    /// (the PUMA 560's Coulomb friction is 2.6 % to 27 % of its limits).
+    pub fn paper_style(effort_limits: &[f64; N]) -> Self {
+        let amplitude: [f64; N] = core::array::from_fn(|i| {
+            let l = effort_limits[i];
+            if l.is_finite() && l > 0.0 {
+                PAPER_STYLE_AMPLITUDE_SHARE * l
+            } else {
+                0.0
+            }
+        });
+        Self {
+            kind: JointDisturbanceKind::PaperStyle,
+            scale: 1.0,
+            amplitude,
+            frequency: core::array::from_fn(|i| if i % 2 == 0 { 1.0 } else { 2.0 }),
+            phase: core::array::from_fn(|i| {
+                if i % 2 == 0 {
+                    0.0
+                } else {
+                    std::f64::consts::FRAC_PI_2
+                }
+            }),
+            ripple: core::array::from_fn(|i| amplitude[i] / 16.0),
+        }
+    }
+
+    /// τ_d at time `t`, N·m.
+    pub fn torque(&self, t: f64) -> SVector<f64, N> {
+        match self.kind {
+            JointDisturbanceKind::None => SVector::zeros(),
+            JointDisturbanceKind::PaperStyle => {
+                let r = (RIPPLE_FREQUENCY * t).sin();
+                SVector::<f64, N>::from_fn(|i, _| {
+                    self.scale
+                        * (self.amplitude[i] * (self.frequency[i] * t + self.phase[i]).sin()
+                            + self.ripple[i] * r)
+                })
+            }
+        }
+    }
+
+    /// Rejects a non-finite number, naming it (`disturbance_amplitude[i]` etc., 1-based).
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.scale.is_finite() {
+            return Err(format!(
+                "disturbance_scale = {} is invalid: it must be finite",
+                self.scale
+            ));
+        }
+        let fields = [
+            ("disturbance_amplitude", &self.amplitude, "N.m"),
+            ("disturbance_frequency", &self.frequency, "rad/s"),
+            ("disturbance_phase", &self.phase, "rad"),
+            ("disturbance_ripple", &self.ripple, "N.m"),
+        ];
+        for (name, values, unit) in fields {
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(format!(
+                    "{name}[{}] = {} {unit} is invalid: it must be finite",
+                    i + 1,
+                    values[i]
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl JointDisturbance<2> {
+    /// Section 5.2's disturbance as a joint disturbance.
+    pub const fn section_5_2() -> Self {
+        Self {
+            kind: JointDisturbanceKind::PaperStyle,
+            scale: 1.0,
+            amplitude: [8.0, 6.0],
+            frequency: [1.0, 2.0],
+            phase: [0.0, std::f64::consts::FRAC_PI_2],
+            ripple: [0.5, 0.5],
+        }
+    }
+}
+
+/// Everything that defines a run of a [`RobotPlant`] besides its chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotPlantParams<const N: usize> {
+    /// Initial joint positions, rad (m for a prismatic joint).
+    pub q0: [f64; N],
+    /// Initial joint velocities, rad/s (m/s).
+    pub dq0: [f64; N],
+    pub disturbance: JointDisturbance<N>,
+    /// Amplitude `a` of the uniform noise in [-a, a] added to each measured position, rad.
+    pub noise_q: f64,
+    /// Amplitude of the uniform noise added to each measured velocity, rad/s.
+    pub noise_dq: f64,
+    /// Seed of the noise generator.
+    pub seed: u64,
+    pub integrator: Integrator,
+    /// Velocity scale `v_s` of the Coulomb friction, rad/s (m/s): the plant applies
+    /// `f_c tanh(q̇ / v_s)` instead of `f_c sign(q̇)`. A discontinuous friction has no
+    /// classical solution while a joint sticks (|load| below `f_c` at `q̇ = 0`): the adaptive
+    /// integrator then shrinks its step without end and fails, and RK4 chatters. The smooth
+    /// law cannot hold a joint at rest either: a load below the Coulomb level makes it creep
+    /// at a speed below `v_s`. Its stiffness is `f_c / (J v_s)` for a joint inertia `J`
+    /// (at most 8.3e3 1/s for the shipped arms at the default, within RK4's stability at
+    /// 1e-4 s). `0` applies `sign(q̇)` exactly, as [`Chain::forward_dynamics`] does.
+    pub coulomb_velocity: f64,
+}
+
+impl<const N: usize> RobotPlantParams<N> {
+    /// At rest at `q = 0`, the given disturbance, no noise, seed 0, RK4 at its default step,
+    /// Coulomb friction regularised at [`COULOMB_VELOCITY_DEFAULT`].
+    pub const fn at_rest(disturbance: JointDisturbance<N>) -> Self {
+        Self {
+            q0: [0.0; N],
+            dq0: [0.0; N],
+            disturbance,
+            noise_q: 0.0,
+            noise_dq: 0.0,
+            seed: 0,
+            integrator: Integrator::DEFAULT,
+            coulomb_velocity: COULOMB_VELOCITY_DEFAULT,
+        }
+    }
+
+    /// The defaults for a chain: at rest at `q = 0`, its paper-style disturbance
+    /// ([`JointDisturbance::paper_style`] of its effort limits), no noise, RK4.
+    pub fn for_chain(chain: &Chain<N>) -> Self {
+        let limits: [f64; N] = core::array::from_fn(|i| chain.links[i].effort_limit);
+        Self::at_rest(JointDisturbance::paper_style(&limits))
+    }
+
+    /// Rejects parameters the plant cannot run with, naming the parameter and the reason.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, values) in [("q0", &self.q0), ("dq0", &self.dq0)] {
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(format!(
+                    "{name}[{}] = {} is invalid: it must be finite",
+                    i + 1,
+                    values[i]
+                ));
+            }
+        }
+        self.disturbance.validate()?;
+        check_noise("noise_q", self.noise_q)?;
+        check_noise("noise_dq", self.noise_dq)?;
+        let v = self.coulomb_velocity;
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!(
+                "coulomb_velocity = {v} rad/s is invalid: it must be finite and >= 0"
+            ));
+        }
+        self.integrator.validate()
+    }
+}
+
+/// The plant's complete internal state (what a saved FMU state must hold), `D = 2N`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotPlantState<const N: usize, const D: usize> {
+    /// Time of the state, s.
+    pub t: f64,
+    /// True joint positions, rad (m).
+    pub q: SVector<f64, N>,
+    /// True joint velocities, rad/s (m/s).
+    pub dq: SVector<f64, N>,
+    /// Noise generator, advanced by the draws made so far.
+    pub rng: Xoshiro256,
+    /// The noise drawn at this communication point: N position offsets, then N velocity
+    /// offsets.
+    pub noise: [f64; D],
+    /// Dormand–Prince step proposed for the next step, s (0: none yet; unused by RK4).
+    pub h_next: f64,
+}
+
+/// The simulated n-joint arm; `D` must be `2 N` (checked when the code is compiled).
+///
+/// ```
+/// use astsmc_fmu::plant::robot::{RobotPlant, RobotPlantParams, plant_chain, plant_defaults};
+/// use astsmc_fmu::robots::Builtin;
+///
+/// let desc = Builtin::Puma560.description().unwrap();
+/// let (armature, viscous, coulomb) = plant_defaults::<6>(&desc).unwrap();
+/// let chain = plant_chain(&desc, &armature, &viscous, &coulomb, 0.0, [0.0; 3]).unwrap();
+/// let params = RobotPlantParams::for_chain(&chain);
+/// let mut plant = RobotPlant::<6, 12>::new(chain, params, 0.0).unwrap();
+/// let hold = plant.chain().gravity_torque(&mut Default::default(), &plant.q_true());
+/// plant.step(0.0, 1e-3, hold, nalgebra::SVector::zeros()).unwrap();
+/// ```
+///
+/// A state size other than `2 N` does not build:
+///
+/// ```compile_fail
+/// use astsmc_fmu::plant::robot::{RobotPlant, RobotPlantParams};
+/// use astsmc_fmu::robots::Builtin;
+///
+/// let chain = Builtin::TwoLink.description().unwrap().chain::<2>().unwrap();
+/// let params = RobotPlantParams::for_chain(&chain);
+/// let _ = RobotPlant::<2, 3>::new(chain, params, 0.0);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotPlant<const N: usize, const D: usize> {
+    chain: Chain<N>,
+    params: RobotPlantParams<N>,
+    state: RobotPlantState<N, D>,
+}
+
+impl<const N: usize, const D: usize> RobotPlant<N, D> {
+    /// A plant of `chain` at time `t0` in its initial state, after validating `params` and
+    /// the chain's friction, armature and mass matrix at `q0`. The first noise sample (for
+    /// the outputs at `t0`) is drawn here.
+    pub fn new(chain: Chain<N>, params: RobotPlantParams<N>, t0: f64) -> Result<Self, String> {
+        const { assert!(D == 2 * N, "RobotPlant<N, D> needs D = 2 N") };
+        params.validate()?;
+        check_chain(&chain)?;
+        if !t0.is_finite() {
+            return Err(format!("start time {t0} s is not finite"));
+        }
+        let q0 = SVector::<f64, N>::from(params.q0);
+        let mut ws = Workspace::<N>::default();
+        let m = chain.crba(&mut ws, &q0);
+        if m.cholesky().is_none() {
+            return Err(format!(
+                "the mass matrix at q0 = {:?} is not positive definite (diagonal {:?})",
+                params.q0,
+                m.diagonal().as_slice()
+            ));
+        }
+        let mut rng = Xoshiro256::from_seed(params.seed);
+        let noise = draw_noise(&mut rng, params.noise_q, params.noise_dq);
+        Ok(Self {
+            chain,
+            state: RobotPlantState {
+                t: t0,
+                q: q0,
+                dq: SVector::from(params.dq0),
+                rng,
+                noise,
+                h_next: 0.0,
+            },
+            params,
+        })
+    }
+
+    pub fn chain(&self) -> &Chain<N> {
+        &self.chain
+    }
+
+    pub fn params(&self) -> &RobotPlantParams<N> {
+        &self.params
+    }
+
+    pub fn state(&self) -> &RobotPlantState<N, D> {
+        &self.state
+    }
+
+    /// Replaces the internal state (e.g. from a saved FMU state). Rejects a non-finite
+    /// value, a negative step and the all-zero generator state (which outputs only zeros).
+    pub fn set_state(&mut self, state: RobotPlantState<N, D>) -> Result<(), String> {
+        let finite = state.t.is_finite()
+            && all_finite(&state.q)
+            && all_finite(&state.dq)
+            && state.noise.iter().all(|v| v.is_finite())
+            && state.h_next.is_finite();
+        if !finite || state.h_next < 0.0 {
+            return Err("the plant state holds a non-finite value or a negative step".into());
+        }
+        if Xoshiro256::from_state(state.rng.s).is_none() {
+            return Err("the plant state's noise generator is all zero".into());
+        }
+        self.state = state;
+        Ok(())
+    }
+
+    /// True joint positions, rad (m).
+    pub fn q_true(&self) -> SVector<f64, N> {
+        self.state.q
+    }
+
+    /// True joint velocities, rad/s (m/s).
+    pub fn dq_true(&self) -> SVector<f64, N> {
+        self.state.dq
+    }
+
+    /// Measured positions: true positions plus this communication point's noise.
+    pub fn q_measured(&self) -> SVector<f64, N> {
+        self.state.q + SVector::<f64, N>::from_fn(|i, _| self.state.noise[i])
+    }
+
+    /// Measured velocities: true velocities plus this communication point's noise.
+    pub fn dq_measured(&self) -> SVector<f64, N> {
+        self.state.dq + SVector::<f64, N>::from_fn(|i, _| self.state.noise[N + i])
+    }
+
+    /// Kinetic plus potential energy of the true state, J (armature included in the kinetic
+    /// energy; the potential is zero with every centre of mass at the base origin's height).
+    pub fn energy(&self) -> f64 {
+        let mut ws = Workspace::<N>::default();
+        self.chain
+            .kinetic_energy(&mut ws, &self.state.q, &self.state.dq)
+            + self.chain.potential_energy(&mut ws, &self.state.q)
+    }
+
+    /// Advances from `t` to `t + h` with `tau + tau_ext` held constant over the step. On
+    /// failure the state is unchanged and the error says when and why.
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        tau: SVector<f64, N>,
+        tau_ext: SVector<f64, N>,
+    ) -> Result<StepWork, StepError> {
+        let applied = tau + tau_ext;
+        check_request(t, h, &applied)?;
+        let chain = &self.chain;
+        let dist = &self.params.disturbance;
+        let v_s = self.params.coulomb_velocity;
+        let mut ws = Workspace::<N>::default();
+        // RK4's second and third stages are at the same time: the disturbance is evaluated
+        // once for both, the same value as twice (same time, same function).
+        let mut last_dist = (f64::NAN, SVector::<f64, N>::zeros());
+        let mut rhs = |tt: f64, x: &SVector<f64, D>| -> Result<SVector<f64, D>, StepFailure> {
+            let q = SVector::<f64, N>::from_fn(|i, _| x[i]);
+            let dq = SVector::<f64, N>::from_fn(|i, _| x[N + i]);
+            if tt.to_bits() != last_dist.0.to_bits() {
+                last_dist = (tt, dist.torque(tt));
+            }
+            let b = applied + last_dist.1;
+            let friction = if v_s > 0.0 {
+                SVector::<f64, N>::from_fn(|i, _| {
+                    let l = &chain.links[i];
+                    l.viscous * dq[i] + l.coulomb * (dq[i] / v_s).tanh()
+                })
+            } else {
+                chain.friction_torque(&dq)
+            };
+            match chain.aba(&mut ws, &q, &dq, &(b - friction)) {
+                Some(ddq) => Ok(SVector::<f64, D>::from_fn(|i, _| {
+                    if i < N { dq[i] } else { ddq[i - N] }
+                })),
+                // ABA fails on a vanishing articulated inertia or a non-finite result; only
+                // the first, from finite inputs, is a mass matrix that is not definite.
+                None if all_finite(x)
+                    && all_finite(&b)
+                    && chain.crba(&mut ws, &q).cholesky().is_none() =>
+                {
+                    Err(StepFailure::MassNotPositiveDefinite)
+                }
+                None => Err(StepFailure::NonFiniteState),
+            }
+        };
+        let x0 = SVector::<f64, D>::from_fn(|i, _| {
+            if i < N {
+                self.state.q[i]
+            } else {
+                self.state.dq[i - N]
+            }
+        });
+        let mut h_next = self.state.h_next;
+        let (x, work) = integrate_step(&self.params.integrator, &mut rhs, t, h, &x0, &mut h_next)?;
+        self.state.t = t + h;
+        self.state.q = SVector::from_fn(|i, _| x[i]);
+        self.state.dq = SVector::from_fn(|i, _| x[N + i]);
+        self.state.h_next = h_next;
+        self.state.noise = draw_noise(
+            &mut self.state.rng,
+            self.params.noise_q,
+            self.params.noise_dq,
+        );
+        Ok(work)
+    }
+}
+
+/// Rejects a chain the plant cannot run: non-finite gravity, or a negative or non-finite
+/// armature or friction coefficient.
+fn check_chain<const N: usize>(chain: &Chain<N>) -> Result<(), String> {
+    if !all_finite(&chain.gravity) {
+        return Err(format!(
+            "gravity {:?} m/s2 is invalid: it must be finite",
+            chain.gravity.as_slice()
+        ));
+    }
+    for (i, l) in chain.links.iter().enumerate() {
+        for (name, v) in [
+            ("armature", l.armature),
+            ("viscous", l.viscous),
+            ("coulomb", l.coulomb),
+        ] {
+            check_nonnegative(name, i, v)?;
+        }
+    }
+    Ok(())
+}
+
+fn check_nonnegative(name: &str, i: usize, v: f64) -> Result<(), String> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name}[{}] = {v} is invalid: it must be finite and >= 0",
+            i + 1
+        ))
+    }
+}
+
+/// The description's armature (kg·m², kg for a prismatic joint), viscous friction
+/// (N·m·s/rad, N·s/m) and Coulomb friction (N·m, N) per joint: the start values of the
+/// plant parameters that [`plant_chain`] takes. Fails if the description does not have N
+/// joints.
+#[allow(clippy::type_complexity)]
+pub fn plant_defaults<const N: usize>(
+    description: &RobotDescription,
+) -> Result<([f64; N], [f64; N], [f64; N]), String> {
+    let chain = description
+        .chain::<N>()
+        .map_err(|e| format!("robot {}: {e}", description.name))?;
+    Ok((
+        core::array::from_fn(|i| chain.links[i].armature),
+        core::array::from_fn(|i| chain.links[i].viscous),
+        core::array::from_fn(|i| chain.links[i].coulomb),
+    ))
+}
+
+/// The plant's chain: the description's rigid bodies, kinematics, gravity and effort limits,
+/// with the armature (kg·m²), viscous (N·m·s/rad) and Coulomb (N·m) coefficients of each
+/// joint **replaced** by the given ones (start from [`plant_defaults`] to keep the
+/// description's), and a payload: a point mass `payload_mass` (kg) at `payload_com` (m, in
+/// the last joint frame) added to the last body (`payload_mass = 0`: no payload). Negative
+/// or non-finite values are refused with their name. With every value zero the chain is the
+/// description's rigid-body model alone (no armature, no friction).
+pub fn plant_chain<const N: usize>(
+    description: &RobotDescription,
+    armature: &[f64; N],
+    viscous: &[f64; N],
+    coulomb: &[f64; N],
+    payload_mass: f64,
+    payload_com: [f64; 3],
+) -> Result<Chain<N>, String> {
+    let mut chain = description
+        .chain::<N>()
+        .map_err(|e| format!("robot {}: {e}", description.name))?;
+    for (name, values) in [
+        ("armature", armature),
+        ("viscous", viscous),
+        ("coulomb", coulomb),
+    ] {
+        for (i, &v) in values.iter().enumerate() {
+            check_nonnegative(name, i, v)?;
+        }
+    }
+    if !(payload_mass.is_finite() && payload_mass >= 0.0) {
+        return Err(format!(
+            "payload_mass = {payload_mass} kg is invalid: it must be finite and >= 0"
+        ));
+    }
+    if let Some(i) = payload_com.iter().position(|v| !v.is_finite()) {
+        return Err(format!(
+            "payload_com[{}] = {} m is invalid: it must be finite",
+            i + 1,
+            payload_com[i]
+        ));
+    }
+    for (i, l) in chain.links.iter_mut().enumerate() {
+        l.armature = armature[i];
+        l.viscous = viscous[i];
+        l.coulomb = coulomb[i];
+    }
+    if payload_mass > 0.0
+        && let Some(last) = chain.links.last_mut()
+    {
+        last.inertia += Inertia::from_com(
+            payload_mass,
+            Vector3::from(payload_com),
+            nalgebra::Matrix3::zeros(),
+        );
+    }
+    Ok(chain)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots::Builtin;
+
+    fn zero<const N: usize>() -> SVector<f64, N> {
+        SVector::zeros()
+    }
+
+    fn puma() -> (RobotDescription, Chain<6>) {
+        let d = Builtin::Puma560.description().unwrap();
+        let (a, v, c) = plant_defaults::<6>(&d).unwrap();
+        let chain = plant_chain(&d, &a, &v, &c, 0.0, [0.0; 3]).unwrap();
+        (d, chain)
+    }
+
+    #[test]
+    fn paper_style_follows_the_effort_limits() {
+        let d = JointDisturbance::paper_style(&[100.0, 40.0, f64::INFINITY, 8.0]);
+        assert_eq!(d.kind, JointDisturbanceKind::PaperStyle);
+        assert_eq!(d.amplitude, [5.0, 2.0, 0.0, 0.4]);
+        assert_eq!(d.ripple, [5.0 / 16.0, 2.0 / 16.0, 0.0, 0.4 / 16.0]);
+        assert_eq!(d.frequency, [1.0, 2.0, 1.0, 2.0]);
+        assert_eq!(d.phase[0], 0.0);
+        assert_eq!(d.phase[1], std::f64::consts::FRAC_PI_2);
+        assert!(d.validate().is_ok());
+        // Joint 3 has no limit and so no disturbance.
+        for t in [0.1, 0.37, 2.0] {
+            assert_eq!(d.torque(t)[2], 0.0);
+        }
+    }
+
+    #[test]
+    fn section_5_2_is_the_paper_disturbance() {
+        let d = JointDisturbance::section_5_2();
+        for k in 0..1000 {
+            let t = k as f64 * 0.0137;
+            let hf = 0.5 * (200.0 * std::f64::consts::PI * t).sin();
+            let v = d.torque(t);
+            assert_eq!(v[0], 8.0 * t.sin() + hf, "t = {t}");
+            // sin(2t + π/2) against cos 2t: the phase sum rounds by half an ulp of 2t + π/2.
+            let bound = 6.0 * (2.0 * t + 2.0) * f64::EPSILON + 4.0 * f64::EPSILON;
+            let diff = (v[1] - (6.0 * (2.0 * t).cos() + hf)).abs();
+            assert!(diff <= bound, "t = {t}: {diff:e} > {bound:e}");
+        }
+        let half = JointDisturbance { scale: 0.5, ..d };
+        assert!((half.torque(0.3) - 0.5 * d.torque(0.3)).abs().max() < 1e-15);
+        let none = JointDisturbance {
+            kind: JointDisturbanceKind::None,
+            ..d
+        };
+        assert_eq!(none.torque(0.3), zero::<2>());
+        assert_eq!(JointDisturbance::<3>::none().torque(0.3), zero::<3>());
+    }
+
+    #[test]
+    fn plant_chain_replaces_and_defaults_keep_the_description() {
+        let (d, chain) = puma();
+        assert_eq!(chain, d.chain::<6>().unwrap());
+        let (a, v, c) = plant_defaults::<6>(&d).unwrap();
+        // The PUMA file carries all three: the defaults are not trivially zero.
+        assert!(a.iter().all(|&x| x > 0.0) && v.iter().all(|&x| x > 0.0));
+        assert!(c.iter().all(|&x| x > 0.0));
+        // All zero: the rigid-body model alone.
+        let rigid = plant_chain(&d, &[0.0; 6], &[0.0; 6], &[0.0; 6], 0.0, [0.0; 3]).unwrap();
+        let mut expect = d.chain::<6>().unwrap();
+        for l in expect.links.iter_mut() {
+            (l.armature, l.viscous, l.coulomb) = (0.0, 0.0, 0.0);
+        }
+        assert_eq!(rigid, expect);
+        // Replaced, not added.
+        let b = plant_chain(&d, &[0.5; 6], &[0.25; 6], &[2.0; 6], 0.0, [0.0; 3]).unwrap();
+        assert!(
+            b.links
+                .iter()
+                .all(|l| l.armature == 0.5 && l.viscous == 0.25 && l.coulomb == 2.0)
+        );
+        assert_eq!(b.links[5].inertia, expect.links[5].inertia);
+        assert_eq!(b.links[2].effort_limit, 89.4);
+    }
+
+    #[test]
+    fn payload_is_a_point_mass_on_the_last_body() {
+        let d = Builtin::Panda.description().unwrap();
+        let (a, v, c) = plant_defaults::<7>(&d).unwrap();
+        let com = [0.01, -0.02, 0.1];
+        let with = plant_chain(&d, &a, &v, &c, 0.73, com).unwrap();
+        let expect = d
+            .clone()
+            .with_payload(0.73, com, [[0.0; 3]; 3])
+            .unwrap()
+            .chain::<7>()
+            .unwrap();
+        assert_eq!(with, expect);
+        assert_ne!(with, d.chain::<7>().unwrap());
+    }
+
+    #[test]
+    fn plant_chain_rejects_bad_values_with_their_name() {
+        let d = Builtin::Puma560.description().unwrap();
+        let (a, v, c) = plant_defaults::<6>(&d).unwrap();
+        let mut neg = a;
+        neg[3] = -0.1;
+        let e = plant_chain(&d, &neg, &v, &c, 0.0, [0.0; 3]).unwrap_err();
+        assert!(e.starts_with("armature[4] = -0.1"), "{e}");
+        let mut nan = v;
+        nan[0] = f64::NAN;
+        let e = plant_chain(&d, &a, &nan, &c, 0.0, [0.0; 3]).unwrap_err();
+        assert!(e.starts_with("viscous[1]"), "{e}");
+        let e = plant_chain(&d, &a, &v, &[-1.0; 6], 0.0, [0.0; 3]).unwrap_err();
+        assert!(e.starts_with("coulomb[1]"), "{e}");
+        let e = plant_chain(&d, &a, &v, &c, -2.0, [0.0; 3]).unwrap_err();
+        assert!(e.starts_with("payload_mass"), "{e}");
+        let e = plant_chain(&d, &a, &v, &c, 1.0, [0.0, f64::INFINITY, 0.0]).unwrap_err();
+        assert!(e.starts_with("payload_com[2]"), "{e}");
+        let e = plant_chain::<7>(&d, &[0.0; 7], &[0.0; 7], &[0.0; 7], 0.0, [0.0; 3]).unwrap_err();
+        assert!(e.contains("PUMA") && e.contains("6 joints where 7"), "{e}");
+        assert!(plant_defaults::<2>(&d).is_err());
+    }
+
+    #[test]
+    fn the_state_round_trips_and_bad_states_are_refused() {
+        let (_, chain) = puma();
+        let p = RobotPlantParams {
+            noise_q: 1e-3,
+            noise_dq: 1e-2,
+            seed: 4,
+            ..RobotPlantParams::for_chain(&chain)
+        };
+        let mut plant = RobotPlant::<6, 12>::new(chain, p, 0.0).unwrap();
+        let s0 = *plant.state();
+        assert_eq!(
+            plant.q_measured() - plant.q_true(),
+            SVector::<f64, 6>::from_fn(|i, _| s0.noise[i])
+        );
+        assert_eq!(
+            plant.dq_measured() - plant.dq_true(),
+            SVector::<f64, 6>::from_fn(|i, _| s0.noise[6 + i])
+        );
+        plant.step(0.0, 1e-3, zero(), zero()).unwrap();
+        let s1 = *plant.state();
+        assert_ne!(s1, s0);
+        assert_eq!(s1.t, 1e-3);
+        plant.set_state(s0).unwrap();
+        assert_eq!(*plant.state(), s0);
+        for bad in [
+            RobotPlantState { t: f64::NAN, ..s0 },
+            RobotPlantState { h_next: -1.0, ..s0 },
+            RobotPlantState {
+                q: SVector::from_fn(|i, _| if i == 2 { f64::INFINITY } else { 0.0 }),
+                ..s0
+            },
+            RobotPlantState {
+                dq: SVector::from_element(f64::NAN),
+                ..s0
+            },
+            RobotPlantState {
+                noise: [f64::NAN; 12],
+                ..s0
+            },
+            RobotPlantState {
+                rng: Xoshiro256 { s: [0; 4] },
+                ..s0
+            },
+        ] {
+            assert!(plant.set_state(bad).is_err(), "{bad:?}");
+            assert_eq!(*plant.state(), s0);
+        }
+    }
+
+    #[test]
+    fn a_singular_mass_matrix_is_refused() {
+        // One joint carrying a point mass on its own axis: no inertia about the axis.
+        let d = crate::robots::from_dh_str(
+            "name point\nconvention standard\n\
+             joint j1 revolute a=0 alpha=0 d=0.2 mass=1 com=0,0,0 inertia=0,0,0,0,0,0\n",
+        )
+        .unwrap();
+        let chain = d.chain::<1>().unwrap();
+        let p = RobotPlantParams::at_rest(JointDisturbance::none());
+        let e = RobotPlant::<1, 2>::new(chain.clone(), p, 0.0).unwrap_err();
+        assert!(e.contains("not positive definite"), "{e}");
+        // Armature (a rotor) makes it definite.
+        let mut c = chain;
+        c.links[0].armature = 0.1;
+        let mut plant = RobotPlant::<1, 2>::new(c, p, 0.0).unwrap();
+        plant.step(0.0, 1e-3, zero(), zero()).unwrap();
+    }
+}
