@@ -84,6 +84,7 @@ done
 # One robot's FMUs into dist/<name>/: each FMU carries the description and a manifest naming
 # its family in resources/; fmu-meta writes the XML from them with the loader the binary runs
 # at instantiation, so the XML and the instance agree by construction.
+families=$($meta families)
 build_robot() {
     local name=$1 description=$2 family id stage file
     file=$(basename "$description")
@@ -94,7 +95,7 @@ build_robot() {
     for spec in "robot-arm:$arm_id" "robot-controller:SlidingModeController" "robot-trajectory:JointTrajectory"; do
         family=${spec%%:*}
         id=${spec#*:}
-        $meta families | grep -qx "$family" || continue
+        grep -qx "$family" <<<"$families" || continue
         stage=build/fmu/$name/$id
         mkdir -p "$stage/binaries/linux64" "$stage/documentation" "$stage/resources"
         cp "$description" "$stage/resources/$file"

@@ -12,9 +12,12 @@ use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::traits::FmiImport;
 use fmi_sys::fmi2::fmi2Type_fmi2CoSimulation;
 
-/// The shipped robots: folder in dist/ and joint count.
-const ROBOTS: [(&str, usize); 3] = [("Puma560", 6), ("Panda", 7), ("UR5", 6)];
-const FMUS: [&str; 2] = ["SlidingModeController", "JointTrajectory"];
+/// The shipped robots: folder in dist/, joint count and plant identifier.
+const ROBOTS: [(&str, usize, &str); 3] = [
+    ("Puma560", 6, "Puma560Arm"),
+    ("Panda", 7, "PandaArm"),
+    ("UR5", 6, "UR5Arm"),
+];
 
 /// Name, value reference and whether it is a Real output, of every variable.
 fn names(imp: &fmi::fmi2::import::Fmi2Import) -> Vec<(String, u32, bool)> {
@@ -33,14 +36,14 @@ fn names(imp: &fmi::fmi2::import::Fmi2Import) -> Vec<(String, u32, bool)> {
 
 #[test]
 fn each_robot_fmu_declares_its_joints_and_runs_its_life_cycle() {
-    for (robot, n) in ROBOTS {
-        for id in FMUS {
+    for (robot, n, arm) in ROBOTS {
+        for id in [arm, "SlidingModeController", "JointTrajectory"] {
             let imp = import(&format!("{robot}/{id}"));
             let vars = names(&imp);
-            let per_joint = if id == "JointTrajectory" {
-                "q_ref["
-            } else {
-                "tau["
+            let per_joint = match id {
+                "JointTrajectory" => "q_ref[",
+                "SlidingModeController" => "tau[",
+                _ => "q_true[",
             };
             let count = vars
                 .iter()

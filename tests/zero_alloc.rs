@@ -291,7 +291,7 @@ fn the_controller_steps_without_allocating_for_every_law() {
 }
 
 #[test]
-fn robot_controllers_and_trajectories_step_without_allocating_at_6_and_7_joints() {
+fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_joints() {
     for (robot, n) in [("puma560", 6usize), ("panda", 7)] {
         let (m, dir) = robot_model(robot, "robot-controller", "SlidingModeController");
         let dir = dir.display().to_string();
@@ -312,6 +312,28 @@ fn robot_controllers_and_trajectories_step_without_allocating_at_6_and_7_joints(
             assert_none(
                 &format!("{robot} SlidingModeController law {law}"),
                 count_steps(&inst, &m, input),
+            );
+        }
+        let (m, dir) = robot_model(robot, "robot-arm", "RobotArm");
+        let dir_arm = dir.display().to_string();
+        // Torques near gravity compensation scale, changing every step; both integrators.
+        let torque = move |i: usize, t: f64| {
+            if i < n {
+                5.0 * (t + i as f64).sin()
+            } else {
+                0.0
+            }
+        };
+        for (integrator, name) in [(1, "rk4"), (2, "dopri54")] {
+            let inst = Inst::with_resources(
+                &m,
+                &dir_arm,
+                &[("integrator", integrator), ("seed", 3)],
+                &[("noise_q", 1e-3)],
+            );
+            assert_none(
+                &format!("{robot} arm {name}"),
+                count_steps(&inst, &m, torque),
             );
         }
         let (m, dir) = robot_model(robot, "robot-trajectory", "JointTrajectory");

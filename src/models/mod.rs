@@ -10,6 +10,7 @@ pub mod enumerations;
 pub mod feedthrough;
 pub mod joint_trajectory;
 pub mod robot;
+pub mod robot_arm;
 pub mod sliding_mode_controller;
 pub mod two_link_arm;
 
@@ -31,7 +32,11 @@ pub static REGISTRY: Registry = Registry {
 };
 
 /// The families of models built from a robot description in the FMU's resources.
-pub static FAMILIES: &[Family] = &[robot::CONTROLLER_FAMILY, robot::TRAJECTORY_FAMILY];
+pub static FAMILIES: &[Family] = &[
+    robot_arm::ARM_FAMILY,
+    robot::CONTROLLER_FAMILY,
+    robot::TRAJECTORY_FAMILY,
+];
 
 pub fn find_by_guid(guid: &str) -> Option<&'static ModelEntry> {
     REGISTRY.find_by_guid(guid)

@@ -45,6 +45,7 @@ macro_rules! dispatch_joints {
         }
     };
 }
+pub(crate) use dispatch_joints;
 
 /// The robot description named by the manifest, parsed and checked, with the text the GUID
 /// covers (the file's name and content).
@@ -65,7 +66,10 @@ pub fn read_description(res: &Resources) -> Result<(RobotDescription, String), S
 }
 
 /// The per-joint start values `(value reference, value)` of array `first..first + N`.
-fn each(first: usize, values: impl IntoIterator<Item = f64>) -> impl Iterator<Item = (usize, f64)> {
+pub(crate) fn each(
+    first: usize,
+    values: impl IntoIterator<Item = f64>,
+) -> impl Iterator<Item = (usize, f64)> {
     values
         .into_iter()
         .enumerate()

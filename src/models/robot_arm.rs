@@ -1,0 +1,408 @@
+//! The plant FMU of any serial robot (`<Robot>Arm`): the description's rigid-body model with
+//! armature, friction and a payload as parameters, the paper-style disturbance on every joint
+//! and sensor noise, over [`crate::plant::robot`]. Built at instantiation from the robot
+//! description in the FMU's resources (see [`super::robot`]).
+
+use nalgebra::SVector;
+
+use crate::dynamics::rigid_body::Chain;
+use crate::fmi::codec::{StateReader, StateWriter};
+use crate::fmi::host::Host;
+use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
+use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
+use crate::fmi::values::Values;
+use crate::plant::rng::Xoshiro256;
+use crate::plant::robot::{
+    COULOMB_VELOCITY_DEFAULT, JointDisturbance, JointDisturbanceKind, RobotPlant, RobotPlantParams,
+    RobotPlantState, plant_chain, plant_defaults,
+};
+use crate::plant::{DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAULT_MAX_STEP};
+use crate::robots::RobotDescription;
+
+use super::enumerations::{enum_type, selected};
+use super::robot::{dispatch_joints, each, joint_motion, read_description};
+use super::two_link_arm::INTEGRATOR;
+
+pub static JOINT_DISTURBANCE: EnumType =
+    enum_type::<JointDisturbanceKind>("Disturbance", "Built-in disturbance torque on every joint");
+
+/// The dopri54 settings the variables start from.
+const fn dopri_tolerances() -> (f64, f64) {
+    match Integrator::dopri_default() {
+        Integrator::DormandPrince54 { rtol, atol, .. } => (rtol, atol),
+        Integrator::Rk4 { .. } => panic!("dopri_default is a Dormand-Prince integrator"),
+    }
+}
+
+crate::declare_variables! {
+    pub struct ArmVar<const N: usize>: VARIABLES {
+        Tau[N] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)"),
+        TauExt[N] => VarDecl::input("tau_ext", 0.0, "N.m", "Extra external torque at joint {i} (held over the step)"),
+        Q[N] => VarDecl::output("q", "rad", "Measured angle of joint {i} (true + noise)"),
+        Dq[N] => VarDecl::output("dq", "rad/s", "Measured velocity of joint {i} (true + noise)"),
+        QTrue[N] => VarDecl::output("q_true", "rad", "True angle of joint {i}"),
+        DqTrue[N] => VarDecl::output("dq_true", "rad/s", "True velocity of joint {i}"),
+        Energy => VarDecl::output("energy", "J", "Kinetic plus potential energy of the true state (armature included)"),
+        Q0[N] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}"),
+        Dq0[N] => VarDecl::parameter("dq0", 0.0, "rad/s", "Initial velocity of joint {i}"),
+        Armature[N] => VarDecl::parameter("armature", 0.0, "kg.m2", "Armature (reflected rotor inertia) of joint {i}, added to M_ii (>= 0)"),
+        Viscous[N] => VarDecl::parameter("viscous", 0.0, "N.m.s", "Viscous friction coefficient of joint {i} (>= 0)"),
+        Coulomb[N] => VarDecl::parameter("coulomb", 0.0, "N.m", "Coulomb friction level of joint {i} (>= 0)"),
+        CoulombVelocity => VarDecl::parameter("coulomb_velocity", COULOMB_VELOCITY_DEFAULT, "rad/s", "Velocity scale v_s of the regularised Coulomb friction coulomb tanh(dq / v_s) (>= 0; 0: sign(dq))"),
+        PayloadMass => VarDecl::parameter("payload_mass", 0.0, "kg", "Point-mass payload at the last link (>= 0)"),
+        PayloadCom[3] => VarDecl::parameter("payload_com", 0.0, "m", "Position of the payload in the last joint frame")
+            .describe_each(&[
+                "Position x of the payload in the last joint frame",
+                "Position y of the payload in the last joint frame",
+                "Position z of the payload in the last joint frame",
+            ]),
+        DisturbanceSel => VarDecl::enumeration_parameter("disturbance", &JOINT_DISTURBANCE, JointDisturbanceKind::PaperStyle.ordinal(), "Built-in disturbance torque tau_d"),
+        DisturbanceScale => VarDecl::dimensionless_parameter("disturbance_scale", 1.0, "Factor applied to the built-in disturbance"),
+        DisturbanceAmplitude[N] => VarDecl::parameter("disturbance_amplitude", 0.0, "N.m", "Amplitude A of the slow disturbance term of joint {i}"),
+        DisturbanceFrequency[N] => VarDecl::parameter("disturbance_frequency", 0.0, "rad/s", "Angular frequency omega of the slow disturbance term of joint {i}"),
+        DisturbancePhase[N] => VarDecl::parameter("disturbance_phase", 0.0, "rad", "Phase phi of the slow disturbance term of joint {i}"),
+        DisturbanceRipple[N] => VarDecl::parameter("disturbance_ripple", 0.0, "N.m", "Amplitude B of the 100 Hz disturbance term of joint {i}"),
+        NoiseQ => VarDecl::parameter("noise_q", 0.0, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
+        NoiseDq => VarDecl::parameter("noise_dq", 0.0, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
+        Seed => VarDecl::integer_parameter("seed", 0, "Seed of the noise generator"),
+        IntegratorSel => VarDecl::enumeration_parameter("integrator", &INTEGRATOR, 0, "Integration method"),
+        MaxStep => VarDecl::parameter("max_step", RK4_DEFAULT_MAX_STEP, "s", "Largest rk4 step (> 0)"),
+        DopriMaxStep => VarDecl::parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
+        RelTol => VarDecl::dimensionless_parameter("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
+        AbsTol => VarDecl::dimensionless_parameter("abs_tol", dopri_tolerances().1, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
+    }
+}
+
+/// A saved state read by `load_state`, applied once the restored values are available (the
+/// plant is rebuilt from them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Restored<const N: usize, const D: usize> {
+    state: RobotPlantState<N, D>,
+}
+
+/// The plant FMU of a robot; `D = 2 N`.
+#[derive(Clone, Debug)]
+pub struct RobotArm<const N: usize, const D: usize> {
+    description: Option<RobotDescription>,
+    plant: Option<RobotPlant<N, D>>,
+    /// Tolerance given by `fmi2SetupExperiment`, if any.
+    tolerance: Option<f64>,
+    restored: Option<Restored<N, D>>,
+    /// Why applying a restored state failed; fails the next step.
+    pending: Option<String>,
+}
+
+/// Version of this model's part of the serialized state.
+const STATE_VERSION: u32 = 1;
+
+impl<const N: usize, const D: usize> RobotArm<N, D> {
+    fn with_description(description: Option<RobotDescription>) -> Self {
+        Self {
+            description,
+            plant: None,
+            tolerance: None,
+            restored: None,
+            pending: None,
+        }
+    }
+
+    /// The chain and plant parameters the variables describe.
+    fn plant_from(&self, v: &Values) -> Result<(Chain<N>, RobotPlantParams<N>), String> {
+        type V<const N: usize> = ArmVar<N>;
+        let desc = self
+            .description
+            .as_ref()
+            .ok_or("this plant was built without a robot description")?;
+        let chain = plant_chain(
+            desc,
+            &v.get_array(V::<N>::Armature),
+            &v.get_array(V::<N>::Viscous),
+            &v.get_array(V::<N>::Coulomb),
+            v.get(V::<N>::PayloadMass),
+            v.get_array(V::<N>::PayloadCom),
+        )?;
+        for (name, x) in [
+            ("max_step", v.get(V::<N>::MaxStep)),
+            ("dopri_max_step", v.get(V::<N>::DopriMaxStep)),
+        ] {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(format!(
+                    "{name} = {x} s is invalid: the internal step must be positive and finite"
+                ));
+            }
+        }
+        let rel_tol = v.get(V::<N>::RelTol);
+        let rtol = self.tolerance.map_or(rel_tol, |t| t.min(rel_tol));
+        let params = RobotPlantParams {
+            q0: v.get_array(V::<N>::Q0),
+            dq0: v.get_array(V::<N>::Dq0),
+            disturbance: JointDisturbance {
+                kind: selected(v, V::<N>::DisturbanceSel, JointDisturbanceKind::PaperStyle),
+                scale: v.get(V::<N>::DisturbanceScale),
+                amplitude: v.get_array(V::<N>::DisturbanceAmplitude),
+                frequency: v.get_array(V::<N>::DisturbanceFrequency),
+                phase: v.get_array(V::<N>::DisturbancePhase),
+                ripple: v.get_array(V::<N>::DisturbanceRipple),
+            },
+            noise_q: v.get(V::<N>::NoiseQ),
+            noise_dq: v.get(V::<N>::NoiseDq),
+            // Any Integer names a sequence; negative seeds are as good as positive ones.
+            seed: i64::from(v.get_int(V::<N>::Seed)) as u64,
+            integrator: match selected(v, V::<N>::IntegratorSel, IntegratorKind::Rk4) {
+                IntegratorKind::DormandPrince54 => Integrator::DormandPrince54 {
+                    rtol,
+                    atol: v.get(V::<N>::AbsTol),
+                    max_step: v.get(V::<N>::DopriMaxStep),
+                },
+                IntegratorKind::Rk4 => Integrator::Rk4 {
+                    max_step: v.get(V::<N>::MaxStep),
+                },
+            },
+            coulomb_velocity: v.get(V::<N>::CoulombVelocity),
+        };
+        Ok((chain, params))
+    }
+
+    /// Rebuilds the plant after `load_state`, from the values restored with it.
+    fn apply_restored(&mut self, v: &Values) {
+        let Some(r) = self.restored.take() else {
+            return;
+        };
+        let rebuilt = self.plant_from(v).and_then(|(chain, params)| {
+            let mut p = RobotPlant::new(chain, params, r.state.t)?;
+            p.set_state(r.state)?;
+            Ok(p)
+        });
+        match rebuilt {
+            Ok(p) => {
+                self.plant = Some(p);
+                self.pending = None;
+            }
+            Err(e) => self.pending = Some(format!("restoring the plant failed: {e}")),
+        }
+    }
+}
+
+const ROBOT_ARM_DOC: &str = "\
+The simulated arm of the robot described in resources/ (N joints): \
+M(q) q'' = tau + tau_ext + tau_d(t) - C(q, q') q' - G(q) - F(q'), with M, C, G the \
+description's rigid-body model (articulated-body algorithm for q''), the armature added to \
+M_ii and the friction F_i = viscous_i q'_i + coulomb_i tanh(q'_i / coulomb_velocity) \
+(coulomb_velocity = 0: sign(q'_i)). armature, viscous and coulomb replace the description's \
+values and start from them; payload_mass is a point mass at payload_com in the last joint \
+frame (default 0: no payload). With all of them zero the plant is the description's \
+rigid-body model. Gravity is the description's.
+
+Disturbance (disturbance = paper_style, the default): tau_d,i = disturbance_scale \
+(A_i sin(omega_i t + phi_i) + B_i sin 200 pi t), the form of the paper's Section 5.2 on every \
+joint, with defaults A_i = 5 % of the joint's effort limit, omega_i = 1, 2, 1, ... rad/s, \
+phi_i = 0, pi/2, 0, ... rad, B_i = A_i / 16; evaluated at every stage of the integrator.
+
+Initial state: q0 defaults to the middle of each joint's range (0 for an unbounded joint), \
+the reference trajectory's offset; dq0 = 0. Inputs, outputs, noise, integrators, tolerances \
+and failures are as in the TwoLinkArm FMU: inputs held over each communication step (no \
+direct feedthrough); rk4 with ceil(h / max_step) sub-steps (default max_step 1e-4 s) or \
+adaptive dopri54; q, dq = true state + uniform noise drawn once per communication point from \
+seed; a step that fails leaves the state as it was and returns fmi2Error with the reason.";
+
+impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
+    const IDENTIFIER: &'static str = "RobotArm";
+    const DESCRIPTION: &'static str = "A serial robot arm: rigid-body dynamics with armature, friction, payload, a paper-style disturbance and sensor noise";
+    const DOCUMENTATION: &'static str = ROBOT_ARM_DOC;
+    const VARIABLES: &'static [VarDecl] = ArmVar::<N>::VARIABLES;
+    const ENUMS: &'static [&'static EnumType] = &[&JOINT_DISTURBANCE, &INTEGRATOR];
+
+    fn new(_values: &Values) -> Self {
+        Self::with_description(None)
+    }
+
+    fn setup_experiment(&mut self, tolerance: Option<f64>, _start_time: f64) {
+        self.tolerance = tolerance;
+    }
+
+    fn initialize(
+        &mut self,
+        time: f64,
+        values: &mut Values,
+        diag: &mut dyn Diagnostics,
+    ) -> ModelResult {
+        let (chain, params) = self.plant_from(values)?;
+        if let (Some(tol), Integrator::DormandPrince54 { rtol, .. }) =
+            (self.tolerance, params.integrator)
+            && tol > rtol
+        {
+            diag.info(&format!(
+                "the experiment tolerance {tol} is looser than rel_tol; dopri54 uses rel_tol = {rtol}"
+            ));
+        }
+        self.plant = Some(RobotPlant::new(chain, params, time)?);
+        self.restored = None;
+        self.pending = None;
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, _time: f64, values: &mut Values) {
+        self.apply_restored(values);
+        let Some(p) = &self.plant else { return };
+        type V<const N: usize> = ArmVar<N>;
+        values.set_array(V::<N>::Q, &p.q_measured().into());
+        values.set_array(V::<N>::Dq, &p.dq_measured().into());
+        values.set_array(V::<N>::QTrue, &p.q_true().into());
+        values.set_array(V::<N>::DqTrue, &p.dq_true().into());
+        values.set(V::<N>::Energy, p.energy());
+    }
+
+    fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
+        self.apply_restored(values);
+        if let Some(e) = &self.pending {
+            return Err(e.clone());
+        }
+        let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
+        let tau = SVector::from(values.get_array(ArmVar::<N>::Tau));
+        let tau_ext = SVector::from(values.get_array(ArmVar::<N>::TauExt));
+        plant
+            .step(time, h, tau, tau_ext)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        w.u32(STATE_VERSION);
+        w.bool(self.tolerance.is_some());
+        w.f64(self.tolerance.unwrap_or(0.0));
+        // A state restored but not yet applied is still the state of this instance.
+        let state = self
+            .restored
+            .map(|r| r.state)
+            .or_else(|| self.plant.as_ref().map(|p| *p.state()));
+        let Some(s) = state else {
+            w.bool(false);
+            return;
+        };
+        w.bool(true);
+        w.f64(s.t);
+        for x in s.q.iter().chain(s.dq.iter()) {
+            w.f64(*x);
+        }
+        for x in s.rng.s {
+            w.u64(x);
+        }
+        for x in s.noise {
+            w.f64(x);
+        }
+        w.f64(s.h_next);
+    }
+
+    fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
+        let version = r.u32()?;
+        if version != STATE_VERSION {
+            return Err(format!(
+                "serialized robot arm state has version {version}, this FMU reads {STATE_VERSION}"
+            ));
+        }
+        let has_tol = r.bool()?;
+        let tol = r.f64()?;
+        let mut fresh = Self::with_description(self.description.clone());
+        fresh.tolerance = has_tol.then_some(tol);
+        if !r.bool()? {
+            *self = fresh;
+            return Ok(());
+        }
+        let t = r.f64()?;
+        let mut q = SVector::<f64, N>::zeros();
+        let mut dq = SVector::<f64, N>::zeros();
+        for x in q.iter_mut().chain(dq.iter_mut()) {
+            *x = r.f64()?;
+        }
+        let mut s = [0u64; 4];
+        for v in &mut s {
+            *v = r.u64()?;
+        }
+        let rng = Xoshiro256::from_state(s)
+            .ok_or("serialized state holds the all-zero noise generator state")?;
+        let mut noise = [0.0; D];
+        for v in &mut noise {
+            *v = r.f64()?;
+        }
+        let h_next = r.f64()?;
+        let state = RobotPlantState {
+            t,
+            q,
+            dq,
+            rng,
+            noise,
+            h_next,
+        };
+        let finite = t.is_finite()
+            && q.iter()
+                .chain(dq.iter())
+                .chain(noise.iter())
+                .all(|x| x.is_finite())
+            && h_next.is_finite()
+            && h_next >= 0.0;
+        if !finite {
+            return Err(
+                "serialized plant state holds a non-finite value or a negative step".into(),
+            );
+        }
+        fresh.restored = Some(Restored { state });
+        *self = fresh;
+        Ok(())
+    }
+}
+
+fn load_arm<const N: usize, const D: usize>(
+    res: &Resources,
+    desc: RobotDescription,
+    fingerprint: String,
+) -> Result<Described, String> {
+    type V<const N: usize> = ArmVar<N>;
+    let (armature, viscous, coulomb) = plant_defaults::<N>(&desc)?;
+    let limits: [f64; N] = {
+        let chain = desc.chain::<N>().map_err(|e| e.to_string())?;
+        core::array::from_fn(|i| chain.links[i].effort_limit)
+    };
+    let d = JointDisturbance::paper_style(&limits);
+    let (mid, _) = joint_motion(&desc);
+    let starts: Vec<(usize, f64)> = each(V::<N>::Q0.first(), mid)
+        .chain(each(V::<N>::Armature.first(), armature))
+        .chain(each(V::<N>::Viscous.first(), viscous))
+        .chain(each(V::<N>::Coulomb.first(), coulomb))
+        .chain(each(V::<N>::DisturbanceAmplitude.first(), d.amplitude))
+        .chain(each(V::<N>::DisturbanceFrequency.first(), d.frequency))
+        .chain(each(V::<N>::DisturbancePhase.first(), d.phase))
+        .chain(each(V::<N>::DisturbanceRipple.first(), d.ripple))
+        .collect();
+    type Arm<const N: usize, const D: usize> = RobotArm<N, D>;
+    let info = ModelInfo {
+        identifier: res.manifest.get("identifier")?.to_string(),
+        description: format!(
+            "The {} ({N} joints): rigid-body dynamics with armature, friction, payload, a paper-style disturbance and sensor noise",
+            desc.name
+        ),
+        documentation: ROBOT_ARM_DOC.to_string(),
+        declarations: <Arm<N, D> as FmuModel>::VARIABLES,
+        start_overrides: starts,
+        enums: <Arm<N, D> as FmuModel>::ENUMS,
+        fingerprint,
+    };
+    let values = info.start_values();
+    Ok(Described {
+        info,
+        host: Box::new(Host::from_parts(
+            Arm::<N, D>::with_description(Some(desc)),
+            values,
+        )),
+    })
+}
+
+fn arm_family(res: &Resources) -> Result<Described, String> {
+    let (desc, fingerprint) = read_description(res)?;
+    dispatch_joints!(desc.dof(), load_arm(res, desc, fingerprint))
+}
+
+/// The simulated arm of a robot described in the FMU's resources.
+pub const ARM_FAMILY: Family = Family {
+    name: "robot-arm",
+    load: arm_family,
+};
