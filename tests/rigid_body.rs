@@ -164,6 +164,11 @@ fn check_consistency<const N: usize>(chain: &Chain<N>, seed: u64) {
         let tau = chain.rnea(&mut ws, &q, &dq, &ddq);
         let lhs = t.m * ddq + t.c * dq + t.g;
         assert!(max_abs(&(tau - lhs)) < 1e-11 * (1.0 + max_abs(&tau)));
+        // What the control laws use: M and C q̇ + G without forming C.
+        let (m, bias) = chain.mass_and_bias(&q, &dq);
+        assert_eq!(m, t.m);
+        let want = t.c * dq + t.g;
+        assert!(max_abs(&(bias - want)) < 1e-11 * (1.0 + max_abs(&want)));
         // ABA inverts RNEA.
         let back = chain.aba(&mut ws, &q, &dq, &tau).unwrap();
         assert!(max_abs(&(back - ddq)) < 1e-9 * (1.0 + max_abs(&ddq)));

@@ -1,8 +1,8 @@
 //! The control laws: one evaluation computes the torque and the derivatives of every
 //! internal state from the inputs and the state at the same instant.
 //!
-//! Every law is written as `τ̄ = C0 q̇ + G0 + M0 v` with one `terms` call (M0, C0, G0
-//! evaluated once), then saturated by (25). The acceleration command `v` is, per joint i:
+//! Every law is written as `τ̄ = C0 q̇ + G0 + M0 v` with one `mass_and_bias` call (M0 and
+//! C0 q̇ + G0 evaluated once), then saturated by (25). The acceleration command `v` is, per joint i:
 //!
 //! - ASTSMC (7): `v = q̈d − ħ1 ė − ℘̇ − k1 √L sig^½(s) − k2 L s − (L̇/L) s + δ`,
 //!   `δ̇ = −k3 L sign(s) − k4 L² s`, `L̇` from (8) or (40) on ‖s‖;
@@ -34,8 +34,7 @@ pub(crate) fn evaluate<const N: usize, M: Manipulator<N>>(
 ) -> Output<N> {
     let e = inp.q - inp.q_ref;
     let de = inp.dq - inp.dq_ref;
-    let terms = nominal.terms(&inp.q, &inp.dq);
-    let base = terms.c * inp.dq + terms.g;
+    let (m0, base) = nominal.mass_and_bias(&inp.q, &inp.dq);
     let mut rate = State::<N>::zero();
     let mut v = SVector::<f64, N>::zeros();
     let mut l_rate = 0.0;
@@ -112,7 +111,7 @@ pub(crate) fn evaluate<const N: usize, M: Manipulator<N>>(
             s_out = surface(&cfg.surface, &e, &de).0;
         }
     }
-    let tau_cmd = base + terms.m * v;
+    let tau_cmd = base + m0 * v;
     let mut tau = tau_cmd;
     for i in 0..N {
         tau[i] = saturate(tau_cmd[i], cfg.limits.tau_min[i], cfg.limits.tau_max[i]);
@@ -127,7 +126,7 @@ pub(crate) fn evaluate<const N: usize, M: Manipulator<N>>(
                 if tau_tilde.iter().all(|&t| t == 0.0) {
                     tau_tilde
                 } else {
-                    match terms.m.cholesky() {
+                    match m0.cholesky() {
                         Some(ch) => ch.solve(&tau_tilde),
                         None => SVector::repeat(f64::NAN),
                     }

@@ -31,4 +31,15 @@ pub trait Manipulator<const N: usize> {
     fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         self.terms(q, &SVector::zeros()).m
     }
+
+    /// `M(q)` and the bias torque `C(q, q̇) q̇ + G(q)`: all a computed-torque law needs. A
+    /// model with a cheaper way to the bias than forming `C` (Newton–Euler) overrides it.
+    fn mass_and_bias(
+        &self,
+        q: &SVector<f64, N>,
+        dq: &SVector<f64, N>,
+    ) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
+        let t = self.terms(q, dq);
+        (t.m, t.c * dq + t.g)
+    }
 }

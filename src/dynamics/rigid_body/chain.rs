@@ -149,6 +149,16 @@ impl<const N: usize> Chain<N> {
         ddq: &SVector<f64, N>,
     ) -> SVector<f64, N> {
         self.kinematics(ws, q);
+        self.rnea_after_kinematics(ws, dq, ddq)
+    }
+
+    /// The recursions of [`Chain::rnea`] on kinematics already in `ws`.
+    fn rnea_after_kinematics(
+        &self,
+        ws: &Workspace<N>,
+        dq: &SVector<f64, N>,
+        ddq: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
         let mut f = [Force::ZERO; N];
         let mut v = Motion::ZERO;
         let mut a = self.base_acceleration();
@@ -388,6 +398,22 @@ impl<const N: usize> Chain<N> {
 impl<const N: usize> Manipulator<N> for Chain<N> {
     fn terms(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> DynamicsTerms<N> {
         self.terms_with(&mut Workspace::default(), q, dq)
+    }
+
+    /// `M` by the composite-rigid-body algorithm and `C q̇ + G` by Newton–Euler with `q̈ = 0`,
+    /// on one forward kinematics: the Coriolis matrix itself (the costly part of `terms`) is
+    /// not formed.
+    fn mass_and_bias(
+        &self,
+        q: &SVector<f64, N>,
+        dq: &SVector<f64, N>,
+    ) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
+        let mut ws = Workspace::default();
+        self.kinematics(&mut ws, q);
+        self.composites(&mut ws);
+        let m = self.crba_from_composites(&ws);
+        let bias = self.rnea_after_kinematics(&ws, dq, &SVector::zeros());
+        (m, bias)
     }
 
     fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
