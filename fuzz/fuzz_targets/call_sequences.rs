@@ -19,7 +19,7 @@ use std::sync::{Mutex, OnceLock};
 
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::fmi::ffi::*;
-use astsmc_testkit::{models, n_vrs};
+use astsmc_testkit::{Model, models, n_vrs, robot_model};
 use common::{Bytes, callbacks};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -66,21 +66,48 @@ fn to_pool(s: Slot) {
     }
 }
 
-/// Each model's GUID, computed once for the process (it hashes every declaration). In a
-/// static: LeakSanitizer does not scan thread-local storage.
-static GUIDS: OnceLock<Vec<CString>> = OnceLock::new();
+/// One model the inputs may instantiate: its GUID, its `fmuResourceLocation` and its number
+/// of value references.
+struct Target {
+    guid: CString,
+    resources: CString,
+    n_vars: u32,
+}
+
+/// The built-in models and the robot models (PUMA 560 plant, Panda controller, UR5
+/// trajectory, built from their descriptions in resources folders of their own), computed
+/// once for the process. In a static: LeakSanitizer does not scan thread-local storage.
+static TARGETS: OnceLock<Vec<Target>> = OnceLock::new();
+
+fn targets() -> Vec<Target> {
+    let mut t: Vec<Target> = models()
+        .iter()
+        .map(|m| Target {
+            guid: CString::new(m.guid()).unwrap(),
+            resources: CString::new("file:///nonexistent/resources").unwrap(),
+            n_vars: n_vrs(m),
+        })
+        .collect();
+    for (robot, family, id) in [
+        ("puma560", "robot-arm", "Puma560Arm"),
+        ("panda", "robot-controller", "SlidingModeController"),
+        ("ur5", "robot-trajectory", "JointTrajectory"),
+    ] {
+        let (m, dir) = robot_model(robot, family, id);
+        t.push(Target {
+            guid: CString::new(Model::guid(&m)).unwrap(),
+            resources: CString::new(format!("file://{}", dir.display())).unwrap(),
+            n_vars: n_vrs(&m),
+        });
+    }
+    t
+}
 
 fuzz_target!(|data: &[u8]| {
-    let guids = GUIDS.get_or_init(|| {
-        models()
-            .iter()
-            .map(|m| CString::new(m.guid()).unwrap())
-            .collect()
-    });
-    one_input(data, guids)
+    one_input(data, TARGETS.get_or_init(targets))
 });
 
-fn one_input(data: &[u8], guids: &[CString]) {
+fn one_input(data: &[u8], targets: &[Target]) {
     let mut b = Bytes::new(data);
     let cb = callbacks();
     let mut inst: Vec<Slot> = Vec::new();
@@ -92,11 +119,11 @@ fn one_input(data: &[u8], guids: &[CString]) {
         if op == 0 || inst.is_empty() {
             if inst.len() < 3 {
                 let k = b.u8() as usize;
-                let m = k % models().len();
+                let m = k % targets.len();
                 let guid = if k & 0x80 != 0 {
                     c"{bad}".as_ptr()
                 } else {
-                    guids[m].as_ptr()
+                    targets[m].guid.as_ptr()
                 };
                 let name = if k & 0x40 != 0 {
                     c"".as_ptr()
@@ -112,12 +139,20 @@ fn one_input(data: &[u8], guids: &[CString]) {
                 let valid = k & 0xE0 == 0;
                 let c = match valid.then(|| from_pool(m, logging)).flatten() {
                     Some(c) => c,
-                    None => fmi2Instantiate(name, ty, guid, null(), cb, 0, logging as fmi2Boolean),
+                    None => fmi2Instantiate(
+                        name,
+                        ty,
+                        guid,
+                        targets[m].resources.as_ptr(),
+                        cb,
+                        0,
+                        logging as fmi2Boolean,
+                    ),
                 };
                 if !c.is_null() {
                     inst.push(Slot {
                         c,
-                        n_vars: n_vrs(&models()[m]),
+                        n_vars: targets[m].n_vars,
                         t: 0.0,
                         pooled: valid.then_some((m, logging)),
                     });
@@ -325,7 +360,7 @@ fn one_input(data: &[u8], guids: &[CString]) {
         let c = fmi2Instantiate(
             c"cleanup".as_ptr(),
             fmi2Type_fmi2CoSimulation,
-            guids[0].as_ptr(),
+            targets[0].guid.as_ptr(),
             null(),
             cb,
             0,
