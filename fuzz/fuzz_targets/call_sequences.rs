@@ -6,8 +6,10 @@
 //! Speed: GUIDs are computed once, and instances made with valid arguments are reset and
 //! reused by later inputs (see `Pool`).
 //!
-//! Step sizes are kept <= 1 s: larger steps of the plant's fixed-step integrator take time
-//! proportional to h (a known finding, covered by tests/conformance.rs) and would only time out.
+//! Step sizes are kept <= 10 ms: a plant step costs time proportional to h (RK4 sub-steps of
+//! 0.1 ms; a 1 s step of the 6-joint arm is 40 000 articulated-body evaluations), which made
+//! large steps most of an input's time without reaching new code. Large and huge steps are
+//! covered by tests/conformance.rs and tests/sampling.rs.
 #![no_main]
 
 #[path = "common.rs"]
@@ -40,7 +42,8 @@ struct Pool(Vec<(usize, bool, fmi2Component)>);
 // SAFETY: an instance may move between threads, used by one at a time (the Mutex).
 unsafe impl Send for Pool {}
 static POOL: Mutex<Pool> = Mutex::new(Pool(Vec::new()));
-const POOL_MAX: usize = 6;
+// One per (target, loggingOn): 2 × 6 targets.
+const POOL_MAX: usize = 12;
 
 fn from_pool(m: usize, logging: bool) -> Option<fmi2Component> {
     let mut pool = POOL.lock().unwrap();
@@ -296,8 +299,8 @@ fn one_input(data: &[u8], targets: &[Target]) {
                     inst[i].t
                 };
                 let h = match b.u8() % 8 {
-                    0 => b.real().min(1.0),
-                    1 => 0.1,
+                    0 => b.real().min(1e-2),
+                    1 => 1e-2,
                     _ => 1e-3,
                 };
                 if fmi2DoStep(c, t, h, 1) <= fmi2Status_fmi2Warning {
