@@ -34,7 +34,7 @@ pub const PAPER_STYLE_AMPLITUDE_SHARE: f64 = 0.05;
 
 /// Default velocity scale of the regularised Coulomb friction, rad/s (m/s): see
 /// [`RobotPlantParams::coulomb_velocity`].
-pub const COULOMB_VELOCITY_DEFAULT: f64 = 0.01;
+pub const COULOMB_VELOCITY_DEFAULT: f64 = 0.1;
 
 crate::choice_enum! {
     /// The built-in disturbance torque of an n-joint arm.
@@ -199,10 +199,14 @@ pub struct RobotPlantParams<const N: usize> {
     /// `f_c tanh(q̇ / v_s)` instead of `f_c sign(q̇)`. A discontinuous friction has no
     /// classical solution while a joint sticks (|load| below `f_c` at `q̇ = 0`): the adaptive
     /// integrator then shrinks its step without end and fails, and RK4 chatters. The smooth
-    /// law cannot hold a joint at rest either: a load below the Coulomb level makes it creep
-    /// at a speed below `v_s`. Its stiffness is `f_c / (J v_s)` for a joint inertia `J`
-    /// (at most 8.3e3 1/s for the shipped arms at the default, within RK4's stability at
-    /// 1e-4 s). `0` applies `sign(q̇)` exactly, as [`Chain::forward_dynamics`] does.
+    /// law cannot hold a joint at rest: a load of a fraction `r < 1` of the Coulomb level
+    /// makes it creep at `v_s atanh(r)`. The default, 0.1 rad/s, is the order of the
+    /// Panda's identified friction, `(A/2) tanh(k q̇ / 2)` with `2/k` from 0.12 to 0.39 rad/s
+    /// (Gaz et al. 2019, the source of its description, which keeps only `A/2`). The law's
+    /// stiffness is `f_c / (J v_s)` for a joint inertia `J`: at most 830 1/s for the shipped
+    /// arms at the default, well inside RK4's stability at 1e-4 s; a smaller `v_s` costs
+    /// RK4 accuracy (Panda, 1 s of `benches/robot_plant.rs`: 2e-7 rad at 0.1 rad/s, 6e-5 rad
+    /// at 0.01 rad/s). `0` applies `sign(q̇)` exactly, as [`Chain::forward_dynamics`] does.
     pub coulomb_velocity: f64,
 }
 
