@@ -6,7 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 
-./build-fmu.sh
+# The worked example of docs/robots.md (your own URDF) is built too, and tested.
+./build-fmu.sh --robot examples/robots/three_link.urdf --name ThreeLink
 source scripts/setup.sh
 
 echo "==> cargo fmt --check"
