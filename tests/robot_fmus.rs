@@ -9,7 +9,7 @@ use std::ffi::CString;
 
 use astsmc_testkit::{Api, Recorder, Sink, import, shared_lib};
 use fmi::fmi2::instance::{CoSimulation, Common};
-use fmi::traits::FmiImport;
+use fmi::traits::{FmiImport, FmiStatus};
 use fmi_sys::fmi2::fmi2Type_fmi2CoSimulation;
 
 /// The shipped robots: folder in dist/, joint count and plant identifier.
@@ -18,6 +18,65 @@ const ROBOTS: [(&str, usize, &str); 3] = [
     ("Panda", 7, "PandaArm"),
     ("UR5", 6, "UR5Arm"),
 ];
+
+/// The Real inputs and the Real outputs of an FMU.
+fn real_io(imp: &fmi::fmi2::import::Fmi2Import) -> (Vec<u32>, Vec<u32>) {
+    use fmi::schema::fmi2::{Causality, ScalarVariableElement};
+    let vars = &imp.model_description().model_variables.variables;
+    let of = |c: Causality| {
+        vars.iter()
+            .filter(|v| v.causality == c && matches!(v.elem, ScalarVariableElement::Real(_)))
+            .map(|v| v.value_reference)
+            .collect::<Vec<u32>>()
+    };
+    (of(Causality::Input), of(Causality::Output))
+}
+
+#[test]
+fn a_saved_robot_state_continues_bit_for_bit_also_through_bytes_into_another_instance() {
+    for (robot, _, arm) in ROBOTS {
+        for id in [arm, "SlidingModeController"] {
+            let imp = import(&format!("{robot}/{id}"));
+            let (ins, outs) = real_io(&imp);
+            let start = |name: &str| {
+                let mut inst = imp.instantiate_cs(name, false, false).expect("instantiate");
+                inst.setup_experiment(None, 0.0, None).expect("setup");
+                inst.enter_initialization_mode().expect("enter");
+                inst.exit_initialization_mode().expect("exit");
+                inst
+            };
+            let steps = |inst: &mut fmi::fmi2::instance::InstanceCS, from: usize| {
+                let mut y = vec![0.0; outs.len()];
+                (from..from + 100)
+                    .map(|k| {
+                        let t = k as f64 * 1e-3;
+                        let u: Vec<f64> = (0..ins.len())
+                            .map(|i| 0.2 * ((i + 1) as f64 * t).sin())
+                            .collect();
+                        inst.set_real(&ins, &u).expect("set");
+                        inst.do_step(t, 1e-3, true).expect("step");
+                        inst.get_real(&outs, &mut y).expect("get");
+                        y.clone()
+                    })
+                    .collect::<Vec<_>>()
+            };
+            let mut inst = start("a");
+            steps(&mut inst, 0);
+            let saved = inst.get_fmu_state().expect("get state");
+            let bytes = inst.serialize_fmu_state(&saved).expect("serialize");
+            let first = steps(&mut inst, 100);
+            inst.set_fmu_state(&saved).ok().expect("set state");
+            assert_eq!(first, steps(&mut inst, 100), "{robot}/{id}: restored");
+            let mut other = start("b");
+            let restored = other.deserialize_fmu_state(&bytes).expect("deserialize");
+            other
+                .set_fmu_state(&restored)
+                .ok()
+                .expect("set deserialized");
+            assert_eq!(first, steps(&mut other, 100), "{robot}/{id}: deserialized");
+        }
+    }
+}
 
 /// Name, value reference and whether it is a Real output, of every variable.
 fn names(imp: &fmi::fmi2::import::Fmi2Import) -> Vec<(String, u32, bool)> {

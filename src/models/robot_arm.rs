@@ -11,7 +11,6 @@ use crate::fmi::host::Host;
 use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
 use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
 use crate::fmi::values::Values;
-use crate::plant::rng::Xoshiro256;
 use crate::plant::robot::{
     COULOMB_VELOCITY_DEFAULT, JointDisturbance, JointDisturbanceKind, RobotPlant, RobotPlantParams,
     RobotPlantState, plant_chain, plant_defaults,
@@ -21,7 +20,9 @@ use crate::robots::RobotDescription;
 
 use super::enumerations::{enum_type, selected};
 use super::robot::{dispatch_joints, each, joint_motion, read_description};
-use super::two_link_arm::INTEGRATOR;
+use super::two_link_arm::{
+    INTEGRATOR, check_step_bounds, note_tolerance, read_noise_state, write_noise_state,
+};
 
 pub static JOINT_DISTURBANCE: EnumType =
     enum_type::<JointDisturbanceKind>("Disturbance", "Built-in disturbance torque on every joint");
@@ -121,16 +122,7 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
             v.get(V::<N>::PayloadMass),
             v.get_array(V::<N>::PayloadCom),
         )?;
-        for (name, x) in [
-            ("max_step", v.get(V::<N>::MaxStep)),
-            ("dopri_max_step", v.get(V::<N>::DopriMaxStep)),
-        ] {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(format!(
-                    "{name} = {x} s is invalid: the internal step must be positive and finite"
-                ));
-            }
-        }
+        check_step_bounds(v.get(V::<N>::MaxStep), v.get(V::<N>::DopriMaxStep))?;
         let rel_tol = v.get(V::<N>::RelTol);
         let rtol = self.tolerance.map_or(rel_tol, |t| t.min(rel_tol));
         let params = RobotPlantParams {
@@ -227,14 +219,7 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         diag: &mut dyn Diagnostics,
     ) -> ModelResult {
         let (chain, params) = self.plant_from(values)?;
-        if let (Some(tol), Integrator::DormandPrince54 { rtol, .. }) =
-            (self.tolerance, params.integrator)
-            && tol > rtol
-        {
-            diag.info(&format!(
-                "the experiment tolerance {tol} is looser than rel_tol; dopri54 uses rel_tol = {rtol}"
-            ));
-        }
+        note_tolerance(diag, self.tolerance, &params.integrator);
         self.plant = Some(RobotPlant::new(chain, params, time)?);
         self.restored = None;
         self.pending = None;
@@ -284,13 +269,7 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         for x in s.q.iter().chain(s.dq.iter()) {
             w.f64(*x);
         }
-        for x in s.rng.s {
-            w.u64(x);
-        }
-        for x in s.noise {
-            w.f64(x);
-        }
-        w.f64(s.h_next);
+        write_noise_state(w, &s.rng, &s.noise, s.h_next);
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
@@ -314,17 +293,8 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         for x in q.iter_mut().chain(dq.iter_mut()) {
             *x = r.f64()?;
         }
-        let mut s = [0u64; 4];
-        for v in &mut s {
-            *v = r.u64()?;
-        }
-        let rng = Xoshiro256::from_state(s)
-            .ok_or("serialized state holds the all-zero noise generator state")?;
         let mut noise = [0.0; D];
-        for v in &mut noise {
-            *v = r.f64()?;
-        }
-        let h_next = r.f64()?;
+        let (rng, h_next) = read_noise_state(r, &mut noise)?;
         let state = RobotPlantState {
             t,
             q,

@@ -117,6 +117,63 @@ pub fn params_from(v: &Values, tolerance: Option<f64>) -> PlantParams {
     }
 }
 
+/// Checks both step bounds whichever integrator is chosen: a bad value is a bad value even
+/// when unused. Shared by the plant FMUs.
+pub(crate) fn check_step_bounds(max_step: f64, dopri_max_step: f64) -> ModelResult {
+    for (name, v) in [("max_step", max_step), ("dopri_max_step", dopri_max_step)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!(
+                "{name} = {v} s is invalid: the internal step must be positive and finite"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Says so when the experiment's tolerance is looser than the plant's own (which is used).
+pub(crate) fn note_tolerance(
+    diag: &mut dyn Diagnostics,
+    tolerance: Option<f64>,
+    integrator: &Integrator,
+) {
+    if let (Some(tol), Integrator::DormandPrince54 { rtol, .. }) = (tolerance, integrator)
+        && tol > *rtol
+    {
+        diag.info(&format!(
+            "the experiment tolerance {tol} is looser than rel_tol; dopri54 uses rel_tol = {rtol}"
+        ));
+    }
+}
+
+/// Writes the noise generator, the noise of this communication point and the proposed
+/// step: the part of a plant state both plant FMUs serialize alike.
+pub(crate) fn write_noise_state(w: &mut StateWriter, rng: &Xoshiro256, noise: &[f64], h_next: f64) {
+    for x in rng.s {
+        w.u64(x);
+    }
+    for &x in noise {
+        w.f64(x);
+    }
+    w.f64(h_next);
+}
+
+/// Reads what [`write_noise_state`] wrote, into `noise`; returns the generator and the step.
+pub(crate) fn read_noise_state(
+    r: &mut StateReader,
+    noise: &mut [f64],
+) -> Result<(Xoshiro256, f64), String> {
+    let mut s = [0u64; 4];
+    for v in &mut s {
+        *v = r.u64()?;
+    }
+    let rng = Xoshiro256::from_state(s)
+        .ok_or("serialized state holds the all-zero noise generator state")?;
+    for v in noise.iter_mut() {
+        *v = r.f64()?;
+    }
+    Ok((rng, r.f64()?))
+}
+
 fn write_params(w: &mut StateWriter, p: &PlantParams) {
     let a = &p.arm;
     for x in [a.m1, a.m2, a.l1, a.l2, a.j1, a.j2, a.g] {
@@ -266,27 +323,9 @@ state is left as it was before the step.";
         values: &mut Values,
         diag: &mut dyn Diagnostics,
     ) -> ModelResult {
-        // Both step bounds are checked whichever integrator is chosen: a bad value is a bad
-        // value even when unused.
-        for (name, v) in [
-            ("max_step", values.get(Var::MaxStep)),
-            ("dopri_max_step", values.get(Var::DopriMaxStep)),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "{name} = {v} s is invalid: the internal step must be positive and finite"
-                ));
-            }
-        }
+        check_step_bounds(values.get(Var::MaxStep), values.get(Var::DopriMaxStep))?;
         let params = params_from(values, self.tolerance);
-        if let (Some(tol), Integrator::DormandPrince54 { rtol, .. }) =
-            (self.tolerance, params.integrator)
-            && tol > rtol
-        {
-            diag.info(&format!(
-                "the experiment tolerance {tol} is looser than rel_tol; dopri54 uses rel_tol = {rtol}"
-            ));
-        }
+        note_tolerance(diag, self.tolerance, &params.integrator);
         self.plant = Some(Plant::new(params, time)?);
         Ok(())
     }
@@ -332,13 +371,7 @@ state is left as it was before the step.";
         for x in [s.t, s.q[0], s.q[1], s.dq[0], s.dq[1]] {
             w.f64(x);
         }
-        for x in s.rng.s {
-            w.u64(x);
-        }
-        for x in s.noise {
-            w.f64(x);
-        }
-        w.f64(s.h_next);
+        write_noise_state(w, &s.rng, &s.noise, s.h_next);
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
@@ -363,17 +396,8 @@ state is left as it was before the step.";
         for v in &mut x {
             *v = r.f64()?;
         }
-        let mut s = [0u64; 4];
-        for v in &mut s {
-            *v = r.u64()?;
-        }
-        let rng = Xoshiro256::from_state(s)
-            .ok_or("serialized state holds the all-zero noise generator state")?;
         let mut noise = [0.0; 4];
-        for v in &mut noise {
-            *v = r.f64()?;
-        }
-        let h_next = r.f64()?;
+        let (rng, h_next) = read_noise_state(r, &mut noise)?;
         // Plant::new validates the parameters; set_state checks the state is finite.
         let mut plant = Plant::new(params, x[0])?;
         plant.set_state(PlantState {
