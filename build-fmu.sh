@@ -89,12 +89,14 @@ build_robot() {
     file=$(basename "$description")
     rm -rf "build/fmu/$name" "dist/$name"
     mkdir -p "dist/$name"
-    local arm_id=$name
+    local arm_id=$name families
+    # read the list first: `grep -q` closing the pipe early would make fmu-meta panic on EPIPE
+    families=$($meta families)
     [[ "$arm_id" == *Arm ]] || arm_id="${name}Arm"
     for spec in "robot-arm:$arm_id" "robot-controller:SlidingModeController" "robot-trajectory:JointTrajectory"; do
         family=${spec%%:*}
         id=${spec#*:}
-        $meta families | grep -qx "$family" || continue
+        grep -qx "$family" <<< "$families" || continue
         stage=build/fmu/$name/$id
         mkdir -p "$stage/binaries/linux64" "$stage/documentation" "$stage/resources"
         cp "$description" "$stage/resources/$file"
