@@ -4,7 +4,10 @@ A closed-loop scenario file has these tables (see ``astsmc_harness/scenarios/*.t
 
 ``[scenario]``
     ``id`` (``"5.2"``), ``title``, ``figure``, ``description``, ``kind`` (``"closed_loop"``
-    (default) or ``"surface"`` for 5.1).
+    (default) or ``"surface"`` for 5.1), ``robot`` (``"Panda"``: the FMUs of
+    ``dist/<robot>/``, with the plant ``<robot>Arm.fmu``; default: the paper's 2-link set in
+    ``dist/``). The number of joints comes from the FMUs' model descriptions, so lists of
+    per-joint values have one entry per joint of that robot.
 ``[experiment]``
     ``start``, ``stop``, ``step`` (s), ``master`` (``"gauss-seidel"`` or ``"jacobi"``),
     ``t_ss`` (start of the "steady state" window of the metrics, s).
@@ -36,6 +39,7 @@ Precedence of parameter values: ``[parameters]`` < the run's ``set`` < command-l
 from __future__ import annotations
 
 import copy
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -47,6 +51,8 @@ from .paths import FMU_FILES, SCENARIO_DIR, canonical_role
 from .values import number
 
 MASTERS = ("gauss-seidel", "jacobi")
+#: A robot's name, as build-fmu.sh names its folder in dist/.
+_ROBOT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
 #: Parameters by component: ``{"Controller": {"sigma": 0.05, "theta": [0.1, 0.1]}, ...}``.
 ParamSet = dict[str, dict[str, Any]]
@@ -107,6 +113,8 @@ class Scenario:
     surface: dict = field(default_factory=dict)
     #: ``[connect]``: role -> {the FMU's variable name: the name the harness connects it by}
     connect: dict[str, dict[str, str]] = field(default_factory=dict)
+    #: ``[scenario] robot``: the FMUs of ``dist/<robot>/``; ``None``: the 2-link set in ``dist/``
+    robot: str | None = None
 
     @property
     def slug(self) -> str:
@@ -259,6 +267,14 @@ def scenario_from_dict(data: Mapping[str, Any], path: Path | None = None) -> Sce
     kind = head.get("kind", "closed_loop")
     if kind not in ("closed_loop", "surface"):
         raise ScenarioError(f"{where}: [scenario] kind must be closed_loop or surface")
+    robot = head.get("robot")
+    if robot is not None and (not isinstance(robot, str) or not _ROBOT_NAME.match(robot)):
+        raise ScenarioError(
+            f"{where}: [scenario] robot must name a folder of dist/ "
+            f"(a letter, then letters, digits or _), got {robot!r}"
+        )
+    if robot is not None and kind != "closed_loop":
+        raise ScenarioError(f"{where}: [scenario] robot is for closed-loop scenarios only")
     sc = Scenario(
         id=str(head["id"]),
         title=head.get("title", ""),
@@ -266,6 +282,7 @@ def scenario_from_dict(data: Mapping[str, Any], path: Path | None = None) -> Sce
         kind=kind,
         figure=head.get("figure", ""),
         description=head.get("description", "").strip(),
+        robot=robot,
     )
     if kind == "surface":
         sc.surface = dict(data.get("surface", {}))

@@ -1,6 +1,8 @@
-"""SSP 1.0 archives of the closed loop, one per robot scenario (5.2, 5.3, 5.4).
+"""SSP 1.0 archives of the closed loop, one per robot scenario (5.2, 5.3, 5.4, and the
+N-joint arms' ``beyond-*`` scenarios).
 
-Each ``dist/<scenario>.ssp`` holds:
+Each ``dist/<scenario>.ssp`` (``dist/<Robot>/<scenario>.ssp`` for a scenario naming a
+``robot``, with that robot's FMUs) holds:
 
 * ``SystemStructure.ssd``: one ``ssd:System`` with three ``ssd:Component`` elements
   (``Trajectory``, ``Controller``, ``Plant``; sources ``resources/<Model>.fmu``), their
@@ -11,7 +13,8 @@ Each ``dist/<scenario>.ssp`` holds:
   ``com.opensimulationplatform`` gives the fixed step (libcosim reads its step from there).
 * ``resources/<Component>.ssv``: the component's parameters for the scenario's SSP run
   (``[ssp] run`` in the scenario file), with plain variable names (``theta[1]``).
-* ``resources/*.fmu``: the three FMUs as built.
+* ``resources/*.fmu``: the three FMUs as built (a robot's plant keeps its file name,
+  ``resources/PandaArm.fmu``).
 
 Choices forced by the consumers (read from their sources):
 
@@ -53,7 +56,7 @@ from pathlib import Path
 from lxml import etree
 
 from .fmu import ModelInfo
-from .paths import FMU_FILES, dist_dir, fmu_paths
+from .paths import dist_dir, fmu_paths, robot_dir
 from .scenario import Scenario, list_scenarios, load_scenario
 from .system import ROLES, connections
 
@@ -103,6 +106,12 @@ def ssv_document(name: str, info: ModelInfo, values: dict) -> bytes:
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
+def _description(scenario: Scenario) -> str:
+    if scenario.robot is None:
+        return f"Section {scenario.id} of the ASTSMC paper: {scenario.title}"
+    return f"{scenario.id} (beyond the ASTSMC paper): {scenario.title}"
+
+
 def ssd_document(scenario: Scenario, infos: dict[str, ModelInfo], ssv_names: dict[str, str]) -> bytes:
     exp = scenario.experiment
     conns = connections(infos)
@@ -113,18 +122,18 @@ def ssd_document(scenario: Scenario, infos: dict[str, ModelInfo], ssv_names: dic
     )
     root.set("version", "1.0")
     root.set("name", ssd_name(scenario))
-    root.set("description", f"Section {scenario.id} of the ASTSMC paper: {scenario.title}")
+    root.set("description", _description(scenario))
     root.set("generationTool", "astsmc_harness")
     system = etree.SubElement(root, _q("ssd", "System"))
     system.set("name", SYSTEM_NAME)
-    system.set("description", "JointTrajectory -> SlidingModeController <-> TwoLinkArm")
+    system.set("description", " -> ".join(infos[r].model for r in ROLES[:2]) + f" <-> {infos['Plant'].model}")
     elements = etree.SubElement(system, _q("ssd", "Elements"))
     for role in ROLES:
         info = infos[role]
         comp = etree.SubElement(elements, _q("ssd", "Component"))
         comp.set("name", role)
         comp.set("type", "application/x-fmu-sharedlibrary")
-        comp.set("source", f"resources/{FMU_FILES[role]}")
+        comp.set("source", f"resources/{info.path.name}")
         comp.set("implementation", "CoSimulation")
         connectors = etree.SubElement(comp, _q("ssd", "Connectors"))
         for name in info.names("input"):
@@ -161,10 +170,13 @@ def ssd_document(scenario: Scenario, infos: dict[str, ModelInfo], ssv_names: dic
 
 
 def build_ssp(scenario: Scenario, fmu_dir: str | Path | None = None, out: str | Path | None = None) -> Path:
-    """Write ``<out>/<scenario slug>.ssp`` for the scenario's ``[ssp] run``; return its path."""
+    """Write ``<out>/<scenario slug>.ssp`` for the scenario's ``[ssp] run``; return its path.
+
+    ``fmu_dir``: the FMU folder (default ``dist/``); a scenario naming a ``robot`` takes that
+    robot's FMUs from ``<fmu_dir>/<robot>/``."""
     if scenario.kind != "closed_loop":
         raise ValueError(f"scenario {scenario.id} has no robot: no SSP")
-    paths = fmu_paths(fmu_dir)
+    paths = fmu_paths(fmu_dir, scenario.robot)
     infos = {role: ModelInfo(role, paths[role]) for role in ROLES}
     run = scenario.ssp.get("run", scenario.runs[0].name)
     params = scenario.run_parameters(run)
@@ -176,7 +188,7 @@ def build_ssp(scenario: Scenario, fmu_dir: str | Path | None = None, out: str | 
     tmp = target.with_suffix(".ssp.tmp")
     entries = [("SystemStructure.ssd", ssd_document(scenario, infos, ssv_names))]
     entries += [(name, ssv_document(role, infos[role], resolved[role])) for role, name in ssv_names.items()]
-    entries += [(f"resources/{FMU_FILES[role]}", paths[role].read_bytes()) for role in ROLES]
+    entries += [(f"resources/{paths[role].name}", paths[role].read_bytes()) for role in ROLES]
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for name, data in entries:  # fixed time stamps: unchanged inputs give the same bytes
             info = zipfile.ZipInfo(name, date_time=(2024, 1, 1, 0, 0, 0))
@@ -276,17 +288,28 @@ def fmpy_parameter_set(ssp_path: str | Path):
     return merged
 
 
-def robot_scenarios(names: Iterable[str] | None = None) -> list[Scenario]:
+def robot_scenarios(names: Iterable[str] | None = None, arms: bool = False) -> list[Scenario]:
+    """The closed-loop scenarios (given by name, or every shipped one): by default those of the
+    paper's 2-link FMUs in ``dist/``; ``arms=True`` also those naming a ``robot``."""
     if names:
         return [load_scenario(n) for n in names]
-    return [s for s in list_scenarios() if s.kind == "closed_loop"]
+    return [s for s in list_scenarios() if s.kind == "closed_loop" and (arms or s.robot is None)]
+
+
+def arm_scenarios() -> list[Scenario]:
+    """The shipped scenarios that name a ``robot`` (the N-joint arms of ``dist/<Robot>/``)."""
+    return [s for s in list_scenarios() if s.kind == "closed_loop" and s.robot is not None]
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="astsmc_harness ssp", description="Write the SSP 1.0 archives of the robot scenarios."
     )
-    ap.add_argument("scenarios", nargs="*", help="scenario ids or files (default: every robot scenario)")
+    ap.add_argument(
+        "scenarios",
+        nargs="*",
+        help="scenario ids or files (default: every robot scenario, the N-joint arms' into <out>/<Robot>/)",
+    )
     ap.add_argument(
         "--fmus", "--fmu-dir", dest="fmu_dir", default=None, help="folder with the three built FMUs (default: ./dist)"
     )
@@ -299,8 +322,9 @@ def main(argv: list[str] | None = None) -> int:
         args.out = args.out or args.dist
     out = args.out if args.out is not None else args.fmu_dir
     status = 0
-    for sc in robot_scenarios(args.scenarios):
-        path = build_ssp(sc, args.fmu_dir, out)
+    for sc in robot_scenarios(args.scenarios, arms=True):
+        # beside its FMUs: dist/<Robot>/<scenario>.ssp
+        path = build_ssp(sc, args.fmu_dir, out if sc.robot is None else robot_dir(out or args.fmu_dir, sc.robot))
         msg = f"wrote {path}"
         ignored = libcosim_ignored_parameters(path)
         if ignored:

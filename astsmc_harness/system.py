@@ -1,4 +1,5 @@
-"""The closed loop JointTrajectory → SlidingModeController ↔ TwoLinkArm and its masters.
+"""The closed loop JointTrajectory → SlidingModeController ↔ plant (TwoLinkArm, or a robot's
+``<Robot>Arm`` for N joints) and its masters.
 
 Connections are made by variable name: every Real input of the controller is fed by the
 output of the same name of the trajectory or the plant (``q_ref[i]``, ``dq_ref[i]``,
@@ -9,7 +10,8 @@ parameters or be *held* at its start value on purpose (:data:`HELD_INPUTS`: the 
 ``tau_ext[i]``), and every connection must join an output to an input of the same (Real) type.
 ``connect`` renames variables of a component for the harness (``{"Plant.theta": "q"}``), so
 that an FMU naming them differently is connected by the same rule. :func:`connections`
-derives the list from the modelDescriptions; the SSP writer uses the same list.
+derives the list from the modelDescriptions; the SSP writer uses the same list. Nothing here
+knows the number of joints: it is what the modelDescriptions declare (``tau[1..N]``).
 
 Masters (fixed communication step ``h``, ``t_k`` = communication points):
 
@@ -243,7 +245,9 @@ class ClosedLoop:
                 res = loop.run(exp, {"Controller": {"sigma": sigma}})
                 print(res.metrics()["joints"][0]["rms_e_ss"])
 
-    ``fmus`` maps role → FMU path (default: ``dist/``); ``fmu_dir`` picks another folder.
+    ``fmus`` maps role → FMU path (default: ``dist/``); ``fmu_dir`` picks another folder;
+    ``robot`` (``"Panda"``) the robot's folder ``<fmu_dir>/<robot>/`` with its plant
+    ``<robot>Arm.fmu`` (:func:`~astsmc_harness.paths.fmu_paths`).
     """
 
     def __init__(
@@ -255,8 +259,10 @@ class ClosedLoop:
         instance_prefix: str = "",
         connect: Mapping[str, Any] | None = None,
         held_inputs: Sequence[str] = HELD_INPUTS,
+        robot: str | None = None,
     ):
-        paths = fmu_paths(fmu_dir)
+        self.robot = robot
+        paths = fmu_paths(fmu_dir, robot)
         if fmus:
             for role, p in fmus.items():
                 paths[canonical_role(role)] = Path(p)
@@ -372,8 +378,13 @@ class ClosedLoop:
         progress: Progress | bool | None = None,
         label: str = "run",
         record: bool = True,
+        time_components: bool = False,
     ) -> SimulationResult:
-        """Run one experiment with ``parameters`` (``{"Controller": {"sigma": 0.02}, ...}``)."""
+        """Run one experiment with ``parameters`` (``{"Controller": {"sigma": 0.02}, ...}``).
+
+        ``time_components``: also measure the wall time spent in each FMU's ``fmi2DoStep``
+        (``meta["step_wall_s"]``, by role), e.g. the plant's share of a run; the clock is read
+        twice per call, which costs about 0.1 µs each."""
         if not self.components:
             raise RuntimeError("ClosedLoop is closed")
         master = (master or experiment.master).lower()
@@ -393,6 +404,9 @@ class ClosedLoop:
         row = self._row
         data = np.empty((n + 1, row.size)) if record else np.empty((1, row.size))
         steppers = {r: c.stepper() for r, c in comps.items()}
+        step_wall = dict.fromkeys(comps, 0.0)
+        if time_components:
+            steppers = {r: _timed(f, step_wall, r) for r, f in steppers.items()}
         if isinstance(progress, Progress):
             prog = progress
         else:  # None: on unless ASTSMC_PROGRESS=0
@@ -497,7 +511,10 @@ class ClosedLoop:
             "controller_law": self._controller_law(),
             "final_outputs": final_outputs,
             "n_joints": self.n_joints,
+            "robot": self.robot,
         }
+        if time_components:
+            meta["step_wall_s"] = step_wall
         cols = {"time": times if record else times[-1:]}
         for i, name in enumerate(self.columns):
             cols[name] = data[:, i]
@@ -519,6 +536,17 @@ class ClosedLoop:
         return ctrl.enumeration_name("controller", value)
 
 
+def _timed(step: Callable[[float, float], None], acc: dict[str, float], key: str) -> Callable[[float, float], None]:
+    clock = _time.perf_counter
+
+    def timed(t: float, h: float) -> None:
+        t0 = clock()
+        step(t, h)
+        acc[key] += clock() - t0
+
+    return timed
+
+
 def run_scenario(
     loop: ClosedLoop,
     scenario,
@@ -528,6 +556,9 @@ def run_scenario(
     **kwargs,
 ) -> SimulationResult:
     """Run one run of a :class:`~astsmc_harness.scenario.Scenario` on an existing loop."""
+    robot = getattr(scenario, "robot", None)
+    if robot is not None and loop.robot is not None and robot != loop.robot:
+        raise ScenarioError(f"scenario {scenario.id} is for the robot {robot}; this loop has the FMUs of {loop.robot}")
     spec = scenario.run(run) if run is not None else scenario.runs[0]
     params = scenario.run_parameters(spec, overrides)
     exp = experiment or scenario.experiment
