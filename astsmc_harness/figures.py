@@ -10,6 +10,9 @@
 ``adaptation`` L(t) and ‖s‖(t) with the dead zone σ (Fig. 4).
 ``noise``      error of joint 1, L(t) and ‖s‖(t) under measurement noise (Fig. 5).
 ``sweep``      a swept parameter against the steady-state metrics, with the baseline runs.
+``joints``     small multiples for N joints (the robot scenarios): one row per joint, its
+               tracking error (symlog, mrad) beside its torque, one shared time axis, one
+               legend for the whole figure, the torque limits dotted (``limits = true``).
 """
 
 from __future__ import annotations
@@ -172,6 +175,110 @@ def tracking_figure(
     if title:
         fig.suptitle(title)
     return _save(fig, path)
+
+
+#: Linear range of the symmetric-log error axes of :func:`joints_figure` [mrad].
+JOINT_ERROR_LINTHRESH_MRAD = 1.0
+
+
+def joints_figure(
+    runs: Mapping[str, SimulationResult],
+    labels: Mapping[str, str],
+    path: Path,
+    title: str = "",
+    limits: Sequence[tuple[float, float]] | None = None,
+) -> Path:
+    """Small multiples for N joints: row ``j`` holds joint j's tracking error ``e_j = q_true,j −
+    q_ref,j`` (mrad, symmetric-log, linear below :data:`JOINT_ERROR_LINTHRESH_MRAD`) and its
+    applied torque ``τ_j`` (N·m, the limits dotted when given). Every panel shares the time
+    axis (labelled once, at the bottom); one legend, above the panels, names the runs. Of
+    overlapping signals the one that varies least is drawn on top (total variation), so a
+    chattering torque does not hide the others."""
+    names = list(runs)
+    first = runs[names[0]]
+    nj = _n_joints(first)
+    same = identical_runs(runs, nj)
+    fig = plt.figure(figsize=(13, 1.55 * nj + 1.6))
+    grid = fig.add_gridspec(nj + 1, 2, height_ratios=[0.32] + [1.0] * nj)
+    ax_legend = fig.add_subplot(grid[0, :])
+    ax_legend.axis("off")
+    axes = np.empty((nj, 2), dtype=object)
+    for j in range(nj):
+        for k in range(2):
+            share = axes[0, 0] if j or k else None
+            axes[j, k] = fig.add_subplot(grid[j + 1, k], sharex=share)
+    handles = []
+    lin = JOINT_ERROR_LINTHRESH_MRAD
+    for j in range(1, nj + 1):
+        ax_e, ax_tau = axes[j - 1]
+        errors = {n: 1e3 * (runs[n][f"Plant.q_true[{j}]"] - runs[n][f"Trajectory.q_ref[{j}]"]) for n in names}
+        torques = {n: runs[n][f"Controller.tau[{j}]"] for n in names}
+        z_e = dict(zip(names, _smooth_on_top([total_variation(errors[n]) for n in names]), strict=True))
+        z_tau = dict(zip(names, _smooth_on_top([total_variation(torques[n]) for n in names]), strict=True))
+        for i, name in enumerate(names):
+            col = COLORS[i % len(COLORS)]
+            lab = labels.get(name, name)
+            style: dict = {"color": col, "label": lab}
+            if name in same:  # bit-identical to an earlier run: dashed over it, so both show
+                style |= {"ls": (0, (4, 4)), "label": f"{lab} (identical to {labels.get(same[name], same[name])})"}
+                z = {"zorder": 30}
+            t = runs[name]["time"]
+            (line,) = ax_e.plot(t, errors[name], lw=0.8, **style, **(z if name in same else {"zorder": z_e[name]}))
+            ax_tau.plot(t, torques[name], lw=0.6, **style, **(z if name in same else {"zorder": z_tau[name]}))
+            if j == 1:
+                handles.append(line)
+        ax_e.set_yscale("symlog", linthresh=lin)
+        ax_e.set_yticks(_symlog_ticks(max(float(np.max(np.abs(e))) for e in errors.values()), lin))
+        ax_e.axhspan(-lin, lin, color="0.5", alpha=0.08, lw=0, zorder=0)
+        ax_e.set_ylabel(f"e{j} [mrad]", fontsize=8)
+        ax_tau.set_ylabel(f"τ{j} [N·m]", fontsize=8)
+        if limits:
+            lo, hi = limits[j - 1]
+            for v in (lo, hi):
+                if np.isfinite(v):
+                    (lim_line,) = ax_tau.plot(
+                        [t[0], t[-1]], [v, v], color="gray", ls=":", lw=1.0, label="torque limits", zorder=20
+                    )
+            if j == 1 and np.isfinite(hi):
+                handles.append(lim_line)
+        for ax in (ax_e, ax_tau):
+            ax.grid(True, alpha=0.3)
+            ax.tick_params(labelsize=8)
+            if j < nj:
+                ax.tick_params(labelbottom=False)
+            else:
+                ax.set_xlabel("t [s]")
+    axes[0, 0].set_title(
+        f"tracking error e = q_true − q_ref [mrad], symlog: linear for |e| < {lin:g} mrad (shaded)", fontsize=10
+    )
+    axes[0, 1].set_title("applied torque τ (after the limits), per joint", fontsize=10)
+    ax_legend.legend(handles=handles, loc="center", ncol=len(handles), fontsize=9, frameon=False)
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)
+
+
+def identical_runs(runs: Mapping[str, SimulationResult], n_joints: int) -> dict[str, str]:
+    """Run -> the earlier run whose positions and torques it repeats bit for bit (e.g.
+    ASTSMCSC when nothing saturates: its compensation then never acts)."""
+    names = list(runs)
+    cols = [f"{c}[{j}]" for j in range(1, n_joints + 1) for c in ("Plant.q_true", "Controller.tau")]
+    out: dict[str, str] = {}
+    for i, name in enumerate(names):
+        for other in names[:i]:
+            if other not in out and all(np.array_equal(runs[name][c], runs[other][c]) for c in cols):
+                out[name] = other
+                break
+    return out
+
+
+def _symlog_ticks(peak: float, linthresh: float) -> list[float]:
+    """At most seven ticks of a symmetric-log axis: 0 and ± powers of ten from the linear
+    threshold up to the data's peak, thinned to every second or third decade when many."""
+    top = max(0, int(np.ceil(np.log10(max(peak, linthresh) / linthresh))))
+    every = max(1, int(np.ceil((top + 1) / 3)))
+    ups = [linthresh * 10.0**k for k in range(0, top + 1, every)]
+    return sorted([-u for u in ups] + [0.0] + ups)
 
 
 def _s_norm(r) -> np.ndarray:

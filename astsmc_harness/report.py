@@ -12,7 +12,7 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,15 +59,16 @@ class Runner:
         return self._loop
 
     def _loop_for(self, sc: Scenario) -> ClosedLoop:
-        """The loop with the scenario's ``[connect]`` renames (and the runner's on top)."""
+        """The loop of the scenario's robot (``dist/<robot>/``, or the 2-link set), with the
+        scenario's ``[connect]`` renames (and the runner's on top)."""
         renames = {r: dict(m) for r, m in sc.connect.items()}
         for r, m in self.connect.items():
             renames.setdefault(r, {}).update(m)
         renames = {r: m for r, m in renames.items() if m}
-        if self._loop is not None and self._loop.renames != renames:
+        if self._loop is not None and (self._loop.renames != renames or self._loop.robot != sc.robot):
             self.close()
         if self._loop is None:
-            self._loop = ClosedLoop(self.fmu_dir, connect=renames)
+            self._loop = ClosedLoop(self.fmu_dir, connect=renames, robot=sc.robot)
         return self._loop
 
     def close(self) -> None:
@@ -90,7 +91,12 @@ class Runner:
         label = f"{counter}{sc.id} {spec.name}{(' ' + tag) if tag else ''}"
         params = sc.run_parameters(spec, overrides)
         res = self._loop_for(sc).run(
-            self.experiment(sc), params, master=self.master, progress=self.progress, label=label
+            self.experiment(sc),
+            params,
+            master=self.master,
+            progress=self.progress,
+            label=label,
+            time_components=sc.robot is not None,  # the plant's share of an N-joint run
         )
         res.meta.update(scenario=sc.id, run=spec.name, label=spec.label)
         return res
@@ -104,6 +110,8 @@ class Outcome:
     surface: SurfaceResult | None = None
     claims: list[ClaimResult] = field(default_factory=list)
     figures: list[Path] = field(default_factory=list)
+    #: run -> the earlier run it repeats bit for bit (:func:`~astsmc_harness.figures.identical_runs`)
+    identical: dict[str, str] = field(default_factory=dict)
 
     def context(self) -> Context:
         return Context(self.runs, self.sweeps, self.surface)
@@ -155,6 +163,8 @@ def run_scenario_outcome(
                 "wall_time_s": res.meta["wall_time_s"],
                 "final_outputs": res.meta.get("final_outputs", {}),
             }
+            if "step_wall_s" in res.meta:
+                out.runs[name]["step_wall_s"] = res.meta["step_wall_s"]
         if sweeps:
             for sw in sc.sweeps:
                 entry: dict[str, Any] = {
@@ -199,7 +209,7 @@ def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = 
         if runs:
             first = next(iter(runs.values()))
             sigma = first.meta.get("parameters", {}).get("Controller", {}).get("sigma")
-        if kind == "tracking" and runs:
+        if kind in ("tracking", "joints") and runs:
             limits = None
             if f.get("limits"):
                 p = next(iter(runs.values())).meta["parameters"]["Controller"]
@@ -207,7 +217,8 @@ def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = 
                 limits = [
                     (p.get(f"tau_min[{j}]", -math.inf), p.get(f"tau_max[{j}]", math.inf)) for j in range(1, nj + 1)
                 ]
-            paths.append(figures.tracking_figure(runs, labels, file, title=title, limits=limits))
+            draw = figures.tracking_figure if kind == "tracking" else figures.joints_figure
+            paths.append(draw(runs, labels, file, title=title, limits=limits))
         elif kind == "adaptation" and runs:
             paths.append(figures.adaptation_figure(runs, labels, file, sigma=sigma, title=title))
         elif kind == "noise" and runs:
@@ -224,7 +235,7 @@ def draw_figures(out: Outcome, fig_dir: Path, specs: Iterable[Mapping] | None = 
     return paths
 
 
-_RUN_FIGURES = ("tracking", "adaptation", "noise")
+_RUN_FIGURES = ("tracking", "joints", "adaptation", "noise")
 
 
 def plot_runs(
@@ -232,13 +243,15 @@ def plot_runs(
 ) -> list[Path]:
     """The figures of ``run --plot``: the scenario's figures of runs (tracking, adaptation,
     noise) drawn with the runs that were run, or, for a scenario without any, the tracking
-    figure of every run (plus L and ‖s‖ when the controller adapts L)."""
+    figure of every run (the per-joint small multiples beyond two joints; plus L and ‖s‖
+    when the controller adapts L)."""
     out = Outcome(
         sc, runs={n: {"result": r, "label": sc.run(n).label, "metrics": r.metrics()} for n, r in results.items()}
     )
     specs = [f for f in sc.figures if f.get("kind") in _RUN_FIGURES and set(f.get("runs", [])) & set(results)]
     if not specs and results:
-        specs = [{"kind": "tracking", "file": "tracking.png", "runs": list(results)}]
+        many = any((r.meta.get("n_joints") or 0) > 2 for r in results.values())
+        specs = [{"kind": "joints" if many else "tracking", "file": "tracking.png", "runs": list(results)}]
         if any(r.meta.get("controller_law") in ("ASTSMC", "ASTSMCSC") for r in results.values()):
             specs.append({"kind": "adaptation", "file": "adaptation.png", "runs": list(results)})
     note = ", ".join(f"{k} = {v}" for k, v in (overrides or {}).items())
@@ -414,6 +427,25 @@ def crosscheck_markdown(checks: list[dict]) -> list[str]:
     lines.append("max |a − b| over every output of every FMU at every communication point. The first columns show how")
     lines.append("much the master itself matters: Gauss–Seidel (the report's runs) against Jacobi (one step of delay).")
     lines.append("")
+    lines += crosscheck_table(checks)
+    lines.append("")
+    lines.append(
+        'The two clocks (`t += h` and libcosim\'s nanoseconds) differ by rounding only; the "ns vs t+=h" column'
+    )
+    lines.append(
+        "shows how far that moves q. The controller samples on its own grid and treats a sample instant within"
+    )
+    lines.append(
+        "1e-6 of a period of a communication point as that point, so clock rounding does not move its samples."
+    )
+    lines.append("The Gauss–Seidel master reproduces the pure-Rust loop of `src/closed_loop.rs` (test")
+    lines.append("`tests/python/test_harness_rust_loop.py`, tolerance 1e-12).")
+    lines.append("")
+    return lines
+
+
+def crosscheck_table(checks: Sequence[dict]) -> list[str]:
+    """The cross-check table's lines (Markdown), one row per archive."""
     header = [
         "section",
         "run",
@@ -448,21 +480,7 @@ def crosscheck_markdown(checks: list[dict]) -> list[str]:
             fmt(c.get("libcosim_wall_s")),
         ]
         rows.append(row)
-    lines += markdown_table(header, rows).split("\n")
-    lines.append("")
-    lines.append(
-        'The two clocks (`t += h` and libcosim\'s nanoseconds) differ by rounding only; the "ns vs t+=h" column'
-    )
-    lines.append(
-        "shows how far that moves q. The controller samples on its own grid and treats a sample instant within"
-    )
-    lines.append(
-        "1e-6 of a period of a communication point as that point, so clock rounding does not move its samples."
-    )
-    lines.append("The Gauss–Seidel master reproduces the pure-Rust loop of `src/closed_loop.rs` (test")
-    lines.append("`tests/python/test_harness_rust_loop.py`, tolerance 1e-12).")
-    lines.append("")
-    return lines
+    return markdown_table(header, rows).split("\n")
 
 
 def write_markdown(
@@ -472,7 +490,12 @@ def write_markdown(
     wall: float,
     checks: list[dict] | None = None,
     state: Mapping | None = None,
+    beyond: Mapping[str, Any] | None = None,
 ) -> Path:
+    """The report's README.md: Section 5's scenarios (``outcomes``), the cross-check of their
+    archives, and, when ``beyond`` holds outcomes of robot scenarios, the section "Beyond the
+    paper" (:mod:`astsmc_harness.beyond`; keys ``outcomes``, ``wall``, ``runs``, ``checks``,
+    ``amplitudes``). The header's run count and wall time are Section 5's."""
     lines: list[str] = []
     add = lines.append
     add("# Section 5 of the ASTSMC paper, reproduced with the FMUs")
@@ -485,8 +508,9 @@ def write_markdown(
         f" **Shortened run: stop time {runner.stop:g} s** (not the scenarios' own)." if runner and runner.stop else ""
     )
     add(commit_line(state if state is not None else source_state(out_dir)))
+    n_runs = (beyond or {}).get("paper_runs", runner.count if runner else 0)
     add(
-        f"- Python {platform.python_version()}; {runner.count if runner else 0} closed-loop runs "
+        f"- Python {platform.python_version()}; {n_runs} closed-loop runs "
         f"(scenarios and sweeps) in {wall:.1f} s wall time, 5.1 included.{stop_note}"
     )
     add(
@@ -570,6 +594,18 @@ def write_markdown(
             add("")
     if checks:
         lines += crosscheck_markdown(checks)
+    if beyond and beyond.get("outcomes"):
+        from .beyond import markdown as beyond_markdown
+
+        lines += beyond_markdown(
+            beyond["outcomes"],
+            out_dir,
+            beyond["wall"],
+            beyond["runs"],
+            beyond.get("checks"),
+            beyond.get("amplitudes"),
+            stop=runner.stop if runner else None,
+        )
     path = out_dir / "README.md"
     path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
     return path
@@ -590,6 +626,11 @@ def outcome_json(o: Outcome) -> dict:
             }
             for n, r in o.runs.items()
         }
+        for n, r in o.runs.items():
+            if "step_wall_s" in r:
+                d["runs"][n]["step_wall_s"] = r["step_wall_s"]
+        if o.identical:
+            d["identical_runs"] = dict(o.identical)
     if o.sweeps:
         d["sweeps"] = o.sweeps
     return d
@@ -612,10 +653,16 @@ def paper(
     commit it comes from; into a folder tracked by git (the committed ``docs/report``) it is
     written only from a clean tree, unless ``allow_dirty`` (the report then says so loudly).
 
+    Scenarios that name a ``robot`` (the N-joint arms, ``beyond-*.toml``) go into the section
+    "Beyond the paper" at the end (:mod:`astsmc_harness.beyond`), with their own run count and
+    wall time; Section 5's part of the report is the same with or without them.
+
     ``tools``: also run each robot scenario's SSP archive in fmpy and libcosim and report how
     they agree with the harness's masters (:mod:`astsmc_harness.crosscheck`)."""
     out_dir = Path(out_dir)
     scs = [load_scenario(s) for s in scenarios] if scenarios else list_scenarios()
+    arms = [sc for sc in scs if sc.robot is not None]
+    scs = [sc for sc in scs if sc.robot is None]
     state = source_state(out_dir)
     if state["tracked_output"] and state["dirty"] and not allow_dirty:
         raise OutputFolderError(
@@ -626,10 +673,11 @@ def paper(
     prepare_output_folder(out_dir, force=force)
     fig_dir = out_dir / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    runner = Runner(fmu_dir, stop=stop, progress=progress, total=count_runs(scs, sweeps))
+    runner = Runner(fmu_dir, stop=stop, progress=progress, total=count_runs(scs + arms, sweeps))
     t0 = time.perf_counter()
     outcomes = []
     checks = []
+    beyond: dict[str, Any] = {"outcomes": [], "checks": [], "amplitudes": {}}
     try:
         for sc in scs:
             o = run_scenario_outcome(sc, runner, sweeps=sweeps)
@@ -638,29 +686,79 @@ def paper(
             for r in o.runs.values():  # free the signals once drawn
                 r["result"] = _light(r["result"])
         runs_wall = time.perf_counter() - t0
+        beyond["paper_runs"] = runner.count
         if tools and stop is None:
             from .crosscheck import crosscheck
 
             for sc in scs:
                 if sc.kind == "closed_loop" and sc.ssp:
                     print(f"cross-check of the {sc.id} SSP archive (fmpy, libcosim)", file=sys.stderr)
-                    checks.append(crosscheck(sc, runner.loop, fmu_dir))
+                    checks.append(crosscheck(sc, runner._loop_for(sc), fmu_dir))
+        t_arms = time.perf_counter()
+        for sc in arms:
+            o = run_scenario_outcome(sc, runner, sweeps=sweeps)
+            draw_figures(o, fig_dir)
+            signals = {n: r["result"] for n, r in o.runs.items() if r["result"] is not None}
+            if signals:
+                o.identical = figures.identical_runs(signals, n_joints_of(next(iter(signals.values()))))
+                amplitude = reference_amplitude(runner._loop_for(sc), next(iter(signals.values())))
+                if amplitude is not None:
+                    beyond["amplitudes"][sc.id] = amplitude
+            beyond["outcomes"].append(o)
+            for r in o.runs.values():
+                r["result"] = _light(r["result"])
+        beyond["wall"] = time.perf_counter() - t_arms
+        beyond["runs"] = runner.count - beyond["paper_runs"]
+        if tools and stop is None:
+            from .crosscheck import crosscheck
+
+            for sc in arms:
+                if sc.ssp:
+                    print(f"cross-check of the {sc.id} SSP archive (fmpy, libcosim)", file=sys.stderr)
+                    beyond["checks"].append(crosscheck(sc, runner._loop_for(sc), fmu_dir))
     finally:
         runner.close()
     wall = runs_wall
-    write_json(
-        out_dir / "metrics.json",
-        {
-            "source": state,
-            "stop_override": stop,
-            "wall_time_s": wall,
-            "runs": runner.count,
-            "crosscheck_wall_time_s": time.perf_counter() - t0 - runs_wall,
-            "scenarios": [outcome_json(o) for o in outcomes],
-            "crosscheck": checks,
-        },
-    )
-    return write_markdown(outcomes, out_dir, runner, wall, checks, state)
+    data: dict[str, Any] = {
+        "source": state,
+        "stop_override": stop,
+        "wall_time_s": wall,
+        "runs": beyond["paper_runs"],
+        "crosscheck_wall_time_s": time.perf_counter() - t0 - runs_wall,
+        "scenarios": [outcome_json(o) for o in outcomes],
+        "crosscheck": checks,
+    }
+    if arms:
+        data["beyond"] = {
+            "wall_time_s": beyond["wall"],
+            "runs": beyond["runs"],
+            "scenarios": [outcome_json(o) for o in beyond["outcomes"]],
+            "reference_amplitude": beyond["amplitudes"],
+            "crosscheck": beyond["checks"],
+        }
+    write_json(out_dir / "metrics.json", data)
+    return write_markdown(outcomes, out_dir, runner, wall, checks, state, beyond)
+
+
+def n_joints_of(res: SimulationResult) -> int:
+    return res.meta.get("n_joints") or sum(1 for c in res.names if c.startswith("Controller.tau["))
+
+
+def reference_amplitude(loop: ClosedLoop, res: SimulationResult) -> float | None:
+    """The smallest amplitude over the joints of a sinusoidal reference (rad): the run's
+    ``amplitude[i]`` or the trajectory FMU's default; ``None`` for another profile."""
+    traj = loop.components["Trajectory"]
+    params = res.meta.get("parameters", {}).get("Trajectory", {})
+    profile = params.get("profile", traj.variables["profile"].start if "profile" in traj.variables else None)
+    if profile is None or traj.enumeration_name("profile", int(profile)) != "sinusoid":
+        return None
+    amps = []
+    for j in range(1, n_joints_of(res) + 1):
+        name = f"amplitude[{j}]"
+        if name not in traj.variables:
+            return None
+        amps.append(abs(float(params.get(name, traj.variables[name].start))))
+    return min(amps) if amps else None
 
 
 def _light(res: SimulationResult | None) -> SimulationResult | None:

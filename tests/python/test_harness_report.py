@@ -32,8 +32,9 @@ def test_every_scenario_is_in_the_report_with_its_figures(report):
     text = path.read_text(encoding="utf-8")
     data = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     by_id = {s["id"]: s for s in data["scenarios"]}
+    by_id |= {s["id"]: s for s in data["beyond"]["scenarios"]}  # the N-joint arms, in their own section
     for sc in list_scenarios():
-        assert f"## {sc.id} " in text
+        assert (f"## {sc.id} " if sc.robot is None else f": `{sc.id}`") in text
         assert sc.id in by_id
         for f in sc.figures:
             png = out / "figures" / f["file"]

@@ -17,8 +17,13 @@ from astsmc_harness.values import number, parse_cli_value
 
 
 def test_every_section_5_scenario_is_there():
-    ids = [s.id for s in list_scenarios()]
+    ids = [s.id for s in list_scenarios() if s.robot is None]
     assert ids == ["5.1", "5.2", "5.3", "5.4"]
+    # and the N-joint arms beyond the paper (tests/python/test_harness_robots.py)
+    assert {s.id: s.robot for s in list_scenarios() if s.robot} == {
+        "beyond-panda": "Panda",
+        "beyond-puma560": "Puma560",
+    }
 
 
 def test_robot_scenarios_have_runs_and_an_ssp_run():

@@ -1,0 +1,335 @@
+"""The report's section "Beyond the paper: 6- and 7-joint arms" (``astsmc paper``).
+
+The scenarios that name a ``robot`` (``astsmc_harness/scenarios/beyond-*.toml``) run the five
+laws on the robot FMUs of ``dist/<Robot>/``. This module turns their outcomes into the
+section: a summary over robots and laws, the per-joint metrics tables in the form of Section 5,
+the per-joint figures, the SSP cross-check of each robot's archive, and findings written from
+the measured numbers by :func:`findings` (every number in a sentence is read from the metrics;
+a statement is made only when the numbers say it, with the criterion in the sentence).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .claims import fmt
+
+if TYPE_CHECKING:
+    from .report import Outcome
+
+SECTION_TITLE = "Beyond the paper: 6- and 7-joint arms"
+
+#: Robot names as the section writes them (the scenario's ``robot`` otherwise).
+ROBOT_NAMES = {"Puma560": "PUMA 560", "Panda": "Franka Emika Panda", "UR5": "UR5"}
+
+
+def robot_name(robot: str | None) -> str:
+    return ROBOT_NAMES.get(robot or "", robot or "2-link arm")
+
+
+def n_joints(o: Outcome) -> int:
+    first = next(iter(o.runs.values()))
+    return len(first["metrics"]["joints"])
+
+
+def limits(entry: Mapping[str, Any]) -> list[float] | None:
+    """The upper torque limit of each joint (N·m) a run used, from its parameters."""
+    res = entry.get("result")
+    if res is None:
+        return None
+    p = res.meta.get("parameters", {}).get("Controller", {})
+    n = res.meta.get("n_joints") or 0
+    hi = [p.get(f"tau_max[{j}]") for j in range(1, n + 1)]
+    lo = [p.get(f"tau_min[{j}]") for j in range(1, n + 1)]
+    if any(x is None for x in hi + lo):
+        return None
+    return [min(abs(a), abs(b)) for a, b in zip(lo, hi, strict=True)]
+
+
+def run_summary(entry: Mapping[str, Any]) -> dict[str, Any]:
+    """Per run, over the joints: the worst steady-state RMS and max error (with the joint),
+    the summed torque variation, the longest time in saturation, the peak torque as a share of
+    the joint's limit, and the wall times."""
+    joints = entry["metrics"]["joints"]
+
+    def worst(key: str) -> tuple[float, int]:
+        vals = [(j[key], i + 1) for i, j in enumerate(joints) if j[key] is not None and not math.isnan(j[key])]
+        return max(vals) if vals else (math.nan, 0)
+
+    out: dict[str, Any] = {"label": entry["label"]}
+    out["rms_e_ss"], out["rms_e_ss_joint"] = worst("rms_e_ss")
+    out["max_abs_e_ss"], out["max_abs_e_ss_joint"] = worst("max_abs_e_ss")
+    out["tv_tau"] = float(sum(j["tv_tau"] for j in joints))
+    out["sat_time"], out["sat_joint"] = worst("sat_time")
+    lim = limits(entry)
+    if lim is not None:
+        shares = [(j["peak_tau"] / li, i + 1) for i, (j, li) in enumerate(zip(joints, lim, strict=True)) if li > 0]
+        out["peak_share"], out["peak_share_joint"] = max(shares) if shares else (math.nan, 0)
+    else:
+        out["peak_share"], out["peak_share_joint"] = math.nan, 0
+    out["wall_time_s"] = entry.get("wall_time_s")
+    step = entry.get("step_wall_s") or {}
+    out["plant_wall_s"] = step.get("Plant")
+    return out
+
+
+def summary_rows(outcomes: Sequence[Outcome]) -> tuple[list[str], list[list[str]]]:
+    header = [
+        "robot",
+        "law",
+        "worst RMS e (t≥t_ss) [rad] (joint)",
+        "worst max|e| (t≥t_ss) [rad] (joint)",
+        "ΣTV(τ) over the joints [N·m]",
+        "longest t_sat [s] (joint)",
+        "largest peak|τ| / limit (joint)",
+        "wall [s]",
+        "plant doStep [s]",
+    ]
+    rows = []
+    for o in outcomes:
+        for entry in o.runs.values():
+            s = run_summary(entry)
+            share = "—" if math.isnan(s["peak_share"]) else f"{100 * s['peak_share']:.0f} % ({s['peak_share_joint']})"
+            rows.append(
+                [
+                    f"{robot_name(o.scenario.robot)} ({n_joints(o)})",
+                    s["label"],
+                    f"{fmt(s['rms_e_ss'])} ({s['rms_e_ss_joint']})",
+                    f"{fmt(s['max_abs_e_ss'])} ({s['max_abs_e_ss_joint']})",
+                    fmt(s["tv_tau"]),
+                    f"{fmt(s['sat_time'])} ({s['sat_joint']})" if s["sat_time"] else "0",
+                    share,
+                    fmt(s["wall_time_s"]),
+                    fmt(s["plant_wall_s"]),
+                ]
+            )
+    return header, rows
+
+
+def _plant_wall(entry: Mapping[str, Any]) -> float:
+    return float((entry.get("step_wall_s") or {}).get("Plant", math.nan))
+
+
+def _names(labels: Sequence[str]) -> str:
+    labels = list(labels)
+    if len(labels) <= 1:
+        return "".join(labels)
+    return ", ".join(labels[:-1]) + " and " + labels[-1]
+
+
+def _ratio(a: float, b: float) -> str:
+    r = a / b if b else math.inf
+    return f"{r:.0f}×" if r >= 10 else f"{r:.1f}×"
+
+
+def findings(o: Outcome, ref_amplitude: float | None = None) -> list[str]:
+    """Sentences on one robot's outcome, each computed from its metrics.
+
+    Runs that repeat an earlier run bit for bit (``o.identical``) are named with it
+    (``ASTSMC (= ASTSMCSC)``) rather than ranked twice. ``ref_amplitude``: the smallest
+    amplitude of the reference over the joints (rad); a law whose steady-state max error
+    exceeds it is said not to follow the reference (the criterion is in the sentence)."""
+    runs = {n: run_summary(r) for n, r in o.runs.items()}
+    metrics = {n: r["metrics"] for n, r in o.runs.items()}
+    label = {n: r["label"] for n, r in o.runs.items()}
+    for n, same in o.identical.items():  # "ASTSMC (= ASTSMCSC)"
+        label[same] = label[same] + f" (= {o.runs[n]['label']})"
+    distinct = [n for n in runs if n not in o.identical]
+    nj = n_joints(o)
+    exp = next(iter(o.runs.values()))["result"]
+    span = (exp.meta["stop"] - exp.meta["start"]) if exp is not None else None
+    t_ss = next(iter(metrics.values()))["t_ss"]
+    out: list[str] = []
+
+    lost = []
+    if ref_amplitude is not None:
+        lost = [n for n in distinct if runs[n]["max_abs_e_ss"] > ref_amplitude]
+
+    # accuracy: rank by the worst joint's steady-state RMS error
+    ranked = sorted(distinct, key=lambda n: runs[n]["rms_e_ss"])
+    if ranked:
+        best = ranked[0]
+        # joints on which it is the best of every law
+        wins = sum(
+            1
+            for j in range(nj)
+            if all(metrics[best]["joints"][j]["rms_e_ss"] <= m["joints"][j]["rms_e_ss"] for m in metrics.values())
+        )
+        order = "; ".join(
+            f"{label[n]} {fmt(runs[n]['rms_e_ss'])} rad (joint {runs[n]['rms_e_ss_joint']})" for n in ranked
+        )
+        text = (
+            f"**Accuracy.** Worst joint's RMS error for t ≥ {t_ss:g} s, from best to worst: {order}. "
+            f"{label[best]} has the lowest steady-state RMS error of all laws on {wins} of {nj} joints"
+        )
+        if len(ranked) > 1:
+            second = ranked[1]
+            factor = _ratio(runs[second]["rms_e_ss"], runs[best]["rms_e_ss"])
+            text += f"; its worst joint's is {factor} smaller than the next law's ({label[second]})"
+        out.append(text + ".")
+    if lost:
+        parts = []
+        for n in lost:
+            s = runs[n]
+            sat = (
+                f"; torque at a limit for {fmt(s['sat_time'])} s of the {span:g} s on joint {s['sat_joint']}"
+                if s["sat_time"] and span
+                else ""
+            )
+            parts.append(f"{label[n]} (max |e| {fmt(s['max_abs_e_ss'])} rad on joint {s['max_abs_e_ss_joint']}{sat})")
+        out.append(
+            f"**Lost tracking.** {_names(parts)}: for t ≥ {t_ss:g} s the error exceeds the reference's "
+            f"{fmt(ref_amplitude)} rad amplitude, so the arm does not follow the reference with these gains."
+        )
+
+    # smoothness: rank by the summed total variation of τ
+    smooth = sorted(distinct, key=lambda n: runs[n]["tv_tau"])
+    ref = smooth[0]
+    order = "; ".join(
+        f"{label[n]} {fmt(runs[n]['tv_tau'])} N·m"
+        + ("" if n == ref else f" ({_ratio(runs[n]['tv_tau'], runs[ref]['tv_tau'])})")
+        for n in smooth
+    )
+    out.append(f"**Smoothness.** ΣTV(τ) over the joints, from smoothest: {order}.")
+
+    # saturation, and what the compensation of ASTSMCSC does with it
+    never = [n for n in distinct if not runs[n]["sat_time"]]
+    hit = [n for n in distinct if runs[n]["sat_time"]]
+    parts = []
+    if never:
+        shares = [
+            f"{label[n]} {100 * runs[n]['peak_share']:.0f} % (joint {runs[n]['peak_share_joint']})"
+            for n in never
+            if not math.isnan(runs[n]["peak_share"])
+        ]
+        verb = "commands" if len(never) == 1 else "command"
+        text = f"{_names([label[n] for n in never])} never {verb} a torque beyond the limits"
+        if shares:
+            text += f" (largest peak |τ| as a share of the joint's limit: {', '.join(shares)})"
+        parts.append(text)
+    if hit:
+        longest = ", ".join(f"{label[n]} {fmt(runs[n]['sat_time'])} s on joint {runs[n]['sat_joint']}" for n in hit)
+        verb = "commands" if len(hit) == 1 else "command"
+        parts.append(
+            f"{_names([label[n] for n in hit])} {verb} torques beyond the limits (longest over the joints: {longest})"
+        )
+    out.append("**Saturation.** " + "; ".join(parts) + ".")
+    if "ASTSMCSC" in runs and "ASTSMC" in runs:
+        a, b = "ASTSMCSC", "ASTSMC"
+        la, lb = o.runs[a]["label"], o.runs[b]["label"]
+        if o.identical.get(a) == b and not runs[b]["sat_time"]:
+            out.append(
+                f"**{la} against {lb}.** {la}'s run is identical to {lb}'s, bit for bit: {lb} never saturates "
+                "here, so the compensation (29)-(30) never acts. Whether it helps under saturation (Section 5.4's "
+                "question) is not posed by this scenario."
+            )
+        elif o.identical.get(a) == b:
+            out.append(f"**{la} against {lb}.** {la}'s run is identical to {lb}'s, bit for bit.")
+        else:
+            from .metrics import LABELS
+
+            keys = ("rms_e", "rms_e_ss", "iae", "itae")
+            counts = {
+                k: sum(1 for ja, jb in zip(metrics[a]["joints"], metrics[b]["joints"], strict=True) if ja[k] < jb[k])
+                for k in keys
+            }
+            text = ", ".join(f"{LABELS[k][0]} on {c} of {nj} joints" for k, c in counts.items())
+            sat = (
+                f"With {lb} beyond a limit up to {fmt(runs[b]['sat_time'])} s (joint {runs[b]['sat_joint']})"
+                if runs[b]["sat_time"]
+                else f"With {lb} never beyond a limit"
+            )
+            out.append(f"**{la} against {lb}.** {sat}, {la}'s error is lower than {lb}'s in {text}.")
+    return out
+
+
+def markdown(
+    outcomes: Sequence[Outcome],
+    out_dir: Path,
+    wall: float,
+    n_runs: int,
+    checks: Sequence[dict] | None = None,
+    amplitudes: Mapping[str, float] | None = None,
+    stop: float | None = None,
+) -> list[str]:
+    """The section's lines (Markdown)."""
+    from .report import _rel, crosscheck_table, markdown_table, metrics_rows
+
+    outcomes = sorted(outcomes, key=n_joints)
+    lines: list[str] = [f"## {SECTION_TITLE}", ""]
+    add = lines.append
+    robots = _names([f"{robot_name(o.scenario.robot)} ({n_joints(o)} joints)" for o in outcomes])
+    add(
+        f"The five laws on {robots}, with the robot FMUs of `dist/<Robot>/` (`<Robot>Arm.fmu`, "
+        "`SlidingModeController.fmu`, `JointTrajectory.fmu`, each carrying the robot's description;"
+    )
+    add(
+        "docs/robots.md). The closed loop, the master, the step and the metrics are those of Section 5, for N joints. "
+        f"{n_runs} closed-loop runs in {wall:.1f} s wall time"
+        + (f"; **shortened runs: stop time {stop:g} s**." if stop else ".")
+        + " Scenario files: "
+        + ", ".join(f"`{o.scenario.slug}.toml`" for o in outcomes)
+        + "."
+    )
+    add("")
+    add("### Summary over the robots and laws")
+    add("")
+    add(markdown_table(*summary_rows(outcomes)))
+    add("")
+    add(
+        '"worst" and "longest" are over the joints (the joint in brackets); the limit is the joint\'s torque '
+        "limit; \"plant doStep\" is the wall time spent in the plant FMU's `fmi2DoStep`, of the run's wall time."
+    )
+    add("")
+    for o in outcomes:
+        sc = o.scenario
+        add(f"### {robot_name(sc.robot)} ({n_joints(o)} joints): `{sc.id}`")
+        add("")
+        if sc.description:
+            add(sc.description)
+            add("")
+        add("Findings (computed from the numbers below):")
+        add("")
+        for f in findings(o, (amplitudes or {}).get(sc.id)):
+            add(f"- {f}")
+        add("")
+        for p in o.figures:
+            add(f"![{p.stem}]({_rel(p, out_dir)})")
+            add("")
+        first = next(iter(o.runs.values()))["result"]
+        if first is not None:
+            meta = first.meta
+            add(
+                f"Runs: {meta.get('stop'):g} s at h = {meta.get('step'):g} s, master {meta.get('master')}. "
+                "Wall time per run (of it, the plant FMU's doStep): "
+                + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s ({_plant_wall(r):.2f} s)" for r in o.runs.values())
+                + "."
+            )
+            add("")
+        add(markdown_table(*metrics_rows(o)))
+        add("")
+        gc = {
+            r["label"]: r["final_outputs"].get("gain_condition_ok")
+            for r in o.runs.values()
+            if "gain_condition_ok" in r["final_outputs"]
+        }
+        if gc:
+            add(
+                "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU "
+                "(`gain_condition_ok`): " + ", ".join(f"{k}: {v}" for k, v in gc.items()) + "."
+            )
+            add("")
+    if checks:
+        add("### The robots' SSP archives in fmpy and libcosim")
+        add("")
+        add(
+            "`dist/<Robot>/<scenario>.ssp` (run named in `[ssp]`), checked as the 2-link archives above: fmpy's and "
+            "libcosim's Jacobi masters against the harness's Jacobi master set up as each tool is."
+        )
+        add("")
+        lines += crosscheck_table(checks)
+        add("")
+    return lines
