@@ -510,7 +510,7 @@ def tune(
                     from .paths import fmu_paths
                     from .sweep import BatchRunner
 
-                    serial_runner = BatchRunner(fmu_paths(fmu_dir))
+                    serial_runner = BatchRunner(fmu_paths(fmu_dir, ts.study.scenario.robot))
                 run_kw = {"fmu_dir": fmu_dir, "serial": True, "runner": serial_runner}
             elif client is not None:
                 run_kw = {"fmu_dir": fmu_dir, "client": client}

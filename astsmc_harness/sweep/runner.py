@@ -205,7 +205,7 @@ def run_study(
     are reused, and it is not closed here)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = fmu_paths(fmu_dir)
+    paths = fmu_paths(fmu_dir, study.scenario.robot)  # a robot scenario: dist/<Robot>/
     connect = study.scenario.connect
     infos = {role: ModelInfo(role, p, connect.get(role)) for role, p in paths.items()}
     study.validate(infos)
