@@ -41,9 +41,13 @@ def _overrides(pairs: list[str]) -> dict:
 def cmd_list(args) -> int:
     from .scenario import list_scenarios
 
-    for sc in list_scenarios():
+    scenarios = list_scenarios()
+    w_id = max(5, *(len(sc.id) for sc in scenarios))
+    w_slug = max(22, *(len(sc.slug) for sc in scenarios))
+    for sc in scenarios:
         runs = ", ".join(r.name for r in sc.runs) if sc.kind == "closed_loop" else "(surface dynamics, no FMU)"
-        print(f"{sc.id:5} {sc.slug:22} {sc.title}  [{runs}]")
+        robot = f" (robot {sc.robot}: dist/{sc.robot}/)" if sc.robot else ""
+        print(f"{sc.id:{w_id}} {sc.slug:{w_slug}} {sc.title}{robot}  [{runs}]")
     return 0
 
 
