@@ -246,6 +246,38 @@ def findings(o: Outcome, ref_amplitude: float | None = None) -> list[str]:
     return out
 
 
+def across(outcomes: Sequence[Outcome], amplitudes: Mapping[str, float] | None = None) -> list[str]:
+    """One sentence per law over the robots: its worst joint's steady-state RMS error and its
+    rank on each robot, whether it followed the reference, and its saturation."""
+    laws: dict[str, str] = {}
+    for o in outcomes:
+        for n, r in o.runs.items():
+            laws.setdefault(n, r["label"])
+    out = []
+    for law, lab in laws.items():
+        parts = []
+        for o in outcomes:
+            if law not in o.runs:
+                continue
+            runs = {n: run_summary(r) for n, r in o.runs.items() if n not in o.identical}
+            key = o.identical.get(law, law)
+            ranked = sorted(runs, key=lambda n: runs[n]["rms_e_ss"])
+            s = runs[key]
+            amp = (amplitudes or {}).get(o.scenario.id)
+            lost = "; does not follow the reference" if amp is not None and s["max_abs_e_ss"] > amp else ""
+            sat = f"; beyond a limit up to {fmt(s['sat_time'])} s" if s["sat_time"] else "; never beyond a limit"
+            parts.append(
+                f"{robot_name(o.scenario.robot)} {fmt(s['rms_e_ss'])} rad "
+                f"(rank {ranked.index(key) + 1} of {len(ranked)}{lost}{sat})"
+            )
+        twins = {o.runs[o.identical[law]]["label"] for o in outcomes if law in o.identical}
+        note = ""
+        if len(twins) == 1 and all(law in o.identical for o in outcomes if law in o.runs):
+            note = f" Identical to {twins.pop()} on every robot, bit for bit."
+        out.append(f"**{lab}**: " + "; ".join(parts) + "." + note)
+    return out
+
+
 def markdown(
     outcomes: Sequence[Outcome],
     out_dir: Path,
@@ -283,6 +315,14 @@ def markdown(
         '"worst" and "longest" are over the joints (the joint in brackets); the limit is the joint\'s torque '
         "limit; \"plant doStep\" is the wall time spent in the plant FMU's `fmi2DoStep`, of the run's wall time."
     )
+    add("")
+    add(
+        "Across the robots (worst joint's RMS error for t ≥ t_ss, its rank among the distinct runs on that robot; "
+        '"does not follow the reference": the steady-state max |e| exceeds the reference\'s amplitude):'
+    )
+    add("")
+    for line in across(outcomes, amplitudes):
+        add(f"- {line}")
     add("")
     for o in outcomes:
         sc = o.scenario

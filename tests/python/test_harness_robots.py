@@ -294,6 +294,7 @@ def test_the_report_gets_the_section_and_section_5_stays_as_it_is(dist, robot_di
     findings = [line for line in beyond.splitlines() if line.startswith("- **")]
     assert any(f.startswith("- **Accuracy.**") for f in findings) and all(re.search(r"\d", f) for f in findings)
     assert "ASTSMCSC" in beyond and "Summary over the robots and laws" in beyond
+    assert "- **ASTSMCSC**: Franka Emika Panda " in beyond and "Identical to ASTSMC on every robot" in beyond
     # Section 5 is the same with or without the robots (but for wall times and the commit line)
     assert _section5(text) == _section5(alone.read_text(encoding="utf-8"))
     for png in (tmp_path / "b" / "figures").glob("*.png"):
