@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -21,7 +22,7 @@ import pytest
 
 from astsmc_harness import ClosedLoop, figures, load_scenario, run_scenario
 from astsmc_harness.metrics import PER_JOINT_KEYS
-from astsmc_harness.paths import dist_dir, fmu_paths, fmu_role, robot_fmu_files
+from astsmc_harness.paths import discover_roles, dist_dir, fmu_paths, fmu_role, robot_fmu_files
 from astsmc_harness.results import SimulationResult
 from astsmc_harness.scenario import list_scenarios, scenario_from_dict
 from astsmc_harness.ssp import arm_scenarios, build_ssp, libcosim_ignored_parameters, validate_ssp
@@ -344,3 +345,20 @@ def test_robot_archive_runs_in_fmpy_and_libcosim_as_in_the_harness(sc_id, robot_
     assert len(pairs) >= 12 * n and min(len(p[1]) for p in pairs) >= exp.n_steps
     worst, name = max_rel_diff(pairs)
     assert worst <= 1e-12, f"libcosim vs harness: {worst:.3e} in {name}"
+
+
+def test_a_folder_without_the_2_link_names_gets_its_roles_from_the_model_descriptions(robot_dists, tmp_path):
+    """A user's robot folder (``build-fmu.sh --robot``) under ``--fmus DIR``: each role is the
+    one FMU whose interface fits it, whatever the files are called."""
+    for i, name in enumerate(["JointTrajectory.fmu", "SlidingModeController.fmu", "PandaArm.fmu"]):
+        shutil.copy(robot_dists["Panda"] / name, tmp_path / f"fmu{i}.fmu")
+    found = discover_roles(tmp_path)
+    assert found == {
+        "Trajectory": tmp_path / "fmu0.fmu",
+        "Controller": tmp_path / "fmu1.fmu",
+        "Plant": tmp_path / "fmu2.fmu",
+    }
+    with ClosedLoop(tmp_path) as lp:
+        assert lp.n_joints == 7 and len(lp.connections) == 42
+    shutil.copy(tmp_path / "fmu2.fmu", tmp_path / "fmu3.fmu")  # two plants: ambiguous, not guessed
+    assert "Plant" not in discover_roles(tmp_path)

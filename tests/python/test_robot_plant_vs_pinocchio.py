@@ -16,17 +16,17 @@ hold, as the FMU holds its input):
 The torque history is a PD with gravity compensation about a reference that starts at rest
 and ramps every joint at 0.25 rad/s, alternating in sign (0.28 to 0.4 rad in 2 s), recorded while
 integrating the Pinocchio model. A ramp rather than an oscillation because the replay is open
-loop: a joint whose velocity crosses zero enters the steep part of the regularised Coulomb
-friction (slope ``f_c / v_s``: 28 N·m·s/rad on the Panda's wrist, whose inertia is about
-0.005 kg·m², a time constant of 0.2 ms), where DOP853 at 1e-12 is itself only good to about
-1e-7 rad over 2 s (it differs that much from DOP853 at 1e-13), too little to check 1e-8.
+loop: a joint whose velocity crosses zero passes the steep part of the regularised Coulomb
+friction (slope ``f_c / v_s``), where an explicit integrator's accuracy is what limits the
+check. (With ``v_s = 0.01 rad/s`` and an oscillating history, DOP853 at 1e-12 differed from
+DOP853 at 1e-13 by 7e-8 rad on the Panda: too little to check 1e-8; with the ramp and the
+default ``v_s = 0.1 rad/s`` the two differ by 2.4e-11 rad.)
 
 Stated tolerance: max |q_FMU − q_Pinocchio| ≤ 1e-8 rad over the 2 s, and 1e-7 rad/s for q̇.
-Measured: Panda 3.6e-10 rad (2.9e-9 rad/s), PUMA 560 1.4e-13 rad (7.7e-13 rad/s); the
-reference itself is good to about 3e-10 rad on the Panda (DOP853 at 1e-12 against 1e-13).
-What the FMU needs for 1e-8 rad (rel_tol = abs_tol = x): the PUMA 560 meets it from x = 1e-8
-(1.5e-10 rad; its defaults 1e-8/1e-10 give 4.6e-12), the Panda from x = 1e-11 (6.7e-10 rad;
-1e-10 gives 1.2e-8, its defaults 2.3e-8).
+Measured: Panda 1.1e-11 rad (8.8e-11 rad/s), PUMA 560 1.2e-14 rad (7.6e-13 rad/s). What the
+FMU needs for 1e-8 rad: both robots meet it from rel_tol = abs_tol = 1e-8 on (Panda 3.4e-9
+rad, PUMA 560 7.8e-14 rad; the defaults rel_tol = 1e-8, abs_tol = 1e-10 give 2.2e-10 and
+7.8e-14), with ``dopri_max_step`` at its default 1 ms.
 """
 
 from __future__ import annotations
