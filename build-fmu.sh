@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# Builds every FMU into dist/<modelIdentifier>.fmu (and the SSP archives), then validates each
+# Builds every FMU into dist/<modelIdentifier>.fmu (FMI 2.0) and dist/fmi3/<modelIdentifier>.fmu
+# (FMI 3.0, the same models from the same binary), and the SSP archives, then validates each
 # with `fmpy validate` and `fmutool -check`. On a fresh Debian machine it first installs what
 # is missing: libclang (bindgen, for fmi-sys) and the pinned Python environment in .venv.
 # Idempotent: cargo rebuilds only what changed, and the venv is rebuilt only when
 # requirements.txt changes.
 #
 #   ./build-fmu.sh           build, package, validate
-#   ./build-fmu.sh --update  also rewrite modelDescription/*.xml from the code (after a
-#                            change of variables; commit the result)
+#   ./build-fmu.sh --update  also rewrite modelDescription/*.xml and modelDescription/fmi3/*.xml
+#                            from the code (after a change of variables; commit the result)
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$PWD
@@ -23,6 +24,31 @@ echo "==> cargo build --release"
 cargo build --release --quiet -p astsmc_fmu --lib --bin fmu-meta
 meta=target/release/fmu-meta
 lib=target/release/libastsmc_fmu.so
+
+# The FMI 3.0 FMU of model ID, staged in STAGE, into OUT: a built-in model, or the described
+# model of STAGE/resources when that folder holds a manifest (put the resources there first).
+package_fmi3() {
+    local stage=$1 id=$2 out=$3 src=("$2")
+    [ -f "$stage/resources/astsmc-model.cfg" ] && src=(--resources "$stage/resources")
+    mkdir -p "$stage/binaries/x86_64-linux" "$stage/documentation" "$stage/terminalsAndIcons" "$(dirname "$out")"
+    $meta xml3 "${src[@]}" > "$stage/modelDescription.xml"
+    $meta html3 "${src[@]}" > "$stage/documentation/index.html"
+    $meta terminals "${src[@]}" > "$stage/terminalsAndIcons/terminalsAndIcons.xml"
+    cp "$lib" "$stage/binaries/x86_64-linux/$id.so"
+    $meta package "$stage" "$out" >/dev/null
+}
+
+# Fails (sets stale) when the generated $1 differs from the committed $2, unless --update.
+check_xml() {
+    cmp -s "$1" "$2" && return 0
+    if [ $update = 1 ]; then
+        mkdir -p "$(dirname "$2")" && cp "$1" "$2" && echo "    updated $2"
+    else
+        echo "error: $2 differs from what the code declares;" >&2
+        echo "       run ./build-fmu.sh --update and commit the result" >&2
+        stale=1
+    fi
+}
 
 mkdir -p dist build
 stale=0
@@ -46,6 +72,10 @@ for id in $($meta list); do
     cp "$lib" "$stage/binaries/linux64/$id.so"
     $meta package "$stage" "dist/$id.fmu" >/dev/null
     echo "==> dist/$id.fmu"
+    rm -rf "build/fmu3/$id"
+    package_fmi3 "build/fmu3/$id" "$id" "dist/fmi3/$id.fmu"
+    check_xml "build/fmu3/$id/modelDescription.xml" "modelDescription/fmi3/$id.xml"
+    echo "==> dist/fmi3/$id.fmu"
 done
 [ $stale = 0 ] || exit 1
 
@@ -56,15 +86,17 @@ fi
 
 echo "==> validating"
 fail=0
-for fmu in dist/*.fmu; do
+for fmu in dist/*.fmu dist/fmi3/*.fmu; do
+    version=2.0
+    [ "$(basename "$(dirname "$fmu")")" = fmi3 ] && version=3.0
     out=$("$VENV/bin/fmpy" validate "$fmu" 2>&1) || { echo "$out"; echo "fmpy validate failed: $fmu" >&2; fail=1; }
     # fmutool reports problems on its output without failing, so read what it says.
     out=$("$VENV/bin/fmutool" -input "$fmu" -check 2>&1) || { echo "$out"; fail=1; }
     if echo "$out" | grep -qE "^(WARNING|ERROR|CRITICAL)" \
-        || ! echo "$out" | grep -q "compliant with FMI-2.0" \
+        || ! echo "$out" | grep -q "compliant with FMI-$version" \
         || ! echo "$out" | grep -q "No semantic error"; then
         echo "$out"; echo "fmutool -check reported a problem: $fmu" >&2; fail=1
     fi
 done
 [ $fail = 0 ] || exit 1
-echo "==> all FMUs valid: $(ls dist/*.fmu | tr '\n' ' ')"
+echo "==> all FMUs valid: $(ls dist/*.fmu dist/fmi3/*.fmu | tr '\n' ' ')"

@@ -1,5 +1,5 @@
 //! astsmc-fmu: adaptive super-twisting sliding-mode control for robot manipulators, as FMI 2.0
-//! Co-Simulation FMUs.
+//! and FMI 3.0 Co-Simulation FMUs.
 //!
 //! Layers, from the bottom: [`math`], [`dynamics`] (manipulator models, rigid-body
 //! algorithms), [`robots`] (robot descriptions from URDF or DH tables), [`plant`] (the
@@ -9,7 +9,7 @@
 //! [`closed_loop`] couples the pure-Rust parts without FMI, as the reference for the
 //! co-simulation.
 
-// `unsafe` is confined to the C API (`fmi::ffi`, which allows it), and every block there says
+// `unsafe` is confined to the C APIs (`fmi::ffi`, `fmi::ffi3`, which allow it), and every block there says
 // why it is sound.
 #![deny(unsafe_code)]
 #![deny(clippy::undocumented_unsafe_blocks)]
@@ -25,5 +25,7 @@ pub mod plant;
 pub mod robots;
 pub mod trajectory;
 
-// The C entry points of the FMUs, over the models this binary serves.
+// The C entry points of the FMUs, over the models this binary serves: the FMI 2.0 face and the
+// FMI 3.0 face (their symbols differ: fmi2* and fmi3*).
 export_fmi2!(models::REGISTRY);
+export_fmi3!(models::REGISTRY);

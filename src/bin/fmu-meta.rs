@@ -3,8 +3,10 @@
 //! `fmu-meta html ID` print the `modelDescription.xml` and `documentation/index.html` of model
 //! ID; `fmu-meta xml --resources DIR` and `fmu-meta html --resources DIR` do the same for the
 //! described model whose resources folder is DIR (the same loader an instance runs, so the
-//! XML agrees with what the binary builds); `fmu-meta package DIR OUT` zips the staging folder
-//! DIR into the archive OUT (an FMU).
+//! XML agrees with what the binary builds); `fmu-meta xml3`, `html3` and `terminals` (with ID or
+//! `--resources DIR`) print the FMI 3.0 `modelDescription.xml`, documentation page and
+//! `terminalsAndIcons/terminalsAndIcons.xml`; `fmu-meta package DIR OUT` zips the staging
+//! folder DIR into the archive OUT (an FMU).
 
 use std::fs::File;
 use std::io::Write;
@@ -12,12 +14,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use astsmc_fmu::fmi::registry::ModelInfo;
-use astsmc_fmu::fmi::xml;
+use astsmc_fmu::fmi::{xml, xml3};
 use astsmc_fmu::models::{MODELS, REGISTRY, find_by_identifier};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: fmu-meta list | xml MODEL | html MODEL | xml --resources DIR | html --resources DIR | package DIR OUT";
+    let usage = "usage: fmu-meta list | KIND MODEL | KIND --resources DIR | package DIR OUT, where KIND is xml or html (FMI 2.0), xml3, html3 or terminals (FMI 3.0)";
     match args
         .iter()
         .map(String::as_str)
@@ -30,16 +32,18 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
-        [kind @ ("xml" | "html"), "--resources", dir] => {
-            match REGISTRY.load_described(Path::new(dir)) {
-                Ok(d) => print_meta(kind, &d.info),
-                Err(e) => {
-                    eprintln!("fmu-meta: {dir}: {e}");
-                    ExitCode::FAILURE
-                }
+        [
+            kind @ ("xml" | "html" | "xml3" | "html3" | "terminals"),
+            "--resources",
+            dir,
+        ] => match REGISTRY.load_described(Path::new(dir)) {
+            Ok(d) => print_meta(kind, &d.info),
+            Err(e) => {
+                eprintln!("fmu-meta: {dir}: {e}");
+                ExitCode::FAILURE
             }
-        }
-        [kind @ ("xml" | "html"), id] => {
+        },
+        [kind @ ("xml" | "html" | "xml3" | "html3" | "terminals"), id] => {
             let Some(m) = find_by_identifier(id) else {
                 eprintln!("fmu-meta: no model called {id}");
                 return ExitCode::FAILURE;
@@ -63,18 +67,22 @@ fn main() -> ExitCode {
     }
 }
 
-/// Prints the `modelDescription.xml` (`kind` = "xml") or the documentation page of a model.
+/// Prints the file `kind` of a model: its FMI 2.0 (`xml`) or FMI 3.0 (`xml3`)
+/// `modelDescription.xml`, its documentation page (`html`, `html3`), or its FMI 3.0 terminals.
 fn print_meta(kind: &str, m: &ModelInfo) -> ExitCode {
-    let text = if kind == "xml" {
-        match xml::model_description(m) {
-            Ok(t) => t,
-            Err(e) => {
-                eprintln!("fmu-meta: {e}");
-                return ExitCode::FAILURE;
-            }
+    let text = match kind {
+        "xml" => xml::model_description(m),
+        "xml3" => xml3::model_description3(m),
+        "html" => Ok(xml::documentation_html(m)),
+        "html3" => Ok(xml3::documentation_html3(m)),
+        _ => Ok(xml3::terminals_and_icons(m)),
+    };
+    let text = match text {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("fmu-meta: {e}");
+            return ExitCode::FAILURE;
         }
-    } else {
-        xml::documentation_html(m)
     };
     print!("{text}");
     ExitCode::SUCCESS

@@ -63,6 +63,11 @@ pub(super) fn check_settable(
             kind.name()
         ));
     }
+    check_value(vr, d, x, phase)
+}
+
+/// Whether `x`, of the variable's own type, may be stored into variable `vr` now, and why not.
+pub(super) fn check_value(vr: u32, d: &ScalarVariable, x: f64, phase: SetPhase) -> Outcome {
     if !d.settable_in(phase) {
         let why = match (d.causality, phase) {
             (Causality::Output | Causality::Local, _) => "it is an output".to_string(),

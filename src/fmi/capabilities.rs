@@ -91,6 +91,112 @@ impl Capabilities {
     }
 }
 
+/// The FMI 3.0 Co-Simulation flags that FMI 2.0 has not (the others are [`CAPABILITIES`]'s).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities3 {
+    /// `fmi3GetAdjointDerivative` is supported.
+    pub provides_adjoint_derivatives: bool,
+    /// `fmi3GetNumberOfVariableDependencies` and `fmi3GetVariableDependencies` are supported.
+    pub provides_per_element_dependencies: bool,
+    /// The FMU calls the intermediate-update callback.
+    pub provides_intermediate_update: bool,
+    pub might_return_early_from_do_step: bool,
+    pub can_return_early_after_intermediate_update: bool,
+    /// `fmi3EvaluateDiscreteStates` is supported.
+    pub provides_evaluate_discrete_states: bool,
+    /// The fraction variants of the clock functions are supported.
+    pub supports_fraction: bool,
+}
+
+/// The FMI 3.0 capabilities of every FMU of this layer.
+pub const CAPABILITIES3: Capabilities3 = Capabilities3 {
+    provides_adjoint_derivatives: false,
+    provides_per_element_dependencies: false,
+    provides_intermediate_update: false,
+    might_return_early_from_do_step: false,
+    can_return_early_after_intermediate_update: false,
+    provides_evaluate_discrete_states: false,
+    supports_fraction: false,
+};
+
+impl Capabilities3 {
+    /// The FMI 3.0 `<CoSimulation>` element of model `identifier`; `has_event_mode` for a
+    /// model with a sample clock.
+    pub fn co_simulation_element(&self, identifier: &str, has_event_mode: bool) -> String {
+        let c = &CAPABILITIES;
+        let attrs: [(&str, String); 14] = [
+            ("needsExecutionTool", c.needs_execution_tool.to_string()),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                c.can_be_instantiated_only_once_per_process.to_string(),
+            ),
+            (
+                "canGetAndSetFMUState",
+                c.can_get_and_set_fmu_state.to_string(),
+            ),
+            (
+                "canSerializeFMUState",
+                c.can_serialize_fmu_state.to_string(),
+            ),
+            (
+                "providesDirectionalDerivatives",
+                c.provides_directional_derivative.to_string(),
+            ),
+            (
+                "providesAdjointDerivatives",
+                self.provides_adjoint_derivatives.to_string(),
+            ),
+            (
+                "providesPerElementDependencies",
+                self.provides_per_element_dependencies.to_string(),
+            ),
+            (
+                "canHandleVariableCommunicationStepSize",
+                c.can_handle_variable_communication_step_size.to_string(),
+            ),
+            (
+                "maxOutputDerivativeOrder",
+                c.max_output_derivative_order.to_string(),
+            ),
+            (
+                "providesIntermediateUpdate",
+                self.provides_intermediate_update.to_string(),
+            ),
+            (
+                "mightReturnEarlyFromDoStep",
+                self.might_return_early_from_do_step.to_string(),
+            ),
+            (
+                "canReturnEarlyAfterIntermediateUpdate",
+                self.can_return_early_after_intermediate_update.to_string(),
+            ),
+            ("hasEventMode", has_event_mode.to_string()),
+            (
+                "providesEvaluateDiscreteStates",
+                self.provides_evaluate_discrete_states.to_string(),
+            ),
+        ];
+        let attrs: String = attrs
+            .iter()
+            .map(|(name, value)| format!(" {name}=\"{value}\""))
+            .collect();
+        format!("<CoSimulation modelIdentifier=\"{identifier}\"{attrs}/>")
+    }
+}
+
+// As for FMI 2: these flags are the layer's design (no intermediate update, no early return,
+// no per-element dependencies, no adjoint derivatives, no fraction clocks); the calls answer
+// with `unsupported`.
+const _: () = assert!(
+    !CAPABILITIES3.provides_adjoint_derivatives
+        && !CAPABILITIES3.provides_per_element_dependencies
+        && !CAPABILITIES3.provides_intermediate_update
+        && !CAPABILITIES3.might_return_early_from_do_step
+        && !CAPABILITIES3.can_return_early_after_intermediate_update
+        && !CAPABILITIES3.provides_evaluate_discrete_states
+        && !CAPABILITIES3.supports_fraction
+);
+
 /// Why a call needing a capability the FMUs lack fails.
 pub fn unsupported(flag: &str, value: impl std::fmt::Display) -> String {
     format!("not supported ({flag} is {value})")

@@ -23,7 +23,7 @@ use fmi_sys::fmi2::*;
 
 use super::access::ValueType;
 use super::capabilities::{CAPABILITIES, unsupported};
-use super::fmi2_machine::{Call, Status};
+use super::fmi2_machine::{Call, Fmi2, Status};
 use super::instance::{INSTANCE_MAGIC, Instance};
 use super::logging::{Category, LogSink};
 use super::registry::Registry;
@@ -94,7 +94,7 @@ impl LogSink for CLogger {
     }
 }
 
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+pub(super) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
@@ -188,7 +188,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
 ///
 /// # Safety
 /// If non-null, `p` must point to a NUL-terminated string.
-unsafe fn str_arg<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
+pub(super) unsafe fn str_arg<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
     if p.is_null() {
         return Err(format!("{what} is NULL"));
     }
@@ -354,12 +354,13 @@ pub fn instantiate(
             Ok(m) => m,
             Err(e) => return fail(&e),
         };
-        let inst = Instance::new(
+        let inst = Instance::<Fmi2>::new(
             name,
             guid.to_string(),
             model.host,
             Box::new(log),
             loggingOn != 0,
+            (),
         );
         Box::into_raw(Box::new(inst)) as fmi2Component
     });

@@ -2,7 +2,13 @@
 //! states it may be called in (the standard's table of allowed calls, as bit masks). An
 //! FMI 3 state machine is a module of its own beside this one.
 
-/// FMI 2.0 status codes, as returned across the C ABI.
+use std::borrow::Cow;
+
+use super::codec::{StateReader, StateWriter};
+use super::instance::{Face, INSTANCE_MAGIC, Phase};
+use super::snapshot::SNAPSHOT_MAGIC;
+
+/// FMI status codes, as returned across the C ABI (the same five in FMI 2.0 and FMI 3.0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
     Ok,
@@ -198,6 +204,63 @@ impl Call {
             | Call::GetBooleanStatus
             | Call::GetStringStatus => STATUS,
         }
+    }
+}
+
+/// The FMI 2.0 face of the layer: its state machine; it keeps nothing beside the shared
+/// instance, and its serialized states are framed with the bare GUID (the format of every
+/// state these FMUs have written).
+pub struct Fmi2;
+
+impl Face for Fmi2 {
+    type State = MachineState;
+    type Call = Call;
+    type Data = ();
+    type Saved = ();
+    const INSTANCE_MAGIC: u64 = INSTANCE_MAGIC;
+    const SNAPSHOT_MAGIC: u64 = SNAPSHOT_MAGIC;
+    const INITIAL: MachineState = MachineState::Instantiated;
+    const FAILED: MachineState = MachineState::Error;
+
+    fn call_name(call: Call) -> &'static str {
+        call.name()
+    }
+
+    fn refusal(call: Call, state: MachineState) -> Option<String> {
+        (!call.allowed_in(state))
+            .then(|| format!("illegal call sequence: not allowed in state {state:?}"))
+    }
+
+    fn phase(state: MachineState) -> Phase {
+        match state {
+            MachineState::Instantiated => Phase::Instantiated,
+            MachineState::InitializationMode => Phase::Initialization,
+            MachineState::StepComplete => Phase::Simulation,
+            MachineState::Terminated => Phase::Terminated,
+            MachineState::StepFailed
+            | MachineState::StepCanceled
+            | MachineState::Error
+            | MachineState::Fatal => Phase::Failed,
+        }
+    }
+
+    fn reset(_: &mut ()) {}
+
+    fn save(_: &(), _: MachineState) {}
+
+    /// An FMI 2 state restores the model and the time; the instance stays in its state.
+    fn restore(_: &mut (), _: &(), current: MachineState) -> MachineState {
+        current
+    }
+
+    fn owner(guid: &str) -> Cow<'_, str> {
+        Cow::Borrowed(guid)
+    }
+
+    fn write_saved(_: &(), _: &mut StateWriter) {}
+
+    fn read_saved(_: &mut StateReader) -> Result<(), String> {
+        Ok(())
     }
 }
 

@@ -1,22 +1,29 @@
-//! One FMU instance: the FMI 2.0 Co-Simulation calls on the safe side of the C ABI, each run
-//! under the state machine of [`super::fmi2_machine`], with argument checks and the dispatch
-//! to a model. The C ABI in [`super::ffi`] only converts pointers into the slices and strings
-//! used here.
+//! One FMU instance: the calls of a face (FMI 2.0 or FMI 3.0 Co-Simulation) on the safe side of
+//! the C ABI, each run under the face's state machine, with argument checks and the dispatch
+//! to a model. The C ABIs in [`super::ffi`] and [`super::ffi3`] only convert pointers into the
+//! slices and strings used here.
+//!
+//! What the faces share is written once, here: logging, the life cycle, the values and their
+//! refresh, stepping and saved states. A [`Face`] adds its state machine and the data its own
+//! calls keep ([`super::fmi2_machine::Fmi2`], [`super::fmi3::Fmi3`]).
+
+use std::borrow::Cow;
+use std::fmt::Debug;
 
 use super::access::{ValueType, check_settable, type_name};
 use super::capabilities::{CAPABILITIES, unsupported};
 use super::codec::{StateReader, StateWriter};
-use super::fmi2_machine::{Call, MachineState, Status};
+use super::fmi2_machine::{Fmi2, MachineState, Status};
 use super::host::ModelHost;
 use super::logging::{Category, Collected, LOG_CATEGORIES, LogSink};
 use super::model::{ScalarVariable, SetPhase, scalar_variables};
-use super::snapshot::{self, SNAPSHOT_MAGIC, Snapshot};
+use super::snapshot::{self, Snapshot};
 
-/// Tag in the first word of every live [`Instance`]; cleared when it is freed.
+/// Tag in the first word of every live FMI 2 [`Instance`]; cleared when it is freed.
 pub const INSTANCE_MAGIC: u64 = 0x494e_5354_4153_4d43;
 
 /// Outcome of a call as seen by the layer: OK, or the reason it failed.
-type Outcome<T = ()> = Result<T, String>;
+pub(super) type Outcome<T = ()> = Result<T, String>;
 
 fn can_get_and_set_state() -> Outcome {
     match CAPABILITIES.can_get_and_set_fmu_state {
@@ -32,41 +39,94 @@ fn can_serialize_state() -> Outcome {
     }
 }
 
-/// One FMU instance.
+/// Where a state lies in the life of an instance, as far as the shared calls care.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Before initialization: the values are the start values and those set.
+    Instantiated,
+    /// Initialization mode: outputs follow the parameters set so far.
+    Initialization,
+    /// Between communication steps (and, in FMI 3, in event mode).
+    Simulation,
+    Terminated,
+    /// After a failed call: the values stay as the failure left them.
+    Failed,
+}
+
+/// One FMI version's face of the layer: its state machine and what its calls keep beside the
+/// shared instance.
+pub trait Face: Sized + 'static {
+    type State: Copy + Debug + PartialEq + Send + 'static;
+    type Call: Copy + Debug;
+    /// Per-instance data of the face's own calls.
+    type Data: Send;
+    /// What a saved FMU state keeps of that data (and of the state machine).
+    type Saved: Clone + Send;
+    /// Tag in the first word of a live instance of this face (faces differ, so that an
+    /// instance of one is refused by the functions of the other).
+    const INSTANCE_MAGIC: u64;
+    /// Tag in the first word of a saved FMU state of this face.
+    const SNAPSHOT_MAGIC: u64;
+    const INITIAL: Self::State;
+    /// Where a failed call leaves the instance.
+    const FAILED: Self::State;
+    fn call_name(call: Self::Call) -> &'static str;
+    /// Why `call` may not be made in `state`, or `None` if it may.
+    fn refusal(call: Self::Call, state: Self::State) -> Option<String>;
+    fn phase(state: Self::State) -> Phase;
+    /// The data as at instantiation (for a reset).
+    fn reset(data: &mut Self::Data);
+    fn save(data: &Self::Data, state: Self::State) -> Self::Saved;
+    /// Why `saved` cannot be restored into an instance with `data`, if it cannot.
+    fn admits(_data: &Self::Data, _saved: &Self::Saved) -> Outcome {
+        Ok(())
+    }
+    /// Puts `saved` back into `data`; returns the state the instance is then in.
+    fn restore(data: &mut Self::Data, saved: &Self::Saved, current: Self::State) -> Self::State;
+    /// Whose a serialized state is, as written into its frame: the GUID, tagged where needed
+    /// so that a state serialized by one face is refused by the other.
+    fn owner(guid: &str) -> Cow<'_, str>;
+    fn write_saved(saved: &Self::Saved, w: &mut StateWriter);
+    fn read_saved(r: &mut StateReader) -> Outcome<Self::Saved>;
+}
+
+/// One FMU instance of face `F`.
 #[repr(C)]
-pub struct Instance {
+pub struct Instance<F: Face = Fmi2> {
     pub(crate) magic: u64,
     pub(crate) name: String,
-    guid: String,
-    state: MachineState,
+    pub(super) guid: String,
+    pub(super) state: F::State,
     logging_on: bool,
     /// Bit i set: category i of [`LOG_CATEGORIES`] enabled.
     categories: u32,
     sink: Box<dyn LogSink>,
-    host: Box<dyn ModelHost>,
-    /// The model's scalar variables, indexed by value reference.
-    variables: Box<[ScalarVariable]>,
-    time: f64,
-    start_time: f64,
+    pub(super) host: Box<dyn ModelHost>,
+    /// The model's scalar variables, indexed by FMI 2 value reference (value index).
+    pub(super) variables: Box<[ScalarVariable]>,
+    pub(super) time: f64,
+    pub(super) start_time: f64,
     stop_time: Option<f64>,
     last_successful_time: f64,
     /// Outputs are stale after a set-call.
-    dirty: bool,
+    pub(super) dirty: bool,
+    pub(super) face: F::Data,
 }
 
-impl Instance {
+impl<F: Face> Instance<F> {
     pub fn new(
         name: String,
         guid: String,
         host: Box<dyn ModelHost>,
         sink: Box<dyn LogSink>,
         logging_on: bool,
+        face: F::Data,
     ) -> Self {
         Self {
-            magic: INSTANCE_MAGIC,
+            magic: F::INSTANCE_MAGIC,
             name,
             guid,
-            state: MachineState::Instantiated,
+            state: F::INITIAL,
             logging_on,
             categories: u32::MAX,
             sink,
@@ -77,10 +137,11 @@ impl Instance {
             stop_time: None,
             last_successful_time: 0.0,
             dirty: true,
+            face,
         }
     }
 
-    pub fn state(&self) -> MachineState {
+    pub fn state(&self) -> F::State {
         self.state
     }
 
@@ -104,56 +165,52 @@ impl Instance {
     }
 
     /// Logs a call with its arguments, formatted only when `logCalls` is enabled.
-    pub fn log_call(&self, call: Call, args: impl FnOnce() -> String) {
+    pub fn log_call(&self, call: F::Call, args: impl FnOnce() -> String) {
         if self.log_enabled(Category::Calls) {
             self.sink.log(
                 Status::Ok,
                 Category::Calls,
-                &format!("{}({})", call.name(), args()),
+                &format!("{}({})", F::call_name(call), args()),
             );
         }
     }
 
     /// Runs `f` if `call` is allowed in the current state; maps its outcome to a status.
     /// Every failure is logged with the function's name and moves the instance into the
-    /// error state, as the standard requires after `fmi2Error`.
+    /// face's failed state, as the standard requires after an error.
     pub fn run<T>(
         &mut self,
-        call: Call,
+        call: F::Call,
         f: impl FnOnce(&mut Self) -> Outcome<T>,
     ) -> Result<T, Status> {
-        if !call.allowed_in(self.state) {
-            let msg = format!(
-                "{}: illegal call sequence: not allowed in state {:?}",
-                call.name(),
-                self.state
-            );
+        if let Some(why) = F::refusal(call, self.state) {
+            let msg = format!("{}: {why}", F::call_name(call));
             return Err(self.fail(&msg));
         }
         match f(self) {
             Ok(v) => Ok(v),
-            Err(reason) => Err(self.fail(&format!("{}: {reason}", call.name()))),
+            Err(reason) => Err(self.fail(&format!("{}: {reason}", F::call_name(call)))),
         }
     }
 
     /// The status of a call that succeeded. A warning it logged (a finding such as the
-    /// controller's gain condition) does not make it `fmi2Warning`: the call did its job, and
-    /// strict importers treat anything but `fmi2OK` from initialization as a failure.
+    /// controller's gain condition) does not make it a warning status: the call did its job,
+    /// and strict importers treat anything but OK from initialization as a failure.
     pub fn ok_status(&self) -> Status {
         Status::Ok
     }
 
     fn fail(&mut self, message: &str) -> Status {
         self.log(Status::Error, Category::Error, message);
-        self.state = MachineState::Error;
+        self.state = F::FAILED;
         Status::Error
     }
 
     /// A panic caught at the C boundary: report it and refuse further work until reset.
-    pub fn on_panic(&mut self, call: Call, what: &str) -> Status {
+    pub fn on_panic(&mut self, call: F::Call, what: &str) -> Status {
         self.fail(&format!(
             "{}: internal error (panic: {what}); the instance must be reset or freed",
-            call.name()
+            F::call_name(call)
         ))
     }
 
@@ -214,13 +271,14 @@ impl Instance {
         Ok(())
     }
 
-    pub fn enter_initialization_mode(&mut self) -> Outcome {
-        self.state = MachineState::InitializationMode;
+    /// Into initialization mode (state `to`).
+    pub(super) fn enter_initialization(&mut self, to: F::State) {
+        self.state = to;
         self.dirty = true;
-        Ok(())
     }
 
-    pub fn exit_initialization_mode(&mut self) -> Outcome {
+    /// Initializes the model with the values set and computes the outputs, then moves to `to`.
+    pub(super) fn exit_initialization(&mut self, to: F::State) -> Outcome {
         let mut diag = Collected::default();
         let result = self.host.initialize(self.time, &mut diag);
         for (status, message) in &diag.messages {
@@ -233,18 +291,19 @@ impl Instance {
         result?;
         self.outputs_at(self.time)?;
         self.dirty = false;
-        self.state = MachineState::StepComplete;
+        self.state = to;
         Ok(())
     }
 
-    pub fn terminate(&mut self) -> Outcome {
-        self.state = MachineState::Terminated;
+    pub(super) fn terminate_into(&mut self, to: F::State) -> Outcome {
+        self.state = to;
         Ok(())
     }
 
     pub fn reset(&mut self) -> Outcome {
         self.host.reset();
-        self.state = MachineState::Instantiated;
+        F::reset(&mut self.face);
+        self.state = F::INITIAL;
         self.time = 0.0;
         self.start_time = 0.0;
         self.stop_time = None;
@@ -255,26 +314,34 @@ impl Instance {
 
     // ----- values -----------------------------------------------------------------------
 
-    fn decl(&self, vr: u32) -> Outcome<&ScalarVariable> {
+    pub(super) fn decl(&self, vr: u32) -> Outcome<&ScalarVariable> {
         self.variables
             .get(vr as usize)
             .ok_or_else(|| format!("unknown value reference {vr}"))
     }
 
+    /// When a set-call happens, as far as settability is concerned.
+    pub(super) fn set_phase(&self) -> SetPhase {
+        match F::phase(self.state) {
+            Phase::Simulation => SetPhase::StepComplete,
+            _ => SetPhase::BeforeInitExit,
+        }
+    }
+
     /// Brings the outputs up to date before they are read.
-    fn refresh(&mut self) -> Outcome {
+    pub(super) fn refresh(&mut self) -> Outcome {
         if !self.dirty {
             return Ok(());
         }
-        match self.state {
-            MachineState::InitializationMode => {
+        match F::phase(self.state) {
+            Phase::Initialization => {
                 // Outputs in initialization mode follow the parameters set so far.
                 self.host.initialize(self.time, &mut Collected::default())?;
                 self.outputs_at(self.time)?;
             }
-            MachineState::StepComplete | MachineState::Terminated => self.outputs_at(self.time)?,
+            Phase::Simulation | Phase::Terminated => self.outputs_at(self.time)?,
             // Elsewhere the values are what the last completed step left.
-            _ => {}
+            Phase::Instantiated | Phase::Failed => {}
         }
         self.dirty = false;
         Ok(())
@@ -314,10 +381,7 @@ impl Instance {
     /// Sets values of `kind`, the i-th being `read(i)`. All values are checked first: on any
     /// error nothing is stored.
     pub fn set(&mut self, vrs: &[u32], kind: ValueType, read: impl Fn(usize) -> f64) -> Outcome {
-        let phase = match self.state {
-            MachineState::StepComplete => SetPhase::StepComplete,
-            _ => SetPhase::BeforeInitExit,
-        };
+        let phase = self.set_phase();
         for (i, &vr) in vrs.iter().enumerate() {
             let d = self.decl(vr)?;
             check_settable(vr, d, read(i), kind, phase)?;
@@ -392,7 +456,7 @@ impl Instance {
 
     /// Recomputes the outputs at `time` and refuses to hand out a non-finite one: whatever a
     /// model does, an importer never reads NaN or infinity from this layer.
-    fn outputs_at(&mut self, time: f64) -> Outcome {
+    pub(super) fn outputs_at(&mut self, time: f64) -> Outcome {
         self.host.update_outputs(time);
         let values = self.host.values().as_slice();
         match values.iter().position(|x| !x.is_finite()) {
@@ -410,9 +474,13 @@ impl Instance {
 
     // ----- FMU state --------------------------------------------------------------------
 
-    pub fn get_fmu_state(&mut self, into: Option<&mut Snapshot>) -> Outcome<Option<Box<Snapshot>>> {
+    pub fn get_fmu_state(
+        &mut self,
+        into: Option<&mut Snapshot<F>>,
+    ) -> Outcome<Option<Box<Snapshot<F>>>> {
         can_get_and_set_state()?;
         self.refresh()?;
+        let face = F::save(&self.face, self.state);
         match into {
             Some(s) => {
                 if s.guid != self.guid || !s.host.assign_from(&*self.host) {
@@ -420,30 +488,34 @@ impl Instance {
                 }
                 s.time = self.time;
                 s.last_successful_time = self.last_successful_time;
+                s.face = face;
                 Ok(None)
             }
             None => Ok(Some(Box::new(Snapshot {
-                magic: SNAPSHOT_MAGIC,
+                magic: F::SNAPSHOT_MAGIC,
                 guid: self.guid.clone(),
                 time: self.time,
                 last_successful_time: self.last_successful_time,
                 host: self.host.clone_box(),
+                face,
             }))),
         }
     }
 
-    pub fn set_fmu_state(&mut self, s: &Snapshot) -> Outcome {
+    pub fn set_fmu_state(&mut self, s: &Snapshot<F>) -> Outcome {
         can_get_and_set_state()?;
+        F::admits(&self.face, &s.face)?;
         if s.guid != self.guid || !self.host.assign_from(&*s.host) {
             return Err("the FMU state given belongs to another model".into());
         }
         self.time = s.time;
         self.last_successful_time = s.last_successful_time;
+        self.state = F::restore(&mut self.face, &s.face, self.state);
         self.dirty = false;
         Ok(())
     }
 
-    pub fn serialize(&self, s: &Snapshot) -> Outcome<Vec<u8>> {
+    pub fn serialize(&self, s: &Snapshot<F>) -> Outcome<Vec<u8>> {
         can_serialize_state()?;
         if s.guid != self.guid {
             return Err("the FMU state given belongs to another model".into());
@@ -452,13 +524,17 @@ impl Instance {
         payload.f64(s.time);
         payload.f64(s.last_successful_time);
         s.host.save_state(&mut payload);
-        Ok(snapshot::frame(&self.guid, &payload.into_bytes()))
+        F::write_saved(&s.face, &mut payload);
+        Ok(snapshot::frame(
+            &F::owner(&self.guid),
+            &payload.into_bytes(),
+        ))
     }
 
     /// Decodes bytes written by [`serialize`](Self::serialize), checking every field.
-    pub fn deserialize(&self, bytes: &[u8]) -> Outcome<Box<Snapshot>> {
+    pub fn deserialize(&self, bytes: &[u8]) -> Outcome<Box<Snapshot<F>>> {
         can_serialize_state()?;
-        let payload = snapshot::unframe(&self.guid, bytes)?;
+        let payload = snapshot::unframe(&F::owner(&self.guid), bytes)?;
         let mut p = StateReader::new(payload);
         let time = p.f64()?;
         let last_successful_time = p.f64()?;
@@ -467,21 +543,39 @@ impl Instance {
         }
         let mut host = self.host.clone_box();
         host.load_state(&mut p)?;
+        let face = F::read_saved(&mut p)?;
         p.finish()?;
         Ok(Box::new(Snapshot {
-            magic: SNAPSHOT_MAGIC,
+            magic: F::SNAPSHOT_MAGIC,
             guid: self.guid.clone(),
             time,
             last_successful_time,
             host,
+            face,
         }))
     }
 
     /// Overwrites `target` with the state decoded from `bytes` (for a non-null `*FMUstate`).
-    pub fn deserialize_into(&self, bytes: &[u8], target: &mut Snapshot) -> Outcome {
+    pub fn deserialize_into(&self, bytes: &[u8], target: &mut Snapshot<F>) -> Outcome {
         let s = self.deserialize(bytes)?;
         *target = *s;
         Ok(())
+    }
+}
+
+/// The FMI 2.0 Co-Simulation life cycle (the calls whose states are FMI 2's).
+impl Instance<Fmi2> {
+    pub fn enter_initialization_mode(&mut self) -> Outcome {
+        self.enter_initialization(MachineState::InitializationMode);
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Outcome {
+        self.exit_initialization(MachineState::StepComplete)
+    }
+
+    pub fn terminate(&mut self) -> Outcome {
+        self.terminate_into(MachineState::Terminated)
     }
 }
 
@@ -492,6 +586,7 @@ mod tests {
 
     use super::*;
     use crate::fmi::codec::{StateReader, StateWriter};
+    use crate::fmi::fmi2_machine::Call;
     use crate::fmi::host::Host;
     use crate::fmi::model::{Diagnostics, FmuModel, ModelResult, VarDecl};
     use crate::fmi::values::Values;
@@ -546,12 +641,13 @@ mod tests {
 
     fn instance() -> (Instance, Log) {
         let log = Log::default();
-        let inst = Instance::new(
+        let inst = Instance::<Fmi2>::new(
             "test".into(),
             "{guid}".into(),
             Box::new(Host::<Doubler>::new()),
             Box::new(log.clone()),
             false,
+            (),
         );
         (inst, log)
     }

@@ -103,6 +103,30 @@ pub enum Shape {
     Array(usize),
 }
 
+/// A signal bus: inputs or outputs that are connected together, such as a robot's joint
+/// states. An FMI 3 face lists each bus of a model as a terminal (`terminalsAndIcons.xml`), so
+/// that a tool connects the bus of one FMU to the bus of the same name of another at once.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Bus {
+    /// The terminal's name (`joint_states`).
+    pub name: &'static str,
+    pub description: &'static str,
+}
+
+/// What a variable is to the model's sample clock. A model whose state changes only at sample
+/// instants `t0 + k Ts` (a sampled-data controller) declares `Ts` once, on the parameter that
+/// holds it; an FMI 3 face then declares a periodic input clock of that interval, under which
+/// the outputs computed at the samples are clocked variables.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sampling {
+    /// Not part of the sampling.
+    Unsampled,
+    /// The parameter holding the sample period `Ts`, s (a scalar Real parameter; one per model).
+    Period,
+    /// An output computed at the sample instants and held between them.
+    Clocked,
+}
+
 /// The start value of a declared variable.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Start {
@@ -139,6 +163,10 @@ pub struct VarDecl {
     /// communication point (direct feedthrough, declared in ModelStructure).
     pub depends_on_inputs: bool,
     pub shape: Shape,
+    /// The signal bus the variable belongs to, if any (FMI 3 terminals; FMI 2 ignores it).
+    pub bus: Option<&'static Bus>,
+    /// Its part in the model's sampling (FMI 3 clocks; FMI 2 ignores it).
+    pub sampling: Sampling,
 }
 
 impl VarDecl {
@@ -167,6 +195,8 @@ impl VarDecl {
             element_descriptions: None,
             depends_on_inputs: false,
             shape: Shape::Scalar,
+            bus: None,
+            sampling: Sampling::Unsampled,
         }
     }
 
@@ -348,6 +378,32 @@ impl VarDecl {
         self
     }
 
+    /// Puts the variable on signal bus `bus` (an FMI 3 terminal).
+    pub const fn on_bus(mut self, bus: &'static Bus) -> Self {
+        self.bus = Some(bus);
+        self
+    }
+
+    /// Declares this parameter as the model's sample period (see [`Sampling::Period`]).
+    pub const fn sample_period(mut self) -> Self {
+        assert!(
+            matches!(self.causality, Causality::Parameter) && matches!(self.ty, VarType::Real),
+            "the sample period is a Real parameter"
+        );
+        self.sampling = Sampling::Period;
+        self
+    }
+
+    /// Declares this output as computed at the sample instants (see [`Sampling::Clocked`]).
+    pub const fn clocked(mut self) -> Self {
+        assert!(
+            matches!(self.causality, Causality::Output),
+            "only outputs are clocked"
+        );
+        self.sampling = Sampling::Clocked;
+        self
+    }
+
     pub const fn min(mut self, min: f64) -> Self {
         self.min = Some(min);
         self
@@ -388,6 +444,10 @@ impl VarDecl {
                 "describe_each needs one description per element of an array"
             );
         }
+        assert!(
+            !matches!(self.sampling, Sampling::Period) || matches!(shape, Shape::Scalar),
+            "the sample period is a scalar"
+        );
         self
     }
 

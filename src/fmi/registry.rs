@@ -305,45 +305,74 @@ impl Registry {
     }
 
     /// The model an importer asks for: the built-in model of `guid`, or the described model
-    /// of the FMU's resources (`resource_location`, the `file:` URI the importer passes),
+    /// of the FMU's resources (`resource_location`, the `file:` URI an FMI 2 importer passes),
     /// whose GUID must then be `guid`.
     pub fn resolve(
         &self,
         guid: &str,
         resource_location: Option<&str>,
     ) -> Result<Described, String> {
-        if let Some(e) = self.find_by_guid(guid) {
-            return Ok(Described {
-                info: e.info(),
-                host: (e.new_host)(),
-            });
+        if let Some(d) = self.built_in(guid) {
+            return Ok(d);
         }
-        let known = || {
-            self.shipped
-                .iter()
-                .map(|m| format!("{} {}", m.identifier, m.guid()))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let dir = match resource_location {
-            Some(loc) if !loc.is_empty() => file_uri_to_path(loc)?,
-            _ => {
-                return Err(format!(
-                    "GUID {guid} matches no built-in model of this binary (known: {}), and no \
-                     fmuResourceLocation was given to read a described model from",
-                    known()
-                ));
-            }
-        };
+        match resource_location {
+            Some(loc) if !loc.is_empty() => self.described_at(guid, &file_uri_to_path(loc)?),
+            _ => Err(self.no_model(guid, "no fmuResourceLocation was given")),
+        }
+    }
+
+    /// [`resolve`](Self::resolve) for FMI 3, whose importers pass the resources folder as a
+    /// plain path (`resourcePath`, with a trailing separator) and the GUID as the
+    /// `instantiationToken`.
+    pub fn resolve_path(
+        &self,
+        token: &str,
+        resource_path: Option<&Path>,
+    ) -> Result<Described, String> {
+        if let Some(d) = self.built_in(token) {
+            return Ok(d);
+        }
+        match resource_path {
+            Some(dir) if !dir.as_os_str().is_empty() => self.described_at(token, dir),
+            _ => Err(self.no_model(token, "no resourcePath was given")),
+        }
+    }
+
+    fn built_in(&self, guid: &str) -> Option<Described> {
+        self.find_by_guid(guid).map(|e| Described {
+            info: e.info(),
+            host: (e.new_host)(),
+        })
+    }
+
+    /// Why `guid` gives no model: it is no built-in model's and `why` no described one's.
+    fn no_model(&self, guid: &str, why: &str) -> String {
+        format!(
+            "GUID {guid} matches no built-in model of this binary (known: {}), and {why} to \
+             read a described model from",
+            self.known()
+        )
+    }
+
+    fn known(&self) -> String {
+        self.shipped
+            .iter()
+            .map(|m| format!("{} {}", m.identifier, m.guid()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The described model of the resources folder `dir`, which must have GUID `guid`.
+    fn described_at(&self, guid: &str, dir: &Path) -> Result<Described, String> {
         if !dir.join(MANIFEST).is_file() {
             return Err(format!(
                 "GUID {guid} matches no built-in model of this binary (known: {}), and the \
                  resources folder {} holds no {MANIFEST}",
-                known(),
+                self.known(),
                 dir.display()
             ));
         }
-        let d = self.load_described(&dir)?;
+        let d = self.load_described(dir)?;
         let built = d.info.guid();
         if built != guid {
             return Err(format!(

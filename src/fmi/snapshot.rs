@@ -1,23 +1,27 @@
-//! Saved FMU states (`fmi2FMUstate`) and their serialized framing.
+//! Saved FMU states (`fmi2FMUstate`, `fmi3FMUState`) and their serialized framing.
 
 use super::codec::{self, StateReader, StateWriter};
+use super::fmi2_machine::Fmi2;
 use super::host::ModelHost;
+use super::instance::Face;
 
-/// Tag in the first word of every [`Snapshot`], checked before a pointer is used as one.
+/// Tag in the first word of every FMI 2 [`Snapshot`], checked before a pointer is used as one.
 pub const SNAPSHOT_MAGIC: u64 = 0x5354_4154_4553_4d43;
 
-/// A saved FMU state (`fmi2FMUstate`): the model and values, the time, and whose it is.
+/// A saved FMU state of face `F`: the model and values, the time, what the face keeps, and
+/// whose it is.
 #[repr(C)]
-pub struct Snapshot {
+pub struct Snapshot<F: Face = Fmi2> {
     pub(crate) magic: u64,
     pub(super) guid: String,
     pub(super) time: f64,
     pub(super) last_successful_time: f64,
     pub(super) host: Box<dyn ModelHost>,
+    pub(super) face: F::Saved,
 }
 
 /// Frames the `payload` of model `guid` as serialized-state bytes (see [`codec`] for the
-/// layout).
+/// layout; `guid` is the owner the face writes, see [`Face::owner`]).
 pub fn frame(guid: &str, payload: &[u8]) -> Vec<u8> {
     let mut w = StateWriter::new();
     w.bytes(codec::MAGIC);

@@ -7,6 +7,7 @@ use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
 use crate::fmi::values::Values;
 use crate::trajectory::{ProfileKind, Trajectory};
 
+use super::REFERENCES;
 use super::enumerations::{enum_type, selected};
 
 pub static PROFILE: EnumType = enum_type::<ProfileKind>("Profile", "Family of reference signals");
@@ -17,9 +18,9 @@ const DEFAULT: Trajectory<2> = Trajectory::paper_5_2();
 
 declare_variables! {
     pub struct Var: VARIABLES {
-        QRef[2] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}"),
-        DqRef[2] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}"),
-        DdqRef[2] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}"),
+        QRef[2] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}").on_bus(&REFERENCES),
+        DqRef[2] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
+        DdqRef[2] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
         Profile => VarDecl::enumeration_parameter("profile", &PROFILE, DEFAULT.kind.ordinal(), "Which reference profile"),
         Amplitude[2] => VarDecl::parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}").start_each(&DEFAULT.amplitude),
         Frequency[2] => VarDecl::parameter("frequency", 0.0, "Hz", "Sinusoid frequency, joint {i}").start_each(&DEFAULT.frequency),

@@ -3,6 +3,7 @@
 //! GUID passed to `fmi2Instantiate`, and `fmu-meta` writes each one's `modelDescription.xml`
 //! and documentation from it.
 
+pub use crate::fmi::model::Bus;
 pub use crate::fmi::registry::{Family, ModelEntry, Registry, entry};
 
 pub mod enumerations;
@@ -10,6 +11,21 @@ pub mod feedthrough;
 pub mod joint_trajectory;
 pub mod sliding_mode_controller;
 pub mod two_link_arm;
+
+/// The signal buses of the closed loop (FMI 3 terminals): each is an output bus of one FMU and
+/// an input bus of another, with the same members on both sides.
+pub static JOINT_STATES: Bus = Bus {
+    name: "joint_states",
+    description: "Measured joint angles q (rad) and velocities dq (rad/s)",
+};
+pub static REFERENCES: Bus = Bus {
+    name: "references",
+    description: "Reference joint angles q_ref (rad), velocities dq_ref (rad/s) and accelerations ddq_ref (rad/s2)",
+};
+pub static TORQUES: Bus = Bus {
+    name: "torques",
+    description: "Joint torques tau (N.m) the controller applies to the arm",
+};
 
 /// Every model this binary exports and `build-fmu.sh` packages into `dist/`.
 pub static MODELS: [ModelEntry; 3] = [

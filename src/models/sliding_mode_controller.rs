@@ -14,6 +14,7 @@ use crate::fmi::values::{Array, Values};
 use nalgebra::SVector;
 
 use super::enumerations::{enum_type, selected};
+use super::{JOINT_STATES, REFERENCES, TORQUES};
 
 pub static CONTROLLER: EnumType = enum_type::<Law>("Controller", "Control law");
 pub static ADAPTIVE_LAW: EnumType =
@@ -33,25 +34,26 @@ const fn per_joint(v: &'static SVector<f64, 2>) -> &'static [f64] {
 
 declare_variables! {
     pub struct Var: VARIABLES {
-        Q[2] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
-        Dq[2] => VarDecl::input("dq", 0.0, "rad/s", "Measured velocity of joint {i}"),
-        QRef[2] => VarDecl::input("q_ref", 0.0, "rad", "Reference angle of joint {i}"),
-        DqRef[2] => VarDecl::input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}"),
-        DdqRef[2] => VarDecl::input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}"),
+        Q[2] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}").on_bus(&JOINT_STATES),
+        Dq[2] => VarDecl::input("dq", 0.0, "rad/s", "Measured velocity of joint {i}").on_bus(&JOINT_STATES),
+        QRef[2] => VarDecl::input("q_ref", 0.0, "rad", "Reference angle of joint {i}").on_bus(&REFERENCES),
+        DqRef[2] => VarDecl::input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
+        DdqRef[2] => VarDecl::input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
 
-        Tau[2] => VarDecl::output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough(),
-        TauCmd[2] => VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough(),
-        E[2] => VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough(),
-        S[2] => VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
-        LOut => VarDecl::dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)"),
-        Delta[2] => VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}"),
-        Chi[2] => VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)"),
+        Tau[2] => VarDecl::output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough().on_bus(&TORQUES).clocked(),
+        TauCmd[2] => VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough().clocked(),
+        E[2] => VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough().clocked(),
+        S[2] => VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough().clocked(),
+        LOut => VarDecl::dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)").clocked(),
+        Delta[2] => VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}").clocked(),
+        Chi[2] => VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)").clocked(),
         BHat[3] => VarDecl::dimensionless_output("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
             .describe_each(&[
                 "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                 "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                 "Adaptive gain b2_hat of eq. (38) (ANFTSMC; 0 otherwise)",
-            ]),
+            ])
+            .clocked(),
         GainConditionOk => VarDecl::boolean_output("gain_condition_ok", "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints"),
 
         ControllerSel => VarDecl::enumeration_parameter("controller", &CONTROLLER, DEFAULT.law.ordinal(), "Control law"),
@@ -113,7 +115,7 @@ declare_variables! {
             .start_each(per_joint(&DEFAULT.ctc.kp)),
         CtcKd[2] => VarDecl::parameter("ctc_kd", 0.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable()
             .start_each(per_joint(&DEFAULT.ctc.kd)),
-        SamplePeriod => VarDecl::parameter("sample_period", DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans"),
+        SamplePeriod => VarDecl::parameter("sample_period", DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans").sample_period(),
     }
 }
 

@@ -15,6 +15,7 @@ use crate::plant::{
 };
 
 use super::enumerations::{FmiEnum, enum_type, selected};
+use super::{JOINT_STATES, TORQUES};
 
 pub static MODEL_FORM: EnumType =
     enum_type::<TwoLinkForm>("ModelForm", "Equations of motion of the arm");
@@ -36,10 +37,10 @@ const fn dopri_tolerances() -> (f64, f64) {
 
 declare_variables! {
     pub struct Var: VARIABLES {
-        Tau[2] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)"),
+        Tau[2] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)").on_bus(&TORQUES),
         TauExt[2] => VarDecl::input("tau_ext", 0.0, "N.m", "Extra external torque at joint {i} (held over the step)"),
-        Q[2] => VarDecl::output("q", "rad", "Measured angle of joint {i} (true + noise)"),
-        Dq[2] => VarDecl::output("dq", "rad/s", "Measured velocity of joint {i} (true + noise)"),
+        Q[2] => VarDecl::output("q", "rad", "Measured angle of joint {i} (true + noise)").on_bus(&JOINT_STATES),
+        Dq[2] => VarDecl::output("dq", "rad/s", "Measured velocity of joint {i} (true + noise)").on_bus(&JOINT_STATES),
         QTrue[2] => VarDecl::output("q_true", "rad", "True angle of joint {i}"),
         DqTrue[2] => VarDecl::output("dq_true", "rad/s", "True velocity of joint {i}"),
         Energy => VarDecl::output("energy", "J", "Total mechanical energy 1/2 dq' M dq + V of the true state (consistent model)"),

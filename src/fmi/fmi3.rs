@@ -1,0 +1,981 @@
+//! The FMI 3.0 Co-Simulation face on the safe side of the C ABI: the calls FMI 3 adds or
+//! changes, over the instance shared with FMI 2 ([`super::instance`]), under the state machine
+//! of [`super::fmi3_machine`]. The C ABI is in [`super::ffi3`].
+//!
+//! What differs from FMI 2:
+//! - variables are addressed as in [`super::fmi3_variables`]: an array is one variable, its
+//!   values passed together, and every get/set checks `nValues`;
+//! - types: Float64 (Real), Int32 (Integer), Int64 (enumerations) and Boolean;
+//! - the life cycle: `fmi3EnterInitializationMode` takes the experiment's times, and with
+//!   `eventModeUsed` the instance goes through Event Mode;
+//! - the sample clock of a model that declares a sample period (see below);
+//! - a saved FMU state also holds the state machine's state and the clock, so that restoring
+//!   one continues from there (also after an error).
+//!
+//! # The sample clock
+//!
+//! A model that declares its sample period `Ts` ([`Sampling::Period`](super::model::Sampling))
+//! has a periodic input clock of constant interval: `Ts`'s start value, ticking at
+//! `t_k = startTime + k Ts`. Under an importer that passes `eventModeUsed = fmi3True`, the
+//! samples are taken at the clock's activations and only there: at each `t_k` the importer
+//! enters Event Mode, activates the clock (`fmi3SetClock`), sets the inputs, reads the clocked
+//! outputs (computed for those inputs) and calls `fmi3UpdateDiscreteStates`, which takes the
+//! sample; `fmi3DoStep` then only advances time with the outputs held, and refuses a step that
+//! would pass a tick that was not taken. The parameter must then keep its start value (the
+//! interval is constant). Under an importer that does not use event mode, the model samples by
+//! itself, as in FMI 2: every sample instant inside a step is taken with the inputs held.
+//!
+//! Taking a sample is a step of the model of half a period from the tick: the model takes every
+//! sample in `[t, t + h)` (its contract), so the step takes the one at the tick and holds it,
+//! with exactly the arithmetic of the FMI 2 path.
+
+use std::borrow::Cow;
+
+use super::access::check_value;
+use super::codec::{StateReader, StateWriter};
+use super::fmi3_machine::{Call3, State3};
+use super::fmi3_variables::{CLOCK_NAME, Clock3, Layout3, Named, Variable3, type_name3};
+use super::host::ModelHost;
+use super::instance::{Face, Instance, Outcome, Phase};
+use super::logging::LogSink;
+use super::model::VarType;
+
+/// The FMI 3.0 face.
+pub struct Fmi3;
+
+/// Tag in the first word of every live FMI 3 instance.
+pub const INSTANCE3_MAGIC: u64 = 0x494e_5354_464d_4933;
+/// Tag in the first word of every FMI 3 saved state.
+pub const SNAPSHOT3_MAGIC: u64 = 0x5354_4154_464d_4933;
+
+/// A sample instant within this many periods of a time is at that time (as the models'
+/// sample clocks count it).
+const TICK_TOLERANCE: f64 = 1e-6;
+
+/// The sample clock of an instance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClockRun {
+    pub def: Clock3,
+    /// The constant interval, s: the sample period's start value.
+    pub interval: f64,
+    /// Activated by the importer in the current Event Mode, not yet taken.
+    pub active: bool,
+    /// Index of the next tick to take.
+    pub next_tick: u64,
+}
+
+/// What the FMI 3 calls keep beside the shared instance.
+pub struct Fmi3Data {
+    pub event_mode_used: bool,
+    pub layout: Layout3,
+    pub clock: Option<ClockRun>,
+}
+
+impl Fmi3Data {
+    /// Whether samples are taken at clock activations (an importer in event mode).
+    fn clocked(&self) -> bool {
+        self.event_mode_used && self.clock.is_some()
+    }
+}
+
+/// What a saved FMU state keeps of the face.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Saved3 {
+    pub state: State3,
+    pub active: bool,
+    pub next_tick: u64,
+}
+
+impl Face for Fmi3 {
+    type State = State3;
+    type Call = Call3;
+    type Data = Fmi3Data;
+    type Saved = Saved3;
+    const INSTANCE_MAGIC: u64 = INSTANCE3_MAGIC;
+    const SNAPSHOT_MAGIC: u64 = SNAPSHOT3_MAGIC;
+    const INITIAL: State3 = State3::Instantiated;
+    const FAILED: State3 = State3::Failed;
+
+    fn call_name(call: Call3) -> &'static str {
+        call.name()
+    }
+
+    fn refusal(call: Call3, state: State3) -> Option<String> {
+        call.refusal(state)
+    }
+
+    fn phase(state: State3) -> Phase {
+        match state {
+            State3::Instantiated => Phase::Instantiated,
+            State3::InitializationMode => Phase::Initialization,
+            State3::EventMode | State3::StepMode => Phase::Simulation,
+            State3::Terminated => Phase::Terminated,
+            State3::Failed => Phase::Failed,
+        }
+    }
+
+    fn reset(data: &mut Fmi3Data) {
+        if let Some(c) = &mut data.clock {
+            c.active = false;
+            c.next_tick = 0;
+        }
+    }
+
+    fn save(data: &Fmi3Data, state: State3) -> Saved3 {
+        let (active, next_tick) = data.clock.map_or((false, 0), |c| (c.active, c.next_tick));
+        Saved3 {
+            state,
+            active,
+            next_tick,
+        }
+    }
+
+    fn admits(data: &Fmi3Data, saved: &Saved3) -> Outcome {
+        if saved.state == State3::EventMode && !data.event_mode_used {
+            return Err(
+                "the FMU state was saved in Event Mode, which this instance does not use \
+                 (eventModeUsed = fmi3False)"
+                    .into(),
+            );
+        }
+        if data.clock.is_none() && (saved.active || saved.next_tick != 0) {
+            return Err("the FMU state holds a clock, which this model has not".into());
+        }
+        Ok(())
+    }
+
+    fn restore(data: &mut Fmi3Data, saved: &Saved3, _: State3) -> State3 {
+        if let Some(c) = &mut data.clock {
+            c.active = saved.active;
+            c.next_tick = saved.next_tick;
+        }
+        saved.state
+    }
+
+    fn owner(guid: &str) -> Cow<'_, str> {
+        Cow::Owned(format!("{guid} (FMI 3)"))
+    }
+
+    fn write_saved(saved: &Saved3, w: &mut StateWriter) {
+        w.u32(saved.state.tag());
+        w.bool(saved.active);
+        w.u64(saved.next_tick);
+    }
+
+    fn read_saved(r: &mut StateReader) -> Outcome<Saved3> {
+        let tag = r.u32()?;
+        let state = State3::from_tag(tag)
+            .ok_or_else(|| format!("serialized state holds an unknown FMI 3 state {tag}"))?;
+        Ok(Saved3 {
+            state,
+            active: r.bool()?,
+            next_tick: r.u64()?,
+        })
+    }
+}
+
+/// The type of the values an FMI 3 get or set call passes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Type3 {
+    Float64,
+    Int32,
+    /// Enumerations (FMI 3 reads and writes them as Int64).
+    Int64,
+    Boolean,
+    /// A type no variable of these models has (Float32, Int8, ..., String, Binary).
+    Absent(&'static str),
+}
+
+impl Type3 {
+    fn matches(self, ty: VarType) -> bool {
+        matches!(
+            (self, ty),
+            (Type3::Float64, VarType::Real)
+                | (Type3::Int32, VarType::Integer)
+                | (Type3::Int64, VarType::Enumeration(_))
+                | (Type3::Boolean, VarType::Boolean)
+        )
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Type3::Float64 => "Float64",
+            Type3::Int32 => "Int32",
+            Type3::Int64 => "Int64",
+            Type3::Boolean => "Boolean",
+            Type3::Absent(n) => n,
+        }
+    }
+}
+
+/// The function that reads or writes a variable of type `ty`.
+fn accessor(ty: VarType) -> &'static str {
+    match ty {
+        VarType::Real => "fmi3GetFloat64/fmi3SetFloat64",
+        VarType::Integer => "fmi3GetInt32/fmi3SetInt32",
+        VarType::Enumeration(_) => "fmi3GetInt64/fmi3SetInt64",
+        VarType::Boolean => "fmi3GetBoolean/fmi3SetBoolean",
+    }
+}
+
+/// What the outputs of `fmi3DoStep` report.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepOutcome {
+    pub event_handling_needed: bool,
+    pub terminate_simulation: bool,
+    pub early_return: bool,
+    pub last_successful_time: f64,
+}
+
+/// What the outputs of `fmi3UpdateDiscreteStates` report.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DiscreteOutcome {
+    pub discrete_states_need_update: bool,
+    pub terminate_simulation: bool,
+    pub nominals_changed: bool,
+    pub values_changed: bool,
+    pub next_event_time: Option<f64>,
+}
+
+impl Instance<Fmi3> {
+    /// An FMI 3 instance of `host`; refused if the importer wants event mode from a model
+    /// without one, or the model's declarations break the sampling rules.
+    pub fn new3(
+        name: String,
+        token: String,
+        host: Box<dyn ModelHost>,
+        sink: Box<dyn LogSink>,
+        logging_on: bool,
+        event_mode_used: bool,
+    ) -> Outcome<Self> {
+        let layout = Layout3::new(host.decls())?;
+        let clock = match layout.clock {
+            Some(def) => {
+                let interval = host.values().raw(def.period_index);
+                if !(interval > 0.0 && interval.is_finite()) {
+                    return Err(format!(
+                        "the sample period's start value {interval} is not a positive interval \
+                         for the clock {CLOCK_NAME}"
+                    ));
+                }
+                Some(ClockRun {
+                    def,
+                    interval,
+                    active: false,
+                    next_tick: 0,
+                })
+            }
+            None => None,
+        };
+        if event_mode_used && clock.is_none() {
+            return Err(
+                "eventModeUsed = fmi3True, but this FMU has no Event Mode (hasEventMode = \
+                 false): instantiate it with eventModeUsed = fmi3False"
+                    .into(),
+            );
+        }
+        Ok(Instance::new(
+            name,
+            token,
+            host,
+            sink,
+            logging_on,
+            Fmi3Data {
+                event_mode_used,
+                layout,
+                clock,
+            },
+        ))
+    }
+
+    pub fn event_mode_used(&self) -> bool {
+        self.face.event_mode_used
+    }
+
+    // ----- life cycle -------------------------------------------------------------------
+
+    pub fn enter_initialization_mode3(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Outcome {
+        self.setup_experiment(tolerance, start_time, stop_time)?;
+        self.enter_initialization(State3::InitializationMode);
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode3(&mut self) -> Outcome {
+        if self.face.clocked() {
+            let c = self.face.clock.expect("clocked");
+            let period = self.host.values().raw(c.def.period_index);
+            if period != c.interval {
+                return Err(format!(
+                    "{} = {period} s, but the clock {CLOCK_NAME} has the constant interval {} s \
+                     (its start value): with eventModeUsed the samples follow the clock, so \
+                     keep {} at {} or instantiate with eventModeUsed = fmi3False",
+                    self.variables[c.def.period_index].name,
+                    c.interval,
+                    self.variables[c.def.period_index].name,
+                    c.interval
+                ));
+            }
+        }
+        let to = match self.face.event_mode_used {
+            true => State3::EventMode,
+            false => State3::StepMode,
+        };
+        self.exit_initialization(to)
+    }
+
+    pub fn enter_event_mode(&mut self) -> Outcome {
+        if !self.face.event_mode_used {
+            return Err(
+                "the instance was created with eventModeUsed = fmi3False, so it has no Event \
+                 Mode"
+                    .into(),
+            );
+        }
+        self.state = State3::EventMode;
+        Ok(())
+    }
+
+    pub fn enter_step_mode(&mut self) -> Outcome {
+        if self.face.clock.is_some_and(|c| c.active) {
+            return Err(format!(
+                "the clock {CLOCK_NAME} is active: call fmi3UpdateDiscreteStates first, which \
+                 takes its sample"
+            ));
+        }
+        self.state = State3::StepMode;
+        Ok(())
+    }
+
+    pub fn terminate3(&mut self) -> Outcome {
+        self.terminate_into(State3::Terminated)
+    }
+
+    // ----- the sample clock -------------------------------------------------------------
+
+    fn the_clock(&self, vr: u32) -> Outcome<ClockRun> {
+        match (self.face.layout.named(vr), self.face.clock) {
+            (Named::Clock(_), Some(c)) => Ok(c),
+            _ => Err(match self.face.clock {
+                Some(c) => format!(
+                    "value reference {vr} is not a clock (the clock {CLOCK_NAME} is {})",
+                    c.def.vr
+                ),
+                None => format!("value reference {vr} is not a clock: this model has no clocks"),
+            }),
+        }
+    }
+
+    /// The time of tick `k`.
+    fn tick_time(&self, c: &ClockRun, k: u64) -> f64 {
+        self.start_time + k as f64 * c.interval
+    }
+
+    pub fn set_clock(&mut self, vrs: &[u32], active: impl Fn(usize) -> bool) -> Outcome {
+        for (i, &vr) in vrs.iter().enumerate() {
+            let c = self.the_clock(vr)?;
+            if !active(i) {
+                return Err(format!(
+                    "the clock {CLOCK_NAME} cannot be deactivated (canBeDeactivated = false)"
+                ));
+            }
+            if !self.face.event_mode_used {
+                return Err("clocks are activated only under eventModeUsed = fmi3True".into());
+            }
+            if c.active {
+                continue;
+            }
+            let due = self.tick_time(&c, c.next_tick);
+            if (self.time - due).abs() > TICK_TOLERANCE * c.interval {
+                return Err(format!(
+                    "the clock {CLOCK_NAME} ticks at t = startTime + k {} s; its next tick is at \
+                     t = {due}, not at the current time t = {}",
+                    c.interval, self.time
+                ));
+            }
+        }
+        if let Some(c) = &mut self.face.clock
+            && !vrs.is_empty()
+        {
+            c.active = true;
+            self.dirty = true;
+        }
+        Ok(())
+    }
+
+    /// `fmi3GetClock`: this FMU's only clock is an input clock, which the importer activates.
+    pub fn get_clock(&self, vrs: &[u32]) -> Outcome {
+        match vrs.first() {
+            None => Ok(()),
+            Some(&vr) => {
+                self.the_clock(vr)?;
+                Err(format!(
+                    "{CLOCK_NAME} is an input clock (the importer activates it with \
+                     fmi3SetClock); fmi3GetClock reads output clocks, and this FMU has none"
+                ))
+            }
+        }
+    }
+
+    /// The interval of each clock in `vrs` (all qualified `fmi3IntervalUnchanged`: the
+    /// interval is constant).
+    pub fn interval(&self, vrs: &[u32], mut write: impl FnMut(usize, f64)) -> Outcome {
+        for (i, &vr) in vrs.iter().enumerate() {
+            write(i, self.the_clock(vr)?.interval);
+        }
+        Ok(())
+    }
+
+    /// The shift of each clock in `vrs`: 0 (the first tick is at the start time).
+    pub fn shift(&self, vrs: &[u32], mut write: impl FnMut(usize, f64)) -> Outcome {
+        for (i, &vr) in vrs.iter().enumerate() {
+            self.the_clock(vr)?;
+            write(i, 0.0);
+        }
+        Ok(())
+    }
+
+    /// Setting an interval or a shift: a constant clock has neither to set.
+    pub fn set_timing(&self, vrs: &[u32], what: &str) -> Outcome {
+        match vrs.first() {
+            None => Ok(()),
+            Some(&vr) => {
+                let c = self.the_clock(vr)?;
+                Err(format!(
+                    "the clock {CLOCK_NAME} is constant (interval {} s, shift 0 s): its {what} \
+                     cannot be set",
+                    c.interval
+                ))
+            }
+        }
+    }
+
+    /// `fmi3UpdateDiscreteStates`: takes the sample of an active clock.
+    pub fn update_discrete_states(&mut self) -> Outcome<DiscreteOutcome> {
+        if let Some(c) = self.face.clock
+            && c.active
+        {
+            self.refresh()?;
+            let t = self.time;
+            if let Err(reason) = self.host.do_step(t, 0.5 * c.interval) {
+                return Err(format!("the sample at t = {t} failed: {reason}"));
+            }
+            if let Some(c) = &mut self.face.clock {
+                c.active = false;
+                c.next_tick += 1;
+            }
+            self.dirty = true;
+        }
+        Ok(DiscreteOutcome::default())
+    }
+
+    // ----- stepping ---------------------------------------------------------------------
+
+    pub fn do_step3(&mut self, t: f64, h: f64) -> Outcome<StepOutcome> {
+        if self.face.clocked() && h.is_finite() && h > 0.0 {
+            let c = self.face.clock.expect("clocked");
+            let due = self.tick_time(&c, c.next_tick);
+            let tol = TICK_TOLERANCE * c.interval;
+            if due < t + h - tol {
+                let what = match (due - t).abs() <= tol {
+                    true => "is due now",
+                    false => "lies inside the step",
+                };
+                return Err(format!(
+                    "the tick of the clock {CLOCK_NAME} at t = {due} {what} (step from {t} by \
+                     {h}): under eventModeUsed, enter Event Mode at each tick, activate the \
+                     clock (fmi3SetClock) and call fmi3UpdateDiscreteStates, or stop the step at \
+                     the tick"
+                ));
+            }
+        }
+        self.do_step(t, h)?;
+        Ok(StepOutcome {
+            last_successful_time: self.last_successful_time(),
+            ..StepOutcome::default()
+        })
+    }
+
+    // ----- values -----------------------------------------------------------------------
+
+    /// The variable behind `vr` for a call of type `kind`, or why there is none.
+    fn variable3(&self, vr: u32, kind: Type3) -> Outcome<Access> {
+        match self.face.layout.named(vr) {
+            Named::Variable(v) => {
+                if !kind.matches(v.decl.ty) {
+                    return Err(format!(
+                        "value reference {vr} ({}) is {}, not {} (use {})",
+                        v.name(),
+                        type_name3(v.decl.ty),
+                        kind.name(),
+                        accessor(v.decl.ty)
+                    ));
+                }
+                self.clocked_access(v)?;
+                Ok(Access::Values(*v))
+            }
+            Named::Time => match kind {
+                Type3::Float64 => Ok(Access::Time),
+                _ => Err(format!(
+                    "value reference {vr} (time) is Float64, not {}",
+                    kind.name()
+                )),
+            },
+            Named::Clock(_) => Err(format!(
+                "value reference {vr} ({CLOCK_NAME}) is a Clock: use fmi3SetClock, \
+                 fmi3GetIntervalDecimal and fmi3GetShiftDecimal"
+            )),
+            Named::Element(v, k) => Err(format!(
+                "value reference {vr} is element {k} of the array {} (value reference {}): FMI 3 \
+                 reads and writes an array whole, by its own value reference",
+                v.name(),
+                v.vr
+            )),
+            Named::Unknown => Err(format!("unknown value reference {vr}")),
+        }
+    }
+
+    /// Clocked variables of an importer in event mode: only while the clock is active (and
+    /// before and after the simulation), as the standard says.
+    fn clocked_access(&self, v: &Variable3) -> Outcome {
+        if !(v.clocked && self.face.clocked()) {
+            return Ok(());
+        }
+        let active = self.face.clock.is_some_and(|c| c.active);
+        match (self.state, active) {
+            (State3::StepMode, _) | (State3::EventMode, false) => Err(format!(
+                "{} is clocked by {CLOCK_NAME}: under eventModeUsed it is accessed in Event \
+                 Mode while the clock is active (or in Initialization Mode)",
+                v.name()
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// The number of values `vrs` hold, for `kind`, checking each reference.
+    fn count_values(&self, vrs: &[u32], kind: Type3) -> Outcome<usize> {
+        let mut n = 0;
+        for &vr in vrs {
+            n += match self.variable3(vr, kind)? {
+                Access::Values(v) => v.count,
+                Access::Time => 1,
+            };
+        }
+        Ok(n)
+    }
+
+    fn check_n_values(&self, vrs: &[u32], kind: Type3, n_values: usize) -> Outcome {
+        let n = self.count_values(vrs, kind)?;
+        if n != n_values {
+            return Err(format!(
+                "nValues = {n_values}, but the {} value references given hold {n} values",
+                vrs.len()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Reads the values of `vrs` (arrays whole, in order), the i-th value to `write(i, x)`;
+    /// `n_values` must be their number.
+    pub fn get3(
+        &mut self,
+        vrs: &[u32],
+        n_values: usize,
+        kind: Type3,
+        mut write: impl FnMut(usize, f64),
+    ) -> Outcome {
+        self.check_n_values(vrs, kind, n_values)?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.refresh()?;
+        let values = self.host.values();
+        let mut i = 0;
+        for &vr in vrs {
+            match self.variable3(vr, kind)? {
+                Access::Values(v) => {
+                    for k in v.range() {
+                        write(i, values.raw(k));
+                        i += 1;
+                    }
+                }
+                Access::Time => {
+                    write(i, self.time);
+                    i += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the values of `vrs` (arrays whole, in order), the i-th being `read(i)`; `n_values`
+    /// must be their number. Every value is checked first: on any error nothing is stored.
+    pub fn set3(
+        &mut self,
+        vrs: &[u32],
+        n_values: usize,
+        kind: Type3,
+        read: impl Fn(usize) -> f64,
+    ) -> Outcome {
+        self.check_n_values(vrs, kind, n_values)?;
+        let phase = self.set_phase();
+        let mut i = 0;
+        for &vr in vrs {
+            match self.variable3(vr, kind)? {
+                Access::Values(v) => {
+                    for k in v.range() {
+                        check_value(vr, &self.variables[k], read(i), phase)?;
+                        i += 1;
+                    }
+                }
+                Access::Time => {
+                    return Err(format!(
+                        "value reference {vr} is the independent variable time, which only \
+                         fmi3DoStep advances"
+                    ));
+                }
+            }
+        }
+        let mut i = 0;
+        for &vr in vrs {
+            if let Access::Values(v) = self.variable3(vr, kind)? {
+                let values = self.host.values_mut();
+                for k in v.range() {
+                    values.set_raw(k, read(i));
+                    i += 1;
+                }
+            }
+        }
+        if !vrs.is_empty() {
+            self.dirty = true;
+        }
+        Ok(())
+    }
+}
+
+/// What a value reference gives access to.
+#[derive(Clone, Copy)]
+enum Access {
+    Values(Variable3),
+    Time,
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+
+    use super::*;
+    use crate::fmi::fmi2_machine::Status;
+    use crate::fmi::host::Host;
+    use crate::fmi::logging::Category;
+    use crate::fmi::model::{Diagnostics, FmuModel, ModelResult, VarDecl};
+    use crate::fmi::values::Values;
+
+    crate::declare_variables! {
+        struct Var: VARIABLES {
+            U[2] => VarDecl::dimensionless_input("u", 0.0, "Input {i}"),
+            Y[2] => VarDecl::dimensionless_output("y", "Sum of the inputs, joint {i}").clocked(),
+            N => VarDecl::dimensionless_output("n", "Samples taken"),
+            Ts => VarDecl::parameter("ts", 0.5, "s", "Sample period").sample_period(),
+        }
+    }
+
+    /// Samples u at t0 + k ts into y (zero-order hold) and counts the samples.
+    #[derive(Clone)]
+    struct Sampler {
+        next: u64,
+        t0: f64,
+        held: [f64; 2],
+        fresh: bool,
+    }
+
+    impl FmuModel for Sampler {
+        const IDENTIFIER: &'static str = "Sampler";
+        const DESCRIPTION: &'static str = "y = u sampled every ts";
+        const DOCUMENTATION: &'static str = "";
+        const VARIABLES: &'static [VarDecl] = VARIABLES;
+        fn new(_: &Values) -> Self {
+            Sampler {
+                next: 0,
+                t0: 0.0,
+                held: [0.0; 2],
+                fresh: true,
+            }
+        }
+        fn initialize(&mut self, t: f64, _: &mut Values, _: &mut dyn Diagnostics) -> ModelResult {
+            self.t0 = t;
+            Ok(())
+        }
+        fn update_outputs(&mut self, _: f64, v: &mut Values) {
+            let y = if self.fresh {
+                v.get_array(Var::U)
+            } else {
+                self.held
+            };
+            v.set_array(Var::Y, &y);
+            v.set(Var::N, self.next as f64);
+        }
+        fn do_step(&mut self, t: f64, h: f64, v: &mut Values) -> ModelResult {
+            let ts = v.get(Var::Ts);
+            let end = ((t + h - self.t0) / ts - 1e-6).ceil() as u64;
+            while self.next < end {
+                self.held = v.get_array(Var::U);
+                self.next += 1;
+            }
+            self.fresh = self.next as f64 <= (t + h - self.t0) / ts + 1e-6;
+            Ok(())
+        }
+        fn save_state(&self, w: &mut StateWriter) {
+            w.u64(self.next);
+        }
+        fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
+            self.next = r.u64()?;
+            Ok(())
+        }
+    }
+
+    #[derive(Clone, Default)]
+    struct Log(Rc<RefCell<Vec<String>>>);
+
+    impl LogSink for Log {
+        fn log(&self, _: Status, _: Category, message: &str) {
+            self.0.borrow_mut().push(message.to_string());
+        }
+    }
+
+    fn instance(event_mode: bool) -> (Instance<Fmi3>, Log) {
+        let log = Log::default();
+        let i = Instance::new3(
+            "test".into(),
+            "{token}".into(),
+            Box::new(Host::<Sampler>::new()),
+            Box::new(log.clone()),
+            false,
+            event_mode,
+        )
+        .unwrap();
+        (i, log)
+    }
+
+    fn run<T>(
+        i: &mut Instance<Fmi3>,
+        c: Call3,
+        f: impl FnOnce(&mut Instance<Fmi3>) -> Outcome<T>,
+    ) -> T {
+        i.run(c, f)
+            .unwrap_or_else(|s| panic!("{} gave {s:?}", c.name()))
+    }
+
+    fn y(i: &mut Instance<Fmi3>) -> [f64; 2] {
+        let mut y = [0.0; 2];
+        run(i, Call3::GetFloat64, |i| {
+            i.get3(&[2], 2, Type3::Float64, |k, x| y[k] = x)
+        });
+        y
+    }
+
+    fn set_u(i: &mut Instance<Fmi3>, u: [f64; 2]) {
+        run(i, Call3::SetFloat64, |i| {
+            i.set3(&[0], 2, Type3::Float64, |k| u[k])
+        });
+    }
+
+    #[test]
+    fn arrays_are_read_and_written_whole_and_n_values_is_checked() {
+        let (mut i, log) = instance(false);
+        run(&mut i, Call3::EnterInitializationMode, |i| {
+            i.enter_initialization_mode3(None, 0.0, None)
+        });
+        set_u(&mut i, [1.0, 2.0]);
+        run(&mut i, Call3::ExitInitializationMode, |i| {
+            i.exit_initialization_mode3()
+        });
+        assert_eq!(i.state(), State3::StepMode);
+        assert_eq!(y(&mut i), [1.0, 2.0]);
+        let mut t = f64::NAN;
+        run(&mut i, Call3::GetFloat64, |i| {
+            i.get3(&[6], 1, Type3::Float64, |_, x| t = x)
+        });
+        assert_eq!(t, 0.0, "time");
+        for (vrs, n, needle) in [
+            (&[0u32][..], 1, "nValues = 1"),
+            (&[1], 1, "element 2 of the array u"),
+            (&[7], 1, "is a Clock"),
+            (&[9], 1, "unknown value reference 9"),
+        ] {
+            let (mut i, log) = instance(false);
+            assert!(
+                i.run(Call3::SetFloat64, |i| i.set3(
+                    vrs,
+                    n,
+                    Type3::Float64,
+                    |_| 1.0
+                ))
+                .is_err()
+            );
+            assert!(log.0.borrow().last().unwrap().contains(needle), "{needle}");
+            assert_eq!(i.state(), State3::Failed);
+        }
+        assert!(
+            i.run(Call3::GetInt64, |i| i.get3(
+                &[0],
+                2,
+                Type3::Int64,
+                |_, _| ()
+            ))
+            .is_err()
+        );
+        assert!(
+            log.0
+                .borrow()
+                .last()
+                .unwrap()
+                .contains("use fmi3GetFloat64")
+        );
+    }
+
+    #[test]
+    fn without_event_mode_the_model_samples_by_itself() {
+        let (mut i, _) = instance(false);
+        run(&mut i, Call3::EnterInitializationMode, |i| {
+            i.enter_initialization_mode3(None, 0.0, None)
+        });
+        run(&mut i, Call3::ExitInitializationMode, |i| {
+            i.exit_initialization_mode3()
+        });
+        set_u(&mut i, [1.0, 1.0]);
+        run(&mut i, Call3::DoStep, |i| i.do_step3(0.0, 1.0));
+        let mut n = 0.0;
+        run(&mut i, Call3::GetFloat64, |i| {
+            i.get3(&[4], 1, Type3::Float64, |_, x| n = x)
+        });
+        assert_eq!(n, 2.0, "the samples at 0 and 0.5");
+        assert!(
+            i.run(Call3::EnterEventMode, |i| i.enter_event_mode())
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn under_event_mode_samples_are_taken_at_the_clock_ticks_only() {
+        let (mut i, log) = instance(true);
+        run(&mut i, Call3::EnterInitializationMode, |i| {
+            i.enter_initialization_mode3(None, 0.0, None)
+        });
+        run(&mut i, Call3::ExitInitializationMode, |i| {
+            i.exit_initialization_mode3()
+        });
+        assert_eq!(i.state(), State3::EventMode);
+        // The tick at t = 0.
+        run(&mut i, Call3::SetClock, |i| i.set_clock(&[7], |_| true));
+        set_u(&mut i, [3.0, 4.0]);
+        assert_eq!(
+            y(&mut i),
+            [3.0, 4.0],
+            "clocked outputs for the inputs just set"
+        );
+        run(&mut i, Call3::UpdateDiscreteStates, |i| {
+            i.update_discrete_states()
+        });
+        run(&mut i, Call3::EnterStepMode, |i| i.enter_step_mode());
+        set_u(&mut i, [5.0, 6.0]);
+        run(&mut i, Call3::DoStep, |i| i.do_step3(0.0, 0.25));
+        run(&mut i, Call3::DoStep, |i| i.do_step3(0.25, 0.25));
+        // Stepping past the tick at 0.5 without taking it is refused.
+        let j = i.get_fmu_state(None).unwrap().unwrap();
+        assert!(i.run(Call3::DoStep, |i| i.do_step3(0.5, 0.5)).is_err());
+        assert!(log.0.borrow().last().unwrap().contains("is due now"));
+        // A saved state restores the state machine too, after an error.
+        assert_eq!(i.state(), State3::Failed);
+        run(&mut i, Call3::SetFmuState, |i| i.set_fmu_state(&j));
+        assert_eq!(i.state(), State3::StepMode);
+        // Clocked outputs are read in Event Mode with the clock active.
+        assert!(
+            i.run(Call3::GetFloat64, |i| i.get3(
+                &[2],
+                2,
+                Type3::Float64,
+                |_, _| ()
+            ))
+            .is_err()
+        );
+        assert!(
+            log.0
+                .borrow()
+                .last()
+                .unwrap()
+                .contains("clocked by sample_clock")
+        );
+        run(&mut i, Call3::SetFmuState, |i| i.set_fmu_state(&j));
+        run(&mut i, Call3::EnterEventMode, |i| i.enter_event_mode());
+        run(&mut i, Call3::SetClock, |i| i.set_clock(&[7], |_| true));
+        assert_eq!(y(&mut i), [5.0, 6.0]);
+        run(&mut i, Call3::UpdateDiscreteStates, |i| {
+            i.update_discrete_states()
+        });
+        let mut n = 0.0;
+        run(&mut i, Call3::GetFloat64, |i| {
+            i.get3(&[4], 1, Type3::Float64, |_, x| n = x)
+        });
+        assert_eq!(n, 2.0);
+        // A second activation at the same instant is not the next tick.
+        assert!(
+            i.run(Call3::SetClock, |i| i.set_clock(&[7], |_| true))
+                .is_err()
+        );
+        assert!(
+            log.0
+                .borrow()
+                .last()
+                .unwrap()
+                .contains("next tick is at t = 1")
+        );
+        // Serialized, the state carries the face's part, and only this face reads it.
+        let bytes = i.serialize(&j).unwrap();
+        let back = i.deserialize(&bytes).unwrap();
+        assert_eq!(back.face, j.face);
+        assert!(i.deserialize(&bytes[..bytes.len() - 1]).is_err());
+    }
+
+    #[test]
+    fn the_interval_is_constant_and_the_period_must_keep_its_start() {
+        let (mut i, _) = instance(true);
+        run(&mut i, Call3::EnterInitializationMode, |i| {
+            i.enter_initialization_mode3(None, 0.0, None)
+        });
+        let mut x = 0.0;
+        run(&mut i, Call3::GetIntervalDecimal, |i| {
+            i.interval(&[7], |_, v| x = v)
+        });
+        assert_eq!(x, 0.5);
+        assert!(
+            i.run(Call3::SetIntervalDecimal, |i| i
+                .set_timing(&[7], "interval"))
+                .is_err()
+        );
+        let (mut i, log2) = instance(true);
+        run(&mut i, Call3::EnterInitializationMode, |i| {
+            i.enter_initialization_mode3(None, 0.0, None)
+        });
+        run(&mut i, Call3::SetFloat64, |i| {
+            i.set3(&[5], 1, Type3::Float64, |_| 0.25)
+        });
+        assert!(
+            i.run(Call3::ExitInitializationMode, |i| i
+                .exit_initialization_mode3())
+                .is_err()
+        );
+        assert!(
+            log2.0
+                .borrow()
+                .last()
+                .unwrap()
+                .contains("constant interval 0.5")
+        );
+    }
+}

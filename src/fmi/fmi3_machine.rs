@@ -1,0 +1,428 @@
+//! The FMI 3.0 Co-Simulation state machine: its states, and for every function the set of
+//! states it may be called in (the standard's state machine, as bit masks), beside the FMI 2
+//! one in [`super::fmi2_machine`].
+//!
+//! The states are those of a Co-Simulation FMU without structural parameters: there are none
+//! in these models, so Configuration Mode and Reconfiguration Mode cannot be entered
+//! (`fmi3EnterConfigurationMode` is refused in every state). Event Mode is reachable only for
+//! an FMU that declares `hasEventMode` (one with a sample clock) and an importer that passed
+//! `eventModeUsed = fmi3True`. Intermediate Update Mode is never entered
+//! (`providesIntermediateUpdate` is false). A call that returns `fmi3Error` leaves the
+//! instance in Terminated, as the standard prescribes; the layer keeps that state apart as
+//! [`State3::Failed`] (same allowed calls) so that getters then show the values as they were.
+
+/// The states of the FMI 3.0 Co-Simulation state machine ("start/end" is the absence of an
+/// instance).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum State3 {
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    StepMode,
+    Terminated,
+    /// Terminated because a call returned `fmi3Error` (the standard's Terminated state).
+    Failed,
+}
+
+impl State3 {
+    pub const ALL: [State3; 6] = [
+        State3::Instantiated,
+        State3::InitializationMode,
+        State3::EventMode,
+        State3::StepMode,
+        State3::Terminated,
+        State3::Failed,
+    ];
+
+    /// The state's bit in the masks of [`Call3::allowed`].
+    pub const fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+
+    /// The tag of the state in a serialized FMU state.
+    pub fn tag(self) -> u32 {
+        self as u32
+    }
+
+    pub fn from_tag(tag: u32) -> Option<Self> {
+        Self::ALL.get(tag as usize).copied()
+    }
+
+    /// The standard's name of the state, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            State3::Instantiated => "Instantiated",
+            State3::InitializationMode => "Initialization Mode",
+            State3::EventMode => "Event Mode",
+            State3::StepMode => "Step Mode",
+            State3::Terminated => "Terminated",
+            State3::Failed => "Terminated (after an fmi3Error)",
+        }
+    }
+}
+
+/// Sets of states, as in the standard's state machine.
+mod mask {
+    use super::State3::*;
+
+    pub const I: u8 = Instantiated.bit();
+    pub const N: u8 = InitializationMode.bit();
+    pub const E: u8 = EventMode.bit();
+    pub const S: u8 = StepMode.bit();
+    /// Terminated, however it was entered.
+    pub const T: u8 = Terminated.bit() | Failed.bit();
+    /// The super state "FMU State Settable": every state with an instance.
+    pub const ANY: u8 = I | N | E | S | T;
+    /// The super state "Initialized".
+    pub const INITIALIZED: u8 = E | S;
+    pub const GET: u8 = ANY;
+    pub const SET: u8 = I | N | E | S;
+    pub const NONE: u8 = 0;
+}
+
+/// Which interface type a function belongs to, when it is not Co-Simulation or common.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    ModelExchange,
+    ScheduledExecution,
+}
+
+macro_rules! calls {
+    ($($variant:ident = $name:literal,)*) => {
+        /// Every FMI 3.0 function that takes an instance, in the order of `fmi3Functions.h`.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Call3 {
+            $($variant,)*
+        }
+
+        impl Call3 {
+            pub const ALL: &'static [Call3] = &[$(Call3::$variant,)*];
+
+            /// The C name, for log messages.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Call3::$variant => $name,)*
+                }
+            }
+        }
+    };
+}
+
+calls! {
+    SetDebugLogging = "fmi3SetDebugLogging",
+    FreeInstance = "fmi3FreeInstance",
+    EnterInitializationMode = "fmi3EnterInitializationMode",
+    ExitInitializationMode = "fmi3ExitInitializationMode",
+    EnterEventMode = "fmi3EnterEventMode",
+    Terminate = "fmi3Terminate",
+    Reset = "fmi3Reset",
+    GetFloat32 = "fmi3GetFloat32",
+    GetFloat64 = "fmi3GetFloat64",
+    GetInt8 = "fmi3GetInt8",
+    GetUInt8 = "fmi3GetUInt8",
+    GetInt16 = "fmi3GetInt16",
+    GetUInt16 = "fmi3GetUInt16",
+    GetInt32 = "fmi3GetInt32",
+    GetUInt32 = "fmi3GetUInt32",
+    GetInt64 = "fmi3GetInt64",
+    GetUInt64 = "fmi3GetUInt64",
+    GetBoolean = "fmi3GetBoolean",
+    GetString = "fmi3GetString",
+    GetBinary = "fmi3GetBinary",
+    GetClock = "fmi3GetClock",
+    SetFloat32 = "fmi3SetFloat32",
+    SetFloat64 = "fmi3SetFloat64",
+    SetInt8 = "fmi3SetInt8",
+    SetUInt8 = "fmi3SetUInt8",
+    SetInt16 = "fmi3SetInt16",
+    SetUInt16 = "fmi3SetUInt16",
+    SetInt32 = "fmi3SetInt32",
+    SetUInt32 = "fmi3SetUInt32",
+    SetInt64 = "fmi3SetInt64",
+    SetUInt64 = "fmi3SetUInt64",
+    SetBoolean = "fmi3SetBoolean",
+    SetString = "fmi3SetString",
+    SetBinary = "fmi3SetBinary",
+    SetClock = "fmi3SetClock",
+    GetNumberOfVariableDependencies = "fmi3GetNumberOfVariableDependencies",
+    GetVariableDependencies = "fmi3GetVariableDependencies",
+    GetFmuState = "fmi3GetFMUState",
+    SetFmuState = "fmi3SetFMUState",
+    FreeFmuState = "fmi3FreeFMUState",
+    SerializedFmuStateSize = "fmi3SerializedFMUStateSize",
+    SerializeFmuState = "fmi3SerializeFMUState",
+    DeserializeFmuState = "fmi3DeserializeFMUState",
+    GetDirectionalDerivative = "fmi3GetDirectionalDerivative",
+    GetAdjointDerivative = "fmi3GetAdjointDerivative",
+    EnterConfigurationMode = "fmi3EnterConfigurationMode",
+    ExitConfigurationMode = "fmi3ExitConfigurationMode",
+    GetIntervalDecimal = "fmi3GetIntervalDecimal",
+    GetIntervalFraction = "fmi3GetIntervalFraction",
+    GetShiftDecimal = "fmi3GetShiftDecimal",
+    GetShiftFraction = "fmi3GetShiftFraction",
+    SetIntervalDecimal = "fmi3SetIntervalDecimal",
+    SetIntervalFraction = "fmi3SetIntervalFraction",
+    SetShiftDecimal = "fmi3SetShiftDecimal",
+    SetShiftFraction = "fmi3SetShiftFraction",
+    EvaluateDiscreteStates = "fmi3EvaluateDiscreteStates",
+    UpdateDiscreteStates = "fmi3UpdateDiscreteStates",
+    EnterContinuousTimeMode = "fmi3EnterContinuousTimeMode",
+    CompletedIntegratorStep = "fmi3CompletedIntegratorStep",
+    SetTime = "fmi3SetTime",
+    SetContinuousStates = "fmi3SetContinuousStates",
+    GetContinuousStateDerivatives = "fmi3GetContinuousStateDerivatives",
+    GetEventIndicators = "fmi3GetEventIndicators",
+    GetContinuousStates = "fmi3GetContinuousStates",
+    GetNominalsOfContinuousStates = "fmi3GetNominalsOfContinuousStates",
+    GetNumberOfEventIndicators = "fmi3GetNumberOfEventIndicators",
+    GetNumberOfContinuousStates = "fmi3GetNumberOfContinuousStates",
+    EnterStepMode = "fmi3EnterStepMode",
+    GetOutputDerivatives = "fmi3GetOutputDerivatives",
+    DoStep = "fmi3DoStep",
+    ActivateModelPartition = "fmi3ActivateModelPartition",
+}
+
+impl Call3 {
+    /// The interface type of a function that is neither common nor Co-Simulation.
+    pub fn interface(self) -> Option<Interface> {
+        use Call3::*;
+        match self {
+            EnterContinuousTimeMode
+            | CompletedIntegratorStep
+            | SetTime
+            | SetContinuousStates
+            | GetContinuousStateDerivatives
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetNominalsOfContinuousStates
+            | GetNumberOfEventIndicators
+            | GetNumberOfContinuousStates => Some(Interface::ModelExchange),
+            ActivateModelPartition => Some(Interface::ScheduledExecution),
+            _ => None,
+        }
+    }
+
+    /// Whether the standard allows this call in `state`.
+    pub fn allowed_in(self, state: State3) -> bool {
+        self.allowed() & state.bit() != 0
+    }
+
+    /// The states in which the standard allows this call of a Co-Simulation FMU without
+    /// structural parameters (FMI 3.0, sections 2.3 and 4.2).
+    pub fn allowed(self) -> u8 {
+        use Call3::*;
+        use mask::*;
+        match self {
+            SetDebugLogging | FreeInstance | Reset => ANY,
+            EnterInitializationMode => I,
+            ExitInitializationMode => N,
+            EnterEventMode => S,
+            Terminate => INITIALIZED,
+            GetFloat32 | GetFloat64 | GetInt8 | GetUInt8 | GetInt16 | GetUInt16 | GetInt32
+            | GetUInt32 | GetInt64 | GetUInt64 | GetBoolean | GetString | GetBinary => GET,
+            SetFloat32 | SetFloat64 | SetInt8 | SetUInt8 | SetInt16 | SetUInt16 | SetInt32
+            | SetUInt32 | SetInt64 | SetUInt64 | SetBoolean | SetString | SetBinary => SET,
+            GetClock | SetClock => E,
+            GetNumberOfVariableDependencies | GetVariableDependencies => ANY,
+            GetFmuState
+            | SetFmuState
+            | FreeFmuState
+            | SerializedFmuStateSize
+            | SerializeFmuState
+            | DeserializeFmuState => ANY,
+            GetDirectionalDerivative | GetAdjointDerivative => N | E | S | T,
+            // No structural parameters: neither mode exists.
+            EnterConfigurationMode | ExitConfigurationMode => NONE,
+            GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction => N | E,
+            SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => N | E,
+            EvaluateDiscreteStates | UpdateDiscreteStates => E,
+            EnterStepMode => E,
+            GetOutputDerivatives => S | T,
+            DoStep => S,
+            // Other interface types.
+            EnterContinuousTimeMode
+            | CompletedIntegratorStep
+            | SetTime
+            | SetContinuousStates
+            | GetContinuousStateDerivatives
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetNominalsOfContinuousStates
+            | GetNumberOfEventIndicators
+            | GetNumberOfContinuousStates
+            | ActivateModelPartition => NONE,
+        }
+    }
+
+    /// Why this call is refused in `state`, or `None` if it is allowed there.
+    pub fn refusal(self, state: State3) -> Option<String> {
+        if self.allowed_in(state) {
+            return None;
+        }
+        Some(match (self.interface(), self) {
+            (Some(Interface::ModelExchange), _) => {
+                "a Model Exchange function; this FMU is Co-Simulation only".into()
+            }
+            (Some(Interface::ScheduledExecution), _) => {
+                "a Scheduled Execution function; this FMU is Co-Simulation only".into()
+            }
+            (None, Call3::EnterConfigurationMode | Call3::ExitConfigurationMode) => {
+                "this FMU has no structural parameters, so it has no Configuration Mode".into()
+            }
+            _ => format!(
+                "illegal call sequence: not allowed in state {}",
+                state.name()
+            ),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::State3::*;
+    use super::*;
+
+    /// The standard's allowed calls for a Co-Simulation FMU (FMI 3.0: section 2.3 for the
+    /// common states, 4.2 for Step Mode), written out per function, one letter per state in
+    /// the order of [`State3::ALL`] (i: Instantiated, n: Initialization Mode, e: Event Mode,
+    /// s: Step Mode, t: Terminated, f: Terminated after an error), '.' where not allowed.
+    const TABLE: &[(&str, &str)] = &[
+        ("fmi3SetDebugLogging", "inestf"),
+        ("fmi3FreeInstance", "inestf"),
+        ("fmi3EnterInitializationMode", "i....."),
+        ("fmi3ExitInitializationMode", ".n...."),
+        ("fmi3EnterEventMode", "...s.."),
+        ("fmi3Terminate", "..es.."),
+        ("fmi3Reset", "inestf"),
+        ("fmi3GetFloat32", "inestf"),
+        ("fmi3GetFloat64", "inestf"),
+        ("fmi3GetInt8", "inestf"),
+        ("fmi3GetUInt8", "inestf"),
+        ("fmi3GetInt16", "inestf"),
+        ("fmi3GetUInt16", "inestf"),
+        ("fmi3GetInt32", "inestf"),
+        ("fmi3GetUInt32", "inestf"),
+        ("fmi3GetInt64", "inestf"),
+        ("fmi3GetUInt64", "inestf"),
+        ("fmi3GetBoolean", "inestf"),
+        ("fmi3GetString", "inestf"),
+        ("fmi3GetBinary", "inestf"),
+        ("fmi3GetClock", "..e..."),
+        ("fmi3SetFloat32", "ines.."),
+        ("fmi3SetFloat64", "ines.."),
+        ("fmi3SetInt8", "ines.."),
+        ("fmi3SetUInt8", "ines.."),
+        ("fmi3SetInt16", "ines.."),
+        ("fmi3SetUInt16", "ines.."),
+        ("fmi3SetInt32", "ines.."),
+        ("fmi3SetUInt32", "ines.."),
+        ("fmi3SetInt64", "ines.."),
+        ("fmi3SetUInt64", "ines.."),
+        ("fmi3SetBoolean", "ines.."),
+        ("fmi3SetString", "ines.."),
+        ("fmi3SetBinary", "ines.."),
+        ("fmi3SetClock", "..e..."),
+        ("fmi3GetNumberOfVariableDependencies", "inestf"),
+        ("fmi3GetVariableDependencies", "inestf"),
+        ("fmi3GetFMUState", "inestf"),
+        ("fmi3SetFMUState", "inestf"),
+        ("fmi3FreeFMUState", "inestf"),
+        ("fmi3SerializedFMUStateSize", "inestf"),
+        ("fmi3SerializeFMUState", "inestf"),
+        ("fmi3DeserializeFMUState", "inestf"),
+        ("fmi3GetDirectionalDerivative", ".nestf"),
+        ("fmi3GetAdjointDerivative", ".nestf"),
+        ("fmi3EnterConfigurationMode", "......"),
+        ("fmi3ExitConfigurationMode", "......"),
+        ("fmi3GetIntervalDecimal", ".ne..."),
+        ("fmi3GetIntervalFraction", ".ne..."),
+        ("fmi3GetShiftDecimal", ".ne..."),
+        ("fmi3GetShiftFraction", ".ne..."),
+        ("fmi3SetIntervalDecimal", ".ne..."),
+        ("fmi3SetIntervalFraction", ".ne..."),
+        ("fmi3SetShiftDecimal", ".ne..."),
+        ("fmi3SetShiftFraction", ".ne..."),
+        ("fmi3EvaluateDiscreteStates", "..e..."),
+        ("fmi3UpdateDiscreteStates", "..e..."),
+        ("fmi3EnterContinuousTimeMode", "......"),
+        ("fmi3CompletedIntegratorStep", "......"),
+        ("fmi3SetTime", "......"),
+        ("fmi3SetContinuousStates", "......"),
+        ("fmi3GetContinuousStateDerivatives", "......"),
+        ("fmi3GetEventIndicators", "......"),
+        ("fmi3GetContinuousStates", "......"),
+        ("fmi3GetNominalsOfContinuousStates", "......"),
+        ("fmi3GetNumberOfEventIndicators", "......"),
+        ("fmi3GetNumberOfContinuousStates", "......"),
+        ("fmi3EnterStepMode", "..e..."),
+        ("fmi3GetOutputDerivatives", "...stf"),
+        ("fmi3DoStep", "...s.."),
+        ("fmi3ActivateModelPartition", "......"),
+    ];
+
+    #[test]
+    fn the_masks_are_the_standards_table() {
+        let names: Vec<&str> = Call3::ALL.iter().map(|c| c.name()).collect();
+        let rows: Vec<&str> = TABLE.iter().map(|(n, _)| *n).collect();
+        assert_eq!(names, rows, "one row per call, in order");
+        for (call, (_, row)) in Call3::ALL.iter().zip(TABLE) {
+            for (state, cell) in State3::ALL.iter().zip(row.chars()) {
+                assert_eq!(
+                    call.allowed_in(*state),
+                    cell != '.',
+                    "{} in {state:?}",
+                    call.name()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn each_state_has_its_own_bit_and_a_tag_that_reads_back() {
+        for (i, a) in State3::ALL.iter().enumerate() {
+            assert_eq!(State3::from_tag(a.tag()), Some(*a));
+            for b in &State3::ALL[i + 1..] {
+                assert_eq!(a.bit() & b.bit(), 0, "{a:?} and {b:?}");
+            }
+        }
+        assert_eq!(State3::from_tag(6), None);
+    }
+
+    #[test]
+    fn refusals_say_why() {
+        assert!(
+            Call3::SetTime
+                .refusal(StepMode)
+                .unwrap()
+                .contains("Model Exchange")
+        );
+        assert!(
+            Call3::ActivateModelPartition
+                .refusal(StepMode)
+                .unwrap()
+                .contains("Scheduled Execution")
+        );
+        assert!(
+            Call3::EnterConfigurationMode
+                .refusal(Instantiated)
+                .unwrap()
+                .contains("structural parameters")
+        );
+        assert!(
+            Call3::DoStep
+                .refusal(Instantiated)
+                .unwrap()
+                .contains("illegal call sequence: not allowed in state Instantiated")
+        );
+        assert_eq!(Call3::DoStep.refusal(StepMode), None);
+        // After an error, what Terminated allows.
+        for c in Call3::ALL {
+            assert_eq!(
+                c.allowed_in(Failed),
+                c.allowed_in(Terminated),
+                "{}",
+                c.name()
+            );
+        }
+    }
+}

@@ -1,0 +1,382 @@
+//! The FMI 3.0 `modelDescription.xml`, `terminalsAndIcons/terminalsAndIcons.xml` and
+//! documentation page, generated from the same declarations as FMI 2's (see [`super::xml`]),
+//! with the variables as [`super::fmi3_variables`] maps them.
+
+use std::fmt::Write;
+
+use super::capabilities::CAPABILITIES3;
+use super::fmi3_variables::{CLOCK_NAME, Layout3, Variable3, description3, starts3, type_name3};
+use super::logging::LOG_CATEGORIES;
+use super::model::{Bus, Causality, ScalarVariable, VarType, Variability};
+use super::registry::ModelInfo;
+use super::xml::{GENERATION_TOOL, UNITS, causality, documentation_page, esc, num, used_units};
+
+/// The start attribute's text of one element value.
+fn value_text(ty: VarType, x: f64) -> String {
+    match ty {
+        VarType::Real => num(x),
+        VarType::Boolean => (x != 0.0).to_string(),
+        VarType::Integer | VarType::Enumeration(_) => format!("{}", x as i64),
+    }
+}
+
+/// The `<Float64 .../>` (or other type) element of one variable.
+fn variable_element(
+    v: &Variable3,
+    vars: &[ScalarVariable],
+    clock_vr: Option<u32>,
+) -> Result<String, String> {
+    let d = v.decl;
+    let description = description3(d);
+    if description.is_empty() {
+        return Err(format!("variable {} has no description", d.name));
+    }
+    let tag = match d.ty {
+        VarType::Enumeration(_) => "Enumeration",
+        ty => type_name3(ty),
+    };
+    // Clocked variables change only at the clock's activations: discrete.
+    let variability = match (v.clocked, d.variability) {
+        (true, _) => "discrete",
+        (false, Variability::Constant) => "constant",
+        (false, Variability::Fixed) => "fixed",
+        (false, Variability::Tunable) => "tunable",
+        (false, Variability::Discrete) => "discrete",
+        (false, Variability::Continuous) => "continuous",
+    };
+    let mut a = format!(
+        "name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{}\" variability=\"{variability}\"",
+        esc(d.name),
+        v.vr,
+        esc(&description),
+        causality(d.causality)
+    );
+    match d.causality {
+        Causality::Parameter => a.push_str(" initial=\"exact\""),
+        Causality::Output | Causality::Local => a.push_str(" initial=\"calculated\""),
+        Causality::Input => {}
+    }
+    if let (true, Some(c)) = (v.clocked, clock_vr) {
+        write!(a, " clocks=\"{c}\"").unwrap();
+    }
+    if let VarType::Enumeration(e) = d.ty {
+        write!(a, " declaredType=\"{}\"", esc(e.name)).unwrap();
+    }
+    if let Some(u) = d.unit {
+        write!(a, " unit=\"{}\"", esc(u)).unwrap();
+    }
+    let bound = |x: f64| match d.ty {
+        VarType::Real => num(x),
+        _ => format!("{}", x as i64),
+    };
+    if let Some(m) = d.min {
+        write!(a, " min=\"{}\"", bound(m)).unwrap();
+    }
+    if let Some(m) = d.max {
+        write!(a, " max=\"{}\"", bound(m)).unwrap();
+    }
+    if let Some(starts) = starts3(v, vars) {
+        let text: Vec<String> = starts.iter().map(|&x| value_text(d.ty, x)).collect();
+        write!(a, " start=\"{}\"", text.join(" ")).unwrap();
+    }
+    Ok(if v.is_array() {
+        format!(
+            "<{tag} {a}>\n      <Dimension start=\"{}\"/>\n    </{tag}>",
+            v.count
+        )
+    } else {
+        format!("<{tag} {a}/>")
+    })
+}
+
+/// The complete FMI 3.0 `modelDescription.xml` of a model (start values with the model's
+/// overrides; the `instantiationToken` is the model's GUID, the same as FMI 2's).
+pub fn model_description3(m: &ModelInfo) -> Result<String, String> {
+    let layout = Layout3::new(m.declarations)?;
+    let vars = m.variables();
+    let guid = m.guid();
+    let mut x = String::new();
+    let w = &mut x;
+    writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#).unwrap();
+    writeln!(
+        w,
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="{id}" instantiationToken="{guid}" description="{desc}" generationTool="{tool}" version="{ver}" variableNamingConvention="structured">"#,
+        id = m.identifier,
+        desc = esc(&m.description),
+        tool = GENERATION_TOOL,
+        ver = env!("CARGO_PKG_VERSION"),
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "  {}",
+        CAPABILITIES3.co_simulation_element(&m.identifier, layout.clock.is_some())
+    )
+    .unwrap();
+
+    let mut units = used_units(&vars)?;
+    if !units.contains(&"s") {
+        units.push("s"); // the unit of time
+    }
+    writeln!(w, "  <UnitDefinitions>").unwrap();
+    for u in &units {
+        let (_, base) = UNITS.iter().find(|(n, _)| n == u).expect("checked");
+        let attrs: String = base.iter().map(|(b, e)| format!(" {b}=\"{e}\"")).collect();
+        writeln!(w, "    <Unit name=\"{}\"><BaseUnit{attrs}/></Unit>", esc(u)).unwrap();
+    }
+    writeln!(w, "  </UnitDefinitions>").unwrap();
+
+    for v in &layout.variables {
+        if let VarType::Enumeration(e) = v.decl.ty
+            && !m.enums.iter().any(|k| std::ptr::eq(*k, e))
+        {
+            return Err(format!(
+                "variable {} uses enumeration {}, which the model's ENUMS does not list",
+                v.name(),
+                e.name
+            ));
+        }
+    }
+    if !m.enums.is_empty() {
+        writeln!(w, "  <TypeDefinitions>").unwrap();
+        for e in m.enums {
+            writeln!(
+                w,
+                "    <EnumerationType name=\"{}\" description=\"{}\">",
+                esc(e.name),
+                esc(e.description)
+            )
+            .unwrap();
+            for (i, (n, d)) in e.items.iter().enumerate() {
+                writeln!(
+                    w,
+                    "      <Item name=\"{}\" value=\"{}\" description=\"{}\"/>",
+                    esc(n),
+                    i + 1,
+                    esc(d)
+                )
+                .unwrap();
+            }
+            writeln!(w, "    </EnumerationType>").unwrap();
+        }
+        writeln!(w, "  </TypeDefinitions>").unwrap();
+    }
+
+    writeln!(w, "  <LogCategories>").unwrap();
+    for (n, d) in LOG_CATEGORIES {
+        writeln!(
+            w,
+            "    <Category name=\"{n}\" description=\"{}\"/>",
+            esc(&d.replace("fmi2", "fmi3"))
+        )
+        .unwrap();
+    }
+    writeln!(w, "  </LogCategories>").unwrap();
+    writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>"#
+    )
+    .unwrap();
+
+    writeln!(w, "  <ModelVariables>").unwrap();
+    writeln!(
+        w,
+        "    <Float64 name=\"time\" valueReference=\"{}\" description=\"Simulation time\" causality=\"independent\" variability=\"continuous\" unit=\"s\"/>",
+        layout.time_vr
+    )
+    .unwrap();
+    let clock_vr = layout.clock.map(|c| c.vr);
+    if let Some(c) = layout.clock {
+        let period = &vars[c.period_index];
+        let interval = period.start.expect("a parameter has a start value");
+        writeln!(
+            w,
+            "    <Clock name=\"{CLOCK_NAME}\" valueReference=\"{}\" description=\"{}\" causality=\"input\" intervalVariability=\"constant\" intervalDecimal=\"{}\"/>",
+            c.vr,
+            esc(&format!(
+                "Sample instants t0 + k {} of the controller (interval: the start value of {}, s); activate it at each one under eventModeUsed",
+                period.name, period.name
+            )),
+            num(interval)
+        )
+        .unwrap();
+    }
+    for v in &layout.variables {
+        writeln!(w, "    {}", variable_element(v, &vars, clock_vr)?).unwrap();
+    }
+    writeln!(w, "  </ModelVariables>").unwrap();
+
+    let inputs: Vec<String> = layout
+        .with_causality(Causality::Input)
+        .map(|v| v.vr.to_string())
+        .collect();
+    writeln!(w, "  <ModelStructure>").unwrap();
+    for v in layout.with_causality(Causality::Output) {
+        let mut deps: Vec<String> = Vec::new();
+        if let (true, Some(c)) = (v.clocked, clock_vr) {
+            deps.push(c.to_string());
+        }
+        if v.decl.depends_on_inputs {
+            deps.extend(inputs.iter().cloned());
+        }
+        writeln!(
+            w,
+            "    <Output valueReference=\"{}\" dependencies=\"{}\"/>",
+            v.vr,
+            deps.join(" ")
+        )
+        .unwrap();
+    }
+    // Clocked variables are initialized at the clock's first activation, not listed here.
+    for v in layout
+        .with_causality(Causality::Output)
+        .filter(|v| !v.clocked)
+    {
+        writeln!(w, "    <InitialUnknown valueReference=\"{}\"/>", v.vr).unwrap();
+    }
+    writeln!(w, "  </ModelStructure>").unwrap();
+    writeln!(w, "</fmiModelDescription>").unwrap();
+    Ok(x)
+}
+
+/// The buses of a model, in the order of their first member, with their members.
+pub fn buses(m: &ModelInfo) -> Vec<(&'static Bus, Vec<&'static str>)> {
+    let mut out: Vec<(&'static Bus, Vec<&'static str>)> = Vec::new();
+    for d in m.declarations {
+        if let Some(b) = d.bus {
+            match out.iter_mut().find(|(k, _)| std::ptr::eq(*k, b)) {
+                Some((_, members)) => members.push(d.name),
+                None => out.push((b, vec![d.name])),
+            }
+        }
+    }
+    out
+}
+
+/// `terminalsAndIcons/terminalsAndIcons.xml`: one terminal per signal bus, members matched by
+/// name (`matchingRule="bus"`), so that a tool connects the joint states, the references or
+/// the torques of two FMUs at once.
+pub fn terminals_and_icons(m: &ModelInfo) -> String {
+    let mut x = String::new();
+    let w = &mut x;
+    writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#).unwrap();
+    let buses = buses(m);
+    if buses.is_empty() {
+        writeln!(w, r#"<fmiTerminalsAndIcons fmiVersion="3.0"/>"#).unwrap();
+        return x;
+    }
+    writeln!(w, r#"<fmiTerminalsAndIcons fmiVersion="3.0">"#).unwrap();
+    writeln!(w, "  <Terminals>").unwrap();
+    for (bus, members) in buses {
+        writeln!(
+            w,
+            "    <Terminal name=\"{}\" matchingRule=\"bus\" terminalKind=\"_astsmc_{}\" description=\"{}\">",
+            esc(bus.name),
+            esc(bus.name),
+            esc(bus.description)
+        )
+        .unwrap();
+        for name in members {
+            writeln!(
+                w,
+                "      <TerminalMemberVariable variableName=\"{n}\" memberName=\"{n}\" variableKind=\"signal\"/>",
+                n = esc(name)
+            )
+            .unwrap();
+        }
+        writeln!(w, "    </Terminal>").unwrap();
+    }
+    writeln!(w, "  </Terminals>").unwrap();
+    writeln!(w, "</fmiTerminalsAndIcons>").unwrap();
+    x
+}
+
+/// `documentation/index.html` of the FMI 3.0 FMU: the FMI 2 page with the FMI 3 facts (the
+/// variables table names the values as FMI 2 does; FMI 3 addresses an array whole).
+pub fn documentation_html3(m: &ModelInfo) -> String {
+    documentation_page(
+        m,
+        &format!(
+            "FMI 3.0 Co-Simulation. instantiationToken <code>{}</code> (the GUID of the FMI 2.0 \
+             FMU of the same model). An array <code>q[1]</code> ... <code>q[n]</code> below is \
+             the one FMI 3 variable <code>q</code>, at the value reference of <code>q[1]</code>. \
+             Generated by {GENERATION_TOOL}.",
+            m.guid()
+        ),
+    )
+}
+
+#[cfg(test)]
+// The handles of the test tables are not all read: the tests check the value references.
+#[allow(dead_code)]
+mod tests {
+    use super::*;
+    use crate::fmi::model::{EnumType, VarDecl};
+
+    static MODE: EnumType = EnumType {
+        name: "Mode",
+        description: "Mode",
+        items: &[("a", "A"), ("b", "B")],
+    };
+    static STATES: Bus = Bus {
+        name: "states",
+        description: "States",
+    };
+
+    crate::declare_variables! {
+        struct Var: VARIABLES {
+            Q[2] => VarDecl::input("q", 0.0, "rad", "Angle of joint {i}").on_bus(&STATES),
+            Tau[2] => VarDecl::output("tau", "N.m", "Torque of joint {i}").feedthrough().clocked(),
+            Ok => VarDecl::boolean_output("ok", "Fine"),
+            Sel => VarDecl::enumeration_parameter("sel", &MODE, 1, "Selector"),
+            Gains[2] => VarDecl::dimensionless_parameter("gains", 0.0, "Gain {i}").start_each(&[1.5, 2.5]),
+            Ts => VarDecl::parameter("ts", 1e-3, "s", "Sample period").sample_period(),
+        }
+    }
+
+    static ENUMS: [&EnumType; 1] = [&MODE];
+
+    fn info(overrides: Vec<(usize, f64)>) -> ModelInfo {
+        ModelInfo {
+            identifier: "M".into(),
+            description: "A model".into(),
+            documentation: String::new(),
+            declarations: VARIABLES,
+            start_overrides: overrides,
+            enums: &ENUMS,
+            fingerprint: String::new(),
+        }
+    }
+
+    #[test]
+    fn arrays_are_one_variable_with_a_dimension_and_their_starts() {
+        let x = model_description3(&info(vec![(7, 3.5), (8, 2e-3)])).unwrap();
+        assert!(x.contains(r#"<Float64 name="q" valueReference="0" description="Angle of joint i" causality="input" variability="continuous" unit="rad" start="0.0 0.0">"#), "{x}");
+        assert!(x.contains(r#"<Dimension start="2"/>"#));
+        assert!(x.contains(r#"name="gains" valueReference="6""#));
+        assert!(x.contains(r#"start="1.5 3.5""#), "the override of gains[2]");
+        assert!(x.contains(r#"<Enumeration name="sel" valueReference="5" description="Selector" causality="parameter" variability="fixed" initial="exact" declaredType="Mode" start="2"/>"#), "{x}");
+        assert!(x.contains(r#"<EnumerationType name="Mode""#));
+        assert!(x.contains(r#"<Boolean name="ok" valueReference="4""#));
+        // time at n = 9, the clock at n + 1, interval the overridden start of ts.
+        assert!(x.contains(r#"<Float64 name="time" valueReference="9""#));
+        assert!(x.contains(r#"<Clock name="sample_clock" valueReference="10""#));
+        assert!(x.contains(r#"intervalVariability="constant" intervalDecimal="0.002""#));
+        assert!(x.contains(r#"name="tau" valueReference="2" description="Torque of joint i" causality="output" variability="discrete" initial="calculated" clocks="10""#), "{x}");
+        assert!(x.contains(r#"<Output valueReference="2" dependencies="10 0"/>"#));
+        assert!(x.contains(r#"<Output valueReference="4" dependencies=""/>"#));
+        assert!(x.contains(r#"<InitialUnknown valueReference="4"/>"#));
+        assert!(!x.contains(r#"<InitialUnknown valueReference="2"/>"#));
+        assert!(x.contains(r#"hasEventMode="true""#));
+    }
+
+    #[test]
+    fn each_bus_is_a_terminal_of_its_members() {
+        let t = terminals_and_icons(&info(vec![]));
+        assert!(t.contains(r#"<Terminal name="states" matchingRule="bus" terminalKind="_astsmc_states" description="States">"#));
+        assert!(t.contains(
+            r#"<TerminalMemberVariable variableName="q" memberName="q" variableKind="signal"/>"#
+        ));
+        assert_eq!(t.matches("<Terminal ").count(), 1);
+    }
+}
