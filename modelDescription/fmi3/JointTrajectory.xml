@@ -10,6 +10,12 @@
     <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
+    <Float64Type name="rad" unit="rad"/>
+    <Float64Type name="rad/s" unit="rad/s"/>
+    <Float64Type name="rad/s2" unit="rad/s2"/>
+    <Float64Type name="Hz" unit="Hz"/>
+    <Float64Type name="1/s" unit="1/s"/>
+    <Float64Type name="s" unit="s"/>
     <EnumerationType name="Profile" description="Family of reference signals">
       <Item name="sinusoid" value="1" description="offset + amplitude sin(2 pi frequency t + phase) (paper, Section 5.2)"/>
       <Item name="exponential" value="2" description="exp_c0 + exp_c1 exp(-exp_rate1 t) + exp_c2 exp(-exp_rate2 t) (paper, Section 5.4)"/>
@@ -27,51 +33,51 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="31" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
-    <Float64 name="q_ref" valueReference="0" description="Reference position of joint i" causality="output" variability="continuous" initial="calculated" unit="rad">
+    <Float64 name="time" valueReference="31" description="Simulation time" causality="independent" variability="continuous" declaredType="s"/>
+    <Float64 name="q_ref" valueReference="0" description="Reference position of joint i" causality="output" variability="continuous" initial="calculated" declaredType="rad">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="dq_ref" valueReference="2" description="Reference velocity of joint i" causality="output" variability="continuous" initial="calculated" unit="rad/s">
+    <Float64 name="dq_ref" valueReference="2" description="Reference velocity of joint i" causality="output" variability="continuous" initial="calculated" declaredType="rad/s">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="ddq_ref" valueReference="4" description="Reference acceleration of joint i" causality="output" variability="continuous" initial="calculated" unit="rad/s2">
+    <Float64 name="ddq_ref" valueReference="4" description="Reference acceleration of joint i" causality="output" variability="continuous" initial="calculated" declaredType="rad/s2">
       <Dimension start="2"/>
     </Float64>
     <Enumeration name="profile" valueReference="6" description="Which reference profile" causality="parameter" variability="fixed" initial="exact" declaredType="Profile" start="1"/>
-    <Float64 name="amplitude" valueReference="7" description="Sinusoid amplitude, joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="0.5 0.4">
+    <Float64 name="amplitude" valueReference="7" description="Sinusoid amplitude, joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="0.5 0.4">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="frequency" valueReference="9" description="Sinusoid frequency, joint i" causality="parameter" variability="fixed" initial="exact" unit="Hz" start="0.1 0.1">
+    <Float64 name="frequency" valueReference="9" description="Sinusoid frequency, joint i" causality="parameter" variability="fixed" initial="exact" declaredType="Hz" start="0.1 0.1">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="phase" valueReference="11" description="Sinusoid phase, joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="1.5707963267948966 0.0">
+    <Float64 name="phase" valueReference="11" description="Sinusoid phase, joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="1.5707963267948966 0.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="offset" valueReference="13" description="Sinusoid offset, joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="0.0 0.0">
+    <Float64 name="offset" valueReference="13" description="Sinusoid offset, joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="exp_c0" valueReference="15" description="Exponential profile: constant term, joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="1.25 1.25">
+    <Float64 name="exp_c0" valueReference="15" description="Exponential profile: constant term, joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="1.25 1.25">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="exp_c1" valueReference="17" description="Exponential profile: coefficient of exp(-exp_rate1 t), joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="-1.4 1.0">
+    <Float64 name="exp_c1" valueReference="17" description="Exponential profile: coefficient of exp(-exp_rate1 t), joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="-1.4 1.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="exp_c2" valueReference="19" description="Exponential profile: coefficient of exp(-exp_rate2 t), joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="0.35 -0.25">
+    <Float64 name="exp_c2" valueReference="19" description="Exponential profile: coefficient of exp(-exp_rate2 t), joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="0.35 -0.25">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="exp_rate1" valueReference="21" description="Exponential profile: first decay rate" causality="parameter" variability="fixed" initial="exact" unit="1/s" start="1.0"/>
-    <Float64 name="exp_rate2" valueReference="22" description="Exponential profile: second decay rate" causality="parameter" variability="fixed" initial="exact" unit="1/s" start="4.0"/>
-    <Float64 name="q_const" valueReference="23" description="Constant profile: set point of joint i" causality="parameter" variability="tunable" initial="exact" unit="rad" start="0.0 0.0">
+    <Float64 name="exp_rate1" valueReference="21" description="Exponential profile: first decay rate" causality="parameter" variability="fixed" initial="exact" declaredType="1/s" start="1.0"/>
+    <Float64 name="exp_rate2" valueReference="22" description="Exponential profile: second decay rate" causality="parameter" variability="fixed" initial="exact" declaredType="1/s" start="4.0"/>
+    <Float64 name="q_const" valueReference="23" description="Constant profile: set point of joint i" causality="parameter" variability="tunable" initial="exact" declaredType="rad" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="q_start" valueReference="25" description="Quintic profile: start position of joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="0.0 0.0">
+    <Float64 name="q_start" valueReference="25" description="Quintic profile: start position of joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="q_end" valueReference="27" description="Quintic profile: end position of joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="1.0 1.0">
+    <Float64 name="q_end" valueReference="27" description="Quintic profile: end position of joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="1.0 1.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="t_start" valueReference="29" description="Quintic profile: start time of the move" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.0"/>
-    <Float64 name="duration" valueReference="30" description="Quintic profile: duration of the move" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.0" start="5.0"/>
+    <Float64 name="t_start" valueReference="29" description="Quintic profile: start time of the move" causality="parameter" variability="fixed" initial="exact" declaredType="s" start="0.0"/>
+    <Float64 name="duration" valueReference="30" description="Quintic profile: duration of the move" causality="parameter" variability="fixed" initial="exact" declaredType="s" min="0.0" start="5.0"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="0" dependencies=""/>

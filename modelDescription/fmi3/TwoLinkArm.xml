@@ -13,6 +13,15 @@
     <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
+    <Float64Type name="N.m" unit="N.m"/>
+    <Float64Type name="rad" unit="rad"/>
+    <Float64Type name="rad/s" unit="rad/s"/>
+    <Float64Type name="J" unit="J"/>
+    <Float64Type name="kg" unit="kg"/>
+    <Float64Type name="m" unit="m"/>
+    <Float64Type name="kg.m2" unit="kg.m2"/>
+    <Float64Type name="m/s2" unit="m/s2"/>
+    <Float64Type name="s" unit="s"/>
     <EnumerationType name="ModelForm" description="Equations of motion of the arm">
       <Item name="consistent" value="1" description="physically consistent form of eq. (37) (see the documentation)"/>
       <Item name="paper_printed" value="2" description="eq. (37) literally as printed in the paper, typos included"/>
@@ -36,48 +45,48 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="35" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
-    <Float64 name="tau" valueReference="0" description="Torque applied at joint i (held over the step)" causality="input" variability="continuous" unit="N.m" start="0.0 0.0">
+    <Float64 name="time" valueReference="35" description="Simulation time" causality="independent" variability="continuous" declaredType="s"/>
+    <Float64 name="tau" valueReference="0" description="Torque applied at joint i (held over the step)" causality="input" variability="continuous" declaredType="N.m" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="tau_ext" valueReference="2" description="Extra external torque at joint i (held over the step)" causality="input" variability="continuous" unit="N.m" start="0.0 0.0">
+    <Float64 name="tau_ext" valueReference="2" description="Extra external torque at joint i (held over the step)" causality="input" variability="continuous" declaredType="N.m" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="q" valueReference="4" description="Measured angle of joint i (true + noise)" causality="output" variability="continuous" initial="calculated" unit="rad">
+    <Float64 name="q" valueReference="4" description="Measured angle of joint i (true + noise)" causality="output" variability="continuous" initial="calculated" declaredType="rad">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="dq" valueReference="6" description="Measured velocity of joint i (true + noise)" causality="output" variability="continuous" initial="calculated" unit="rad/s">
+    <Float64 name="dq" valueReference="6" description="Measured velocity of joint i (true + noise)" causality="output" variability="continuous" initial="calculated" declaredType="rad/s">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="q_true" valueReference="8" description="True angle of joint i" causality="output" variability="continuous" initial="calculated" unit="rad">
+    <Float64 name="q_true" valueReference="8" description="True angle of joint i" causality="output" variability="continuous" initial="calculated" declaredType="rad">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="dq_true" valueReference="10" description="True velocity of joint i" causality="output" variability="continuous" initial="calculated" unit="rad/s">
+    <Float64 name="dq_true" valueReference="10" description="True velocity of joint i" causality="output" variability="continuous" initial="calculated" declaredType="rad/s">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="energy" valueReference="12" description="Total mechanical energy 1/2 dq' M dq + V of the true state (consistent model)" causality="output" variability="continuous" initial="calculated" unit="J"/>
-    <Float64 name="m1" valueReference="13" description="Point mass at the end of link 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="kg" start="0.5"/>
-    <Float64 name="m2" valueReference="14" description="Point mass at the end of link 2 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="kg" start="1.5"/>
-    <Float64 name="l1" valueReference="15" description="Length of link 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="m" start="1.0"/>
-    <Float64 name="l2" valueReference="16" description="Length of link 2 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="m" start="0.8"/>
-    <Float64 name="J1" valueReference="17" description="Rotational inertia at joint 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" start="5.0"/>
-    <Float64 name="J2" valueReference="18" description="Rotational inertia at joint 2 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" start="5.0"/>
-    <Float64 name="g" valueReference="19" description="Gravitational acceleration (angles from the horizontal)" causality="parameter" variability="fixed" initial="exact" unit="m/s2" start="9.8"/>
-    <Float64 name="q0" valueReference="20" description="Initial angle of joint i" causality="parameter" variability="fixed" initial="exact" unit="rad" start="0.7 -0.1">
+    <Float64 name="energy" valueReference="12" description="Total mechanical energy 1/2 dq' M dq + V of the true state (consistent model)" causality="output" variability="continuous" initial="calculated" declaredType="J"/>
+    <Float64 name="m1" valueReference="13" description="Point mass at the end of link 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="kg" start="0.5"/>
+    <Float64 name="m2" valueReference="14" description="Point mass at the end of link 2 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="kg" start="1.5"/>
+    <Float64 name="l1" valueReference="15" description="Length of link 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="m" start="1.0"/>
+    <Float64 name="l2" valueReference="16" description="Length of link 2 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="m" start="0.8"/>
+    <Float64 name="J1" valueReference="17" description="Rotational inertia at joint 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="kg.m2" start="5.0"/>
+    <Float64 name="J2" valueReference="18" description="Rotational inertia at joint 2 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="kg.m2" start="5.0"/>
+    <Float64 name="g" valueReference="19" description="Gravitational acceleration (angles from the horizontal)" causality="parameter" variability="fixed" initial="exact" declaredType="m/s2" start="9.8"/>
+    <Float64 name="q0" valueReference="20" description="Initial angle of joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="0.7 -0.1">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="dq0" valueReference="22" description="Initial velocity of joint i" causality="parameter" variability="fixed" initial="exact" unit="rad/s" start="0.0 0.0">
+    <Float64 name="dq0" valueReference="22" description="Initial velocity of joint i" causality="parameter" variability="fixed" initial="exact" declaredType="rad/s" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>
     <Enumeration name="model_form" valueReference="24" description="Equations of motion: consistent (default) or as printed in the paper" causality="parameter" variability="fixed" initial="exact" declaredType="ModelForm" start="1"/>
     <Enumeration name="disturbance" valueReference="25" description="Built-in disturbance torque tau_d" causality="parameter" variability="fixed" initial="exact" declaredType="Disturbance" start="2"/>
     <Float64 name="disturbance_scale" valueReference="26" description="Factor applied to the built-in disturbance" causality="parameter" variability="fixed" initial="exact" start="1.0"/>
-    <Float64 name="noise_q" valueReference="27" description="Amplitude a of the uniform noise in [-a, a] on each measured angle (&gt;= 0)" causality="parameter" variability="fixed" initial="exact" unit="rad" start="0.0"/>
-    <Float64 name="noise_dq" valueReference="28" description="Amplitude of the uniform noise on each measured velocity (&gt;= 0)" causality="parameter" variability="fixed" initial="exact" unit="rad/s" start="0.0"/>
+    <Float64 name="noise_q" valueReference="27" description="Amplitude a of the uniform noise in [-a, a] on each measured angle (&gt;= 0)" causality="parameter" variability="fixed" initial="exact" declaredType="rad" start="0.0"/>
+    <Float64 name="noise_dq" valueReference="28" description="Amplitude of the uniform noise on each measured velocity (&gt;= 0)" causality="parameter" variability="fixed" initial="exact" declaredType="rad/s" start="0.0"/>
     <Int32 name="seed" valueReference="29" description="Seed of the noise generator" causality="parameter" variability="fixed" initial="exact" start="0"/>
     <Enumeration name="integrator" valueReference="30" description="Integration method" causality="parameter" variability="fixed" initial="exact" declaredType="Integrator" start="1"/>
-    <Float64 name="max_step" valueReference="31" description="Largest rk4 step (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.0001"/>
-    <Float64 name="dopri_max_step" valueReference="32" description="Largest dopri54 step (&gt; 0)" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.001"/>
+    <Float64 name="max_step" valueReference="31" description="Largest rk4 step (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="s" start="0.0001"/>
+    <Float64 name="dopri_max_step" valueReference="32" description="Largest dopri54 step (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="s" start="0.001"/>
     <Float64 name="rel_tol" valueReference="33" description="Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)" causality="parameter" variability="fixed" initial="exact" start="1e-8"/>
     <Float64 name="abs_tol" valueReference="34" description="Absolute tolerance of dopri54, in the state's units (rad, rad/s)" causality="parameter" variability="fixed" initial="exact" start="1e-10"/>
   </ModelVariables>

@@ -59,11 +59,11 @@ fn variable_element(
     if let (true, Some(c)) = (v.clocked, clock_vr) {
         write!(a, " clocks=\"{c}\"").unwrap();
     }
-    if let VarType::Enumeration(e) = d.ty {
-        write!(a, " declaredType=\"{}\"", esc(e.name)).unwrap();
-    }
-    if let Some(u) = d.unit {
-        write!(a, " unit=\"{}\"", esc(u)).unwrap();
+    // The unit comes with a declared type named after it (see `model_description3`).
+    match (d.ty, d.unit) {
+        (VarType::Enumeration(e), _) => write!(a, " declaredType=\"{}\"", esc(e.name)).unwrap(),
+        (_, Some(u)) => write!(a, " declaredType=\"{}\"", esc(u)).unwrap(),
+        _ => {}
     }
     let bound = |x: f64| match d.ty {
         VarType::Real => num(x),
@@ -137,8 +137,20 @@ pub fn model_description3(m: &ModelInfo) -> Result<String, String> {
             ));
         }
     }
-    if !m.enums.is_empty() {
-        writeln!(w, "  <TypeDefinitions>").unwrap();
+    // Units are given by a Float64 type per unit rather than by a variable's `unit`
+    // attribute: both are FMI 3.0, and importers that read only declared types (the `fmi`
+    // crate) then read every variable.
+    writeln!(w, "  <TypeDefinitions>").unwrap();
+    for u in &units {
+        writeln!(
+            w,
+            "    <Float64Type name=\"{}\" unit=\"{}\"/>",
+            esc(u),
+            esc(u)
+        )
+        .unwrap();
+    }
+    {
         for e in m.enums {
             writeln!(
                 w,
@@ -159,8 +171,8 @@ pub fn model_description3(m: &ModelInfo) -> Result<String, String> {
             }
             writeln!(w, "    </EnumerationType>").unwrap();
         }
-        writeln!(w, "  </TypeDefinitions>").unwrap();
     }
+    writeln!(w, "  </TypeDefinitions>").unwrap();
 
     writeln!(w, "  <LogCategories>").unwrap();
     for (n, d) in LOG_CATEGORIES {
@@ -181,7 +193,7 @@ pub fn model_description3(m: &ModelInfo) -> Result<String, String> {
     writeln!(w, "  <ModelVariables>").unwrap();
     writeln!(
         w,
-        "    <Float64 name=\"time\" valueReference=\"{}\" description=\"Simulation time\" causality=\"independent\" variability=\"continuous\" unit=\"s\"/>",
+        "    <Float64 name=\"time\" valueReference=\"{}\" description=\"Simulation time\" causality=\"independent\" variability=\"continuous\" declaredType=\"s\"/>",
         layout.time_vr
     )
     .unwrap();
@@ -351,12 +363,13 @@ mod tests {
     #[test]
     fn arrays_are_one_variable_with_a_dimension_and_their_starts() {
         let x = model_description3(&info(vec![(7, 3.5), (8, 2e-3)])).unwrap();
-        assert!(x.contains(r#"<Float64 name="q" valueReference="0" description="Angle of joint i" causality="input" variability="continuous" unit="rad" start="0.0 0.0">"#), "{x}");
+        assert!(x.contains(r#"<Float64 name="q" valueReference="0" description="Angle of joint i" causality="input" variability="continuous" declaredType="rad" start="0.0 0.0">"#), "{x}");
         assert!(x.contains(r#"<Dimension start="2"/>"#));
         assert!(x.contains(r#"name="gains" valueReference="6""#));
         assert!(x.contains(r#"start="1.5 3.5""#), "the override of gains[2]");
         assert!(x.contains(r#"<Enumeration name="sel" valueReference="5" description="Selector" causality="parameter" variability="fixed" initial="exact" declaredType="Mode" start="2"/>"#), "{x}");
         assert!(x.contains(r#"<EnumerationType name="Mode""#));
+        assert!(x.contains(r#"<Float64Type name="N.m" unit="N.m"/>"#));
         assert!(x.contains(r#"<Boolean name="ok" valueReference="4""#));
         // time at n = 9, the clock at n + 1, interval the overridden start of ts.
         assert!(x.contains(r#"<Float64 name="time" valueReference="9""#));

@@ -3,7 +3,8 @@
 //!
 //! - [`dist`] (feature `fmu`, default): where the built FMUs are (`dist/<id>.fmu`, or
 //!   `$ASTSMC_DIST/<id>.fmu` for the FMUs of another build), importing them with the `fmi`
-//!   crate, and loading a binary's 34 exports ([`dist::Api`]);
+//!   crate, and loading a binary's 34 exports ([`dist::Api`]); [`dist3`], the same for the
+//!   FMI 3.0 FMUs of `dist/fmi3/` ([`dist3::Api3`], 75 exports);
 //! - [`logger`]: an FMI logger that formats each message with the C library, and receivers
 //!   that record or count the calls;
 //! - [`registry`]: the models and their value references (the one place the kit reads the
@@ -20,6 +21,8 @@
 pub mod alloc_count;
 #[cfg(feature = "fmu")]
 pub mod dist;
+#[cfg(feature = "fmu")]
+pub mod dist3;
 pub mod logger;
 pub mod registry;
 pub mod stats;
@@ -28,5 +31,9 @@ pub mod timing;
 pub use alloc_count::{CountingAllocator, allocations_in};
 #[cfg(feature = "fmu")]
 pub use dist::{Api, dist_dir, fmu_path, import, shared_lib};
-pub use logger::{Counter, LogCall, Receiver, Record, Recorder, Sink, logger};
-pub use registry::{ModelEntry, model, models, n_vrs, names, reals, vr_of, vrs_where};
+#[cfg(feature = "fmu")]
+pub use dist3::{Api3, fmu3_path, import3, resource_path3, shared_lib3};
+pub use logger::{Counter, LogCall, Receiver, Record, Recorder, Sink, logger, logger3};
+pub use registry::{
+    ModelEntry, layout3, model, models, n_vrs, names, reals, vr_of, vr3_of, vrs_where,
+};

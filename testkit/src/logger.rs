@@ -38,8 +38,9 @@ pub fn logger() -> fmi2CallbackLogger {
 }
 
 /// One logger call: the fixed arguments and the message formatted from `format` and the
-/// variadic arguments. Strings are `None` where the FMU passed NULL (`message` also where the
-/// C library could not format).
+/// variadic arguments (FMI 2), or the message as passed (FMI 3, which has neither `name` nor
+/// `format`: both `None`). Strings are `None` where the FMU passed NULL (`message` also where
+/// the C library could not format).
 #[derive(Clone, Copy, Debug)]
 pub struct LogCall<'a> {
     pub name: Option<&'a CStr>,
@@ -104,6 +105,49 @@ impl<R> Deref for Sink<R> {
     type Target = R;
     fn deref(&self) -> &R {
         &self.receiver
+    }
+}
+
+/// The kit's FMI 3 `logMessage` callback, whose `instanceEnvironment` must be a [`Sink<R>`]
+/// ([`Sink::env`]). FMI 3's logger is not variadic: the message arrives formatted.
+pub fn logger3<R: Receiver>() -> fmi_sys::fmi3::fmi3LogMessageCallback {
+    Some(log_message3::<R>)
+}
+
+unsafe extern "C" fn log_message3<R: Receiver>(
+    env: fmi_sys::fmi3::fmi3InstanceEnvironment,
+    status: fmi_sys::fmi3::fmi3Status,
+    category: fmi_sys::fmi3::fmi3String,
+    message: fmi_sys::fmi3::fmi3String,
+) {
+    if env.is_null() || !(env as usize).is_multiple_of(std::mem::align_of::<Sink<R>>()) {
+        eprintln!("astsmc_testkit: logMessage called with a foreign instanceEnvironment");
+        return;
+    }
+    // SAFETY: a non-null, aligned environment given to the FMU by a test is a live Sink<R>
+    // (repr(C), magic first); the magic is read before anything else.
+    let sink = unsafe { &*(env as *const Sink<R>) };
+    if sink.magic != MAGIC {
+        eprintln!("astsmc_testkit: logMessage called with a foreign instanceEnvironment");
+        return;
+    }
+    let s = |p: *const c_char| {
+        // SAFETY: null, or a NUL-terminated string that lives for this call (the FMU's).
+        (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) })
+    };
+    let call = LogCall {
+        name: None,
+        status,
+        category: s(category),
+        format: None,
+        message: s(message),
+    };
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        sink.receiver.receive(&call)
+    }));
+    if r.is_err() {
+        eprintln!("astsmc_testkit: a logger receiver panicked; aborting");
+        std::process::abort();
     }
 }
 

@@ -2,6 +2,7 @@
 //! model's variable list in the kit is in this file, so that a change of the registry's shape
 //! is adapted here once.
 
+use astsmc_fmu::fmi::fmi3_variables::Layout3;
 use astsmc_fmu::fmi::model::{Causality, ScalarVariable, VarType};
 pub use astsmc_fmu::models::ModelEntry;
 use astsmc_fmu::models::{MODELS, find_by_identifier};
@@ -58,4 +59,25 @@ pub fn names(m: &ModelEntry, vrs: &[u32]) -> Vec<String> {
 /// The number of value references `m` declares (one past the largest).
 pub fn n_vrs(m: &ModelEntry) -> u32 {
     m.variables().len() as u32
+}
+
+/// The FMI 3 variables of `m` (arrays whole) and their value references.
+pub fn layout3(m: &ModelEntry) -> Layout3 {
+    Layout3::new(m.declarations).unwrap_or_else(|e| panic!("{}: {e}", m.identifier))
+}
+
+/// The FMI 3 value reference of the variable called `name` (an array by its own name, `q`);
+/// panics if `m` has none.
+pub fn vr3_of(m: &ModelEntry, name: &str) -> u32 {
+    let l = layout3(m);
+    match name {
+        "time" => l.time_vr,
+        _ => {
+            l.variables
+                .iter()
+                .find(|v| v.name() == name)
+                .unwrap_or_else(|| panic!("{} has no FMI 3 variable {name}", m.identifier))
+                .vr
+        }
+    }
 }
