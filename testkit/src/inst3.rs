@@ -1,0 +1,175 @@
+//! One FMI 3 Co-Simulation instance of a loaded binary ([`Api3`]), with a recording logger:
+//! the calls a test makes, each returning the FMU's status, for tests that drive the C API as
+//! an importer does (the conformance matrix, the clocked master).
+
+use std::ffi::CString;
+
+use fmi_sys::fmi3::*;
+
+use crate::dist3::Api3;
+use crate::logger::{Record, Recorder, Sink, logger3};
+
+pub const OK: fmi3Status = fmi3Status_fmi3OK;
+pub const ERROR: fmi3Status = fmi3Status_fmi3Error;
+
+/// One instance with its own logger sink; freed on drop.
+pub struct Inst3<'a> {
+    pub api: &'a Api3,
+    pub c: fmi3Instance,
+    pub sink: Box<Sink<Recorder>>,
+}
+
+/// What `fmi3DoStep` returned through its output arguments.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Step {
+    pub event_handling_needed: bool,
+    pub terminate_simulation: bool,
+    pub early_return: bool,
+    pub last_successful_time: f64,
+}
+
+impl<'a> Inst3<'a> {
+    /// `fmi3InstantiateCoSimulation` of the model with `token`, resources at the extracted
+    /// FMU's `resources/` (FMI 3's plain path with a trailing separator).
+    pub fn new(
+        api: &'a Api3,
+        token: &str,
+        name: &str,
+        event_mode: bool,
+        logging: bool,
+    ) -> Option<Self> {
+        let sink = Sink::new(Recorder::default());
+        let name = CString::new(name).unwrap();
+        let token = CString::new(token).unwrap();
+        let res = CString::new(
+            api.fmu
+                .as_ref()
+                .map(crate::dist3::resource_path3)
+                .unwrap_or_default(),
+        )
+        .unwrap();
+        // SAFETY: valid C strings and a logger environment that outlive the instance.
+        let c = unsafe {
+            (api.instantiate_cs)(
+                name.as_ptr(),
+                token.as_ptr(),
+                res.as_ptr(),
+                false,
+                logging,
+                event_mode,
+                false,
+                std::ptr::null(),
+                0,
+                sink.env(),
+                logger3::<Recorder>(),
+                None,
+            )
+        };
+        (!c.is_null()).then_some(Inst3 { api, c, sink })
+    }
+
+    pub fn records(&self) -> Vec<Record> {
+        self.sink.records()
+    }
+
+    /// The last logged message, or "".
+    pub fn last_message(&self) -> String {
+        self.records()
+            .last()
+            .and_then(|r| r.message.clone())
+            .unwrap_or_default()
+    }
+
+    // The calls. SAFETY for all of them: `self.c` is a live instance of this library (or
+    // null, which the FMU must refuse); every pointer passed is valid for its count.
+
+    pub fn enter_init(&mut self, start: f64, stop: Option<f64>) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe {
+            (self.api.enter_init)(
+                self.c,
+                false,
+                0.0,
+                start,
+                stop.is_some(),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+    pub fn exit_init(&mut self) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.exit_init)(self.c) }
+    }
+    pub fn enter_event_mode(&mut self) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.enter_event_mode)(self.c) }
+    }
+    pub fn enter_step_mode(&mut self) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.enter_step_mode)(self.c) }
+    }
+    pub fn terminate(&mut self) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.terminate)(self.c) }
+    }
+    pub fn reset(&mut self) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.reset)(self.c) }
+    }
+    pub fn get_f64(&mut self, vrs: &[u32], n: usize) -> (fmi3Status, Vec<f64>) {
+        let mut v = vec![0.0; n];
+        // SAFETY: see above.
+        let s =
+            unsafe { (self.api.get_float64)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), n) };
+        (s, v)
+    }
+    pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe {
+            (self.api.set_float64)(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        }
+    }
+    pub fn set_clock(&mut self, vr: u32) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.set_clock)(self.c, &vr, 1, &true) }
+    }
+    /// `fmi3UpdateDiscreteStates`; the status and whether any output flag was set.
+    pub fn update(&mut self) -> (fmi3Status, bool) {
+        let mut f = [false; 5];
+        let mut next = 0.0;
+        let [a, b, c, d, e] = &mut f;
+        // SAFETY: see above.
+        let s = unsafe { (self.api.update_discrete_states)(self.c, a, b, c, d, e, &mut next) };
+        (s, f.iter().any(|&x| x))
+    }
+    pub fn step(&mut self, t: f64, h: f64) -> (fmi3Status, Step) {
+        let mut o = Step::default();
+        // SAFETY: see above.
+        let s = unsafe {
+            (self.api.do_step)(
+                self.c,
+                t,
+                h,
+                true,
+                &mut o.event_handling_needed,
+                &mut o.terminate_simulation,
+                &mut o.early_return,
+                &mut o.last_successful_time,
+            )
+        };
+        (s, o)
+    }
+}
+
+impl Drop for Inst3<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the instance is live (or null) and freed once.
+        unsafe { (self.api.free_instance)(self.c) };
+    }
+}
