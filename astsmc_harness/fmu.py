@@ -9,6 +9,11 @@ arrays on every call, which would dominate a 20 000-step run. Every status is ch
 anything worse than ``fmi2Warning`` raises :class:`~astsmc_harness.errors.FmuCallError`
 naming the component, the function, the status, the simulation time and the FMU's last log
 messages.
+
+FMI 3.0 FMUs (``dist/fmi3/``) are read too: :func:`elements` shows their arrays element by
+element under the FMI 2 names, and :func:`open_component` opens them as
+:class:`~astsmc_harness.fmu3.Fmu3Component` (fmpy's ``FMU3Slave``), so the same master runs
+either.
 """
 
 from __future__ import annotations
@@ -112,14 +117,18 @@ class ModelInfo:
         if md.coSimulation is None:
             raise FmuCallError(role, md.modelName, "read_model_description", None, None,
                                ["the FMU does not support Co-Simulation"])
-        if not str(md.fmiVersion).startswith("2."):
+        version = str(md.fmiVersion)
+        if not version.startswith(("2.", "3.")):
             raise FmuCallError(role, md.modelName, "read_model_description", None, None,
-                               [f"FMI {md.fmiVersion} is not supported (FMI 2.0 only)"])
+                               [f"FMI {md.fmiVersion} is not supported (FMI 2.0 and 3.0 only)"])
         self.model_description = md
         self.model = md.modelName
+        #: 3 for an FMI 3.0 FMU, whose arrays the harness sees element by element (see
+        #: :func:`elements`), else 2.
+        self.fmi_major = int(version[0])
         #: The harness's name of each variable -> the name in the FMU's modelDescription.xml.
         self.fmu_names: dict[str, str] = {}
-        self._order = [(v.name, v) for v in md.modelVariables]
+        self._order = [(v.name, v) for v in md.modelVariables] if self.fmi_major == 2 else elements(md)
         self.variables = dict(self._order)
         if renames:
             self._rename(renames)
@@ -504,6 +513,73 @@ class FmuComponent(ModelInfo):
                 check(status, "fmi2DoStep")
 
         return step
+
+
+#: The FMI 2 type names the harness speaks, for FMI 3 types.
+_FMI2_TYPE = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Enumeration": "Enumeration", "Boolean": "Boolean"}
+
+
+class Element:
+    """One value of an FMI 3.0 variable, as the harness sees it: an array ``q`` of two values is
+    ``q[1]`` and ``q[2]`` (the FMI 2 names of the same values), both at the array's value
+    reference, at positions ``index`` 0 and 1; a scalar is itself at index 0. ``type`` is the
+    FMI 2 name (``Real`` for Float64, ``Integer`` for Int32), ``fmi3_type`` the FMI 3 one."""
+
+    def __init__(self, v, name: str, index: int, size: int, start):
+        self.variable = v
+        self.name = name
+        self.valueReference = v.valueReference
+        self.index = index
+        self.size = size
+        self.causality = v.causality
+        self.variability = v.variability
+        self.initial = v.initial
+        self.description = v.description
+        self.declaredType = v.declaredType
+        self.fmi3_type = v.type
+        self.type = _FMI2_TYPE.get(v.type, v.type)
+        self.start = start
+        self.clocks = getattr(v, "clocks", None)
+        self.unit = v.unit if v.unit is not None else getattr(v.declaredType, "unit", None)
+
+    def __repr__(self) -> str:
+        return f"Element({self.name!r}, vr={self.valueReference}, index={self.index})"
+
+
+def elements(md) -> list[tuple[str, Element]]:
+    """The values of an FMI 3.0 modelDescription's variables, by their FMI 2 names (``q[1]``
+    ... for an array ``q``), in order; the independent variable and clocks are not values the
+    harness connects or sets, and are left out."""
+    out = []
+    for v in md.modelVariables:
+        if v.type == "Clock" or v.causality == "independent":
+            continue
+        shape = tuple(getattr(v, "shape", ()) or ())
+        size = 1
+        for n in shape:
+            size *= int(n)
+        starts = v.start.split() if isinstance(v.start, str) else ([v.start] if v.start is not None else [])
+        if not shape:
+            out.append((v.name, Element(v, v.name, 0, 1, v.start)))
+            continue
+        if len(shape) != 1:
+            raise ScenarioError(f"{v.name}: arrays of {len(shape)} dimensions are not supported")
+        for i in range(size):
+            start = starts[i] if len(starts) == size else (starts[0] if starts else None)
+            name = f"{v.name}[{i + 1}]"
+            out.append((name, Element(v, name, i, size, start)))
+    return out
+
+
+def open_component(role: str, fmu_path: str | Path, **kwargs) -> "FmuComponent":
+    """The component of ``role``: :class:`FmuComponent` for an FMI 2.0 FMU, the FMI 3.0 one
+    (:class:`~astsmc_harness.fmu3.Fmu3Component`) for an FMI 3.0 FMU."""
+    md = read_model_description(str(fmu_path), validate=False) if Path(fmu_path).is_file() else None
+    if md is not None and str(md.fmiVersion).startswith("3."):
+        from .fmu3 import Fmu3Component
+
+        return Fmu3Component(role, fmu_path, **kwargs)
+    return FmuComponent(role, fmu_path, **kwargs)
 
 
 def array_base(name: str) -> tuple[str, int | None]:

@@ -49,7 +49,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .errors import FmuCallError, ScenarioError
-from .fmu import FmuComponent, ModelInfo, array_base
+from .fmu import FmuComponent, ModelInfo, array_base, open_component
 from .paths import FMU_FILES, canonical_role, fmu_paths
 from .progress import Progress
 from .results import SimulationResult
@@ -220,7 +220,7 @@ class ClosedLoop:
         self.components: dict[str, FmuComponent] = {}
         try:
             for role in ROLES:
-                self.components[role] = FmuComponent(
+                self.components[role] = open_component(
                     role, paths[role], instance_name=instance_prefix + role, logging_on=logging_on, echo_log=echo_log,
                     renames=self.renames.get(role),
                 )
