@@ -733,72 +733,9 @@ fn identify<'a>(make: &dyn Fn() -> Result<Inst<'a>, String>) -> Result<St, Strin
         .ok_or_else(|| format!("probe statuses {sig:?} fit no state"))
 }
 
-// ----- cases -----------------------------------------------------------------------------
+// ----- cases (the test kit's) -------------------------------------------------------------
 
-#[derive(Default)]
-struct Case {
-    errs: Vec<String>,
-}
-
-impl Case {
-    fn expect(&mut self, ok: bool, what: impl FnOnce() -> String) {
-        if !ok {
-            self.errs.push(what());
-        }
-    }
-    fn status(&mut self, got: fmi2Status, want: fmi2Status, what: &str) {
-        self.expect(got == want, || {
-            format!("{what}: status {got}, expected {want}")
-        });
-    }
-    fn result(&mut self, r: Result<(), String>) {
-        if let Err(e) = r {
-            self.errs.push(e);
-        }
-    }
-}
-
-struct Cases {
-    group: &'static str,
-    run: usize,
-    failed: Vec<String>,
-}
-
-impl Cases {
-    fn new(group: &'static str) -> Self {
-        Self {
-            group,
-            run: 0,
-            failed: Vec::new(),
-        }
-    }
-    fn case(&mut self, name: impl Into<String>, f: impl FnOnce(&mut Case)) {
-        self.run += 1;
-        let mut c = Case::default();
-        f(&mut c);
-        if !c.errs.is_empty() {
-            self.failed
-                .push(format!("{}: {}", name.into(), c.errs.join("; ")));
-        }
-    }
-    fn finish(self) {
-        println!(
-            "conformance/{}: {} cases run, {} passed, {} failed",
-            self.group,
-            self.run,
-            self.run - self.failed.len(),
-            self.failed.len()
-        );
-        assert!(self.run > 0, "no case ran");
-        assert!(
-            self.failed.is_empty(),
-            "{} of {} cases failed:\n{}",
-            self.failed.len(),
-            self.run,
-            self.failed.join("\n")
-        );
-    }
-}
+use astsmc_testkit::cases::{Case, Cases};
 
 fn models() -> &'static [ModelEntry] {
     assert!(!astsmc_testkit::models().is_empty());

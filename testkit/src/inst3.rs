@@ -2,6 +2,10 @@
 //! the calls a test makes, each returning the FMU's status, for tests that drive the C API as
 //! an importer does (the conformance matrix, the clocked master).
 
+// The FMU-state pointers are handed to the FMU under test unread: checking them is the FMU's
+// job, and what the tests test.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
 use std::ffi::CString;
 
 use fmi_sys::fmi3::*;
@@ -164,6 +168,62 @@ impl<'a> Inst3<'a> {
             )
         };
         (s, o)
+    }
+}
+
+/// The FMU state calls.
+impl Inst3<'_> {
+    pub fn get_state(&mut self) -> (fmi3Status, fmi3FMUState) {
+        let mut p: fmi3FMUState = std::ptr::null_mut();
+        // SAFETY: a live instance and a writable slot.
+        let s = unsafe { (self.api.get_fmu_state)(self.c, &mut p) };
+        (s, p)
+    }
+    pub fn set_state(&mut self, p: fmi3FMUState) -> fmi3Status {
+        // SAFETY: a live instance; `p` is one of its states (or what the test wants refused).
+        unsafe { (self.api.set_fmu_state)(self.c, p) }
+    }
+    pub fn free_state(&mut self, mut p: fmi3FMUState) -> fmi3Status {
+        // SAFETY: as above.
+        unsafe { (self.api.free_fmu_state)(self.c, &mut p) }
+    }
+    pub fn serialized_size(&mut self, p: fmi3FMUState) -> (fmi3Status, usize) {
+        let mut n = 0;
+        // SAFETY: as above, and a writable slot.
+        let s = unsafe { (self.api.serialized_size)(self.c, p, &mut n) };
+        (s, n)
+    }
+    pub fn serialize(&mut self, p: fmi3FMUState, size: usize) -> (fmi3Status, Vec<u8>) {
+        let mut b = vec![0u8; size];
+        // SAFETY: as above; `size` writable bytes.
+        let s = unsafe { (self.api.serialize)(self.c, p, b.as_mut_ptr(), size) };
+        (s, b)
+    }
+    /// The serialized bytes of state `p`, if both calls succeed.
+    pub fn state_bytes(&mut self, p: fmi3FMUState) -> Option<Vec<u8>> {
+        let (s, n) = self.serialized_size(p);
+        if s != OK {
+            return None;
+        }
+        let (s, b) = self.serialize(p, n);
+        (s == OK).then_some(b)
+    }
+    pub fn deserialize(&mut self, bytes: &[u8]) -> (fmi3Status, fmi3FMUState) {
+        let mut p: fmi3FMUState = std::ptr::null_mut();
+        // SAFETY: `bytes` is readable for its length; a writable slot.
+        let s = unsafe { (self.api.deserialize)(self.c, bytes.as_ptr(), bytes.len(), &mut p) };
+        (s, p)
+    }
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&std::ffi::CStr]) -> fmi3Status {
+        let ptrs: Vec<fmi3String> = categories.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: `ptrs` holds valid C strings for its length.
+        unsafe { (self.api.set_debug_logging)(self.c, on, ptrs.len(), ptrs.as_ptr()) }
+    }
+    /// Frees the instance now (the drop then does nothing).
+    pub fn free(&mut self) {
+        // SAFETY: a live instance, freed once (the pointer is cleared).
+        unsafe { (self.api.free_instance)(self.c) };
+        self.c = std::ptr::null_mut();
     }
 }
 

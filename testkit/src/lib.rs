@@ -11,6 +11,7 @@
 //! - [`registry`]: the models and their value references (the one place the kit reads the
 //!   crate's model registry);
 //! - [`alloc_count`]: a counting global allocator for the zero-allocation tests;
+//! - [`cases`]: named test cases reported together (the conformance matrices);
 //! - [`timing`] and [`stats`]: the thread's CPU clock and order statistics for the benches.
 //!
 //! Why this crate has `unsafe` although the product keeps it to `src/fmi/ffi.rs`: test support
@@ -20,6 +21,7 @@
 //! the FMU binary.
 
 pub mod alloc_count;
+pub mod cases;
 #[cfg(feature = "fmu")]
 pub mod dist;
 #[cfg(feature = "fmu")]
