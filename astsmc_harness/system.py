@@ -52,7 +52,7 @@ from typing import Any
 import numpy as np
 
 from .errors import FmuCallError, ScenarioError
-from .fmu import FmuComponent, ModelInfo, array_base
+from .fmu import FmuComponent, ModelInfo, array_base, open_component
 from .paths import FMU_FILES, canonical_role, fmu_paths
 from .progress import Progress
 from .results import SimulationResult
@@ -273,7 +273,7 @@ class ClosedLoop:
         self.components: dict[str, FmuComponent] = {}
         try:
             for role in ROLES:
-                self.components[role] = FmuComponent(
+                self.components[role] = open_component(
                     role,
                     paths[role],
                     instance_name=instance_prefix + role,

@@ -41,25 +41,26 @@ macro_rules! controller_variables {
     ($name:ident, gain_condition_doc: $gain_condition_doc:expr, nominal: { $($nominal:tt)* }) => {
         $crate::declare_variables! {
             pub struct $name<const N: usize>: VARIABLES {
-                Q[N] => $crate::fmi::model::VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
-                Dq[N] => $crate::fmi::model::VarDecl::input("dq", 0.0, "rad/s", "Measured velocity of joint {i}"),
-                QRef[N] => $crate::fmi::model::VarDecl::input("q_ref", 0.0, "rad", "Reference angle of joint {i}"),
-                DqRef[N] => $crate::fmi::model::VarDecl::input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}"),
-                DdqRef[N] => $crate::fmi::model::VarDecl::input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}"),
+                Q[N] => $crate::fmi::model::VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}").on_bus(&$crate::models::JOINT_STATES),
+                Dq[N] => $crate::fmi::model::VarDecl::input("dq", 0.0, "rad/s", "Measured velocity of joint {i}").on_bus(&$crate::models::JOINT_STATES),
+                QRef[N] => $crate::fmi::model::VarDecl::input("q_ref", 0.0, "rad", "Reference angle of joint {i}").on_bus(&$crate::models::REFERENCES),
+                DqRef[N] => $crate::fmi::model::VarDecl::input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}").on_bus(&$crate::models::REFERENCES),
+                DdqRef[N] => $crate::fmi::model::VarDecl::input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}").on_bus(&$crate::models::REFERENCES),
 
-                Tau[N] => $crate::fmi::model::VarDecl::output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough(),
-                TauCmd[N] => $crate::fmi::model::VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough(),
-                E[N] => $crate::fmi::model::VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough(),
-                S[N] => $crate::fmi::model::VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough(),
-                LOut => $crate::fmi::model::VarDecl::dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)"),
-                Delta[N] => $crate::fmi::model::VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}"),
-                Chi[N] => $crate::fmi::model::VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)"),
+                Tau[N] => $crate::fmi::model::VarDecl::output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough().on_bus(&$crate::models::TORQUES).clocked(),
+                TauCmd[N] => $crate::fmi::model::VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough().clocked(),
+                E[N] => $crate::fmi::model::VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough().clocked(),
+                S[N] => $crate::fmi::model::VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough().clocked(),
+                LOut => $crate::fmi::model::VarDecl::dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)").clocked(),
+                Delta[N] => $crate::fmi::model::VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}").clocked(),
+                Chi[N] => $crate::fmi::model::VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)").clocked(),
         BHat[3] => $crate::fmi::model::VarDecl::dimensionless_output("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
                     .describe_each(&[
                         "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                         "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                         "Adaptive gain b2_hat of eq. (38) (ANFTSMC; 0 otherwise)",
-                    ]),
+                    ])
+                    .clocked(),
                 GainConditionOk => $crate::fmi::model::VarDecl::boolean_output("gain_condition_ok", $gain_condition_doc),
 
                 ControllerSel => $crate::fmi::model::VarDecl::enumeration_parameter("controller", &$crate::models::controller_core::CONTROLLER, $crate::models::controller_core::TABLE1.law.ordinal(), "Control law"),
@@ -115,7 +116,7 @@ macro_rules! controller_variables {
                     .start_each(&[$crate::models::controller_core::TABLE1.ctc.kp.data.0[0][0]; N]),
                 CtcKd[N] => $crate::fmi::model::VarDecl::parameter("ctc_kd", 0.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable()
                     .start_each(&[$crate::models::controller_core::TABLE1.ctc.kd.data.0[0][0]; N]),
-                SamplePeriod => $crate::fmi::model::VarDecl::parameter("sample_period", $crate::models::controller_core::DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans"),
+                SamplePeriod => $crate::fmi::model::VarDecl::parameter("sample_period", $crate::models::controller_core::DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans").sample_period(),
             }
         }
 

@@ -15,6 +15,7 @@ use crate::robots::{RobotDescription, from_dh_str, from_urdf_str};
 use crate::trajectory::{ProfileKind, Trajectory};
 use nalgebra::{Matrix3, Vector3};
 
+use super::REFERENCES;
 use super::controller_core::{ControllerFmu, ControllerLayout, Handles};
 use super::enumerations::selected;
 use super::joint_trajectory::PROFILE;
@@ -257,9 +258,9 @@ pub const CONTROLLER_FAMILY: Family = Family {
 
 crate::declare_variables! {
     pub struct TrajectoryVar<const N: usize>: VARIABLES {
-        QRef[N] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}"),
-        DqRef[N] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}"),
-        DdqRef[N] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}"),
+        QRef[N] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}").on_bus(&REFERENCES),
+        DqRef[N] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
+        DdqRef[N] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
         Profile => VarDecl::enumeration_parameter("profile", &PROFILE, ProfileKind::Sinusoid.ordinal(), "Which reference profile"),
         Amplitude[N] => VarDecl::parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}"),
         Frequency[N] => VarDecl::parameter("frequency", ROBOT_FREQUENCY, "Hz", "Sinusoid frequency, joint {i}"),

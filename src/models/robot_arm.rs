@@ -23,6 +23,7 @@ use super::robot::{dispatch_joints, each, joint_motion, read_description};
 use super::two_link_arm::{
     INTEGRATOR, check_step_bounds, note_tolerance, read_noise_state, write_noise_state,
 };
+use super::{JOINT_STATES, TORQUES};
 
 pub static JOINT_DISTURBANCE: EnumType =
     enum_type::<JointDisturbanceKind>("Disturbance", "Built-in disturbance torque on every joint");
@@ -37,10 +38,10 @@ const fn dopri_tolerances() -> (f64, f64) {
 
 crate::declare_variables! {
     pub struct ArmVar<const N: usize>: VARIABLES {
-        Tau[N] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)"),
+        Tau[N] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i} (held over the step)").on_bus(&TORQUES),
         TauExt[N] => VarDecl::input("tau_ext", 0.0, "N.m", "Extra external torque at joint {i} (held over the step)"),
-        Q[N] => VarDecl::output("q", "rad", "Measured angle of joint {i} (true + noise)"),
-        Dq[N] => VarDecl::output("dq", "rad/s", "Measured velocity of joint {i} (true + noise)"),
+        Q[N] => VarDecl::output("q", "rad", "Measured angle of joint {i} (true + noise)").on_bus(&JOINT_STATES),
+        Dq[N] => VarDecl::output("dq", "rad/s", "Measured velocity of joint {i} (true + noise)").on_bus(&JOINT_STATES),
         QTrue[N] => VarDecl::output("q_true", "rad", "True angle of joint {i}"),
         DqTrue[N] => VarDecl::output("dq_true", "rad/s", "True velocity of joint {i}"),
         Energy => VarDecl::output("energy", "J", "Kinetic plus potential energy of the true state (armature included)"),

@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use astsmc_fmu::fmi::fmi3_variables::Layout3;
 use astsmc_fmu::fmi::model::{Causality, ScalarVariable, VarType};
 pub use astsmc_fmu::fmi::registry::ModelInfo;
 pub use astsmc_fmu::models::ModelEntry;
@@ -119,4 +120,25 @@ pub fn names(m: &impl Model, vrs: &[u32]) -> Vec<String> {
 /// The number of value references `m` declares (one past the largest).
 pub fn n_vrs(m: &impl Model) -> u32 {
     m.variables().len() as u32
+}
+
+/// The FMI 3 variables of `m` (arrays whole) and their value references.
+pub fn layout3(m: &ModelEntry) -> Layout3 {
+    Layout3::new(m.declarations).unwrap_or_else(|e| panic!("{}: {e}", m.identifier))
+}
+
+/// The FMI 3 value reference of the variable called `name` (an array by its own name, `q`);
+/// panics if `m` has none.
+pub fn vr3_of(m: &ModelEntry, name: &str) -> u32 {
+    let l = layout3(m);
+    match name {
+        "time" => l.time_vr,
+        _ => {
+            l.variables
+                .iter()
+                .find(|v| v.name() == name)
+                .unwrap_or_else(|| panic!("{} has no FMI 3 variable {name}", m.identifier))
+                .vr
+        }
+    }
 }
