@@ -29,7 +29,7 @@ import weakref
 from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -44,6 +44,9 @@ from fmpy.fmi2 import (
 
 from .errors import FmuCallError, ScenarioError
 from .values import number
+
+if TYPE_CHECKING:
+    from .fmu3 import Fmu3Component
 
 try:  # fmpy's native proxy that formats the variadic log message
     from fmpy.logging import addLoggerProxy
@@ -630,14 +633,14 @@ def elements(md) -> list[tuple[str, Element]]:
     return out
 
 
-def open_component(role: str, fmu_path: str | Path, **kwargs) -> FmuComponent:
+def open_component(role: str, fmu_path: str | Path, **kwargs) -> FmuComponent | Fmu3Component:
     """The component of ``role``: :class:`FmuComponent` for an FMI 2.0 FMU, the FMI 3.0 one
     (:class:`~astsmc_harness.fmu3.Fmu3Component`) for an FMI 3.0 FMU."""
     md = read_model_description(str(fmu_path), validate=False) if Path(fmu_path).is_file() else None
     if md is not None and str(md.fmiVersion).startswith("3."):
-        from .fmu3 import Fmu3Component
+        from .fmu3 import Fmu3Component as Component3
 
-        return Fmu3Component(role, fmu_path, **kwargs)
+        return Component3(role, fmu_path, **kwargs)
     return FmuComponent(role, fmu_path, **kwargs)
 
 

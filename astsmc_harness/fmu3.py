@@ -16,8 +16,9 @@ import ctypes
 import shutil
 import tempfile
 from collections import deque
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from fmpy import extract
@@ -29,7 +30,7 @@ from .fmu import _OPEN, _STATUS_LABELS, ModelInfo
 _c_double_p = ctypes.POINTER(ctypes.c_double)
 
 #: The FMI 3 getter and setter of each FMI 2 type name, with its C type.
-_ACCESS = {
+_ACCESS: dict[str, tuple[str, str, Any]] = {
     "Real": ("fmi3GetFloat64", "fmi3SetFloat64", ctypes.c_double),
     "Integer": ("fmi3GetInt32", "fmi3SetInt32", ctypes.c_int32),
     "Enumeration": ("fmi3GetInt64", "fmi3SetInt64", ctypes.c_int64),
@@ -43,15 +44,23 @@ class Fmu3Component(ModelInfo):
     experiment's times for :meth:`enter_initialization` (``fmi3EnterInitializationMode`` takes
     them)."""
 
-    def __init__(self, role: str, fmu_path: str | Path, instance_name: str | None = None,
-                 logging_on: bool = False, echo_log: bool = False, renames: Mapping[str, str] | None = None):
+    def __init__(
+        self,
+        role: str,
+        fmu_path: str | Path,
+        instance_name: str | None = None,
+        logging_on: bool = False,
+        echo_log: bool = False,
+        renames: Mapping[str, str] | None = None,
+    ):
         self.unzipdir: Path | None = None
         self.slave: FMU3Slave | None = None
         self._instantiated = False
         super().__init__(role, fmu_path, renames)
         if self.fmi_major != 3:
-            raise FmuCallError(role, self.model, "read_model_description", None, None,
-                               [f"{self.path} is not an FMI 3.0 FMU"])
+            raise FmuCallError(
+                role, self.model, "read_model_description", None, None, [f"{self.path} is not an FMI 3.0 FMU"]
+            )
         md = self.model_description
         self.log: deque[str] = deque(maxlen=40)
         self.warnings = 0
@@ -76,8 +85,9 @@ class Fmu3Component(ModelInfo):
             try:
                 self.slave.instantiate(loggingOn=logging_on, eventModeUsed=False, logMessage=on_log)
             except Exception as exc:
-                raise FmuCallError(role, self.model, "fmi3InstantiateCoSimulation", None, None,
-                                   list(self.log) + [str(exc)]) from None
+                raise FmuCallError(
+                    role, self.model, "fmi3InstantiateCoSimulation", None, None, list(self.log) + [str(exc)]
+                ) from None
             self._instantiated = True
             fn = self.slave._functions
             self._c = self.slave.component
@@ -113,8 +123,14 @@ class Fmu3Component(ModelInfo):
         except Exception as exc:
             status = getattr(exc, "status", None)
             name = getattr(exc, "function", function)
-            raise FmuCallError(self.role, self.model, name, status, self.time,
-                               list(self.log) + ([] if status is not None else [str(exc)])) from None
+            raise FmuCallError(
+                self.role,
+                self.model,
+                name,
+                status,
+                self.time,
+                list(self.log) + ([] if status is not None else [str(exc)]),
+            ) from None
 
     # ----- life cycle -------------------------------------------------------------------------
 
@@ -220,11 +236,15 @@ class Fmu3Component(ModelInfo):
             if e.type != "Real":
                 raise ScenarioError(f"{self.described(names[i])}: only Real values are exchanged")
             run = [self.variables[n] for n in names[i : i + e.size]]
-            if e.index != 0 or len(run) < e.size or any(r.valueReference != e.valueReference or r.index != k
-                                                        for k, r in enumerate(run)):
+            if (
+                e.index != 0
+                or len(run) < e.size
+                or any(r.valueReference != e.valueReference or r.index != k for k, r in enumerate(run))
+            ):
                 raise ScenarioError(
                     f"{self.role} ({self.model}): {what} {names[i]} alone; an FMI 3.0 FMU reads and writes "
-                    f"the array {e.variable.name} whole: connect all its {e.size} elements, in order")
+                    f"the array {e.variable.name} whole: connect all its {e.size} elements, in order"
+                )
             vrs.append(e.valueReference)
             i += e.size
         return vrs
@@ -243,7 +263,7 @@ class Fmu3Component(ModelInfo):
             if status:
                 check(status, "fmi3GetFloat64")
 
-        read.keep = (vr, out)
+        read.keep = (vr, out)  # type: ignore[attr-defined]  # the buffers live as long as the closure
         return read
 
     def real_writer(self, names: Sequence[str], src: np.ndarray):
@@ -260,7 +280,7 @@ class Fmu3Component(ModelInfo):
             if status:
                 check(status, "fmi3SetFloat64")
 
-        write.keep = (vr, src)
+        write.keep = (vr, src)  # type: ignore[attr-defined]  # the buffers live as long as the closure
         return write
 
     def stepper(self):

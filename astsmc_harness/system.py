@@ -47,7 +47,7 @@ import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -57,6 +57,9 @@ from .paths import FMU_FILES, canonical_role, fmu_paths
 from .progress import Progress
 from .results import SimulationResult
 from .scenario import Experiment, ParamSet, parse_connect
+
+if TYPE_CHECKING:
+    from .fmu3 import Fmu3Component
 
 ROLES = tuple(FMU_FILES)  # ("Trajectory", "Controller", "Plant")
 #: The order in which inputs are fed, per role (Gauss–Seidel: trajectory, controller, plant).
@@ -270,7 +273,7 @@ class ClosedLoop:
         #: role -> {FMU's name: harness name}, from ``connect`` (see :func:`~astsmc_harness.scenario.parse_connect`)
         self.renames = parse_connect(connect or {}, "connect")
         self.held_inputs = tuple(held_inputs)
-        self.components: dict[str, FmuComponent] = {}
+        self.components: dict[str, FmuComponent | Fmu3Component] = {}
         try:
             for role in ROLES:
                 self.components[role] = open_component(
