@@ -11,7 +11,11 @@
 //! - (c) the same update with the pure-Rust models and laws, no FMI;
 //! - (d) the 20 s closed loop of scenario 5.2 at 1 ms (20 000 steps) with the three FMUs, per
 //!   controller law, in the harness's Gauss–Seidel order, against the pure-Rust loop, and the
-//!   plant's share of each.
+//!   plant's share of each;
+//! - (e) the FMI 3 face next to the FMI 2 one: one controller step per law through the FMI 3
+//!   API (`dist/fmi3/`: `fmi3SetFloat64` of the five input arrays, `fmi3DoStep`,
+//!   `fmi3GetFloat64` of the output arrays) beside its FMI 2 step (a), and the trivial-model
+//!   floor through both faces (Feedthrough, 10 values set and 10 read), as ratios FMI 3 / FMI 2.
 //!
 //! Inputs are not synthetic: every replay feeds the inputs the model sees in the pure-Rust
 //! closed loop of 5.2 (its recorded torques for the plant, its measurements and references for
@@ -28,6 +32,7 @@
 //!     cargo bench --bench fmu_step -- --quick            # fewer rounds
 //!     cargo bench --bench fmu_step -- --json out.json    # also write the figures as JSON
 //!     cargo bench --bench fmu_step -- --only loop        # only (d) (or: --only step)
+//!     cargo bench --bench fmu_step -- --only fmi3        # only (e)
 //!     cargo bench --bench fmu_step -- --profile "(a) SlidingModeController ASTSMC"
 //!                                     # only that case, 5 s, e.g. under `perf record`
 
@@ -48,6 +53,8 @@ use astsmc_testkit::timing::time_ns;
 use astsmc_testkit::{import, model, names, reals as vrs, shared_lib, vr_of};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi3::import::Fmi3Import;
+use fmi::fmi3::{CoSimulation as _, Common as _, Fmi3Model, GetSet as _};
 use nalgebra::Vector2;
 
 const H: f64 = 1e-3;
@@ -64,6 +71,7 @@ struct Options {
     json: Option<PathBuf>,
     steps: bool,
     loops: bool,
+    fmi3: bool,
     /// Only run the step case whose name contains this, for about 5 s (for `perf record`).
     profile: Option<String>,
 }
@@ -75,6 +83,7 @@ fn options() -> Options {
         json: None,
         steps: true,
         loops: true,
+        fmi3: true,
         profile: None,
     };
     let mut args = std::env::args().skip(1);
@@ -93,12 +102,14 @@ fn options() -> Options {
             "--profile" => {
                 o.profile = Some(args.next().expect("--profile CASE"));
                 o.loops = false;
+                o.fmi3 = false;
             }
             "--json" => o.json = Some(args.next().expect("--json FILE").into()),
             "--only" => match args.next().as_deref() {
-                Some("step") => o.loops = false,
-                Some("loop") => o.steps = false,
-                other => panic!("--only step|loop, got {other:?}"),
+                Some("step") => (o.loops, o.fmi3) = (false, false),
+                Some("loop") => (o.steps, o.fmi3) = (false, false),
+                Some("fmi3") => (o.steps, o.loops) = (false, false),
+                other => panic!("--only step|loop|fmi3, got {other:?}"),
             },
             // `cargo bench` passes --bench; criterion-style filters are not used here.
             _ => {}
@@ -142,6 +153,131 @@ fn feedthrough_fmu(shipped: &Fmi2Import, shipped_id: &str) -> (TempDir, PathBuf)
         String::from_utf8_lossy(&out.stderr)
     );
     (dir, fmu)
+}
+
+/// The FMI 3 `Feedthrough.fmu`, packaged as [`feedthrough_fmu`] packages the FMI 2 one.
+fn feedthrough_fmu3(dir: &TempDir, bin: &std::path::Path) -> PathBuf {
+    let xml =
+        astsmc_fmu::fmi::xml3::model_description3(&model("Feedthrough").info()).expect("xml3");
+    let stage = dir.0.join("Feedthrough3");
+    std::fs::create_dir_all(stage.join("binaries/x86_64-linux")).expect("temp dir");
+    std::fs::write(stage.join("modelDescription.xml"), xml).expect("modelDescription.xml");
+    std::fs::copy(bin, stage.join("binaries/x86_64-linux/Feedthrough.so")).expect("the binary");
+    let fmu = dir.0.join("Feedthrough3.fmu");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fmu-meta"))
+        .arg("package")
+        .args([&stage, &fmu])
+        .output()
+        .expect("run fmu-meta package");
+    assert!(
+        out.status.success(),
+        "fmu-meta package: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    fmu
+}
+
+/// (e): an FMI 3 instance stepped as [`FmuStep`] steps an FMI 2 one: the input arrays set
+/// whole, a step, the output arrays read whole.
+struct Fmu3Step {
+    inst: fmi::fmi3::instance::InstanceCS,
+    /// The extracted FMU (dropped after the instance).
+    _imp: Fmi3Import,
+    int64s: Vec<(u32, i64)>,
+    ins: Vec<u32>,
+    outs: Vec<u32>,
+    /// Input values per step (`n_in` of them).
+    u: Vec<f64>,
+    n_in: usize,
+    y: Vec<f64>,
+    k: usize,
+    t: f64,
+}
+
+impl Fmu3Step {
+    fn new(
+        imp: Fmi3Import,
+        int64s: Vec<(u32, i64)>,
+        ins: Vec<u32>,
+        outs: Vec<u32>,
+        n_out: usize,
+        u: Vec<f64>,
+    ) -> Self {
+        let inst = imp
+            .instantiate_cs("fmi3-bench", false, false, false, false, &[])
+            .unwrap_or_else(|e| {
+                panic!("fmi3InstantiateCoSimulation failed ({e:?}); run ./build-fmu.sh")
+            });
+        let n_in = u.len() / N;
+        let mut s = Self {
+            _imp: imp,
+            inst,
+            int64s,
+            ins,
+            outs,
+            u,
+            n_in,
+            y: vec![0.0; n_out],
+            k: 0,
+            t: 0.0,
+        };
+        s.init();
+        s
+    }
+
+    fn init(&mut self) {
+        let i = &mut self.inst;
+        for &(vr, v) in &self.int64s {
+            i.set_int64(&[vr], &[v]).expect("set parameter");
+        }
+        i.enter_initialization_mode(None, 0.0, None)
+            .expect("enter init");
+        i.exit_initialization_mode().expect("exit init");
+    }
+}
+
+impl Case for Fmu3Step {
+    fn left(&self) -> usize {
+        N - self.k
+    }
+    fn restart(&mut self) {
+        self.inst.reset().expect("reset");
+        self.init();
+        self.k = 0;
+        self.t = 0.0;
+    }
+    fn run(&mut self, n: usize) {
+        let m = self.n_in;
+        let (mut ev, mut term, mut early, mut last) = (false, false, false, 0.0);
+        for _ in 0..n {
+            if m > 0 {
+                let u = &self.u[self.k * m..(self.k + 1) * m];
+                self.inst.set_float64(&self.ins, u).expect("fmi3SetFloat64");
+            }
+            self.inst
+                .do_step(self.t, H, true, &mut ev, &mut term, &mut early, &mut last)
+                .expect("fmi3DoStep");
+            self.inst
+                .get_float64(&self.outs, &mut self.y)
+                .expect("fmi3GetFloat64");
+            black_box(&self.y);
+            self.t += H;
+            self.k += 1;
+        }
+    }
+}
+
+/// The FMI 3 Float64 variables of causality `c`: value references and number of values.
+fn float64s3(m: &astsmc_testkit::ModelEntry, c: Causality) -> (Vec<u32>, usize) {
+    let l = astsmc_testkit::layout3(m);
+    let v: Vec<_> = l
+        .with_causality(c)
+        .filter(|v| v.decl.ty == astsmc_fmu::fmi::model::VarType::Real)
+        .collect();
+    (
+        v.iter().map(|v| v.vr).collect(),
+        v.iter().map(|v| v.count).sum(),
+    )
 }
 
 /// One instance with the settings applied at each (re)start.
@@ -919,6 +1055,99 @@ fn main() {
         json.push_str(&rows.join(",\n"));
         json.push('\n');
         json.push_str("  ],\n");
+    }
+
+    if opt.fmi3 {
+        let mut cases: Vec<(String, Box<dyn Case>)> = Vec::new();
+        let smc_ins = vrs(mc, Causality::Input);
+        let smc_outs = vrs(mc, Causality::Output);
+        let (ins3, n_in3) = float64s3(mc, Causality::Input);
+        let (outs3, n_out3) = float64s3(mc, Causality::Output);
+        assert_eq!(
+            (n_in3, n_out3),
+            (smc_ins.len(), smc_outs.len()),
+            "the same values through both faces"
+        );
+        let law2 = vr_of(mc, "controller");
+        let law3 = astsmc_testkit::vr3_of(mc, "controller");
+        let mut pairs = Vec::new();
+        for (law, rec) in &recorded {
+            let value = sliding_mode_controller::CONTROLLER
+                .value_of(law.name())
+                .unwrap();
+            // The FMI 2 names of the inputs are in the order of the FMI 3 arrays' values.
+            let u = rec.table(&names(mc, &smc_ins));
+            cases.push((
+                format!("(a) SlidingModeController {} FMI 2", law.name()),
+                Box::new(FmuStep::new(
+                    Fmu::new(&imps[1], law.name(), vec![(law2, value)]),
+                    smc_ins.clone(),
+                    smc_outs.clone(),
+                    u.clone(),
+                )),
+            ));
+            cases.push((
+                format!("(e) SlidingModeController {} FMI 3", law.name()),
+                Box::new(Fmu3Step::new(
+                    astsmc_testkit::import3("SlidingModeController"),
+                    vec![(law3, i64::from(value))],
+                    ins3.clone(),
+                    outs3.clone(),
+                    n_out3,
+                    u,
+                )),
+            ));
+            pairs.push((law.name().to_string(), cases.len() - 2, cases.len() - 1));
+        }
+        // The floor through both faces: Feedthrough's 10 inputs set, its 10 outputs read.
+        let ft_u: Vec<f64> = (0..N * 10).map(|i| (i % 97) as f64 * 1e-3).collect();
+        cases.push((
+            "(b) Feedthrough 10/10 FMI 2".into(),
+            Box::new(FmuStep::new(
+                Fmu::new(&ft, "ft2", vec![]),
+                vrs(mf, Causality::Input),
+                vrs(mf, Causality::Output),
+                ft_u.clone(),
+            )),
+        ));
+        let ft_so = astsmc_testkit::dist::shared_lib(&ft, "Feedthrough");
+        let ft3: Fmi3Import = astsmc_testkit::dist3::import3_path(&feedthrough_fmu3(&_tmp, &ft_so));
+        let (fi, _) = float64s3(mf, Causality::Input);
+        let (fo, fo_n) = float64s3(mf, Causality::Output);
+        cases.push((
+            "(b) Feedthrough 10/10 FMI 3".into(),
+            Box::new(Fmu3Step::new(ft3, vec![], fi, fo, fo_n, ft_u)),
+        ));
+        pairs.push(("Feedthrough floor".into(), cases.len() - 2, cases.len() - 1));
+        let lockstep: Vec<Vec<usize>> = pairs.iter().map(|(_, a, b)| vec![*a, *b]).collect();
+        let ns = measure(&mut cases, opt.rounds, &lockstep);
+        println!(
+            "\n(e) FMI 3 next to FMI 2: one step (h = 1 ms), ns, median of {} interleaved rounds; ratio: median of the per-round FMI 3 / FMI 2 [interquartile range]; goal <= 1",
+            opt.rounds
+        );
+        println!(
+            "  {:<36} {:>10} {:>10} {:>18}",
+            "", "FMI 2 ns", "FMI 3 ns", "FMI 3 / FMI 2"
+        );
+        json.push_str("  \"fmi3\": [\n");
+        let mut rows = Vec::new();
+        for (label, a, b) in &pairs {
+            let r: Vec<f64> = (0..opt.rounds).map(|k| ns[*b][k] / ns[*a][k]).collect();
+            let (q1, mr, q3) = (quantile(&r, 0.25), median(&r), quantile(&r, 0.75));
+            println!(
+                "  {label:<36} {:>10.1} {:>10.1} {mr:>8.3} [{q1:.3}-{q3:.3}] {}",
+                median(&ns[*a]),
+                median(&ns[*b]),
+                if mr <= 1.0 { "met" } else { "NOT" }
+            );
+            rows.push(format!(
+                "    {{\"case\": \"{label}\", \"fmi2_ns\": {:.2}, \"fmi3_ns\": {:.2}, \"fmi3_over_fmi2\": {mr:.4}, \"q1\": {q1:.4}, \"q3\": {q3:.4}}}",
+                median(&ns[*a]),
+                median(&ns[*b])
+            ));
+        }
+        json.push_str(&rows.join(",\n"));
+        json.push_str("\n  ],\n");
     }
 
     if opt.loops {

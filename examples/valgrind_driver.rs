@@ -126,4 +126,8 @@ fn main() {
         args[1],
         calls.count()
     );
+    // The library stays loaded until the process ends, as in an importer: what its statics
+    // hold for the process (each model's GUID, computed once) is then reachable at exit, not
+    // lost by dlclose.
+    std::mem::forget(api);
 }

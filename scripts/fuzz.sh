@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Fuzzes with cargo fuzz (libFuzzer + AddressSanitizer), three targets (fuzz/):
+# Fuzzes with cargo fuzz (libFuzzer + AddressSanitizer), four targets (fuzz/):
 #   call_sequences     random call sequences with random arguments through the C API
+#   call_sequences3    the same through the FMI 3 C API
 #   deserialize_state  random bytes into fmi2DeSerializeFMUstate, then set state and step
 #   robot_description  random text into the URDF and DH parsers, accepted ones through the dynamics
 #
@@ -57,7 +58,7 @@ echo "==> cargo fuzz build"
 echo "    built in $(( $(date +%s) - start )) s"
 
 fail=0
-for target in call_sequences deserialize_state robot_description; do
+for target in call_sequences call_sequences3 deserialize_state robot_description; do
     # A target without committed seeds gets an empty folder (libFuzzer needs it to exist).
     mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target" "fuzz/seeds/$target"
     log=$(mktemp)

@@ -1,5 +1,7 @@
 //! Zero heap allocations per communication step: `fmi2SetReal`, `fmi2DoStep` and
-//! `fmi2GetReal` allocate nothing in steady state, for every model and every controller law.
+//! `fmi2GetReal` allocate nothing in steady state, for every model and every controller law;
+//! nor do their FMI 3 twins (`fmi3SetFloat64`, `fmi3DoStep`, `fmi3GetFloat64`), and nor does
+//! the controller's clocked path (clock activation, `fmi3UpdateDiscreteStates`, mode changes).
 //!
 //! The exported C functions of `astsmc_fmu::fmi::ffi` are called in-process (the crate is also
 //! an rlib), so this binary's `#[global_allocator]` sees every allocation the layer and the
@@ -310,4 +312,229 @@ fn a_tunable_gain_changed_between_steps_allocates_nothing() {
         }
     }
     assert_eq!(total, 0, "allocations while changing k1[1] every step");
+}
+
+// ----- the FMI 3 face ----------------------------------------------------------------------
+
+/// The same counts through the FMI 3 functions: `fmi3SetFloat64`, `fmi3DoStep` and
+/// `fmi3GetFloat64` on whole arrays, and the controller's clocked path (`fmi3SetClock`,
+/// `fmi3UpdateDiscreteStates`, `fmi3EnterStepMode`, `fmi3EnterEventMode`).
+mod fmi3 {
+    use super::*;
+    use astsmc_fmu::fmi::ffi3::{
+        fmi3DoStep, fmi3EnterEventMode, fmi3EnterInitializationMode, fmi3EnterStepMode,
+        fmi3ExitInitializationMode, fmi3FreeInstance, fmi3GetFloat64, fmi3SetClock, fmi3SetFloat64,
+        fmi3SetInt64, fmi3UpdateDiscreteStates,
+    };
+    use astsmc_fmu::fmi3InstantiateCoSimulation;
+    use astsmc_testkit::{layout3, vr3_of};
+    use fmi_sys::fmi3::*;
+
+    const OK3: fmi3Status = fmi3Status_fmi3OK;
+
+    /// Counts the call on the calling thread (FMI 3's logger is not variadic).
+    unsafe extern "C" fn count(
+        _: fmi3InstanceEnvironment,
+        _: fmi3Status,
+        _: fmi3String,
+        _: fmi3String,
+    ) {
+        let _ = LOGGED.try_with(|n| n.set(n.get() + 1));
+    }
+
+    pub struct Inst3 {
+        pub c: fmi3Instance,
+    }
+
+    impl Inst3 {
+        /// An initialized instance (logging off) with enumerations `ints` and Float64 arrays
+        /// `reals` (whole) set before initialization.
+        pub fn new(
+            m: &ModelEntry,
+            clocked: bool,
+            ints: &[(&str, i64)],
+            reals: &[(&str, &[f64])],
+        ) -> Inst3 {
+            let name = CString::new(format!("{}-zero-alloc-3", m.identifier)).unwrap();
+            let token = CString::new(m.guid()).unwrap();
+            let c = fmi3InstantiateCoSimulation(
+                name.as_ptr(),
+                token.as_ptr(),
+                c"/nonexistent/".as_ptr(),
+                false,
+                false,
+                clocked,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                Some(count),
+                None,
+            );
+            assert!(
+                !c.is_null(),
+                "{}: fmi3InstantiateCoSimulation failed",
+                m.identifier
+            );
+            for &(n, v) in ints {
+                assert_eq!(fmi3SetInt64(c, &vr3_of(m, n), 1, &v, 1), OK3, "{n} = {v}");
+            }
+            for &(n, v) in reals {
+                assert_eq!(
+                    fmi3SetFloat64(c, &vr3_of(m, n), 1, v.as_ptr(), v.len()),
+                    OK3,
+                    "{n}"
+                );
+            }
+            assert_eq!(
+                fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0),
+                OK3
+            );
+            assert_eq!(fmi3ExitInitializationMode(c), OK3);
+            Inst3 { c }
+        }
+    }
+
+    impl Drop for Inst3 {
+        fn drop(&mut self) {
+            fmi3FreeInstance(self.c);
+        }
+    }
+
+    /// The Float64 variables of `causality` (value references, number of values).
+    fn float64s(m: &ModelEntry, causality: Causality) -> (Vec<u32>, usize) {
+        let l = layout3(m);
+        let vars: Vec<_> = l
+            .with_causality(causality)
+            .filter(|v| v.decl.ty == astsmc_fmu::fmi::model::VarType::Real)
+            .collect();
+        (
+            vars.iter().map(|v| v.vr).collect(),
+            vars.iter().map(|v| v.count).sum(),
+        )
+    }
+
+    /// `count_steps` through the FMI 3 functions; with `clock`, the sample at each step is
+    /// taken by the clock in Event Mode before the step.
+    pub fn count_steps3(
+        inst: &Inst3,
+        m: &ModelEntry,
+        clock: Option<u32>,
+        input: impl Fn(usize, f64) -> f64,
+    ) -> Counts {
+        let (ins, n_in) = float64s(m, Causality::Input);
+        let (outs, n_out) = float64s(m, Causality::Output);
+        let mut u = vec![0.0; n_in];
+        let mut y = vec![0.0; n_out];
+        let mut counts = Counts::default();
+        let logged = LOGGED.with(Cell::get);
+        let (mut ev, mut term, mut early, mut last) = (false, false, false, 0.0);
+        let mut flags = [false; 5];
+        let mut next = 0.0;
+        for k in 0..WARMUP + MEASURED {
+            let t = k as f64 * H;
+            for (i, x) in u.iter_mut().enumerate() {
+                *x = input(i, t);
+            }
+            let (a, s1) = allocations_in(|| {
+                let tick = clock.map_or(OK3, |vr| fmi3SetClock(inst.c, &vr, 1, &true));
+                match ins.is_empty() {
+                    true => tick,
+                    false => tick.max(fmi3SetFloat64(
+                        inst.c,
+                        ins.as_ptr(),
+                        ins.len(),
+                        u.as_ptr(),
+                        n_in,
+                    )),
+                }
+            });
+            let (c, s3) = allocations_in(|| {
+                fmi3GetFloat64(inst.c, outs.as_ptr(), outs.len(), y.as_mut_ptr(), n_out)
+            });
+            let (b, s2) = allocations_in(|| {
+                let [f0, f1, f2, f3, f4] = &mut flags;
+                let before = match clock {
+                    Some(_) => fmi3UpdateDiscreteStates(inst.c, f0, f1, f2, f3, f4, &mut next)
+                        .max(fmi3EnterStepMode(inst.c)),
+                    None => OK3,
+                };
+                let s = fmi3DoStep(
+                    inst.c, t, H, true, &mut ev, &mut term, &mut early, &mut last,
+                );
+                let after = clock.map_or(OK3, |_| fmi3EnterEventMode(inst.c));
+                before.max(s).max(after)
+            });
+            assert_eq!(
+                (s1, s2, s3),
+                (OK3, OK3, OK3),
+                "{}: step {k} at t = {t}",
+                m.identifier
+            );
+            if k >= WARMUP {
+                counts.set_real += a;
+                counts.do_step += b;
+                counts.get_real += c;
+            }
+        }
+        assert!(y.iter().all(|x| x.is_finite()), "{}: {y:?}", m.identifier);
+        assert_eq!(
+            LOGGED.with(Cell::get),
+            logged,
+            "{}: the logger was called on the hot path",
+            m.identifier
+        );
+        counts
+    }
+}
+
+fn assert_none3(what: &str, c: Counts) {
+    assert_eq!(
+        c,
+        Counts::default(),
+        "{what}: allocations over {MEASURED} steady-state steps"
+    );
+    println!("{what}: 0 allocations in {MEASURED} x (fmi3SetFloat64, fmi3DoStep, fmi3GetFloat64)");
+}
+
+#[test]
+fn every_model_steps_without_allocating_through_fmi3() {
+    for id in ["JointTrajectory", "TwoLinkArm", "Feedthrough"] {
+        let m = model(id);
+        let inst = fmi3::Inst3::new(m, false, &[], &[]);
+        assert_none3(
+            &format!("{id} (FMI 3)"),
+            fmi3::count_steps3(&inst, m, None, |i, t| 0.1 * (i as f64 + t).sin()),
+        );
+    }
+}
+
+#[test]
+fn the_controller_steps_without_allocating_through_fmi3_clocked_or_not() {
+    let m = model("SlidingModeController");
+    let input = |i: usize, t: f64| 0.3 * (0.2 * t + i as f64).cos() + 0.05 * (7.0 * t).sin();
+    let clock = astsmc_testkit::layout3(m).clock.unwrap().vr;
+    for (law, name) in [
+        (1, "ASTSMC"),
+        (2, "ASTSMCSC"),
+        (3, "ANFTSMC"),
+        (4, "ANSMC"),
+        (5, "CTC_PD"),
+    ] {
+        for clocked in [false, true] {
+            let inst = fmi3::Inst3::new(
+                m,
+                clocked,
+                &[("controller", law)],
+                &[("tau_max", &[5.0, 5.0]), ("tau_min", &[-5.0, -5.0])],
+            );
+            assert_none3(
+                &format!(
+                    "SlidingModeController {name} (FMI 3{})",
+                    if clocked { ", clocked" } else { "" }
+                ),
+                fmi3::count_steps3(&inst, m, clocked.then_some(clock), input),
+            );
+        }
+    }
 }

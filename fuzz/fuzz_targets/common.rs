@@ -4,7 +4,7 @@
 
 use std::sync::OnceLock;
 
-use astsmc_testkit::{LogCall, Receiver, Sink};
+use astsmc_testkit::{LogCall, Receiver, Sink, logger3};
 use fmi_sys::fmi2::*;
 
 /// Aborts (a finding) if the FMU logs with a format other than "%s", or logs a caught panic:
@@ -43,6 +43,35 @@ pub fn callbacks() -> &'static fmi2CallbackFunctions {
     &SHARED
         .get_or_init(|| Shared(Box::leak(Sink::new(Strict)).callbacks()))
         .0
+}
+
+/// The FMI 3 logger's contract: a category and a text every time, never a caught panic (FMI 3
+/// passes the message formatted: there is no format to check).
+struct Strict3;
+
+impl Receiver for Strict3 {
+    fn receive(&self, call: &LogCall) {
+        let (Some(_), Some(text)) = (call.category, call.message) else {
+            eprintln!("logMessage called without a category or text");
+            std::process::abort();
+        };
+        let t = text.to_string_lossy();
+        if t.contains("panic") {
+            eprintln!("the layer caught a panic: {t}");
+            std::process::abort();
+        }
+    }
+}
+
+/// The FMI 3 logger and its environment (a leaked `Sink<Strict3>`, one for the process).
+pub fn logger3_env() -> (
+    fmi_sys::fmi3::fmi3LogMessageCallback,
+    fmi_sys::fmi3::fmi3InstanceEnvironment,
+) {
+    struct Env(usize);
+    static ENV: OnceLock<Env> = OnceLock::new();
+    let env = ENV.get_or_init(|| Env(Box::leak(Sink::new(Strict3)) as *const _ as usize));
+    (logger3::<Strict3>(), env.0 as fmi_sys::fmi3::fmi3InstanceEnvironment)
 }
 
 /// Reads the fuzz input front to back; past its end everything is zero.

@@ -68,7 +68,22 @@ pub(super) fn check_settable(
 
 /// Whether `x`, of the variable's own type, may be stored into variable `vr` now, and why not.
 pub(super) fn check_value(vr: u32, d: &ScalarVariable, x: f64, phase: SetPhase) -> Outcome {
-    if !d.settable_in(phase) {
+    check_settable_now(vr, d, phase)?;
+    check_element(vr, d, x)
+}
+
+/// Whether variable `vr` may be set now (whatever the value), and why not.
+#[inline(always)]
+pub(super) fn check_settable_now(vr: u32, d: &ScalarVariable, phase: SetPhase) -> Outcome {
+    match d.settable_in(phase) {
+        true => Ok(()),
+        false => Err(not_settable(vr, d, phase)),
+    }
+}
+
+#[cold]
+fn not_settable(vr: u32, d: &ScalarVariable, phase: SetPhase) -> String {
+    {
         let why = match (d.causality, phase) {
             (Causality::Output | Causality::Local, _) => "it is an output".to_string(),
             (_, SetPhase::StepComplete) => format!(
@@ -78,16 +93,31 @@ pub(super) fn check_value(vr: u32, d: &ScalarVariable, x: f64, phase: SetPhase) 
             .to_lowercase(),
             _ => "its variability forbids it".to_string(),
         };
-        return Err(format!(
-            "cannot set value reference {vr} ({}): {why}",
-            d.name
-        ));
+        format!("cannot set value reference {vr} ({}): {why}", d.name)
     }
+}
+
+/// Whether `x` is a value variable `vr` may hold (finite, an item, within its bounds).
+#[inline(always)]
+pub(super) fn check_element(vr: u32, d: &ScalarVariable, x: f64) -> Outcome {
+    let item = match d.ty {
+        VarType::Enumeration(e) => x >= 1.0 && x <= e.items.len() as f64,
+        _ => true,
+    };
+    let bounded = !(d.min.is_some_and(|m| x < m) || d.max.is_some_and(|m| x > m));
+    match x.is_finite() && item && bounded {
+        true => Ok(()),
+        false => Err(bad_element(vr, d, x)),
+    }
+}
+
+#[cold]
+fn bad_element(vr: u32, d: &ScalarVariable, x: f64) -> String {
     if !x.is_finite() {
-        return Err(format!(
+        return format!(
             "value {x} for value reference {vr} ({}) is not finite; the value is unchanged",
             d.name
-        ));
+        );
     }
     if let VarType::Enumeration(e) = d.ty
         && (x < 1.0 || x > e.items.len() as f64)
@@ -98,20 +128,17 @@ pub(super) fn check_value(vr: u32, d: &ScalarVariable, x: f64, phase: SetPhase) 
             .enumerate()
             .map(|(i, (n, _))| format!("{} = {n}", i + 1))
             .collect();
-        return Err(format!(
+        return format!(
             "value {x} for {} is not an item of {} ({})",
             d.name,
             e.name,
             items.join(", ")
-        ));
+        );
     }
-    if d.min.is_some_and(|m| x < m) || d.max.is_some_and(|m| x > m) {
-        return Err(format!(
-            "value {x} for {} is outside [{}, {}]",
-            d.name,
-            d.min.map_or("-inf".into(), |m| m.to_string()),
-            d.max.map_or("inf".into(), |m| m.to_string())
-        ));
-    }
-    Ok(())
+    format!(
+        "value {x} for {} is outside [{}, {}]",
+        d.name,
+        d.min.map_or("-inf".into(), |m| m.to_string()),
+        d.max.map_or("inf".into(), |m| m.to_string())
+    )
 }

@@ -196,6 +196,16 @@ unsafe fn put<T>(p: *mut T, x: T, what: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// The reason for the first NULL output argument among `args` (flag, name).
+#[cold]
+fn null_output(args: &[(bool, &str)]) -> String {
+    let name = args
+        .iter()
+        .find(|(null, _)| *null)
+        .map_or("an output", |(_, n)| n);
+    format!("{name} is NULL")
+}
+
 /// The snapshot behind an `fmi3FMUState`, if it looks like one of ours.
 ///
 /// # Safety
@@ -1357,27 +1367,28 @@ pub extern "C" fn fmi3DoStep(
         inst.log_call(Call3::DoStep, || {
             format!("currentCommunicationPoint={currentCommunicationPoint}, communicationStepSize={communicationStepSize}")
         });
-        for (p, what) in [
-            (eventHandlingNeeded, "eventHandlingNeeded"),
-            (terminateSimulation, "terminateSimulation"),
-            (earlyReturn, "earlyReturn"),
-        ] {
-            if p.is_null() {
-                return Err(format!("{what} is NULL"));
-            }
-        }
-        if lastSuccessfulTime.is_null() {
-            return Err("lastSuccessfulTime is NULL".into());
+        if eventHandlingNeeded.is_null()
+            || terminateSimulation.is_null()
+            || earlyReturn.is_null()
+            || lastSuccessfulTime.is_null()
+        {
+            return Err(null_output(&[
+                (eventHandlingNeeded.is_null(), "eventHandlingNeeded"),
+                (terminateSimulation.is_null(), "terminateSimulation"),
+                (earlyReturn.is_null(), "earlyReturn"),
+                (lastSuccessfulTime.is_null(), "lastSuccessfulTime"),
+            ]));
         }
         let o = inst.do_step3(currentCommunicationPoint, communicationStepSize)?;
         // SAFETY: each output pointer was checked non-null above; the importer passes
         // writable slots.
         unsafe {
-            put(eventHandlingNeeded, o.event_handling_needed, "")?;
-            put(terminateSimulation, o.terminate_simulation, "")?;
-            put(earlyReturn, o.early_return, "")?;
-            put(lastSuccessfulTime, o.last_successful_time, "")
+            eventHandlingNeeded.write(o.event_handling_needed);
+            terminateSimulation.write(o.terminate_simulation);
+            earlyReturn.write(o.early_return);
+            lastSuccessfulTime.write(o.last_successful_time);
         }
+        Ok(())
     })
 }
 

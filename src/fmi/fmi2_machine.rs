@@ -226,9 +226,12 @@ impl Face for Fmi2 {
         call.name()
     }
 
-    fn refusal(call: Call, state: MachineState) -> Option<String> {
-        (!call.allowed_in(state))
-            .then(|| format!("illegal call sequence: not allowed in state {state:?}"))
+    fn allowed(call: Call, state: MachineState) -> bool {
+        call.allowed_in(state)
+    }
+
+    fn refusal(_: Call, state: MachineState) -> String {
+        format!("illegal call sequence: not allowed in state {state:?}")
     }
 
     fn phase(state: MachineState) -> Phase {

@@ -31,10 +31,10 @@
 
 use std::borrow::Cow;
 
-use super::access::check_value;
+use super::access::{check_element, check_settable_now};
 use super::codec::{StateReader, StateWriter};
 use super::fmi3_machine::{Call3, State3};
-use super::fmi3_variables::{CLOCK_NAME, Clock3, Layout3, Named, Variable3, type_name3};
+use super::fmi3_variables::{CLOCK_NAME, Clock3, Layout3, Named, Variable3, code, type_name3};
 use super::host::ModelHost;
 use super::instance::{Face, Instance, Outcome, Phase};
 use super::logging::LogSink;
@@ -100,8 +100,12 @@ impl Face for Fmi3 {
         call.name()
     }
 
-    fn refusal(call: Call3, state: State3) -> Option<String> {
-        call.refusal(state)
+    fn allowed(call: Call3, state: State3) -> bool {
+        call.allowed_in(state)
+    }
+
+    fn refusal(call: Call3, state: State3) -> String {
+        call.refusal(state).unwrap_or_default()
     }
 
     fn phase(state: State3) -> Phase {
@@ -195,6 +199,17 @@ impl Type3 {
                 | (Type3::Int64, VarType::Enumeration(_))
                 | (Type3::Boolean, VarType::Boolean)
         )
+    }
+
+    /// The [`code`] of the variables of this type (none for an absent type).
+    fn code(self) -> u8 {
+        match self {
+            Type3::Float64 => code::REAL,
+            Type3::Int32 => code::INTEGER,
+            Type3::Int64 => code::ENUMERATION,
+            Type3::Boolean => code::BOOLEAN,
+            Type3::Absent(_) => u8::MAX,
+        }
     }
 
     pub fn name(self) -> &'static str {
@@ -502,8 +517,56 @@ impl Instance<Fmi3> {
 
     // ----- values -----------------------------------------------------------------------
 
-    /// The variable behind `vr` for a call of type `kind`, or why there is none.
-    fn variable3(&self, vr: u32, kind: Type3) -> Outcome<Access> {
+    /// The values behind `vr` for a call of type `kind` (whose [`code`] is `kc`): `count`
+    /// values from value index `first` (time: `first` is [`TIME`]), or `None` when the call
+    /// is refused ([`explain3`](Self::explain3) then says why). One indexed load in the usual
+    /// case. `clocked`: whether clocked variables are out of reach now.
+    #[inline(always)]
+    fn lookup3(&self, vr: u32, kc: u8, clocked: bool) -> Option<(usize, usize)> {
+        let s = self.face.layout.slot(vr)?;
+        if s.code == kc && !(s.clocked && clocked) {
+            Some((s.first as usize, s.count as usize))
+        } else if s.code == code::TIME && kc == code::REAL {
+            Some((TIME, 1))
+        } else {
+            None
+        }
+    }
+
+    /// Whether clocked variables cannot be accessed now (an importer in event mode, outside
+    /// Event Mode with the clock active, Initialization Mode, or before and after the run).
+    fn clocked_out_of_reach(&self) -> bool {
+        self.face.clocked()
+            && match self.state {
+                State3::StepMode => true,
+                State3::EventMode => !self.face.clock.is_some_and(|c| c.active),
+                _ => false,
+            }
+    }
+
+    /// The values of `vrs` for `kind`, each reference checked, with `n_values` their number
+    /// (`clocked`: [`clocked_out_of_reach`](Self::clocked_out_of_reach)).
+    fn check_n_values(&self, vrs: &[u32], kind: Type3, n_values: usize, clocked: bool) -> Outcome {
+        let kc = kind.code();
+        let mut n = 0;
+        for &vr in vrs {
+            match self.lookup3(vr, kc, clocked) {
+                Some((_, count)) => n += count,
+                None => return self.explain3(vr, kind),
+            }
+        }
+        if n != n_values {
+            return Err(format!(
+                "nValues = {n_values}, but the {} value references given hold {n} values",
+                vrs.len()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Why [`lookup3`](Self::lookup3) refused `vr` for `kind`: every check spelled out.
+    #[cold]
+    fn explain3(&self, vr: u32, kind: Type3) -> Outcome {
         match self.face.layout.named(vr) {
             Named::Variable(v) => {
                 if !kind.matches(v.decl.ty) {
@@ -516,10 +579,15 @@ impl Instance<Fmi3> {
                     ));
                 }
                 self.clocked_access(v)?;
-                Ok(Access::Values(*v))
+                Err(format!(
+                    "value reference {vr} ({}) cannot be accessed now",
+                    v.name()
+                ))
             }
             Named::Time => match kind {
-                Type3::Float64 => Ok(Access::Time),
+                Type3::Float64 => Err(format!(
+                    "value reference {vr} (time) cannot be accessed now"
+                )),
                 _ => Err(format!(
                     "value reference {vr} (time) is Float64, not {}",
                     kind.name()
@@ -556,29 +624,6 @@ impl Instance<Fmi3> {
         }
     }
 
-    /// The number of values `vrs` hold, for `kind`, checking each reference.
-    fn count_values(&self, vrs: &[u32], kind: Type3) -> Outcome<usize> {
-        let mut n = 0;
-        for &vr in vrs {
-            n += match self.variable3(vr, kind)? {
-                Access::Values(v) => v.count,
-                Access::Time => 1,
-            };
-        }
-        Ok(n)
-    }
-
-    fn check_n_values(&self, vrs: &[u32], kind: Type3, n_values: usize) -> Outcome {
-        let n = self.count_values(vrs, kind)?;
-        if n != n_values {
-            return Err(format!(
-                "nValues = {n_values}, but the {} value references given hold {n} values",
-                vrs.len()
-            ));
-        }
-        Ok(())
-    }
-
     /// Reads the values of `vrs` (arrays whole, in order), the i-th value to `write(i, x)`;
     /// `n_values` must be their number.
     pub fn get3(
@@ -588,28 +633,37 @@ impl Instance<Fmi3> {
         kind: Type3,
         mut write: impl FnMut(usize, f64),
     ) -> Outcome {
-        self.check_n_values(vrs, kind, n_values)?;
+        let (kc, clocked) = (kind.code(), self.clocked_out_of_reach());
         if vrs.is_empty() {
-            return Ok(());
+            return self.check_n_values(vrs, kind, n_values, clocked);
         }
+        // One pass checks and copies (on an error the values written are undefined, as the
+        // standard allows); the outputs are brought up to date first.
         self.refresh()?;
-        let values = self.host.values();
+        let values = self.host.values().as_slice();
         let mut i = 0;
         for &vr in vrs {
-            match self.variable3(vr, kind)? {
-                Access::Values(v) => {
-                    for k in v.range() {
-                        write(i, values.raw(k));
-                        i += 1;
-                    }
+            match self.lookup3(vr, kc, clocked) {
+                Some((_, count)) if i + count > n_values => {
+                    return self.check_n_values(vrs, kind, n_values, clocked);
                 }
-                Access::Time => {
+                Some((TIME, _)) => {
                     write(i, self.time);
                     i += 1;
                 }
+                Some((first, count)) => {
+                    for &x in &values[first..first + count] {
+                        write(i, x);
+                        i += 1;
+                    }
+                }
+                None => return self.explain3(vr, kind),
             }
         }
-        Ok(())
+        match i == n_values {
+            true => Ok(()),
+            false => self.check_n_values(vrs, kind, n_values, clocked),
+        }
     }
 
     /// Sets the values of `vrs` (arrays whole, in order), the i-th being `read(i)`; `n_values`
@@ -621,33 +675,45 @@ impl Instance<Fmi3> {
         kind: Type3,
         read: impl Fn(usize) -> f64,
     ) -> Outcome {
-        self.check_n_values(vrs, kind, n_values)?;
+        // One pass checks the references, their number of values and every value; nothing
+        // is stored unless all pass.
         let phase = self.set_phase();
+        let (kc, clocked) = (kind.code(), self.clocked_out_of_reach());
         let mut i = 0;
         for &vr in vrs {
-            match self.variable3(vr, kind)? {
-                Access::Values(v) => {
-                    for k in v.range() {
-                        check_value(vr, &self.variables[k], read(i), phase)?;
-                        i += 1;
-                    }
-                }
-                Access::Time => {
+            match self.lookup3(vr, kc, clocked) {
+                Some((TIME, _)) => {
                     return Err(format!(
                         "value reference {vr} is the independent variable time, which only \
                          fmi3DoStep advances"
                     ));
                 }
+                Some((first, count)) => {
+                    if i + count > n_values {
+                        return self.check_n_values(vrs, kind, n_values, clocked);
+                    }
+                    // The elements of an array share causality and variability: settable is
+                    // asked once per variable, each value is checked.
+                    check_settable_now(vr, &self.variables[first], phase)?;
+                    for d in &self.variables[first..first + count] {
+                        check_element(vr, d, read(i))?;
+                        i += 1;
+                    }
+                }
+                None => return self.explain3(vr, kind),
             }
         }
+        if i != n_values {
+            return self.check_n_values(vrs, kind, n_values, clocked);
+        }
+        let values = self.host.values_mut().as_mut_slice();
         let mut i = 0;
         for &vr in vrs {
-            if let Access::Values(v) = self.variable3(vr, kind)? {
-                let values = self.host.values_mut();
-                for k in v.range() {
-                    values.set_raw(k, read(i));
-                    i += 1;
-                }
+            let s = self.face.layout.slot(vr).expect("checked");
+            let first = s.first as usize;
+            for x in &mut values[first..first + s.count as usize] {
+                *x = read(i);
+                i += 1;
             }
         }
         if !vrs.is_empty() {
@@ -657,12 +723,8 @@ impl Instance<Fmi3> {
     }
 }
 
-/// What a value reference gives access to.
-#[derive(Clone, Copy)]
-enum Access {
-    Values(Variable3),
-    Time,
-}
+/// The `first` of the independent variable in [`Instance::lookup3`].
+const TIME: usize = usize::MAX;
 
 #[cfg(test)]
 mod tests {

@@ -80,6 +80,17 @@ mod mask {
     pub const NONE: u8 = 0;
 }
 
+/// [`Call3::allowed`] of every call, by its position in [`Call3::ALL`].
+const MASKS: [u8; Call3::ALL.len()] = {
+    let mut m = [0u8; Call3::ALL.len()];
+    let mut i = 0;
+    while i < m.len() {
+        m[i] = Call3::ALL[i].allowed();
+        i += 1;
+    }
+    m
+};
+
 /// Which interface type a function belongs to, when it is not Co-Simulation or common.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interface {
@@ -202,14 +213,15 @@ impl Call3 {
         }
     }
 
-    /// Whether the standard allows this call in `state`.
+    /// Whether the standard allows this call in `state` (a table lookup).
+    #[inline]
     pub fn allowed_in(self, state: State3) -> bool {
-        self.allowed() & state.bit() != 0
+        MASKS[self as usize] & state.bit() != 0
     }
 
     /// The states in which the standard allows this call of a Co-Simulation FMU without
     /// structural parameters (FMI 3.0, sections 2.3 and 4.2).
-    pub fn allowed(self) -> u8 {
+    pub const fn allowed(self) -> u8 {
         use Call3::*;
         use mask::*;
         match self {
@@ -374,6 +386,14 @@ mod tests {
                     call.name()
                 );
             }
+        }
+    }
+
+    #[test]
+    fn the_mask_table_is_indexed_by_the_calls_discriminant() {
+        for (i, c) in Call3::ALL.iter().enumerate() {
+            assert_eq!(*c as usize, i);
+            assert_eq!(MASKS[i], c.allowed());
         }
     }
 

@@ -55,6 +55,41 @@ pub struct Clock3 {
     pub period_index: usize,
 }
 
+/// Type codes of [`Slot3::code`]: a variable's type, or what else a value reference names.
+pub mod code {
+    pub const REAL: u8 = 0;
+    pub const INTEGER: u8 = 1;
+    pub const ENUMERATION: u8 = 2;
+    pub const BOOLEAN: u8 = 3;
+    /// An inner element of an array (FMI 3 addresses the array by its first element's).
+    pub const ELEMENT: u8 = 4;
+    pub const TIME: u8 = 5;
+    pub const CLOCK: u8 = 6;
+}
+
+/// The code of a declared type.
+pub const fn type_code(ty: VarType) -> u8 {
+    match ty {
+        VarType::Real => code::REAL,
+        VarType::Integer => code::INTEGER,
+        VarType::Enumeration(_) => code::ENUMERATION,
+        VarType::Boolean => code::BOOLEAN,
+    }
+}
+
+/// What one value reference names, packed for the lookup every get and set call makes (one
+/// index, no search); [`Layout3::named`] tells the rest when a call is refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Slot3 {
+    /// Value index of the variable's first value.
+    pub first: u32,
+    /// Its number of values.
+    pub count: u32,
+    /// [`code`]: the variable's type, or ELEMENT, TIME, CLOCK.
+    pub code: u8,
+    pub clocked: bool,
+}
+
 /// What a value reference names in the FMI 3 face.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Named<'a> {
@@ -75,6 +110,8 @@ pub struct Layout3 {
     pub clock: Option<Clock3>,
     /// For each value index, the position in `variables` of the variable holding it.
     owner: Vec<u32>,
+    /// By value reference: what it names.
+    slots: Vec<Slot3>,
 }
 
 impl Layout3 {
@@ -117,6 +154,31 @@ impl Layout3 {
             ));
         }
         let n = first as u32;
+        let mut slots = Vec::with_capacity(first + 2);
+        for v in &variables {
+            for k in 0..v.count {
+                slots.push(Slot3 {
+                    first: v.first as u32,
+                    count: v.count as u32,
+                    code: if k == 0 {
+                        type_code(v.decl.ty)
+                    } else {
+                        code::ELEMENT
+                    },
+                    clocked: v.clocked,
+                });
+            }
+        }
+        let other = |code| Slot3 {
+            first: n,
+            count: 1,
+            code,
+            clocked: false,
+        };
+        slots.push(other(code::TIME));
+        if period.is_some() {
+            slots.push(other(code::CLOCK));
+        }
         Ok(Self {
             variables,
             time_vr: n,
@@ -125,7 +187,14 @@ impl Layout3 {
                 period_index,
             }),
             owner,
+            slots,
         })
+    }
+
+    /// What value reference `vr` names, in short (see [`named`](Self::named)).
+    #[inline]
+    pub fn slot(&self, vr: u32) -> Option<Slot3> {
+        self.slots.get(vr as usize).copied()
     }
 
     /// What value reference `vr` names.
@@ -224,6 +293,25 @@ mod tests {
         assert!(matches!(l.named(7), Named::Clock(_)));
         assert_eq!(l.named(8), Named::Unknown);
         assert_eq!(l.owner_of(1).unwrap().name(), "q");
+        // The short lookup agrees with the long one.
+        for vr in 0..9 {
+            let s = l.slot(vr);
+            match l.named(vr) {
+                Named::Variable(v) => assert_eq!(
+                    s,
+                    Some(Slot3 {
+                        first: v.vr,
+                        count: v.count as u32,
+                        code: type_code(v.decl.ty),
+                        clocked: v.clocked
+                    })
+                ),
+                Named::Element(..) => assert_eq!(s.unwrap().code, code::ELEMENT),
+                Named::Time => assert_eq!(s.unwrap().code, code::TIME),
+                Named::Clock(_) => assert_eq!(s.unwrap().code, code::CLOCK),
+                Named::Unknown => assert_eq!(s, None),
+            }
+        }
         assert_eq!(description3(&VARIABLES[0]), "Angle of joint i");
     }
 

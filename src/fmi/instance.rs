@@ -71,8 +71,10 @@ pub trait Face: Sized + 'static {
     /// Where a failed call leaves the instance.
     const FAILED: Self::State;
     fn call_name(call: Self::Call) -> &'static str;
-    /// Why `call` may not be made in `state`, or `None` if it may.
-    fn refusal(call: Self::Call, state: Self::State) -> Option<String>;
+    /// Whether `call` may be made in `state` (every call asks: a lookup).
+    fn allowed(call: Self::Call, state: Self::State) -> bool;
+    /// Why `call` may not be made in `state` (asked only when it may not).
+    fn refusal(call: Self::Call, state: Self::State) -> String;
     fn phase(state: Self::State) -> Phase;
     /// The data as at instantiation (for a reset).
     fn reset(data: &mut Self::Data);
@@ -183,8 +185,8 @@ impl<F: Face> Instance<F> {
         call: F::Call,
         f: impl FnOnce(&mut Self) -> Outcome<T>,
     ) -> Result<T, Status> {
-        if let Some(why) = F::refusal(call, self.state) {
-            let msg = format!("{}: {why}", F::call_name(call));
+        if !F::allowed(call, self.state) {
+            let msg = format!("{}: {}", F::call_name(call), F::refusal(call, self.state));
             return Err(self.fail(&msg));
         }
         match f(self) {

@@ -23,8 +23,13 @@ pub fn fmu3_path(id: &str) -> PathBuf {
 
 /// Imports (extracts) `<dist>/fmi3/<id>.fmu` into a folder of its own.
 pub fn import3(id: &str) -> Fmi3Import {
-    let p = fmu3_path(id);
-    fmi::import::from_path(&p).unwrap_or_else(|e| panic!("{} does not import: {e:?}", p.display()))
+    import3_path(&fmu3_path(id))
+}
+
+/// Imports the FMI 3 FMU archive at `fmu`.
+pub fn import3_path(fmu: &Path) -> Fmi3Import {
+    fmi::import::from_path(fmu)
+        .unwrap_or_else(|e| panic!("{} does not import: {e:?}", fmu.display()))
 }
 
 /// The extracted `binaries/x86_64-linux/<id>.so` of an imported FMI 3 FMU.

@@ -1,0 +1,352 @@
+//! The FMI 3 twin of `call_sequences`: random call sequences with random arguments through the
+//! FMI 3 C API (the `extern "C"` exports, linked from the rlib): up to 3 instances of any
+//! model, with and without event mode, FMU states, every function, null pointers, unknown
+//! references, inner elements of arrays, wrong `nValues`, the clock, special values.
+//! Findings: a crash, a sanitizer report, a caught panic or a badly formed log call (see
+//! common.rs), a leak at the end of an input.
+#![no_main]
+
+#[path = "common.rs"]
+mod common;
+
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+use std::sync::{Mutex, OnceLock};
+
+use astsmc_fmu::fmi::ffi3::*;
+use astsmc_fmu::fmi3InstantiateCoSimulation;
+use astsmc_testkit::{models, n_vrs};
+use common::{Bytes, logger3_env};
+use fmi_sys::fmi3::*;
+use libfuzzer_sys::fuzz_target;
+
+const OK: fmi3Status = fmi3Status_fmi3OK;
+
+struct Slot {
+    c: fmi3Instance,
+    /// Value references in use: values, then time and the clock.
+    n_vrs: u32,
+    t: f64,
+    /// (model, loggingOn, eventModeUsed) when made with valid arguments: it may be pooled.
+    pooled: Option<(usize, bool, bool)>,
+}
+
+/// Instances of earlier inputs, reset, as in `call_sequences`.
+struct Pool(Vec<((usize, bool, bool), fmi3Instance)>);
+// SAFETY: an instance may move between threads, used by one at a time (the Mutex).
+unsafe impl Send for Pool {}
+static POOL: Mutex<Pool> = Mutex::new(Pool(Vec::new()));
+const POOL_MAX: usize = 6;
+
+fn from_pool(key: (usize, bool, bool)) -> Option<fmi3Instance> {
+    let mut pool = POOL.lock().unwrap();
+    let i = pool.0.iter().position(|&(k, _)| k == key)?;
+    Some(pool.0.swap_remove(i).1)
+}
+
+fn to_pool(s: Slot) {
+    let mut pool = POOL.lock().unwrap();
+    if let Some(key) = s.pooled
+        && pool.0.len() < POOL_MAX
+        && fmi3Reset(s.c) == OK
+        && fmi3SetDebugLogging(s.c, key.1, 0, null()) == OK
+    {
+        pool.0.push((key, s.c));
+    } else {
+        fmi3FreeInstance(s.c);
+    }
+}
+
+static TOKENS: OnceLock<Vec<CString>> = OnceLock::new();
+
+fuzz_target!(|data: &[u8]| {
+    let tokens = TOKENS.get_or_init(|| {
+        models()
+            .iter()
+            .map(|m| CString::new(m.guid()).unwrap())
+            .collect()
+    });
+    one_input(data, tokens)
+});
+
+fn instantiate(name: fmi3String, token: fmi3String, logging: bool, event: bool, n_req: usize) -> fmi3Instance {
+    let (logger, env) = logger3_env();
+    let req = [0u32];
+    fmi3InstantiateCoSimulation(
+        name,
+        token,
+        c"/nonexistent/resources/".as_ptr(),
+        false,
+        logging,
+        event,
+        false,
+        req.as_ptr(),
+        n_req,
+        env,
+        logger,
+        None,
+    )
+}
+
+fn one_input(data: &[u8], tokens: &[CString]) {
+    let mut b = Bytes::new(data);
+    let mut inst: Vec<Slot> = Vec::new();
+    let mut states: Vec<fmi3FMUState> = Vec::new();
+    let mut ops = 0;
+    while !b.done() && ops < 200 {
+        ops += 1;
+        let op = b.u8() % 26;
+        if op == 0 || inst.is_empty() {
+            if inst.len() < 3 {
+                let k = b.u8() as usize;
+                let m = k % models().len();
+                let token = if k & 0x80 != 0 { c"{bad}".as_ptr() } else { tokens[m].as_ptr() };
+                let name = if k & 0x40 != 0 { c" ".as_ptr() } else { c"fuzz".as_ptr() };
+                let n_req = usize::from(k & 0x20 != 0);
+                let logging = k & 1 == 1;
+                let event = k & 2 == 2;
+                let valid = k & 0xE0 == 0;
+                let key = (m, logging, event);
+                let c = match valid.then(|| from_pool(key)).flatten() {
+                    Some(c) => c,
+                    None => instantiate(name, token, logging, event, n_req),
+                };
+                if !c.is_null() {
+                    inst.push(Slot {
+                        c,
+                        n_vrs: n_vrs(&models()[m]) + 2,
+                        t: 0.0,
+                        pooled: valid.then_some(key),
+                    });
+                }
+            }
+            continue;
+        }
+        let i = b.u8() as usize % inst.len();
+        let c = inst[i].c;
+        let nv = inst[i].n_vrs;
+        let n = (b.u8() % 4) as usize;
+        let vrs: Vec<u32> = (0..n)
+            .map(|_| match b.u8() % 8 {
+                0 => b.u32(),
+                _ => b.u8() as u32 % (nv + 1),
+            })
+            .collect();
+        let vr_p = if b.u8().is_multiple_of(16) { null() } else { vrs.as_ptr() };
+        // nValues: mostly a plausible count (arrays of these models hold up to 3 values).
+        let nvals = match b.u8() % 4 {
+            0 => b.u8() as usize % 8,
+            _ => 2 * n,
+        };
+        match op {
+            1 => {
+                for mut s in states.drain(..) {
+                    fmi3FreeFMUState(c, &mut s);
+                }
+                fmi3FreeInstance(c);
+                inst.remove(i);
+            }
+            2 => {
+                let (td, tol, st, sd, sp) = (b.u8() & 1 == 1, b.real(), b.real(), b.u8() & 1 == 1, b.real());
+                if fmi3EnterInitializationMode(c, td, tol, st, sd, sp) == OK {
+                    inst[i].t = st;
+                }
+            }
+            3 => {
+                fmi3ExitInitializationMode(c);
+            }
+            4 => {
+                fmi3EnterEventMode(c);
+            }
+            5 => {
+                fmi3EnterStepMode(c);
+            }
+            6 => {
+                fmi3Terminate(c);
+            }
+            7 => {
+                if fmi3Reset(c) == OK {
+                    inst[i].t = 0.0;
+                }
+            }
+            8 => {
+                let mut out = vec![0.0; nvals];
+                let p = if b.u8().is_multiple_of(16) { null_mut() } else { out.as_mut_ptr() };
+                fmi3GetFloat64(c, vr_p, n, p, nvals);
+            }
+            9 => {
+                let v: Vec<f64> = (0..nvals).map(|_| b.real()).collect();
+                fmi3SetFloat64(c, vr_p, n, v.as_ptr(), nvals);
+            }
+            10 => {
+                let mut out = vec![0i64; nvals];
+                fmi3GetInt64(c, vr_p, n, out.as_mut_ptr(), nvals);
+                let v: Vec<i64> = (0..nvals).map(|_| b.u32() as i32 as i64).collect();
+                fmi3SetInt64(c, vr_p, n, v.as_ptr(), nvals);
+            }
+            11 => {
+                let mut out = vec![0i32; nvals];
+                fmi3GetInt32(c, vr_p, n, out.as_mut_ptr(), nvals);
+                let v: Vec<i32> = (0..nvals).map(|_| b.u32() as i32).collect();
+                fmi3SetInt32(c, vr_p, n, v.as_ptr(), nvals);
+                let mut bo = vec![false; nvals];
+                fmi3GetBoolean(c, vr_p, n, bo.as_mut_ptr(), nvals);
+                let v: Vec<bool> = (0..nvals).map(|_| b.u8() & 1 == 1).collect();
+                fmi3SetBoolean(c, vr_p, n, v.as_ptr(), nvals);
+            }
+            12 => {
+                let mut f = vec![0f32; nvals];
+                fmi3GetFloat32(c, vr_p, n, f.as_mut_ptr(), nvals);
+                fmi3SetFloat32(c, vr_p, n, f.as_ptr(), nvals);
+                let mut u = vec![0u64; nvals];
+                fmi3GetUInt64(c, vr_p, n, u.as_mut_ptr(), nvals);
+                fmi3SetUInt8(c, vr_p, n, [0u8; 8].as_ptr(), nvals.min(8));
+                let mut s = vec![null(); nvals];
+                fmi3GetString(c, vr_p, n, s.as_mut_ptr(), nvals);
+                let v = vec![c"s".as_ptr(); nvals];
+                fmi3SetString(c, vr_p, n, v.as_ptr(), nvals);
+                let mut sizes = vec![0usize; nvals];
+                let mut bins = vec![null(); nvals];
+                fmi3GetBinary(c, vr_p, n, sizes.as_mut_ptr(), bins.as_mut_ptr(), nvals);
+                fmi3SetBinary(c, vr_p, n, sizes.as_ptr(), bins.as_ptr(), nvals);
+            }
+            13 => {
+                let v: Vec<bool> = (0..n).map(|_| b.u8() % 4 != 0).collect();
+                fmi3SetClock(c, vr_p, n, v.as_ptr());
+                let mut out = vec![false; n];
+                fmi3GetClock(c, vr_p, n, out.as_mut_ptr());
+            }
+            14 => {
+                let mut f = [false; 5];
+                let mut next = 0.0;
+                let [a, bb, cc, d, e] = &mut f;
+                fmi3UpdateDiscreteStates(c, a, bb, cc, d, e, &mut next);
+                fmi3EvaluateDiscreteStates(c);
+            }
+            15 => {
+                let mut x = vec![0.0; n];
+                let mut q = vec![0 as fmi3IntervalQualifier; n];
+                fmi3GetIntervalDecimal(c, vr_p, n, x.as_mut_ptr(), q.as_mut_ptr());
+                fmi3GetShiftDecimal(c, vr_p, n, x.as_mut_ptr());
+                let mut u = vec![0u64; n];
+                let mut r = vec![0u64; n];
+                fmi3GetIntervalFraction(c, vr_p, n, u.as_mut_ptr(), r.as_mut_ptr(), q.as_mut_ptr());
+                fmi3GetShiftFraction(c, vr_p, n, u.as_mut_ptr(), r.as_mut_ptr());
+                let v: Vec<f64> = (0..n).map(|_| b.real()).collect();
+                fmi3SetIntervalDecimal(c, vr_p, n, v.as_ptr());
+                fmi3SetShiftDecimal(c, vr_p, n, v.as_ptr());
+                fmi3SetIntervalFraction(c, vr_p, n, u.as_ptr(), r.as_ptr());
+                fmi3SetShiftFraction(c, vr_p, n, u.as_ptr(), r.as_ptr());
+            }
+            16 => {
+                if states.len() < 4 || b.u8() & 1 == 0 {
+                    let mut s = if !states.is_empty() && b.u8() & 1 == 1 {
+                        states[b.u8() as usize % states.len()]
+                    } else {
+                        null_mut()
+                    };
+                    let fresh = s.is_null();
+                    if fmi3GetFMUState(c, &mut s) == OK && fresh {
+                        states.push(s);
+                    }
+                }
+            }
+            17 if !states.is_empty() => {
+                let s = states[b.u8() as usize % states.len()];
+                fmi3SetFMUState(c, s);
+            }
+            18 if !states.is_empty() => {
+                let k = b.u8() as usize % states.len();
+                let mut s = states[k];
+                if fmi3FreeFMUState(c, &mut s) == OK && s.is_null() {
+                    states.swap_remove(k);
+                }
+            }
+            19 if !states.is_empty() => {
+                let s = states[b.u8() as usize % states.len()];
+                let mut size = 0usize;
+                if fmi3SerializedFMUStateSize(c, s, &mut size) == OK {
+                    let mut buf = vec![0u8; size];
+                    let cut = b.u8() as usize;
+                    let give = if cut < 200 { size } else { size.saturating_sub(cut - 199) };
+                    fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), give);
+                    if b.u8() & 1 == 1 && !buf.is_empty() {
+                        let at = b.u32() as usize % buf.len();
+                        buf[at] ^= b.u8();
+                    }
+                    let mut d: fmi3FMUState = null_mut();
+                    if fmi3DeserializeFMUState(c, buf.as_ptr(), buf.len(), &mut d) == OK {
+                        states.push(d);
+                    }
+                }
+            }
+            20 => {
+                let t = if b.u8().is_multiple_of(8) { b.real() } else { inst[i].t };
+                let h = match b.u8() % 8 {
+                    0 => b.real().min(1.0),
+                    1 => 0.1,
+                    2 => 5e-4,
+                    _ => 1e-3,
+                };
+                let (mut e, mut te, mut er, mut last) = (false, false, false, 0.0);
+                if fmi3DoStep(c, t, h, true, &mut e, &mut te, &mut er, &mut last) <= fmi3Status_fmi3Warning {
+                    inst[i].t = last;
+                }
+            }
+            21 => {
+                let all = [c"logAll".as_ptr(), c"logCalls".as_ptr(), c"nonsense%s".as_ptr(), null()];
+                let k = (b.u8() % 5) as usize;
+                fmi3SetDebugLogging(c, b.u8() & 1 == 1, k, all.as_ptr());
+            }
+            22 => {
+                let mut out = vec![0.0; n];
+                let seed = vec![1.0; n];
+                fmi3GetDirectionalDerivative(c, vr_p, n, vr_p, n, seed.as_ptr(), n, out.as_mut_ptr(), n);
+                fmi3GetAdjointDerivative(c, vr_p, n, vr_p, n, seed.as_ptr(), n, out.as_mut_ptr(), n);
+                let order = vec![1; n];
+                fmi3GetOutputDerivatives(c, vr_p, n, order.as_ptr(), out.as_mut_ptr(), n);
+                let mut k = 0usize;
+                fmi3GetNumberOfVariableDependencies(c, b.u32(), &mut k);
+                fmi3EnterConfigurationMode(c);
+                fmi3ExitConfigurationMode(c);
+            }
+            23 => {
+                // Functions of the interface types these FMUs lack.
+                fmi3EnterContinuousTimeMode(c);
+                fmi3SetTime(c, b.real());
+                let mut k = 0usize;
+                fmi3GetNumberOfContinuousStates(c, &mut k);
+                fmi3ActivateModelPartition(c, b.u32(), b.real());
+            }
+            24 => {
+                // Our own pointers of the other kind, and NULLs.
+                if let Some(&s) = states.first() {
+                    fmi3Terminate(s);
+                }
+                fmi3SetFMUState(c, c);
+                fmi3DoStep(null_mut(), 0.0, 1e-3, true, &mut false, &mut false, &mut false, &mut 0.0);
+                fmi3FreeInstance(null_mut());
+            }
+            _ => {
+                // Every value reference at once, with its true number of values or not.
+                let all: Vec<u32> = (0..nv).collect();
+                let mut out = vec![0.0; 2 * nv as usize];
+                fmi3GetFloat64(c, all.as_ptr(), all.len(), out.as_mut_ptr(), b.u8() as usize % out.len().max(1));
+            }
+        }
+    }
+    if let Some(first) = inst.first() {
+        for mut s in states.drain(..) {
+            fmi3FreeFMUState(first.c, &mut s);
+        }
+    } else if !states.is_empty() {
+        let c = instantiate(c"cleanup".as_ptr(), tokens[0].as_ptr(), false, false, 0);
+        for mut s in states.drain(..) {
+            fmi3FreeFMUState(c, &mut s);
+        }
+        fmi3FreeInstance(c);
+    }
+    for s in inst {
+        to_pool(s);
+    }
+}
