@@ -1,9 +1,11 @@
-//! The committed `modelDescription/<Model>.xml` must be exactly what the code declares: the
-//! variable declaration is the single source of truth, and this test catches drift.
+//! The committed `modelDescription/<Model>.xml` (and the FMI 3.0 one in `modelDescription/fmi3/`)
+//! must be exactly what the code declares: the variable declaration is the single source of
+//! truth, and this test catches drift.
 //! After changing variables, run `./build-fmu.sh --update` and commit the XML.
 
 use astsmc_fmu::fmi::model::{Causality, VarType};
 use astsmc_fmu::fmi::xml::{documentation_html, model_description};
+use astsmc_fmu::fmi::xml3::model_description3;
 use astsmc_fmu::models::MODELS;
 
 #[test]
@@ -21,6 +23,25 @@ fn committed_model_descriptions_match_the_declarations() {
             committed == generated,
             "{path} is out of date: run ./build-fmu.sh --update and commit it"
         );
+    }
+}
+
+#[test]
+fn committed_fmi3_model_descriptions_match_the_declarations() {
+    for m in &MODELS {
+        let path = format!(
+            "{}/modelDescription/fmi3/{}.xml",
+            env!("CARGO_MANIFEST_DIR"),
+            m.identifier
+        );
+        let committed = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{path}: {e} (run ./build-fmu.sh --update)"));
+        let generated = model_description3(&m.info()).expect("the declaration is valid");
+        assert!(
+            committed == generated,
+            "{path} is out of date: run ./build-fmu.sh --update and commit it"
+        );
+        assert!(generated.contains(&format!("instantiationToken=\"{}\"", m.guid())));
     }
 }
 
