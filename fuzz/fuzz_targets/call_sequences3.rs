@@ -69,7 +69,13 @@ fuzz_target!(|data: &[u8]| {
     one_input(data, tokens)
 });
 
-fn instantiate(name: fmi3String, token: fmi3String, logging: bool, event: bool, n_req: usize) -> fmi3Instance {
+fn instantiate(
+    name: fmi3String,
+    token: fmi3String,
+    logging: bool,
+    event: bool,
+    n_req: usize,
+) -> fmi3Instance {
     let (logger, env) = logger3_env();
     let req = [0u32];
     fmi3InstantiateCoSimulation(
@@ -100,8 +106,16 @@ fn one_input(data: &[u8], tokens: &[CString]) {
             if inst.len() < 3 {
                 let k = b.u8() as usize;
                 let m = k % models().len();
-                let token = if k & 0x80 != 0 { c"{bad}".as_ptr() } else { tokens[m].as_ptr() };
-                let name = if k & 0x40 != 0 { c" ".as_ptr() } else { c"fuzz".as_ptr() };
+                let token = if k & 0x80 != 0 {
+                    c"{bad}".as_ptr()
+                } else {
+                    tokens[m].as_ptr()
+                };
+                let name = if k & 0x40 != 0 {
+                    c" ".as_ptr()
+                } else {
+                    c"fuzz".as_ptr()
+                };
                 let n_req = usize::from(k & 0x20 != 0);
                 let logging = k & 1 == 1;
                 let event = k & 2 == 2;
@@ -132,7 +146,11 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 _ => b.u8() as u32 % (nv + 1),
             })
             .collect();
-        let vr_p = if b.u8().is_multiple_of(16) { null() } else { vrs.as_ptr() };
+        let vr_p = if b.u8().is_multiple_of(16) {
+            null()
+        } else {
+            vrs.as_ptr()
+        };
         // nValues: mostly a plausible count (arrays of these models hold up to 3 values).
         let nvals = match b.u8() % 4 {
             0 => b.u8() as usize % 8,
@@ -147,7 +165,13 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 inst.remove(i);
             }
             2 => {
-                let (td, tol, st, sd, sp) = (b.u8() & 1 == 1, b.real(), b.real(), b.u8() & 1 == 1, b.real());
+                let (td, tol, st, sd, sp) = (
+                    b.u8() & 1 == 1,
+                    b.real(),
+                    b.real(),
+                    b.u8() & 1 == 1,
+                    b.real(),
+                );
                 if fmi3EnterInitializationMode(c, td, tol, st, sd, sp) == OK {
                     inst[i].t = st;
                 }
@@ -171,7 +195,11 @@ fn one_input(data: &[u8], tokens: &[CString]) {
             }
             8 => {
                 let mut out = vec![0.0; nvals];
-                let p = if b.u8().is_multiple_of(16) { null_mut() } else { out.as_mut_ptr() };
+                let p = if b.u8().is_multiple_of(16) {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
                 fmi3GetFloat64(c, vr_p, n, p, nvals);
             }
             9 => {
@@ -211,7 +239,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 fmi3SetBinary(c, vr_p, n, sizes.as_ptr(), bins.as_ptr(), nvals);
             }
             13 => {
-                let v: Vec<bool> = (0..n).map(|_| b.u8() % 4 != 0).collect();
+                let v: Vec<bool> = (0..n).map(|_| !b.u8().is_multiple_of(4)).collect();
                 fmi3SetClock(c, vr_p, n, v.as_ptr());
                 let mut out = vec![false; n];
                 fmi3GetClock(c, vr_p, n, out.as_mut_ptr());
@@ -268,7 +296,11 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 if fmi3SerializedFMUStateSize(c, s, &mut size) == OK {
                     let mut buf = vec![0u8; size];
                     let cut = b.u8() as usize;
-                    let give = if cut < 200 { size } else { size.saturating_sub(cut - 199) };
+                    let give = if cut < 200 {
+                        size
+                    } else {
+                        size.saturating_sub(cut - 199)
+                    };
                     fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), give);
                     if b.u8() & 1 == 1 && !buf.is_empty() {
                         let at = b.u32() as usize % buf.len();
@@ -281,7 +313,11 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 }
             }
             20 => {
-                let t = if b.u8().is_multiple_of(8) { b.real() } else { inst[i].t };
+                let t = if b.u8().is_multiple_of(8) {
+                    b.real()
+                } else {
+                    inst[i].t
+                };
                 let h = match b.u8() % 8 {
                     0 => b.real().min(1.0),
                     1 => 0.1,
@@ -289,20 +325,47 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                     _ => 1e-3,
                 };
                 let (mut e, mut te, mut er, mut last) = (false, false, false, 0.0);
-                if fmi3DoStep(c, t, h, true, &mut e, &mut te, &mut er, &mut last) <= fmi3Status_fmi3Warning {
+                if fmi3DoStep(c, t, h, true, &mut e, &mut te, &mut er, &mut last)
+                    <= fmi3Status_fmi3Warning
+                {
                     inst[i].t = last;
                 }
             }
             21 => {
-                let all = [c"logAll".as_ptr(), c"logCalls".as_ptr(), c"nonsense%s".as_ptr(), null()];
+                let all = [
+                    c"logAll".as_ptr(),
+                    c"logCalls".as_ptr(),
+                    c"nonsense%s".as_ptr(),
+                    null(),
+                ];
                 let k = (b.u8() % 5) as usize;
                 fmi3SetDebugLogging(c, b.u8() & 1 == 1, k, all.as_ptr());
             }
             22 => {
                 let mut out = vec![0.0; n];
                 let seed = vec![1.0; n];
-                fmi3GetDirectionalDerivative(c, vr_p, n, vr_p, n, seed.as_ptr(), n, out.as_mut_ptr(), n);
-                fmi3GetAdjointDerivative(c, vr_p, n, vr_p, n, seed.as_ptr(), n, out.as_mut_ptr(), n);
+                fmi3GetDirectionalDerivative(
+                    c,
+                    vr_p,
+                    n,
+                    vr_p,
+                    n,
+                    seed.as_ptr(),
+                    n,
+                    out.as_mut_ptr(),
+                    n,
+                );
+                fmi3GetAdjointDerivative(
+                    c,
+                    vr_p,
+                    n,
+                    vr_p,
+                    n,
+                    seed.as_ptr(),
+                    n,
+                    out.as_mut_ptr(),
+                    n,
+                );
                 let order = vec![1; n];
                 fmi3GetOutputDerivatives(c, vr_p, n, order.as_ptr(), out.as_mut_ptr(), n);
                 let mut k = 0usize;
@@ -324,14 +387,29 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                     fmi3Terminate(s);
                 }
                 fmi3SetFMUState(c, c);
-                fmi3DoStep(null_mut(), 0.0, 1e-3, true, &mut false, &mut false, &mut false, &mut 0.0);
+                fmi3DoStep(
+                    null_mut(),
+                    0.0,
+                    1e-3,
+                    true,
+                    &mut false,
+                    &mut false,
+                    &mut false,
+                    &mut 0.0,
+                );
                 fmi3FreeInstance(null_mut());
             }
             _ => {
                 // Every value reference at once, with its true number of values or not.
                 let all: Vec<u32> = (0..nv).collect();
                 let mut out = vec![0.0; 2 * nv as usize];
-                fmi3GetFloat64(c, all.as_ptr(), all.len(), out.as_mut_ptr(), b.u8() as usize % out.len().max(1));
+                fmi3GetFloat64(
+                    c,
+                    all.as_ptr(),
+                    all.len(),
+                    out.as_mut_ptr(),
+                    b.u8() as usize % out.len().max(1),
+                );
             }
         }
     }

@@ -71,7 +71,10 @@ pub fn logger3_env() -> (
     struct Env(usize);
     static ENV: OnceLock<Env> = OnceLock::new();
     let env = ENV.get_or_init(|| Env(Box::leak(Sink::new(Strict3)) as *const _ as usize));
-    (logger3::<Strict3>(), env.0 as fmi_sys::fmi3::fmi3InstanceEnvironment)
+    (
+        logger3::<Strict3>(),
+        env.0 as fmi_sys::fmi3::fmi3InstanceEnvironment,
+    )
 }
 
 /// Reads the fuzz input front to back; past its end everything is zero.
