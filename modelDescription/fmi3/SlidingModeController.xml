@@ -53,7 +53,7 @@
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
   <ModelVariables>
     <Float64 name="time" valueReference="87" description="Simulation time" causality="independent" variability="continuous" declaredType="s"/>
-    <Clock name="sample_clock" valueReference="88" description="Sample instants t0 + k sample_period of the controller (interval: the start value of sample_period, s); activate it at each one under eventModeUsed" causality="input" intervalVariability="constant" intervalDecimal="0.001"/>
+    <Clock name="sample_clock" valueReference="88" description="Sample instants startTime + k sample_period of the model (interval: the start value of sample_period, s); activate it at each one under eventModeUsed" causality="input" intervalVariability="constant" intervalDecimal="0.001"/>
     <Float64 name="q" valueReference="0" description="Measured angle of joint i" causality="input" variability="continuous" declaredType="rad" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>

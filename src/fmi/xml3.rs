@@ -206,7 +206,7 @@ pub fn model_description3(m: &ModelInfo) -> Result<String, String> {
             "    <Clock name=\"{CLOCK_NAME}\" valueReference=\"{}\" description=\"{}\" causality=\"input\" intervalVariability=\"constant\" intervalDecimal=\"{}\"/>",
             c.vr,
             esc(&format!(
-                "Sample instants t0 + k {} of the controller (interval: the start value of {}, s); activate it at each one under eventModeUsed",
+                "Sample instants startTime + k {} of the model (interval: the start value of {}, s); activate it at each one under eventModeUsed",
                 period.name, period.name
             )),
             num(interval)
@@ -266,8 +266,8 @@ pub fn buses(m: &ModelInfo) -> Vec<(&'static Bus, Vec<&'static str>)> {
 }
 
 /// `terminalsAndIcons/terminalsAndIcons.xml`: one terminal per signal bus, members matched by
-/// name (`matchingRule="bus"`), so that a tool connects the joint states, the references or
-/// the torques of two FMUs at once.
+/// name (`matchingRule="bus"`), so that a tool connects a bus of one FMU to the bus of the same
+/// kind of another at once.
 pub fn terminals_and_icons(m: &ModelInfo) -> String {
     let mut x = String::new();
     let w = &mut x;
