@@ -36,6 +36,9 @@ pub struct ModelInfo {
     pub fingerprint: String,
 }
 
+/// Length of a GUID as written: `{8-4-4-4-12}` hex digits with dashes and braces.
+const GUID_LEN: usize = 38;
+
 /// Bumped when the layer changes what a GUID must cover (capabilities, state format).
 const LAYER_REVISION: &str = "astsmc-fmi2-layer-1";
 
@@ -101,8 +104,10 @@ pub struct ModelEntry {
     pub declarations: &'static [VarDecl],
     pub enums: &'static [&'static EnumType],
     pub new_host: fn() -> Box<dyn ModelHost>,
-    /// The GUID, worked out once: every `fmi2Instantiate` compares against it.
-    guid: OnceLock<String>,
+    /// The GUID, worked out once: every `fmi2Instantiate` compares against it. Kept inline,
+    /// not on the heap: a static's heap memory is never freed, and an importer that unloads
+    /// the library (dlclose) would lose it for good, which memory checkers rightly report.
+    guid: OnceLock<[u8; GUID_LEN]>,
 }
 
 fn new_host<M: FmuModel>() -> Box<dyn ModelHost> {
@@ -141,7 +146,14 @@ impl ModelEntry {
     }
 
     pub fn guid(&self) -> &str {
-        self.guid.get_or_init(|| self.info().guid())
+        let bytes = self.guid.get_or_init(|| {
+            let text = self.info().guid();
+            let mut b = [0u8; GUID_LEN];
+            b.copy_from_slice(text.as_bytes());
+            b
+        });
+        // The bytes are those of a GUID string: ASCII hex digits, dashes and braces.
+        std::str::from_utf8(bytes).expect("a GUID is ASCII")
     }
 }
 
