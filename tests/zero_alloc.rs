@@ -24,8 +24,8 @@ use astsmc_fmu::fmi::ffi::{
 use astsmc_fmu::fmi::model::Causality;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{
-    CountingAllocator, LogCall, Model, Receiver, Sink, allocations_in, model, reals, robot_model,
-    vr_of,
+    CountingAllocator, LogCall, Model, ModelEntry, Receiver, Sink, allocations_in, model, reals,
+    robot_model, vr_of,
 };
 use fmi_sys::fmi2::*;
 
