@@ -70,3 +70,19 @@ def test_an_array_is_exchanged_whole(loops):
     plant = fmi3.components["Plant"]
     with pytest.raises(ScenarioError, match=r"array tau whole"):
         plant.real_writer(["tau[2]"], np.zeros(1))
+
+
+def test_a_robot_loop_in_fmi3_reproduces_the_fmi2_run_bit_for_bit(dist):
+    # The Panda's FMI 3 twins (dist/Panda/fmi3/), 1 s of its scenario under both laws the
+    # paper proposes, with the scenario's payload, armature and disturbance.
+    sc = load_scenario("beyond-panda")
+    exp = sc.experiment.replace(stop=1.0, t_ss=0.5)
+    with ClosedLoop(dist / "Panda") as fmi2, ClosedLoop(dist / "Panda" / "fmi3") as fmi3:
+        assert all(isinstance(c, Fmu3Component) for c in fmi3.components.values())
+        for run in ("ASTSMC", "ASTSMCSC"):
+            a = run_scenario(fmi2, sc, run, experiment=exp, progress=False)
+            b = run_scenario(fmi3, sc, run, experiment=exp, progress=False)
+            assert a.names == b.names and "Controller.tau[7]" in a.names
+            differ = [n for n in a.names if not np.array_equal(a[n], b[n])]
+            assert not differ, f"beyond-panda {run}: {differ[:5]} differ"
+            assert np.ptp(a["Controller.tau[7]"]) > 0
