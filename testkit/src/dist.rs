@@ -38,12 +38,22 @@ pub fn import(id: &str) -> Fmi2Import {
 
 /// Imports the FMU archive at `fmu`.
 pub fn import_path(fmu: &Path) -> Fmi2Import {
+    import_any(fmu)
+}
+
+/// Imports the FMU archive at `fmu` with the importer of its FMI version (2 or 3).
+pub fn import_any<I: FmiImport>(fmu: &Path) -> I {
     fmi::import::from_path(fmu)
         .unwrap_or_else(|e| panic!("{} does not import: {e:?}", fmu.display()))
 }
 
 /// The extracted `binaries/<platform>/<id>.so` of an imported FMU.
 pub fn shared_lib(imp: &Fmi2Import, id: &str) -> PathBuf {
+    shared_lib_of(imp, id)
+}
+
+/// The extracted binary `<id>` of an imported FMU of either FMI version.
+pub fn shared_lib_of<I: FmiImport>(imp: &I, id: &str) -> PathBuf {
     let so = imp
         .archive_path()
         .join(imp.shared_lib_path(id).expect("a binary for this platform"));

@@ -8,17 +8,11 @@ use fmi::traits::FmiImport;
 use fmi_sys::fmi3::*;
 use libloading::Library;
 
-use crate::dist::{FnType, dist_dir};
+use crate::dist::{FnType, fmu_path, import_any, shared_lib_of};
 
 /// `<dist>/fmi3/<id>.fmu`; panics (fails the test) if it is missing.
 pub fn fmu3_path(id: &str) -> PathBuf {
-    let p = dist_dir().join("fmi3").join(format!("{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run ./build-fmu.sh first",
-        p.display()
-    );
-    p
+    fmu_path(&format!("fmi3/{id}"))
 }
 
 /// Imports (extracts) `<dist>/fmi3/<id>.fmu` into a folder of its own.
@@ -28,17 +22,12 @@ pub fn import3(id: &str) -> Fmi3Import {
 
 /// Imports the FMI 3 FMU archive at `fmu`.
 pub fn import3_path(fmu: &Path) -> Fmi3Import {
-    fmi::import::from_path(fmu)
-        .unwrap_or_else(|e| panic!("{} does not import: {e:?}", fmu.display()))
+    import_any(fmu)
 }
 
 /// The extracted `binaries/x86_64-linux/<id>.so` of an imported FMI 3 FMU.
 pub fn shared_lib3(imp: &Fmi3Import, id: &str) -> PathBuf {
-    let so = imp
-        .archive_path()
-        .join(imp.shared_lib_path(id).expect("a binary for this platform"));
-    assert!(so.exists(), "the FMU has no {}", so.display());
-    so
+    shared_lib_of(imp, id)
 }
 
 /// The resources folder of an imported FMU as FMI 3 passes it: an absolute path with a
