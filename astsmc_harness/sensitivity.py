@@ -11,8 +11,9 @@ A study file (:mod:`astsmc_harness.sweep.study`) with a ``[sensitivity]`` table:
     bootstrap of the confidence intervals); ``metrics``: what is analysed, among ``e_ss``
     (steady-state RMS of ‖e‖, rad), ``tv_per_s`` (Σ_j TV(τ_j) / T, N·m/s), ``sat_share``
     (Σ_j t_sat,j / T), ``cost`` (the tune cost of :mod:`astsmc_harness.tune` with the file's
-    ``[tune.cost]`` weights, or the defaults) and any metric column of the results
-    (``rms_e_ss[1]``); default ``["e_ss", "tv_per_s"]``.
+    ``[tune.cost]`` weights, else ``[sensitivity.cost]``'s (the same keys, for a file without
+    ``[tune]``), else the defaults) and any metric column of the results (``rms_e_ss[1]``);
+    default ``["e_ss", "tv_per_s"]``.
 ``[sensitivity.parameters]``
     ``"Component.name" = {low, high, log = false}``: each parameter uniform on its range (on
     its logarithm with ``log = true``), independent.
@@ -39,10 +40,10 @@ import numpy as np
 
 from .scenario import split_key
 from .sweep import STATUS_OK, Study, StudyError, StudyRun, read_results, resolve_study_path, run_study, study_from_dict
-from .tune import DEFAULT_WEIGHTS, Cost, SearchParam
+from .tune import DEFAULT_WEIGHTS, Cost, SearchParam, parse_cost
 
 DERIVED = ("e_ss", "tv_per_s", "sat_share", "cost")
-SENS_KEYS = {"run", "n", "seed", "metrics", "parameters"}
+SENS_KEYS = {"run", "n", "seed", "metrics", "parameters", "cost"}
 
 
 @dataclass
@@ -121,10 +122,12 @@ def sensitivity_study_from_dict(
         raise StudyError(
             f"{where} [sensitivity]: unknown keys {sorted(unknown)} (known: {', '.join(sorted(SENS_KEYS))})"
         )
+    if "tune" in data and "cost" in spec:
+        raise StudyError(f"{where}: the cost's weights are [tune.cost] or [sensitivity.cost], not both")
     if "tune" in data:  # the cost's weights (and a check of the whole [tune] table)
         cost = tune_study_from_dict(data, path, stop=stop).cost
-    else:
-        cost = Cost(dict(DEFAULT_WEIGHTS))
+    else:  # a file without [tune]: its own weights (a robot's torques are not the 2-link arm's)
+        cost = parse_cost(spec.get("cost"), f"{where} [sensitivity.cost]")
     data.pop("tune", None)
     data.pop("validation", None)
     study = study_from_dict(data, path, stop=stop)

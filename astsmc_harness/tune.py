@@ -157,6 +157,10 @@ class TuneStudy:
     gain_condition: str = "constraint"
     validation: Validation | None = field(default_factory=Validation)
     cluster: dict = field(default_factory=dict)
+    #: The FMUs' start values (role -> name -> value, an array as a list) of the gains of (11)
+    #: and of every tuned parameter: what a run uses where its scenario sets nothing (the robot
+    #: scenarios leave the gains at the FMU's). Read by :func:`load_fmu_defaults`.
+    fmu_defaults: dict = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -213,6 +217,22 @@ def _num(spec: Mapping, key: str, where: str, kind=float, minimum=None):
     return v
 
 
+def parse_cost(spec: Mapping[str, Any] | None, where: str) -> Cost:
+    """A ``[tune.cost]`` table (weights ``rms_e_ss``, ``tv_tau``, ``sat_time``, ``aggregate``)."""
+    cost_spec = dict(spec or {})
+    unknown = set(cost_spec) - COST_KEYS
+    if unknown:
+        raise StudyError(f"{where}: unknown keys {sorted(unknown)} (known: {', '.join(sorted(COST_KEYS))})")
+    weights = dict(DEFAULT_WEIGHTS)
+    for k in DEFAULT_WEIGHTS:
+        if k in cost_spec:
+            weights[k] = _num(cost_spec, k, where, minimum=0.0)
+    agg = cost_spec.get("aggregate", "mean")
+    if agg not in AGGREGATES:
+        raise StudyError(f"{where} aggregate: one of {', '.join(AGGREGATES)}")
+    return Cost(weights, agg)
+
+
 def tune_study_from_dict(
     data: Mapping[str, Any],
     path: Path | None = None,
@@ -260,19 +280,7 @@ def tune_study_from_dict(
     if grid_clash:
         raise StudyError(f"{where}: {grid_clash} are tuned and also on the grid or drawn")
 
-    cost_spec = dict(tune.get("cost") or {})
-    unknown = set(cost_spec) - COST_KEYS
-    if unknown:
-        raise StudyError(f"{where} [tune.cost]: unknown keys {sorted(unknown)} (known: {', '.join(sorted(COST_KEYS))})")
-    weights = dict(DEFAULT_WEIGHTS)
-    for k in DEFAULT_WEIGHTS:
-        if k in cost_spec:
-            weights[k] = _num(cost_spec, k, f"{where} [tune.cost]", minimum=0.0)
-    agg = cost_spec.get("aggregate", "mean")
-    if agg not in AGGREGATES:
-        raise StudyError(f"{where} [tune.cost] aggregate: one of {', '.join(AGGREGATES)}")
-
-    ts = TuneStudy(study=study, run=tuned, parameters=params, cost=Cost(weights, agg))
+    ts = TuneStudy(study=study, run=tuned, parameters=params, cost=parse_cost(tune.get("cost"), f"{where} [tune.cost]"))
     for key, kind, minimum in (("trials", int, 1), ("parallel", int, 1), ("seed", int, 0), ("startup_trials", int, 0)):
         if key in tune:
             setattr(ts, key, _num(tune, key, f"{where} [tune]", kind, minimum))
@@ -348,9 +356,46 @@ def run_costs(ts: TuneStudy, rows: Sequence[Mapping]) -> dict[str, dict[str, Any
     return out
 
 
-def _condition_of(study: Study, run_name: str) -> list[gc.JointCondition]:
+def load_fmu_defaults(ts: TuneStudy, fmu_dir: str | Path | None) -> dict:
+    """Read (once) the FMUs' start values of the gains of (11) and of the tuned parameters into
+    ``ts.fmu_defaults``: a scenario that does not set a gain runs with the FMU's (a robot FMU's
+    k4 is 5, not Table 1's 1), and (11), the defaults' trial and the tuned scenario need it."""
+    if ts.fmu_defaults:
+        return ts.fmu_defaults
+    from .fmu import ModelInfo
+    from .paths import fmu_paths
+
+    paths = fmu_paths(fmu_dir, ts.study.scenario.robot)
+    wanted: dict[str, set[str]] = {"Controller": set(gc.GAINS)}
+    for sp in ts.parameters:
+        role, name = split_key(sp.key)
+        wanted.setdefault(role, set()).add(name.partition("[")[0])
+    out: dict[str, dict[str, Any]] = {}
+    for role, names in wanted.items():
+        info = ModelInfo(role, paths[role], ts.study.scenario.connect.get(role))
+        for name in sorted(names):
+            elems = [e for e, _ in info.expand(name, 0.0)] if _declared(info, name) else []
+            starts = [info.variables[e].start for e in elems]
+            if not elems or any(v is None for v in starts):
+                continue
+            vals = [info.convert(e, v) for e, v in zip(elems, starts, strict=True)]
+            out.setdefault(role, {})[name] = vals if elems != [name] else vals[0]
+    ts.fmu_defaults = out
+    return out
+
+
+def _declared(info, name: str) -> bool:
+    return name in info.variables or f"{name}[1]" in info.variables
+
+
+def with_fmu_defaults(ts: TuneStudy, role: str, table: Mapping[str, Any]) -> dict[str, Any]:
+    """A run's parameter table of ``role`` over the FMU's start values (the scenario's win)."""
+    return {**ts.fmu_defaults.get(role, {}), **table}
+
+
+def _condition_of(ts: TuneStudy, study: Study, run_name: str) -> list[gc.JointCondition]:
     p = next(p for p in study.points() if p.run == run_name)
-    return gc.condition(p.parameters.get("Controller", {}))
+    return gc.condition(with_fmu_defaults(ts, "Controller", p.parameters.get("Controller", {})))
 
 
 def evaluate(ts: TuneStudy, runs: Sequence[StudyRun], out_dir: Path, run_kw: Mapping[str, Any]) -> dict[str, dict]:
@@ -362,7 +407,7 @@ def evaluate(ts: TuneStudy, runs: Sequence[StudyRun], out_dir: Path, run_kw: Map
     costs = run_costs(ts, rows)
     for r in runs:
         d = costs.setdefault(r.name, {"cost": None, "failed": 0, "errors": ["no row"], "fmu_ok": []})
-        joints = _condition_of(study, r.name)
+        joints = _condition_of(ts, study, r.name)
         d["condition_holds"] = gc.holds(joints)
         d["condition_margin"] = gc.margin(joints)
     return costs
@@ -413,7 +458,8 @@ def default_params(ts: TuneStudy) -> dict[str, float] | None:
     for sp in ts.parameters:
         role, name = split_key(sp.key)
         base, _, idx = name.partition("[")
-        v = p.parameters.get(role, {}).get(name, p.parameters.get(role, {}).get(base))
+        table = with_fmu_defaults(ts, role, p.parameters.get(role, {}))
+        v = table.get(name, table.get(base))
         if isinstance(v, list):
             v = v[int(idx[:-1]) - 1] if idx else (v[0] if len(set(map(float, v))) == 1 else None)
         if v is None or not sp.low <= float(v) <= sp.high:
@@ -473,6 +519,7 @@ def tune(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     study = _open_study(ts, out_dir)
+    load_fmu_defaults(ts, fmu_dir)
     defaults = default_params(ts)
     if ts.enqueue_defaults and defaults is not None and not study.trials:
         study.enqueue_trial(defaults)
@@ -598,6 +645,7 @@ def validate(ts: TuneStudy, best_params: Mapping[str, Any], out_dir: Path, run_k
     """Held-out draws (``[validation]`` seed) for every validation run, and the tuning draws for
     the tuned and default gains; per run its cost (mean and spread), terms and metric medians."""
     runs = validation_runs(ts, best_params)
+    load_fmu_defaults(ts, run_kw.get("fmu_dir"))
     v = ts.validation
     if v is None:
         raise StudyError(f"tune study {ts.name}: no [validation] table to validate with")
@@ -636,7 +684,9 @@ def validate(ts: TuneStudy, best_params: Mapping[str, Any], out_dir: Path, run_k
                 for k in (metric_rows[0] if metric_rows else {})
                 if "[" in k and _is_float(metric_rows[0][k])
             }
-            ctrl = next(p for p in held.points() if p.run == name).parameters.get("Controller", {})
+            ctrl = with_fmu_defaults(
+                ts, "Controller", next(p for p in held.points() if p.run == name).parameters.get("Controller", {})
+            )
             d["condition_holds"] = (
                 gc.holds(gc.condition(ctrl)) if str(ctrl.get("controller", "")).startswith("ASTSMC") else None
             )  # (11) is a condition of ASTSMC/ASTSMCSC only
@@ -710,18 +760,27 @@ def tuned_scenario_text(ts: TuneStudy, best_params: Mapping[str, float], note: s
     for key, value in {**ts.study.set, **best_params}.items():  # the study's [set] was part of the tuning
         role, name = split_key(key)
         by_role.setdefault(role, {})[name] = value
-    # elements of an array parameter: write the whole array
+    # elements of an array parameter: write the whole array, the elements not tuned kept at the
+    # scenario's values, else at the FMU's (a robot scenario leaves the gains at the FMU's)
     for role, vals in by_role.items():
+        table = with_fmu_defaults(ts, role, sc.parameters.get(role, {}))
+        elements: dict[str, dict[int, Any]] = {}
         for name in [n for n in vals if "[" in n]:
             base, idx = name[:-1].split("[")
-            cur = sc.parameters.get(role, {}).get(base)
-            arr = list(cur) if isinstance(cur, list) else [cur]
-            arr += [arr[-1]] * (int(idx) - len(arr))
-            arr = [vals.get(f"{base}[{i + 1}]", by_role[role].get(base, a)) for i, a in enumerate(arr)]
-            by_role[role][base] = arr
-            del vals[name]
+            elements.setdefault(base, {})[int(idx)] = vals.pop(name)
+        for base, by_index in elements.items():
+            cur = vals.get(base, table.get(base))
+            fmu = ts.fmu_defaults.get(role, {}).get(base)
+            n = max(len(cur) if isinstance(cur, list) else 0, len(fmu) if isinstance(fmu, list) else 0, max(by_index))
+            arr = list(cur) if isinstance(cur, list) else [cur] * n
+            arr += [None] * (n - len(arr))
+            for i, value in by_index.items():
+                arr[i - 1] = value
+            if any(a is None for a in arr):
+                raise StudyError(f"tuned scenario: {role}.{base}: elements set by neither the scenario nor the FMU")
+            vals[base] = arr
     for role, vals in by_role.items():
-        cur = sc.parameters.get(role, {})
+        cur = with_fmu_defaults(ts, role, sc.parameters.get(role, {}))
         for name in list(vals):
             if isinstance(cur.get(name), list) and not isinstance(vals[name], list):
                 vals[name] = [vals[name]] * len(cur[name])
@@ -729,10 +788,14 @@ def tuned_scenario_text(ts: TuneStudy, best_params: Mapping[str, float], note: s
     seen: set[tuple[str, str]] = set()
     out = []
     for line in lines:
-        m = re.match(r"\s*\[([^\[\]]+)\]\s*(#.*)?$", line)
+        m = re.match(r"\s*\[\[?([^\[\]]+)\]\]?\s*(#.*)?$", line)  # [table] or [[array of tables]]
         if m:
-            if section is not None:
-                out += _missing(section, by_role, seen)
+            if section is not None:  # the table's new keys go before the blank lines that end it
+                blanks = 0
+                while out and not out[-1].strip():
+                    out.pop()
+                    blanks += 1
+                out += _missing(section, by_role, seen) + [""] * blanks
             section = m.group(1).strip()
         km = re.match(r"(\s*)([A-Za-z_][A-Za-z0-9_]*)\s*=", line)
         if section == "scenario" and km and km.group(2) == "id":
