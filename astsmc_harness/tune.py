@@ -336,7 +336,8 @@ def run_costs(ts: TuneStudy, rows: Sequence[Mapping]) -> dict[str, dict[str, Any
     """Per run name: the cost over its draws and its terms (``None`` cost when a draw failed)."""
     nj = _n_joints(rows)
     out: dict[str, dict[str, Any]] = {}
-    for r in rows:
+    # in draw order, not in the order the workers finished: the mean of floats depends on it
+    for r in sorted(rows, key=lambda r: (str(r["run"]), -1 if r.get("draw") is None else int(r["draw"]))):
         d = out.setdefault(
             str(r["run"]), {"values": [], "terms": [], "failed": 0, "errors": [], "fmu_ok": [], "draws": []}
         )

@@ -207,3 +207,16 @@ def test_sensitivity_cost_weights_without_a_tune_table():
         sensitivity_study_from_dict({**data, "sensitivity": {**data["sensitivity"], "cost": {"tv": 1.0}}})
     with pytest.raises(StudyError, match="not both"):
         sensitivity_study_from_dict({**panda_data(), "sensitivity": data["sensitivity"]})
+
+
+def test_a_trials_cost_does_not_depend_on_the_order_its_runs_finished():
+    # e_ss 0.1, 0.2, 0.3 (one joint): (0.1 + 0.2) + 0.3 != 0.1 + (0.3 + 0.2) in floating point
+    ts = tune_study_from_dict(panda_data())
+    rows = [
+        {"run": "t00000", "draw": d, "status": "ok", "rms_e_ss[1]": e, "tv_tau[1]": 0.0, "sat_time[1]": 0.0}
+        for d, e in enumerate((0.1, 0.2, 0.3))
+    ]
+    forward = tune_mod.run_costs(ts, rows)["t00000"]
+    backward = tune_mod.run_costs(ts, rows[::-1])["t00000"]
+    assert (0.1 + 0.2) + 0.3 != 0.1 + (0.3 + 0.2)  # the test can tell the orders apart
+    assert forward["cost"] == backward["cost"] and forward["draws"] == backward["draws"] == [0, 1, 2]
