@@ -154,16 +154,22 @@ fn call_status(
     }
 }
 
-/// `n` elements at `p`, or an error naming the argument if `p` is null while `n > 0`.
+/// `n` elements at `p`, or an error naming the argument and its count (`count`) if `p` is
+/// null while `n > 0`. Shared by both faces.
 ///
 /// # Safety
 /// If non-null, `p` must point to `n` valid, initialized elements that live for `'a`.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+pub(super) unsafe fn slice<'a, T>(
+    p: *const T,
+    n: usize,
+    what: &str,
+    count: &str,
+) -> Result<&'a [T], String> {
     if n == 0 {
         return Ok(&[]);
     }
     if p.is_null() {
-        return Err(format!("{what} is NULL while nvr = {n}"));
+        return Err(format!("{what} is NULL while {count} = {n}"));
     }
     // SAFETY: non-null, and by the caller's contract valid for n elements.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
@@ -173,12 +179,17 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Str
 ///
 /// # Safety
 /// If non-null, `p` must point to `n` writable elements that live for `'a`.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+pub(super) unsafe fn slice_mut<'a, T>(
+    p: *mut T,
+    n: usize,
+    what: &str,
+    count: &str,
+) -> Result<&'a mut [T], String> {
     if n == 0 {
         return Ok(&mut []);
     }
     if p.is_null() {
-        return Err(format!("{what} is NULL while nvr = {n}"));
+        return Err(format!("{what} is NULL while {count} = {n}"));
     }
     // SAFETY: non-null, and by the caller's contract valid and writable for n elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
@@ -237,7 +248,7 @@ pub extern "C" fn fmi2SetDebugLogging(
 ) -> fmi2Status {
     call_status(c, Call::SetDebugLogging, |inst| {
         // SAFETY: the importer passes nCategories valid C strings (null checked per element).
-        let ptrs = unsafe { slice(categories, nCategories, "categories[]") }?;
+        let ptrs = unsafe { slice(categories, nCategories, "categories[]", "nCategories") }?;
         let mut names = Vec::with_capacity(ptrs.len());
         for (i, &p) in ptrs.iter().enumerate() {
             // SAFETY: each element is null or a NUL-terminated string, per the standard.
@@ -443,9 +454,9 @@ fn get_values<T>(
 ) -> fmi2Status {
     call_status(c, call, |inst| {
         // SAFETY: the importer passes nvr value references and room for nvr values.
-        let vrs = unsafe { slice(vr, nvr, "vr[]") }?;
+        let vrs = unsafe { slice(vr, nvr, "vr[]", "nvr") }?;
         // SAFETY: as above.
-        let out = unsafe { slice_mut(value, nvr, "value[]") }?;
+        let out = unsafe { slice_mut(value, nvr, "value[]", "nvr") }?;
         inst.log_call(call, || format!("vr={vrs:?}"));
         inst.get(vrs, kind, |i, x| out[i] = conv(x))
     })
@@ -462,9 +473,9 @@ fn set_values<T: Copy + std::fmt::Debug>(
 ) -> fmi2Status {
     call_status(c, call, |inst| {
         // SAFETY: the importer passes nvr value references and nvr values.
-        let vrs = unsafe { slice(vr, nvr, "vr[]") }?;
+        let vrs = unsafe { slice(vr, nvr, "vr[]", "nvr") }?;
         // SAFETY: as above.
-        let vals = unsafe { slice(value, nvr, "value[]") }?;
+        let vals = unsafe { slice(value, nvr, "value[]", "nvr") }?;
         inst.log_call(call, || format!("vr={vrs:?}, value={vals:?}"));
         inst.set(vrs, kind, |i| conv(vals[i]))
     })
@@ -525,9 +536,9 @@ pub extern "C" fn fmi2GetString(
 ) -> fmi2Status {
     call_status(c, Call::GetString, |inst| {
         // SAFETY: the importer passes nvr value references and room for nvr values.
-        let vrs = unsafe { slice(vr, nvr, "vr[]") }?;
+        let vrs = unsafe { slice(vr, nvr, "vr[]", "nvr") }?;
         // SAFETY: as above.
-        unsafe { slice_mut(value, nvr, "value[]") }?;
+        unsafe { slice_mut(value, nvr, "value[]", "nvr") }?;
         inst.no_strings(vrs)
     })
 }
@@ -589,9 +600,9 @@ pub extern "C" fn fmi2SetString(
 ) -> fmi2Status {
     call_status(c, Call::SetString, |inst| {
         // SAFETY: the importer passes nvr value references and nvr values.
-        let vrs = unsafe { slice(vr, nvr, "vr[]") }?;
+        let vrs = unsafe { slice(vr, nvr, "vr[]", "nvr") }?;
         // SAFETY: as above.
-        unsafe { slice(value, nvr, "value[]") }?;
+        unsafe { slice(value, nvr, "value[]", "nvr") }?;
         inst.no_strings(vrs)
     })
 }
@@ -686,7 +697,14 @@ pub extern "C" fn fmi2SerializeFMUstate(
             ));
         }
         // SAFETY: the importer passes `size` writable bytes.
-        let out = unsafe { slice_mut(serializedState.cast::<u8>(), size, "serializedState") }?;
+        let out = unsafe {
+            slice_mut(
+                serializedState.cast::<u8>(),
+                size,
+                "serializedState",
+                "size",
+            )
+        }?;
         out[..bytes.len()].copy_from_slice(&bytes);
         Ok(())
     })
@@ -704,7 +722,14 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
             return Err("FMUstate is NULL".into());
         }
         // SAFETY: the importer passes `size` readable bytes.
-        let bytes = unsafe { slice(serializedState.cast::<u8>(), size, "serializedState") }?;
+        let bytes = unsafe {
+            slice(
+                serializedState.cast::<u8>(),
+                size,
+                "serializedState",
+                "size",
+            )
+        }?;
         // SAFETY: non-null; the importer passes a writable slot.
         let slot = unsafe { &mut *FMUstate };
         if slot.is_null() {

@@ -25,7 +25,7 @@ use std::path::Path;
 use fmi_sys::fmi3::*;
 
 use super::capabilities::{CAPABILITIES, CAPABILITIES3, unsupported};
-use super::ffi::{panic_text, str_arg};
+use super::ffi::{panic_text, slice, slice_mut, str_arg};
 use super::fmi2_machine::Status;
 use super::fmi3::{Fmi3, INSTANCE3_MAGIC, SNAPSHOT3_MAGIC, Type3};
 use super::fmi3_machine::Call3;
@@ -136,42 +136,6 @@ fn call_status(
         }
         Err(s) => s,
     }
-}
-
-/// `n` elements at `p`, or an error naming the argument and its count if `p` is null while
-/// `n > 0`.
-///
-/// # Safety
-/// If non-null, `p` must point to `n` valid, initialized elements that live for `'a`.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str, count: &str) -> Result<&'a [T], String> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is NULL while {count} = {n}"));
-    }
-    // SAFETY: non-null, and by the caller's contract valid for n elements.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-/// Mutable counterpart of [`slice`].
-///
-/// # Safety
-/// If non-null, `p` must point to `n` writable elements that live for `'a`.
-unsafe fn slice_mut<'a, T>(
-    p: *mut T,
-    n: usize,
-    what: &str,
-    count: &str,
-) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is NULL while {count} = {n}"));
-    }
-    // SAFETY: non-null, and by the caller's contract valid and writable for n elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
 /// The value references of a call.
