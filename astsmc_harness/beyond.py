@@ -288,7 +288,7 @@ def markdown(
     stop: float | None = None,
 ) -> list[str]:
     """The section's lines (Markdown)."""
-    from .report import _rel, crosscheck_table, markdown_table, metrics_rows
+    from .report import _rel, crosscheck_table, gain_condition_line, markdown_table, metrics_rows
 
     outcomes = sorted(outcomes, key=n_joints)
     lines: list[str] = [f"## {SECTION_TITLE}", ""]
@@ -351,16 +351,9 @@ def markdown(
             add("")
         add(markdown_table(*metrics_rows(o)))
         add("")
-        gc = {
-            r["label"]: r["final_outputs"].get("gain_condition_ok")
-            for r in o.runs.values()
-            if "gain_condition_ok" in r["final_outputs"]
-        }
+        gc = gain_condition_line(o)
         if gc:
-            add(
-                "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU "
-                "(`gain_condition_ok`): " + ", ".join(f"{k}: {v}" for k, v in gc.items()) + "."
-            )
+            add(gc)
             add("")
     if checks:
         add("### The robots' SSP archives in fmpy and libcosim")

@@ -274,6 +274,21 @@ def metrics_rows(out: Outcome, keys: Iterable[str] = TABLE_KEYS) -> tuple[list[s
     return header, rows
 
 
+def gain_condition_line(out: Outcome) -> str | None:
+    """What the controller FMU reported of condition (11) in each run, as a sentence."""
+    gc = {
+        r["label"]: r["final_outputs"].get("gain_condition_ok")
+        for r in out.runs.values()
+        if "gain_condition_ok" in r["final_outputs"]
+    }
+    if not gc:
+        return None
+    return (
+        "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU "
+        "(`gain_condition_ok`): " + ", ".join(f"{k}: {v}" for k, v in gc.items()) + "."
+    )
+
+
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
     def cell(x: str) -> str:
         return x.replace("|", "\\|")  # "max|e|" must not split the column
@@ -563,18 +578,9 @@ def write_markdown(
                 add("")
             add(markdown_table(*metrics_rows(o)))
             add("")
-            gc = {
-                r["label"]: r["final_outputs"].get("gain_condition_ok")
-                for r in o.runs.values()
-                if "gain_condition_ok" in r["final_outputs"]
-            }
+            gc = gain_condition_line(o)
             if gc:
-                add(
-                    "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` "
-                    "as reported by the controller FMU (`gain_condition_ok`): "
-                    + ", ".join(f"{k}: {v}" for k, v in gc.items())
-                    + "."
-                )
+                add(gc)
                 add("")
         for sw in o.sweeps.values():
             add(f"### Sweep of {sw['parameter']} ({sw.get('label', '')})")
