@@ -470,29 +470,56 @@ impl VarDecl {
 
     /// The FMI 2 scalar variable of element `k` (0-based; 0 for a scalar).
     pub fn element(&self, k: usize) -> ScalarVariable {
-        let (name, description) = match self.shape {
-            Shape::Scalar => (self.name.to_string(), self.description.to_string()),
-            Shape::Array(_) => {
-                let i = (k + 1).to_string();
-                let description = match self.element_descriptions {
-                    Some(d) => d[k].to_string(),
-                    None => self.description.replace("{i}", &i),
-                };
-                (format!("{}[{i}]", self.name), description)
-            }
-        };
-        ScalarVariable {
-            name,
+        let mut v = ScalarVariable {
+            name: String::new(),
             ty: self.ty,
             causality: self.causality,
             variability: self.variability,
-            start: self.start_of(k),
-            unit: self.unit,
-            min: self.min,
-            max: self.max,
-            description,
+            start: None,
+            unit: None,
+            min: None,
+            max: None,
+            description: String::new(),
             depends_on_inputs: self.depends_on_inputs,
+        };
+        self.element_into(k, &mut v);
+        v
+    }
+
+    /// [`element`](Self::element) written over `v`, reusing its strings: what a loop over
+    /// every element (the GUID) uses, so that it allocates once, not twice per element.
+    pub fn element_into(&self, k: usize, v: &mut ScalarVariable) {
+        use std::fmt::Write;
+        v.name.clear();
+        v.description.clear();
+        match self.shape {
+            Shape::Scalar => {
+                v.name.push_str(self.name);
+                v.description.push_str(self.description);
+            }
+            Shape::Array(_) => {
+                // Writing to a String cannot fail.
+                let _ = write!(v.name, "{}[{}]", self.name, k + 1);
+                match self.element_descriptions {
+                    Some(d) => v.description.push_str(d[k]),
+                    None => {
+                        let mut parts = self.description.split("{i}");
+                        v.description.push_str(parts.next().unwrap_or(""));
+                        for part in parts {
+                            let _ = write!(v.description, "{}{part}", k + 1);
+                        }
+                    }
+                }
+            }
         }
+        v.ty = self.ty;
+        v.causality = self.causality;
+        v.variability = self.variability;
+        v.start = self.start_of(k);
+        v.unit = self.unit;
+        v.min = self.min;
+        v.max = self.max;
+        v.depends_on_inputs = self.depends_on_inputs;
     }
 }
 
@@ -531,7 +558,16 @@ impl ScalarVariable {
     /// modelDescription gives it. Its form is fixed (it is what GUIDs have always hashed), so
     /// that a GUID changes when a variable does and only then.
     pub fn guid_text(&self) -> String {
-        format!(
+        let mut text = String::new();
+        // Writing to a String cannot fail.
+        let _ = self.write_guid_text(&mut text);
+        text
+    }
+
+    /// [`guid_text`](Self::guid_text), written to `out` (a hasher, say) instead of a new String.
+    pub fn write_guid_text(&self, out: &mut impl std::fmt::Write) -> std::fmt::Result {
+        write!(
+            out,
             "VarDecl {{ name: {:?}, ty: {:?}, causality: {:?}, variability: {:?}, start: {:?}, unit: {:?}, min: {:?}, max: {:?}, description: {:?}, depends_on_inputs: {:?} }}",
             self.name,
             self.ty,

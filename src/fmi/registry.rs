@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use super::codec::fnv1a64;
+use super::codec::Fnv1a64;
 use super::host::{Host, ModelHost};
 use super::model::{EnumType, FmuModel, ScalarVariable, VarDecl, scalar_variables};
 use super::values::Values;
@@ -69,21 +69,45 @@ impl ModelInfo {
     /// described model, of the files it was built from), so it is fixed for a model and
     /// changes whenever its variables or its description change.
     pub fn guid(&self) -> String {
-        let mut text = format!("{LAYER_REVISION}|{}|", self.identifier);
-        for v in self.variables() {
-            text.push_str(&v.guid_text());
-            text.push('|');
+        use std::fmt::Write;
+        // Streamed into the hash, one reused variable at a time: a fresh instance of a
+        // described model computes it, and building the text (tens of kB for a 7-joint arm)
+        // was most of what fmi2Instantiate cost.
+        let mut h = Fnv1a64::default();
+        let mut scratch: Option<ScalarVariable> = None;
+        // Writing to the hasher cannot fail.
+        let _ = write!(h, "{LAYER_REVISION}|{}|", self.identifier);
+        let mut vr = 0;
+        for d in self.declarations {
+            for k in 0..d.element_count() {
+                let v = match &mut scratch {
+                    Some(v) => {
+                        d.element_into(k, v);
+                        v
+                    }
+                    None => scratch.insert(d.element(k)),
+                };
+                // As in `variables`: the last override of a value reference wins.
+                if let Some(&(_, x)) = self.start_overrides.iter().rev().find(|o| o.0 == vr) {
+                    v.start = Some(x);
+                }
+                let _ = v.write_guid_text(&mut h);
+                h.write_bytes(b"|");
+                vr += 1;
+            }
         }
         for e in self.enums {
-            text.push_str(&format!("{e:?}|"));
+            let _ = write!(h, "{e:?}|");
         }
         // Built-in models hash exactly what they always have, so their GUIDs are unchanged.
         if !self.fingerprint.is_empty() {
-            text.push_str("described|");
-            text.push_str(&self.fingerprint);
+            h.write_bytes(b"described|");
+            h.write_bytes(self.fingerprint.as_bytes());
         }
-        let a = fnv1a64(text.as_bytes());
-        let b = fnv1a64(format!("{text}#").as_bytes());
+        let a = h.0;
+        // The second half hashes the same text followed by `#`.
+        h.write_bytes(b"#");
+        let b = h.0;
         format!(
             "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
             a >> 32,
