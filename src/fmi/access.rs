@@ -1,6 +1,6 @@
 //! Which typed get/set call reads or writes which variable, and whether a set is allowed.
 
-use super::model::{Causality, ScalarVariable, SetPhase, VarType};
+use super::model::{Causality, Element, SetPhase, VarType};
 
 /// Outcome of a check: OK, or the reason it failed.
 type Outcome<T = ()> = Result<T, String>;
@@ -50,16 +50,16 @@ pub(super) fn type_name(ty: VarType) -> &'static str {
 /// Whether `x` may be stored into variable `vr` now, and why not.
 pub(super) fn check_settable(
     vr: u32,
-    d: &ScalarVariable,
+    d: &Element,
     x: f64,
     kind: ValueType,
     phase: SetPhase,
 ) -> Outcome {
-    if !kind.matches(d.ty) {
+    if !kind.matches(d.decl.ty) {
         return Err(format!(
             "value reference {vr} ({}) is {}, not {}",
-            d.name,
-            type_name(d.ty),
+            d.name(),
+            type_name(d.decl.ty),
             kind.name()
         ));
     }
@@ -67,14 +67,14 @@ pub(super) fn check_settable(
 }
 
 /// Whether `x`, of the variable's own type, may be stored into variable `vr` now, and why not.
-pub(super) fn check_value(vr: u32, d: &ScalarVariable, x: f64, phase: SetPhase) -> Outcome {
+pub(super) fn check_value(vr: u32, d: &Element, x: f64, phase: SetPhase) -> Outcome {
     check_settable_now(vr, d, phase)?;
     check_element(vr, d, x)
 }
 
 /// Whether variable `vr` may be set now (whatever the value), and why not.
 #[inline(always)]
-pub(super) fn check_settable_now(vr: u32, d: &ScalarVariable, phase: SetPhase) -> Outcome {
+pub(super) fn check_settable_now(vr: u32, d: &Element, phase: SetPhase) -> Outcome {
     match d.settable_in(phase) {
         true => Ok(()),
         false => Err(not_settable(vr, d, phase)),
@@ -82,29 +82,29 @@ pub(super) fn check_settable_now(vr: u32, d: &ScalarVariable, phase: SetPhase) -
 }
 
 #[cold]
-fn not_settable(vr: u32, d: &ScalarVariable, phase: SetPhase) -> String {
+fn not_settable(vr: u32, d: &Element, phase: SetPhase) -> String {
     {
-        let why = match (d.causality, phase) {
+        let why = match (d.decl.causality, phase) {
             (Causality::Output | Causality::Local, _) => "it is an output".to_string(),
             (_, SetPhase::StepComplete) => format!(
                 "it is a {:?} {:?}, which can only be set before initialization is exited",
-                d.variability, d.causality
+                d.decl.variability, d.decl.causality
             )
             .to_lowercase(),
             _ => "its variability forbids it".to_string(),
         };
-        format!("cannot set value reference {vr} ({}): {why}", d.name)
+        format!("cannot set value reference {vr} ({}): {why}", d.name())
     }
 }
 
 /// Whether `x` is a value variable `vr` may hold (finite, an item, within its bounds).
 #[inline(always)]
-pub(super) fn check_element(vr: u32, d: &ScalarVariable, x: f64) -> Outcome {
-    let item = match d.ty {
+pub(super) fn check_element(vr: u32, d: &Element, x: f64) -> Outcome {
+    let item = match d.decl.ty {
         VarType::Enumeration(e) => x >= 1.0 && x <= e.items.len() as f64,
         _ => true,
     };
-    let bounded = !(d.min.is_some_and(|m| x < m) || d.max.is_some_and(|m| x > m));
+    let bounded = !(d.decl.min.is_some_and(|m| x < m) || d.decl.max.is_some_and(|m| x > m));
     match x.is_finite() && item && bounded {
         true => Ok(()),
         false => Err(bad_element(vr, d, x)),
@@ -112,14 +112,14 @@ pub(super) fn check_element(vr: u32, d: &ScalarVariable, x: f64) -> Outcome {
 }
 
 #[cold]
-fn bad_element(vr: u32, d: &ScalarVariable, x: f64) -> String {
+fn bad_element(vr: u32, d: &Element, x: f64) -> String {
     if !x.is_finite() {
         return format!(
             "value {x} for value reference {vr} ({}) is not finite; the value is unchanged",
-            d.name
+            d.name()
         );
     }
-    if let VarType::Enumeration(e) = d.ty
+    if let VarType::Enumeration(e) = d.decl.ty
         && (x < 1.0 || x > e.items.len() as f64)
     {
         let items: Vec<_> = e
@@ -130,15 +130,15 @@ fn bad_element(vr: u32, d: &ScalarVariable, x: f64) -> String {
             .collect();
         return format!(
             "value {x} for {} is not an item of {} ({})",
-            d.name,
+            d.name(),
             e.name,
             items.join(", ")
         );
     }
     format!(
         "value {x} for {} is outside [{}, {}]",
-        d.name,
-        d.min.map_or("-inf".into(), |m| m.to_string()),
-        d.max.map_or("inf".into(), |m| m.to_string())
+        d.name(),
+        d.decl.min.map_or("-inf".into(), |m| m.to_string()),
+        d.decl.max.map_or("inf".into(), |m| m.to_string())
     )
 }

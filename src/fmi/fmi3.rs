@@ -329,9 +329,9 @@ impl Instance<Fmi3> {
                     "{} = {period} s, but the clock {CLOCK_NAME} has the constant interval {} s \
                      (its start value): with eventModeUsed the samples follow the clock, so \
                      keep {} at {} or instantiate with eventModeUsed = fmi3False",
-                    self.variables[c.def.period_index].name,
+                    self.variables[c.def.period_index].name(),
                     c.interval,
-                    self.variables[c.def.period_index].name,
+                    self.variables[c.def.period_index].name(),
                     c.interval
                 ));
             }

@@ -16,7 +16,7 @@ use super::codec::{StateReader, StateWriter};
 use super::fmi2_machine::{Fmi2, MachineState, Status};
 use super::host::ModelHost;
 use super::logging::{Category, Collected, LOG_CATEGORIES, LogSink};
-use super::model::{ScalarVariable, SetPhase, scalar_variables};
+use super::model::{Element, SetPhase};
 use super::snapshot::{self, Snapshot};
 
 /// Tag in the first word of every live FMI 2 [`Instance`]; cleared when it is freed.
@@ -105,7 +105,7 @@ pub struct Instance<F: Face = Fmi2> {
     sink: Box<dyn LogSink>,
     pub(super) host: Box<dyn ModelHost>,
     /// The model's scalar variables, indexed by FMI 2 value reference (value index).
-    pub(super) variables: Box<[ScalarVariable]>,
+    pub(super) variables: Box<[Element]>,
     pub(super) time: f64,
     pub(super) start_time: f64,
     stop_time: Option<f64>,
@@ -132,7 +132,7 @@ impl<F: Face> Instance<F> {
             logging_on,
             categories: u32::MAX,
             sink,
-            variables: scalar_variables(host.decls()).into_boxed_slice(),
+            variables: Element::all(host.decls()),
             host,
             time: 0.0,
             start_time: 0.0,
@@ -316,7 +316,7 @@ impl<F: Face> Instance<F> {
 
     // ----- values -----------------------------------------------------------------------
 
-    pub(super) fn decl(&self, vr: u32) -> Outcome<&ScalarVariable> {
+    pub(super) fn decl(&self, vr: u32) -> Outcome<&Element> {
         self.variables
             .get(vr as usize)
             .ok_or_else(|| format!("unknown value reference {vr}"))
@@ -363,11 +363,11 @@ impl<F: Face> Instance<F> {
         // Check every reference before refreshing, so a bad call costs nothing.
         for &vr in vrs {
             let d = self.decl(vr)?;
-            if !kind.matches(d.ty) {
+            if !kind.matches(d.decl.ty) {
                 return Err(format!(
                     "value reference {vr} ({}) is {}, not {}",
-                    d.name,
-                    type_name(d.ty),
+                    d.name(),
+                    type_name(d.decl.ty),
                     kind.name()
                 ));
             }
@@ -405,8 +405,8 @@ impl<F: Face> Instance<F> {
             Some(&vr) => match self.variables.get(vr as usize) {
                 Some(d) => Err(format!(
                     "value reference {vr} ({}) is {}, not String",
-                    d.name,
-                    type_name(d.ty)
+                    d.name(),
+                    type_name(d.decl.ty)
                 )),
                 None => Err(format!(
                     "unknown value reference {vr} (this model has no String variables)"
@@ -465,7 +465,8 @@ impl<F: Face> Instance<F> {
             None => Ok(()),
             Some(i) => Err(format!(
                 "at t = {time}, {} = {} is not finite (parameters out of the model's range?)",
-                self.variables[i].name, values[i]
+                self.variables[i].name(),
+                values[i]
             )),
         }
     }

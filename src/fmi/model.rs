@@ -470,7 +470,14 @@ impl VarDecl {
 
     /// The FMI 2 scalar variable of element `k` (0-based; 0 for a scalar).
     pub fn element(&self, k: usize) -> ScalarVariable {
-        let mut v = ScalarVariable {
+        let mut v = self.blank();
+        self.element_into(k, &mut v);
+        v
+    }
+
+    /// A variable of this declaration's kind with no name, description, start or bounds yet.
+    fn blank(&self) -> ScalarVariable {
+        ScalarVariable {
             name: String::new(),
             ty: self.ty,
             causality: self.causality,
@@ -481,9 +488,7 @@ impl VarDecl {
             max: None,
             description: String::new(),
             depends_on_inputs: self.depends_on_inputs,
-        };
-        self.element_into(k, &mut v);
-        v
+        }
     }
 
     /// [`element`](Self::element) written over `v`, reusing its strings: what a loop over
@@ -544,14 +549,7 @@ pub struct ScalarVariable {
 impl ScalarVariable {
     /// Whether the standard lets an importer set this variable in `phase`.
     pub fn settable_in(&self, phase: SetPhase) -> bool {
-        match (self.causality, self.variability, phase) {
-            (Causality::Output | Causality::Local, _, _) => false,
-            (_, Variability::Constant, _) => false,
-            (Causality::Parameter | Causality::Input, _, SetPhase::BeforeInitExit) => true,
-            (Causality::Input, _, SetPhase::StepComplete) => true,
-            (Causality::Parameter, Variability::Tunable, SetPhase::StepComplete) => true,
-            _ => false,
-        }
+        settable(self.causality, self.variability, phase)
     }
 
     /// The text the model's GUID hashes for this variable: every attribute the
@@ -583,6 +581,19 @@ impl ScalarVariable {
     }
 }
 
+/// Whether the standard lets an importer set a variable of this causality and variability in
+/// `phase`.
+fn settable(causality: Causality, variability: Variability, phase: SetPhase) -> bool {
+    match (causality, variability, phase) {
+        (Causality::Output | Causality::Local, _, _) => false,
+        (_, Variability::Constant, _) => false,
+        (Causality::Parameter | Causality::Input, _, SetPhase::BeforeInitExit) => true,
+        (Causality::Input, _, SetPhase::StepComplete) => true,
+        (Causality::Parameter, Variability::Tunable, SetPhase::StepComplete) => true,
+        _ => false,
+    }
+}
+
 /// Number of scalar values (FMI 2 value references) of a declaration table.
 pub const fn value_count(decls: &[VarDecl]) -> usize {
     let mut n = 0;
@@ -600,6 +611,39 @@ pub fn scalar_variables(decls: &[VarDecl]) -> Vec<ScalarVariable> {
         .iter()
         .flat_map(|d| (0..d.element_count()).map(move |k| d.element(k)))
         .collect()
+}
+
+/// One FMI 2 scalar variable as an instance checks it: element `k` of a declaration, read
+/// from the declaration table (nothing copied), its full name made only when a message needs
+/// it. An instance holds one per value reference, so fmi2Instantiate allocates one table, not
+/// a name per variable.
+#[derive(Clone, Copy, Debug)]
+pub struct Element {
+    pub decl: &'static VarDecl,
+    pub k: usize,
+}
+
+impl Element {
+    /// The elements of a declaration table, in value-reference order.
+    pub fn all(decls: &'static [VarDecl]) -> Box<[Element]> {
+        decls
+            .iter()
+            .flat_map(|decl| (0..decl.element_count()).map(move |k| Element { decl, k }))
+            .collect()
+    }
+
+    /// The full name: `q[2]` for element 2 of array `q`.
+    pub fn name(&self) -> String {
+        match self.decl.shape {
+            Shape::Scalar => self.decl.name.to_string(),
+            Shape::Array(_) => format!("{}[{}]", self.decl.name, self.k + 1),
+        }
+    }
+
+    /// Whether the standard lets an importer set this variable in `phase`.
+    pub fn settable_in(&self, phase: SetPhase) -> bool {
+        settable(self.decl.causality, self.decl.variability, phase)
+    }
 }
 
 /// The name of the scalar variable with value reference `vr` (for messages), if any.
