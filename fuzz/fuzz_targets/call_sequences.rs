@@ -15,14 +15,14 @@
 #[path = "common.rs"]
 mod common;
 
-use std::ffi::CString;
+use std::ffi::{CString, c_char};
 use std::ptr::{null, null_mut};
-use std::sync::{Mutex, OnceLock};
+use std::sync::OnceLock;
 
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::fmi::ffi::*;
 use astsmc_testkit::{Model, models, n_vrs, robot_model};
-use common::{Bytes, callbacks};
+use common::{Bytes, CATEGORIES, Handle, Pool, StateCalls, States, callbacks, value_refs};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
 
@@ -34,47 +34,39 @@ struct Slot {
     pooled: Option<(usize, bool)>,
 }
 
-/// Instances left by earlier inputs, reset, by (model, loggingOn). An "instantiate" with
-/// valid arguments takes one if there is one: fmi2Instantiate recomputes every model's GUID,
-/// which was most of an input's time. fmi2Instantiate still runs when the pool has none and
-/// for every invalid argument, and fmi2FreeInstance for every "free" in the input.
-struct Pool(Vec<(usize, bool, fmi2Component)>);
-// SAFETY: an instance may move between threads, used by one at a time (the Mutex).
-unsafe impl Send for Pool {}
-static POOL: Mutex<Pool> = Mutex::new(Pool(Vec::new()));
-// One per (target, loggingOn): 2 × 6 targets.
-const POOL_MAX: usize = 12;
-
-fn from_pool(m: usize, logging: bool) -> Option<fmi2Component> {
-    let mut pool = POOL.lock().unwrap();
-    let i = pool
-        .0
-        .iter()
-        .position(|&(pm, pl, _)| (pm, pl) == (m, logging))?;
-    Some(pool.0.swap_remove(i).2)
-}
+/// Instances left by earlier inputs, by (model, loggingOn). fmi2Instantiate still runs when
+/// the pool has none and for every invalid argument, and fmi2FreeInstance for every "free"
+/// of a built-in model's instance in the input.
+static POOL: Pool<(usize, bool)> = Pool::new();
 
 /// Back to the state fmi2Instantiate leaves (reset, logging as at instantiation) and into
 /// the pool; freed if that fails or the pool is full.
 fn to_pool(s: Slot) {
-    let mut pool = POOL.lock().unwrap();
-    if let Some((m, logging)) = s.pooled
-        && pool.0.len() < POOL_MAX
-        && fmi2Reset(s.c) == fmi2Status_fmi2OK
-        && fmi2SetDebugLogging(s.c, logging as fmi2Boolean, 0, null()) == fmi2Status_fmi2OK
-    {
-        pool.0.push((m, logging, s.c));
-    } else {
-        fmi2FreeInstance(s.c);
+    let max = 2 * TARGETS.get().map_or(0, Vec::len);
+    match s.pooled {
+        Some((m, logging)) => POOL.keep(
+            (m, logging),
+            s.c,
+            // Room for one per (target, loggingOn), and for every described instance.
+            max + 3,
+            |c| {
+                fmi2Reset(c) == fmi2Status_fmi2OK
+                    && fmi2SetDebugLogging(c, logging as fmi2Boolean, 0, null())
+                        == fmi2Status_fmi2OK
+            },
+            |c| fmi2FreeInstance(c),
+        ),
+        None => fmi2FreeInstance(s.c),
     }
 }
 
-/// One model the inputs may instantiate: its GUID, its `fmuResourceLocation` and its number
-/// of value references.
+/// One model the inputs may instantiate: its GUID, its `fmuResourceLocation`, its number
+/// of value references, and whether it is a described model.
 struct Target {
     guid: CString,
     resources: CString,
     n_vars: u32,
+    described: bool,
 }
 
 /// The built-in models and the robot models (PUMA 560 plant, Panda controller, UR5
@@ -89,6 +81,7 @@ fn targets() -> Vec<Target> {
             guid: CString::new(m.guid()).unwrap(),
             resources: CString::new("file:///nonexistent/resources").unwrap(),
             n_vars: n_vrs(m),
+            described: false,
         })
         .collect();
     for (robot, family, id) in [
@@ -101,9 +94,22 @@ fn targets() -> Vec<Target> {
             guid: CString::new(Model::guid(&m)).unwrap(),
             resources: CString::new(format!("file://{}", dir.display())).unwrap(),
             n_vars: n_vrs(&m),
+            described: true,
         });
     }
     t
+}
+
+/// The GUID-mismatch path of a described model (files read, model built, GUID compared)
+/// costs more under the sanitizer than a whole input of calls, and reaches the same code
+/// every time: for a described target, a wrong GUID goes with no resources, as for a
+/// built-in model. tests/robot_fmus.rs checks the described refusals one by one.
+fn resources_for(t: &Target, bad_guid: bool) -> *const c_char {
+    if t.described && bad_guid {
+        c"file:///nonexistent/resources".as_ptr()
+    } else {
+        t.resources.as_ptr()
+    }
 }
 
 fuzz_target!(|data: &[u8]| {
@@ -114,7 +120,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
     let mut b = Bytes::new(data);
     let cb = callbacks();
     let mut inst: Vec<Slot> = Vec::new();
-    let mut states: Vec<fmi2FMUstate> = Vec::new();
+    let mut states = States::<Fmi2States>::new();
     let mut ops = 0;
     while !b.done() && ops < 200 {
         ops += 1;
@@ -140,13 +146,13 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 };
                 let logging = k & 1 == 1;
                 let valid = k & 0xE0 == 0;
-                let c = match valid.then(|| from_pool(m, logging)).flatten() {
+                let c = match valid.then(|| POOL.take(&(m, logging))).flatten() {
                     Some(c) => c,
                     None => fmi2Instantiate(
                         name,
                         ty,
                         guid,
-                        targets[m].resources.as_ptr(),
+                        resources_for(&targets[m], k & 0x80 != 0),
                         cb,
                         0,
                         logging as fmi2Boolean,
@@ -167,23 +173,20 @@ fn one_input(data: &[u8], targets: &[Target]) {
         let c = inst[i].c;
         let nv = inst[i].n_vars;
         let n = (b.u8() % 4) as usize;
-        let mut vrs: Vec<u32> = (0..n)
-            .map(|_| match b.u8() % 8 {
-                0 => b.u32(),
-                _ => b.u8() as u32 % (nv + 2),
-            })
-            .collect();
-        vrs.shrink_to_fit();
+        let vrs = value_refs(&mut b, n, nv, 2);
         let null_vr = b.u8().is_multiple_of(16);
         let vr_p = if null_vr { null() } else { vrs.as_ptr() };
         match op {
             1 => {
-                // Free the states through this instance first, then the instance.
-                for mut s in states.drain(..) {
-                    fmi2FreeFMUstate(c, &mut s);
+                // Free the states through this instance first, then the instance; a
+                // described model's instance goes back to the pool instead (see
+                // `resources_for`: making one is most of an input's time).
+                states.free_all(c);
+                let s = inst.remove(i);
+                match s.pooled {
+                    Some((m, _)) if targets[m].described => to_pool(s),
+                    _ => fmi2FreeInstance(c),
                 }
-                fmi2FreeInstance(c);
-                inst.remove(i);
             }
             2 => {
                 let (td, tol, st, sd, sp) = (b.u8() & 1, b.real(), b.real(), b.u8() & 1, b.real());
@@ -244,54 +247,10 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 let v = vec![c"s".as_ptr(); n];
                 fmi2SetString(c, vr_p, n, v.as_ptr());
             }
-            14 => {
-                if states.len() < 4 || b.u8() & 1 == 0 {
-                    let mut s = if !states.is_empty() && b.u8() & 1 == 1 {
-                        states[b.u8() as usize % states.len()]
-                    } else {
-                        null_mut()
-                    };
-                    let fresh = s.is_null();
-                    if fmi2GetFMUstate(c, &mut s) == fmi2Status_fmi2OK && fresh {
-                        states.push(s);
-                    }
-                }
-            }
-            15 if !states.is_empty() => {
-                let s = states[b.u8() as usize % states.len()];
-                fmi2SetFMUstate(c, s);
-            }
-            16 if !states.is_empty() => {
-                let k = b.u8() as usize % states.len();
-                let mut s = states[k];
-                if fmi2FreeFMUstate(c, &mut s) == fmi2Status_fmi2OK && s.is_null() {
-                    states.swap_remove(k);
-                }
-            }
-            17 if !states.is_empty() => {
-                let s = states[b.u8() as usize % states.len()];
-                let mut size = 0usize;
-                if fmi2SerializedFMUstateSize(c, s, &mut size) == fmi2Status_fmi2OK {
-                    let mut buf = vec![0 as fmi2Byte; size];
-                    let cut = b.u8() as usize;
-                    let give = if cut < 200 {
-                        size
-                    } else {
-                        size.saturating_sub(cut - 199)
-                    };
-                    fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), give);
-                    if b.u8() & 1 == 1 && !buf.is_empty() {
-                        let at = b.u32() as usize % buf.len();
-                        buf[at] ^= b.u8() as fmi2Byte;
-                    }
-                    let mut d: fmi2FMUstate = null_mut();
-                    if fmi2DeSerializeFMUstate(c, buf.as_ptr(), buf.len(), &mut d)
-                        == fmi2Status_fmi2OK
-                    {
-                        states.push(d);
-                    }
-                }
-            }
+            14 => states.get(c, &mut b),
+            15 if !states.is_empty() => states.set(c, &mut b),
+            16 if !states.is_empty() => states.free(c, &mut b),
+            17 if !states.is_empty() => states.round_trip(c, &mut b),
             18 => {
                 let t = if b.u8().is_multiple_of(8) {
                     b.real()
@@ -320,14 +279,8 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi2GetStringStatus(c, kind, &mut s);
             }
             20 => {
-                let all = [
-                    c"logAll".as_ptr(),
-                    c"logCalls".as_ptr(),
-                    c"nonsense%s".as_ptr(),
-                    null(),
-                ];
                 let k = (b.u8() % 5) as usize;
-                fmi2SetDebugLogging(c, (b.u8() & 1) as i32, k, all.as_ptr());
+                fmi2SetDebugLogging(c, (b.u8() & 1) as i32, k, CATEGORIES.as_ptr());
             }
             21 => {
                 let mut out = vec![0.0; n];
@@ -340,7 +293,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
             }
             22 => {
                 // Our own pointers of the other kind, and NULLs.
-                if let Some(&s) = states.first() {
+                if let Some(s) = states.first() {
                     fmi2DoStep(s, 0.0, 1e-3, 1);
                 }
                 fmi2SetFMUstate(c, c);
@@ -355,26 +308,46 @@ fn one_input(data: &[u8], targets: &[Target]) {
         }
     }
     // Everything is released, so that a leak is a finding.
-    if let Some(first) = inst.first() {
-        for mut s in states.drain(..) {
-            fmi2FreeFMUstate(first.c, &mut s);
-        }
-    } else if !states.is_empty() {
-        let c = fmi2Instantiate(
-            c"cleanup".as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            targets[0].guid.as_ptr(),
-            null(),
-            cb,
-            0,
-            0,
-        );
-        for mut s in states.drain(..) {
-            fmi2FreeFMUstate(c, &mut s);
-        }
-        fmi2FreeInstance(c);
-    }
+    states.release(
+        inst.first().map(|s| s.c),
+        || {
+            fmi2Instantiate(
+                c"cleanup".as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                targets[0].guid.as_ptr(),
+                null(),
+                cb,
+                0,
+                0,
+            )
+        },
+        |c| fmi2FreeInstance(c),
+    );
     for s in inst {
         to_pool(s);
+    }
+}
+
+/// The FMI 2 state functions, for [`States`].
+struct Fmi2States;
+
+impl StateCalls for Fmi2States {
+    fn get(c: Handle, s: &mut Handle) -> bool {
+        fmi2GetFMUstate(c, s) == fmi2Status_fmi2OK
+    }
+    fn set(c: Handle, s: Handle) {
+        fmi2SetFMUstate(c, s);
+    }
+    fn free(c: Handle, s: &mut Handle) -> bool {
+        fmi2FreeFMUstate(c, s) == fmi2Status_fmi2OK
+    }
+    fn size(c: Handle, s: Handle, size: &mut usize) -> bool {
+        fmi2SerializedFMUstateSize(c, s, size) == fmi2Status_fmi2OK
+    }
+    fn serialize(c: Handle, s: Handle, buf: &mut [u8], give: usize) {
+        fmi2SerializeFMUstate(c, s, buf.as_mut_ptr().cast(), give);
+    }
+    fn deserialize(c: Handle, buf: &[u8], d: &mut Handle) -> bool {
+        fmi2DeSerializeFMUstate(c, buf.as_ptr().cast(), buf.len(), d) == fmi2Status_fmi2OK
     }
 }

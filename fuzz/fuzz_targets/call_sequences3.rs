@@ -11,12 +11,12 @@ mod common;
 
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
-use std::sync::{Mutex, OnceLock};
+use std::sync::OnceLock;
 
 use astsmc_fmu::fmi::ffi3::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
 use astsmc_testkit::{models, n_vrs};
-use common::{Bytes, logger3_env};
+use common::{Bytes, CATEGORIES, Handle, Pool, StateCalls, States, logger3_env, value_refs};
 use fmi_sys::fmi3::*;
 use libfuzzer_sys::fuzz_target;
 
@@ -32,28 +32,19 @@ struct Slot {
 }
 
 /// Instances of earlier inputs, reset, as in `call_sequences`.
-struct Pool(Vec<((usize, bool, bool), fmi3Instance)>);
-// SAFETY: an instance may move between threads, used by one at a time (the Mutex).
-unsafe impl Send for Pool {}
-static POOL: Mutex<Pool> = Mutex::new(Pool(Vec::new()));
-const POOL_MAX: usize = 6;
-
-fn from_pool(key: (usize, bool, bool)) -> Option<fmi3Instance> {
-    let mut pool = POOL.lock().unwrap();
-    let i = pool.0.iter().position(|&(k, _)| k == key)?;
-    Some(pool.0.swap_remove(i).1)
-}
+static POOL: Pool<(usize, bool, bool)> = Pool::new();
 
 fn to_pool(s: Slot) {
-    let mut pool = POOL.lock().unwrap();
-    if let Some(key) = s.pooled
-        && pool.0.len() < POOL_MAX
-        && fmi3Reset(s.c) == OK
-        && fmi3SetDebugLogging(s.c, key.1, 0, null()) == OK
-    {
-        pool.0.push((key, s.c));
-    } else {
-        fmi3FreeInstance(s.c);
+    match s.pooled {
+        Some(key) => POOL.keep(
+            key,
+            s.c,
+            // Room for one per (model, loggingOn, eventModeUsed).
+            4 * models().len(),
+            |c| fmi3Reset(c) == OK && fmi3SetDebugLogging(c, key.1, 0, null()) == OK,
+            |c| fmi3FreeInstance(c),
+        ),
+        None => fmi3FreeInstance(s.c),
     }
 }
 
@@ -97,7 +88,7 @@ fn instantiate(
 fn one_input(data: &[u8], tokens: &[CString]) {
     let mut b = Bytes::new(data);
     let mut inst: Vec<Slot> = Vec::new();
-    let mut states: Vec<fmi3FMUState> = Vec::new();
+    let mut states = States::<Fmi3States>::new();
     let mut ops = 0;
     while !b.done() && ops < 200 {
         ops += 1;
@@ -121,7 +112,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 let event = k & 2 == 2;
                 let valid = k & 0xE0 == 0;
                 let key = (m, logging, event);
-                let c = match valid.then(|| from_pool(key)).flatten() {
+                let c = match valid.then(|| POOL.take(&key)).flatten() {
                     Some(c) => c,
                     None => instantiate(name, token, logging, event, n_req),
                 };
@@ -140,12 +131,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
         let c = inst[i].c;
         let nv = inst[i].n_vrs;
         let n = (b.u8() % 4) as usize;
-        let vrs: Vec<u32> = (0..n)
-            .map(|_| match b.u8() % 8 {
-                0 => b.u32(),
-                _ => b.u8() as u32 % (nv + 1),
-            })
-            .collect();
+        let vrs = value_refs(&mut b, n, nv, 1);
         let vr_p = if b.u8().is_multiple_of(16) {
             null()
         } else {
@@ -158,9 +144,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
         };
         match op {
             1 => {
-                for mut s in states.drain(..) {
-                    fmi3FreeFMUState(c, &mut s);
-                }
+                states.free_all(c);
                 fmi3FreeInstance(c);
                 inst.remove(i);
             }
@@ -266,52 +250,10 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 fmi3SetIntervalFraction(c, vr_p, n, u.as_ptr(), r.as_ptr());
                 fmi3SetShiftFraction(c, vr_p, n, u.as_ptr(), r.as_ptr());
             }
-            16 => {
-                if states.len() < 4 || b.u8() & 1 == 0 {
-                    let mut s = if !states.is_empty() && b.u8() & 1 == 1 {
-                        states[b.u8() as usize % states.len()]
-                    } else {
-                        null_mut()
-                    };
-                    let fresh = s.is_null();
-                    if fmi3GetFMUState(c, &mut s) == OK && fresh {
-                        states.push(s);
-                    }
-                }
-            }
-            17 if !states.is_empty() => {
-                let s = states[b.u8() as usize % states.len()];
-                fmi3SetFMUState(c, s);
-            }
-            18 if !states.is_empty() => {
-                let k = b.u8() as usize % states.len();
-                let mut s = states[k];
-                if fmi3FreeFMUState(c, &mut s) == OK && s.is_null() {
-                    states.swap_remove(k);
-                }
-            }
-            19 if !states.is_empty() => {
-                let s = states[b.u8() as usize % states.len()];
-                let mut size = 0usize;
-                if fmi3SerializedFMUStateSize(c, s, &mut size) == OK {
-                    let mut buf = vec![0u8; size];
-                    let cut = b.u8() as usize;
-                    let give = if cut < 200 {
-                        size
-                    } else {
-                        size.saturating_sub(cut - 199)
-                    };
-                    fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), give);
-                    if b.u8() & 1 == 1 && !buf.is_empty() {
-                        let at = b.u32() as usize % buf.len();
-                        buf[at] ^= b.u8();
-                    }
-                    let mut d: fmi3FMUState = null_mut();
-                    if fmi3DeserializeFMUState(c, buf.as_ptr(), buf.len(), &mut d) == OK {
-                        states.push(d);
-                    }
-                }
-            }
+            16 => states.get(c, &mut b),
+            17 if !states.is_empty() => states.set(c, &mut b),
+            18 if !states.is_empty() => states.free(c, &mut b),
+            19 if !states.is_empty() => states.round_trip(c, &mut b),
             20 => {
                 let t = if b.u8().is_multiple_of(8) {
                     b.real()
@@ -332,14 +274,8 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 }
             }
             21 => {
-                let all = [
-                    c"logAll".as_ptr(),
-                    c"logCalls".as_ptr(),
-                    c"nonsense%s".as_ptr(),
-                    null(),
-                ];
                 let k = (b.u8() % 5) as usize;
-                fmi3SetDebugLogging(c, b.u8() & 1 == 1, k, all.as_ptr());
+                fmi3SetDebugLogging(c, b.u8() & 1 == 1, k, CATEGORIES.as_ptr());
             }
             22 => {
                 let mut out = vec![0.0; n];
@@ -383,7 +319,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
             }
             24 => {
                 // Our own pointers of the other kind, and NULLs.
-                if let Some(&s) = states.first() {
+                if let Some(s) = states.first() {
                     fmi3Terminate(s);
                 }
                 fmi3SetFMUState(c, c);
@@ -413,18 +349,36 @@ fn one_input(data: &[u8], tokens: &[CString]) {
             }
         }
     }
-    if let Some(first) = inst.first() {
-        for mut s in states.drain(..) {
-            fmi3FreeFMUState(first.c, &mut s);
-        }
-    } else if !states.is_empty() {
-        let c = instantiate(c"cleanup".as_ptr(), tokens[0].as_ptr(), false, false, 0);
-        for mut s in states.drain(..) {
-            fmi3FreeFMUState(c, &mut s);
-        }
-        fmi3FreeInstance(c);
-    }
+    states.release(
+        inst.first().map(|s| s.c),
+        || instantiate(c"cleanup".as_ptr(), tokens[0].as_ptr(), false, false, 0),
+        |c| fmi3FreeInstance(c),
+    );
     for s in inst {
         to_pool(s);
+    }
+}
+
+/// The FMI 3 state functions, for [`States`].
+struct Fmi3States;
+
+impl StateCalls for Fmi3States {
+    fn get(c: Handle, s: &mut Handle) -> bool {
+        fmi3GetFMUState(c, s) == OK
+    }
+    fn set(c: Handle, s: Handle) {
+        fmi3SetFMUState(c, s);
+    }
+    fn free(c: Handle, s: &mut Handle) -> bool {
+        fmi3FreeFMUState(c, s) == OK
+    }
+    fn size(c: Handle, s: Handle, size: &mut usize) -> bool {
+        fmi3SerializedFMUStateSize(c, s, size) == OK
+    }
+    fn serialize(c: Handle, s: Handle, buf: &mut [u8], give: usize) {
+        fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), give);
+    }
+    fn deserialize(c: Handle, buf: &[u8], d: &mut Handle) -> bool {
+        fmi3DeserializeFMUState(c, buf.as_ptr(), buf.len(), d) == OK
     }
 }

@@ -1,8 +1,12 @@
 //! Shared by the fuzz targets: a logger that enforces the layer's logging contract, the
-//! callbacks, and a byte reader.
+//! callbacks, a byte reader, and what both call-sequence drivers do alike (the instance pool,
+//! FMU states, value references), over either face's C functions.
 #![allow(dead_code)]
 
-use std::sync::OnceLock;
+use std::ffi::{c_char, c_void};
+use std::marker::PhantomData;
+use std::ptr::{null, null_mut};
+use std::sync::{Mutex, OnceLock};
 
 use astsmc_testkit::{LogCall, Receiver, Sink, logger3};
 use fmi_sys::fmi2::*;
@@ -126,3 +130,173 @@ impl<'a> Bytes<'a> {
         r
     }
 }
+
+/// An instance or an FMU state of either face (both are `void*` in C).
+pub type Handle = *mut c_void;
+
+/// Instances left by earlier inputs, reset, by key (model and flags): a driver takes one
+/// instead of instantiating when it would instantiate with valid arguments, which saves the
+/// model's construction (for a described model, reading its files and checking its GUID).
+/// Handles are kept as addresses: an instance may move between threads, used by one at a time.
+pub struct Pool<K>(Mutex<Vec<(K, usize)>>);
+
+impl<K: PartialEq> Pool<K> {
+    pub const fn new() -> Self {
+        Self(Mutex::new(Vec::new()))
+    }
+
+    pub fn take(&self, key: &K) -> Option<Handle> {
+        let mut pool = self.0.lock().unwrap();
+        let i = pool.iter().position(|(k, _)| k == key)?;
+        Some(pool.swap_remove(i).1 as Handle)
+    }
+
+    /// Keeps `c` for a later input if there is room and `reset` brings it back to the state
+    /// instantiation leaves; frees it otherwise.
+    pub fn keep(
+        &self,
+        key: K,
+        c: Handle,
+        max: usize,
+        reset: impl FnOnce(Handle) -> bool,
+        free: impl FnOnce(Handle),
+    ) {
+        let mut pool = self.0.lock().unwrap();
+        if pool.len() < max && reset(c) {
+            pool.push((key, c as usize));
+        } else {
+            free(c);
+        }
+    }
+}
+
+/// The FMU-state functions of one face, as the drivers call them.
+pub trait StateCalls {
+    fn get(c: Handle, s: &mut Handle) -> bool;
+    fn set(c: Handle, s: Handle);
+    fn free(c: Handle, s: &mut Handle) -> bool;
+    fn size(c: Handle, s: Handle, size: &mut usize) -> bool;
+    fn serialize(c: Handle, s: Handle, buf: &mut [u8], give: usize);
+    fn deserialize(c: Handle, buf: &[u8], d: &mut Handle) -> bool;
+}
+
+/// The FMU states an input holds, and the input's operations on them.
+pub struct States<F>(Vec<Handle>, PhantomData<F>);
+
+impl<F: StateCalls> States<F> {
+    pub fn new() -> Self {
+        Self(Vec::new(), PhantomData)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    pub fn first(&self) -> Option<Handle> {
+        self.0.first().copied()
+    }
+
+    fn pick(&self, b: &mut Bytes) -> usize {
+        b.u8() as usize % self.0.len()
+    }
+
+    /// Gets a new state (at most 4, mostly) or overwrites one the input holds.
+    pub fn get(&mut self, c: Handle, b: &mut Bytes) {
+        if self.0.len() < 4 || b.u8() & 1 == 0 {
+            let mut s = if !self.0.is_empty() && b.u8() & 1 == 1 {
+                self.0[self.pick(b)]
+            } else {
+                null_mut()
+            };
+            let fresh = s.is_null();
+            if F::get(c, &mut s) && fresh {
+                self.0.push(s);
+            }
+        }
+    }
+
+    pub fn set(&self, c: Handle, b: &mut Bytes) {
+        F::set(c, self.0[self.pick(b)]);
+    }
+
+    pub fn free(&mut self, c: Handle, b: &mut Bytes) {
+        let k = self.pick(b);
+        let mut s = self.0[k];
+        if F::free(c, &mut s) && s.is_null() {
+            self.0.swap_remove(k);
+        }
+    }
+
+    /// Serializes a state, into a buffer cut short or not, flips a byte or not, and
+    /// deserializes it again.
+    pub fn round_trip(&mut self, c: Handle, b: &mut Bytes) {
+        let s = self.0[self.pick(b)];
+        let mut size = 0usize;
+        if F::size(c, s, &mut size) {
+            let mut buf = vec![0u8; size];
+            let cut = b.u8() as usize;
+            let give = if cut < 200 {
+                size
+            } else {
+                size.saturating_sub(cut - 199)
+            };
+            F::serialize(c, s, &mut buf, give);
+            if b.u8() & 1 == 1 && !buf.is_empty() {
+                let at = b.u32() as usize % buf.len();
+                buf[at] ^= b.u8();
+            }
+            let mut d: Handle = null_mut();
+            if F::deserialize(c, &buf, &mut d) {
+                self.0.push(d);
+            }
+        }
+    }
+
+    /// Frees every state through `c` (an instance of the input).
+    pub fn free_all(&mut self, c: Handle) {
+        for mut s in self.0.drain(..) {
+            F::free(c, &mut s);
+        }
+    }
+
+    /// Frees every state at the end of an input, so that a leak is a finding: through the
+    /// first instance if there is one, else through one made for it.
+    pub fn release(
+        &mut self,
+        first: Option<Handle>,
+        make: impl FnOnce() -> Handle,
+        free_instance: impl FnOnce(Handle),
+    ) {
+        match first {
+            Some(c) => self.free_all(c),
+            None if !self.0.is_empty() => {
+                let c = make();
+                self.free_all(c);
+                free_instance(c);
+            }
+            None => {}
+        }
+    }
+}
+
+/// `n` value references (0..=3): mostly of the instance's (`nv` of them, and `extra` past its
+/// last), sometimes any 32-bit number.
+pub fn value_refs(b: &mut Bytes, n: usize, nv: u32, extra: u32) -> Vec<u32> {
+    let mut vrs: Vec<u32> = (0..n)
+        .map(|_| match b.u8() % 8 {
+            0 => b.u32(),
+            _ => b.u8() as u32 % (nv + extra),
+        })
+        .collect();
+    // Exactly n long, so that AddressSanitizer sees a read past the end.
+    vrs.shrink_to_fit();
+    vrs
+}
+
+/// Debug-logging categories: known, unknown (with a format directive) and NULL.
+pub const CATEGORIES: [*const c_char; 4] = [
+    c"logAll".as_ptr(),
+    c"logCalls".as_ptr(),
+    c"nonsense%s".as_ptr(),
+    null(),
+];

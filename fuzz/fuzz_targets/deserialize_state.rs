@@ -5,9 +5,9 @@
 //! Findings: a crash, a sanitizer report, a caught panic (common.rs), a leak, a timeout, or
 //! fmi2OK with a non-finite Real output after an accepted state.
 //!
-//! Speed: one instance per model lives for the whole process; each input resets it
-//! (fmi2Reset, which the conformance and import tests show gives a run identical to a fresh
-//! instance) instead of instantiating, which recomputes every model's GUID.
+//! Speed: one instance per model lives for the whole process; each input restores it to a
+//! state saved after initialization (fmi2SetFMUstate, which the conformance tests show
+//! continues bit for bit) instead of instantiating, initializing and stepping again.
 #![no_main]
 
 #[path = "common.rs"]
@@ -32,11 +32,15 @@ fn with_checksum(mut body: Vec<u8>) -> Vec<u8> {
     body
 }
 
-/// One model's instance, kept across inputs, with what each input needs of the model.
+/// One model's instance, kept across inputs, with what each input needs of the model: the
+/// instance's FMU state and serialized bytes after initialization and 0..=3 steps of 1 ms,
+/// made once, so that an input restores one (fmi2SetFMUstate) instead of resetting,
+/// initializing and stepping again, and edits bytes instead of serializing again.
 struct Fixture {
     guid: CString,
     outs: Vec<u32>,
     c: fmi2Component,
+    bases: Vec<(fmi2FMUstate, Vec<u8>)>,
 }
 
 impl Fixture {
@@ -45,8 +49,27 @@ impl Fixture {
             guid: CString::new(m.guid()).unwrap(),
             outs: reals(m, Causality::Output),
             c: null_mut(),
+            bases: Vec::new(),
         };
         f.instantiate();
+        let c = f.c;
+        fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
+        fmi2EnterInitializationMode(c);
+        fmi2ExitInitializationMode(c);
+        let mut t = 0.0;
+        for k in 0..4 {
+            if k > 0 {
+                assert_eq!(fmi2DoStep(c, t, 1e-3, 1), fmi2Status_fmi2OK);
+                t += 1e-3;
+            }
+            let mut s: fmi2FMUstate = null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut s), fmi2Status_fmi2OK);
+            let mut size = 0usize;
+            fmi2SerializedFMUstateSize(c, s, &mut size);
+            let mut buf = vec![0u8; size];
+            fmi2SerializeFMUstate(c, s, buf.as_mut_ptr().cast(), size);
+            f.bases.push((s, buf));
+        }
         f
     }
 
@@ -63,11 +86,14 @@ impl Fixture {
         assert!(!self.c.is_null());
     }
 
-    /// The instance, back in the instantiated state; a new one if fmi2Reset refuses.
-    fn reset(&mut self) -> fmi2Component {
-        if fmi2Reset(self.c) != fmi2Status_fmi2OK {
+    /// The instance, initialized and stepped `steps` times; a new one if it refuses the
+    /// saved state (an earlier input left it failed, say).
+    fn restore(&mut self, steps: usize) -> fmi2Component {
+        let base = self.bases[steps].0;
+        if fmi2SetFMUstate(self.c, base) != fmi2Status_fmi2OK {
             fmi2FreeInstance(self.c);
             self.instantiate();
+            assert_eq!(fmi2SetFMUstate(self.c, base), fmi2Status_fmi2OK);
         }
         self.c
     }
@@ -91,18 +117,10 @@ fuzz_target!(|data: &[u8]| {
 });
 
 fn one_input(f: &mut Fixture, mut b: Bytes) {
-    let c = f.reset();
-    let (guid, outs) = (&f.guid, &f.outs);
     let mode = b.u8() % 3;
-    fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
-    fmi2EnterInitializationMode(c);
-    fmi2ExitInitializationMode(c);
-    let steps_before = b.u8() % 4;
-    let mut t = 0.0;
-    for _ in 0..steps_before {
-        fmi2DoStep(c, t, 1e-3, 1);
-        t += 1e-3;
-    }
+    let steps_before = (b.u8() % 4) as usize;
+    let c = f.restore(steps_before);
+    let (guid, outs) = (&f.guid, &f.outs);
     let bytes: Vec<u8> = match mode {
         0 => b.rest().to_vec(),
         1 => {
@@ -117,14 +135,8 @@ fn one_input(f: &mut Fixture, mut b: Bytes) {
             with_checksum(w)
         }
         _ => {
-            let mut s: fmi2FMUstate = null_mut();
-            fmi2GetFMUstate(c, &mut s);
-            let mut size = 0usize;
-            fmi2SerializedFMUstateSize(c, s, &mut size);
-            let mut buf = vec![0u8; size];
-            fmi2SerializeFMUstate(c, s, buf.as_mut_ptr().cast(), size);
-            fmi2FreeFMUstate(c, &mut s);
-            let mut body = buf[..size - 8].to_vec();
+            let valid = &f.bases[steps_before].1;
+            let mut body = valid[..valid.len() - 8].to_vec();
             while !b.done() {
                 let at = ((b.u8() as usize) << 8 | b.u8() as usize) % body.len();
                 body[at] = b.u8();
