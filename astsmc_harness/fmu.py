@@ -308,14 +308,24 @@ class ModelInfo:
         return out
 
 
-class FmuComponent(ModelInfo):
-    """An extracted, instantiated FMU in the role ``role`` (``Trajectory``, ``Controller``, ``Plant``).
+class Instance(ModelInfo):
+    """What the FMI 2.0 and 3.0 components share: the extraction folder, fmpy's slave
+    instantiated in it, the FMU's log, the status check, the life-cycle calls both versions
+    make alike and the fast buffer calls of the co-simulation loop. A subclass states what its
+    FMI version does differently: the fmpy slave class and how to instantiate it, the names of
+    the C functions, the raw function table it binds, the trailing arguments of a step, how a
+    variable list maps onto value references, and the slow-path value access."""
 
-    Use :meth:`setup` (fresh or after :meth:`reset`), :meth:`set_values` (parameters, in the
-    instantiated state), :meth:`enter_initialization`, :meth:`exit_initialization`, then the
-    buffer-based calls of :class:`~astsmc_harness.system.ClosedLoop`. :meth:`close` frees the
-    instance and deletes the extraction folder (also on garbage collection, as a last resort).
-    """
+    #: fmpy's slave class of the FMI version (``FMU2Slave``, ``FMU3Slave``).
+    _SLAVE: Any
+    #: the prefix of the extraction folder's name.
+    _UNZIP_PREFIX: str
+    #: the C names used in error messages and to look up the raw functions.
+    _INSTANTIATE: str
+    _FREE_INSTANCE: str
+    _GET_REAL: str
+    _SET_REAL: str
+    _DO_STEP: str
 
     def __init__(
         self,
@@ -327,64 +337,61 @@ class FmuComponent(ModelInfo):
         renames: Mapping[str, str] | None = None,
     ):
         self.unzipdir: Path | None = None
-        self.slave: FMU2Slave | None = None
+        self.slave: Any = None
         self._instantiated = False
         super().__init__(role, fmu_path, renames)
+        self._check_version()
         md = self.model_description
         self.log: deque[str] = deque(maxlen=40)
         self.warnings = 0
         self.echo_log = echo_log
         self.time: float | None = None  # simulation time of the current call, for errors
 
-        self.unzipdir = Path(tempfile.mkdtemp(prefix=f"astsmc_{role}_"))
+        self.unzipdir = Path(tempfile.mkdtemp(prefix=f"{self._UNZIP_PREFIX}_{role}_"))
         _OPEN.add(self)
         try:
             extract(str(self.path), unzipdir=str(self.unzipdir))
-            self.slave = FMU2Slave(
+            self.slave = self._SLAVE(
                 guid=md.guid,
                 unzipDirectory=str(self.unzipdir),
                 modelIdentifier=md.coSimulation.modelIdentifier,
                 instanceName=instance_name or role,
             )
-            self._callbacks = self._make_callbacks()
             try:
-                self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+                self._instantiate(logging_on)
             except Exception as exc:
                 raise FmuCallError(
-                    role, self.model, "fmi2Instantiate", None, None, list(self.log) + [str(exc)]
+                    role, self.model, self._INSTANTIATE, None, None, list(self.log) + [str(exc)]
                 ) from None
             self._instantiated = True
-            # fmpy's private table of the library's functions, as ctypes function pointers with
-            # the C signature declared. Its wrappers (fmi2DoStep, getReal, ...) go through
-            # fmpy's _call on every call (table lookup, call-logger test, status check raising
-            # its own exception) and getReal/setReal also build new ctypes arrays and a Python
-            # list; called directly, a step costs the C call alone, on buffers made once, and
-            # check() turns the status into the harness's error. `component` is the fmi2Component.
-            fn = {name: self.slave._functions[name] for name in RAW_FUNCTIONS}
             self._c = self.slave.component
-            self._get_real = fn["fmi2GetReal"]
-            self._set_real = fn["fmi2SetReal"]
-            self._get_integer = fn["fmi2GetInteger"]
-            self._set_integer = fn["fmi2SetInteger"]
-            self._get_boolean = fn["fmi2GetBoolean"]
-            self._set_boolean = fn["fmi2SetBoolean"]
-            self._do_step = fn["fmi2DoStep"]
+            self._fn: Mapping[str, Any] = self._raw_functions()
         except BaseException:
             self.close()
             raise
 
-    # ----- logging ------------------------------------------------------------------------
+    # ----- what a version states ------------------------------------------------------------
 
-    def _make_callbacks(self) -> fmi2CallbackFunctions:
-        self._log_key = _register_log_sink(self)
-        cb = fmi2CallbackFunctions()
-        cb.logger = _DISPATCH_LOGGER
-        cb.allocateMemory = _ALLOCATE
-        cb.freeMemory = _FREE
-        cb.componentEnvironment = self._log_key  # how the dispatcher finds this component
-        if addLoggerProxy is not None:
-            addLoggerProxy(ctypes.byref(cb))
-        return cb
+    def _check_version(self) -> None:
+        """Raise when the modelDescription is not of this component's FMI version."""
+
+    def _instantiate(self, logging_on: bool) -> None:
+        raise NotImplementedError
+
+    def _raw_functions(self) -> Mapping[str, Any]:
+        """The C functions the component calls directly, by name."""
+        raise NotImplementedError
+
+    def _step_tail(self) -> tuple:
+        """The arguments of the DoStep call after the component, the time and the step size."""
+        raise NotImplementedError
+
+    def _buffer_args(self, names: Sequence[str], ptr, what: str) -> tuple:
+        """The arguments of a get/set of the Real variables ``names`` on the buffer at ``ptr``
+        (``what``: ``reads`` or ``writes``, for the error message)."""
+        raise NotImplementedError
+
+    # ----- logging and status ---------------------------------------------------------------
 
     def _on_log(self, status: int, message: str) -> None:
         label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
@@ -392,8 +399,6 @@ class FmuComponent(ModelInfo):
         self.log.append(text)
         if self.echo_log:
             print(f"{self.role}: {text}")
-
-    # ----- status checking -------------------------------------------------------------------
 
     def check(self, status: int, function: str) -> None:
         if status == 0:
@@ -423,18 +428,11 @@ class FmuComponent(ModelInfo):
 
     # ----- life cycle ---------------------------------------------------------------------
 
-    def setup(self, start: float, stop: float | None) -> None:
-        self.time = None
-        self._call("setupExperiment", None, start, stop)
-
-    def enter_initialization(self) -> None:
-        self._call("enterInitializationMode")
-
     def exit_initialization(self) -> None:
         self._call("exitInitializationMode")
 
     def reset(self) -> None:
-        """fmi2Reset: back to the instantiated state with the FMU's own start values."""
+        """Back to the instantiated state with the FMU's own start values."""
         self.time = None
         self.warnings = 0
         self.log.clear()
@@ -450,14 +448,14 @@ class FmuComponent(ModelInfo):
             try:
                 if self._instantiated:
                     try:
-                        slave.fmi2FreeInstance(slave.component)
+                        getattr(slave, self._FREE_INSTANCE)(slave.component)
                     except Exception:
                         pass
                 slave.freeLibrary()
             except Exception:
                 pass
         self._instantiated = False
-        key = getattr(self, "_log_key", None)  # None when the instance failed before its callbacks
+        key = getattr(self, "_log_key", None)  # None without a log sink, or before its callbacks
         if key is not None:
             _LOG_SINKS.pop(key, None)
         if self.unzipdir is not None:
@@ -470,31 +468,133 @@ class FmuComponent(ModelInfo):
         except Exception:
             pass
 
+    # ----- fast buffer calls (the co-simulation loop) ---------------------------------------
+
+    def _buffer_call(self, function: str, names: Sequence[str], buf: np.ndarray, label: str, what: str):
+        if buf.dtype != np.float64 or not buf.flags.c_contiguous or buf.size != len(names):
+            raise ValueError(f"{label} must be a contiguous float64 array of len(names)")
+        args = self._buffer_args(names, buf.ctypes.data_as(_c_double_p), what)
+        # The raw C function on ``buf`` in place (see _raw_functions): no wrapper call, no array
+        # or list made per call; Python's check is reached only on a bad status.
+        fn, check = self._fn[function], self.check
+
+        def call():
+            status = fn(*args)
+            if status:
+                check(status, function)
+
+        call.keep = (args, buf)  # type: ignore[attr-defined]  # the buffers live as long as the closure
+        return call
+
+    def real_reader(self, names: Sequence[str], out: np.ndarray):
+        """A function that fills ``out`` (float64, contiguous) with the Real variables ``names``."""
+        return self._buffer_call(self._GET_REAL, names, out, "out", "reads")
+
+    def real_writer(self, names: Sequence[str], src: np.ndarray):
+        """A function that sets the Real variables ``names`` from ``src`` (float64, contiguous)."""
+        return self._buffer_call(self._SET_REAL, names, src, "src", "writes")
+
+    def stepper(self):
+        """A function ``step(t, h)`` calling DoStep with status checking."""
+        # The raw DoStep: fmpy's wrapper, with its logger test and exception on every step, is
+        # skipped; the status is checked here.
+        fn, c, check, tail, name = self._fn[self._DO_STEP], self._c, self.check, self._step_tail(), self._DO_STEP
+
+        def step(t: float, h: float):
+            status = fn(c, t, h, *tail)
+            if status:
+                self.time = t
+                check(status, name)
+
+        return step
+
+
+#: The FMI 2 getter and setter of each type, with its C type and the Python type of a value.
+_ACCESS: dict[str, tuple[str, str, Any, Any]] = {
+    "Real": ("fmi2GetReal", "fmi2SetReal", ctypes.c_double, float),
+    "Integer": ("fmi2GetInteger", "fmi2SetInteger", ctypes.c_int, int),
+    "Enumeration": ("fmi2GetInteger", "fmi2SetInteger", ctypes.c_int, int),
+    "Boolean": ("fmi2GetBoolean", "fmi2SetBoolean", ctypes.c_int, bool),
+}
+
+
+class FmuComponent(Instance):
+    """An extracted, instantiated FMU in the role ``role`` (``Trajectory``, ``Controller``, ``Plant``).
+
+    Use :meth:`setup` (fresh or after :meth:`reset`), :meth:`set_values` (parameters, in the
+    instantiated state), :meth:`enter_initialization`, :meth:`exit_initialization`, then the
+    buffer-based calls of :class:`~astsmc_harness.system.ClosedLoop`. :meth:`close` frees the
+    instance and deletes the extraction folder (also on garbage collection, as a last resort).
+    """
+
+    _SLAVE = FMU2Slave
+    _UNZIP_PREFIX = "astsmc"
+    _INSTANTIATE = "fmi2Instantiate"
+    _FREE_INSTANCE = "fmi2FreeInstance"
+    _GET_REAL = "fmi2GetReal"
+    _SET_REAL = "fmi2SetReal"
+    _DO_STEP = "fmi2DoStep"
+
+    def _instantiate(self, logging_on: bool) -> None:
+        self._callbacks = self._make_callbacks()
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+
+    def _raw_functions(self) -> Mapping[str, Any]:
+        # fmpy's private table of the library's functions, as ctypes function pointers with
+        # the C signature declared. Its wrappers (fmi2DoStep, getReal, ...) go through
+        # fmpy's _call on every call (table lookup, call-logger test, status check raising
+        # its own exception) and getReal/setReal also build new ctypes arrays and a Python
+        # list; called directly, a step costs the C call alone, on buffers made once, and
+        # check() turns the status into the harness's error. `component` is the fmi2Component.
+        return {name: self.slave._functions[name] for name in RAW_FUNCTIONS}
+
+    def _step_tail(self) -> tuple:
+        return (1,)  # noSetFMUStatePriorToCurrentPoint
+
+    def _buffer_args(self, names: Sequence[str], ptr, what: str) -> tuple:
+        n = len(names)
+        return (self._c, (ctypes.c_uint * n)(*[self.vr(x) for x in names]), n, ptr)
+
+    # ----- logging ------------------------------------------------------------------------
+
+    def _make_callbacks(self) -> fmi2CallbackFunctions:
+        self._log_key = _register_log_sink(self)
+        cb = fmi2CallbackFunctions()
+        cb.logger = _DISPATCH_LOGGER
+        cb.allocateMemory = _ALLOCATE
+        cb.freeMemory = _FREE
+        cb.componentEnvironment = self._log_key  # how the dispatcher finds this component
+        if addLoggerProxy is not None:
+            addLoggerProxy(ctypes.byref(cb))
+        return cb
+
+    # ----- life cycle ---------------------------------------------------------------------
+
+    def setup(self, start: float, stop: float | None) -> None:
+        self.time = None
+        self._call("setupExperiment", None, start, stop)
+
+    def enter_initialization(self) -> None:
+        self._call("enterInitializationMode")
+
+    # ----- values (slow path: parameters and checks) ----------------------------------------
+
     def set_values(self, values: dict[str, Any]) -> None:
         """Set already-resolved values (see :meth:`resolve`), grouped by type."""
-        # One raw call per type (fmpy's private function table, see __init__): no per-call
-        # wrapper, and the harness's status check and error message.
-        reals, ints, bools = [], [], []
+        # One raw call per C function (fmpy's private function table, see _raw_functions): no
+        # per-call wrapper, and the harness's status check and error message. Reals first,
+        # then Integers and Enumerations, then Booleans.
+        groups: dict[str, tuple[Any, list[tuple[int, Any]]]] = {s: (ct, []) for _, s, ct, _ in _ACCESS.values()}
         for name, val in values.items():
             v = self.variables[name]
-            if v.type == "Real":
-                reals.append((v.valueReference, float(val)))
-            elif v.type in ("Integer", "Enumeration"):
-                ints.append((v.valueReference, int(val)))
-            elif v.type == "Boolean":
-                bools.append((v.valueReference, 1 if val else 0))
-        if reals:
-            vr = (ctypes.c_uint * len(reals))(*[r for r, _ in reals])
-            val = (ctypes.c_double * len(reals))(*[x for _, x in reals])
-            self.check(self._set_real(self._c, vr, len(reals), val), "fmi2SetReal")
-        if ints:
-            vr = (ctypes.c_uint * len(ints))(*[r for r, _ in ints])
-            val = (ctypes.c_int * len(ints))(*[x for _, x in ints])
-            self.check(self._set_integer(self._c, vr, len(ints), val), "fmi2SetInteger")
-        if bools:
-            vr = (ctypes.c_uint * len(bools))(*[r for r, _ in bools])
-            val = (ctypes.c_int * len(bools))(*[x for _, x in bools])
-            self.check(self._set_boolean(self._c, vr, len(bools), val), "fmi2SetBoolean")
+            if v.type in _ACCESS:
+                _, set_, _, kind = _ACCESS[v.type]
+                groups[set_][1].append((v.valueReference, int(kind(val)) if kind is bool else kind(val)))
+        for set_, (ctype, pairs) in groups.items():
+            if pairs:
+                vr = (ctypes.c_uint * len(pairs))(*[r for r, _ in pairs])
+                val = (ctype * len(pairs))(*[x for _, x in pairs])
+                self.check(self._fn[set_](self._c, vr, len(pairs), val), set_)
 
     def get_values(self, names: Sequence[str]) -> dict[str, Any]:
         """Read variables of any supported type (slow path: for parameters and checks)."""
@@ -502,73 +602,13 @@ class FmuComponent(ModelInfo):
         out = {}
         for name in names:
             v = self.variable(name)
-            vr = (ctypes.c_uint * 1)(v.valueReference)
-            if v.type == "Real":
-                real = (ctypes.c_double * 1)()
-                self.check(self._get_real(self._c, vr, 1, real), "fmi2GetReal")
-                out[name] = float(real[0])
-            elif v.type in ("Integer", "Enumeration"):
-                integer = (ctypes.c_int * 1)()
-                self.check(self._get_integer(self._c, vr, 1, integer), "fmi2GetInteger")
-                out[name] = int(integer[0])
-            elif v.type == "Boolean":
-                flag = (ctypes.c_int * 1)()
-                self.check(self._get_boolean(self._c, vr, 1, flag), "fmi2GetBoolean")
-                out[name] = bool(flag[0])
+            if v.type in _ACCESS:
+                get, _, ctype, kind = _ACCESS[v.type]
+                vr = (ctypes.c_uint * 1)(v.valueReference)
+                value = (ctype * 1)()
+                self.check(self._fn[get](self._c, vr, 1, value), get)
+                out[name] = kind(value[0])
         return out
-
-    # ----- fast buffer calls (the co-simulation loop) ---------------------------------------
-
-    def real_reader(self, names: Sequence[str], out: np.ndarray):
-        """A function that fills ``out`` (float64, contiguous) with the Real variables ``names``."""
-        if out.dtype != np.float64 or not out.flags.c_contiguous or out.size != len(names):
-            raise ValueError("out must be a contiguous float64 array of len(names)")
-        n = len(names)
-        vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
-        ptr = out.ctypes.data_as(_c_double_p)
-        # fmpy's raw fmi2GetReal (private table, see __init__) into ``out`` in place: no wrapper
-        # call, no array or list made per call; Python's call reaches only on a bad status.
-        fn, c, check = self._get_real, self._c, self.check
-
-        def read():
-            status = fn(c, vr, n, ptr)
-            if status:
-                check(status, "fmi2GetReal")
-
-        read.keep = (vr, out)  # type: ignore[attr-defined]  # the buffers live as long as the closure
-        return read
-
-    def real_writer(self, names: Sequence[str], src: np.ndarray):
-        """A function that sets the Real variables ``names`` from ``src`` (float64, contiguous)."""
-        if src.dtype != np.float64 or not src.flags.c_contiguous or src.size != len(names):
-            raise ValueError("src must be a contiguous float64 array of len(names)")
-        n = len(names)
-        vr = (ctypes.c_uint * n)(*[self.vr(x) for x in names])
-        ptr = src.ctypes.data_as(_c_double_p)
-        # fmpy's raw fmi2SetReal from ``src`` in place (private table, see __init__).
-        fn, c, check = self._set_real, self._c, self.check
-
-        def write():
-            status = fn(c, vr, n, ptr)
-            if status:
-                check(status, "fmi2SetReal")
-
-        write.keep = (vr, src)  # type: ignore[attr-defined]  # the buffers live as long as the closure
-        return write
-
-    def stepper(self):
-        """A function ``step(t, h)`` calling fmi2DoStep with status checking."""
-        # fmpy's raw fmi2DoStep (private table, see __init__): the wrapper's _call, with its
-        # logger test and exception on every step, is skipped; the status is checked here.
-        fn, c, check = self._do_step, self._c, self.check
-
-        def step(t: float, h: float):
-            status = fn(c, t, h, 1)
-            if status:
-                self.time = t
-                check(status, "fmi2DoStep")
-
-        return step
 
 
 #: The FMI 2 type names the harness speaks, for FMI 3 types.

@@ -13,21 +13,13 @@ calls the functions fmpy loaded with preallocated buffers, as the FMI 2.0 compon
 from __future__ import annotations
 
 import ctypes
-import shutil
-import tempfile
-from collections import deque
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
-import numpy as np
-from fmpy import extract
 from fmpy.fmi3 import FMU3Slave
 
 from .errors import FmuCallError, ScenarioError
-from .fmu import _OPEN, _STATUS_LABELS, ModelInfo
-
-_c_double_p = ctypes.POINTER(ctypes.c_double)
+from .fmu import Instance
 
 #: The FMI 3 getter and setter of each FMI 2 type name, with its C type.
 _ACCESS: dict[str, tuple[str, str, Any]] = {
@@ -38,99 +30,54 @@ _ACCESS: dict[str, tuple[str, str, Any]] = {
 }
 
 
-class Fmu3Component(ModelInfo):
+class Fmu3Component(Instance):
     """An extracted, instantiated FMI 3.0 FMU in the role ``role``; see
     :class:`~astsmc_harness.fmu.FmuComponent` for the life cycle. :meth:`setup` keeps the
     experiment's times for :meth:`enter_initialization` (``fmi3EnterInitializationMode`` takes
     them)."""
 
-    def __init__(
-        self,
-        role: str,
-        fmu_path: str | Path,
-        instance_name: str | None = None,
-        logging_on: bool = False,
-        echo_log: bool = False,
-        renames: Mapping[str, str] | None = None,
-    ):
-        self.unzipdir: Path | None = None
-        self.slave: FMU3Slave | None = None
-        self._instantiated = False
-        super().__init__(role, fmu_path, renames)
+    _SLAVE = FMU3Slave
+    _UNZIP_PREFIX = "astsmc3"
+    _INSTANTIATE = "fmi3InstantiateCoSimulation"
+    _FREE_INSTANCE = "fmi3FreeInstance"
+    _GET_REAL = "fmi3GetFloat64"
+    _SET_REAL = "fmi3SetFloat64"
+    _DO_STEP = "fmi3DoStep"
+
+    #: the start and stop time :meth:`setup` was given.
+    _experiment: tuple[float, float | None] = (0.0, None)
+
+    def _check_version(self) -> None:
         if self.fmi_major != 3:
-            raise FmuCallError(
-                role, self.model, "read_model_description", None, None, [f"{self.path} is not an FMI 3.0 FMU"]
-            )
-        md = self.model_description
-        self.log: deque[str] = deque(maxlen=40)
-        self.warnings = 0
-        self.echo_log = echo_log
-        self.time: float | None = None
-        self._experiment: tuple[float, float | None] = (0.0, None)
-        self.unzipdir = Path(tempfile.mkdtemp(prefix=f"astsmc3_{role}_"))
-        _OPEN.add(self)
-        try:
-            extract(str(self.path), unzipdir=str(self.unzipdir))
-            self.slave = FMU3Slave(
-                guid=md.guid,
-                unzipDirectory=str(self.unzipdir),
-                modelIdentifier=md.coSimulation.modelIdentifier,
-                instanceName=instance_name or role,
-            )
-
-            def on_log(env, status, category, message):
-                self._on_log(status, message.decode("utf-8", "replace") if message else "")
-
-            self._on_log_c = on_log  # kept alive with the component
-            try:
-                self.slave.instantiate(loggingOn=logging_on, eventModeUsed=False, logMessage=on_log)
-            except Exception as exc:
-                raise FmuCallError(
-                    role, self.model, "fmi3InstantiateCoSimulation", None, None, list(self.log) + [str(exc)]
-                ) from None
-            self._instantiated = True
-            fn = self.slave._functions
-            self._c = self.slave.component
-            self._fn = fn
-            self._do_step = fn["fmi3DoStep"]
-            self._step_out = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
-        except BaseException:
-            self.close()
-            raise
-
-    # ----- logging and status ----------------------------------------------------------------
-
-    def _on_log(self, status: int, message: str) -> None:
-        label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
-        text = f"[{label}] {message}"
-        self.log.append(text)
-        if self.echo_log:
-            print(f"{self.role}: {text}")
-
-    def check(self, status: int, function: str) -> None:
-        if status == 0:
-            return
-        if status == 1:
-            self.warnings += 1
-            return
-        raise FmuCallError(self.role, self.model, function, status, self.time, list(self.log))
-
-    def _call(self, function: str, *args) -> None:
-        try:
-            getattr(self.slave, function)(*args)
-        except FmuCallError:
-            raise
-        except Exception as exc:
-            status = getattr(exc, "status", None)
-            name = getattr(exc, "function", function)
             raise FmuCallError(
                 self.role,
                 self.model,
-                name,
-                status,
-                self.time,
-                list(self.log) + ([] if status is not None else [str(exc)]),
-            ) from None
+                "read_model_description",
+                None,
+                None,
+                [f"{self.path} is not an FMI 3.0 FMU"],
+            )
+
+    def _instantiate(self, logging_on: bool) -> None:
+        def on_log(env, status, category, message):
+            self._on_log(status, message.decode("utf-8", "replace") if message else "")
+
+        self._on_log_c = on_log  # kept alive with the component
+        self.slave.instantiate(loggingOn=logging_on, eventModeUsed=False, logMessage=on_log)
+
+    def _raw_functions(self) -> Mapping[str, Any]:
+        # fmpy's private table of loaded functions, as the FMI 2.0 component uses it (see there).
+        return self.slave._functions
+
+    def _step_tail(self) -> tuple:
+        # noSetFMUStatePriorToCurrentPoint, then eventHandlingNeeded, terminateSimulation,
+        # earlyReturn and lastSuccessfulTime, written by the FMU into buffers made once.
+        self._step_out = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
+        return (True, *(ctypes.byref(x) for x in self._step_out))
+
+    def _buffer_args(self, names: Sequence[str], ptr, what: str) -> tuple:
+        vrs = self._whole_arrays(names, what)
+        return (self._c, (ctypes.c_uint32 * len(vrs))(*vrs), len(vrs), ptr, len(names))
 
     # ----- life cycle -------------------------------------------------------------------------
 
@@ -141,41 +88,6 @@ class Fmu3Component(ModelInfo):
     def enter_initialization(self) -> None:
         start, stop = self._experiment
         self._call("enterInitializationMode", None, start, stop)
-
-    def exit_initialization(self) -> None:
-        self._call("exitInitializationMode")
-
-    def reset(self) -> None:
-        self.time = None
-        self.warnings = 0
-        self.log.clear()
-        self._call("reset")
-
-    def terminate(self) -> None:
-        self._call("terminate")
-
-    def close(self) -> None:
-        slave, self.slave = self.slave, None
-        if slave is not None:
-            try:
-                if self._instantiated:
-                    try:
-                        slave.fmi3FreeInstance(slave.component)
-                    except Exception:
-                        pass
-                slave.freeLibrary()
-            except Exception:
-                pass
-        self._instantiated = False
-        if self.unzipdir is not None:
-            shutil.rmtree(self.unzipdir, ignore_errors=True)
-            self.unzipdir = None
-
-    def __del__(self):  # pragma: no cover - last resort only
-        try:
-            self.close()
-        except Exception:
-            pass
 
     # ----- values (slow path: parameters and checks) ----------------------------------------
 
@@ -248,51 +160,3 @@ class Fmu3Component(ModelInfo):
             vrs.append(e.valueReference)
             i += e.size
         return vrs
-
-    def real_reader(self, names: Sequence[str], out: np.ndarray):
-        if out.dtype != np.float64 or not out.flags.c_contiguous or out.size != len(names):
-            raise ValueError("out must be a contiguous float64 array of len(names)")
-        vrs = self._whole_arrays(names, "reads")
-        vr = (ctypes.c_uint32 * len(vrs))(*vrs)
-        n_vr, n = len(vrs), len(names)
-        ptr = out.ctypes.data_as(_c_double_p)
-        fn, c, check = self._fn["fmi3GetFloat64"], self._c, self.check
-
-        def read():
-            status = fn(c, vr, n_vr, ptr, n)
-            if status:
-                check(status, "fmi3GetFloat64")
-
-        read.keep = (vr, out)  # type: ignore[attr-defined]  # the buffers live as long as the closure
-        return read
-
-    def real_writer(self, names: Sequence[str], src: np.ndarray):
-        if src.dtype != np.float64 or not src.flags.c_contiguous or src.size != len(names):
-            raise ValueError("src must be a contiguous float64 array of len(names)")
-        vrs = self._whole_arrays(names, "writes")
-        vr = (ctypes.c_uint32 * len(vrs))(*vrs)
-        n_vr, n = len(vrs), len(names)
-        ptr = src.ctypes.data_as(_c_double_p)
-        fn, c, check = self._fn["fmi3SetFloat64"], self._c, self.check
-
-        def write():
-            status = fn(c, vr, n_vr, ptr, n)
-            if status:
-                check(status, "fmi3SetFloat64")
-
-        write.keep = (vr, src)  # type: ignore[attr-defined]  # the buffers live as long as the closure
-        return write
-
-    def stepper(self):
-        """A function ``step(t, h)`` calling fmi3DoStep with status checking."""
-        fn, c, check = self._do_step, self._c, self.check
-        ev, term, early, last = self._step_out
-        refs = (ctypes.byref(ev), ctypes.byref(term), ctypes.byref(early), ctypes.byref(last))
-
-        def step(t: float, h: float):
-            status = fn(c, t, h, True, *refs)
-            if status:
-                self.time = t
-                check(status, "fmi3DoStep")
-
-        return step

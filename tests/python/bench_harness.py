@@ -168,33 +168,42 @@ def surface(e, de, alpha=0.5, theta=0.1, hbar1=1.0, hbar2=1.0):
     return de + hbar1 * e + wp, wp_dot
 
 
-class Astsmc:
+class NominalLaw:
+    """A law of the paper as computed torque on the nominal arm: the law gives the acceleration
+    ``v`` (and advances its adaptive state by ``h``), the torque is C0 dq + G0 + M0 v, clipped."""
+
+    def torque(self, q, dq, qr, dqr, ddqr, h):
+        v = self.acceleration(q, dq, q - qr, dq - dqr, ddqr, h)
+        M0, C0, G0 = arm_terms(NOMINAL_ARM, q, dq)
+        return np.clip(C0 @ dq + G0 + M0 @ v, -1e6, 1e6)
+
+    def acceleration(self, q, dq, e, de, ddqr, h):
+        raise NotImplementedError
+
+
+class Astsmc(NominalLaw):
     """Eq. (7) with the adaptive law (8), Table 1 gains, sigma = 0.05."""
 
     def __init__(self):
         self.delta, self.L = np.zeros(2), 1.0
 
-    def torque(self, q, dq, qr, dqr, ddqr, h):
-        e, de = q - qr, dq - dqr
+    def acceleration(self, q, dq, e, de, ddqr, h):
         s, wp_dot = surface(e, de)
         L = self.L
         Ldot = 10.0 * np.sign(np.linalg.norm(s) - 0.05) if L >= 0.1 else 2.0
         v = ddqr - de - wp_dot - np.sqrt(L) * np.sqrt(np.abs(s)) * np.sign(s) - L * s - Ldot / L * s + self.delta
-        M0, C0, G0 = arm_terms(NOMINAL_ARM, q, dq)
-        tau = np.clip(C0 @ dq + G0 + M0 @ v, -1e6, 1e6)
         self.delta = self.delta + h * (-L * np.sign(s) - L * L * s)
         self.L = L + h * Ldot
-        return tau
+        return v
 
 
-class Anftsmc:
+class Anftsmc(NominalLaw):
     """Eq. (38), Table 1 gains."""
 
     def __init__(self):
         self.b = np.zeros(3)
 
-    def torque(self, q, dq, qr, dqr, ddqr, h):
-        e, de = q - qr, dq - dqr
+    def acceleration(self, q, dq, e, de, ddqr, h):
         l1, l2, b1, b2, hh, lam = 0.1, 0.1, 2.0, 1.5, 5.0, np.array([50.0, 50.0, 20.0])
         sig = lambda x, a: np.abs(x) ** a * np.sign(x)  # noqa: E731
         s = e + l1 * sig(e, b1) + l2 * sig(de, b2)
@@ -202,28 +211,23 @@ class Anftsmc:
         eq = np.abs(de) ** (2 - b2) * (1 + b1 * l1 * np.abs(e) ** (b1 - 1)) * np.sign(de) / (b2 * l2)
         gain = self.b[0] + self.b[1] * nq + self.b[2] * ndq**2
         v = ddqr - eq - hh * s - gain * np.sign(s)
-        M0, C0, G0 = arm_terms(NOMINAL_ARM, q, dq)
-        tau = np.clip(C0 @ dq + G0 + M0 @ v, -1e6, 1e6)
         common = np.linalg.norm(s) * np.linalg.norm(de) ** (b2 - 1)
         self.b = self.b + h * lam * common * np.array([1.0, nq, ndq**2])
-        return tau
+        return v
 
 
-class Ansmc:
+class Ansmc(NominalLaw):
     """Eq. (39) as read in docs/paper-notes.md, Table 1 gains."""
 
     def __init__(self):
         self.delta = np.zeros(2)
 
-    def torque(self, q, dq, qr, dqr, ddqr, h):
-        e, de = q - qr, dq - dqr
+    def acceleration(self, q, dq, e, de, ddqr, h):
         rho, G, vs1, vs2 = 5.0, 1.0, 20.0, 10.0
         s = G * (de + rho * e)
         v = ddqr - rho * de + G * (-vs1 * s - self.delta * np.sign(s))
-        M0, C0, G0 = arm_terms(NOMINAL_ARM, q, dq)
-        tau = np.clip(C0 @ dq + G0 + M0 @ v, -1e6, 1e6)
         self.delta = self.delta + h * vs2 * np.linalg.norm(G * s)
-        return tau
+        return v
 
 
 def numpy_loop(law: str, stop: float, h: float = 1e-3):
@@ -278,7 +282,7 @@ def floor_raw(comps: dict, n: int, h: float, t: float) -> float:
         buf = np.zeros(m)
         calls.append(
             (
-                c._get_real if kind == "get" else c._set_real,
+                c._fn["fmi2GetReal"] if kind == "get" else c._fn["fmi2SetReal"],
                 c._c,
                 vrs,
                 m,
@@ -293,7 +297,7 @@ def floor_raw(comps: dict, n: int, h: float, t: float) -> float:
         (g4, c4, v4, n4, p4, _),
         (s5, c5, v5, n5, p5, _),
     ) = calls
-    steps = [(comps[r]._do_step, comps[r]._c) for r in ("traj", "ctrl", "plant")]
+    steps = [(comps[r]._fn["fmi2DoStep"], comps[r]._c) for r in ("traj", "ctrl", "plant")]
     (d1, e1), (d2, e2), (d3, e3) = steps
     for _ in range(n):
         if g1(c1, v1, n1, p1) or g2(c2, v2, n2, p2) or s3(c3, v3, n3, p3) or g4(c4, v4, n4, p4) or s5(c5, v5, n5, p5):
@@ -323,7 +327,7 @@ def bare_real(comps: dict, n: int, h: float, t: float, exchange: bool) -> float:
     names = tr.names("output") + pl.names("output")
     idx_c = np.array([names.index(x) for x in ct.names("input")])
     idx_p = np.array([ct.names("output").index(x) for x in ("tau[1]", "tau[2]")])
-    g, s_, d = tr._get_real, ct._set_real, tr._do_step
+    g, s_, d = tr._fn["fmi2GetReal"], ct._fn["fmi2SetReal"], tr._fn["fmi2DoStep"]
     (ct_, tt_, pt_) = (ct._c, tr._c, pl._c)
     for _ in range(n):
         st = g(tt_, t_out[0], t_out[1], t_out[3]) | g(pt_, p_out[0], p_out[1], p_out[3])
@@ -370,7 +374,7 @@ def bare_zero_copy(comps: dict, n: int, h: float, t: float) -> float:
 
     c_in = feed(ct, 0, 10)
     p_in = feed(pl, len(tr.names("output")) + len(pl.names("output")), 2)
-    g, s_, d = tr._get_real, ct._set_real, tr._do_step
+    g, s_, d = tr._fn["fmi2GetReal"], ct._fn["fmi2SetReal"], tr._fn["fmi2DoStep"]
     (rt, rp, rc) = reads
     for _ in range(n):
         st = g(*rt) | g(*rp) | s_(*c_in) | g(*rc) | s_(*p_in)
