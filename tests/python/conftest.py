@@ -45,6 +45,23 @@ def fmus(dist) -> dict[str, Path]:
     return {role: dist / name for role, name in FMU_FILES.items()}
 
 
+@pytest.fixture
+def drawn(monkeypatch):
+    """The matplotlib figures the harness's figure functions draw (still saved to their files)."""
+    from astsmc_harness import figures
+
+    figs = []
+    save = figures._save
+
+    def keep(fig, path):
+        figs.append(fig)
+        fig.canvas.draw()  # lay out while the figure is open
+        return save(fig, path)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    return figs
+
+
 @pytest.fixture(scope="session")
 def test_stop() -> float | None:
     value = os.environ.get("ASTSMC_TEST_STOP")

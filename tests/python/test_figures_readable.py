@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
+from synthetic_runs import synthetic_run
 
 from astsmc_harness import figures
 from astsmc_harness.results import SimulationResult
@@ -15,34 +15,9 @@ from astsmc_harness.results import SimulationResult
 REPO = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture
-def drawn(monkeypatch):
-    """The matplotlib figures the functions draw (still saved to their files)."""
-    figs = []
-    save = figures._save
-
-    def keep(fig, path):
-        figs.append(fig)
-        fig.canvas.draw()  # lay out while the figure is open
-        return save(fig, path)
-
-    monkeypatch.setattr(figures, "_save", keep)
-    return figs
-
-
 def synthetic(chatter: float, noise_s: float, seed: int) -> SimulationResult:
-    """Two joints, 2 s at 1 ms: a smooth torque plus a ±chatter square wave."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(0, 2.001, 1e-3)
-    cols = {"time": t}
-    for j in (1, 2):
-        ref = 0.5 * np.sin(t + j)
-        cols[f"Trajectory.q_ref[{j}]"] = ref
-        cols[f"Plant.q_true[{j}]"] = ref + 1e-2 * np.exp(-3 * t) + 1e-4 * rng.standard_normal(t.size)
-        cols[f"Controller.tau[{j}]"] = 10 * np.sin(t) + chatter * np.where(np.arange(t.size) % 2, 1.0, -1.0)
-        cols[f"Controller.s[{j}]"] = 0.1 * np.exp(-t) + noise_s * np.abs(rng.standard_normal(t.size))
-    cols["Controller.L"] = 1 + t
-    return SimulationResult(cols, {})
+    """Two joints, 2 s at 1 ms: a smooth torque plus a ±chatter square wave, with s and L."""
+    return synthetic_run(2, chatter, seed, settle=1e-2, q_noise=1e-4, s_noise=noise_s)
 
 
 def test_a_chattering_run_gets_its_own_torque_row_and_smooth_is_on_top(tmp_path, drawn):

@@ -61,28 +61,18 @@ def test_every_claim_has_a_computed_verdict_with_numbers(report):
     assert n == sum(len(sc.claims) for sc in list_scenarios())
 
 
+def run_5_2(repo_root, dist, out, stop: str, *overrides: str) -> subprocess.CompletedProcess:
+    """``python -m astsmc_harness run 5.2 --run ASTSMC`` with ``--set`` of each override."""
+    cmd = [sys.executable, "-m", "astsmc_harness", "run", "5.2", "--run", "ASTSMC"]
+    for o in overrides:
+        cmd += ["--set", o]
+    cmd += ["--stop", stop, "--out", str(out), "--fmu-dir", str(dist)]
+    return subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True, env=dict(os.environ, ASTSMC_PROGRESS="0"))
+
+
 def test_cli_run_writes_csv_and_metrics(dist, tmp_path, repo_root):
     out = tmp_path / "run"
-    cmd = [
-        sys.executable,
-        "-m",
-        "astsmc_harness",
-        "run",
-        "5.2",
-        "--run",
-        "ASTSMC",
-        "--set",
-        "Controller.sigma=0.02",
-        "--set",
-        "Plant.q0=0.6,-0.1",
-        "--stop",
-        "0.5",
-        "--out",
-        str(out),
-        "--fmu-dir",
-        str(dist),
-    ]
-    done = subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True, env=dict(os.environ, ASTSMC_PROGRESS="0"))
+    done = run_5_2(repo_root, dist, out, "0.5", "Controller.sigma=0.02", "Plant.q0=0.6,-0.1")
     assert done.returncode == 0, done.stderr
     res = SimulationResult.from_csv(out / "ASTSMC.csv")
     assert len(res["time"]) == 501 and res["Plant.q_true[1]"][0] == pytest.approx(0.6)
@@ -94,24 +84,7 @@ def test_cli_run_writes_csv_and_metrics(dist, tmp_path, repo_root):
 
 
 def test_cli_reports_bad_overrides(dist, tmp_path, repo_root):
-    cmd = [
-        sys.executable,
-        "-m",
-        "astsmc_harness",
-        "run",
-        "5.2",
-        "--run",
-        "ASTSMC",
-        "--set",
-        "Controller.sigmaa=1",
-        "--stop",
-        "0.1",
-        "--out",
-        str(tmp_path),
-        "--fmu-dir",
-        str(dist),
-    ]
-    done = subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True)
+    done = run_5_2(repo_root, dist, tmp_path, "0.1", "Controller.sigmaa=1")
     assert done.returncode == 2 and "sigma" in done.stderr
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from synthetic_runs import synthetic_run
 
 from astsmc_harness import ClosedLoop, figures, load_scenario, run_scenario
 from astsmc_harness.metrics import PER_JOINT_KEYS
@@ -188,30 +189,8 @@ def test_cli_runs_a_robot_scenario_and_plots_it(robot_dists, tmp_path):
 # ----- the 7-joint figure -------------------------------------------------------------------
 
 
-@pytest.fixture
-def drawn(monkeypatch):
-    figs = []
-    save = figures._save
-
-    def keep(fig, path):
-        figs.append(fig)
-        fig.canvas.draw()
-        return save(fig, path)
-
-    monkeypatch.setattr(figures, "_save", keep)
-    return figs
-
-
 def synthetic(n: int, chatter: float, seed: int) -> SimulationResult:
-    rng = np.random.default_rng(seed)
-    t = np.arange(0, 2.001, 1e-3)
-    cols = {"time": t}
-    for j in range(1, n + 1):
-        ref = 0.5 * np.sin(t + j)
-        cols[f"Trajectory.q_ref[{j}]"] = ref
-        cols[f"Plant.q_true[{j}]"] = ref + 0.3 * np.exp(-3 * t) + 1e-5 * rng.standard_normal(t.size)
-        cols[f"Controller.tau[{j}]"] = 10 * np.sin(t) + chatter * np.where(np.arange(t.size) % 2, 1.0, -1.0)
-    return SimulationResult(cols, {})
+    return synthetic_run(n, chatter, seed, settle=0.3, q_noise=1e-5)
 
 
 def _overlap(a, b) -> bool:

@@ -285,39 +285,18 @@ def test_summary_tables_on_synthetic_rows():
     rows = []
     for d in range(4):
         x = float(d)
-        rows.append(
-            {
-                "run": "A",
-                "grid_index": None,
-                "draw": d,
-                "status": "ok",
-                "p": x,
-                "rms_e_ss[1]": 1.0 + x,
-                "rms_e_ss[2]": 0.0,
-            }
-        )
-        rows.append(
-            {
-                "run": "B",
-                "grid_index": None,
-                "draw": d,
-                "status": "ok",
-                "p": x,
-                "rms_e_ss[1]": 2.5 - x,
-                "rms_e_ss[2]": 0.0,
-            }
-        )
-        rows.append(
-            {
-                "run": "C",
-                "grid_index": None,
-                "draw": d,
-                "status": "ok",
-                "p": x,
-                "rms_e_ss[1]": 1.0 + x,
-                "rms_e_ss[2]": 0.0,
-            }
-        )
+        for run, rms in (("A", 1.0 + x), ("B", 2.5 - x), ("C", 1.0 + x)):
+            rows.append(
+                {
+                    "run": run,
+                    "grid_index": None,
+                    "draw": d,
+                    "status": "ok",
+                    "p": x,
+                    "rms_e_ss[1]": rms,
+                    "rms_e_ss[2]": 0.0,
+                }
+            )
     # A: 1, 2, 3, 4; B: 2.5, 1.5, 0.5, -0.5 -> A best at d = 0, B at d = 1..3
     text = wins_table(rows, ["rms_e_ss[1]"], ["A", "B"])
     assert "| 4 | 1 (25 %) | 3 (75 %) | 0 |" in text
