@@ -21,7 +21,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import HarnessError
+from .errors import exit_status
 from .paths import OUT_DIR
 
 
@@ -148,6 +148,14 @@ def cmd_demo(args) -> int:
     return demo(args.out, stop=args.stop, fmu_dir=args.fmu_dir, force=args.force)
 
 
+def _folder_args(p, out: str, force: str, stop: str) -> None:
+    """The options of a command that runs the FMUs into an output folder."""
+    p.add_argument("--out", help=out)
+    p.add_argument("--force", action="store_true", help=force)
+    p.add_argument("--stop", type=float, help=stop)
+    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="astsmc", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -166,12 +174,14 @@ def main(argv: list[str] | None = None) -> int:
         metavar="Component.name=value",
         help="override a parameter (repeatable), e.g. Controller.sigma=0.02, Plant.q0=0.1,0.2",
     )
-    p.add_argument("--out", help="output folder, new or empty (default: out/<scenario>)")
-    p.add_argument("--force", action="store_true", help="empty a non-empty output folder first")
-    p.add_argument("--stop", type=float, help="stop time instead of the scenario's")
+    _folder_args(
+        p,
+        "output folder, new or empty (default: out/<scenario>)",
+        "empty a non-empty output folder first",
+        "stop time instead of the scenario's",
+    )
     p.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="co-simulation master")
     p.add_argument("--precision", type=int, default=17, help="significant digits in the CSV (default 17: exact)")
-    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
     p.add_argument(
         "--connect",
         action="append",
@@ -184,24 +194,28 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("paper", help="run every scenario and write the report (Markdown + PNG) to out/report/")
     p.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
-    p.add_argument("--out", help="report folder, new or empty (default: out/report; the committed one: docs/report)")
-    p.add_argument("--force", action="store_true", help="empty a non-empty report folder first")
+    _folder_args(
+        p,
+        "report folder, new or empty (default: out/report; the committed one: docs/report)",
+        "empty a non-empty report folder first",
+        "shorten every run to this stop time (tests)",
+    )
     p.add_argument(
         "--allow-dirty",
         action="store_true",
         help="write into a folder tracked by git although the tree has uncommitted changes (the report says so)",
     )
-    p.add_argument("--stop", type=float, help="shorten every run to this stop time (tests)")
     p.add_argument("--no-sweeps", action="store_true", help="skip the parameter sweeps")
     p.add_argument("--no-tools", action="store_true", help="skip running the SSP archives in fmpy and libcosim")
-    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
     p.set_defaults(func=cmd_paper)
 
     p = sub.add_parser("demo", help="5.2: ASTSMC vs ANFTSMC vs ANSMC, print the metrics table and write the figures")
-    p.add_argument("--out", help="figure folder, new or empty (default: out/demo)")
-    p.add_argument("--force", action="store_true", help="empty a non-empty figure folder first")
-    p.add_argument("--stop", type=float, help="stop time instead of 20 s")
-    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
+    _folder_args(
+        p,
+        "figure folder, new or empty (default: out/demo)",
+        "empty a non-empty figure folder first",
+        "stop time instead of 20 s",
+    )
     p.set_defaults(func=cmd_demo)
 
     from .sweep.cli import add_parser as add_sweep_parser  # issue 7: parameter studies on Dask
@@ -217,7 +231,8 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=None)
 
     args, rest = ap.parse_known_args(argv)
-    try:
+
+    def command() -> int:
         if args.command == "ssp":
             from .ssp import main as ssp_main
 
@@ -225,9 +240,8 @@ def main(argv: list[str] | None = None) -> int:
         if rest:
             ap.error(f"unrecognized arguments: {' '.join(rest)}")
         return args.func(args)
-    except (HarnessError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+
+    return exit_status(command)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Callable
+
 STATUS_NAMES = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
 
 
@@ -38,3 +41,13 @@ class FmuCallError(HarnessError):
 
 class OutputFolderError(HarnessError):
     """An output folder holds results already (and ``--force`` was not given), or may not be emptied."""
+
+
+def exit_status(command: Callable[[], int]) -> int:
+    """A command line's exit status: ``command()``'s, or 2 after printing ``error: ...`` for
+    what the user can correct (an invalid scenario, study or option, a missing file)."""
+    try:
+        return command()
+    except (HarnessError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2

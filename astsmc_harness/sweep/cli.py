@@ -8,6 +8,7 @@ imported when a command runs.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -15,31 +16,60 @@ from pathlib import Path
 
 def add_parser(sub) -> argparse.ArgumentParser:
     """Register ``sweep`` on the harness's subcommand parser."""
-    p = sub.add_parser(
+    p = _study_parser(
+        sub,
         "sweep",
+        cmd_sweep,
         help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
         description="Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster; "
         "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
         "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep/.",
+        study="study file (.toml) or the name of a built-in study (astsmc_harness/studies/)",
     )
-    p.add_argument("study", help="study file (.toml) or the name of a built-in study (astsmc_harness/studies/)")
-    _cluster_args(p)
-    p.add_argument("--out", help="output folder (default: out/sweeps/<study>[-stop<T>])")
     p.add_argument("--batch-size", type=int, help="runs per Dask task (default: the study's, else automatic)")
-    p.add_argument("--stop", type=float, help="REDUCED study: this stop time instead of the study's (recorded as such)")
-    p.add_argument("--draws", type=int, help="REDUCED study: only the first N Monte Carlo draws (recorded as such)")
-    p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    _run_args(
+        p,
+        out="output folder (default: out/sweeps/<study>[-stop<T>])",
+        figures="folder of the summary (summary.md + PNG; default: <out>/figures)",
+        draws="REDUCED study: only the first N Monte Carlo draws (recorded as such)",
+        stop="REDUCED study: this stop time instead of the study's (recorded as such)",
+    )
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
+    p.add_argument("--no-figures", action="store_true", help="do not write the summary and its figures")
+    return p
+
+
+def _study_parser(sub, name: str, func, *, help: str, description: str, study: str) -> argparse.ArgumentParser:
+    """The subcommand ``name`` of a study file, with the options of the cluster it runs on."""
+    p = sub.add_parser(name, help=help, description=description)
+    p.add_argument("study", help=study)
+    _cluster_args(p)
+    p.set_defaults(func=func)
+    return p
+
+
+def _run_args(
+    p,
+    *,
+    out: str,
+    figures: str,
+    draws: str | None = None,
+    stop: str = "REDUCED: this stop time instead of the study's (recorded as such)",
+) -> None:
+    """The options every study command has: where the results go, a reduced stop time, serial
+    running and the FMUs' folder."""
+    p.add_argument("--stop", type=float, help=stop)
+    if draws is not None:
+        p.add_argument("--draws", type=int, help=draws)
+    p.add_argument("--out", help=out)
+    p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
     p.add_argument(
         "--fmus",
         "--fmu-dir",
         dest="fmu_dir",
         help="folder with the built FMUs (default: ./dist); they are shipped to the workers",
     )
-    p.add_argument("--figures", help="folder of the summary (summary.md + PNG; default: <out>/figures)")
-    p.add_argument("--no-figures", action="store_true", help="do not write the summary and its figures")
-    p.set_defaults(func=cmd_sweep)
-    return p
+    p.add_argument("--figures", help=figures)
 
 
 def _cluster_args(p) -> None:
@@ -68,6 +98,19 @@ def _start_cluster(args, spec):
     return client, cluster
 
 
+@contextlib.contextmanager
+def _cluster(args, spec):
+    """The client of ``--cluster slurm|pbs`` (None otherwise: the runner starts its own) for the
+    duration of the block, closed with its cluster after."""
+    client, cluster = _start_cluster(args, spec)
+    try:
+        yield client
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
+
+
 def _command_line(args, study) -> str:
     """The command that regenerates a summary (paths relative to the current directory when inside)."""
     from ..paths import STUDY_DIR
@@ -88,15 +131,22 @@ def _command_line(args, study) -> str:
 def cmd_sweep(args) -> int:
     """Exit status: 0 when every run of the study succeeded, 1 when any failed (the summary and
     ``results.csv`` say which), 2 for an invalid study or set-up, 130 after Ctrl-C."""
+    # Ctrl-C outside the runs: before the first one (loading, validating, starting the cluster).
+    return _interruptible(_cmd_sweep, args, "interrupted before any run; rerun the same command to start")
+
+
+def _interruptible(cmd, args, on_ctrl_c: str) -> int:
+    """``cmd(args)``, with 130 and a message after Ctrl-C: the runner's own (what is saved)
+    when it stopped a running study, else ``on_ctrl_c``."""
     from .runner import SweepInterrupted
 
     try:
-        return _cmd_sweep(args)
+        return cmd(args)
     except SweepInterrupted as exc:
         print(f"{_eol()}interrupted: {exc}", file=sys.stderr)
         return 130
-    except KeyboardInterrupt:  # before the first run (loading, validating, starting the cluster)
-        print(f"{_eol()}interrupted before any run; rerun the same command to start", file=sys.stderr)
+    except KeyboardInterrupt:
+        print(f"{_eol()}{on_ctrl_c}", file=sys.stderr)
         return 130
 
 
@@ -121,8 +171,7 @@ def _cmd_sweep(args) -> int:
         f"{study.n_draws} draws), stop {study.experiment.stop:g} s -> {out_dir / RESULTS_FILE}",
         file=sys.stderr,
     )
-    client, cluster = _start_cluster(args, study.cluster)
-    try:
+    with _cluster(args, study.cluster) as client:
         s = run_study(
             study,
             out_dir,
@@ -134,10 +183,6 @@ def _cmd_sweep(args) -> int:
             fmu_dir=args.fmu_dir,
             client=client,
         )
-    finally:
-        if client is not None:
-            client.close()
-            cluster.close()
     print(
         f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}, {s.batches} tasks); "
         f"{s.skipped} already done; {s.failed} failed in this session"
@@ -168,33 +213,26 @@ def _cmd_sweep(args) -> int:
 
 def add_tune_parser(sub) -> argparse.ArgumentParser:
     """Register ``tune``: gain tuning with Optuna, every trial co-simulations on Dask."""
-    p = sub.add_parser(
+    p = _study_parser(
+        sub,
         "tune",
+        cmd_tune,
         help="tune a controller's gains with Optuna, every trial co-simulations of the FMUs on Dask",
         description="Tune the gains of a study's run (a study file with a [tune] table, e.g. studies/tune-astsmc.toml) "
         "over its Monte Carlo draws, then validate on held-out draws. Rerunning resumes. Exit status: 0 "
         "done, 1 no trial completed, 2 invalid study, 130 interrupted. See docs/tuning.md and "
         "astsmc_harness/tune.py.",
+        study="tune study file (.toml) or the name of one in studies/",
     )
-    p.add_argument("study", help="tune study file (.toml) or the name of one in studies/")
-    _cluster_args(p)
     p.add_argument("--run", help="the study run to tune (default: [tune] run, else the first)")
     p.add_argument("--trials", type=int, help="trials in all (default: [tune] trials); more continues a finished study")
-    p.add_argument("--stop", type=float, help="REDUCED: this stop time instead of the study's (recorded as such)")
-    p.add_argument("--draws", type=int, help="REDUCED: only the first N tuning draws (recorded as such)")
-    p.add_argument("--out", help="output folder (default: out/tune/<study>[-<run>][-stop<T>])")
-    p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    _run_args(
+        p,
+        out="output folder (default: out/tune/<study>[-<run>][-stop<T>])",
+        figures="folder of summary.md, search.png, trials.csv and the tuned scenario (default: <out>/figures)",
+        draws="REDUCED: only the first N tuning draws (recorded as such)",
+    )
     p.add_argument("--no-validate", action="store_true", help="skip the held-out validation")
-    p.add_argument(
-        "--fmus",
-        "--fmu-dir",
-        dest="fmu_dir",
-        help="folder with the built FMUs (default: ./dist); they are shipped to the workers",
-    )
-    p.add_argument(
-        "--figures", help="folder of summary.md, search.png, trials.csv and the tuned scenario (default: <out>/figures)"
-    )
-    p.set_defaults(func=cmd_tune)
     return p
 
 
@@ -219,19 +257,16 @@ def _study_command(verb: str, args, path, name: str, extra: list[str]) -> str:
     return " ".join(parts)
 
 
-def _interrupted(what: str) -> int:
-    print(
-        f"{_eol()}interrupted: every finished run and trial is saved; rerun the same command to resume {what}",
-        file=sys.stderr,
-    )
-    return 130
+def _resume(what: str) -> str:
+    return f"interrupted: every finished run and trial is saved; rerun the same command to resume {what}"
 
 
 def cmd_tune(args) -> int:
     try:
         return _cmd_tune(args)
     except KeyboardInterrupt:
-        return _interrupted("the tuning")
+        print(f"{_eol()}{_resume('the tuning')}", file=sys.stderr)
+        return 130
 
 
 def _cmd_tune(args) -> int:
@@ -313,35 +348,27 @@ def _cmd_tune(args) -> int:
 
 def add_sensitivity_parser(sub) -> argparse.ArgumentParser:
     """Register ``sensitivity``: Sobol indices (SALib) of the metrics, the sample run on Dask."""
-    p = sub.add_parser(
+    p = _study_parser(
+        sub,
         "sensitivity",
+        cmd_sensitivity,
         help="global sensitivity (Sobol indices, SALib) of the metrics to gains, sigma, payload, disturbance",
         description="Sobol indices of a study's metrics with respect to the parameters of its [sensitivity] table; the "
         "Saltelli sample runs on Dask like a sweep (resumable). See docs/tuning.md and "
         "astsmc_harness/sensitivity.py.",
+        study="study file (.toml) with a [sensitivity] table, or its name in studies/",
     )
-    p.add_argument("study", help="study file (.toml) with a [sensitivity] table, or its name in studies/")
-    _cluster_args(p)
     p.add_argument("--n", type=int, help="base sample size N (default: [sensitivity] n); runs = N (D + 2)")
-    p.add_argument("--stop", type=float, help="REDUCED: this stop time instead of the study's (recorded as such)")
-    p.add_argument("--out", help="output folder (default: out/sensitivity/<study>[-stop<T>])")
-    p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
-    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
-    p.add_argument("--figures", help="folder of summary.md, sobol.png and sobol.csv (default: <out>/figures)")
-    p.set_defaults(func=cmd_sensitivity)
+    _run_args(
+        p,
+        out="output folder (default: out/sensitivity/<study>[-stop<T>])",
+        figures="folder of summary.md, sobol.png and sobol.csv (default: <out>/figures)",
+    )
     return p
 
 
 def cmd_sensitivity(args) -> int:
-    from .runner import SweepInterrupted
-
-    try:
-        return _cmd_sensitivity(args)
-    except SweepInterrupted as exc:
-        print(f"{_eol()}interrupted: {exc}", file=sys.stderr)
-        return 130
-    except KeyboardInterrupt:
-        return _interrupted("the sample")
+    return _interruptible(_cmd_sensitivity, args, _resume("the sample"))
 
 
 def _cmd_sensitivity(args) -> int:
@@ -359,8 +386,7 @@ def _cmd_sensitivity(args) -> int:
         f"{ss.duration:g} s -> {out_dir}",
         file=sys.stderr,
     )
-    client, cluster = _start_cluster(args, ss.study.cluster)
-    try:
+    with _cluster(args, ss.study.cluster) as client:
         s = run_sample(
             ss,
             out_dir,
@@ -370,10 +396,6 @@ def _cmd_sensitivity(args) -> int:
             serial=args.serial,
             fmu_dir=args.fmu_dir,
         )
-    finally:
-        if client is not None:
-            client.close()
-            cluster.close()
     print(
         f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}); {s.skipped} already done; {s.failed} failed"
     )
@@ -387,17 +409,13 @@ def _cmd_sensitivity(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m astsmc_harness.sweep <study> ...`` (the same as the ``sweep`` subcommand)."""
-    from ..errors import HarnessError
+    from ..errors import exit_status
 
     ap = argparse.ArgumentParser(prog="python -m astsmc_harness")
     sub = ap.add_subparsers(dest="command", required=True)
     add_parser(sub)
     args = ap.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return args.func(args)
-    except (HarnessError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return exit_status(lambda: args.func(args))
 
 
 if __name__ == "__main__":
