@@ -288,7 +288,7 @@ def markdown(
     stop: float | None = None,
 ) -> list[str]:
     """The section's lines (Markdown)."""
-    from .report import _rel, crosscheck_table, gain_condition_line, markdown_table, metrics_rows
+    from .report import _rel, crosscheck_table, markdown_table, runs_lines
 
     outcomes = sorted(outcomes, key=n_joints)
     lines: list[str] = [f"## {SECTION_TITLE}", ""]
@@ -339,22 +339,7 @@ def markdown(
         for p in o.figures:
             add(f"![{p.stem}]({_rel(p, out_dir)})")
             add("")
-        first = next(iter(o.runs.values()))["result"]
-        if first is not None:
-            meta = first.meta
-            add(
-                f"Runs: {meta.get('stop'):g} s at h = {meta.get('step'):g} s, master {meta.get('master')}. "
-                "Wall time per run (of it, the plant FMU's doStep): "
-                + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s ({_plant_wall(r):.2f} s)" for r in o.runs.values())
-                + "."
-            )
-            add("")
-        add(markdown_table(*metrics_rows(o)))
-        add("")
-        gc = gain_condition_line(o)
-        if gc:
-            add(gc)
-            add("")
+        lines += runs_lines(o, _plant_wall)
     if checks:
         add("### The robots' SSP archives in fmpy and libcosim")
         add("")

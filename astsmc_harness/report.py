@@ -12,7 +12,7 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -272,6 +272,29 @@ def metrics_rows(out: Outcome, keys: Iterable[str] = TABLE_KEYS) -> tuple[list[s
             row += [fmt(m["L_final"]), fmt(m["L_peak"])] if j == 0 else ["", ""]
             rows.append(row)
     return header, rows
+
+
+def runs_lines(o: Outcome, plant_wall: Callable[[Mapping[str, Any]], float] | None = None) -> list[str]:
+    """The Markdown of a closed-loop scenario's runs, each paragraph followed by an empty line:
+    the experiment and the wall time of each run (with, when ``plant_wall`` gives it, the part
+    of it in the plant FMU's doStep), the metrics table and the gain condition."""
+    out = []
+    first = next(iter(o.runs.values()))["result"]
+    meta = first.meta if first is not None else {}
+    if meta:
+        if plant_wall is None:
+            walls = "Wall time per run: " + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s" for r in o.runs.values())
+        else:
+            walls = "Wall time per run (of it, the plant FMU's doStep): " + ", ".join(
+                f"{r['label']} {r['wall_time_s']:.2f} s ({plant_wall(r):.2f} s)" for r in o.runs.values()
+            )
+        experiment = f"{meta.get('stop'):g} s at h = {meta.get('step'):g} s, master {meta.get('master')}"
+        out += [f"Runs: {experiment}. {walls}.", ""]
+    out += [markdown_table(*metrics_rows(o)), ""]
+    gc = gain_condition_line(o)
+    if gc:
+        out += [gc, ""]
+    return out
 
 
 def gain_condition_line(out: Outcome) -> str | None:
@@ -565,23 +588,7 @@ def write_markdown(
             add(markdown_table(*surface_rows(o)))
             add("")
         if o.runs:
-            exp = (
-                next(iter(o.runs.values()))["result"].meta if next(iter(o.runs.values()))["result"] is not None else {}
-            )
-            if exp:
-                add(
-                    f"Runs: {exp.get('stop'):g} s at h = {exp.get('step'):g} s, master {exp.get('master')}. "
-                    "Wall time per run: "
-                    + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s" for r in o.runs.values())
-                    + "."
-                )
-                add("")
-            add(markdown_table(*metrics_rows(o)))
-            add("")
-            gc = gain_condition_line(o)
-            if gc:
-                add(gc)
-                add("")
+            lines += runs_lines(o)
         for sw in o.sweeps.values():
             add(f"### Sweep of {sw['parameter']} ({sw.get('label', '')})")
             add("")
