@@ -308,19 +308,33 @@ def adaptation_figure(
     title: str = "",
 ) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(13, 4))
+    _plot_l_and_s(runs, labels, axes[0], axes[1], sigma, s_lw=0.6)
+    return _finish_over_time(fig, axes, title, path)
+
+
+def _plot_l_and_s(runs: Mapping[str, SimulationResult], labels: Mapping[str, str], ax_l, ax_s, sigma, s_lw: float):
+    """L and ‖s‖ of every run on ``ax_l`` and ``ax_s`` (the noisiest ‖s‖ at the back), with σ
+    dotted on the ‖s‖ axis when given."""
     z = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
         col = COLORS[i % len(COLORS)]
-        axes[0].plot(r["time"], r["Controller.L"], color=col, label=labels.get(name, name))
-        axes[1].semilogy(r["time"], _log_s(r), color=col, lw=0.6, label=labels.get(name, name), zorder=z[name])
+        ax_l.plot(r["time"], r["Controller.L"], color=col, label=labels.get(name, name))
+        ax_s.semilogy(r["time"], _log_s(r), color=col, lw=s_lw, label=labels.get(name, name), zorder=z[name])
     if sigma is not None:
-        axes[1].axhline(sigma, color="k", ls=":", label=f"σ = {sigma:g} rad/s", zorder=20)
-    axes[0].set_ylabel(L_LABEL)
-    axes[1].set_ylabel(S_LABEL)
-    for ax in axes:
+        ax_s.axhline(sigma, color="k", ls=":", label=f"σ = {sigma:g} rad/s", zorder=20)
+    ax_l.set_ylabel(L_LABEL)
+    ax_s.set_ylabel(S_LABEL)
+
+
+def _finish_over_time(fig, axes, title: str, path: Path, tags: str | None = None) -> Path:
+    """Axes over time, gridded, each with its legend (and its tag ``(a)``, ``(b)``, ... when
+    ``tags`` are given), the figure's title, saved."""
+    for k, ax in enumerate(axes):
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
+        if tags is not None:
+            ax.set_title(f"({tags[k]})")
     if title:
         fig.suptitle(title)
     return _save(fig, path)
@@ -337,25 +351,12 @@ def noise_figure(
     names = list(runs)
     e1 = {n: runs[n]["Plant.q_true[1]"] - runs[n]["Trajectory.q_ref[1]"] for n in names}
     z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names]), strict=True))
-    z_s = _s_zorders(runs)
     for i, (name, r) in enumerate(runs.items()):
         col = COLORS[i % len(COLORS)]
         axes[0].plot(r["time"], e1[name], color=col, lw=0.7, label=labels.get(name, name), zorder=z_e[name])
-        axes[1].plot(r["time"], r["Controller.L"], color=col, label=labels.get(name, name))
-        axes[2].semilogy(r["time"], _log_s(r), color=col, lw=0.5, label=labels.get(name, name), zorder=z_s[name])
-    if sigma is not None:
-        axes[2].axhline(sigma, color="k", ls=":", label=f"σ = {sigma:g} rad/s", zorder=20)
     _symlog_error_axis(axes[0], "e1 = q1 − q1,ref [rad]")
-    axes[1].set_ylabel(L_LABEL)
-    axes[2].set_ylabel(S_LABEL)
-    for ax, tag in zip(axes, "abc", strict=True):
-        ax.set_xlabel("t [s]")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        ax.set_title(f"({tag})")
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    _plot_l_and_s(runs, labels, axes[1], axes[2], sigma, s_lw=0.5)
+    return _finish_over_time(fig, axes, title, path, tags="abc")
 
 
 def sweep_figure(
