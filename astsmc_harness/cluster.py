@@ -114,28 +114,39 @@ def job_script(kind: str, spec: Mapping[str, Any]) -> str:
         cluster.close()
 
 
+def local_cluster(workers: int | None = None):
+    """``(cluster, n)``: a LocalCluster of ``n = workers`` single-threaded processes (default:
+    CPU count). The worker processes share the terminal's process group, so Ctrl-C reaches them
+    too; started with SIGINT ignored (inherited), they leave stopping to this process, which
+    closes the cluster, instead of each printing a traceback."""
+    from distributed import LocalCluster
+
+    n = workers or os.cpu_count() or 1
+    main = threading.current_thread() is threading.main_thread()
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40
+        )
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, handler)
+    return cluster, n
+
+
 def start(kind: str | None, spec: Mapping[str, Any] | None = None, workers: int | None = None):
     """Start a cluster and a client: ``(client, cluster, description)``; close both when done.
 
     ``local``: a LocalCluster of ``workers`` single-threaded processes (default: CPU count),
     started with SIGINT ignored so that Ctrl-C is handled by the command, not by each worker.
     ``slurm``/``pbs``: submits ``[cluster] jobs`` batch jobs (default 1)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     kind = (kind or "local").lower()
     if kind not in KINDS:
         raise ClusterError(f"--cluster {kind!r}: one of {', '.join(KINDS)}")
     if kind == "local":
-        n = workers or os.cpu_count() or 1
-        main = threading.current_thread() is threading.main_thread()
-        handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-        try:
-            cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40
-            )
-        finally:
-            if main:
-                signal.signal(signal.SIGINT, handler)
+        cluster, n = local_cluster(workers)
         return Client(cluster), cluster, f"local:{n}"
     spec = check_spec(spec)
     cluster = jobqueue_cluster(kind, spec)

@@ -373,7 +373,7 @@ def _run_dask(
     batch_size: int | None = None,
     connect: Mapping | None = None,
 ):
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     from .workers import SweepFmus, run_batch_on_worker
 
@@ -385,19 +385,9 @@ def _run_dask(
                 client = own_client = Client(scheduler)
                 mode = scheduler
             else:
-                n = workers or os.cpu_count() or 1
-                # The worker processes share the terminal's process group, so Ctrl-C reaches them
-                # too; started with SIGINT ignored (inherited), they leave stopping to this
-                # process, which closes the cluster, instead of each printing a traceback.
-                main = threading.current_thread() is threading.main_thread()
-                handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-                try:
-                    own_cluster = LocalCluster(
-                        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40
-                    )
-                finally:
-                    if main:
-                        signal.signal(signal.SIGINT, handler)
+                from ..cluster import local_cluster
+
+                own_cluster, n = local_cluster(workers)  # Ctrl-C is left to this process
                 client = own_client = Client(own_cluster)
                 mode = f"local:{n}"
         else:
