@@ -41,7 +41,7 @@ from __future__ import annotations
 import copy
 import re
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -151,18 +151,25 @@ def split_key(key: str, what: str = "parameter") -> tuple[str, str]:
     return role, name
 
 
-def merge_overrides(params: ParamSet, overrides: Mapping[str, Any], what: str) -> ParamSet:
-    """Apply ``{"Component.name": value}`` (or nested ``{"Component": {name: value}}``)."""
-    for key, value in overrides.items():
+def component_items(table: Mapping[str, Any], what: str) -> Iterator[tuple[str, str, Any, str]]:
+    """``(role, name, value, key)`` of each entry of ``{"Component.name": value}`` or of nested
+    ``{"Component": {name: value}}``; ``key`` is the entry's key (``Component.name`` when nested)."""
+    for key, value in table.items():
         if isinstance(value, Mapping):
             try:
                 role = canonical_role(key)
             except KeyError as exc:
                 raise ScenarioError(f"{what}: {exc.args[0]}") from None
             for name, v in value.items():
-                params.setdefault(role, {})[name] = v
+                yield role, name, v, f"{role}.{name}"
             continue
         role, name = split_key(key, what)
+        yield role, name, value, key
+
+
+def merge_overrides(params: ParamSet, overrides: Mapping[str, Any], what: str) -> ParamSet:
+    """Apply ``{"Component.name": value}`` (or nested ``{"Component": {name: value}}``)."""
+    for role, name, value, _ in component_items(overrides, what):
         params.setdefault(role, {})[name] = value
     return params
 
@@ -194,17 +201,8 @@ def parse_connect(table: Mapping[str, Any], what: str = "connect") -> dict[str, 
             raise ScenarioError(f"{what}: {role}.{old} is mapped twice")
         out[role][old] = new
 
-    for key, value in table.items():
-        if isinstance(value, Mapping):
-            try:
-                role = canonical_role(key)
-            except KeyError as exc:
-                raise ScenarioError(f"{what}: {exc.args[0]}") from None
-            for name, new in value.items():
-                add(role, name, new, f"{role}.{name}")
-            continue
-        role, name = split_key(key, what)
-        add(role, name, value, key)
+    for role, name, new, key in component_items(table, what):
+        add(role, name, new, key)
     return out
 
 
@@ -246,13 +244,18 @@ _TOP_KEYS = {
 }
 
 
+def read_toml(path: Path, error: type[Exception]) -> dict[str, Any]:
+    """The TOML file ``path``, read; ``error`` naming the file when it is not valid TOML."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: invalid TOML: {exc}") from None
+
+
 def load_scenario(source: str | Path) -> Scenario:
     """Load a scenario by file path, by id (``"5.2"``) or by file stem (``"5.2-robustness"``)."""
     path = resolve_scenario_path(source)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: invalid TOML: {exc}") from None
+    data = read_toml(path, ScenarioError)
     return scenario_from_dict(data, path)
 
 

@@ -54,7 +54,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -66,7 +65,16 @@ from ..errors import HarnessError, ScenarioError
 from ..fmu import ModelInfo
 from ..metrics import PER_JOINT_KEYS, RUN_KEYS
 from ..paths import STUDY_DIR
-from ..scenario import Experiment, ParamSet, Scenario, load_scenario, merge_overrides, resolve_scenario_path, split_key
+from ..scenario import (
+    Experiment,
+    ParamSet,
+    Scenario,
+    load_scenario,
+    merge_overrides,
+    read_toml,
+    resolve_scenario_path,
+    split_key,
+)
 
 DEFAULT_METRICS = ("rms_e_ss", "max_abs_e_ss", "tv_tau", "rms_tau")
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "randint", "choice")
@@ -360,10 +368,7 @@ def resolve_study_path(source: str | Path) -> Path:
 def load_study(source: str | Path, stop: float | None = None, draws: int | None = None) -> Study:
     """Load a study file (path or name in ``astsmc_harness/studies/``); ``stop``/``draws`` reduce it (recorded)."""
     path = resolve_study_path(source)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"{path}: invalid TOML: {exc}") from None
+    data = read_toml(path, StudyError)
     return study_from_dict(data, path, stop=stop, draws=draws)
 
 
