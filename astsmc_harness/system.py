@@ -433,33 +433,24 @@ class ClosedLoop:
             for c in comps.values():
                 c.exit_initialization()
             step_t, step_c, step_p = steppers["Trajectory"], steppers["Controller"], steppers["Plant"]
+            # What the master does at t_k before the steps: ``outputs`` fills the row (and, for
+            # Gauss-Seidel, passes every value on in order); Jacobi's ``inputs(k)`` then sets the
+            # inputs of t_k from the outputs of t_k, after they are recorded.
+            outputs: Callable[[], None]
+            inputs: Callable[[int], None] | None
             if master == "gauss-seidel":
-                gs = self._gs_exchange
-                for k in range(n):
-                    t = times[k]
-                    gs()
-                    if record:
-                        data[k] = row
-                    hk = steps[k]
-                    step_t(t, hk)
-                    step_c(t, hk)
-                    step_p(t, hk)
-                    if k % chunk == 0:
-                        prog.update(t)
-                t = times[n]
-                gs()
+                outputs, inputs = self._gs_exchange, None
             else:
                 rt, rc, rp = readers["Trajectory"], readers["Controller"], readers["Plant"]
                 ex = self._exchange
                 zero_start = jacobi_init == "zero"
-                for k in range(n):
-                    t = times[k]
-                    # the outputs at t_k, before any input of t_k
+
+                def outputs() -> None:  # the outputs at t_k, before any input of t_k
                     rt()
                     rc()
                     rp()
-                    if record:
-                        data[k] = row
+
+                def inputs(k: int) -> None:
                     if k == 0 and zero_start:
                         # fmpy's SSP master: every connection holds 0 for the first step.
                         for _, buf, writer in self._gather.values():
@@ -468,16 +459,22 @@ class ClosedLoop:
                     else:
                         ex("Controller")
                         ex("Plant")
-                    hk = steps[k]
-                    step_t(t, hk)
-                    step_c(t, hk)
-                    step_p(t, hk)
-                    if k % chunk == 0:
-                        prog.update(t)
-                t = times[n]
-                rt()
-                rc()
-                rp()
+
+            for k in range(n):
+                t = times[k]
+                outputs()
+                if record:
+                    data[k] = row
+                if inputs is not None:
+                    inputs(k)
+                hk = steps[k]
+                step_t(t, hk)
+                step_c(t, hk)
+                step_p(t, hk)
+                if k % chunk == 0:
+                    prog.update(t)
+            t = times[n]
+            outputs()
             data[n if record else 0] = row
         except FmuCallError as exc:
             if exc.time is None:
