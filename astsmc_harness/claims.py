@@ -48,9 +48,11 @@ class ClaimResult:
 
 
 def fmt(x: Any) -> str:
+    """A number for a table or a sentence: three significant digits, ``—`` for none."""
     if x is None:
         return "—"
-    if isinstance(x, float):
+    if isinstance(x, (float, np.floating)):
+        x = float(x)
         if math.isnan(x):
             return "nan"
         if x == 0:

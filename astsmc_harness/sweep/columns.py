@@ -63,19 +63,6 @@ def label(key: str) -> str:
     return key
 
 
-def fmt(x: Any) -> str:
-    if x is None:
-        return "—"
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        if math.isnan(x):
-            return "nan"
-        if x == 0:
-            return "0"
-        return f"{x:.3g}"
-    return str(x)
-
-
 def finite(xs: Iterable[Any]) -> np.ndarray:
     arr = np.array([float(x) for x in xs if isinstance(x, (int, float)) and not isinstance(x, bool)], dtype=float)
     return arr[np.isfinite(arr)]

@@ -28,18 +28,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
 
-from .columns import finite, fmt, group_rows, is_metric, label, ok_rows, sorted_values, value  # noqa: E402
+from .. import figures as harness_figures  # noqa: E402
+from ..claims import fmt  # noqa: E402
+from .columns import finite, group_rows, is_metric, label, ok_rows, sorted_values, value  # noqa: E402
 
-COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:gray", "tab:olive"]
-_SAVE = {"dpi": 110, "metadata": {"Software": None}}
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, **_SAVE)
-    plt.close(fig)
-    return path
+COLORS = [*harness_figures.COLORS, "tab:gray", "tab:olive"]
+_save = harness_figures._save  # the report's PNG settings: stable files
 
 
 _AGGREGATE: dict[str, Callable[[np.ndarray], Any]] = {
