@@ -37,9 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from .scenario import read_toml, split_key
+from .scenario import read_toml
 from .sweep import STATUS_OK, Study, StudyError, StudyRun, read_results, resolve_study_path, run_study, study_from_dict
-from .tune import DEFAULT_WEIGHTS, Cost, OnStudy, SearchParam, parse_cost, summary_head
+from .tune import DEFAULT_WEIGHTS, Cost, OnStudy, SearchParam, parse_cost, search_params, summary_head
 
 DERIVED = ("e_ss", "tv_per_s", "sat_share", "cost")
 SENS_KEYS = {"run", "n", "seed", "metrics", "parameters", "cost"}
@@ -126,16 +126,7 @@ def sensitivity_study_from_dict(
     run = spec.get("run") or names[0]
     if run not in names:
         raise StudyError(f"{where} [sensitivity] run {run!r}: not a run of the study ({', '.join(names)})")
-    params = []
-    for key, p in (spec.get("parameters") or {}).items():
-        split_key(key, f"{where} [sensitivity.parameters]")
-        w = f"{where} [sensitivity.parameters] {key}"
-        if not isinstance(p, Mapping) or set(p) - {"low", "high", "log"} or not {"low", "high"} <= set(p):
-            raise StudyError(f"{w}: expected {{low = ..., high = ..., log = false}}")
-        low, high, log = float(p["low"]), float(p["high"]), bool(p.get("log", False))
-        if not low < high or (log and low <= 0):
-            raise StudyError(f"{w}: needs low < high" + (" and low > 0 (log)" if log else ""))
-        params.append(SearchParam(key, low, high, log))
+    params = search_params(spec.get("parameters"), f"{where} [sensitivity.parameters]")
     if len(params) < 2:
         raise StudyError(f"{where} [sensitivity.parameters]: name at least two parameters")
     ss = SensitivityStudy(study, study.runs[names.index(run)], params, cost=cost)

@@ -220,6 +220,22 @@ def _num(spec: Mapping, key: str, where: str, kind=float, minimum=None):
     return v
 
 
+def search_params(table: Mapping[str, Any] | None, where: str) -> list[SearchParam]:
+    """The parameters of a ``{"Component.name" = {low, high, log}}`` table (``where`` names it)."""
+    params = []
+    for key, spec in (table or {}).items():
+        split_key(key, where)
+        w = f"{where} {key}"
+        if not isinstance(spec, Mapping) or set(spec) - {"low", "high", "log"} or not {"low", "high"} <= set(spec):
+            raise StudyError(f"{w}: expected {{low = ..., high = ..., log = false}}")
+        low, high = _num(spec, "low", w), _num(spec, "high", w)
+        log = bool(spec.get("log", False))
+        if not low < high or (log and low <= 0):
+            raise StudyError(f"{w}: needs low < high" + (" and low > 0 (log)" if log else ""))
+        params.append(SearchParam(key, low, high, log))
+    return params
+
+
 def parse_cost(spec: Mapping[str, Any] | None, where: str) -> Cost:
     """A ``[tune.cost]`` table (weights ``rms_e_ss``, ``tv_tau``, ``sat_time``, ``aggregate``)."""
     cost_spec = dict(spec or {})
@@ -266,17 +282,7 @@ def tune_study_from_dict(
         raise StudyError(f"{where} [tune] run {run_name!r}: not a run of the study ({', '.join(names)})")
     tuned = study.runs[names.index(run_name)]
 
-    params = []
-    for key, spec in (tune.get("parameters") or {}).items():
-        split_key(key, f"{where} [tune.parameters]")
-        w = f"{where} [tune.parameters] {key}"
-        if not isinstance(spec, Mapping) or set(spec) - {"low", "high", "log"} or not {"low", "high"} <= set(spec):
-            raise StudyError(f"{w}: expected {{low = ..., high = ..., log = false}}")
-        low, high = _num(spec, "low", w), _num(spec, "high", w)
-        log = bool(spec.get("log", False))
-        if not low < high or (log and low <= 0):
-            raise StudyError(f"{w}: needs low < high" + (" and low > 0 (log)" if log else ""))
-        params.append(SearchParam(key, low, high, log))
+    params = search_params(tune.get("parameters"), f"{where} [tune.parameters]")
     if not params:
         raise StudyError(f"{where} [tune.parameters]: name at least one parameter to tune")
     grid_clash = [p.key for p in params if p.key in study.grid or p.key in study.distributions]
