@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from synthetic_runs import synthetic_run
+from helpers import synthetic_run
 
 from astsmc_harness import figures
 from astsmc_harness.results import SimulationResult

@@ -97,6 +97,12 @@ class Slave:
         f.exitInitializationMode()
         return f
 
+    def refused(self, call, *args) -> str:
+        """The FMU's log after ``call(*args)``, which must raise fmpy's exception."""
+        with pytest.raises(FMICallException):
+            call(*args)
+        return self.logger.text()
+
     def close(self):
         try:
             self.fmu.freeInstance()
@@ -193,9 +199,7 @@ def test_unknown_reference_is_an_error_naming_it(slave_factory, model):
     s = slave_factory(model)
     f = s.initialized()
     bad = len(s.md.modelVariables) + 41
-    with pytest.raises(FMICallException):
-        f.getReal([bad])
-    assert f"unknown value reference {bad}" in s.logger.text()
+    assert f"unknown value reference {bad}" in s.refused(f.getReal, [bad])
     f.reset()
     with pytest.raises(FMICallException):
         f.setReal([bad], [1.0])
@@ -243,9 +247,7 @@ def test_instance_name_with_percent_signs_is_logged_verbatim(slave_factory):
 def test_fixed_parameter_cannot_change_after_initialization(slave_factory):
     s = slave_factory("JointTrajectory")
     f = s.initialized()
-    with pytest.raises(FMICallException):
-        f.setReal([s.vr["amplitude[1]"]], [1.0])
-    assert "only be set before initialization" in s.logger.text()
+    assert "only be set before initialization" in s.refused(f.setReal, [s.vr["amplitude[1]"]], [1.0])
     # A tunable parameter may change between steps and the outputs follow.
     s2 = slave_factory("JointTrajectory")
     f2 = s2.instantiate()
@@ -260,9 +262,7 @@ def test_fixed_parameter_cannot_change_after_initialization(slave_factory):
 def test_enumeration_out_of_range_is_rejected(slave_factory):
     s = slave_factory("JointTrajectory")
     f = s.instantiate()
-    with pytest.raises(FMICallException):
-        f.setInteger([s.vr["profile"]], [5])
-    assert "not an item of Profile" in s.logger.text()
+    assert "not an item of Profile" in s.refused(f.setInteger, [s.vr["profile"]], [5])
 
 
 def test_step_checks(slave_factory):
@@ -273,9 +273,7 @@ def test_step_checks(slave_factory):
     f.exitInitializationMode()
     for k in range(10):
         f.doStep(k * 1e-3, 1e-3)
-    with pytest.raises(FMICallException):
-        f.doStep(0.01, 1e-3)
-    assert "past the stop time" in s.logger.text()
+    assert "past the stop time" in s.refused(f.doStep, 0.01, 1e-3)
     for h, t, why in [(0.0, 0.0, "positive"), (-1e-3, 0.0, "positive"), (1e-3, 0.5, "differs from the time reached")]:
         f.reset()
         f.setupExperiment(startTime=0.0)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from synthetic_runs import synthetic_run
+from helpers import synthetic_run
 
 from astsmc_harness import ClosedLoop, figures, load_scenario, run_scenario
 from astsmc_harness.metrics import PER_JOINT_KEYS

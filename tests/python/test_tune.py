@@ -15,9 +15,9 @@ import math
 import sys
 
 import pytest
+from helpers import trial_record, tune_cut_in_second_batch
 
 from astsmc_harness import gain_condition as gc
-from astsmc_harness import tune as tune_mod
 from astsmc_harness.scenario import load_scenario
 from astsmc_harness.sweep import StudyError, read_results, run_study, study_from_dict
 from astsmc_harness.tune import best_trial, result_of, tune, tune_study_from_dict, tuned_scenario_text, validate
@@ -59,10 +59,6 @@ def tune_data(**tune_changes) -> dict:
     }
     data["tune"].update(tune_changes)
     return data
-
-
-def trial_record(trials) -> list:
-    return [(t.number, t.state.name, t.value, dict(t.params), result_of(t).get("condition_margin")) for t in trials]
 
 
 # ----- the gain condition (11) ---------------------------------------------------------------
@@ -123,20 +119,7 @@ def test_resume_after_an_interrupted_batch_and_more_trials_equal_one_session(tmp
     whole = tune(
         tune_study_from_dict(tune_data(trials=6)), tmp_path / "whole", serial=True, fmu_dir=dist, progress=False
     )
-
-    real = tune_mod._evaluate_batch
-    calls = {"n": 0}
-
-    def interrupted_second_batch(*args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 2:
-            raise KeyboardInterrupt
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(tune_mod, "_evaluate_batch", interrupted_second_batch)
-    with pytest.raises(KeyboardInterrupt):
-        tune(tune_study_from_dict(tune_data(trials=4)), tmp_path / "cut", serial=True, fmu_dir=dist, progress=False)
-    monkeypatch.setattr(tune_mod, "_evaluate_batch", real)
+    tune_cut_in_second_batch(monkeypatch, tune_study_from_dict(tune_data(trials=4)), tmp_path / "cut", dist)
     import optuna
 
     stored = optuna.load_study(study_name="tt", storage=f"sqlite:///{tmp_path / 'cut' / 'optuna.db'}").trials

@@ -14,6 +14,7 @@ weights of a sensitivity study without ``[tune]``.
 from __future__ import annotations
 
 import pytest
+from helpers import trial_record, tune_cut_in_second_batch
 
 from astsmc_harness import gain_condition as gc
 from astsmc_harness import tune as tune_mod
@@ -81,10 +82,6 @@ def panda_data(**tune_changes) -> dict:
     return data
 
 
-def record(trials) -> list:
-    return [(t.number, t.state.name, t.value, dict(t.params), result_of(t).get("condition_margin")) for t in trials]
-
-
 def test_trial_zero_is_the_robot_fmus_gains_and_the_seed_reproduces_the_trials(tmp_path, panda_dist):
     a = tune(tune_study_from_dict(panda_data()), tmp_path / "a", serial=True, fmu_dir=panda_dist, progress=False)
     b = tune(tune_study_from_dict(panda_data()), tmp_path / "b", serial=True, fmu_dir=panda_dist, progress=False)
@@ -98,7 +95,7 @@ def test_trial_zero_is_the_robot_fmus_gains_and_the_seed_reproduces_the_trials(t
         "Controller.sigma": 0.05,
     }
     assert result_of(a.trials[0])["condition_holds"] is True  # 17 < 20 on every joint
-    assert record(a.trials) == record(b.trials)
+    assert trial_record(a.trials) == trial_record(b.trials)
     assert c.trials[0].params == a.trials[0].params and c.trials[1].params != a.trials[1].params
     rows = read_results(tmp_path / "a" / "runs" / "results.csv")
     assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
@@ -126,24 +123,12 @@ def test_an_interrupted_session_resumed_equals_one_session(tmp_path, panda_dist,
     whole = tune(
         tune_study_from_dict(panda_data()), tmp_path / "whole", serial=True, fmu_dir=panda_dist, progress=False
     )
-    real = tune_mod._evaluate_batch
-    calls = {"n": 0}
-
-    def cut_in_the_second_batch(*args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 2:
-            raise KeyboardInterrupt
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(tune_mod, "_evaluate_batch", cut_in_the_second_batch)
-    with pytest.raises(KeyboardInterrupt):
-        tune(tune_study_from_dict(panda_data()), tmp_path / "cut", serial=True, fmu_dir=panda_dist, progress=False)
-    monkeypatch.setattr(tune_mod, "_evaluate_batch", real)
+    tune_cut_in_second_batch(monkeypatch, tune_study_from_dict(panda_data()), tmp_path / "cut", panda_dist)
     resumed = tune(
         tune_study_from_dict(panda_data()), tmp_path / "cut", serial=True, fmu_dir=panda_dist, progress=False
     )
     assert resumed.ran_trials == 1  # the trial left running
-    assert record(resumed.trials) == record(whole.trials)
+    assert trial_record(resumed.trials) == trial_record(whole.trials)
     again = tune(tune_study_from_dict(panda_data()), tmp_path / "cut", serial=True, fmu_dir=panda_dist, progress=False)
     assert again.ran_trials == 0
     assert len(read_results(tmp_path / "cut" / "runs" / "results.csv", latest=False)) == 4

@@ -1,4 +1,5 @@
-"""Closed-loop results made up for the figure tests: known shapes, no FMU run."""
+"""Helpers of the Python tests: made-up closed-loop results for the figure tests (known shapes,
+no FMU run), and the record of a tuning's trials."""
 
 from __future__ import annotations
 
@@ -26,3 +27,31 @@ def synthetic_run(
     if s_noise is not None:
         cols["Controller.L"] = 1 + t
     return SimulationResult(cols, {})
+
+
+def trial_record(trials) -> list:
+    """What identifies a tuning's trials: number, state, cost, parameters and margin of (11)."""
+    from astsmc_harness.tune import result_of
+
+    return [(t.number, t.state.name, t.value, dict(t.params), result_of(t).get("condition_margin")) for t in trials]
+
+
+def tune_cut_in_second_batch(monkeypatch, ts, out, fmu_dir) -> None:
+    """Tune ``ts`` into ``out`` with Ctrl-C during the second batch of trials (it must stop there)."""
+    import pytest
+
+    from astsmc_harness import tune as tune_mod
+
+    real = tune_mod._evaluate_batch
+    calls = {"n": 0}
+
+    def cut_in_the_second_batch(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(tune_mod, "_evaluate_batch", cut_in_the_second_batch)
+    with pytest.raises(KeyboardInterrupt):
+        tune_mod.tune(ts, out, serial=True, fmu_dir=fmu_dir, progress=False)
+    monkeypatch.setattr(tune_mod, "_evaluate_batch", real)
