@@ -288,7 +288,7 @@ def markdown(
     stop: float | None = None,
 ) -> list[str]:
     """The section's lines (Markdown)."""
-    from .report import _rel, crosscheck_table, markdown_table, runs_lines
+    from .report import crosscheck_table, figure_lines, markdown_table, runs_lines, scenario_head
 
     outcomes = sorted(outcomes, key=n_joints)
     lines: list[str] = [f"## {SECTION_TITLE}", ""]
@@ -326,19 +326,13 @@ def markdown(
     add("")
     for o in outcomes:
         sc = o.scenario
-        add(f"### {robot_name(sc.robot)} ({n_joints(o)} joints): `{sc.id}`")
-        add("")
-        if sc.description:
-            add(sc.description)
-            add("")
+        lines += scenario_head(f"### {robot_name(sc.robot)} ({n_joints(o)} joints): `{sc.id}`", sc)
         add("Findings (computed from the numbers below):")
         add("")
         for f in findings(o, (amplitudes or {}).get(sc.id)):
             add(f"- {f}")
         add("")
-        for p in o.figures:
-            add(f"![{p.stem}]({_rel(p, out_dir)})")
-            add("")
+        lines += figure_lines(o, out_dir)
         lines += runs_lines(o, _plant_wall)
     if checks:
         add("### The robots' SSP archives in fmpy and libcosim")

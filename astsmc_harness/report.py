@@ -274,6 +274,16 @@ def metrics_rows(out: Outcome, keys: Iterable[str] = TABLE_KEYS) -> tuple[list[s
     return header, rows
 
 
+def scenario_head(heading: str, sc: Scenario) -> list[str]:
+    """A scenario's section heading and its description, each followed by an empty line."""
+    return [heading, ""] + ([sc.description, ""] if sc.description else [])
+
+
+def figure_lines(o: Outcome, out_dir: Path) -> list[str]:
+    """The scenario's figures as Markdown images, each followed by an empty line."""
+    return [line for p in o.figures for line in (f"![{p.stem}]({_rel(p, out_dir)})", "")]
+
+
 def runs_lines(o: Outcome, plant_wall: Callable[[Mapping[str, Any]], float] | None = None) -> list[str]:
     """The Markdown of a closed-loop scenario's runs, each paragraph followed by an empty line:
     the experiment and the wall time of each run (with, when ``plant_wall`` gives it, the part
@@ -576,14 +586,8 @@ def write_markdown(
     add("")
     for o in outcomes:
         sc = o.scenario
-        add(f"## {sc.id} {sc.title} ({sc.figure})")
-        add("")
-        if sc.description:
-            add(sc.description)
-            add("")
-        for p in o.figures:
-            add(f"![{p.stem}]({_rel(p, out_dir)})")
-            add("")
+        lines += scenario_head(f"## {sc.id} {sc.title} ({sc.figure})", sc)
+        lines += figure_lines(o, out_dir)
         if o.surface is not None:
             add(markdown_table(*surface_rows(o)))
             add("")
