@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -29,6 +29,10 @@ import numpy as np  # noqa: E402
 
 if TYPE_CHECKING:
     from .results import SimulationResult
+
+    #: The runs of a figure by name, and the legend's label of a run where it is not its name.
+    Runs = Mapping[str, SimulationResult]
+    Labels = Mapping[str, str]
 
 COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
 _SAVE = {"dpi": 110, "metadata": {"Software": None}}  # no version string: stable files
@@ -107,11 +111,7 @@ def own_panel_runs(tvs: Mapping[str, float], ratio: float = OWN_PANEL_RATIO) -> 
 
 
 def tracking_figure(
-    runs: Mapping[str, SimulationResult],
-    labels: Mapping[str, str],
-    path: Path,
-    title: str = "",
-    limits: Sequence[tuple[float, float]] | None = None,
+    runs: Runs, labels: Labels, path: Path, title: str = "", limits: Sequence[tuple[float, float]] | None = None
 ) -> Path:
     """Positions, errors (symlog) and torques per joint. ``limits``: per joint ``(tau_min,
     tau_max)`` to draw, or None.
@@ -182,11 +182,7 @@ JOINT_ERROR_LINTHRESH_MRAD = 1.0
 
 
 def joints_figure(
-    runs: Mapping[str, SimulationResult],
-    labels: Mapping[str, str],
-    path: Path,
-    title: str = "",
-    limits: Sequence[tuple[float, float]] | None = None,
+    runs: Runs, labels: Labels, path: Path, title: str = "", limits: Sequence[tuple[float, float]] | None = None
 ) -> Path:
     """Small multiples for N joints: row ``j`` holds joint j's tracking error ``e_j = q_true,j −
     q_ref,j`` (mrad, symmetric-log, linear below :data:`JOINT_ERROR_LINTHRESH_MRAD`) and its
@@ -258,7 +254,7 @@ def joints_figure(
     return _save(fig, path)
 
 
-def identical_runs(runs: Mapping[str, SimulationResult], n_joints: int) -> dict[str, str]:
+def identical_runs(runs: Runs, n_joints: int) -> dict[str, str]:
     """Run -> the earlier run whose positions and torques it repeats bit for bit (e.g.
     ASTSMCSC when nothing saturates: its compensation then never acts)."""
     names = list(runs)
@@ -294,25 +290,39 @@ def _log_s(r) -> np.ndarray:
     return np.maximum(_s_norm(r), 1e-16)
 
 
-def _s_zorders(runs: Mapping[str, SimulationResult]) -> dict[str, int]:
+def _s_zorders(runs: Runs) -> dict[str, int]:
     """The noisiest ‖s‖ (total variation of log ‖s‖) at the back."""
     names = list(runs)
     return dict(zip(names, _smooth_on_top([total_variation(np.log10(_log_s(runs[n]))) for n in names]), strict=True))
 
 
 def adaptation_figure(
-    runs: Mapping[str, SimulationResult],
-    labels: Mapping[str, str],
-    path: Path,
-    sigma: float | None = None,
-    title: str = "",
+    runs: Runs, labels: Labels, path: Path, sigma: float | None = None, title: str = "", error: bool = False
 ) -> Path:
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4))
-    _plot_l_and_s(runs, labels, axes[0], axes[1], sigma, s_lw=0.6)
-    return _finish_over_time(fig, axes, title, path)
+    """L and ‖s‖ of the runs (σ dotted when given); with ``error``, the error e1 before them
+    and the panels tagged (a), (b), (c) (the noise figure)."""
+    if not error:
+        fig, axes = plt.subplots(1, 2, figsize=(13, 4))
+        _plot_l_and_s(runs, labels, axes[0], axes[1], sigma, s_lw=0.6)
+        return _finish_over_time(fig, axes, title, path)
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4))
+    names = list(runs)
+    e1 = {n: runs[n]["Plant.q_true[1]"] - runs[n]["Trajectory.q_ref[1]"] for n in names}
+    z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names]), strict=True))
+    for i, (name, r) in enumerate(runs.items()):
+        col = COLORS[i % len(COLORS)]
+        axes[0].plot(r["time"], e1[name], color=col, lw=0.7, label=labels.get(name, name), zorder=z_e[name])
+    _symlog_error_axis(axes[0], "e1 = q1 − q1,ref [rad]")
+    _plot_l_and_s(runs, labels, axes[1], axes[2], sigma, s_lw=0.5)
+    return _finish_over_time(fig, axes, title, path, tags="abc")
 
 
-def _plot_l_and_s(runs: Mapping[str, SimulationResult], labels: Mapping[str, str], ax_l, ax_s, sigma, s_lw: float):
+def noise_figure(runs: Runs, labels: Labels, path: Path, **kwargs: Any) -> Path:
+    """:func:`adaptation_figure` with the error e1 (``sigma``, ``title`` as there)."""
+    return adaptation_figure(runs, labels, path, error=True, **kwargs)
+
+
+def _plot_l_and_s(runs: Runs, labels: Labels, ax_l, ax_s, sigma, s_lw: float):
     """L and ‖s‖ of every run on ``ax_l`` and ``ax_s`` (the noisiest ‖s‖ at the back), with σ
     dotted on the ‖s‖ axis when given."""
     z = _s_zorders(runs)
@@ -340,28 +350,7 @@ def _finish_over_time(fig, axes, title: str, path: Path, tags: str | None = None
     return _save(fig, path)
 
 
-def noise_figure(
-    runs: Mapping[str, SimulationResult],
-    labels: Mapping[str, str],
-    path: Path,
-    sigma: float | None = None,
-    title: str = "",
-) -> Path:
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4))
-    names = list(runs)
-    e1 = {n: runs[n]["Plant.q_true[1]"] - runs[n]["Trajectory.q_ref[1]"] for n in names}
-    z_e = dict(zip(names, _smooth_on_top([total_variation(e1[n]) for n in names]), strict=True))
-    for i, (name, r) in enumerate(runs.items()):
-        col = COLORS[i % len(COLORS)]
-        axes[0].plot(r["time"], e1[name], color=col, lw=0.7, label=labels.get(name, name), zorder=z_e[name])
-    _symlog_error_axis(axes[0], "e1 = q1 − q1,ref [rad]")
-    _plot_l_and_s(runs, labels, axes[1], axes[2], sigma, s_lw=0.5)
-    return _finish_over_time(fig, axes, title, path, tags="abc")
-
-
-def sweep_figure(
-    sweep: Mapping, labels: Mapping[str, str], path: Path, metrics: Sequence[str], title: str = ""
-) -> Path:
+def sweep_figure(sweep: Mapping, labels: Labels, path: Path, metrics: Sequence[str], title: str = "") -> Path:
     from .metrics import LABELS
 
     values = np.array([float(v) for v in sweep["values"]])
