@@ -9,59 +9,49 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import inspect
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    """Register ``sweep`` on the harness's subcommand parser."""
-    p = _study_parser(
-        sub,
-        "sweep",
-        cmd_sweep,
-        help="run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run",
-        description="Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster; "
-        "rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 "
-        "interrupted (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep/.",
-        study="study file (.toml) or the name of a built-in study (astsmc_harness/studies/)",
-    )
+    """run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run
+
+    Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster;
+    rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 interrupted
+    (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep/.
+    """
+    p = _study_parser(sub, "sweep", cmd_sweep, add_parser)
     p.add_argument("--batch-size", type=int, help="runs per Dask task (default: the study's, else automatic)")
-    _run_args(
-        p,
-        out="output folder (default: out/sweeps/<study>[-stop<T>])",
-        figures="folder of the summary (summary.md + PNG; default: <out>/figures)",
-        draws="REDUCED study: only the first N Monte Carlo draws (recorded as such)",
-        stop="REDUCED study: this stop time instead of the study's (recorded as such)",
-    )
+    _run_args(p, "sweeps/<study>[-stop<T>]", "summary.md and its PNG figures", draws="Monte Carlo")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
     p.add_argument("--no-figures", action="store_true", help="do not write the summary and its figures")
     return p
 
 
-def _study_parser(sub, name: str, func, *, help: str, description: str, study: str) -> argparse.ArgumentParser:
-    """The subcommand ``name`` of a study file, with the options of the cluster it runs on."""
-    p = sub.add_parser(name, help=help, description=description)
-    p.add_argument("study", help=study)
+def _study_parser(sub, name: str, func, register, table: str | None = None) -> argparse.ArgumentParser:
+    """The subcommand ``name``, ``func`` run on a study file (with a ``[table]`` when given), with the
+    options of the cluster it runs on. The docstring of ``register``, the function that registers
+    it, is its help (first paragraph) and its description (the rest)."""
+    summary, _, description = (inspect.getdoc(register) or "").partition("\n\n")
+    p = sub.add_parser(name, help=" ".join(summary.split()), description=description)
+    with_table = f" with a [{table}] table" if table else ""
+    p.add_argument("study", help=f"study file (.toml){with_table}, or the name of one in astsmc_harness/studies/")
     _cluster_args(p)
     p.set_defaults(func=func)
     return p
 
 
-def _run_args(
-    p,
-    *,
-    out: str,
-    figures: str,
-    draws: str | None = None,
-    stop: str = "REDUCED: this stop time instead of the study's (recorded as such)",
-) -> None:
-    """The options every study command has: where the results go, a reduced stop time, serial
-    running and the FMUs' folder."""
-    p.add_argument("--stop", type=float, help=stop)
+def _run_args(p, out: str, figures: str, draws: str | None = None) -> None:
+    """The options every study command has: the output folder (default ``out/<out>``), the folder
+    of ``figures``, a reduced stop time (and, with ``draws``, fewer such draws), serial running
+    and the FMUs' folder."""
+    p.add_argument("--stop", type=float, help="REDUCED: this stop time instead of the study's (recorded as such)")
     if draws is not None:
-        p.add_argument("--draws", type=int, help=draws)
-    p.add_argument("--out", help=out)
+        p.add_argument("--draws", type=int, help=f"REDUCED: only the first N {draws} draws (recorded as such)")
+    p.add_argument("--out", help=f"output folder (default: out/{out})")
     p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
     p.add_argument(
         "--fmus",
@@ -69,7 +59,7 @@ def _run_args(
         dest="fmu_dir",
         help="folder with the built FMUs (default: ./dist); they are shipped to the workers",
     )
-    p.add_argument("--figures", help=figures)
+    p.add_argument("--figures", help=f"folder of {figures} (default: <out>/figures)")
 
 
 def _cluster_args(p) -> None:
@@ -109,6 +99,18 @@ def _cluster(args, spec):
         if client is not None:
             client.close()
             cluster.close()
+
+
+def _where_to_run(args, client) -> dict[str, Any]:
+    """The runner's arguments of where the runs go: ``client`` (or the runner's own cluster of
+    ``--scheduler`` or ``--workers``), ``--serial``, and the FMUs of ``--fmus``."""
+    return {
+        "client": client,
+        "scheduler": args.scheduler,
+        "workers": args.workers,
+        "serial": args.serial,
+        "fmu_dir": args.fmu_dir,
+    }
 
 
 def _command_line(args, study) -> str:
@@ -173,15 +175,7 @@ def _cmd_sweep(args) -> int:
     )
     with _cluster(args, study.cluster) as client:
         s = run_study(
-            study,
-            out_dir,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            serial=args.serial,
-            batch_size=args.batch_size,
-            retry_failed=args.retry_failed,
-            fmu_dir=args.fmu_dir,
-            client=client,
+            study, out_dir, batch_size=args.batch_size, retry_failed=args.retry_failed, **_where_to_run(args, client)
         )
     print(
         f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}, {s.batches} tasks); "
@@ -212,26 +206,18 @@ def _cmd_sweep(args) -> int:
 
 
 def add_tune_parser(sub) -> argparse.ArgumentParser:
-    """Register ``tune``: gain tuning with Optuna, every trial co-simulations on Dask."""
-    p = _study_parser(
-        sub,
-        "tune",
-        cmd_tune,
-        help="tune a controller's gains with Optuna, every trial co-simulations of the FMUs on Dask",
-        description="Tune the gains of a study's run (a study file with a [tune] table, e.g. studies/tune-astsmc.toml) "
-        "over its Monte Carlo draws, then validate on held-out draws. Rerunning resumes. Exit status: 0 "
-        "done, 1 no trial completed, 2 invalid study, 130 interrupted. See docs/tuning.md and "
-        "astsmc_harness/tune.py.",
-        study="tune study file (.toml) or the name of one in studies/",
-    )
+    """tune a controller's gains with Optuna, every trial co-simulations of the FMUs on Dask
+
+    Tune the gains of a study's run (a study file with a [tune] table, e.g. studies/tune-astsmc.toml)
+    over its Monte Carlo draws, then validate on held-out draws. Rerunning resumes. Exit status: 0
+    done, 1 no trial completed, 2 invalid study, 130 interrupted. See docs/tuning.md and
+    astsmc_harness/tune.py.
+    """
+    p = _study_parser(sub, "tune", cmd_tune, add_tune_parser, table="tune")
     p.add_argument("--run", help="the study run to tune (default: [tune] run, else the first)")
     p.add_argument("--trials", type=int, help="trials in all (default: [tune] trials); more continues a finished study")
-    _run_args(
-        p,
-        out="output folder (default: out/tune/<study>[-<run>][-stop<T>])",
-        figures="folder of summary.md, search.png, trials.csv and the tuned scenario (default: <out>/figures)",
-        draws="REDUCED: only the first N tuning draws (recorded as such)",
-    )
+    figures = "summary.md, search.png, trials.csv and the tuned scenario"
+    _run_args(p, "tune/<study>[-<run>][-stop<T>]", figures, draws="tuning")
     p.add_argument("--no-validate", action="store_true", help="skip the held-out validation")
     return p
 
@@ -298,16 +284,7 @@ def _cmd_tune(args) -> int:
             client, cluster, mode = start(args.cluster, ts.cluster, args.workers)
             print(f"cluster {mode}", file=sys.stderr)
     try:
-        s = tune(
-            ts,
-            out_dir,
-            client=client,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            serial=args.serial,
-            fmu_dir=args.fmu_dir,
-            cluster=args.cluster,
-        )
+        s = tune(ts, out_dir, cluster=args.cluster, **_where_to_run(args, client))
         print(f"{s.ran_trials} trials in {s.wall_s:.1f} s ({s.mode}); {len(s.trials)} in storage")
         if s.best is None:
             print("FAILED: no trial completed (trials.csv has the errors)", file=sys.stderr)
@@ -347,23 +324,15 @@ def _cmd_tune(args) -> int:
 
 
 def add_sensitivity_parser(sub) -> argparse.ArgumentParser:
-    """Register ``sensitivity``: Sobol indices (SALib) of the metrics, the sample run on Dask."""
-    p = _study_parser(
-        sub,
-        "sensitivity",
-        cmd_sensitivity,
-        help="global sensitivity (Sobol indices, SALib) of the metrics to gains, sigma, payload, disturbance",
-        description="Sobol indices of a study's metrics with respect to the parameters of its [sensitivity] table; the "
-        "Saltelli sample runs on Dask like a sweep (resumable). See docs/tuning.md and "
-        "astsmc_harness/sensitivity.py.",
-        study="study file (.toml) with a [sensitivity] table, or its name in studies/",
-    )
+    """global sensitivity (Sobol indices, SALib) of the metrics to gains, sigma, payload, disturbance
+
+    Sobol indices of a study's metrics with respect to the parameters of its [sensitivity] table;
+    the Saltelli sample runs on Dask like a sweep (resumable). See docs/tuning.md and
+    astsmc_harness/sensitivity.py.
+    """
+    p = _study_parser(sub, "sensitivity", cmd_sensitivity, add_sensitivity_parser, table="sensitivity")
     p.add_argument("--n", type=int, help="base sample size N (default: [sensitivity] n); runs = N (D + 2)")
-    _run_args(
-        p,
-        out="output folder (default: out/sensitivity/<study>[-stop<T>])",
-        figures="folder of summary.md, sobol.png and sobol.csv (default: <out>/figures)",
-    )
+    _run_args(p, "sensitivity/<study>[-stop<T>]", "summary.md, sobol.png and sobol.csv")
     return p
 
 
@@ -387,15 +356,7 @@ def _cmd_sensitivity(args) -> int:
         file=sys.stderr,
     )
     with _cluster(args, ss.study.cluster) as client:
-        s = run_sample(
-            ss,
-            out_dir,
-            client=client,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            serial=args.serial,
-            fmu_dir=args.fmu_dir,
-        )
+        s = run_sample(ss, out_dir, **_where_to_run(args, client))
     print(
         f"{s.ran} runs in {s.wall_s:.1f} s ({s.rate:.2f} runs/s, {s.mode}); {s.skipped} already done; {s.failed} failed"
     )
