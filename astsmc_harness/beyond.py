@@ -288,7 +288,7 @@ def markdown(
     stop: float | None = None,
 ) -> list[str]:
     """The section's lines (Markdown)."""
-    from .report import _rel, crosscheck_table, gain_condition_line, markdown_table, metrics_rows
+    from .report import crosscheck_table, figure_lines, markdown_table, runs_lines, scenario_head
 
     outcomes = sorted(outcomes, key=n_joints)
     lines: list[str] = [f"## {SECTION_TITLE}", ""]
@@ -326,35 +326,14 @@ def markdown(
     add("")
     for o in outcomes:
         sc = o.scenario
-        add(f"### {robot_name(sc.robot)} ({n_joints(o)} joints): `{sc.id}`")
-        add("")
-        if sc.description:
-            add(sc.description)
-            add("")
+        lines += scenario_head(f"### {robot_name(sc.robot)} ({n_joints(o)} joints): `{sc.id}`", sc)
         add("Findings (computed from the numbers below):")
         add("")
         for f in findings(o, (amplitudes or {}).get(sc.id)):
             add(f"- {f}")
         add("")
-        for p in o.figures:
-            add(f"![{p.stem}]({_rel(p, out_dir)})")
-            add("")
-        first = next(iter(o.runs.values()))["result"]
-        if first is not None:
-            meta = first.meta
-            add(
-                f"Runs: {meta.get('stop'):g} s at h = {meta.get('step'):g} s, master {meta.get('master')}. "
-                "Wall time per run (of it, the plant FMU's doStep): "
-                + ", ".join(f"{r['label']} {r['wall_time_s']:.2f} s ({_plant_wall(r):.2f} s)" for r in o.runs.values())
-                + "."
-            )
-            add("")
-        add(markdown_table(*metrics_rows(o)))
-        add("")
-        gc = gain_condition_line(o)
-        if gc:
-            add(gc)
-            add("")
+        lines += figure_lines(o, out_dir)
+        lines += runs_lines(o, _plant_wall)
     if checks:
         add("### The robots' SSP archives in fmpy and libcosim")
         add("")
