@@ -9,6 +9,12 @@
 #   scripts/fuzz.sh              the long run: FUZZ_SECONDS per target (default 1800)
 #   FUZZ_SECONDS=7200 scripts/fuzz.sh
 #   FUZZ_RUNS=10000000 scripts/fuzz.sh   a number of executions per target instead of a time
+#   FUZZ_TARGETS="call_sequences deserialize_state" scripts/fuzz.sh   some targets only
+#   scripts/fuzz.sh --coverage   line coverage of src/fmi/ reached by the seeds and the corpus
+#                                (cargo fuzz coverage + llvm-cov; installs llvm-tools if missing)
+#
+# Rates are printed per second of wall clock and per second of CPU (user + system): on a
+# shared machine only the second compares runs.
 #
 # Each target starts from the committed seeds (fuzz/seeds/<target>/, read only) and the
 # local corpus (fuzz/corpus/<target>/, where new inputs are written).
@@ -26,6 +32,7 @@ CARGO_FUZZ_VERSION=0.13.2
 
 seconds=${FUZZ_SECONDS:-1800}
 [ "${1:-}" = "--smoke" ] && seconds=30
+targets=${FUZZ_TARGETS:-call_sequences call_sequences3 deserialize_state robot_description}
 if [ -n "${FUZZ_RUNS:-}" ] && [ "${1:-}" != "--smoke" ]; then
     limit=(-runs="$FUZZ_RUNS")
     what="$FUZZ_RUNS executions"
@@ -49,8 +56,49 @@ else
     fuzz=(cargo fuzz)
     echo "==> toolchain: $(rustc --version) with RUSTC_BOOTSTRAP=1"
 fi
+# CPU seconds (user + system) of this shell's finished children so far, written to $1 (bash's
+# `times`, run in this shell: in a command substitution it would count the subshell's own).
+children_cpu() {
+    times >"$1.times"
+    tail -1 "$1.times" | awk '{
+        n = 0
+        for (i = 1; i <= 2; i++) { split($i, p, "m"); sub("s", "", p[2]); n += p[1] * 60 + p[2] }
+        print n
+    }' >"$1"
+    rm -f "$1.times"
+}
 # The fuzz build has its own target dir (sanitizer flags differ from every other build).
 export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
+
+if [ "${1:-}" = "--coverage" ]; then
+    # The profile runtime's llvm-cov must be the toolchain's own (the format follows its LLVM).
+    toolchain=nightly
+    [ "${fuzz[0]}${fuzz[1]}" = "cargo+nightly" ] || toolchain=$(rustup show active-toolchain | cut -d' ' -f1)
+    sysroot=$(rustc +"$toolchain" --print sysroot)
+    llvm_bin=$(echo "$sysroot"/lib/rustlib/*/bin)
+    if [ ! -x "$llvm_bin/llvm-cov" ]; then
+        echo "==> installing llvm-tools for $toolchain (rustup component add)"
+        rustup component add llvm-tools --toolchain "$toolchain"
+        llvm_bin=$(echo "$sysroot"/lib/rustlib/*/bin)
+    fi
+    triple=$(rustc +"$toolchain" -vV | sed -n 's/^host: //p')
+    profiles=()
+    for target in $targets; do
+        mkdir -p "fuzz/corpus/$target" "fuzz/seeds/$target"
+        echo "==> coverage of $target (replaying seeds and corpus)"
+        (cd fuzz && "${fuzz[@]}" coverage "$target" "corpus/$target" "seeds/$target" >/dev/null 2>&1)
+        profiles+=("fuzz/coverage/$target/coverage.profdata")
+        bins+=("$CARGO_TARGET_DIR/$triple/coverage/$triple/release/$target")
+    done
+    # Every target's lines of src/fmi/ together: one report over the merged profiles.
+    "$llvm_bin/llvm-profdata" merge -sparse "${profiles[@]}" -o fuzz/coverage/all.profdata
+    objects=()
+    for b in "${bins[@]:1}"; do objects+=(-object "$b"); done
+    "$llvm_bin/llvm-cov" report "${bins[0]}" "${objects[@]}" \
+        -instr-profile=fuzz/coverage/all.profdata "$PWD/src/fmi/" | tee fuzz/coverage/report.txt
+    echo "fuzz coverage of src/fmi/ ($targets): $(awk '/^TOTAL/ {print $(NF-3), "of lines"}' fuzz/coverage/report.txt)"
+    exit 0
+fi
 
 start=$(date +%s)
 echo "==> cargo fuzz build"
@@ -58,12 +106,13 @@ echo "==> cargo fuzz build"
 echo "    built in $(( $(date +%s) - start )) s"
 
 fail=0
-for target in call_sequences call_sequences3 deserialize_state robot_description; do
+for target in $targets; do
     # A target without committed seeds gets an empty folder (libFuzzer needs it to exist).
     mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target" "fuzz/seeds/$target"
     log=$(mktemp)
     echo "==> fuzzing $target for $what"
     t0=$(date +%s)
+    children_cpu "$log.cpu0"
     set +e
     (cd fuzz && "${fuzz[@]}" run -O --debug-assertions "$target" \
         "corpus/$target" "seeds/$target" -- \
@@ -72,11 +121,15 @@ for target in call_sequences call_sequences3 deserialize_state robot_description
     rc=$?
     set -e
     took=$(( $(date +%s) - t0 ))
+    children_cpu "$log.cpu1"
+    cpu=$(awk -v a="$(cat "$log.cpu0")" -v b="$(cat "$log.cpu1")" 'BEGIN {print b - a}')
+    rm -f "$log.cpu0" "$log.cpu1"
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     corpus=$(find "fuzz/corpus/$target" -type f | wc -l)
     if [ $rc = 0 ]; then
-        echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s), corpus $corpus, no finding"
+        per_cpu=$(awk -v n="${execs:-0}" -v c="$cpu" 'BEGIN {if (c > 0) printf "%d", n / c; else print "?"}')
+        echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s; $per_cpu per CPU second), corpus $corpus, no finding"
     else
         fail=1
         grep -E "ERROR|panicked|SUMMARY|Test unit written|timeout|abort|logger" "$log" | head -20
