@@ -16,6 +16,8 @@ use astsmc_testkit::{ModelEntry, reals, vr_of as vr};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 
+mod common;
+
 const ID: &str = "SlidingModeController";
 const H: f64 = 1e-3;
 
@@ -83,19 +85,7 @@ fn outputs_stay_finite_and_saturated_over_extreme_inputs() {
         ],
         [-3.0, 7.0, 0.5, 2.0],
     ];
-    let ins = [
-        "q[1]",
-        "q[2]",
-        "dq[1]",
-        "dq[2]",
-        "q_ref[1]",
-        "q_ref[2]",
-        "dq_ref[1]",
-        "dq_ref[2]",
-        "ddq_ref[1]",
-        "ddq_ref[2]",
-    ]
-    .map(|n| vr(m, n));
+    let ins = common::controller_inputs();
     let outs: Vec<u32> = reals(m, Causality::Output);
     let tau = [vr(m, "tau[1]"), vr(m, "tau[2]")];
     let limit_vrs = ["tau_min[1]", "tau_max[1]", "tau_min[2]", "tau_max[2]"].map(|n| vr(m, n));

@@ -8,38 +8,20 @@
 
 use astsmc_fmu::control::{Controller, ControllerConfig, Inputs, Law, SampledController};
 use astsmc_fmu::dynamics::{TwoLinkArm, TwoLinkForm, TwoLinkParams};
-use astsmc_testkit::{model, vr_of};
+use astsmc_fmu::fmi::values::Array;
+use astsmc_fmu::models::sliding_mode_controller::Var;
 use fmi::fmi2::instance::{CoSimulation, Common};
 
-const INPUTS: [&str; 10] = [
-    "q[1]",
-    "q[2]",
-    "dq[1]",
-    "dq[2]",
-    "q_ref[1]",
-    "q_ref[2]",
-    "dq_ref[1]",
-    "dq_ref[2]",
-    "ddq_ref[1]",
-    "ddq_ref[2]",
-];
-const OUTPUTS: [&str; 11] = [
-    "tau[1]",
-    "tau[2]",
-    "tau_cmd[1]",
-    "tau_cmd[2]",
-    "e[1]",
-    "e[2]",
-    "s[1]",
-    "s[2]",
-    "L",
-    "delta[1]",
-    "delta[2]",
-];
+mod common;
 
-fn vrs(names: &[&str]) -> Vec<u32> {
-    let m = model("SlidingModeController");
-    names.iter().map(|n| vr_of(m, n)).collect()
+/// The controller's outputs in the order the test builds its expectation (tau, tau_cmd, e, s,
+/// L, delta), from the model's own handles.
+fn outputs() -> Vec<u32> {
+    let arrays = |a: &[Array<2>]| a.iter().flat_map(|a| a.range()).collect::<Vec<_>>();
+    let mut v = arrays(&[Var::Tau, Var::TauCmd, Var::E, Var::S]);
+    v.push(Var::LOut.index());
+    v.extend(arrays(&[Var::Delta]));
+    v.into_iter().map(|v| v as u32).collect()
 }
 
 /// A plant-like input signal: the error decays, so that L both rises and falls.
@@ -73,7 +55,7 @@ fn as_inputs(x: &[f64; 10]) -> Inputs<2> {
 #[test]
 fn every_step_size_gives_what_the_sampled_controller_gives() {
     let imp = astsmc_testkit::import("SlidingModeController");
-    let (ins, outs) = (vrs(&INPUTS), vrs(&OUTPUTS));
+    let (ins, outs) = (common::controller_inputs(), outputs());
     for h in [0.5e-3_f64, 1e-3, 1.5e-3, 3e-3, 32e-3, 0.1] {
         let mut inst = imp
             .instantiate_cs("sampling", false, false)
@@ -89,7 +71,7 @@ fn every_step_size_gives_what_the_sampled_controller_gives() {
         for k in 0..steps {
             let x = inputs_at(t);
             inst.set_real(&ins, &x).expect("set inputs");
-            let mut y = [0.0; OUTPUTS.len()];
+            let mut y = vec![0.0; outs.len()];
             inst.get_real(&outs, &mut y).expect("get outputs");
             let inp = as_inputs(&x);
             let (shown, at_t) = want.shown(&inp);
@@ -117,7 +99,8 @@ fn every_step_size_gives_what_the_sampled_controller_gives() {
         );
         let l = {
             let mut y = [0.0];
-            inst.get_real(&vrs(&["L"]), &mut y).expect("L");
+            inst.get_real(&[Var::LOut.index() as u32], &mut y)
+                .expect("L");
             y[0]
         };
         assert!(l.is_finite() && l > 0.0, "h = {h}: L = {l}");
