@@ -120,15 +120,16 @@ fn resources(tag: &str, gains: &str) -> PathBuf {
     dir
 }
 
-fn instantiate(sink: &Sink<Recorder>, token: &str, dir: &Path) -> fmi3Instance {
+/// An instance of the fake family; `dir: None` passes no resourcePath (null).
+fn instantiate(sink: &Sink<Recorder>, token: &str, dir: Option<&Path>) -> fmi3Instance {
     let token = CString::new(token).unwrap();
     // FMI 3's form: a plain path with a trailing separator.
-    let path = CString::new(format!("{}/", dir.display())).unwrap();
+    let path = dir.map(|d| CString::new(format!("{}/", d.display())).unwrap());
     instantiate_co_simulation(
         &REGISTRY,
         c"described".as_ptr(),
         token.as_ptr(),
-        path.as_ptr(),
+        path.as_ref().map_or(std::ptr::null(), |p| p.as_ptr()),
         false,
         false,
         false,
@@ -139,6 +140,14 @@ fn instantiate(sink: &Sink<Recorder>, token: &str, dir: &Path) -> fmi3Instance {
         logger3::<Recorder>(),
         None,
     )
+}
+
+/// The last message logged to `sink`, or "".
+fn last_message(sink: &Sink<Recorder>) -> String {
+    sink.records()
+        .last()
+        .and_then(|r| r.message.clone())
+        .unwrap_or_default()
 }
 
 #[test]
@@ -164,7 +173,7 @@ fn a_described_model_gets_its_fmi3_xml_and_instance_from_its_resources() {
     );
 
     let sink = Sink::new(Recorder::default());
-    let c = instantiate(&sink, &token, &dir);
+    let c = instantiate(&sink, &token, Some(&dir));
     assert!(!c.is_null(), "{:?}", sink.records());
     assert_eq!(
         fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0),
@@ -200,38 +209,15 @@ fn resources_edited_after_packaging_are_refused_with_the_reason() {
     let token = REGISTRY.load_described(&dir).unwrap().info.guid();
     std::fs::write(dir.join("gains.txt"), "2.0 -3.5 0.002").unwrap();
     let sink = Sink::new(Recorder::default());
-    assert!(instantiate(&sink, &token, &dir).is_null());
-    let log = sink.records();
-    let m = log
-        .last()
-        .and_then(|r| r.message.clone())
-        .unwrap_or_default();
+    assert!(instantiate(&sink, &token, Some(&dir)).is_null());
+    let m = last_message(&sink);
     assert!(m.contains("were changed after the FMU was built"), "{m}");
-    assert_eq!(log.last().unwrap().status, fmi3Status_fmi3Error);
+    assert_eq!(sink.records().last().unwrap().status, fmi3Status_fmi3Error);
 
     // No resourcePath: the reason names it.
     let sink = Sink::new(Recorder::default());
-    let t = CString::new(token).unwrap();
-    let c = instantiate_co_simulation(
-        &REGISTRY,
-        c"described".as_ptr(),
-        t.as_ptr(),
-        std::ptr::null(),
-        false,
-        false,
-        false,
-        false,
-        std::ptr::null(),
-        0,
-        sink.env(),
-        logger3::<Recorder>(),
-        None,
-    );
+    let c = instantiate(&sink, &token, None);
     assert!(c.is_null());
-    let m = sink
-        .records()
-        .last()
-        .and_then(|r| r.message.clone())
-        .unwrap();
+    let m = last_message(&sink);
     assert!(m.contains("no resourcePath was given"), "{m}");
 }
