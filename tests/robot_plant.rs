@@ -216,6 +216,25 @@ fn friction_dissipates_energy() {
     }
 }
 
+/// The plant of `params` with the regularised Coulomb law (v_s = 0.01 rad/s) after `steps`
+/// steps of 1 ms under the torque `tau`.
+fn regularised(
+    chain: Chain<6>,
+    params: RobotPlantParams<6>,
+    tau: SVector<f64, 6>,
+    steps: usize,
+) -> RobotPlant<6, 12> {
+    let params = RobotPlantParams {
+        coulomb_velocity: 0.01,
+        ..params
+    };
+    let mut plant = RobotPlant::<6, 12>::new(chain, params, 0.0).unwrap();
+    for k in 0..steps {
+        plant.step(k as f64 * 1e-3, 1e-3, tau, zero()).unwrap();
+    }
+    plant
+}
+
 #[test]
 fn coulomb_velocity_zero_is_the_chain_forward_dynamics_exactly() {
     // With v_s = 0 and no disturbance, one RK4 step is the integrator over
@@ -251,18 +270,7 @@ fn coulomb_velocity_zero_is_the_chain_forward_dynamics_exactly() {
         assert_eq!(plant.dq_true().as_slice(), &x.as_slice()[6..], "step {k}");
     }
     // The regularised law differs.
-    let mut smooth = RobotPlant::<6, 12>::new(
-        chain,
-        RobotPlantParams {
-            coulomb_velocity: 0.01,
-            ..params
-        },
-        0.0,
-    )
-    .unwrap();
-    for k in 0..50 {
-        smooth.step(k as f64 * 1e-3, 1e-3, tau, zero()).unwrap();
-    }
+    let smooth = regularised(chain, params, tau, 50);
     let d = (smooth.q_true() - plant.q_true()).abs().max();
     assert!(d > 0.0 && d < 1e-2, "{d:e}");
 }
@@ -294,18 +302,7 @@ fn sticking_coulomb_friction_needs_the_regularisation_for_dopri() {
         "{e}"
     );
     assert_eq!(plant, before);
-    let mut smooth = RobotPlant::<6, 12>::new(
-        chain,
-        RobotPlantParams {
-            coulomb_velocity: 0.01,
-            ..exact
-        },
-        0.0,
-    )
-    .unwrap();
-    for k in 0..1000 {
-        smooth.step(k as f64 * 1e-3, 1e-3, push, zero()).unwrap();
-    }
+    let smooth = regularised(chain, exact, push, 1000);
     let creep = smooth.dq_true()[0];
     // tanh(q̇ / v_s) = 1/2 at equilibrium: q̇ = v_s atanh(1/2) ≈ 0.0055 rad/s.
     let expect = 0.01 * 0.5f64.atanh();
