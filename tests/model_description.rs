@@ -4,43 +4,44 @@
 //! After changing variables, run `./build-fmu.sh --update` and commit the XML.
 
 use astsmc_fmu::fmi::model::{Causality, VarType};
+use astsmc_fmu::fmi::registry::ModelInfo;
 use astsmc_fmu::fmi::xml::{documentation_html, model_description};
 use astsmc_fmu::fmi::xml3::model_description3;
-use astsmc_fmu::models::MODELS;
+use astsmc_fmu::models::{MODELS, ModelEntry};
+
+/// Each model's committed `modelDescription/<dir><id>.xml` against what `generate` writes
+/// from the declaration; returns the generated text for further checks.
+fn committed_matches(
+    m: &ModelEntry,
+    dir: &str,
+    generate: fn(&ModelInfo) -> Result<String, String>,
+) -> String {
+    let path = format!(
+        "{}/modelDescription/{dir}{}.xml",
+        env!("CARGO_MANIFEST_DIR"),
+        m.identifier
+    );
+    let committed = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{path}: {e} (run ./build-fmu.sh --update)"));
+    let generated = generate(&m.info()).expect("the declaration is valid");
+    assert!(
+        committed == generated,
+        "{path} is out of date: run ./build-fmu.sh --update and commit it"
+    );
+    generated
+}
 
 #[test]
 fn committed_model_descriptions_match_the_declarations() {
     for m in &MODELS {
-        let path = format!(
-            "{}/modelDescription/{}.xml",
-            env!("CARGO_MANIFEST_DIR"),
-            m.identifier
-        );
-        let committed = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("{path}: {e} (run ./build-fmu.sh --update)"));
-        let generated = model_description(&m.info()).expect("the declaration is valid");
-        assert!(
-            committed == generated,
-            "{path} is out of date: run ./build-fmu.sh --update and commit it"
-        );
+        committed_matches(m, "", model_description);
     }
 }
 
 #[test]
 fn committed_fmi3_model_descriptions_match_the_declarations() {
     for m in &MODELS {
-        let path = format!(
-            "{}/modelDescription/fmi3/{}.xml",
-            env!("CARGO_MANIFEST_DIR"),
-            m.identifier
-        );
-        let committed = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("{path}: {e} (run ./build-fmu.sh --update)"));
-        let generated = model_description3(&m.info()).expect("the declaration is valid");
-        assert!(
-            committed == generated,
-            "{path} is out of date: run ./build-fmu.sh --update and commit it"
-        );
+        let generated = committed_matches(m, "fmi3/", model_description3);
         assert!(generated.contains(&format!("instantiationToken=\"{}\"", m.guid())));
     }
 }
