@@ -4,6 +4,8 @@
 //!
 //! Needs `./build-fmu.sh` first (`./test.sh` runs it); a missing FMU fails the test.
 
+use std::ops::Range;
+
 use astsmc_fmu::fmi::model::Causality;
 use astsmc_testkit::{ModelEntry, fmu_path, import, models, reals, vrs_where};
 use fmi::fmi2::import::Fmi2Import;
@@ -34,20 +36,27 @@ fn step_once(inst: &mut InstanceCS, m: &ModelEntry, t: f64) -> Vec<f64> {
     y
 }
 
-fn start(imp: &Fmi2Import, name: &str) -> InstanceCS {
-    let mut inst = imp.instantiate_cs(name, false, false).expect("instantiate");
+/// Steps `ks` (step k from t = k H) and returns every output after every step.
+fn steps(inst: &mut InstanceCS, m: &ModelEntry, ks: Range<usize>) -> Vec<Vec<f64>> {
+    ks.map(|k| step_once(inst, m, k as f64 * H)).collect()
+}
+
+/// Sets up the experiment from t = 0 and initializes.
+fn initialize(inst: &mut InstanceCS) {
     inst.setup_experiment(None, 0.0, None).expect("setup");
     inst.enter_initialization_mode().expect("enter init");
     inst.exit_initialization_mode().expect("exit init");
+}
+
+fn start(imp: &Fmi2Import, name: &str) -> InstanceCS {
+    let mut inst = imp.instantiate_cs(name, false, false).expect("instantiate");
+    initialize(&mut inst);
     inst
 }
 
 /// Runs `n` steps from t = 0 and returns every output after every step.
 fn run(imp: &Fmi2Import, m: &ModelEntry, n: usize, name: &str) -> Vec<Vec<f64>> {
-    let mut inst = start(imp, name);
-    (0..n)
-        .map(|k| step_once(&mut inst, m, k as f64 * H))
-        .collect()
+    steps(&mut start(imp, name), m, 0..n)
 }
 
 #[test]
@@ -64,16 +73,10 @@ fn life_cycle_and_reset_give_identical_runs() {
         let a = run(&imp, m, 200, "a");
         // Same run after fmi2Reset on one instance.
         let mut inst = start(&imp, "r");
-        for k in 0..50 {
-            step_once(&mut inst, m, k as f64 * H);
-        }
+        steps(&mut inst, m, 0..50);
         inst.reset().expect("reset");
-        inst.setup_experiment(None, 0.0, None).expect("setup");
-        inst.enter_initialization_mode().expect("enter");
-        inst.exit_initialization_mode().expect("exit");
-        let b: Vec<Vec<f64>> = (0..200)
-            .map(|k| step_once(&mut inst, m, k as f64 * H))
-            .collect();
+        initialize(&mut inst);
+        let b = steps(&mut inst, m, 0..200);
         assert_eq!(
             a, b,
             "{}: a reset run differs from a fresh run",
@@ -94,19 +97,13 @@ fn state_restore_continues_bit_identically() {
     for m in models() {
         let imp = import(m.identifier);
         let mut inst = start(&imp, "s");
-        for k in 0..100 {
-            step_once(&mut inst, m, k as f64 * H);
-        }
+        steps(&mut inst, m, 0..100);
         let saved = inst.get_fmu_state().expect("get state");
         let bytes = inst.serialize_fmu_state(&saved).expect("serialize");
-        let first: Vec<Vec<f64>> = (100..300)
-            .map(|k| step_once(&mut inst, m, k as f64 * H))
-            .collect();
+        let first = steps(&mut inst, m, 100..300);
 
         inst.set_fmu_state(&saved).ok().expect("set state");
-        let again: Vec<Vec<f64>> = (100..300)
-            .map(|k| step_once(&mut inst, m, k as f64 * H))
-            .collect();
+        let again = steps(&mut inst, m, 100..300);
         assert_eq!(first, again, "{}: restored state diverges", m.identifier);
 
         // Through bytes, into a second instance.
@@ -116,9 +113,7 @@ fn state_restore_continues_bit_identically() {
             .set_fmu_state(&restored)
             .ok()
             .expect("set deserialized state");
-        let third: Vec<Vec<f64>> = (100..300)
-            .map(|k| step_once(&mut other, m, k as f64 * H))
-            .collect();
+        let third = steps(&mut other, m, 100..300);
         assert_eq!(
             first, third,
             "{}: deserialized state diverges",
