@@ -119,33 +119,27 @@ fn random_chain<const N: usize>(seed: u64) -> Chain<N> {
         } else {
             "revolute"
         };
+        // `xyz=".." rpy=".."`: offsets up to `reach`, angles up to (3, 1.5, 3) rad; drawn in
+        // the order they are written.
+        let origin = |r: &mut Xoshiro256, reach: f64| {
+            let [x, y, z, roll, pitch, yaw] =
+                [reach, reach, reach, 3.0, 1.5, 3.0].map(|k| k * u(r));
+            format!("xyz=\"{x} {y} {z}\" rpy=\"{roll} {pitch} {yaw}\"")
+        };
+        let inertial = origin(&mut r, 0.3);
+        let mass = 0.2 + 2.0 * u(&mut r).abs();
+        let (ixx, iyy, izz) = (0.1 * (b + c), 0.1 * (a + c), 0.1 * (a + b));
+        let joint = origin(&mut r, 0.5);
+        let axis = [u(&mut r), u(&mut r), u(&mut r) + 1.5];
+        let parent = i - 1;
         s += &format!(
-            "<link name=\"l{i}\"><inertial><origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>\
-             <mass value=\"{}\"/><inertia ixx=\"{}\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"/>\
+            "<link name=\"l{i}\"><inertial><origin {inertial}/>\
+             <mass value=\"{mass}\"/><inertia ixx=\"{ixx}\" ixy=\"0\" ixz=\"0\" iyy=\"{iyy}\" iyz=\"0\" izz=\"{izz}\"/>\
              </inertial></link>\
-             <joint name=\"j{i}\" type=\"{kind}\"><parent link=\"l{}\"/><child link=\"l{i}\"/>\
-             <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/><axis xyz=\"{} {} {}\"/>\
+             <joint name=\"j{i}\" type=\"{kind}\"><parent link=\"l{parent}\"/><child link=\"l{i}\"/>\
+             <origin {joint}/><axis xyz=\"{} {} {}\"/>\
              <limit effort=\"10\" velocity=\"1\" lower=\"-1\" upper=\"1\"/></joint>",
-            0.3 * u(&mut r),
-            0.3 * u(&mut r),
-            0.3 * u(&mut r),
-            3.0 * u(&mut r),
-            1.5 * u(&mut r),
-            3.0 * u(&mut r),
-            0.2 + 2.0 * u(&mut r).abs(),
-            0.1 * (b + c),
-            0.1 * (a + c),
-            0.1 * (a + b),
-            i - 1,
-            0.5 * u(&mut r),
-            0.5 * u(&mut r),
-            0.5 * u(&mut r),
-            3.0 * u(&mut r),
-            1.5 * u(&mut r),
-            3.0 * u(&mut r),
-            u(&mut r),
-            u(&mut r),
-            u(&mut r) + 1.5,
+            axis[0], axis[1], axis[2],
         );
     }
     s += "</robot>";
