@@ -414,95 +414,74 @@ fn start_of(m: &ModelEntry, vr: u32) -> f64 {
 
 // ----- the standard's table --------------------------------------------------------------
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum St {
-    Start,
-    Instantiated,
-    InitMode,
-    StepComplete,
-    StepInProgress,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-    Fatal,
+/// A field-less enum and the array of all its variants in declaration order, written once.
+macro_rules! enum_with_all {
+    ($(#[$doc:meta])* $name:ident, $all:ident: [$($(#[$vdoc:meta])* $v:ident),* $(,)?]) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        enum $name {
+            $($(#[$vdoc])* $v),*
+        }
+        const $all: [$name; [$(stringify!($v)),*].len()] = [$($name::$v),*];
+    };
+}
+
+enum_with_all! {
+    /// The states of the standard's state machine.
+    St, ALL_ST: [
+        Start,
+        Instantiated,
+        InitMode,
+        StepComplete,
+        StepInProgress,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+        Fatal,
+    ]
 }
 use St::*;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum F {
-    GetTypesPlatform,
-    GetVersion,
-    SetDebugLogging,
-    Instantiate,
-    FreeInstance,
-    SetupExperiment,
-    EnterInit,
-    ExitInit,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFmuState,
-    SetFmuState,
-    FreeFmuState,
-    SerializedSize,
-    Serialize,
-    DeSerialize,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
+enum_with_all! {
+    /// The 34 functions of FMI 2.0 Co-Simulation, in the order of `SYMBOLS`.
+    F, ALL_F: [
+        GetTypesPlatform,
+        GetVersion,
+        SetDebugLogging,
+        Instantiate,
+        FreeInstance,
+        SetupExperiment,
+        EnterInit,
+        ExitInit,
+        Terminate,
+        Reset,
+        GetReal,
+        GetInteger,
+        GetBoolean,
+        GetString,
+        SetReal,
+        SetInteger,
+        SetBoolean,
+        SetString,
+        GetFmuState,
+        SetFmuState,
+        FreeFmuState,
+        SerializedSize,
+        Serialize,
+        DeSerialize,
+        GetDirectionalDerivative,
+        SetRealInputDerivatives,
+        GetRealOutputDerivatives,
+        DoStep,
+        CancelStep,
+        GetStatus,
+        GetRealStatus,
+        GetIntegerStatus,
+        GetBooleanStatus,
+        GetStringStatus,
+    ]
 }
-
-const ALL_F: [F; 34] = [
-    F::GetTypesPlatform,
-    F::GetVersion,
-    F::SetDebugLogging,
-    F::Instantiate,
-    F::FreeInstance,
-    F::SetupExperiment,
-    F::EnterInit,
-    F::ExitInit,
-    F::Terminate,
-    F::Reset,
-    F::GetReal,
-    F::GetInteger,
-    F::GetBoolean,
-    F::GetString,
-    F::SetReal,
-    F::SetInteger,
-    F::SetBoolean,
-    F::SetString,
-    F::GetFmuState,
-    F::SetFmuState,
-    F::FreeFmuState,
-    F::SerializedSize,
-    F::Serialize,
-    F::DeSerialize,
-    F::GetDirectionalDerivative,
-    F::SetRealInputDerivatives,
-    F::GetRealOutputDerivatives,
-    F::DoStep,
-    F::CancelStep,
-    F::GetStatus,
-    F::GetRealStatus,
-    F::GetIntegerStatus,
-    F::GetBooleanStatus,
-    F::GetStringStatus,
-];
 
 /// The C name; `SYMBOLS` (loaded) is in the same order.
 fn c_name(f: F) -> &'static str {
@@ -532,18 +511,7 @@ fn allowed_in(f: F) -> &'static [St] {
     ];
     const SETTERS: &[St] = &[Instantiated, InitMode, StepComplete];
     match f {
-        F::GetTypesPlatform | F::GetVersion => &[
-            Start,
-            Instantiated,
-            InitMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-            Fatal,
-        ],
+        F::GetTypesPlatform | F::GetVersion => &ALL_ST,
         F::SetDebugLogging => &[
             Instantiated,
             InitMode,
@@ -616,27 +584,19 @@ fn next_state(f: F, s: St, status: fmi2Status) -> Option<St> {
     })
 }
 
-/// Reachable states, with how the instance is driven there.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Reach {
-    Instantiated,
-    InitMode,
-    StepComplete,
-    Terminated,
-    /// fmi2Error from an illegal call in the instantiated state.
-    ErrorFromInstantiated,
-    /// fmi2Error from an unknown value reference after a step.
-    ErrorFromStepComplete,
+enum_with_all! {
+    /// Reachable states, with how the instance is driven there.
+    Reach, REACHABLE: [
+        Instantiated,
+        InitMode,
+        StepComplete,
+        Terminated,
+        /// fmi2Error from an illegal call in the instantiated state.
+        ErrorFromInstantiated,
+        /// fmi2Error from an unknown value reference after a step.
+        ErrorFromStepComplete,
+    ]
 }
-
-const REACHABLE: [Reach; 6] = [
-    Reach::Instantiated,
-    Reach::InitMode,
-    Reach::StepComplete,
-    Reach::Terminated,
-    Reach::ErrorFromInstantiated,
-    Reach::ErrorFromStepComplete,
-];
 
 impl Reach {
     fn state(self) -> St {
@@ -736,6 +696,7 @@ fn identify<'a>(make: &dyn Fn() -> Result<Inst<'a>, String>) -> Result<St, Strin
 // ----- cases (the test kit's) -------------------------------------------------------------
 
 use astsmc_testkit::cases::{Case, Cases};
+use astsmc_testkit::matrix::{per_model, state_afterwards};
 
 fn models() -> &'static [ModelEntry] {
     assert!(!astsmc_testkit::models().is_empty());
@@ -996,15 +957,13 @@ fn all_34_functions_are_exported_under_the_standard_names() {
 
 #[test]
 fn every_function_in_every_state_follows_the_standard_table() {
-    let mut cases = Cases::new("state-matrix");
     // A test of the test: the probes tell every identifiable state apart.
     for (a, &sa) in IDENTIFIABLE.iter().enumerate() {
         for &sb in &IDENTIFIABLE[a + 1..] {
             assert_ne!(signature(sa), signature(sb), "{sa:?} and {sb:?} look alike");
         }
     }
-    for m in models() {
-        let api = load(m);
+    per_model("state-matrix", load, |cases, m, api| {
         // The start state: no instance. Every function taking one is refused for NULL.
         for f in ALL_F {
             if matches!(f, F::GetTypesPlatform | F::GetVersion | F::Instantiate) {
@@ -1067,22 +1026,14 @@ fn every_function_in_every_state_follows_the_standard_table() {
                         call(&mut i, m, f, s);
                         Ok(i)
                     };
-                    match identify(&make) {
-                        Ok(st) => c.expect(st == want_state, || {
-                            format!("afterwards in {st:?}, the standard says {want_state:?}")
-                        }),
-                        Err(e) => c.errs.push(e),
-                    }
                     // Wherever it is, fmi2Reset (allowed in every live state) makes it usable.
-                    match make() {
-                        Ok(mut i) => c.result(i.recovers()),
-                        Err(e) => c.errs.push(e),
-                    }
+                    state_afterwards(c, want_state, &make, identify, |c, mut i| {
+                        c.result(i.recovers())
+                    });
                 });
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 /// Calls `f` with a NULL instance and otherwise harmless arguments.
@@ -1191,9 +1142,7 @@ fn refused(
 
 #[test]
 fn null_pointers_are_refused_for_every_pointer_argument() {
-    let mut cases = Cases::new("null-pointers");
-    for m in models() {
-        let api = load(m);
+    per_model("null-pointers", load, |cases, m, api| {
         let id = m.identifier;
         let any_real = vrs_where(m, |d| is_real(d.ty))[0];
         let vr = [any_real];
@@ -1235,6 +1184,43 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
         type Get<T> = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut T) -> fmi2Status;
         type Set<T> =
             unsafe extern "C" fn(fmi2Component, *const u32, usize, *const T) -> fmi2Status;
+        /// `call(instance, vr, nvr, value_is_null)`: a getter or setter with a valid value
+        /// array unless `value_is_null`.
+        type Access<'a> = &'a dyn Fn(fmi2Component, *const u32, usize, bool) -> fmi2Status;
+        /// The three cases of one getter or setter in `r`: vr NULL and value NULL (nvr = 1,
+        /// refused naming the argument), both NULL with nvr = 0 (nothing to read: OK).
+        fn vr_value_cases(
+            cases: &mut Cases,
+            (api, m, r): (&Api, &ModelEntry, Reach),
+            name: &str,
+            vr: &[u32],
+            call: Access,
+        ) {
+            let id = m.identifier;
+            for (what, vrs, n, no_value, want, words) in [
+                (
+                    "vr=NULL, nvr=1",
+                    null(),
+                    1,
+                    false,
+                    ERROR,
+                    &[name, "vr[]"][..],
+                ),
+                (
+                    "value=NULL, nvr=1",
+                    vr.as_ptr(),
+                    1,
+                    true,
+                    ERROR,
+                    &[name, "value[]"],
+                ),
+                ("vr=value=NULL, nvr=0", null(), 0, true, OK, &[]),
+            ] {
+                cases.case(format!("{id}: {name} {what}"), |c| {
+                    refused(c, api, m, r, want, words, |i| call(i.c, vrs, n, no_value))
+                });
+            }
+        }
         fn get_cases<T: Copy>(
             cases: &mut Cases,
             api: &Api,
@@ -1244,37 +1230,17 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
             vr: &[u32],
             zero: T,
         ) {
-            let id = m.identifier;
-            let mut out = [zero];
-            cases.case(format!("{id}: {name} vr=NULL, nvr=1"), |c| {
-                // SAFETY: value valid for one element; vr is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &[name, "vr[]"],
-                    |i| unsafe { g(i.c, null(), 1, out.as_mut_ptr()) },
-                )
-            });
-            cases.case(format!("{id}: {name} value=NULL, nvr=1"), |c| {
-                // SAFETY: vr valid for one element; value is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &[name, "value[]"],
-                    |i| unsafe { g(i.c, vr.as_ptr(), 1, null_mut()) },
-                )
-            });
-            cases.case(format!("{id}: {name} vr=value=NULL, nvr=0"), |c| {
-                // SAFETY: nothing is read or written for nvr = 0.
-                refused(c, api, m, Reach::StepComplete, OK, &[], |i| unsafe {
-                    g(i.c, null(), 0, null_mut())
-                })
+            let sc = (api, m, Reach::StepComplete);
+            vr_value_cases(cases, sc, name, vr, &|c, vrs, n, no_value| {
+                let mut out = [zero];
+                let value = if no_value {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                // SAFETY: value valid for one element or NULL, vrs valid for n or NULL, as
+                // the case is about.
+                unsafe { g(c, vrs, n, value) }
             });
         }
         fn set_cases<T: Copy>(
@@ -1286,71 +1252,22 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
             vr: &[u32],
             zero: T,
         ) {
-            let id = m.identifier;
-            let val = [zero];
-            cases.case(format!("{id}: {name} vr=NULL, nvr=1"), |c| {
-                // SAFETY: value valid for one element; vr is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::Instantiated,
-                    ERROR,
-                    &[name, "vr[]"],
-                    |i| unsafe { s(i.c, null(), 1, val.as_ptr()) },
-                )
-            });
-            cases.case(format!("{id}: {name} value=NULL, nvr=1"), |c| {
-                // SAFETY: vr valid for one element; value is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::Instantiated,
-                    ERROR,
-                    &[name, "value[]"],
-                    |i| unsafe { s(i.c, vr.as_ptr(), 1, null()) },
-                )
-            });
-            cases.case(format!("{id}: {name} vr=value=NULL, nvr=0"), |c| {
-                // SAFETY: nothing is read for nvr = 0.
-                refused(c, api, m, Reach::Instantiated, OK, &[], |i| unsafe {
-                    s(i.c, null(), 0, null())
-                })
+            let ins = (api, m, Reach::Instantiated);
+            vr_value_cases(cases, ins, name, vr, &|c, vrs, n, no_value| {
+                let val = [zero];
+                let value = if no_value { null() } else { val.as_ptr() };
+                // SAFETY: as for the getters.
+                unsafe { s(c, vrs, n, value) }
             });
         }
-        get_cases(&mut cases, &api, m, "fmi2GetReal", api.get_real, &vr, 0.0);
-        get_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2GetInteger",
-            api.get_integer,
-            &vr,
-            0,
-        );
-        get_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2GetBoolean",
-            api.get_boolean,
-            &vr,
-            0,
-        );
-        get_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2GetString",
-            api.get_string,
-            &vr,
-            null(),
-        );
+        get_cases(cases, &api, m, "fmi2GetReal", api.get_real, &vr, 0.0);
+        get_cases(cases, &api, m, "fmi2GetInteger", api.get_integer, &vr, 0);
+        get_cases(cases, &api, m, "fmi2GetBoolean", api.get_boolean, &vr, 0);
+        get_cases(cases, &api, m, "fmi2GetString", api.get_string, &vr, null());
         let param = settable_before(m, is_real);
         let pv = [param[0]];
         set_cases(
-            &mut cases,
+            cases,
             &api,
             m,
             "fmi2SetReal",
@@ -1358,26 +1275,10 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
             &pv,
             start_of(m, pv[0]),
         );
+        set_cases(cases, &api, m, "fmi2SetInteger", api.set_integer, &pv, 0);
+        set_cases(cases, &api, m, "fmi2SetBoolean", api.set_boolean, &pv, 0);
         set_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2SetInteger",
-            api.set_integer,
-            &pv,
-            0,
-        );
-        set_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2SetBoolean",
-            api.set_boolean,
-            &pv,
-            0,
-        );
-        set_cases(
-            &mut cases,
+            cases,
             &api,
             m,
             "fmi2SetString",
@@ -1565,17 +1466,44 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
             &["fmi2SetFMUstate"],
             |i| unsafe { (i.api.set_fmu_state)(i.c, i.c) }
         );
-    }
-    cases.finish();
+    });
 }
 
 // ----- value references and values ------------------------------------------------------
 
+/// The C name without its `fmi2` prefix (`GetReal`), as the cases are named.
+fn short_name(f: F) -> &'static str {
+    c_name(f).trim_start_matches("fmi2")
+}
+
+/// Where a getter or setter of values is called in these cases: setters in the instantiated
+/// state (every kind of variable settable), getters after a step.
+fn access_state(f: F) -> Reach {
+    match f {
+        F::SetReal | F::SetInteger | F::SetBoolean | F::SetString => Reach::Instantiated,
+        _ => Reach::StepComplete,
+    }
+}
+
+/// `f`, a getter or setter of values, on `vrs` (a setter with one value each); its status.
+fn access(i: &mut Inst, f: F, vrs: &[u32]) -> fmi2Status {
+    let n = vrs.len();
+    match f {
+        F::GetReal => i.get_real(vrs).0,
+        F::GetInteger => i.get_integer(vrs).0,
+        F::GetBoolean => i.get_boolean(vrs).0,
+        F::GetString => i.get_string(vrs),
+        F::SetReal => i.set_real(vrs, &vec![1.0; n]),
+        F::SetInteger => i.set_integer(vrs, &vec![1; n]),
+        F::SetBoolean => i.set_boolean(vrs, &vec![1; n]),
+        F::SetString => i.set_string(vrs),
+        _ => unreachable!("{f:?} is not a getter or setter of values"),
+    }
+}
+
 #[test]
 fn value_references_types_and_causalities_are_checked() {
-    let mut cases = Cases::new("value-references");
-    for m in models() {
-        let api = load(m);
+    per_model("value-references", load, |cases, m, api| {
         let id = m.identifier;
         let n = m.variables().len() as u32;
         let param = settable_before(m, is_real)[0];
@@ -1583,61 +1511,19 @@ fn value_references_types_and_causalities_are_checked() {
         for bad in [n, n + 1, 1000, u32::MAX] {
             let word = format!("unknown value reference {bad}");
             let w = word.as_str();
-            cases.case(format!("{id}: GetReal vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetReal", w],
-                    |i| i.get_real(&[bad]).0,
-                )
-            });
-            cases.case(format!("{id}: GetInteger vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetInteger", w],
-                    |i| i.get_integer(&[bad]).0,
-                )
-            });
-            cases.case(format!("{id}: GetBoolean vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetBoolean", w],
-                    |i| i.get_boolean(&[bad]).0,
-                )
-            });
-            cases.case(format!("{id}: GetString vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetString", w],
-                    |i| i.get_string(&[bad]),
-                )
-            });
-            cases.case(format!("{id}: SetString vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::Instantiated,
-                    ERROR,
-                    &["fmi2SetString", w],
-                    |i| i.set_string(&[bad]),
-                )
-            });
+            for f in [
+                F::GetReal,
+                F::GetInteger,
+                F::GetBoolean,
+                F::GetString,
+                F::SetString,
+            ] {
+                cases.case(format!("{id}: {} vr={bad}", short_name(f)), |c| {
+                    refused(c, &api, m, access_state(f), ERROR, &[c_name(f), w], |i| {
+                        access(i, f, &[bad])
+                    })
+                });
+            }
             for (what, call) in [("SetReal", 0), ("SetInteger", 1), ("SetBoolean", 2)] {
                 cases.case(
                     format!("{id}: {what} [{pname}, {bad}] stores nothing"),
@@ -1672,78 +1558,30 @@ fn value_references_types_and_causalities_are_checked() {
             F::SetBoolean,
             F::SetString,
         ] {
-            let r = if matches!(f, F::SetReal | F::SetInteger | F::SetBoolean | F::SetString) {
-                Reach::Instantiated
-            } else {
-                Reach::StepComplete
-            };
             cases.case(format!("{id}: {} nvr=0", c_name(f)), |c| {
-                refused(c, &api, m, r, OK, &[], |i| match f {
-                    F::GetReal => i.get_real(&[]).0,
-                    F::GetInteger => i.get_integer(&[]).0,
-                    F::GetBoolean => i.get_boolean(&[]).0,
-                    F::GetString => i.get_string(&[]),
-                    F::SetReal => i.set_real(&[], &[]),
-                    F::SetInteger => i.set_integer(&[], &[]),
-                    F::SetBoolean => i.set_boolean(&[], &[]),
-                    _ => i.set_string(&[]),
-                })
+                refused(c, &api, m, access_state(f), OK, &[], |i| access(i, f, &[]))
             });
         }
         // Type mismatches: every variable through every getter of another type.
         for (vr, d) in m.variables().iter().enumerate() {
             let vr = vr as u32;
             let nm = d.name.as_str();
-            if !is_real(d.ty) {
-                cases.case(format!("{id}: GetReal on {nm}"), |c| {
-                    refused(
-                        c,
-                        &api,
-                        m,
-                        Reach::StepComplete,
-                        ERROR,
-                        &["fmi2GetReal", nm],
-                        |i| i.get_real(&[vr]).0,
-                    )
-                });
+            let string = |_: VarType| false;
+            for (f, of_its_type) in [
+                (F::GetReal, is_real as fn(VarType) -> bool),
+                (F::GetInteger, is_int),
+                (F::GetBoolean, is_bool),
+                (F::GetString, string),
+            ] {
+                if !of_its_type(d.ty) {
+                    cases.case(format!("{id}: {} on {nm}", short_name(f)), |c| {
+                        let words = [c_name(f), nm];
+                        refused(c, &api, m, Reach::StepComplete, ERROR, &words, |i| {
+                            access(i, f, &[vr])
+                        })
+                    });
+                }
             }
-            if !is_int(d.ty) {
-                cases.case(format!("{id}: GetInteger on {nm}"), |c| {
-                    refused(
-                        c,
-                        &api,
-                        m,
-                        Reach::StepComplete,
-                        ERROR,
-                        &["fmi2GetInteger", nm],
-                        |i| i.get_integer(&[vr]).0,
-                    )
-                });
-            }
-            if !is_bool(d.ty) {
-                cases.case(format!("{id}: GetBoolean on {nm}"), |c| {
-                    refused(
-                        c,
-                        &api,
-                        m,
-                        Reach::StepComplete,
-                        ERROR,
-                        &["fmi2GetBoolean", nm],
-                        |i| i.get_boolean(&[vr]).0,
-                    )
-                });
-            }
-            cases.case(format!("{id}: GetString on {nm}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetString", nm],
-                    |i| i.get_string(&[vr]),
-                )
-            });
             // Every variable read twice in one call gives the same value twice.
             if is_real(d.ty) {
                 cases.case(format!("{id}: GetReal [{nm}, {nm}]"), |c| {
@@ -1837,8 +1675,7 @@ fn value_references_types_and_causalities_are_checked() {
                 });
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 fn x_start(d: &astsmc_fmu::fmi::model::ScalarVariable) -> f64 {
@@ -1877,9 +1714,7 @@ fn steps_are_finite_or_refused(c: &mut Case, i: &mut Inst, m: &ModelEntry, what:
 
 #[test]
 fn non_finite_values_are_refused_unchanged() {
-    let mut cases = Cases::new("non-finite-values");
-    for m in models() {
-        let api = load(m);
+    per_model("non-finite-values", load, |cases, m, api| {
         let id = m.identifier;
         for (r, vrs) in [
             (Reach::Instantiated, settable_before(m, is_real)),
@@ -1913,8 +1748,7 @@ fn non_finite_values_are_refused_unchanged() {
                 }
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 /// ±1e308 for every Real parameter and input: a declared min/max refuses it at fmi2SetReal;
@@ -1922,9 +1756,7 @@ fn non_finite_values_are_refused_unchanged() {
 /// a reason) or runs, in which case every fmi2OK must come with finite outputs.
 #[test]
 fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
-    let mut cases = Cases::new("huge-values");
-    for m in models() {
-        let api = load(m);
+    per_model("huge-values", load, |cases, m, api| {
         let id = m.identifier;
         // Each enumeration parameter at each of its items (the others at their start), so
         // that every profile / integrator / form is exercised.
@@ -2005,8 +1837,7 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                 }
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 // ----- stepping --------------------------------------------------------------------------
@@ -2139,9 +1970,7 @@ fn guarded_child() {
 
 #[test]
 fn step_sizes_and_communication_points_are_checked() {
-    let mut cases = Cases::new("steps");
-    for m in models() {
-        let api = load(m);
+    per_model("steps", load, |cases, m, api| {
         let id = m.identifier;
         let sc = Reach::StepComplete;
         for h in [
@@ -2254,8 +2083,7 @@ fn step_sizes_and_communication_points_are_checked() {
             }
             c.status(i.step(H), OK, "DoStep after the Discards");
         });
-    }
-    cases.finish();
+    });
 }
 
 // ----- FMU states ------------------------------------------------------------------------
@@ -2273,9 +2101,7 @@ fn with_checksum(mut body: Vec<u8>) -> Vec<u8> {
 
 #[test]
 fn fmu_states_are_checked_and_never_trusted() {
-    let mut cases = Cases::new("fmu-states");
-    for m in models() {
-        let api = load(m);
+    per_model("fmu-states", load, |cases, m, api| {
         let id = m.identifier;
         let sc = Reach::StepComplete;
         let good = {
@@ -2454,17 +2280,14 @@ fn fmu_states_are_checked_and_never_trusted() {
                 )
             });
         }
-    }
-    cases.finish();
+    });
 }
 
 // ----- instantiation ---------------------------------------------------------------------
 
 #[test]
 fn instantiation_arguments_are_checked() {
-    let mut cases = Cases::new("instantiate");
-    for m in models() {
-        let api = load(m);
+    per_model("instantiate", load, |cases, m, api| {
         let id = m.identifier;
         let guid = CString::new(m.guid()).unwrap();
         // Calls fmi2Instantiate with the given arguments; returns the component and the log.
@@ -2608,17 +2431,14 @@ fn instantiation_arguments_are_checked() {
                 }
             },
         );
-    }
-    cases.finish();
+    });
 }
 
 // ----- the logger and fmi2SetDebugLogging ------------------------------------------------
 
 #[test]
 fn logging_uses_percent_s_and_follows_the_categories() {
-    let mut cases = Cases::new("logging");
-    for m in models() {
-        let api = load(m);
+    per_model("logging", load, |cases, m, api| {
         let id = m.identifier;
         let calls_logged = |i: &Inst, from: usize| {
             i.recs()[from..]
@@ -2724,6 +2544,5 @@ fn logging_uses_percent_s_and_follows_the_categories() {
                 );
             },
         );
-    }
-    cases.finish();
+    });
 }

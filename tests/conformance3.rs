@@ -27,6 +27,7 @@ use astsmc_fmu::fmi::fmi3_variables::Layout3;
 use astsmc_fmu::fmi::model::{Causality, VarType};
 use astsmc_testkit::cases::{Case, Cases};
 use astsmc_testkit::inst3::{ERROR, Inst3, OK};
+use astsmc_testkit::matrix::{per_model, state_afterwards};
 use astsmc_testkit::{Api, Api3, ModelEntry, Recorder, Sink, dist3::SYMBOLS3, layout3, logger3};
 use fmi_sys::fmi3::*;
 
@@ -35,6 +36,11 @@ const H: f64 = 1e-3;
 fn models() -> &'static [ModelEntry] {
     assert!(!astsmc_testkit::models().is_empty());
     astsmc_testkit::models()
+}
+
+/// Extracts `dist/fmi3/<id>.fmu` and loads its binary; panics (fails) if the FMU is missing.
+fn load(m: &ModelEntry) -> Api3 {
+    Api3::from_dist(m.identifier)
 }
 
 // ----- the standard's table --------------------------------------------------------------
@@ -594,7 +600,7 @@ fn all_75_functions_are_exported_under_the_standard_names() {
         cases.case(
             format!("{}: 75 symbols resolve, version 3.0", m.identifier),
             |c| {
-                let api = Api3::from_dist(m.identifier);
+                let api = load(m);
                 // SAFETY: no arguments; a static string.
                 let v = unsafe { std::ffi::CStr::from_ptr((api.get_version)()) };
                 c.expect(v == c"3.0", || format!("fmi3GetVersion {v:?}"));
@@ -606,14 +612,12 @@ fn all_75_functions_are_exported_under_the_standard_names() {
 
 #[test]
 fn every_function_in_every_state_follows_the_standard() {
-    let mut cases = Cases::new("fmi3-state-matrix");
     for (a, &sa) in IDENTIFIABLE.iter().enumerate() {
         for &sb in &IDENTIFIABLE[a + 1..] {
             assert_ne!(signature(sa), signature(sb), "{sa:?} and {sb:?} look alike");
         }
     }
-    for m in models() {
-        let api = Api3::from_dist(m.identifier);
+    per_model("fmi3-state-matrix", load, |cases, m, api| {
         for f in functions() {
             cases.case(format!("{} start: {f} on NULL", m.identifier), |c| {
                 let mut i = new(&api, m, false).unwrap();
@@ -685,26 +689,16 @@ fn every_function_in_every_state_follows_the_standard() {
                         call(&mut i, m, f, s);
                         Ok(i)
                     };
-                    match identify(&make) {
-                        Ok(st) => c.expect(st == want_state, || {
-                            format!("afterwards in {st:?}, the standard says {want_state:?}")
-                        }),
-                        Err(e) => c.errs.push(e),
-                    }
                     // Wherever it is, fmi3Reset makes it usable again.
-                    match make() {
-                        Ok(mut i) => {
-                            c.status(i.reset(), OK, "fmi3Reset");
-                            c.status(i.enter_init(0.0, None), OK, "enter after reset");
-                            c.status(i.exit_init(), OK, "exit after reset");
-                        }
-                        Err(e) => c.errs.push(e),
-                    }
+                    state_afterwards(c, want_state, &make, identify, |c, mut i| {
+                        c.status(i.reset(), OK, "fmi3Reset");
+                        c.status(i.enter_init(0.0, None), OK, "enter after reset");
+                        c.status(i.exit_init(), OK, "exit after reset");
+                    });
                 });
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 fn is_other_interface(f: &str) -> bool {
@@ -728,6 +722,11 @@ fn is_other_interface(f: &str) -> bool {
 
 /// A call with one bad pointer.
 type Bad = Box<dyn Fn(&mut Inst3) -> fmi3Status>;
+
+/// Out-argument number `arg`: `p`, or NULL if it is the one to pass as NULL (`null_arg`).
+fn out<T>(p: &mut T, arg: usize, null_arg: usize) -> *mut T {
+    if arg == null_arg { null_mut() } else { p }
+}
 
 /// Runs `f` on an instance in `r`; it must fail with an error naming `arg`.
 fn refused(
@@ -753,14 +752,12 @@ fn refused(
 
 #[test]
 fn null_pointers_are_refused_for_every_pointer_argument() {
-    let mut cases = Cases::new("fmi3-null-pointers");
-    for m in models() {
-        let api = Api3::from_dist(m.identifier);
+    per_model("fmi3-null-pointers", load, |cases, m, api| {
         let (vr, n, _) = first_var(m, is_real, false).unwrap();
         let id = m.identifier;
         // SAFETY (all closures): the instance is live; the pointers are NULL on purpose (the
         // FMU must refuse them before use) or valid for their counts.
-        let checks: Vec<(&str, &str, Reach, Bad)> = vec![
+        let mut checks: Vec<(&str, &str, Reach, Bad)> = vec![
             (
                 "fmi3GetFloat64",
                 "valueReferences",
@@ -867,75 +864,26 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
                 Reach::StepMode,
                 Box::new(|i| unsafe { (i.api.deserialize)(i.c, [0u8; 4].as_ptr(), 4, null_mut()) }),
             ),
-            (
-                "fmi3DoStep",
-                "eventHandlingNeeded",
-                Reach::StepMode,
-                Box::new(|i| unsafe {
-                    (i.api.do_step)(
-                        i.c,
-                        H,
-                        H,
-                        true,
-                        null_mut(),
-                        &mut false,
-                        &mut false,
-                        &mut 0.0,
-                    )
-                }),
-            ),
-            (
-                "fmi3DoStep",
-                "terminateSimulation",
-                Reach::StepMode,
-                Box::new(|i| unsafe {
-                    (i.api.do_step)(
-                        i.c,
-                        H,
-                        H,
-                        true,
-                        &mut false,
-                        null_mut(),
-                        &mut false,
-                        &mut 0.0,
-                    )
-                }),
-            ),
-            (
-                "fmi3DoStep",
-                "earlyReturn",
-                Reach::StepMode,
-                Box::new(|i| unsafe {
-                    (i.api.do_step)(
-                        i.c,
-                        H,
-                        H,
-                        true,
-                        &mut false,
-                        &mut false,
-                        null_mut(),
-                        &mut 0.0,
-                    )
-                }),
-            ),
-            (
-                "fmi3DoStep",
-                "lastSuccessfulTime",
-                Reach::StepMode,
-                Box::new(|i| unsafe {
-                    (i.api.do_step)(
-                        i.c,
-                        H,
-                        H,
-                        true,
-                        &mut false,
-                        &mut false,
-                        &mut false,
-                        null_mut(),
-                    )
-                }),
-            ),
         ];
+        // fmi3DoStep's out-arguments, each NULL in turn.
+        for (k, arg) in [
+            "eventHandlingNeeded",
+            "terminateSimulation",
+            "earlyReturn",
+            "lastSuccessfulTime",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let f: Bad = Box::new(move |i| {
+                let (mut flags, mut last) = ([false; 3], 0.0);
+                let [e, t, r] = flags.each_mut();
+                let (e, t, r) = (out(e, 0, k), out(t, 1, k), out(r, 2, k));
+                // SAFETY: as above; the other out-arguments are valid.
+                unsafe { (i.api.do_step)(i.c, H, H, true, e, t, r, out(&mut last, 3, k)) }
+            });
+            checks.push(("fmi3DoStep", arg, Reach::StepMode, f));
+        }
         for (what, arg, r, f) in &checks {
             cases.case(format!("{id}: {what} with {arg} NULL"), |c| {
                 refused(c, &api, m, *r, what, arg, f)
@@ -943,7 +891,7 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
         }
         if has_clock(m) {
             let clock = clock_vr(m);
-            let clocked: Vec<(&str, &str, Bad)> = vec![
+            let mut clocked: Vec<(&str, &str, Bad)> = vec![
                 (
                     "fmi3SetClock",
                     "values",
@@ -975,54 +923,32 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
                         (i.api.get_shift_decimal)(i.c, &clock, 1, null_mut())
                     }),
                 ),
-                (
-                    "fmi3UpdateDiscreteStates",
-                    "discreteStatesNeedUpdate",
-                    Box::new(|i| unsafe {
-                        (i.api.update_discrete_states)(
-                            i.c,
-                            null_mut(),
-                            &mut false,
-                            &mut false,
-                            &mut false,
-                            &mut false,
-                            &mut 0.0,
-                        )
-                    }),
-                ),
-                (
-                    "fmi3UpdateDiscreteStates",
-                    "nextEventTime",
-                    Box::new(|i| unsafe {
-                        (i.api.update_discrete_states)(
-                            i.c,
-                            &mut false,
-                            &mut false,
-                            &mut false,
-                            &mut false,
-                            &mut false,
-                            null_mut(),
-                        )
-                    }),
-                ),
             ];
+            // fmi3UpdateDiscreteStates' first and last out-arguments, each NULL in turn.
+            for (k, arg) in [(0, "discreteStatesNeedUpdate"), (5, "nextEventTime")] {
+                let f: Bad = Box::new(move |i| {
+                    let (mut flags, mut next) = ([false; 5], 0.0);
+                    let [a, b, c, d, e] = flags.each_mut();
+                    let (a, next) = (out(a, 0, k), out(&mut next, 5, k));
+                    // SAFETY: as above; the other out-arguments are valid.
+                    unsafe { (i.api.update_discrete_states)(i.c, a, b, c, d, e, next) }
+                });
+                clocked.push(("fmi3UpdateDiscreteStates", arg, f));
+            }
             for (what, arg, f) in &clocked {
                 cases.case(format!("{id}: {what} with {arg} NULL"), |c| {
                     refused(c, &api, m, Reach::EventMode, what, arg, f)
                 });
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 // ----- value references and values -------------------------------------------------------
 
 #[test]
 fn value_references_types_and_sizes_are_checked() {
-    let mut cases = Cases::new("fmi3-values");
-    for m in models() {
-        let api = Api3::from_dist(m.identifier);
+    per_model("fmi3-values", load, |cases, m, api| {
         let l: Layout3 = layout3(m);
         let id = m.identifier;
         let array = l
@@ -1133,15 +1059,12 @@ fn value_references_types_and_sizes_are_checked() {
             let mut i = reach(&api, m, Reach::StepMode).unwrap();
             c.status(i.get_f64(&[], 0).0, OK, "empty get");
         });
-    }
-    cases.finish();
+    });
 }
 
 #[test]
 fn non_finite_values_are_refused_unchanged() {
-    let mut cases = Cases::new("fmi3-non-finite");
-    for m in models() {
-        let api = Api3::from_dist(m.identifier);
+    per_model("fmi3-non-finite", load, |cases, m, api| {
         let l = layout3(m);
         let vars = m.variables();
         for v in l.variables.iter().filter(|v| {
@@ -1170,17 +1093,14 @@ fn non_finite_values_are_refused_unchanged() {
                 );
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 // ----- FMU states --------------------------------------------------------------------------
 
 #[test]
 fn fmu_states_are_checked_and_never_trusted() {
-    let mut cases = Cases::new("fmi3-fmu-states");
-    for m in models() {
-        let api = Api3::from_dist(m.identifier);
+    per_model("fmi3-fmu-states", load, |cases, m, api| {
         let id = m.identifier;
         cases.case(
             format!("{id}: a saved state restores the run bit for bit, and the mode"),
@@ -1309,8 +1229,7 @@ fn fmu_states_are_checked_and_never_trusted() {
                 unsafe { (api2.free_instance)(c2) };
             },
         );
-    }
-    cases.finish();
+    });
 }
 
 // ----- instantiation and logging -----------------------------------------------------------
@@ -1345,9 +1264,7 @@ fn instantiate_raw(
 
 #[test]
 fn instantiation_arguments_are_checked() {
-    let mut cases = Cases::new("fmi3-instantiation");
-    for m in models() {
-        let api = Api3::from_dist(m.identifier);
+    per_model("fmi3-instantiation", load, |cases, m, api| {
         let id = m.identifier;
         let token = CString::new(m.guid()).unwrap();
         let bad: Vec<(
@@ -1535,15 +1452,12 @@ fn instantiation_arguments_are_checked() {
                 (api.free_instance)(p);
             }
         });
-    }
-    cases.finish();
+    });
 }
 
 #[test]
 fn logging_follows_logging_on_and_the_categories() {
-    let mut cases = Cases::new("fmi3-logging");
-    for m in models() {
-        let api = Api3::from_dist(m.identifier);
+    per_model("fmi3-logging", load, |cases, m, api| {
         let id = m.identifier;
         cases.case(
             format!("{id}: with logging off only errors are logged"),
@@ -1596,6 +1510,5 @@ fn logging_follows_logging_on_and_the_categories() {
                 });
             },
         );
-    }
-    cases.finish();
+    });
 }

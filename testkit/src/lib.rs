@@ -29,6 +29,7 @@ pub mod dist3;
 #[cfg(feature = "fmu")]
 pub mod inst3;
 pub mod logger;
+pub mod matrix;
 pub mod registry;
 pub mod stats;
 pub mod timing;
