@@ -696,7 +696,9 @@ fn identify<'a>(make: &dyn Fn() -> Result<Inst<'a>, String>) -> Result<St, Strin
 // ----- cases (the test kit's) -------------------------------------------------------------
 
 use astsmc_testkit::cases::{Case, Cases};
-use astsmc_testkit::matrix::{per_model, state_afterwards};
+use astsmc_testkit::matrix::{
+    FromState, assert_told_apart, per_model, state_afterwards, state_note,
+};
 
 fn models() -> &'static [ModelEntry] {
     assert!(!astsmc_testkit::models().is_empty());
@@ -808,29 +810,27 @@ fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) 
                 return (WRONG, notes);
             };
             let before = i.n_recs();
+            let mut checked = |st: fmi2Status, got| {
+                if st == OK {
+                    notes.extend(state_note(got, &bytes));
+                }
+                st
+            };
             let st = match f {
                 F::SetFmuState => i.set_state(p),
                 F::FreeFmuState => i.free_state(p),
                 F::SerializedSize => {
                     let (st, n) = i.serialized_size(p);
-                    if st == OK && n != bytes.len() {
-                        notes.push(format!("size {n} != {}", bytes.len()));
-                    }
-                    st
+                    checked(st, FromState::Size(n))
                 }
                 F::Serialize => {
                     let (st, b) = i.serialize(p, bytes.len());
-                    if st == OK && b != bytes {
-                        notes.push("serializing twice gave different bytes".into());
-                    }
-                    st
+                    checked(st, FromState::Bytes(b))
                 }
                 _ => {
                     let (st, q) = i.deserialize(&bytes);
-                    if st == OK && i.state_bytes(q).as_ref() != Some(&bytes) {
-                        notes.push("deserialized state serializes differently".into());
-                    }
-                    st
+                    let again = if st == OK { i.state_bytes(q) } else { None };
+                    checked(st, FromState::Deserialized(again))
                 }
             };
             if i.n_recs() < before {
@@ -958,11 +958,7 @@ fn all_34_functions_are_exported_under_the_standard_names() {
 #[test]
 fn every_function_in_every_state_follows_the_standard_table() {
     // A test of the test: the probes tell every identifiable state apart.
-    for (a, &sa) in IDENTIFIABLE.iter().enumerate() {
-        for &sb in &IDENTIFIABLE[a + 1..] {
-            assert_ne!(signature(sa), signature(sb), "{sa:?} and {sb:?} look alike");
-        }
-    }
+    assert_told_apart(&IDENTIFIABLE, signature);
     per_model("state-matrix", load, |cases, m, api| {
         // The start state: no instance. Every function taking one is refused for NULL.
         for f in ALL_F {
@@ -1016,18 +1012,11 @@ fn every_function_in_every_state_follows_the_standard_table() {
                     }
                     c.result(i.log_is_well_formed());
                     // The state afterwards, from fresh copies of the same sequence.
-                    let Some(want_state) = next_state(f, s, want) else {
-                        c.expect(i.c.is_null(), || "instance not freed".into());
-                        return;
-                    };
+                    let after = (next_state(f, s, want), i.c.is_null());
                     drop(i);
-                    let make = || {
-                        let mut i = reach(&api, m, r)?;
-                        call(&mut i, m, f, s);
-                        Ok(i)
-                    };
                     // Wherever it is, fmi2Reset (allowed in every live state) makes it usable.
-                    state_afterwards(c, want_state, &make, identify, |c, mut i| {
+                    let sequence = (|| reach(&api, m, r), |i: &mut _| drop(call(i, m, f, s)));
+                    state_afterwards(c, after, sequence, identify, |c, mut i| {
                         c.result(i.recovers())
                     });
                 });
@@ -1781,59 +1770,64 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                     c.status(i.set_integer(&[v], &[k]), OK, "select the enumeration item");
                 }
             };
-            for vr in settable_before(m, is_real) {
-                let d = &m.variables()[vr as usize];
-                for x in [1e308, -1e308] {
-                    let what = format!("{} = {x:e}{label}", d.name);
-                    cases.case(format!("{id}: {what} before initialization"), |c| {
-                        let mut i = at(&api, m, Reach::Instantiated);
-                        select(&i, c);
-                        let outside =
-                            d.min.is_some_and(|lo| x < lo) || d.max.is_some_and(|hi| x > hi);
-                        let before = i.n_recs();
-                        let s = i.set_real(&[vr], &[x]);
-                        if outside {
-                            c.status(s, ERROR, "SetReal outside [min, max]");
-                            c.expect(i.logged_error(before, &[&d.name, "outside"]), || {
-                                i.last_message()
-                            });
-                            return c.result(i.recovers());
-                        }
-                        c.status(s, OK, "SetReal");
-                        c.status(i.setup(None), OK, "setup");
-                        c.status(i.enter(), OK, "enter");
-                        let before = i.n_recs();
-                        match i.exit() {
-                            OK => steps_are_finite_or_refused(c, &mut i, m, &what),
-                            ERROR => c.expect(
-                                i.logged_error(before, &["fmi2ExitInitializationMode"]),
-                                || "refused silently".into(),
-                            ),
-                            s => c.errs.push(format!("fmi2ExitInitializationMode gave {s}")),
-                        }
-                        c.result(i.recovers());
-                    });
-                }
-            }
-            for vr in settable_in_step(m, is_real) {
-                let d = &m.variables()[vr as usize];
-                for x in [1e308, -1e308] {
-                    let what = format!("{} = {x:e}{label}", d.name);
-                    cases.case(format!("{id}: {what} between steps"), |c| {
-                        let mut i = at(&api, m, Reach::Instantiated);
-                        select(&i, c);
-                        for (w, s) in [
-                            ("setup", i.setup(None)),
-                            ("enter", i.enter()),
-                            ("exit", i.exit()),
-                        ] {
-                            c.status(s, OK, w);
-                        }
-                        c.status(i.step(H), OK, "first step");
-                        c.status(i.set_real(&[vr], &[x]), OK, "SetReal");
-                        steps_are_finite_or_refused(c, &mut i, m, &what);
-                        c.result(i.recovers());
-                    });
+            // The same values into what is settable before initialization, and into what is
+            // settable between steps.
+            for (between_steps, vrs) in [
+                (false, settable_before(m, is_real)),
+                (true, settable_in_step(m, is_real)),
+            ] {
+                for vr in vrs {
+                    let d = &m.variables()[vr as usize];
+                    for x in [1e308, -1e308] {
+                        let what = format!("{} = {x:e}{label}", d.name);
+                        let when = match between_steps {
+                            false => "before initialization",
+                            true => "between steps",
+                        };
+                        cases.case(format!("{id}: {what} {when}"), |c| {
+                            let mut i = at(&api, m, Reach::Instantiated);
+                            select(&i, c);
+                            if between_steps {
+                                for (w, s) in [
+                                    ("setup", i.setup(None)),
+                                    ("enter", i.enter()),
+                                    ("exit", i.exit()),
+                                ] {
+                                    c.status(s, OK, w);
+                                }
+                                c.status(i.step(H), OK, "first step");
+                                c.status(i.set_real(&[vr], &[x]), OK, "SetReal");
+                                steps_are_finite_or_refused(c, &mut i, m, &what);
+                            } else {
+                                let outside = d.min.is_some_and(|lo| x < lo)
+                                    || d.max.is_some_and(|hi| x > hi);
+                                let before = i.n_recs();
+                                let s = i.set_real(&[vr], &[x]);
+                                if outside {
+                                    c.status(s, ERROR, "SetReal outside [min, max]");
+                                    c.expect(i.logged_error(before, &[&d.name, "outside"]), || {
+                                        i.last_message()
+                                    });
+                                    return c.result(i.recovers());
+                                }
+                                c.status(s, OK, "SetReal");
+                                c.status(i.setup(None), OK, "setup");
+                                c.status(i.enter(), OK, "enter");
+                                let before = i.n_recs();
+                                match i.exit() {
+                                    OK => steps_are_finite_or_refused(c, &mut i, m, &what),
+                                    ERROR => c.expect(
+                                        i.logged_error(before, &["fmi2ExitInitializationMode"]),
+                                        || "refused silently".into(),
+                                    ),
+                                    s => {
+                                        c.errs.push(format!("fmi2ExitInitializationMode gave {s}"))
+                                    }
+                                }
+                            }
+                            c.result(i.recovers());
+                        });
+                    }
                 }
             }
         }

@@ -20,14 +20,16 @@
 //! face), instantiation arguments, and logging. The logger is the test kit's FMI 3 logger.
 #![cfg(all(target_arch = "x86_64", target_os = "linux"))]
 
-use std::ffi::CString;
+use std::ffi::{CStr, CString};
 use std::ptr::{null, null_mut};
 
 use astsmc_fmu::fmi::fmi3_variables::Layout3;
 use astsmc_fmu::fmi::model::{Causality, VarType};
 use astsmc_testkit::cases::{Case, Cases};
 use astsmc_testkit::inst3::{ERROR, Inst3, OK};
-use astsmc_testkit::matrix::{per_model, state_afterwards};
+use astsmc_testkit::matrix::{
+    FromState, assert_told_apart, per_model, state_afterwards, state_note,
+};
 use astsmc_testkit::{Api, Api3, ModelEntry, Recorder, Sink, dist3::SYMBOLS3, layout3, logger3};
 use fmi_sys::fmi3::*;
 
@@ -427,29 +429,27 @@ fn call(i: &mut Inst3, m: &ModelEntry, f: &str, s: St) -> (fmi3Status, Vec<Strin
                     }
                     return (ERROR, notes);
                 };
+                let mut checked = |st: fmi3Status, got| {
+                    if st == OK {
+                        notes.extend(state_note(got, &bytes));
+                    }
+                    st
+                };
                 match f {
                     "fmi3SetFMUState" => i.set_state(p),
                     "fmi3FreeFMUState" => i.free_state(p),
                     "fmi3SerializedFMUStateSize" => {
                         let (st, n) = i.serialized_size(p);
-                        if st == OK && n != bytes.len() {
-                            notes.push(format!("size {n} != {}", bytes.len()));
-                        }
-                        st
+                        checked(st, FromState::Size(n))
                     }
                     "fmi3SerializeFMUState" => {
                         let (st, b) = i.serialize(p, bytes.len());
-                        if st == OK && b != bytes {
-                            notes.push("serializing twice gave different bytes".into());
-                        }
-                        st
+                        checked(st, FromState::Bytes(b))
                     }
                     _ => {
                         let (st, q) = i.deserialize(&bytes);
-                        if st == OK && i.state_bytes(q).as_ref() != Some(&bytes) {
-                            notes.push("deserialized state serializes differently".into());
-                        }
-                        st
+                        let again = if st == OK { i.state_bytes(q) } else { None };
+                        checked(st, FromState::Deserialized(again))
                     }
                 }
             }
@@ -612,11 +612,7 @@ fn all_75_functions_are_exported_under_the_standard_names() {
 
 #[test]
 fn every_function_in_every_state_follows_the_standard() {
-    for (a, &sa) in IDENTIFIABLE.iter().enumerate() {
-        for &sb in &IDENTIFIABLE[a + 1..] {
-            assert_ne!(signature(sa), signature(sb), "{sa:?} and {sb:?} look alike");
-        }
-    }
+    assert_told_apart(&IDENTIFIABLE, signature);
     per_model("fmi3-state-matrix", load, |cases, m, api| {
         for f in functions() {
             cases.case(format!("{} start: {f} on NULL", m.identifier), |c| {
@@ -679,18 +675,11 @@ fn every_function_in_every_state_follows_the_standard() {
                             || format!("an error was logged: {:?}", recs.last()),
                         );
                     }
-                    let Some(want_state) = next_state(f, s, want, r.event_mode()) else {
-                        c.expect(i.c.is_null(), || "instance not freed".into());
-                        return;
-                    };
+                    let after = (next_state(f, s, want, r.event_mode()), i.c.is_null());
                     drop(i);
-                    let make = || {
-                        let mut i = reach(&api, m, r)?;
-                        call(&mut i, m, f, s);
-                        Ok(i)
-                    };
                     // Wherever it is, fmi3Reset makes it usable again.
-                    state_afterwards(c, want_state, &make, identify, |c, mut i| {
+                    let sequence = (|| reach(&api, m, r), |i: &mut _| drop(call(i, m, f, s)));
+                    state_afterwards(c, after, sequence, identify, |c, mut i| {
                         c.status(i.reset(), OK, "fmi3Reset");
                         c.status(i.enter_init(0.0, None), OK, "enter after reset");
                         c.status(i.exit_init(), OK, "exit after reset");
@@ -1405,25 +1394,7 @@ fn instantiation_arguments_are_checked() {
         );
         cases.case(format!("{id}: a NULL logMessage is never called"), |c| {
             // SAFETY: valid strings, no logger: errors must then not be logged at all.
-            let p = unsafe {
-                (api.instantiate_cs)(
-                    c"x".as_ptr(),
-                    c"{not-ours}".as_ptr(),
-                    null(),
-                    false,
-                    true,
-                    false,
-                    false,
-                    null(),
-                    0,
-                    null_mut(),
-                    None,
-                    None,
-                )
-            };
-            c.expect(p.is_null(), || "not NULL".into());
-            // SAFETY: as above, a good token: the instance works without a logger.
-            let p = unsafe {
+            let no_logger = |token: &CStr| unsafe {
                 (api.instantiate_cs)(
                     c"x".as_ptr(),
                     token.as_ptr(),
@@ -1439,6 +1410,10 @@ fn instantiation_arguments_are_checked() {
                     None,
                 )
             };
+            let p = no_logger(c"{not-ours}");
+            c.expect(p.is_null(), || "not NULL".into());
+            // A good token: the instance works without a logger.
+            let p = no_logger(&token);
             c.expect(!p.is_null(), || "NULL".into());
             // SAFETY: a live instance; an error path that would log.
             unsafe {
