@@ -69,28 +69,14 @@ fn guids_are_distinct_and_names_unique() {
 fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
     for m in &MODELS {
         for v in m.variables() {
-            assert!(
-                !v.description.is_empty(),
-                "{}: {} has no description",
-                m.identifier,
-                v.name
-            );
+            let who = format!("{}: {}", m.identifier, v.name);
+            assert!(!v.description.is_empty(), "{who} has no description");
             match v.causality {
                 Causality::Input | Causality::Parameter => {
-                    assert!(
-                        v.start.is_some(),
-                        "{}: {} has no start",
-                        m.identifier,
-                        v.name
-                    )
+                    assert!(v.start.is_some(), "{who} has no start")
                 }
                 Causality::Output | Causality::Local => {
-                    assert!(
-                        v.start.is_none(),
-                        "{}: {} is calculated",
-                        m.identifier,
-                        v.name
-                    )
+                    assert!(v.start.is_none(), "{who} is calculated")
                 }
             }
         }
