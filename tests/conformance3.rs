@@ -1434,6 +1434,13 @@ fn instantiation_arguments_are_checked() {
 fn logging_follows_logging_on_and_the_categories() {
     per_model("fmi3-logging", load, |cases, m, api| {
         let id = m.identifier;
+        // An instance with logging on that asks for one category, and how that must end.
+        let logging_on = |c: &mut Case, name, (category, want): (&CStr, _)| {
+            let mut i = Inst3::new(&api, m.guid(), name, false, true).unwrap();
+            let what = format!("set {category:?}");
+            c.status(i.set_debug_logging(true, &[category]), want, &what);
+            i
+        };
         cases.case(
             format!("{id}: with logging off only errors are logged"),
             |c| {
@@ -1450,12 +1457,7 @@ fn logging_follows_logging_on_and_the_categories() {
         cases.case(
             format!("{id}: logCalls logs every call with its arguments"),
             |c| {
-                let mut i = Inst3::new(&api, m.guid(), "chatty", false, true).unwrap();
-                c.status(
-                    i.set_debug_logging(true, &[c"logCalls"]),
-                    OK,
-                    "set logCalls",
-                );
+                let mut i = logging_on(c, "chatty", (c"logCalls", OK));
                 i.enter_init(0.0, None);
                 i.exit_init();
                 i.step(0.0, H);
@@ -1474,12 +1476,7 @@ fn logging_follows_logging_on_and_the_categories() {
         cases.case(
             format!("{id}: an unknown category is refused with the declared ones"),
             |c| {
-                let mut i = Inst3::new(&api, m.guid(), "x", false, true).unwrap();
-                c.status(
-                    i.set_debug_logging(true, &[c"logNonsense"]),
-                    ERROR,
-                    "unknown category",
-                );
+                let i = logging_on(c, "x", (c"logNonsense", ERROR));
                 c.expect(i.last_message().contains("logStatusError"), || {
                     i.last_message()
                 });
