@@ -838,14 +838,14 @@ fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) 
             }
             st
         }
+        // One-element arrays, a count of one each (the first real output or real variable).
         F::GetDirectionalDerivative => {
-            let unknown = real_outputs(m);
-            let known = first_of(is_real);
-            let dv = [1.0];
-            let mut out = [0.0];
+            let (unknown, known) = (real_outputs(m), first_of(is_real));
+            let (dv, mut out) = ([1.0], [0.0]);
+            let f = i.api.get_directional_derivative;
             // SAFETY: one-element arrays for counts of one.
             unsafe {
-                (i.api.get_directional_derivative)(
+                f(
                     i.c,
                     unknown.as_ptr(),
                     1,
@@ -857,28 +857,16 @@ fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) 
             }
         }
         F::SetRealInputDerivatives => {
-            let vrs = first_of(is_real);
-            let order = [1];
-            let v = [0.0];
+            let (vrs, order, v) = (first_of(is_real), [1], [0.0]);
+            let f = i.api.set_real_input_derivatives;
             // SAFETY: one-element arrays for a count of one.
-            unsafe {
-                (i.api.set_real_input_derivatives)(i.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_ptr())
-            }
+            unsafe { f(i.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_ptr()) }
         }
         F::GetRealOutputDerivatives => {
-            let vrs = real_outputs(m);
-            let order = [1];
-            let mut v = [0.0];
+            let (vrs, order, mut v) = (real_outputs(m), [1], [0.0]);
+            let f = i.api.get_real_output_derivatives;
             // SAFETY: one-element arrays for a count of one.
-            unsafe {
-                (i.api.get_real_output_derivatives)(
-                    i.c,
-                    vrs.as_ptr(),
-                    1,
-                    order.as_ptr(),
-                    v.as_mut_ptr(),
-                )
-            }
+            unsafe { f(i.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr()) }
         }
         F::DoStep => i.step(H),
         // SAFETY: live instance.
@@ -1170,22 +1158,42 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
             &[],
             |i| unsafe { (i.api.set_debug_logging)(i.c, 1, 0, null()) }
         );
-        type Get<T> = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut T) -> fmi2Status;
-        type Set<T> =
-            unsafe extern "C" fn(fmi2Component, *const u32, usize, *const T) -> fmi2Status;
-        /// `call(instance, vr, nvr, value_is_null)`: a getter or setter with a valid value
-        /// array unless `value_is_null`.
-        type Access<'a> = &'a dyn Fn(fmi2Component, *const u32, usize, bool) -> fmi2Status;
-        /// The three cases of one getter or setter in `r`: vr NULL and value NULL (nvr = 1,
-        /// refused naming the argument), both NULL with nvr = 0 (nothing to read: OK).
-        fn vr_value_cases(
+        /// A getter or a setter of values of type `T`.
+        enum Access<T> {
+            Get(unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut T) -> fmi2Status),
+            Set(unsafe extern "C" fn(fmi2Component, *const u32, usize, *const T) -> fmi2Status),
+        }
+        use Access::{Get, Set};
+        /// The three cases of one getter (after a step) or setter (when instantiated) on `vr`
+        /// with a value `x`: vr NULL and value NULL (nvr = 1, refused naming the argument),
+        /// both NULL with nvr = 0 (nothing to read: OK).
+        fn vr_value_cases<T: Copy>(
             cases: &mut Cases,
-            (api, m, r): (&Api, &ModelEntry, Reach),
-            name: &str,
+            (api, m): (&Api, &ModelEntry),
+            (name, f): (&str, Access<T>),
             vr: &[u32],
-            call: Access,
+            x: T,
         ) {
             let id = m.identifier;
+            let r = match f {
+                Get(_) => Reach::StepComplete,
+                Set(_) => Reach::Instantiated,
+            };
+            let call = |c, vrs, n, no_value: bool| {
+                let mut slot = [x];
+                let (out, value) = match no_value {
+                    true => (null_mut(), null()),
+                    false => (slot.as_mut_ptr(), slot.as_ptr()),
+                };
+                // SAFETY: value valid for one element or NULL, vrs valid for n or NULL, as
+                // the case is about.
+                unsafe {
+                    match f {
+                        Get(g) => g(c, vrs, n, out),
+                        Set(s) => s(c, vrs, n, value),
+                    }
+                }
+            };
             for (what, vrs, n, no_value, want, words) in [
                 (
                     "vr=NULL, nvr=1",
@@ -1210,68 +1218,26 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
                 });
             }
         }
-        fn get_cases<T: Copy>(
-            cases: &mut Cases,
-            api: &Api,
-            m: &ModelEntry,
-            name: &str,
-            g: Get<T>,
-            vr: &[u32],
-            zero: T,
-        ) {
-            let sc = (api, m, Reach::StepComplete);
-            vr_value_cases(cases, sc, name, vr, &|c, vrs, n, no_value| {
-                let mut out = [zero];
-                let value = if no_value {
-                    null_mut()
-                } else {
-                    out.as_mut_ptr()
-                };
-                // SAFETY: value valid for one element or NULL, vrs valid for n or NULL, as
-                // the case is about.
-                unsafe { g(c, vrs, n, value) }
-            });
-        }
-        fn set_cases<T: Copy>(
-            cases: &mut Cases,
-            api: &Api,
-            m: &ModelEntry,
-            name: &str,
-            s: Set<T>,
-            vr: &[u32],
-            zero: T,
-        ) {
-            let ins = (api, m, Reach::Instantiated);
-            vr_value_cases(cases, ins, name, vr, &|c, vrs, n, no_value| {
-                let val = [zero];
-                let value = if no_value { null() } else { val.as_ptr() };
-                // SAFETY: as for the getters.
-                unsafe { s(c, vrs, n, value) }
-            });
-        }
-        get_cases(cases, &api, m, "fmi2GetReal", api.get_real, &vr, 0.0);
-        get_cases(cases, &api, m, "fmi2GetInteger", api.get_integer, &vr, 0);
-        get_cases(cases, &api, m, "fmi2GetBoolean", api.get_boolean, &vr, 0);
-        get_cases(cases, &api, m, "fmi2GetString", api.get_string, &vr, null());
-        let param = settable_before(m, is_real);
-        let pv = [param[0]];
-        set_cases(
+        let at = (&api, m);
+        vr_value_cases(cases, at, ("fmi2GetReal", Get(api.get_real)), &vr, 0.0);
+        vr_value_cases(cases, at, ("fmi2GetInteger", Get(api.get_integer)), &vr, 0);
+        vr_value_cases(cases, at, ("fmi2GetBoolean", Get(api.get_boolean)), &vr, 0);
+        vr_value_cases(
             cases,
-            &api,
-            m,
-            "fmi2SetReal",
-            api.set_real,
-            &pv,
-            start_of(m, pv[0]),
+            at,
+            ("fmi2GetString", Get(api.get_string)),
+            &vr,
+            null(),
         );
-        set_cases(cases, &api, m, "fmi2SetInteger", api.set_integer, &pv, 0);
-        set_cases(cases, &api, m, "fmi2SetBoolean", api.set_boolean, &pv, 0);
-        set_cases(
+        let pv = [settable_before(m, is_real)[0]];
+        let x = start_of(m, pv[0]);
+        vr_value_cases(cases, at, ("fmi2SetReal", Set(api.set_real)), &pv, x);
+        vr_value_cases(cases, at, ("fmi2SetInteger", Set(api.set_integer)), &pv, 0);
+        vr_value_cases(cases, at, ("fmi2SetBoolean", Set(api.set_boolean)), &pv, 0);
+        vr_value_cases(
             cases,
-            &api,
-            m,
-            "fmi2SetString",
-            api.set_string,
+            at,
+            ("fmi2SetString", Set(api.set_string)),
             &pv,
             c"x".as_ptr(),
         );
