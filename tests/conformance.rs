@@ -491,60 +491,40 @@ fn c_name(f: F) -> &'static str {
 /// FMI 2.0.4 section 4.2.4, "state machine of calling sequence from master to slave" (the
 /// Co-Simulation table): the states in which each function may be called. Written from the
 /// standard, not from the layer.
-fn allowed_in(f: F) -> &'static [St] {
-    const LIVE_NOT_IN_PROGRESS: &[St] = &[
-        Instantiated,
-        InitMode,
-        StepComplete,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-    ];
-    const GETTERS: &[St] = &[
-        InitMode,
-        StepComplete,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-    ];
-    const SETTERS: &[St] = &[Instantiated, InitMode, StepComplete];
+fn allowed_in(f: F) -> Vec<St> {
+    // Where the standard's row is mostly marked: every state but those listed.
+    let all_but = |except: &[St]| ALL_ST.into_iter().filter(|s| !except.contains(s)).collect();
+    let live_not_in_progress = || all_but(&[Start, StepInProgress, Fatal]);
+    let getters = || all_but(&[Start, Instantiated, StepInProgress, Fatal]);
+    let setters = || vec![Instantiated, InitMode, StepComplete];
     match f {
-        F::GetTypesPlatform | F::GetVersion => &ALL_ST,
-        F::SetDebugLogging => &[
-            Instantiated,
-            InitMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-        ],
-        F::Instantiate => &[Start],
-        F::FreeInstance | F::Reset => LIVE_NOT_IN_PROGRESS,
-        F::SetupExperiment | F::EnterInit => &[Instantiated],
-        F::ExitInit => &[InitMode],
-        F::Terminate => &[StepComplete, StepFailed],
-        F::GetReal | F::GetInteger | F::GetBoolean | F::GetString => GETTERS,
-        F::SetReal | F::SetInteger | F::SetBoolean | F::SetString => SETTERS,
+        F::GetTypesPlatform | F::GetVersion => ALL_ST.to_vec(),
+        F::SetDebugLogging => all_but(&[Start, Fatal]),
+        F::Instantiate => vec![Start],
+        F::FreeInstance | F::Reset => live_not_in_progress(),
+        F::SetupExperiment | F::EnterInit => vec![Instantiated],
+        F::ExitInit => vec![InitMode],
+        F::Terminate => vec![StepComplete, StepFailed],
+        F::GetReal | F::GetInteger | F::GetBoolean | F::GetString => getters(),
+        F::SetReal | F::SetInteger | F::SetBoolean | F::SetString => setters(),
         F::GetFmuState
         | F::SetFmuState
         | F::FreeFmuState
         | F::SerializedSize
         | F::Serialize
-        | F::DeSerialize => LIVE_NOT_IN_PROGRESS,
-        F::GetDirectionalDerivative => GETTERS,
-        F::SetRealInputDerivatives => SETTERS,
-        F::GetRealOutputDerivatives => &[StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        F::DoStep => &[StepComplete],
-        F::CancelStep => &[StepInProgress],
+        | F::DeSerialize => live_not_in_progress(),
+        F::GetDirectionalDerivative => getters(),
+        F::SetRealInputDerivatives => setters(),
+        F::GetRealOutputDerivatives => {
+            vec![StepComplete, StepFailed, StepCanceled, Terminated, Error]
+        }
+        F::DoStep => vec![StepComplete],
+        F::CancelStep => vec![StepInProgress],
         F::GetStatus
         | F::GetRealStatus
         | F::GetIntegerStatus
         | F::GetBooleanStatus
-        | F::GetStringStatus => &[StepComplete, StepInProgress, StepFailed, Terminated],
+        | F::GetStringStatus => vec![StepComplete, StepInProgress, StepFailed, Terminated],
     }
 }
 
