@@ -1202,25 +1202,15 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
         vr_value_cases(cases, at, ("fmi2GetReal", Get(api.get_real)), &vr, 0.0);
         vr_value_cases(cases, at, ("fmi2GetInteger", Get(api.get_integer)), &vr, 0);
         vr_value_cases(cases, at, ("fmi2GetBoolean", Get(api.get_boolean)), &vr, 0);
-        vr_value_cases(
-            cases,
-            at,
-            ("fmi2GetString", Get(api.get_string)),
-            &vr,
-            null(),
-        );
+        let nul: fmi2String = null();
+        vr_value_cases(cases, at, ("fmi2GetString", Get(api.get_string)), &vr, nul);
         let pv = [settable_before(m, is_real)[0]];
         let x = start_of(m, pv[0]);
         vr_value_cases(cases, at, ("fmi2SetReal", Set(api.set_real)), &pv, x);
         vr_value_cases(cases, at, ("fmi2SetInteger", Set(api.set_integer)), &pv, 0);
         vr_value_cases(cases, at, ("fmi2SetBoolean", Set(api.set_boolean)), &pv, 0);
-        vr_value_cases(
-            cases,
-            at,
-            ("fmi2SetString", Set(api.set_string)),
-            &pv,
-            c"x".as_ptr(),
-        );
+        let text = c"x".as_ptr();
+        vr_value_cases(cases, at, ("fmi2SetString", Set(api.set_string)), &pv, text);
 
         case!(
             "GetFMUstate FMUstate=NULL",
