@@ -414,95 +414,74 @@ fn start_of(m: &ModelEntry, vr: u32) -> f64 {
 
 // ----- the standard's table --------------------------------------------------------------
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum St {
-    Start,
-    Instantiated,
-    InitMode,
-    StepComplete,
-    StepInProgress,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-    Fatal,
+/// A field-less enum and the array of all its variants in declaration order, written once.
+macro_rules! enum_with_all {
+    ($(#[$doc:meta])* $name:ident, $all:ident: [$($(#[$vdoc:meta])* $v:ident),* $(,)?]) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        enum $name {
+            $($(#[$vdoc])* $v),*
+        }
+        const $all: [$name; [$(stringify!($v)),*].len()] = [$($name::$v),*];
+    };
+}
+
+enum_with_all! {
+    /// The states of the standard's state machine.
+    St, ALL_ST: [
+        Start,
+        Instantiated,
+        InitMode,
+        StepComplete,
+        StepInProgress,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+        Fatal,
+    ]
 }
 use St::*;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum F {
-    GetTypesPlatform,
-    GetVersion,
-    SetDebugLogging,
-    Instantiate,
-    FreeInstance,
-    SetupExperiment,
-    EnterInit,
-    ExitInit,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFmuState,
-    SetFmuState,
-    FreeFmuState,
-    SerializedSize,
-    Serialize,
-    DeSerialize,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
+enum_with_all! {
+    /// The 34 functions of FMI 2.0 Co-Simulation, in the order of `SYMBOLS`.
+    F, ALL_F: [
+        GetTypesPlatform,
+        GetVersion,
+        SetDebugLogging,
+        Instantiate,
+        FreeInstance,
+        SetupExperiment,
+        EnterInit,
+        ExitInit,
+        Terminate,
+        Reset,
+        GetReal,
+        GetInteger,
+        GetBoolean,
+        GetString,
+        SetReal,
+        SetInteger,
+        SetBoolean,
+        SetString,
+        GetFmuState,
+        SetFmuState,
+        FreeFmuState,
+        SerializedSize,
+        Serialize,
+        DeSerialize,
+        GetDirectionalDerivative,
+        SetRealInputDerivatives,
+        GetRealOutputDerivatives,
+        DoStep,
+        CancelStep,
+        GetStatus,
+        GetRealStatus,
+        GetIntegerStatus,
+        GetBooleanStatus,
+        GetStringStatus,
+    ]
 }
-
-const ALL_F: [F; 34] = [
-    F::GetTypesPlatform,
-    F::GetVersion,
-    F::SetDebugLogging,
-    F::Instantiate,
-    F::FreeInstance,
-    F::SetupExperiment,
-    F::EnterInit,
-    F::ExitInit,
-    F::Terminate,
-    F::Reset,
-    F::GetReal,
-    F::GetInteger,
-    F::GetBoolean,
-    F::GetString,
-    F::SetReal,
-    F::SetInteger,
-    F::SetBoolean,
-    F::SetString,
-    F::GetFmuState,
-    F::SetFmuState,
-    F::FreeFmuState,
-    F::SerializedSize,
-    F::Serialize,
-    F::DeSerialize,
-    F::GetDirectionalDerivative,
-    F::SetRealInputDerivatives,
-    F::GetRealOutputDerivatives,
-    F::DoStep,
-    F::CancelStep,
-    F::GetStatus,
-    F::GetRealStatus,
-    F::GetIntegerStatus,
-    F::GetBooleanStatus,
-    F::GetStringStatus,
-];
 
 /// The C name; `SYMBOLS` (loaded) is in the same order.
 fn c_name(f: F) -> &'static str {
@@ -512,71 +491,40 @@ fn c_name(f: F) -> &'static str {
 /// FMI 2.0.4 section 4.2.4, "state machine of calling sequence from master to slave" (the
 /// Co-Simulation table): the states in which each function may be called. Written from the
 /// standard, not from the layer.
-fn allowed_in(f: F) -> &'static [St] {
-    const LIVE_NOT_IN_PROGRESS: &[St] = &[
-        Instantiated,
-        InitMode,
-        StepComplete,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-    ];
-    const GETTERS: &[St] = &[
-        InitMode,
-        StepComplete,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-    ];
-    const SETTERS: &[St] = &[Instantiated, InitMode, StepComplete];
+fn allowed_in(f: F) -> Vec<St> {
+    // Where the standard's row is mostly marked: every state but those listed.
+    let all_but = |except: &[St]| ALL_ST.into_iter().filter(|s| !except.contains(s)).collect();
+    let live_not_in_progress = || all_but(&[Start, StepInProgress, Fatal]);
+    let getters = || all_but(&[Start, Instantiated, StepInProgress, Fatal]);
+    let setters = || vec![Instantiated, InitMode, StepComplete];
     match f {
-        F::GetTypesPlatform | F::GetVersion => &[
-            Start,
-            Instantiated,
-            InitMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-            Fatal,
-        ],
-        F::SetDebugLogging => &[
-            Instantiated,
-            InitMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-        ],
-        F::Instantiate => &[Start],
-        F::FreeInstance | F::Reset => LIVE_NOT_IN_PROGRESS,
-        F::SetupExperiment | F::EnterInit => &[Instantiated],
-        F::ExitInit => &[InitMode],
-        F::Terminate => &[StepComplete, StepFailed],
-        F::GetReal | F::GetInteger | F::GetBoolean | F::GetString => GETTERS,
-        F::SetReal | F::SetInteger | F::SetBoolean | F::SetString => SETTERS,
+        F::GetTypesPlatform | F::GetVersion => ALL_ST.to_vec(),
+        F::SetDebugLogging => all_but(&[Start, Fatal]),
+        F::Instantiate => vec![Start],
+        F::FreeInstance | F::Reset => live_not_in_progress(),
+        F::SetupExperiment | F::EnterInit => vec![Instantiated],
+        F::ExitInit => vec![InitMode],
+        F::Terminate => vec![StepComplete, StepFailed],
+        F::GetReal | F::GetInteger | F::GetBoolean | F::GetString => getters(),
+        F::SetReal | F::SetInteger | F::SetBoolean | F::SetString => setters(),
         F::GetFmuState
         | F::SetFmuState
         | F::FreeFmuState
         | F::SerializedSize
         | F::Serialize
-        | F::DeSerialize => LIVE_NOT_IN_PROGRESS,
-        F::GetDirectionalDerivative => GETTERS,
-        F::SetRealInputDerivatives => SETTERS,
-        F::GetRealOutputDerivatives => &[StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        F::DoStep => &[StepComplete],
-        F::CancelStep => &[StepInProgress],
+        | F::DeSerialize => live_not_in_progress(),
+        F::GetDirectionalDerivative => getters(),
+        F::SetRealInputDerivatives => setters(),
+        F::GetRealOutputDerivatives => {
+            vec![StepComplete, StepFailed, StepCanceled, Terminated, Error]
+        }
+        F::DoStep => vec![StepComplete],
+        F::CancelStep => vec![StepInProgress],
         F::GetStatus
         | F::GetRealStatus
         | F::GetIntegerStatus
         | F::GetBooleanStatus
-        | F::GetStringStatus => &[StepComplete, StepInProgress, StepFailed, Terminated],
+        | F::GetStringStatus => vec![StepComplete, StepInProgress, StepFailed, Terminated],
     }
 }
 
@@ -616,27 +564,19 @@ fn next_state(f: F, s: St, status: fmi2Status) -> Option<St> {
     })
 }
 
-/// Reachable states, with how the instance is driven there.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Reach {
-    Instantiated,
-    InitMode,
-    StepComplete,
-    Terminated,
-    /// fmi2Error from an illegal call in the instantiated state.
-    ErrorFromInstantiated,
-    /// fmi2Error from an unknown value reference after a step.
-    ErrorFromStepComplete,
+enum_with_all! {
+    /// Reachable states, with how the instance is driven there.
+    Reach, REACHABLE: [
+        Instantiated,
+        InitMode,
+        StepComplete,
+        Terminated,
+        /// fmi2Error from an illegal call in the instantiated state.
+        ErrorFromInstantiated,
+        /// fmi2Error from an unknown value reference after a step.
+        ErrorFromStepComplete,
+    ]
 }
-
-const REACHABLE: [Reach; 6] = [
-    Reach::Instantiated,
-    Reach::InitMode,
-    Reach::StepComplete,
-    Reach::Terminated,
-    Reach::ErrorFromInstantiated,
-    Reach::ErrorFromStepComplete,
-];
 
 impl Reach {
     fn state(self) -> St {
@@ -736,6 +676,9 @@ fn identify<'a>(make: &dyn Fn() -> Result<Inst<'a>, String>) -> Result<St, Strin
 // ----- cases (the test kit's) -------------------------------------------------------------
 
 use astsmc_testkit::cases::{Case, Cases};
+use astsmc_testkit::matrix::{
+    FromState, assert_told_apart, per_model, state_afterwards, state_note,
+};
 
 fn models() -> &'static [ModelEntry] {
     assert!(!astsmc_testkit::models().is_empty());
@@ -847,29 +790,27 @@ fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) 
                 return (WRONG, notes);
             };
             let before = i.n_recs();
+            let mut checked = |st: fmi2Status, got| {
+                if st == OK {
+                    notes.extend(state_note(got, &bytes));
+                }
+                st
+            };
             let st = match f {
                 F::SetFmuState => i.set_state(p),
                 F::FreeFmuState => i.free_state(p),
                 F::SerializedSize => {
                     let (st, n) = i.serialized_size(p);
-                    if st == OK && n != bytes.len() {
-                        notes.push(format!("size {n} != {}", bytes.len()));
-                    }
-                    st
+                    checked(st, FromState::Size(n))
                 }
                 F::Serialize => {
                     let (st, b) = i.serialize(p, bytes.len());
-                    if st == OK && b != bytes {
-                        notes.push("serializing twice gave different bytes".into());
-                    }
-                    st
+                    checked(st, FromState::Bytes(b))
                 }
                 _ => {
                     let (st, q) = i.deserialize(&bytes);
-                    if st == OK && i.state_bytes(q).as_ref() != Some(&bytes) {
-                        notes.push("deserialized state serializes differently".into());
-                    }
-                    st
+                    let again = if st == OK { i.state_bytes(q) } else { None };
+                    checked(st, FromState::Deserialized(again))
                 }
             };
             if i.n_recs() < before {
@@ -877,14 +818,14 @@ fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) 
             }
             st
         }
+        // One-element arrays, a count of one each (the first real output or real variable).
         F::GetDirectionalDerivative => {
-            let unknown = real_outputs(m);
-            let known = first_of(is_real);
-            let dv = [1.0];
-            let mut out = [0.0];
+            let (unknown, known) = (real_outputs(m), first_of(is_real));
+            let (dv, mut out) = ([1.0], [0.0]);
+            let f = i.api.get_directional_derivative;
             // SAFETY: one-element arrays for counts of one.
             unsafe {
-                (i.api.get_directional_derivative)(
+                f(
                     i.c,
                     unknown.as_ptr(),
                     1,
@@ -896,28 +837,16 @@ fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) 
             }
         }
         F::SetRealInputDerivatives => {
-            let vrs = first_of(is_real);
-            let order = [1];
-            let v = [0.0];
+            let (vrs, order, v) = (first_of(is_real), [1], [0.0]);
+            let f = i.api.set_real_input_derivatives;
             // SAFETY: one-element arrays for a count of one.
-            unsafe {
-                (i.api.set_real_input_derivatives)(i.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_ptr())
-            }
+            unsafe { f(i.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_ptr()) }
         }
         F::GetRealOutputDerivatives => {
-            let vrs = real_outputs(m);
-            let order = [1];
-            let mut v = [0.0];
+            let (vrs, order, mut v) = (real_outputs(m), [1], [0.0]);
+            let f = i.api.get_real_output_derivatives;
             // SAFETY: one-element arrays for a count of one.
-            unsafe {
-                (i.api.get_real_output_derivatives)(
-                    i.c,
-                    vrs.as_ptr(),
-                    1,
-                    order.as_ptr(),
-                    v.as_mut_ptr(),
-                )
-            }
+            unsafe { f(i.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr()) }
         }
         F::DoStep => i.step(H),
         // SAFETY: live instance.
@@ -996,15 +925,9 @@ fn all_34_functions_are_exported_under_the_standard_names() {
 
 #[test]
 fn every_function_in_every_state_follows_the_standard_table() {
-    let mut cases = Cases::new("state-matrix");
     // A test of the test: the probes tell every identifiable state apart.
-    for (a, &sa) in IDENTIFIABLE.iter().enumerate() {
-        for &sb in &IDENTIFIABLE[a + 1..] {
-            assert_ne!(signature(sa), signature(sb), "{sa:?} and {sb:?} look alike");
-        }
-    }
-    for m in models() {
-        let api = load(m);
+    assert_told_apart(&IDENTIFIABLE, signature);
+    per_model("state-matrix", load, |cases, m, api| {
         // The start state: no instance. Every function taking one is refused for NULL.
         for f in ALL_F {
             if matches!(f, F::GetTypesPlatform | F::GetVersion | F::Instantiate) {
@@ -1057,32 +980,17 @@ fn every_function_in_every_state_follows_the_standard_table() {
                     }
                     c.result(i.log_is_well_formed());
                     // The state afterwards, from fresh copies of the same sequence.
-                    let Some(want_state) = next_state(f, s, want) else {
-                        c.expect(i.c.is_null(), || "instance not freed".into());
-                        return;
-                    };
+                    let after = (next_state(f, s, want), i.c.is_null());
                     drop(i);
-                    let make = || {
-                        let mut i = reach(&api, m, r)?;
-                        call(&mut i, m, f, s);
-                        Ok(i)
-                    };
-                    match identify(&make) {
-                        Ok(st) => c.expect(st == want_state, || {
-                            format!("afterwards in {st:?}, the standard says {want_state:?}")
-                        }),
-                        Err(e) => c.errs.push(e),
-                    }
                     // Wherever it is, fmi2Reset (allowed in every live state) makes it usable.
-                    match make() {
-                        Ok(mut i) => c.result(i.recovers()),
-                        Err(e) => c.errs.push(e),
-                    }
+                    let sequence = (|| reach(&api, m, r), |i: &mut _| drop(call(i, m, f, s)));
+                    state_afterwards(c, after, sequence, identify, |c, mut i| {
+                        c.result(i.recovers())
+                    });
                 });
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 /// Calls `f` with a NULL instance and otherwise harmless arguments.
@@ -1191,9 +1099,7 @@ fn refused(
 
 #[test]
 fn null_pointers_are_refused_for_every_pointer_argument() {
-    let mut cases = Cases::new("null-pointers");
-    for m in models() {
-        let api = load(m);
+    per_model("null-pointers", load, |cases, m, api| {
         let id = m.identifier;
         let any_real = vrs_where(m, |d| is_real(d.ty))[0];
         let vr = [any_real];
@@ -1232,159 +1138,79 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
             &[],
             |i| unsafe { (i.api.set_debug_logging)(i.c, 1, 0, null()) }
         );
-        type Get<T> = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut T) -> fmi2Status;
-        type Set<T> =
-            unsafe extern "C" fn(fmi2Component, *const u32, usize, *const T) -> fmi2Status;
-        fn get_cases<T: Copy>(
+        /// A getter or a setter of values of type `T`.
+        enum Access<T> {
+            Get(unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut T) -> fmi2Status),
+            Set(unsafe extern "C" fn(fmi2Component, *const u32, usize, *const T) -> fmi2Status),
+        }
+        use Access::{Get, Set};
+        /// The three cases of one getter (after a step) or setter (when instantiated) on `vr`
+        /// with a value `x`: vr NULL and value NULL (nvr = 1, refused naming the argument),
+        /// both NULL with nvr = 0 (nothing to read: OK).
+        fn vr_value_cases<T: Copy>(
             cases: &mut Cases,
-            api: &Api,
-            m: &ModelEntry,
-            name: &str,
-            g: Get<T>,
+            (api, m): (&Api, &ModelEntry),
+            (name, f): (&str, Access<T>),
             vr: &[u32],
-            zero: T,
+            x: T,
         ) {
             let id = m.identifier;
-            let mut out = [zero];
-            cases.case(format!("{id}: {name} vr=NULL, nvr=1"), |c| {
-                // SAFETY: value valid for one element; vr is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::StepComplete,
+            let r = match f {
+                Get(_) => Reach::StepComplete,
+                Set(_) => Reach::Instantiated,
+            };
+            let call = |c, vrs, n, no_value: bool| {
+                let mut slot = [x];
+                let (out, value) = match no_value {
+                    true => (null_mut(), null()),
+                    false => (slot.as_mut_ptr(), slot.as_ptr()),
+                };
+                // SAFETY: value valid for one element or NULL, vrs valid for n or NULL, as
+                // the case is about.
+                unsafe {
+                    match f {
+                        Get(g) => g(c, vrs, n, out),
+                        Set(s) => s(c, vrs, n, value),
+                    }
+                }
+            };
+            for (what, vrs, n, no_value, want, words) in [
+                (
+                    "vr=NULL, nvr=1",
+                    null(),
+                    1,
+                    false,
                     ERROR,
-                    &[name, "vr[]"],
-                    |i| unsafe { g(i.c, null(), 1, out.as_mut_ptr()) },
-                )
-            });
-            cases.case(format!("{id}: {name} value=NULL, nvr=1"), |c| {
-                // SAFETY: vr valid for one element; value is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &[name, "value[]"],
-                    |i| unsafe { g(i.c, vr.as_ptr(), 1, null_mut()) },
-                )
-            });
-            cases.case(format!("{id}: {name} vr=value=NULL, nvr=0"), |c| {
-                // SAFETY: nothing is read or written for nvr = 0.
-                refused(c, api, m, Reach::StepComplete, OK, &[], |i| unsafe {
-                    g(i.c, null(), 0, null_mut())
-                })
-            });
-        }
-        fn set_cases<T: Copy>(
-            cases: &mut Cases,
-            api: &Api,
-            m: &ModelEntry,
-            name: &str,
-            s: Set<T>,
-            vr: &[u32],
-            zero: T,
-        ) {
-            let id = m.identifier;
-            let val = [zero];
-            cases.case(format!("{id}: {name} vr=NULL, nvr=1"), |c| {
-                // SAFETY: value valid for one element; vr is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::Instantiated,
-                    ERROR,
-                    &[name, "vr[]"],
-                    |i| unsafe { s(i.c, null(), 1, val.as_ptr()) },
-                )
-            });
-            cases.case(format!("{id}: {name} value=NULL, nvr=1"), |c| {
-                // SAFETY: vr valid for one element; value is the NULL under test.
-                refused(
-                    c,
-                    api,
-                    m,
-                    Reach::Instantiated,
+                    &[name, "vr[]"][..],
+                ),
+                (
+                    "value=NULL, nvr=1",
+                    vr.as_ptr(),
+                    1,
+                    true,
                     ERROR,
                     &[name, "value[]"],
-                    |i| unsafe { s(i.c, vr.as_ptr(), 1, null()) },
-                )
-            });
-            cases.case(format!("{id}: {name} vr=value=NULL, nvr=0"), |c| {
-                // SAFETY: nothing is read for nvr = 0.
-                refused(c, api, m, Reach::Instantiated, OK, &[], |i| unsafe {
-                    s(i.c, null(), 0, null())
-                })
-            });
+                ),
+                ("vr=value=NULL, nvr=0", null(), 0, true, OK, &[]),
+            ] {
+                cases.case(format!("{id}: {name} {what}"), |c| {
+                    refused(c, api, m, r, want, words, |i| call(i.c, vrs, n, no_value))
+                });
+            }
         }
-        get_cases(&mut cases, &api, m, "fmi2GetReal", api.get_real, &vr, 0.0);
-        get_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2GetInteger",
-            api.get_integer,
-            &vr,
-            0,
-        );
-        get_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2GetBoolean",
-            api.get_boolean,
-            &vr,
-            0,
-        );
-        get_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2GetString",
-            api.get_string,
-            &vr,
-            null(),
-        );
-        let param = settable_before(m, is_real);
-        let pv = [param[0]];
-        set_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2SetReal",
-            api.set_real,
-            &pv,
-            start_of(m, pv[0]),
-        );
-        set_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2SetInteger",
-            api.set_integer,
-            &pv,
-            0,
-        );
-        set_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2SetBoolean",
-            api.set_boolean,
-            &pv,
-            0,
-        );
-        set_cases(
-            &mut cases,
-            &api,
-            m,
-            "fmi2SetString",
-            api.set_string,
-            &pv,
-            c"x".as_ptr(),
-        );
+        let at = (&api, m);
+        vr_value_cases(cases, at, ("fmi2GetReal", Get(api.get_real)), &vr, 0.0);
+        vr_value_cases(cases, at, ("fmi2GetInteger", Get(api.get_integer)), &vr, 0);
+        vr_value_cases(cases, at, ("fmi2GetBoolean", Get(api.get_boolean)), &vr, 0);
+        let nul: fmi2String = null();
+        vr_value_cases(cases, at, ("fmi2GetString", Get(api.get_string)), &vr, nul);
+        let pv = [settable_before(m, is_real)[0]];
+        let x = start_of(m, pv[0]);
+        vr_value_cases(cases, at, ("fmi2SetReal", Set(api.set_real)), &pv, x);
+        vr_value_cases(cases, at, ("fmi2SetInteger", Set(api.set_integer)), &pv, 0);
+        vr_value_cases(cases, at, ("fmi2SetBoolean", Set(api.set_boolean)), &pv, 0);
+        let text = c"x".as_ptr();
+        vr_value_cases(cases, at, ("fmi2SetString", Set(api.set_string)), &pv, text);
 
         case!(
             "GetFMUstate FMUstate=NULL",
@@ -1565,17 +1391,44 @@ fn null_pointers_are_refused_for_every_pointer_argument() {
             &["fmi2SetFMUstate"],
             |i| unsafe { (i.api.set_fmu_state)(i.c, i.c) }
         );
-    }
-    cases.finish();
+    });
 }
 
 // ----- value references and values ------------------------------------------------------
 
+/// The C name without its `fmi2` prefix (`GetReal`), as the cases are named.
+fn short_name(f: F) -> &'static str {
+    c_name(f).trim_start_matches("fmi2")
+}
+
+/// Where a getter or setter of values is called in these cases: setters in the instantiated
+/// state (every kind of variable settable), getters after a step.
+fn access_state(f: F) -> Reach {
+    match f {
+        F::SetReal | F::SetInteger | F::SetBoolean | F::SetString => Reach::Instantiated,
+        _ => Reach::StepComplete,
+    }
+}
+
+/// `f`, a getter or setter of values, on `vrs` (a setter with one value each); its status.
+fn access(i: &mut Inst, f: F, vrs: &[u32]) -> fmi2Status {
+    let n = vrs.len();
+    match f {
+        F::GetReal => i.get_real(vrs).0,
+        F::GetInteger => i.get_integer(vrs).0,
+        F::GetBoolean => i.get_boolean(vrs).0,
+        F::GetString => i.get_string(vrs),
+        F::SetReal => i.set_real(vrs, &vec![1.0; n]),
+        F::SetInteger => i.set_integer(vrs, &vec![1; n]),
+        F::SetBoolean => i.set_boolean(vrs, &vec![1; n]),
+        F::SetString => i.set_string(vrs),
+        _ => unreachable!("{f:?} is not a getter or setter of values"),
+    }
+}
+
 #[test]
 fn value_references_types_and_causalities_are_checked() {
-    let mut cases = Cases::new("value-references");
-    for m in models() {
-        let api = load(m);
+    per_model("value-references", load, |cases, m, api| {
         let id = m.identifier;
         let n = m.variables().len() as u32;
         let param = settable_before(m, is_real)[0];
@@ -1583,61 +1436,19 @@ fn value_references_types_and_causalities_are_checked() {
         for bad in [n, n + 1, 1000, u32::MAX] {
             let word = format!("unknown value reference {bad}");
             let w = word.as_str();
-            cases.case(format!("{id}: GetReal vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetReal", w],
-                    |i| i.get_real(&[bad]).0,
-                )
-            });
-            cases.case(format!("{id}: GetInteger vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetInteger", w],
-                    |i| i.get_integer(&[bad]).0,
-                )
-            });
-            cases.case(format!("{id}: GetBoolean vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetBoolean", w],
-                    |i| i.get_boolean(&[bad]).0,
-                )
-            });
-            cases.case(format!("{id}: GetString vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetString", w],
-                    |i| i.get_string(&[bad]),
-                )
-            });
-            cases.case(format!("{id}: SetString vr={bad}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::Instantiated,
-                    ERROR,
-                    &["fmi2SetString", w],
-                    |i| i.set_string(&[bad]),
-                )
-            });
+            for f in [
+                F::GetReal,
+                F::GetInteger,
+                F::GetBoolean,
+                F::GetString,
+                F::SetString,
+            ] {
+                cases.case(format!("{id}: {} vr={bad}", short_name(f)), |c| {
+                    refused(c, &api, m, access_state(f), ERROR, &[c_name(f), w], |i| {
+                        access(i, f, &[bad])
+                    })
+                });
+            }
             for (what, call) in [("SetReal", 0), ("SetInteger", 1), ("SetBoolean", 2)] {
                 cases.case(
                     format!("{id}: {what} [{pname}, {bad}] stores nothing"),
@@ -1672,78 +1483,30 @@ fn value_references_types_and_causalities_are_checked() {
             F::SetBoolean,
             F::SetString,
         ] {
-            let r = if matches!(f, F::SetReal | F::SetInteger | F::SetBoolean | F::SetString) {
-                Reach::Instantiated
-            } else {
-                Reach::StepComplete
-            };
             cases.case(format!("{id}: {} nvr=0", c_name(f)), |c| {
-                refused(c, &api, m, r, OK, &[], |i| match f {
-                    F::GetReal => i.get_real(&[]).0,
-                    F::GetInteger => i.get_integer(&[]).0,
-                    F::GetBoolean => i.get_boolean(&[]).0,
-                    F::GetString => i.get_string(&[]),
-                    F::SetReal => i.set_real(&[], &[]),
-                    F::SetInteger => i.set_integer(&[], &[]),
-                    F::SetBoolean => i.set_boolean(&[], &[]),
-                    _ => i.set_string(&[]),
-                })
+                refused(c, &api, m, access_state(f), OK, &[], |i| access(i, f, &[]))
             });
         }
         // Type mismatches: every variable through every getter of another type.
         for (vr, d) in m.variables().iter().enumerate() {
             let vr = vr as u32;
             let nm = d.name.as_str();
-            if !is_real(d.ty) {
-                cases.case(format!("{id}: GetReal on {nm}"), |c| {
-                    refused(
-                        c,
-                        &api,
-                        m,
-                        Reach::StepComplete,
-                        ERROR,
-                        &["fmi2GetReal", nm],
-                        |i| i.get_real(&[vr]).0,
-                    )
-                });
+            let string = |_: VarType| false;
+            for (f, of_its_type) in [
+                (F::GetReal, is_real as fn(VarType) -> bool),
+                (F::GetInteger, is_int),
+                (F::GetBoolean, is_bool),
+                (F::GetString, string),
+            ] {
+                if !of_its_type(d.ty) {
+                    cases.case(format!("{id}: {} on {nm}", short_name(f)), |c| {
+                        let words = [c_name(f), nm];
+                        refused(c, &api, m, Reach::StepComplete, ERROR, &words, |i| {
+                            access(i, f, &[vr])
+                        })
+                    });
+                }
             }
-            if !is_int(d.ty) {
-                cases.case(format!("{id}: GetInteger on {nm}"), |c| {
-                    refused(
-                        c,
-                        &api,
-                        m,
-                        Reach::StepComplete,
-                        ERROR,
-                        &["fmi2GetInteger", nm],
-                        |i| i.get_integer(&[vr]).0,
-                    )
-                });
-            }
-            if !is_bool(d.ty) {
-                cases.case(format!("{id}: GetBoolean on {nm}"), |c| {
-                    refused(
-                        c,
-                        &api,
-                        m,
-                        Reach::StepComplete,
-                        ERROR,
-                        &["fmi2GetBoolean", nm],
-                        |i| i.get_boolean(&[vr]).0,
-                    )
-                });
-            }
-            cases.case(format!("{id}: GetString on {nm}"), |c| {
-                refused(
-                    c,
-                    &api,
-                    m,
-                    Reach::StepComplete,
-                    ERROR,
-                    &["fmi2GetString", nm],
-                    |i| i.get_string(&[vr]),
-                )
-            });
             // Every variable read twice in one call gives the same value twice.
             if is_real(d.ty) {
                 cases.case(format!("{id}: GetReal [{nm}, {nm}]"), |c| {
@@ -1837,8 +1600,7 @@ fn value_references_types_and_causalities_are_checked() {
                 });
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 fn x_start(d: &astsmc_fmu::fmi::model::ScalarVariable) -> f64 {
@@ -1877,9 +1639,7 @@ fn steps_are_finite_or_refused(c: &mut Case, i: &mut Inst, m: &ModelEntry, what:
 
 #[test]
 fn non_finite_values_are_refused_unchanged() {
-    let mut cases = Cases::new("non-finite-values");
-    for m in models() {
-        let api = load(m);
+    per_model("non-finite-values", load, |cases, m, api| {
         let id = m.identifier;
         for (r, vrs) in [
             (Reach::Instantiated, settable_before(m, is_real)),
@@ -1913,8 +1673,7 @@ fn non_finite_values_are_refused_unchanged() {
                 }
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 /// ±1e308 for every Real parameter and input: a declared min/max refuses it at fmi2SetReal;
@@ -1922,9 +1681,7 @@ fn non_finite_values_are_refused_unchanged() {
 /// a reason) or runs, in which case every fmi2OK must come with finite outputs.
 #[test]
 fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
-    let mut cases = Cases::new("huge-values");
-    for m in models() {
-        let api = load(m);
+    per_model("huge-values", load, |cases, m, api| {
         let id = m.identifier;
         // Each enumeration parameter at each of its items (the others at their start), so
         // that every profile / integrator / form is exercised.
@@ -1949,64 +1706,68 @@ fn huge_finite_values_never_give_non_finite_outputs_with_ok() {
                     c.status(i.set_integer(&[v], &[k]), OK, "select the enumeration item");
                 }
             };
-            for vr in settable_before(m, is_real) {
-                let d = &m.variables()[vr as usize];
-                for x in [1e308, -1e308] {
-                    let what = format!("{} = {x:e}{label}", d.name);
-                    cases.case(format!("{id}: {what} before initialization"), |c| {
-                        let mut i = at(&api, m, Reach::Instantiated);
-                        select(&i, c);
-                        let outside =
-                            d.min.is_some_and(|lo| x < lo) || d.max.is_some_and(|hi| x > hi);
-                        let before = i.n_recs();
-                        let s = i.set_real(&[vr], &[x]);
-                        if outside {
-                            c.status(s, ERROR, "SetReal outside [min, max]");
-                            c.expect(i.logged_error(before, &[&d.name, "outside"]), || {
-                                i.last_message()
-                            });
-                            return c.result(i.recovers());
-                        }
-                        c.status(s, OK, "SetReal");
-                        c.status(i.setup(None), OK, "setup");
-                        c.status(i.enter(), OK, "enter");
-                        let before = i.n_recs();
-                        match i.exit() {
-                            OK => steps_are_finite_or_refused(c, &mut i, m, &what),
-                            ERROR => c.expect(
-                                i.logged_error(before, &["fmi2ExitInitializationMode"]),
-                                || "refused silently".into(),
-                            ),
-                            s => c.errs.push(format!("fmi2ExitInitializationMode gave {s}")),
-                        }
-                        c.result(i.recovers());
-                    });
-                }
-            }
-            for vr in settable_in_step(m, is_real) {
-                let d = &m.variables()[vr as usize];
-                for x in [1e308, -1e308] {
-                    let what = format!("{} = {x:e}{label}", d.name);
-                    cases.case(format!("{id}: {what} between steps"), |c| {
-                        let mut i = at(&api, m, Reach::Instantiated);
-                        select(&i, c);
-                        for (w, s) in [
-                            ("setup", i.setup(None)),
-                            ("enter", i.enter()),
-                            ("exit", i.exit()),
-                        ] {
-                            c.status(s, OK, w);
-                        }
-                        c.status(i.step(H), OK, "first step");
-                        c.status(i.set_real(&[vr], &[x]), OK, "SetReal");
-                        steps_are_finite_or_refused(c, &mut i, m, &what);
-                        c.result(i.recovers());
-                    });
+            // The same values into what is settable before initialization, and into what is
+            // settable between steps.
+            for (between_steps, vrs) in [
+                (false, settable_before(m, is_real)),
+                (true, settable_in_step(m, is_real)),
+            ] {
+                for vr in vrs {
+                    let d = &m.variables()[vr as usize];
+                    for x in [1e308, -1e308] {
+                        let what = format!("{} = {x:e}{label}", d.name);
+                        let when = match between_steps {
+                            false => "before initialization",
+                            true => "between steps",
+                        };
+                        cases.case(format!("{id}: {what} {when}"), |c| {
+                            let mut i = at(&api, m, Reach::Instantiated);
+                            select(&i, c);
+                            if between_steps {
+                                for (w, s) in [
+                                    ("setup", i.setup(None)),
+                                    ("enter", i.enter()),
+                                    ("exit", i.exit()),
+                                ] {
+                                    c.status(s, OK, w);
+                                }
+                                c.status(i.step(H), OK, "first step");
+                                c.status(i.set_real(&[vr], &[x]), OK, "SetReal");
+                                steps_are_finite_or_refused(c, &mut i, m, &what);
+                            } else {
+                                let outside = d.min.is_some_and(|lo| x < lo)
+                                    || d.max.is_some_and(|hi| x > hi);
+                                let before = i.n_recs();
+                                let s = i.set_real(&[vr], &[x]);
+                                if outside {
+                                    c.status(s, ERROR, "SetReal outside [min, max]");
+                                    c.expect(i.logged_error(before, &[&d.name, "outside"]), || {
+                                        i.last_message()
+                                    });
+                                    return c.result(i.recovers());
+                                }
+                                c.status(s, OK, "SetReal");
+                                c.status(i.setup(None), OK, "setup");
+                                c.status(i.enter(), OK, "enter");
+                                let before = i.n_recs();
+                                match i.exit() {
+                                    OK => steps_are_finite_or_refused(c, &mut i, m, &what),
+                                    ERROR => c.expect(
+                                        i.logged_error(before, &["fmi2ExitInitializationMode"]),
+                                        || "refused silently".into(),
+                                    ),
+                                    s => {
+                                        c.errs.push(format!("fmi2ExitInitializationMode gave {s}"))
+                                    }
+                                }
+                            }
+                            c.result(i.recovers());
+                        });
+                    }
                 }
             }
         }
-    }
-    cases.finish();
+    });
 }
 
 // ----- stepping --------------------------------------------------------------------------
@@ -2139,9 +1900,7 @@ fn guarded_child() {
 
 #[test]
 fn step_sizes_and_communication_points_are_checked() {
-    let mut cases = Cases::new("steps");
-    for m in models() {
-        let api = load(m);
+    per_model("steps", load, |cases, m, api| {
         let id = m.identifier;
         let sc = Reach::StepComplete;
         for h in [
@@ -2254,8 +2013,7 @@ fn step_sizes_and_communication_points_are_checked() {
             }
             c.status(i.step(H), OK, "DoStep after the Discards");
         });
-    }
-    cases.finish();
+    });
 }
 
 // ----- FMU states ------------------------------------------------------------------------
@@ -2273,9 +2031,7 @@ fn with_checksum(mut body: Vec<u8>) -> Vec<u8> {
 
 #[test]
 fn fmu_states_are_checked_and_never_trusted() {
-    let mut cases = Cases::new("fmu-states");
-    for m in models() {
-        let api = load(m);
+    per_model("fmu-states", load, |cases, m, api| {
         let id = m.identifier;
         let sc = Reach::StepComplete;
         let good = {
@@ -2454,17 +2210,14 @@ fn fmu_states_are_checked_and_never_trusted() {
                 )
             });
         }
-    }
-    cases.finish();
+    });
 }
 
 // ----- instantiation ---------------------------------------------------------------------
 
 #[test]
 fn instantiation_arguments_are_checked() {
-    let mut cases = Cases::new("instantiate");
-    for m in models() {
-        let api = load(m);
+    per_model("instantiate", load, |cases, m, api| {
         let id = m.identifier;
         let guid = CString::new(m.guid()).unwrap();
         // Calls fmi2Instantiate with the given arguments; returns the component and the log.
@@ -2608,17 +2361,14 @@ fn instantiation_arguments_are_checked() {
                 }
             },
         );
-    }
-    cases.finish();
+    });
 }
 
 // ----- the logger and fmi2SetDebugLogging ------------------------------------------------
 
 #[test]
 fn logging_uses_percent_s_and_follows_the_categories() {
-    let mut cases = Cases::new("logging");
-    for m in models() {
-        let api = load(m);
+    per_model("logging", load, |cases, m, api| {
         let id = m.identifier;
         let calls_logged = |i: &Inst, from: usize| {
             i.recs()[from..]
@@ -2724,6 +2474,5 @@ fn logging_uses_percent_s_and_follows_the_categories() {
                 );
             },
         );
-    }
-    cases.finish();
+    });
 }
