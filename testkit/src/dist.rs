@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::traits::FmiImport;
 use fmi_sys::fmi2::*;
-use libloading::Library;
 
 /// The environment variable that points every test, bench and example at the FMUs of
 /// another build (the Python harness reads the same one).
@@ -69,44 +68,63 @@ impl<F: Copy> FnType for Option<F> {
     type F = F;
 }
 
-macro_rules! api {
-    ($($field:ident: $ty:ident = $name:literal,)*) => {
-        /// The 34 exports of one loaded copy of an FMU binary, each with the type the FMI 2.0
-        /// header declares (fmi-sys).
-        pub struct Api {
-            _lib: Library,
+/// Declares the table of a face's exports once: the struct of typed function pointers, the
+/// names it looks up and the loader, the same for FMI 2 ([`Api`]) and FMI 3
+/// ([`crate::dist3::Api3`]).
+macro_rules! exports {
+    (
+        $api:ident ($header:literal) from $import:ty, via $import_fn:path, $lib_fn:path;
+        $symbols:ident: $($field:ident: $ty:ident = $name:literal,)*
+    ) => {
+        #[doc = concat!("The exports of one loaded copy of an FMU binary, each with the type the \
+            FMI ", $header, " header declares (fmi-sys); [`", stringify!($symbols), "`] names them.")]
+        pub struct $api {
+            _lib: libloading::Library,
             /// The extracted archive the library was loaded from (removed on drop, after
             /// the library is unloaded).
-            _fmu: Option<Fmi2Import>,
-            $(pub $field: <$ty as FnType>::F,)*
+            pub fmu: Option<$import>,
+            $(pub $field: <$ty as $crate::dist::FnType>::F,)*
         }
 
         /// The names looked up, in the header's order.
-        pub const SYMBOLS: &[&str] = &[$($name),*];
+        pub const $symbols: &[&str] = &[$($name),*];
 
-        impl Api {
-            /// Loads the shared library at `path`; panics if it or one of the 34 is missing.
-            pub fn open(path: &Path) -> Api {
+        impl $api {
+            /// Loads the shared library at `path`; panics if it or one of the exports is
+            /// missing.
+            pub fn open(path: &std::path::Path) -> $api {
                 Self::load(None, path)
             }
 
-            fn load(fmu: Option<Fmi2Import>, path: &Path) -> Api {
+            /// Extracts the dist FMU `id` into a folder of its own and loads its binary;
+            /// panics (fails the test) if the FMU is missing. Each call loads another copy
+            /// under another file name.
+            pub fn from_dist(id: &str) -> $api {
+                let imp = $import_fn(id);
+                let so = $lib_fn(&imp, id);
+                Self::load(Some(imp), &so)
+            }
+
+            fn load(fmu: Option<$import>, path: &std::path::Path) -> $api {
                 // SAFETY: loading an FMU binary runs its initializers (Rust's own, for ours);
-                // each symbol is read with the exact type the FMI 2.0 header declares.
+                // each symbol is read with the exact type the face's header declares.
                 unsafe {
-                    let lib = Library::new(path)
+                    let lib = libloading::Library::new(path)
                         .unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()));
                     $(let $field = *lib
-                        .get::<<$ty as FnType>::F>(concat!($name, "\0").as_bytes())
+                        .get::<<$ty as $crate::dist::FnType>::F>(concat!($name, "\0").as_bytes())
                         .unwrap_or_else(|e| panic!("{} is not exported: {e}", $name));)*
-                    Api { _lib: lib, _fmu: fmu, $($field,)* }
+                    $api { _lib: lib, fmu, $($field,)* }
                 }
             }
         }
     };
 }
+pub(crate) use exports;
 
-api! {
+exports! {
+    Api ("2.0") from Fmi2Import, via import, shared_lib;
+    SYMBOLS:
     get_types_platform: fmi2GetTypesPlatformTYPE = "fmi2GetTypesPlatform",
     get_version: fmi2GetVersionTYPE = "fmi2GetVersion",
     set_debug_logging: fmi2SetDebugLoggingTYPE = "fmi2SetDebugLogging",
@@ -141,14 +159,4 @@ api! {
     get_integer_status: fmi2GetIntegerStatusTYPE = "fmi2GetIntegerStatus",
     get_boolean_status: fmi2GetBooleanStatusTYPE = "fmi2GetBooleanStatus",
     get_string_status: fmi2GetStringStatusTYPE = "fmi2GetStringStatus",
-}
-
-impl Api {
-    /// Extracts `<dist>/<id>.fmu` into a folder of its own and loads its binary; panics (fails
-    /// the test) if the FMU is missing. Each call loads another copy under another file name.
-    pub fn from_dist(id: &str) -> Api {
-        let imp = import(id);
-        let so = shared_lib(&imp, id);
-        Self::load(Some(imp), &so)
-    }
 }

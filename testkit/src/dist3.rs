@@ -6,9 +6,8 @@ use std::path::{Path, PathBuf};
 use fmi::fmi3::import::Fmi3Import;
 use fmi::traits::FmiImport;
 use fmi_sys::fmi3::*;
-use libloading::Library;
 
-use crate::dist::{FnType, fmu_path, import_any, shared_lib_of};
+use crate::dist::{exports, fmu_path, import_any, shared_lib_of};
 
 /// `<dist>/fmi3/<id>.fmu`; panics (fails the test) if it is missing.
 pub fn fmu3_path(id: &str) -> PathBuf {
@@ -36,44 +35,9 @@ pub fn resource_path3(imp: &Fmi3Import) -> String {
     format!("{}/", imp.archive_path().join("resources").display())
 }
 
-macro_rules! api3 {
-    ($($field:ident: $ty:ident = $name:literal,)*) => {
-        /// The 75 FMI 3 exports of one loaded copy of an FMU binary, each with the type the
-        /// FMI 3.0 header declares (fmi-sys).
-        pub struct Api3 {
-            _lib: Library,
-            /// The extracted archive the library was loaded from (removed on drop, after the
-            /// library is unloaded).
-            pub fmu: Option<Fmi3Import>,
-            $(pub $field: <$ty as FnType>::F,)*
-        }
-
-        /// The names looked up, in the header's order.
-        pub const SYMBOLS3: &[&str] = &[$($name),*];
-
-        impl Api3 {
-            /// Loads the shared library at `path`; panics if it or one of the 75 is missing.
-            pub fn open(path: &Path) -> Api3 {
-                Self::load(None, path)
-            }
-
-            fn load(fmu: Option<Fmi3Import>, path: &Path) -> Api3 {
-                // SAFETY: loading an FMU binary runs its initializers (Rust's own, for ours);
-                // each symbol is read with the exact type the FMI 3.0 header declares.
-                unsafe {
-                    let lib = Library::new(path)
-                        .unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()));
-                    $(let $field = *lib
-                        .get::<<$ty as FnType>::F>(concat!($name, "\0").as_bytes())
-                        .unwrap_or_else(|e| panic!("{} is not exported: {e}", $name));)*
-                    Api3 { _lib: lib, fmu, $($field,)* }
-                }
-            }
-        }
-    };
-}
-
-api3! {
+exports! {
+    Api3 ("3.0") from Fmi3Import, via import3, shared_lib3;
+    SYMBOLS3:
     get_version: fmi3GetVersionTYPE = "fmi3GetVersion",
     set_debug_logging: fmi3SetDebugLoggingTYPE = "fmi3SetDebugLogging",
     instantiate_me: fmi3InstantiateModelExchangeTYPE = "fmi3InstantiateModelExchange",
@@ -149,14 +113,4 @@ api3! {
     get_output_derivatives: fmi3GetOutputDerivativesTYPE = "fmi3GetOutputDerivatives",
     do_step: fmi3DoStepTYPE = "fmi3DoStep",
     activate_model_partition: fmi3ActivateModelPartitionTYPE = "fmi3ActivateModelPartition",
-}
-
-impl Api3 {
-    /// Extracts `<dist>/fmi3/<id>.fmu` into a folder of its own and loads its binary; panics
-    /// (fails the test) if the FMU is missing. Each call loads another copy.
-    pub fn from_dist(id: &str) -> Api3 {
-        let imp = import3(id);
-        let so = shared_lib3(&imp, id);
-        Self::load(Some(imp), &so)
-    }
 }
