@@ -131,23 +131,36 @@ unsafe extern "C" fn log_message3<R: Receiver>(
         eprintln!("astsmc_testkit: logMessage called with a foreign instanceEnvironment");
         return;
     }
-    let s = |p: *const c_char| {
-        // SAFETY: null, or a NUL-terminated string that lives for this call (the FMU's).
-        (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) })
-    };
-    let call = LogCall {
+    // SAFETY: the FMU's strings, null or NUL-terminated, live for this call.
+    let (category, message) = unsafe { (c_str(category), c_str(message)) };
+    sink.deliver(&LogCall {
         name: None,
         status,
-        category: s(category),
+        category,
         format: None,
-        message: s(message),
-    };
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        sink.receiver.receive(&call)
-    }));
-    if r.is_err() {
-        eprintln!("astsmc_testkit: a logger receiver panicked; aborting");
-        std::process::abort();
+        message,
+    });
+}
+
+/// `p` as a C string, or `None` if null.
+///
+/// # Safety
+/// `p` is null or a NUL-terminated string that outlives `'a`.
+unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a CStr> {
+    // SAFETY: as the caller promises.
+    (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) })
+}
+
+impl<R: Receiver> Sink<R> {
+    /// Hands one call to the receiver; a panic there aborts, as it may not unwind into the
+    /// FMU's C frames.
+    fn deliver(&self, call: &LogCall) {
+        let r =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.receiver.receive(call)));
+        if r.is_err() {
+            eprintln!("astsmc_testkit: a logger receiver panicked; aborting");
+            std::process::abort();
+        }
     }
 }
 
@@ -160,28 +173,21 @@ unsafe extern "C" fn receive<R: Receiver>(
     format: *const c_char,
     message: *const c_char,
 ) {
-    let s = |p: *const c_char| {
-        // SAFETY: null, or a NUL-terminated string that lives for this call (the FMU's
-        // arguments, or the C side's formatted buffer).
-        (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) })
-    };
     // SAFETY: the C side calls this only through the `receive` field of a live Sink<R>
-    // (magic checked), and `env` is that sink's address.
-    let sink = unsafe { &*(env as *const Sink<R>) };
-    let call = LogCall {
-        name: s(name),
-        status,
-        category: s(category),
-        format: s(format),
-        message: s(message),
+    // (magic checked), and `env` is that sink's address; each string is null or
+    // NUL-terminated and lives for this call (the FMU's arguments, or the C side's formatted
+    // buffer).
+    let (sink, call) = unsafe {
+        let call = LogCall {
+            name: c_str(name),
+            status,
+            category: c_str(category),
+            format: c_str(format),
+            message: c_str(message),
+        };
+        (&*(env as *const Sink<R>), call)
     };
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        sink.receiver.receive(&call)
-    }));
-    if r.is_err() {
-        eprintln!("astsmc_testkit: a logger receiver panicked; aborting");
-        std::process::abort();
-    }
+    sink.deliver(&call);
 }
 
 /// One logger call, as owned strings.
