@@ -11,42 +11,29 @@
 
 use std::ffi::CString;
 use std::path::Path;
-use std::ptr::null_mut;
 
 use astsmc_testkit::dist3::Api3;
 use astsmc_testkit::{Counter, Sink, logger3};
-use fmi_sys::fmi3::*;
+use memcheck::{fail, ok, refused, state_fns};
+
+mod memcheck;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if args.len() != 7 {
-        eprintln!(
-            "usage: valgrind_driver3 <Model.so> <token> <repeat> <vr,vr,...> <nValues> <clock vr | ->"
-        );
-        std::process::exit(2);
-    }
-    let repeat: usize = args[3].parse().expect("repeat");
-    let vrs: Vec<u32> = args[4]
-        .split(',')
-        .map(|v| v.parse().expect("value reference"))
-        .collect();
-    let n_values: usize = args[5].parse().expect("nValues");
-    let clock: Option<u32> = (args[6] != "-").then(|| args[6].parse().expect("clock vr"));
-    let api = Api3::open(Path::new(&args[1]));
+    let (args, [n_values, clock]) = memcheck::args(
+        "valgrind_driver3 <Model.so> <token> <repeat> <vr,vr,...> <nValues> <clock vr | ->",
+    );
+    let vrs = &args.vrs;
+    let n_values: usize = n_values.parse().expect("nValues");
+    let clock: Option<u32> = (clock != "-").then(|| clock.parse().expect("clock vr"));
+    let api = Api3::open(Path::new(&args.lib));
+    let st = state_fns!(api);
     let calls = Sink::new(Counter::default());
-    let token = CString::new(args[2].clone()).unwrap();
-    let ok = |what: &str, s: fmi3Status| {
-        if s > fmi3Status_fmi3Warning {
-            eprintln!("{what} gave status {s}");
-            std::process::exit(1);
-        }
-    };
     let h = 1e-3;
     let mut y = vec![0.0; n_values];
     let (mut ev, mut term, mut early, mut last) = (false, false, false, 0.0);
     let mut flags = [false; 5];
     let mut next = 0.0;
-    for r in 0..repeat {
+    for r in 0..args.repeat {
         let clocked = clock.filter(|_| r % 2 == 1);
         let name = CString::new(format!("valgrind3-{r}")).unwrap();
         // SAFETY (every call below): `c` is the live instance from
@@ -55,7 +42,7 @@ fn main() {
         unsafe {
             let c = (api.instantiate_cs)(
                 name.as_ptr(),
-                token.as_ptr(),
+                args.id.as_ptr(),
                 c"/tmp/".as_ptr(),
                 false,
                 true,
@@ -68,8 +55,7 @@ fn main() {
                 None,
             );
             if c.is_null() {
-                eprintln!("fmi3InstantiateCoSimulation gave NULL");
-                std::process::exit(1);
+                fail("fmi3InstantiateCoSimulation gave NULL");
             }
             ok(
                 "SetDebugLogging",
@@ -107,49 +93,24 @@ fn main() {
                         ),
                     }
                 }
-                let mut s: fmi3FMUState = null_mut();
-                ok("get state", (api.get_fmu_state)(c, &mut s));
-                ok("get state again (in place)", (api.get_fmu_state)(c, &mut s));
-                let mut size = 0usize;
-                ok("size", (api.serialized_size)(c, s, &mut size));
-                let mut buf = vec![0u8; size];
-                ok("serialize", (api.serialize)(c, s, buf.as_mut_ptr(), size));
-                let mut d: fmi3FMUState = null_mut();
-                ok(
-                    "deserialize",
-                    (api.deserialize)(c, buf.as_ptr(), size, &mut d),
-                );
-                ok(
-                    "deserialize in place",
-                    (api.deserialize)(c, buf.as_ptr(), size, &mut d),
-                );
-                ok("set state", (api.set_fmu_state)(c, d));
+                let (s, d, buf) = memcheck::round_trip(&st, c);
                 // Error paths: a wrong communication point, truncated bytes (each logs).
-                if (api.do_step)(
-                    c,
-                    t + 1.0,
-                    h,
-                    true,
-                    &mut ev,
-                    &mut term,
-                    &mut early,
-                    &mut last,
-                ) != fmi3Status_fmi3Error
-                {
-                    eprintln!("a wrong communication point was accepted");
-                    std::process::exit(1);
-                }
+                refused(
+                    "a wrong communication point was accepted",
+                    (api.do_step)(
+                        c,
+                        t + 1.0,
+                        h,
+                        true,
+                        &mut ev,
+                        &mut term,
+                        &mut early,
+                        &mut last,
+                    ),
+                );
                 // Restoring a state continues after the error.
-                ok("set state after the error", (api.set_fmu_state)(c, s));
-                ok("free state", (api.free_fmu_state)(c, &mut s));
-                ok("free state", (api.free_fmu_state)(c, &mut d));
-                ok("reset", (api.reset)(c));
-                let mut bad: fmi3FMUState = null_mut();
-                if (api.deserialize)(c, buf.as_ptr(), size / 2, &mut bad) != fmi3Status_fmi3Error {
-                    eprintln!("truncated bytes accepted");
-                    std::process::exit(1);
-                }
-                ok("reset", (api.reset)(c));
+                memcheck::restore_and_free(&st, c, "set state after the error", s, d);
+                memcheck::truncated_refused(&st, c, &buf);
                 if pass == 1 {
                     ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
                     ok("exit", (api.exit_init)(c));
@@ -159,13 +120,5 @@ fn main() {
             (api.free_instance)(c);
         }
     }
-    println!(
-        "valgrind_driver3: {repeat} runs of {}, {} logger calls",
-        args[1],
-        calls.count()
-    );
-    // The library stays loaded until the process ends, as in an importer: what its statics
-    // hold for the process (each model's GUID, computed once) is then reachable at exit, not
-    // lost by dlclose.
-    std::mem::forget(api);
+    memcheck::finish("valgrind_driver3", &args, calls.count(), api);
 }
