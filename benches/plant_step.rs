@@ -7,6 +7,7 @@
 use std::hint::black_box;
 
 use astsmc_fmu::plant::{Integrator, Plant, PlantParams};
+use astsmc_testkit::timing::restarting;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
 
@@ -95,24 +96,14 @@ fn bench(c: &mut Criterion) {
             0.0,
         )
         .unwrap();
-        let mut plant = start.clone();
-        let mut k = 0u64;
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                // Restart every 20 s of simulated time so the state stays in the range the
-                // accuracy table covers.
-                if k == 20_000 {
-                    plant = start.clone();
-                    k = 0;
-                }
-                let t = k as f64 * H;
-                let w = plant
-                    .step(black_box(t), H, torque(t), Vector2::zeros())
-                    .unwrap();
-                k += 1;
-                black_box(w)
-            })
+        // Restart every 20 s of simulated time so the state stays in the range the
+        // accuracy table covers.
+        let mut step = restarting(start, 20_000, H, |plant, t| {
+            plant
+                .step(black_box(t), H, torque(t), Vector2::zeros())
+                .unwrap()
         });
+        group.bench_function(name, |b| b.iter(&mut step));
     }
     group.finish();
 }

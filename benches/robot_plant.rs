@@ -12,6 +12,7 @@ use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
 use astsmc_fmu::plant::Integrator;
 use astsmc_fmu::plant::robot::{RobotPlant, RobotPlantParams, plant_chain, plant_defaults};
 use astsmc_fmu::robots::Builtin;
+use astsmc_testkit::timing::restarting;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::SVector;
 
@@ -89,24 +90,14 @@ fn bench_robot<const N: usize, const D: usize>(c: &mut Criterion, b: Builtin) {
     let mut group = c.benchmark_group(format!("robot_plant_step_1ms {}", b.name()));
     for (name, integ) in configs() {
         let (start, torque) = setup::<N, D>(b, integ);
-        let mut plant = start.clone();
-        let mut k = 0u64;
-        group.bench_function(name, |bch| {
-            bch.iter(|| {
-                // Restart every 2 s of simulated time so the state stays in the range the
-                // accuracy figures cover.
-                if k == 2000 {
-                    plant = start.clone();
-                    k = 0;
-                }
-                let t = k as f64 * H;
-                let w = plant
-                    .step(black_box(t), H, torque(t), SVector::zeros())
-                    .unwrap();
-                k += 1;
-                black_box(w)
-            })
+        // Restart every 2 s of simulated time so the state stays in the range the
+        // accuracy figures cover.
+        let mut step = restarting(start, 2000, H, |plant, t| {
+            plant
+                .step(black_box(t), H, torque(t), SVector::zeros())
+                .unwrap()
         });
+        group.bench_function(name, |bch| bch.iter(&mut step));
     }
     group.finish();
 }

@@ -36,3 +36,27 @@ pub fn cpu_iters<T>(iters: u64, mut f: impl FnMut() -> T) -> Duration {
     }
     cpu() - t0
 }
+
+/// A bench routine: one step per call of a simulation that restarts from a clone of `start`
+/// every `every` steps, so that a long benchmark stays in the range of states it was set up
+/// for. Call `k` since the last restart steps at time `k·h` with `step` and returns what it
+/// returns.
+pub fn restarting<S: Clone, W>(
+    start: S,
+    every: u64,
+    h: f64,
+    mut step: impl FnMut(&mut S, f64) -> W,
+) -> impl FnMut() -> W {
+    let mut sim = start.clone();
+    let mut k = 0u64;
+    move || {
+        if k == every {
+            sim = start.clone();
+            k = 0;
+        }
+        let t = k as f64 * h;
+        let w = step(&mut sim, t);
+        k += 1;
+        w
+    }
+}
