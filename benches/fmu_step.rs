@@ -50,7 +50,7 @@ use astsmc_fmu::plant::Plant;
 use astsmc_fmu::trajectory::Trajectory;
 use astsmc_testkit::stats::{median, min, quantile};
 use astsmc_testkit::timing::time_ns;
-use astsmc_testkit::{import, model, names, reals as vrs, shared_lib, vr_of};
+use astsmc_testkit::{float64s3, import, model, names, reals as vrs, shared_lib, vr_of};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi3::import::Fmi3Import;
@@ -142,9 +142,15 @@ fn feedthrough_fmu(shipped: &Fmi2Import, shipped_id: &str) -> (TempDir, PathBuf)
     std::fs::write(stage.join("modelDescription.xml"), xml).expect("modelDescription.xml");
     std::fs::write(stage.join("binaries/linux64/Feedthrough.so"), bin).expect("the binary");
     let fmu = dir.0.join("Feedthrough.fmu");
+    package(&stage, &fmu);
+    (dir, fmu)
+}
+
+/// Zips the folder `stage` into the FMU `fmu` with `fmu-meta package`.
+fn package(stage: &std::path::Path, fmu: &std::path::Path) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_fmu-meta"))
         .arg("package")
-        .args([&stage, &fmu])
+        .args([stage, fmu])
         .output()
         .expect("run fmu-meta package");
     assert!(
@@ -152,7 +158,6 @@ fn feedthrough_fmu(shipped: &Fmi2Import, shipped_id: &str) -> (TempDir, PathBuf)
         "fmu-meta package: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    (dir, fmu)
 }
 
 /// The FMI 3 `Feedthrough.fmu`, packaged as [`feedthrough_fmu`] packages the FMI 2 one.
@@ -164,16 +169,7 @@ fn feedthrough_fmu3(dir: &TempDir, bin: &std::path::Path) -> PathBuf {
     std::fs::write(stage.join("modelDescription.xml"), xml).expect("modelDescription.xml");
     std::fs::copy(bin, stage.join("binaries/x86_64-linux/Feedthrough.so")).expect("the binary");
     let fmu = dir.0.join("Feedthrough3.fmu");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fmu-meta"))
-        .arg("package")
-        .args([&stage, &fmu])
-        .output()
-        .expect("run fmu-meta package");
-    assert!(
-        out.status.success(),
-        "fmu-meta package: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    package(&stage, &fmu);
     fmu
 }
 
@@ -190,8 +186,6 @@ struct Fmu3Step {
     u: Vec<f64>,
     n_in: usize,
     y: Vec<f64>,
-    k: usize,
-    t: f64,
 }
 
 impl Fmu3Step {
@@ -218,8 +212,6 @@ impl Fmu3Step {
             u,
             n_in,
             y: vec![0.0; n_out],
-            k: 0,
-            t: 0.0,
         };
         s.init();
         s
@@ -236,48 +228,27 @@ impl Fmu3Step {
     }
 }
 
-impl Case for Fmu3Step {
-    fn left(&self) -> usize {
-        N - self.k
-    }
+impl Step for Fmu3Step {
     fn restart(&mut self) {
         self.inst.reset().expect("reset");
         self.init();
-        self.k = 0;
-        self.t = 0.0;
     }
-    fn run(&mut self, n: usize) {
+    fn step(&mut self, k: usize, t: f64) {
         let m = self.n_in;
         let (mut ev, mut term, mut early, mut last) = (false, false, false, 0.0);
-        for _ in 0..n {
-            if m > 0 {
-                let u = &self.u[self.k * m..(self.k + 1) * m];
-                self.inst.set_float64(&self.ins, u).expect("fmi3SetFloat64");
-            }
+        if m > 0 {
             self.inst
-                .do_step(self.t, H, true, &mut ev, &mut term, &mut early, &mut last)
-                .expect("fmi3DoStep");
-            self.inst
-                .get_float64(&self.outs, &mut self.y)
-                .expect("fmi3GetFloat64");
-            black_box(&self.y);
-            self.t += H;
-            self.k += 1;
+                .set_float64(&self.ins, row(&self.u, m, k))
+                .expect("fmi3SetFloat64");
         }
+        self.inst
+            .do_step(t, H, true, &mut ev, &mut term, &mut early, &mut last)
+            .expect("fmi3DoStep");
+        self.inst
+            .get_float64(&self.outs, &mut self.y)
+            .expect("fmi3GetFloat64");
+        black_box(&self.y);
     }
-}
-
-/// The FMI 3 Float64 variables of causality `c`: value references and number of values.
-fn float64s3(m: &astsmc_testkit::ModelEntry, c: Causality) -> (Vec<u32>, usize) {
-    let l = astsmc_testkit::layout3(m);
-    let v: Vec<_> = l
-        .with_causality(c)
-        .filter(|v| v.decl.ty == astsmc_fmu::fmi::model::VarType::Real)
-        .collect();
-    (
-        v.iter().map(|v| v.vr).collect(),
-        v.iter().map(|v| v.count).sum(),
-    )
 }
 
 /// One instance with the settings applied at each (re)start.
@@ -372,6 +343,47 @@ trait Case {
     fn run(&mut self, n: usize);
 }
 
+/// One step of a replay of the recorded run: step `k` (from 0) at time `t`.
+trait Step {
+    /// Back to the state of step 0.
+    fn restart(&mut self);
+    fn step(&mut self, k: usize, t: f64);
+}
+
+/// A [`Step`] replayed as a [`Case`]: where the replay is, `k` steps done at time `t`.
+struct Replay<S> {
+    s: S,
+    k: usize,
+    t: f64,
+}
+
+fn replay(s: impl Step + 'static) -> Box<dyn Case> {
+    Box::new(Replay { s, k: 0, t: 0.0 })
+}
+
+impl<S: Step> Case for Replay<S> {
+    fn left(&self) -> usize {
+        N - self.k
+    }
+    fn restart(&mut self) {
+        self.s.restart();
+        self.k = 0;
+        self.t = 0.0;
+    }
+    fn run(&mut self, n: usize) {
+        for _ in 0..n {
+            self.s.step(self.k, self.t);
+            self.t += H;
+            self.k += 1;
+        }
+    }
+}
+
+/// Step `k`'s row of a step-major table of `m` values per step.
+fn row(u: &[f64], m: usize, k: usize) -> &[f64] {
+    &u[k * m..(k + 1) * m]
+}
+
 /// (a) and (b): set inputs, step, get outputs, through the `fmi` crate and the C API.
 struct FmuStep {
     fmu: Fmu,
@@ -380,8 +392,6 @@ struct FmuStep {
     /// Input values, `ins.len()` per step.
     u: Vec<f64>,
     y: Vec<f64>,
-    k: usize,
-    t: f64,
 }
 
 impl FmuStep {
@@ -394,35 +404,24 @@ impl FmuStep {
             outs,
             u,
             y,
-            k: 0,
-            t: 0.0,
         }
     }
 }
 
-impl Case for FmuStep {
-    fn left(&self) -> usize {
-        N - self.k
-    }
+impl Step for FmuStep {
     fn restart(&mut self) {
         self.fmu.restart();
-        self.k = 0;
-        self.t = 0.0;
     }
-    fn run(&mut self, n: usize) {
+    fn step(&mut self, k: usize, t: f64) {
         let m = self.ins.len();
         let inst = &mut self.fmu.inst;
-        for _ in 0..n {
-            if m > 0 {
-                let u = &self.u[self.k * m..(self.k + 1) * m];
-                inst.set_real(&self.ins, u).expect("fmi2SetReal");
-            }
-            inst.do_step(self.t, H, true).expect("fmi2DoStep");
-            inst.get_real(&self.outs, &mut self.y).expect("fmi2GetReal");
-            black_box(&self.y);
-            self.t += H;
-            self.k += 1;
+        if m > 0 {
+            inst.set_real(&self.ins, row(&self.u, m, k))
+                .expect("fmi2SetReal");
         }
+        inst.do_step(t, H, true).expect("fmi2DoStep");
+        inst.get_real(&self.outs, &mut self.y).expect("fmi2GetReal");
+        black_box(&self.y);
     }
 }
 
@@ -430,26 +429,14 @@ impl Case for FmuStep {
 struct RustTrajectory {
     traj: Trajectory<2>,
     y: [f64; 6],
-    k: usize,
-    t: f64,
 }
 
-impl Case for RustTrajectory {
-    fn left(&self) -> usize {
-        N - self.k
-    }
-    fn restart(&mut self) {
-        self.k = 0;
-        self.t = 0.0;
-    }
-    fn run(&mut self, n: usize) {
-        for _ in 0..n {
-            self.t += H;
-            let r = self.traj.eval(black_box(self.t));
-            self.y = [r.q[0], r.q[1], r.dq[0], r.dq[1], r.ddq[0], r.ddq[1]];
-            black_box(&self.y);
-            self.k += 1;
-        }
+impl Step for RustTrajectory {
+    fn restart(&mut self) {}
+    fn step(&mut self, _: usize, t: f64) {
+        let r = self.traj.eval(black_box(t + H));
+        self.y = [r.q[0], r.q[1], r.dq[0], r.dq[1], r.ddq[0], r.ddq[1]];
+        black_box(&self.y);
     }
 }
 
@@ -460,8 +447,6 @@ struct RustPlant {
     plant: Plant,
     tau: Vec<Vector2<f64>>,
     y: [f64; 9],
-    k: usize,
-    t: f64,
 }
 
 impl RustPlant {
@@ -472,42 +457,31 @@ impl RustPlant {
             spec,
             tau: rec.rec.tau.iter().map(|t| Vector2::from(*t)).collect(),
             y: [0.0; 9],
-            k: 0,
-            t: 0.0,
         }
     }
 }
 
-impl Case for RustPlant {
-    fn left(&self) -> usize {
-        N - self.k
-    }
+impl Step for RustPlant {
     fn restart(&mut self) {
         self.plant = Plant::new(self.spec.plant, 0.0).unwrap();
-        self.k = 0;
-        self.t = 0.0;
     }
-    fn run(&mut self, n: usize) {
-        for _ in 0..n {
-            let p = &mut self.plant;
-            p.step(self.t, H, black_box(self.tau[self.k]), Vector2::zeros())
-                .expect("plant step");
-            let (q, dq, qt, dqt) = (p.q_measured(), p.dq_measured(), p.q_true(), p.dq_true());
-            self.y = [
-                q[0],
-                q[1],
-                dq[0],
-                dq[1],
-                qt[0],
-                qt[1],
-                dqt[0],
-                dqt[1],
-                p.energy(),
-            ];
-            black_box(&self.y);
-            self.t += H;
-            self.k += 1;
-        }
+    fn step(&mut self, k: usize, t: f64) {
+        let p = &mut self.plant;
+        p.step(t, H, black_box(self.tau[k]), Vector2::zeros())
+            .expect("plant step");
+        let (q, dq, qt, dqt) = (p.q_measured(), p.dq_measured(), p.q_true(), p.dq_true());
+        self.y = [
+            q[0],
+            q[1],
+            dq[0],
+            dq[1],
+            qt[0],
+            qt[1],
+            dqt[0],
+            dqt[1],
+            p.energy(),
+        ];
+        black_box(&self.y);
     }
 }
 
@@ -521,7 +495,6 @@ struct RustController {
     inputs: Vec<Inputs<2>>,
     again: bool,
     y: [f64; 16],
-    k: usize,
 }
 
 impl RustController {
@@ -533,50 +506,42 @@ impl RustController {
             inputs: (0..N).map(|k| rec.inputs(k)).collect(),
             again,
             y: [0.0; 16],
-            k: 0,
         }
     }
 }
 
-impl Case for RustController {
-    fn left(&self) -> usize {
-        N - self.k
-    }
+impl Step for RustController {
     fn restart(&mut self) {
         self.ctrl.reset();
-        self.k = 0;
     }
-    fn run(&mut self, n: usize) {
-        for _ in 0..n {
-            let inp = black_box(&self.inputs[self.k]);
-            inp.check_finite().expect("finite inputs");
-            let mut o = self.ctrl.output(inp);
-            self.ctrl.advance(&o, H).expect("advance");
-            if self.again {
-                o = self.ctrl.output(inp);
-            }
-            let x = self.ctrl.state();
-            self.y = [
-                o.tau[0],
-                o.tau[1],
-                o.tau_cmd[0],
-                o.tau_cmd[1],
-                o.e[0],
-                o.e[1],
-                o.s[0],
-                o.s[1],
-                x.l,
-                x.delta[0],
-                x.delta[1],
-                x.chi[0],
-                x.chi[1],
-                x.b_hat[0],
-                x.b_hat[1],
-                x.b_hat[2],
-            ];
-            black_box(&self.y);
-            self.k += 1;
+    fn step(&mut self, k: usize, _: f64) {
+        let inp = black_box(&self.inputs[k]);
+        inp.check_finite().expect("finite inputs");
+        let mut o = self.ctrl.output(inp);
+        self.ctrl.advance(&o, H).expect("advance");
+        if self.again {
+            o = self.ctrl.output(inp);
         }
+        let x = self.ctrl.state();
+        self.y = [
+            o.tau[0],
+            o.tau[1],
+            o.tau_cmd[0],
+            o.tau_cmd[1],
+            o.e[0],
+            o.e[1],
+            o.s[0],
+            o.s[1],
+            x.l,
+            x.delta[0],
+            x.delta[1],
+            x.chi[0],
+            x.chi[1],
+            x.b_hat[0],
+            x.b_hat[1],
+            x.b_hat[2],
+        ];
+        black_box(&self.y);
     }
 }
 
@@ -850,10 +815,7 @@ fn main() {
                 outs,
                 u,
             );
-            (
-                format!("(b) Feedthrough {nin} in / {nout} out"),
-                Box::new(c) as Box<dyn Case>,
-            )
+            (format!("(b) Feedthrough {nin} in / {nout} out"), replay(c))
         };
         let jt_outs = vrs(mt, Causality::Output);
         let arm_ins = vrs(mp, Causality::Input);
@@ -874,7 +836,7 @@ fn main() {
             &mut cases,
             (
                 "(a) JointTrajectory".into(),
-                Box::new(FmuStep::new(
+                replay(FmuStep::new(
                     Fmu::new(&imps[0], "JointTrajectory", vec![]),
                     vec![],
                     jt_outs.clone(),
@@ -887,11 +849,9 @@ fn main() {
             &mut cases,
             (
                 "(c) Trajectory::eval".into(),
-                Box::new(RustTrajectory {
+                replay(RustTrajectory {
                     traj: Trajectory::paper_5_2(),
                     y: [0.0; 6],
-                    k: 0,
-                    t: 0.0,
                 }),
             ),
         );
@@ -901,7 +861,7 @@ fn main() {
             &mut cases,
             (
                 "(a) TwoLinkArm".into(),
-                Box::new(FmuStep::new(
+                replay(FmuStep::new(
                     Fmu::new(&imps[2], "TwoLinkArm", vec![]),
                     arm_ins.clone(),
                     arm_outs.clone(),
@@ -917,7 +877,7 @@ fn main() {
             &mut cases,
             (
                 "(c) Plant::step + outputs".into(),
-                Box::new(RustPlant::new(rec0)),
+                replay(RustPlant::new(rec0)),
             ),
         );
         groups.push(("TwoLinkArm (rk4, 10 x 0.1 ms)".into(), a, b, c, None));
@@ -936,7 +896,7 @@ fn main() {
                 &mut cases,
                 (
                     format!("(a) SlidingModeController {}", law.name()),
-                    Box::new(FmuStep::new(
+                    replay(FmuStep::new(
                         Fmu::new(&imps[1], law.name(), vec![(law_vr, value)]),
                         smc_ins.clone(),
                         smc_outs.clone(),
@@ -948,14 +908,14 @@ fn main() {
                 &mut cases,
                 (
                     format!("(c) Controller {} output+advance", law.name()),
-                    Box::new(RustController::new(*law, rec, false)),
+                    replay(RustController::new(*law, rec, false)),
                 ),
             );
             let c2 = push(
                 &mut cases,
                 (
                     format!("(c') Controller {} + output at t+h", law.name()),
-                    Box::new(RustController::new(*law, rec, true)),
+                    replay(RustController::new(*law, rec, true)),
                 ),
             );
             groups.push((
@@ -1079,7 +1039,7 @@ fn main() {
             let u = rec.table(&names(mc, &smc_ins));
             cases.push((
                 format!("(a) SlidingModeController {} FMI 2", law.name()),
-                Box::new(FmuStep::new(
+                replay(FmuStep::new(
                     Fmu::new(&imps[1], law.name(), vec![(law2, value)]),
                     smc_ins.clone(),
                     smc_outs.clone(),
@@ -1088,7 +1048,7 @@ fn main() {
             ));
             cases.push((
                 format!("(e) SlidingModeController {} FMI 3", law.name()),
-                Box::new(Fmu3Step::new(
+                replay(Fmu3Step::new(
                     astsmc_testkit::import3("SlidingModeController"),
                     vec![(law3, i64::from(value))],
                     ins3.clone(),
@@ -1103,7 +1063,7 @@ fn main() {
         let ft_u: Vec<f64> = (0..N * 10).map(|i| (i % 97) as f64 * 1e-3).collect();
         cases.push((
             "(b) Feedthrough 10/10 FMI 2".into(),
-            Box::new(FmuStep::new(
+            replay(FmuStep::new(
                 Fmu::new(&ft, "ft2", vec![]),
                 vrs(mf, Causality::Input),
                 vrs(mf, Causality::Output),
@@ -1116,7 +1076,7 @@ fn main() {
         let (fo, fo_n) = float64s3(mf, Causality::Output);
         cases.push((
             "(b) Feedthrough 10/10 FMI 3".into(),
-            Box::new(Fmu3Step::new(ft3, vec![], fi, fo, fo_n, ft_u)),
+            replay(Fmu3Step::new(ft3, vec![], fi, fo, fo_n, ft_u)),
         ));
         pairs.push(("Feedthrough floor".into(), cases.len() - 2, cases.len() - 1));
         let lockstep: Vec<Vec<usize>> = pairs.iter().map(|(_, a, b)| vec![*a, *b]).collect();

@@ -127,6 +127,20 @@ pub fn layout3(m: &ModelEntry) -> Layout3 {
     Layout3::new(m.declarations).unwrap_or_else(|e| panic!("{}: {e}", m.identifier))
 }
 
+/// The FMI 3 Float64 variables of `m` of `causality`: their value references and their
+/// number of values (arrays count each element).
+pub fn float64s3(m: &ModelEntry, causality: Causality) -> (Vec<u32>, usize) {
+    let l = layout3(m);
+    let vars: Vec<_> = l
+        .with_causality(causality)
+        .filter(|v| v.decl.ty == VarType::Real)
+        .collect();
+    (
+        vars.iter().map(|v| v.vr).collect(),
+        vars.iter().map(|v| v.count).sum(),
+    )
+}
+
 /// The FMI 3 value reference of the variable called `name` (an array by its own name, `q`);
 /// panics if `m` has none.
 pub fn vr3_of(m: &ModelEntry, name: &str) -> u32 {
