@@ -57,25 +57,28 @@ fn spec(case: &str) -> Option<LoopSpec> {
 
 /// The record's signals as (harness column, value at step k).
 fn columns(r: &Record, k: usize) -> Vec<(String, f64)> {
+    // The two-valued signals, `name[1]` and `name[2]` in the harness.
+    let pairs: [(&str, &[[f64; 2]]); 13] = [
+        ("Plant.q_true", &r.q),
+        ("Plant.dq_true", &r.dq),
+        ("Plant.q", &r.q_meas),
+        ("Plant.dq", &r.dq_meas),
+        ("Trajectory.q_ref", &r.q_ref),
+        ("Trajectory.dq_ref", &r.dq_ref),
+        ("Trajectory.ddq_ref", &r.ddq_ref),
+        ("Controller.tau", &r.tau),
+        ("Controller.tau_cmd", &r.tau_cmd),
+        ("Controller.e", &r.e),
+        ("Controller.s", &r.s),
+        ("Controller.delta", &r.delta),
+        ("Controller.chi", &r.chi),
+    ];
     let mut c = vec![("time".to_string(), r.t[k])];
-    let mut pair = |name: &str, v: [f64; 2]| {
-        for (j, x) in v.iter().enumerate() {
+    for (name, v) in pairs {
+        for (j, x) in v[k].iter().enumerate() {
             c.push((format!("{name}[{}]", j + 1), *x));
         }
-    };
-    pair("Plant.q_true", r.q[k]);
-    pair("Plant.dq_true", r.dq[k]);
-    pair("Plant.q", r.q_meas[k]);
-    pair("Plant.dq", r.dq_meas[k]);
-    pair("Trajectory.q_ref", r.q_ref[k]);
-    pair("Trajectory.dq_ref", r.dq_ref[k]);
-    pair("Trajectory.ddq_ref", r.ddq_ref[k]);
-    pair("Controller.tau", r.tau[k]);
-    pair("Controller.tau_cmd", r.tau_cmd[k]);
-    pair("Controller.e", r.e[k]);
-    pair("Controller.s", r.s[k]);
-    pair("Controller.delta", r.delta[k]);
-    pair("Controller.chi", r.chi[k]);
+    }
     c.push(("Controller.L".to_string(), r.l[k]));
     c
 }
