@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Every test: builds and validates the FMUs, then formatting, clippy (-D warnings), the Rust
-# tests (unit, integration against the built FMUs), the Python lint, format and type checks
-# (ruff, mypy) and the Python tests (fmpy, SSP, harness).
+# Every test: builds and validates the FMUs, then formatting, clippy (-D warnings), the API
+# docs (-D warnings), the Rust tests (unit, integration against the built FMUs), the Python
+# lint, format and type checks (ruff, mypy) and the Python tests (fmpy, SSP, harness).
 # Fails on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -14,6 +14,8 @@ echo "==> cargo fmt --check"
 cargo fmt --all -- --check
 echo "==> cargo clippy --all-targets -- -D warnings"
 cargo clippy --quiet --all-targets -- -D warnings
+echo "==> cargo doc (-D warnings: no broken or ambiguous doc link)"
+RUSTDOCFLAGS="-D warnings" cargo doc --quiet --no-deps
 echo "==> cargo test"
 cargo test --quiet
 echo "==> ruff check, ruff format --check, mypy (the Python harness; pyproject.toml)"
@@ -23,7 +25,7 @@ echo "==> ruff check, ruff format --check, mypy (the Python harness; pyproject.t
 echo "==> pytest"
 "$VENV/bin/python" -m pytest -q tests/python
 
-# --- reliability (issue 6): memory check of every FMU, fuzz smoke run (30 s per target) ---
+# --- reliability: memory check of every FMU, fuzz smoke run (30 s per target) ---
 echo "==> valgrind memcheck"
 scripts/valgrind.sh
 echo "==> fuzz smoke run"

@@ -394,7 +394,7 @@ mod fmi3 {
         fmi3SetInt64, fmi3UpdateDiscreteStates,
     };
     use astsmc_fmu::fmi3InstantiateCoSimulation;
-    use astsmc_testkit::{layout3, vr3_of};
+    use astsmc_testkit::{float64s3, vr3_of};
     use fmi_sys::fmi3::*;
 
     const OK3: fmi3Status = fmi3Status_fmi3OK;
@@ -468,19 +468,6 @@ mod fmi3 {
         }
     }
 
-    /// The Float64 variables of `causality` (value references, number of values).
-    fn float64s(m: &ModelEntry, causality: Causality) -> (Vec<u32>, usize) {
-        let l = layout3(m);
-        let vars: Vec<_> = l
-            .with_causality(causality)
-            .filter(|v| v.decl.ty == astsmc_fmu::fmi::model::VarType::Real)
-            .collect();
-        (
-            vars.iter().map(|v| v.vr).collect(),
-            vars.iter().map(|v| v.count).sum(),
-        )
-    }
-
     /// `count_steps` through the FMI 3 functions; with `clock`, the sample at each step is
     /// taken by the clock in Event Mode before the step.
     pub fn count_steps3(
@@ -489,8 +476,8 @@ mod fmi3 {
         clock: Option<u32>,
         input: impl Fn(usize, f64) -> f64,
     ) -> Counts {
-        let (ins, n_in) = float64s(m, Causality::Input);
-        let (outs, n_out) = float64s(m, Causality::Output);
+        let (ins, n_in) = float64s3(m, Causality::Input);
+        let (outs, n_out) = float64s3(m, Causality::Output);
         let mut u = vec![0.0; n_in];
         let mut y = vec![0.0; n_out];
         let mut counts = Counts::default();

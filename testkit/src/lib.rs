@@ -6,7 +6,7 @@
 //!   crate, and loading a binary's 34 exports ([`dist::Api`]); [`dist3`], the same for the
 //!   FMI 3.0 FMUs of `dist/fmi3/` ([`dist3::Api3`], 75 exports), and [`inst3`], one instance
 //!   of such a binary driven call by call;
-//! - [`logger`]: an FMI logger that formats each message with the C library, and receivers
+//! - [`mod@logger`]: an FMI logger that formats each message with the C library, and receivers
 //!   that record or count the calls;
 //! - [`registry`]: the models and their value references (the one place the kit reads the
 //!   crate's model registry);

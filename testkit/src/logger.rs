@@ -83,7 +83,7 @@ impl<R: Receiver> Sink<R> {
         })
     }
 
-    /// The `componentEnvironment` to pass with [`logger`].
+    /// The `componentEnvironment` to pass with [`logger()`].
     pub fn env(&self) -> fmi2ComponentEnvironment {
         self as *const Sink<R> as *mut c_void
     }
