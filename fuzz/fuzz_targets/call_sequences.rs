@@ -19,10 +19,10 @@ use std::ffi::{CString, c_char};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
-use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::fmi::ffi::*;
+use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{Model, models, n_vrs, robot_model};
-use common::{Bytes, CATEGORIES, Handle, Pool, StateCalls, States, callbacks, value_refs};
+use common::{Bytes, CATEGORIES, Handle, Pool, States, callbacks, state_calls, value_refs};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
 
@@ -112,9 +112,7 @@ fn resources_for(t: &Target, bad_guid: bool) -> *const c_char {
     }
 }
 
-fuzz_target!(|data: &[u8]| {
-    one_input(data, TARGETS.get_or_init(targets))
-});
+fuzz_target!(|data: &[u8]| one_input(data, TARGETS.get_or_init(targets)));
 
 fn one_input(data: &[u8], targets: &[Target]) {
     let mut b = Bytes::new(data);
@@ -328,26 +326,13 @@ fn one_input(data: &[u8], targets: &[Target]) {
     }
 }
 
-/// The FMI 2 state functions, for [`States`].
-struct Fmi2States;
-
-impl StateCalls for Fmi2States {
-    fn get(c: Handle, s: &mut Handle) -> bool {
-        fmi2GetFMUstate(c, s) == fmi2Status_fmi2OK
-    }
-    fn set(c: Handle, s: Handle) {
-        fmi2SetFMUstate(c, s);
-    }
-    fn free(c: Handle, s: &mut Handle) -> bool {
-        fmi2FreeFMUstate(c, s) == fmi2Status_fmi2OK
-    }
-    fn size(c: Handle, s: Handle, size: &mut usize) -> bool {
-        fmi2SerializedFMUstateSize(c, s, size) == fmi2Status_fmi2OK
-    }
-    fn serialize(c: Handle, s: Handle, buf: &mut [u8], give: usize) {
-        fmi2SerializeFMUstate(c, s, buf.as_mut_ptr().cast(), give);
-    }
-    fn deserialize(c: Handle, buf: &[u8], d: &mut Handle) -> bool {
-        fmi2DeSerializeFMUstate(c, buf.as_ptr().cast(), buf.len(), d) == fmi2Status_fmi2OK
-    }
-}
+state_calls!(
+    Fmi2States,
+    fmi2Status_fmi2OK,
+    fmi2GetFMUstate,
+    fmi2SetFMUstate,
+    fmi2FreeFMUstate,
+    fmi2SerializedFMUstateSize,
+    fmi2SerializeFMUstate,
+    fmi2DeSerializeFMUstate
+);

@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 use astsmc_fmu::fmi::ffi3::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
 use astsmc_testkit::{models, n_vrs};
-use common::{Bytes, CATEGORIES, Handle, Pool, StateCalls, States, logger3_env, value_refs};
+use common::{Bytes, CATEGORIES, Handle, Pool, States, logger3_env, state_calls, value_refs};
 use fmi_sys::fmi3::*;
 use libfuzzer_sys::fuzz_target;
 
@@ -359,26 +359,13 @@ fn one_input(data: &[u8], tokens: &[CString]) {
     }
 }
 
-/// The FMI 3 state functions, for [`States`].
-struct Fmi3States;
-
-impl StateCalls for Fmi3States {
-    fn get(c: Handle, s: &mut Handle) -> bool {
-        fmi3GetFMUState(c, s) == OK
-    }
-    fn set(c: Handle, s: Handle) {
-        fmi3SetFMUState(c, s);
-    }
-    fn free(c: Handle, s: &mut Handle) -> bool {
-        fmi3FreeFMUState(c, s) == OK
-    }
-    fn size(c: Handle, s: Handle, size: &mut usize) -> bool {
-        fmi3SerializedFMUStateSize(c, s, size) == OK
-    }
-    fn serialize(c: Handle, s: Handle, buf: &mut [u8], give: usize) {
-        fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), give);
-    }
-    fn deserialize(c: Handle, buf: &[u8], d: &mut Handle) -> bool {
-        fmi3DeserializeFMUState(c, buf.as_ptr(), buf.len(), d) == OK
-    }
-}
+state_calls!(
+    Fmi3States,
+    OK,
+    fmi3GetFMUState,
+    fmi3SetFMUState,
+    fmi3FreeFMUState,
+    fmi3SerializedFMUStateSize,
+    fmi3SerializeFMUState,
+    fmi3DeserializeFMUState
+);

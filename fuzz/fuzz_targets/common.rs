@@ -17,20 +17,32 @@ struct Strict;
 
 impl Receiver for Strict {
     fn receive(&self, call: &LogCall) {
-        let (Some(format), Some(_), Some(text)) = (call.format, call.category, call.message) else {
-            eprintln!("logger called without a format, category or text");
-            std::process::abort();
-        };
-        if format != c"%s" {
-            eprintln!("logger called with the format {format:?}, not \"%s\"");
-            std::process::abort();
+        if let Some(format) = call.format
+            && format != c"%s"
+        {
+            finding(&format!(
+                "logger called with the format {format:?}, not \"%s\""
+            ));
         }
-        let t = text.to_string_lossy();
-        if t.contains("panic") {
-            eprintln!("the layer caught a panic: {t}");
-            std::process::abort();
-        }
+        strict_text(call, call.format.is_some(), "logger");
     }
+}
+
+/// What both faces' loggers must get: a category and a text, never of a caught panic
+/// (`formatted`: whatever else the face's contract asks was there).
+fn strict_text(call: &LogCall, formatted: bool, what: &str) {
+    let (true, Some(_), Some(text)) = (formatted, call.category, call.message) else {
+        finding(&format!("{what} called without a format, category or text"));
+    };
+    let t = text.to_string_lossy();
+    if t.contains("panic") {
+        finding(&format!("the layer caught a panic: {t}"));
+    }
+}
+
+fn finding(why: &str) -> ! {
+    eprintln!("{why}");
+    std::process::abort();
 }
 
 /// Callbacks with the kit's logger and the strict receiver, one set for the process, so
@@ -55,15 +67,7 @@ struct Strict3;
 
 impl Receiver for Strict3 {
     fn receive(&self, call: &LogCall) {
-        let (Some(_), Some(text)) = (call.category, call.message) else {
-            eprintln!("logMessage called without a category or text");
-            std::process::abort();
-        };
-        let t = text.to_string_lossy();
-        if t.contains("panic") {
-            eprintln!("the layer caught a panic: {t}");
-            std::process::abort();
-        }
+        strict_text(call, true, "logMessage");
     }
 }
 
@@ -300,3 +304,35 @@ pub const CATEGORIES: [*const c_char; 4] = [
     c"nonsense%s".as_ptr(),
     null(),
 ];
+
+/// A [`StateCalls`] named `$name` over one face's six FMU-state functions, which succeed when
+/// they return `$ok`.
+#[allow(unused_macros)] // deserialize_state shares this file and has no use for it
+macro_rules! state_calls {
+    ($name:ident, $ok:expr, $get:ident, $set:ident, $free:ident, $size:ident, $ser:ident, $de:ident) => {
+        struct $name;
+
+        impl common::StateCalls for $name {
+            fn get(c: Handle, s: &mut Handle) -> bool {
+                $get(c, s) == $ok
+            }
+            fn set(c: Handle, s: Handle) {
+                $set(c, s);
+            }
+            fn free(c: Handle, s: &mut Handle) -> bool {
+                $free(c, s) == $ok
+            }
+            fn size(c: Handle, s: Handle, size: &mut usize) -> bool {
+                $size(c, s, size) == $ok
+            }
+            fn serialize(c: Handle, s: Handle, buf: &mut [u8], give: usize) {
+                $ser(c, s, buf.as_mut_ptr().cast(), give);
+            }
+            fn deserialize(c: Handle, buf: &[u8], d: &mut Handle) -> bool {
+                $de(c, buf.as_ptr().cast(), buf.len(), d) == $ok
+            }
+        }
+    };
+}
+#[allow(unused_imports)]
+pub(crate) use state_calls;
