@@ -13,9 +13,9 @@ crate::choice_enum! {
         /// ASTSMC with saturation compensation, (25)-(30).
         Astsmcsc => ("ASTSMCSC", "ASTSMC with saturation compensation, eqs. (25)-(30)"),
         /// Adaptive non-singular fast terminal SMC, (38) (the paper's reference 26).
-        Anftsmc => ("ANFTSMC", "adaptive non-singular fast terminal SMC, eq. (38) (the paper's reference 26)"),
+        Anftsmc => ("ANFTSMC", "adaptive non-singular fast terminal SMC, eq. (38) (ref. [26])"),
         /// Adaptive nonlinear SMC, (39) (the paper's reference 36), read as in `docs/paper-notes.md`.
-        Ansmc => ("ANSMC", "adaptive nonlinear SMC, eq. (39) (the paper's reference 36)"),
+        Ansmc => ("ANSMC", "adaptive nonlinear SMC, eq. (39) (ref. [36])"),
         /// Computed-torque PD baseline `τ = C0 q̇ + G0 + M0 (q̈d − Kd ė − Kp e)`.
         CtcPd => (
             "CTC_PD",
@@ -41,7 +41,7 @@ crate::choice_enum! {
             "eq. (8)/(30): dL = r sign(|s| - sigma) while L >= L_min, kappa below"
         ),
         /// (40), the paper's reference 29: `L̇ = r` while `‖s‖ > 0`, else 0 (L never falls).
-        Ref29Eq40 => ("ref29_eq40", "eq. (40), the paper's reference 29: dL = r while |s| > 0, else 0"),
+        Ref29Eq40 => ("ref29_eq40", "eq. (40), ref. [29]: dL = r while |s| > 0, else 0"),
     }
 }
 
