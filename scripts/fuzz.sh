@@ -85,8 +85,13 @@ if [ "${1:-}" = "--coverage" ]; then
     profiles=()
     for target in $targets; do
         mkdir -p "fuzz/corpus/$target" "fuzz/seeds/$target"
-        echo "==> coverage of $target (replaying seeds and corpus)"
-        (cd fuzz && "${fuzz[@]}" coverage "$target" "corpus/$target" "seeds/$target" >/dev/null 2>&1)
+        # A copy: a fuzzer running meanwhile replaces corpus files as it shortens them.
+        inputs="fuzz/coverage/$target/inputs"
+        rm -rf "$inputs" && mkdir -p "$inputs"
+        cp "fuzz/corpus/$target/." "fuzz/seeds/$target/." -r "$inputs/" 2>/dev/null || true
+        echo "==> coverage of $target (replaying $(find "$inputs" -type f | wc -l) inputs: seeds and corpus)"
+        (cd fuzz && "${fuzz[@]}" coverage "$target" "coverage/$target/inputs") >"fuzz/coverage/$target.log" 2>&1 ||
+            { tail -5 "fuzz/coverage/$target.log"; exit 1; }
         profiles+=("fuzz/coverage/$target/coverage.profdata")
         bins+=("$CARGO_TARGET_DIR/$triple/coverage/$triple/release/$target")
     done
