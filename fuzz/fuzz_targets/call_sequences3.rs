@@ -48,16 +48,26 @@ fn to_pool(s: Slot) {
     }
 }
 
-static TOKENS: OnceLock<Vec<CString>> = OnceLock::new();
+/// Each model's instantiation token and number of value references, worked out once for
+/// the process (listing a model's variables for every "instantiate" was a fifth of the time).
+struct Target {
+    token: CString,
+    n_vrs: u32,
+}
+
+static TARGETS: OnceLock<Vec<Target>> = OnceLock::new();
 
 fuzz_target!(|data: &[u8]| {
-    let tokens = TOKENS.get_or_init(|| {
+    let targets = TARGETS.get_or_init(|| {
         models()
             .iter()
-            .map(|m| CString::new(m.guid()).unwrap())
+            .map(|m| Target {
+                token: CString::new(m.guid()).unwrap(),
+                n_vrs: n_vrs(m),
+            })
             .collect()
     });
-    one_input(data, tokens)
+    one_input(data, targets)
 });
 
 fn instantiate(
@@ -85,7 +95,7 @@ fn instantiate(
     )
 }
 
-fn one_input(data: &[u8], tokens: &[CString]) {
+fn one_input(data: &[u8], targets: &[Target]) {
     let mut b = Bytes::new(data);
     let mut inst: Vec<Slot> = Vec::new();
     let mut states = States::<Fmi3States>::new();
@@ -100,7 +110,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 let token = if k & 0x80 != 0 {
                     c"{bad}".as_ptr()
                 } else {
-                    tokens[m].as_ptr()
+                    targets[m].token.as_ptr()
                 };
                 let name = if k & 0x40 != 0 {
                     c" ".as_ptr()
@@ -119,7 +129,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
                 if !c.is_null() {
                     inst.push(Slot {
                         c,
-                        n_vrs: n_vrs(&models()[m]) + 2,
+                        n_vrs: targets[m].n_vrs + 2,
                         t: 0.0,
                         pooled: valid.then_some(key),
                     });
@@ -351,7 +361,7 @@ fn one_input(data: &[u8], tokens: &[CString]) {
     }
     states.release(
         inst.first().map(|s| s.c),
-        || instantiate(c"cleanup".as_ptr(), tokens[0].as_ptr(), false, false, 0),
+        || instantiate(c"cleanup".as_ptr(), targets[0].token.as_ptr(), false, false, 0),
         |c| fmi3FreeInstance(c),
     );
     for s in inst {
