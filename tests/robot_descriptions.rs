@@ -361,3 +361,17 @@ fn a_payload_adds_to_the_last_body_and_is_checked() {
         })
     ));
 }
+
+/// Found by the `robot_description` fuzz target: the XML library under urdf-rs panics while
+/// writing back an element whose namespace prefix was never declared. The reader turns that
+/// into a syntax error (an FMU whose resources hold such a file refuses to instantiate with
+/// this message; `build-fmu.sh --robot` prints it).
+#[test]
+fn a_urdf_that_panics_the_xml_library_is_a_syntax_error() {
+    let text = r#"<" xmlns=" ":=""/>"#;
+    let e = from_urdf_str(text).expect_err(text);
+    assert!(
+        matches!(&e, DescriptionError::Syntax(m) if m.contains("urdf-rs")),
+        "{text}: {e}"
+    );
+}

@@ -2,7 +2,14 @@
 //! description through the dynamics at one state. The first byte picks the parser; the rest
 //! is the text (lossy UTF-8). Findings: a crash, a sanitizer report, a panic, a leak or a
 //! timeout; a rejected description is the expected outcome for most inputs.
+//!
+//! One panic is known and contained: the XML library under urdf-rs panics on some malformed
+//! namespaces, and `from_urdf_str` turns it into a syntax error (tests/robot_descriptions.rs).
+//! libfuzzer-sys aborts on every panic, caught or not, so this target lets that one through
+//! (by where it is raised) and still aborts on any other.
 #![no_main]
+
+use std::sync::Once;
 
 use astsmc_fmu::dynamics::Manipulator;
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
@@ -23,7 +30,21 @@ fn exercise<const N: usize>(d: &RobotDescription) {
     std::hint::black_box(chain.forward_dynamics(&mut ws, &q, &q, &q));
 }
 
+fn let_the_known_xml_panic_through() {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let libfuzzer_hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if info.location().is_some_and(|l| l.file().contains("/RustyXML-")) {
+                return;
+            }
+            libfuzzer_hook(info)
+        }));
+    });
+}
+
 fuzz_target!(|data: &[u8]| {
+    let_the_known_xml_panic_through();
     let Some((&which, rest)) = data.split_first() else {
         return;
     };

@@ -53,10 +53,31 @@ fn link_inertia(l: &urdf_rs::Link) -> Result<Option<Inertia>, DescriptionError> 
     checked_inertia(&l.name, ine.mass.value, origin.trans.into(), rotated).map(Some)
 }
 
+/// The XML library under urdf-rs panics (instead of failing) when it writes back an element
+/// whose namespace prefix was never declared, which some malformed texts lead to: the panic
+/// is turned into the syntax error it is, so that a bad file in an FMU's resources or on
+/// `build-fmu.sh --robot` gets a message, not a crash.
+pub(crate) const XML_PANIC: &str = "the XML reader under urdf-rs gave up on this text";
+
+fn read_urdf(text: &str) -> Result<urdf_rs::Robot, DescriptionError> {
+    match std::panic::catch_unwind(|| urdf_rs::read_from_string(text)) {
+        Ok(r) => r.map_err(|e| DescriptionError::Syntax(e.to_string())),
+        Err(payload) => {
+            let why = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(DescriptionError::Syntax(format!(
+                "{XML_PANIC} ({why}; an undeclared namespace prefix?)"
+            )))
+        }
+    }
+}
+
 /// Reads a URDF serial chain (see the module documentation for the defaults).
 pub fn from_urdf_str(text: &str) -> Result<RobotDescription, DescriptionError> {
-    let robot =
-        urdf_rs::read_from_string(text).map_err(|e| DescriptionError::Syntax(e.to_string()))?;
+    let robot = read_urdf(text)?;
     if robot.links.is_empty() {
         return Err(DescriptionError::Syntax("no <link> element".into()));
     }
