@@ -223,6 +223,21 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 let mut u = vec![0u64; nvals];
                 fmi3GetUInt64(c, vr_p, n, u.as_mut_ptr(), nvals);
                 fmi3SetUInt8(c, vr_p, n, [0u8; 8].as_ptr(), nvals.min(8));
+                // The other integer types, which none of these models has (no input byte
+                // read here: the corpus keeps its meaning).
+                let (mut i8s, mut u8s) = (vec![0i8; nvals], vec![0u8; nvals]);
+                fmi3GetInt8(c, vr_p, n, i8s.as_mut_ptr(), nvals);
+                fmi3SetInt8(c, vr_p, n, i8s.as_ptr(), nvals);
+                fmi3GetUInt8(c, vr_p, n, u8s.as_mut_ptr(), nvals);
+                let (mut i16s, mut u16s) = (vec![0i16; nvals], vec![0u16; nvals]);
+                fmi3GetInt16(c, vr_p, n, i16s.as_mut_ptr(), nvals);
+                fmi3SetInt16(c, vr_p, n, i16s.as_ptr(), nvals);
+                fmi3GetUInt16(c, vr_p, n, u16s.as_mut_ptr(), nvals);
+                fmi3SetUInt16(c, vr_p, n, u16s.as_ptr(), nvals);
+                let mut u32s = vec![0u32; nvals];
+                fmi3GetUInt32(c, vr_p, n, u32s.as_mut_ptr(), nvals);
+                fmi3SetUInt32(c, vr_p, n, u32s.as_ptr(), nvals);
+                fmi3SetUInt64(c, vr_p, n, u.as_ptr(), nvals);
                 let mut s = vec![null(); nvals];
                 fmi3GetString(c, vr_p, n, s.as_mut_ptr(), nvals);
                 let v = vec![c"s".as_ptr(); nvals];
@@ -326,6 +341,34 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 let mut k = 0usize;
                 fmi3GetNumberOfContinuousStates(c, &mut k);
                 fmi3ActivateModelPartition(c, b.u32(), b.real());
+                // The other interfaces' instantiation: refused, with a reason.
+                let (logger, env) = logger3_env();
+                for other in [
+                    fmi3InstantiateModelExchange(
+                        c"fuzz".as_ptr(),
+                        c"{x}".as_ptr(),
+                        null(),
+                        false,
+                        true,
+                        env,
+                        logger,
+                    ),
+                    fmi3InstantiateScheduledExecution(
+                        c"fuzz".as_ptr(),
+                        c"{x}".as_ptr(),
+                        null(),
+                        false,
+                        true,
+                        env,
+                        logger,
+                        None,
+                        None,
+                        None,
+                    ),
+                ] {
+                    assert!(other.is_null(), "an interface these FMUs lack instantiated");
+                }
+                assert!(!fmi3GetVersion().is_null());
             }
             24 => {
                 // Our own pointers of the other kind, and NULLs.
