@@ -343,31 +343,25 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi3ActivateModelPartition(c, b.u32(), b.real());
                 // The other interfaces' instantiation: refused, with a reason.
                 let (logger, env) = logger3_env();
-                for other in [
-                    fmi3InstantiateModelExchange(
-                        c"fuzz".as_ptr(),
-                        c"{x}".as_ptr(),
-                        null(),
-                        false,
-                        true,
-                        env,
-                        logger,
-                    ),
-                    fmi3InstantiateScheduledExecution(
-                        c"fuzz".as_ptr(),
-                        c"{x}".as_ptr(),
-                        null(),
-                        false,
-                        true,
-                        env,
-                        logger,
-                        None,
-                        None,
-                        None,
-                    ),
-                ] {
-                    assert!(other.is_null(), "an interface these FMUs lack instantiated");
-                }
+                let (name, token) = (c"fuzz".as_ptr(), c"{x}".as_ptr());
+                let me =
+                    fmi3InstantiateModelExchange(name, token, null(), false, true, env, logger);
+                let se = fmi3InstantiateScheduledExecution(
+                    name,
+                    token,
+                    null(),
+                    false,
+                    true,
+                    env,
+                    logger,
+                    None,
+                    None,
+                    None,
+                );
+                assert!(
+                    me.is_null() && se.is_null(),
+                    "an interface these FMUs lack instantiated"
+                );
                 assert!(!fmi3GetVersion().is_null());
             }
             24 => {
@@ -404,7 +398,15 @@ fn one_input(data: &[u8], targets: &[Target]) {
     }
     states.release(
         inst.first().map(|s| s.c),
-        || instantiate(c"cleanup".as_ptr(), targets[0].token.as_ptr(), false, false, 0),
+        || {
+            instantiate(
+                c"cleanup".as_ptr(),
+                targets[0].token.as_ptr(),
+                false,
+                false,
+                0,
+            )
+        },
         |c| fmi3FreeInstance(c),
     );
     for s in inst {
