@@ -475,6 +475,17 @@ impl VarDecl {
         v
     }
 
+    /// The full name of element `k`: `q[2]` for element 2 of array `q`, the name of a scalar.
+    pub fn write_name(&self, k: usize, out: &mut String) {
+        match self.shape {
+            Shape::Scalar => out.push_str(self.name),
+            // Writing to a String cannot fail.
+            Shape::Array(_) => {
+                let _ = std::fmt::Write::write_fmt(out, format_args!("{}[{}]", self.name, k + 1));
+            }
+        }
+    }
+
     /// A variable of this declaration's kind with no name, description, start or bounds yet.
     fn blank(&self) -> ScalarVariable {
         ScalarVariable {
@@ -497,23 +508,16 @@ impl VarDecl {
         use std::fmt::Write;
         v.name.clear();
         v.description.clear();
-        match self.shape {
-            Shape::Scalar => {
-                v.name.push_str(self.name);
-                v.description.push_str(self.description);
-            }
-            Shape::Array(_) => {
-                // Writing to a String cannot fail.
-                let _ = write!(v.name, "{}[{}]", self.name, k + 1);
-                match self.element_descriptions {
-                    Some(d) => v.description.push_str(d[k]),
-                    None => {
-                        let mut parts = self.description.split("{i}");
-                        v.description.push_str(parts.next().unwrap_or(""));
-                        for part in parts {
-                            let _ = write!(v.description, "{}{part}", k + 1);
-                        }
-                    }
+        self.write_name(k, &mut v.name);
+        match (self.shape, self.element_descriptions) {
+            (Shape::Scalar, _) => v.description.push_str(self.description),
+            (Shape::Array(_), Some(d)) => v.description.push_str(d[k]),
+            (Shape::Array(_), None) => {
+                let mut parts = self.description.split("{i}");
+                v.description.push_str(parts.next().unwrap_or(""));
+                for part in parts {
+                    // Writing to a String cannot fail.
+                    let _ = write!(v.description, "{}{part}", k + 1);
                 }
             }
         }
@@ -634,10 +638,9 @@ impl Element {
 
     /// The full name: `q[2]` for element 2 of array `q`.
     pub fn name(&self) -> String {
-        match self.decl.shape {
-            Shape::Scalar => self.decl.name.to_string(),
-            Shape::Array(_) => format!("{}[{}]", self.decl.name, self.k + 1),
-        }
+        let mut name = String::new();
+        self.decl.write_name(self.k, &mut name);
+        name
     }
 
     /// Whether the standard lets an importer set this variable in `phase`.
@@ -651,7 +654,9 @@ pub fn scalar_name(decls: &[VarDecl], vr: usize) -> Option<String> {
     let mut first = 0;
     for d in decls {
         if vr < first + d.element_count() {
-            return Some(d.element(vr - first).name);
+            let mut name = String::new();
+            d.write_name(vr - first, &mut name);
+            return Some(name);
         }
         first += d.element_count();
     }

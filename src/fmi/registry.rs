@@ -46,12 +46,22 @@ impl ModelInfo {
     /// The FMI 2 scalar variables, in value-reference order, with their start values.
     pub fn variables(&self) -> Vec<ScalarVariable> {
         let mut vars = scalar_variables(self.declarations);
-        for &(vr, x) in &self.start_overrides {
-            if let Some(v) = vars.get_mut(vr) {
+        for (vr, v) in vars.iter_mut().enumerate() {
+            if let Some(x) = self.start_override(vr) {
                 v.start = Some(x);
             }
         }
         vars
+    }
+
+    /// The start value that replaces the declaration's for value reference `vr`, if any (the
+    /// last given wins, as in `start_values`): what the XML and the GUID show.
+    fn start_override(&self, vr: usize) -> Option<f64> {
+        self.start_overrides
+            .iter()
+            .rev()
+            .find(|o| o.0 == vr)
+            .map(|o| o.1)
     }
 
     /// The variable store at the start values (overrides applied).
@@ -87,8 +97,7 @@ impl ModelInfo {
                     }
                     None => scratch.insert(d.element(k)),
                 };
-                // As in `variables`: the last override of a value reference wins.
-                if let Some(&(_, x)) = self.start_overrides.iter().rev().find(|o| o.0 == vr) {
+                if let Some(x) = self.start_override(vr) {
                     v.start = Some(x);
                 }
                 let _ = v.write_guid_text(&mut h);
