@@ -5,7 +5,7 @@
 //! file with two gains and a sample period, which override the declaration's start values.
 
 use std::ffi::CString;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use astsmc_fmu::fmi::codec::{StateReader, StateWriter};
 use astsmc_fmu::fmi::ffi3::{
@@ -19,7 +19,7 @@ use astsmc_fmu::fmi::registry::{
 };
 use astsmc_fmu::fmi::values::Values;
 use astsmc_fmu::fmi::xml3::model_description3;
-use astsmc_testkit::{Recorder, Sink, logger3};
+use astsmc_testkit::{Recorder, Sink, TempDir, logger3};
 use fmi_sys::fmi3::*;
 
 astsmc_fmu::declare_variables! {
@@ -103,13 +103,13 @@ static REGISTRY: Registry = Registry {
     families: &FAMILIES,
 };
 
-/// A resources folder of the fake family.
-fn resources(tag: &str, gains: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "astsmc-fmi3-described-{}-{tag}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
+/// A resources folder of the fake family (removed when the guard drops).
+fn resources(gains: &str) -> TempDir {
+    let staged = tempfile::Builder::new()
+        .prefix("astsmc-fmi3-described-")
+        .tempdir()
+        .unwrap();
+    let dir = staged.path();
     let m = Manifest::new(&[
         ("family", "gain-test"),
         ("identifier", "GainArm"),
@@ -117,7 +117,7 @@ fn resources(tag: &str, gains: &str) -> PathBuf {
     ]);
     std::fs::write(dir.join(MANIFEST), m.to_text()).unwrap();
     std::fs::write(dir.join("gains.txt"), gains).unwrap();
-    dir
+    staged
 }
 
 /// An instance of the fake family; `dir: None` passes no resourcePath (null).
@@ -152,8 +152,9 @@ fn last_message(sink: &Sink<Recorder>) -> String {
 
 #[test]
 fn a_described_model_gets_its_fmi3_xml_and_instance_from_its_resources() {
-    let dir = resources("ok", "2.0 -3.0 0.002");
-    let d = REGISTRY.load_described(&dir).unwrap();
+    let staged = resources("2.0 -3.0 0.002");
+    let dir = staged.path();
+    let d = REGISTRY.load_described(dir).unwrap();
     let token = d.info.guid();
     let xml = model_description3(&d.info).unwrap();
     assert!(xml.contains(&format!("instantiationToken=\"{token}\"")));
@@ -168,12 +169,12 @@ fn a_described_model_gets_its_fmi3_xml_and_instance_from_its_resources() {
     let uri = format!("file://{}/", dir.display());
     assert_eq!(REGISTRY.resolve(&token, Some(&uri)).unwrap().info, d.info);
     assert_eq!(
-        REGISTRY.resolve_path(&token, Some(&dir)).unwrap().info,
+        REGISTRY.resolve_path(&token, Some(dir)).unwrap().info,
         d.info
     );
 
     let sink = Sink::new(Recorder::default());
-    let c = instantiate(&sink, &token, Some(&dir));
+    let c = instantiate(&sink, &token, Some(dir));
     assert!(!c.is_null(), "{:?}", sink.records());
     assert_eq!(
         fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0),
@@ -205,11 +206,12 @@ fn a_described_model_gets_its_fmi3_xml_and_instance_from_its_resources() {
 
 #[test]
 fn resources_edited_after_packaging_are_refused_with_the_reason() {
-    let dir = resources("edited", "2.0 -3.0 0.002");
-    let token = REGISTRY.load_described(&dir).unwrap().info.guid();
+    let staged = resources("2.0 -3.0 0.002");
+    let dir = staged.path();
+    let token = REGISTRY.load_described(dir).unwrap().info.guid();
     std::fs::write(dir.join("gains.txt"), "2.0 -3.5 0.002").unwrap();
     let sink = Sink::new(Recorder::default());
-    assert!(instantiate(&sink, &token, Some(&dir)).is_null());
+    assert!(instantiate(&sink, &token, Some(dir)).is_null());
     let m = last_message(&sink);
     assert!(m.contains("were changed after the FMU was built"), "{m}");
     assert_eq!(sink.records().last().unwrap().status, fmi3Status_fmi3Error);

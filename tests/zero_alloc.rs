@@ -296,7 +296,7 @@ fn the_controller_steps_without_allocating_for_every_law() {
 fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_joints() {
     for (robot, n) in [("puma560", 6usize), ("panda", 7)] {
         let (m, dir) = robot_model(robot, "robot-controller", "SlidingModeController");
-        let dir = dir.display().to_string();
+        let dir = dir.path().display().to_string();
         // Inputs q, dq, q_ref, dq_ref, ddq_ref of n joints each, errors crossing zero.
         let input = move |i: usize, t: f64| {
             let j = (i % n) as f64;
@@ -317,7 +317,7 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
             );
         }
         let (m, dir) = robot_model(robot, "robot-arm", "RobotArm");
-        let dir_arm = dir.display().to_string();
+        let dir_arm = dir.path().display().to_string();
         // Torques near gravity compensation scale, changing every step; both integrators.
         let torque = move |i: usize, t: f64| {
             if i < n {
@@ -339,7 +339,7 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
             );
         }
         let (m, dir) = robot_model(robot, "robot-trajectory", "JointTrajectory");
-        let inst = Inst::with_resources(&m, &dir.display().to_string(), &[], &[]);
+        let inst = Inst::with_resources(&m, &dir.path().display().to_string(), &[], &[]);
         assert_none(
             &format!("{robot} JointTrajectory"),
             count_steps(&inst, &m, |_, _| 0.0),

@@ -16,12 +16,13 @@
 mod common;
 
 use std::ffi::{CString, c_char};
+use std::path::Path;
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
 use astsmc_fmu::fmi::ffi::*;
 use astsmc_fmu::fmi2Instantiate;
-use astsmc_testkit::{Model, models, n_vrs, robot_model};
+use astsmc_testkit::{Model, models, n_vrs, stage_robot};
 use common::{Bytes, CATEGORIES, Handle, Pool, States, callbacks, state_calls, value_refs};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -89,7 +90,13 @@ fn targets() -> Vec<Target> {
         ("panda", "robot-controller", "SlidingModeController"),
         ("ur5", "robot-trajectory", "JointTrajectory"),
     ] {
-        let (m, dir) = robot_model(robot, family, id);
+        // Under fuzz/target/ (one folder per model, rewritten by each run): statics are never
+        // dropped, so a temporary folder would outlive the process.
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("target/staged")
+            .join(format!("{robot}-{family}"));
+        std::fs::create_dir_all(&dir).expect("a folder under fuzz/target");
+        let m = stage_robot(robot, family, id, &dir);
         t.push(Target {
             guid: CString::new(Model::guid(&m)).unwrap(),
             resources: CString::new(format!("file://{}", dir.display())).unwrap(),

@@ -41,6 +41,6 @@ pub use dist::{Api, dist_dir, fmu_path, import, shared_lib};
 pub use dist3::{Api3, fmu3_path, import3, resource_path3, shared_lib3};
 pub use logger::{Counter, LogCall, Receiver, Record, Recorder, Sink, logger, logger3};
 pub use registry::{
-    Model, ModelEntry, ModelInfo, float64s3, layout3, model, models, n_vrs, names, reals,
-    robot_model, vr_of, vr3_of, vrs_where,
+    Model, ModelEntry, ModelInfo, TempDir, float64s3, layout3, model, models, n_vrs, names, reals,
+    robot_model, stage_robot, vr_of, vr3_of, vrs_where,
 };

@@ -2,7 +2,9 @@
 //! model's variable list in the kit is in this file, so that a change of the registry's shape
 //! is adapted here once.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+pub use tempfile::TempDir;
 
 use astsmc_fmu::fmi::fmi3_variables::Layout3;
 use astsmc_fmu::fmi::model::{Causality, ScalarVariable, VarType};
@@ -45,27 +47,32 @@ impl Model for ModelInfo {
 /// A robot FMU's model as an instance builds it: family `family` (`robot-controller`,
 /// `robot-trajectory`, `robot-arm`) with identifier `id` over the shipped description
 /// `robots/<robot>/<robot>.dh`, staged in a resources folder of its own (returned, for the
-/// `fmuResourceLocation` of an in-process instance).
-pub fn robot_model(robot: &str, family: &str, id: &str) -> (ModelInfo, PathBuf) {
+/// `fmuResourceLocation` of an in-process instance; removed when the returned guard drops).
+pub fn robot_model(robot: &str, family: &str, id: &str) -> (ModelInfo, TempDir) {
+    let staged = tempfile::Builder::new()
+        .prefix(&format!("astsmc-testkit-{robot}-{family}-"))
+        .tempdir()
+        .expect("a temporary folder");
+    (stage_robot(robot, family, id, staged.path()), staged)
+}
+
+/// [`robot_model`], staged in the existing folder `dir` (its files overwritten): for a
+/// process that keeps its models to the end, where no guard would be dropped.
+pub fn stage_robot(robot: &str, family: &str, id: &str, dir: &Path) -> ModelInfo {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let file = format!("{robot}.dh");
     let text = std::fs::read_to_string(root.join("robots").join(robot).join(&file))
         .unwrap_or_else(|e| panic!("robots/{robot}/{file}: {e}"));
-    let dir = std::env::temp_dir().join(format!(
-        "astsmc-testkit-{}-{robot}-{family}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).expect("a temporary folder");
     std::fs::write(dir.join(&file), text).expect("writable");
     std::fs::write(
         dir.join(astsmc_fmu::fmi::registry::MANIFEST),
         format!("family = {family}\nidentifier = {id}\nrobot = {file}\n"),
     )
     .expect("writable");
-    let d = REGISTRY
-        .load_described(&dir)
-        .unwrap_or_else(|e| panic!("{robot} {family}: {e}"));
-    (d.info, dir)
+    REGISTRY
+        .load_described(dir)
+        .unwrap_or_else(|e| panic!("{robot} {family}: {e}"))
+        .info
 }
 
 /// The shipped models (those `build-fmu.sh` packages into `dist/`).
