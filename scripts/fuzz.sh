@@ -26,7 +26,12 @@
 # nightly/bootstrap compiler is used for this fuzz build only.
 # Fails on any finding (crash, sanitizer report, leak, timeout, caught panic); the input
 # that found it is written to fuzz/artifacts/<target>/.
+# AddressSanitizer records no allocation and free stacks (malloc_context_size=0): that took a
+# fifth of call_sequences' time, and detection does not depend on it. For a finding's full
+# report, replay its input with ASAN_OPTIONS= (empty):
+#   ASAN_OPTIONS= fuzz/target/x86_64-unknown-linux-gnu/release/<target> fuzz/artifacts/<target>/<input>
 set -euo pipefail
+export ASAN_OPTIONS="${ASAN_OPTIONS-malloc_context_size=0}"
 cd "$(dirname "$0")/.."
 CARGO_FUZZ_VERSION=0.13.2
 
