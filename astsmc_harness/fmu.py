@@ -209,6 +209,15 @@ class ModelInfo:
     def vr(self, name: str) -> int:
         return self.variable(name).valueReference
 
+    def unit(self, name: str) -> str | None:
+        """The unit of variable ``name`` (an array name: of its first element), from its own
+        ``unit`` or its declared type's; None for none (a dimensionless gain) or no such name."""
+        v = self.variables.get(name) or self.variables.get(f"{name}[1]")
+        if v is None:
+            return None
+        unit = getattr(v, "unit", None) or getattr(getattr(v, "declaredType", None), "unit", None)
+        return str(unit) if unit else None
+
     def variable(self, name: str):
         try:
             return self.variables[name]

@@ -51,7 +51,9 @@ def value(row: Mapping[str, Any], key: str) -> Any:
     return None
 
 
-def label(key: str) -> str:
+def label(key: str, units: Mapping[str, str] | None = None) -> str:
+    """An axis label: a metric's text and unit, or a parameter's name with its unit from
+    ``units`` (the FMUs' model descriptions, kept in the study's manifest)."""
     base = key.split("[", 1)[0]
     if base in LABELS:
         text, unit = LABELS[base]
@@ -60,6 +62,8 @@ def label(key: str) -> str:
         elif key != base:
             text += f", joint {key[len(base) + 1 : -1]}"
         return f"{text} [{unit}]"
+    if units and units.get(key):
+        return f"{key} [{units[key]}]"
     return key
 
 

@@ -9,6 +9,9 @@
                metric, one step histogram per group (log bins when the values span decades).
 ``scatter``    ``x``, ``y`` (columns or metrics), ``color`` (a column with few values).
 
+Parameter axes carry their units (``Controller.r [1/s]``) when the study's manifest lists them
+(taken from the FMUs' model descriptions when the study ran).
+
 Per-joint metrics named without a joint are combined over the joints
 (:mod:`astsmc_harness.sweep.columns`). Only successful runs are drawn.
 """
@@ -51,7 +54,14 @@ def _agg(values: np.ndarray, how: str) -> float:
 
 
 def heatmap_figure(
-    rows: Sequence[Mapping], x: str, y: str, metrics: Sequence[str], path: Path, agg: str = "median", title: str = ""
+    rows: Sequence[Mapping],
+    x: str,
+    y: str,
+    metrics: Sequence[str],
+    path: Path,
+    agg: str = "median",
+    title: str = "",
+    units: Mapping[str, str] | None = None,
 ) -> Path:
     ok = ok_rows(rows)
     xs = sorted_values(r.get(x) for r in ok)
@@ -80,8 +90,8 @@ def heatmap_figure(
                     ax.text(j, i, fmt(grid[i, j]), ha="center", va="center", fontsize=8, color="k" if light else "w")
         ax.set_xticks(range(len(xs)), [fmt(v) for v in xs])
         ax.set_yticks(range(len(ys)), [fmt(v) for v in ys])
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
+        ax.set_xlabel(label(x, units))
+        ax.set_ylabel(label(y, units))
         ax.set_title(f"{label(m)}\n{agg} over the other parameters", fontsize=9)
         fig.colorbar(im, ax=ax, shrink=0.85)
     if title:
@@ -148,7 +158,15 @@ def histogram_figure(
     return _save(fig, path)
 
 
-def scatter_figure(rows: Sequence[Mapping], x: str, y: str, color: str | None, path: Path, title: str = "") -> Path:
+def scatter_figure(
+    rows: Sequence[Mapping],
+    x: str,
+    y: str,
+    color: str | None,
+    path: Path,
+    title: str = "",
+    units: Mapping[str, str] | None = None,
+) -> Path:
     ok = ok_rows(rows)
     groups = group_rows(ok, color) if color else {"": ok}
     fig, ax = plt.subplots(figsize=(6.8, 4.6))
@@ -179,8 +197,8 @@ def scatter_figure(rows: Sequence[Mapping], x: str, y: str, color: str | None, p
         ax.set_xscale("log")
     if is_metric(y) and _log_ok(all_y):
         ax.set_yscale("log")
-    ax.set_xlabel(label(x))
-    ax.set_ylabel(label(y))
+    ax.set_xlabel(label(x, units))
+    ax.set_ylabel(label(y, units))
     ax.grid(True, alpha=0.3)
     if color:
         ax.legend(fontsize=8, markerscale=2)
@@ -188,7 +206,13 @@ def scatter_figure(rows: Sequence[Mapping], x: str, y: str, color: str | None, p
     return _save(fig, path)
 
 
-def draw_figure(spec: Mapping, rows: Sequence[Mapping], fig_dir: Path, run_order: Sequence[str]) -> Path:
+def draw_figure(
+    spec: Mapping,
+    rows: Sequence[Mapping],
+    fig_dir: Path,
+    run_order: Sequence[str],
+    units: Mapping[str, str] | None = None,
+) -> Path:
     kind = spec.get("kind")
     path = fig_dir / spec.get("file", f"{kind}.png")
     title = spec.get("title", "")
@@ -201,6 +225,7 @@ def draw_figure(spec: Mapping, rows: Sequence[Mapping], fig_dir: Path, run_order
             path,
             agg=spec.get("agg", "median"),
             title=title,
+            units=units,
         )
     if kind == "histogram":
         by = spec.get("by", "run")
@@ -213,5 +238,5 @@ def draw_figure(spec: Mapping, rows: Sequence[Mapping], fig_dir: Path, run_order
             order=run_order if by == "run" else None,
         )
     if kind == "scatter":
-        return scatter_figure(rows, spec["x"], spec["y"], spec.get("color"), path, title=title)
+        return scatter_figure(rows, spec["x"], spec["y"], spec.get("color"), path, title=title, units=units)
     raise ValueError(f"unknown figure kind {kind!r} (heatmap, histogram, scatter)")

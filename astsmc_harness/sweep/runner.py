@@ -209,6 +209,7 @@ def run_study(
     connect = study.scenario.connect
     infos = {role: ModelInfo(role, p, connect.get(role)) for role, p in paths.items()}
     study.validate(infos)
+    units = study.units(infos)
     n_joints = sum(1 for n in infos["Controller"].names("output") if n.startswith("tau["))
     points = study.points()
     by_id = {p.run_id: p for p in points}
@@ -244,7 +245,7 @@ def run_study(
     main_thread = threading.current_thread() is threading.main_thread()
     sigint_handler = signal.getsignal(signal.SIGINT) if main_thread else None
     try:
-        write_manifest(out_dir, study, digests, None, n_joints)
+        write_manifest(out_dir, study, digests, None, n_joints, units)
         if pending:
             if serial:
                 own_runner = runner is None
@@ -297,7 +298,7 @@ def run_study(
     if interrupted:
         _ignore_sigint()  # finish writing in peace
     try:
-        write_manifest(out_dir, study, digests, summary, n_joints)
+        write_manifest(out_dir, study, digests, summary, n_joints, units)
         latest = {str(r["run_id"]): r for r in read_results(results_path) if str(r["run_id"]) in by_id}
         summary.saved = len(latest)
         summary.failed_total = sum(1 for r in latest.values() if r.get("status") != STATUS_OK)

@@ -219,7 +219,12 @@ def result_row(p: RunPoint, result: Mapping) -> dict:
 
 
 def write_manifest(
-    out_dir: Path, study: Study, fmu_digests: Mapping[str, str], summary: SweepSummary | None, n_joints: int
+    out_dir: Path,
+    study: Study,
+    fmu_digests: Mapping[str, str],
+    summary: SweepSummary | None,
+    n_joints: int,
+    units: Mapping[str, str] | None = None,
 ) -> Path:
     from ..results import write_json
 
@@ -245,6 +250,7 @@ def write_manifest(
         "n_joints": n_joints,
         "metrics": study.metrics,
         "fmu_sha256": dict(fmu_digests),
+        "units": dict(units or {}),
     }
     path = out_dir / MANIFEST_FILE
     try:

@@ -295,6 +295,18 @@ class Study:
             + ["sim_s", "run_s", "worker", "session"]
         )
 
+    def units(self, infos: Mapping[str, ModelInfo]) -> dict[str, str]:
+        """The unit of each varied or fixed parameter that has one (``{"Controller.r": "1/s"}``),
+        from the FMUs' model descriptions: for the axes and lists of the summary."""
+        keys = list(self.set) + self.varied + [k for r in self.runs for k in r.set]
+        out = {}
+        for key in dict.fromkeys(keys):
+            role, name = split_key(key, f"study {self.name}")
+            unit = infos[role].unit(name)
+            if unit:
+                out[key] = unit
+        return out
+
     def validate(self, infos: Mapping[str, ModelInfo]) -> None:
         """Every parameter name exists on its FMU and every metric is known (fail before running)."""
         keys = list(self.set) + list(self.grid) + list(self.distributions)

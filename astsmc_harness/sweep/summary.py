@@ -230,6 +230,10 @@ def _default_title(spec: Mapping) -> str:
     return str(kind)
 
 
+def _unit(key: str, units: Mapping[str, str]) -> str:
+    return f" {units[key]}" if units.get(key) else ""
+
+
 def write_summary(
     study, rows: Sequence[Mapping], fig_dir: str | Path, manifest: str | Path | None = None, command: str | None = None
 ) -> Path:
@@ -237,6 +241,7 @@ def write_summary(
     fig_dir = Path(fig_dir)
     fig_dir.mkdir(parents=True, exist_ok=True)
     man = json.loads(Path(manifest).read_text()) if manifest and Path(manifest).exists() else {}
+    units: dict[str, str] = man.get("units") or {}
     wanted = {p.run_id for p in study.points()}
     rows = [r for r in rows if r.get("run_id") in wanted]
     runs = [r.name for r in study.runs]
@@ -256,7 +261,7 @@ def write_summary(
     if study.grid:
         lines.append(
             "- grid: "
-            + "; ".join(f"`{k}` ∈ {{{', '.join(fmt(v) for v in vs)}}}" for k, vs in study.grid.items())
+            + "; ".join(f"`{k}` ∈ {{{', '.join(fmt(v) for v in vs)}}}{_unit(k, units)}" for k, vs in study.grid.items())
             + f" ({len(study.grid_points())} points)"
         )
     if study.draws is not None:
@@ -264,10 +269,10 @@ def write_summary(
             f"- Monte Carlo: {study.draws} draws, seed {study.seed}"
             + (f", per-draw seed → `{study.seed_parameter}`" if study.seed_parameter else "")
             + "; "
-            + "; ".join(f"`{k}` ~ {d.describe()}" for k, d in study.distributions.items())
+            + "; ".join(f"`{k}` ~ {d.describe()}{_unit(k, units)}" for k, d in study.distributions.items())
         )
     if study.set:
-        lines.append("- fixed: " + ", ".join(f"`{k}` = {v}" for k, v in study.set.items()))
+        lines.append("- fixed: " + ", ".join(f"`{k}` = {v}{_unit(k, units)}" for k, v in study.set.items()))
     lines.append(f"- results: {len(rows)} of {study.n_runs} runs recorded, {n_ok} ok, {len(rows) - n_ok} failed")
     for sess in man.get("sessions", [])[-3:]:
         lines.append(
@@ -288,7 +293,7 @@ def write_summary(
         lines += [f"## {spec.get('title') or _default_title(spec)}", "", make_table(spec, rows, varied, runs), ""]
     figs = []
     for spec in study.figures:
-        figs.append((spec, draw_figure(spec, rows, fig_dir, runs)))
+        figs.append((spec, draw_figure(spec, rows, fig_dir, runs, units)))
     if figs:
         lines += ["## Figures", ""]
         for spec, path in figs:

@@ -6,7 +6,9 @@ start costs a few seconds more.
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -212,8 +214,28 @@ def test_results_of_another_study_are_not_mixed_in(tmp_path, dist):
         run_study(shorter, out, serial=True, progress=False)
 
 
-def test_cli_writes_results_summary_and_figures(tmp_path, dist):
+def test_parameter_labels_carry_the_unit_the_manifest_gives():
+    from astsmc_harness.sweep.columns import label
+
+    assert label("Controller.r", {"Controller.r": "1/s"}) == "Controller.r [1/s]"
+    assert label("Controller.k1", {"Controller.r": "1/s"}) == "Controller.k1"  # dimensionless
+    assert label("Controller.r") == "Controller.r"  # a manifest written before units were kept
+
+
+def test_cli_writes_results_summary_and_figures(tmp_path, dist, monkeypatch):
     from astsmc_harness.__main__ import main
+    from astsmc_harness.sweep import figures
+
+    labels: dict[str, list[tuple[str, str]]] = {}
+    save = figures._save
+
+    def keep_labels(fig, path):
+        labels[Path(path).name] = [
+            (ax.get_xlabel(), ax.get_ylabel()) for ax in fig.axes if ax.get_label() != "<colorbar>"
+        ]
+        return save(fig, path)
+
+    monkeypatch.setattr(figures, "_save", keep_labels)
 
     study = tmp_path / "s.toml"
     study.write_text(f"""
@@ -264,6 +286,12 @@ n = 3
     text = (figs / "summary.md").read_text()
     assert "| ASTSMC | 4 | 0 |" in text and "| CTC_PD | 4 | 0 |" in text
     assert "REDUCED" not in text
+    # The parameters' units, from the FMU: in the manifest, the summary and on the heatmap's axes
+    # (the enumeration Controller.controller and the metrics' own labels have none to add).
+    units = json.loads((out / "study.json").read_text())["units"]
+    assert units == {"Controller.sigma": "rad/s", "Controller.r": "1/s"}
+    assert "`Controller.r` ∈ {5, 10} 1/s" in text
+    assert set(labels["h.png"]) == {("Controller.r [1/s]", "Controller.sigma [rad/s]")}
     # a reduced run says so
     assert main(["sweep", str(study), "--serial", "--stop", "0.2", "--out", str(tmp_path / "o2")]) == 0
     assert "REDUCED STUDY" in (tmp_path / "o2" / "figures" / "summary.md").read_text()
