@@ -2,6 +2,7 @@
 //! `fmi2GetReal` allocate nothing in steady state, for every model and every controller law;
 //! nor do their FMI 3 twins (`fmi3SetFloat64`, `fmi3DoStep`, `fmi3GetFloat64`), and nor does
 //! the controller's clocked path (clock activation, `fmi3UpdateDiscreteStates`, mode changes).
+//! Serializing a saved FMU state allocates its bytes once, and asking its size nothing.
 //!
 //! The exported C functions of `astsmc_fmu::fmi::ffi` are called in-process (the crate is also
 //! an rlib), so this binary's `#[global_allocator]` sees every allocation the layer and the
@@ -18,8 +19,9 @@ use std::cell::Cell;
 use std::ffi::CString;
 
 use astsmc_fmu::fmi::ffi::{
-    fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
-    fmi2GetReal, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
+    fmi2DeSerializeFMUstate, fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode,
+    fmi2FreeFMUstate, fmi2FreeInstance, fmi2GetFMUstate, fmi2GetReal, fmi2SerializeFMUstate,
+    fmi2SerializedFMUstateSize, fmi2SetFMUstate, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
 };
 use astsmc_fmu::fmi::model::Causality;
 use astsmc_fmu::fmi2Instantiate;
@@ -345,6 +347,64 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
             count_steps(&inst, &m, |_, _| 0.0),
         );
     }
+}
+
+/// `fmi2SerializedFMUstateSize` counts the state without writing it (no allocation), and
+/// `fmi2SerializeFMUstate` writes it into one buffer of the exact size (one allocation, no
+/// growth); the bytes restore the state.
+fn assert_serialization_allocates_once(what: &str, inst: &Inst) {
+    let logged = LOGGED.with(Cell::get);
+    for i in 0..3 {
+        assert_eq!(
+            fmi2DoStep(inst.c, i as f64 * H, H, fmi2True as fmi2Boolean),
+            OK
+        );
+    }
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(fmi2GetFMUstate(inst.c, &mut state), OK, "{what}");
+    let mut size = 0usize;
+    let (n, s) = allocations_in(|| fmi2SerializedFMUstateSize(inst.c, state, &mut size));
+    assert_eq!(s, OK, "{what}");
+    assert_eq!(
+        n, 0,
+        "{what}: fmi2SerializedFMUstateSize allocated {n} times"
+    );
+    let mut bytes = vec![0u8; size];
+    let (n, s) =
+        allocations_in(|| fmi2SerializeFMUstate(inst.c, state, bytes.as_mut_ptr().cast(), size));
+    assert_eq!(s, OK, "{what}");
+    assert_eq!(n, 1, "{what}: fmi2SerializeFMUstate allocated {n} times");
+    let mut back: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(
+        fmi2DeSerializeFMUstate(inst.c, bytes.as_ptr().cast(), size, &mut back),
+        OK,
+        "{what}: the bytes of {size} do not read back"
+    );
+    assert_eq!(fmi2SetFMUstate(inst.c, back), OK, "{what}");
+    assert_eq!(fmi2FreeFMUstate(inst.c, &mut back), OK);
+    assert_eq!(fmi2FreeFMUstate(inst.c, &mut state), OK);
+    assert_eq!(
+        LOGGED.with(Cell::get),
+        logged,
+        "{what}: an error was logged"
+    );
+}
+
+#[test]
+fn a_saved_state_is_sized_without_allocating_and_serialized_in_one_allocation() {
+    for id in ["SlidingModeController", "TwoLinkArm", "JointTrajectory"] {
+        assert_serialization_allocates_once(id, &Inst::new(model(id), &[], &[]));
+    }
+    // The largest states: the 7-joint controller and the 6-joint arm.
+    let (m, dir) = robot_model("panda", "robot-controller", "SlidingModeController");
+    let dir = dir.path().display().to_string();
+    assert_serialization_allocates_once(
+        "Panda controller",
+        &Inst::with_resources(&m, &dir, &[], &[]),
+    );
+    let (m, dir) = robot_model("puma560", "robot-arm", "RobotArm");
+    let dir = dir.path().display().to_string();
+    assert_serialization_allocates_once("PUMA 560 arm", &Inst::with_resources(&m, &dir, &[], &[]));
 }
 
 #[test]

@@ -43,10 +43,14 @@ impl std::fmt::Write for Fnv1a64 {
     }
 }
 
-/// Appends fields to a state payload.
+/// Appends fields to a state payload; or, made by [`counter`](Self::counter), only counts
+/// them (the size of a state without writing it: `fmi2SerializedFMUstateSize`, and the
+/// capacity of the one buffer a serialization fills).
 #[derive(Default, Debug)]
 pub struct StateWriter {
     buf: Vec<u8>,
+    /// `Some(n)`: counting only, `n` bytes so far.
+    counted: Option<usize>,
 }
 
 impl StateWriter {
@@ -54,8 +58,31 @@ impl StateWriter {
         Self::default()
     }
 
+    /// A writer whose first `n` bytes need no reallocation.
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            buf: Vec::with_capacity(n),
+            counted: None,
+        }
+    }
+
+    /// A writer that keeps no bytes and counts them ([`len`](Self::len)).
+    pub fn counter() -> Self {
+        Self {
+            buf: Vec::new(),
+            counted: Some(0),
+        }
+    }
+
+    fn put(&mut self, b: &[u8]) {
+        match &mut self.counted {
+            Some(n) => *n += b.len(),
+            None => self.buf.extend_from_slice(b),
+        }
+    }
+
     pub fn f64(&mut self, x: f64) {
-        self.buf.extend_from_slice(&x.to_bits().to_le_bytes());
+        self.put(&x.to_bits().to_le_bytes());
     }
 
     pub fn f64s(&mut self, xs: &[f64]) {
@@ -66,31 +93,33 @@ impl StateWriter {
     }
 
     pub fn u64(&mut self, x: u64) {
-        self.buf.extend_from_slice(&x.to_le_bytes());
+        self.put(&x.to_le_bytes());
     }
 
     pub fn u32(&mut self, x: u32) {
-        self.buf.extend_from_slice(&x.to_le_bytes());
+        self.put(&x.to_le_bytes());
     }
 
     pub fn bool(&mut self, x: bool) {
-        self.buf.push(u8::from(x));
+        self.put(&[u8::from(x)]);
     }
 
     pub fn bytes(&mut self, b: &[u8]) {
-        self.buf.extend_from_slice(b);
+        self.put(b);
     }
 
+    /// The bytes written (empty for a [`counter`](Self::counter)).
     pub fn into_bytes(self) -> Vec<u8> {
         self.buf
     }
 
+    /// Bytes written or counted so far.
     pub fn len(&self) -> usize {
-        self.buf.len()
+        self.counted.unwrap_or(self.buf.len())
     }
 
     pub fn is_empty(&self) -> bool {
-        self.buf.is_empty()
+        self.len() == 0
     }
 }
 

@@ -672,7 +672,7 @@ pub extern "C" fn fmi2SerializedFMUstateSize(
         }
         // SAFETY: FMUstate is null or a state this library returned.
         let s = unsafe { snapshot(FMUstate) }?;
-        let n = inst.serialize(s)?.len();
+        let n = inst.serialized_len(s)?;
         // SAFETY: non-null and writable per the standard.
         unsafe { *size = n };
         Ok(())

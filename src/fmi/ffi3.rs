@@ -922,7 +922,7 @@ pub extern "C" fn fmi3SerializedFMUStateSize(
         }
         // SAFETY: FMUState is null or a state this library returned.
         let s = unsafe { snapshot(FMUState) }?;
-        let n = inst.serialize(s)?.len();
+        let n = inst.serialized_len(s)?;
         // SAFETY: non-null and writable per the standard.
         unsafe { put(size, n, "size") }
     })

@@ -519,19 +519,36 @@ impl<F: Face> Instance<F> {
     }
 
     pub fn serialize(&self, s: &Snapshot<F>) -> Outcome<Vec<u8>> {
+        let payload_len = self.payload_len(s)?;
+        Ok(snapshot::frame_with(
+            &F::owner(&self.guid),
+            payload_len,
+            |w| Self::write_payload(s, w),
+        ))
+    }
+
+    /// The length of [`serialize`](Self::serialize)'s bytes, counted without writing them
+    /// (`fmi2SerializedFMUstateSize` allocates nothing).
+    pub fn serialized_len(&self, s: &Snapshot<F>) -> Outcome<usize> {
+        let payload_len = self.payload_len(s)?;
+        Ok(snapshot::framed_len(&F::owner(&self.guid), payload_len))
+    }
+
+    fn payload_len(&self, s: &Snapshot<F>) -> Outcome<usize> {
         can_serialize_state()?;
         if s.guid != self.guid {
             return Err("the FMU state given belongs to another model".into());
         }
-        let mut payload = StateWriter::new();
-        payload.f64(s.time);
-        payload.f64(s.last_successful_time);
-        s.host.save_state(&mut payload);
-        F::write_saved(&s.face, &mut payload);
-        Ok(snapshot::frame(
-            &F::owner(&self.guid),
-            &payload.into_bytes(),
-        ))
+        let mut counter = StateWriter::counter();
+        Self::write_payload(s, &mut counter);
+        Ok(counter.len())
+    }
+
+    fn write_payload(s: &Snapshot<F>, w: &mut StateWriter) {
+        w.f64(s.time);
+        w.f64(s.last_successful_time);
+        s.host.save_state(w);
+        F::write_saved(&s.face, w);
     }
 
     /// Decodes bytes written by [`serialize`](Self::serialize), checking every field.

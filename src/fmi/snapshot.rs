@@ -20,16 +20,32 @@ pub struct Snapshot<F: Face = Fmi2> {
     pub(super) face: F::Saved,
 }
 
-/// Frames the `payload` of model `guid` as serialized-state bytes (see [`codec`] for the
-/// layout; `guid` is the owner the face writes, see [`Face::owner`]).
-pub fn frame(guid: &str, payload: &[u8]) -> Vec<u8> {
-    let mut w = StateWriter::new();
+/// Bytes of the frame around a payload of `payload_len` bytes for owner `guid` (see
+/// [`codec`] for the layout).
+pub fn framed_len(guid: &str, payload_len: usize) -> usize {
+    codec::MAGIC.len() + 4 + 4 + guid.len() + 8 + payload_len + 8
+}
+
+/// Frames the payload that `write` writes, `payload_len` bytes, as serialized-state bytes of
+/// owner `guid` (the owner the face writes, see [`Face::owner`]), in one buffer of the exact
+/// size: the payload is counted first ([`StateWriter::counter`]) so that the frame's length
+/// field comes before it and nothing is copied or reallocated.
+pub fn frame_with(guid: &str, payload_len: usize, write: impl FnOnce(&mut StateWriter)) -> Vec<u8> {
+    let mut w = StateWriter::with_capacity(framed_len(guid, payload_len));
     w.bytes(codec::MAGIC);
     w.u32(codec::FORMAT_VERSION);
     w.u32(guid.len() as u32);
     w.bytes(guid.as_bytes());
-    w.u64(payload.len() as u64);
-    w.bytes(payload);
+    w.u64(payload_len as u64);
+    let start = w.len();
+    write(&mut w);
+    // The same state written twice must give the same length; a frame whose length field
+    // lied would be refused on reading, so fail here, where the cause is.
+    assert_eq!(
+        w.len() - start,
+        payload_len,
+        "a state's payload changed length between counting and writing"
+    );
     let mut bytes = w.into_bytes();
     let sum = codec::fnv1a64(&bytes);
     bytes.extend_from_slice(&sum.to_le_bytes());
