@@ -1,7 +1,9 @@
 //! The FMI 3 twin of `call_sequences`: random call sequences with random arguments through the
 //! FMI 3 C API (the `extern "C"` exports, linked from the rlib): up to 3 instances of any
-//! model, with and without event mode, FMU states, every function, null pointers, unknown
-//! references, inner elements of arrays, wrong `nValues`, the clock, special values.
+//! model (the built-in ones, and a PUMA 560 arm, a Panda controller and a UR5 trajectory built
+//! from their resources), with and without event mode, FMU states, every function, null
+//! pointers, unknown references, inner elements of arrays, wrong `nValues`, the clock,
+//! special values.
 //! Findings: a crash, a sanitizer report, a caught panic or a badly formed log call (see
 //! common.rs), a leak at the end of an input.
 #![no_main]
@@ -9,13 +11,14 @@
 #[path = "common.rs"]
 mod common;
 
-use std::ffi::CString;
+use std::ffi::{CString, c_char};
+use std::path::Path;
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
 use astsmc_fmu::fmi::ffi3::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
-use astsmc_testkit::{models, n_vrs};
+use astsmc_testkit::{Model, models, n_vrs, stage_robot};
 use common::{Bytes, CATEGORIES, Handle, Pool, States, logger3_env, state_calls, value_refs};
 use fmi_sys::fmi3::*;
 use libfuzzer_sys::fuzz_target;
@@ -27,6 +30,9 @@ struct Slot {
     /// Value references in use: values, then time and the clock.
     n_vrs: u32,
     t: f64,
+    /// The longest step: 1 s, or 10 ms for a robot model, whose step costs time in proportion
+    /// to its length (as in `call_sequences`).
+    max_h: f64,
     /// (model, loggingOn, eventModeUsed) when made with valid arguments: it may be pooled.
     pooled: Option<(usize, bool, bool)>,
 }
@@ -40,7 +46,7 @@ fn to_pool(s: Slot) {
             key,
             s.c,
             // Room for one per (model, loggingOn, eventModeUsed).
-            4 * models().len(),
+            4 * TARGETS.get().map_or(0, Vec::len),
             |c| fmi3Reset(c) == OK && fmi3SetDebugLogging(c, key.1, 0, null()) == OK,
             |c| fmi3FreeInstance(c),
         ),
@@ -48,31 +54,74 @@ fn to_pool(s: Slot) {
     }
 }
 
-/// Each model's instantiation token and number of value references, worked out once for
-/// the process (listing a model's variables for every "instantiate" was a fifth of the time).
+/// Each model's instantiation token, resource path and number of value references, worked
+/// out once for the process (listing a model's variables for every "instantiate" was a fifth
+/// of the time), and whether it is a described model.
 struct Target {
     token: CString,
+    resources: CString,
     n_vrs: u32,
+    described: bool,
 }
+
+/// A built-in model needs no resources; the process has none for it.
+const NO_RESOURCES: &std::ffi::CStr = c"/nonexistent/resources/";
 
 static TARGETS: OnceLock<Vec<Target>> = OnceLock::new();
 
+fn targets() -> Vec<Target> {
+    let mut t: Vec<Target> = models()
+        .iter()
+        .map(|m| Target {
+            token: CString::new(m.guid()).unwrap(),
+            resources: NO_RESOURCES.to_owned(),
+            n_vrs: n_vrs(m),
+            described: false,
+        })
+        .collect();
+    for (robot, family, id) in [
+        ("puma560", "robot-arm", "Puma560Arm"),
+        ("panda", "robot-controller", "SlidingModeController"),
+        ("ur5", "robot-trajectory", "JointTrajectory"),
+    ] {
+        // Under fuzz/target/ (rewritten by each run; not call_sequences' folders, which a run
+        // of that target may be rewriting): statics are never dropped, so a temporary folder
+        // would outlive the process.
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("target/staged3")
+            .join(format!("{robot}-{family}"));
+        std::fs::create_dir_all(&dir).expect("a folder under fuzz/target");
+        let m = stage_robot(robot, family, id, &dir);
+        t.push(Target {
+            token: CString::new(Model::guid(&m)).unwrap(),
+            // FMI 3's form: a plain path with a trailing separator.
+            resources: CString::new(format!("{}/", dir.display())).unwrap(),
+            n_vrs: n_vrs(&m),
+            described: true,
+        });
+    }
+    t
+}
+
+/// As in `call_sequences`: a wrong token for a described model goes with no resources, which
+/// reaches the same refusal as for a built-in model without reading and hashing its files.
+fn resources_for(t: &Target, bad_token: bool) -> *const c_char {
+    if t.described && bad_token {
+        NO_RESOURCES.as_ptr()
+    } else {
+        t.resources.as_ptr()
+    }
+}
+
 fuzz_target!(|data: &[u8]| {
-    let targets = TARGETS.get_or_init(|| {
-        models()
-            .iter()
-            .map(|m| Target {
-                token: CString::new(m.guid()).unwrap(),
-                n_vrs: n_vrs(m),
-            })
-            .collect()
-    });
+    let targets = TARGETS.get_or_init(targets);
     one_input(data, targets)
 });
 
 fn instantiate(
     name: fmi3String,
     token: fmi3String,
+    resources: fmi3String,
     logging: bool,
     event: bool,
     n_req: usize,
@@ -82,7 +131,7 @@ fn instantiate(
     fmi3InstantiateCoSimulation(
         name,
         token,
-        c"/nonexistent/resources/".as_ptr(),
+        resources,
         false,
         logging,
         event,
@@ -106,7 +155,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
         if op == 0 || inst.is_empty() {
             if inst.len() < 3 {
                 let k = b.u8() as usize;
-                let m = k % models().len();
+                let m = k % targets.len();
                 let token = if k & 0x80 != 0 {
                     c"{bad}".as_ptr()
                 } else {
@@ -124,13 +173,21 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 let key = (m, logging, event);
                 let c = match valid.then(|| POOL.take(&key)).flatten() {
                     Some(c) => c,
-                    None => instantiate(name, token, logging, event, n_req),
+                    None => instantiate(
+                        name,
+                        token,
+                        resources_for(&targets[m], k & 0x80 != 0),
+                        logging,
+                        event,
+                        n_req,
+                    ),
                 };
                 if !c.is_null() {
                     inst.push(Slot {
                         c,
                         n_vrs: targets[m].n_vrs + 2,
                         t: 0.0,
+                        max_h: if targets[m].described { 0.01 } else { 1.0 },
                         pooled: valid.then_some(key),
                     });
                 }
@@ -290,7 +347,8 @@ fn one_input(data: &[u8], targets: &[Target]) {
                     1 => 0.1,
                     2 => 5e-4,
                     _ => 1e-3,
-                };
+                }
+                .min(inst[i].max_h);
                 let (mut e, mut te, mut er, mut last) = (false, false, false, 0.0);
                 if fmi3DoStep(c, t, h, true, &mut e, &mut te, &mut er, &mut last)
                     <= fmi3Status_fmi3Warning
@@ -402,6 +460,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
             instantiate(
                 c"cleanup".as_ptr(),
                 targets[0].token.as_ptr(),
+                targets[0].resources.as_ptr(),
                 false,
                 false,
                 0,
