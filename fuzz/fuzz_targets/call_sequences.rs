@@ -16,14 +16,15 @@
 mod common;
 
 use std::ffi::{CString, c_char};
-use std::path::Path;
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
 use astsmc_fmu::fmi::ffi::*;
 use astsmc_fmu::fmi2Instantiate;
-use astsmc_testkit::{Model, models, n_vrs, stage_robot};
-use common::{Bytes, CATEGORIES, Handle, Pool, States, callbacks, state_calls, value_refs};
+use astsmc_testkit::{Model, models, n_vrs};
+use common::{
+    Bytes, CATEGORIES, Handle, Pool, States, callbacks, robot_targets, state_calls, value_refs,
+};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
 
@@ -85,18 +86,7 @@ fn targets() -> Vec<Target> {
             described: false,
         })
         .collect();
-    for (robot, family, id) in [
-        ("puma560", "robot-arm", "Puma560Arm"),
-        ("panda", "robot-controller", "SlidingModeController"),
-        ("ur5", "robot-trajectory", "JointTrajectory"),
-    ] {
-        // Under fuzz/target/ (one folder per model, rewritten by each run): statics are never
-        // dropped, so a temporary folder would outlive the process.
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("target/staged")
-            .join(format!("{robot}-{family}"));
-        std::fs::create_dir_all(&dir).expect("a folder under fuzz/target");
-        let m = stage_robot(robot, family, id, &dir);
+    for (m, dir) in robot_targets("staged") {
         t.push(Target {
             guid: CString::new(Model::guid(&m)).unwrap(),
             resources: CString::new(format!("file://{}", dir.display())).unwrap(),

@@ -12,14 +12,15 @@
 mod common;
 
 use std::ffi::{CString, c_char};
-use std::path::Path;
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
 use astsmc_fmu::fmi::ffi3::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
-use astsmc_testkit::{Model, models, n_vrs, stage_robot};
-use common::{Bytes, CATEGORIES, Handle, Pool, States, logger3_env, state_calls, value_refs};
+use astsmc_testkit::{Model, models, n_vrs};
+use common::{
+    Bytes, CATEGORIES, Handle, Pool, States, logger3_env, robot_targets, state_calls, value_refs,
+};
 use fmi_sys::fmi3::*;
 use libfuzzer_sys::fuzz_target;
 
@@ -79,19 +80,7 @@ fn targets() -> Vec<Target> {
             described: false,
         })
         .collect();
-    for (robot, family, id) in [
-        ("puma560", "robot-arm", "Puma560Arm"),
-        ("panda", "robot-controller", "SlidingModeController"),
-        ("ur5", "robot-trajectory", "JointTrajectory"),
-    ] {
-        // Under fuzz/target/ (rewritten by each run; not call_sequences' folders, which a run
-        // of that target may be rewriting): statics are never dropped, so a temporary folder
-        // would outlive the process.
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("target/staged3")
-            .join(format!("{robot}-{family}"));
-        std::fs::create_dir_all(&dir).expect("a folder under fuzz/target");
-        let m = stage_robot(robot, family, id, &dir);
+    for (m, dir) in robot_targets("staged3") {
         t.push(Target {
             token: CString::new(Model::guid(&m)).unwrap(),
             // FMI 3's form: a plain path with a trailing separator.

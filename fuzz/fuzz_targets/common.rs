@@ -8,7 +8,7 @@ use std::marker::PhantomData;
 use std::ptr::{null, null_mut};
 use std::sync::{Mutex, OnceLock};
 
-use astsmc_testkit::{LogCall, Receiver, Sink, logger3};
+use astsmc_testkit::{LogCall, ModelInfo, Receiver, Sink, logger3, stage_robot};
 use fmi_sys::fmi2::*;
 
 /// Aborts (a finding) if the FMU logs with a format other than "%s", or logs a caught panic:
@@ -83,6 +83,29 @@ pub fn logger3_env() -> (
         logger3::<Strict3>(),
         env.0 as fmi_sys::fmi3::fmi3InstanceEnvironment,
     )
+}
+
+/// The robot models both call-sequence drivers instantiate (a PUMA 560 arm, a Panda
+/// controller, a UR5 trajectory), each staged in its resources folder under
+/// `fuzz/target/<folder>/` and returned with it. Not a temporary folder: statics are never
+/// dropped, so it would outlive the process; each driver its own `folder`, as two runs may
+/// be rewriting them at once.
+pub fn robot_targets(folder: &str) -> Vec<(ModelInfo, std::path::PathBuf)> {
+    [
+        ("puma560", "robot-arm", "Puma560Arm"),
+        ("panda", "robot-controller", "SlidingModeController"),
+        ("ur5", "robot-trajectory", "JointTrajectory"),
+    ]
+    .into_iter()
+    .map(|(robot, family, id)| {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("target")
+            .join(folder)
+            .join(format!("{robot}-{family}"));
+        std::fs::create_dir_all(&dir).expect("a folder under fuzz/target");
+        (stage_robot(robot, family, id, &dir), dir)
+    })
+    .collect()
 }
 
 /// Reads the fuzz input front to back; past its end everything is zero.
