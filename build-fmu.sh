@@ -164,11 +164,13 @@ for fmu in dist/*.fmu dist/*/*.fmu dist/*/fmi3/*.fmu; do
     version=2.0
     [ "$(basename "$(dirname "$fmu")")" = fmi3 ] && version=3.0
     out=$("$VENV/bin/fmpy" validate "$fmu" 2>&1) || { echo "$out"; echo "fmpy validate failed: $fmu" >&2; fail=1; }
-    # fmutool reports problems on its output without failing, so read what it says.
+    # fmutool reports problems on its output without failing, so read what it says. From a
+    # here-string, not a pipe: under pipefail, `echo | grep -q` fails at random when grep
+    # stops reading before echo has written everything (SIGPIPE).
     out=$("$VENV/bin/fmutool" -input "$fmu" -check 2>&1) || { echo "$out"; fail=1; }
-    if echo "$out" | grep -qE "^(WARNING|ERROR|CRITICAL)" \
-        || ! echo "$out" | grep -q "compliant with FMI-$version" \
-        || ! echo "$out" | grep -q "No semantic error"; then
+    if grep -qE "^(WARNING|ERROR|CRITICAL)" <<< "$out" \
+        || ! grep -q "compliant with FMI-$version" <<< "$out" \
+        || ! grep -q "No semantic error" <<< "$out"; then
         echo "$out"; echo "fmutool -check reported a problem: $fmu" >&2; fail=1
     fi
 done

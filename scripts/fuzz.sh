@@ -46,12 +46,14 @@ else
     what="$seconds s"
 fi
 
-if ! cargo fuzz --version 2>/dev/null | grep -q "$CARGO_FUZZ_VERSION"; then
+# Outputs read whole, not piped into grep -q: under pipefail a writer still writing when grep
+# stops reading fails with SIGPIPE, and the test with it.
+if ! grep -q "$CARGO_FUZZ_VERSION" <<< "$(cargo fuzz --version 2>/dev/null)"; then
     echo "==> installing cargo-fuzz $CARGO_FUZZ_VERSION (cargo install, from crates.io)"
     cargo install cargo-fuzz --version "$CARGO_FUZZ_VERSION" --locked --quiet
 fi
 
-if [ "${FUZZ_TOOLCHAIN:-}" != stable ] && rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+if [ "${FUZZ_TOOLCHAIN:-}" != stable ] && grep -q '^nightly' <<< "$(rustup toolchain list 2>/dev/null)"; then
     fuzz=(cargo +nightly fuzz)
     echo "==> toolchain: $(rustup run nightly rustc --version)"
 else

@@ -47,7 +47,7 @@ fail=0
 for fmu in dist/*.fmu; do
     id=$(basename "$fmu" .fmu)
     python3 -m zipfile -e "$fmu" "$work/$id"
-    guid=$(grep -o 'guid="[^"]*"' "$work/$id/modelDescription.xml" | head -1 | cut -d'"' -f2)
+    guid=$(grep -o -m1 'guid="[^"]*"' "$work/$id/modelDescription.xml" | cut -d'"' -f2)
     reals=$(python3 -c 'import sys, xml.etree.ElementTree as E
 r = E.parse(sys.argv[1]).getroot()
 print(",".join(v.get("valueReference") for v in r.iter("ScalarVariable") if v.find("Real") is not None))' "$work/$id/modelDescription.xml")

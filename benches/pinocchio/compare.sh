@@ -14,7 +14,7 @@ cd "$(dirname "$0")/../.."
 source scripts/setup.sh
 ensure_venv
 if [ ! -f /usr/include/eigen3/Eigen/Core ]; then apt_install libeigen3-dev; fi
-P=$(find "$VENV/lib" -maxdepth 3 -type d -name cmeel.prefix | head -1)
+P=$(find "$VENV/lib" -maxdepth 3 -type d -name cmeel.prefix -print -quit)
 out=target/pinocchio-timing
 mkdir -p "$out"
 echo "==> building the Pinocchio timing program (g++ -O3)"
