@@ -52,7 +52,7 @@ pub fn frame_with(guid: &str, payload_len: usize, write: impl FnOnce(&mut StateW
     bytes
 }
 
-/// The payload of `bytes` written by [`frame`] for model `guid`, after checking every field
+/// The payload of `bytes` written by [`frame_with`] for model `guid`, after checking every field
 /// of the frame.
 pub fn unframe<'a>(guid: &str, bytes: &'a [u8]) -> Result<&'a [u8], String> {
     if bytes.len() < codec::MAGIC.len() + 8 {
