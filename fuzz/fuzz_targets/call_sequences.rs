@@ -23,7 +23,8 @@ use astsmc_fmu::fmi::ffi::*;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{
-    Bytes, CATEGORIES, Handle, Pool, States, callbacks, robot_targets, state_calls, value_refs,
+    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, callbacks, robot_targets, state_calls,
+    value_refs,
 };
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -44,13 +45,12 @@ static POOL: Pool<(usize, bool)> = Pool::new();
 /// Back to the state fmi2Instantiate leaves (reset, logging as at instantiation) and into
 /// the pool; freed if that fails or the pool is full.
 fn to_pool(s: Slot) {
-    let max = 2 * TARGETS.get().map_or(0, Vec::len);
     match s.pooled {
         Some((m, logging)) => POOL.keep(
             (m, logging),
             s.c,
-            // Room for one per (target, loggingOn), and for every described instance.
-            max + 3,
+            // As many per (target, loggingOn) as an input can hold.
+            MAX_INSTANCES,
             |c| {
                 fmi2Reset(c) == fmi2Status_fmi2OK
                     && fmi2SetDebugLogging(c, logging as fmi2Boolean, 0, null())
@@ -121,7 +121,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
         ops += 1;
         let op = b.u8() % 24;
         if op == 0 || inst.is_empty() {
-            if inst.len() < 3 {
+            if inst.len() < MAX_INSTANCES {
                 let k = b.u8() as usize;
                 let m = k % targets.len();
                 let guid = if k & 0x80 != 0 {

@@ -19,7 +19,8 @@ use astsmc_fmu::fmi::ffi3::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{
-    Bytes, CATEGORIES, Handle, Pool, States, logger3_env, robot_targets, state_calls, value_refs,
+    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, logger3_env, robot_targets,
+    state_calls, value_refs,
 };
 use fmi_sys::fmi3::*;
 use libfuzzer_sys::fuzz_target;
@@ -46,8 +47,8 @@ fn to_pool(s: Slot) {
         Some(key) => POOL.keep(
             key,
             s.c,
-            // Room for one per (model, loggingOn, eventModeUsed).
-            4 * TARGETS.get().map_or(0, Vec::len),
+            // As many per (model, loggingOn, eventModeUsed) as an input can hold.
+            MAX_INSTANCES,
             |c| fmi3Reset(c) == OK && fmi3SetDebugLogging(c, key.1, 0, null()) == OK,
             |c| fmi3FreeInstance(c),
         ),
@@ -57,12 +58,13 @@ fn to_pool(s: Slot) {
 
 /// Each model's instantiation token, resource path and number of value references, worked
 /// out once for the process (listing a model's variables for every "instantiate" was a fifth
-/// of the time), and whether it is a described model.
+/// of the time), whether it is a described model, and whether it accepts event mode.
 struct Target {
     token: CString,
     resources: CString,
     n_vrs: u32,
     described: bool,
+    event_mode: bool,
 }
 
 /// A built-in model needs no resources; the process has none for it.
@@ -78,6 +80,7 @@ fn targets() -> Vec<Target> {
             resources: NO_RESOURCES.to_owned(),
             n_vrs: n_vrs(m),
             described: false,
+            event_mode: true,
         })
         .collect();
     for (m, dir) in robot_targets("staged3") {
@@ -87,15 +90,33 @@ fn targets() -> Vec<Target> {
             resources: CString::new(format!("{}/", dir.display())).unwrap(),
             n_vrs: n_vrs(&m),
             described: true,
+            event_mode: true,
         });
+    }
+    // Asked once: a model without clocks refuses event mode, after it is built.
+    for target in &mut t {
+        let c = instantiate(
+            c"probe".as_ptr(),
+            target.token.as_ptr(),
+            target.resources.as_ptr(),
+            false,
+            true,
+            0,
+        );
+        target.event_mode = !c.is_null();
+        if !c.is_null() {
+            fmi3FreeInstance(c);
+        }
     }
     t
 }
 
 /// As in `call_sequences`: a wrong token for a described model goes with no resources, which
-/// reaches the same refusal as for a built-in model without reading and hashing its files.
-fn resources_for(t: &Target, bad_token: bool) -> *const c_char {
-    if t.described && bad_token {
+/// reaches the same refusal as for a built-in model without reading and hashing its files;
+/// so does event mode for one that refuses it. Each refusal built the model anew, and was two
+/// thirds of the time (perf).
+fn resources_for(t: &Target, bad_token: bool, event: bool) -> *const c_char {
+    if t.described && (bad_token || (event && !t.event_mode)) {
         NO_RESOURCES.as_ptr()
     } else {
         t.resources.as_ptr()
@@ -142,7 +163,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
         ops += 1;
         let op = b.u8() % 26;
         if op == 0 || inst.is_empty() {
-            if inst.len() < 3 {
+            if inst.len() < MAX_INSTANCES {
                 let k = b.u8() as usize;
                 let m = k % targets.len();
                 let token = if k & 0x80 != 0 {
@@ -165,7 +186,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                     None => instantiate(
                         name,
                         token,
-                        resources_for(&targets[m], k & 0x80 != 0),
+                        resources_for(&targets[m], k & 0x80 != 0, event),
                         logging,
                         event,
                         n_req,
@@ -200,9 +221,16 @@ fn one_input(data: &[u8], targets: &[Target]) {
         };
         match op {
             1 => {
+                // A described model's instance goes back to the pool instead: making one
+                // (reading and hashing its files) was two thirds of the time (perf).
                 states.free_all(c);
-                fmi3FreeInstance(c);
-                inst.remove(i);
+                let s = inst.remove(i);
+                match s.pooled {
+                    Some((m, _, _)) if targets[m].described => to_pool(s),
+                    _ => {
+                        fmi3FreeInstance(c);
+                    }
+                }
             }
             2 => {
                 let (td, tol, st, sd, sp) = (

@@ -158,6 +158,9 @@ impl<'a> Bytes<'a> {
     }
 }
 
+/// The most instances an input holds at once.
+pub const MAX_INSTANCES: usize = 3;
+
 /// An instance or an FMU state of either face (both are `void*` in C).
 pub type Handle = *mut c_void;
 
@@ -178,18 +181,21 @@ impl<K: PartialEq> Pool<K> {
         Some(pool.swap_remove(i).1 as Handle)
     }
 
-    /// Keeps `c` for a later input if there is room and `reset` brings it back to the state
-    /// instantiation leaves; frees it otherwise.
+    /// Keeps `c` for a later input if the pool holds fewer than `per_key` of its key and
+    /// `reset` brings it back to the state instantiation leaves; frees it otherwise. Room per
+    /// key, not in all: with a total, instances of the common keys filled the pool and a
+    /// described model's came back to a full one, so that most of them were made afresh
+    /// (call_sequences3 spent two thirds of its time instantiating).
     pub fn keep(
         &self,
         key: K,
         c: Handle,
-        max: usize,
+        per_key: usize,
         reset: impl FnOnce(Handle) -> bool,
         free: impl FnOnce(Handle),
     ) {
         let mut pool = self.0.lock().unwrap();
-        if pool.len() < max && reset(c) {
+        if pool.iter().filter(|(k, _)| *k == key).count() < per_key && reset(c) {
             pool.push((key, c as usize));
         } else {
             free(c);
