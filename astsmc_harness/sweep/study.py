@@ -295,12 +295,19 @@ class Study:
             + ["sim_s", "run_s", "worker", "session"]
         )
 
+    def parameter_keys(self) -> list[str]:
+        """Every parameter the study sets, once each: fixed, varied, per run, the seed."""
+        keys = list(self.set) + list(self.grid) + list(self.distributions)
+        keys += [k for r in self.runs for k in r.set]
+        if self.seed_parameter:
+            keys.append(self.seed_parameter)
+        return list(dict.fromkeys(keys))
+
     def units(self, infos: Mapping[str, ModelInfo]) -> dict[str, str]:
-        """The unit of each varied or fixed parameter that has one (``{"Controller.r": "1/s"}``),
-        from the FMUs' model descriptions: for the axes and lists of the summary."""
-        keys = list(self.set) + self.varied + [k for r in self.runs for k in r.set]
+        """The unit of each parameter that has one (``{"Controller.r": "1/s"}``), from the FMUs'
+        model descriptions: for the axes and lists of the summary."""
         out = {}
-        for key in dict.fromkeys(keys):
+        for key in self.parameter_keys():
             role, name = split_key(key, f"study {self.name}")
             unit = infos[role].unit(name)
             if unit:
@@ -309,11 +316,7 @@ class Study:
 
     def validate(self, infos: Mapping[str, ModelInfo]) -> None:
         """Every parameter name exists on its FMU and every metric is known (fail before running)."""
-        keys = list(self.set) + list(self.grid) + list(self.distributions)
-        keys += [k for r in self.runs for k in r.set]
-        if self.seed_parameter:
-            keys.append(self.seed_parameter)
-        for key in keys:
+        for key in self.parameter_keys():
             role, name = split_key(key, f"study {self.name}")
             info = infos[role]
             if name not in info.variables and f"{name}[1]" not in info.variables:
