@@ -30,8 +30,13 @@
 # fifth of call_sequences' time, and detection does not depend on it. For a finding's full
 # report, replay its input with ASAN_OPTIONS= (empty):
 #   ASAN_OPTIONS= fuzz/target/x86_64-unknown-linux-gnu/release/<target> fuzz/artifacts/<target>/<input>
+# Nor does it move frames to a heap to catch stack use after return
+# (detect_stack_use_after_return=0): that took a seventh to a third of the call-sequence
+# targets' time, and only a raw pointer to a dead frame can be such a bug. The FFI layer
+# hands out no pointer to a local (the strings it returns are static), and the drivers read
+# every string returned.
 set -euo pipefail
-export ASAN_OPTIONS="${ASAN_OPTIONS-malloc_context_size=0}"
+export ASAN_OPTIONS="${ASAN_OPTIONS-malloc_context_size=0:detect_stack_use_after_return=0}"
 cd "$(dirname "$0")/.."
 CARGO_FUZZ_VERSION=0.13.2
 

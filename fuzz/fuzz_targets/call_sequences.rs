@@ -23,8 +23,8 @@ use astsmc_fmu::fmi::ffi::*;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{
-    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, callbacks, robot_targets, state_calls,
-    value_refs,
+    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, callbacks, read_strings, robot_targets,
+    state_calls, value_refs,
 };
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -238,7 +238,9 @@ fn one_input(data: &[u8], targets: &[Target]) {
             }
             13 => {
                 let mut out = vec![null(); n];
-                fmi2GetString(c, vr_p, n, out.as_mut_ptr());
+                if fmi2GetString(c, vr_p, n, out.as_mut_ptr()) == fmi2Status_fmi2OK {
+                    read_strings(&out);
+                }
                 let v = vec![c"s".as_ptr(); n];
                 fmi2SetString(c, vr_p, n, v.as_ptr());
             }

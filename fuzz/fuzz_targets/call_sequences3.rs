@@ -19,8 +19,8 @@ use astsmc_fmu::fmi::ffi3::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{
-    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, logger3_env, robot_targets,
-    state_calls, value_refs,
+    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, logger3_env, read_strings,
+    robot_targets, state_calls, value_refs,
 };
 use fmi_sys::fmi3::*;
 use libfuzzer_sys::fuzz_target;
@@ -313,7 +313,9 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi3SetUInt32(c, vr_p, n, u32s.as_ptr(), nvals);
                 fmi3SetUInt64(c, vr_p, n, u.as_ptr(), nvals);
                 let mut s = vec![null(); nvals];
-                fmi3GetString(c, vr_p, n, s.as_mut_ptr(), nvals);
+                if fmi3GetString(c, vr_p, n, s.as_mut_ptr(), nvals) == OK {
+                    read_strings(&s);
+                }
                 let v = vec![c"s".as_ptr(); nvals];
                 fmi3SetString(c, vr_p, n, v.as_ptr(), nvals);
                 let mut sizes = vec![0usize; nvals];

@@ -326,6 +326,19 @@ pub fn value_refs(b: &mut Bytes, n: usize, nv: u32, extra: u32) -> Vec<u32> {
     vrs
 }
 
+/// Reads every string a successful get returned to its terminating NUL, so that
+/// AddressSanitizer reports a pointer into freed or foreign memory.
+pub fn read_strings(got: &[*const c_char]) {
+    for &p in got {
+        if p.is_null() {
+            finding("a string get succeeded and returned NULL");
+        }
+        // SAFETY: a successful get promises a NUL-terminated string, valid until the next
+        // call on the instance; if the FMU broke that promise, the sanitizer reports it here.
+        let _ = unsafe { std::ffi::CStr::from_ptr(p) }.to_bytes().len();
+    }
+}
+
 /// Debug-logging categories: known, unknown (with a format directive) and NULL.
 pub const CATEGORIES: [*const c_char; 4] = [
     c"logAll".as_ptr(),
