@@ -2,7 +2,8 @@
 //! `fmi2GetReal` allocate nothing in steady state, for every model and every controller law;
 //! nor do their FMI 3 twins (`fmi3SetFloat64`, `fmi3DoStep`, `fmi3GetFloat64`), and nor does
 //! the controller's clocked path (clock activation, `fmi3UpdateDiscreteStates`, mode changes).
-//! Serializing a saved FMU state allocates its bytes once, and asking its size nothing.
+//! Serializing a saved FMU state allocates its bytes once, and asking its size nothing,
+//! through either face.
 //!
 //! The exported C functions of `astsmc_fmu::fmi::ffi` are called in-process (the crate is also
 //! an rlib), so this binary's `#[global_allocator]` sees every allocation the layer and the
@@ -349,9 +350,28 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
     }
 }
 
-/// `fmi2SerializedFMUstateSize` counts the state without writing it (no allocation), and
-/// `fmi2SerializeFMUstate` writes it into one buffer of the exact size (one allocation, no
-/// growth); the bytes restore the state.
+/// The bytes of a saved state, asserting that asking their number (`size`) allocates nothing
+/// and writing them (`serialize`, into a buffer of that size) allocates once: one buffer of the
+/// exact size, no growth.
+fn serialized_in_one_allocation(
+    what: &str,
+    size: impl FnOnce(&mut usize) -> bool,
+    serialize: impl FnOnce(&mut [u8]) -> bool,
+) -> Vec<u8> {
+    let mut n_bytes = 0usize;
+    let (n, ok) = allocations_in(|| size(&mut n_bytes));
+    assert!(ok, "{what}: the size call failed");
+    assert_eq!(n, 0, "{what}: the size call allocated {n} times");
+    let mut bytes = vec![0u8; n_bytes];
+    let (n, ok) = allocations_in(|| serialize(&mut bytes));
+    assert!(ok, "{what}: serializing failed");
+    assert_eq!(n, 1, "{what}: serializing allocated {n} times");
+    bytes
+}
+
+/// `fmi2SerializedFMUstateSize` counts the state without writing it, and
+/// `fmi2SerializeFMUstate` writes it in one allocation (see [`serialized_in_one_allocation`]);
+/// the bytes restore the state.
 fn assert_serialization_allocates_once(what: &str, inst: &Inst) {
     let logged = LOGGED.with(Cell::get);
     for i in 0..3 {
@@ -362,23 +382,16 @@ fn assert_serialization_allocates_once(what: &str, inst: &Inst) {
     }
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     assert_eq!(fmi2GetFMUstate(inst.c, &mut state), OK, "{what}");
-    let mut size = 0usize;
-    let (n, s) = allocations_in(|| fmi2SerializedFMUstateSize(inst.c, state, &mut size));
-    assert_eq!(s, OK, "{what}");
-    assert_eq!(
-        n, 0,
-        "{what}: fmi2SerializedFMUstateSize allocated {n} times"
+    let bytes = serialized_in_one_allocation(
+        what,
+        |size| fmi2SerializedFMUstateSize(inst.c, state, size) == OK,
+        |buf| fmi2SerializeFMUstate(inst.c, state, buf.as_mut_ptr().cast(), buf.len()) == OK,
     );
-    let mut bytes = vec![0u8; size];
-    let (n, s) =
-        allocations_in(|| fmi2SerializeFMUstate(inst.c, state, bytes.as_mut_ptr().cast(), size));
-    assert_eq!(s, OK, "{what}");
-    assert_eq!(n, 1, "{what}: fmi2SerializeFMUstate allocated {n} times");
     let mut back: fmi2FMUstate = std::ptr::null_mut();
     assert_eq!(
-        fmi2DeSerializeFMUstate(inst.c, bytes.as_ptr().cast(), size, &mut back),
+        fmi2DeSerializeFMUstate(inst.c, bytes.as_ptr().cast(), bytes.len(), &mut back),
         OK,
-        "{what}: the bytes of {size} do not read back"
+        "{what}: the bytes do not read back"
     );
     assert_eq!(fmi2SetFMUstate(inst.c, back), OK, "{what}");
     assert_eq!(fmi2FreeFMUstate(inst.c, &mut back), OK);
@@ -449,9 +462,10 @@ fn a_tunable_gain_changed_between_steps_allocates_nothing() {
 mod fmi3 {
     use super::*;
     use astsmc_fmu::fmi::ffi3::{
-        fmi3DoStep, fmi3EnterEventMode, fmi3EnterInitializationMode, fmi3EnterStepMode,
-        fmi3ExitInitializationMode, fmi3FreeInstance, fmi3GetFloat64, fmi3SetClock, fmi3SetFloat64,
-        fmi3SetInt64, fmi3UpdateDiscreteStates,
+        fmi3DeserializeFMUState, fmi3DoStep, fmi3EnterEventMode, fmi3EnterInitializationMode,
+        fmi3EnterStepMode, fmi3ExitInitializationMode, fmi3FreeFMUState, fmi3FreeInstance,
+        fmi3GetFMUState, fmi3GetFloat64, fmi3SerializeFMUState, fmi3SerializedFMUStateSize,
+        fmi3SetClock, fmi3SetFMUState, fmi3SetFloat64, fmi3SetInt64, fmi3UpdateDiscreteStates,
     };
     use astsmc_fmu::fmi3InstantiateCoSimulation;
     use astsmc_testkit::{float64s3, vr3_of};
@@ -526,6 +540,41 @@ mod fmi3 {
         fn drop(&mut self) {
             fmi3FreeInstance(self.c);
         }
+    }
+
+    /// As [`super::assert_serialization_allocates_once`], through FMI 3: the face's tag in
+    /// the owner of the frame is written, not formatted.
+    pub fn assert_serialization_allocates_once3(what: &str, inst: &Inst3) {
+        let logged = LOGGED.with(Cell::get);
+        let (mut ev, mut term, mut early, mut last) = (false, false, false, 0.0);
+        for i in 0..3 {
+            let t = i as f64 * H;
+            let s = fmi3DoStep(
+                inst.c, t, H, false, &mut ev, &mut term, &mut early, &mut last,
+            );
+            assert_eq!(s, OK3, "{what}");
+        }
+        let mut state: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(fmi3GetFMUState(inst.c, &mut state), OK3, "{what}");
+        let bytes = serialized_in_one_allocation(
+            what,
+            |size| fmi3SerializedFMUStateSize(inst.c, state, size) == OK3,
+            |buf| fmi3SerializeFMUState(inst.c, state, buf.as_mut_ptr(), buf.len()) == OK3,
+        );
+        let mut back: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(inst.c, bytes.as_ptr(), bytes.len(), &mut back),
+            OK3,
+            "{what}: the bytes do not read back"
+        );
+        assert_eq!(fmi3SetFMUState(inst.c, back), OK3, "{what}");
+        assert_eq!(fmi3FreeFMUState(inst.c, &mut back), OK3);
+        assert_eq!(fmi3FreeFMUState(inst.c, &mut state), OK3);
+        assert_eq!(
+            LOGGED.with(Cell::get),
+            logged,
+            "{what}: an error was logged"
+        );
     }
 
     /// `count_steps` through the FMI 3 functions; with `clock`, the sample at each step is
@@ -650,5 +699,13 @@ fn the_controller_steps_without_allocating_through_fmi3_clocked_or_not() {
                 fmi3::count_steps3(&inst, m, clocked.then_some(clock), input),
             );
         }
+    }
+}
+
+#[test]
+fn a_saved_state_is_sized_without_allocating_and_serialized_in_one_allocation_through_fmi3() {
+    for id in ["SlidingModeController", "TwoLinkArm", "JointTrajectory"] {
+        let inst = fmi3::Inst3::new(model(id), false, &[], &[]);
+        fmi3::assert_serialization_allocates_once3(&format!("{id} (FMI 3)"), &inst);
     }
 }

@@ -2,8 +2,6 @@
 //! states it may be called in (the standard's table of allowed calls, as bit masks). An
 //! FMI 3 state machine is a module of its own beside this one.
 
-use std::borrow::Cow;
-
 use super::codec::{StateReader, StateWriter};
 use super::instance::{Face, INSTANCE_MAGIC, Phase};
 use super::snapshot::SNAPSHOT_MAGIC;
@@ -256,9 +254,7 @@ impl Face for Fmi2 {
         current
     }
 
-    fn owner(guid: &str) -> Cow<'_, str> {
-        Cow::Borrowed(guid)
-    }
+    const OWNER_TAG: &'static str = "";
 
     fn write_saved(_: &(), _: &mut StateWriter) {}
 

@@ -29,8 +29,6 @@
 //! sample in `[t, t + h)` (its contract), so the step takes the one at the tick and holds it,
 //! with exactly the arithmetic of the FMI 2 path.
 
-use std::borrow::Cow;
-
 use super::access::{check_element, check_settable_now};
 use super::codec::{StateReader, StateWriter};
 use super::fmi3_machine::{Call3, State3};
@@ -156,9 +154,7 @@ impl Face for Fmi3 {
         saved.state
     }
 
-    fn owner(guid: &str) -> Cow<'_, str> {
-        Cow::Owned(format!("{guid} (FMI 3)"))
-    }
+    const OWNER_TAG: &'static str = " (FMI 3)";
 
     fn write_saved(saved: &Saved3, w: &mut StateWriter) {
         w.u32(saved.state.tag());

@@ -7,7 +7,6 @@
 //! refresh, stepping and saved states. A [`Face`] adds its state machine and the data its own
 //! calls keep ([`super::fmi2_machine::Fmi2`], [`super::fmi3::Fmi3`]).
 
-use std::borrow::Cow;
 use std::fmt::Debug;
 
 use super::access::{ValueType, check_settable, type_name};
@@ -85,9 +84,9 @@ pub trait Face: Sized + 'static {
     }
     /// Puts `saved` back into `data`; returns the state the instance is then in.
     fn restore(data: &mut Self::Data, saved: &Self::Saved, current: Self::State) -> Self::State;
-    /// Whose a serialized state is, as written into its frame: the GUID, tagged where needed
+    /// Written after the GUID as the owner of a serialized state (see [`snapshot::Owner`]),
     /// so that a state serialized by one face is refused by the other.
-    fn owner(guid: &str) -> Cow<'_, str>;
+    const OWNER_TAG: &'static str;
     fn write_saved(saved: &Self::Saved, w: &mut StateWriter);
     fn read_saved(r: &mut StateReader) -> Outcome<Self::Saved>;
 }
@@ -520,18 +519,23 @@ impl<F: Face> Instance<F> {
 
     pub fn serialize(&self, s: &Snapshot<F>) -> Outcome<Vec<u8>> {
         let payload_len = self.payload_len(s)?;
-        Ok(snapshot::frame_with(
-            &F::owner(&self.guid),
-            payload_len,
-            |w| Self::write_payload(s, w),
-        ))
+        Ok(snapshot::frame_with(self.owner(), payload_len, |w| {
+            Self::write_payload(s, w)
+        }))
     }
 
     /// The length of [`serialize`](Self::serialize)'s bytes, counted without writing them
     /// (`fmi2SerializedFMUstateSize` allocates nothing).
     pub fn serialized_len(&self, s: &Snapshot<F>) -> Outcome<usize> {
         let payload_len = self.payload_len(s)?;
-        Ok(snapshot::framed_len(&F::owner(&self.guid), payload_len))
+        Ok(snapshot::framed_len(self.owner(), payload_len))
+    }
+
+    fn owner(&self) -> snapshot::Owner<'_> {
+        snapshot::Owner {
+            guid: &self.guid,
+            tag: F::OWNER_TAG,
+        }
     }
 
     fn payload_len(&self, s: &Snapshot<F>) -> Outcome<usize> {
@@ -554,7 +558,7 @@ impl<F: Face> Instance<F> {
     /// Decodes bytes written by [`serialize`](Self::serialize), checking every field.
     pub fn deserialize(&self, bytes: &[u8]) -> Outcome<Box<Snapshot<F>>> {
         can_serialize_state()?;
-        let payload = snapshot::unframe(&F::owner(&self.guid), bytes)?;
+        let payload = snapshot::unframe(self.owner(), bytes)?;
         let mut p = StateReader::new(payload);
         let time = p.f64()?;
         let last_successful_time = p.f64()?;

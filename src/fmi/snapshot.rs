@@ -20,22 +20,55 @@ pub struct Snapshot<F: Face = Fmi2> {
     pub(super) face: F::Saved,
 }
 
-/// Bytes of the frame around a payload of `payload_len` bytes for owner `guid` (see
-/// [`codec`] for the layout).
-pub fn framed_len(guid: &str, payload_len: usize) -> usize {
-    codec::MAGIC.len() + 4 + 4 + guid.len() + 8 + payload_len + 8
+/// Whose a serialized state is, as its frame names it: the model's GUID followed by the
+/// face's tag ([`Face::OWNER_TAG`]), kept as two parts so that sizing, writing and reading a
+/// frame format nothing.
+#[derive(Clone, Copy)]
+pub struct Owner<'a> {
+    pub guid: &'a str,
+    pub tag: &'static str,
+}
+
+impl Owner<'_> {
+    fn len(&self) -> usize {
+        self.guid.len() + self.tag.len()
+    }
+
+    /// Whether `bytes` name this owner.
+    fn is(&self, bytes: &[u8]) -> bool {
+        bytes.len() == self.len()
+            && bytes.starts_with(self.guid.as_bytes())
+            && bytes.ends_with(self.tag.as_bytes())
+    }
+}
+
+impl std::fmt::Display for Owner<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}{}", self.guid, self.tag)
+    }
+}
+
+/// Bytes of the frame around a payload of `payload_len` bytes for `owner` (see [`codec`] for
+/// the layout).
+pub fn framed_len(owner: Owner, payload_len: usize) -> usize {
+    codec::MAGIC.len() + 4 + 4 + owner.len() + 8 + payload_len + 8
 }
 
 /// Frames the payload that `write` writes, `payload_len` bytes, as serialized-state bytes of
-/// owner `guid` (the owner the face writes, see [`Face::owner`]), in one buffer of the exact
-/// size: the payload is counted first ([`StateWriter::counter`]) so that the frame's length
-/// field comes before it and nothing is copied or reallocated.
-pub fn frame_with(guid: &str, payload_len: usize, write: impl FnOnce(&mut StateWriter)) -> Vec<u8> {
-    let mut w = StateWriter::with_capacity(framed_len(guid, payload_len));
+/// `owner`, in one buffer of the exact size: the payload is counted first
+/// ([`StateWriter::counter`]) so that the frame's length field comes before it and nothing is
+/// copied or reallocated.
+pub fn frame_with(
+    owner: Owner,
+    payload_len: usize,
+    write: impl FnOnce(&mut StateWriter),
+) -> Vec<u8> {
+    let mut w = StateWriter::with_capacity(framed_len(owner, payload_len));
     w.bytes(codec::MAGIC);
     w.u32(codec::FORMAT_VERSION);
-    w.u32(guid.len() as u32);
-    w.bytes(guid.as_bytes());
+    w.u32(owner.len() as u32);
+    w.bytes(owner.guid.as_bytes());
+    w.bytes(owner.tag.as_bytes());
     w.u64(payload_len as u64);
     let start = w.len();
     write(&mut w);
@@ -52,9 +85,9 @@ pub fn frame_with(guid: &str, payload_len: usize, write: impl FnOnce(&mut StateW
     bytes
 }
 
-/// The payload of `bytes` written by [`frame_with`] for model `guid`, after checking every field
-/// of the frame.
-pub fn unframe<'a>(guid: &str, bytes: &'a [u8]) -> Result<&'a [u8], String> {
+/// The payload of `bytes` written by [`frame_with`] for `owner`, after checking every field of
+/// the frame.
+pub fn unframe<'a>(owner: Owner, bytes: &'a [u8]) -> Result<&'a [u8], String> {
     if bytes.len() < codec::MAGIC.len() + 8 {
         return Err(format!(
             "serialized state is too short ({} bytes)",
@@ -73,13 +106,12 @@ pub fn unframe<'a>(guid: &str, bytes: &'a [u8]) -> Result<&'a [u8], String> {
             codec::FORMAT_VERSION
         ));
     }
-    let guid_len = r.u32()? as usize;
-    let found = r.take(guid_len)?;
-    if found != guid.as_bytes() {
+    let owner_len = r.u32()? as usize;
+    let found = r.take(owner_len)?;
+    if !owner.is(found) {
         return Err(format!(
-            "serialized state belongs to the model with GUID {}, not {}",
+            "serialized state belongs to the model with GUID {}, not {owner}",
             String::from_utf8_lossy(found),
-            guid
         ));
     }
     let payload_len = r.u64()?;
