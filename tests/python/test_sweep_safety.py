@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import re
@@ -157,6 +158,20 @@ batch_size = 2
 """
 
 
+@contextlib.contextmanager
+def sigint_default_in_children():
+    """Children started in the block get SIGINT at its default, as from a terminal, even if this
+    run was started with SIGINT ignored: a shell without job control starts its background jobs
+    so, the setting is inherited, and a sweep that inherits it cannot be interrupted (that is the
+    convention for background jobs, not a fault of the sweep). A handled signal is reset to its
+    default in a new program."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 @pytest.mark.parametrize("mode", [["--serial"], ["--workers", "1"]], ids=["serial", "dask"])
 def test_ctrl_c_keeps_finished_runs_says_so_and_exits_130(tmp_path, dist, mode):
     study = tmp_path / "sig.toml"
@@ -165,9 +180,10 @@ def test_ctrl_c_keeps_finished_runs_says_so_and_exits_130(tmp_path, dist, mode):
     cmd = [sys.executable, "-m", "astsmc_harness", "sweep", str(study), "--out", str(out), "--no-figures", *mode]
     env = dict(os.environ, ASTSMC_PROGRESS="0")
     # its own process group, signalled as a whole: what Ctrl-C in a terminal does (workers included)
-    proc = subprocess.Popen(
-        cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True
-    )
+    with sigint_default_in_children():
+        proc = subprocess.Popen(
+            cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True
+        )
     results = out / RESULTS_FILE
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
