@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fuzzes with cargo fuzz (libFuzzer + AddressSanitizer), four targets (fuzz/):
+# Fuzzes with cargo fuzz (libFuzzer), four targets (fuzz/):
 #   call_sequences     random call sequences with random arguments through the C API
 #   call_sequences3    the same through the FMI 3 C API
 #   deserialize_state  random bytes into fmi2DeSerializeFMUstate, then set state and step
@@ -10,8 +10,18 @@
 #   FUZZ_SECONDS=7200 scripts/fuzz.sh
 #   FUZZ_RUNS=10000000 scripts/fuzz.sh   a number of executions per target instead of a time
 #   FUZZ_TARGETS="call_sequences deserialize_state" scripts/fuzz.sh   some targets only
+#   FUZZ_SANITIZER=address scripts/fuzz.sh   fuzz under AddressSanitizer itself (4-5x slower)
 #   scripts/fuzz.sh --coverage   line coverage of src/fmi/ reached by the seeds and the corpus
 #                                (cargo fuzz coverage + llvm-cov; installs llvm-tools if missing)
+#
+# Two builds. The fast one fuzzes: no sanitizer and no comparison tracing, 4 to 6 times as
+# many executions per second as under AddressSanitizer; it still stops at a panic, an abort,
+# a timeout, an overflow or a failed debug assertion, and the drivers put guards after every
+# array a call writes into (a write past it is a finding). Then every input of the seeds and
+# the corpus (each one that reached something new) is replayed under AddressSanitizer, which
+# also checks for leaks: a finding there fails the run as one of the fuzzing would. What the
+# fast build alone cannot see is a read past the end of an array handed to the FMU, or a
+# leak, on a path that no kept input takes.
 #
 # Rates are printed per second of wall clock and per second of CPU (user + system): on a
 # shared machine only the second compares runs.
@@ -79,8 +89,18 @@ children_cpu() {
     }' >"$1"
     rm -f "$1.times"
 }
-# The fuzz build has its own target dir (sanitizer flags differ from every other build).
+# The fuzz builds have their own target dirs (sanitizer flags differ from every other build):
+# the AddressSanitizer build in fuzz/target, the fast one in fuzz/target/fast.
 export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
+asan_dir=$CARGO_TARGET_DIR
+asan_build=(-O --debug-assertions)
+case "${FUZZ_SANITIZER:-none}" in
+    none) fuzz_dir=$CARGO_TARGET_DIR/fast
+          fuzz_build=(-O --debug-assertions -s none --no-trace-compares) ;;
+    address) fuzz_dir=$asan_dir
+          fuzz_build=("${asan_build[@]}") ;;
+    *) echo "FUZZ_SANITIZER is none (the default) or address, not ${FUZZ_SANITIZER}" >&2; exit 2 ;;
+esac
 
 if [ "${1:-}" = "--coverage" ]; then
     # The profile runtime's llvm-cov must be the toolchain's own (the format follows its LLVM).
@@ -118,9 +138,19 @@ if [ "${1:-}" = "--coverage" ]; then
 fi
 
 start=$(date +%s)
-echo "==> cargo fuzz build"
-(cd fuzz && "${fuzz[@]}" build -O --debug-assertions)
+echo "==> cargo fuzz build ${fuzz_build[*]}"
+(cd fuzz && CARGO_TARGET_DIR=$fuzz_dir "${fuzz[@]}" build "${fuzz_build[@]}")
+if [ "$fuzz_dir" != "$asan_dir" ]; then
+    echo "==> cargo fuzz build ${asan_build[*]} (AddressSanitizer, for the replay)"
+    (cd fuzz && CARGO_TARGET_DIR=$asan_dir "${fuzz[@]}" build "${asan_build[@]}")
+fi
 echo "    built in $(( $(date +%s) - start )) s"
+
+# Reports a finding of $2 (exit $3) from the log $1.
+report() {
+    grep -E "ERROR|panicked|SUMMARY|Test unit written|timeout|abort|logger|wrote past|serialized past" "$1" | head -20
+    echo "fuzz $2 (exit $3); see fuzz/artifacts/$target/"
+}
 
 fail=0
 for target in $targets; do
@@ -131,7 +161,7 @@ for target in $targets; do
     t0=$(date +%s)
     children_cpu "$log.cpu0"
     set +e
-    (cd fuzz && "${fuzz[@]}" run -O --debug-assertions "$target" \
+    (cd fuzz && CARGO_TARGET_DIR=$fuzz_dir "${fuzz[@]}" run "${fuzz_build[@]}" "$target" \
         "corpus/$target" "seeds/$target" -- \
         "${limit[@]}" -seed=1 -timeout=10 -rss_limit_mb=2048 \
         -print_final_stats=1) >"$log" 2>&1
@@ -149,8 +179,23 @@ for target in $targets; do
         echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s; $per_cpu per CPU second), corpus $corpus, no finding"
     else
         fail=1
-        grep -E "ERROR|panicked|SUMMARY|Test unit written|timeout|abort|logger" "$log" | head -20
-        echo "fuzz $target: FINDING after ${execs:-?} executions (exit $rc); see fuzz/artifacts/$target/"
+        report "$log" "$target: FINDING after ${execs:-?} executions" $rc
+    fi
+    if [ $rc = 0 ] && [ "$fuzz_dir" != "$asan_dir" ]; then
+        # Every kept input once under AddressSanitizer (-runs=0: run the corpus, mutate nothing).
+        t0=$(date +%s)
+        set +e
+        (cd fuzz && CARGO_TARGET_DIR=$asan_dir "${fuzz[@]}" run "${asan_build[@]}" "$target" \
+            "corpus/$target" "seeds/$target" -- -runs=0 -timeout=10 -rss_limit_mb=2048) >"$log" 2>&1
+        rc=$?
+        set -e
+        inputs=$(find "fuzz/corpus/$target" "fuzz/seeds/$target" -type f | wc -l)
+        if [ $rc = 0 ]; then
+            echo "fuzz $target: the $inputs inputs of seeds and corpus replayed under AddressSanitizer in $(( $(date +%s) - t0 )) s, no finding"
+        else
+            fail=1
+            report "$log" "$target: FINDING under AddressSanitizer, replaying the $inputs inputs of seeds and corpus" $rc
+        fi
     fi
     rm -f "$log"
 done

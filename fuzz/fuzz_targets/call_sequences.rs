@@ -23,8 +23,8 @@ use astsmc_fmu::fmi::ffi::*;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{
-    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, callbacks, read_strings, robot_targets,
-    state_calls, value_refs,
+    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Out, Pool, States, callbacks, read_strings,
+    robot_targets, state_calls, value_refs,
 };
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
@@ -204,7 +204,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 }
             }
             7 => {
-                let mut out = vec![0.0; n];
+                let mut out = Out::new(0.0, n);
                 fmi2GetReal(
                     c,
                     vr_p,
@@ -221,7 +221,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi2SetReal(c, vr_p, n, v.as_ptr());
             }
             9 => {
-                let mut out = vec![0; n];
+                let mut out = Out::new(0, n);
                 fmi2GetInteger(c, vr_p, n, out.as_mut_ptr());
             }
             10 => {
@@ -229,7 +229,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi2SetInteger(c, vr_p, n, v.as_ptr());
             }
             11 => {
-                let mut out = vec![0; n];
+                let mut out = Out::new(0, n);
                 fmi2GetBoolean(c, vr_p, n, out.as_mut_ptr());
             }
             12 => {
@@ -237,9 +237,9 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi2SetBoolean(c, vr_p, n, v.as_ptr());
             }
             13 => {
-                let mut out = vec![null(); n];
+                let mut out = Out::new(null(), n);
                 if fmi2GetString(c, vr_p, n, out.as_mut_ptr()) == fmi2Status_fmi2OK {
-                    read_strings(&out);
+                    read_strings(out.values());
                 }
                 let v = vec![c"s".as_ptr(); n];
                 fmi2SetString(c, vr_p, n, v.as_ptr());
@@ -280,7 +280,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi2SetDebugLogging(c, (b.u8() & 1) as i32, k, CATEGORIES.as_ptr());
             }
             21 => {
-                let mut out = vec![0.0; n];
+                let mut out = Out::new(0.0, n);
                 let dv = vec![1.0; n];
                 let order = vec![1; n];
                 fmi2GetDirectionalDerivative(c, vr_p, n, vr_p, n, dv.as_ptr(), out.as_mut_ptr());
@@ -298,7 +298,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi2FreeInstance(null_mut());
             }
             _ => {
-                let mut out = vec![0.0; nv as usize];
+                let mut out = Out::new(0.0, nv as usize);
                 let all: Vec<u32> = (0..nv).collect();
                 fmi2GetReal(c, all.as_ptr(), all.len(), out.as_mut_ptr());
             }

@@ -19,7 +19,7 @@ use astsmc_fmu::fmi::ffi3::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{
-    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Pool, States, logger3_env, read_strings,
+    Bytes, CATEGORIES, Handle, MAX_INSTANCES, Out, Pool, States, logger3_env, read_strings,
     robot_targets, state_calls, value_refs,
 };
 use fmi_sys::fmi3::*;
@@ -262,7 +262,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 }
             }
             8 => {
-                let mut out = vec![0.0; nvals];
+                let mut out = Out::new(0.0, nvals);
                 let p = if b.u8().is_multiple_of(16) {
                     null_mut()
                 } else {
@@ -275,58 +275,58 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi3SetFloat64(c, vr_p, n, v.as_ptr(), nvals);
             }
             10 => {
-                let mut out = vec![0i64; nvals];
+                let mut out = Out::new(0i64, nvals);
                 fmi3GetInt64(c, vr_p, n, out.as_mut_ptr(), nvals);
                 let v: Vec<i64> = (0..nvals).map(|_| b.u32() as i32 as i64).collect();
                 fmi3SetInt64(c, vr_p, n, v.as_ptr(), nvals);
             }
             11 => {
-                let mut out = vec![0i32; nvals];
+                let mut out = Out::new(0i32, nvals);
                 fmi3GetInt32(c, vr_p, n, out.as_mut_ptr(), nvals);
                 let v: Vec<i32> = (0..nvals).map(|_| b.u32() as i32).collect();
                 fmi3SetInt32(c, vr_p, n, v.as_ptr(), nvals);
-                let mut bo = vec![false; nvals];
+                let mut bo = Out::new(false, nvals);
                 fmi3GetBoolean(c, vr_p, n, bo.as_mut_ptr(), nvals);
                 let v: Vec<bool> = (0..nvals).map(|_| b.u8() & 1 == 1).collect();
                 fmi3SetBoolean(c, vr_p, n, v.as_ptr(), nvals);
             }
             12 => {
-                let mut f = vec![0f32; nvals];
+                let mut f = Out::new(0f32, nvals);
                 fmi3GetFloat32(c, vr_p, n, f.as_mut_ptr(), nvals);
                 fmi3SetFloat32(c, vr_p, n, f.as_ptr(), nvals);
-                let mut u = vec![0u64; nvals];
+                let mut u = Out::new(0u64, nvals);
                 fmi3GetUInt64(c, vr_p, n, u.as_mut_ptr(), nvals);
                 fmi3SetUInt8(c, vr_p, n, [0u8; 8].as_ptr(), nvals.min(8));
                 // The other integer types, which none of these models has (no input byte
                 // read here: the corpus keeps its meaning).
-                let (mut i8s, mut u8s) = (vec![0i8; nvals], vec![0u8; nvals]);
+                let (mut i8s, mut u8s) = (Out::new(0i8, nvals), Out::new(0u8, nvals));
                 fmi3GetInt8(c, vr_p, n, i8s.as_mut_ptr(), nvals);
                 fmi3SetInt8(c, vr_p, n, i8s.as_ptr(), nvals);
                 fmi3GetUInt8(c, vr_p, n, u8s.as_mut_ptr(), nvals);
-                let (mut i16s, mut u16s) = (vec![0i16; nvals], vec![0u16; nvals]);
+                let (mut i16s, mut u16s) = (Out::new(0i16, nvals), Out::new(0u16, nvals));
                 fmi3GetInt16(c, vr_p, n, i16s.as_mut_ptr(), nvals);
                 fmi3SetInt16(c, vr_p, n, i16s.as_ptr(), nvals);
                 fmi3GetUInt16(c, vr_p, n, u16s.as_mut_ptr(), nvals);
                 fmi3SetUInt16(c, vr_p, n, u16s.as_ptr(), nvals);
-                let mut u32s = vec![0u32; nvals];
+                let mut u32s = Out::new(0u32, nvals);
                 fmi3GetUInt32(c, vr_p, n, u32s.as_mut_ptr(), nvals);
                 fmi3SetUInt32(c, vr_p, n, u32s.as_ptr(), nvals);
                 fmi3SetUInt64(c, vr_p, n, u.as_ptr(), nvals);
-                let mut s = vec![null(); nvals];
+                let mut s = Out::new(null(), nvals);
                 if fmi3GetString(c, vr_p, n, s.as_mut_ptr(), nvals) == OK {
-                    read_strings(&s);
+                    read_strings(s.values());
                 }
                 let v = vec![c"s".as_ptr(); nvals];
                 fmi3SetString(c, vr_p, n, v.as_ptr(), nvals);
-                let mut sizes = vec![0usize; nvals];
-                let mut bins = vec![null(); nvals];
+                let mut sizes = Out::new(0usize, nvals);
+                let mut bins = Out::new(null(), nvals);
                 fmi3GetBinary(c, vr_p, n, sizes.as_mut_ptr(), bins.as_mut_ptr(), nvals);
                 fmi3SetBinary(c, vr_p, n, sizes.as_ptr(), bins.as_ptr(), nvals);
             }
             13 => {
                 let v: Vec<bool> = (0..n).map(|_| !b.u8().is_multiple_of(4)).collect();
                 fmi3SetClock(c, vr_p, n, v.as_ptr());
-                let mut out = vec![false; n];
+                let mut out = Out::new(false, n);
                 fmi3GetClock(c, vr_p, n, out.as_mut_ptr());
             }
             14 => {
@@ -337,12 +337,12 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi3EvaluateDiscreteStates(c);
             }
             15 => {
-                let mut x = vec![0.0; n];
-                let mut q = vec![0 as fmi3IntervalQualifier; n];
+                let mut x = Out::new(0.0, n);
+                let mut q = Out::new(0 as fmi3IntervalQualifier, n);
                 fmi3GetIntervalDecimal(c, vr_p, n, x.as_mut_ptr(), q.as_mut_ptr());
                 fmi3GetShiftDecimal(c, vr_p, n, x.as_mut_ptr());
-                let mut u = vec![0u64; n];
-                let mut r = vec![0u64; n];
+                let mut u = Out::new(0u64, n);
+                let mut r = Out::new(0u64, n);
                 fmi3GetIntervalFraction(c, vr_p, n, u.as_mut_ptr(), r.as_mut_ptr(), q.as_mut_ptr());
                 fmi3GetShiftFraction(c, vr_p, n, u.as_mut_ptr(), r.as_mut_ptr());
                 let v: Vec<f64> = (0..n).map(|_| b.real()).collect();
@@ -380,7 +380,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi3SetDebugLogging(c, b.u8() & 1 == 1, k, CATEGORIES.as_ptr());
             }
             22 => {
-                let mut out = vec![0.0; n];
+                let mut out = Out::new(0.0, n);
                 let seed = vec![1.0; n];
                 fmi3GetDirectionalDerivative(
                     c,
@@ -462,14 +462,9 @@ fn one_input(data: &[u8], targets: &[Target]) {
             _ => {
                 // Every value reference at once, with its true number of values or not.
                 let all: Vec<u32> = (0..nv).collect();
-                let mut out = vec![0.0; 2 * nv as usize];
-                fmi3GetFloat64(
-                    c,
-                    all.as_ptr(),
-                    all.len(),
-                    out.as_mut_ptr(),
-                    b.u8() as usize % out.len().max(1),
-                );
+                let k = b.u8() as usize % (2 * nv as usize).max(1);
+                let mut out = Out::new(0.0, k);
+                fmi3GetFloat64(c, all.as_ptr(), all.len(), out.as_mut_ptr(), k);
             }
         }
     }

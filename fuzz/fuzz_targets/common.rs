@@ -266,14 +266,18 @@ impl<F: StateCalls> States<F> {
         let s = self.0[self.pick(b)];
         let mut size = 0usize;
         if F::size(c, s, &mut size) {
-            let mut buf = vec![0u8; size];
+            let mut out = Out::new(0u8, size);
             let cut = b.u8() as usize;
             let give = if cut < 200 {
                 size
             } else {
                 size.saturating_sub(cut - 199)
             };
-            F::serialize(c, s, &mut buf, give);
+            F::serialize(c, s, out.values_mut(), give);
+            let buf = out.values_mut();
+            if buf[give..].iter().any(|&x| x != 0) {
+                finding("a state was serialized past the size it was given");
+            }
             if b.u8() & 1 == 1 && !buf.is_empty() {
                 let at = b.u32() as usize % buf.len();
                 buf[at] ^= b.u8();
@@ -324,6 +328,68 @@ pub fn value_refs(b: &mut Bytes, n: usize, nv: u32, extra: u32) -> Vec<u32> {
     // Exactly n long, so that AddressSanitizer sees a read past the end.
     vrs.shrink_to_fit();
     vrs
+}
+
+/// A value an output array's guards hold: one a get is unlikely to write (for `bool`, whose
+/// two values both are, only a `true` past the end shows).
+pub trait Guard: Copy + PartialEq {
+    const GUARD: Self;
+}
+
+macro_rules! guards {
+    ($($t:ty = $v:expr),* $(,)?) => { $(impl Guard for $t { const GUARD: Self = $v; })* };
+}
+guards!(
+    f64 = -1.234_567_890_123e-297, f32 = -1.234_567e-37,
+    i8 = -91, u8 = 0xa5, i16 = -23_131, u16 = 0xa5a5, i32 = -1_515_870_811, u32 = 0xa5a5_a5a5,
+    i64 = -6_510_615_555_426_900_571, u64 = 0xa5a5_a5a5_a5a5_a5a5, usize = 0xa5a5_a5a5_a5a5,
+    bool = true,
+    *const c_char = std::ptr::without_provenance(0xa5a5_a5a0),
+    *const u8 = std::ptr::without_provenance(0xa5a5_a5a0),
+);
+
+/// How many guards follow an output array's values.
+const GUARDS: usize = 4;
+
+/// An output array for a get: the `n` values the FMU is told of, then guards, checked when
+/// the array is dropped. A write past the `n` values is a finding in every build; the fast
+/// build (no AddressSanitizer, scripts/fuzz.sh) would not see it otherwise, and under the
+/// sanitizer such a write stays inside the allocation.
+pub struct Out<T: Guard> {
+    v: Vec<T>,
+    n: usize,
+}
+
+impl<T: Guard> Out<T> {
+    pub fn new(fill: T, n: usize) -> Self {
+        let mut v = Vec::with_capacity(n + GUARDS);
+        v.resize(n, fill);
+        v.resize(n + GUARDS, T::GUARD);
+        Self { v, n }
+    }
+    pub fn as_mut_ptr(&mut self) -> *mut T {
+        self.v.as_mut_ptr()
+    }
+    pub fn as_ptr(&self) -> *const T {
+        self.v.as_ptr()
+    }
+    pub fn values(&self) -> &[T] {
+        &self.v[..self.n]
+    }
+    pub fn values_mut(&mut self) -> &mut [T] {
+        &mut self.v[..self.n]
+    }
+}
+
+impl<T: Guard> Drop for Out<T> {
+    fn drop(&mut self) {
+        if self.v[self.n..].iter().any(|g| *g != T::GUARD) {
+            finding(&format!(
+                "a call wrote past the {} values of the array it was given",
+                self.n
+            ));
+        }
+    }
 }
 
 /// Reads every string a successful get returned to its terminating NUL, so that

@@ -18,11 +18,11 @@ use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
 use astsmc_fmu::fmi::codec::{FORMAT_VERSION, MAGIC, fnv1a64};
-use astsmc_fmu::fmi2Instantiate;
 use astsmc_fmu::fmi::ffi::*;
 use astsmc_fmu::fmi::model::Causality;
+use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{ModelEntry, models, reals};
-use common::{Bytes, callbacks};
+use common::{Bytes, Out, callbacks};
 use fmi_sys::fmi2::*;
 use libfuzzer_sys::fuzz_target;
 
@@ -150,7 +150,7 @@ fn one_input(f: &mut Fixture, mut b: Bytes) {
         fmi2SetFMUstate(c, st);
         let mut now = 0.0;
         fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut now);
-        let mut y = vec![0.0; outs.len()];
+        let mut y = Out::new(0.0, outs.len());
         for _ in 0..3 {
             if fmi2DoStep(c, now, 1e-3, 1) > fmi2Status_fmi2Warning {
                 break;
@@ -158,8 +158,9 @@ fn one_input(f: &mut Fixture, mut b: Bytes) {
             now += 1e-3;
             if fmi2GetReal(c, outs.as_ptr(), outs.len(), y.as_mut_ptr()) == fmi2Status_fmi2OK {
                 assert!(
-                    y.iter().all(|x| x.is_finite()),
-                    "fmi2OK with non-finite outputs {y:?}"
+                    y.values().iter().all(|x| x.is_finite()),
+                    "fmi2OK with non-finite outputs {:?}",
+                    y.values()
                 );
             }
         }
