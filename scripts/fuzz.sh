@@ -174,9 +174,12 @@ for target in $targets; do
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     corpus=$(find "fuzz/corpus/$target" -type f | wc -l)
+    # Edges reached: after the seeds and corpus were run, and at the end.
+    edges0=$(grep -m1 'INITED' "$log" | grep -o 'cov: [0-9]*' | grep -o '[0-9]*' || true)
+    edges1=$(grep -E '^#[0-9]+' "$log" | tail -1 | grep -o 'cov: [0-9]*' | grep -o '[0-9]*' || true)
     if [ $rc = 0 ]; then
         per_cpu=$(awk -v n="${execs:-0}" -v c="$cpu" 'BEGIN {if (c > 0) printf "%d", n / c; else print "?"}')
-        echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s; $per_cpu per CPU second), corpus $corpus, no finding"
+        echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s; $per_cpu per CPU second), edges ${edges0:-?} -> ${edges1:-?}, corpus $corpus, no finding"
     else
         fail=1
         report "$log" "$target: FINDING after ${execs:-?} executions" $rc
