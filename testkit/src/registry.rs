@@ -57,22 +57,32 @@ pub fn robot_model(robot: &str, family: &str, id: &str) -> (ModelInfo, TempDir) 
 }
 
 /// [`robot_model`], staged in the existing folder `dir` (its files overwritten): for a
-/// process that keeps its models to the end, where no guard would be dropped.
+/// process that keeps its models to the end, where no guard would be dropped. Processes may
+/// stage the same folder at once (`cargo fuzz coverage` runs two of a target): each file is
+/// replaced whole, so that a reader sees the old or the new text, never a part.
 pub fn stage_robot(robot: &str, family: &str, id: &str, dir: &Path) -> ModelInfo {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let file = format!("{robot}.dh");
     let text = std::fs::read_to_string(root.join("robots").join(robot).join(&file))
         .unwrap_or_else(|e| panic!("robots/{robot}/{file}: {e}"));
-    std::fs::write(dir.join(&file), text).expect("writable");
-    std::fs::write(
-        dir.join(astsmc_fmu::fmi::registry::MANIFEST),
-        format!("family = {family}\nidentifier = {id}\nrobot = {file}\n"),
-    )
-    .expect("writable");
+    replace_whole(&dir.join(&file), &text);
+    replace_whole(
+        &dir.join(astsmc_fmu::fmi::registry::MANIFEST),
+        &format!("family = {family}\nidentifier = {id}\nrobot = {file}\n"),
+    );
     REGISTRY
         .load_described(dir)
         .unwrap_or_else(|e| panic!("{robot} {family}: {e}"))
         .info
+}
+
+/// Writes `text` to a file of this process beside `path` and renames it over `path` (a rename
+/// within a folder replaces the file at once).
+fn replace_whole(path: &Path, text: &str) {
+    let mut own = path.as_os_str().to_owned();
+    own.push(format!(".{}.tmp", std::process::id()));
+    std::fs::write(&own, text).expect("writable");
+    std::fs::rename(&own, path).expect("a rename within the folder");
 }
 
 /// The shipped models (those `build-fmu.sh` packages into `dist/`).
