@@ -283,7 +283,7 @@ impl<F: StateCalls> States<F> {
                 buf[at] ^= b.u8();
             }
             let mut d: Handle = null_mut();
-            if F::deserialize(c, &buf, &mut d) {
+            if F::deserialize(c, buf, &mut d) {
                 self.0.push(d);
             }
         }
