@@ -10,11 +10,11 @@
 #   FUZZ_SECONDS=7200 scripts/fuzz.sh
 #   FUZZ_RUNS=10000000 scripts/fuzz.sh   a number of executions per target instead of a time
 #   FUZZ_TARGETS="call_sequences deserialize_state" scripts/fuzz.sh   some targets only
-#   FUZZ_SANITIZER=address scripts/fuzz.sh   fuzz under AddressSanitizer itself (4-5x slower)
+#   FUZZ_SANITIZER=address scripts/fuzz.sh   fuzz under AddressSanitizer itself (5-7x slower)
 #   scripts/fuzz.sh --coverage   line coverage of src/fmi/ reached by the seeds and the corpus
 #                                (cargo fuzz coverage + llvm-cov; installs llvm-tools if missing)
 #
-# Two builds. The fast one fuzzes: no sanitizer and no comparison tracing, 4 to 6 times as
+# Two builds. The fast one fuzzes: no sanitizer and no comparison tracing, 5 to 7 times as
 # many executions per second as under AddressSanitizer; it still stops at a panic, an abort,
 # a timeout, an overflow or a failed debug assertion, and the drivers put guards after every
 # array a call writes into (a write past it is a finding). Then every input of the seeds and
@@ -146,10 +146,10 @@ if [ "$fuzz_dir" != "$asan_dir" ]; then
 fi
 echo "    built in $(( $(date +%s) - start )) s"
 
-# Reports a finding of $2 (exit $3) from the log $1.
+# Reports a finding of target $2 (what and when: $3, exit $4) from the log $1.
 report() {
     grep -E "ERROR|panicked|SUMMARY|Test unit written|timeout|abort|logger|wrote past|serialized past" "$1" | head -20
-    echo "fuzz $2 (exit $3); see fuzz/artifacts/$target/"
+    echo "fuzz $2: $3 (exit $4); see fuzz/artifacts/$2/"
 }
 
 fail=0
@@ -182,7 +182,7 @@ for target in $targets; do
         echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s; $per_cpu per CPU second), edges ${edges0:-?} -> ${edges1:-?}, corpus $corpus, no finding"
     else
         fail=1
-        report "$log" "$target: FINDING after ${execs:-?} executions" $rc
+        report "$log" "$target" "FINDING after ${execs:-?} executions" $rc
     fi
     if [ $rc = 0 ] && [ "$fuzz_dir" != "$asan_dir" ]; then
         # Every kept input once under AddressSanitizer (-runs=0: run the corpus, mutate nothing).
@@ -197,7 +197,7 @@ for target in $targets; do
             echo "fuzz $target: the $inputs inputs of seeds and corpus replayed under AddressSanitizer in $(( $(date +%s) - t0 )) s, no finding"
         else
             fail=1
-            report "$log" "$target: FINDING under AddressSanitizer, replaying the $inputs inputs of seeds and corpus" $rc
+            report "$log" "$target" "FINDING under AddressSanitizer, replaying the $inputs inputs of seeds and corpus" $rc
         fi
     fi
     rm -f "$log"
