@@ -4,8 +4,8 @@
 //! - [`dist`] (feature `fmu`, default): where the built FMUs are (`dist/<id>.fmu`, or
 //!   `$ASTSMC_DIST/<id>.fmu` for the FMUs of another build), importing them with the `fmi`
 //!   crate, and loading a binary's 34 exports ([`dist::Api`]); [`dist3`], the same for the
-//!   FMI 3.0 FMUs of `dist/fmi3/` ([`dist3::Api3`], 75 exports), and [`inst3`], one instance
-//!   of such a binary driven call by call;
+//!   FMI 3.0 FMUs of `dist/fmi3/` ([`dist3::Api3`], 75 exports), both export tables declared
+//!   together in [`exports`], and [`inst3`], one instance of such a binary driven call by call;
 //! - [`mod@logger`]: an FMI logger that formats each message with the C library, and receivers
 //!   that record or count the calls;
 //! - [`registry`]: the models and their value references (the one place the kit reads the
@@ -26,6 +26,8 @@ pub mod cases;
 pub mod dist;
 #[cfg(feature = "fmu")]
 pub mod dist3;
+#[cfg(feature = "fmu")]
+pub mod exports;
 #[cfg(feature = "fmu")]
 pub mod inst3;
 pub mod logger;
