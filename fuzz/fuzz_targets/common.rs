@@ -110,20 +110,22 @@ pub fn robot_targets(folder: &str) -> Vec<(ModelInfo, std::path::PathBuf)> {
 
 /// Reads the fuzz input front to back; past its end everything is zero.
 pub struct Bytes<'a> {
-    data: &'a [u8],
-    pos: usize,
+    /// What is not read yet.
+    unread: &'a [u8],
 }
 
 impl<'a> Bytes<'a> {
     pub fn new(data: &'a [u8]) -> Self {
-        Self { data, pos: 0 }
+        Self { unread: data }
     }
     pub fn done(&self) -> bool {
-        self.pos >= self.data.len()
+        self.unread.is_empty()
     }
     pub fn u8(&mut self) -> u8 {
-        let b = self.data.get(self.pos).copied().unwrap_or(0);
-        self.pos += 1;
+        let Some((&b, rest)) = self.unread.split_first() else {
+            return 0;
+        };
+        self.unread = rest;
         b
     }
     pub fn u32(&mut self) -> u32 {
@@ -152,9 +154,7 @@ impl<'a> Bytes<'a> {
         }
     }
     pub fn rest(&mut self) -> &'a [u8] {
-        let r = self.data.get(self.pos..).unwrap_or(&[]);
-        self.pos = self.data.len();
-        r
+        std::mem::take(&mut self.unread)
     }
 }
 
