@@ -1,4 +1,5 @@
-//! The FMI 2.0 Co-Simulation C API: the only place with `unsafe`.
+//! The FMI 2.0 Co-Simulation C API: one of the three FFI modules, the only places with `unsafe`
+//! (with [`super::ffi3`] and the guards and FMU-state functions both faces share).
 //!
 //! Every function checks its pointers, turns them into slices and strings, and hands them to
 //! the safe [`Instance`]. Every entry point runs under `catch_unwind`, so no panic reaches the
@@ -17,17 +18,20 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 use std::ffi::{CStr, CString, c_char};
-use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::panic::catch_unwind;
 
 use fmi_sys::fmi2::*;
 
 use super::access::ValueType;
 use super::capabilities::{CAPABILITIES, unsupported};
+use super::ffi_shared::{
+    FaceCall, call_status, deserialize, free_fmu_state, free_instance, get_fmu_state, serialize,
+    serialized_size, set_fmu_state, slice, slice_mut, str_arg, with,
+};
 use super::fmi2_machine::{Call, Fmi2, Status};
-use super::instance::{INSTANCE_MAGIC, Instance};
+use super::instance::Instance;
 use super::logging::{Category, LogSink};
 use super::registry::Registry;
-use super::snapshot::{SNAPSHOT_MAGIC, Snapshot};
 
 /// The FMI 2.0 types and function-pointer types (bindgen over the standard's headers).
 pub use fmi_sys::fmi2 as sys;
@@ -94,136 +98,15 @@ impl LogSink for CLogger {
     }
 }
 
-pub(super) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
-}
-
-/// The instance behind `c`, if `c` looks like one of ours.
-///
-/// # Safety
-/// `c` must be null or a pointer returned by `fmi2Instantiate` of this library that has not
-/// been freed (the standard's contract with the importer).
-unsafe fn instance<'a>(c: fmi2Component) -> Option<&'a mut Instance> {
-    if c.is_null() {
-        return None;
-    }
-    let inst = c as *mut Instance;
-    // SAFETY: by the caller's contract `inst` points to a live `Instance` (repr(C), magic
-    // first); the magic check catches a snapshot or other foreign pointer passed by mistake.
-    unsafe {
-        if (*inst).magic != INSTANCE_MAGIC {
-            return None;
-        }
-        Some(&mut *inst)
-    }
-}
-
-/// Runs `f` on the instance under `catch_unwind` and the state machine's check for `call`.
-fn with<T>(
-    c: fmi2Component,
-    call: Call,
-    f: impl FnOnce(&mut Instance) -> Result<T, String>,
-) -> Result<T, fmi2Status> {
-    // SAFETY: `c` comes from the importer, which passes what fmi2Instantiate returned.
-    let Some(inst) = (unsafe { instance(c) }) else {
-        return Err(fmi2Status_fmi2Error);
-    };
-    match catch_unwind(AssertUnwindSafe(|| inst.run(call, f))) {
-        Ok(Ok(v)) => Ok(v),
-        Ok(Err(s)) => Err(status(s)),
-        Err(payload) => Err(status(inst.on_panic(call, &panic_text(&*payload)))),
-    }
-}
-
-/// Like [`with`], for calls that only return a status.
-fn call_status(
-    c: fmi2Component,
-    call: Call,
-    f: impl FnOnce(&mut Instance) -> Result<(), String>,
-) -> fmi2Status {
-    match with(c, call, f) {
-        Ok(()) => {
-            // SAFETY: as in `with`; the instance is still live.
-            unsafe { instance(c) }.map_or(fmi2Status_fmi2Error, |i| status(i.ok_status()))
-        }
-        Err(s) => s,
-    }
-}
-
-/// `n` elements at `p`, or an error naming the argument and its count (`count`) if `p` is
-/// null while `n > 0`. Shared by both faces.
-///
-/// # Safety
-/// If non-null, `p` must point to `n` valid, initialized elements that live for `'a`.
-pub(super) unsafe fn slice<'a, T>(
-    p: *const T,
-    n: usize,
-    what: &str,
-    count: &str,
-) -> Result<&'a [T], String> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is NULL while {count} = {n}"));
-    }
-    // SAFETY: non-null, and by the caller's contract valid for n elements.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-/// Mutable counterpart of [`slice`].
-///
-/// # Safety
-/// If non-null, `p` must point to `n` writable elements that live for `'a`.
-pub(super) unsafe fn slice_mut<'a, T>(
-    p: *mut T,
-    n: usize,
-    what: &str,
-    count: &str,
-) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is NULL while {count} = {n}"));
-    }
-    // SAFETY: non-null, and by the caller's contract valid and writable for n elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-/// A C string argument as `&str`.
-///
-/// # Safety
-/// If non-null, `p` must point to a NUL-terminated string.
-pub(super) unsafe fn str_arg<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
-    if p.is_null() {
-        return Err(format!("{what} is NULL"));
-    }
-    // SAFETY: non-null and NUL-terminated by the caller's contract.
-    unsafe { CStr::from_ptr(p) }
-        .to_str()
-        .map_err(|_| format!("{what} is not valid UTF-8"))
-}
-
-/// The snapshot behind an `fmi2FMUstate`, if it looks like one of ours.
-///
-/// # Safety
-/// `s` must be null or a pointer this library returned as an `fmi2FMUstate` and not freed.
-unsafe fn snapshot<'a>(s: fmi2FMUstate) -> Result<&'a mut Snapshot, String> {
-    if s.is_null() {
-        return Err("FMUstate is NULL".into());
-    }
-    let p = s as *mut Snapshot;
-    // SAFETY: by the caller's contract `p` is a live `Snapshot` (repr(C), magic first).
-    unsafe {
-        if (*p).magic != SNAPSHOT_MAGIC {
-            return Err("FMUstate is not an FMU state of this library".into());
-        }
-        Ok(&mut *p)
+impl FaceCall for Call {
+    type Face = Fmi2;
+    type CStatus = fmi2Status;
+    const ERROR: fmi2Status = fmi2Status_fmi2Error;
+    const FMU_STATE: &'static str = "FMUstate";
+    const STATE_KIND: &'static str = "an FMU state";
+    const SIZE_FUNCTION: &'static str = "fmi2SerializedFMUstateSize";
+    fn c_status(s: Status) -> fmi2Status {
+        status(s)
     }
 }
 
@@ -380,20 +263,7 @@ pub fn instantiate(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    let _ = catch_unwind(|| {
-        // SAFETY: `c` is null or a live instance from fmi2Instantiate (standard's contract).
-        let Some(inst) = (unsafe { instance(c) }) else {
-            return;
-        };
-        if inst.run(Call::FreeInstance, |_| Ok(())).is_err() {
-            return;
-        }
-        inst.magic = 0;
-        // SAFETY: `c` was created by Box::into_raw in fmi2Instantiate and is freed only here;
-        // the magic is cleared first so that a second free is refused where the memory
-        // still reads as before (best effort: the standard makes a second call undefined).
-        drop(unsafe { Box::from_raw(c as *mut Instance) });
-    });
+    free_instance(c, Call::FreeInstance);
 }
 
 #[unsafe(no_mangle)]
@@ -611,53 +481,17 @@ pub extern "C" fn fmi2SetString(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    call_status(c, Call::GetFmuState, |inst| {
-        if FMUstate.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        // SAFETY: non-null; the importer passes a writable fmi2FMUstate slot.
-        let slot = unsafe { &mut *FMUstate };
-        if slot.is_null() {
-            let s = inst.get_fmu_state(None)?.expect("a new snapshot");
-            *slot = Box::into_raw(s) as fmi2FMUstate;
-        } else {
-            // SAFETY: a non-null *FMUstate is a state this library returned earlier.
-            let s = unsafe { snapshot(*slot) }?;
-            inst.get_fmu_state(Some(s))?;
-        }
-        Ok(())
-    })
+    get_fmu_state(c, Call::GetFmuState, FMUstate)
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    call_status(c, Call::SetFmuState, |inst| {
-        // SAFETY: FMUstate is null or a state this library returned.
-        let s = unsafe { snapshot(FMUstate) }?;
-        inst.set_fmu_state(s)
-    })
+    set_fmu_state(c, Call::SetFmuState, FMUstate)
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    call_status(c, Call::FreeFmuState, |_| {
-        if FMUstate.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        // SAFETY: non-null; the importer passes the slot holding a state of ours or NULL.
-        let slot = unsafe { &mut *FMUstate };
-        if slot.is_null() {
-            return Ok(());
-        }
-        // SAFETY: a non-null *FMUstate is a state this library returned.
-        let s = unsafe { snapshot(*slot) }?;
-        s.magic = 0;
-        // SAFETY: the state was created by Box::into_raw in this file and is freed once: the
-        // slot is cleared below and the magic is zeroed.
-        drop(unsafe { Box::from_raw(*slot as *mut Snapshot) });
-        *slot = std::ptr::null_mut();
-        Ok(())
-    })
+    free_fmu_state(c, Call::FreeFmuState, FMUstate)
 }
 
 #[unsafe(no_mangle)]
@@ -666,17 +500,7 @@ pub extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    call_status(c, Call::SerializedFmuStateSize, |inst| {
-        if size.is_null() {
-            return Err("size is NULL".into());
-        }
-        // SAFETY: FMUstate is null or a state this library returned.
-        let s = unsafe { snapshot(FMUstate) }?;
-        let n = inst.serialized_len(s)?;
-        // SAFETY: non-null and writable per the standard.
-        unsafe { *size = n };
-        Ok(())
-    })
+    serialized_size(c, Call::SerializedFmuStateSize, FMUstate, size)
 }
 
 #[unsafe(no_mangle)]
@@ -686,28 +510,14 @@ pub extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    call_status(c, Call::SerializeFmuState, |inst| {
-        // SAFETY: FMUstate is null or a state this library returned.
-        let s = unsafe { snapshot(FMUstate) }?;
-        let bytes = inst.serialize(s)?;
-        if size < bytes.len() {
-            return Err(format!(
-                "size {size} is smaller than the serialized state ({} bytes, see fmi2SerializedFMUstateSize)",
-                bytes.len()
-            ));
-        }
-        // SAFETY: the importer passes `size` writable bytes.
-        let out = unsafe {
-            slice_mut(
-                serializedState.cast::<u8>(),
-                size,
-                "serializedState",
-                "size",
-            )
-        }?;
-        out[..bytes.len()].copy_from_slice(&bytes);
-        Ok(())
-    })
+    // fmi2Byte is C's char: bytes all the same.
+    serialize(
+        c,
+        Call::SerializeFmuState,
+        FMUstate,
+        serializedState.cast(),
+        size,
+    )
 }
 
 #[unsafe(no_mangle)]
@@ -717,30 +527,13 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    call_status(c, Call::DeSerializeFmuState, |inst| {
-        if FMUstate.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        // SAFETY: the importer passes `size` readable bytes.
-        let bytes = unsafe {
-            slice(
-                serializedState.cast::<u8>(),
-                size,
-                "serializedState",
-                "size",
-            )
-        }?;
-        // SAFETY: non-null; the importer passes a writable slot.
-        let slot = unsafe { &mut *FMUstate };
-        if slot.is_null() {
-            *slot = Box::into_raw(inst.deserialize(bytes)?) as fmi2FMUstate;
-        } else {
-            // SAFETY: a non-null *FMUstate is a state this library returned.
-            let s = unsafe { snapshot(*slot) }?;
-            inst.deserialize_into(bytes, s)?;
-        }
-        Ok(())
-    })
+    deserialize(
+        c,
+        Call::DeSerializeFmuState,
+        serializedState.cast(),
+        size,
+        FMUstate,
+    )
 }
 
 #[unsafe(no_mangle)]

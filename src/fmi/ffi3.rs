@@ -1,4 +1,5 @@
-//! The FMI 3.0 C API (Co-Simulation): the second file with `unsafe`, beside [`super::ffi`].
+//! The FMI 3.0 C API (Co-Simulation): an FFI module with `unsafe`, beside [`super::ffi`], over
+//! the entry guard and FMU-state functions both faces share.
 //!
 //! As for FMI 2, every function checks its pointers, turns them into slices and strings, and
 //! hands them to the safe instance ([`super::fmi3`]); every entry point runs under
@@ -25,20 +26,21 @@ use std::path::Path;
 use fmi_sys::fmi3::*;
 
 use super::capabilities::{CAPABILITIES, CAPABILITIES3, unsupported};
-use super::ffi::{panic_text, slice, slice_mut, str_arg};
+use super::ffi_shared::{
+    FaceCall, call_status, deserialize, free_fmu_state, free_instance, get_fmu_state, serialize,
+    serialized_size, set_fmu_state, slice, slice_mut, str_arg,
+};
 use super::fmi2_machine::Status;
-use super::fmi3::{Fmi3, INSTANCE3_MAGIC, SNAPSHOT3_MAGIC, Type3};
+use super::fmi3::{Fmi3, Type3};
 use super::fmi3_machine::Call3;
 use super::instance::Instance;
 use super::logging::{Category, LogSink};
 use super::registry::Registry;
-use super::snapshot::Snapshot;
 
 /// The FMI 3.0 types and function-pointer types (bindgen over the standard's headers).
 pub use fmi_sys::fmi3 as sys;
 
 type Instance3 = Instance<Fmi3>;
-type Snapshot3 = Snapshot<Fmi3>;
 
 fn status(s: Status) -> fmi3Status {
     match s {
@@ -84,57 +86,15 @@ impl LogSink for CLogger3 {
     }
 }
 
-/// The instance behind `c`, if `c` looks like one of ours.
-///
-/// # Safety
-/// `c` must be null or a pointer returned by `fmi3InstantiateCoSimulation` of this library
-/// that has not been freed (the standard's contract with the importer).
-unsafe fn instance<'a>(c: fmi3Instance) -> Option<&'a mut Instance3> {
-    if c.is_null() {
-        return None;
-    }
-    let inst = c as *mut Instance3;
-    // SAFETY: by the caller's contract `inst` points to a live instance of this library
-    // (repr(C), magic first); the magic check catches an FMI 2 instance, a saved state or
-    // another foreign pointer passed by mistake.
-    unsafe {
-        if (*inst).magic != INSTANCE3_MAGIC {
-            return None;
-        }
-        Some(&mut *inst)
-    }
-}
-
-/// Runs `f` on the instance under `catch_unwind` and the state machine's check for `call`.
-fn with<T>(
-    c: fmi3Instance,
-    call: Call3,
-    f: impl FnOnce(&mut Instance3) -> Result<T, String>,
-) -> Result<T, fmi3Status> {
-    // SAFETY: `c` comes from the importer, which passes what fmi3InstantiateCoSimulation
-    // returned.
-    let Some(inst) = (unsafe { instance(c) }) else {
-        return Err(ERROR);
-    };
-    match catch_unwind(AssertUnwindSafe(|| inst.run(call, f))) {
-        Ok(Ok(v)) => Ok(v),
-        Ok(Err(s)) => Err(status(s)),
-        Err(payload) => Err(status(inst.on_panic(call, &panic_text(&*payload)))),
-    }
-}
-
-/// Like [`with`], for calls that only return a status.
-fn call_status(
-    c: fmi3Instance,
-    call: Call3,
-    f: impl FnOnce(&mut Instance3) -> Result<(), String>,
-) -> fmi3Status {
-    match with(c, call, f) {
-        Ok(()) => {
-            // SAFETY: as in `with`; the instance is still live.
-            unsafe { instance(c) }.map_or(ERROR, |i| status(i.ok_status()))
-        }
-        Err(s) => s,
+impl FaceCall for Call3 {
+    type Face = Fmi3;
+    type CStatus = fmi3Status;
+    const ERROR: fmi3Status = ERROR;
+    const FMU_STATE: &'static str = "FMUState";
+    const STATE_KIND: &'static str = "an FMI 3 FMU state";
+    const SIZE_FUNCTION: &'static str = "fmi3SerializedFMUStateSize";
+    fn c_status(s: Status) -> fmi3Status {
+        status(s)
     }
 }
 
@@ -168,25 +128,6 @@ fn null_output(args: &[(bool, &str)]) -> String {
         .find(|(null, _)| *null)
         .map_or("an output", |(_, n)| n);
     format!("{name} is NULL")
-}
-
-/// The snapshot behind an `fmi3FMUState`, if it looks like one of ours.
-///
-/// # Safety
-/// `s` must be null or a pointer this library returned as an `fmi3FMUState` and not freed.
-unsafe fn snapshot<'a>(s: fmi3FMUState) -> Result<&'a mut Snapshot3, String> {
-    if s.is_null() {
-        return Err("FMUState is NULL".into());
-    }
-    let p = s as *mut Snapshot3;
-    // SAFETY: by the caller's contract `p` is a live saved state of this library (repr(C),
-    // magic first); FMI 2 states have another magic.
-    unsafe {
-        if (*p).magic != SNAPSHOT3_MAGIC {
-            return Err("FMUState is not an FMI 3 FMU state of this library".into());
-        }
-        Ok(&mut *p)
-    }
 }
 
 // ----- inquiry ---------------------------------------------------------------------------
@@ -425,20 +366,7 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    let _ = catch_unwind(|| {
-        // SAFETY: `instance` is null or a live instance of this library (standard's contract).
-        let Some(inst) = (unsafe { self::instance(instance) }) else {
-            return;
-        };
-        if inst.run(Call3::FreeInstance, |_| Ok(())).is_err() {
-            return;
-        }
-        inst.magic = 0;
-        // SAFETY: the instance was created by Box::into_raw in instantiate_co_simulation and
-        // is freed only here; the magic is cleared first so that a second free is refused
-        // where the memory still reads as before (best effort: a second call is undefined).
-        drop(unsafe { Box::from_raw(instance as *mut Instance3) });
-    });
+    free_instance(instance, Call3::FreeInstance);
 }
 
 // ----- life cycle ------------------------------------------------------------------------
@@ -858,31 +786,12 @@ pub extern "C" fn fmi3GetFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetFmuState, |inst| {
-        if FMUState.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        // SAFETY: non-null; the importer passes a writable fmi3FMUState slot.
-        let slot = unsafe { &mut *FMUState };
-        if slot.is_null() {
-            let s = inst.get_fmu_state(None)?.expect("a new snapshot");
-            *slot = Box::into_raw(s) as fmi3FMUState;
-        } else {
-            // SAFETY: a non-null *FMUState is a state this library returned earlier.
-            let s = unsafe { snapshot(*slot) }?;
-            inst.get_fmu_state(Some(s))?;
-        }
-        Ok(())
-    })
+    get_fmu_state(instance, Call3::GetFmuState, FMUState)
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3FMUState) -> fmi3Status {
-    call_status(instance, Call3::SetFmuState, |inst| {
-        // SAFETY: FMUState is null or a state this library returned.
-        let s = unsafe { snapshot(FMUState) }?;
-        inst.set_fmu_state(s)
-    })
+    set_fmu_state(instance, Call3::SetFmuState, FMUState)
 }
 
 #[unsafe(no_mangle)]
@@ -890,24 +799,7 @@ pub extern "C" fn fmi3FreeFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    call_status(instance, Call3::FreeFmuState, |_| {
-        if FMUState.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        // SAFETY: non-null; the importer passes the slot holding a state of ours or NULL.
-        let slot = unsafe { &mut *FMUState };
-        if slot.is_null() {
-            return Ok(());
-        }
-        // SAFETY: a non-null *FMUState is a state this library returned.
-        let s = unsafe { snapshot(*slot) }?;
-        s.magic = 0;
-        // SAFETY: the state was created by Box::into_raw in this file and is freed once: the
-        // slot is cleared below and the magic is zeroed.
-        drop(unsafe { Box::from_raw(*slot as *mut Snapshot3) });
-        *slot = std::ptr::null_mut();
-        Ok(())
-    })
+    free_fmu_state(instance, Call3::FreeFmuState, FMUState)
 }
 
 #[unsafe(no_mangle)]
@@ -916,16 +808,7 @@ pub extern "C" fn fmi3SerializedFMUStateSize(
     FMUState: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::SerializedFmuStateSize, |inst| {
-        if size.is_null() {
-            return Err("size is NULL".into());
-        }
-        // SAFETY: FMUState is null or a state this library returned.
-        let s = unsafe { snapshot(FMUState) }?;
-        let n = inst.serialized_len(s)?;
-        // SAFETY: non-null and writable per the standard.
-        unsafe { put(size, n, "size") }
-    })
+    serialized_size(instance, Call3::SerializedFmuStateSize, FMUState, size)
 }
 
 #[unsafe(no_mangle)]
@@ -935,21 +818,13 @@ pub extern "C" fn fmi3SerializeFMUState(
     serializedState: *mut fmi3Byte,
     size: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::SerializeFmuState, |inst| {
-        // SAFETY: FMUState is null or a state this library returned.
-        let s = unsafe { snapshot(FMUState) }?;
-        let bytes = inst.serialize(s)?;
-        if size < bytes.len() {
-            return Err(format!(
-                "size {size} is smaller than the serialized state ({} bytes, see fmi3SerializedFMUStateSize)",
-                bytes.len()
-            ));
-        }
-        // SAFETY: the importer passes `size` writable bytes.
-        let out = unsafe { slice_mut(serializedState, size, "serializedState", "size") }?;
-        out[..bytes.len()].copy_from_slice(&bytes);
-        Ok(())
-    })
+    serialize(
+        instance,
+        Call3::SerializeFmuState,
+        FMUState,
+        serializedState,
+        size,
+    )
 }
 
 #[unsafe(no_mangle)]
@@ -959,23 +834,13 @@ pub extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    call_status(instance, Call3::DeserializeFmuState, |inst| {
-        if FMUState.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        // SAFETY: the importer passes `size` readable bytes.
-        let bytes = unsafe { slice(serializedState, size, "serializedState", "size") }?;
-        // SAFETY: non-null; the importer passes a writable slot.
-        let slot = unsafe { &mut *FMUState };
-        if slot.is_null() {
-            *slot = Box::into_raw(inst.deserialize(bytes)?) as fmi3FMUState;
-        } else {
-            // SAFETY: a non-null *FMUState is a state this library returned.
-            let s = unsafe { snapshot(*slot) }?;
-            inst.deserialize_into(bytes, s)?;
-        }
-        Ok(())
-    })
+    deserialize(
+        instance,
+        Call3::DeserializeFmuState,
+        serializedState,
+        size,
+        FMUState,
+    )
 }
 
 // ----- configuration mode (none: no structural parameters) -------------------------------

@@ -13,8 +13,9 @@
 //! - [`access`]: typed get/set checks; [`logging`]: log categories and sinks;
 //! - [`host`]: a model with its values behind a type-erased interface;
 //! - [`snapshot`]: saved FMU states and their serialized framing; [`codec`]: the byte format;
-//! - [`ffi`]: the 34 FMI 2.0 C functions; [`ffi3`]: the 75 FMI 3.0 ones (the only `unsafe`
-//!   code of the crate);
+//! - [`ffi`]: the 34 FMI 2.0 C functions; [`ffi3`]: the 75 FMI 3.0 ones; `ffi_shared`: what
+//!   both declare their exports over (the entry guard, pointer arguments, the FMU-state
+//!   functions). These three are the only `unsafe` code of the crate;
 //! - [`xml`]: `modelDescription.xml` and the HTML documentation, generated from the
 //!   declaration; [`xml3`]: the same for FMI 3.0, and `terminalsAndIcons.xml`.
 
@@ -23,6 +24,7 @@ pub mod capabilities;
 pub mod codec;
 pub mod ffi;
 pub mod ffi3;
+mod ffi_shared;
 pub mod fmi2_machine;
 pub mod fmi3;
 pub mod fmi3_machine;

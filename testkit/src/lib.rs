@@ -14,7 +14,7 @@
 //! - [`cases`]: named test cases reported together (the conformance matrices);
 //! - [`timing`] and [`stats`]: the thread's CPU clock and order statistics for the benches.
 //!
-//! Why this crate has `unsafe` although the product keeps it to `src/fmi/ffi.rs`: test support
+//! Why this crate has `unsafe` although the product keeps it to its FFI modules (`src/fmi/ffi*.rs`): test support
 //! must do what an importer does, and that is unsafe by nature: load a shared library and call
 //! its C functions (`libloading`), receive C callbacks with raw pointers (the logger), read
 //! the CPU clock (`clock_gettime`). Each block says why it is sound. None of it is linked into
