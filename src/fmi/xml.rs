@@ -88,6 +88,44 @@ pub(super) fn used_units(vars: &[ScalarVariable]) -> Result<Vec<&'static str>, S
     Ok(used)
 }
 
+/// The `<Item>`s of an enumeration type at `indent`: values from 1 in the declaration's order
+/// (both versions' schemas number them so).
+pub(super) fn enum_items(w: &mut String, e: &EnumType, indent: &str) {
+    for (i, (n, d)) in e.items.iter().enumerate() {
+        writeln!(
+            w,
+            "{indent}<Item name=\"{}\" value=\"{}\" description=\"{}\"/>",
+            esc(n),
+            i + 1,
+            esc(d)
+        )
+        .unwrap();
+    }
+}
+
+/// `<LogCategories>` (each description as `describe` words it for the version) and the
+/// `<DefaultExperiment>` of the paper's runs, which both versions write alike.
+pub(super) fn log_categories_and_default_experiment(
+    w: &mut String,
+    describe: impl Fn(&str) -> String,
+) {
+    writeln!(w, "  <LogCategories>").unwrap();
+    for (n, d) in LOG_CATEGORIES {
+        writeln!(
+            w,
+            "    <Category name=\"{n}\" description=\"{}\"/>",
+            esc(&describe(d))
+        )
+        .unwrap();
+    }
+    writeln!(w, "  </LogCategories>").unwrap();
+    writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>"#
+    )
+    .unwrap();
+}
+
 fn type_element(d: &ScalarVariable) -> String {
     let mut attrs = String::new();
     let tag = match d.ty {
@@ -174,32 +212,14 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
             )
             .unwrap();
             writeln!(w, "      <Enumeration>").unwrap();
-            for (i, (n, d)) in e.items.iter().enumerate() {
-                writeln!(
-                    w,
-                    "        <Item name=\"{}\" value=\"{}\" description=\"{}\"/>",
-                    esc(n),
-                    i + 1,
-                    esc(d)
-                )
-                .unwrap();
-            }
+            enum_items(w, e, "        ");
             writeln!(w, "      </Enumeration>").unwrap();
             writeln!(w, "    </SimpleType>").unwrap();
         }
         writeln!(w, "  </TypeDefinitions>").unwrap();
     }
 
-    writeln!(w, "  <LogCategories>").unwrap();
-    for (n, d) in LOG_CATEGORIES {
-        writeln!(w, "    <Category name=\"{n}\" description=\"{}\"/>", esc(d)).unwrap();
-    }
-    writeln!(w, "  </LogCategories>").unwrap();
-    writeln!(
-        w,
-        r#"  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>"#
-    )
-    .unwrap();
+    log_categories_and_default_experiment(w, |d| d.to_string());
 
     writeln!(w, "  <ModelVariables>").unwrap();
     for (vr, d) in variables.iter().enumerate() {

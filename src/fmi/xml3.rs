@@ -6,10 +6,12 @@ use std::fmt::Write;
 
 use super::capabilities::CAPABILITIES3;
 use super::fmi3_variables::{CLOCK_NAME, Layout3, Variable3, description3, starts3, type_name3};
-use super::logging::LOG_CATEGORIES;
 use super::model::{Bus, Causality, ScalarVariable, VarType, Variability};
 use super::registry::ModelInfo;
-use super::xml::{GENERATION_TOOL, UNITS, causality, documentation_page, esc, num, used_units};
+use super::xml::{
+    GENERATION_TOOL, UNITS, causality, documentation_page, enum_items, esc,
+    log_categories_and_default_experiment, num, used_units,
+};
 
 /// The start attribute's text of one element value.
 fn value_text(ty: VarType, x: f64) -> String {
@@ -159,36 +161,13 @@ pub fn model_description3(m: &ModelInfo) -> Result<String, String> {
                 esc(e.description)
             )
             .unwrap();
-            for (i, (n, d)) in e.items.iter().enumerate() {
-                writeln!(
-                    w,
-                    "      <Item name=\"{}\" value=\"{}\" description=\"{}\"/>",
-                    esc(n),
-                    i + 1,
-                    esc(d)
-                )
-                .unwrap();
-            }
+            enum_items(w, e, "      ");
             writeln!(w, "    </EnumerationType>").unwrap();
         }
     }
     writeln!(w, "  </TypeDefinitions>").unwrap();
 
-    writeln!(w, "  <LogCategories>").unwrap();
-    for (n, d) in LOG_CATEGORIES {
-        writeln!(
-            w,
-            "    <Category name=\"{n}\" description=\"{}\"/>",
-            esc(&d.replace("fmi2", "fmi3"))
-        )
-        .unwrap();
-    }
-    writeln!(w, "  </LogCategories>").unwrap();
-    writeln!(
-        w,
-        r#"  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>"#
-    )
-    .unwrap();
+    log_categories_and_default_experiment(w, |d| d.replace("fmi2", "fmi3"));
 
     writeln!(w, "  <ModelVariables>").unwrap();
     writeln!(
