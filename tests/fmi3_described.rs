@@ -24,10 +24,10 @@ use fmi_sys::fmi3::*;
 
 astsmc_fmu::declare_variables! {
     pub struct Var: VARIABLES {
-        U[2] => VarDecl::dimensionless_input("u", 0.0, "Input {i}"),
-        Y[2] => VarDecl::dimensionless_output("y", "gain[{i}] u[{i}] at the last sample").clocked(),
-        Gain[2] => VarDecl::dimensionless_parameter("gain", 1.0, "Gain {i}"),
-        Ts => VarDecl::parameter("ts", 1e-3, "s", "Sample period").sample_period(),
+        U[2] => dimensionless_input("u", 0.0, "Input {i}"),
+        Y[2] => dimensionless_output("y", "gain[{i}] u[{i}] at the last sample").clocked(),
+        Gain[2] => dimensionless_parameter("gain", 1.0, "Gain {i}"),
+        Ts => parameter("ts", 1e-3, "s", "Sample period").sample_period(),
     }
 }
 

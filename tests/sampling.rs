@@ -19,7 +19,7 @@ mod common;
 fn outputs() -> Vec<u32> {
     let arrays = |a: &[Array<2>]| a.iter().flat_map(|a| a.range()).collect::<Vec<_>>();
     let mut v = arrays(&[Var::Tau, Var::TauCmd, Var::E, Var::S]);
-    v.push(Var::LOut.index());
+    v.push(Var::L.index());
     v.extend(arrays(&[Var::Delta]));
     v.into_iter().map(|v| v as u32).collect()
 }
@@ -99,8 +99,7 @@ fn every_step_size_gives_what_the_sampled_controller_gives() {
         );
         let l = {
             let mut y = [0.0];
-            inst.get_real(&[Var::LOut.index() as u32], &mut y)
-                .expect("L");
+            inst.get_real(&[Var::L.index() as u32], &mut y).expect("L");
             y[0]
         };
         assert!(l.is_finite() && l > 0.0, "h = {h}: L = {l}");

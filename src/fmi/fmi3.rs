@@ -736,10 +736,10 @@ mod tests {
 
     crate::declare_variables! {
         struct Var: VARIABLES {
-            U[2] => VarDecl::dimensionless_input("u", 0.0, "Input {i}"),
-            Y[2] => VarDecl::dimensionless_output("y", "Sum of the inputs, joint {i}").clocked(),
-            N => VarDecl::dimensionless_output("n", "Samples taken"),
-            Ts => VarDecl::parameter("ts", 0.5, "s", "Sample period").sample_period(),
+            U[2] => dimensionless_input("u", 0.0, "Input {i}"),
+            Y[2] => dimensionless_output("y", "Sum of the inputs, joint {i}").clocked(),
+            N => dimensionless_output("n", "Samples taken"),
+            Ts => parameter("ts", 0.5, "s", "Sample period").sample_period(),
         }
     }
 

@@ -260,10 +260,10 @@ mod tests {
 
     crate::declare_variables! {
         struct Var: VARIABLES {
-            Q[2] => VarDecl::input("q", 0.0, "rad", "Angle of joint {i}"),
-            Tau[2] => VarDecl::output("tau", "N.m", "Torque of joint {i}").feedthrough().clocked(),
-            Energy => VarDecl::output("energy", "J", "Energy"),
-            Ts => VarDecl::parameter("ts", 1e-3, "s", "Sample period").sample_period(),
+            Q[2] => input("q", 0.0, "rad", "Angle of joint {i}"),
+            Tau[2] => output("tau", "N.m", "Torque of joint {i}").feedthrough().clocked(),
+            Energy => output("energy", "J", "Energy"),
+            Ts => parameter("ts", 1e-3, "s", "Sample period").sample_period(),
         }
     }
 

@@ -617,9 +617,9 @@ mod tests {
 
     crate::declare_variables! {
         struct Var: VARIABLES {
-            U => VarDecl::dimensionless_input("u", 0.0, "Input"),
-            Y => VarDecl::dimensionless_output("y", "Twice the input").feedthrough(),
-            Gain => VarDecl::dimensionless_parameter("gain", 2.0, "Factor").tunable(),
+            U => dimensionless_input("u", 0.0, "Input"),
+            Y => dimensionless_output("y", "Twice the input").feedthrough(),
+            Gain => dimensionless_parameter("gain", 2.0, "Factor").tunable(),
         }
     }
 

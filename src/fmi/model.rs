@@ -10,10 +10,10 @@
 //! ```ignore
 //! declare_variables! {
 //!     pub struct Var: VARIABLES {
-//!         Tau[2] => VarDecl::input("tau", 0.0, "N.m", "Torque applied at joint {i}"),
-//!         Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}")
+//!         Tau[2] => input("tau", 0.0, "N.m", "Torque applied at joint {i}"),
+//!         Q0[2] => parameter("q0", 0.0, "rad", "Initial angle of joint {i}")
 //!             .start_each(&[0.7, -0.1]),
-//!         Energy => VarDecl::output("energy", "J", "Total mechanical energy"),
+//!         Energy => output("energy", "J", "Total mechanical energy"),
 //!     }
 //! }
 //! ```
@@ -737,8 +737,8 @@ pub trait FmuModel: Clone + Send + 'static {
 /// ```ignore
 /// declare_variables! {
 ///     pub struct Var: VARIABLES {
-///         Q[2] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
-///         Energy => VarDecl::output("energy", "J", "Total mechanical energy"),
+///         Q[2] => input("q", 0.0, "rad", "Measured angle of joint {i}"),
+///         Energy => output("energy", "J", "Total mechanical energy"),
 ///     }
 /// }
 /// // Var::Q: Array<2> (q[1], q[2] at value references 0, 1); Var::Energy: Scalar (2).
@@ -751,7 +751,7 @@ pub trait FmuModel: Clone + Send + 'static {
 /// ```ignore
 /// declare_variables! {
 ///     pub struct Var<const N: usize>: VARIABLES {
-///         Q[N] => VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}"),
+///         Q[N] => input("q", 0.0, "rad", "Measured angle of joint {i}"),
 ///     }
 /// }
 /// // Var::<N>::VARIABLES, Var::<N>::Q: Array<N>.
@@ -789,8 +789,12 @@ macro_rules! declare_variables {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __variable_table {
-    ($($variant:ident $([$len:expr])? => $decl:expr),* $(,)?) => {
-        &[$($decl.shaped($crate::__variable_shape!($($len)?))),*]
+    ($($variant:ident $([$len:expr])? => $ctor:ident ($($args:tt)*) $(. $method:ident ($($margs:tt)*))*),* $(,)?) => {
+        &[$(
+            $crate::fmi::model::VarDecl::$ctor($($args)*)
+                $(.$method($($margs)*))*
+                .shaped($crate::__variable_shape!($($len)?))
+        ),*]
     };
 }
 
@@ -828,9 +832,9 @@ mod tests {
 
     crate::declare_variables! {
         struct Fixed: FIXED {
-            Q[2] => VarDecl::input("q", 0.0, "rad", "Angle of joint {i}"),
-            Energy => VarDecl::output("energy", "J", "Energy"),
-            Q0[2] => VarDecl::parameter("q0", 0.0, "rad", "Initial angle of joint {i}")
+            Q[2] => input("q", 0.0, "rad", "Angle of joint {i}"),
+            Energy => output("energy", "J", "Energy"),
+            Q0[2] => parameter("q0", 0.0, "rad", "Initial angle of joint {i}")
                 .start_each(&[0.7, -0.1])
                 .describe_each(&["First", "Second"]),
         }
@@ -838,9 +842,9 @@ mod tests {
 
     crate::declare_variables! {
         struct Generic<const N: usize>: VARIABLES {
-            Q[N] => VarDecl::input("q", 0.0, "rad", "Angle of joint {i}"),
-            Energy => VarDecl::output("energy", "J", "Energy"),
-            Tau[N] => VarDecl::output("tau", "N.m", "Torque of joint {i}").feedthrough(),
+            Q[N] => input("q", 0.0, "rad", "Angle of joint {i}"),
+            Energy => output("energy", "J", "Energy"),
+            Tau[N] => output("tau", "N.m", "Torque of joint {i}").feedthrough(),
         }
     }
 

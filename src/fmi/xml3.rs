@@ -302,7 +302,7 @@ pub fn documentation_html3(m: &ModelInfo) -> String {
 #[allow(dead_code)]
 mod tests {
     use super::*;
-    use crate::fmi::model::{EnumType, VarDecl};
+    use crate::fmi::model::EnumType;
 
     static MODE: EnumType = EnumType {
         name: "Mode",
@@ -316,12 +316,12 @@ mod tests {
 
     crate::declare_variables! {
         struct Var: VARIABLES {
-            Q[2] => VarDecl::input("q", 0.0, "rad", "Angle of joint {i}").on_bus(&STATES),
-            Tau[2] => VarDecl::output("tau", "N.m", "Torque of joint {i}").feedthrough().clocked(),
-            Ok => VarDecl::boolean_output("ok", "Fine"),
-            Sel => VarDecl::enumeration_parameter("sel", &MODE, 1, "Selector"),
-            Gains[2] => VarDecl::dimensionless_parameter("gains", 0.0, "Gain {i}").start_each(&[1.5, 2.5]),
-            Ts => VarDecl::parameter("ts", 1e-3, "s", "Sample period").sample_period(),
+            Q[2] => input("q", 0.0, "rad", "Angle of joint {i}").on_bus(&STATES),
+            Tau[2] => output("tau", "N.m", "Torque of joint {i}").feedthrough().clocked(),
+            Ok => boolean_output("ok", "Fine"),
+            Sel => enumeration_parameter("sel", &MODE, 1, "Selector"),
+            Gains[2] => dimensionless_parameter("gains", 0.0, "Gain {i}").start_each(&[1.5, 2.5]),
+            Ts => parameter("ts", 1e-3, "s", "Sample period").sample_period(),
         }
     }
 

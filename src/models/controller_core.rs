@@ -15,7 +15,7 @@ use crate::control::{
 use crate::dynamics::Manipulator;
 use crate::fmi::codec::{StateReader, StateWriter};
 use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
-use crate::fmi::values::{Array, Scalar, Values};
+use crate::fmi::values::{Array, Values};
 
 use super::enumerations::{enum_type, selected};
 
@@ -32,169 +32,178 @@ pub const TABLE1: ControllerConfig<1> = ControllerConfig::table1(Law::Astsmc);
 /// Default sample period, s: a 1 kHz torque loop, the DefaultExperiment's step.
 pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
 
-/// Declares a controller FMU's variables for N joints: the inputs, outputs and gains every
-/// controller has, with the layout's nominal-model parameters (`nominal`) between the torque
-/// limits and the comparison laws' gains, where the 2-link FMU has always had them. Also
-/// gives the table's [`Handles`] as `HANDLES`.
+/// Every controller FMU's variables for N joints, one line each in value-reference order:
+/// the inputs, outputs and gains every controller has. A layout's nominal-model parameters go
+/// between the two lists (after the torque limits, before the comparison laws' gains, where
+/// the 2-link FMU has always had them). Written once, read twice: by
+/// [`controller_variables!`](crate::controller_variables) for a layout's table and handles,
+/// and below for the [`Handles`] struct. Names in the lines resolve where a layout is
+/// declared (see [`declaration_scope`]).
+#[doc(hidden)]
 #[macro_export]
-macro_rules! controller_variables {
-    ($name:ident, gain_condition_doc: $gain_condition_doc:expr, nominal: { $($nominal:tt)* }) => {
-        $crate::declare_variables! {
-            pub struct $name<const N: usize>: VARIABLES {
-                Q[N] => $crate::fmi::model::VarDecl::input("q", 0.0, "rad", "Measured angle of joint {i}").on_bus(&$crate::models::JOINT_STATES),
-                Dq[N] => $crate::fmi::model::VarDecl::input("dq", 0.0, "rad/s", "Measured velocity of joint {i}").on_bus(&$crate::models::JOINT_STATES),
-                QRef[N] => $crate::fmi::model::VarDecl::input("q_ref", 0.0, "rad", "Reference angle of joint {i}").on_bus(&$crate::models::REFERENCES),
-                DqRef[N] => $crate::fmi::model::VarDecl::input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}").on_bus(&$crate::models::REFERENCES),
-                DdqRef[N] => $crate::fmi::model::VarDecl::input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}").on_bus(&$crate::models::REFERENCES),
+macro_rules! __controller_variable_list {
+    ($then:ident { $($args:tt)* }) => {
+        $crate::$then! { $($args)*
+            [
+                Q[N] => input("q", 0.0, "rad", "Measured angle of joint {i}").on_bus(&JOINT_STATES),
+                Dq[N] => input("dq", 0.0, "rad/s", "Measured velocity of joint {i}").on_bus(&JOINT_STATES),
+                QRef[N] => input("q_ref", 0.0, "rad", "Reference angle of joint {i}").on_bus(&REFERENCES),
+                DqRef[N] => input("dq_ref", 0.0, "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
+                DdqRef[N] => input("ddq_ref", 0.0, "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
 
-                Tau[N] => $crate::fmi::model::VarDecl::output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough().on_bus(&$crate::models::TORQUES).clocked(),
-                TauCmd[N] => $crate::fmi::model::VarDecl::output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough().clocked(),
-                E[N] => $crate::fmi::model::VarDecl::output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough().clocked(),
-                S[N] => $crate::fmi::model::VarDecl::output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough().clocked(),
-                LOut => $crate::fmi::model::VarDecl::dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)").clocked(),
-                Delta[N] => $crate::fmi::model::VarDecl::output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}").clocked(),
-                Chi[N] => $crate::fmi::model::VarDecl::output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)").clocked(),
-        BHat[3] => $crate::fmi::model::VarDecl::dimensionless_output("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
+                Tau[N] => output("tau", "N.m", "Saturated torque of joint {i} (what the plant gets), eq. (25)").feedthrough().on_bus(&TORQUES).clocked(),
+                TauCmd[N] => output("tau_cmd", "N.m", "Commanded torque of joint {i} before saturation").feedthrough().clocked(),
+                E[N] => output("e", "rad", "Tracking error q - q_ref of joint {i}").feedthrough().clocked(),
+                S[N] => output("s", "rad/s", "Sliding variable of joint {i} (s_bar = s - chi for ASTSMCSC; the law's own surface for ANFTSMC/ANSMC)").feedthrough().clocked(),
+                L => dimensionless_output("L", "Adaptive coefficient L at this communication point (ASTSMC/ASTSMCSC; L0 otherwise)").clocked(),
+                Delta[N] => output("delta", "rad/s2", "delta of eq. (7) (ASTSMC/ASTSMCSC) or delta_hat of eq. (39) (ANSMC), joint {i}").clocked(),
+                Chi[N] => output("chi", "rad/s", "Auxiliary state chi of eq. (26), joint {i} (ASTSMCSC; 0 otherwise)").clocked(),
+                BHat[3] => dimensionless_output("b_hat", "Adaptive gains b0_hat, b1_hat, b2_hat of eq. (38) (ANFTSMC; 0 otherwise)")
                     .describe_each(&[
                         "Adaptive gain b0_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                         "Adaptive gain b1_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                         "Adaptive gain b2_hat of eq. (38) (ANFTSMC; 0 otherwise)",
                     ])
                     .clocked(),
-                GainConditionOk => $crate::fmi::model::VarDecl::boolean_output("gain_condition_ok", $gain_condition_doc),
+                GainConditionOk => boolean_output("gain_condition_ok", GAIN_CONDITION_DOC),
 
-                ControllerSel => $crate::fmi::model::VarDecl::enumeration_parameter("controller", &$crate::models::controller_core::CONTROLLER, $crate::models::controller_core::TABLE1.law.ordinal(), "Control law"),
-                AdaptiveLawSel => $crate::fmi::model::VarDecl::enumeration_parameter("adaptive_law", &$crate::models::controller_core::ADAPTIVE_LAW, $crate::models::controller_core::TABLE1.st.adaptive_law.ordinal(), "Adaptive law of L (ASTSMC, ASTSMCSC)"),
-                ChiFormSel => $crate::fmi::model::VarDecl::enumeration_parameter("chi_form", &$crate::models::controller_core::CHI_FORM, $crate::models::controller_core::TABLE1.comp.form.ordinal(), "Form of the auxiliary system (26) (ASTSMCSC)"),
-                Alpha => $crate::fmi::model::VarDecl::dimensionless_parameter("alpha", $crate::models::controller_core::TABLE1.surface.alpha, "Exponent alpha of the surface (2), 0 < alpha < 1"),
-                Theta[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("theta", 0.0, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)")
-                    .start_each(&[$crate::models::controller_core::TABLE1.surface.theta.data.0[0][0]; N]),
-                Hbar1[N] => $crate::fmi::model::VarDecl::parameter("hbar1", 0.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.surface.hbar1.data.0[0][0]; N]),
-                Hbar2[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("hbar2", 0.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.surface.hbar2.data.0[0][0]; N]),
-                K1[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("k1", 0.0, "Gain k1 of eq. (7), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.st.k1.data.0[0][0]; N]),
-                K2[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("k2", 0.0, "Gain k2 of eq. (7), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.st.k2.data.0[0][0]; N]),
-                K3[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("k3", 0.0, "Gain k3 of eq. (7), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.st.k3.data.0[0][0]; N]),
-                K4[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("k4", 0.0, "Gain k4 of eq. (7), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.st.k4.data.0[0][0]; N]),
-                L0 => $crate::fmi::model::VarDecl::dimensionless_parameter("L0", $crate::models::controller_core::TABLE1.st.l0, "Initial adaptive coefficient L (> 0)"),
-                LMin => $crate::fmi::model::VarDecl::dimensionless_parameter("L_min", $crate::models::controller_core::TABLE1.st.l_min, "Floor L_min of law (8) (> 0)"),
-                R => $crate::fmi::model::VarDecl::parameter("r", $crate::models::controller_core::TABLE1.st.r, "1/s", "Rate r of laws (8) and (40) (> 0); with (8), sample_period must be shorter than L_min/r"),
-                Kappa => $crate::fmi::model::VarDecl::parameter("kappa", $crate::models::controller_core::TABLE1.st.kappa, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
-                Sigma => $crate::fmi::model::VarDecl::parameter("sigma", $crate::models::controller_core::TABLE1.st.sigma, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
-                A[N] => $crate::fmi::model::VarDecl::parameter("a", 0.0, "1/s", "Decay rate a of the auxiliary system (26), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.comp.a.data.0[0][0]; N]),
-                TauMax[N] => $crate::fmi::model::VarDecl::parameter("tau_max", 0.0, "N.m", "Upper torque limit tau_u of joint {i}, eq. (25)")
-                    .start_each(&[$crate::models::controller_core::TABLE1.limits.tau_max.data.0[0][0]; N]),
-                TauMin[N] => $crate::fmi::model::VarDecl::parameter("tau_min", 0.0, "N.m", "Lower torque limit tau_l of joint {i}, eq. (25) (<= tau_max[{i}])")
-                    .start_each(&[$crate::models::controller_core::TABLE1.limits.tau_min.data.0[0][0]; N]),
+                Controller => enumeration_parameter("controller", &CONTROLLER, TABLE1.law.ordinal(), "Control law"),
+                AdaptiveLaw => enumeration_parameter("adaptive_law", &ADAPTIVE_LAW, TABLE1.st.adaptive_law.ordinal(), "Adaptive law of L (ASTSMC, ASTSMCSC)"),
+                ChiForm => enumeration_parameter("chi_form", &CHI_FORM, TABLE1.comp.form.ordinal(), "Form of the auxiliary system (26) (ASTSMCSC)"),
+                Alpha => dimensionless_parameter("alpha", TABLE1.surface.alpha, "Exponent alpha of the surface (2), 0 < alpha < 1"),
+                Theta[N] => dimensionless_parameter("theta", 0.0, "Switching threshold theta of mu (3) on |e|^(1-alpha), joint {i} (> 0)")
+                    .start_each(&[TABLE1.surface.theta.data.0[0][0]; N]),
+                Hbar1[N] => parameter("hbar1", 0.0, "1/s", "Linear gain hbar1 of the surface (2), joint {i}").tunable()
+                    .start_each(&[TABLE1.surface.hbar1.data.0[0][0]; N]),
+                Hbar2[N] => dimensionless_parameter("hbar2", 0.0, "Gain hbar2 of the terminal term of the surface (2), joint {i}").tunable()
+                    .start_each(&[TABLE1.surface.hbar2.data.0[0][0]; N]),
+                K1[N] => dimensionless_parameter("k1", 0.0, "Gain k1 of eq. (7), joint {i}").tunable()
+                    .start_each(&[TABLE1.st.k1.data.0[0][0]; N]),
+                K2[N] => dimensionless_parameter("k2", 0.0, "Gain k2 of eq. (7), joint {i}").tunable()
+                    .start_each(&[TABLE1.st.k2.data.0[0][0]; N]),
+                K3[N] => dimensionless_parameter("k3", 0.0, "Gain k3 of eq. (7), joint {i}").tunable()
+                    .start_each(&[TABLE1.st.k3.data.0[0][0]; N]),
+                K4[N] => dimensionless_parameter("k4", 0.0, "Gain k4 of eq. (7), joint {i}").tunable()
+                    .start_each(&[TABLE1.st.k4.data.0[0][0]; N]),
+                L0 => dimensionless_parameter("L0", TABLE1.st.l0, "Initial adaptive coefficient L (> 0)"),
+                LMin => dimensionless_parameter("L_min", TABLE1.st.l_min, "Floor L_min of law (8) (> 0)"),
+                R => parameter("r", TABLE1.st.r, "1/s", "Rate r of laws (8) and (40) (> 0); with (8), sample_period must be shorter than L_min/r"),
+                Kappa => parameter("kappa", TABLE1.st.kappa, "1/s", "Recovery rate kappa of law (8) below L_min (> 0)").tunable(),
+                Sigma => parameter("sigma", TABLE1.st.sigma, "rad/s", "Dead zone sigma of law (8) on ||s|| (>= 0; not given by the paper)").tunable(),
+                A[N] => parameter("a", 0.0, "1/s", "Decay rate a of the auxiliary system (26), joint {i}").tunable()
+                    .start_each(&[TABLE1.comp.a.data.0[0][0]; N]),
+                TauMax[N] => parameter("tau_max", 0.0, "N.m", "Upper torque limit tau_u of joint {i}, eq. (25)")
+                    .start_each(&[TABLE1.limits.tau_max.data.0[0][0]; N]),
+                TauMin[N] => parameter("tau_min", 0.0, "N.m", "Lower torque limit tau_l of joint {i}, eq. (25) (<= tau_max[{i}])")
+                    .start_each(&[TABLE1.limits.tau_min.data.0[0][0]; N]),
+
+            ]
+            [
+                AnftsmcL1[N] => dimensionless_parameter("anftsmc_l1", 0.0, "ANFTSMC surface gain l1, joint {i}").tunable()
+                    .start_each(&[TABLE1.anftsmc.l1.data.0[0][0]; N]),
+                AnftsmcL2[N] => dimensionless_parameter("anftsmc_l2", 0.0, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable()
+                    .start_each(&[TABLE1.anftsmc.l2.data.0[0][0]; N]),
+                AnftsmcBeta1 => dimensionless_parameter("anftsmc_beta1", TABLE1.anftsmc.beta1, "ANFTSMC exponent beta1 (>= 1)"),
+                AnftsmcBeta2 => dimensionless_parameter("anftsmc_beta2", TABLE1.anftsmc.beta2, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
+                AnftsmcH[N] => parameter("anftsmc_h", 0.0, "1/s", "ANFTSMC linear reaching gain h, joint {i}").tunable()
+                    .start_each(&[TABLE1.anftsmc.h.data.0[0][0]; N]),
+                AnftsmcLambda0 => dimensionless_parameter("anftsmc_lambda0", TABLE1.anftsmc.lambda0, "ANFTSMC adaptation rate of b0_hat").tunable(),
+                AnftsmcLambda1 => dimensionless_parameter("anftsmc_lambda1", TABLE1.anftsmc.lambda1, "ANFTSMC adaptation rate of b1_hat").tunable(),
+                AnftsmcLambda2 => dimensionless_parameter("anftsmc_lambda2", TABLE1.anftsmc.lambda2, "ANFTSMC adaptation rate of b2_hat").tunable(),
+                AnsmcRho[N] => parameter("ansmc_rho", 0.0, "1/s", "ANSMC surface gain rho, joint {i}").tunable()
+                    .start_each(&[TABLE1.ansmc.rho.data.0[0][0]; N]),
+                AnsmcG[N] => dimensionless_parameter("ansmc_G", 0.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable()
+                    .start_each(&[TABLE1.ansmc.g.data.0[0][0]; N]),
+                AnsmcVarsigma1[N] => parameter("ansmc_varsigma1", 0.0, "1/s", "ANSMC reaching gain varsigma1, joint {i}").tunable()
+                    .start_each(&[TABLE1.ansmc.varsigma1.data.0[0][0]; N]),
+                AnsmcVarsigma2[N] => dimensionless_parameter("ansmc_varsigma2", 0.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable()
+                    .start_each(&[TABLE1.ansmc.varsigma2.data.0[0][0]; N]),
+                CtcKp[N] => parameter("ctc_kp", 0.0, "1/s2", "CTC_PD proportional gain Kp, joint {i} (not in the paper)").tunable()
+                    .start_each(&[TABLE1.ctc.kp.data.0[0][0]; N]),
+                CtcKd[N] => parameter("ctc_kd", 0.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable()
+                    .start_each(&[TABLE1.ctc.kd.data.0[0][0]; N]),
+                SamplePeriod => parameter("sample_period", DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans").sample_period(),
+            ]
+        }
+    };
+}
+
+/// Declares a controller FMU's variables for N joints: [`__controller_variable_list!`]'s, with
+/// the layout's nominal-model parameters (`nominal`, one line each as in
+/// [`declare_variables!`](crate::declare_variables)) between the two lists. Also gives the
+/// table's [`Handles`] as `HANDLES`.
+#[macro_export]
+macro_rules! controller_variables {
+    ($name:ident, gain_condition_doc: $gain_condition_doc:expr, nominal: { $($nominal:tt)* }) => {
+        #[allow(unused_imports)]
+        use $crate::models::controller_core::declaration_scope::*;
+        /// Description of `gain_condition_ok` for this layout.
+        const GAIN_CONDITION_DOC: &str = $gain_condition_doc;
+        $crate::__controller_variable_list!(__controller_layout { $name, { $($nominal)* } });
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __controller_layout {
+    ($name:ident, { $($nominal:tt)* }
+     [$($b:ident $([$bl:expr])? => $bd:ident ($($ba:tt)*) $(. $bm:ident ($($bma:tt)*))*),* $(,)?]
+     [$($a:ident $([$al:expr])? => $ad:ident ($($aa:tt)*) $(. $am:ident ($($ama:tt)*))*),* $(,)?]
+    ) => {
+        $crate::declare_variables! {
+            pub struct $name<const N: usize>: VARIABLES {
+                $($b $([$bl])? => $bd($($ba)*) $(.$bm($($bma)*))*,)*
                 $($nominal)*
-                AnL1[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("anftsmc_l1", 0.0, "ANFTSMC surface gain l1, joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.anftsmc.l1.data.0[0][0]; N]),
-                AnL2[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("anftsmc_l2", 0.0, "ANFTSMC surface gain l2, joint {i} (> 0)").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.anftsmc.l2.data.0[0][0]; N]),
-                AnBeta1 => $crate::fmi::model::VarDecl::dimensionless_parameter("anftsmc_beta1", $crate::models::controller_core::TABLE1.anftsmc.beta1, "ANFTSMC exponent beta1 (>= 1)"),
-                AnBeta2 => $crate::fmi::model::VarDecl::dimensionless_parameter("anftsmc_beta2", $crate::models::controller_core::TABLE1.anftsmc.beta2, "ANFTSMC exponent beta2 (1 < beta2 < 2)"),
-                AnH[N] => $crate::fmi::model::VarDecl::parameter("anftsmc_h", 0.0, "1/s", "ANFTSMC linear reaching gain h, joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.anftsmc.h.data.0[0][0]; N]),
-                AnLambda0 => $crate::fmi::model::VarDecl::dimensionless_parameter("anftsmc_lambda0", $crate::models::controller_core::TABLE1.anftsmc.lambda0, "ANFTSMC adaptation rate of b0_hat").tunable(),
-                AnLambda1 => $crate::fmi::model::VarDecl::dimensionless_parameter("anftsmc_lambda1", $crate::models::controller_core::TABLE1.anftsmc.lambda1, "ANFTSMC adaptation rate of b1_hat").tunable(),
-                AnLambda2 => $crate::fmi::model::VarDecl::dimensionless_parameter("anftsmc_lambda2", $crate::models::controller_core::TABLE1.anftsmc.lambda2, "ANFTSMC adaptation rate of b2_hat").tunable(),
-                AsRho[N] => $crate::fmi::model::VarDecl::parameter("ansmc_rho", 0.0, "1/s", "ANSMC surface gain rho, joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.ansmc.rho.data.0[0][0]; N]),
-                AsG[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("ansmc_G", 0.0, "ANSMC surface matrix G (diagonal), joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.ansmc.g.data.0[0][0]; N]),
-                AsVs1[N] => $crate::fmi::model::VarDecl::parameter("ansmc_varsigma1", 0.0, "1/s", "ANSMC reaching gain varsigma1, joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.ansmc.varsigma1.data.0[0][0]; N]),
-                AsVs2[N] => $crate::fmi::model::VarDecl::dimensionless_parameter("ansmc_varsigma2", 0.0, "ANSMC adaptation rate varsigma2 of delta_hat, joint {i}").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.ansmc.varsigma2.data.0[0][0]; N]),
-                CtcKp[N] => $crate::fmi::model::VarDecl::parameter("ctc_kp", 0.0, "1/s2", "CTC_PD proportional gain Kp, joint {i} (not in the paper)").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.ctc.kp.data.0[0][0]; N]),
-                CtcKd[N] => $crate::fmi::model::VarDecl::parameter("ctc_kd", 0.0, "1/s", "CTC_PD derivative gain Kd, joint {i} (not in the paper)").tunable()
-                    .start_each(&[$crate::models::controller_core::TABLE1.ctc.kd.data.0[0][0]; N]),
-                SamplePeriod => $crate::fmi::model::VarDecl::parameter("sample_period", $crate::models::controller_core::DEFAULT_SAMPLE_PERIOD, "s", "Sample period Ts of the controller (> 0; < L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans").sample_period(),
+                $($a $([$al])? => $ad($($aa)*) $(.$am($($ama)*))*,)*
             }
         }
 
         impl<const N: usize> $name<N> {
             /// The handles the shared controller model reads and writes.
             pub const HANDLES: $crate::models::controller_core::Handles<N> =
-                $crate::models::controller_core::Handles {
-                    q: Self::Q, dq: Self::Dq, q_ref: Self::QRef, dq_ref: Self::DqRef,
-                    ddq_ref: Self::DdqRef, tau: Self::Tau, tau_cmd: Self::TauCmd, e: Self::E,
-                    s: Self::S, l_out: Self::LOut, delta: Self::Delta, chi: Self::Chi,
-                    b_hat: Self::BHat, gain_ok: Self::GainConditionOk,
-                    controller: Self::ControllerSel, adaptive_law: Self::AdaptiveLawSel,
-                    chi_form: Self::ChiFormSel, alpha: Self::Alpha, theta: Self::Theta,
-                    hbar1: Self::Hbar1, hbar2: Self::Hbar2, k1: Self::K1, k2: Self::K2,
-                    k3: Self::K3, k4: Self::K4, l0: Self::L0, l_min: Self::LMin, r: Self::R,
-                    kappa: Self::Kappa, sigma: Self::Sigma, a: Self::A, tau_max: Self::TauMax,
-                    tau_min: Self::TauMin, an_l1: Self::AnL1, an_l2: Self::AnL2,
-                    an_beta1: Self::AnBeta1, an_beta2: Self::AnBeta2, an_h: Self::AnH,
-                    an_lambda0: Self::AnLambda0, an_lambda1: Self::AnLambda1,
-                    an_lambda2: Self::AnLambda2, as_rho: Self::AsRho, as_g: Self::AsG,
-                    as_vs1: Self::AsVs1, as_vs2: Self::AsVs2, ctc_kp: Self::CtcKp,
-                    ctc_kd: Self::CtcKd, sample_period: Self::SamplePeriod,
-                };
+                $crate::models::controller_core::Handles { $($b: Self::$b,)* $($a: Self::$a,)* };
         }
     };
 }
 
-/// The value references of every variable a controller FMU has, whatever its nominal model.
-#[derive(Clone, Copy, Debug)]
-pub struct Handles<const N: usize> {
-    pub q: Array<N>,
-    pub dq: Array<N>,
-    pub q_ref: Array<N>,
-    pub dq_ref: Array<N>,
-    pub ddq_ref: Array<N>,
-    pub tau: Array<N>,
-    pub tau_cmd: Array<N>,
-    pub e: Array<N>,
-    pub s: Array<N>,
-    pub l_out: Scalar,
-    pub delta: Array<N>,
-    pub chi: Array<N>,
-    pub b_hat: Array<3>,
-    pub gain_ok: Scalar,
-    pub controller: Scalar,
-    pub adaptive_law: Scalar,
-    pub chi_form: Scalar,
-    pub alpha: Scalar,
-    pub theta: Array<N>,
-    pub hbar1: Array<N>,
-    pub hbar2: Array<N>,
-    pub k1: Array<N>,
-    pub k2: Array<N>,
-    pub k3: Array<N>,
-    pub k4: Array<N>,
-    pub l0: Scalar,
-    pub l_min: Scalar,
-    pub r: Scalar,
-    pub kappa: Scalar,
-    pub sigma: Scalar,
-    pub a: Array<N>,
-    pub tau_max: Array<N>,
-    pub tau_min: Array<N>,
-    pub an_l1: Array<N>,
-    pub an_l2: Array<N>,
-    pub an_beta1: Scalar,
-    pub an_beta2: Scalar,
-    pub an_h: Array<N>,
-    pub an_lambda0: Scalar,
-    pub an_lambda1: Scalar,
-    pub an_lambda2: Scalar,
-    pub as_rho: Array<N>,
-    pub as_g: Array<N>,
-    pub as_vs1: Array<N>,
-    pub as_vs2: Array<N>,
-    pub ctc_kp: Array<N>,
-    pub ctc_kd: Array<N>,
-    pub sample_period: Scalar,
+/// The names the lines of [`__controller_variable_list!`] use, imported where a layout is
+/// declared.
+pub mod declaration_scope {
+    pub use super::{ADAPTIVE_LAW, CHI_FORM, CONTROLLER, DEFAULT_SAMPLE_PERIOD, TABLE1};
+    pub use crate::models::{JOINT_STATES, REFERENCES, TORQUES};
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __controller_handles {
+    ([$($b:ident $([$bl:expr])? => $bd:ident ($($ba:tt)*) $(. $bm:ident ($($bma:tt)*))*),* $(,)?]
+     [$($a:ident $([$al:expr])? => $ad:ident ($($aa:tt)*) $(. $am:ident ($($ama:tt)*))*),* $(,)?]
+    ) => {
+        /// The value references of every variable a controller FMU has, whatever its nominal
+        /// model: one field per line of [`__controller_variable_list!`], named as the
+        /// variable's handle (`h.TauMax` is `Var::TauMax` of every layout).
+        #[allow(non_snake_case)]
+        #[derive(Clone, Copy, Debug)]
+        pub struct Handles<const N: usize> {
+            $(pub $b: $crate::__handle_type!($($bl)?),)*
+            $(pub $a: $crate::__handle_type!($($al)?),)*
+        }
+    };
+}
+
+crate::__controller_variable_list!(__controller_handles {});
+
+/// The handle type of a declaration: [`Scalar`](crate::fmi::values::Scalar) for a scalar,
+/// [`Array`](crate::fmi::values::Array) for `Name[len]`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __handle_type {
+    () => {
+        $crate::fmi::values::Scalar
+    };
+    ($len:expr) => {
+        $crate::fmi::values::Array<{ $len }>
+    };
 }
 
 /// One controller FMU: its names, its variables (declared with
@@ -218,63 +227,63 @@ fn vector<const N: usize>(v: &Values, var: Array<N>) -> SVector<f64, N> {
 /// The controller configuration the variables describe.
 pub fn config_from<const N: usize>(h: &Handles<N>, v: &Values) -> ControllerConfig<N> {
     ControllerConfig {
-        law: selected(v, h.controller, Law::Astsmc),
+        law: selected(v, h.Controller, Law::Astsmc),
         surface: SurfaceParams {
-            alpha: v.get(h.alpha),
-            theta: vector(v, h.theta),
-            hbar1: vector(v, h.hbar1),
-            hbar2: vector(v, h.hbar2),
+            alpha: v.get(h.Alpha),
+            theta: vector(v, h.Theta),
+            hbar1: vector(v, h.Hbar1),
+            hbar2: vector(v, h.Hbar2),
         },
         st: SuperTwistingParams {
-            k1: vector(v, h.k1),
-            k2: vector(v, h.k2),
-            k3: vector(v, h.k3),
-            k4: vector(v, h.k4),
-            l0: v.get(h.l0),
-            l_min: v.get(h.l_min),
-            r: v.get(h.r),
-            kappa: v.get(h.kappa),
-            sigma: v.get(h.sigma),
-            adaptive_law: selected(v, h.adaptive_law, AdaptiveLaw::PaperEq8),
+            k1: vector(v, h.K1),
+            k2: vector(v, h.K2),
+            k3: vector(v, h.K3),
+            k4: vector(v, h.K4),
+            l0: v.get(h.L0),
+            l_min: v.get(h.LMin),
+            r: v.get(h.R),
+            kappa: v.get(h.Kappa),
+            sigma: v.get(h.Sigma),
+            adaptive_law: selected(v, h.AdaptiveLaw, AdaptiveLaw::PaperEq8),
         },
         comp: CompensationParams {
-            a: vector(v, h.a),
-            form: selected(v, h.chi_form, ChiForm::Printed),
+            a: vector(v, h.A),
+            form: selected(v, h.ChiForm, ChiForm::Printed),
         },
         anftsmc: AnftsmcParams {
-            l1: vector(v, h.an_l1),
-            l2: vector(v, h.an_l2),
-            beta1: v.get(h.an_beta1),
-            beta2: v.get(h.an_beta2),
-            h: vector(v, h.an_h),
-            lambda0: v.get(h.an_lambda0),
-            lambda1: v.get(h.an_lambda1),
-            lambda2: v.get(h.an_lambda2),
+            l1: vector(v, h.AnftsmcL1),
+            l2: vector(v, h.AnftsmcL2),
+            beta1: v.get(h.AnftsmcBeta1),
+            beta2: v.get(h.AnftsmcBeta2),
+            h: vector(v, h.AnftsmcH),
+            lambda0: v.get(h.AnftsmcLambda0),
+            lambda1: v.get(h.AnftsmcLambda1),
+            lambda2: v.get(h.AnftsmcLambda2),
         },
         ansmc: AnsmcParams {
-            rho: vector(v, h.as_rho),
-            g: vector(v, h.as_g),
-            varsigma1: vector(v, h.as_vs1),
-            varsigma2: vector(v, h.as_vs2),
+            rho: vector(v, h.AnsmcRho),
+            g: vector(v, h.AnsmcG),
+            varsigma1: vector(v, h.AnsmcVarsigma1),
+            varsigma2: vector(v, h.AnsmcVarsigma2),
         },
         ctc: CtcParams {
-            kp: vector(v, h.ctc_kp),
-            kd: vector(v, h.ctc_kd),
+            kp: vector(v, h.CtcKp),
+            kd: vector(v, h.CtcKd),
         },
         limits: TorqueLimits {
-            tau_min: vector(v, h.tau_min),
-            tau_max: vector(v, h.tau_max),
+            tau_min: vector(v, h.TauMin),
+            tau_max: vector(v, h.TauMax),
         },
     }
 }
 
 fn inputs_from<const N: usize>(h: &Handles<N>, v: &Values) -> Inputs<N> {
     Inputs::from_arrays(
-        v.get_array(h.q),
-        v.get_array(h.dq),
-        v.get_array(h.q_ref),
-        v.get_array(h.dq_ref),
-        v.get_array(h.ddq_ref),
+        v.get_array(h.Q),
+        v.get_array(h.Dq),
+        v.get_array(h.QRef),
+        v.get_array(h.DqRef),
+        v.get_array(h.DdqRef),
     )
 }
 
@@ -356,13 +365,13 @@ impl<const N: usize, L: ControllerLayout<N>> ControllerFmu<N, L> {
     /// Value reference of the first parameter: every variable from here on is a parameter,
     /// and none before (checked by a test), so `follow_gains` reads only `values[first..]`.
     pub const fn first_parameter() -> usize {
-        L::HANDLES.controller.index()
+        L::HANDLES.Controller.index()
     }
 
     fn build(&self, v: &Values, t0: f64) -> Result<SampledController<N, L::Nominal>, String> {
         let nominal = self.layout.nominal(v)?;
         let c = Controller::new(config_from(&L::HANDLES, v), nominal).map_err(|e| e.0)?;
-        SampledController::new(c, v.get(L::HANDLES.sample_period), t0).map_err(|e| e.0)
+        SampledController::new(c, v.get(L::HANDLES.SamplePeriod), t0).map_err(|e| e.0)
     }
 
     /// Rebuilds the controller after `load_state`, from the values restored with it.
@@ -475,15 +484,15 @@ impl<const N: usize, L: ControllerLayout<N>> FmuModel for ControllerFmu<N, L> {
         // A fresh evaluation at a sample instant, the last sample's values between samples.
         let (shown, out) = c.shown(&inp);
         let x = &shown.state;
-        values.set_array(h.tau, &shown.tau.into());
-        values.set_array(h.tau_cmd, &shown.tau_cmd.into());
-        values.set_array(h.e, &shown.e.into());
-        values.set_array(h.s, &shown.s.into());
-        values.set(h.l_out, x.l);
-        values.set_array(h.delta, &x.delta.into());
-        values.set_array(h.chi, &x.chi.into());
-        values.set_array(h.b_hat, &x.b_hat);
-        values.set_bool(h.gain_ok, self.gain_ok);
+        values.set_array(h.Tau, &shown.tau.into());
+        values.set_array(h.TauCmd, &shown.tau_cmd.into());
+        values.set_array(h.E, &shown.e.into());
+        values.set_array(h.S, &shown.s.into());
+        values.set(h.L, x.l);
+        values.set_array(h.Delta, &x.delta.into());
+        values.set_array(h.Chi, &x.chi.into());
+        values.set_array(h.BHat, &x.b_hat);
+        values.set_bool(h.GainConditionOk, self.gain_ok);
         self.last = out.map(|o| (inp, o));
     }
 

@@ -109,9 +109,9 @@ mod tests {
             ADAPTIVE_LAW, CHI_FORM, CONTROLLER, SlidingModeController, Var as C,
         };
         use two_link_arm::{DISTURBANCE, INTEGRATOR, MODEL_FORM, TwoLinkArm, Var as P};
-        round_trip::<SlidingModeController, Law>(C::ControllerSel, &CONTROLLER);
-        round_trip::<SlidingModeController, AdaptiveLaw>(C::AdaptiveLawSel, &ADAPTIVE_LAW);
-        round_trip::<SlidingModeController, ChiForm>(C::ChiFormSel, &CHI_FORM);
+        round_trip::<SlidingModeController, Law>(C::Controller, &CONTROLLER);
+        round_trip::<SlidingModeController, AdaptiveLaw>(C::AdaptiveLaw, &ADAPTIVE_LAW);
+        round_trip::<SlidingModeController, ChiForm>(C::ChiForm, &CHI_FORM);
         round_trip::<TwoLinkArm, TwoLinkForm>(P::ModelForm, &MODEL_FORM);
         round_trip::<TwoLinkArm, DisturbanceKind>(P::DisturbanceSel, &DISTURBANCE);
         round_trip::<TwoLinkArm, IntegratorKind>(P::IntegratorSel, &INTEGRATOR);

@@ -12,8 +12,8 @@ pub const WIDTH: usize = 10;
 
 declare_variables! {
     pub struct Var: VARIABLES {
-        U[WIDTH] => VarDecl::dimensionless_input("u", 0.0, "Input {i}"),
-        Y[WIDTH] => VarDecl::dimensionless_output("y", "Copy of u[{i}]").feedthrough(),
+        U[WIDTH] => dimensionless_input("u", 0.0, "Input {i}"),
+        Y[WIDTH] => dimensionless_output("y", "Copy of u[{i}]").feedthrough(),
     }
 }
 

@@ -18,26 +18,26 @@ const DEFAULT: Trajectory<2> = Trajectory::paper_5_2();
 
 declare_variables! {
     pub struct Var: VARIABLES {
-        QRef[2] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}").on_bus(&REFERENCES),
-        DqRef[2] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
-        DdqRef[2] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
-        Profile => VarDecl::enumeration_parameter("profile", &PROFILE, DEFAULT.kind.ordinal(), "Which reference profile"),
-        Amplitude[2] => VarDecl::parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}").start_each(&DEFAULT.amplitude),
-        Frequency[2] => VarDecl::parameter("frequency", 0.0, "Hz", "Sinusoid frequency, joint {i}").start_each(&DEFAULT.frequency),
-        Phase[2] => VarDecl::parameter("phase", 0.0, "rad", "Sinusoid phase, joint {i}")
+        QRef[2] => output("q_ref", "rad", "Reference position of joint {i}").on_bus(&REFERENCES),
+        DqRef[2] => output("dq_ref", "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
+        DdqRef[2] => output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
+        Profile => enumeration_parameter("profile", &PROFILE, DEFAULT.kind.ordinal(), "Which reference profile"),
+        Amplitude[2] => parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}").start_each(&DEFAULT.amplitude),
+        Frequency[2] => parameter("frequency", 0.0, "Hz", "Sinusoid frequency, joint {i}").start_each(&DEFAULT.frequency),
+        Phase[2] => parameter("phase", 0.0, "rad", "Sinusoid phase, joint {i}")
             .start_each(&DEFAULT.phase)
             .describe_each(&["Sinusoid phase, joint 1 (pi/2: a cosine)", "Sinusoid phase, joint 2"]),
-        Offset[2] => VarDecl::parameter("offset", 0.0, "rad", "Sinusoid offset, joint {i}").start_each(&DEFAULT.offset),
-        ExpC0[2] => VarDecl::parameter("exp_c0", 0.0, "rad", "Exponential profile: constant term, joint {i}").start_each(&DEFAULT.exp_c0),
-        ExpC1[2] => VarDecl::parameter("exp_c1", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate1 t), joint {i}").start_each(&DEFAULT.exp_c1),
-        ExpC2[2] => VarDecl::parameter("exp_c2", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate2 t), joint {i}").start_each(&DEFAULT.exp_c2),
-        ExpRate1 => VarDecl::parameter("exp_rate1", DEFAULT.exp_rate1, "1/s", "Exponential profile: first decay rate"),
-        ExpRate2 => VarDecl::parameter("exp_rate2", DEFAULT.exp_rate2, "1/s", "Exponential profile: second decay rate"),
-        QConst[2] => VarDecl::parameter("q_const", 0.0, "rad", "Constant profile: set point of joint {i}").tunable().start_each(&DEFAULT.q_const),
-        QStart[2] => VarDecl::parameter("q_start", 0.0, "rad", "Quintic profile: start position of joint {i}").start_each(&DEFAULT.q_start),
-        QEnd[2] => VarDecl::parameter("q_end", 0.0, "rad", "Quintic profile: end position of joint {i}").start_each(&DEFAULT.q_end),
-        TStart => VarDecl::parameter("t_start", DEFAULT.t_start, "s", "Quintic profile: start time of the move"),
-        Duration => VarDecl::parameter("duration", DEFAULT.duration, "s", "Quintic profile: duration of the move").min(0.0),
+        Offset[2] => parameter("offset", 0.0, "rad", "Sinusoid offset, joint {i}").start_each(&DEFAULT.offset),
+        ExpC0[2] => parameter("exp_c0", 0.0, "rad", "Exponential profile: constant term, joint {i}").start_each(&DEFAULT.exp_c0),
+        ExpC1[2] => parameter("exp_c1", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate1 t), joint {i}").start_each(&DEFAULT.exp_c1),
+        ExpC2[2] => parameter("exp_c2", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate2 t), joint {i}").start_each(&DEFAULT.exp_c2),
+        ExpRate1 => parameter("exp_rate1", DEFAULT.exp_rate1, "1/s", "Exponential profile: first decay rate"),
+        ExpRate2 => parameter("exp_rate2", DEFAULT.exp_rate2, "1/s", "Exponential profile: second decay rate"),
+        QConst[2] => parameter("q_const", 0.0, "rad", "Constant profile: set point of joint {i}").tunable().start_each(&DEFAULT.q_const),
+        QStart[2] => parameter("q_start", 0.0, "rad", "Quintic profile: start position of joint {i}").start_each(&DEFAULT.q_start),
+        QEnd[2] => parameter("q_end", 0.0, "rad", "Quintic profile: end position of joint {i}").start_each(&DEFAULT.q_end),
+        TStart => parameter("t_start", DEFAULT.t_start, "s", "Quintic profile: start time of the move"),
+        Duration => parameter("duration", DEFAULT.duration, "s", "Quintic profile: duration of the move").min(0.0),
     }
 }
 

@@ -102,10 +102,10 @@ crate::controller_variables!(
     RobotControllerVar,
     gain_condition_doc: "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on every joint",
     nominal: {
-        NominalMassScale => VarDecl::dimensionless_parameter("nominal_mass_scale", 1.0, "Factor on every link mass of the description in the nominal model M0, C0, G0 (> 0; 1: the description's masses, centres of mass kept)"),
-        NominalInertiaScale => VarDecl::dimensionless_parameter("nominal_inertia_scale", 1.0, "Factor on every link's rotational inertia about its centre of mass in the nominal model (> 0)"),
-        NominalPayloadMass => VarDecl::parameter("nominal_payload_mass", 0.0, "kg", "Point-mass payload at the last link that the nominal model assumes (>= 0)"),
-        NominalPayloadCom[3] => VarDecl::parameter("nominal_payload_com", 0.0, "m", "Position of the nominal payload in the last joint frame")
+        NominalMassScale => dimensionless_parameter("nominal_mass_scale", 1.0, "Factor on every link mass of the description in the nominal model M0, C0, G0 (> 0; 1: the description's masses, centres of mass kept)"),
+        NominalInertiaScale => dimensionless_parameter("nominal_inertia_scale", 1.0, "Factor on every link's rotational inertia about its centre of mass in the nominal model (> 0)"),
+        NominalPayloadMass => parameter("nominal_payload_mass", 0.0, "kg", "Point-mass payload at the last link that the nominal model assumes (>= 0)"),
+        NominalPayloadCom[3] => parameter("nominal_payload_com", 0.0, "m", "Position of the nominal payload in the last joint frame")
             .describe_each(&[
                 "Position x of the nominal payload in the last joint frame",
                 "Position y of the nominal payload in the last joint frame",
@@ -214,14 +214,14 @@ fn load_controller<const N: usize, const D: usize>(
     let h = &RobotControllerVar::<N>::HANDLES;
     let limit = |l: f64| if l.is_finite() { l } else { DEFAULT_TAU_LIMIT };
     let starts: Vec<(usize, f64)> = each(
-        h.tau_max.first(),
+        h.TauMax.first(),
         chain.links.iter().map(|l| limit(l.effort_limit)),
     )
     .chain(each(
-        h.tau_min.first(),
+        h.TauMin.first(),
         chain.links.iter().map(|l| -limit(l.effort_limit)),
     ))
-    .chain(each(h.k4.first(), [ROBOT_DEFAULT_K4; N]))
+    .chain(each(h.K4.first(), [ROBOT_DEFAULT_K4; N]))
     .collect();
     let info = ModelInfo {
         identifier: res.manifest.get("identifier")?.to_string(),
@@ -258,24 +258,24 @@ pub const CONTROLLER_FAMILY: Family = Family {
 
 crate::declare_variables! {
     pub struct TrajectoryVar<const N: usize>: VARIABLES {
-        QRef[N] => VarDecl::output("q_ref", "rad", "Reference position of joint {i}").on_bus(&REFERENCES),
-        DqRef[N] => VarDecl::output("dq_ref", "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
-        DdqRef[N] => VarDecl::output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
-        Profile => VarDecl::enumeration_parameter("profile", &PROFILE, ProfileKind::Sinusoid.ordinal(), "Which reference profile"),
-        Amplitude[N] => VarDecl::parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}"),
-        Frequency[N] => VarDecl::parameter("frequency", ROBOT_FREQUENCY, "Hz", "Sinusoid frequency, joint {i}"),
-        Phase[N] => VarDecl::parameter("phase", 0.0, "rad", "Sinusoid phase, joint {i}"),
-        Offset[N] => VarDecl::parameter("offset", 0.0, "rad", "Sinusoid offset, joint {i}"),
-        ExpC0[N] => VarDecl::parameter("exp_c0", 0.0, "rad", "Exponential profile: constant term, joint {i}"),
-        ExpC1[N] => VarDecl::parameter("exp_c1", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate1 t), joint {i}"),
-        ExpC2[N] => VarDecl::parameter("exp_c2", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate2 t), joint {i}"),
-        ExpRate1 => VarDecl::parameter("exp_rate1", 1.0, "1/s", "Exponential profile: first decay rate"),
-        ExpRate2 => VarDecl::parameter("exp_rate2", 4.0, "1/s", "Exponential profile: second decay rate"),
-        QConst[N] => VarDecl::parameter("q_const", 0.0, "rad", "Constant profile: set point of joint {i}").tunable(),
-        QStart[N] => VarDecl::parameter("q_start", 0.0, "rad", "Quintic profile: start position of joint {i}"),
-        QEnd[N] => VarDecl::parameter("q_end", 0.0, "rad", "Quintic profile: end position of joint {i}"),
-        TStart => VarDecl::parameter("t_start", 0.0, "s", "Quintic profile: start time of the move"),
-        Duration => VarDecl::parameter("duration", 5.0, "s", "Quintic profile: duration of the move").min(0.0),
+        QRef[N] => output("q_ref", "rad", "Reference position of joint {i}").on_bus(&REFERENCES),
+        DqRef[N] => output("dq_ref", "rad/s", "Reference velocity of joint {i}").on_bus(&REFERENCES),
+        DdqRef[N] => output("ddq_ref", "rad/s2", "Reference acceleration of joint {i}").on_bus(&REFERENCES),
+        Profile => enumeration_parameter("profile", &PROFILE, ProfileKind::Sinusoid.ordinal(), "Which reference profile"),
+        Amplitude[N] => parameter("amplitude", 0.0, "rad", "Sinusoid amplitude, joint {i}"),
+        Frequency[N] => parameter("frequency", ROBOT_FREQUENCY, "Hz", "Sinusoid frequency, joint {i}"),
+        Phase[N] => parameter("phase", 0.0, "rad", "Sinusoid phase, joint {i}"),
+        Offset[N] => parameter("offset", 0.0, "rad", "Sinusoid offset, joint {i}"),
+        ExpC0[N] => parameter("exp_c0", 0.0, "rad", "Exponential profile: constant term, joint {i}"),
+        ExpC1[N] => parameter("exp_c1", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate1 t), joint {i}"),
+        ExpC2[N] => parameter("exp_c2", 0.0, "rad", "Exponential profile: coefficient of exp(-exp_rate2 t), joint {i}"),
+        ExpRate1 => parameter("exp_rate1", 1.0, "1/s", "Exponential profile: first decay rate"),
+        ExpRate2 => parameter("exp_rate2", 4.0, "1/s", "Exponential profile: second decay rate"),
+        QConst[N] => parameter("q_const", 0.0, "rad", "Constant profile: set point of joint {i}").tunable(),
+        QStart[N] => parameter("q_start", 0.0, "rad", "Quintic profile: start position of joint {i}"),
+        QEnd[N] => parameter("q_end", 0.0, "rad", "Quintic profile: end position of joint {i}"),
+        TStart => parameter("t_start", 0.0, "s", "Quintic profile: start time of the move"),
+        Duration => parameter("duration", 5.0, "s", "Quintic profile: duration of the move").min(0.0),
     }
 }
 

@@ -19,13 +19,13 @@ crate::controller_variables!(
     TwoLinkControllerVar,
     gain_condition_doc: "Whether the gain condition (11) 9 k1^2 k2^2 + 8 k2^2 k3 < 4 k3 k4 holds on both joints",
     nominal: {
-                M1Nom => VarDecl::parameter("m1_nom", NOMINAL.m1, "kg", "Nominal point mass of link 1 (m10, > 0)"),
-                M2Nom => VarDecl::parameter("m2_nom", NOMINAL.m2, "kg", "Nominal point mass of link 2 (m20, > 0)"),
-                L1Nom => VarDecl::parameter("l1_nom", NOMINAL.l1, "m", "Nominal length of link 1 (l10, > 0)"),
-                L2Nom => VarDecl::parameter("l2_nom", NOMINAL.l2, "m", "Nominal length of link 2 (l20, > 0)"),
-                J1Nom => VarDecl::parameter("J1_nom", NOMINAL.j1, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
-                J2Nom => VarDecl::parameter("J2_nom", NOMINAL.j2, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
-                GNom => VarDecl::parameter("g_nom", NOMINAL.g, "m/s2", "Nominal gravitational acceleration"),
+                M1Nom => parameter("m1_nom", NOMINAL.m1, "kg", "Nominal point mass of link 1 (m10, > 0)"),
+                M2Nom => parameter("m2_nom", NOMINAL.m2, "kg", "Nominal point mass of link 2 (m20, > 0)"),
+                L1Nom => parameter("l1_nom", NOMINAL.l1, "m", "Nominal length of link 1 (l10, > 0)"),
+                L2Nom => parameter("l2_nom", NOMINAL.l2, "m", "Nominal length of link 2 (l20, > 0)"),
+                J1Nom => parameter("J1_nom", NOMINAL.j1, "kg.m2", "Nominal inertia at joint 1 (J10, > 0)"),
+                J2Nom => parameter("J2_nom", NOMINAL.j2, "kg.m2", "Nominal inertia at joint 2 (J20, > 0)"),
+                GNom => parameter("g_nom", NOMINAL.g, "m/s2", "Nominal gravitational acceleration"),
     }
 );
 
@@ -352,7 +352,7 @@ mod tests {
             "L_min/r = 0.004",
         );
         // Laws without L take any period.
-        start(&[(Var::SamplePeriod, 0.05), (Var::ControllerSel, 3.0)]);
+        start(&[(Var::SamplePeriod, 0.05), (Var::Controller, 3.0)]);
     }
 
     #[test]
@@ -366,7 +366,7 @@ mod tests {
             .max(e_ref.last().unwrap()[1].abs());
         for h in [0.5e-3, 3e-3, 32e-3, 0.1] {
             for law in 1..=5 {
-                let ctrl_set = [(Var::ControllerSel, f64::from(law))];
+                let ctrl_set = [(Var::Controller, f64::from(law))];
                 let (taus, errs) = cosim_at(&ctrl_set, &plant_set, 1.0, steps_in(h), h);
                 assert!(
                     taus.iter().chain(&errs).flatten().all(|x| x.is_finite()),
@@ -402,12 +402,12 @@ mod tests {
         m.update_outputs(0.5e-3, &mut v);
         assert_eq!(v.get_array(Var::Tau), tau0);
         assert_eq!(v.get(Var::E.element(1)), 0.2);
-        assert_eq!(v.get(Var::LOut), 1.0);
+        assert_eq!(v.get(Var::L), 1.0);
         m.do_step(0.5e-3, 0.5e-3, &mut v).unwrap();
         // 1 ms: a sample instant; the outputs follow the inputs at 1 ms and the state there.
         m.update_outputs(1e-3, &mut v);
         assert_eq!(v.get(Var::E.element(1)), 0.4);
-        assert_eq!(v.get(Var::LOut), 1.0 + 10.0 * 1e-3);
+        assert_eq!(v.get(Var::L), 1.0 + 10.0 * 1e-3);
         assert_ne!(v.get_array(Var::Tau), tau0);
     }
 
@@ -427,7 +427,7 @@ mod tests {
         assert!(log.warnings.is_empty());
         assert!(log.infos.iter().any(|m| m.contains("holds")));
         // Not a warning for laws that do not use the gains.
-        let (_, _, log) = start(&[(Var::ControllerSel, 4.0)]);
+        let (_, _, log) = start(&[(Var::Controller, 4.0)]);
         assert!(log.warnings.is_empty());
     }
 
@@ -442,17 +442,17 @@ mod tests {
         m.update_outputs(0.0, &mut v);
         assert_eq!(v.get_array(Var::Tau), tau1, "repeated evaluation is pure");
         assert_eq!(v.get(Var::E.element(1)), 0.3);
-        assert_eq!(v.get(Var::LOut), 1.0);
+        assert_eq!(v.get(Var::L), 1.0);
         m.do_step(0.0, 1e-3, &mut v).unwrap();
         m.update_outputs(1e-3, &mut v);
-        assert_eq!(v.get(Var::LOut), 1.0 + 10.0 * 1e-3, "‖s‖ > σ: L rises at r");
+        assert_eq!(v.get(Var::L), 1.0 + 10.0 * 1e-3, "‖s‖ > σ: L rises at r");
         v.set(Var::QRef.element(2), f64::NAN);
         m.update_outputs(1e-3, &mut v);
         let e = m.do_step(1e-3, 1e-3, &mut v).unwrap_err();
         assert!(e.contains("q_ref[2]"), "{e}");
         // Huge finite inputs overflow the law: the step fails instead of hiding an inf.
         for law in 1..=5 {
-            let (mut m, mut v, _) = start(&[(Var::ControllerSel, law as f64)]);
+            let (mut m, mut v, _) = start(&[(Var::Controller, law as f64)]);
             v.set(Var::Q.element(1), 1e308);
             v.set(Var::QRef.element(1), -1e308);
             m.update_outputs(0.0, &mut v);
@@ -557,8 +557,8 @@ mod tests {
         for (law, chi) in [(1.0, 1.0), (2.0, 2.0), (3.0, 1.0), (4.0, 1.0), (5.0, 1.0)] {
             // Scenario 5.4 (saturating), so that ASTSMCSC's compensation is exercised.
             let ctrl_set = [
-                (Var::ControllerSel, law),
-                (Var::ChiFormSel, chi),
+                (Var::Controller, law),
+                (Var::ChiForm, chi),
                 (Var::TauMax.element(1), 35.0),
                 (Var::TauMax.element(2), 35.0),
                 (Var::TauMin.element(1), -35.0),
@@ -589,7 +589,7 @@ mod tests {
 
     #[test]
     fn a_saved_state_continues_bit_for_bit() {
-        let (mut m, mut v, _) = start(&[(Var::ControllerSel, 2.0), (Var::TauMax.element(1), 5.0)]);
+        let (mut m, mut v, _) = start(&[(Var::Controller, 2.0), (Var::TauMax.element(1), 5.0)]);
         let drive = |v: &mut Values, k: usize| {
             let t = k as f64 * 1e-3;
             v.set(Var::Q.element(1), 0.5 * t.sin() - 0.3);
@@ -620,7 +620,7 @@ mod tests {
         }
         assert!(v.get(Var::Chi.element(1)) != 0.0);
         // Saved between samples: the held values and the sample grid are restored too.
-        let (mut m, mut v, _) = start(&[(Var::ControllerSel, 2.0), (Var::TauMax.element(1), 5.0)]);
+        let (mut m, mut v, _) = start(&[(Var::Controller, 2.0), (Var::TauMax.element(1), 5.0)]);
         let mut t = 0.0;
         for k in 0..41 {
             drive(&mut v, k);
