@@ -134,7 +134,8 @@ impl Drop for TempDir {
 /// packager `build-fmu.sh` uses (`fmu-meta package`).
 fn feedthrough_fmu(shipped: &Fmi2Import, shipped_id: &str) -> (TempDir, PathBuf) {
     let bin = std::fs::read(shared_lib(shipped, shipped_id)).expect("the shipped binary");
-    let xml = astsmc_fmu::fmi::xml::model_description(&model("Feedthrough").info()).expect("xml");
+    let xml =
+        astsmc_fmu::fmi::v2::xml::model_description(&model("Feedthrough").info()).expect("xml");
     let dir =
         TempDir(std::env::temp_dir().join(format!("astsmc-fmu-bench-{}", std::process::id())));
     let stage = dir.0.join("Feedthrough");
@@ -163,7 +164,7 @@ fn package(stage: &std::path::Path, fmu: &std::path::Path) {
 /// The FMI 3 `Feedthrough.fmu`, packaged as [`feedthrough_fmu`] packages the FMI 2 one.
 fn feedthrough_fmu3(dir: &TempDir, bin: &std::path::Path) -> PathBuf {
     let xml =
-        astsmc_fmu::fmi::xml3::model_description3(&model("Feedthrough").info()).expect("xml3");
+        astsmc_fmu::fmi::v3::xml::model_description(&model("Feedthrough").info()).expect("xml3");
     let stage = dir.0.join("Feedthrough3");
     std::fs::create_dir_all(stage.join("binaries/x86_64-linux")).expect("temp dir");
     std::fs::write(stage.join("modelDescription.xml"), xml).expect("modelDescription.xml");

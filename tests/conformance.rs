@@ -904,7 +904,7 @@ fn all_34_functions_are_exported_under_the_standard_names() {
     let mut cases = Cases::new("exports");
     assert_eq!(SYMBOLS.len(), 34);
     let layer: std::collections::BTreeSet<&str> =
-        astsmc_fmu::fmi::ffi::EXPORTED.iter().copied().collect();
+        astsmc_fmu::fmi::v2::ffi::EXPORTED.iter().copied().collect();
     let ours: std::collections::BTreeSet<&str> = SYMBOLS.iter().copied().collect();
     cases.case(
         "the layer exports exactly the header's 34 CS functions",

@@ -23,8 +23,8 @@
 use std::ffi::{CStr, CString};
 use std::ptr::{null, null_mut};
 
-use astsmc_fmu::fmi::fmi3_variables::Layout3;
 use astsmc_fmu::fmi::model::{Causality, VarType};
+use astsmc_fmu::fmi::v3::variables::Layout3;
 use astsmc_testkit::cases::{Case, Cases};
 use astsmc_testkit::inst3::{ERROR, Inst3, OK};
 use astsmc_testkit::matrix::{
@@ -582,11 +582,11 @@ fn functions() -> Vec<&'static str> {
 fn all_75_functions_are_exported_under_the_standard_names() {
     let mut cases = Cases::new("fmi3-exports");
     assert_eq!(SYMBOLS3.len(), 75);
-    let layer: Vec<&str> = astsmc_fmu::fmi::ffi3::EXPORTED.to_vec();
+    let layer: Vec<&str> = astsmc_fmu::fmi::v3::ffi::EXPORTED.to_vec();
     cases.case("the layer exports exactly the header's 75 functions", |c| {
         c.expect(layer == SYMBOLS3, || format!("layer {layer:?}"));
     });
-    let calls: Vec<&str> = astsmc_fmu::fmi::fmi3_machine::Call3::ALL
+    let calls: Vec<&str> = astsmc_fmu::fmi::v3::machine::Call::ALL
         .iter()
         .map(|c| c.name())
         .collect();

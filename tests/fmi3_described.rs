@@ -8,17 +8,17 @@ use std::ffi::CString;
 use std::path::Path;
 
 use astsmc_fmu::fmi::codec::{StateReader, StateWriter};
-use astsmc_fmu::fmi::ffi3::{
-    fmi3DoStep, fmi3EnterInitializationMode, fmi3ExitInitializationMode, fmi3FreeInstance,
-    fmi3GetFloat64, fmi3GetIntervalDecimal, fmi3SetFloat64, instantiate_co_simulation,
-};
 use astsmc_fmu::fmi::host::Host;
 use astsmc_fmu::fmi::model::{Diagnostics, FmuModel, ModelResult, VarDecl};
 use astsmc_fmu::fmi::registry::{
     Described, Family, MANIFEST, Manifest, ModelInfo, Registry, Resources,
 };
+use astsmc_fmu::fmi::v3::ffi::{
+    fmi3DoStep, fmi3EnterInitializationMode, fmi3ExitInitializationMode, fmi3FreeInstance,
+    fmi3GetFloat64, fmi3GetIntervalDecimal, fmi3SetFloat64, instantiate_co_simulation,
+};
+use astsmc_fmu::fmi::v3::xml::model_description;
 use astsmc_fmu::fmi::values::Values;
-use astsmc_fmu::fmi::xml3::model_description3;
 use astsmc_testkit::{Recorder, Sink, TempDir, logger3};
 use fmi_sys::fmi3::*;
 
@@ -156,7 +156,7 @@ fn a_described_model_gets_its_fmi3_xml_and_instance_from_its_resources() {
     let dir = staged.path();
     let d = REGISTRY.load_described(dir).unwrap();
     let token = d.info.guid();
-    let xml = model_description3(&d.info).unwrap();
+    let xml = model_description(&d.info).unwrap();
     assert!(xml.contains(&format!("instantiationToken=\"{token}\"")));
     assert!(xml.contains(r#"name="gain" valueReference="4""#));
     assert!(xml.contains(r#"start="2.0 -3.0""#), "the overridden gains");

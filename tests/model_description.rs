@@ -5,8 +5,8 @@
 
 use astsmc_fmu::fmi::model::{Causality, VarType};
 use astsmc_fmu::fmi::registry::ModelInfo;
-use astsmc_fmu::fmi::xml::{documentation_html, model_description};
-use astsmc_fmu::fmi::xml3::model_description3;
+use astsmc_fmu::fmi::v2::xml::{documentation_html, model_description};
+use astsmc_fmu::fmi::v3;
 use astsmc_fmu::models::{MODELS, ModelEntry};
 
 /// Each model's committed `modelDescription/<dir><id>.xml` against what `generate` writes
@@ -41,7 +41,7 @@ fn committed_model_descriptions_match_the_declarations() {
 #[test]
 fn committed_fmi3_model_descriptions_match_the_declarations() {
     for m in &MODELS {
-        let generated = committed_matches(m, "fmi3/", model_description3);
+        let generated = committed_matches(m, "fmi3/", v3::xml::model_description);
         assert!(generated.contains(&format!("instantiationToken=\"{}\"", m.guid())));
     }
 }

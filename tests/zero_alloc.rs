@@ -5,7 +5,7 @@
 //! Serializing a saved FMU state allocates its bytes once, and asking its size nothing,
 //! through either face.
 //!
-//! The exported C functions of `astsmc_fmu::fmi::ffi` are called in-process (the crate is also
+//! The exported C functions of `astsmc_fmu::fmi::v2::ffi` are called in-process (the crate is also
 //! an rlib), so this binary's `#[global_allocator]` sees every allocation the layer and the
 //! models make. The allocator counts per thread, and only while a test switches counting on
 //! around the calls, so the test harness's own threads and output do not disturb the counts.
@@ -19,12 +19,12 @@
 use std::cell::Cell;
 use std::ffi::CString;
 
-use astsmc_fmu::fmi::ffi::{
+use astsmc_fmu::fmi::model::Causality;
+use astsmc_fmu::fmi::v2::ffi::{
     fmi2DeSerializeFMUstate, fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode,
     fmi2FreeFMUstate, fmi2FreeInstance, fmi2GetFMUstate, fmi2GetReal, fmi2SerializeFMUstate,
     fmi2SerializedFMUstateSize, fmi2SetFMUstate, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
 };
-use astsmc_fmu::fmi::model::Causality;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{
     CountingAllocator, LogCall, Model, ModelEntry, Receiver, Sink, allocations_in, model, reals,
@@ -461,7 +461,7 @@ fn a_tunable_gain_changed_between_steps_allocates_nothing() {
 /// `fmi3UpdateDiscreteStates`, `fmi3EnterStepMode`, `fmi3EnterEventMode`).
 mod fmi3 {
     use super::*;
-    use astsmc_fmu::fmi::ffi3::{
+    use astsmc_fmu::fmi::v3::ffi::{
         fmi3DeserializeFMUState, fmi3DoStep, fmi3EnterEventMode, fmi3EnterInitializationMode,
         fmi3EnterStepMode, fmi3ExitInitializationMode, fmi3FreeFMUState, fmi3FreeInstance,
         fmi3GetFMUState, fmi3GetFloat64, fmi3SerializeFMUState, fmi3SerializedFMUStateSize,

@@ -19,7 +19,7 @@ use std::ffi::{CString, c_char};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
-use astsmc_fmu::fmi::ffi::*;
+use astsmc_fmu::fmi::v2::ffi::*;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{

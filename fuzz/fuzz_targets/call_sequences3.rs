@@ -15,7 +15,7 @@ use std::ffi::{CString, c_char};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
-use astsmc_fmu::fmi::ffi3::*;
+use astsmc_fmu::fmi::v3::ffi::*;
 use astsmc_fmu::fmi3InstantiateCoSimulation;
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{

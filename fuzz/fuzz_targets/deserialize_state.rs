@@ -18,7 +18,7 @@ use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
 use astsmc_fmu::fmi::codec::{FORMAT_VERSION, MAGIC, fnv1a64};
-use astsmc_fmu::fmi::ffi::*;
+use astsmc_fmu::fmi::v2::ffi::*;
 use astsmc_fmu::fmi::model::Causality;
 use astsmc_fmu::fmi2Instantiate;
 use astsmc_testkit::{ModelEntry, models, reals};

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use astsmc_fmu::fmi::registry::ModelInfo;
-use astsmc_fmu::fmi::{xml, xml3};
+use astsmc_fmu::fmi::{v2, v3};
 use astsmc_fmu::models::{MODELS, REGISTRY, find_by_identifier};
 
 fn main() -> ExitCode {
@@ -78,11 +78,11 @@ fn main() -> ExitCode {
 /// `modelDescription.xml`, its documentation page (`html`, `html3`), or its FMI 3.0 terminals.
 fn print_meta(kind: &str, m: &ModelInfo) -> ExitCode {
     let text = match kind {
-        "xml" => xml::model_description(m),
-        "xml3" => xml3::model_description3(m),
-        "html" => Ok(xml::documentation_html(m)),
-        "html3" => Ok(xml3::documentation_html3(m)),
-        _ => Ok(xml3::terminals_and_icons(m)),
+        "xml" => v2::xml::model_description(m),
+        "xml3" => v3::xml::model_description(m),
+        "html" => Ok(v2::xml::documentation_html(m)),
+        "html3" => Ok(v3::xml::documentation_html(m)),
+        _ => Ok(v3::xml::terminals_and_icons(m)),
     };
     let text = match text {
         Ok(t) => t,

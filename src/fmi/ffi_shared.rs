@@ -1,7 +1,7 @@
 //! What the C functions of both faces share: the guard every entry point runs under (the
 //! instance behind the pointer, `catch_unwind`, the state machine's check), pointer arguments
 //! as slices and strings, and the six FMU-state functions, which FMI 2 and FMI 3 define alike.
-//! [`super::ffi`] and [`super::ffi3`] declare the exports over these.
+//! [`super::v2::ffi`] and [`super::v3::ffi`] declare the exports over these.
 
 // One of the FFI modules that may use `unsafe` (the crate root denies it elsewhere).
 #![allow(unsafe_code)]
@@ -11,9 +11,9 @@
 use std::ffi::{CStr, c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use super::fmi2_machine::Status;
 use super::instance::{Face, Instance};
 use super::snapshot::Snapshot;
+use super::status::Status;
 
 /// An FMU state as both headers pass it (`fmi2FMUstate`, `fmi3FMUState`).
 type StatePtr = *mut c_void;

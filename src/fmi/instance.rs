@@ -1,22 +1,23 @@
 //! One FMU instance: the calls of a face (FMI 2.0 or FMI 3.0 Co-Simulation) on the safe side of
 //! the C ABI, each run under the face's state machine, with argument checks and the dispatch
-//! to a model. The C ABIs in [`super::ffi`] and [`super::ffi3`] only convert pointers into the
+//! to a model. The C ABIs in [`super::v2::ffi`] and [`super::v3::ffi`] only convert pointers into the
 //! slices and strings used here.
 //!
 //! What the faces share is written once, here: logging, the life cycle, the values and their
 //! refresh, stepping and saved states. A [`Face`] adds its state machine and the data its own
-//! calls keep ([`super::fmi2_machine::Fmi2`], [`super::fmi3::Fmi3`]).
+//! calls keep ([`super::v2::machine::Fmi2`], [`super::v3::Fmi3`]).
 
 use std::fmt::Debug;
 
 use super::access::{ValueType, check_settable, type_name};
 use super::capabilities::{CAPABILITIES, unsupported};
 use super::codec::{StateReader, StateWriter};
-use super::fmi2_machine::{Fmi2, MachineState, Status};
 use super::host::ModelHost;
 use super::logging::{Category, Collected, LOG_CATEGORIES, LogSink};
 use super::model::{Element, SetPhase};
 use super::snapshot::{self, Snapshot};
+use super::status::Status;
+use super::v2::{self, Fmi2};
 
 /// Tag in the first word of every live FMI 2 [`Instance`]; cleared when it is freed.
 pub const INSTANCE_MAGIC: u64 = 0x494e_5354_4153_4d43;
@@ -590,16 +591,16 @@ impl<F: Face> Instance<F> {
 /// The FMI 2.0 Co-Simulation life cycle (the calls whose states are FMI 2's).
 impl Instance<Fmi2> {
     pub fn enter_initialization_mode(&mut self) -> Outcome {
-        self.enter_initialization(MachineState::InitializationMode);
+        self.enter_initialization(v2::State::InitializationMode);
         Ok(())
     }
 
     pub fn exit_initialization_mode(&mut self) -> Outcome {
-        self.exit_initialization(MachineState::StepComplete)
+        self.exit_initialization(v2::State::StepComplete)
     }
 
     pub fn terminate(&mut self) -> Outcome {
-        self.terminate_into(MachineState::Terminated)
+        self.terminate_into(v2::State::Terminated)
     }
 }
 
@@ -610,9 +611,9 @@ mod tests {
 
     use super::*;
     use crate::fmi::codec::{StateReader, StateWriter};
-    use crate::fmi::fmi2_machine::Call;
     use crate::fmi::host::Host;
     use crate::fmi::model::{Diagnostics, FmuModel, ModelResult, VarDecl};
+    use crate::fmi::v2::machine::Call;
     use crate::fmi::values::Values;
 
     crate::declare_variables! {
@@ -696,36 +697,36 @@ mod tests {
     #[test]
     fn the_life_cycle_walks_the_standards_states() {
         let (mut i, _) = instance();
-        assert_eq!(i.state(), MachineState::Instantiated);
+        assert_eq!(i.state(), v2::State::Instantiated);
         i.run(Call::EnterInitializationMode, |i| {
             i.enter_initialization_mode()
         })
         .unwrap();
-        assert_eq!(i.state(), MachineState::InitializationMode);
+        assert_eq!(i.state(), v2::State::InitializationMode);
         i.run(Call::ExitInitializationMode, |i| {
             i.exit_initialization_mode()
         })
         .unwrap();
-        assert_eq!(i.state(), MachineState::StepComplete);
+        assert_eq!(i.state(), v2::State::StepComplete);
         i.run(Call::DoStep, |i| i.do_step(0.0, 0.5)).unwrap();
-        assert_eq!((i.state(), i.time()), (MachineState::StepComplete, 0.5));
+        assert_eq!((i.state(), i.time()), (v2::State::StepComplete, 0.5));
         i.run(Call::Terminate, |i| i.terminate()).unwrap();
-        assert_eq!(i.state(), MachineState::Terminated);
+        assert_eq!(i.state(), v2::State::Terminated);
         i.run(Call::Reset, |i| i.reset()).unwrap();
-        assert_eq!((i.state(), i.time()), (MachineState::Instantiated, 0.0));
+        assert_eq!((i.state(), i.time()), (v2::State::Instantiated, 0.0));
     }
 
     #[test]
     fn a_call_in_a_state_that_forbids_it_is_an_error_that_runs_nothing() {
         for call in Call::ALL {
             for state in [
-                MachineState::Instantiated,
-                MachineState::InitializationMode,
-                MachineState::StepComplete,
-                MachineState::StepFailed,
-                MachineState::Terminated,
-                MachineState::Error,
-                MachineState::Fatal,
+                v2::State::Instantiated,
+                v2::State::InitializationMode,
+                v2::State::StepComplete,
+                v2::State::StepFailed,
+                v2::State::Terminated,
+                v2::State::Error,
+                v2::State::Fatal,
             ] {
                 let (mut i, log) = instance();
                 i.state = state;
@@ -738,7 +739,7 @@ mod tests {
                 assert_eq!(ran, r.is_ok());
                 if r.is_err() {
                     assert_eq!(r, Err(Status::Error));
-                    assert_eq!(i.state(), MachineState::Error);
+                    assert_eq!(i.state(), v2::State::Error);
                     let log = log.0.borrow();
                     let (status, message) = log.last().unwrap();
                     assert_eq!(*status, Status::Error);
@@ -765,7 +766,7 @@ mod tests {
             i.run(Call::DoStep, |i| i.do_step(0.0, 0.1)),
             Err(Status::Error)
         );
-        assert_eq!(i.state(), MachineState::Error);
+        assert_eq!(i.state(), v2::State::Error);
         assert!(log.0.borrow().last().unwrap().1.contains("u is negative"));
         assert_eq!(
             i.run(Call::DoStep, |i| i.do_step(0.0, 0.1)),
@@ -779,7 +780,7 @@ mod tests {
         .unwrap();
         assert_eq!(y, -2.0);
         i.run(Call::Reset, |i| i.reset()).unwrap();
-        assert_eq!(i.state(), MachineState::Instantiated);
+        assert_eq!(i.state(), v2::State::Instantiated);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Log categories, where messages go, and the model diagnostics collected during a call.
 
-use super::fmi2_machine::Status;
 use super::model::Diagnostics;
+use super::status::Status;
 
 /// Log categories declared in every modelDescription, in this order.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[

@@ -1,6 +1,6 @@
 //! What a model gives the export layer: one declaration of its variables and a few
 //! callbacks on plain Rust data. A model never sees a pointer, a status code or the state
-//! machine; all of that is in [`crate::fmi::instance`] and [`crate::fmi::ffi`].
+//! machine; all of that is in [`crate::fmi::instance`] and [`crate::fmi::v2::ffi`].
 //!
 //! # Declaring variables
 //!

@@ -1,9 +1,9 @@
 //! Saved FMU states (`fmi2FMUstate`, `fmi3FMUState`) and their serialized framing.
 
 use super::codec::{self, StateReader, StateWriter};
-use super::fmi2_machine::Fmi2;
 use super::host::ModelHost;
 use super::instance::Face;
+use super::v2::machine::Fmi2;
 
 /// Tag in the first word of every FMI 2 [`Snapshot`], checked before a pointer is used as one.
 pub const SNAPSHOT_MAGIC: u64 = 0x5354_4154_4553_4d43;
@@ -42,9 +42,41 @@ impl Owner<'_> {
     }
 }
 
-impl std::fmt::Display for Owner<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}{}", self.guid, self.tag)
+/// The owner tag of the FMI 2 face: the bare GUID, the format of every state these FMUs
+/// have written through FMI 2.
+pub const FMI2_TAG: &str = "";
+/// The owner tag of the FMI 3 face, after the GUID.
+pub const FMI3_TAG: &str = " (FMI 3)";
+
+/// The face a tag names, for messages.
+fn face_name(tag: &str) -> &'static str {
+    if tag == FMI3_TAG { "FMI 3" } else { "FMI 2" }
+}
+
+/// Who wrote a frame, as its owner field says: the GUID and the face, for messages.
+fn describe_owner(bytes: &[u8]) -> (String, &'static str) {
+    let text = String::from_utf8_lossy(bytes);
+    match text.strip_suffix(FMI3_TAG) {
+        Some(guid) => (guid.to_string(), face_name(FMI3_TAG)),
+        None => (text.into_owned(), face_name(FMI2_TAG)),
+    }
+}
+
+/// Why a frame written for `found` is refused by `owner`, each side with its face.
+fn wrong_owner(owner: Owner, found: &[u8]) -> String {
+    let (guid, face) = describe_owner(found);
+    let here = face_name(owner.tag);
+    if guid == owner.guid {
+        format!(
+            "serialized state belongs to the {face} face of this model (GUID {guid}), not to \
+             its {here} face"
+        )
+    } else {
+        format!(
+            "serialized state belongs to the model with GUID {guid} ({face}), not to the model \
+             with GUID {} ({here})",
+            owner.guid
+        )
     }
 }
 
@@ -109,10 +141,7 @@ pub fn unframe<'a>(owner: Owner, bytes: &'a [u8]) -> Result<&'a [u8], String> {
     let owner_len = r.u32()? as usize;
     let found = r.take(owner_len)?;
     if !owner.is(found) {
-        return Err(format!(
-            "serialized state belongs to the model with GUID {}, not {owner}",
-            String::from_utf8_lossy(found),
-        ));
+        return Err(wrong_owner(owner, found));
     }
     let payload_len = r.u64()?;
     let payload = r.take(usize::try_from(payload_len).map_err(|_| "payload too long")?)?;
@@ -122,4 +151,50 @@ pub fn unframe<'a>(owner: Owner, bytes: &'a [u8]) -> Result<&'a [u8], String> {
         return Err("serialized state is corrupted (checksum mismatch)".into());
     }
     Ok(payload)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GUID: &str = "{0a1b2c3d}";
+    const FMI2: Owner<'static> = Owner {
+        guid: GUID,
+        tag: FMI2_TAG,
+    };
+    const FMI3: Owner<'static> = Owner {
+        guid: GUID,
+        tag: FMI3_TAG,
+    };
+
+    #[test]
+    fn a_state_of_the_other_face_is_refused_naming_each_face_once() {
+        let bytes = frame_with(FMI2, 0, |_| {});
+        assert_eq!(
+            unframe(FMI3, &bytes).unwrap_err(),
+            "serialized state belongs to the FMI 2 face of this model (GUID {0a1b2c3d}), not to \
+             its FMI 3 face"
+        );
+        let bytes = frame_with(FMI3, 0, |_| {});
+        assert_eq!(
+            unframe(FMI2, &bytes).unwrap_err(),
+            "serialized state belongs to the FMI 3 face of this model (GUID {0a1b2c3d}), not to \
+             its FMI 2 face"
+        );
+        assert!(unframe(FMI3, &bytes).is_ok());
+    }
+
+    #[test]
+    fn a_state_of_another_model_is_refused_naming_both_guids() {
+        let other = Owner {
+            guid: "{ffff}",
+            tag: FMI3_TAG,
+        };
+        let bytes = frame_with(other, 0, |_| {});
+        assert_eq!(
+            unframe(FMI2, &bytes).unwrap_err(),
+            "serialized state belongs to the model with GUID {ffff} (FMI 3), not to the model \
+             with GUID {0a1b2c3d} (FMI 2)"
+        );
+    }
 }

@@ -1,12 +1,13 @@
-//! `modelDescription.xml` and `documentation/index.html`, generated from a model's variable
-//! declaration: the only description of the variables is the one in the code.
+//! What the two versions' `modelDescription.xml` and documentation pages share: the units,
+//! the generator's name, escaping and number formatting, enumeration items, the log
+//! categories and default experiment, and the HTML page. [`super::v2::xml`] and
+//! [`super::v3::xml`] write the rest, each in its version's schema.
 
 use std::fmt::Write;
 
-use super::capabilities::CAPABILITIES;
-use super::logging::LOG_CATEGORIES;
-use super::model::{Causality, EnumType, ScalarVariable, VarType, Variability};
-use super::registry::ModelInfo;
+use crate::fmi::logging::LOG_CATEGORIES;
+use crate::fmi::model::{Causality, EnumType, ScalarVariable, VarType, Variability};
+use crate::fmi::registry::ModelInfo;
 
 /// SI decomposition of every unit a model may use: `(name, [(base unit, exponent)])`.
 pub const UNITS: &[(&str, &[(&str, i32)])] = &[
@@ -29,7 +30,7 @@ pub const UNITS: &[(&str, &[(&str, i32)])] = &[
 /// Version of this generator, written as `generationTool`.
 pub const GENERATION_TOOL: &str = concat!("astsmc-fmu ", env!("CARGO_PKG_VERSION"));
 
-pub(super) fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -37,11 +38,11 @@ pub(super) fn esc(s: &str) -> String {
 }
 
 /// Shortest text that reads back as exactly `x`.
-pub(super) fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     format!("{x:?}")
 }
 
-pub(super) fn causality(c: Causality) -> &'static str {
+pub(crate) fn causality(c: Causality) -> &'static str {
     match c {
         Causality::Parameter => "parameter",
         Causality::Input => "input",
@@ -50,7 +51,7 @@ pub(super) fn causality(c: Causality) -> &'static str {
     }
 }
 
-pub(super) fn variability(v: Variability) -> &'static str {
+pub(crate) fn variability(v: Variability) -> &'static str {
     match v {
         Variability::Constant => "constant",
         Variability::Fixed => "fixed",
@@ -60,17 +61,8 @@ pub(super) fn variability(v: Variability) -> &'static str {
     }
 }
 
-/// `initial` as FMI 2.0 requires it for the causality (inputs have none).
-fn initial(d: &ScalarVariable) -> Option<&'static str> {
-    match d.causality {
-        Causality::Input => None,
-        Causality::Parameter => Some("exact"),
-        Causality::Output | Causality::Local => Some("calculated"),
-    }
-}
-
 /// The units used by `vars`, in declaration order, checked against [`UNITS`].
-pub(super) fn used_units(vars: &[ScalarVariable]) -> Result<Vec<&'static str>, String> {
+pub(crate) fn used_units(vars: &[ScalarVariable]) -> Result<Vec<&'static str>, String> {
     let mut used: Vec<&'static str> = Vec::new();
     for v in vars {
         if let Some(u) = v.unit {
@@ -90,7 +82,7 @@ pub(super) fn used_units(vars: &[ScalarVariable]) -> Result<Vec<&'static str>, S
 
 /// The `<Item>`s of an enumeration type at `indent`: values from 1 in the declaration's order
 /// (both versions' schemas number them so).
-pub(super) fn enum_items(w: &mut String, e: &EnumType, indent: &str) {
+pub(crate) fn enum_items(w: &mut String, e: &EnumType, indent: &str) {
     for (i, (n, d)) in e.items.iter().enumerate() {
         writeln!(
             w,
@@ -105,7 +97,7 @@ pub(super) fn enum_items(w: &mut String, e: &EnumType, indent: &str) {
 
 /// `<LogCategories>` (each description as `describe` words it for the version) and the
 /// `<DefaultExperiment>` of the paper's runs, which both versions write alike.
-pub(super) fn log_categories_and_default_experiment(
+pub(crate) fn log_categories_and_default_experiment(
     w: &mut String,
     describe: impl Fn(&str) -> String,
 ) {
@@ -126,179 +118,9 @@ pub(super) fn log_categories_and_default_experiment(
     .unwrap();
 }
 
-fn type_element(d: &ScalarVariable) -> String {
-    let mut attrs = String::new();
-    let tag = match d.ty {
-        VarType::Real => "Real",
-        VarType::Integer => "Integer",
-        VarType::Boolean => "Boolean",
-        VarType::Enumeration(e) => {
-            write!(attrs, " declaredType=\"{}\"", esc(e.name)).unwrap();
-            "Enumeration"
-        }
-    };
-    if let Some(s) = d.start {
-        let text = match d.ty {
-            VarType::Real => num(s),
-            VarType::Boolean => (s != 0.0).to_string(),
-            VarType::Integer | VarType::Enumeration(_) => format!("{}", s as i64),
-        };
-        write!(attrs, " start=\"{text}\"").unwrap();
-    }
-    if let Some(u) = d.unit {
-        write!(attrs, " unit=\"{}\"", esc(u)).unwrap();
-    }
-    let bound = |x: f64| match d.ty {
-        VarType::Real => num(x),
-        _ => format!("{}", x as i64),
-    };
-    if let Some(m) = d.min {
-        write!(attrs, " min=\"{}\"", bound(m)).unwrap();
-    }
-    if let Some(m) = d.max {
-        write!(attrs, " max=\"{}\"", bound(m)).unwrap();
-    }
-    format!("<{tag}{attrs}/>")
-}
-
-/// The complete `modelDescription.xml` of a model.
-pub fn model_description(m: &ModelInfo) -> Result<String, String> {
-    let guid = m.guid();
-    let mut x = String::new();
-    let w = &mut x;
-    writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#).unwrap();
-    writeln!(
-        w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{desc}" generationTool="{tool}" version="{ver}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
-        id = m.identifier,
-        desc = esc(&m.description),
-        tool = GENERATION_TOOL,
-        ver = env!("CARGO_PKG_VERSION"),
-    )
-    .unwrap();
-    writeln!(w, "  {}", CAPABILITIES.co_simulation_element(&m.identifier)).unwrap();
-
-    let variables = m.variables();
-    let units = used_units(&variables)?;
-    if !units.is_empty() {
-        writeln!(w, "  <UnitDefinitions>").unwrap();
-        for u in &units {
-            let (_, base) = UNITS.iter().find(|(n, _)| n == u).expect("checked above");
-            let attrs: String = base.iter().map(|(b, e)| format!(" {b}=\"{e}\"")).collect();
-            writeln!(w, "    <Unit name=\"{}\"><BaseUnit{attrs}/></Unit>", esc(u)).unwrap();
-        }
-        writeln!(w, "  </UnitDefinitions>").unwrap();
-    }
-
-    let enums: Vec<&EnumType> = m.enums.to_vec();
-    for v in &variables {
-        if let VarType::Enumeration(e) = v.ty
-            && !enums.iter().any(|k| std::ptr::eq(*k, e))
-        {
-            return Err(format!(
-                "variable {} uses enumeration {}, which the model's ENUMS does not list",
-                v.name, e.name
-            ));
-        }
-    }
-    if !enums.is_empty() {
-        writeln!(w, "  <TypeDefinitions>").unwrap();
-        for e in &enums {
-            writeln!(
-                w,
-                "    <SimpleType name=\"{}\" description=\"{}\">",
-                esc(e.name),
-                esc(e.description)
-            )
-            .unwrap();
-            writeln!(w, "      <Enumeration>").unwrap();
-            enum_items(w, e, "        ");
-            writeln!(w, "      </Enumeration>").unwrap();
-            writeln!(w, "    </SimpleType>").unwrap();
-        }
-        writeln!(w, "  </TypeDefinitions>").unwrap();
-    }
-
-    log_categories_and_default_experiment(w, |d| d.to_string());
-
-    writeln!(w, "  <ModelVariables>").unwrap();
-    for (vr, d) in variables.iter().enumerate() {
-        if d.description.is_empty() {
-            return Err(format!("variable {} has no description", d.name));
-        }
-        write!(
-            w,
-            "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
-            vr + 1,
-            esc(&d.name),
-            esc(&d.description),
-            causality(d.causality),
-            variability(d.variability)
-        )
-        .unwrap();
-        if let Some(i) = initial(d) {
-            write!(w, " initial=\"{i}\"").unwrap();
-        }
-        writeln!(w, ">").unwrap();
-        writeln!(w, "      {}", type_element(d)).unwrap();
-        writeln!(w, "    </ScalarVariable>").unwrap();
-    }
-    writeln!(w, "  </ModelVariables>").unwrap();
-
-    // ModelStructure indices are 1-based positions in ModelVariables.
-    let inputs: Vec<String> = variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == Causality::Input)
-        .map(|(i, _)| (i + 1).to_string())
-        .collect();
-    let outputs: Vec<(usize, &ScalarVariable)> = variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == Causality::Output)
-        .collect();
-    writeln!(w, "  <ModelStructure>").unwrap();
-    if !outputs.is_empty() {
-        writeln!(w, "    <Outputs>").unwrap();
-        for (i, d) in &outputs {
-            let deps = if d.depends_on_inputs {
-                inputs.join(" ")
-            } else {
-                String::new()
-            };
-            writeln!(
-                w,
-                "      <Unknown index=\"{}\" dependencies=\"{deps}\"/>",
-                i + 1
-            )
-            .unwrap();
-        }
-        writeln!(w, "    </Outputs>").unwrap();
-        writeln!(w, "    <InitialUnknowns>").unwrap();
-        for (i, _) in &outputs {
-            writeln!(w, "      <Unknown index=\"{}\"/>", i + 1).unwrap();
-        }
-        writeln!(w, "    </InitialUnknowns>").unwrap();
-    }
-    writeln!(w, "  </ModelStructure>").unwrap();
-    writeln!(w, "</fmiModelDescription>").unwrap();
-    Ok(x)
-}
-
-/// `documentation/index.html`: what the FMU does and its variables with units and defaults.
-pub fn documentation_html(m: &ModelInfo) -> String {
-    documentation_page(
-        m,
-        &format!(
-            "FMI 2.0 Co-Simulation. GUID <code>{}</code>. Generated by {GENERATION_TOOL}.",
-            m.guid()
-        ),
-    )
-}
-
 /// The documentation page with `face`, a paragraph on the FMI version of the FMU, after the
 /// model's documentation.
-pub(super) fn documentation_page(m: &ModelInfo, face: &str) -> String {
+pub(crate) fn documentation_page(m: &ModelInfo, face: &str) -> String {
     let mut h = String::new();
     let w = &mut h;
     writeln!(

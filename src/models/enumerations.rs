@@ -57,7 +57,7 @@ mod tests {
     use crate::fmi::codec::{StateReader, StateWriter};
     use crate::fmi::host::{Host, ModelHost};
     use crate::fmi::model::{Diagnostics, FmuModel};
-    use crate::fmi::xml::model_description;
+    use crate::fmi::v2::xml::model_description;
     use crate::models::{entry, joint_trajectory, sliding_mode_controller, two_link_arm};
     use crate::plant::{DisturbanceKind, IntegratorKind};
     use crate::trajectory::ProfileKind;

@@ -6,9 +6,9 @@ use std::path::Path;
 
 pub use tempfile::TempDir;
 
-use astsmc_fmu::fmi::fmi3_variables::Layout3;
 use astsmc_fmu::fmi::model::{Causality, ScalarVariable, VarType};
 pub use astsmc_fmu::fmi::registry::ModelInfo;
+use astsmc_fmu::fmi::v3::variables::Layout3;
 pub use astsmc_fmu::models::ModelEntry;
 use astsmc_fmu::models::{MODELS, REGISTRY, find_by_identifier};
 

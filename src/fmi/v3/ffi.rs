@@ -1,8 +1,8 @@
-//! The FMI 3.0 C API (Co-Simulation): an FFI module with `unsafe`, beside [`super::ffi`], over
+//! The FMI 3.0 C API (Co-Simulation): an FFI module with `unsafe`, beside [`crate::fmi::v2::ffi`], over
 //! the entry guard and FMU-state functions both faces share.
 //!
 //! As for FMI 2, every function checks its pointers, turns them into slices and strings, and
-//! hands them to the safe instance ([`super::fmi3`]); every entry point runs under
+//! hands them to the safe instance ([`crate::fmi::v3`]); every entry point runs under
 //! `catch_unwind`; each export is checked at compile time against the header's type. All 75
 //! functions of `fmi3Functions.h` are exported: the Co-Simulation and common ones do their job,
 //! and those of the other interface types (Model Exchange, Scheduled Execution) answer
@@ -25,17 +25,17 @@ use std::path::Path;
 
 use fmi_sys::fmi3::*;
 
-use super::capabilities::{CAPABILITIES, CAPABILITIES3, unsupported};
-use super::ffi_shared::{
+use crate::fmi::capabilities::{CAPABILITIES, CAPABILITIES3, unsupported};
+use crate::fmi::ffi_shared::{
     FaceCall, call_status, deserialize, free_fmu_state, free_instance, get_fmu_state, serialize,
     serialized_size, set_fmu_state, slice, slice_mut, str_arg,
 };
-use super::fmi2_machine::Status;
-use super::fmi3::{Fmi3, Type3};
-use super::fmi3_machine::Call3;
-use super::instance::Instance;
-use super::logging::{Category, LogSink};
-use super::registry::Registry;
+use crate::fmi::instance::Instance;
+use crate::fmi::logging::{Category, LogSink};
+use crate::fmi::registry::Registry;
+use crate::fmi::status::Status;
+use crate::fmi::v3::machine::Call;
+use crate::fmi::v3::{Fmi3, Type3};
 
 /// The FMI 3.0 types and function-pointer types (bindgen over the standard's headers).
 pub use fmi_sys::fmi3 as sys;
@@ -86,7 +86,7 @@ impl LogSink for CLogger3 {
     }
 }
 
-impl FaceCall for Call3 {
+impl FaceCall for Call {
     type Face = Fmi3;
     type CStatus = fmi3Status;
     const ERROR: fmi3Status = ERROR;
@@ -144,7 +144,7 @@ pub extern "C" fn fmi3SetDebugLogging(
     nCategories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    call_status(instance, Call3::SetDebugLogging, |inst| {
+    call_status(instance, Call::SetDebugLogging, |inst| {
         // SAFETY: the importer passes nCategories valid C strings (null checked per element).
         let ptrs = unsafe { slice(categories, nCategories, "categories", "nCategories") }?;
         let mut names = Vec::with_capacity(ptrs.len());
@@ -170,20 +170,20 @@ macro_rules! export_fmi3 {
         #[allow(unsafe_code, clippy::too_many_arguments, non_snake_case)]
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi3InstantiateCoSimulation(
-            instanceName: $crate::fmi::ffi3::sys::fmi3String,
-            instantiationToken: $crate::fmi::ffi3::sys::fmi3String,
-            resourcePath: $crate::fmi::ffi3::sys::fmi3String,
-            visible: $crate::fmi::ffi3::sys::fmi3Boolean,
-            loggingOn: $crate::fmi::ffi3::sys::fmi3Boolean,
-            eventModeUsed: $crate::fmi::ffi3::sys::fmi3Boolean,
-            earlyReturnAllowed: $crate::fmi::ffi3::sys::fmi3Boolean,
-            requiredIntermediateVariables: *const $crate::fmi::ffi3::sys::fmi3ValueReference,
+            instanceName: $crate::fmi::v3::ffi::sys::fmi3String,
+            instantiationToken: $crate::fmi::v3::ffi::sys::fmi3String,
+            resourcePath: $crate::fmi::v3::ffi::sys::fmi3String,
+            visible: $crate::fmi::v3::ffi::sys::fmi3Boolean,
+            loggingOn: $crate::fmi::v3::ffi::sys::fmi3Boolean,
+            eventModeUsed: $crate::fmi::v3::ffi::sys::fmi3Boolean,
+            earlyReturnAllowed: $crate::fmi::v3::ffi::sys::fmi3Boolean,
+            requiredIntermediateVariables: *const $crate::fmi::v3::ffi::sys::fmi3ValueReference,
             nRequiredIntermediateVariables: usize,
-            instanceEnvironment: $crate::fmi::ffi3::sys::fmi3InstanceEnvironment,
-            logMessage: $crate::fmi::ffi3::sys::fmi3LogMessageCallback,
-            intermediateUpdate: $crate::fmi::ffi3::sys::fmi3IntermediateUpdateCallback,
-        ) -> $crate::fmi::ffi3::sys::fmi3Instance {
-            $crate::fmi::ffi3::instantiate_co_simulation(
+            instanceEnvironment: $crate::fmi::v3::ffi::sys::fmi3InstanceEnvironment,
+            logMessage: $crate::fmi::v3::ffi::sys::fmi3LogMessageCallback,
+            intermediateUpdate: $crate::fmi::v3::ffi::sys::fmi3IntermediateUpdateCallback,
+        ) -> $crate::fmi::v3::ffi::sys::fmi3Instance {
+            $crate::fmi::v3::ffi::instantiate_co_simulation(
                 &$registry,
                 instanceName,
                 instantiationToken,
@@ -201,7 +201,7 @@ macro_rules! export_fmi3 {
         }
 
         // The export has the exact type the standard's header declares (compile-time check).
-        const _: $crate::fmi::ffi3::sys::fmi3InstantiateCoSimulationTYPE =
+        const _: $crate::fmi::v3::ffi::sys::fmi3InstantiateCoSimulationTYPE =
             Some(fmi3InstantiateCoSimulation);
     };
 }
@@ -366,7 +366,7 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    free_instance(instance, Call3::FreeInstance);
+    free_instance(instance, Call::FreeInstance);
 }
 
 // ----- life cycle ------------------------------------------------------------------------
@@ -380,8 +380,8 @@ pub extern "C" fn fmi3EnterInitializationMode(
     stopTimeDefined: fmi3Boolean,
     stopTime: fmi3Float64,
 ) -> fmi3Status {
-    call_status(instance, Call3::EnterInitializationMode, |inst| {
-        inst.log_call(Call3::EnterInitializationMode, || {
+    call_status(instance, Call::EnterInitializationMode, |inst| {
+        inst.log_call(Call::EnterInitializationMode, || {
             format!("toleranceDefined={toleranceDefined}, tolerance={tolerance}, startTime={startTime}, stopTimeDefined={stopTimeDefined}, stopTime={stopTime}")
         });
         inst.enter_initialization_mode3(
@@ -394,31 +394,31 @@ pub extern "C" fn fmi3EnterInitializationMode(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::ExitInitializationMode, |i| {
+    call_status(instance, Call::ExitInitializationMode, |i| {
         i.exit_initialization_mode3()
     })
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::EnterEventMode, |i| i.enter_event_mode())
+    call_status(instance, Call::EnterEventMode, |i| i.enter_event_mode())
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3Terminate(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::Terminate, |i| i.terminate3())
+    call_status(instance, Call::Terminate, |i| i.terminate3())
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::Reset, |i| i.reset())
+    call_status(instance, Call::Reset, |i| i.reset())
 }
 
 // ----- values ----------------------------------------------------------------------------
 
 fn get_values<T>(
     c: fmi3Instance,
-    call: Call3,
+    call: Call,
     kind: Type3,
     valueReferences: *const fmi3ValueReference,
     nValueReferences: usize,
@@ -440,7 +440,7 @@ fn get_values<T>(
 
 fn set_values<T: Copy + std::fmt::Debug>(
     c: fmi3Instance,
-    call: Call3,
+    call: Call,
     kind: Type3,
     valueReferences: *const fmi3ValueReference,
     nValueReferences: usize,
@@ -471,7 +471,7 @@ macro_rules! numeric {
         ) -> fmi3Status {
             get_values(
                 instance,
-                Call3::$gcall,
+                Call::$gcall,
                 $kind,
                 valueReferences,
                 nValueReferences,
@@ -491,7 +491,7 @@ macro_rules! numeric {
         ) -> fmi3Status {
             set_values(
                 instance,
-                Call3::$scall,
+                Call::$scall,
                 $kind,
                 valueReferences,
                 nValueReferences,
@@ -602,7 +602,7 @@ pub extern "C" fn fmi3GetString(
     values: *mut fmi3String,
     nValues: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetString, |inst| {
+    call_status(instance, Call::GetString, |inst| {
         // SAFETY: the importer passes nValueReferences value references and room for nValues.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
         // SAFETY: as above.
@@ -619,7 +619,7 @@ pub extern "C" fn fmi3SetString(
     values: *const fmi3String,
     nValues: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::SetString, |inst| {
+    call_status(instance, Call::SetString, |inst| {
         // SAFETY: the importer passes nValueReferences value references and nValues values.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
         // SAFETY: as above.
@@ -637,7 +637,7 @@ pub extern "C" fn fmi3GetBinary(
     values: *mut fmi3Binary,
     nValues: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetBinary, |inst| {
+    call_status(instance, Call::GetBinary, |inst| {
         // SAFETY: the importer passes nValueReferences value references and room for nValues
         // values and sizes.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
@@ -658,7 +658,7 @@ pub extern "C" fn fmi3SetBinary(
     values: *const fmi3Binary,
     nValues: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::SetBinary, |inst| {
+    call_status(instance, Call::SetBinary, |inst| {
         // SAFETY: the importer passes nValueReferences value references and nValues values
         // and sizes.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
@@ -677,7 +677,7 @@ pub extern "C" fn fmi3GetClock(
     nValueReferences: usize,
     values: *mut fmi3Clock,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetClock, |inst| {
+    call_status(instance, Call::GetClock, |inst| {
         // SAFETY: the importer passes nValueReferences value references and as many values.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
         // SAFETY: as above.
@@ -693,12 +693,12 @@ pub extern "C" fn fmi3SetClock(
     nValueReferences: usize,
     values: *const fmi3Clock,
 ) -> fmi3Status {
-    call_status(instance, Call3::SetClock, |inst| {
+    call_status(instance, Call::SetClock, |inst| {
         // SAFETY: the importer passes nValueReferences value references and as many values.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
         // SAFETY: as above.
         let vals = unsafe { slice(values, nValueReferences, "values", "nValueReferences") }?;
-        inst.log_call(Call3::SetClock, || {
+        inst.log_call(Call::SetClock, || {
             format!("valueReferences={vrs:?}, values={vals:?}")
         });
         inst.set_clock(vrs, |i| vals[i])
@@ -713,7 +713,7 @@ pub extern "C" fn fmi3GetNumberOfVariableDependencies(
     _valueReference: fmi3ValueReference,
     _nDependencies: *mut usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetNumberOfVariableDependencies, |_| {
+    call_status(instance, Call::GetNumberOfVariableDependencies, |_| {
         Err(unsupported(
             "providesPerElementDependencies",
             CAPABILITIES3.provides_per_element_dependencies,
@@ -731,7 +731,7 @@ pub extern "C" fn fmi3GetVariableDependencies(
     _dependencyKinds: *mut fmi3DependencyKind,
     _nDependencies: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetVariableDependencies, |_| {
+    call_status(instance, Call::GetVariableDependencies, |_| {
         Err(unsupported(
             "providesPerElementDependencies",
             CAPABILITIES3.provides_per_element_dependencies,
@@ -751,7 +751,7 @@ pub extern "C" fn fmi3GetDirectionalDerivative(
     _sensitivity: *mut fmi3Float64,
     _nSensitivity: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetDirectionalDerivative, |_| {
+    call_status(instance, Call::GetDirectionalDerivative, |_| {
         Err(unsupported(
             "providesDirectionalDerivatives",
             CAPABILITIES.provides_directional_derivative,
@@ -771,7 +771,7 @@ pub extern "C" fn fmi3GetAdjointDerivative(
     _sensitivity: *mut fmi3Float64,
     _nSensitivity: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetAdjointDerivative, |_| {
+    call_status(instance, Call::GetAdjointDerivative, |_| {
         Err(unsupported(
             "providesAdjointDerivatives",
             CAPABILITIES3.provides_adjoint_derivatives,
@@ -786,12 +786,12 @@ pub extern "C" fn fmi3GetFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    get_fmu_state(instance, Call3::GetFmuState, FMUState)
+    get_fmu_state(instance, Call::GetFmuState, FMUState)
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3FMUState) -> fmi3Status {
-    set_fmu_state(instance, Call3::SetFmuState, FMUState)
+    set_fmu_state(instance, Call::SetFmuState, FMUState)
 }
 
 #[unsafe(no_mangle)]
@@ -799,7 +799,7 @@ pub extern "C" fn fmi3FreeFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    free_fmu_state(instance, Call3::FreeFmuState, FMUState)
+    free_fmu_state(instance, Call::FreeFmuState, FMUState)
 }
 
 #[unsafe(no_mangle)]
@@ -808,7 +808,7 @@ pub extern "C" fn fmi3SerializedFMUStateSize(
     FMUState: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    serialized_size(instance, Call3::SerializedFmuStateSize, FMUState, size)
+    serialized_size(instance, Call::SerializedFmuStateSize, FMUState, size)
 }
 
 #[unsafe(no_mangle)]
@@ -820,7 +820,7 @@ pub extern "C" fn fmi3SerializeFMUState(
 ) -> fmi3Status {
     serialize(
         instance,
-        Call3::SerializeFmuState,
+        Call::SerializeFmuState,
         FMUState,
         serializedState,
         size,
@@ -836,7 +836,7 @@ pub extern "C" fn fmi3DeserializeFMUState(
 ) -> fmi3Status {
     deserialize(
         instance,
-        Call3::DeserializeFmuState,
+        Call::DeserializeFmuState,
         serializedState,
         size,
         FMUState,
@@ -847,12 +847,12 @@ pub extern "C" fn fmi3DeserializeFMUState(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::EnterConfigurationMode, |_| Ok(()))
+    call_status(instance, Call::EnterConfigurationMode, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3ExitConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::ExitConfigurationMode, |_| Ok(()))
+    call_status(instance, Call::ExitConfigurationMode, |_| Ok(()))
 }
 
 // ----- clocks ------------------------------------------------------------------------------
@@ -865,7 +865,7 @@ pub extern "C" fn fmi3GetIntervalDecimal(
     intervals: *mut fmi3Float64,
     qualifiers: *mut fmi3IntervalQualifier,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetIntervalDecimal, |inst| {
+    call_status(instance, Call::GetIntervalDecimal, |inst| {
         // SAFETY: the importer passes nValueReferences references and room for as many
         // intervals and qualifiers.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
@@ -898,7 +898,7 @@ pub extern "C" fn fmi3GetIntervalFraction(
     _resolutions: *mut fmi3UInt64,
     _qualifiers: *mut fmi3IntervalQualifier,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetIntervalFraction, |_| {
+    call_status(instance, Call::GetIntervalFraction, |_| {
         Err(unsupported(
             "supportsFraction",
             CAPABILITIES3.supports_fraction,
@@ -913,7 +913,7 @@ pub extern "C" fn fmi3GetShiftDecimal(
     nValueReferences: usize,
     shifts: *mut fmi3Float64,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetShiftDecimal, |inst| {
+    call_status(instance, Call::GetShiftDecimal, |inst| {
         // SAFETY: the importer passes nValueReferences references and room for as many shifts.
         let vrs = unsafe { vrs(valueReferences, nValueReferences) }?;
         // SAFETY: as above.
@@ -930,7 +930,7 @@ pub extern "C" fn fmi3GetShiftFraction(
     _counters: *mut fmi3UInt64,
     _resolutions: *mut fmi3UInt64,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetShiftFraction, |_| {
+    call_status(instance, Call::GetShiftFraction, |_| {
         Err(unsupported(
             "supportsFraction",
             CAPABILITIES3.supports_fraction,
@@ -941,7 +941,7 @@ pub extern "C" fn fmi3GetShiftFraction(
 /// The setters of a clock's timing: a constant clock has none to set.
 fn set_timing(
     instance: fmi3Instance,
-    call: Call3,
+    call: Call,
     valueReferences: *const fmi3ValueReference,
     nValueReferences: usize,
     what: &str,
@@ -962,7 +962,7 @@ pub extern "C" fn fmi3SetIntervalDecimal(
 ) -> fmi3Status {
     set_timing(
         instance,
-        Call3::SetIntervalDecimal,
+        Call::SetIntervalDecimal,
         valueReferences,
         nValueReferences,
         "interval",
@@ -979,7 +979,7 @@ pub extern "C" fn fmi3SetIntervalFraction(
 ) -> fmi3Status {
     set_timing(
         instance,
-        Call3::SetIntervalFraction,
+        Call::SetIntervalFraction,
         valueReferences,
         nValueReferences,
         "interval",
@@ -995,7 +995,7 @@ pub extern "C" fn fmi3SetShiftDecimal(
 ) -> fmi3Status {
     set_timing(
         instance,
-        Call3::SetShiftDecimal,
+        Call::SetShiftDecimal,
         valueReferences,
         nValueReferences,
         "shift",
@@ -1012,7 +1012,7 @@ pub extern "C" fn fmi3SetShiftFraction(
 ) -> fmi3Status {
     set_timing(
         instance,
-        Call3::SetShiftFraction,
+        Call::SetShiftFraction,
         valueReferences,
         nValueReferences,
         "shift",
@@ -1021,7 +1021,7 @@ pub extern "C" fn fmi3SetShiftFraction(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::EvaluateDiscreteStates, |_| {
+    call_status(instance, Call::EvaluateDiscreteStates, |_| {
         Err(unsupported(
             "providesEvaluateDiscreteStates",
             CAPABILITIES3.provides_evaluate_discrete_states,
@@ -1039,7 +1039,7 @@ pub extern "C" fn fmi3UpdateDiscreteStates(
     nextEventTimeDefined: *mut fmi3Boolean,
     nextEventTime: *mut fmi3Float64,
 ) -> fmi3Status {
-    call_status(instance, Call3::UpdateDiscreteStates, |inst| {
+    call_status(instance, Call::UpdateDiscreteStates, |inst| {
         for (p, what) in [
             (discreteStatesNeedUpdate, "discreteStatesNeedUpdate"),
             (terminateSimulation, "terminateSimulation"),
@@ -1078,7 +1078,7 @@ pub extern "C" fn fmi3UpdateDiscreteStates(
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::EnterContinuousTimeMode, |_| Ok(()))
+    call_status(instance, Call::EnterContinuousTimeMode, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1088,12 +1088,12 @@ pub extern "C" fn fmi3CompletedIntegratorStep(
     _enterEventMode: *mut fmi3Boolean,
     _terminateSimulation: *mut fmi3Boolean,
 ) -> fmi3Status {
-    call_status(instance, Call3::CompletedIntegratorStep, |_| Ok(()))
+    call_status(instance, Call::CompletedIntegratorStep, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3SetTime(instance: fmi3Instance, _time: fmi3Float64) -> fmi3Status {
-    call_status(instance, Call3::SetTime, |_| Ok(()))
+    call_status(instance, Call::SetTime, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1102,7 +1102,7 @@ pub extern "C" fn fmi3SetContinuousStates(
     _continuousStates: *const fmi3Float64,
     _nContinuousStates: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::SetContinuousStates, |_| Ok(()))
+    call_status(instance, Call::SetContinuousStates, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1111,7 +1111,7 @@ pub extern "C" fn fmi3GetContinuousStateDerivatives(
     _derivatives: *mut fmi3Float64,
     _nContinuousStates: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetContinuousStateDerivatives, |_| Ok(()))
+    call_status(instance, Call::GetContinuousStateDerivatives, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1120,7 +1120,7 @@ pub extern "C" fn fmi3GetEventIndicators(
     _eventIndicators: *mut fmi3Float64,
     _nEventIndicators: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetEventIndicators, |_| Ok(()))
+    call_status(instance, Call::GetEventIndicators, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1129,7 +1129,7 @@ pub extern "C" fn fmi3GetContinuousStates(
     _continuousStates: *mut fmi3Float64,
     _nContinuousStates: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetContinuousStates, |_| Ok(()))
+    call_status(instance, Call::GetContinuousStates, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1138,7 +1138,7 @@ pub extern "C" fn fmi3GetNominalsOfContinuousStates(
     _nominals: *mut fmi3Float64,
     _nContinuousStates: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetNominalsOfContinuousStates, |_| Ok(()))
+    call_status(instance, Call::GetNominalsOfContinuousStates, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1146,7 +1146,7 @@ pub extern "C" fn fmi3GetNumberOfEventIndicators(
     instance: fmi3Instance,
     _nEventIndicators: *mut usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetNumberOfEventIndicators, |_| Ok(()))
+    call_status(instance, Call::GetNumberOfEventIndicators, |_| Ok(()))
 }
 
 #[unsafe(no_mangle)]
@@ -1154,14 +1154,14 @@ pub extern "C" fn fmi3GetNumberOfContinuousStates(
     instance: fmi3Instance,
     _nContinuousStates: *mut usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetNumberOfContinuousStates, |_| Ok(()))
+    call_status(instance, Call::GetNumberOfContinuousStates, |_| Ok(()))
 }
 
 // ----- Co-Simulation ---------------------------------------------------------------------
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status {
-    call_status(instance, Call3::EnterStepMode, |i| i.enter_step_mode())
+    call_status(instance, Call::EnterStepMode, |i| i.enter_step_mode())
 }
 
 #[unsafe(no_mangle)]
@@ -1173,7 +1173,7 @@ pub extern "C" fn fmi3GetOutputDerivatives(
     _values: *mut fmi3Float64,
     _nValues: usize,
 ) -> fmi3Status {
-    call_status(instance, Call3::GetOutputDerivatives, |_| {
+    call_status(instance, Call::GetOutputDerivatives, |_| {
         Err(unsupported(
             "maxOutputDerivativeOrder",
             CAPABILITIES.max_output_derivative_order,
@@ -1192,8 +1192,8 @@ pub extern "C" fn fmi3DoStep(
     earlyReturn: *mut fmi3Boolean,
     lastSuccessfulTime: *mut fmi3Float64,
 ) -> fmi3Status {
-    call_status(instance, Call3::DoStep, |inst| {
-        inst.log_call(Call3::DoStep, || {
+    call_status(instance, Call::DoStep, |inst| {
+        inst.log_call(Call::DoStep, || {
             format!("currentCommunicationPoint={currentCommunicationPoint}, communicationStepSize={communicationStepSize}")
         });
         if eventHandlingNeeded.is_null()
@@ -1229,7 +1229,7 @@ pub extern "C" fn fmi3ActivateModelPartition(
     _clockReference: fmi3ValueReference,
     _activationTime: fmi3Float64,
 ) -> fmi3Status {
-    call_status(instance, Call3::ActivateModelPartition, |_| Ok(()))
+    call_status(instance, Call::ActivateModelPartition, |_| Ok(()))
 }
 
 // Each export has the exact type the standard's header declares (compile-time check).

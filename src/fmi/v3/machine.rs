@@ -1,6 +1,6 @@
 //! The FMI 3.0 Co-Simulation state machine: its states, and for every function the set of
 //! states it may be called in (the standard's state machine, as bit masks), beside the FMI 2
-//! one in [`super::fmi2_machine`].
+//! one in [`crate::fmi::v2::machine`].
 //!
 //! The states are those of a Co-Simulation FMU without structural parameters: there are none
 //! in these models, so Configuration Mode and Reconfiguration Mode cannot be entered
@@ -9,12 +9,12 @@
 //! `eventModeUsed = fmi3True`. Intermediate Update Mode is never entered
 //! (`providesIntermediateUpdate` is false). A call that returns `fmi3Error` leaves the
 //! instance in Terminated, as the standard prescribes; the layer keeps that state apart as
-//! [`State3::Failed`] (same allowed calls) so that getters then show the values as they were.
+//! [`State::Failed`] (same allowed calls) so that getters then show the values as they were.
 
 /// The states of the FMI 3.0 Co-Simulation state machine ("start/end" is the absence of an
 /// instance).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum State3 {
+pub enum State {
     Instantiated,
     InitializationMode,
     EventMode,
@@ -24,17 +24,17 @@ pub enum State3 {
     Failed,
 }
 
-impl State3 {
-    pub const ALL: [State3; 6] = [
-        State3::Instantiated,
-        State3::InitializationMode,
-        State3::EventMode,
-        State3::StepMode,
-        State3::Terminated,
-        State3::Failed,
+impl State {
+    pub const ALL: [State; 6] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::EventMode,
+        State::StepMode,
+        State::Terminated,
+        State::Failed,
     ];
 
-    /// The state's bit in the masks of [`Call3::allowed`].
+    /// The state's bit in the masks of [`Call::allowed`].
     pub const fn bit(self) -> u8 {
         1 << (self as u8)
     }
@@ -51,41 +51,41 @@ impl State3 {
     /// The standard's name of the state, for messages.
     pub fn name(self) -> &'static str {
         match self {
-            State3::Instantiated => "Instantiated",
-            State3::InitializationMode => "Initialization Mode",
-            State3::EventMode => "Event Mode",
-            State3::StepMode => "Step Mode",
-            State3::Terminated => "Terminated",
-            State3::Failed => "Terminated (after an fmi3Error)",
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "Initialization Mode",
+            State::EventMode => "Event Mode",
+            State::StepMode => "Step Mode",
+            State::Terminated => "Terminated",
+            State::Failed => "Terminated (after an fmi3Error)",
         }
     }
 }
 
 /// Sets of states, as in the standard's state machine.
 mod mask {
-    use super::State3::*;
+    use super::State::*;
 
-    pub const I: u8 = Instantiated.bit();
-    pub const N: u8 = InitializationMode.bit();
-    pub const E: u8 = EventMode.bit();
-    pub const S: u8 = StepMode.bit();
+    pub const INSTANTIATED: u8 = Instantiated.bit();
+    pub const INITIALIZATION_MODE: u8 = InitializationMode.bit();
+    pub const EVENT_MODE: u8 = EventMode.bit();
+    pub const STEP_MODE: u8 = StepMode.bit();
     /// Terminated, however it was entered.
-    pub const T: u8 = Terminated.bit() | Failed.bit();
+    pub const TERMINATED: u8 = Terminated.bit() | Failed.bit();
     /// The super state "FMU State Settable": every state with an instance.
-    pub const ANY: u8 = I | N | E | S | T;
+    pub const ANY: u8 = INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | STEP_MODE | TERMINATED;
     /// The super state "Initialized".
-    pub const INITIALIZED: u8 = E | S;
+    pub const INITIALIZED: u8 = EVENT_MODE | STEP_MODE;
     pub const GET: u8 = ANY;
-    pub const SET: u8 = I | N | E | S;
+    pub const SET: u8 = INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | STEP_MODE;
     pub const NONE: u8 = 0;
 }
 
-/// [`Call3::allowed`] of every call, by its position in [`Call3::ALL`].
-const MASKS: [u8; Call3::ALL.len()] = {
-    let mut m = [0u8; Call3::ALL.len()];
+/// [`Call::allowed`] of every call, by its position in [`Call::ALL`].
+const MASKS: [u8; Call::ALL.len()] = {
+    let mut m = [0u8; Call::ALL.len()];
     let mut i = 0;
     while i < m.len() {
-        m[i] = Call3::ALL[i].allowed();
+        m[i] = Call::ALL[i].allowed();
         i += 1;
     }
     m
@@ -98,28 +98,9 @@ pub enum Interface {
     ScheduledExecution,
 }
 
-macro_rules! calls {
-    ($($variant:ident = $name:literal,)*) => {
-        /// Every FMI 3.0 function that takes an instance, in the order of `fmi3Functions.h`.
-        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-        pub enum Call3 {
-            $($variant,)*
-        }
-
-        impl Call3 {
-            pub const ALL: &'static [Call3] = &[$(Call3::$variant,)*];
-
-            /// The C name, for log messages.
-            pub fn name(self) -> &'static str {
-                match self {
-                    $(Call3::$variant => $name,)*
-                }
-            }
-        }
-    };
-}
-
-calls! {
+crate::fmi::calls! {
+    /// Every FMI 3.0 function that takes an instance, in the order of `fmi3Functions.h`.
+    Call {
     SetDebugLogging = "fmi3SetDebugLogging",
     FreeInstance = "fmi3FreeInstance",
     EnterInitializationMode = "fmi3EnterInitializationMode",
@@ -191,12 +172,13 @@ calls! {
     GetOutputDerivatives = "fmi3GetOutputDerivatives",
     DoStep = "fmi3DoStep",
     ActivateModelPartition = "fmi3ActivateModelPartition",
+    }
 }
 
-impl Call3 {
+impl Call {
     /// The interface type of a function that is neither common nor Co-Simulation.
     pub fn interface(self) -> Option<Interface> {
-        use Call3::*;
+        use Call::*;
         match self {
             EnterContinuousTimeMode
             | CompletedIntegratorStep
@@ -215,26 +197,26 @@ impl Call3 {
 
     /// Whether the standard allows this call in `state` (a table lookup).
     #[inline]
-    pub fn allowed_in(self, state: State3) -> bool {
+    pub fn allowed_in(self, state: State) -> bool {
         MASKS[self as usize] & state.bit() != 0
     }
 
     /// The states in which the standard allows this call of a Co-Simulation FMU without
     /// structural parameters (FMI 3.0, sections 2.3 and 4.2).
     pub const fn allowed(self) -> u8 {
-        use Call3::*;
+        use Call::*;
         use mask::*;
         match self {
             SetDebugLogging | FreeInstance | Reset => ANY,
-            EnterInitializationMode => I,
-            ExitInitializationMode => N,
-            EnterEventMode => S,
+            EnterInitializationMode => INSTANTIATED,
+            ExitInitializationMode => INITIALIZATION_MODE,
+            EnterEventMode => STEP_MODE,
             Terminate => INITIALIZED,
             GetFloat32 | GetFloat64 | GetInt8 | GetUInt8 | GetInt16 | GetUInt16 | GetInt32
             | GetUInt32 | GetInt64 | GetUInt64 | GetBoolean | GetString | GetBinary => GET,
             SetFloat32 | SetFloat64 | SetInt8 | SetUInt8 | SetInt16 | SetUInt16 | SetInt32
             | SetUInt32 | SetInt64 | SetUInt64 | SetBoolean | SetString | SetBinary => SET,
-            GetClock | SetClock => E,
+            GetClock | SetClock => EVENT_MODE,
             GetNumberOfVariableDependencies | GetVariableDependencies => ANY,
             GetFmuState
             | SetFmuState
@@ -242,15 +224,21 @@ impl Call3 {
             | SerializedFmuStateSize
             | SerializeFmuState
             | DeserializeFmuState => ANY,
-            GetDirectionalDerivative | GetAdjointDerivative => N | E | S | T,
+            GetDirectionalDerivative | GetAdjointDerivative => {
+                INITIALIZATION_MODE | EVENT_MODE | STEP_MODE | TERMINATED
+            }
             // No structural parameters: neither mode exists.
             EnterConfigurationMode | ExitConfigurationMode => NONE,
-            GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction => N | E,
-            SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => N | E,
-            EvaluateDiscreteStates | UpdateDiscreteStates => E,
-            EnterStepMode => E,
-            GetOutputDerivatives => S | T,
-            DoStep => S,
+            GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction => {
+                INITIALIZATION_MODE | EVENT_MODE
+            }
+            SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => {
+                INITIALIZATION_MODE | EVENT_MODE
+            }
+            EvaluateDiscreteStates | UpdateDiscreteStates => EVENT_MODE,
+            EnterStepMode => EVENT_MODE,
+            GetOutputDerivatives => STEP_MODE | TERMINATED,
+            DoStep => STEP_MODE,
             // Other interface types.
             EnterContinuousTimeMode
             | CompletedIntegratorStep
@@ -267,7 +255,7 @@ impl Call3 {
     }
 
     /// Why this call is refused in `state`, or `None` if it is allowed there.
-    pub fn refusal(self, state: State3) -> Option<String> {
+    pub fn refusal(self, state: State) -> Option<String> {
         if self.allowed_in(state) {
             return None;
         }
@@ -278,7 +266,7 @@ impl Call3 {
             (Some(Interface::ScheduledExecution), _) => {
                 "a Scheduled Execution function; this FMU is Co-Simulation only".into()
             }
-            (None, Call3::EnterConfigurationMode | Call3::ExitConfigurationMode) => {
+            (None, Call::EnterConfigurationMode | Call::ExitConfigurationMode) => {
                 "this FMU has no structural parameters, so it has no Configuration Mode".into()
             }
             _ => format!(
@@ -291,12 +279,12 @@ impl Call3 {
 
 #[cfg(test)]
 mod tests {
-    use super::State3::*;
+    use super::State::*;
     use super::*;
 
     /// The standard's allowed calls for a Co-Simulation FMU (FMI 3.0: section 2.3 for the
     /// common states, 4.2 for Step Mode), written out per function, one letter per state in
-    /// the order of [`State3::ALL`] (i: Instantiated, n: Initialization Mode, e: Event Mode,
+    /// the order of [`State::ALL`] (i: Instantiated, n: Initialization Mode, e: Event Mode,
     /// s: Step Mode, t: Terminated, f: Terminated after an error), '.' where not allowed.
     const TABLE: &[(&str, &str)] = &[
         ("fmi3SetDebugLogging", "inestf"),
@@ -374,11 +362,11 @@ mod tests {
 
     #[test]
     fn the_masks_are_the_standards_table() {
-        let names: Vec<&str> = Call3::ALL.iter().map(|c| c.name()).collect();
+        let names: Vec<&str> = Call::ALL.iter().map(|c| c.name()).collect();
         let rows: Vec<&str> = TABLE.iter().map(|(n, _)| *n).collect();
         assert_eq!(names, rows, "one row per call, in order");
-        for (call, (_, row)) in Call3::ALL.iter().zip(TABLE) {
-            for (state, cell) in State3::ALL.iter().zip(row.chars()) {
+        for (call, (_, row)) in Call::ALL.iter().zip(TABLE) {
+            for (state, cell) in State::ALL.iter().zip(row.chars()) {
                 assert_eq!(
                     call.allowed_in(*state),
                     cell != '.',
@@ -391,7 +379,7 @@ mod tests {
 
     #[test]
     fn the_mask_table_is_indexed_by_the_calls_discriminant() {
-        for (i, c) in Call3::ALL.iter().enumerate() {
+        for (i, c) in Call::ALL.iter().enumerate() {
             assert_eq!(*c as usize, i);
             assert_eq!(MASKS[i], c.allowed());
         }
@@ -399,44 +387,44 @@ mod tests {
 
     #[test]
     fn each_state_has_its_own_bit_and_a_tag_that_reads_back() {
-        for (i, a) in State3::ALL.iter().enumerate() {
-            assert_eq!(State3::from_tag(a.tag()), Some(*a));
-            for b in &State3::ALL[i + 1..] {
+        for (i, a) in State::ALL.iter().enumerate() {
+            assert_eq!(State::from_tag(a.tag()), Some(*a));
+            for b in &State::ALL[i + 1..] {
                 assert_eq!(a.bit() & b.bit(), 0, "{a:?} and {b:?}");
             }
         }
-        assert_eq!(State3::from_tag(6), None);
+        assert_eq!(State::from_tag(6), None);
     }
 
     #[test]
     fn refusals_say_why() {
         assert!(
-            Call3::SetTime
+            Call::SetTime
                 .refusal(StepMode)
                 .unwrap()
                 .contains("Model Exchange")
         );
         assert!(
-            Call3::ActivateModelPartition
+            Call::ActivateModelPartition
                 .refusal(StepMode)
                 .unwrap()
                 .contains("Scheduled Execution")
         );
         assert!(
-            Call3::EnterConfigurationMode
+            Call::EnterConfigurationMode
                 .refusal(Instantiated)
                 .unwrap()
                 .contains("structural parameters")
         );
         assert!(
-            Call3::DoStep
+            Call::DoStep
                 .refusal(Instantiated)
                 .unwrap()
                 .contains("illegal call sequence: not allowed in state Instantiated")
         );
-        assert_eq!(Call3::DoStep.refusal(StepMode), None);
+        assert_eq!(Call::DoStep.refusal(StepMode), None);
         // After an error, what Terminated allows.
-        for c in Call3::ALL {
+        for c in Call::ALL {
             assert_eq!(
                 c.allowed_in(Failed),
                 c.allowed_in(Terminated),

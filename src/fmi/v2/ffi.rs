@@ -1,5 +1,5 @@
 //! The FMI 2.0 Co-Simulation C API: one of the three FFI modules, the only places with `unsafe`
-//! (with [`super::ffi3`] and the guards and FMU-state functions both faces share).
+//! (with [`crate::fmi::v3::ffi`] and the guards and FMU-state functions both faces share).
 //!
 //! Every function checks its pointers, turns them into slices and strings, and hands them to
 //! the safe [`Instance`]. Every entry point runs under `catch_unwind`, so no panic reaches the
@@ -22,16 +22,17 @@ use std::panic::catch_unwind;
 
 use fmi_sys::fmi2::*;
 
-use super::access::ValueType;
-use super::capabilities::{CAPABILITIES, unsupported};
-use super::ffi_shared::{
+use crate::fmi::access::ValueType;
+use crate::fmi::capabilities::{CAPABILITIES, unsupported};
+use crate::fmi::ffi_shared::{
     FaceCall, call_status, deserialize, free_fmu_state, free_instance, get_fmu_state, serialize,
     serialized_size, set_fmu_state, slice, slice_mut, str_arg, with,
 };
-use super::fmi2_machine::{Call, Fmi2, Status};
-use super::instance::Instance;
-use super::logging::{Category, LogSink};
-use super::registry::Registry;
+use crate::fmi::instance::Instance;
+use crate::fmi::logging::{Category, LogSink};
+use crate::fmi::registry::Registry;
+use crate::fmi::status::Status;
+use crate::fmi::v2::machine::{Call, Fmi2};
 
 /// The FMI 2.0 types and function-pointer types (bindgen over the standard's headers).
 pub use fmi_sys::fmi2 as sys;
@@ -156,15 +157,15 @@ macro_rules! export_fmi2 {
         #[allow(unsafe_code)]
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi2Instantiate(
-            instance_name: $crate::fmi::ffi::sys::fmi2String,
-            fmu_type: $crate::fmi::ffi::sys::fmi2Type,
-            fmu_guid: $crate::fmi::ffi::sys::fmi2String,
-            resource_location: $crate::fmi::ffi::sys::fmi2String,
-            functions: *const $crate::fmi::ffi::sys::fmi2CallbackFunctions,
-            visible: $crate::fmi::ffi::sys::fmi2Boolean,
-            logging_on: $crate::fmi::ffi::sys::fmi2Boolean,
-        ) -> $crate::fmi::ffi::sys::fmi2Component {
-            $crate::fmi::ffi::instantiate(
+            instance_name: $crate::fmi::v2::ffi::sys::fmi2String,
+            fmu_type: $crate::fmi::v2::ffi::sys::fmi2Type,
+            fmu_guid: $crate::fmi::v2::ffi::sys::fmi2String,
+            resource_location: $crate::fmi::v2::ffi::sys::fmi2String,
+            functions: *const $crate::fmi::v2::ffi::sys::fmi2CallbackFunctions,
+            visible: $crate::fmi::v2::ffi::sys::fmi2Boolean,
+            logging_on: $crate::fmi::v2::ffi::sys::fmi2Boolean,
+        ) -> $crate::fmi::v2::ffi::sys::fmi2Component {
+            $crate::fmi::v2::ffi::instantiate(
                 &$registry,
                 instance_name,
                 fmu_type,
@@ -177,7 +178,7 @@ macro_rules! export_fmi2 {
         }
 
         // The export has the exact type the standard's header declares (compile-time check).
-        const _: $crate::fmi::ffi::sys::fmi2InstantiateTYPE = Some(fmi2Instantiate);
+        const _: $crate::fmi::v2::ffi::sys::fmi2InstantiateTYPE = Some(fmi2Instantiate);
     };
 }
 

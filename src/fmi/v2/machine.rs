@@ -2,24 +2,14 @@
 //! states it may be called in (the standard's table of allowed calls, as bit masks). An
 //! FMI 3 state machine is a module of its own beside this one.
 
-use super::codec::{StateReader, StateWriter};
-use super::instance::{Face, INSTANCE_MAGIC, Phase};
-use super::snapshot::SNAPSHOT_MAGIC;
-
-/// FMI status codes, as returned across the C ABI (the same five in FMI 2.0 and FMI 3.0).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-    Fatal,
-}
+use crate::fmi::codec::{StateReader, StateWriter};
+use crate::fmi::instance::{Face, INSTANCE_MAGIC, Phase};
+use crate::fmi::snapshot::{self, SNAPSHOT_MAGIC};
 
 /// The states of the FMI 2.0 Co-Simulation state machine (the standard's figure 4.2.4;
 /// "start/end" is the absence of an instance).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MachineState {
+pub enum State {
     Instantiated,
     InitializationMode,
     StepComplete,
@@ -30,7 +20,7 @@ pub enum MachineState {
     Fatal,
 }
 
-impl MachineState {
+impl State {
     /// The state's bit in the masks of [`Call::allowed`].
     pub const fn bit(self) -> u16 {
         1 << (self as u16)
@@ -39,134 +29,69 @@ impl MachineState {
 
 /// Sets of states, as in the standard's table of allowed calls.
 mod mask {
-    use super::MachineState::*;
+    use super::State::*;
 
     pub const INSTANTIATED: u16 = Instantiated.bit();
-    pub const INIT: u16 = InitializationMode.bit();
+    pub const INITIALIZATION_MODE: u16 = InitializationMode.bit();
     pub const STEP_COMPLETE: u16 = StepComplete.bit();
     pub const STEP_FAILED: u16 = StepFailed.bit();
     pub const STEP_CANCELED: u16 = StepCanceled.bit();
     pub const TERMINATED: u16 = Terminated.bit();
     pub const ERROR: u16 = Error.bit();
     /// Every state with an instance but `fatal`.
-    pub const ANY_BUT_FATAL: u16 =
-        INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const GET: u16 = INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const SET: u16 = INSTANTIATED | INIT | STEP_COMPLETE;
+    pub const ANY_BUT_FATAL: u16 = INSTANTIATED
+        | INITIALIZATION_MODE
+        | STEP_COMPLETE
+        | STEP_FAILED
+        | STEP_CANCELED
+        | TERMINATED
+        | ERROR;
+    pub const GET: u16 =
+        INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
+    pub const SET: u16 = INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE;
     pub const STATUS: u16 = STEP_COMPLETE | STEP_FAILED | TERMINATED;
 }
 
-/// Every FMI 2.0 CS function that takes an instance, with the states it may be called in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Call {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFmuState,
-    SetFmuState,
-    FreeFmuState,
-    SerializedFmuStateSize,
-    SerializeFmuState,
-    DeSerializeFmuState,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
+crate::fmi::calls! {
+    /// Every FMI 2.0 CS function that takes an instance, in the order of `fmi2Functions.h`.
+    Call {
+        SetDebugLogging = "fmi2SetDebugLogging",
+        FreeInstance = "fmi2FreeInstance",
+        SetupExperiment = "fmi2SetupExperiment",
+        EnterInitializationMode = "fmi2EnterInitializationMode",
+        ExitInitializationMode = "fmi2ExitInitializationMode",
+        Terminate = "fmi2Terminate",
+        Reset = "fmi2Reset",
+        GetReal = "fmi2GetReal",
+        GetInteger = "fmi2GetInteger",
+        GetBoolean = "fmi2GetBoolean",
+        GetString = "fmi2GetString",
+        SetReal = "fmi2SetReal",
+        SetInteger = "fmi2SetInteger",
+        SetBoolean = "fmi2SetBoolean",
+        SetString = "fmi2SetString",
+        GetFmuState = "fmi2GetFMUstate",
+        SetFmuState = "fmi2SetFMUstate",
+        FreeFmuState = "fmi2FreeFMUstate",
+        SerializedFmuStateSize = "fmi2SerializedFMUstateSize",
+        SerializeFmuState = "fmi2SerializeFMUstate",
+        DeSerializeFmuState = "fmi2DeSerializeFMUstate",
+        GetDirectionalDerivative = "fmi2GetDirectionalDerivative",
+        SetRealInputDerivatives = "fmi2SetRealInputDerivatives",
+        GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives",
+        DoStep = "fmi2DoStep",
+        CancelStep = "fmi2CancelStep",
+        GetStatus = "fmi2GetStatus",
+        GetRealStatus = "fmi2GetRealStatus",
+        GetIntegerStatus = "fmi2GetIntegerStatus",
+        GetBooleanStatus = "fmi2GetBooleanStatus",
+        GetStringStatus = "fmi2GetStringStatus",
+    }
 }
 
 impl Call {
-    /// Every call that takes an instance.
-    pub const ALL: [Call; 31] = [
-        Call::SetDebugLogging,
-        Call::FreeInstance,
-        Call::SetupExperiment,
-        Call::EnterInitializationMode,
-        Call::ExitInitializationMode,
-        Call::Terminate,
-        Call::Reset,
-        Call::GetReal,
-        Call::GetInteger,
-        Call::GetBoolean,
-        Call::GetString,
-        Call::SetReal,
-        Call::SetInteger,
-        Call::SetBoolean,
-        Call::SetString,
-        Call::GetFmuState,
-        Call::SetFmuState,
-        Call::FreeFmuState,
-        Call::SerializedFmuStateSize,
-        Call::SerializeFmuState,
-        Call::DeSerializeFmuState,
-        Call::GetDirectionalDerivative,
-        Call::SetRealInputDerivatives,
-        Call::GetRealOutputDerivatives,
-        Call::DoStep,
-        Call::CancelStep,
-        Call::GetStatus,
-        Call::GetRealStatus,
-        Call::GetIntegerStatus,
-        Call::GetBooleanStatus,
-        Call::GetStringStatus,
-    ];
-
-    /// The C name, for log messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            Call::SetDebugLogging => "fmi2SetDebugLogging",
-            Call::FreeInstance => "fmi2FreeInstance",
-            Call::SetupExperiment => "fmi2SetupExperiment",
-            Call::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Call::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Call::Terminate => "fmi2Terminate",
-            Call::Reset => "fmi2Reset",
-            Call::GetReal => "fmi2GetReal",
-            Call::GetInteger => "fmi2GetInteger",
-            Call::GetBoolean => "fmi2GetBoolean",
-            Call::GetString => "fmi2GetString",
-            Call::SetReal => "fmi2SetReal",
-            Call::SetInteger => "fmi2SetInteger",
-            Call::SetBoolean => "fmi2SetBoolean",
-            Call::SetString => "fmi2SetString",
-            Call::GetFmuState => "fmi2GetFMUstate",
-            Call::SetFmuState => "fmi2SetFMUstate",
-            Call::FreeFmuState => "fmi2FreeFMUstate",
-            Call::SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
-            Call::SerializeFmuState => "fmi2SerializeFMUstate",
-            Call::DeSerializeFmuState => "fmi2DeSerializeFMUstate",
-            Call::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Call::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Call::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Call::DoStep => "fmi2DoStep",
-            Call::CancelStep => "fmi2CancelStep",
-            Call::GetStatus => "fmi2GetStatus",
-            Call::GetRealStatus => "fmi2GetRealStatus",
-            Call::GetIntegerStatus => "fmi2GetIntegerStatus",
-            Call::GetBooleanStatus => "fmi2GetBooleanStatus",
-            Call::GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
-
     /// Whether the standard allows this call in `state`.
-    pub fn allowed_in(self, state: MachineState) -> bool {
+    pub fn allowed_in(self, state: State) -> bool {
         self.allowed() & state.bit() != 0
     }
 
@@ -177,7 +102,7 @@ impl Call {
             Call::SetDebugLogging => ANY_BUT_FATAL,
             Call::FreeInstance | Call::Reset => ANY_BUT_FATAL,
             Call::SetupExperiment | Call::EnterInitializationMode => INSTANTIATED,
-            Call::ExitInitializationMode => INIT,
+            Call::ExitInitializationMode => INITIALIZATION_MODE,
             Call::Terminate => STEP_COMPLETE | STEP_FAILED,
             Call::GetReal | Call::GetInteger | Call::GetBoolean | Call::GetString => GET,
             Call::SetReal => SET,
@@ -211,50 +136,47 @@ impl Call {
 pub struct Fmi2;
 
 impl Face for Fmi2 {
-    type State = MachineState;
+    type State = State;
     type Call = Call;
     type Data = ();
     type Saved = ();
     const INSTANCE_MAGIC: u64 = INSTANCE_MAGIC;
     const SNAPSHOT_MAGIC: u64 = SNAPSHOT_MAGIC;
-    const INITIAL: MachineState = MachineState::Instantiated;
-    const FAILED: MachineState = MachineState::Error;
+    const INITIAL: State = State::Instantiated;
+    const FAILED: State = State::Error;
 
     fn call_name(call: Call) -> &'static str {
         call.name()
     }
 
-    fn allowed(call: Call, state: MachineState) -> bool {
+    fn allowed(call: Call, state: State) -> bool {
         call.allowed_in(state)
     }
 
-    fn refusal(_: Call, state: MachineState) -> String {
+    fn refusal(_: Call, state: State) -> String {
         format!("illegal call sequence: not allowed in state {state:?}")
     }
 
-    fn phase(state: MachineState) -> Phase {
+    fn phase(state: State) -> Phase {
         match state {
-            MachineState::Instantiated => Phase::Instantiated,
-            MachineState::InitializationMode => Phase::Initialization,
-            MachineState::StepComplete => Phase::Simulation,
-            MachineState::Terminated => Phase::Terminated,
-            MachineState::StepFailed
-            | MachineState::StepCanceled
-            | MachineState::Error
-            | MachineState::Fatal => Phase::Failed,
+            State::Instantiated => Phase::Instantiated,
+            State::InitializationMode => Phase::Initialization,
+            State::StepComplete => Phase::Simulation,
+            State::Terminated => Phase::Terminated,
+            State::StepFailed | State::StepCanceled | State::Error | State::Fatal => Phase::Failed,
         }
     }
 
     fn reset(_: &mut ()) {}
 
-    fn save(_: &(), _: MachineState) {}
+    fn save(_: &(), _: State) {}
 
     /// An FMI 2 state restores the model and the time; the instance stays in its state.
-    fn restore(_: &mut (), _: &(), current: MachineState) -> MachineState {
+    fn restore(_: &mut (), _: &(), current: State) -> State {
         current
     }
 
-    const OWNER_TAG: &'static str = "";
+    const OWNER_TAG: &'static str = snapshot::FMI2_TAG;
 
     fn write_saved(_: &(), _: &mut StateWriter) {}
 
@@ -265,10 +187,10 @@ impl Face for Fmi2 {
 
 #[cfg(test)]
 mod tests {
-    use super::MachineState::*;
+    use super::State::*;
     use super::*;
 
-    const STATES: [MachineState; 8] = [
+    const STATES: [State; 8] = [
         Instantiated,
         InitializationMode,
         StepComplete,

@@ -12,7 +12,7 @@
 //! - the sample clock, if the model declares a sample period ([`Sampling::Period`]), is at
 //!   `n + 1`, named [`CLOCK_NAME`].
 
-use super::model::{Causality, Sampling, ScalarVariable, Shape, VarDecl, VarType};
+use crate::fmi::model::{Causality, Sampling, ScalarVariable, Shape, VarDecl, VarType};
 
 /// The name of the sample clock of a model that declares a sample period.
 pub const CLOCK_NAME: &str = "sample_clock";

@@ -1,9 +1,9 @@
 //! The FMI 3.0 Co-Simulation face on the safe side of the C ABI: the calls FMI 3 adds or
-//! changes, over the instance shared with FMI 2 ([`super::instance`]), under the state machine
-//! of [`super::fmi3_machine`]. The C ABI is in [`super::ffi3`].
+//! changes, over the instance shared with FMI 2 ([`crate::fmi::instance`]), under the state machine
+//! of [`crate::fmi::v3::machine`]. The C ABI is in [`crate::fmi::v3::ffi`].
 //!
 //! What differs from FMI 2:
-//! - variables are addressed as in [`super::fmi3_variables`]: an array is one variable, its
+//! - variables are addressed as in [`crate::fmi::v3::variables`]: an array is one variable, its
 //!   values passed together, and every get/set checks `nValues`;
 //! - types: Float64 (Real), Int32 (Integer), Int64 (enumerations) and Boolean;
 //! - the life cycle: `fmi3EnterInitializationMode` takes the experiment's times, and with
@@ -14,7 +14,7 @@
 //!
 //! # The sample clock
 //!
-//! A model that declares its sample period `Ts` ([`Sampling::Period`](super::model::Sampling))
+//! A model that declares its sample period `Ts` ([`Sampling::Period`](crate::fmi::model::Sampling))
 //! has a periodic input clock of constant interval: `Ts`'s start value, ticking at
 //! `t_k = startTime + k Ts`. Under an importer that passes `eventModeUsed = fmi3True`, the
 //! samples are taken at the clock's activations and only there: at each `t_k` the importer
@@ -29,14 +29,20 @@
 //! sample in `[t, t + h)` (its contract), so the step takes the one at the tick and holds it,
 //! with exactly the arithmetic of the FMI 2 path.
 
-use super::access::{check_element, check_settable_now};
-use super::codec::{StateReader, StateWriter};
-use super::fmi3_machine::{Call3, State3};
-use super::fmi3_variables::{CLOCK_NAME, Clock3, Layout3, Named, Variable3, code, type_name3};
-use super::host::ModelHost;
-use super::instance::{Face, Instance, Outcome, Phase};
-use super::logging::LogSink;
-use super::model::VarType;
+pub mod ffi;
+pub mod machine;
+pub mod variables;
+pub mod xml;
+
+use crate::fmi::access::{check_element, check_settable_now};
+use crate::fmi::codec::{StateReader, StateWriter};
+use crate::fmi::host::ModelHost;
+use crate::fmi::instance::{Face, Instance, Outcome, Phase};
+use crate::fmi::logging::LogSink;
+use crate::fmi::model::VarType;
+use crate::fmi::snapshot;
+use crate::fmi::v3::machine::{Call, State};
+use crate::fmi::v3::variables::{CLOCK_NAME, Clock3, Layout3, Named, Variable3, code, type_name3};
 
 /// The FMI 3.0 face.
 pub struct Fmi3;
@@ -79,40 +85,40 @@ impl Fmi3Data {
 /// What a saved FMU state keeps of the face.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Saved3 {
-    pub state: State3,
+    pub state: State,
     pub active: bool,
     pub next_tick: u64,
 }
 
 impl Face for Fmi3 {
-    type State = State3;
-    type Call = Call3;
+    type State = State;
+    type Call = Call;
     type Data = Fmi3Data;
     type Saved = Saved3;
     const INSTANCE_MAGIC: u64 = INSTANCE3_MAGIC;
     const SNAPSHOT_MAGIC: u64 = SNAPSHOT3_MAGIC;
-    const INITIAL: State3 = State3::Instantiated;
-    const FAILED: State3 = State3::Failed;
+    const INITIAL: State = State::Instantiated;
+    const FAILED: State = State::Failed;
 
-    fn call_name(call: Call3) -> &'static str {
+    fn call_name(call: Call) -> &'static str {
         call.name()
     }
 
-    fn allowed(call: Call3, state: State3) -> bool {
+    fn allowed(call: Call, state: State) -> bool {
         call.allowed_in(state)
     }
 
-    fn refusal(call: Call3, state: State3) -> String {
+    fn refusal(call: Call, state: State) -> String {
         call.refusal(state).unwrap_or_default()
     }
 
-    fn phase(state: State3) -> Phase {
+    fn phase(state: State) -> Phase {
         match state {
-            State3::Instantiated => Phase::Instantiated,
-            State3::InitializationMode => Phase::Initialization,
-            State3::EventMode | State3::StepMode => Phase::Simulation,
-            State3::Terminated => Phase::Terminated,
-            State3::Failed => Phase::Failed,
+            State::Instantiated => Phase::Instantiated,
+            State::InitializationMode => Phase::Initialization,
+            State::EventMode | State::StepMode => Phase::Simulation,
+            State::Terminated => Phase::Terminated,
+            State::Failed => Phase::Failed,
         }
     }
 
@@ -123,7 +129,7 @@ impl Face for Fmi3 {
         }
     }
 
-    fn save(data: &Fmi3Data, state: State3) -> Saved3 {
+    fn save(data: &Fmi3Data, state: State) -> Saved3 {
         let (active, next_tick) = data.clock.map_or((false, 0), |c| (c.active, c.next_tick));
         Saved3 {
             state,
@@ -133,7 +139,7 @@ impl Face for Fmi3 {
     }
 
     fn admits(data: &Fmi3Data, saved: &Saved3) -> Outcome {
-        if saved.state == State3::EventMode && !data.event_mode_used {
+        if saved.state == State::EventMode && !data.event_mode_used {
             return Err(
                 "the FMU state was saved in Event Mode, which this instance does not use \
                  (eventModeUsed = fmi3False)"
@@ -146,7 +152,7 @@ impl Face for Fmi3 {
         Ok(())
     }
 
-    fn restore(data: &mut Fmi3Data, saved: &Saved3, _: State3) -> State3 {
+    fn restore(data: &mut Fmi3Data, saved: &Saved3, _: State) -> State {
         if let Some(c) = &mut data.clock {
             c.active = saved.active;
             c.next_tick = saved.next_tick;
@@ -154,7 +160,7 @@ impl Face for Fmi3 {
         saved.state
     }
 
-    const OWNER_TAG: &'static str = " (FMI 3)";
+    const OWNER_TAG: &'static str = snapshot::FMI3_TAG;
 
     fn write_saved(saved: &Saved3, w: &mut StateWriter) {
         w.u32(saved.state.tag());
@@ -164,7 +170,7 @@ impl Face for Fmi3 {
 
     fn read_saved(r: &mut StateReader) -> Outcome<Saved3> {
         let tag = r.u32()?;
-        let state = State3::from_tag(tag)
+        let state = State::from_tag(tag)
             .ok_or_else(|| format!("serialized state holds an unknown FMI 3 state {tag}"))?;
         Ok(Saved3 {
             state,
@@ -312,7 +318,7 @@ impl Instance<Fmi3> {
         stop_time: Option<f64>,
     ) -> Outcome {
         self.setup_experiment(tolerance, start_time, stop_time)?;
-        self.enter_initialization(State3::InitializationMode);
+        self.enter_initialization(State::InitializationMode);
         Ok(())
     }
 
@@ -333,8 +339,8 @@ impl Instance<Fmi3> {
             }
         }
         let to = match self.face.event_mode_used {
-            true => State3::EventMode,
-            false => State3::StepMode,
+            true => State::EventMode,
+            false => State::StepMode,
         };
         self.exit_initialization(to)
     }
@@ -347,7 +353,7 @@ impl Instance<Fmi3> {
                     .into(),
             );
         }
-        self.state = State3::EventMode;
+        self.state = State::EventMode;
         Ok(())
     }
 
@@ -358,12 +364,12 @@ impl Instance<Fmi3> {
                  takes its sample"
             ));
         }
-        self.state = State3::StepMode;
+        self.state = State::StepMode;
         Ok(())
     }
 
     pub fn terminate3(&mut self) -> Outcome {
-        self.terminate_into(State3::Terminated)
+        self.terminate_into(State::Terminated)
     }
 
     // ----- the sample clock -------------------------------------------------------------
@@ -534,8 +540,8 @@ impl Instance<Fmi3> {
     fn clocked_out_of_reach(&self) -> bool {
         self.face.clocked()
             && match self.state {
-                State3::StepMode => true,
-                State3::EventMode => !self.face.clock.is_some_and(|c| c.active),
+                State::StepMode => true,
+                State::EventMode => !self.face.clock.is_some_and(|c| c.active),
                 _ => false,
             }
     }
@@ -611,7 +617,7 @@ impl Instance<Fmi3> {
         }
         let active = self.face.clock.is_some_and(|c| c.active);
         match (self.state, active) {
-            (State3::StepMode, _) | (State3::EventMode, false) => Err(format!(
+            (State::StepMode, _) | (State::EventMode, false) => Err(format!(
                 "{} is clocked by {CLOCK_NAME}: under eventModeUsed it is accessed in Event \
                  Mode while the clock is active (or in Initialization Mode)",
                 v.name()
@@ -728,10 +734,10 @@ mod tests {
     use std::rc::Rc;
 
     use super::*;
-    use crate::fmi::fmi2_machine::Status;
     use crate::fmi::host::Host;
     use crate::fmi::logging::Category;
     use crate::fmi::model::{Diagnostics, FmuModel, ModelResult, VarDecl};
+    use crate::fmi::status::Status;
     use crate::fmi::values::Values;
 
     crate::declare_variables! {
@@ -822,7 +828,7 @@ mod tests {
 
     fn run<T>(
         i: &mut Instance<Fmi3>,
-        c: Call3,
+        c: Call,
         f: impl FnOnce(&mut Instance<Fmi3>) -> Outcome<T>,
     ) -> T {
         i.run(c, f)
@@ -831,14 +837,14 @@ mod tests {
 
     fn y(i: &mut Instance<Fmi3>) -> [f64; 2] {
         let mut y = [0.0; 2];
-        run(i, Call3::GetFloat64, |i| {
+        run(i, Call::GetFloat64, |i| {
             i.get3(&[2], 2, Type3::Float64, |k, x| y[k] = x)
         });
         y
     }
 
     fn set_u(i: &mut Instance<Fmi3>, u: [f64; 2]) {
-        run(i, Call3::SetFloat64, |i| {
+        run(i, Call::SetFloat64, |i| {
             i.set3(&[0], 2, Type3::Float64, |k| u[k])
         });
     }
@@ -846,17 +852,17 @@ mod tests {
     #[test]
     fn arrays_are_read_and_written_whole_and_n_values_is_checked() {
         let (mut i, log) = instance(false);
-        run(&mut i, Call3::EnterInitializationMode, |i| {
+        run(&mut i, Call::EnterInitializationMode, |i| {
             i.enter_initialization_mode3(None, 0.0, None)
         });
         set_u(&mut i, [1.0, 2.0]);
-        run(&mut i, Call3::ExitInitializationMode, |i| {
+        run(&mut i, Call::ExitInitializationMode, |i| {
             i.exit_initialization_mode3()
         });
-        assert_eq!(i.state(), State3::StepMode);
+        assert_eq!(i.state(), State::StepMode);
         assert_eq!(y(&mut i), [1.0, 2.0]);
         let mut t = f64::NAN;
-        run(&mut i, Call3::GetFloat64, |i| {
+        run(&mut i, Call::GetFloat64, |i| {
             i.get3(&[6], 1, Type3::Float64, |_, x| t = x)
         });
         assert_eq!(t, 0.0, "time");
@@ -868,25 +874,16 @@ mod tests {
         ] {
             let (mut i, log) = instance(false);
             assert!(
-                i.run(Call3::SetFloat64, |i| i.set3(
-                    vrs,
-                    n,
-                    Type3::Float64,
-                    |_| 1.0
-                ))
-                .is_err()
+                i.run(Call::SetFloat64, |i| i
+                    .set3(vrs, n, Type3::Float64, |_| 1.0))
+                    .is_err()
             );
             assert!(log.0.borrow().last().unwrap().contains(needle), "{needle}");
-            assert_eq!(i.state(), State3::Failed);
+            assert_eq!(i.state(), State::Failed);
         }
         assert!(
-            i.run(Call3::GetInt64, |i| i.get3(
-                &[0],
-                2,
-                Type3::Int64,
-                |_, _| ()
-            ))
-            .is_err()
+            i.run(Call::GetInt64, |i| i.get3(&[0], 2, Type3::Int64, |_, _| ()))
+                .is_err()
         );
         assert!(
             log.0
@@ -900,21 +897,21 @@ mod tests {
     #[test]
     fn without_event_mode_the_model_samples_by_itself() {
         let (mut i, _) = instance(false);
-        run(&mut i, Call3::EnterInitializationMode, |i| {
+        run(&mut i, Call::EnterInitializationMode, |i| {
             i.enter_initialization_mode3(None, 0.0, None)
         });
-        run(&mut i, Call3::ExitInitializationMode, |i| {
+        run(&mut i, Call::ExitInitializationMode, |i| {
             i.exit_initialization_mode3()
         });
         set_u(&mut i, [1.0, 1.0]);
-        run(&mut i, Call3::DoStep, |i| i.do_step3(0.0, 1.0));
+        run(&mut i, Call::DoStep, |i| i.do_step3(0.0, 1.0));
         let mut n = 0.0;
-        run(&mut i, Call3::GetFloat64, |i| {
+        run(&mut i, Call::GetFloat64, |i| {
             i.get3(&[4], 1, Type3::Float64, |_, x| n = x)
         });
         assert_eq!(n, 2.0, "the samples at 0 and 0.5");
         assert!(
-            i.run(Call3::EnterEventMode, |i| i.enter_event_mode())
+            i.run(Call::EnterEventMode, |i| i.enter_event_mode())
                 .is_err()
         );
     }
@@ -922,39 +919,39 @@ mod tests {
     #[test]
     fn under_event_mode_samples_are_taken_at_the_clock_ticks_only() {
         let (mut i, log) = instance(true);
-        run(&mut i, Call3::EnterInitializationMode, |i| {
+        run(&mut i, Call::EnterInitializationMode, |i| {
             i.enter_initialization_mode3(None, 0.0, None)
         });
-        run(&mut i, Call3::ExitInitializationMode, |i| {
+        run(&mut i, Call::ExitInitializationMode, |i| {
             i.exit_initialization_mode3()
         });
-        assert_eq!(i.state(), State3::EventMode);
+        assert_eq!(i.state(), State::EventMode);
         // The tick at t = 0.
-        run(&mut i, Call3::SetClock, |i| i.set_clock(&[7], |_| true));
+        run(&mut i, Call::SetClock, |i| i.set_clock(&[7], |_| true));
         set_u(&mut i, [3.0, 4.0]);
         assert_eq!(
             y(&mut i),
             [3.0, 4.0],
             "clocked outputs for the inputs just set"
         );
-        run(&mut i, Call3::UpdateDiscreteStates, |i| {
+        run(&mut i, Call::UpdateDiscreteStates, |i| {
             i.update_discrete_states()
         });
-        run(&mut i, Call3::EnterStepMode, |i| i.enter_step_mode());
+        run(&mut i, Call::EnterStepMode, |i| i.enter_step_mode());
         set_u(&mut i, [5.0, 6.0]);
-        run(&mut i, Call3::DoStep, |i| i.do_step3(0.0, 0.25));
-        run(&mut i, Call3::DoStep, |i| i.do_step3(0.25, 0.25));
+        run(&mut i, Call::DoStep, |i| i.do_step3(0.0, 0.25));
+        run(&mut i, Call::DoStep, |i| i.do_step3(0.25, 0.25));
         // Stepping past the tick at 0.5 without taking it is refused.
         let j = i.get_fmu_state(None).unwrap().unwrap();
-        assert!(i.run(Call3::DoStep, |i| i.do_step3(0.5, 0.5)).is_err());
+        assert!(i.run(Call::DoStep, |i| i.do_step3(0.5, 0.5)).is_err());
         assert!(log.0.borrow().last().unwrap().contains("is due now"));
         // A saved state restores the state machine too, after an error.
-        assert_eq!(i.state(), State3::Failed);
-        run(&mut i, Call3::SetFmuState, |i| i.set_fmu_state(&j));
-        assert_eq!(i.state(), State3::StepMode);
+        assert_eq!(i.state(), State::Failed);
+        run(&mut i, Call::SetFmuState, |i| i.set_fmu_state(&j));
+        assert_eq!(i.state(), State::StepMode);
         // Clocked outputs are read in Event Mode with the clock active.
         assert!(
-            i.run(Call3::GetFloat64, |i| i.get3(
+            i.run(Call::GetFloat64, |i| i.get3(
                 &[2],
                 2,
                 Type3::Float64,
@@ -969,21 +966,21 @@ mod tests {
                 .unwrap()
                 .contains("clocked by sample_clock")
         );
-        run(&mut i, Call3::SetFmuState, |i| i.set_fmu_state(&j));
-        run(&mut i, Call3::EnterEventMode, |i| i.enter_event_mode());
-        run(&mut i, Call3::SetClock, |i| i.set_clock(&[7], |_| true));
+        run(&mut i, Call::SetFmuState, |i| i.set_fmu_state(&j));
+        run(&mut i, Call::EnterEventMode, |i| i.enter_event_mode());
+        run(&mut i, Call::SetClock, |i| i.set_clock(&[7], |_| true));
         assert_eq!(y(&mut i), [5.0, 6.0]);
-        run(&mut i, Call3::UpdateDiscreteStates, |i| {
+        run(&mut i, Call::UpdateDiscreteStates, |i| {
             i.update_discrete_states()
         });
         let mut n = 0.0;
-        run(&mut i, Call3::GetFloat64, |i| {
+        run(&mut i, Call::GetFloat64, |i| {
             i.get3(&[4], 1, Type3::Float64, |_, x| n = x)
         });
         assert_eq!(n, 2.0);
         // A second activation at the same instant is not the next tick.
         assert!(
-            i.run(Call3::SetClock, |i| i.set_clock(&[7], |_| true))
+            i.run(Call::SetClock, |i| i.set_clock(&[7], |_| true))
                 .is_err()
         );
         assert!(
@@ -1003,28 +1000,27 @@ mod tests {
     #[test]
     fn the_interval_is_constant_and_the_period_must_keep_its_start() {
         let (mut i, _) = instance(true);
-        run(&mut i, Call3::EnterInitializationMode, |i| {
+        run(&mut i, Call::EnterInitializationMode, |i| {
             i.enter_initialization_mode3(None, 0.0, None)
         });
         let mut x = 0.0;
-        run(&mut i, Call3::GetIntervalDecimal, |i| {
+        run(&mut i, Call::GetIntervalDecimal, |i| {
             i.interval(&[7], |_, v| x = v)
         });
         assert_eq!(x, 0.5);
         assert!(
-            i.run(Call3::SetIntervalDecimal, |i| i
-                .set_timing(&[7], "interval"))
+            i.run(Call::SetIntervalDecimal, |i| i.set_timing(&[7], "interval"))
                 .is_err()
         );
         let (mut i, log2) = instance(true);
-        run(&mut i, Call3::EnterInitializationMode, |i| {
+        run(&mut i, Call::EnterInitializationMode, |i| {
             i.enter_initialization_mode3(None, 0.0, None)
         });
-        run(&mut i, Call3::SetFloat64, |i| {
+        run(&mut i, Call::SetFloat64, |i| {
             i.set3(&[5], 1, Type3::Float64, |_| 0.25)
         });
         assert!(
-            i.run(Call3::ExitInitializationMode, |i| i
+            i.run(Call::ExitInitializationMode, |i| i
                 .exit_initialization_mode3())
                 .is_err()
         );

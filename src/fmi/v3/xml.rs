@@ -1,14 +1,16 @@
 //! The FMI 3.0 `modelDescription.xml`, `terminalsAndIcons/terminalsAndIcons.xml` and
-//! documentation page, generated from the same declarations as FMI 2's (see [`super::xml`]),
-//! with the variables as [`super::fmi3_variables`] maps them.
+//! documentation page, generated from the same declarations as FMI 2's (see [`crate::fmi::v2::xml`]),
+//! with the variables as [`crate::fmi::v3::variables`] maps them.
 
 use std::fmt::Write;
 
-use super::capabilities::CAPABILITIES3;
-use super::fmi3_variables::{CLOCK_NAME, Layout3, Variable3, description3, starts3, type_name3};
-use super::model::{Bus, Causality, ScalarVariable, VarType, Variability};
-use super::registry::ModelInfo;
-use super::xml::{
+use crate::fmi::capabilities::CAPABILITIES3;
+use crate::fmi::model::{Bus, Causality, ScalarVariable, VarType, Variability};
+use crate::fmi::registry::ModelInfo;
+use crate::fmi::v3::variables::{
+    CLOCK_NAME, Layout3, Variable3, description3, starts3, type_name3,
+};
+use crate::fmi::xml::{
     GENERATION_TOOL, UNITS, causality, documentation_page, enum_items, esc,
     log_categories_and_default_experiment, num, used_units,
 };
@@ -61,7 +63,7 @@ fn variable_element(
     if let (true, Some(c)) = (v.clocked, clock_vr) {
         write!(a, " clocks=\"{c}\"").unwrap();
     }
-    // The unit comes with a declared type named after it (see `model_description3`).
+    // The unit comes with a declared type named after it (see `model_description`).
     match (d.ty, d.unit) {
         (VarType::Enumeration(e), _) => write!(a, " declaredType=\"{}\"", esc(e.name)).unwrap(),
         (_, Some(u)) => write!(a, " declaredType=\"{}\"", esc(u)).unwrap(),
@@ -93,7 +95,7 @@ fn variable_element(
 
 /// The complete FMI 3.0 `modelDescription.xml` of a model (start values with the model's
 /// overrides; the `instantiationToken` is the model's GUID, the same as FMI 2's).
-pub fn model_description3(m: &ModelInfo) -> Result<String, String> {
+pub fn model_description(m: &ModelInfo) -> Result<String, String> {
     let layout = Layout3::new(m.declarations)?;
     let vars = m.variables();
     let guid = m.guid();
@@ -284,7 +286,7 @@ pub fn terminals_and_icons(m: &ModelInfo) -> String {
 
 /// `documentation/index.html` of the FMI 3.0 FMU: the FMI 2 page with the FMI 3 facts (the
 /// variables table names the values as FMI 2 does; FMI 3 addresses an array whole).
-pub fn documentation_html3(m: &ModelInfo) -> String {
+pub fn documentation_html(m: &ModelInfo) -> String {
     documentation_page(
         m,
         &format!(
@@ -341,7 +343,7 @@ mod tests {
 
     #[test]
     fn arrays_are_one_variable_with_a_dimension_and_their_starts() {
-        let x = model_description3(&info(vec![(7, 3.5), (8, 2e-3)])).unwrap();
+        let x = model_description(&info(vec![(7, 3.5), (8, 2e-3)])).unwrap();
         assert!(x.contains(r#"<Float64 name="q" valueReference="0" description="Angle of joint i" causality="input" variability="continuous" declaredType="rad" start="0.0 0.0">"#), "{x}");
         assert!(x.contains(r#"<Dimension start="2"/>"#));
         assert!(x.contains(r#"name="gains" valueReference="6""#));
