@@ -7,7 +7,7 @@
 use std::hint::black_box;
 
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
-use astsmc_fmu::plant::rng::Xoshiro256;
+use astsmc_fmu::rng::Xoshiro256;
 use astsmc_fmu::robots::Builtin;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::SVector;

@@ -1,7 +1,7 @@
 //! astsmc-fmu: adaptive super-twisting sliding-mode control for robot manipulators, as FMI 2.0
 //! and FMI 3.0 Co-Simulation FMUs.
 //!
-//! Layers, from the bottom: [`math`], [`dynamics`] (manipulator models, rigid-body
+//! Layers, from the bottom: [`math`] and [`rng`], [`dynamics`] (manipulator models, rigid-body
 //! algorithms), [`robots`] (robot descriptions from URDF or DH tables), [`plant`] (the
 //! simulated arm), [`control`] (the control laws) and [`trajectory`] (reference profiles) are
 //! pure Rust and know nothing of FMI; [`fmi`] is the export layer, which knows nothing of
@@ -9,8 +9,8 @@
 //! [`closed_loop`] couples the pure-Rust parts without FMI, as the reference for the
 //! co-simulation.
 
-// `unsafe` is confined to the C APIs (`fmi::ffi`, `fmi::ffi3`, which allow it), and every block there says
-// why it is sound.
+// `unsafe` is confined to the C APIs (`fmi::v2::ffi`, `fmi::v3::ffi` and what both share,
+// which allow it), and every block there says why it is sound.
 #![deny(unsafe_code)]
 #![deny(clippy::undocumented_unsafe_blocks)]
 
@@ -22,6 +22,7 @@ pub mod fmi;
 pub mod math;
 pub mod models;
 pub mod plant;
+pub mod rng;
 pub mod robots;
 pub mod trajectory;
 

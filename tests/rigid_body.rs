@@ -4,7 +4,7 @@
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
 use astsmc_fmu::dynamics::{Manipulator, TwoLinkArm, TwoLinkForm, TwoLinkParams};
 use astsmc_fmu::plant::integrate::{Work, rk4};
-use astsmc_fmu::plant::rng::Xoshiro256;
+use astsmc_fmu::rng::Xoshiro256;
 use astsmc_fmu::robots::{Builtin, RobotDescription, from_urdf_str, to_urdf_string};
 use nalgebra::{SMatrix, SVector};
 

@@ -198,7 +198,7 @@ pub fn solve_spd2(m: &Matrix2<f64>, b: &Vector2<f64>) -> Option<Vector2<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::rng::Xoshiro256;
+    use crate::rng::Xoshiro256;
 
     fn arms() -> [TwoLinkArm; 2] {
         [

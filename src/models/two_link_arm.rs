@@ -8,11 +8,11 @@ use crate::dynamics::{TwoLinkForm, TwoLinkParams};
 use crate::fmi::codec::{StateReader, StateWriter};
 use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
 use crate::fmi::values::Values;
-use crate::plant::rng::Xoshiro256;
 use crate::plant::{
     DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, IntegratorKind, Plant,
     PlantParams, PlantState, RK4_DEFAULT_MAX_STEP,
 };
+use crate::rng::Xoshiro256;
 
 use super::enumerations::{FmiEnum, enum_type, selected};
 use super::{JOINT_STATES, TORQUES};

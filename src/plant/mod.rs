@@ -11,7 +11,6 @@
 //! [`stepping`] (integrators, step errors, the noise draw).
 
 pub mod integrate;
-pub mod rng;
 pub mod robot;
 pub mod stepping;
 
@@ -19,7 +18,7 @@ use nalgebra::{Vector2, Vector4};
 
 use crate::dynamics::two_link::solve_spd2;
 use crate::dynamics::{Manipulator, TwoLinkArm, TwoLinkForm, TwoLinkParams};
-use rng::Xoshiro256;
+use crate::rng::Xoshiro256;
 pub use stepping::{
     DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAULT_MAX_STEP, StepError,
     StepFailure, StepWork,

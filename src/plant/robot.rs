@@ -18,12 +18,12 @@
 
 use nalgebra::{SVector, Vector3};
 
-use super::rng::Xoshiro256;
 use super::stepping::{
     Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
     draw_noise, integrate_step,
 };
 use crate::dynamics::rigid_body::{Chain, Inertia, Workspace};
+use crate::rng::Xoshiro256;
 use crate::robots::RobotDescription;
 
 /// Angular frequency of the disturbance's ripple term, rad/s (100 Hz, as in Section 5.2).

@@ -8,7 +8,7 @@ use std::fmt;
 use nalgebra::SVector;
 
 use super::integrate::{self, Dopri54Settings, FailureKind, Work};
-use super::rng::Xoshiro256;
+use crate::rng::Xoshiro256;
 
 /// Default largest RK4 step, s: 100 steps per period of the 100 Hz disturbance term.
 pub const RK4_DEFAULT_MAX_STEP: f64 = 1e-4;

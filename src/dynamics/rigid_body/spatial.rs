@@ -443,7 +443,7 @@ pub fn rotation_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::rng::Xoshiro256;
+    use crate::rng::Xoshiro256;
 
     fn v3(r: &mut Xoshiro256) -> Vector3<f64> {
         Vector3::new(

@@ -1,4 +1,5 @@
-//! The plant's own small seeded generator: xoshiro256** seeded through splitmix64.
+//! A small seeded generator: xoshiro256** seeded through splitmix64. The plant draws its
+//! noise from it, and the tests of every layer their random cases.
 //!
 //! Written here (not taken from a crate) so that its state is four plain `u64`s that the FMU
 //! state can serialize, and so that its output can never change under a dependency update:
