@@ -55,15 +55,22 @@ pub(super) fn check_settable(
     kind: ValueType,
     phase: SetPhase,
 ) -> Outcome {
-    if !kind.matches(d.decl.ty) {
-        return Err(format!(
+    check_type(vr, d, kind)?;
+    check_value(vr, d, x, phase)
+}
+
+/// Whether variable `vr` is of `kind` (the get or set call's type), and why not.
+pub(super) fn check_type(vr: u32, d: &Element, kind: ValueType) -> Outcome {
+    if kind.matches(d.decl.ty) {
+        Ok(())
+    } else {
+        Err(format!(
             "value reference {vr} ({}) is {}, not {}",
             d.name(),
             type_name(d.decl.ty),
             kind.name()
-        ));
+        ))
     }
-    check_value(vr, d, x, phase)
 }
 
 /// Whether `x`, of the variable's own type, may be stored into variable `vr` now, and why not.

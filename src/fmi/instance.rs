@@ -9,7 +9,7 @@
 
 use std::fmt::Debug;
 
-use super::access::{ValueType, check_settable, type_name};
+use super::access::{ValueType, check_settable, check_type, type_name};
 use super::capabilities::{CAPABILITIES, unsupported};
 use super::codec::{StateReader, StateWriter};
 use super::host::ModelHost;
@@ -362,15 +362,7 @@ impl<F: Face> Instance<F> {
         }
         // Check every reference before refreshing, so a bad call costs nothing.
         for &vr in vrs {
-            let d = self.decl(vr)?;
-            if !kind.matches(d.decl.ty) {
-                return Err(format!(
-                    "value reference {vr} ({}) is {}, not {}",
-                    d.name(),
-                    type_name(d.decl.ty),
-                    kind.name()
-                ));
-            }
+            check_type(vr, self.decl(vr)?, kind)?;
         }
         self.refresh()?;
         let values = self.host.values();

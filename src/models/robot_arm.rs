@@ -19,10 +19,9 @@ use crate::plant::{DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAU
 use crate::robots::RobotDescription;
 
 use super::enumerations::{enum_type, selected};
+use super::plant_state::{read_head, read_noise_state, write_head, write_noise_state};
 use super::robot::{dispatch_joints, each, joint_motion, read_description};
-use super::two_link_arm::{
-    INTEGRATOR, check_step_bounds, note_tolerance, read_noise_state, write_noise_state,
-};
+use super::two_link_arm::{INTEGRATOR, check_step_bounds, note_tolerance};
 use super::{JOINT_STATES, TORQUES};
 
 pub static JOINT_DISTURBANCE: EnumType =
@@ -253,9 +252,7 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
     }
 
     fn save_state(&self, w: &mut StateWriter) {
-        w.u32(STATE_VERSION);
-        w.bool(self.tolerance.is_some());
-        w.f64(self.tolerance.unwrap_or(0.0));
+        write_head(w, STATE_VERSION, self.tolerance);
         // A state restored but not yet applied is still the state of this instance.
         let state = self
             .restored
@@ -274,16 +271,9 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
-        let version = r.u32()?;
-        if version != STATE_VERSION {
-            return Err(format!(
-                "serialized robot arm state has version {version}, this FMU reads {STATE_VERSION}"
-            ));
-        }
-        let has_tol = r.bool()?;
-        let tol = r.f64()?;
+        let tolerance = read_head(r, STATE_VERSION, "robot arm")?;
         let mut fresh = Self::with_description(self.description.clone());
-        fresh.tolerance = has_tol.then_some(tol);
+        fresh.tolerance = tolerance;
         if !r.bool()? {
             *self = fresh;
             return Ok(());

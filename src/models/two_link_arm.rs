@@ -1,6 +1,7 @@
 //! The `TwoLinkArm` FMU: the paper's 2-link arm (eq. 37) with its Section 5.2 disturbance and
 //! optional sensor noise, over [`crate::plant`].
 
+use super::plant_state::{read_head, read_noise_state, write_head, write_noise_state};
 use nalgebra::Vector2;
 
 use crate::declare_variables;
@@ -12,7 +13,6 @@ use crate::plant::{
     DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, IntegratorKind, Plant,
     PlantParams, PlantState, RK4_DEFAULT_MAX_STEP,
 };
-use crate::rng::Xoshiro256;
 
 use super::enumerations::{FmiEnum, enum_type, selected};
 use super::{JOINT_STATES, TORQUES};
@@ -144,35 +144,6 @@ pub(crate) fn note_tolerance(
             "the experiment tolerance {tol} is looser than rel_tol; dopri54 uses rel_tol = {rtol}"
         ));
     }
-}
-
-/// Writes the noise generator, the noise of this communication point and the proposed
-/// step: the part of a plant state both plant FMUs serialize alike.
-pub(crate) fn write_noise_state(w: &mut StateWriter, rng: &Xoshiro256, noise: &[f64], h_next: f64) {
-    for x in rng.s {
-        w.u64(x);
-    }
-    for &x in noise {
-        w.f64(x);
-    }
-    w.f64(h_next);
-}
-
-/// Reads what [`write_noise_state`] wrote, into `noise`; returns the generator and the step.
-pub(crate) fn read_noise_state(
-    r: &mut StateReader,
-    noise: &mut [f64],
-) -> Result<(Xoshiro256, f64), String> {
-    let mut s = [0u64; 4];
-    for v in &mut s {
-        *v = r.u64()?;
-    }
-    let rng = Xoshiro256::from_state(s)
-        .ok_or("serialized state holds the all-zero noise generator state")?;
-    for v in noise.iter_mut() {
-        *v = r.f64()?;
-    }
-    Ok((rng, r.f64()?))
 }
 
 fn write_params(w: &mut StateWriter, p: &PlantParams) {
@@ -351,17 +322,7 @@ state is left as it was before the step.";
     }
 
     fn save_state(&self, w: &mut StateWriter) {
-        w.u32(STATE_VERSION);
-        match self.tolerance {
-            Some(t) => {
-                w.bool(true);
-                w.f64(t);
-            }
-            None => {
-                w.bool(false);
-                w.f64(0.0);
-            }
-        }
+        write_head(w, STATE_VERSION, self.tolerance);
         let Some(p) = &self.plant else {
             w.bool(false);
             return;
@@ -376,15 +337,7 @@ state is left as it was before the step.";
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
-        let version = r.u32()?;
-        if version != STATE_VERSION {
-            return Err(format!(
-                "serialized TwoLinkArm state has version {version}, this FMU reads {STATE_VERSION}"
-            ));
-        }
-        let has_tol = r.bool()?;
-        let tol = r.f64()?;
-        let tolerance = has_tol.then_some(tol);
+        let tolerance = read_head(r, STATE_VERSION, "TwoLinkArm")?;
         if !r.bool()? {
             *self = Self {
                 plant: None,

@@ -171,22 +171,9 @@ impl PlantParams {
     }
 }
 
-/// The plant's complete internal state (what a saved FMU state must hold).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantState {
-    /// Time of the state, s.
-    pub t: f64,
-    /// True joint angles, rad.
-    pub q: Vector2<f64>,
-    /// True joint velocities, rad/s.
-    pub dq: Vector2<f64>,
-    /// Noise generator, advanced by the draws made so far.
-    pub rng: Xoshiro256,
-    /// The noise drawn at this communication point: `[q1, q2, dq1, dq2]` offsets.
-    pub noise: [f64; 4],
-    /// Dormand–Prince step proposed for the next step, s (0: none yet; unused by RK4).
-    pub h_next: f64,
-}
+/// The 2-link plant's complete internal state (what a saved FMU state must hold); its noise
+/// is `[q1, q2, dq1, dq2]` offsets.
+pub type PlantState = stepping::ArmState<2, 4>;
 
 /// The simulated 2-link arm.
 #[derive(Clone, Debug, PartialEq)]
@@ -308,23 +295,11 @@ impl Plant {
                 None => Err(StepFailure::NonFiniteState),
             }
         };
-        let x0 = Vector4::new(
-            self.state.q[0],
-            self.state.q[1],
-            self.state.dq[0],
-            self.state.dq[1],
-        );
         let mut h_next = self.state.h_next;
+        let x0 = self.state.packed();
         let (x, work) = integrate_step(&self.params.integrator, &mut rhs, t, h, &x0, &mut h_next)?;
-        self.state.t = t + h;
-        self.state.q = Vector2::new(x[0], x[1]);
-        self.state.dq = Vector2::new(x[2], x[3]);
-        self.state.h_next = h_next;
-        self.state.noise = draw_noise(
-            &mut self.state.rng,
-            self.params.noise_q,
-            self.params.noise_dq,
-        );
+        let p = &self.params;
+        self.state.advance(t + h, &x, h_next, p.noise_q, p.noise_dq);
         Ok(work)
     }
 }

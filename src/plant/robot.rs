@@ -19,7 +19,7 @@
 use nalgebra::{SVector, Vector3};
 
 use super::stepping::{
-    Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
+    ArmState, Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
     draw_noise, integrate_step,
 };
 use crate::dynamics::rigid_body::{Chain, Inertia, Workspace};
@@ -257,23 +257,8 @@ impl<const N: usize> RobotPlantParams<N> {
     }
 }
 
-/// The plant's complete internal state (what a saved FMU state must hold), `D = 2N`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotPlantState<const N: usize, const D: usize> {
-    /// Time of the state, s.
-    pub t: f64,
-    /// True joint positions, rad (m).
-    pub q: SVector<f64, N>,
-    /// True joint velocities, rad/s (m/s).
-    pub dq: SVector<f64, N>,
-    /// Noise generator, advanced by the draws made so far.
-    pub rng: Xoshiro256,
-    /// The noise drawn at this communication point: N position offsets, then N velocity
-    /// offsets.
-    pub noise: [f64; D],
-    /// Dormand–Prince step proposed for the next step, s (0: none yet; unused by RK4).
-    pub h_next: f64,
-}
+/// The n-joint plant's complete internal state (what a saved FMU state must hold), `D = 2N`.
+pub type RobotPlantState<const N: usize, const D: usize> = ArmState<N, D>;
 
 /// The simulated n-joint arm; `D` must be `2 N` (checked when the code is compiled).
 ///
@@ -451,24 +436,11 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
                 None => Err(StepFailure::NonFiniteState),
             }
         };
-        let x0 = SVector::<f64, D>::from_fn(|i, _| {
-            if i < N {
-                self.state.q[i]
-            } else {
-                self.state.dq[i - N]
-            }
-        });
         let mut h_next = self.state.h_next;
+        let x0 = self.state.packed();
         let (x, work) = integrate_step(&self.params.integrator, &mut rhs, t, h, &x0, &mut h_next)?;
-        self.state.t = t + h;
-        self.state.q = SVector::from_fn(|i, _| x[i]);
-        self.state.dq = SVector::from_fn(|i, _| x[N + i]);
-        self.state.h_next = h_next;
-        self.state.noise = draw_noise(
-            &mut self.state.rng,
-            self.params.noise_q,
-            self.params.noise_dq,
-        );
+        let p = &self.params;
+        self.state.advance(t + h, &x, h_next, p.noise_q, p.noise_dq);
         Ok(work)
     }
 }

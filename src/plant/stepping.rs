@@ -10,6 +10,50 @@ use nalgebra::SVector;
 use super::integrate::{self, Dopri54Settings, FailureKind, Work};
 use crate::rng::Xoshiro256;
 
+/// A simulated arm's complete internal state (what a saved FMU state must hold), `D = 2N`:
+/// the 2-link plant's ([`PlantState`](super::PlantState)) and every robot plant's
+/// ([`RobotPlantState`](super::robot::RobotPlantState)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmState<const N: usize, const D: usize> {
+    /// Time of the state, s.
+    pub t: f64,
+    /// True joint positions, rad (m for a prismatic joint).
+    pub q: SVector<f64, N>,
+    /// True joint velocities, rad/s (m/s).
+    pub dq: SVector<f64, N>,
+    /// Noise generator, advanced by the draws made so far.
+    pub rng: Xoshiro256,
+    /// The noise drawn at this communication point: N position offsets, then N velocity
+    /// offsets.
+    pub noise: [f64; D],
+    /// Dormand–Prince step proposed for the next step, s (0: none yet; unused by RK4).
+    pub h_next: f64,
+}
+
+impl<const N: usize, const D: usize> ArmState<N, D> {
+    /// `[q, q̇]`, the integrator's state vector.
+    pub(crate) fn packed(&self) -> SVector<f64, D> {
+        SVector::from_fn(|i, _| if i < N { self.q[i] } else { self.dq[i - N] })
+    }
+
+    /// The state after a successful step to `t`: the integrated `x = [q, q̇]`, the step
+    /// proposed for the next one, and the noise of the new communication point.
+    pub(crate) fn advance(
+        &mut self,
+        t: f64,
+        x: &SVector<f64, D>,
+        h_next: f64,
+        noise_q: f64,
+        noise_dq: f64,
+    ) {
+        self.t = t;
+        self.q = SVector::from_fn(|i, _| x[i]);
+        self.dq = SVector::from_fn(|i, _| x[N + i]);
+        self.h_next = h_next;
+        self.noise = draw_noise(&mut self.rng, noise_q, noise_dq);
+    }
+}
+
 /// Default largest RK4 step, s: 100 steps per period of the 100 Hz disturbance term.
 pub const RK4_DEFAULT_MAX_STEP: f64 = 1e-4;
 /// Default largest Dormand–Prince step, s: 10 steps per period of the 100 Hz term, so each

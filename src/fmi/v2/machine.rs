@@ -21,6 +21,17 @@ pub enum State {
 }
 
 impl State {
+    pub const ALL: [State; 8] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepFailed,
+        State::StepCanceled,
+        State::Terminated,
+        State::Error,
+        State::Fatal,
+    ];
+
     /// The state's bit in the masks of [`Call::allowed`].
     pub const fn bit(self) -> u16 {
         1 << (self as u16)
@@ -190,16 +201,7 @@ mod tests {
     use super::State::*;
     use super::*;
 
-    const STATES: [State; 8] = [
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-        Fatal,
-    ];
+    const STATES: [State; 8] = State::ALL;
 
     /// The standard's table of allowed calls (FMI 2.0.4, 4.2.4), written out per function:
     /// one letter per state, in the order of [`STATES`] (i: instantiated, n: initialization

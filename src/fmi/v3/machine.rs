@@ -239,18 +239,9 @@ impl Call {
             EnterStepMode => EVENT_MODE,
             GetOutputDerivatives => STEP_MODE | TERMINATED,
             DoStep => STEP_MODE,
-            // Other interface types.
-            EnterContinuousTimeMode
-            | CompletedIntegratorStep
-            | SetTime
-            | SetContinuousStates
-            | GetContinuousStateDerivatives
-            | GetEventIndicators
-            | GetContinuousStates
-            | GetNominalsOfContinuousStates
-            | GetNumberOfEventIndicators
-            | GetNumberOfContinuousStates
-            | ActivateModelPartition => NONE,
+            // The other interface types' calls, listed in `interface` (a test checks that
+            // these are exactly those).
+            _ => NONE,
         }
     }
 
@@ -359,6 +350,15 @@ mod tests {
         ("fmi3DoStep", "...s.."),
         ("fmi3ActivateModelPartition", "......"),
     ];
+
+    #[test]
+    fn the_calls_of_other_interface_types_are_allowed_nowhere() {
+        for call in Call::ALL {
+            if call.interface().is_some() {
+                assert_eq!(call.allowed(), 0, "{}", call.name());
+            }
+        }
+    }
 
     #[test]
     fn the_masks_are_the_standards_table() {
