@@ -154,8 +154,8 @@ done
 
 # SSP archives of the closed loop, once the harness that writes them exists: dist/<scenario>.ssp,
 # and dist/<Robot>/<scenario>.ssp for the scenarios that name a robot built above.
-if [ -f astsmc_harness/ssp.py ]; then
-    "$VENV/bin/python" -m astsmc_harness.ssp --dist dist
+if [ -f astsmc_harness/core/ssp.py ]; then
+    "$VENV/bin/python" -m astsmc_harness ssp --dist dist
 fi
 
 echo "==> validating"

@@ -13,11 +13,11 @@ Library use (the same pieces the command line uses)::
 Command line: ``astsmc --help`` (the same as ``python -m astsmc_harness --help``).
 """
 
-from .errors import FmuCallError, HarnessError, ScenarioError
-from .metrics import joint_metrics, run_metrics
-from .results import SimulationResult
-from .scenario import Experiment, Scenario, list_scenarios, load_scenario
-from .system import ClosedLoop, connections, run_scenario
+from .core.closed_loop import ClosedLoop, connections, run_scenario
+from .core.errors import FmuCallError, HarnessError, ScenarioError
+from .core.metrics import joint_metrics, run_metrics
+from .core.results import SimulationResult
+from .core.scenario import Experiment, Scenario, list_scenarios, load_scenario
 
 __all__ = [
     "ClosedLoop",

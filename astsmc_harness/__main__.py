@@ -21,13 +21,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import exit_status
-from .paths import OUT_DIR
+from .core.errors import exit_status
+from .core.paths import OUT_DIR
 
 
 def _overrides(pairs: list[str]) -> dict:
-    from .errors import ScenarioError
-    from .values import parse_cli_value
+    from .core.errors import ScenarioError
+    from .core.values import parse_cli_value
 
     out = {}
     for pair in pairs or []:
@@ -39,7 +39,7 @@ def _overrides(pairs: list[str]) -> dict:
 
 
 def cmd_list(args) -> int:
-    from .scenario import list_scenarios
+    from .core.scenario import list_scenarios
 
     scenarios = list_scenarios()
     w_id = max(5, *(len(sc.id) for sc in scenarios))
@@ -52,16 +52,17 @@ def cmd_list(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .report import Outcome, Runner, metrics_rows, surface_params, surface_rows, text_table
-    from .results import prepare_output_folder, write_json
-    from .scenario import load_scenario
+    from .core.formatting import text_table
+    from .core.results import prepare_output_folder, write_json
+    from .core.scenario import load_scenario
+    from .report import Outcome, Runner, metrics_rows, surface_params, surface_rows
     from .surface import simulate_surfaces
 
     sc = load_scenario(args.scenario)
     out_dir = prepare_output_folder(Path(args.out) if args.out else OUT_DIR / sc.slug, force=args.force)
     if sc.kind == "surface":
         surf = simulate_surfaces(**surface_params(sc))
-        from .results import SimulationResult
+        from .core.results import SimulationResult
 
         SimulationResult(surf.to_columns()).to_csv(out_dir / "surface.csv")
         write_json(
@@ -110,7 +111,7 @@ def cmd_run(args) -> int:
 
 def _connect(pairs: list[str] | None) -> dict:
     """``--connect Plant.theta[1]=q[1]`` (repeatable) -> ``{"Plant.theta[1]": "q[1]"}``."""
-    from .errors import ScenarioError
+    from .core.errors import ScenarioError
 
     out = {}
     for pair in pairs or []:
@@ -227,14 +228,14 @@ def main(argv: list[str] | None = None) -> int:
     add_tune_parser(sub)
     add_sensitivity_parser(sub)
 
-    p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.ssp)", add_help=False)
+    p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.core.ssp)", add_help=False)
     p.set_defaults(func=None)
 
     args, rest = ap.parse_known_args(argv)
 
     def command() -> int:
         if args.command == "ssp":
-            from .ssp import main as ssp_main
+            from .core.ssp import main as ssp_main
 
             return ssp_main(rest)
         if rest:

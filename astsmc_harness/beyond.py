@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .claims import fmt
+from .core.formatting import fmt, markdown_table
 
 if TYPE_CHECKING:
     from .report import Outcome
@@ -229,7 +229,7 @@ def findings(o: Outcome, ref_amplitude: float | None = None) -> list[str]:
         elif o.identical.get(a) == b:
             out.append(f"**{la} against {lb}.** {la}'s run is identical to {lb}'s, bit for bit.")
         else:
-            from .metrics import LABELS
+            from .core.metrics import LABELS
 
             keys = ("rms_e", "rms_e_ss", "iae", "itae")
             counts = {
@@ -288,7 +288,7 @@ def markdown(
     stop: float | None = None,
 ) -> list[str]:
     """The section's lines (Markdown)."""
-    from .report import crosscheck_table, figure_lines, markdown_table, runs_lines, scenario_head
+    from .report import crosscheck_table, figure_lines, runs_lines, scenario_head
 
     outcomes = sorted(outcomes, key=n_joints)
     lines: list[str] = [f"## {SECTION_TITLE}", ""]

@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import LABELS
+from .core.formatting import fmt
+from .core.metrics import LABELS
 
 HOLDS, PARTLY, FAILS, MISSING = "holds", "partly", "does not hold", "not evaluated"
 
@@ -45,20 +46,6 @@ class ClaimResult:
             "criterion": self.criterion,
             "source": self.source,
         }
-
-
-def fmt(x: Any) -> str:
-    """A number for a table or a sentence: three significant digits, ``—`` for none."""
-    if x is None:
-        return "—"
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        if math.isnan(x):
-            return "nan"
-        if x == 0:
-            return "0"
-        return f"{x:.3g}"
-    return str(x)
 
 
 def _verdict(flags: list[bool]) -> str:

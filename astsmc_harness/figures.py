@@ -27,23 +27,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .core import plot_style  # noqa: E402
+from .core.plot_style import COLORS  # noqa: E402
+
 if TYPE_CHECKING:
-    from .results import SimulationResult
+    from .core.results import SimulationResult
 
     #: The runs of a figure by name, and the legend's label of a run where it is not its name.
     Runs = Mapping[str, SimulationResult]
     Labels = Mapping[str, str]
-
-COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
-_SAVE = {"dpi": 110, "metadata": {"Software": None}}  # no version string: stable files
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, **_SAVE)
-    plt.close(fig)
-    return path
 
 
 def _n_joints(res) -> int:
@@ -73,7 +65,7 @@ def surface_figure(result, path: Path, title: str = "5.1: convergence on the sli
         ax.set_title(f"({tag})")
     axes[0].legend(fontsize=8)
     fig.suptitle(title)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)
 
 
 #: Linear range of the symmetric-log error axes [rad]: errors below it are drawn linearly.
@@ -174,7 +166,7 @@ def tracking_figure(
         ax_q.legend(fontsize=8)
     if title:
         fig.suptitle(title)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)
 
 
 #: Linear range of the symmetric-log error axes of :func:`joints_figure` [mrad].
@@ -251,7 +243,7 @@ def joints_figure(
     ax_legend.legend(handles=handles, loc="center", ncol=len(handles), fontsize=9, frameon=False)
     if title:
         fig.suptitle(title)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)
 
 
 def identical_runs(runs: Runs, n_joints: int) -> dict[str, str]:
@@ -347,11 +339,11 @@ def _finish_over_time(fig, axes, title: str, path: Path, tags: str | None = None
             ax.set_title(f"({tags[k]})")
     if title:
         fig.suptitle(title)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)
 
 
 def sweep_figure(sweep: Mapping, labels: Labels, path: Path, metrics: Sequence[str], title: str = "") -> Path:
-    from .metrics import LABELS
+    from .core.metrics import LABELS
 
     values = np.array([float(v) for v in sweep["values"]])
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4), squeeze=False)
@@ -381,4 +373,4 @@ def sweep_figure(sweep: Mapping, labels: Labels, path: Path, metrics: Sequence[s
     axes[0][0].legend(fontsize=7)
     if title:
         fig.suptitle(title)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)

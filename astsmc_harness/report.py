@@ -18,15 +18,16 @@ from pathlib import Path
 from typing import Any
 
 from . import figures
-from .claims import ClaimResult, Context, evaluate_all, fmt
-from .errors import OutputFolderError
-from .metrics import LABELS
-from .paths import OUT_DIR
-from .results import SimulationResult, prepare_output_folder, write_json
-from .scenario import Scenario, list_scenarios, load_scenario, parse_connect
+from .claims import ClaimResult, Context, evaluate_all
+from .core.closed_loop import ClosedLoop
+from .core.errors import OutputFolderError
+from .core.formatting import fmt, markdown_table, text_table
+from .core.metrics import LABELS
+from .core.paths import OUT_DIR
+from .core.results import SimulationResult, prepare_output_folder, write_json
+from .core.scenario import Scenario, list_scenarios, load_scenario, parse_connect
+from .core.values import number
 from .surface import SurfaceResult, simulate_surfaces
-from .system import ClosedLoop
-from .values import number
 
 TABLE_KEYS = ("rms_e", "rms_e_ss", "max_abs_e_ss", "iae", "itae", "tau_sq", "tv_tau", "sat_time", "peak_tau")
 
@@ -320,23 +321,6 @@ def gain_condition_line(out: Outcome) -> str | None:
         "Gain condition (11) `9k1²k2² + 8k2²k3 < 4k3k4` as reported by the controller FMU "
         "(`gain_condition_ok`): " + ", ".join(f"{k}: {v}" for k, v in gc.items()) + "."
     )
-
-
-def markdown_table(header: list[str], rows: list[list[str]]) -> str:
-    def cell(x: str) -> str:
-        return x.replace("|", "\\|")  # "max|e|" must not split the column
-
-    lines = ["| " + " | ".join(map(cell, header)) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(map(cell, r)) + " |" for r in rows]
-    return "\n".join(lines)
-
-
-def text_table(header: list[str], rows: list[list[str]]) -> str:
-    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
-    line = "  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))
-    sep = "  ".join("-" * w for w in widths)
-    body = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
-    return "\n".join([line, sep] + body)
 
 
 def surface_rows(out: Outcome) -> tuple[list[str], list[list[str]]]:
@@ -675,7 +659,7 @@ def paper(
     wall time; Section 5's part of the report is the same with or without them.
 
     ``tools``: also run each robot scenario's SSP archive in fmpy and libcosim and report how
-    they agree with the harness's masters (:mod:`astsmc_harness.crosscheck`)."""
+    they agree with the harness's masters (:mod:`astsmc_harness.core.crosscheck`)."""
     out_dir = Path(out_dir)
     scs = [load_scenario(s) for s in scenarios] if scenarios else list_scenarios()
     arms = [sc for sc in scs if sc.robot is not None]
@@ -705,7 +689,7 @@ def paper(
         runs_wall = time.perf_counter() - t0
         beyond["paper_runs"] = runner.count
         if tools and stop is None:
-            from .crosscheck import crosscheck
+            from .core.crosscheck import crosscheck
 
             for sc in scs:
                 if sc.kind == "closed_loop" and sc.ssp:
@@ -727,7 +711,7 @@ def paper(
         beyond["wall"] = time.perf_counter() - t_arms
         beyond["runs"] = runner.count - beyond["paper_runs"]
         if tools and stop is None:
-            from .crosscheck import crosscheck
+            from .core.crosscheck import crosscheck
 
             for sc in arms:
                 if sc.ssp:

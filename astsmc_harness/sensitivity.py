@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from .scenario import read_toml
+from .core.scenario import read_toml
 from .sweep import STATUS_OK, Study, StudyError, StudyRun, read_results, resolve_study_path, run_study, study_from_dict
 from .tune import DEFAULT_WEIGHTS, Cost, OnStudy, SearchParam, parse_cost, search_params, summary_head
 

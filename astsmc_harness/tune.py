@@ -71,9 +71,9 @@ from typing import Any
 
 import numpy as np
 
-from . import gain_condition as gc
-from .progress import CountProgress
-from .scenario import read_toml, split_key
+from .core import gain_condition as gc
+from .core.progress import CountProgress
+from .core.scenario import read_toml, split_key
 from .sweep import STATUS_OK, Study, StudyError, StudyRun, read_results, resolve_study_path, run_study, study_from_dict
 
 TUNE_KEYS = {
@@ -372,8 +372,8 @@ def load_fmu_defaults(ts: TuneStudy, fmu_dir: str | Path | None) -> dict:
     k4 is 5, not Table 1's 1), and (11), the defaults' trial and the tuned scenario need it."""
     if ts.fmu_defaults:
         return ts.fmu_defaults
-    from .fmu import ModelInfo
-    from .paths import fmu_paths
+    from .core.fmu import ModelInfo
+    from .core.paths import fmu_paths
 
     paths = fmu_paths(fmu_dir, ts.study.scenario.robot)
     wanted: dict[str, set[str]] = {"Controller": set(gc.GAINS)}
@@ -564,7 +564,7 @@ def tune(
                     batch.append((trial, {p.key: _suggest(trial, p) for p in ts.parameters}))
             if serial:
                 if serial_runner is None:  # one loop for every trial, as a Dask worker keeps its own
-                    from .paths import fmu_paths
+                    from .core.paths import fmu_paths
                     from .sweep import BatchRunner
 
                     serial_runner = BatchRunner(fmu_paths(fmu_dir, ts.study.scenario.robot))
@@ -975,8 +975,8 @@ def _fmt(x: Any) -> str:
 
 
 def validation_tables(ts: TuneStudy, v: Mapping) -> str:
-    from .metrics import LABELS
-    from .report import markdown_table
+    from .core.formatting import markdown_table
+    from .core.metrics import LABELS
 
     names = v["runs"]
     tuned, default = names[0], ts.run.name
@@ -1048,7 +1048,7 @@ def summary_head(title: str, study, command: str) -> list[str]:
 
 
 def write_outputs(ts: TuneStudy, s: TuneSummary, fig_dir: Path, v: Mapping | None, command: str) -> Path:
-    from .results import write_json
+    from .core.results import write_json
 
     fig_dir.mkdir(parents=True, exist_ok=True)
     write_trials_csv(fig_dir / "trials.csv", ts, s.trials)

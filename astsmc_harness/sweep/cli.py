@@ -115,8 +115,8 @@ def _where_to_run(args, client) -> dict[str, Any]:
 
 def _command_line(args, study) -> str:
     """The command that regenerates a summary (paths relative to the current directory when inside)."""
-    from ..paths import STUDY_DIR
-    from ..paths import display_path as rel
+    from ..core.paths import STUDY_DIR
+    from ..core.paths import display_path as rel
 
     builtin = study.path is not None and study.path.parent == STUDY_DIR
     parts = ["astsmc sweep", study.name if builtin else rel(study.path)]
@@ -223,13 +223,13 @@ def add_tune_parser(sub) -> argparse.ArgumentParser:
 
 
 def _rel(p) -> str:
-    from ..paths import display_path
+    from ..core.paths import display_path
 
     return display_path(p)
 
 
 def _study_command(verb: str, args, path, name: str, extra: list[str]) -> str:
-    from ..paths import STUDY_DIR
+    from ..core.paths import STUDY_DIR
 
     builtin = path is not None and Path(path).parent == STUDY_DIR
     parts = [f"python -m astsmc_harness {verb}", name if builtin else _rel(path)] + extra
@@ -256,7 +256,7 @@ def cmd_tune(args) -> int:
 
 
 def _cmd_tune(args) -> int:
-    from ..paths import OUT_DIR
+    from ..core.paths import OUT_DIR
     from ..tune import load_tune_study, tune, tuned_scenario_text, validate, write_outputs
 
     ts = load_tune_study(args.study, stop=args.stop, draws=args.draws, trials=args.trials, run=args.run)
@@ -341,7 +341,7 @@ def cmd_sensitivity(args) -> int:
 
 
 def _cmd_sensitivity(args) -> int:
-    from ..paths import OUT_DIR
+    from ..core.paths import OUT_DIR
     from ..sensitivity import analyze, load_sensitivity_study, run_sample, write_outputs
 
     ss = load_sensitivity_study(args.study, stop=args.stop, n=args.n)
@@ -370,7 +370,7 @@ def _cmd_sensitivity(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m astsmc_harness.sweep <study> ...`` (the same as the ``sweep`` subcommand)."""
-    from ..errors import exit_status
+    from ..core.errors import exit_status
 
     ap = argparse.ArgumentParser(prog="python -m astsmc_harness")
     sub = ap.add_subparsers(dest="command", required=True)

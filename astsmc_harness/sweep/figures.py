@@ -31,12 +31,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
 
-from .. import figures as harness_figures  # noqa: E402
-from ..claims import fmt  # noqa: E402
+from ..core import plot_style  # noqa: E402
+from ..core.formatting import fmt  # noqa: E402
 from .columns import finite, group_rows, is_metric, label, ok_rows, sorted_values, value  # noqa: E402
 
-COLORS = [*harness_figures.COLORS, "tab:gray", "tab:olive"]
-_save = harness_figures._save  # the report's PNG settings: stable files
+COLORS = [*plot_style.COLORS, "tab:gray", "tab:olive"]
 
 
 _AGGREGATE: dict[str, Callable[[np.ndarray], Any]] = {
@@ -96,7 +95,7 @@ def heatmap_figure(
         fig.colorbar(im, ax=ax, shrink=0.85)
     if title:
         fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)
 
 
 def _log_ok(a: np.ndarray) -> bool:
@@ -155,7 +154,7 @@ def histogram_figure(
         ax.legend(fontsize=7)
     if title:
         fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)
 
 
 def scatter_figure(
@@ -203,7 +202,7 @@ def scatter_figure(
     if color:
         ax.legend(fontsize=8, markerscale=2)
     ax.set_title(title or f"{label(y)} vs {label(x)}", fontsize=9)
-    return _save(fig, path)
+    return plot_style.save_png(fig, path)
 
 
 def draw_figure(

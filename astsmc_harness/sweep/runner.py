@@ -1,7 +1,7 @@
 """Running a study: :func:`run_study` runs the runs that the results lack, on Dask or here.
 
 **Execution**: the runs are cut into batches; each batch is one Dask task that runs its runs
-one after the other in one worker process, on a :class:`~astsmc_harness.system.ClosedLoop`
+one after the other in one worker process, on a :class:`~astsmc_harness.core.closed_loop.ClosedLoop`
 that the process made once (the FMUs are shipped to each worker by a
 :class:`~distributed.WorkerPlugin`, extracted and instantiated once, and reset with
 ``fmi2Reset`` between runs). A run that fails is a row with ``status = error`` and the error
@@ -31,11 +31,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import ScenarioError
-from ..fmu import ModelInfo
-from ..metrics import PER_JOINT_KEYS, RUN_KEYS
-from ..paths import canonical_role, fmu_paths
-from ..progress import CountProgress
+from ..core.errors import ScenarioError
+from ..core.fmu import ModelInfo
+from ..core.metrics import PER_JOINT_KEYS, RUN_KEYS
+from ..core.paths import canonical_role, fmu_paths
+from ..core.progress import CountProgress
 from .storage import (
     RESULTS_FILE,
     STATUS_ERROR,
@@ -51,7 +51,7 @@ from .storage import (
 from .study import RunPoint, Study, StudyError
 
 if TYPE_CHECKING:
-    from ..system import ClosedLoop
+    from ..core.closed_loop import ClosedLoop
 
 _PLUGIN_PREFIX = "astsmc-sweep-fmus-"
 
@@ -89,7 +89,7 @@ class BatchRunner:
         if self._loop is not None and self._loop.renames != (connect or {}):
             self.close()  # another study's [connect]: another view of the FMUs
         if self._loop is None:
-            from ..system import ClosedLoop
+            from ..core.closed_loop import ClosedLoop
 
             self._loop = ClosedLoop(fmus=self.fmus, connect=connect)
             self.sessions += 1

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..paths import OUT_DIR, display_path
+from ..core.paths import OUT_DIR, display_path
 from .study import RunPoint, Study, StudyError
 
 if TYPE_CHECKING:
@@ -226,7 +226,7 @@ def write_manifest(
     n_joints: int,
     units: Mapping[str, str] | None = None,
 ) -> Path:
-    from ..results import write_json
+    from ..core.results import write_json
 
     data = {
         "study": study.name,

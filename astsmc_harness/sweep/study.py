@@ -26,7 +26,7 @@ to keep, and the figures and tables of its summary. Its tables:
     parameter (``k1``) goes to every element; name an element (``"Controller.k1[2]"``) to draw
     it alone. With a grid too, every grid point gets every draw.
 ``[output]``
-    ``metrics``: per-joint keys of :mod:`astsmc_harness.metrics` (one column per joint,
+    ``metrics``: per-joint keys of :mod:`astsmc_harness.core.metrics` (one column per joint,
     ``rms_e_ss[1]``, ``rms_e_ss[2]``), per-run keys (``L_final``, ``L_peak``,
     ``tau_sq_total``) and non-Real outputs at the end of the run (``gain_condition_ok``);
     ``batch_size``: runs per Dask task (default: chosen from the number of runs and workers).
@@ -61,11 +61,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import HarnessError, ScenarioError
-from ..fmu import ModelInfo
-from ..metrics import PER_JOINT_KEYS, RUN_KEYS
-from ..paths import STUDY_DIR
-from ..scenario import (
+from ..core.errors import HarnessError, ScenarioError
+from ..core.fmu import ModelInfo
+from ..core.metrics import PER_JOINT_KEYS, RUN_KEYS
+from ..core.paths import STUDY_DIR
+from ..core.scenario import (
     Experiment,
     ParamSet,
     Scenario,
@@ -329,7 +329,7 @@ class Study:
                 )
         # The loop of every run must be closed: resolve one point per run (the grid and the draws
         # set the same names at every point) and check the wiring, as each run would.
-        from ..system import check_wiring
+        from ..core.closed_loop import check_wiring
 
         seen: set[str] = set()
         for p in self.points():

@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from ..claims import fmt
-from ..metrics import PER_JOINT_KEYS, RUN_KEYS
+from ..core.formatting import fmt
+from ..core.metrics import PER_JOINT_KEYS, RUN_KEYS
 from .columns import finite, group_rows, label, ok_rows, value
 from .figures import draw_figure
 

@@ -56,8 +56,8 @@ from pathlib import Path
 import numpy as np
 
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
-from astsmc_harness.fmu import FmuComponent
-from astsmc_harness.paths import dist_dir
+from astsmc_harness.core.fmu import FmuComponent
+from astsmc_harness.core.paths import dist_dir
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -266,7 +266,7 @@ def feedthrough_fmu(dist: Path, out_dir: Path) -> Path:
     return path
 
 
-#: The harness's calls per Gauss-Seidel step (astsmc_harness/system.py): (role, kind, n values).
+#: The harness's calls per Gauss-Seidel step (astsmc_harness/core/closed_loop.py): (role, kind, n values).
 GS_CALLS = [("traj", "get", 6), ("plant", "get", 9), ("ctrl", "set", 10), ("ctrl", "get", 16), ("plant", "set", 2)]
 
 
@@ -422,7 +422,7 @@ def start_feedthrough(path: Path) -> dict:
 
 
 def run_simulate_ssp(path: Path, stop: float, step: float):
-    from astsmc_harness.crosscheck import run_fmpy
+    from astsmc_harness.core.crosscheck import run_fmpy
 
     return run_fmpy(path, stop, step)[0]
 
@@ -536,7 +536,7 @@ def main(argv=None) -> int:
     out["floor"] = {"raw_cpu_s": f_raw[0], "raw_wall_s": f_raw[1], "api_cpu_s": f_api[0], "api_wall_s": f_api[1]}
 
     # The same calls on the three real FMUs, bare (the FMUs' defaults are the 5.2 ASTSMC run).
-    from astsmc_harness.paths import fmu_paths
+    from astsmc_harness.core.paths import fmu_paths
 
     real = {}
     for role, path in fmu_paths(dist).items():

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from astsmc_harness.paths import FMU_FILES, dist_dir
+from astsmc_harness.core.paths import FMU_FILES, dist_dir
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -48,17 +48,17 @@ def fmus(dist) -> dict[str, Path]:
 @pytest.fixture
 def drawn(monkeypatch):
     """The matplotlib figures the harness's figure functions draw (still saved to their files)."""
-    from astsmc_harness import figures
+    from astsmc_harness.core import plot_style
 
     figs = []
-    save = figures._save
+    save = plot_style.save_png
 
     def keep(fig, path):
         figs.append(fig)
         fig.canvas.draw()  # lay out while the figure is open
         return save(fig, path)
 
-    monkeypatch.setattr(figures, "_save", keep)
+    monkeypatch.setattr(plot_style, "save_png", keep)
     return figs
 
 

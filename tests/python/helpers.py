@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from astsmc_harness.results import SimulationResult
+from astsmc_harness.core.results import SimulationResult
 
 
 def synthetic_run(

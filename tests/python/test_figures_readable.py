@@ -10,7 +10,7 @@ import numpy as np
 from helpers import synthetic_run
 
 from astsmc_harness import figures
-from astsmc_harness.results import SimulationResult
+from astsmc_harness.core.results import SimulationResult
 
 REPO = Path(__file__).resolve().parents[2]
 

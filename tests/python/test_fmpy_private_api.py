@@ -1,6 +1,6 @@
 """What the harness takes from fmpy's private API is still there, on a real FMU.
 
-The co-simulation loop (astsmc_harness/fmu.py) calls the FMI functions through fmpy's table of
+The co-simulation loop (astsmc_harness/core/fmu.py) calls the FMI functions through fmpy's table of
 loaded ctypes functions, ``FMU2Slave._functions``, instead of fmpy's wrappers, which cost a
 Python call chain, a status check raising fmpy's exception and, for getReal/setReal, new arrays
 on every call. The table is private: a new fmpy may rename or drop it without notice. These
@@ -19,7 +19,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from astsmc_harness.fmu import RAW_FUNCTIONS
+from astsmc_harness.core.fmu import RAW_FUNCTIONS
 
 SIGNATURES = {  # number of C arguments of each function the harness calls directly
     "fmi2GetReal": 4,
@@ -34,7 +34,7 @@ SIGNATURES = {  # number of C arguments of each function the harness calls direc
 
 def relied_on(attr: str) -> str:
     return (
-        f"fmpy {fmpy.__version__}: FMU2Slave.{attr} is what astsmc_harness/fmu.py calls directly "
+        f"fmpy {fmpy.__version__}: FMU2Slave.{attr} is what astsmc_harness/core/fmu.py calls directly "
         "(see RAW_FUNCTIONS there); this fmpy changed it: adapt fmu.py or pin the fmpy of requirements.txt"
     )
 

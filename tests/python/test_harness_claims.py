@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from astsmc_harness.claims import FAILS, HOLDS, MISSING, PARTLY, Context, evaluate
-from astsmc_harness.results import SimulationResult
+from astsmc_harness.core.results import SimulationResult
 
 
 def joints(*values, key="rms_e"):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from astsmc_harness import ClosedLoop, FmuCallError, ScenarioError, load_scenario, run_scenario
-from astsmc_harness.scenario import Experiment
+from astsmc_harness.core.scenario import Experiment
 
 SHORT = Experiment(start=0.0, stop=1.0, step=1e-3, t_ss=0.5)
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from astsmc_harness import ClosedLoop, ScenarioError, load_scenario, run_scenario
-from astsmc_harness.fmu3 import Fmu3Component
-from astsmc_harness.paths import FMU_FILES
+from astsmc_harness.core.fmu3 import Fmu3Component
+from astsmc_harness.core.paths import FMU_FILES
 
 
 @pytest.fixture(scope="module")

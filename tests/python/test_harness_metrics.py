@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from astsmc_harness.metrics import joint_metrics, metrics_from_signals, rms, run_metrics, total_variation
+from astsmc_harness.core.metrics import joint_metrics, metrics_from_signals, rms, run_metrics, total_variation
 
 T, H = 20.0, 1e-3
 t = np.linspace(0.0, T, int(round(T / H)) + 1)

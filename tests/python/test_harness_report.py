@@ -13,9 +13,9 @@ import sys
 import numpy as np
 import pytest
 
+from astsmc_harness.core.results import SimulationResult
+from astsmc_harness.core.scenario import list_scenarios
 from astsmc_harness.report import demo, paper
-from astsmc_harness.results import SimulationResult
-from astsmc_harness.scenario import list_scenarios
 
 VERDICTS = {"holds", "partly", "does not hold"}
 

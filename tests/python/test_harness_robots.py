@@ -22,12 +22,12 @@ import pytest
 from helpers import synthetic_run
 
 from astsmc_harness import ClosedLoop, figures, load_scenario, run_scenario
-from astsmc_harness.metrics import PER_JOINT_KEYS
-from astsmc_harness.paths import discover_roles, dist_dir, fmu_paths, fmu_role, robot_fmu_files
-from astsmc_harness.results import SimulationResult
-from astsmc_harness.scenario import list_scenarios, scenario_from_dict
-from astsmc_harness.ssp import arm_scenarios, build_ssp, libcosim_ignored_parameters, validate_ssp
-from astsmc_harness.values import number
+from astsmc_harness.core.metrics import PER_JOINT_KEYS
+from astsmc_harness.core.paths import discover_roles, dist_dir, fmu_paths, fmu_role, robot_fmu_files
+from astsmc_harness.core.results import SimulationResult
+from astsmc_harness.core.scenario import list_scenarios, scenario_from_dict
+from astsmc_harness.core.ssp import arm_scenarios, build_ssp, libcosim_ignored_parameters, validate_ssp
+from astsmc_harness.core.values import number
 
 REPO = Path(__file__).resolve().parents[2]
 ROBOTS = {"beyond-puma560": ("Puma560", 6), "beyond-panda": ("Panda", 7)}
@@ -292,7 +292,7 @@ def test_the_report_gets_the_section_and_section_5_stays_as_it_is(dist, robot_di
 def test_robot_archives_in_dist_are_valid(robot_dists):
     for sc in arm_scenarios():
         path = robot_dists[sc.robot] / f"{sc.slug}.ssp"
-        assert path.is_file(), f"{path} missing: build-fmu.sh writes it (python -m astsmc_harness.ssp --dist dist)"
+        assert path.is_file(), f"{path} missing: build-fmu.sh writes it (python -m astsmc_harness ssp --dist dist)"
         assert validate_ssp(path) == []
         with zipfile.ZipFile(path) as zf:
             names = set(zf.namelist())
@@ -302,7 +302,7 @@ def test_robot_archives_in_dist_are_valid(robot_dists):
 
 @pytest.mark.parametrize("sc_id", list(ROBOTS))
 def test_robot_archive_runs_in_fmpy_and_libcosim_as_in_the_harness(sc_id, robot_dists, tmp_path):
-    from astsmc_harness.crosscheck import fmpy_pairs, libcosim_pairs, max_rel_diff, run_fmpy, run_libcosim
+    from astsmc_harness.core.crosscheck import fmpy_pairs, libcosim_pairs, max_rel_diff, run_fmpy, run_libcosim
 
     robot, n = ROBOTS[sc_id]
     sc = load_scenario(sc_id)

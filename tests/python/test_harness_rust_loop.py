@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
-from astsmc_harness.results import SimulationResult
+from astsmc_harness.core.results import SimulationResult
 
 CARGO = shutil.which("cargo")
 REPO = Path(__file__).resolve().parents[2]

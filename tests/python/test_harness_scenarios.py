@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from astsmc_harness.errors import ScenarioError
-from astsmc_harness.scenario import (
+from astsmc_harness.core.errors import ScenarioError
+from astsmc_harness.core.scenario import (
     list_scenarios,
     load_scenario,
     make_experiment,
@@ -13,7 +13,7 @@ from astsmc_harness.scenario import (
     scenario_from_dict,
     split_key,
 )
-from astsmc_harness.values import number, parse_cli_value
+from astsmc_harness.core.values import number, parse_cli_value
 
 
 def test_every_section_5_scenario_is_there():

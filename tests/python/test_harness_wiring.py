@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
-from astsmc_harness.errors import ScenarioError
-from astsmc_harness.fmu import ModelInfo
-from astsmc_harness.paths import FMU_FILES, SCENARIO_DIR
-from astsmc_harness.system import HELD_INPUTS, check_wiring, plan_connections
+from astsmc_harness.core.closed_loop import HELD_INPUTS, check_wiring, plan_connections
+from astsmc_harness.core.errors import ScenarioError
+from astsmc_harness.core.fmu import ModelInfo
+from astsmc_harness.core.paths import FMU_FILES, SCENARIO_DIR
 
 REPO = Path(__file__).resolve().parents[2]
 STOP = 2.0  # 2000 steps: long enough for the controller to act, short for a test

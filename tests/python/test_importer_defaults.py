@@ -28,9 +28,9 @@ import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from lxml import etree
 
-from astsmc_harness.fmu import FmuComponent
-from astsmc_harness.paths import FMU_FILES
-from astsmc_harness.ssp import NS, fmpy_parameter_set, robot_scenarios, validate_ssp
+from astsmc_harness.core.fmu import FmuComponent
+from astsmc_harness.core.paths import FMU_FILES
+from astsmc_harness.core.ssp import NS, fmpy_parameter_set, robot_scenarios, validate_ssp
 
 SSP_SLUGS = [sc.slug for sc in robot_scenarios()]
 

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from astsmc_harness.errors import OutputFolderError
+from astsmc_harness.core.errors import OutputFolderError
+from astsmc_harness.core.results import prepare_output_folder
 from astsmc_harness.report import paper, source_state
-from astsmc_harness.results import prepare_output_folder
 
 
 def _cli(*args, cwd):

@@ -24,7 +24,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from scipy.integrate import solve_ivp
 
-from astsmc_harness.paths import dist_dir
+from astsmc_harness.core.paths import dist_dir
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -9,8 +9,8 @@ import io
 
 import pytest
 
-from astsmc_harness import progress as progress_mod
-from astsmc_harness.progress import CountProgress, Progress
+from astsmc_harness.core import progress as progress_mod
+from astsmc_harness.core.progress import CountProgress, Progress
 
 
 class Clock:

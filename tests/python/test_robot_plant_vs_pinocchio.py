@@ -44,7 +44,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from scipy.integrate import solve_ivp
 
-from astsmc_harness.paths import dist_dir, fmu_paths
+from astsmc_harness.core.paths import dist_dir, fmu_paths
 
 REPO = Path(__file__).resolve().parents[2]
 H = 1e-3

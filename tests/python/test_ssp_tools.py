@@ -1,7 +1,7 @@
 """The SSP archives run in fmpy and libcosim and agree with the harness's Jacobi master.
 
 What the harness does to run "the same" co-simulation as each tool is described in
-:mod:`astsmc_harness.crosscheck` (fmpy: Jacobi with connections at 0 for the first step and
+:mod:`astsmc_harness.core.crosscheck` (fmpy: Jacobi with connections at 0 for the first step and
 ``t += h``; libcosim: Jacobi with consistent initial values on a nanosecond clock).
 
 Stated tolerance for both: max |a − b| / (1 + |b|) ≤ 1e-12 over every recorded output. (The
@@ -12,8 +12,8 @@ so only the same algorithm can agree this closely; measured: bit-identical.)
 import pytest
 
 from astsmc_harness import ClosedLoop, load_scenario, run_scenario
-from astsmc_harness.crosscheck import fmpy_pairs, libcosim_pairs, max_rel_diff, run_fmpy, run_libcosim
-from astsmc_harness.ssp import build_ssp, libcosim_ignored_parameters, robot_scenarios, validate_ssp
+from astsmc_harness.core.crosscheck import fmpy_pairs, libcosim_pairs, max_rel_diff, run_fmpy, run_libcosim
+from astsmc_harness.core.ssp import build_ssp, libcosim_ignored_parameters, robot_scenarios, validate_ssp
 
 TOL = 1e-12
 ROBOT = [s.id for s in robot_scenarios()]
@@ -39,7 +39,7 @@ def _harness(loop, sc_id, **kw):
 def test_archives_in_dist_are_valid(dist):
     for sc in robot_scenarios():
         path = dist / f"{sc.slug}.ssp"
-        assert path.is_file(), f"{path} missing: build-fmu.sh writes it (python -m astsmc_harness.ssp --dist dist)"
+        assert path.is_file(), f"{path} missing: build-fmu.sh writes it (python -m astsmc_harness ssp --dist dist)"
         assert validate_ssp(path) == []
 
 

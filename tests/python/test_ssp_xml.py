@@ -4,8 +4,8 @@ import zipfile
 
 from lxml import etree
 
-from astsmc_harness.scenario import scenario_from_dict
-from astsmc_harness.ssp import NS, build_ssp, fmpy_parameter_set, validate_ssp
+from astsmc_harness.core.scenario import scenario_from_dict
+from astsmc_harness.core.ssp import NS, build_ssp, fmpy_parameter_set, validate_ssp
 
 SCENARIO = {
     "scenario": {"id": "9.1", "title": "xml test"},

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from astsmc_harness.errors import ScenarioError
+from astsmc_harness.core.errors import ScenarioError
 from astsmc_harness.sweep import (
     STATUS_ERROR,
     STATUS_OK,
@@ -224,10 +224,10 @@ def test_parameter_labels_carry_the_unit_the_manifest_gives():
 
 def test_cli_writes_results_summary_and_figures(tmp_path, dist, monkeypatch):
     from astsmc_harness.__main__ import main
-    from astsmc_harness.sweep import figures
+    from astsmc_harness.core import plot_style
 
     labels: dict[str, list[tuple[str, str]]] = {}
-    save = figures._save
+    save = plot_style.save_png
 
     def keep_labels(fig, path):
         labels[Path(path).name] = [
@@ -235,7 +235,7 @@ def test_cli_writes_results_summary_and_figures(tmp_path, dist, monkeypatch):
         ]
         return save(fig, path)
 
-    monkeypatch.setattr(figures, "_save", keep_labels)
+    monkeypatch.setattr(plot_style, "save_png", keep_labels)
 
     study = tmp_path / "s.toml"
     study.write_text(f"""

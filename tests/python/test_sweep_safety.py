@@ -16,7 +16,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from astsmc_harness.paths import FMU_FILES, SCENARIO_DIR
+from astsmc_harness.core.paths import FMU_FILES, SCENARIO_DIR
 from astsmc_harness.sweep import RESULTS_FILE, StudyError, read_results, run_study, study_from_dict
 
 REPO = Path(__file__).resolve().parents[2]

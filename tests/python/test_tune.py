@@ -17,8 +17,8 @@ import sys
 import pytest
 from helpers import trial_record, tune_cut_in_second_batch
 
-from astsmc_harness import gain_condition as gc
-from astsmc_harness.scenario import load_scenario
+from astsmc_harness.core import gain_condition as gc
+from astsmc_harness.core.scenario import load_scenario
 from astsmc_harness.sweep import StudyError, read_results, run_study, study_from_dict
 from astsmc_harness.tune import best_trial, result_of, tune, tune_study_from_dict, tuned_scenario_text, validate
 

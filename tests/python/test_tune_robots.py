@@ -16,10 +16,10 @@ from __future__ import annotations
 import pytest
 from helpers import trial_record, tune_cut_in_second_batch
 
-from astsmc_harness import gain_condition as gc
 from astsmc_harness import tune as tune_mod
-from astsmc_harness.paths import dist_dir, fmu_paths
-from astsmc_harness.scenario import load_scenario
+from astsmc_harness.core import gain_condition as gc
+from astsmc_harness.core.paths import dist_dir, fmu_paths
+from astsmc_harness.core.scenario import load_scenario
 from astsmc_harness.sweep import StudyError, read_results
 from astsmc_harness.tune import (
     load_fmu_defaults,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parent.parent  # astsmc_harness/, whose data folders these are
 
 #: The paper's scenarios, shipped as package data (``astsmc list``).
 SCENARIO_DIR = _PACKAGE / "scenarios"

@@ -39,7 +39,7 @@ Choices forced by the consumers (read from their sources):
 Command line (used by ``build-fmu.sh``)::
 
     python -m astsmc_harness ssp [--fmu-dir dist] [--out dist] [scenario ...]
-    python -m astsmc_harness.ssp --dist dist   # what build-fmu.sh runs
+    python -m astsmc_harness ssp --dist dist   # what build-fmu.sh runs
     python tools/build_ssp.py ...            # the same
 """
 
@@ -55,10 +55,10 @@ from pathlib import Path
 
 from lxml import etree
 
+from .closed_loop import ROLES, connections
 from .fmu import ModelInfo
 from .paths import dist_dir, fmu_paths, robot_dir
 from .scenario import Scenario, list_scenarios, load_scenario
-from .system import ROLES, connections
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

@@ -47,19 +47,18 @@ import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
+from fmpy import read_model_description
 
 from .errors import FmuCallError, ScenarioError
-from .fmu import FmuComponent, ModelInfo, array_base, open_component
+from .fmu import FmuComponent, ModelInfo, array_base
+from .fmu3 import Fmu3Component
 from .paths import FMU_FILES, canonical_role, fmu_paths
 from .progress import Progress
 from .results import SimulationResult
 from .scenario import Experiment, ParamSet, parse_connect
-
-if TYPE_CHECKING:
-    from .fmu3 import Fmu3Component
 
 ROLES = tuple(FMU_FILES)  # ("Trajectory", "Controller", "Plant")
 #: The order in which inputs are fed, per role (Gauss–Seidel: trajectory, controller, plant).
@@ -250,7 +249,7 @@ class ClosedLoop:
 
     ``fmus`` maps role → FMU path (default: ``dist/``); ``fmu_dir`` picks another folder;
     ``robot`` (``"Panda"``) the robot's folder ``<fmu_dir>/<robot>/`` with its plant
-    ``<robot>Arm.fmu`` (:func:`~astsmc_harness.paths.fmu_paths`).
+    ``<robot>Arm.fmu`` (:func:`~astsmc_harness.core.paths.fmu_paths`).
     """
 
     def __init__(
@@ -270,7 +269,8 @@ class ClosedLoop:
             for role, p in fmus.items():
                 paths[canonical_role(role)] = Path(p)
         self.paths = paths
-        #: role -> {FMU's name: harness name}, from ``connect`` (see :func:`~astsmc_harness.scenario.parse_connect`)
+        #: role -> {FMU's name: harness name}, from ``connect``
+        #: (see :func:`~astsmc_harness.core.scenario.parse_connect`)
         self.renames = parse_connect(connect or {}, "connect")
         self.held_inputs = tuple(held_inputs)
         self.components: dict[str, FmuComponent | Fmu3Component] = {}
@@ -555,7 +555,7 @@ def run_scenario(
     experiment: Experiment | None = None,
     **kwargs,
 ) -> SimulationResult:
-    """Run one run of a :class:`~astsmc_harness.scenario.Scenario` on an existing loop."""
+    """Run one run of a :class:`~astsmc_harness.core.scenario.Scenario` on an existing loop."""
     robot = getattr(scenario, "robot", None)
     if robot is not None and loop.robot is not None and robot != loop.robot:
         raise ScenarioError(f"scenario {scenario.id} is for the robot {robot}; this loop has the FMUs of {loop.robot}")
@@ -566,3 +566,13 @@ def run_scenario(
     res.meta["scenario"] = scenario.id
     res.meta["run"] = spec.name
     return res
+
+
+def open_component(role: str, fmu_path: str | Path, **kwargs) -> FmuComponent | Fmu3Component:
+    """The component of ``role``: :class:`FmuComponent` for an FMI 2.0 FMU, the FMI 3.0 one
+    (:class:`~astsmc_harness.core.fmu3.Fmu3Component`) for an FMI 3.0 FMU. (Here, not in
+    fmu.py: fmu3.py builds on fmu.py, so fmu.py must not import it.)"""
+    md = read_model_description(str(fmu_path), validate=False) if Path(fmu_path).is_file() else None
+    if md is not None and str(md.fmiVersion).startswith("3."):
+        return Fmu3Component(role, fmu_path, **kwargs)
+    return FmuComponent(role, fmu_path, **kwargs)

@@ -6,14 +6,14 @@ Value references, types and enumeration items come from the FMU's modelDescripti
 The hot loop calls the FMI functions fmpy loaded (``FMU2Slave._functions``) directly with
 preallocated ctypes/NumPy buffers: fmpy's convenience ``getReal``/``setReal`` allocate new
 arrays on every call, which would dominate a 20 000-step run. Every status is checked here;
-anything worse than ``fmi2Warning`` raises :class:`~astsmc_harness.errors.FmuCallError`
+anything worse than ``fmi2Warning`` raises :class:`~astsmc_harness.core.errors.FmuCallError`
 naming the component, the function, the status, the simulation time and the FMU's last log
 messages.
 
 FMI 3.0 FMUs (``dist/fmi3/``) are read too: :func:`elements` shows their arrays element by
-element under the FMI 2 names, and :func:`open_component` opens them as
-:class:`~astsmc_harness.fmu3.Fmu3Component` (fmpy's ``FMU3Slave``), so the same master runs
-either.
+element under the FMI 2 names, and :class:`~astsmc_harness.core.fmu3.Fmu3Component` (fmpy's
+``FMU3Slave``) runs them with the same interface, so the same master runs either
+(:func:`~astsmc_harness.core.closed_loop.open_component` picks the class).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import weakref
 from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -44,9 +44,6 @@ from fmpy.fmi2 import (
 
 from .errors import FmuCallError, ScenarioError
 from .values import number
-
-if TYPE_CHECKING:
-    from .fmu3 import Fmu3Component
 
 try:  # fmpy's native proxy that formats the variadic log message
     from fmpy.logging import addLoggerProxy
@@ -532,7 +529,7 @@ class FmuComponent(Instance):
 
     Use :meth:`setup` (fresh or after :meth:`reset`), :meth:`set_values` (parameters, in the
     instantiated state), :meth:`enter_initialization`, :meth:`exit_initialization`, then the
-    buffer-based calls of :class:`~astsmc_harness.system.ClosedLoop`. :meth:`close` frees the
+    buffer-based calls of :class:`~astsmc_harness.core.closed_loop.ClosedLoop`. :meth:`close` frees the
     instance and deletes the extraction folder (also on garbage collection, as a last resort).
     """
 
@@ -680,17 +677,6 @@ def elements(md) -> list[tuple[str, Element]]:
             name = f"{v.name}[{i + 1}]"
             out.append((name, Element(v, name, i, size, start)))
     return out
-
-
-def open_component(role: str, fmu_path: str | Path, **kwargs) -> FmuComponent | Fmu3Component:
-    """The component of ``role``: :class:`FmuComponent` for an FMI 2.0 FMU, the FMI 3.0 one
-    (:class:`~astsmc_harness.fmu3.Fmu3Component`) for an FMI 3.0 FMU."""
-    md = read_model_description(str(fmu_path), validate=False) if Path(fmu_path).is_file() else None
-    if md is not None and str(md.fmiVersion).startswith("3."):
-        from .fmu3 import Fmu3Component as Component3
-
-        return Component3(role, fmu_path, **kwargs)
-    return FmuComponent(role, fmu_path, **kwargs)
 
 
 def array_base(name: str) -> tuple[str, int | None]:

@@ -4,7 +4,7 @@ How each tool runs an archive (read from their sources) fixes what the harness m
 run the same co-simulation:
 
 * ``fmpy.ssp.simulate_ssp`` ignores the SSD's parameter bindings (we pass the archive's own
-  parameter sets, :func:`~astsmc_harness.ssp.fmpy_parameter_set`), starts every connection at
+  parameter sets, :func:`~astsmc_harness.core.ssp.fmpy_parameter_set`), starts every connection at
   0 for the first step, then steps all FMUs (Jacobi) with ``t += h``; the row it records at
   ``t_k`` holds the outputs *after* the step, i.e. at ``t_{k+1}``. Harness: Jacobi,
   ``jacobi_init="zero"``, time grid ``accumulate``; fmpy's row ``k`` is the harness's ``k+1``.
@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .closed_loop import ClosedLoop, run_scenario
 from .results import SimulationResult
 from .ssp import build_ssp, fmpy_parameter_set, libcosim_ignored_parameters
-from .system import ClosedLoop, run_scenario
 
 
 def max_abs_diff(pairs) -> tuple[float, str]:

@@ -1,9 +1,9 @@
 """One FMI 3.0 FMU of the closed loop: extracted once, instantiated through fmpy's ``FMU3Slave``.
 
-The same interface as :class:`~astsmc_harness.fmu.FmuComponent` (FMI 2.0), so that
-:class:`~astsmc_harness.system.ClosedLoop` runs either: the variables are the values of the FMI 3
+The same interface as :class:`~astsmc_harness.core.fmu.FmuComponent` (FMI 2.0), so that
+:class:`~astsmc_harness.core.closed_loop.ClosedLoop` runs either: the variables are the values of the FMI 3
 variables by their FMI 2 names (``q[1]``, ``q[2]`` for the array ``q``, see
-:func:`~astsmc_harness.fmu.elements`), and the calls read and write the arrays whole, as FMI 3
+:func:`~astsmc_harness.core.fmu.elements`), and the calls read and write the arrays whole, as FMI 3
 does. The instance is made without event mode (``eventModeUsed = False``): the controller then
 samples by itself at its sample period, every sample instant inside a step taken with the
 inputs held, as the FMI 2.0 controller does; its sample clock is not activated. The hot loop
@@ -32,7 +32,7 @@ _ACCESS: dict[str, tuple[str, str, Any]] = {
 
 class Fmu3Component(Instance):
     """An extracted, instantiated FMI 3.0 FMU in the role ``role``; see
-    :class:`~astsmc_harness.fmu.FmuComponent` for the life cycle. :meth:`setup` keeps the
+    :class:`~astsmc_harness.core.fmu.FmuComponent` for the life cycle. :meth:`setup` keeps the
     experiment's times for :meth:`enter_initialization` (``fmi3EnterInitializationMode`` takes
     them)."""
 
