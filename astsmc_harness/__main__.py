@@ -55,7 +55,8 @@ def cmd_run(args) -> int:
     from .core.formatting import text_table
     from .core.results import prepare_output_folder, write_json
     from .core.scenario import load_scenario
-    from .report import Outcome, Runner, metrics_rows, surface_params, surface_rows
+    from .report.outcomes import ScenarioOutcome, ScenarioRunner, surface_params
+    from .report.sections import metrics_rows, surface_rows
     from .surface import simulate_surfaces
 
     sc = load_scenario(args.scenario)
@@ -69,11 +70,13 @@ def cmd_run(args) -> int:
             out_dir / "metrics.json",
             {"scenario": sc.id, "params": surf.params, "curves": {c.label: c.metrics for c in surf.curves}},
         )
-        print(text_table(*surface_rows(Outcome(sc, surface=surf))))
+        print(text_table(*surface_rows(ScenarioOutcome(sc, surface=surf))))
         print(f"\nwrote {out_dir / 'surface.csv'} and {out_dir / 'metrics.json'}")
         return 0
     overrides = _overrides(args.set)
-    runner = Runner(args.fmu_dir, stop=args.stop, master=args.master, total=None, connect=_connect(args.connect))
+    runner = ScenarioRunner(
+        args.fmu_dir, stop=args.stop, master=args.master, total=None, connect=_connect(args.connect)
+    )
     names = args.run or [r.name for r in sc.runs]
     results = {}
     signals = {}  # for --plot
@@ -98,11 +101,11 @@ def cmd_run(args) -> int:
     finally:
         runner.close()
     write_json(out_dir / "metrics.json", {"scenario": sc.id, "overrides": overrides, "runs": results})
-    o = Outcome(sc, runs={n: {"metrics": r["metrics"], "label": r["label"]} for n, r in results.items()})
+    o = ScenarioOutcome(sc, runs={n: {"metrics": r["metrics"], "label": r["label"]} for n, r in results.items()})
     print(text_table(*metrics_rows(o)))
     print(f"\nmetrics: {out_dir / 'metrics.json'}")
     if args.plot:
-        from .report import plot_runs
+        from .report.outcomes import plot_runs
 
         for path in plot_runs(sc, signals, out_dir, overrides):
             print(f"figure: {path}")
@@ -127,7 +130,7 @@ def _connect(pairs: list[str] | None) -> dict:
 
 
 def cmd_paper(args) -> int:
-    from .report import paper
+    from .report.paper import paper
 
     path = paper(
         args.out or OUT_DIR / "report",
@@ -144,7 +147,7 @@ def cmd_paper(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from .report import demo
+    from .report.demo import demo
 
     return demo(args.out, stop=args.stop, fmu_dir=args.fmu_dir, force=args.force)
 

@@ -25,9 +25,9 @@ A closed-loop scenario file has these tables (see ``astsmc_harness/scenarios/*.t
 ``[ssp]``
     ``run``: the run written to this scenario's SSP archive.
 ``[[claims]]``
-    The paper's claims and how they are checked (see :mod:`astsmc_harness.claims`).
+    The paper's claims and how they are checked (see :mod:`astsmc_harness.report.claims`).
 ``[[figures]]``
-    Which plots the report draws (see :mod:`astsmc_harness.figures`).
+    Which plots the report draws (see :mod:`astsmc_harness.report.figures`).
 ``[connect]``
     ``"Component.fmu_name" = "name"`` (or ``[connect.Component]`` ``fmu_name = "name"``): the
     component's variable ``fmu_name`` is known to the harness as ``name``, so that an FMU

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 from helpers import synthetic_run
 
-from astsmc_harness import figures
 from astsmc_harness.core.results import SimulationResult
+from astsmc_harness.report import figures
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from astsmc_harness.claims import FAILS, HOLDS, MISSING, PARTLY, Context, evaluate
 from astsmc_harness.core.results import SimulationResult
+from astsmc_harness.report.claims import FAILS, HOLDS, MISSING, PARTLY, Context, evaluate
 
 
 def joints(*values, key="rms_e"):

@@ -15,7 +15,8 @@ import pytest
 
 from astsmc_harness.core.results import SimulationResult
 from astsmc_harness.core.scenario import list_scenarios
-from astsmc_harness.report import demo, paper
+from astsmc_harness.report.demo import demo
+from astsmc_harness.report.paper import paper
 
 VERDICTS = {"holds", "partly", "does not hold"}
 

@@ -21,13 +21,14 @@ import numpy as np
 import pytest
 from helpers import synthetic_run
 
-from astsmc_harness import ClosedLoop, figures, load_scenario, run_scenario
+from astsmc_harness import ClosedLoop, load_scenario, run_scenario
 from astsmc_harness.core.metrics import PER_JOINT_KEYS
 from astsmc_harness.core.paths import discover_roles, dist_dir, fmu_paths, fmu_role, robot_fmu_files
 from astsmc_harness.core.results import SimulationResult
 from astsmc_harness.core.scenario import list_scenarios, scenario_from_dict
 from astsmc_harness.core.ssp import arm_scenarios, build_ssp, libcosim_ignored_parameters, validate_ssp
 from astsmc_harness.core.values import number
+from astsmc_harness.report import figures
 
 REPO = Path(__file__).resolve().parents[2]
 ROBOTS = {"beyond-puma560": ("Puma560", 6), "beyond-panda": ("Panda", 7)}
@@ -255,7 +256,7 @@ def _no_walls(data):
 
 
 def test_the_report_gets_the_section_and_section_5_stays_as_it_is(dist, robot_dists, tmp_path):
-    from astsmc_harness.report import paper
+    from astsmc_harness.report.paper import paper
 
     kw = {"stop": STOP, "sweeps": False, "progress": False, "tools": False}
     with_arms = paper(tmp_path / "a", scenarios=["5.2", "beyond-panda"], **kw)

@@ -19,7 +19,7 @@ import pytest
 
 from astsmc_harness.core.errors import OutputFolderError
 from astsmc_harness.core.results import prepare_output_folder
-from astsmc_harness.report import paper, source_state
+from astsmc_harness.report.paper import paper, source_state
 
 
 def _cli(*args, cwd):

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from .core.formatting import fmt
-from .core.metrics import LABELS
+from ..core.formatting import fmt
+from ..core.metrics import LABELS
 
 HOLDS, PARTLY, FAILS, MISSING = "holds", "partly", "does not hold", "not evaluated"
 

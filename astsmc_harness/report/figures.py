@@ -27,11 +27,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .core import plot_style  # noqa: E402
-from .core.plot_style import COLORS  # noqa: E402
+from ..core import plot_style  # noqa: E402
+from ..core.plot_style import COLORS  # noqa: E402
 
 if TYPE_CHECKING:
-    from .core.results import SimulationResult
+    from ..core.results import SimulationResult
 
     #: The runs of a figure by name, and the legend's label of a run where it is not its name.
     Runs = Mapping[str, SimulationResult]
@@ -343,7 +343,7 @@ def _finish_over_time(fig, axes, title: str, path: Path, tags: str | None = None
 
 
 def sweep_figure(sweep: Mapping, labels: Labels, path: Path, metrics: Sequence[str], title: str = "") -> Path:
-    from .core.metrics import LABELS
+    from ..core.metrics import LABELS
 
     values = np.array([float(v) for v in sweep["values"]])
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4), squeeze=False)

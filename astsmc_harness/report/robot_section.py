@@ -15,10 +15,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .core.formatting import fmt, markdown_table
+from ..core.formatting import fmt, markdown_table
+from .sections import crosscheck_table, figure_lines, runs_lines, scenario_head
 
 if TYPE_CHECKING:
-    from .report import Outcome
+    from .outcomes import ScenarioOutcome
 
 SECTION_TITLE = "Beyond the paper: 6- and 7-joint arms"
 
@@ -30,7 +31,7 @@ def robot_name(robot: str | None) -> str:
     return ROBOT_NAMES.get(robot or "", robot or "2-link arm")
 
 
-def n_joints(o: Outcome) -> int:
+def n_joints(o: ScenarioOutcome) -> int:
     first = next(iter(o.runs.values()))
     return len(first["metrics"]["joints"])
 
@@ -76,7 +77,7 @@ def run_summary(entry: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def summary_rows(outcomes: Sequence[Outcome]) -> tuple[list[str], list[list[str]]]:
+def summary_rows(outcomes: Sequence[ScenarioOutcome]) -> tuple[list[str], list[list[str]]]:
     header = [
         "robot",
         "law",
@@ -125,7 +126,7 @@ def _ratio(a: float, b: float) -> str:
     return f"{r:.0f}×" if r >= 10 else f"{r:.1f}×"
 
 
-def findings(o: Outcome, ref_amplitude: float | None = None) -> list[str]:
+def findings(o: ScenarioOutcome, ref_amplitude: float | None = None) -> list[str]:
     """Sentences on one robot's outcome, each computed from its metrics.
 
     Runs that repeat an earlier run bit for bit (``o.identical``) are named with it
@@ -229,7 +230,7 @@ def findings(o: Outcome, ref_amplitude: float | None = None) -> list[str]:
         elif o.identical.get(a) == b:
             out.append(f"**{la} against {lb}.** {la}'s run is identical to {lb}'s, bit for bit.")
         else:
-            from .core.metrics import LABELS
+            from ..core.metrics import LABELS
 
             keys = ("rms_e", "rms_e_ss", "iae", "itae")
             counts = {
@@ -246,7 +247,7 @@ def findings(o: Outcome, ref_amplitude: float | None = None) -> list[str]:
     return out
 
 
-def across(outcomes: Sequence[Outcome], amplitudes: Mapping[str, float] | None = None) -> list[str]:
+def across(outcomes: Sequence[ScenarioOutcome], amplitudes: Mapping[str, float] | None = None) -> list[str]:
     """One sentence per law over the robots: its worst joint's steady-state RMS error and its
     rank on each robot, whether it followed the reference, and its saturation."""
     laws: dict[str, str] = {}
@@ -278,8 +279,8 @@ def across(outcomes: Sequence[Outcome], amplitudes: Mapping[str, float] | None =
     return out
 
 
-def markdown(
-    outcomes: Sequence[Outcome],
+def robot_section_lines(
+    outcomes: Sequence[ScenarioOutcome],
     out_dir: Path,
     wall: float,
     n_runs: int,
@@ -288,8 +289,6 @@ def markdown(
     stop: float | None = None,
 ) -> list[str]:
     """The section's lines (Markdown)."""
-    from .report import crosscheck_table, figure_lines, runs_lines, scenario_head
-
     outcomes = sorted(outcomes, key=n_joints)
     lines: list[str] = [f"## {SECTION_TITLE}", ""]
     add = lines.append
