@@ -57,7 +57,7 @@ def cmd_run(args) -> int:
     from .core.scenario import load_scenario
     from .report.outcomes import ScenarioOutcome, ScenarioRunner, surface_params
     from .report.sections import metrics_rows, surface_rows
-    from .surface import simulate_surfaces
+    from .studies.surface_dynamics import simulate_surfaces
 
     sc = load_scenario(args.scenario)
     out_dir = prepare_output_folder(Path(args.out) if args.out else OUT_DIR / sc.slug, force=args.force)
@@ -222,13 +222,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.set_defaults(func=cmd_demo)
 
-    from .sweep.cli import add_parser as add_sweep_parser  # issue 7: parameter studies on Dask
+    from .studies.cli import add_sensitivity_parser, add_sweep_parser, add_tune_parser
 
-    add_sweep_parser(sub)
-
-    from .sweep.cli import add_sensitivity_parser, add_tune_parser  # gain tuning and global sensitivity
-
-    add_tune_parser(sub)
+    add_sweep_parser(sub)  # parameter studies on Dask
+    add_tune_parser(sub)  # gain tuning and global sensitivity
     add_sensitivity_parser(sub)
 
     p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.core.ssp)", add_help=False)

@@ -15,8 +15,9 @@ _PACKAGE = Path(__file__).resolve().parent.parent  # astsmc_harness/, whose data
 #: The paper's scenarios, shipped as package data (``astsmc list``).
 SCENARIO_DIR = _PACKAGE / "scenarios"
 
-#: The built-in parameter studies, shipped as package data (``astsmc sweep NAME``).
-STUDY_DIR = _PACKAGE / "studies"
+#: The built-in parameter studies, shipped as package data (``astsmc sweep NAME``), beside the
+#: code that runs them.
+STUDY_DIR = _PACKAGE / "studies" / "builtin"
 
 #: Default root of every output (``run``, ``paper``, ``demo``, ``sweep``): ``out/`` of the
 #: current directory.

@@ -71,7 +71,7 @@ def _joint_values(metrics: Mapping, metric: str) -> list[float]:
 class Context:
     """What the checks may read: per run ``{"metrics": ..., "result": SimulationResult|None,
     "label": ...}``; per sweep ``{"parameter", "values", "runs": {name: [metrics per value]},
-    "baseline": {name: metrics}}``; for 5.1 the :class:`~astsmc_harness.surface.SurfaceResult`."""
+    "baseline": {name: metrics}}``; for 5.1 the :class:`~astsmc_harness.studies.surface_dynamics.SurfaceResult`."""
 
     def __init__(self, runs: Mapping[str, dict] | None = None, sweeps: Mapping[str, dict] | None = None, surface=None):
         self.runs = dict(runs or {})

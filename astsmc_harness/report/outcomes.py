@@ -14,7 +14,7 @@ from ..core.closed_loop import ClosedLoop
 from ..core.results import SimulationResult
 from ..core.scenario import Scenario, parse_connect
 from ..core.values import number
-from ..surface import SurfaceResult, simulate_surfaces
+from ..studies.surface_dynamics import SurfaceResult, simulate_surfaces
 from . import figures
 from .claims import ClaimResult, Context, evaluate_all
 

@@ -39,7 +39,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
 from astsmc_harness.core.paths import fmu_paths  # noqa: E402
-from astsmc_harness.sweep import BatchRunner, read_results, run_study, study_from_dict  # noqa: E402
+from astsmc_harness.studies.sweep import BatchRunner, read_results, run_study, study_from_dict  # noqa: E402
 
 
 def bench_study(runs: int, stop: float) -> dict:

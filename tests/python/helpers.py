@@ -31,7 +31,7 @@ def synthetic_run(
 
 def trial_record(trials) -> list:
     """What identifies a tuning's trials: number, state, cost, parameters and margin of (11)."""
-    from astsmc_harness.tune import result_of
+    from astsmc_harness.studies.tuning import result_of
 
     return [(t.number, t.state.name, t.value, dict(t.params), result_of(t).get("condition_margin")) for t in trials]
 
@@ -40,9 +40,9 @@ def tune_cut_in_second_batch(monkeypatch, ts, out, fmu_dir) -> None:
     """Tune ``ts`` into ``out`` with Ctrl-C during the second batch of trials (it must stop there)."""
     import pytest
 
-    from astsmc_harness import tune as tune_mod
+    from astsmc_harness.studies.tuning import search as tune_search
 
-    real = tune_mod._evaluate_batch
+    real = tune_search._evaluate_batch
     calls = {"n": 0}
 
     def cut_in_the_second_batch(*args, **kwargs):
@@ -51,7 +51,7 @@ def tune_cut_in_second_batch(monkeypatch, ts, out, fmu_dir) -> None:
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(tune_mod, "_evaluate_batch", cut_in_the_second_batch)
+    monkeypatch.setattr(tune_search, "_evaluate_batch", cut_in_the_second_batch)
     with pytest.raises(KeyboardInterrupt):
-        tune_mod.tune(ts, out, serial=True, fmu_dir=fmu_dir, progress=False)
-    monkeypatch.setattr(tune_mod, "_evaluate_batch", real)
+        tune_search.tune(ts, out, serial=True, fmu_dir=fmu_dir, progress=False)
+    monkeypatch.setattr(tune_search, "_evaluate_batch", real)

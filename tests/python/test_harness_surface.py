@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from astsmc_harness import surface as sf
+from astsmc_harness.studies import surface_dynamics as sf
 
 
 def test_sign_and_sig_follow_the_project_rules():

@@ -86,6 +86,9 @@ def test_pip_install_then_astsmc_list_and_run_from_another_folder(dist, tmp_path
         text=True,
     ).stdout.strip()
     assert Path(where).is_relative_to(venv), f"imported {where}, not the installed copy"
+    # The built-in study files are package data of the studies layer.
+    builtin = sorted(p.name for p in (Path(where).parent / "studies" / "builtin").glob("*.toml"))
+    assert builtin == sorted(p.name for p in (REPO / "astsmc_harness" / "studies" / "builtin").glob("*.toml")), builtin
 
     astsmc = venv / "bin" / "astsmc"
     listed = subprocess.run([astsmc, "list"], cwd=elsewhere, env=env, capture_output=True, text=True)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from astsmc_harness.core.errors import ScenarioError
-from astsmc_harness.sweep import (
+from astsmc_harness.studies.sweep import (
     STATUS_ERROR,
     STATUS_OK,
     BatchRunner,
@@ -22,8 +22,8 @@ from astsmc_harness.sweep import (
     run_study,
     study_from_dict,
 )
-from astsmc_harness.sweep.columns import value
-from astsmc_harness.sweep.summary import write_summary
+from astsmc_harness.studies.sweep.columns import value
+from astsmc_harness.studies.sweep.summary import write_summary
 
 STOP = 0.5
 
@@ -215,7 +215,7 @@ def test_results_of_another_study_are_not_mixed_in(tmp_path, dist):
 
 
 def test_parameter_labels_carry_the_unit_the_manifest_gives():
-    from astsmc_harness.sweep.columns import label
+    from astsmc_harness.studies.sweep.columns import label
 
     assert label("Controller.r", {"Controller.r": "1/s"}) == "Controller.r [1/s]"
     assert label("Controller.k1", {"Controller.r": "1/s"}) == "Controller.k1"  # dimensionless
@@ -308,7 +308,7 @@ def test_summary_counts_failures(tmp_path, dist):
 
 
 def test_summary_tables_on_synthetic_rows():
-    from astsmc_harness.sweep.summary import by_table, same_table, sensitivity_table, wins_table
+    from astsmc_harness.studies.sweep.summary import by_table, same_table, sensitivity_table, wins_table
 
     rows = []
     for d in range(4):

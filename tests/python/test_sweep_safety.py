@@ -17,7 +17,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from astsmc_harness.core.paths import FMU_FILES, SCENARIO_DIR
-from astsmc_harness.sweep import RESULTS_FILE, StudyError, read_results, run_study, study_from_dict
+from astsmc_harness.studies.sweep import RESULTS_FILE, StudyError, read_results, run_study, study_from_dict
 
 REPO = Path(__file__).resolve().parents[2]
 STOP = 0.5

@@ -19,8 +19,15 @@ from helpers import trial_record, tune_cut_in_second_batch
 
 from astsmc_harness.core import gain_condition as gc
 from astsmc_harness.core.scenario import load_scenario
-from astsmc_harness.sweep import StudyError, read_results, run_study, study_from_dict
-from astsmc_harness.tune import best_trial, result_of, tune, tune_study_from_dict, tuned_scenario_text, validate
+from astsmc_harness.studies.sweep import StudyError, read_results, run_study, study_from_dict
+from astsmc_harness.studies.tuning import (
+    best_trial,
+    result_of,
+    tune,
+    tune_study_from_dict,
+    tuned_scenario_text,
+    validate,
+)
 
 STOP = 0.3
 
@@ -236,7 +243,7 @@ def test_held_out_validation_and_the_tuned_scenario(tmp_path, dist):
 
 
 def test_sobol_indices_of_an_unused_parameter_are_zero(tmp_path, dist):
-    from astsmc_harness.sensitivity import analyze, run_sample, sensitivity_study_from_dict
+    from astsmc_harness.studies.sensitivity import analyze, run_sample, sensitivity_study_from_dict
 
     data = tune_data()
     data["sensitivity"] = {
@@ -262,7 +269,7 @@ def test_sobol_indices_of_an_unused_parameter_are_zero(tmp_path, dist):
 
 
 def test_sensitivity_needs_a_power_of_two():
-    from astsmc_harness.sensitivity import sensitivity_study_from_dict
+    from astsmc_harness.studies.sensitivity import sensitivity_study_from_dict
 
     data = tune_data()
     data["sensitivity"] = {
@@ -278,8 +285,8 @@ def test_sensitivity_needs_a_power_of_two():
 
 @pytest.mark.parametrize("kind", ["slurm", "pbs"])
 def test_job_script_of_the_study_cluster_table(kind, repo_root):
-    from astsmc_harness.cluster import job_script
-    from astsmc_harness.tune import load_tune_study
+    from astsmc_harness.studies.cluster import job_script
+    from astsmc_harness.studies.tuning import load_tune_study
 
     spec = dict(load_tune_study("tune-2link").cluster, scheduler_host="127.0.0.1")
     text = job_script(kind, spec)

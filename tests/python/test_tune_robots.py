@@ -16,12 +16,12 @@ from __future__ import annotations
 import pytest
 from helpers import trial_record, tune_cut_in_second_batch
 
-from astsmc_harness import tune as tune_mod
 from astsmc_harness.core import gain_condition as gc
 from astsmc_harness.core.paths import dist_dir, fmu_paths
 from astsmc_harness.core.scenario import load_scenario
-from astsmc_harness.sweep import StudyError, read_results
-from astsmc_harness.tune import (
+from astsmc_harness.studies import tuning as tune_mod
+from astsmc_harness.studies.sweep import StudyError, read_results
+from astsmc_harness.studies.tuning import (
     load_fmu_defaults,
     result_of,
     tune,
@@ -176,7 +176,7 @@ def test_two_elements_of_one_array_in_the_tuned_scenario(tmp_path, dist):
 
 
 def test_sensitivity_cost_weights_without_a_tune_table():
-    from astsmc_harness.sensitivity import sensitivity_study_from_dict
+    from astsmc_harness.studies.sensitivity import sensitivity_study_from_dict
 
     data = panda_data()
     del data["tune"], data["validation"]

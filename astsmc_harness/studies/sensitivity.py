@@ -2,7 +2,7 @@
 
 ``python -m astsmc_harness sensitivity <study> [--n N] [--cluster ...] [--scheduler ADDR]``
 
-A study file (:mod:`astsmc_harness.sweep.study`) with a ``[sensitivity]`` table:
+A study file (:mod:`astsmc_harness.studies.sweep.study`) with a ``[sensitivity]`` table:
 
 ``[sensitivity]``
     ``run``: the study run (default: the first); ``n``: the base sample size N (a power of 2;
@@ -10,7 +10,7 @@ A study file (:mod:`astsmc_harness.sweep.study`) with a ``[sensitivity]`` table:
     indices; no second-order ones); ``seed`` (default 0, the scrambled Sobol sequence and the
     bootstrap of the confidence intervals); ``metrics``: what is analysed, among ``e_ss``
     (steady-state RMS of ‖e‖, rad), ``tv_per_s`` (Σ_j TV(τ_j) / T, N·m/s), ``sat_share``
-    (Σ_j t_sat,j / T), ``cost`` (the tune cost of :mod:`astsmc_harness.tune` with the file's
+    (Σ_j t_sat,j / T), ``cost`` (the tune cost of :mod:`astsmc_harness.studies.tuning` with the file's
     ``[tune.cost]`` weights, else ``[sensitivity.cost]``'s (the same keys, for a file without
     ``[tune]``), else the defaults) and any metric column of the results (``rms_e_ss[1]``);
     default ``["e_ss", "tv_per_s"]``.
@@ -19,7 +19,7 @@ A study file (:mod:`astsmc_harness.sweep.study`) with a ``[sensitivity]`` table:
     its logarithm with ``log = true``), independent.
 
 The study's ``[montecarlo]`` (if any) is not used: every sample point is one run with the
-scenario's noise seed. The runs go through :func:`astsmc_harness.sweep.run_study` (the same
+scenario's noise seed. The runs go through :func:`astsmc_harness.studies.sweep.run_study` (the same
 workers, FMU instances reused between runs, ``<out>/runs/results.csv``; rerunning resumes).
 Outputs: ``sobol.csv`` (S1, S1 confidence, ST, ST confidence per metric and parameter, 95 %
 bootstrap intervals), ``sobol.png`` (bars with the intervals) and ``summary.md``.
@@ -37,16 +37,26 @@ from typing import Any
 
 import numpy as np
 
-from .core.scenario import read_toml
+from ..core.scenario import read_toml
+from .analysis import (
+    DEFAULT_WEIGHTS,
+    Cost,
+    SearchParam,
+    StudyAnalysis,
+    joint_count,
+    parse_cost,
+    search_params,
+    summary_head,
+)
 from .sweep import STATUS_OK, Study, StudyError, StudyRun, read_results, resolve_study_path, run_study, study_from_dict
-from .tune import DEFAULT_WEIGHTS, Cost, OnStudy, SearchParam, parse_cost, search_params, summary_head
+from .tuning.study import tune_study_from_dict
 
 DERIVED = ("e_ss", "tv_per_s", "sat_share", "cost")
 SENS_KEYS = {"run", "n", "seed", "metrics", "parameters", "cost"}
 
 
 @dataclass
-class SensitivityStudy(OnStudy):
+class SensitivityStudy(StudyAnalysis):
     study: Study
     run: StudyRun
     parameters: list[SearchParam]
@@ -98,13 +108,11 @@ def load_sensitivity_study(source: str | Path, stop: float | None = None, n: int
 def sensitivity_study_from_dict(
     data: Mapping[str, Any], path: Path | None = None, stop: float | None = None, n: int | None = None
 ) -> SensitivityStudy:
-    from .tune import tune_study_from_dict
-
     where = str(path) if path else "sensitivity study"
     data = dict(data)
     spec = dict(data.pop("sensitivity", None) or {})
     if not spec:
-        raise StudyError(f"{where}: no [sensitivity] table (see astsmc_harness/sensitivity.py)")
+        raise StudyError(f"{where}: no [sensitivity] table (see astsmc_harness/studies/sensitivity.py)")
     unknown = set(spec) - SENS_KEYS
     if unknown:
         raise StudyError(
@@ -149,10 +157,8 @@ def run_sample(ss: SensitivityStudy, out_dir: str | Path, **kw):
 
 def outputs_of(ss: SensitivityStudy, rows: Sequence[Mapping]) -> tuple[dict[str, np.ndarray], int]:
     """Per analysed metric, one value per sample row (NaN where the run failed or is missing)."""
-    from .tune import _n_joints
-
     by_run = {str(r["run"]): r for r in rows}
-    nj = _n_joints(rows)
+    nj = joint_count(rows)
     out = {m: np.full(ss.n_runs, np.nan) for m in ss.metrics}
     failed = 0
     for i in range(ss.n_runs):

@@ -1,10 +1,10 @@
 """The summary of a parameter study: ``summary.md`` with tables, and the figures
-(:mod:`astsmc_harness.sweep.figures`).
+(:mod:`astsmc_harness.studies.sweep.figures`).
 
 Written by ``python -m astsmc_harness sweep`` after the runs (and again, from the CSV alone, when
 the command is repeated with every run done). Everything is computed from ``results.csv``;
 per-joint metrics named without a joint are combined over the joints
-(:mod:`astsmc_harness.sweep.columns`).
+(:mod:`astsmc_harness.studies.sweep.columns`).
 
 ``[[tables]]`` (``kind``):
 
@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.formatting import fmt
-from ..core.metrics import PER_JOINT_KEYS, RUN_KEYS
+from ...core.formatting import fmt
+from ...core.metrics import PER_JOINT_KEYS, RUN_KEYS
 from .columns import finite, group_rows, label, ok_rows, value
 from .figures import draw_figure
 
@@ -284,7 +284,7 @@ def write_summary(
     lines += [
         "",
         "Per-joint metrics are combined over the joints: √Σ of squares for RMS values, Σ for totals "
-        "(TV(τ), the chattering index), max for peaks (see `astsmc_harness/sweep/columns.py`).",
+        "(TV(τ), the chattering index), max for peaks (see `astsmc_harness/studies/sweep/columns.py`).",
         "",
     ]
     lines += ["## Per run", "", per_run_table(rows, runs, study.metrics), ""]

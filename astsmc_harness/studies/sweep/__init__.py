@@ -4,36 +4,37 @@
 
 One module per concern:
 
-:mod:`~astsmc_harness.sweep.study`
-    Study files (TOML, ``astsmc_harness/studies/*.toml``): the format (its reference is that
-    module's docstring), parsing, validation, and the runs a study declares with their ids,
+:mod:`~astsmc_harness.studies.sweep.study`
+    Study files (TOML, ``astsmc_harness/studies/builtin/*.toml``): the format (its reference is
+    that module's docstring), parsing, validation, and the runs a study declares with their ids,
     draws and digests.
-:mod:`~astsmc_harness.sweep.runner`
+:mod:`~astsmc_harness.studies.sweep.runner`
     :func:`run_study`: the pending runs in batches on a Dask cluster (or here, ``serial``),
     failures recorded, Ctrl-C keeping every finished run; the Dask worker side is
-    :mod:`~astsmc_harness.sweep.workers`.
-:mod:`~astsmc_harness.sweep.storage`
+    :mod:`~astsmc_harness.studies.sweep.workers`, the runs of one batch on one closed loop
+    :mod:`~astsmc_harness.studies.sweep.batch`.
+:mod:`~astsmc_harness.studies.sweep.storage`
     ``results.csv`` (appended as runs finish; resuming skips what it has), ``results.parquet``,
     ``study.json``.
-:mod:`~astsmc_harness.sweep.summary`, :mod:`~astsmc_harness.sweep.figures`
+:mod:`~astsmc_harness.studies.sweep.summary`, :mod:`~astsmc_harness.studies.sweep.figures`
     ``summary.md``: its tables and PNG figures, from the results alone
-    (:mod:`~astsmc_harness.sweep.columns` reads the rows).
-:mod:`~astsmc_harness.sweep.cli`
-    The command lines ``sweep``, ``tune`` and ``sensitivity``.
+    (:mod:`~astsmc_harness.studies.sweep.columns` reads the rows).
 
 Library use::
 
-    from astsmc_harness.sweep import load_study, read_results, run_study
+    from astsmc_harness.studies.sweep import load_study, read_results, run_study
 
     study = load_study("smoke")
     summary = run_study(study, "out/smoke", workers=2)
     rows = read_results(summary.results)
 
-Importing this package loads neither Dask nor matplotlib: they load when a study runs on Dask,
-and when a summary is written (:func:`astsmc_harness.sweep.summary.write_summary`).
+The command line ``sweep`` is in :mod:`astsmc_harness.studies.cli`. Importing this package
+loads neither Dask nor matplotlib: they load when a study runs on Dask, and when a summary is
+written (:func:`astsmc_harness.studies.sweep.summary.write_summary`).
 """
 
-from .runner import BatchRunner, SweepInterrupted, SweepSummary, auto_batch_size, extract_metrics, run_study
+from .batch import BatchRunner, extract_metrics
+from .runner import SweepInterrupted, auto_batch_size, run_study
 from .storage import (
     MANIFEST_FILE,
     RESULTS_FILE,
@@ -42,6 +43,7 @@ from .storage import (
     STATUS_OK,
     TEXT_COLUMNS,
     ResultsFile,
+    SweepSummary,
     default_out_dir,
     read_results,
     write_parquet,

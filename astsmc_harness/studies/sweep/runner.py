@@ -10,9 +10,9 @@ next run. Failed runs count as done when resuming (``--retry-failed`` runs them 
 lost with its worker (a crash) is split into single runs and resubmitted; a run that still
 cannot finish is a row with ``status = lost`` and the error, and resuming runs it again.
 
-Each finished run is appended to the results at once (:mod:`astsmc_harness.sweep.storage`);
+Each finished run is appended to the results at once (:mod:`astsmc_harness.studies.sweep.storage`);
 Ctrl-C stops the workers and keeps every finished run (:class:`SweepInterrupted`). The Dask
-worker side (the FMUs shipped to each worker, the task) is :mod:`astsmc_harness.sweep.workers`,
+worker side (the FMUs shipped to each worker, the task) is :mod:`astsmc_harness.studies.sweep.workers`,
 imported only when a study runs on Dask.
 """
 
@@ -20,28 +20,24 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import signal
 import sys
 import threading
 import time
 import uuid
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
-from ..core.errors import ScenarioError
-from ..core.fmu import ModelInfo
-from ..core.metrics import PER_JOINT_KEYS, RUN_KEYS
-from ..core.paths import canonical_role, fmu_paths
-from ..core.progress import CountProgress
+from ...core.fmu import ModelInfo
+from ...core.paths import fmu_paths
+from ...core.progress import CountProgress
+from .batch import BatchRunner, one_line
 from .storage import (
     RESULTS_FILE,
-    STATUS_ERROR,
     STATUS_LOST,
     STATUS_OK,
     ResultsFile,
+    SweepSummary,
     done_ids,
     read_results,
     result_row,
@@ -49,9 +45,6 @@ from .storage import (
     write_parquet,
 )
 from .study import RunPoint, Study, StudyError
-
-if TYPE_CHECKING:
-    from ..core.closed_loop import ClosedLoop
 
 _PLUGIN_PREFIX = "astsmc-sweep-fmus-"
 
@@ -65,102 +58,6 @@ def _task(p: RunPoint, metric_keys: Sequence[str], connect: Mapping | None = Non
         "metrics": list(metric_keys),
         "connect": connect or {},
     }
-
-
-def _one_line(text: str) -> str:
-    return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
-
-
-class BatchRunner:
-    """Runs tasks on one :class:`ClosedLoop`, made once and reused (``fmi2Reset``) between runs.
-
-    After a run that failed in an FMU (or otherwise unexpectedly), the loop is closed and the
-    next run makes a fresh one: a failure never leaks into the following runs. ``sessions``
-    counts the loops made (extractions of the FMUs)."""
-
-    def __init__(self, fmus: Mapping[str, str | Path], worker: str = "local"):
-        self.fmus = {canonical_role(r): Path(p) for r, p in fmus.items()}
-        self.worker = worker
-        self._loop: ClosedLoop | None = None
-        self.sessions = 0
-        self.runs = 0
-
-    def _get_loop(self, connect: Mapping | None = None):
-        if self._loop is not None and self._loop.renames != (connect or {}):
-            self.close()  # another study's [connect]: another view of the FMUs
-        if self._loop is None:
-            from ..core.closed_loop import ClosedLoop
-
-            self._loop = ClosedLoop(fmus=self.fmus, connect=connect)
-            self.sessions += 1
-        return self._loop
-
-    def close(self) -> None:
-        if self._loop is not None:
-            self._loop.close()
-            self._loop = None
-
-    def run_one(self, task: Mapping) -> dict:
-        t0 = time.perf_counter()
-        row: dict[str, Any] = {"run_id": task["run_id"], "status": STATUS_OK, "error": ""}
-        sim = float("nan")
-        session = ""
-        try:
-            loop = self._get_loop(task.get("connect"))
-            session = f"{os.getpid()}-{self.sessions}"
-            res = loop.run(task["experiment"], task["parameters"], progress=False, label=task["run_id"])
-            sim = float(res.meta.get("loop_wall_time_s", float("nan")))
-            row.update(extract_metrics(res, task["metrics"]))
-        except ScenarioError as exc:  # a bad value: nothing reached the FMUs' state machine
-            row.update(status=STATUS_ERROR, error=_one_line(f"{type(exc).__name__}: {exc}"))
-        except Exception as exc:  # noqa: BLE001 - recorded in the row, never dropped
-            row.update(status=STATUS_ERROR, error=_one_line(f"{type(exc).__name__}: {exc}"))
-            self.close()
-        self.runs += 1
-        row.update(sim_s=sim, run_s=time.perf_counter() - t0, worker=self.worker, session=session)
-        return row
-
-    def run(self, tasks: Iterable[Mapping]) -> list[dict]:
-        return [self.run_one(t) for t in tasks]
-
-
-def extract_metrics(res, keys: Sequence[str]) -> dict[str, Any]:
-    """The kept metric columns of one :class:`SimulationResult`."""
-    m = res.metrics()
-    finals = res.meta.get("final_outputs") or {}
-    out: dict[str, Any] = {}
-    for key in keys:
-        if key in PER_JOINT_KEYS:
-            for j, jm in enumerate(m["joints"], start=1):
-                out[f"{key}[{j}]"] = jm[key]
-        elif key in RUN_KEYS:
-            out[key] = m[key]
-        else:
-            value = finals.get(key)
-            out[key] = int(value) if isinstance(value, bool) else value
-    return out
-
-
-@dataclass
-class SweepSummary:
-    study: str
-    out_dir: Path
-    results: Path
-    total: int
-    skipped: int  # already done before this session
-    ran: int
-    failed: int  # failed in this session
-    wall_s: float
-    workers: int
-    batches: int
-    mode: str  # "serial", "local", or the scheduler address
-    saved: int = 0  # runs of the study with a row in the results (every session)
-    failed_total: int = 0  # of those, failed (latest row per run)
-    parquet: Path | None = None
-
-    @property
-    def rate(self) -> float:
-        return self.ran / self.wall_s if self.wall_s > 0 else 0.0
 
 
 def _fmu_blobs(paths: Mapping[str, Path]) -> tuple[dict[str, tuple[str, bytes]], dict[str, str]]:
@@ -358,7 +255,7 @@ def check_cluster_environment(client) -> None:
         except Exception as exc:  # noqa: BLE001 - turned into one clear message
             raise StudyError(
                 f"the Dask {where} cannot import astsmc_harness "
-                f"({type(exc).__name__}: {_one_line(str(exc))[:200]}); {hint}"
+                f"({type(exc).__name__}: {one_line(str(exc))[:200]}); {hint}"
             ) from None
 
 
@@ -405,7 +302,7 @@ def _run_dask(
             client.register_plugin(plugin, name=plugin_name)
         except Exception as exc:  # typically: the workers cannot import this package
             raise StudyError(
-                f"the Dask workers could not load the FMUs ({type(exc).__name__}: {_one_line(str(exc))}); "
+                f"the Dask workers could not load the FMUs ({type(exc).__name__}: {one_line(str(exc))}); "
                 "start each worker with this package importable and the venv's packages, e.g. "
                 "`.venv/bin/dask worker tcp://HOST:PORT --nthreads 1` (docs/sweeps.md)"
             ) from None
@@ -444,7 +341,7 @@ def _run_dask(
                     {
                         "run_id": chunk[0].run_id,
                         "status": STATUS_LOST,
-                        "error": _one_line(f"task failed: {type(exc).__name__}: {exc}"),
+                        "error": one_line(f"task failed: {type(exc).__name__}: {exc}"),
                     }
                 ]
             finally:

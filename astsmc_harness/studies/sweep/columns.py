@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.metrics import LABELS, PER_JOINT_KEYS, RUN_KEYS
+from ...core.metrics import LABELS, PER_JOINT_KEYS, RUN_KEYS
 
 _RSS = ("rms_e", "rms_e_ss", "rms_tau")
 _MAX = ("max_abs_e_ss", "peak_tau", "sat_time")

@@ -1,6 +1,6 @@
 """The Dask worker side of a sweep: the FMUs shipped to each worker, and the task that runs a batch.
 
-Imported by :func:`astsmc_harness.sweep.runner.run_study` when a study runs on Dask (and by the
+Imported by :func:`astsmc_harness.studies.sweep.runner.run_study` when a study runs on Dask (and by the
 workers when they unpickle the plugin and the task), so that the rest of the package, and the
 command line that registers ``astsmc sweep``, load without Dask.
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from distributed import WorkerPlugin
 
-from .runner import BatchRunner
+from .batch import BatchRunner
 
 
 class SweepFmus(WorkerPlugin):

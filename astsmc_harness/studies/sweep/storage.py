@@ -19,17 +19,14 @@ import os
 import sys
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from ..core.paths import OUT_DIR, display_path
+from ...core.paths import OUT_DIR, display_path
 from .study import RunPoint, Study, StudyError
-
-if TYPE_CHECKING:
-    from .runner import SweepSummary
 
 RESULTS_FILE = "results.csv"
 MANIFEST_FILE = "study.json"
@@ -38,6 +35,28 @@ STATUS_ERROR = "error"
 STATUS_LOST = "lost"  # the task died (worker crash, package missing on the worker): retried on resume
 #: Columns read back as text (a digest may look like a number).
 TEXT_COLUMNS = frozenset({"run_id", "digest", "run", "status", "error", "worker", "session"})
+
+
+@dataclass
+class SweepSummary:
+    study: str
+    out_dir: Path
+    results: Path
+    total: int
+    skipped: int  # already done before this session
+    ran: int
+    failed: int  # failed in this session
+    wall_s: float
+    workers: int
+    batches: int
+    mode: str  # "serial", "local", or the scheduler address
+    saved: int = 0  # runs of the study with a row in the results (every session)
+    failed_total: int = 0  # of those, failed (latest row per run)
+    parquet: Path | None = None
+
+    @property
+    def rate(self) -> float:
+        return self.ran / self.wall_s if self.wall_s > 0 else 0.0
 
 
 def default_out_dir(study: Study) -> Path:
@@ -226,7 +245,7 @@ def write_manifest(
     n_joints: int,
     units: Mapping[str, str] | None = None,
 ) -> Path:
-    from ..core.results import write_json
+    from ...core.results import write_json
 
     data = {
         "study": study.name,

@@ -34,7 +34,7 @@ import threading
 from collections.abc import Mapping
 from typing import Any
 
-from .core.errors import HarnessError
+from ..core.errors import HarnessError
 
 KINDS = ("local", "slurm", "pbs")
 CLUSTER_KEYS = (

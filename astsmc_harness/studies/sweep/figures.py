@@ -13,7 +13,7 @@ Parameter axes carry their units (``Controller.r [1/s]``) when the study's manif
 (taken from the FMUs' model descriptions when the study ran).
 
 Per-joint metrics named without a joint are combined over the joints
-(:mod:`astsmc_harness.sweep.columns`). Only successful runs are drawn.
+(:mod:`astsmc_harness.studies.sweep.columns`). Only successful runs are drawn.
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
 
-from ..core import plot_style  # noqa: E402
-from ..core.formatting import fmt  # noqa: E402
+from ...core import plot_style  # noqa: E402
+from ...core.formatting import fmt  # noqa: E402
 from .columns import finite, group_rows, is_metric, label, ok_rows, sorted_values, value  # noqa: E402
 
 COLORS = [*plot_style.COLORS, "tab:gray", "tab:olive"]

@@ -1,6 +1,6 @@
 """Study files: parsing, validation, and the runs they declare (:class:`Study`, :func:`load_study`).
 
-A *study file* (TOML, ``astsmc_harness/studies/*.toml``) is data: which scenario, which runs (controllers),
+A *study file* (TOML, ``astsmc_harness/studies/builtin/*.toml``) is data: which scenario, which runs (controllers),
 fixed overrides, a grid and/or Monte Carlo draws over ``Component.name`` parameters, the metrics
 to keep, and the figures and tables of its summary. Its tables:
 
@@ -31,10 +31,10 @@ to keep, and the figures and tables of its summary. Its tables:
     ``tau_sq_total``) and non-Real outputs at the end of the run (``gain_condition_ok``);
     ``batch_size``: runs per Dask task (default: chosen from the number of runs and workers).
 ``[[figures]]``, ``[[tables]]``
-    The summary (see :mod:`astsmc_harness.sweep.figures` and :mod:`astsmc_harness.sweep.summary`).
+    The summary (see :mod:`astsmc_harness.studies.sweep.figures` and :mod:`astsmc_harness.studies.sweep.summary`).
 ``[cluster]``
     Batch-job settings (cores, memory, walltime, queue, ...) for ``--cluster slurm|pbs``
-    (see :mod:`astsmc_harness.cluster`); ignored on a LocalCluster.
+    (see :mod:`astsmc_harness.studies.cluster`); ignored on a LocalCluster.
 
 Precedence of values: scenario ``[parameters]`` < the scenario run's ``set`` < the study's
 ``[set]`` < the study run's ``set`` < grid and drawn values.
@@ -61,11 +61,11 @@ from typing import Any
 
 import numpy as np
 
-from ..core.errors import HarnessError, ScenarioError
-from ..core.fmu import ModelInfo
-from ..core.metrics import PER_JOINT_KEYS, RUN_KEYS
-from ..core.paths import STUDY_DIR
-from ..core.scenario import (
+from ...core.errors import HarnessError, ScenarioError
+from ...core.fmu import ModelInfo
+from ...core.metrics import PER_JOINT_KEYS, RUN_KEYS
+from ...core.paths import STUDY_DIR
+from ...core.scenario import (
     Experiment,
     ParamSet,
     Scenario,
@@ -194,7 +194,7 @@ class Study:
     tables: list[dict] = field(default_factory=list)
     #: What was reduced relative to the study file (``--stop``, ``--draws``), for the record.
     reductions: dict[str, Any] = field(default_factory=dict)
-    #: ``[cluster]``: batch-job settings for ``--cluster slurm|pbs`` (:mod:`astsmc_harness.cluster`).
+    #: ``[cluster]``: batch-job settings for ``--cluster slurm|pbs`` (:mod:`astsmc_harness.studies.cluster`).
     cluster: dict[str, Any] = field(default_factory=dict)
 
     # -- shape -------------------------------------------------------------------------------
@@ -329,7 +329,7 @@ class Study:
                 )
         # The loop of every run must be closed: resolve one point per run (the grid and the draws
         # set the same names at every point) and check the wiring, as each run would.
-        from ..core.closed_loop import check_wiring
+        from ...core.closed_loop import check_wiring
 
         seen: set[str] = set()
         for p in self.points():
@@ -381,7 +381,8 @@ def resolve_study_path(source: str | Path) -> Path:
 
 
 def load_study(source: str | Path, stop: float | None = None, draws: int | None = None) -> Study:
-    """Load a study file (path or name in ``astsmc_harness/studies/``); ``stop``/``draws`` reduce it (recorded)."""
+    """Load a study file (path or name in ``astsmc_harness/studies/builtin/``); ``stop``/``draws``
+    reduce it (recorded)."""
     path = resolve_study_path(source)
     data = read_toml(path, StudyError)
     return study_from_dict(data, path, stop=stop, draws=draws)
@@ -539,8 +540,9 @@ def _cluster_spec(spec: Any, where: str) -> dict[str, Any]:
         raise StudyError(str(exc)) from None
 
 
-#: The keys of each ``[[figures]]`` / ``[[tables]]`` kind (see :mod:`astsmc_harness.sweep.figures`
-#: and :mod:`astsmc_harness.sweep.summary`): required, optional. Every spec may also have ``title``; figures a ``file``.
+#: The keys of each ``[[figures]]`` / ``[[tables]]`` kind (see :mod:`astsmc_harness.studies.sweep.figures`
+#: and :mod:`astsmc_harness.studies.sweep.summary`): required, optional. Every spec may also have
+#: ``title``; figures a ``file``.
 FIGURE_KINDS = {
     "heatmap": (("x", "y"), ("metrics", "agg")),
     "histogram": ((), ("metrics", "by")),

@@ -16,14 +16,14 @@ from pathlib import Path
 from typing import Any
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_sweep_parser(sub) -> argparse.ArgumentParser:
     """run a parameter study (grid / Monte Carlo) on Dask: one CSV row per run
 
-    Run a study file (astsmc_harness/studies/*.toml) on a LocalCluster or an existing Dask cluster;
+    Run a study file (astsmc_harness/studies/builtin/*.toml) on a LocalCluster or an existing Dask cluster;
     rerunning resumes. Exit status: 0 all runs ok, 1 some failed, 2 invalid study, 130 interrupted
-    (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/sweep/.
+    (Ctrl-C keeps every finished run). See docs/sweeps.md and astsmc_harness/studies/sweep/.
     """
-    p = _study_parser(sub, "sweep", cmd_sweep, add_parser)
+    p = _study_parser(sub, "sweep", cmd_sweep, add_sweep_parser)
     p.add_argument("--batch-size", type=int, help="runs per Dask task (default: the study's, else automatic)")
     _run_args(p, "sweeps/<study>[-stop<T>]", "summary.md and its PNG figures", draws="Monte Carlo")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
@@ -38,7 +38,9 @@ def _study_parser(sub, name: str, func, register, table: str | None = None) -> a
     summary, _, description = (inspect.getdoc(register) or "").partition("\n\n")
     p = sub.add_parser(name, help=" ".join(summary.split()), description=description)
     with_table = f" with a [{table}] table" if table else ""
-    p.add_argument("study", help=f"study file (.toml){with_table}, or the name of one in astsmc_harness/studies/")
+    p.add_argument(
+        "study", help=f"study file (.toml){with_table}, or the name of one in astsmc_harness/studies/builtin/"
+    )
     _cluster_args(p)
     p.set_defaults(func=func)
     return p
@@ -77,7 +79,7 @@ def _start_cluster(args, spec):
     """``(client, cluster)`` for ``--cluster slurm|pbs``, else ``(None, None)`` (run_study's own)."""
     if args.cluster in (None, "local") or args.scheduler or getattr(args, "serial", False):
         return None, None
-    from ..cluster import start
+    from .cluster import start
 
     client, cluster, mode = start(args.cluster, spec)
     print(
@@ -140,7 +142,7 @@ def cmd_sweep(args) -> int:
 def _interruptible(cmd, args, on_ctrl_c: str) -> int:
     """``cmd(args)``, with 130 and a message after Ctrl-C: the runner's own (what is saved)
     when it stopped a running study, else ``on_ctrl_c``."""
-    from .runner import SweepInterrupted
+    from .sweep.runner import SweepInterrupted
 
     try:
         return cmd(args)
@@ -158,9 +160,9 @@ def _eol() -> str:
 
 
 def _cmd_sweep(args) -> int:
-    from .runner import run_study
-    from .storage import MANIFEST_FILE, RESULTS_FILE, default_out_dir, read_results
-    from .study import load_study
+    from .sweep.runner import run_study
+    from .sweep.storage import MANIFEST_FILE, RESULTS_FILE, default_out_dir, read_results
+    from .sweep.study import load_study
 
     study = load_study(args.study, stop=args.stop, draws=args.draws)
     out_dir = Path(args.out) if args.out else default_out_dir(study)
@@ -183,7 +185,7 @@ def _cmd_sweep(args) -> int:
     )
     ok = s.saved - s.failed_total
     if not args.no_figures:
-        from .summary import write_summary
+        from .sweep.summary import write_summary
 
         fig_dir = Path(args.figures) if args.figures else out_dir / "figures"
         path = write_summary(
@@ -208,10 +210,10 @@ def _cmd_sweep(args) -> int:
 def add_tune_parser(sub) -> argparse.ArgumentParser:
     """tune a controller's gains with Optuna, every trial co-simulations of the FMUs on Dask
 
-    Tune the gains of a study's run (a study file with a [tune] table, e.g. studies/tune-astsmc.toml)
+    Tune the gains of a study's run (a study file with a [tune] table, e.g. tune-2link)
     over its Monte Carlo draws, then validate on held-out draws. Rerunning resumes. Exit status: 0
     done, 1 no trial completed, 2 invalid study, 130 interrupted. See docs/tuning.md and
-    astsmc_harness/tune.py.
+    astsmc_harness/studies/tuning/.
     """
     p = _study_parser(sub, "tune", cmd_tune, add_tune_parser, table="tune")
     p.add_argument("--run", help="the study run to tune (default: [tune] run, else the first)")
@@ -257,7 +259,7 @@ def cmd_tune(args) -> int:
 
 def _cmd_tune(args) -> int:
     from ..core.paths import OUT_DIR
-    from ..tune import load_tune_study, tune, tuned_scenario_text, validate, write_outputs
+    from .tuning import load_tune_study, tune, tuned_scenario_text, validate, write_outputs
 
     ts = load_tune_study(args.study, stop=args.stop, draws=args.draws, trials=args.trials, run=args.run)
     suffix = (f"-{ts.run.name}" if args.run else "") + (f"-stop{args.stop:g}" if args.stop is not None else "")
@@ -274,12 +276,12 @@ def _cmd_tune(args) -> int:
         if args.scheduler:
             from distributed import Client
 
-            from .runner import check_cluster_environment
+            from .sweep.runner import check_cluster_environment
 
             client = Client(args.scheduler)
             check_cluster_environment(client)
         else:
-            from ..cluster import start
+            from .cluster import start
 
             client, cluster, mode = start(args.cluster, ts.cluster, args.workers)
             print(f"cluster {mode}", file=sys.stderr)
@@ -328,7 +330,7 @@ def add_sensitivity_parser(sub) -> argparse.ArgumentParser:
 
     Sobol indices of a study's metrics with respect to the parameters of its [sensitivity] table;
     the Saltelli sample runs on Dask like a sweep (resumable). See docs/tuning.md and
-    astsmc_harness/sensitivity.py.
+    astsmc_harness/studies/sensitivity.py.
     """
     p = _study_parser(sub, "sensitivity", cmd_sensitivity, add_sensitivity_parser, table="sensitivity")
     p.add_argument("--n", type=int, help="base sample size N (default: [sensitivity] n); runs = N (D + 2)")
@@ -342,7 +344,7 @@ def cmd_sensitivity(args) -> int:
 
 def _cmd_sensitivity(args) -> int:
     from ..core.paths import OUT_DIR
-    from ..sensitivity import analyze, load_sensitivity_study, run_sample, write_outputs
+    from .sensitivity import analyze, load_sensitivity_study, run_sample, write_outputs
 
     ss = load_sensitivity_study(args.study, stop=args.stop, n=args.n)
     out_dir = (
@@ -366,18 +368,3 @@ def _cmd_sensitivity(args) -> int:
     path = write_outputs(ss, result, fig_dir, _study_command("sensitivity", args, ss.study.path, ss.name, extra), s)
     print(f"summary: {path}")
     return 1 if result["failed"] else 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m astsmc_harness.sweep <study> ...`` (the same as the ``sweep`` subcommand)."""
-    from ..core.errors import exit_status
-
-    ap = argparse.ArgumentParser(prog="python -m astsmc_harness")
-    sub = ap.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = ap.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
-    return exit_status(lambda: args.func(args))
-
-
-if __name__ == "__main__":
-    sys.exit(main())
