@@ -18,12 +18,9 @@ from .sweep import Study, StudyError
 
 COST_KEYS = {"rms_e_ss", "tv_tau", "sat_time", "aggregate"}
 
-
 DEFAULT_WEIGHTS = {"rms_e_ss": 1.0, "tv_tau": 1e-6, "sat_time": 0.01}
 
-
 AGGREGATES = ("mean", "median", "max")
-
 
 #: Metrics every tuning run keeps (the cost's terms and the FMU's own verdict on (11)).
 COST_METRICS = ("rms_e_ss", "tv_tau", "sat_time")

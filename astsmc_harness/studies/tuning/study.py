@@ -30,7 +30,6 @@ TUNE_KEYS = {
     "cost",
 }
 
-
 CONDITION_MODES = ("constraint", "report")
 
 
