@@ -21,13 +21,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import exit_status
-from .paths import OUT_DIR
+from .core.errors import exit_status
+from .core.paths import OUT_DIR
 
 
 def _overrides(pairs: list[str]) -> dict:
-    from .errors import ScenarioError
-    from .values import parse_cli_value
+    from .core.errors import ScenarioError
+    from .core.values import parse_cli_value
 
     out = {}
     for pair in pairs or []:
@@ -39,7 +39,7 @@ def _overrides(pairs: list[str]) -> dict:
 
 
 def cmd_list(args) -> int:
-    from .scenario import list_scenarios
+    from .core.scenario import list_scenarios
 
     scenarios = list_scenarios()
     w_id = max(5, *(len(sc.id) for sc in scenarios))
@@ -52,27 +52,31 @@ def cmd_list(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .report import Outcome, Runner, metrics_rows, surface_params, surface_rows, text_table
-    from .results import prepare_output_folder, write_json
-    from .scenario import load_scenario
-    from .surface import simulate_surfaces
+    from .core.formatting import text_table
+    from .core.results import prepare_output_folder, write_json
+    from .core.scenario import load_scenario
+    from .report.outcomes import ScenarioOutcome, ScenarioRunner, surface_params
+    from .report.sections import metrics_rows, surface_rows
+    from .studies.surface_dynamics import simulate_surfaces
 
     sc = load_scenario(args.scenario)
     out_dir = prepare_output_folder(Path(args.out) if args.out else OUT_DIR / sc.slug, force=args.force)
     if sc.kind == "surface":
         surf = simulate_surfaces(**surface_params(sc))
-        from .results import SimulationResult
+        from .core.results import SimulationResult
 
         SimulationResult(surf.to_columns()).to_csv(out_dir / "surface.csv")
         write_json(
             out_dir / "metrics.json",
             {"scenario": sc.id, "params": surf.params, "curves": {c.label: c.metrics for c in surf.curves}},
         )
-        print(text_table(*surface_rows(Outcome(sc, surface=surf))))
+        print(text_table(*surface_rows(ScenarioOutcome(sc, surface=surf))))
         print(f"\nwrote {out_dir / 'surface.csv'} and {out_dir / 'metrics.json'}")
         return 0
     overrides = _overrides(args.set)
-    runner = Runner(args.fmu_dir, stop=args.stop, master=args.master, total=None, connect=_connect(args.connect))
+    runner = ScenarioRunner(
+        args.fmu_dir, stop=args.stop, master=args.master, total=None, connect=_connect(args.connect)
+    )
     names = args.run or [r.name for r in sc.runs]
     results = {}
     signals = {}  # for --plot
@@ -97,11 +101,11 @@ def cmd_run(args) -> int:
     finally:
         runner.close()
     write_json(out_dir / "metrics.json", {"scenario": sc.id, "overrides": overrides, "runs": results})
-    o = Outcome(sc, runs={n: {"metrics": r["metrics"], "label": r["label"]} for n, r in results.items()})
+    o = ScenarioOutcome(sc, runs={n: {"metrics": r["metrics"], "label": r["label"]} for n, r in results.items()})
     print(text_table(*metrics_rows(o)))
     print(f"\nmetrics: {out_dir / 'metrics.json'}")
     if args.plot:
-        from .report import plot_runs
+        from .report.outcomes import plot_runs
 
         for path in plot_runs(sc, signals, out_dir, overrides):
             print(f"figure: {path}")
@@ -110,7 +114,7 @@ def cmd_run(args) -> int:
 
 def _connect(pairs: list[str] | None) -> dict:
     """``--connect Plant.theta[1]=q[1]`` (repeatable) -> ``{"Plant.theta[1]": "q[1]"}``."""
-    from .errors import ScenarioError
+    from .core.errors import ScenarioError
 
     out = {}
     for pair in pairs or []:
@@ -126,7 +130,7 @@ def _connect(pairs: list[str] | None) -> dict:
 
 
 def cmd_paper(args) -> int:
-    from .report import paper
+    from .report.paper import paper
 
     path = paper(
         args.out or OUT_DIR / "report",
@@ -143,7 +147,7 @@ def cmd_paper(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from .report import demo
+    from .report.demo import demo
 
     return demo(args.out, stop=args.stop, fmu_dir=args.fmu_dir, force=args.force)
 
@@ -218,23 +222,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.set_defaults(func=cmd_demo)
 
-    from .sweep.cli import add_parser as add_sweep_parser  # issue 7: parameter studies on Dask
+    from .studies.cli import add_sensitivity_parser, add_sweep_parser, add_tune_parser
 
-    add_sweep_parser(sub)
-
-    from .sweep.cli import add_sensitivity_parser, add_tune_parser  # gain tuning and global sensitivity
-
-    add_tune_parser(sub)
+    add_sweep_parser(sub)  # parameter studies on Dask
+    add_tune_parser(sub)  # gain tuning and global sensitivity
     add_sensitivity_parser(sub)
 
-    p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.ssp)", add_help=False)
+    p = sub.add_parser("ssp", help="write the SSP archives (see astsmc_harness.core.ssp)", add_help=False)
     p.set_defaults(func=None)
 
     args, rest = ap.parse_known_args(argv)
 
     def command() -> int:
         if args.command == "ssp":
-            from .ssp import main as ssp_main
+            from .core.ssp import main as ssp_main
 
             return ssp_main(rest)
         if rest:

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from astsmc_harness.errors import ScenarioError
-from astsmc_harness.sweep import (
+from astsmc_harness.core.errors import ScenarioError
+from astsmc_harness.studies.sweep import (
     STATUS_ERROR,
     STATUS_OK,
     BatchRunner,
@@ -22,8 +22,8 @@ from astsmc_harness.sweep import (
     run_study,
     study_from_dict,
 )
-from astsmc_harness.sweep.columns import value
-from astsmc_harness.sweep.summary import write_summary
+from astsmc_harness.studies.sweep.columns import value
+from astsmc_harness.studies.sweep.summary import write_summary
 
 STOP = 0.5
 
@@ -215,7 +215,7 @@ def test_results_of_another_study_are_not_mixed_in(tmp_path, dist):
 
 
 def test_parameter_labels_carry_the_unit_the_manifest_gives():
-    from astsmc_harness.sweep.columns import label
+    from astsmc_harness.studies.sweep.columns import label
 
     assert label("Controller.r", {"Controller.r": "1/s"}) == "Controller.r [1/s]"
     assert label("Controller.k1", {"Controller.r": "1/s"}) == "Controller.k1"  # dimensionless
@@ -224,10 +224,10 @@ def test_parameter_labels_carry_the_unit_the_manifest_gives():
 
 def test_cli_writes_results_summary_and_figures(tmp_path, dist, monkeypatch):
     from astsmc_harness.__main__ import main
-    from astsmc_harness.sweep import figures
+    from astsmc_harness.core import plot_style
 
     labels: dict[str, list[tuple[str, str]]] = {}
-    save = figures._save
+    save = plot_style.save_png
 
     def keep_labels(fig, path):
         labels[Path(path).name] = [
@@ -235,7 +235,7 @@ def test_cli_writes_results_summary_and_figures(tmp_path, dist, monkeypatch):
         ]
         return save(fig, path)
 
-    monkeypatch.setattr(figures, "_save", keep_labels)
+    monkeypatch.setattr(plot_style, "save_png", keep_labels)
 
     study = tmp_path / "s.toml"
     study.write_text(f"""
@@ -308,7 +308,7 @@ def test_summary_counts_failures(tmp_path, dist):
 
 
 def test_summary_tables_on_synthetic_rows():
-    from astsmc_harness.sweep.summary import by_table, same_table, sensitivity_table, wins_table
+    from astsmc_harness.studies.sweep.summary import by_table, same_table, sensitivity_table, wins_table
 
     rows = []
     for d in range(4):
