@@ -152,7 +152,7 @@ pub extern "C" fn fmi2SetDebugLogging(
 macro_rules! export_fmi2 {
     ($registry:path) => {
         /// `fmi2Instantiate` over this binary's models (the other C functions are in
-        /// `fmi::ffi`).
+        /// `fmi::v2::ffi`).
         // The exported symbol is part of the FFI layer; only its model list is given here.
         #[allow(unsafe_code)]
         #[unsafe(no_mangle)]

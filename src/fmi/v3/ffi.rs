@@ -165,7 +165,7 @@ pub extern "C" fn fmi3SetDebugLogging(
 macro_rules! export_fmi3 {
     ($registry:path) => {
         /// `fmi3InstantiateCoSimulation` over this binary's models (the other C functions
-        /// are in `fmi::ffi3`).
+        /// are in `fmi::v3::ffi`).
         // The exported symbol is part of the FFI layer; only its model list is given here.
         #[allow(unsafe_code, clippy::too_many_arguments, non_snake_case)]
         #[unsafe(no_mangle)]
