@@ -23,9 +23,7 @@ pub use stepping::{
     DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAULT_MAX_STEP, StepError,
     StepFailure, StepWork,
 };
-use stepping::{
-    all_finite, check_noise, check_request, draw_noise, integrate_step, positive_finite,
-};
+use stepping::{all_finite, check_noise, check_request, draw_noise, positive_finite};
 
 crate::choice_enum! {
     /// The built-in disturbance torque τd(t).
@@ -295,12 +293,9 @@ impl Plant {
                 None => Err(StepFailure::NonFiniteState),
             }
         };
-        let mut h_next = self.state.h_next;
-        let x0 = self.state.packed();
-        let (x, work) = integrate_step(&self.params.integrator, &mut rhs, t, h, &x0, &mut h_next)?;
         let p = &self.params;
-        self.state.advance(t + h, &x, h_next, p.noise_q, p.noise_dq);
-        Ok(work)
+        self.state
+            .integrate(&p.integrator, &mut rhs, (t, h), (p.noise_q, p.noise_dq))
     }
 }
 

@@ -20,7 +20,7 @@ use nalgebra::{SVector, Vector3};
 
 use super::stepping::{
     ArmState, Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
-    draw_noise, integrate_step,
+    draw_noise,
 };
 use crate::dynamics::rigid_body::{Chain, Inertia, Workspace};
 use crate::rng::Xoshiro256;
@@ -436,12 +436,9 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
                 None => Err(StepFailure::NonFiniteState),
             }
         };
-        let mut h_next = self.state.h_next;
-        let x0 = self.state.packed();
-        let (x, work) = integrate_step(&self.params.integrator, &mut rhs, t, h, &x0, &mut h_next)?;
         let p = &self.params;
-        self.state.advance(t + h, &x, h_next, p.noise_q, p.noise_dq);
-        Ok(work)
+        self.state
+            .integrate(&p.integrator, &mut rhs, (t, h), (p.noise_q, p.noise_dq))
     }
 }
 

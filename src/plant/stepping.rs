@@ -32,25 +32,33 @@ pub struct ArmState<const N: usize, const D: usize> {
 
 impl<const N: usize, const D: usize> ArmState<N, D> {
     /// `[q, q̇]`, the integrator's state vector.
-    pub(crate) fn packed(&self) -> SVector<f64, D> {
+    fn packed(&self) -> SVector<f64, D> {
         SVector::from_fn(|i, _| if i < N { self.q[i] } else { self.dq[i - N] })
     }
 
-    /// The state after a successful step to `t`: the integrated `x = [q, q̇]`, the step
-    /// proposed for the next one, and the noise of the new communication point.
-    pub(crate) fn advance(
+    /// One communication step from `t` to `t + h` of `ẋ = rhs(t, x)`, `x = [q, q̇]`, with
+    /// `integrator` (see [`integrate_step`]); on success the state is the integrated one,
+    /// with the step proposed for the next one and the noise of the new communication point
+    /// (amplitudes `noise_q`, `noise_dq`). On failure the state is left as it was.
+    pub(crate) fn integrate<F>(
         &mut self,
-        t: f64,
-        x: &SVector<f64, D>,
-        h_next: f64,
-        noise_q: f64,
-        noise_dq: f64,
-    ) {
-        self.t = t;
+        integrator: &Integrator,
+        rhs: &mut F,
+        (t, h): (f64, f64),
+        (noise_q, noise_dq): (f64, f64),
+    ) -> Result<Work, StepError>
+    where
+        F: FnMut(f64, &SVector<f64, D>) -> Result<SVector<f64, D>, StepFailure>,
+    {
+        let mut h_next = self.h_next;
+        let x0 = self.packed();
+        let (x, work) = integrate_step(integrator, rhs, t, h, &x0, &mut h_next)?;
+        self.t = t + h;
         self.q = SVector::from_fn(|i, _| x[i]);
         self.dq = SVector::from_fn(|i, _| x[N + i]);
         self.h_next = h_next;
         self.noise = draw_noise(&mut self.rng, noise_q, noise_dq);
+        Ok(work)
     }
 }
 
