@@ -33,6 +33,7 @@ use std::ptr::{null, null_mut};
 
 use astsmc_fmu::fmi::model::{Causality, VarType, Variability};
 use astsmc_testkit::dist::{Api, SYMBOLS};
+use astsmc_testkit::inst2::success;
 use astsmc_testkit::{ModelEntry, Recorder, reals, vrs_where};
 use fmi_sys::fmi2::*;
 
@@ -43,13 +44,6 @@ const ERROR: fmi2Status = fmi2Status_fmi2Error;
 /// Not an FMI status: a function without a status (fmi2GetVersion, ...) gave a wrong result.
 const WRONG: fmi2Status = 99;
 const H: f64 = 1e-3;
-
-/// A call that succeeded: fmi2OK. A call that did its job never returns fmi2Warning, even
-/// when it logged a warning (the controller's gain condition), because strict importers treat
-/// anything else as a failure.
-fn success(s: fmi2Status) -> bool {
-    s == OK
-}
 
 // ----- the library -----------------------------------------------------------------------
 
@@ -66,20 +60,6 @@ type Rec = astsmc_testkit::Record;
 /// Where one instance's logger calls go; its address is the componentEnvironment.
 type Sink = astsmc_testkit::Sink<Recorder>;
 
-// ----- one instance ----------------------------------------------------------------------
-
-/// One instance with its own logger sink; freed on drop.
-struct Inst<'a> {
-    api: &'a Api,
-    c: fmi2Component,
-    sink: Box<Sink>,
-    _cb: Box<fmi2CallbackFunctions>,
-    name: String,
-    /// The communication point reached, tracked on our side.
-    t: f64,
-    states: Vec<fmi2FMUstate>,
-}
-
 fn callbacks(sink: &Sink) -> Box<fmi2CallbackFunctions> {
     Box::new(sink.callbacks())
 }
@@ -88,289 +68,13 @@ fn new_sink() -> Box<Sink> {
     Sink::new(Recorder::default())
 }
 
-impl<'a> Inst<'a> {
-    fn new(api: &'a Api, m: &ModelEntry, name: &str, logging_on: bool) -> Option<Inst<'a>> {
-        let sink = new_sink();
-        let cb = callbacks(&sink);
-        let cname = CString::new(name).unwrap();
-        let guid = CString::new(m.guid()).unwrap();
-        // SAFETY: valid C strings and a callbacks struct that outlive the instance.
-        let c = unsafe {
-            (api.instantiate)(
-                cname.as_ptr(),
-                fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                c"file:///nonexistent/resources".as_ptr(),
-                &*cb,
-                0,
-                logging_on as fmi2Boolean,
-            )
-        };
-        (!c.is_null()).then(|| Inst {
-            api,
-            c,
-            sink,
-            _cb: cb,
-            name: name.to_string(),
-            t: 0.0,
-            states: Vec::new(),
-        })
-    }
+// ----- one instance (the kit's FMI 2 driver) ---------------------------------------------
 
-    fn recs(&self) -> Vec<Rec> {
-        self.sink.recs.lock().unwrap().clone()
-    }
+type Inst<'a> = astsmc_testkit::inst2::Inst2<'a>;
 
-    fn n_recs(&self) -> usize {
-        self.sink.recs.lock().unwrap().len()
-    }
-
-    /// The last logged message (text), or "".
-    fn last_message(&self) -> String {
-        self.recs()
-            .last()
-            .and_then(|r| r.message.clone())
-            .unwrap_or_default()
-    }
-
-    /// Whether a record since `from` is an error whose text contains every one of `words`.
-    fn logged_error(&self, from: usize, words: &[&str]) -> bool {
-        self.recs()[from..].iter().any(|r| {
-            r.status == ERROR
-                && r.category.as_deref() == Some("logStatusError")
-                && r.message
-                    .as_deref()
-                    .is_some_and(|t| words.iter().all(|w| t.contains(w)))
-        })
-    }
-
-    fn logged_status_since(&self, from: usize, status: fmi2Status) -> bool {
-        self.recs()[from..].iter().any(|r| r.status == status)
-    }
-
-    // The calls. SAFETY for all of them: `self.c` is a live instance of this library (or
-    // null, which the FMU must refuse); every pointer passed is null or valid for the count.
-
-    fn setup(&mut self, stop: Option<f64>) -> fmi2Status {
-        // SAFETY: see above.
-        let s = unsafe {
-            (self.api.setup_experiment)(
-                self.c,
-                0,
-                0.0,
-                0.0,
-                stop.is_some() as fmi2Boolean,
-                stop.unwrap_or(0.0),
-            )
-        };
-        if s == OK {
-            self.t = 0.0;
-        }
-        s
-    }
-    fn enter(&mut self) -> fmi2Status {
-        // SAFETY: see above.
-        unsafe { (self.api.enter_init)(self.c) }
-    }
-    fn exit(&mut self) -> fmi2Status {
-        // SAFETY: see above.
-        unsafe { (self.api.exit_init)(self.c) }
-    }
-    fn terminate(&mut self) -> fmi2Status {
-        // SAFETY: see above.
-        unsafe { (self.api.terminate)(self.c) }
-    }
-    fn reset(&mut self) -> fmi2Status {
-        // SAFETY: see above.
-        let s = unsafe { (self.api.reset)(self.c) };
-        if s == OK {
-            self.t = 0.0;
-        }
-        s
-    }
-    fn step_at(&mut self, t: f64, h: f64) -> fmi2Status {
-        // SAFETY: see above.
-        let s = unsafe { (self.api.do_step)(self.c, t, h, 1) };
-        if success(s) {
-            self.t = t + h;
-        }
-        s
-    }
-    fn step(&mut self, h: f64) -> fmi2Status {
-        self.step_at(self.t, h)
-    }
-    fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
-        let mut out = vec![f64::NAN; vrs.len()];
-        // SAFETY: see above.
-        let s = unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        (s, out)
-    }
-    fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
-        assert_eq!(vrs.len(), vals.len());
-        // SAFETY: see above.
-        unsafe { (self.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
-    }
-    fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
-        let mut out = vec![i32::MIN; vrs.len()];
-        // SAFETY: see above.
-        let s =
-            unsafe { (self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        (s, out)
-    }
-    fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
-        // SAFETY: see above.
-        unsafe { (self.api.set_integer)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
-    }
-    fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
-        let mut out = vec![-7; vrs.len()];
-        // SAFETY: see above.
-        let s =
-            unsafe { (self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        (s, out)
-    }
-    fn set_boolean(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
-        // SAFETY: see above.
-        unsafe { (self.api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
-    }
-    fn get_string(&self, vrs: &[u32]) -> fmi2Status {
-        let mut out = vec![null::<c_char>(); vrs.len()];
-        // SAFETY: see above.
-        unsafe { (self.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
-    }
-    fn set_string(&self, vrs: &[u32]) -> fmi2Status {
-        let vals = vec![c"x".as_ptr(); vrs.len()];
-        // SAFETY: see above.
-        unsafe { (self.api.set_string)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
-    }
-    /// A new FMU state (kept, freed on drop).
-    fn get_state(&mut self) -> (fmi2Status, fmi2FMUstate) {
-        let mut s: fmi2FMUstate = null_mut();
-        // SAFETY: see above; a writable slot holding NULL asks for a new state.
-        let st = unsafe { (self.api.get_fmu_state)(self.c, &mut s) };
-        if !s.is_null() {
-            self.states.push(s);
-        }
-        (st, s)
-    }
-    fn set_state(&mut self, s: fmi2FMUstate) -> fmi2Status {
-        // SAFETY: see above; `s` is a state of this library (or null).
-        unsafe { (self.api.set_fmu_state)(self.c, s) }
-    }
-    fn free_state(&mut self, s: fmi2FMUstate) -> fmi2Status {
-        let mut slot = s;
-        // SAFETY: see above; the slot holds a state of this library.
-        let st = unsafe { (self.api.free_fmu_state)(self.c, &mut slot) };
-        if slot.is_null() {
-            self.states.retain(|&x| x != s);
-        }
-        st
-    }
-    fn serialized_size(&self, s: fmi2FMUstate) -> (fmi2Status, usize) {
-        let mut n = 0usize;
-        // SAFETY: see above.
-        let st = unsafe { (self.api.serialized_size)(self.c, s, &mut n) };
-        (st, n)
-    }
-    fn serialize(&self, s: fmi2FMUstate, size: usize) -> (fmi2Status, Vec<u8>) {
-        let mut buf = vec![0u8; size];
-        // SAFETY: see above; `buf` has `size` writable bytes.
-        let st = unsafe { (self.api.serialize)(self.c, s, buf.as_mut_ptr().cast(), size) };
-        (st, buf)
-    }
-    /// Serializes a state completely (size, then bytes); None if either call fails.
-    fn state_bytes(&self, s: fmi2FMUstate) -> Option<Vec<u8>> {
-        let (st, n) = self.serialized_size(s);
-        if st != OK {
-            return None;
-        }
-        let (st, b) = self.serialize(s, n);
-        (st == OK).then_some(b)
-    }
-    fn deserialize(&mut self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
-        let mut s: fmi2FMUstate = null_mut();
-        // SAFETY: see above.
-        let st =
-            unsafe { (self.api.deserialize)(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s) };
-        if !s.is_null() {
-            self.states.push(s);
-        }
-        (st, s)
-    }
-    fn set_debug_logging(&self, on: bool, cats: &[&CStr]) -> fmi2Status {
-        let ptrs: Vec<fmi2String> = cats.iter().map(|c| c.as_ptr()).collect();
-        // SAFETY: see above.
-        unsafe {
-            (self.api.set_debug_logging)(self.c, on as fmi2Boolean, ptrs.len(), ptrs.as_ptr())
-        }
-    }
-    fn real_status(&self, kind: fmi2StatusKind) -> (fmi2Status, f64) {
-        let mut x = f64::NAN;
-        // SAFETY: see above.
-        let s = unsafe { (self.api.get_real_status)(self.c, kind, &mut x) };
-        (s, x)
-    }
-    fn free(&mut self) {
-        if !self.c.is_null() {
-            for s in std::mem::take(&mut self.states) {
-                self.free_state(s);
-            }
-            // SAFETY: see above; freed once, then forgotten.
-            unsafe { (self.api.free_instance)(self.c) };
-            self.c = null_mut();
-        }
-    }
-
-    /// Reset, then a full initialization and one step: the instance is usable again.
-    fn recovers(&mut self) -> Result<(), String> {
-        let steps = [
-            ("reset", self.reset()),
-            ("setup", self.setup(None)),
-            ("enter", self.enter()),
-            ("exit", self.exit()),
-            ("step", self.step(H)),
-        ];
-        match steps.iter().find(|(_, s)| !success(*s)) {
-            None => Ok(()),
-            Some((what, s)) => Err(format!("not usable after reset: {what} gave {s}")),
-        }
-    }
-
-    /// Every logger call so far used "%s", our instance name and a declared category.
-    fn log_is_well_formed(&self) -> Result<(), String> {
-        const CATEGORIES: [&str; 6] = [
-            "logEvents",
-            "logStatusWarning",
-            "logStatusError",
-            "logStatusFatal",
-            "logCalls",
-            "logAll",
-        ];
-        for r in self.recs() {
-            if r.fmt.as_deref() != Some("%s") {
-                return Err(format!("logger called with format {:?}", r.fmt));
-            }
-            if r.name.as_deref() != Some(self.name.as_str()) {
-                return Err(format!("logger called with instance name {:?}", r.name));
-            }
-            if !r
-                .category
-                .as_deref()
-                .is_some_and(|c| CATEGORIES.contains(&c))
-            {
-                return Err(format!("undeclared log category {:?}", r.category));
-            }
-            if r.message.is_none() {
-                return Err("logger called without a message".into());
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Drop for Inst<'_> {
-    fn drop(&mut self) {
-        self.free();
-    }
+/// A new instance of `m` named `name`, or None if fmi2Instantiate refuses.
+fn new_inst<'a>(api: &'a Api, m: &ModelEntry, name: &str, logging_on: bool) -> Option<Inst<'a>> {
+    Inst::new(api, m.guid(), name, logging_on)
 }
 
 // ----- model facts -----------------------------------------------------------------------
@@ -592,7 +296,7 @@ impl Reach {
 
 /// A new instance driven to `r`, each call checked.
 fn reach<'a>(api: &'a Api, m: &ModelEntry, r: Reach) -> Result<Inst<'a>, String> {
-    let mut i = Inst::new(api, m, "conformance", false).ok_or("fmi2Instantiate gave NULL")?;
+    let mut i = new_inst(api, m, "conformance", false).ok_or("fmi2Instantiate gave NULL")?;
     let expect = |what: &str, s: fmi2Status| {
         if success(s) {
             Ok(())
@@ -724,7 +428,7 @@ fn call(i: &mut Inst, m: &ModelEntry, f: F, s: St) -> (fmi2Status, Vec<String>) 
                 WRONG
             }
         }
-        F::Instantiate => match Inst::new(i.api, m, "second", false) {
+        F::Instantiate => match new_inst(i.api, m, "second", false) {
             Some(mut other) => {
                 let ok = other.setup(None) == OK;
                 other.free();
@@ -946,7 +650,7 @@ fn every_function_in_every_state_follows_the_standard_table() {
             );
         }
         cases.case(format!("{} start: fmi2Instantiate", m.identifier), |c| {
-            c.expect(Inst::new(&api, m, "start", false).is_some(), || {
+            c.expect(new_inst(&api, m, "start", false).is_some(), || {
                 "NULL".into()
             });
         });
@@ -2413,7 +2117,7 @@ fn logging_uses_percent_s_and_follows_the_categories() {
         cases.case(
             format!("{id}: loggingOn = false at instantiation still logs errors"),
             |c| {
-                let mut i = Inst::new(&api, m, "quiet", false).unwrap();
+                let mut i = new_inst(&api, m, "quiet", false).unwrap();
                 c.status(i.step(H), ERROR, "DoStep when instantiated");
                 c.expect(i.logged_error(0, &["illegal call sequence"]), || {
                     "error not logged".into()
@@ -2429,7 +2133,7 @@ fn logging_uses_percent_s_and_follows_the_categories() {
         // anything else from fmi2ExitInitializationMode as a failed initialization.
         for on in [false, true] {
             cases.case(format!("{id}: a finding is logged as a warning, the call returns fmi2OK (loggingOn = {on})"), |c| {
-                let mut i = Inst::new(&api, m, "warn", on).unwrap();
+                let mut i = new_inst(&api, m, "warn", on).unwrap();
                 c.status(i.setup(None), OK, "setup");
                 c.status(i.enter(), OK, "enter");
                 let before = i.n_recs();
@@ -2465,7 +2169,7 @@ fn logging_uses_percent_s_and_follows_the_categories() {
             format!("{id}: instance name with %, quotes and UTF-8 comes back verbatim"),
             |c| {
                 let name = "m\u{fc}ller %s %n \"q\"";
-                let mut i = Inst::new(&api, m, name, true).unwrap();
+                let mut i = new_inst(&api, m, name, true).unwrap();
                 c.status(i.step(H), ERROR, "DoStep when instantiated");
                 c.result(i.log_is_well_formed());
                 c.expect(

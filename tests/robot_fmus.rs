@@ -5,12 +5,10 @@
 //!
 //! Needs `./build-fmu.sh` first (`./test.sh` runs it).
 
-use std::ffi::CString;
-
-use astsmc_testkit::{Api, Recorder, Sink, import, shared_lib};
+use astsmc_testkit::inst2::Inst2;
+use astsmc_testkit::{Api, Recorder, import, shared_lib};
 use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::traits::{FmiImport, FmiStatus};
-use fmi_sys::fmi2::fmi2Type_fmi2CoSimulation;
 
 /// The shipped robots: folder in dist/, joint count and plant identifier.
 const ROBOTS: [(&str, usize, &str); 3] = [
@@ -139,35 +137,19 @@ fn each_robot_fmu_declares_its_joints_and_runs_its_life_cycle() {
 /// extracted files: the instance pointer (null or not) and the logged messages.
 fn instantiate_after(fmu: &str, id: &str, edit: impl FnOnce(&std::path::Path)) -> (bool, String) {
     let imp = import(fmu);
-    let guid = CString::new(imp.model_description().guid.clone()).unwrap();
+    let guid = imp.model_description().guid.clone();
     let resources = imp.archive_path().join("resources");
     edit(&resources);
     let api = Api::open(&shared_lib(&imp, id));
-    let sink = Sink::new(Recorder::default());
-    let cb = Box::new(sink.callbacks());
-    let uri = CString::new(format!("file://{}", resources.display())).unwrap();
-    // SAFETY: valid C strings and a callbacks struct that outlive the call and the instance.
-    let c = unsafe {
-        (api.instantiate)(
-            c"robot".as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            uri.as_ptr(),
-            &*cb,
-            0,
-            0,
-        )
+    let uri = format!("file://{}", resources.display());
+    let (ok, records) = match Inst2::with(&api, &guid, "robot", &uri, false, Recorder::default()) {
+        Ok(mut inst) => {
+            inst.free();
+            (true, inst.recs())
+        }
+        Err(sink) => (false, sink.records()),
     };
-    let ok = !c.is_null();
-    if ok {
-        // SAFETY: a live instance of this library, freed once.
-        unsafe { (api.free_instance)(c) };
-    }
-    let text: Vec<String> = sink
-        .records()
-        .into_iter()
-        .filter_map(|r| r.message)
-        .collect();
+    let text: Vec<String> = records.into_iter().filter_map(|r| r.message).collect();
     (ok, text.join("\n"))
 }
 

@@ -5,10 +5,11 @@
 //! Serializing a saved FMU state allocates its bytes once, and asking its size nothing,
 //! through either face.
 //!
-//! The exported C functions of `astsmc_fmu::fmi::ffi` are called in-process (the crate is also
-//! an rlib), so this binary's `#[global_allocator]` sees every allocation the layer and the
-//! models make. The allocator counts per thread, and only while a test switches counting on
-//! around the calls, so the test harness's own threads and output do not disturb the counts.
+//! The exported C functions of the crate are called in-process (the crate is also an rlib:
+//! [`Api::in_process`], through the kit's FMI 2 driver), so this binary's `#[global_allocator]`
+//! sees every allocation the layer and the models make. The allocator counts per thread, and
+//! only while a test switches counting on around the calls, so the test harness's own threads
+//! and output do not disturb the counts.
 //! A count, not a time: nothing here depends on the machine's speed.
 //!
 //! Logging is off (`loggingOn = fmi2False`), as in production: the only logger calls left are
@@ -18,16 +19,12 @@
 
 use std::cell::Cell;
 use std::ffi::CString;
+use std::sync::LazyLock;
 
-use astsmc_fmu::fmi::ffi::{
-    fmi2DeSerializeFMUstate, fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode,
-    fmi2FreeFMUstate, fmi2FreeInstance, fmi2GetFMUstate, fmi2GetReal, fmi2SerializeFMUstate,
-    fmi2SerializedFMUstateSize, fmi2SetFMUstate, fmi2SetInteger, fmi2SetReal, fmi2SetupExperiment,
-};
 use astsmc_fmu::fmi::model::Causality;
-use astsmc_fmu::fmi2Instantiate;
+use astsmc_testkit::inst2::{Inst2, OK};
 use astsmc_testkit::{
-    CountingAllocator, LogCall, Model, ModelEntry, Receiver, Sink, allocations_in, model, reals,
+    Api, CountingAllocator, LogCall, Model, ModelEntry, Receiver, allocations_in, model, reals,
     robot_model, vr_of,
 };
 use fmi_sys::fmi2::*;
@@ -50,9 +47,9 @@ fn the_counter_sees_allocations_inside_the_c_functions() {
     drop(v);
     // A failing step formats its reason and logs it: both allocate, inside fmi2DoStep.
     let m = model("Feedthrough");
-    let inst = Inst::new(m, &[], &[]);
+    let mut inst = initialized(m, &[], &[]);
     let logged = LOGGED.with(Cell::get);
-    let (n, s) = allocations_in(|| fmi2DoStep(inst.c, 0.0, -1.0, fmi2True as fmi2Boolean));
+    let (n, s) = allocations_in(|| inst.step_at(0.0, -1.0));
     assert_eq!(s, fmi2Status_fmi2Error);
     assert!(n >= 1, "the error path of fmi2DoStep allocated {n} times");
     assert_eq!(LOGGED.with(Cell::get), logged + 1, "the error was logged");
@@ -72,69 +69,44 @@ impl Receiver for CountOnThread {
 // ----- one instance, through the C functions ---------------------------------------------
 
 const H: f64 = 1e-3;
-const OK: fmi2Status = fmi2Status_fmi2OK;
+
+/// The crate's own FMI 2 functions, called in-process through the kit's driver.
+static API: LazyLock<Api> = LazyLock::new(Api::in_process);
+
+/// One instance, through the C functions, with the counting logger; freed on drop.
+type Inst = Inst2<'static, CountOnThread>;
 
 /// An initialized instance of `m` (logging off) with `ints` and `reals` set before
-/// initialization; freed on drop.
-struct Inst {
-    c: fmi2Component,
-    _cb: Box<fmi2CallbackFunctions>,
-    _sink: Box<Sink<CountOnThread>>,
+/// initialization.
+fn initialized(m: &impl Model, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Inst {
+    initialized_in(m, "/nonexistent", ints, reals)
 }
 
-impl Inst {
-    fn new(m: &impl Model, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Inst {
-        Self::with_resources(m, "/nonexistent", ints, reals)
+/// An initialized instance whose `fmuResourceLocation` is the folder `resources`.
+fn initialized_in(
+    m: &impl Model,
+    resources: &str,
+    ints: &[(&str, i32)],
+    reals: &[(&str, f64)],
+) -> Inst {
+    let name = format!("{}-zero-alloc", m.identifier());
+    let uri = format!("file://{resources}");
+    let mut inst = Inst::with(&API, &m.guid(), &name, &uri, false, CountOnThread)
+        .unwrap_or_else(|_| panic!("{}: fmi2Instantiate failed", m.identifier()));
+    assert_eq!(inst.setup(None), OK);
+    for &(n, v) in ints {
+        let vr = vr_of(m, n);
+        assert_eq!(inst.set_integer(&[vr], &[v]), OK, "{n} = {v}");
     }
-
-    /// An instance whose `fmuResourceLocation` is the folder `resources`.
-    fn with_resources(
-        m: &impl Model,
-        resources: &str,
-        ints: &[(&str, i32)],
-        reals: &[(&str, f64)],
-    ) -> Inst {
-        let sink = Sink::new(CountOnThread);
-        let cb = Box::new(sink.callbacks());
-        let name = CString::new(format!("{}-zero-alloc", m.identifier())).unwrap();
-        let guid = CString::new(m.guid()).unwrap();
-        let uri = CString::new(format!("file://{resources}")).unwrap();
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            uri.as_ptr(),
-            &*cb,
-            fmi2False as fmi2Boolean,
-            fmi2False as fmi2Boolean,
-        );
-        assert!(!c.is_null(), "{}: fmi2Instantiate failed", m.identifier());
-        let inst = Inst {
-            c,
-            _cb: cb,
-            _sink: sink,
-        };
-        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        for &(n, v) in ints {
-            let vr = vr_of(m, n);
-            assert_eq!(fmi2SetInteger(c, &vr, 1, &v), OK, "{n} = {v}");
-        }
-        for &(n, v) in reals {
-            let vr = vr_of(m, n);
-            assert_eq!(fmi2SetReal(c, &vr, 1, &v), OK, "{n} = {v}");
-        }
-        assert_eq!(fmi2EnterInitializationMode(c), OK);
-        // The controller logs the gain condition (11) as a warning, and returns fmi2OK.
-        let s = fmi2ExitInitializationMode(c);
-        assert_eq!(s, OK, "{}: exit init gave {s}", m.identifier());
-        inst
+    for &(n, v) in reals {
+        let vr = vr_of(m, n);
+        assert_eq!(inst.set_real(&[vr], &[v]), OK, "{n} = {v}");
     }
-}
-
-impl Drop for Inst {
-    fn drop(&mut self) {
-        fmi2FreeInstance(self.c);
-    }
+    assert_eq!(inst.enter(), OK);
+    // The controller logs the gain condition (11) as a warning, and returns fmi2OK.
+    let s = inst.exit();
+    assert_eq!(s, OK, "{}: exit init gave {s}", m.identifier());
+    inst
 }
 
 /// Allocations counted in each of the three calls over the measured steps.
@@ -152,7 +124,7 @@ const MEASURED: usize = 2000;
 /// Runs `WARMUP + MEASURED` communication steps of "set every Real input, fmi2DoStep, get
 /// every Real output", with inputs that change every step (so every step recomputes), and
 /// counts the allocations of each call over the measured ones.
-fn count_steps(inst: &Inst, m: &impl Model, input: impl Fn(usize, f64) -> f64) -> Counts {
+fn count_steps(inst: &mut Inst, m: &impl Model, input: impl Fn(usize, f64) -> f64) -> Counts {
     let ins = reals(m, Causality::Input);
     let outs = reals(m, Causality::Output);
     let mut u = vec![0.0; ins.len()];
@@ -168,12 +140,11 @@ fn count_steps(inst: &Inst, m: &impl Model, input: impl Fn(usize, f64) -> f64) -
             if ins.is_empty() {
                 OK
             } else {
-                fmi2SetReal(inst.c, ins.as_ptr(), ins.len(), u.as_ptr())
+                inst.set_real(&ins, &u)
             }
         });
-        let (b, s2) = allocations_in(|| fmi2DoStep(inst.c, t, H, fmi2True as fmi2Boolean));
-        let (c, s3) =
-            allocations_in(|| fmi2GetReal(inst.c, outs.as_ptr(), outs.len(), y.as_mut_ptr()));
+        let (b, s2) = allocations_in(|| inst.step_at(t, H));
+        let (c, s3) = allocations_in(|| inst.get_real_into(&outs, &mut y));
         assert_eq!(
             (s1, s2, s3),
             (OK, OK, OK),
@@ -214,10 +185,10 @@ fn joint_trajectory_steps_without_allocating() {
         (3, "constant"),
         (4, "quintic"),
     ] {
-        let inst = Inst::new(m, &[("profile", profile)], &[]);
+        let mut inst = initialized(m, &[("profile", profile)], &[]);
         assert_none(
             &format!("JointTrajectory {name}"),
-            count_steps(&inst, m, |_, _| 0.0),
+            count_steps(&mut inst, m, |_, _| 0.0),
         );
     }
 }
@@ -232,14 +203,14 @@ fn two_link_arm_steps_without_allocating() {
     };
     for (integrator, name) in [(1, "rk4"), (2, "dopri54")] {
         for noise in [0.0, 1e-3] {
-            let inst = Inst::new(
+            let mut inst = initialized(
                 m,
                 &[("integrator", integrator), ("seed", 3)],
                 &[("noise_q", noise), ("noise_dq", noise)],
             );
             assert_none(
                 &format!("TwoLinkArm {name} noise {noise}"),
-                count_steps(&inst, m, torque),
+                count_steps(&mut inst, m, torque),
             );
         }
     }
@@ -273,7 +244,7 @@ fn the_controller_steps_without_allocating_for_every_law() {
         // Limits of 5 N.m saturate, so ASTSMCSC's compensation (and its Cholesky solve for
         // the M0-scaled form) runs.
         for limit in [1e6, 5.0] {
-            let inst = Inst::new(
+            let mut inst = initialized(
                 m,
                 &[
                     ("controller", law),
@@ -289,7 +260,7 @@ fn the_controller_steps_without_allocating_for_every_law() {
             );
             assert_none(
                 &format!("SlidingModeController {name}, limits {limit}"),
-                count_steps(&inst, m, input),
+                count_steps(&mut inst, m, input),
             );
         }
     }
@@ -313,10 +284,10 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
         };
         for law in 1..=5 {
             // The description's effort limits bind for these errors on the wrist joints.
-            let inst = Inst::with_resources(&m, &dir, &[("controller", law)], &[]);
+            let mut inst = initialized_in(&m, &dir, &[("controller", law)], &[]);
             assert_none(
                 &format!("{robot} SlidingModeController law {law}"),
-                count_steps(&inst, &m, input),
+                count_steps(&mut inst, &m, input),
             );
         }
         let (m, dir) = robot_model(robot, "robot-arm", "RobotArm");
@@ -330,7 +301,7 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
             }
         };
         for (integrator, name) in [(1, "rk4"), (2, "dopri54")] {
-            let inst = Inst::with_resources(
+            let mut inst = initialized_in(
                 &m,
                 &dir_arm,
                 &[("integrator", integrator), ("seed", 3)],
@@ -338,14 +309,14 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
             );
             assert_none(
                 &format!("{robot} arm {name}"),
-                count_steps(&inst, &m, torque),
+                count_steps(&mut inst, &m, torque),
             );
         }
         let (m, dir) = robot_model(robot, "robot-trajectory", "JointTrajectory");
-        let inst = Inst::with_resources(&m, &dir.path().display().to_string(), &[], &[]);
+        let mut inst = initialized_in(&m, &dir.path().display().to_string(), &[], &[]);
         assert_none(
             &format!("{robot} JointTrajectory"),
-            count_steps(&inst, &m, |_, _| 0.0),
+            count_steps(&mut inst, &m, |_, _| 0.0),
         );
     }
 }
@@ -372,30 +343,27 @@ fn serialized_in_one_allocation(
 /// `fmi2SerializedFMUstateSize` counts the state without writing it, and
 /// `fmi2SerializeFMUstate` writes it in one allocation (see [`serialized_in_one_allocation`]);
 /// the bytes restore the state.
-fn assert_serialization_allocates_once(what: &str, inst: &Inst) {
+fn assert_serialization_allocates_once(what: &str, mut inst: Inst) {
     let logged = LOGGED.with(Cell::get);
     for i in 0..3 {
-        assert_eq!(
-            fmi2DoStep(inst.c, i as f64 * H, H, fmi2True as fmi2Boolean),
-            OK
-        );
+        assert_eq!(inst.step_at(i as f64 * H, H), OK);
     }
-    let mut state: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(fmi2GetFMUstate(inst.c, &mut state), OK, "{what}");
+    let (s, state) = inst.get_state();
+    assert_eq!(s, OK, "{what}");
     let bytes = serialized_in_one_allocation(
         what,
-        |size| fmi2SerializedFMUstateSize(inst.c, state, size) == OK,
-        |buf| fmi2SerializeFMUstate(inst.c, state, buf.as_mut_ptr().cast(), buf.len()) == OK,
+        |size| {
+            let (s, n) = inst.serialized_size(state);
+            *size = n;
+            s == OK
+        },
+        |buf| inst.serialize_into(state, buf) == OK,
     );
-    let mut back: fmi2FMUstate = std::ptr::null_mut();
-    assert_eq!(
-        fmi2DeSerializeFMUstate(inst.c, bytes.as_ptr().cast(), bytes.len(), &mut back),
-        OK,
-        "{what}: the bytes do not read back"
-    );
-    assert_eq!(fmi2SetFMUstate(inst.c, back), OK, "{what}");
-    assert_eq!(fmi2FreeFMUstate(inst.c, &mut back), OK);
-    assert_eq!(fmi2FreeFMUstate(inst.c, &mut state), OK);
+    let (s, back) = inst.deserialize(&bytes);
+    assert_eq!(s, OK, "{what}: the bytes do not read back");
+    assert_eq!(inst.set_state(back), OK, "{what}");
+    assert_eq!(inst.free_state(back), OK);
+    assert_eq!(inst.free_state(state), OK);
     assert_eq!(
         LOGGED.with(Cell::get),
         logged,
@@ -406,25 +374,25 @@ fn assert_serialization_allocates_once(what: &str, inst: &Inst) {
 #[test]
 fn a_saved_state_is_sized_without_allocating_and_serialized_in_one_allocation() {
     for id in ["SlidingModeController", "TwoLinkArm", "JointTrajectory"] {
-        assert_serialization_allocates_once(id, &Inst::new(model(id), &[], &[]));
+        assert_serialization_allocates_once(id, initialized(model(id), &[], &[]));
     }
     // The largest states: the 7-joint controller and the 6-joint arm.
     let (m, dir) = robot_model("panda", "robot-controller", "SlidingModeController");
     let dir = dir.path().display().to_string();
-    assert_serialization_allocates_once(
-        "Panda controller",
-        &Inst::with_resources(&m, &dir, &[], &[]),
-    );
+    assert_serialization_allocates_once("Panda controller", initialized_in(&m, &dir, &[], &[]));
     let (m, dir) = robot_model("puma560", "robot-arm", "RobotArm");
     let dir = dir.path().display().to_string();
-    assert_serialization_allocates_once("PUMA 560 arm", &Inst::with_resources(&m, &dir, &[], &[]));
+    assert_serialization_allocates_once("PUMA 560 arm", initialized_in(&m, &dir, &[], &[]));
 }
 
 #[test]
 fn the_feedthrough_floor_steps_without_allocating() {
     let m = model("Feedthrough");
-    let inst = Inst::new(m, &[], &[]);
-    assert_none("Feedthrough", count_steps(&inst, m, |i, t| i as f64 + t));
+    let mut inst = initialized(m, &[], &[]);
+    assert_none(
+        "Feedthrough",
+        count_steps(&mut inst, m, |i, t| i as f64 + t),
+    );
 }
 
 #[test]
@@ -432,7 +400,7 @@ fn a_tunable_gain_changed_between_steps_allocates_nothing() {
     // The controller follows tunable gains set between steps (set, then step): that path
     // must not allocate either.
     let m = model("SlidingModeController");
-    let inst = Inst::new(m, &[], &[]);
+    let mut inst = initialized(m, &[], &[]);
     let k1 = vr_of(m, "k1[1]");
     let ins = reals(m, Causality::Input);
     let u = vec![0.1; ins.len()];
@@ -441,9 +409,9 @@ fn a_tunable_gain_changed_between_steps_allocates_nothing() {
         let t = k as f64 * H;
         let gain = 1.0 + 0.5 * (k % 2) as f64;
         let (n, s) = allocations_in(|| {
-            let a = fmi2SetReal(inst.c, &k1, 1, &gain);
-            let b = fmi2SetReal(inst.c, ins.as_ptr(), ins.len(), u.as_ptr());
-            let c = fmi2DoStep(inst.c, t, H, fmi2True as fmi2Boolean);
+            let a = inst.set_real(&[k1], &[gain]);
+            let b = inst.set_real(&ins, &u);
+            let c = inst.step_at(t, H);
             (a, b, c)
         });
         assert_eq!(s, (OK, OK, OK), "step {k}");

@@ -38,7 +38,8 @@ macro_rules! exports {
         #[doc = concat!("The exports of one loaded copy of an FMU binary, each with the type the \
             FMI ", $header, " header declares (fmi-sys); [`", stringify!($symbols), "`] names them.")]
         pub struct $api {
-            _lib: libloading::Library,
+            /// The loaded library (None for the crate's own functions, linked in).
+            _lib: Option<libloading::Library>,
             /// The extracted archive the library was loaded from (removed on drop, after
             /// the library is unloaded).
             pub fmu: Option<$import>,
@@ -75,7 +76,7 @@ macro_rules! exports {
                         *lib.get::<<$ty as FnType>::F>(NAME.as_bytes())
                             .unwrap_or_else(|e| panic!("{NAME} is not exported: {e}"))
                     };)*
-                    $api { _lib: lib, fmu, $($field,)* }
+                    $api { _lib: Some(lib), fmu, $($field,)* }
                 }
             }
         }
@@ -199,4 +200,51 @@ exports! {
         do_step: fmi3DoStepTYPE,
         activate_model_partition: fmi3ActivateModelPartitionTYPE,
     ]
+}
+
+impl Api {
+    /// The crate's own FMI 2 functions, linked into this binary (the crate is also an rlib):
+    /// the calls run in-process, so the binary's `#[global_allocator]` sees their
+    /// allocations (the zero-allocation tests).
+    pub fn in_process() -> Api {
+        use astsmc_fmu::fmi::ffi as f;
+        Api {
+            _lib: None,
+            fmu: None,
+            instantiate: astsmc_fmu::fmi2Instantiate,
+            get_types_platform: f::fmi2GetTypesPlatform,
+            get_version: f::fmi2GetVersion,
+            set_debug_logging: f::fmi2SetDebugLogging,
+            free_instance: f::fmi2FreeInstance,
+            setup_experiment: f::fmi2SetupExperiment,
+            enter_init: f::fmi2EnterInitializationMode,
+            exit_init: f::fmi2ExitInitializationMode,
+            terminate: f::fmi2Terminate,
+            reset: f::fmi2Reset,
+            get_real: f::fmi2GetReal,
+            get_integer: f::fmi2GetInteger,
+            get_boolean: f::fmi2GetBoolean,
+            get_string: f::fmi2GetString,
+            set_real: f::fmi2SetReal,
+            set_integer: f::fmi2SetInteger,
+            set_boolean: f::fmi2SetBoolean,
+            set_string: f::fmi2SetString,
+            get_fmu_state: f::fmi2GetFMUstate,
+            set_fmu_state: f::fmi2SetFMUstate,
+            free_fmu_state: f::fmi2FreeFMUstate,
+            serialized_size: f::fmi2SerializedFMUstateSize,
+            serialize: f::fmi2SerializeFMUstate,
+            deserialize: f::fmi2DeSerializeFMUstate,
+            get_directional_derivative: f::fmi2GetDirectionalDerivative,
+            set_real_input_derivatives: f::fmi2SetRealInputDerivatives,
+            get_real_output_derivatives: f::fmi2GetRealOutputDerivatives,
+            do_step: f::fmi2DoStep,
+            cancel_step: f::fmi2CancelStep,
+            get_status: f::fmi2GetStatus,
+            get_real_status: f::fmi2GetRealStatus,
+            get_integer_status: f::fmi2GetIntegerStatus,
+            get_boolean_status: f::fmi2GetBooleanStatus,
+            get_string_status: f::fmi2GetStringStatus,
+        }
+    }
 }

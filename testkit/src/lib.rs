@@ -5,7 +5,9 @@
 //!   `$ASTSMC_DIST/<id>.fmu` for the FMUs of another build), importing them with the `fmi`
 //!   crate, and loading a binary's 34 exports ([`dist::Api`]); [`dist3`], the same for the
 //!   FMI 3.0 FMUs of `dist/fmi3/` ([`dist3::Api3`], 75 exports), both export tables declared
-//!   together in [`exports`], and [`inst3`], one instance of such a binary driven call by call;
+//!   together in [`exports`] (with [`Api::in_process`], the crate's own FMI 2 functions
+//!   linked in), and [`inst2`] and [`inst3`], one instance of such a binary driven call by
+//!   call, side by side;
 //! - [`mod@logger`]: an FMI logger that formats each message with the C library, and receivers
 //!   that record or count the calls;
 //! - [`registry`]: the models and their value references (the one place the kit reads the
@@ -28,6 +30,8 @@ pub mod dist;
 pub mod dist3;
 #[cfg(feature = "fmu")]
 pub mod exports;
+#[cfg(feature = "fmu")]
+pub mod inst2;
 #[cfg(feature = "fmu")]
 pub mod inst3;
 pub mod logger;
