@@ -9,7 +9,7 @@
 //! Step sizes are kept <= 10 ms: a plant step costs time proportional to h (RK4 sub-steps of
 //! 0.1 ms; a 1 s step of the 6-joint arm is 40 000 articulated-body evaluations), which made
 //! large steps most of an input's time without reaching new code. Large and huge steps are
-//! covered by tests/conformance.rs and tests/sampling.rs.
+//! covered by tests/it/conformance/ and tests/it/sampling.rs.
 #![no_main]
 
 #[path = "common.rs"]
@@ -100,7 +100,7 @@ fn targets() -> Vec<Target> {
 /// The GUID-mismatch path of a described model (files read, model built, GUID compared)
 /// costs more under the sanitizer than a whole input of calls, and reaches the same code
 /// every time: for a described target, a wrong GUID goes with no resources, as for a
-/// built-in model. tests/robot_fmus.rs checks the described refusals one by one.
+/// built-in model. tests/it/robot_fmus.rs checks the described refusals one by one.
 fn resources_for(t: &Target, bad_guid: bool) -> *const c_char {
     if t.described && bad_guid {
         c"file:///nonexistent/resources".as_ptr()

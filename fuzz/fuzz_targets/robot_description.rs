@@ -4,7 +4,7 @@
 //! timeout; a rejected description is the expected outcome for most inputs.
 //!
 //! One panic is known and contained: the XML library under urdf-rs panics on some malformed
-//! namespaces, and `from_urdf_str` turns it into a syntax error (tests/robot_descriptions.rs).
+//! namespaces, and `from_urdf_str` turns it into a syntax error (tests/it/robot_descriptions.rs).
 //! libfuzzer-sys aborts on every panic, caught or not, so this target lets that one through
 //! (by where it is raised) and still aborts on any other.
 #![no_main]

@@ -1,5 +1,5 @@
-//! What the FMI 2 and the FMI 3 conformance matrices (`tests/conformance.rs`,
-//! `tests/conformance3.rs`) do alike, written once: a group of cases over every shipped model,
+//! What the FMI 2 and the FMI 3 conformance matrices (`tests/it/conformance/`,
+//! `tests/it/conformance3/`) do alike, written once: a group of cases over every shipped model,
 //! and the check of the state an instance is in after a call.
 
 use std::fmt::Debug;

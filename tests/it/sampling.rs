@@ -12,7 +12,7 @@ use astsmc_fmu::fmi::values::Array;
 use astsmc_fmu::models::sliding_mode_controller::Var;
 use fmi::fmi2::instance::{CoSimulation, Common};
 
-mod common;
+use crate::common;
 
 /// The controller's outputs in the order the test builds its expectation (tau, tau_cmd, e, s,
 /// L, delta), from the model's own handles.

@@ -1,5 +1,5 @@
 //! FMI 3.0 Co-Simulation conformance matrix, through the raw C API of the built FMUs: the
-//! twin of `tests/conformance.rs` for the FMI 3 face.
+//! twin of [`crate::conformance`] for the FMI 3 face.
 //!
 //! What is loaded: for every model in `MODELS`, the `binaries/x86_64-linux/<id>.so` extracted
 //! from `dist/fmi3/<id>.fmu`; a missing FMU fails the test.

@@ -16,7 +16,7 @@ use astsmc_testkit::{ModelEntry, reals, vr_of as vr};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 
-mod common;
+use crate::common;
 
 const ID: &str = "SlidingModeController";
 const H: f64 = 1e-3;

@@ -25,7 +25,7 @@
 //! The logger is the test kit's (`astsmc_testkit::logger`): C code formats each message with
 //! the C library, as a C importer would, and the recorder keeps the format string beside the
 //! text, so the tests check that the layer always passes exactly `"%s"`. The FMUs ship
-//! `binaries/linux64` only, hence this file is x86_64 Linux only.
+//! `binaries/linux64` only, hence this module is x86_64 Linux only.
 #![cfg(all(target_arch = "x86_64", target_os = "linux"))]
 
 use std::ffi::{CStr, CString, c_char};
@@ -1484,15 +1484,17 @@ const HANG: std::time::Duration = std::time::Duration::from_secs(30);
 const GUARD_ENV: &str = "ASTSMC_CONFORMANCE_GUARDED";
 
 /// Runs `job` (see [`run_job`]) in a child process, this test binary filtered to
-/// `guarded_child`, so that a hang can be killed after [`HANG`] and a crash is reported as a
+/// [`guarded_child`], so that a hang can be killed after [`HANG`] and a crash is reported as a
 /// failed case instead of taking the run down.
 fn guarded(c: &mut Case, job: String) {
     use std::io::Read;
     use std::process::{Command, Stdio};
+    // The test's name in the binary: its module path without the crate's name.
+    let (_, module) = module_path!().split_once("::").unwrap();
     let mut child = Command::new(std::env::current_exe().unwrap())
         .args([
             "--exact",
-            "guarded_child",
+            &format!("{module}::guarded_child"),
             "--nocapture",
             "--test-threads=1",
         ])

@@ -10,11 +10,8 @@ use astsmc_fmu::plant::robot::{
 };
 use astsmc_fmu::plant::{Integrator, Plant, PlantParams, StepFailure};
 use astsmc_fmu::robots::Builtin;
-use astsmc_testkit::{CountingAllocator, allocations_in};
+use astsmc_testkit::allocations_in;
 use nalgebra::{SVector, Vector2};
-
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 fn zero<const N: usize>() -> SVector<f64, N> {
     SVector::zeros()

@@ -6,10 +6,11 @@
 //! through either face.
 //!
 //! The exported C functions of the crate are called in-process (the crate is also an rlib:
-//! [`Api::in_process`], through the kit's FMI 2 driver), so this binary's `#[global_allocator]`
-//! sees every allocation the layer and the models make. The allocator counts per thread, and
-//! only while a test switches counting on around the calls, so the test harness's own threads
-//! and output do not disturb the counts.
+//! [`Api::in_process`], through the kit's FMI 2 driver), so the test binary's counting
+//! `#[global_allocator]` (`tests/it/main.rs`) sees every allocation the layer and the models
+//! make. The allocator counts per thread, and only while a test switches counting on around
+//! the calls, so the test harness's own threads, its output and the other tests running in
+//! parallel do not disturb the counts.
 //! A count, not a time: nothing here depends on the machine's speed.
 //!
 //! Logging is off (`loggingOn = fmi2False`), as in production: the only logger calls left are
@@ -24,15 +25,9 @@ use std::sync::LazyLock;
 use astsmc_fmu::fmi::model::Causality;
 use astsmc_testkit::inst2::{Inst2, OK};
 use astsmc_testkit::{
-    Api, CountingAllocator, LogCall, Model, ModelEntry, Receiver, allocations_in, model, reals,
-    robot_model, vr_of,
+    Api, LogCall, Model, ModelEntry, Receiver, allocations_in, model, reals, robot_model, vr_of,
 };
 use fmi_sys::fmi2::*;
-
-// ----- the counting allocator (the kit's) -----------------------------------------------
-
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 thread_local! {
     /// Logger calls received on this thread (the layer logs on the caller's thread).

@@ -1,4 +1,4 @@
-//! Helpers shared by several integration test files (each includes this with `mod common;`).
+//! Helpers shared by several test modules.
 
 use astsmc_fmu::models::sliding_mode_controller::Var;
 

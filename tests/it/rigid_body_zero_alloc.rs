@@ -6,11 +6,8 @@
 use astsmc_fmu::dynamics::Manipulator;
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
 use astsmc_fmu::robots::Builtin;
-use astsmc_testkit::{CountingAllocator, allocations_in};
+use astsmc_testkit::allocations_in;
 use nalgebra::SVector;
-
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 fn check<const N: usize>(b: Builtin) {
     let chain: Chain<N> = b.description().unwrap().chain().unwrap();

@@ -12,40 +12,9 @@
 //! [10, 20] s: ASTSMC 9.47e-3, ASTSMCSC 9.47e-3 (identical: nothing saturates), ANFTSMC
 //! 1.09e-5, ANSMC 2.05e-3, CTC_PD 2.72e-2 rad. The tests print the current values.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use astsmc_fmu::closed_loop::{ClosedLoop, LoopSpec, Record, run};
 use astsmc_fmu::control::{AdaptiveLaw, ChiForm, Law};
-
-/// Counts allocations made by the current thread, so that tests running in parallel on
-/// other threads do not disturb the count.
-struct CountingAlloc;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
-
-fn allocations() -> usize {
-    ALLOCS.with(|c| c.get())
-}
+use astsmc_testkit::allocations_in;
 
 fn run_ok(spec: &LoopSpec) -> Record {
     run(spec).unwrap_or_else(|e| panic!("{e}"))
@@ -206,12 +175,14 @@ fn a_control_update_does_not_allocate() {
         let mut count = 0;
         for _ in 0..2000 {
             let inp = lp.inputs();
-            let before = allocations();
-            let out = lp.controller.output(&inp);
-            let again = lp.controller.output(&inp);
-            assert_eq!(out, again);
-            lp.controller.advance(&out, lp.h).unwrap();
-            count += allocations() - before;
+            let (n, out) = allocations_in(|| {
+                let out = lp.controller.output(&inp);
+                let again = lp.controller.output(&inp);
+                assert_eq!(out, again);
+                lp.controller.advance(&out, lp.h).unwrap();
+                out
+            });
+            count += n;
             let h = lp.h;
             let t = lp.t;
             lp.plant
@@ -222,10 +193,9 @@ fn a_control_update_does_not_allocate() {
         assert_eq!(count, 0, "{law:?} allocated {count} times in 2000 updates");
     }
     // The counter works (so the zero above means something).
-    let before = allocations();
-    let v = std::hint::black_box(vec![1u8; 10]);
+    let (n, v) = allocations_in(|| std::hint::black_box(vec![1u8; 10]));
     drop(v);
-    assert!(allocations() > before);
+    assert!(n > 0);
 }
 
 #[test]
