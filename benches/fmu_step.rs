@@ -787,138 +787,156 @@ fn main() {
     println!("fmu_step: {}", machine());
     let mut json = String::from("{\n");
     let _ = writeln!(json, "  \"machine\": \"{}\",", machine().replace('"', "'"));
+    let s = setup();
+    if opt.steps {
+        step_group(&opt, &s, &mut json);
+    }
+    if opt.fmi3 {
+        fmi3_group(&opt, &s, &mut json);
+    }
+    if opt.loops {
+        loop_group(&opt, &s, &mut json);
+    }
+    if let Some(path) = opt.json {
+        let _ = writeln!(json, "  \"rounds\": {}", opt.rounds);
+        json.push_str("}\n");
+        std::fs::write(&path, json).expect("write the JSON");
+        println!("\nwrote {}", path.display());
+    }
+}
 
+// ----- what the groups share -------------------------------------------------------------
+
+/// The pure-Rust closed loop of 5.2 recorded per law, the Feedthrough FMU packaged for this
+/// run (its folder `tmp` is removed on drop) and the three shipped FMUs.
+struct Setup {
+    recorded: Vec<(Law, Recorded)>,
+    ft: Fmi2Import,
+    tmp: TempDir,
+    imps: [Fmi2Import; 3],
+}
+
+fn setup() -> Setup {
     let imps: [Fmi2Import; 3] =
         ["JointTrajectory", "SlidingModeController", "TwoLinkArm"].map(import);
-    let (_tmp, ft_path) = feedthrough_fmu(&imps[0], "JointTrajectory");
+    let (tmp, ft_path) = feedthrough_fmu(&imps[0], "JointTrajectory");
     let ft: Fmi2Import = astsmc_testkit::dist::import_path(&ft_path);
-    let (mt, mc, mp, mf) = (
-        model("JointTrajectory"),
-        model("SlidingModeController"),
-        model("TwoLinkArm"),
-        model("Feedthrough"),
-    );
     let recorded: Vec<(Law, Recorded)> = Law::ALL.iter().map(|&l| (l, Recorded::new(l))).collect();
-    let rec0 = &recorded[0].1;
+    Setup {
+        recorded,
+        ft,
+        tmp,
+        imps,
+    }
+}
 
-    if opt.steps {
-        let mut cases: Vec<(String, Box<dyn Case>)> = Vec::new();
-        // Feedthrough with the numbers of inputs set and outputs read of each FMU; its 10
-        // outputs are read cyclically when more are asked for.
+/// The named cases of a group, in the order they are measured and printed.
+type Cases = Vec<(String, Box<dyn Case>)>;
+
+// ----- (a), (b), (c): one communication step ---------------------------------------------
+
+/// One FMU's row: its label and the indices of its (a), (b), (c) and (c') (if any) cases.
+type Row = (String, usize, usize, usize, Option<usize>);
+
+/// The cases of the step group and its rows, built in measuring order.
+struct StepCases<'a> {
+    s: &'a Setup,
+    cases: Cases,
+    rows: Vec<Row>,
+}
+
+impl StepCases<'_> {
+    fn push(&mut self, name: String, case: Box<dyn Case>) -> usize {
+        self.cases.push((name, case));
+        self.cases.len() - 1
+    }
+
+    /// (b): Feedthrough with the numbers of inputs set and outputs read of an FMU; its 10
+    /// outputs are read cyclically when more are asked for.
+    fn floor(&mut self, label: &str, nin: usize, nout: usize, u: Vec<f64>) -> usize {
+        let mf = model("Feedthrough");
         let ft_ins = vrs(mf, Causality::Input);
         let ft_outs = vrs(mf, Causality::Output);
-        let floor = |label: &str, nin: usize, nout: usize, u: Vec<f64>| {
-            let outs = (0..nout).map(|i| ft_outs[i % ft_outs.len()]).collect();
-            let c = FmuStep::new(
-                Fmu::new(&ft, label, vec![]),
-                ft_ins[..nin].to_vec(),
-                outs,
-                u,
-            );
-            (format!("(b) Feedthrough {nin} in / {nout} out"), replay(c))
-        };
-        let jt_outs = vrs(mt, Causality::Output);
+        let outs = (0..nout).map(|i| ft_outs[i % ft_outs.len()]).collect();
+        let c = FmuStep::new(
+            Fmu::new(&self.s.ft, label, vec![]),
+            ft_ins[..nin].to_vec(),
+            outs,
+            u,
+        );
+        self.push(format!("(b) Feedthrough {nin} in / {nout} out"), replay(c))
+    }
+
+    fn trajectory(&mut self) {
+        let jt_outs = vrs(model("JointTrajectory"), Causality::Output);
+        let fmu = Fmu::new(&self.s.imps[0], "JointTrajectory", vec![]);
+        let a = self.push(
+            "(a) JointTrajectory".into(),
+            replay(FmuStep::new(fmu, vec![], jt_outs.clone(), vec![])),
+        );
+        let b = self.floor("ft-jt", 0, jt_outs.len(), vec![]);
+        let c = self.push(
+            "(c) Trajectory::eval".into(),
+            replay(RustTrajectory {
+                traj: Trajectory::paper_5_2(),
+                y: [0.0; 6],
+            }),
+        );
+        self.rows.push(("JointTrajectory".into(), a, b, c, None));
+    }
+
+    fn arm(&mut self) {
+        let mp = model("TwoLinkArm");
+        let rec0 = &self.s.recorded[0].1;
         let arm_ins = vrs(mp, Causality::Input);
         let arm_outs = vrs(mp, Causality::Output);
+        let arm_u = rec0.table(&names(mp, &arm_ins));
+        let fmu = Fmu::new(&self.s.imps[2], "TwoLinkArm", vec![]);
+        let a = self.push(
+            "(a) TwoLinkArm".into(),
+            replay(FmuStep::new(
+                fmu,
+                arm_ins.clone(),
+                arm_outs.clone(),
+                arm_u.clone(),
+            )),
+        );
+        let b = self.floor("ft-arm", arm_ins.len(), arm_outs.len(), arm_u.clone());
+        let c = self.push(
+            "(c) Plant::step + outputs".into(),
+            replay(RustPlant::new(rec0)),
+        );
+        self.rows
+            .push(("TwoLinkArm (rk4, 10 x 0.1 ms)".into(), a, b, c, None));
+    }
+
+    fn controller(&mut self) {
+        let s = self.s;
+        let mc = model("SlidingModeController");
         let smc_ins = vrs(mc, Causality::Input);
         let smc_outs = vrs(mc, Causality::Output);
-        let arm_u = rec0.table(&names(mp, &arm_ins));
-        let smc_u = rec0.table(&names(mc, &smc_ins));
-
-        // Groups: (FMU label, index of (a), of (b), of (c), of (c') if any).
-        let mut groups: Vec<(String, usize, usize, usize, Option<usize>)> = Vec::new();
-        let push = |cases: &mut Vec<(String, Box<dyn Case>)>, c: (String, Box<dyn Case>)| {
-            cases.push(c);
-            cases.len() - 1
-        };
-
-        let a = push(
-            &mut cases,
-            (
-                "(a) JointTrajectory".into(),
-                replay(FmuStep::new(
-                    Fmu::new(&imps[0], "JointTrajectory", vec![]),
-                    vec![],
-                    jt_outs.clone(),
-                    vec![],
-                )),
-            ),
-        );
-        let b = push(&mut cases, floor("ft-jt", 0, jt_outs.len(), vec![]));
-        let c = push(
-            &mut cases,
-            (
-                "(c) Trajectory::eval".into(),
-                replay(RustTrajectory {
-                    traj: Trajectory::paper_5_2(),
-                    y: [0.0; 6],
-                }),
-            ),
-        );
-        groups.push(("JointTrajectory".into(), a, b, c, None));
-
-        let a = push(
-            &mut cases,
-            (
-                "(a) TwoLinkArm".into(),
-                replay(FmuStep::new(
-                    Fmu::new(&imps[2], "TwoLinkArm", vec![]),
-                    arm_ins.clone(),
-                    arm_outs.clone(),
-                    arm_u.clone(),
-                )),
-            ),
-        );
-        let b = push(
-            &mut cases,
-            floor("ft-arm", arm_ins.len(), arm_outs.len(), arm_u.clone()),
-        );
-        let c = push(
-            &mut cases,
-            (
-                "(c) Plant::step + outputs".into(),
-                replay(RustPlant::new(rec0)),
-            ),
-        );
-        groups.push(("TwoLinkArm (rk4, 10 x 0.1 ms)".into(), a, b, c, None));
-
-        let b_smc = push(
-            &mut cases,
-            floor("ft-smc", smc_ins.len(), smc_outs.len(), smc_u.clone()),
-        );
+        let smc_u = s.recorded[0].1.table(&names(mc, &smc_ins));
+        let b_smc = self.floor("ft-smc", smc_ins.len(), smc_outs.len(), smc_u);
         let law_vr = vr_of(mc, "controller");
-        for (law, rec) in &recorded {
+        for (law, rec) in &s.recorded {
             let value = sliding_mode_controller::CONTROLLER
                 .value_of(law.name())
                 .unwrap();
             let u = rec.table(&names(mc, &smc_ins));
-            let a = push(
-                &mut cases,
-                (
-                    format!("(a) SlidingModeController {}", law.name()),
-                    replay(FmuStep::new(
-                        Fmu::new(&imps[1], law.name(), vec![(law_vr, value)]),
-                        smc_ins.clone(),
-                        smc_outs.clone(),
-                        u,
-                    )),
-                ),
+            let fmu = Fmu::new(&s.imps[1], law.name(), vec![(law_vr, value)]);
+            let a = self.push(
+                format!("(a) SlidingModeController {}", law.name()),
+                replay(FmuStep::new(fmu, smc_ins.clone(), smc_outs.clone(), u)),
             );
-            let c = push(
-                &mut cases,
-                (
-                    format!("(c) Controller {} output+advance", law.name()),
-                    replay(RustController::new(*law, rec, false)),
-                ),
+            let c = self.push(
+                format!("(c) Controller {} output+advance", law.name()),
+                replay(RustController::new(*law, rec, false)),
             );
-            let c2 = push(
-                &mut cases,
-                (
-                    format!("(c') Controller {} + output at t+h", law.name()),
-                    replay(RustController::new(*law, rec, true)),
-                ),
+            let c2 = self.push(
+                format!("(c') Controller {} + output at t+h", law.name()),
+                replay(RustController::new(*law, rec, true)),
             );
-            groups.push((
+            self.rows.push((
                 format!("SlidingModeController {}", law.name()),
                 a,
                 b_smc,
@@ -926,292 +944,361 @@ fn main() {
                 Some(c2),
             ));
         }
-
-        if let Some(want) = &opt.profile {
-            let (name, c) = cases
-                .iter_mut()
-                .find(|(n, _)| n.contains(want.as_str()))
-                .expect("no case of that name");
-            println!("profiling {name} for 5 s");
-            let t0 = Instant::now();
-            while t0.elapsed().as_secs_f64() < 5.0 {
-                c.restart();
-                c.run(N);
-            }
-            // Without destructors, so the extracted binaries stay for `perf report`.
-            println!(
-                "left for perf report (delete afterwards): {} and the fmi-rs* folders of this \
-                 run in {}",
-                _tmp.0.display(),
-                std::env::temp_dir().display()
-            );
-            std::process::exit(0);
-        }
-        // (a), (c) and (c') of an FMU replay the same steps; Feedthrough does not care.
-        let lockstep: Vec<Vec<usize>> = groups
-            .iter()
-            .map(|(_, a, _, c, c2)| [Some(*a), Some(*c), *c2].into_iter().flatten().collect())
-            .collect();
-        let ns = measure(&mut cases, opt.rounds, &lockstep);
-        println!(
-            "\none communication step (h = 1 ms), ns, median [min] of {} interleaved rounds:",
-            opt.rounds
-        );
-        for (i, (name, _)) in cases.iter().enumerate() {
-            println!(
-                "  {name:<46} {:>9.1}  [{:>8.1}]",
-                median(&ns[i]),
-                min(&ns[i])
-            );
-        }
-        println!(
-            "\nlayer cost = (a) - (c); goal: layer cost <= 1.5 x (b) (the same calls on Feedthrough);"
-        );
-        println!(
-            "ratios: median over rounds of the per-round ratio [interquartile range]; (c') for the\n\
-             controller: (c) plus the evaluation at t+h that the get after the step returns"
-        );
-        println!(
-            "  {:<36} {:>8} {:>8} {:>8} {:>8} {:>7} {:>18} {:>5}",
-            "FMU", "(a) ns", "(b) ns", "(c) ns", "(a)-(c)", "(a)/(c)", "((a)-(c))/(b)", "goal"
-        );
-        let rounds = opt.rounds;
-        let per_round = |f: &dyn Fn(usize) -> f64| (0..rounds).map(f).collect::<Vec<f64>>();
-        let mut rows = Vec::new();
-        for (label, a, b, c, c2) in &groups {
-            let (a, b) = (&ns[*a], &ns[*b]);
-            for (tag, c) in std::iter::once(("", *c)).chain(c2.map(|i| ("'", i))) {
-                let c = &ns[c];
-                let layer = median(&per_round(&|r| a[r] - c[r]));
-                let ratio = per_round(&|r| (a[r] - c[r]) / b[r]);
-                let (q1, mr, q3) = (
-                    quantile(&ratio, 0.25),
-                    median(&ratio),
-                    quantile(&ratio, 0.75),
-                );
-                let met = mr <= 1.5;
-                let name = if tag.is_empty() {
-                    label.clone()
-                } else {
-                    format!("  vs (c'): {label}")
-                };
-                println!(
-                    "  {name:<36} {:>8.1} {:>8.1} {:>8.1} {layer:>8.1} {:>7.2} {mr:>6.2} [{q1:>4.2}-{q3:>4.2}] {:>5}",
-                    median(a),
-                    median(b),
-                    median(c),
-                    median(a) / median(c),
-                    if met { "met" } else { "NOT" }
-                );
-                rows.push(format!(
-                    "    {{\"fmu\": \"{label}\", \"versus\": \"(c{tag})\", \"a_ns\": {:.2}, \"b_ns\": {:.2}, \"c_ns\": {:.2}, \"layer_ns\": {layer:.2}, \"layer_over_floor\": {mr:.4}, \"layer_over_floor_q1\": {q1:.4}, \"layer_over_floor_q3\": {q3:.4}, \"goal_met\": {met}}}",
-                    median(a),
-                    median(b),
-                    median(c)
-                ));
-            }
-        }
-        json.push_str("  \"step\": [\n");
-        json.push_str(&rows.join(",\n"));
-        json.push('\n');
-        json.push_str("  ],\n");
     }
+}
 
-    if opt.fmi3 {
-        let mut cases: Vec<(String, Box<dyn Case>)> = Vec::new();
-        let smc_ins = vrs(mc, Causality::Input);
-        let smc_outs = vrs(mc, Causality::Output);
-        let (ins3, n_in3) = float64s3(mc, Causality::Input);
-        let (outs3, n_out3) = float64s3(mc, Causality::Output);
-        assert_eq!(
-            (n_in3, n_out3),
-            (smc_ins.len(), smc_outs.len()),
-            "the same values through both faces"
+/// (a) one step of each FMU, (b) the same calls on Feedthrough, (c) the pure-Rust update.
+fn step_group(opt: &Options, s: &Setup, json: &mut String) {
+    let mut b = StepCases {
+        s,
+        cases: Vec::new(),
+        rows: Vec::new(),
+    };
+    b.trajectory();
+    b.arm();
+    b.controller();
+    let StepCases {
+        mut cases, rows, ..
+    } = b;
+    if let Some(want) = &opt.profile {
+        profile(&mut cases, want, &s.tmp);
+    }
+    // (a), (c) and (c') of an FMU replay the same steps; Feedthrough does not care.
+    let lockstep: Vec<Vec<usize>> = rows
+        .iter()
+        .map(|(_, a, _, c, c2)| [Some(*a), Some(*c), *c2].into_iter().flatten().collect())
+        .collect();
+    let ns = measure(&mut cases, opt.rounds, &lockstep);
+    println!(
+        "\none communication step (h = 1 ms), ns, median [min] of {} interleaved rounds:",
+        opt.rounds
+    );
+    for (i, (name, _)) in cases.iter().enumerate() {
+        println!(
+            "  {name:<46} {:>9.1}  [{:>8.1}]",
+            median(&ns[i]),
+            min(&ns[i])
         );
-        let law2 = vr_of(mc, "controller");
-        let law3 = astsmc_testkit::vr3_of(mc, "controller");
-        let mut pairs = Vec::new();
-        for (law, rec) in &recorded {
-            let value = sliding_mode_controller::CONTROLLER
-                .value_of(law.name())
-                .unwrap();
-            // The FMI 2 names of the inputs are in the order of the FMI 3 arrays' values.
-            let u = rec.table(&names(mc, &smc_ins));
-            cases.push((
-                format!("(a) SlidingModeController {} FMI 2", law.name()),
-                replay(FmuStep::new(
-                    Fmu::new(&imps[1], law.name(), vec![(law2, value)]),
-                    smc_ins.clone(),
-                    smc_outs.clone(),
-                    u.clone(),
-                )),
+    }
+    let rows = print_step_ratios(&rows, &ns, opt.rounds);
+    json.push_str("  \"step\": [\n");
+    json.push_str(&rows.join(",\n"));
+    json.push('\n');
+    json.push_str("  ],\n");
+}
+
+/// Runs the case whose name contains `want` for about 5 s, then exits, leaving the extracted
+/// binaries for `perf report`.
+fn profile(cases: &mut Cases, want: &str, tmp: &TempDir) -> ! {
+    let (name, c) = cases
+        .iter_mut()
+        .find(|(n, _)| n.contains(want))
+        .expect("no case of that name");
+    println!("profiling {name} for 5 s");
+    let t0 = Instant::now();
+    while t0.elapsed().as_secs_f64() < 5.0 {
+        c.restart();
+        c.run(N);
+    }
+    // Without destructors, so the extracted binaries stay for `perf report`.
+    println!(
+        "left for perf report (delete afterwards): {} and the fmi-rs* folders of this \
+         run in {}",
+        tmp.0.display(),
+        std::env::temp_dir().display()
+    );
+    std::process::exit(0);
+}
+
+/// Prints the layer cost of each row against its floor; the rows of the JSON.
+fn print_step_ratios(rows: &[Row], ns: &[Vec<f64>], rounds: usize) -> Vec<String> {
+    println!(
+        "\nlayer cost = (a) - (c); goal: layer cost <= 1.5 x (b) (the same calls on Feedthrough);"
+    );
+    println!(
+        "ratios: median over rounds of the per-round ratio [interquartile range]; (c') for the\n\
+         controller: (c) plus the evaluation at t+h that the get after the step returns"
+    );
+    println!(
+        "  {:<36} {:>8} {:>8} {:>8} {:>8} {:>7} {:>18} {:>5}",
+        "FMU", "(a) ns", "(b) ns", "(c) ns", "(a)-(c)", "(a)/(c)", "((a)-(c))/(b)", "goal"
+    );
+    let per_round = |f: &dyn Fn(usize) -> f64| (0..rounds).map(f).collect::<Vec<f64>>();
+    let mut json_rows = Vec::new();
+    for (label, a, b, c, c2) in rows {
+        let (a, b) = (&ns[*a], &ns[*b]);
+        for (tag, c) in std::iter::once(("", *c)).chain(c2.map(|i| ("'", i))) {
+            let c = &ns[c];
+            let layer = median(&per_round(&|r| a[r] - c[r]));
+            let ratio = per_round(&|r| (a[r] - c[r]) / b[r]);
+            let (q1, mr, q3) = (
+                quantile(&ratio, 0.25),
+                median(&ratio),
+                quantile(&ratio, 0.75),
+            );
+            let met = mr <= 1.5;
+            let name = if tag.is_empty() {
+                label.clone()
+            } else {
+                format!("  vs (c'): {label}")
+            };
+            println!(
+                "  {name:<36} {:>8.1} {:>8.1} {:>8.1} {layer:>8.1} {:>7.2} {mr:>6.2} [{q1:>4.2}-{q3:>4.2}] {:>5}",
+                median(a),
+                median(b),
+                median(c),
+                median(a) / median(c),
+                if met { "met" } else { "NOT" }
+            );
+            json_rows.push(format!(
+                "    {{\"fmu\": \"{label}\", \"versus\": \"(c{tag})\", \"a_ns\": {:.2}, \"b_ns\": {:.2}, \"c_ns\": {:.2}, \"layer_ns\": {layer:.2}, \"layer_over_floor\": {mr:.4}, \"layer_over_floor_q1\": {q1:.4}, \"layer_over_floor_q3\": {q3:.4}, \"goal_met\": {met}}}",
+                median(a),
+                median(b),
+                median(c)
             ));
-            cases.push((
-                format!("(e) SlidingModeController {} FMI 3", law.name()),
-                replay(Fmu3Step::new(
-                    astsmc_testkit::import3("SlidingModeController"),
-                    vec![(law3, i64::from(value))],
-                    ins3.clone(),
-                    outs3.clone(),
-                    n_out3,
-                    u,
-                )),
-            ));
-            pairs.push((law.name().to_string(), cases.len() - 2, cases.len() - 1));
         }
-        // The floor through both faces: Feedthrough's 10 inputs set, its 10 outputs read.
-        let ft_u: Vec<f64> = (0..N * 10).map(|i| (i % 97) as f64 * 1e-3).collect();
+    }
+    json_rows
+}
+
+// ----- (e): the FMI 3 face next to the FMI 2 one -----------------------------------------
+
+/// (e): one controller step per law and the Feedthrough floor, through both faces.
+fn fmi3_group(opt: &Options, s: &Setup, json: &mut String) {
+    let (mut cases, mut pairs) = fmi3_controller_cases(s);
+    let mf = model("Feedthrough");
+    // The floor through both faces: Feedthrough's 10 inputs set, its 10 outputs read.
+    let ft_u: Vec<f64> = (0..N * 10).map(|i| (i % 97) as f64 * 1e-3).collect();
+    cases.push((
+        "(b) Feedthrough 10/10 FMI 2".into(),
+        replay(FmuStep::new(
+            Fmu::new(&s.ft, "ft2", vec![]),
+            vrs(mf, Causality::Input),
+            vrs(mf, Causality::Output),
+            ft_u.clone(),
+        )),
+    ));
+    let ft_so = astsmc_testkit::dist::shared_lib(&s.ft, "Feedthrough");
+    let ft3: Fmi3Import = astsmc_testkit::dist3::import3_path(&feedthrough_fmu3(&s.tmp, &ft_so));
+    let (fi, _) = float64s3(mf, Causality::Input);
+    let (fo, fo_n) = float64s3(mf, Causality::Output);
+    cases.push((
+        "(b) Feedthrough 10/10 FMI 3".into(),
+        replay(Fmu3Step::new(ft3, vec![], fi, fo, fo_n, ft_u)),
+    ));
+    pairs.push(("Feedthrough floor".into(), cases.len() - 2, cases.len() - 1));
+    let lockstep: Vec<Vec<usize>> = pairs.iter().map(|(_, a, b)| vec![*a, *b]).collect();
+    let ns = measure(&mut cases, opt.rounds, &lockstep);
+    print_fmi3_ratios(&pairs, &ns, opt.rounds, json);
+}
+
+/// The controller's step per law through FMI 2 and FMI 3, and the index pairs to compare.
+fn fmi3_controller_cases(s: &Setup) -> (Cases, Vec<(String, usize, usize)>) {
+    let mc = model("SlidingModeController");
+    let mut cases: Cases = Vec::new();
+    let smc_ins = vrs(mc, Causality::Input);
+    let smc_outs = vrs(mc, Causality::Output);
+    let (ins3, n_in3) = float64s3(mc, Causality::Input);
+    let (outs3, n_out3) = float64s3(mc, Causality::Output);
+    assert_eq!(
+        (n_in3, n_out3),
+        (smc_ins.len(), smc_outs.len()),
+        "the same values through both faces"
+    );
+    let law2 = vr_of(mc, "controller");
+    let law3 = astsmc_testkit::vr3_of(mc, "controller");
+    let mut pairs = Vec::new();
+    for (law, rec) in &s.recorded {
+        let value = sliding_mode_controller::CONTROLLER
+            .value_of(law.name())
+            .unwrap();
+        // The FMI 2 names of the inputs are in the order of the FMI 3 arrays' values.
+        let u = rec.table(&names(mc, &smc_ins));
         cases.push((
-            "(b) Feedthrough 10/10 FMI 2".into(),
+            format!("(a) SlidingModeController {} FMI 2", law.name()),
             replay(FmuStep::new(
-                Fmu::new(&ft, "ft2", vec![]),
-                vrs(mf, Causality::Input),
-                vrs(mf, Causality::Output),
-                ft_u.clone(),
+                Fmu::new(&s.imps[1], law.name(), vec![(law2, value)]),
+                smc_ins.clone(),
+                smc_outs.clone(),
+                u.clone(),
             )),
         ));
-        let ft_so = astsmc_testkit::dist::shared_lib(&ft, "Feedthrough");
-        let ft3: Fmi3Import = astsmc_testkit::dist3::import3_path(&feedthrough_fmu3(&_tmp, &ft_so));
-        let (fi, _) = float64s3(mf, Causality::Input);
-        let (fo, fo_n) = float64s3(mf, Causality::Output);
         cases.push((
-            "(b) Feedthrough 10/10 FMI 3".into(),
-            replay(Fmu3Step::new(ft3, vec![], fi, fo, fo_n, ft_u)),
+            format!("(e) SlidingModeController {} FMI 3", law.name()),
+            replay(Fmu3Step::new(
+                astsmc_testkit::import3("SlidingModeController"),
+                vec![(law3, i64::from(value))],
+                ins3.clone(),
+                outs3.clone(),
+                n_out3,
+                u,
+            )),
         ));
-        pairs.push(("Feedthrough floor".into(), cases.len() - 2, cases.len() - 1));
-        let lockstep: Vec<Vec<usize>> = pairs.iter().map(|(_, a, b)| vec![*a, *b]).collect();
-        let ns = measure(&mut cases, opt.rounds, &lockstep);
-        println!(
-            "\n(e) FMI 3 next to FMI 2: one step (h = 1 ms), ns, median of {} interleaved rounds; ratio: median of the per-round FMI 3 / FMI 2 [interquartile range]; goal <= 1",
-            opt.rounds
-        );
-        println!(
-            "  {:<36} {:>10} {:>10} {:>18}",
-            "", "FMI 2 ns", "FMI 3 ns", "FMI 3 / FMI 2"
-        );
-        json.push_str("  \"fmi3\": [\n");
-        let mut rows = Vec::new();
-        for (label, a, b) in &pairs {
-            let r: Vec<f64> = (0..opt.rounds).map(|k| ns[*b][k] / ns[*a][k]).collect();
-            let (q1, mr, q3) = (quantile(&r, 0.25), median(&r), quantile(&r, 0.75));
-            println!(
-                "  {label:<36} {:>10.1} {:>10.1} {mr:>8.3} [{q1:.3}-{q3:.3}] {}",
-                median(&ns[*a]),
-                median(&ns[*b]),
-                if mr <= 1.0 { "met" } else { "NOT" }
-            );
-            rows.push(format!(
-                "    {{\"case\": \"{label}\", \"fmi2_ns\": {:.2}, \"fmi3_ns\": {:.2}, \"fmi3_over_fmi2\": {mr:.4}, \"q1\": {q1:.4}, \"q3\": {q3:.4}}}",
-                median(&ns[*a]),
-                median(&ns[*b])
-            ));
-        }
-        json.push_str(&rows.join(",\n"));
-        json.push_str("\n  ],\n");
+        pairs.push((law.name().to_string(), cases.len() - 2, cases.len() - 1));
     }
+    (cases, pairs)
+}
 
-    if opt.loops {
+/// Prints FMI 3 / FMI 2 per pair, and writes them to the JSON.
+fn print_fmi3_ratios(
+    pairs: &[(String, usize, usize)],
+    ns: &[Vec<f64>],
+    rounds: usize,
+    json: &mut String,
+) {
+    println!(
+        "\n(e) FMI 3 next to FMI 2: one step (h = 1 ms), ns, median of {} interleaved rounds; ratio: median of the per-round FMI 3 / FMI 2 [interquartile range]; goal <= 1",
+        rounds
+    );
+    println!(
+        "  {:<36} {:>10} {:>10} {:>18}",
+        "", "FMI 2 ns", "FMI 3 ns", "FMI 3 / FMI 2"
+    );
+    json.push_str("  \"fmi3\": [\n");
+    let mut rows = Vec::new();
+    for (label, a, b) in pairs {
+        let r: Vec<f64> = (0..rounds).map(|k| ns[*b][k] / ns[*a][k]).collect();
+        let (q1, mr, q3) = (quantile(&r, 0.25), median(&r), quantile(&r, 0.75));
         println!(
-            "\n(d) 20 s closed loop of 5.2 at 1 ms ({N} steps), ms per run, median [min] of {} rounds:",
-            opt.loop_rounds
+            "  {label:<36} {:>10.1} {:>10.1} {mr:>8.3} [{q1:.3}-{q3:.3}] {}",
+            median(&ns[*a]),
+            median(&ns[*b]),
+            if mr <= 1.0 { "met" } else { "NOT" }
         );
-        println!(
-            "  {:<10} {:>10} {:>10} {:>10} {:>8} {:>12} {:>12} {:>11} {:>11}",
-            "law",
-            "3 FMUs",
-            "Rust run()",
-            "Rust bare",
-            "FMU/run",
-            "FMU plant",
-            "Rust plant",
-            "plant/FMU",
-            "plant/Rust"
-        );
-        json.push_str("  \"loop\": [\n");
-        for (li, (law, rec)) in recorded.iter().enumerate() {
-            let spec = LoopSpec::paper_5_2(*law);
-            let mut lp = FmuLoop::new(&imps, *law);
-            lp.run();
-            let identical = lp.tau == rec.rec.tau[..N];
-            let tau_rec = lp.tau.clone();
-            let mut plant_only = Fmu::new(&imps[2], "PlantOnly", vec![]);
-            let tau_vr = lp.plant_tau.clone();
-            let outs = lp.plant_outs.clone();
-            let mut y = vec![0.0; outs.len()];
-            let (mut fmu, mut run, mut bare, mut fp, mut rp) =
-                (vec![], vec![], vec![], vec![], vec![]);
-            for _ in 0..opt.loop_rounds {
-                lp.restart();
-                fmu.push(time_ns(|| lp.run()) / 1e6);
-                run.push(
-                    time_ns(|| {
-                        black_box(closed_loop::run(black_box(&spec)).unwrap());
-                    }) / 1e6,
-                );
-                bare.push(
-                    time_ns(|| {
-                        black_box(rust_loop_no_record(black_box(&spec)));
-                    }) / 1e6,
-                );
-                plant_only.restart();
-                fp.push(
-                    time_ns(|| fmu_plant_replay(&mut plant_only, &tau_vr, &outs, &tau_rec, &mut y))
-                        / 1e6,
-                );
-                rp.push(
-                    time_ns(|| {
-                        black_box(rust_plant_replay(&spec, black_box(&tau_rec)));
-                    }) / 1e6,
-                );
-            }
-            let r = opt.loop_rounds;
-            let fmu_over_run = median(&(0..r).map(|i| fmu[i] / run[i]).collect::<Vec<_>>());
-            let share_fmu = median(&(0..r).map(|i| fp[i] / fmu[i]).collect::<Vec<_>>());
-            let share_rust = median(&(0..r).map(|i| rp[i] / bare[i]).collect::<Vec<_>>());
-            println!(
-                "  {:<10} {:>6.2} [{:>5.2}] {:>6.2} [{:>5.2}] {:>6.2} [{:>5.2}] {:>7.2}x {:>12.2} {:>12.2} {:>10.0}% {:>10.0}%{}",
-                law.name(),
-                median(&fmu),
-                min(&fmu),
-                median(&run),
-                min(&run),
-                median(&bare),
-                min(&bare),
-                fmu_over_run,
-                median(&fp),
-                median(&rp),
-                100.0 * share_fmu,
-                100.0 * share_rust,
-                if identical {
-                    ""
-                } else {
-                    "  (torques differ from the Rust loop!)"
-                }
-            );
-            let _ = writeln!(
-                json,
-                "    {{\"law\": \"{}\", \"fmu_loop_ms\": {:.4}, \"rust_run_ms\": {:.4}, \"rust_bare_ms\": {:.4}, \"fmu_over_rust_run\": {fmu_over_run:.4}, \"fmu_plant_ms\": {:.4}, \"rust_plant_ms\": {:.4}, \"plant_share_fmu\": {share_fmu:.4}, \"plant_share_rust\": {share_rust:.4}, \"bit_identical\": {identical}}}{}",
-                law.name(),
-                median(&fmu),
-                median(&run),
-                median(&bare),
-                median(&fp),
-                median(&rp),
-                if li + 1 < recorded.len() { "," } else { "" }
-            );
-        }
-        json.push_str("  ],\n");
-        println!(
-            "  (3 FMUs: the harness's Gauss-Seidel calls through the C API; Rust run(): closed_loop::run,\n   \
-             recording every signal; Rust bare: ClosedLoop::step only; plant columns: the plant's\n   \
-             calls (FMU) or Plant::step (Rust) alone with the loop's torques, and their share)"
-        );
+        rows.push(format!(
+            "    {{\"case\": \"{label}\", \"fmi2_ns\": {:.2}, \"fmi3_ns\": {:.2}, \"fmi3_over_fmi2\": {mr:.4}, \"q1\": {q1:.4}, \"q3\": {q3:.4}}}",
+            median(&ns[*a]),
+            median(&ns[*b])
+        ));
     }
+    json.push_str(&rows.join(",\n"));
+    json.push_str("\n  ],\n");
+}
 
-    if let Some(path) = opt.json {
-        let _ = writeln!(json, "  \"rounds\": {}", opt.rounds);
-        json.push_str("}\n");
-        std::fs::write(&path, json).expect("write the JSON");
-        println!("\nwrote {}", path.display());
+// ----- (d): the closed loop --------------------------------------------------------------
+
+/// (d): the 20 s closed loop of 5.2 with the three FMUs per law, against the Rust loop.
+fn loop_group(opt: &Options, s: &Setup, json: &mut String) {
+    println!(
+        "\n(d) 20 s closed loop of 5.2 at 1 ms ({N} steps), ms per run, median [min] of {} rounds:",
+        opt.loop_rounds
+    );
+    println!(
+        "  {:<10} {:>10} {:>10} {:>10} {:>8} {:>12} {:>12} {:>11} {:>11}",
+        "law",
+        "3 FMUs",
+        "Rust run()",
+        "Rust bare",
+        "FMU/run",
+        "FMU plant",
+        "Rust plant",
+        "plant/FMU",
+        "plant/Rust"
+    );
+    json.push_str("  \"loop\": [\n");
+    for (li, (law, rec)) in s.recorded.iter().enumerate() {
+        let last = li + 1 == s.recorded.len();
+        loop_law(opt.loop_rounds, s, (*law, rec), last, json);
     }
+    json.push_str("  ],\n");
+    println!(
+        "  (3 FMUs: the harness's Gauss-Seidel calls through the C API; Rust run(): closed_loop::run,\n   \
+         recording every signal; Rust bare: ClosedLoop::step only; plant columns: the plant's\n   \
+         calls (FMU) or Plant::step (Rust) alone with the loop's torques, and their share)"
+    );
+}
+
+/// Run times of one law's loop, ms per run over `rounds`: the three FMUs, `run()`, the bare
+/// Rust loop, the FMU plant alone and the Rust plant alone.
+struct LoopTimes {
+    fmu: Vec<f64>,
+    run: Vec<f64>,
+    bare: Vec<f64>,
+    fp: Vec<f64>,
+    rp: Vec<f64>,
+}
+
+/// One row of (d): times one law's loop, prints it, writes it to the JSON (`last`: no comma).
+fn loop_law(rounds: usize, s: &Setup, (law, rec): (Law, &Recorded), last: bool, json: &mut String) {
+    let spec = LoopSpec::paper_5_2(law);
+    let mut lp = FmuLoop::new(&s.imps, law);
+    lp.run();
+    let identical = lp.tau == rec.rec.tau[..N];
+    let t = time_loop(rounds, &spec, &mut lp, &s.imps[2]);
+    let r = rounds;
+    let fmu_over_run = median(&(0..r).map(|i| t.fmu[i] / t.run[i]).collect::<Vec<_>>());
+    let share_fmu = median(&(0..r).map(|i| t.fp[i] / t.fmu[i]).collect::<Vec<_>>());
+    let share_rust = median(&(0..r).map(|i| t.rp[i] / t.bare[i]).collect::<Vec<_>>());
+    println!(
+        "  {:<10} {:>6.2} [{:>5.2}] {:>6.2} [{:>5.2}] {:>6.2} [{:>5.2}] {:>7.2}x {:>12.2} {:>12.2} {:>10.0}% {:>10.0}%{}",
+        law.name(),
+        median(&t.fmu),
+        min(&t.fmu),
+        median(&t.run),
+        min(&t.run),
+        median(&t.bare),
+        min(&t.bare),
+        fmu_over_run,
+        median(&t.fp),
+        median(&t.rp),
+        100.0 * share_fmu,
+        100.0 * share_rust,
+        if identical {
+            ""
+        } else {
+            "  (torques differ from the Rust loop!)"
+        }
+    );
+    let _ = writeln!(
+        json,
+        "    {{\"law\": \"{}\", \"fmu_loop_ms\": {:.4}, \"rust_run_ms\": {:.4}, \"rust_bare_ms\": {:.4}, \"fmu_over_rust_run\": {fmu_over_run:.4}, \"fmu_plant_ms\": {:.4}, \"rust_plant_ms\": {:.4}, \"plant_share_fmu\": {share_fmu:.4}, \"plant_share_rust\": {share_rust:.4}, \"bit_identical\": {identical}}}{}",
+        law.name(),
+        median(&t.fmu),
+        median(&t.run),
+        median(&t.bare),
+        median(&t.fp),
+        median(&t.rp),
+        if last { "" } else { "," }
+    );
+}
+
+/// Times `rounds` rounds of the FMU loop `lp` (already run once: its torques drive the plant
+/// replays), `run()`, the bare Rust loop and both plants alone.
+fn time_loop(rounds: usize, spec: &LoopSpec, lp: &mut FmuLoop, plant: &Fmi2Import) -> LoopTimes {
+    let tau_rec = lp.tau.clone();
+    let mut plant_only = Fmu::new(plant, "PlantOnly", vec![]);
+    let tau_vr = lp.plant_tau.clone();
+    let outs = lp.plant_outs.clone();
+    let mut y = vec![0.0; outs.len()];
+    let mut t = LoopTimes {
+        fmu: vec![],
+        run: vec![],
+        bare: vec![],
+        fp: vec![],
+        rp: vec![],
+    };
+    for _ in 0..rounds {
+        lp.restart();
+        t.fmu.push(time_ns(|| lp.run()) / 1e6);
+        t.run.push(
+            time_ns(|| {
+                black_box(closed_loop::run(black_box(spec)).unwrap());
+            }) / 1e6,
+        );
+        t.bare.push(
+            time_ns(|| {
+                black_box(rust_loop_no_record(black_box(spec)));
+            }) / 1e6,
+        );
+        plant_only.restart();
+        t.fp.push(
+            time_ns(|| fmu_plant_replay(&mut plant_only, &tau_vr, &outs, &tau_rec, &mut y)) / 1e6,
+        );
+        t.rp.push(
+            time_ns(|| {
+                black_box(rust_plant_replay(spec, black_box(&tau_rec)));
+            }) / 1e6,
+        );
+    }
+    t
 }
