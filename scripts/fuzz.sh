@@ -17,11 +17,11 @@
 # Two builds. The fast one fuzzes: no sanitizer and no comparison tracing, 5 to 7 times as
 # many executions per second as under AddressSanitizer; it still stops at a panic, an abort,
 # a timeout, an overflow or a failed debug assertion, and the drivers put guards after every
-# array a call writes into (a write past it is a finding). Then every input of the seeds and
-# the corpus (each one that reached something new) is replayed under AddressSanitizer, which
-# also checks for leaks: a finding there fails the run as one of the fuzzing would. What the
-# fast build alone cannot see is a read past the end of an array handed to the FMU, or a
-# leak, on a path that no kept input takes.
+# array a call writes into (a write past it is a finding). Then, once every target has been
+# fuzzed, every input of the seeds and the corpus (each one that reached something new) is
+# replayed under AddressSanitizer, which also checks for leaks: a finding there fails the run
+# as one of the fuzzing would. What the fast build alone cannot see is a read past the end of
+# an array handed to the FMU, or a leak, on a path that no kept input takes.
 #
 # Rates are printed per second of wall clock and per second of CPU (user + system): on a
 # shared machine only the second compares runs.
@@ -90,9 +90,15 @@ children_cpu() {
     rm -f "$1.times"
 }
 # The fuzz builds have their own target dirs (sanitizer flags differ from every other build):
-# the AddressSanitizer build in fuzz/target, the fast one in fuzz/target/fast.
+# the AddressSanitizer build in fuzz/target, the fast one's binaries in fuzz/target/fast. They
+# share one build directory (cargo's build.build-dir, fuzz/target): what does not depend on
+# the sanitizer flags, the build scripts and proc macros (bindgen, clang-sys, the C build
+# helpers) and their dependencies, is compiled once; the instrumented crates twice, the
+# dependencies side by side (cargo keeps artifacts of different RUSTFLAGS apart), the crate
+# itself in turn (see the replay below).
 export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
 asan_dir=$CARGO_TARGET_DIR
+shared_build_dir=$CARGO_TARGET_DIR
 asan_build=(-O --debug-assertions)
 case "${FUZZ_SANITIZER:-none}" in
     none) fuzz_dir=$CARGO_TARGET_DIR/fast
@@ -139,11 +145,7 @@ fi
 
 start=$(date +%s)
 echo "==> cargo fuzz build ${fuzz_build[*]}"
-(cd fuzz && CARGO_TARGET_DIR=$fuzz_dir "${fuzz[@]}" build "${fuzz_build[@]}")
-if [ "$fuzz_dir" != "$asan_dir" ]; then
-    echo "==> cargo fuzz build ${asan_build[*]} (AddressSanitizer, for the replay)"
-    (cd fuzz && CARGO_TARGET_DIR=$asan_dir "${fuzz[@]}" build "${asan_build[@]}")
-fi
+(cd fuzz && CARGO_TARGET_DIR=$fuzz_dir CARGO_BUILD_BUILD_DIR=$shared_build_dir "${fuzz[@]}" build "${fuzz_build[@]}")
 echo "    built in $(( $(date +%s) - start )) s"
 
 # Reports a finding of target $2 (what and when: $3, exit $4) from the log $1.
@@ -153,6 +155,7 @@ report() {
 }
 
 fail=0
+replay=()
 for target in $targets; do
     # A target without committed seeds gets an empty folder (libFuzzer needs it to exist).
     mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target" "fuzz/seeds/$target"
@@ -161,7 +164,7 @@ for target in $targets; do
     t0=$(date +%s)
     children_cpu "$log.cpu0"
     set +e
-    (cd fuzz && CARGO_TARGET_DIR=$fuzz_dir "${fuzz[@]}" run "${fuzz_build[@]}" "$target" \
+    (cd fuzz && CARGO_TARGET_DIR=$fuzz_dir CARGO_BUILD_BUILD_DIR=$shared_build_dir "${fuzz[@]}" run "${fuzz_build[@]}" "$target" \
         "corpus/$target" "seeds/$target" -- \
         "${limit[@]}" -seed=1 -timeout=10 -rss_limit_mb=2048 \
         -print_final_stats=1) >"$log" 2>&1
@@ -180,15 +183,29 @@ for target in $targets; do
     if [ $rc = 0 ]; then
         per_cpu=$(awk -v n="${execs:-0}" -v c="$cpu" 'BEGIN {if (c > 0) printf "%d", n / c; else print "?"}')
         echo "fuzz $target: ${execs:-?} executions in $took s (${rate:-?}/s; $per_cpu per CPU second), edges ${edges0:-?} -> ${edges1:-?}, corpus $corpus, no finding"
+        replay+=("$target")
     else
         fail=1
         report "$log" "$target" "FINDING after ${execs:-?} executions" $rc
     fi
-    if [ $rc = 0 ] && [ "$fuzz_dir" != "$asan_dir" ]; then
-        # Every kept input once under AddressSanitizer (-runs=0: run the corpus, mutate nothing).
+    rm -f "$log"
+done
+
+# Every kept input of each target fuzzed without a finding, once under AddressSanitizer
+# (-runs=0: run the corpus, mutate nothing). Built only now, after all the fuzzing: the
+# crate is also a cdylib, whose outputs carry no hash, so the two builds of it overwrite each
+# other in the shared build directory, and `cargo fuzz run` would rebuild the other one at
+# every switch.
+if [ "$fuzz_dir" != "$asan_dir" ] && [ ${#replay[@]} -gt 0 ]; then
+    t0=$(date +%s)
+    echo "==> cargo fuzz build ${asan_build[*]} (AddressSanitizer, for the replay)"
+    (cd fuzz && CARGO_TARGET_DIR=$asan_dir CARGO_BUILD_BUILD_DIR=$shared_build_dir "${fuzz[@]}" build "${asan_build[@]}")
+    echo "    built in $(( $(date +%s) - t0 )) s"
+    for target in "${replay[@]}"; do
+        log=$(mktemp)
         t0=$(date +%s)
         set +e
-        (cd fuzz && CARGO_TARGET_DIR=$asan_dir "${fuzz[@]}" run "${asan_build[@]}" "$target" \
+        (cd fuzz && CARGO_TARGET_DIR=$asan_dir CARGO_BUILD_BUILD_DIR=$shared_build_dir "${fuzz[@]}" run "${asan_build[@]}" "$target" \
             "corpus/$target" "seeds/$target" -- -runs=0 -timeout=10 -rss_limit_mb=2048) >"$log" 2>&1
         rc=$?
         set -e
@@ -199,8 +216,8 @@ for target in $targets; do
             fail=1
             report "$log" "$target" "FINDING under AddressSanitizer, replaying the $inputs inputs of seeds and corpus" $rc
         fi
-    fi
-    rm -f "$log"
-done
+        rm -f "$log"
+    done
+fi
 echo "==> fuzzing took $(( $(date +%s) - start )) s in all"
 [ $fail = 0 ] || exit 1
