@@ -152,7 +152,7 @@ for robot in puma560:Puma560 panda:Panda ur5:UR5; do
 done
 [ -z "$user_robot" ] || build_robot "$user_name" "$user_robot"
 
-# SSP archives of the closed loop, once the harness that writes them exists: dist/<scenario>.ssp,
+# SSP archives of the closed loop, written by the harness: dist/<scenario>.ssp,
 # and dist/<Robot>/<scenario>.ssp for the scenarios that name a robot built above.
 if [ -f astsmc_harness/core/ssp.py ]; then
     "$VENV/bin/python" -m astsmc_harness ssp --dist dist
