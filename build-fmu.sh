@@ -9,9 +9,12 @@
 #   ./build-fmu.sh           build, package, validate
 #   ./build-fmu.sh --update  also rewrite modelDescription/*.xml and modelDescription/fmi3/*.xml
 #                            from the code (after a change of variables; commit the result)
-#   ./build-fmu.sh --robot path/to/arm.urdf [--name MyArm]
+#   ./build-fmu.sh --robot path/to/arm.urdf [--name MyArm] [--force]
 #                            also build the FMUs and SSPs of your own robot into dist/MyArm/
-#                            (the name defaults to the file's name; a .dh table works too)
+#                            (the name defaults to the file's name; a .dh table works too).
+#                            A name that is a shipped robot's (Puma560, Panda, UR5) or fmi3,
+#                            in any case, is refused: its folder in dist/ holds FMUs this
+#                            script builds; --force replaces it all the same.
 #
 # Besides the 2-link FMUs in dist/, every robot shipped in robots/ gets a folder
 # dist/<Robot>/ with <Robot>Arm.fmu (the plant), SlidingModeController.fmu and
@@ -21,17 +24,25 @@ set -euo pipefail
 cd "$(dirname "$0")"
 root=$PWD
 update=0
+force=0
 user_robot=""
 user_name=""
+# The shipped robots: folder in robots/ -> name in dist/.
+shipped="puma560:Puma560 panda:Panda ur5:UR5"
 while [ $# -gt 0 ]; do
     case "$1" in
         --update) update=1 ;;
         --robot) user_robot="${2:?--robot needs a URDF or DH file}"; shift ;;
         --name) user_name="${2:?--name needs a name}"; shift ;;
-        *) echo "usage: $0 [--update] [--robot FILE [--name NAME]]" >&2; exit 2 ;;
+        --force) force=1 ;;
+        *) echo "usage: $0 [--update] [--robot FILE [--name NAME] [--force]]" >&2; exit 2 ;;
     esac
     shift
 done
+if [ -z "$user_robot" ]; then
+    [ -z "$user_name" ] || { echo "error: --name $user_name names the robot of --robot FILE, and no --robot was given" >&2; exit 2; }
+    [ $force = 0 ] || { echo "error: --force replaces the dist/ folder of --robot FILE, and no --robot was given" >&2; exit 2; }
+fi
 if [ -n "$user_robot" ]; then
     [ -f "$user_robot" ] || { echo "error: --robot $user_robot: no such file" >&2; exit 2; }
     case "$user_robot" in
@@ -45,6 +56,16 @@ if [ -n "$user_robot" ]; then
     fi
     if ! [[ "$user_name" =~ ^[A-Za-z][A-Za-z0-9_]*$ ]]; then
         echo "error: --name $user_name: a name is a letter then letters, digits or _" >&2; exit 2
+    fi
+    if [ $force = 0 ]; then
+        for reserved in fmi3 ${shipped}; do
+            reserved=${reserved#*:}
+            [ "${user_name,,}" = "${reserved,,}" ] || continue
+            what="the shipped robot $reserved's FMUs"
+            [ "$reserved" = fmi3 ] && what="the 2-link FMI 3.0 FMUs"
+            echo "error: --name $user_name: dist/$reserved/ holds $what; choose another name, or pass --force to replace them" >&2
+            exit 2
+        done
     fi
 fi
 
@@ -146,8 +167,7 @@ build_robot() {
     done
 }
 
-# The shipped robots: folder in robots/ -> name in dist/.
-for robot in puma560:Puma560 panda:Panda ur5:UR5; do
+for robot in $shipped; do
     build_robot "${robot#*:}" "robots/${robot%%:*}/${robot%%:*}.dh"
 done
 [ -z "$user_robot" ] || build_robot "$user_name" "$user_robot"
