@@ -17,8 +17,8 @@
 use nalgebra::Vector3;
 
 use super::{
-    DescriptionError, JointDescription, RobotDescription, check_finite, check_joint_count,
-    check_nonnegative, checked_inertia, joint,
+    DescriptionError, JointDescription, RobotDescription, ToolFrame, check_finite,
+    check_joint_count, check_nonnegative, checked_inertia, joint,
 };
 use crate::dynamics::rigid_body::{JointKind, Se3};
 
@@ -263,5 +263,10 @@ pub fn from_dh_str(text: &str) -> Result<RobotDescription, DescriptionError> {
         name,
         joints,
         gravity,
+        // DH frame N, the frame of the last row.
+        tool: ToolFrame {
+            name: format!("frame{}", rows.len()),
+            placement: Se3::IDENTITY,
+        },
     })
 }

@@ -39,6 +39,17 @@ pub struct RobotDescription {
     pub joints: Vec<JointDescription>,
     /// Gravitational acceleration in the base frame, m/s².
     pub gravity: Vector3<f64>,
+    /// The tool frame, fixed to the last moving body.
+    pub tool: ToolFrame,
+}
+
+/// A frame fixed to the last moving body (the end effector's tool frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToolFrame {
+    /// The link (URDF) or frame (DH) it is named after.
+    pub name: String,
+    /// Its placement in the last moving body's frame.
+    pub placement: Se3,
 }
 
 impl RobotDescription {

@@ -14,8 +14,8 @@ use nalgebra::{Matrix3, Vector3};
 use urdf_rs::JointType;
 
 use super::{
-    DescriptionError, JointDescription, RobotDescription, check_finite, check_joint_count,
-    check_nonnegative, checked_inertia, joint,
+    DescriptionError, JointDescription, RobotDescription, ToolFrame, check_finite,
+    check_joint_count, check_nonnegative, checked_inertia, joint,
 };
 use crate::dynamics::rigid_body::{Inertia, JointKind, Se3};
 
@@ -155,6 +155,7 @@ pub fn from_urdf_str(text: &str) -> Result<RobotDescription, DescriptionError> {
     let mut base_moving = 0usize;
     let mut stack: Vec<(usize, Option<usize>, Se3)> = vec![(root, None, Se3::IDENTITY)];
     let mut visited = 0usize;
+    let mut last_body_link = String::new();
     while let Some((li, body, in_body)) = stack.pop() {
         visited += 1;
         let link = &robot.links[li];
@@ -208,6 +209,7 @@ pub fn from_urdf_str(text: &str) -> Result<RobotDescription, DescriptionError> {
                 jd.link.coulomb = d.friction;
             }
             joints.push(jd);
+            last_body_link = j.child.link.clone();
             moving_children.push(0);
             stack.push((child, Some(joints.len() - 1), Se3::IDENTITY));
         }
@@ -228,6 +230,10 @@ pub fn from_urdf_str(text: &str) -> Result<RobotDescription, DescriptionError> {
         name: robot.name,
         joints,
         gravity: Vector3::from(super::DEFAULT_GRAVITY),
+        tool: ToolFrame {
+            name: last_body_link,
+            placement: Se3::IDENTITY,
+        },
     })
 }
 
