@@ -9,6 +9,7 @@
 //!                                         RNEA(q, dq, ddq), ABA(q, dq, tau)
 //! SOURCE: a .urdf or .dh file, or builtin:NAME (puma560, panda, ur5, two_link)
 //! OPTIONS: --armature a1,a2,...   --gravity gx,gy,gz
+//!          --base LINK   --tip LINK   --branches merge|drop   (a URDF's chain)
 //! ```
 //! Numbers are printed in shortest round-trip form.
 
@@ -16,11 +17,30 @@ use std::io::{BufRead, Write};
 use std::process::ExitCode;
 
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
-use astsmc_fmu::robots::{self, Builtin, RobotDescription};
+use astsmc_fmu::robots::{self, Branches, Builtin, RobotDescription, UrdfOptions};
 use nalgebra::SVector;
 
 fn load(args: &[String]) -> Result<RobotDescription, String> {
     let src = args.first().ok_or("no SOURCE")?;
+    let mut urdf = UrdfOptions::default();
+    let mut numeric: Vec<(&str, Vec<f64>)> = Vec::new();
+    let mut rest = args[1..].iter();
+    while let Some(opt) = rest.next() {
+        let val = rest.next().ok_or_else(|| format!("{opt} needs a value"))?;
+        match opt.as_str() {
+            "--base" => urdf.base = Some(val.clone()),
+            "--tip" => urdf.tip = Some(val.clone()),
+            "--branches" => {
+                urdf.branches = Branches::from_name(val).ok_or("--branches is merge or drop")?
+            }
+            _ => numeric.push((
+                opt,
+                val.split(',')
+                    .map(|s| s.parse::<f64>().map_err(|e| format!("{opt}: {e}")))
+                    .collect::<Result<_, _>>()?,
+            )),
+        }
+    }
     let mut d = if let Some(name) = src.strip_prefix("builtin:") {
         Builtin::from_name(name)
             .ok_or_else(|| format!("no builtin robot {name}"))?
@@ -29,20 +49,14 @@ fn load(args: &[String]) -> Result<RobotDescription, String> {
     } else {
         let text = std::fs::read_to_string(src).map_err(|e| format!("{src}: {e}"))?;
         if src.ends_with(".urdf") {
-            robots::from_urdf_str(&text)
+            robots::from_urdf_str_with(&text, &urdf)
         } else {
             robots::from_dh_str(&text)
         }
         .map_err(|e| format!("{src}: {e}"))?
     };
-    let mut rest = args[1..].iter();
-    while let Some(opt) = rest.next() {
-        let val = rest.next().ok_or_else(|| format!("{opt} needs a value"))?;
-        let nums: Vec<f64> = val
-            .split(',')
-            .map(|s| s.parse::<f64>().map_err(|e| format!("{opt}: {e}")))
-            .collect::<Result<_, _>>()?;
-        match opt.as_str() {
+    for (opt, nums) in numeric {
+        match opt {
             "--armature" => d = d.with_armature(&nums).map_err(|e| e.to_string())?,
             "--gravity" if nums.len() == 3 => d.gravity = nalgebra::Vector3::from_row_slice(&nums),
             _ => return Err(format!("bad option {opt}")),

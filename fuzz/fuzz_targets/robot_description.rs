@@ -1,6 +1,8 @@
 //! Random text into the robot-description parsers (URDF and DH), and every accepted
-//! description through the dynamics at one state. The first byte picks the parser; the rest
-//! is the text (lossy UTF-8). Findings: a crash, a sanitizer report, a panic, a leak or a
+//! description through the dynamics at one state. The first byte picks the parser and, for a
+//! URDF, the chain options: bit 1 a `--tip`, bit 2 a `--base` (the first and the last
+//! `name="..."` of the text, so that they often name links), bit 3 `--branches drop`; the
+//! rest is the text (lossy UTF-8). Findings: a crash, a sanitizer report, a panic, a leak or a
 //! timeout; a rejected description is the expected outcome for most inputs.
 //!
 //! One panic is known and contained: the XML library under urdf-rs panics on some malformed
@@ -13,7 +15,10 @@ use std::sync::Once;
 
 use astsmc_fmu::dynamics::Manipulator;
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
-use astsmc_fmu::robots::{RobotDescription, from_dh_str, from_urdf_str, to_urdf_string};
+use astsmc_fmu::robots::{
+    Branches, RobotDescription, UrdfOptions, from_dh_str, from_urdf_str, from_urdf_str_with,
+    to_urdf_string,
+};
 use libfuzzer_sys::fuzz_target;
 use nalgebra::SVector;
 
@@ -50,7 +55,21 @@ fuzz_target!(|data: &[u8]| {
     };
     let text = String::from_utf8_lossy(rest);
     let parsed = if which % 2 == 0 {
-        from_urdf_str(&text)
+        let names: Vec<&str> = text
+            .split("name=\"")
+            .skip(1)
+            .filter_map(|s| s.split('"').next())
+            .collect();
+        let options = UrdfOptions {
+            tip: (which & 2 != 0).then(|| names.last().unwrap_or(&"tip").to_string()),
+            base: (which & 4 != 0).then(|| names.first().unwrap_or(&"base").to_string()),
+            branches: if which & 8 != 0 {
+                Branches::Drop
+            } else {
+                Branches::Merge
+            },
+        };
+        from_urdf_str_with(&text, &options)
     } else {
         from_dh_str(&text)
     };
@@ -67,6 +86,7 @@ fuzz_target!(|data: &[u8]| {
         5 => exercise::<5>(&d),
         6 => exercise::<6>(&d),
         7 => exercise::<7>(&d),
+        8 => exercise::<8>(&d),
         _ => {}
     }
 });

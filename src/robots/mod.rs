@@ -12,12 +12,23 @@ use crate::dynamics::rigid_body::{Chain, Inertia, JointKind, Link, Se3};
 
 pub mod dh;
 pub mod urdf;
+mod urdf_text;
 
 pub use dh::from_dh_str;
-pub use urdf::{from_urdf_str, to_urdf_string};
+pub use urdf::{Branches, UrdfOptions, from_urdf_str, from_urdf_str_with, to_urdf_string};
 
-/// The most joints a description may have.
-pub const MAX_JOINTS: usize = 16;
+/// The most moving joints a description may have (the robot FMUs are built for 1 to 8).
+pub const MAX_JOINTS: usize = 8;
+
+/// The largest description text read, in bytes (4 MiB): a URDF of a serial arm is well under
+/// 1 MiB (the largest of the example-robot-data arms is about 40 KiB); a text this long is
+/// refused before it is parsed.
+pub const MAX_DESCRIPTION_BYTES: usize = 4 << 20;
+
+/// The tolerance of the inertia checks, relative to a body's largest principal moment:
+/// URDF files print inertias to about six significant digits, so a thin disk's
+/// `I_z = I_x + I_y` can come out broken by a few parts in 10⁶.
+pub const INERTIA_TOLERANCE: f64 = 1e-6;
 
 /// Gravity of a URDF description (URDF has none): `(0, 0, −9.81)` m/s².
 pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
@@ -138,14 +149,27 @@ pub enum DescriptionError {
     ClosedLoop,
     /// More than one link without a parent.
     SeveralRoots { roots: Vec<String> },
-    /// A body carries two moving joints: a tree, not a serial chain.
-    NotSerial { link: String },
     /// More than [`MAX_JOINTS`] moving joints.
     TooManyJoints { found: usize, max: usize },
     /// No moving joint at all.
     NoJoints,
     /// The number of joints differs from the static size asked for.
     JointCount { expected: usize, found: usize },
+    /// The error, at a line of the description's text.
+    At {
+        line: usize,
+        error: Box<DescriptionError>,
+    },
+    /// The text is longer than [`MAX_DESCRIPTION_BYTES`].
+    TooLarge { bytes: usize },
+    /// The links form a tree and no tip link says which chain is the arm.
+    NeedTip { at: String, leaves: Vec<String> },
+    /// A base or tip link (`option`: `--base`, `--tip`) that the description does not have.
+    UnknownFrame { option: &'static str, link: String },
+    /// The tip link is not below the base link.
+    NotBelow { tip: String, base: String },
+    /// A mimic joint on the chain (its motion is another joint's, which the chain cannot say).
+    MimicOnChain { joint: String, mimics: String },
 }
 
 impl fmt::Display for DescriptionError {
@@ -158,7 +182,8 @@ impl fmt::Display for DescriptionError {
             }
             NonPositiveMass { link, mass } => write!(
                 f,
-                "link {link}: mass {mass} kg is not positive (a moving body needs mass > 0)"
+                "link {link}: mass {mass} kg is not positive (a moving body needs an \
+                 <inertial> with mass > 0)"
             ),
             Negative {
                 element,
@@ -177,8 +202,8 @@ impl fmt::Display for DescriptionError {
             ),
             UnsupportedJoint { joint, kind } => write!(
                 f,
-                "joint {joint}: type {kind} is not supported (revolute, continuous, prismatic \
-                 and fixed are)"
+                "joint {joint}: type {kind} is not supported on the arm's chain (revolute, \
+                 continuous, prismatic and fixed are; off the chain every joint is locked)"
             ),
             ZeroAxis { joint } => write!(f, "joint {joint}: axis has zero length"),
             UnknownLink { joint, link } => write!(f, "joint {joint}: no link named {link}"),
@@ -188,10 +213,6 @@ impl fmt::Display for DescriptionError {
             SeveralRoots { roots } => {
                 write!(f, "several links have no parent: {}", roots.join(", "))
             }
-            NotSerial { link } => write!(
-                f,
-                "link {link} carries two moving joints: only serial chains are supported"
-            ),
             TooManyJoints { found, max } => {
                 write!(f, "{found} moving joints: at most {max} are supported")
             }
@@ -199,11 +220,54 @@ impl fmt::Display for DescriptionError {
             JointCount { expected, found } => {
                 write!(f, "{found} joints where {expected} are expected")
             }
+            At { line, error } => write!(f, "line {line}: {error}"),
+            TooLarge { bytes } => write!(
+                f,
+                "the description is {bytes} bytes long; at most {MAX_DESCRIPTION_BYTES} are read"
+            ),
+            NeedTip { at, leaves } => write!(
+                f,
+                "the links form a tree (link {at} carries two moving branches): name the arm's \
+                 last link with --tip, one of: {}",
+                leaves.join(", ")
+            ),
+            UnknownFrame { option, link } => {
+                write!(f, "{option} {link}: the description has no link {link}")
+            }
+            NotBelow { tip, base } => {
+                write!(
+                    f,
+                    "--tip {tip}: link {tip} is not below the base link {base}"
+                )
+            }
+            MimicOnChain { joint, mimics } => write!(
+                f,
+                "joint {joint} mimics joint {mimics} and lies on the arm's chain: mimic joints \
+                 are supported off the chain only (they are locked there)"
+            ),
         }
     }
 }
 
 impl std::error::Error for DescriptionError {}
+
+impl DescriptionError {
+    /// What is wrong, without the line it is at.
+    pub fn cause(&self) -> &DescriptionError {
+        match self {
+            Self::At { error, .. } => error.cause(),
+            e => e,
+        }
+    }
+
+    /// The line of the description's text the error is at, when known.
+    pub fn line(&self) -> Option<usize> {
+        match self {
+            Self::At { line, .. } => Some(*line),
+            _ => None,
+        }
+    }
+}
 
 pub(crate) fn check_finite(
     element: &str,
@@ -244,8 +308,9 @@ pub(crate) fn check_nonnegative(
 /// Checks a body's mass and inertia about its centre of mass and returns it as a spatial
 /// inertia about the frame origin. The mass must be positive; the rotational inertia
 /// symmetric (its upper triangle is used) with principal moments `≥ 0` that satisfy the
-/// triangle inequality, to a relative tolerance of 1e-9 of the trace (plus rounding). Zero moments (a point
-/// mass, a thin rod) are the physical limits and are accepted.
+/// triangle inequality `I_a + I_b ≥ I_c`, both to [`INERTIA_TOLERANCE`] of the largest
+/// principal moment (plus rounding). Zero moments (a point mass, a thin rod) are the physical
+/// limits and are accepted.
 pub fn checked_inertia(
     link: &str,
     mass: f64,
@@ -267,11 +332,11 @@ pub fn checked_inertia(
     let e = m.symmetric_eigenvalues();
     let mut moments = [e[0], e[1], e[2]];
     moments.sort_by(f64::total_cmp);
-    // Relative to the trace, with a floor at the rounding of a parallel-axis shift (a point
-    // mass written back from its inertia about another origin comes back as ±1e-16).
+    // Relative to the largest moment, with a floor at the rounding of a parallel-axis shift
+    // (a point mass written back from its inertia about another origin comes back as ±1e-16).
     let c2 = com.iter().map(|c| c * c).sum::<f64>();
-    let tol = 1e-9 * (moments[0].abs() + moments[1].abs() + moments[2].abs())
-        + 64.0 * f64::EPSILON * mass * (1.0 + c2);
+    let largest = moments.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let tol = INERTIA_TOLERANCE * largest + 64.0 * f64::EPSILON * mass * (1.0 + c2);
     if moments[0] < -tol {
         return Err(DescriptionError::InertiaNotPositive {
             link: link.to_string(),

@@ -1,7 +1,13 @@
 //! URDF (parsed by the `urdf-rs` crate) to a checked serial chain, and back.
 //!
-//! Fixed joints are merged: a link fixed to a moving body adds its inertia to that body, and
-//! links fixed to the root carry no dynamics. What URDF cannot say takes a default: gravity
+//! The chain is the path from the root (or [`UrdfOptions::base`]) down to
+//! [`UrdfOptions::tip`]; without a tip the moving joints below the base must form one chain.
+//! Links off the chain (fingers, other limbs, sensors) are merged into the chain body they
+//! hang from, every joint on the way locked at its zero position, or left out
+//! ([`Branches`]); a mimic joint is accepted off the chain only. Fixed joints are merged: a
+//! link fixed to a moving body adds its inertia to that body, and links fixed to the base
+//! carry no dynamics (their inertias are not checked: a root's placeholder inertia does not
+//! matter). What URDF cannot say takes a default: gravity
 //! [`super::DEFAULT_GRAVITY`], no armature (set it with
 //! [`super::RobotDescription::with_armature`]), and a missing or zero `effort` means no
 //! limit (`f64::INFINITY`). `<dynamics damping friction>` are the viscous and Coulomb
@@ -15,7 +21,7 @@ use urdf_rs::JointType;
 
 use super::{
     DescriptionError, JointDescription, RobotDescription, ToolFrame, check_finite,
-    check_joint_count, check_nonnegative, checked_inertia, joint,
+    check_joint_count, check_nonnegative, checked_inertia, joint, urdf_text,
 };
 use crate::dynamics::rigid_body::{Inertia, JointKind, Se3};
 
@@ -75,166 +81,388 @@ fn read_urdf(text: &str) -> Result<urdf_rs::Robot, DescriptionError> {
     }
 }
 
-/// Reads a URDF serial chain (see the module documentation for the defaults).
+/// Which serial chain of a URDF is the arm, and what becomes of the links off it.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct UrdfOptions {
+    /// The link the arm is mounted on (fixed to the world); default the URDF's root. Links
+    /// not below it are left out.
+    pub base: Option<String>,
+    /// The arm's last link, whose frame is the tool frame; default: none, and the links
+    /// below the base must then form one chain (the tool frame is the link the last moving
+    /// joint carries).
+    pub tip: Option<String>,
+    /// What becomes of the links below the base that are not on the chain.
+    pub branches: Branches,
+}
+
+/// What becomes of the links off the chain (fingers, other limbs, sensors, tool frames).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Branches {
+    /// Merged rigidly into the chain body they hang from, every joint on the way locked at
+    /// its zero position: a payload.
+    #[default]
+    Merge,
+    /// Left out: their masses are not in the model.
+    Drop,
+}
+
+impl Branches {
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "merge" => Some(Self::Merge),
+            "drop" => Some(Self::Drop),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Merge => "merge",
+            Self::Drop => "drop",
+        }
+    }
+}
+
+/// Reads a URDF serial chain with the default options (see the module documentation).
 pub fn from_urdf_str(text: &str) -> Result<RobotDescription, DescriptionError> {
-    let robot = read_urdf(text)?;
-    if robot.links.is_empty() {
-        return Err(DescriptionError::Syntax("no <link> element".into()));
+    from_urdf_str_with(text, &UrdfOptions::default())
+}
+
+/// Reads the chain of a URDF that `options` choose. An error that names a link or a joint
+/// says the line of its element.
+pub fn from_urdf_str_with(
+    text: &str,
+    options: &UrdfOptions,
+) -> Result<RobotDescription, DescriptionError> {
+    let checked = urdf_text::check(text)?;
+    let robot = read_urdf(&checked.text)?;
+    chain_of(&robot, options).map_err(|e| locate(e, &checked.lines))
+}
+
+/// The error with the line of the element it names, when the text has one.
+fn locate(e: DescriptionError, lines: &urdf_text::Lines) -> DescriptionError {
+    use DescriptionError::*;
+    let named = match &e {
+        NonFinite { element, .. } | Negative { element, .. } => lines
+            .of("joint", element)
+            .or_else(|| lines.of("link", element)),
+        NonPositiveMass { link, .. }
+        | InertiaNotPositive { link, .. }
+        | TriangleInequality { link, .. }
+        | TwoParents { link } => lines.of("link", link),
+        UnsupportedJoint { joint, .. }
+        | ZeroAxis { joint }
+        | UnknownLink { joint, .. }
+        | MimicOnChain { joint, .. } => lines.of("joint", joint),
+        Duplicate { what, name } => match *what {
+            "link" => lines.of("link", name),
+            _ => lines.of("joint", name),
+        },
+        _ => None,
+    };
+    match named {
+        Some(line) => At {
+            line,
+            error: Box::new(e),
+        },
+        None => e,
     }
-    let mut links: HashMap<&str, usize> = HashMap::new();
-    for (i, l) in robot.links.iter().enumerate() {
-        if links.insert(l.name.as_str(), i).is_some() {
-            return Err(DescriptionError::Duplicate {
-                what: "link",
-                name: l.name.clone(),
-            });
+}
+
+/// The links and joints of a URDF as a tree.
+struct Tree<'a> {
+    robot: &'a urdf_rs::Robot,
+    link_index: HashMap<&'a str, usize>,
+    /// Per link: the joint that carries it.
+    parent_joint: Vec<Option<usize>>,
+    /// Per link: the joints it carries.
+    children: Vec<Vec<usize>>,
+}
+
+impl<'a> Tree<'a> {
+    fn new(robot: &'a urdf_rs::Robot) -> Result<Self, DescriptionError> {
+        if robot.links.is_empty() {
+            return Err(DescriptionError::Syntax("no <link> element".into()));
         }
-    }
-    let mut joint_names: HashMap<&str, ()> = HashMap::new();
-    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
-    for (ji, j) in robot.joints.iter().enumerate() {
-        if joint_names.insert(j.name.as_str(), ()).is_some() {
-            return Err(DescriptionError::Duplicate {
-                what: "joint",
-                name: j.name.clone(),
-            });
-        }
-        match j.joint_type {
-            JointType::Revolute | JointType::Continuous | JointType::Prismatic => {}
-            JointType::Fixed => {}
-            ref other => {
-                return Err(DescriptionError::UnsupportedJoint {
-                    joint: j.name.clone(),
-                    kind: format!("{other:?}").to_lowercase(),
+        let mut link_index: HashMap<&str, usize> = HashMap::new();
+        for (i, l) in robot.links.iter().enumerate() {
+            if link_index.insert(l.name.as_str(), i).is_some() {
+                return Err(DescriptionError::Duplicate {
+                    what: "link",
+                    name: l.name.clone(),
                 });
             }
         }
-        if j.mimic.is_some() {
-            return Err(DescriptionError::UnsupportedJoint {
-                joint: j.name.clone(),
-                kind: "mimic".into(),
-            });
+        let mut joint_names: HashMap<&str, ()> = HashMap::new();
+        let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+        for (ji, j) in robot.joints.iter().enumerate() {
+            if joint_names.insert(j.name.as_str(), ()).is_some() {
+                return Err(DescriptionError::Duplicate {
+                    what: "joint",
+                    name: j.name.clone(),
+                });
+            }
+            let find = |name: &str| {
+                link_index
+                    .get(name)
+                    .copied()
+                    .ok_or_else(|| DescriptionError::UnknownLink {
+                        joint: j.name.clone(),
+                        link: name.to_string(),
+                    })
+            };
+            let p = find(&j.parent.link)?;
+            let c = find(&j.child.link)?;
+            if parent_joint[c].is_some() {
+                return Err(DescriptionError::TwoParents {
+                    link: j.child.link.clone(),
+                });
+            }
+            parent_joint[c] = Some(ji);
+            children[p].push(ji);
         }
-        let find = |name: &str| {
-            links
-                .get(name)
-                .copied()
-                .ok_or_else(|| DescriptionError::UnknownLink {
-                    joint: j.name.clone(),
-                    link: name.to_string(),
-                })
-        };
-        let p = find(&j.parent.link)?;
-        let c = find(&j.child.link)?;
-        if parent_joint[c].is_some() {
-            return Err(DescriptionError::TwoParents {
-                link: j.child.link.clone(),
-            });
-        }
-        parent_joint[c] = Some(ji);
-        children[p].push(ji);
+        Ok(Self {
+            robot,
+            link_index,
+            parent_joint,
+            children,
+        })
     }
-    let roots: Vec<usize> = (0..robot.links.len())
-        .filter(|&i| parent_joint[i].is_none())
-        .collect();
-    let root = match roots.as_slice() {
-        [] => return Err(DescriptionError::ClosedLoop),
-        [r] => *r,
-        _ => {
-            return Err(DescriptionError::SeveralRoots {
-                roots: roots.iter().map(|&i| robot.links[i].name.clone()).collect(),
-            });
-        }
-    };
 
-    // Walk from the root. Each visited link knows its body (None: fixed to the base) and its
-    // pose in that body's frame.
-    let mut joints: Vec<JointDescription> = Vec::new();
-    let mut moving_children: Vec<usize> = Vec::new(); // per body: count of moving joints
-    let mut base_moving = 0usize;
-    let mut stack: Vec<(usize, Option<usize>, Se3)> = vec![(root, None, Se3::IDENTITY)];
-    let mut visited = 0usize;
-    let mut last_body_link = String::new();
-    while let Some((li, body, in_body)) = stack.pop() {
-        visited += 1;
-        let link = &robot.links[li];
-        if let (Some(b), Some(inertia)) = (body, link_inertia(link)?) {
-            joints[b].link.inertia += inertia.transformed(&in_body);
-        } else if body.is_none() {
-            // Fixed to the base: no dynamics, but a malformed inertia is still an error.
-            link_inertia(link)?;
+    fn root(&self) -> Result<usize, DescriptionError> {
+        let roots: Vec<usize> = (0..self.robot.links.len())
+            .filter(|&i| self.parent_joint[i].is_none())
+            .collect();
+        let root = match roots.as_slice() {
+            [] => return Err(DescriptionError::ClosedLoop),
+            [r] => *r,
+            _ => {
+                return Err(DescriptionError::SeveralRoots {
+                    roots: roots
+                        .iter()
+                        .map(|&i| self.robot.links[i].name.clone())
+                        .collect(),
+                });
+            }
+        };
+        if self.below(root).len() != self.robot.links.len() {
+            return Err(DescriptionError::ClosedLoop);
         }
-        for &ji in &children[li] {
+        Ok(root)
+    }
+
+    fn link(&self, option: &'static str, name: &str) -> Result<usize, DescriptionError> {
+        self.link_index
+            .get(name)
+            .copied()
+            .ok_or_else(|| DescriptionError::UnknownFrame {
+                option,
+                link: name.to_string(),
+            })
+    }
+
+    fn child(&self, joint: usize) -> usize {
+        self.link_index[self.robot.joints[joint].child.link.as_str()]
+    }
+
+    fn moving(&self, joint: usize) -> bool {
+        self.robot.joints[joint].joint_type != JointType::Fixed
+    }
+
+    /// `link` and every link below it, parents before children.
+    fn below(&self, link: usize) -> Vec<usize> {
+        let mut out = vec![link];
+        let mut k = 0;
+        while k < out.len() {
+            for &j in &self.children[out[k]] {
+                out.push(self.child(j));
+            }
+            k += 1;
+        }
+        out
+    }
+
+    /// Whether a moving joint lies below `link`.
+    fn moves_below(&self, link: usize) -> bool {
+        self.below(link)
+            .into_iter()
+            .any(|l| self.children[l].iter().any(|&j| self.moving(j)))
+    }
+
+    /// The joints from `base` down to `tip`, or `None` when `tip` is not below `base`.
+    fn path(&self, base: usize, tip: usize) -> Option<Vec<usize>> {
+        let mut joints = Vec::new();
+        let mut l = tip;
+        while l != base {
+            let j = self.parent_joint[l]?;
+            joints.push(j);
+            l = self.link_index[self.robot.joints[j].parent.link.as_str()];
+        }
+        joints.reverse();
+        Some(joints)
+    }
+
+    /// Without a tip: the one chain from `base` down through every moving joint.
+    fn only_chain(&self, base: usize) -> Result<Vec<usize>, DescriptionError> {
+        let mut joints = Vec::new();
+        let mut l = base;
+        loop {
+            let branches: Vec<usize> = self.children[l]
+                .iter()
+                .copied()
+                .filter(|&j| self.moving(j) || self.moves_below(self.child(j)))
+                .collect();
+            match branches.as_slice() {
+                [] => return Ok(joints),
+                [j] => {
+                    joints.push(*j);
+                    l = self.child(*j);
+                }
+                _ => {
+                    let leaves = self
+                        .below(base)
+                        .into_iter()
+                        .filter(|&x| self.children[x].is_empty())
+                        .map(|x| self.robot.links[x].name.clone())
+                        .collect();
+                    return Err(DescriptionError::NeedTip {
+                        at: self.robot.links[l].name.clone(),
+                        leaves,
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// The chain of `robot` that `options` choose, as a checked description.
+fn chain_of(
+    robot: &urdf_rs::Robot,
+    options: &UrdfOptions,
+) -> Result<RobotDescription, DescriptionError> {
+    let tree = Tree::new(robot)?;
+    let root = tree.root()?;
+    let base = match &options.base {
+        Some(b) => tree.link("--base", b)?,
+        None => root,
+    };
+    let path = match &options.tip {
+        Some(t) => {
+            let tip = tree.link("--tip", t)?;
+            tree.path(base, tip)
+                .ok_or_else(|| DescriptionError::NotBelow {
+                    tip: t.clone(),
+                    base: robot.links[base].name.clone(),
+                })?
+        }
+        None => tree.only_chain(base)?,
+    };
+    let moving = path.iter().filter(|&&j| tree.moving(j)).count();
+    check_joint_count(moving)?;
+
+    // Walk from the base. Each visited link knows its body (None: fixed to the base) and
+    // its pose in that body's frame; off the path every joint is locked at zero.
+    let on_path: Vec<bool> = (0..robot.joints.len()).map(|j| path.contains(&j)).collect();
+    let mut joints: Vec<JointDescription> = Vec::new();
+    let mut carried: Vec<&str> = Vec::new(); // per body: the link its joint carries
+    let mut tool: Option<(usize, Se3)> = None;
+    let tip = options.tip.as_deref();
+    // (link, body, pose in the body, whether the link is on the path)
+    let mut stack: Vec<(usize, Option<usize>, Se3, bool)> = vec![(base, None, Se3::IDENTITY, true)];
+    while let Some((li, body, in_body, chain)) = stack.pop() {
+        let link = &robot.links[li];
+        let keep = chain || options.branches == Branches::Merge;
+        if let (Some(b), true) = (body, keep)
+            && let Some(inertia) = link_inertia(link)?
+        {
+            joints[b].link.inertia += inertia.transformed(&in_body);
+        }
+        if tip == Some(link.name.as_str()) {
+            tool = body.map(|b| (b, in_body));
+        }
+        for &ji in &tree.children[li] {
             let j = &robot.joints[ji];
             let origin = pose(&j.name, &j.origin)?;
-            let child = links[j.child.link.as_str()];
+            let child = tree.child(ji);
+            let placement = in_body.compose(&origin);
+            if !on_path[ji] || j.joint_type == JointType::Fixed {
+                stack.push((child, body, placement, on_path[ji]));
+                continue;
+            }
             let kind = match j.joint_type {
-                JointType::Fixed => {
-                    stack.push((child, body, in_body.compose(&origin)));
-                    continue;
-                }
                 JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
+                JointType::Revolute | JointType::Continuous => JointKind::Revolute,
+                ref other => {
+                    return Err(DescriptionError::UnsupportedJoint {
+                        joint: j.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                    });
+                }
             };
-            let count = match body {
-                Some(b) => &mut moving_children[b],
-                None => &mut base_moving,
-            };
-            *count += 1;
-            if *count > 1 {
-                return Err(DescriptionError::NotSerial {
-                    link: link.name.clone(),
+            if let Some(m) = &j.mimic {
+                return Err(DescriptionError::MimicOnChain {
+                    joint: j.name.clone(),
+                    mimics: m.joint.clone(),
                 });
             }
-            check_joint_count(joints.len() + 1)?;
-            let axis = super::unit_axis(&j.name, j.axis.xyz.0)?;
-            // The placement is relative to the parent body's frame.
-            let placement = in_body.compose(&origin);
-            let mut jd = joint(&j.name, kind, placement, axis, Inertia::ZERO);
-            let lim = &j.limit;
-            check_finite(&j.name, "limit", &[lim.effort])?;
-            check_nonnegative(&j.name, "effort", lim.effort)?;
-            if lim.effort > 0.0 {
-                jd.link.effort_limit = lim.effort;
-            }
-            if j.joint_type != JointType::Continuous && lim.lower < lim.upper {
-                jd.lower = lim.lower;
-                jd.upper = lim.upper;
-            }
-            if let Some(d) = &j.dynamics {
-                check_nonnegative(&j.name, "damping", d.damping)?;
-                check_nonnegative(&j.name, "friction", d.friction)?;
-                jd.link.viscous = d.damping;
-                jd.link.coulomb = d.friction;
-            }
-            joints.push(jd);
-            last_body_link = j.child.link.clone();
-            moving_children.push(0);
-            stack.push((child, Some(joints.len() - 1), Se3::IDENTITY));
+            joints.push(moving_joint(j, kind, placement)?);
+            carried.push(j.child.link.as_str());
+            stack.push((child, Some(joints.len() - 1), Se3::IDENTITY, true));
         }
     }
-    if visited != robot.links.len() {
-        return Err(DescriptionError::ClosedLoop);
-    }
-    check_joint_count(joints.len())?;
-    for j in &joints {
+    for (j, link) in joints.iter().zip(&carried) {
         if j.link.inertia.mass.is_nan() || j.link.inertia.mass <= 0.0 {
             return Err(DescriptionError::NonPositiveMass {
-                link: j.name.clone(),
+                link: link.to_string(),
                 mass: j.link.inertia.mass,
             });
         }
     }
-    Ok(RobotDescription {
-        name: robot.name,
-        joints,
-        gravity: Vector3::from(super::DEFAULT_GRAVITY),
-        tool: ToolFrame {
-            name: last_body_link,
+    let last = joints.len() - 1;
+    let tool = match (tip, tool) {
+        (Some(name), Some((b, placement))) if b == last => ToolFrame {
+            name: name.to_string(),
+            placement,
+        },
+        _ => ToolFrame {
+            name: carried[last].to_string(),
             placement: Se3::IDENTITY,
         },
+    };
+    Ok(RobotDescription {
+        name: robot.name.clone(),
+        joints,
+        gravity: Vector3::from(super::DEFAULT_GRAVITY),
+        tool,
     })
+}
+
+/// A moving joint of the chain, its limits, effort and friction checked.
+fn moving_joint(
+    j: &urdf_rs::Joint,
+    kind: JointKind,
+    placement: Se3,
+) -> Result<JointDescription, DescriptionError> {
+    let axis = super::unit_axis(&j.name, j.axis.xyz.0)?;
+    let mut jd = joint(&j.name, kind, placement, axis, Inertia::ZERO);
+    let lim = &j.limit;
+    check_finite(&j.name, "limit", &[lim.effort])?;
+    check_nonnegative(&j.name, "effort", lim.effort)?;
+    if lim.effort > 0.0 {
+        jd.link.effort_limit = lim.effort;
+    }
+    if j.joint_type != JointType::Continuous && lim.lower < lim.upper {
+        jd.lower = lim.lower;
+        jd.upper = lim.upper;
+    }
+    if let Some(d) = &j.dynamics {
+        check_nonnegative(&j.name, "damping", d.damping)?;
+        check_nonnegative(&j.name, "friction", d.friction)?;
+        jd.link.viscous = d.damping;
+        jd.link.coulomb = d.friction;
+    }
+    Ok(jd)
 }
 
 /// Writes a description as URDF: links `base` and `link1..linkN`, joints `joint1..jointN`

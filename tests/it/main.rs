@@ -28,4 +28,5 @@ mod robot_fmus;
 mod robot_plant;
 mod sampling;
 mod threads_determinism;
+mod urdf_chains;
 mod zero_alloc;

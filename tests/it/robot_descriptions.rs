@@ -31,11 +31,12 @@ fn two_joint_urdf(inertial2: &str, extra: &str) -> String {
     )
 }
 
+/// What is wrong with `text` (without the line, which [`err_at`] checks).
 fn err(text: &str) -> DescriptionError {
     let e = from_urdf_str(text).expect_err("must be rejected");
     // Every error has a message.
     assert!(!e.to_string().is_empty());
-    e
+    e.cause().clone()
 }
 
 #[test]
@@ -149,7 +150,9 @@ fn branches_several_roots_and_unknown_links_are_rejected() {
         LINK,
         &(link("l3", LINK) + &joint("j3", "revolute", "l1", "l3")),
     );
-    assert!(matches!(err(&branch), DescriptionError::NotSerial { link } if link == "l1"));
+    assert!(
+        matches!(err(&branch), DescriptionError::NeedTip { at, leaves } if at == "l1" && leaves == ["l2", "l3"])
+    );
     let two_roots = two_joint_urdf(LINK, &link("island", LINK));
     assert!(matches!(
         err(&two_roots),
@@ -363,15 +366,16 @@ fn a_payload_adds_to_the_last_body_and_is_checked() {
 }
 
 /// Found by the `robot_description` fuzz target: the XML library under urdf-rs panics while
-/// writing back an element whose namespace prefix was never declared. The reader turns that
-/// into a syntax error (an FMU whose resources hold such a file refuses to instantiate with
-/// this message; `build-fmu.sh --robot` prints it).
+/// writing back an element whose namespace prefix was never declared. The text check before
+/// urdf-rs now refuses it with its position (and the reader still turns such a panic into a
+/// syntax error: an FMU whose resources hold such a file refuses to instantiate with a message).
 #[test]
 fn a_urdf_that_panics_the_xml_library_is_a_syntax_error() {
     let text = r#"<" xmlns=" ":=""/>"#;
     let e = from_urdf_str(text).expect_err(text);
     assert!(
-        matches!(&e, DescriptionError::Syntax(m) if m.contains("urdf-rs")),
+        matches!(e.cause(), DescriptionError::Syntax(_)),
         "{text}: {e}"
     );
+    assert_eq!(e.line(), Some(1), "{e}");
 }
