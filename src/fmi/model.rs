@@ -505,10 +505,25 @@ impl VarDecl {
     /// [`element`](Self::element) written over `v`, reusing its strings: what a loop over
     /// every element (the GUID) uses, so that it allocates once, not twice per element.
     pub fn element_into(&self, k: usize, v: &mut ScalarVariable) {
+        self.element_into_labelled(k, v, &[]);
+    }
+
+    /// Whether `labels` name the elements of this declaration: an array as long as the
+    /// labels, described with `{i}` (see [`ModelInfo::element_labels`](crate::fmi::registry::ModelInfo::element_labels)).
+    pub fn labelled_by(&self, labels: &[String]) -> bool {
+        matches!(self.shape, Shape::Array(n) if n == labels.len() && n > 0)
+            && self.element_descriptions.is_none()
+            && self.description.contains("{i}")
+    }
+
+    /// [`element_into`](Self::element_into), where `{i}` stands for element `k`'s label when
+    /// `labels` name this array's elements ([`labelled_by`](Self::labelled_by)).
+    pub fn element_into_labelled(&self, k: usize, v: &mut ScalarVariable, labels: &[String]) {
         use std::fmt::Write;
         v.name.clear();
         v.description.clear();
         self.write_name(k, &mut v.name);
+        let label = self.labelled_by(labels).then(|| labels[k].as_str());
         match (self.shape, self.element_descriptions) {
             (Shape::Scalar, _) => v.description.push_str(self.description),
             (Shape::Array(_), Some(d)) => v.description.push_str(d[k]),
@@ -517,7 +532,10 @@ impl VarDecl {
                 v.description.push_str(parts.next().unwrap_or(""));
                 for part in parts {
                     // Writing to a String cannot fail.
-                    let _ = write!(v.description, "{}{part}", k + 1);
+                    let _ = match label {
+                        Some(l) => write!(v.description, "{l}{part}"),
+                        None => write!(v.description, "{}{part}", k + 1),
+                    };
                 }
             }
         }

@@ -34,6 +34,11 @@ pub struct ModelInfo {
     /// What else the GUID covers: the content of the files a described model was built from;
     /// empty for a built-in model.
     pub fingerprint: String,
+    /// Names of the elements of the arrays as long as this list (a robot's joints): in such
+    /// an array's description `{i}` reads as the element's name (`q[3]`: "angle of joint
+    /// panda_joint3"); FMI 3, which declares an array as one variable, lists them. Empty:
+    /// `{i}` is the element's index.
+    pub element_labels: Vec<String>,
 }
 
 /// Length of a GUID as written: `{8-4-4-4-12}` hex digits with dashes and braces.
@@ -46,9 +51,17 @@ impl ModelInfo {
     /// The FMI 2 scalar variables, in value-reference order, with their start values.
     pub fn variables(&self) -> Vec<ScalarVariable> {
         let mut vars = scalar_variables(self.declarations);
-        for (vr, v) in vars.iter_mut().enumerate() {
-            if let Some(x) = self.start_override(vr) {
-                v.start = Some(x);
+        let mut vr = 0;
+        for d in self.declarations {
+            for k in 0..d.element_count() {
+                let v = &mut vars[vr];
+                if d.labelled_by(&self.element_labels) {
+                    d.element_into_labelled(k, v, &self.element_labels);
+                }
+                if let Some(x) = self.start_override(vr) {
+                    v.start = Some(x);
+                }
+                vr += 1;
             }
         }
         vars
@@ -91,12 +104,10 @@ impl ModelInfo {
         for d in self.declarations {
             for k in 0..d.element_count() {
                 let v = match &mut scratch {
-                    Some(v) => {
-                        d.element_into(k, v);
-                        v
-                    }
+                    Some(v) => v,
                     None => scratch.insert(d.element(k)),
                 };
+                d.element_into_labelled(k, v, &self.element_labels);
                 if let Some(x) = self.start_override(vr) {
                     v.start = Some(x);
                 }
@@ -170,6 +181,7 @@ impl ModelEntry {
             start_overrides: Vec::new(),
             enums: self.enums,
             fingerprint: String::new(),
+            element_labels: Vec::new(),
         }
     }
 

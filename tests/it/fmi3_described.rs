@@ -84,6 +84,7 @@ fn load(res: &Resources) -> Result<Described, String> {
         ],
         enums: &[],
         fingerprint: format!("{name}:{text}"),
+        element_labels: Vec::new(),
     };
     let values = info.start_values();
     Ok(Described {

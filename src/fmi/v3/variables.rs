@@ -242,8 +242,17 @@ pub fn type_name3(ty: VarType) -> &'static str {
 
 /// The description of the FMI 3 variable of `d`: `{i}` reads as "i" (the variable is the whole
 /// array), and for a scalar it is the declared one.
-pub fn description3(d: &VarDecl) -> String {
-    d.description.replace("{i}", "i")
+pub fn description3(d: &VarDecl, labels: &[String]) -> String {
+    let mut s = d.description.replace("{i}", "i");
+    if d.labelled_by(labels) {
+        let names: Vec<String> = labels
+            .iter()
+            .enumerate()
+            .map(|(k, l)| format!("{} {l}", k + 1))
+            .collect();
+        s.push_str(&format!("; i: {}", names.join(", ")));
+    }
+    s
 }
 
 /// The start values of a variable's elements (from `vars`, the FMI 2 scalar variables with
@@ -312,7 +321,12 @@ mod tests {
                 Named::Unknown => assert_eq!(s, None),
             }
         }
-        assert_eq!(description3(&VARIABLES[0]), "Angle of joint i");
+        assert_eq!(description3(&VARIABLES[0], &[]), "Angle of joint i");
+        let labels = ["shoulder".to_string(), "elbow".to_string()];
+        assert_eq!(
+            description3(&VARIABLES[0], &labels),
+            "Angle of joint i; i: 1 shoulder, 2 elbow"
+        );
     }
 
     #[test]

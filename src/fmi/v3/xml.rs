@@ -29,9 +29,10 @@ fn variable_element(
     v: &Variable3,
     vars: &[ScalarVariable],
     clock_vr: Option<u32>,
+    labels: &[String],
 ) -> Result<String, String> {
     let d = v.decl;
-    let description = description3(d);
+    let description = description3(d, labels);
     if description.is_empty() {
         return Err(format!("variable {} has no description", d.name));
     }
@@ -195,7 +196,12 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         .unwrap();
     }
     for v in &layout.variables {
-        writeln!(w, "    {}", variable_element(v, &vars, clock_vr)?).unwrap();
+        writeln!(
+            w,
+            "    {}",
+            variable_element(v, &vars, clock_vr, &m.element_labels)?
+        )
+        .unwrap();
     }
     writeln!(w, "  </ModelVariables>").unwrap();
 
@@ -338,6 +344,7 @@ mod tests {
             start_overrides: overrides,
             enums: &ENUMS,
             fingerprint: String::new(),
+            element_labels: Vec::new(),
         }
     }
 
