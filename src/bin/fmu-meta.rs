@@ -7,7 +7,9 @@
 //! XML agrees with what the binary builds); `fmu-meta xml3`, `html3` and `terminals` (with ID or
 //! `--resources DIR`) print the FMI 3.0 `modelDescription.xml`, documentation page and
 //! `terminalsAndIcons/terminalsAndIcons.xml`; `fmu-meta package DIR OUT` zips the staging
-//! folder DIR into the archive OUT (an FMU).
+//! folder DIR into the archive OUT (an FMU); `fmu-meta check FILE [--base LINK] [--tip LINK]
+//! [--branches merge|drop]` reads a robot description as the robot FMUs will and prints its
+//! joints' names, one per line, or the reason it is refused as `FILE: message`.
 
 use std::fs::File;
 use std::io::Write;
@@ -17,10 +19,11 @@ use std::process::ExitCode;
 use astsmc_fmu::fmi::registry::ModelInfo;
 use astsmc_fmu::fmi::{v2, v3};
 use astsmc_fmu::models::{MODELS, REGISTRY, find_by_identifier};
+use astsmc_fmu::robots::{self, Branches, MAX_DESCRIPTION_BYTES, UrdfOptions};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: fmu-meta list | families | KIND MODEL | KIND --resources DIR | package DIR OUT, where KIND is xml or html (FMI 2.0), xml3, html3 or terminals (FMI 3.0)";
+    let usage = "usage: fmu-meta list | families | KIND MODEL | KIND --resources DIR | package DIR OUT | check FILE [--base LINK] [--tip LINK] [--branches merge|drop], where KIND is xml or html (FMI 2.0), xml3, html3 or terminals (FMI 3.0)";
     match args
         .iter()
         .map(String::as_str)
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
             };
             print_meta(kind, &m.info())
         }
+        ["check", file, options @ ..] => check(file, options),
         ["package", dir, out] => match package(Path::new(dir), Path::new(out)) {
             Ok(n) => {
                 println!("{out}: {n} files");
@@ -72,6 +76,68 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `fmu-meta check`: the description `file` read with the chain options, its size checked
+/// before it is read.
+fn check(file: &str, options: &[&str]) -> ExitCode {
+    match checked_joints(file, options) {
+        Ok(names) => {
+            for n in names {
+                println!("{n}");
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{file}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn checked_joints(file: &str, options: &[&str]) -> Result<Vec<String>, String> {
+    let mut urdf = UrdfOptions::default();
+    let mut rest = options.iter();
+    while let Some(&opt) = rest.next() {
+        let value = rest
+            .next()
+            .ok_or_else(|| format!("{opt} needs a value"))?
+            .to_string();
+        match opt {
+            "--base" => urdf.base = Some(value),
+            "--tip" => urdf.tip = Some(value),
+            "--branches" => {
+                urdf.branches = Branches::from_name(&value)
+                    .ok_or_else(|| format!("--branches {value}: the branches are merge or drop"))?
+            }
+            _ => return Err(format!("unknown option {opt}")),
+        }
+    }
+    let size = std::fs::metadata(file).map_err(|e| e.to_string())?.len();
+    if size > MAX_DESCRIPTION_BYTES as u64 {
+        return Err(format!(
+            "the description is {size} bytes long; at most {MAX_DESCRIPTION_BYTES} are read"
+        ));
+    }
+    let bytes = std::fs::read(file).map_err(|e| e.to_string())?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "the file is not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        )
+    })?;
+    let d = if file.ends_with(".dh") {
+        if urdf != UrdfOptions::default() {
+            return Err(
+                "--base, --tip and --branches choose a URDF's chain; a DH table is one".into(),
+            );
+        }
+        robots::from_dh_str(&text)
+    } else {
+        robots::from_urdf_str_with(&text, &urdf)
+    }
+    .map_err(|e| e.to_string())?;
+    Ok(d.joints.into_iter().map(|j| j.name).collect())
 }
 
 /// Prints the file `kind` of a model: its FMI 2.0 (`xml`) or FMI 3.0 (`xml3`)

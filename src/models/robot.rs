@@ -9,9 +9,9 @@ use crate::dynamics::rigid_body::{Chain, Inertia};
 use crate::fmi::codec::fnv1a64;
 use crate::fmi::host::Host;
 use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl, value_count};
-use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
+use crate::fmi::registry::{Described, Family, MANIFEST, ModelInfo, Resources};
 use crate::fmi::values::Values;
-use crate::robots::{RobotDescription, from_dh_str, from_urdf_str};
+use crate::robots::{Branches, RobotDescription, UrdfOptions, from_dh_str, from_urdf_str_with};
 use crate::trajectory::{ProfileKind, Trajectory};
 use nalgebra::{Matrix3, Vector3};
 
@@ -49,12 +49,30 @@ macro_rules! dispatch_joints {
 pub(crate) use dispatch_joints;
 
 /// The robot description named by the manifest, parsed and checked, with the text the GUID
-/// covers (the file's name and content).
+/// covers (the file's name and content, and the chain options). For a URDF the manifest may
+/// choose the chain: `base = LINK`, `tip = LINK`, `branches = merge | drop`
+/// ([`UrdfOptions`]).
 pub fn read_description(res: &Resources) -> Result<(RobotDescription, String), String> {
     let (name, text) = res.file(ROBOT_KEY)?;
+    let optional = |key: &str| res.manifest.get(key).ok().map(str::to_string);
+    let mut options = UrdfOptions {
+        base: optional("base"),
+        tip: optional("tip"),
+        ..Default::default()
+    };
+    if let Some(b) = optional("branches") {
+        options.branches = Branches::from_name(&b).ok_or_else(|| {
+            format!("{MANIFEST}: `branches = {b}`: the branches are merge or drop")
+        })?;
+    }
     let parsed = if name.ends_with(".urdf") {
-        from_urdf_str(&text)
+        from_urdf_str_with(&text, &options)
     } else if name.ends_with(".dh") {
+        if options != UrdfOptions::default() {
+            return Err(format!(
+                "resources/{name}: base, tip and branches choose a URDF's chain; a DH table is one"
+            ));
+        }
         from_dh_str(&text)
     } else {
         return Err(format!(
@@ -62,8 +80,43 @@ pub fn read_description(res: &Resources) -> Result<(RobotDescription, String), S
         ));
     };
     let desc = parsed.map_err(|e| format!("resources/{name}: {e}"))?;
-    let fingerprint = format!("{name}|{:016x}|{}", fnv1a64(text.as_bytes()), text.len());
+    // The manifest's list of joints (what build-fmu.sh read) must be the description's.
+    if let Some(listed) = optional("joints") {
+        let names = joint_names(&desc).join(" ");
+        if listed != names {
+            return Err(format!(
+                "{MANIFEST}: `joints = {listed}`, but resources/{name} has the joints {names}"
+            ));
+        }
+    }
+    let fingerprint = format!(
+        "{name}|{:016x}|{}|{:?}",
+        fnv1a64(text.as_bytes()),
+        text.len(),
+        (&options.base, &options.tip, options.branches.name())
+    );
     Ok((desc, fingerprint))
+}
+
+/// The names of the description's joints, in order: the labels of the per-joint variables.
+pub(crate) fn joint_names(desc: &RobotDescription) -> Vec<String> {
+    desc.joints.iter().map(|j| j.name.clone()).collect()
+}
+
+/// A robot FMU's documentation: the model's, then which joint is which.
+pub(crate) fn robot_documentation(model: &str, desc: &RobotDescription) -> String {
+    let joints: Vec<String> = desc
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| format!("{} = {}", i + 1, j.name))
+        .collect();
+    format!(
+        "{model}\n\nThe joints of {} (index = joint of the description): {}. Tool frame: {}.",
+        desc.name,
+        joints.join(", "),
+        desc.tool.name
+    )
 }
 
 /// The per-joint start values `(value reference, value)` of array `first..first + N`.
@@ -229,11 +282,12 @@ fn load_controller<const N: usize, const D: usize>(
             "Adaptive super-twisting sliding-mode control (ASTSMC, ASTSMCSC) of the {} ({N} joints), with the paper's comparison controllers",
             desc.name
         ),
-        documentation: <Fmu<N> as FmuModel>::DOCUMENTATION.to_string(),
+        documentation: robot_documentation(<Fmu<N> as FmuModel>::DOCUMENTATION, &desc),
         declarations: <Fmu<N> as FmuModel>::VARIABLES,
         start_overrides: starts,
         enums: <Fmu<N> as FmuModel>::ENUMS,
         fingerprint,
+        element_labels: joint_names(&desc),
     };
     let model = Fmu::<N>::with_layout(RobotNominal { rigid: Some(chain) });
     let values = info.start_values();
@@ -390,11 +444,12 @@ fn load_trajectory<const N: usize, const D: usize>(
             "Reference position, velocity and acceleration for the {} joints of the {}",
             N, desc.name
         ),
-        documentation: RobotTrajectory::<N>::DOCUMENTATION.to_string(),
+        documentation: robot_documentation(RobotTrajectory::<N>::DOCUMENTATION, &desc),
         declarations: RobotTrajectory::<N>::VARIABLES,
         start_overrides: starts,
         enums: RobotTrajectory::<N>::ENUMS,
         fingerprint,
+        element_labels: joint_names(&desc),
     };
     let values = info.start_values();
     Ok(Described {

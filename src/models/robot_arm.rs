@@ -1,7 +1,8 @@
 //! The plant FMU of any serial robot (`<Robot>Arm`): the description's rigid-body model with
-//! armature, friction and a payload as parameters, the paper-style disturbance on every joint
-//! and sensor noise, over [`crate::plant::robot`]. Built at instantiation from the robot
-//! description in the FMU's resources (see [`super::robot`]).
+//! armature, friction and a payload as parameters, a paper-style disturbance on every joint
+//! and sensor noise (both off by default: a first run is the clean model), over
+//! [`crate::plant::robot`]. Built at instantiation from the robot description in the FMU's
+//! resources (see [`super::robot`]).
 
 use nalgebra::SVector;
 
@@ -20,7 +21,9 @@ use crate::robots::RobotDescription;
 
 use super::enumerations::{enum_type, selected};
 use super::plant_state::{read_head, read_noise_state, write_head, write_noise_state};
-use super::robot::{dispatch_joints, each, joint_motion, read_description};
+use super::robot::{
+    dispatch_joints, each, joint_motion, joint_names, read_description, robot_documentation,
+};
 use super::two_link_arm::{INTEGRATOR, check_step_bounds, note_tolerance};
 use super::{JOINT_STATES, TORQUES};
 
@@ -57,7 +60,7 @@ crate::declare_variables! {
                 "Position y of the payload in the last joint frame",
                 "Position z of the payload in the last joint frame",
             ]),
-        DisturbanceSel => enumeration_parameter("disturbance", &JOINT_DISTURBANCE, JointDisturbanceKind::PaperStyle.ordinal(), "Built-in disturbance torque tau_d"),
+        DisturbanceSel => enumeration_parameter("disturbance", &JOINT_DISTURBANCE, JointDisturbanceKind::None.ordinal(), "Built-in disturbance torque tau_d (default none: a first run is the clean model; paper_style is Section 5.2's form)"),
         DisturbanceScale => dimensionless_parameter("disturbance_scale", 1.0, "Factor applied to the built-in disturbance"),
         DisturbanceAmplitude[N] => parameter("disturbance_amplitude", 0.0, "N.m", "Amplitude A of the slow disturbance term of joint {i}"),
         DisturbanceFrequency[N] => parameter("disturbance_frequency", 0.0, "rad/s", "Angular frequency omega of the slow disturbance term of joint {i}"),
@@ -129,7 +132,7 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
             q0: v.get_array(V::<N>::Q0),
             dq0: v.get_array(V::<N>::Dq0),
             disturbance: JointDisturbance {
-                kind: selected(v, V::<N>::DisturbanceSel, JointDisturbanceKind::PaperStyle),
+                kind: selected(v, V::<N>::DisturbanceSel, JointDisturbanceKind::None),
                 scale: v.get(V::<N>::DisturbanceScale),
                 amplitude: v.get_array(V::<N>::DisturbanceAmplitude),
                 frequency: v.get_array(V::<N>::DisturbanceFrequency),
@@ -341,11 +344,12 @@ fn load_arm<const N: usize, const D: usize>(
             "The {} ({N} joints): rigid-body dynamics with armature, friction, payload, a paper-style disturbance and sensor noise",
             desc.name
         ),
-        documentation: ROBOT_ARM_DOC.to_string(),
+        documentation: robot_documentation(ROBOT_ARM_DOC, &desc),
         declarations: <Arm<N, D> as FmuModel>::VARIABLES,
         start_overrides: starts,
         enums: <Arm<N, D> as FmuModel>::ENUMS,
         fingerprint,
+        element_labels: joint_names(&desc),
     };
     let values = info.start_values();
     Ok(Described {
