@@ -9,24 +9,33 @@
 #   ./build-fmu.sh           build, package, validate
 #   ./build-fmu.sh --update  also rewrite modelDescription/*.xml and modelDescription/fmi3/*.xml
 #                            from the code (after a change of variables; commit the result)
-#   ./build-fmu.sh --robot path/to/arm.urdf [--name MyArm] [--force]
-#                            also build the FMUs and SSPs of your own robot into dist/MyArm/
-#                            (the name defaults to the file's name; a .dh table works too).
-#                            A name that is a shipped robot's (Puma560, Panda, UR5) or fmi3,
-#                            in any case, is refused: its folder in dist/ holds FMUs this
-#                            script builds; --force replaces it all the same.
+#   ./build-fmu.sh --robot path/to/arm.urdf [--name MyArm] [--base LINK] [--tip LINK]
+#                  [--branches merge|drop] [--force]
+#                            build only your own robot: its FMUs (FMI 2.0 and 3.0) and its
+#                            closed-loop SSP into dist/MyArm/ (the name defaults to the file's
+#                            name; a .dh table works too), in seconds once the crate is built.
+#                            --base and --tip pick the arm's chain out of a tree (a hand, a
+#                            mobile base, a quadruped); --branches says whether the links off
+#                            it are merged as payload (default) or dropped. Built in a
+#                            temporary folder and moved into dist/MyArm/ only when every FMU
+#                            and the SSP are valid: a failure leaves dist/ as it was. A name
+#                            that is a shipped robot's (Puma560, Panda, UR5) or fmi3, in any
+#                            case, is refused: its folder in dist/ holds FMUs this script
+#                            builds; --force replaces it all the same.
 #
 # Besides the 2-link FMUs in dist/, every robot shipped in robots/ gets a folder
 # dist/<Robot>/ with <Robot>Arm.fmu (the plant), SlidingModeController.fmu and
-# JointTrajectory.fmu, each carrying the robot's description in resources/, and the same
-# three as FMI 3.0 in dist/<Robot>/fmi3/.
+# JointTrajectory.fmu, each carrying the robot's description in resources/, the same
+# three as FMI 3.0 in dist/<Robot>/fmi3/, and closed-loop.ssp (the three at their defaults).
 set -euo pipefail
+caller=$PWD
 cd "$(dirname "$0")"
 root=$PWD
 update=0
 force=0
 user_robot=""
 user_name=""
+chain=()
 # The shipped robots: folder in robots/ -> name in dist/.
 shipped="puma560:Puma560 panda:Panda ur5:UR5"
 while [ $# -gt 0 ]; do
@@ -34,20 +43,25 @@ while [ $# -gt 0 ]; do
         --update) update=1 ;;
         --robot) user_robot="${2:?--robot needs a URDF or DH file}"; shift ;;
         --name) user_name="${2:?--name needs a name}"; shift ;;
+        --base|--tip|--branches) chain+=("$1" "${2:?$1 needs a value}"); shift ;;
         --force) force=1 ;;
-        *) echo "usage: $0 [--update] [--robot FILE [--name NAME] [--force]]" >&2; exit 2 ;;
+        *) echo "usage: $0 [--update] [--robot FILE [--name NAME] [--base LINK] [--tip LINK] [--branches merge|drop] [--force]]" >&2; exit 2 ;;
     esac
     shift
 done
 if [ -z "$user_robot" ]; then
     [ -z "$user_name" ] || { echo "error: --name $user_name names the robot of --robot FILE, and no --robot was given" >&2; exit 2; }
     [ $force = 0 ] || { echo "error: --force replaces the dist/ folder of --robot FILE, and no --robot was given" >&2; exit 2; }
+    [ ${#chain[@]} = 0 ] || { echo "error: ${chain[0]} chooses the chain of --robot FILE, and no --robot was given" >&2; exit 2; }
 fi
 if [ -n "$user_robot" ]; then
-    [ -f "$user_robot" ] || { echo "error: --robot $user_robot: no such file" >&2; exit 2; }
+    # The path as the user wrote it, for messages; the file itself, from where they are.
+    user_arg=$user_robot
+    case "$user_robot" in /*) ;; *) user_robot=$caller/$user_robot ;; esac
+    [ -f "$user_robot" ] || { echo "error: --robot $user_arg: no such file" >&2; exit 2; }
     case "$user_robot" in
         *.urdf|*.dh) ;;
-        *) echo "error: --robot $user_robot: a robot description is a .urdf or a .dh file" >&2; exit 2 ;;
+        *) echo "error: --robot $user_arg: a robot description is a .urdf or a .dh file" >&2; exit 2 ;;
     esac
     user_robot=$(cd "$(dirname "$user_robot")" && pwd)/$(basename "$user_robot")
     if [ -z "$user_name" ]; then
@@ -105,10 +119,128 @@ check_xml() {
 }
 
 mkdir -p dist build
+# Staging folders live in one temporary folder, removed on exit whatever happens; the stage
+# folders of earlier versions of this script (build/fmu, build/fmu3: 28 MB per FMU) go too.
+rm -rf build/fmu build/fmu3
+tmp=$(mktemp -d build/stage.XXXXXX)
+building=""
+on_exit() {
+    local rc=$?
+    rm -rf "$tmp" dist/.*.partial
+    if [ $rc != 0 ] && [ -n "$building" ]; then
+        echo "error: dist/$building/ not written (see above); dist/ is as it was" >&2
+    fi
+}
+trap on_exit EXIT
+
+# fmpy validate and fmutool -check on one FMU; prints what is wrong and fails if anything is.
+validate_one() {
+    local fmu=$1 version=2.0 out fail=0
+    [ "$(basename "$(dirname "$fmu")")" = fmi3 ] && version=3.0
+    out=$("$VENV/bin/fmpy" validate "$fmu" 2>&1) || { echo "$out"; echo "fmpy validate failed: $fmu"; fail=1; }
+    # fmutool reports problems on its output without failing, so read what it says. From a
+    # here-string, not a pipe: under pipefail, `echo | grep -q` fails at random when grep
+    # stops reading before echo has written everything (SIGPIPE).
+    out=$("$VENV/bin/fmutool" -input "$fmu" -check 2>&1) || { echo "$out"; fail=1; }
+    if grep -qE "^(WARNING|ERROR|CRITICAL)" <<< "$out" \
+        || ! grep -q "compliant with FMI-$version" <<< "$out" \
+        || ! grep -q "No semantic error" <<< "$out"; then
+        echo "$out"; echo "fmutool -check reported a problem: $fmu"; fail=1
+    fi
+    return $fail
+}
+
+# validate_one on each FMU given, as many at a time as there are cores; fails if any fails.
+validate() {
+    local fmu k=0 fail=0 jobs
+    jobs=$(nproc 2>/dev/null || echo 2)
+    local logs=$tmp/validate
+    mkdir -p "$logs"
+    for fmu in "$@"; do
+        k=$((k + 1))
+        (validate_one "$fmu" > "$logs/$k.log" 2>&1 || echo "$fmu" > "$logs/$k.failed") &
+        if (( k % jobs == 0 )); then wait; fi
+    done
+    wait
+    for ((; k > 0; k--)); do
+        if [ -f "$logs/$k.failed" ]; then cat "$logs/$k.log" >&2; fail=1; fi
+    done
+    rm -rf "$logs"
+    return $fail
+}
+
+# One robot's FMUs, FMI 2.0 and 3.0, and its closed-loop SSP, into dist/<name>/: built and
+# validated in dist/.<name>.partial/, then moved in place of the old folder. Each FMU
+# carries the description and a manifest naming its family and chain in resources/;
+# fmu-meta writes the XML from them with the loader the binary runs at instantiation, so
+# the XML and the instance agree by construction.
+families=$($meta families)
+build_robot() {
+    local name=$1 description=$2 family id stage file joints
+    shift 2
+    local options=("$@")
+    building=$name
+    file=$(basename "$description")
+    joints=$($meta check "$description" "$@" | tr '\n' ' ')
+    local out=dist/.$name.partial
+    rm -rf "$out"
+    mkdir -p "$out/fmi3"
+    local arm_id=$name
+    [[ "$arm_id" == *Arm ]] || arm_id="${name}Arm"
+    for spec in "robot-arm:$arm_id" "robot-controller:SlidingModeController" "robot-trajectory:JointTrajectory"; do
+        family=${spec%%:*}
+        id=${spec#*:}
+        grep -qx "$family" <<<"$families" || continue
+        stage=$tmp/$name/$id
+        mkdir -p "$stage/binaries/linux64" "$stage/documentation" "$stage/resources"
+        cp "$description" "$stage/resources/$file"
+        {
+            printf '# Which model this FMU is; read by the binary at instantiation.\n'
+            printf 'family = %s\nidentifier = %s\nrobot = %s\n' "$family" "$id" "$file"
+            local k
+            for ((k = 0; k < ${#options[@]}; k += 2)); do
+                printf '%s = %s\n' "${options[k]#--}" "${options[k + 1]}"
+            done
+            printf '# The joints, in the order of the variables (q[1] is the first).\njoints = %s\n' "${joints% }"
+        } > "$stage/resources/astsmc-model.cfg"
+        $meta xml --resources "$stage/resources" > "$stage/modelDescription.xml"
+        $meta html --resources "$stage/resources" > "$stage/documentation/index.html"
+        cp "$lib" "$stage/binaries/linux64/$id.so"
+        $meta package "$stage" "$out/$id.fmu" >/dev/null
+        rm -rf "$stage/binaries"
+        local stage3=$tmp/fmi3/$name/$id
+        mkdir -p "$stage3"
+        cp -r "$stage/resources" "$stage3/"
+        package_fmi3 "$stage3" "$id" "$out/fmi3/$id.fmu"
+        rm -rf "$stage" "$stage3"
+    done
+    validate "$out"/*.fmu "$out"/fmi3/*.fmu || return 1
+    "$VENV/bin/python" -m astsmc_harness ssp --robot "$name" --fmu-dir "$out" --out "$out" >/dev/null
+    # In place: the old folder's scenario SSPs are rewritten by the SSP step after this.
+    rm -rf "dist/.$name.old"
+    [ ! -e "dist/$name" ] || mv "dist/$name" "dist/.$name.old"
+    mv "$out" "dist/$name"
+    rm -rf "dist/.$name.old"
+    for f in "dist/$name"/*.fmu "dist/$name"/fmi3/*.fmu "dist/$name"/*.ssp; do echo "==> $f"; done
+    building=""
+}
+
+if [ -n "$user_robot" ]; then
+    # Only the user's robot: refused before anything is written when the description is.
+    if ! msg=$(cd "$caller" && "$root/$meta" check "$user_arg" "${chain[@]}" 2>&1 >/dev/null); then
+        echo "error: $msg" >&2
+        exit 1
+    fi
+    start=$(date +%s%N)
+    build_robot "$user_name" "$user_robot" "${chain[@]}"
+    ms=$(( ($(date +%s%N) - start) / 1000000 ))
+    printf '==> dist/%s/ built and valid in %d.%01d s\n' "$user_name" $((ms / 1000)) $((ms % 1000 / 100))
+    exit 0
+fi
+
 stale=0
 for id in $($meta list); do
-    stage=build/fmu/$id
-    rm -rf "$stage"
+    stage=$tmp/$id
     mkdir -p "$stage/binaries/linux64" "$stage/documentation"
     $meta xml "$id" > "$stage/modelDescription.xml"
     if ! cmp -s "$stage/modelDescription.xml" "modelDescription/$id.xml"; then
@@ -126,73 +258,21 @@ for id in $($meta list); do
     cp "$lib" "$stage/binaries/linux64/$id.so"
     $meta package "$stage" "dist/$id.fmu" >/dev/null
     echo "==> dist/$id.fmu"
-    rm -rf "build/fmu3/$id"
-    package_fmi3 "build/fmu3/$id" "$id" "dist/fmi3/$id.fmu"
-    check_xml "build/fmu3/$id/modelDescription.xml" "modelDescription/fmi3/$id.xml"
+    package_fmi3 "$tmp/fmi3/$id" "$id" "dist/fmi3/$id.fmu"
+    check_xml "$tmp/fmi3/$id/modelDescription.xml" "modelDescription/fmi3/$id.xml"
     echo "==> dist/fmi3/$id.fmu"
+    rm -rf "$stage" "$tmp/fmi3/$id"
 done
 [ $stale = 0 ] || exit 1
-
-# One robot's FMUs into dist/<name>/: each FMU carries the description and a manifest naming
-# its family in resources/; fmu-meta writes the XML from them with the loader the binary runs
-# at instantiation, so the XML and the instance agree by construction.
-families=$($meta families)
-build_robot() {
-    local name=$1 description=$2 family id stage file
-    file=$(basename "$description")
-    rm -rf "build/fmu/$name" "dist/$name"
-    mkdir -p "dist/$name"
-    local arm_id=$name
-    [[ "$arm_id" == *Arm ]] || arm_id="${name}Arm"
-    for spec in "robot-arm:$arm_id" "robot-controller:SlidingModeController" "robot-trajectory:JointTrajectory"; do
-        family=${spec%%:*}
-        id=${spec#*:}
-        grep -qx "$family" <<<"$families" || continue
-        stage=build/fmu/$name/$id
-        mkdir -p "$stage/binaries/linux64" "$stage/documentation" "$stage/resources"
-        cp "$description" "$stage/resources/$file"
-        printf '# Which model this FMU is; read by the binary at instantiation.\nfamily = %s\nidentifier = %s\nrobot = %s\n' \
-            "$family" "$id" "$file" > "$stage/resources/astsmc-model.cfg"
-        $meta xml --resources "$stage/resources" > "$stage/modelDescription.xml"
-        $meta html --resources "$stage/resources" > "$stage/documentation/index.html"
-        cp "$lib" "$stage/binaries/linux64/$id.so"
-        $meta package "$stage" "dist/$name/$id.fmu" >/dev/null
-        echo "==> dist/$name/$id.fmu"
-        local stage3=build/fmu3/$name/$id
-        rm -rf "$stage3"
-        mkdir -p "$stage3"
-        cp -r "$stage/resources" "$stage3/"
-        package_fmi3 "$stage3" "$id" "dist/$name/fmi3/$id.fmu"
-        echo "==> dist/$name/fmi3/$id.fmu"
-    done
-}
 
 for robot in $shipped; do
     build_robot "${robot#*:}" "robots/${robot%%:*}/${robot%%:*}.dh"
 done
-[ -z "$user_robot" ] || build_robot "$user_name" "$user_robot"
 
-# SSP archives of the closed loop, written by the harness: dist/<scenario>.ssp,
-# and dist/<Robot>/<scenario>.ssp for the scenarios that name a robot built above.
-if [ -f astsmc_harness/core/ssp.py ]; then
-    "$VENV/bin/python" -m astsmc_harness ssp --dist dist
-fi
+# SSP archives of the scenarios, written by the harness: dist/<scenario>.ssp, and
+# dist/<Robot>/<scenario>.ssp for the scenarios that name a robot built above.
+"$VENV/bin/python" -m astsmc_harness ssp --dist dist
 
 echo "==> validating"
-fail=0
-for fmu in dist/*.fmu dist/*/*.fmu dist/*/fmi3/*.fmu; do
-    version=2.0
-    [ "$(basename "$(dirname "$fmu")")" = fmi3 ] && version=3.0
-    out=$("$VENV/bin/fmpy" validate "$fmu" 2>&1) || { echo "$out"; echo "fmpy validate failed: $fmu" >&2; fail=1; }
-    # fmutool reports problems on its output without failing, so read what it says. From a
-    # here-string, not a pipe: under pipefail, `echo | grep -q` fails at random when grep
-    # stops reading before echo has written everything (SIGPIPE).
-    out=$("$VENV/bin/fmutool" -input "$fmu" -check 2>&1) || { echo "$out"; fail=1; }
-    if grep -qE "^(WARNING|ERROR|CRITICAL)" <<< "$out" \
-        || ! grep -q "compliant with FMI-$version" <<< "$out" \
-        || ! grep -q "No semantic error" <<< "$out"; then
-        echo "$out"; echo "fmutool -check reported a problem: $fmu" >&2; fail=1
-    fi
-done
-[ $fail = 0 ] || exit 1
+validate dist/*.fmu dist/fmi3/*.fmu
 echo "==> all FMUs valid: $(ls dist/*.fmu dist/*/*.fmu dist/*/fmi3/*.fmu | tr '\n' ' ')"

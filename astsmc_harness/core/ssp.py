@@ -40,6 +40,7 @@ Command line (used by ``build-fmu.sh``)::
 
     python -m astsmc_harness ssp [--fmu-dir dist] [--out dist] [scenario ...]
     python -m astsmc_harness ssp --dist dist   # what build-fmu.sh runs
+    python -m astsmc_harness ssp --robot Panda --fmu-dir dist/Panda   # dist/Panda/closed-loop.ssp
     python tools/build_ssp.py ...            # the same
 """
 
@@ -58,7 +59,7 @@ from lxml import etree
 from .closed_loop import ROLES, connections
 from .fmu import ModelInfo
 from .paths import dist_dir, fmu_paths, robot_dir
-from .scenario import Scenario, list_scenarios, load_scenario
+from .scenario import Scenario, list_scenarios, load_scenario, scenario_from_dict
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -181,7 +182,9 @@ def build_ssp(scenario: Scenario, fmu_dir: str | Path | None = None, out: str | 
     run = scenario.ssp.get("run", scenario.runs[0].name)
     params = scenario.run_parameters(run)
     resolved = {role: infos[role].resolve(params.get(role, {})) for role in ROLES}
-    ssv_names = {role: f"resources/{role}.ssv" for role in ROLES if resolved[role]}
+    # A parameter set for every component, empty when the scenario sets nothing of it: each
+    # component then has its one binding (what validate_ssp checks).
+    ssv_names = {role: f"resources/{role}.ssv" for role in ROLES}
     out_dir = Path(out) if out is not None else dist_dir()
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{scenario.slug}.ssp"
@@ -288,6 +291,29 @@ def fmpy_parameter_set(ssp_path: str | Path):
     return merged
 
 
+DEFAULT_SSP = "closed-loop"
+
+
+def default_scenario(robot: str) -> Scenario:
+    """The closed loop of a robot's three FMUs at their defaults, 10 s at 1 ms: what
+    ``build-fmu.sh`` writes as ``dist/<Robot>/closed-loop.ssp`` for every robot it builds."""
+    return scenario_from_dict(
+        {
+            "scenario": {
+                "id": DEFAULT_SSP,
+                "robot": robot,
+                "title": f"{robot}: the closed loop at the FMUs' defaults",
+                "description": (
+                    "ASTSMC (the controller FMU's default law and gains) tracks the trajectory FMU's "
+                    "default reference, a sinusoid about the middle of each joint's range; the plant at "
+                    "its defaults (no disturbance, no noise). 10 s at 1 ms."
+                ),
+            },
+            "experiment": {"start": 0.0, "stop": 10.0, "step": 1e-3},
+        }
+    )
+
+
 def robot_scenarios(names: Iterable[str] | None = None, arms: bool = False) -> list[Scenario]:
     """The closed-loop scenarios (given by name, or every shipped one): by default those of the
     paper's 2-link FMUs in ``dist/``; ``arms=True`` also those naming a ``robot``."""
@@ -316,15 +342,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=None, help="output folder (default: the FMU folder)")
     ap.add_argument("--dist", default=None, help="shorthand for --fmu-dir DIST --out DIST")
     ap.add_argument("--no-validate", action="store_true", help="skip the pyssp-standard validation")
+    ap.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help=f"only the default closed loop of robot NAME, whose FMUs are in --fmu-dir: <out>/{DEFAULT_SSP}.ssp",
+    )
     args = ap.parse_args(argv)
     if args.dist is not None:
         args.fmu_dir = args.fmu_dir or args.dist
         args.out = args.out or args.dist
     out = args.out if args.out is not None else args.fmu_dir
     status = 0
-    for sc in robot_scenarios(args.scenarios, arms=True):
+    if args.robot is not None:
+        jobs = [(default_scenario(args.robot), out)]
+    else:
         # beside its FMUs: dist/<Robot>/<scenario>.ssp
-        path = build_ssp(sc, args.fmu_dir, out if sc.robot is None else robot_dir(out or args.fmu_dir, sc.robot))
+        jobs = [
+            (sc, out if sc.robot is None else robot_dir(out or args.fmu_dir, sc.robot))
+            for sc in robot_scenarios(args.scenarios, arms=True)
+        ]
+    for sc, where in jobs:
+        path = build_ssp(sc, args.fmu_dir, where)
         msg = f"wrote {path}"
         ignored = libcosim_ignored_parameters(path)
         if ignored:
