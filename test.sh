@@ -6,7 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 
-# The worked example of docs/robots.md (your own URDF) is built too, and tested.
+./build-fmu.sh
+# The worked example of docs/robots.md (your own URDF) is built too, and tested (--robot
+# builds only that robot).
 ./build-fmu.sh --robot examples/robots/three_link.urdf --name ThreeLink
 source scripts/setup.sh
 

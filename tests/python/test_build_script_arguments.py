@@ -1,7 +1,8 @@
 """``./build-fmu.sh``'s refusals of arguments that would lose or overwrite FMUs.
 
-Each case is refused in one line on standard error, with exit status 2, before anything is
-installed, built or written: ``dist/`` is the same before and after.
+Each case is refused in one line on standard error: a bad argument with exit status 2 before
+anything is installed or built, a description the reader refuses with exit status 1 before
+anything is written. ``dist/`` is the same before and after.
 """
 
 from __future__ import annotations
@@ -58,3 +59,133 @@ def test_the_fmi3_folder_is_refused_as_a_name() -> None:
         "error: --name Fmi3: dist/fmi3/ holds the 2-link FMI 3.0 FMUs; "
         "choose another name, or pass --force to replace them"
     )
+
+
+def test_chain_options_without_robot_are_an_error() -> None:
+    assert refused("--tip", "tool0") == ("error: --tip chooses the chain of --robot FILE, and no --robot was given")
+
+
+# --- descriptions refused by the reader: one line naming the user's file (and the line), exit
+# status 1, before anything is written; an earlier dist/ThreeLink/ (test.sh builds it) stays.
+
+INERTIAL = (
+    '<inertial><origin xyz="0 0 0.1" rpy="0 0 0"/><mass value="1"/>'
+    '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>'
+)
+
+
+def serial(n: int) -> str:
+    """l0 -> l1 -> ... -> ln, one element per line (line 1 is <robot>)."""
+    lines = ['<robot name="s">', '  <link name="l0"/>']
+    for i in range(1, n + 1):
+        lines.append(f'  <link name="l{i}">{INERTIAL}</link>')
+        lines.append(
+            f'  <joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+            '<origin xyz="0 0 0.2" rpy="0 0 0"/><axis xyz="0 0 1"/>'
+            '<limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
+        )
+    return "\n".join([*lines, "</robot>"]) + "\n"
+
+
+def hand() -> str:
+    """serial(2) with two fingers on l2: a tree."""
+    text = serial(2).replace("</robot>", "")
+    for f in ("f1", "f2"):
+        text += (
+            f'  <link name="{f}">{INERTIAL}</link>\n'
+            f'  <joint name="{f}_joint" type="prismatic"><parent link="l2"/><child link="{f}"/>'
+            '<axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="10" velocity="1"/></joint>\n'
+        )
+    return text + "</robot>\n"
+
+
+BAD = {
+    "empty": ("", [], "malformed description: the file is empty"),
+    "truncated": (
+        serial(2)[: serial(2).index('<joint name="j2"') + 20],
+        [],
+        "malformed description: the file ends at line 6 inside <robot> (opened at line 1): is it truncated?",
+    ),
+    "not XML": (
+        "name my arm\njoint j1 revolute a=0\n",
+        [],
+        'line 1: malformed description: this is not XML: the text begins with "name my arm\\njoint j1 rev", not with <',
+    ),
+    "a word for a number": (
+        serial(2).replace('<mass value="1"/>', '<mass value="heavy"/>', 1),
+        [],
+        'line 3: malformed description: link l1: <mass value="heavy">: "heavy" is not a number',
+    ),
+    "no inertial on a moving link": (
+        serial(2).replace(f'<link name="l2">{INERTIAL}</link>', '<link name="l2"/>'),
+        [],
+        "line 5: link l2: mass 0 kg is not positive (a moving body needs an <inertial> with mass > 0)",
+    ),
+    "a joint type URDF does not have": (
+        serial(2).replace('type="revolute"', 'type="ball"', 1),
+        [],
+        'line 4: malformed description: joint j1: type "ball" is not a URDF joint type '
+        "(revolute, continuous, prismatic, fixed, floating, planar, spherical)",
+    ),
+    "nine joints": (serial(9), [], "9 moving joints: at most 8 are supported"),
+    "seventeen joints": (serial(17), [], "17 moving joints: at most 8 are supported"),
+    "a tree without a tip": (
+        hand(),
+        [],
+        "the links form a tree (link l2 carries two moving branches): name the arm's last link "
+        "with --tip, one of: f1, f2",
+    ),
+    "an unknown tip": (hand(), ["--tip", "tool0"], "--tip tool0: the description has no link tool0"),
+    "an unknown base": (hand(), ["--base", "world", "--tip", "f1"], "--base world: the description has no link world"),
+    "branches neither merged nor dropped": (
+        hand(),
+        ["--tip", "f1", "--branches", "keep"],
+        "--branches keep: the branches are merge or drop",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_a_bad_description_is_refused_in_one_line_and_dist_is_unchanged(tmp_path: Path, case: str) -> None:
+    text, options, message = BAD[case]
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    before = tree(REPO / "dist")
+    out = subprocess.run(
+        ["./build-fmu.sh", "--robot", str(path), "--name", "ThreeLink", *options],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert out.returncode == 1, (out.returncode, out.stdout, out.stderr)
+    assert out.stderr.splitlines() == [f"error: {path}: {message}"]
+    assert tree(REPO / "dist") == before
+
+
+def test_a_description_over_the_size_limit_is_refused_before_it_is_read(tmp_path: Path) -> None:
+    path = tmp_path / "huge.urdf"
+    path.write_text(serial(2) + " " * (4 << 20))
+    size = path.stat().st_size
+    before = tree(REPO / "dist")
+    out = subprocess.run(
+        ["./build-fmu.sh", "--robot", str(path)], cwd=REPO, capture_output=True, text=True, timeout=300, check=False
+    )
+    assert out.returncode == 1, out.stderr
+    assert out.stderr.splitlines() == [f"error: {path}: the description is {size} bytes long; at most 4194304 are read"]
+    assert tree(REPO / "dist") == before
+
+
+def test_the_path_is_named_as_the_user_wrote_it(tmp_path: Path) -> None:
+    (tmp_path / "arm.urdf").write_text("")
+    out = subprocess.run(
+        [str(REPO / "build-fmu.sh"), "--robot", "arm.urdf"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert out.returncode == 1, out.stderr
+    assert out.stderr.splitlines() == ["error: arm.urdf: malformed description: the file is empty"]
