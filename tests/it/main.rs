@@ -20,6 +20,8 @@ mod fmi3_described;
 mod fmi3_import;
 mod fmu_import;
 mod model_description;
+#[cfg(target_os = "linux")]
+mod no_syscall;
 mod package;
 mod rigid_body;
 mod rigid_body_zero_alloc;
