@@ -1,38 +1,54 @@
 #!/usr/bin/env bash
-# Times Pinocchio's RNEA, CRBA and ABA (C++, the pin wheel's headers and libraries) on the
-# Panda and the PUMA 560 and sets them beside benches/rigid_body.rs (criterion medians).
+# The yardsticks at their best, in one run: Pinocchio's RNEA, CRBA, ABA and CRBA +
+# nonLinearEffects (against our `mass_and_bias`) on the Panda, the PUMA 560 and the UR5, built
+# header-only from the pin wheel's headers with g++ and with clang++, and set beside
+# benches/rigid_body.rs.
 #
-#   benches/pinocchio/compare.sh            build, time both, print the table of docs/robots.md
-#   SKIP_CARGO_BENCH=1 benches/pinocchio/compare.sh   reuse target/criterion's last run
+#   benches/pinocchio/compare.sh                    build, time everything, print the tables
+#   SKIP_CARGO_BENCH=1 benches/pinocchio/compare.sh reuse target/native/criterion's last run
 #
-# Needs the pinned venv (requirements.txt: pin) and Eigen's headers (Debian's libeigen3-dev,
-# installed here if missing). The model files are Pinocchio's own text serialization of the
-# model built from the URDF that examples/rigid_body_eval.rs writes (gravity and armature set),
-# because the wheel ships urdfdom's libraries but not its headers.
+# Pinocchio: header-only (no -lpinocchio_default, no PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION:
+# every algorithm is instantiated and inlined for this program), each compiler with
+# `-O3 -march=native -DNDEBUG`; the table takes the faster build per row and names it.
+# Ours: `cargo bench --bench rigid_body` with RUSTFLAGS="-C target-cpu=native" (the same
+# target CPU as -march=native) into CARGO_TARGET_DIR=target/native, so the normal build in
+# target/ is not invalidated; nothing else differs from the release profile.
+#
+# Needs the pinned venv (requirements.txt: pin), Eigen's headers (Debian's libeigen3-dev) and
+# clang++ (Debian's clang), both installed here if missing. The model files are Pinocchio's
+# own text serialization of the model built from the URDF that examples/rigid_body_eval.rs
+# writes (gravity and armature set), so the timing program needs no URDF parser.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 source scripts/setup.sh
 ensure_venv
 if [ ! -f /usr/include/eigen3/Eigen/Core ]; then apt_install libeigen3-dev; fi
+if ! command -v clang++ >/dev/null 2>&1; then apt_install clang; fi
 P=$(find "$VENV/lib" -maxdepth 3 -type d -name cmeel.prefix -print -quit)
 out=target/pinocchio-timing
 mkdir -p "$out"
-echo "==> building the Pinocchio timing program (g++ -O3)"
-g++ -O3 -DNDEBUG -std=c++17 -w \
-    -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
-    -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
-    -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION \
-    -I"$P/include" -I/usr/include/eigen3 benches/pinocchio/rigid_body_timing.cpp \
-    -o "$out/rigid_body_timing" -L"$P/lib" -lpinocchio_default -lboost_serialization \
-    -Wl,-rpath,"$(realpath "$P/lib")"
+robots="panda puma560 ur5"
+for cxx in g++ clang++; do
+    # Rebuilt only when the source or this script is newer (each build takes minutes: every
+    # algorithm is instantiated here).
+    exe="$out/rigid_body_timing.$cxx"
+    if [ "$exe" -nt benches/pinocchio/rigid_body_timing.cpp ] && [ "$exe" -nt "$0" ]; then continue; fi
+    echo "==> building the Pinocchio timing program, header-only ($cxx -O3 -march=native, $($cxx --version | head -1))"
+    "$cxx" -O3 -march=native -DNDEBUG -std=c++17 -w \
+        -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
+        -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
+        -I"$P/include" -I/usr/include/eigen3 benches/pinocchio/rigid_body_timing.cpp \
+        -o "$out/rigid_body_timing.$cxx" -L"$P/lib" -lboost_serialization \
+        -Wl,-rpath,"$(realpath "$P/lib")"
+done
 cargo build --release --quiet --example rigid_body_eval
-"$VENV/bin/python" - "$out" <<'PY'
+"$VENV/bin/python" - "$out" $robots <<'PY'
 import subprocess, sys
 import numpy as np
 import pinocchio as pin
 out = sys.argv[1]
 exe = "target/release/examples/rigid_body_eval"
-for name in ["panda", "puma560"]:
+for name in sys.argv[2:]:
     run = lambda cmd: subprocess.run([exe, cmd, f"builtin:{name}"], capture_output=True, text=True, check=True).stdout
     model = pin.buildModelFromXML(run("urdf"))
     info = {l.split()[0]: np.array([float(x) for x in l.split()[1:]]) for l in run("info").splitlines()}
@@ -41,23 +57,44 @@ for name in ["panda", "puma560"]:
     model.saveToText(f"{out}/{name}.txt")
 PY
 if [ -z "${SKIP_CARGO_BENCH:-}" ]; then
-    echo "==> cargo bench --bench rigid_body"
-    cargo bench --quiet --bench rigid_body >/dev/null
+    echo "==> cargo bench --bench rigid_body (RUSTFLAGS=\"-C target-cpu=native\", CARGO_TARGET_DIR=target/native)"
+    RUSTFLAGS="-C target-cpu=native" CARGO_TARGET_DIR=target/native \
+        cargo bench --quiet --bench rigid_body -- --warm-up-time 1 --measurement-time 3 \
+        >"$out/cargo-bench.log" 2>&1 || { cat "$out/cargo-bench.log"; exit 1; }
 fi
-echo "==> Pinocchio"
-for name in panda puma560; do
-    "$out/rigid_body_timing" "$out/$name.txt" | sed "s/^/$name /" > "$out/$name.pin"
+echo "==> Pinocchio (each build three times, alternated; the median of the three)"
+# Ours ran just before, not interleaved with these: on a loaded machine the load can change
+# in between (rerun to see the spread).
+for name in $robots; do
+    : > "$out/$name.pin"
+    for round in 1 2 3; do
+        for cxx in g++ clang++; do
+            "$out/rigid_body_timing.$cxx" "$out/$name.txt" | sed "s/^/$cxx /" >> "$out/$name.pin"
+        done
+    done
 done
-"$VENV/bin/python" - "$out" <<'PY'
-import json, sys
+"$VENV/bin/python" - "$out" $robots <<'PY'
+import json, statistics, sys
 from pathlib import Path
 out = Path(sys.argv[1])
-print(f"| robot | algorithm | this crate (ns) | Pinocchio (ns) | ratio |")
-print(f"|---|---|---:|---:|---:|")
-for name in ["panda", "puma560"]:
-    pin_ns = {l.split()[1]: float(l.split()[2]) for l in (out / f"{name}.pin").read_text().splitlines()}
-    for alg in ["rnea", "crba", "aba"]:
-        est = json.loads(Path(f"target/criterion/{name} {alg}/new/estimates.json").read_text())
+print()
+print("| robot | algorithm | this crate (ns) | Pinocchio g++ (ns) | Pinocchio clang++ (ns) | fastest | ours / fastest |")
+print("|---|---|---:|---:|---:|---|---:|")
+worst = 0.0
+for name in sys.argv[2:]:
+    runs = {}
+    for line in (out / f"{name}.pin").read_text().splitlines():
+        cxx, alg, ns = line.split()
+        runs.setdefault((cxx, alg), []).append(float(ns))
+    pin_ns = {k: statistics.median(v) for k, v in runs.items()}
+    for alg in ["rnea", "crba", "aba", "mass_and_bias"]:
+        est = json.loads(Path(f"target/native/criterion/{name} {alg}/new/estimates.json").read_text())
         ours = est["median"]["point_estimate"]
-        print(f"| {name} | {alg.upper()} | {ours:.0f} | {pin_ns[alg]:.0f} | {ours / pin_ns[alg]:.2f}x |")
+        g, c = pin_ns[("g++", alg)], pin_ns[("clang++", alg)]
+        best, who = min((g, "g++"), (c, "clang++"))
+        label = "M + bias (crba + nonLinearEffects)" if alg == "mass_and_bias" else alg.upper()
+        print(f"| {name} | {label} | {ours:.0f} | {g:.0f} | {c:.0f} | {who} | {ours / best:.2f}x |")
+        worst = max(worst, ours / best)
+print()
+print(f"worst ratio {worst:.2f}x (goal: every row at most 1.0x, aim 0.7x): {'met' if worst <= 1.0 else 'not met'}")
 PY

@@ -1,5 +1,7 @@
-// Times Pinocchio's RNEA, CRBA and ABA on a URDF, as benches/rigid_body.rs times ours
-// (docs/robots.md has the build command and the figures).
+// Times Pinocchio's RNEA, CRBA, ABA and CRBA + nonLinearEffects (M and the bias C q' + G, as
+// our `mass_and_bias`) on a robot, as benches/rigid_body.rs times ours. Built header-only
+// (no precompiled template instantiations) by benches/pinocchio/compare.sh, once with g++ and
+// once with clang++, both -O3 -march=native -DNDEBUG; docs/performance.md has the figures.
 //
 //   rigid_body_timing MODEL.txt
 //
@@ -51,6 +53,13 @@ int main(int argc, char **argv) {
   double t_rnea = median_ns([&] { sink = sink + pinocchio::rnea(model, data, q, v, a)[0]; });
   double t_crba = median_ns([&] { sink = sink + pinocchio::crba(model, data, q)(0, 0); });
   double t_aba = median_ns([&] { sink = sink + pinocchio::aba(model, data, q, v, tau)[0]; });
-  std::printf("rnea %.1f\ncrba %.1f\naba %.1f\n", t_rnea, t_crba, t_aba);
+  // crba fills the upper triangle of M (as Pinocchio returns it); nonLinearEffects is
+  // C(q, v) v + G(q).
+  double t_mb = median_ns([&] {
+    sink = sink + pinocchio::crba(model, data, q)(0, 0) +
+           pinocchio::nonLinearEffects(model, data, q, v)[0];
+  });
+  std::printf("rnea %.1f\ncrba %.1f\naba %.1f\nmass_and_bias %.1f\n", t_rnea, t_crba, t_aba,
+              t_mb);
   return 0;
 }
