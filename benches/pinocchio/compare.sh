@@ -2,10 +2,11 @@
 # The yardsticks at their best, in one run: Pinocchio's RNEA, CRBA, ABA and CRBA +
 # nonLinearEffects (against our `mass_and_bias`) on the Panda, the PUMA 560 and the UR5, built
 # header-only from the pin wheel's headers with g++ and with clang++, and set beside
-# benches/rigid_body.rs.
+# benches/rigid_body.rs; then MuJoCo on the same Panda (benches/pinocchio/mujoco_panda.py).
 #
 #   benches/pinocchio/compare.sh                    build, time everything, print the tables
 #   SKIP_CARGO_BENCH=1 benches/pinocchio/compare.sh reuse target/native/criterion's last run
+#   SKIP_MUJOCO=1 benches/pinocchio/compare.sh      the rigid-body table only
 #
 # Pinocchio: header-only (no -lpinocchio_default, no PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION:
 # every algorithm is instantiated and inlined for this program), each compiler with
@@ -15,7 +16,8 @@
 # target/ is not invalidated; nothing else differs from the release profile.
 #
 # Needs the pinned venv (requirements.txt: pin), Eigen's headers (Debian's libeigen3-dev) and
-# clang++ (Debian's clang), both installed here if missing. The model files are Pinocchio's
+# clang++ (Debian's clang), both installed here if missing; the MuJoCo part also installs
+# benches/requirements.txt (the mujoco wheel) into the venv. The model files are Pinocchio's
 # own text serialization of the model built from the URDF that examples/rigid_body_eval.rs
 # writes (gravity and armature set), so the timing program needs no URDF parser.
 set -euo pipefail
@@ -98,3 +100,10 @@ for name in sys.argv[2:]:
 print()
 print(f"worst ratio {worst:.2f}x (goal: every row at most 1.0x, aim 0.7x): {'met' if worst <= 1.0 else 'not met'}")
 PY
+if [ -z "${SKIP_MUJOCO:-}" ]; then
+    echo
+    echo "==> MuJoCo beside our Panda plant (benches/pinocchio/mujoco_panda.py)"
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r benches/requirements.txt
+    cargo build --release --quiet --example rigid_body_eval --example plant_cost
+    "$VENV/bin/python" benches/pinocchio/mujoco_panda.py
+fi
