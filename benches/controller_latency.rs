@@ -227,7 +227,9 @@ fn main() {
                 .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
         })
         .unwrap_or_else(|| "unknown".into());
-    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    // SAFETY: sysconf takes an integer name and returns a count (not the affinity mask, which
+    // --pin narrowed).
+    let cpus = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }.max(1) as usize;
     let governor = read("/sys/devices/system/cpu/cpu0/cpufreq/scaling_governor")
         .unwrap_or_else(|| "not readable (no cpufreq: a VM?)".into());
     let clock = read("/sys/devices/system/clocksource/clocksource0/current_clocksource")
@@ -263,7 +265,13 @@ fn main() {
     print_row("clock floor (empty)", &floor);
     let (p50, p9999) = (pct(&times, 0.5), pct(&times, 0.9999));
     let ratio = p9999 as f64 / p50 as f64;
+    let above = times.iter().filter(|&&t| t > 3 * p50).count();
     println!();
+    println!(
+        "steps over 3 x p50: {above} of {} ({:.4} %)",
+        times.len(),
+        100.0 * above as f64 / times.len() as f64
+    );
     println!(
         "p99.99 / p50 = {ratio:.2} (goal at most 3): {}",
         if ratio <= 3.0 { "met" } else { "not met" }
