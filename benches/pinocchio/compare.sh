@@ -6,6 +6,7 @@
 #
 #   benches/pinocchio/compare.sh                    build, time everything, print the tables
 #   SKIP_CARGO_BENCH=1 benches/pinocchio/compare.sh reuse target/native/criterion's last run
+#   ROUNDS=5 benches/pinocchio/compare.sh           rounds of both sides, alternated (default 3)
 #   SKIP_MUJOCO=1 benches/pinocchio/compare.sh      the rigid-body table only
 #
 # Pinocchio: header-only (no -lpinocchio_default, no PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION:
@@ -58,18 +59,26 @@ for name in sys.argv[2:]:
     model.armature = info["armature"]
     model.saveToText(f"{out}/{name}.txt")
 PY
-if [ -z "${SKIP_CARGO_BENCH:-}" ]; then
-    echo "==> cargo bench --bench rigid_body (RUSTFLAGS=\"-C target-cpu=native\", CARGO_TARGET_DIR=target/native)"
-    RUSTFLAGS="-C target-cpu=native" CARGO_TARGET_DIR=target/native \
-        cargo bench --quiet --bench rigid_body -- --warm-up-time 1 --measurement-time 3 \
-        >"$out/cargo-bench.log" 2>&1 || { cat "$out/cargo-bench.log"; exit 1; }
-fi
-echo "==> Pinocchio (each build three times, alternated; the median of the three)"
-# Ours ran just before, not interleaved with these: on a loaded machine the load can change
-# in between (rerun to see the spread).
-for name in $robots; do
-    : > "$out/$name.pin"
-    for round in 1 2 3; do
+# Rounds alternate our bench and both Pinocchio builds, so that a change of the machine's
+# load hits both sides; each figure is the median over the rounds.
+rounds=${ROUNDS:-3}
+: > "$out/ours.txt"
+for name in $robots; do : > "$out/$name.pin"; done
+for round in $(seq "$rounds"); do
+    if [ -z "${SKIP_CARGO_BENCH:-}" ]; then
+        echo "==> round $round/$rounds: cargo bench --bench rigid_body (RUSTFLAGS=\"-C target-cpu=native\", CARGO_TARGET_DIR=target/native)"
+        RUSTFLAGS="-C target-cpu=native" CARGO_TARGET_DIR=target/native \
+            cargo bench --quiet --bench rigid_body -- --warm-up-time 1 --measurement-time 3 \
+            >"$out/cargo-bench.log" 2>&1 || { cat "$out/cargo-bench.log"; exit 1; }
+    fi
+    for name in $robots; do
+        for alg in rnea crba aba mass_and_bias; do
+            "$VENV/bin/python" -c 'import json, sys; print(sys.argv[2], sys.argv[3], json.load(open(sys.argv[1]))["median"]["point_estimate"])' \
+                "target/native/criterion/$name $alg/new/estimates.json" "$name" "$alg" >> "$out/ours.txt"
+        done
+    done
+    echo "==> round $round/$rounds: Pinocchio, g++ and clang++ builds"
+    for name in $robots; do
         for cxx in g++ clang++; do
             "$out/rigid_body_timing.$cxx" "$out/$name.txt" | sed "s/^/$cxx /" >> "$out/$name.pin"
         done
@@ -79,7 +88,12 @@ done
 import json, statistics, sys
 from pathlib import Path
 out = Path(sys.argv[1])
+ours_runs = {}
+for line in (out / "ours.txt").read_text().splitlines():
+    robot, alg, ns = line.split()
+    ours_runs.setdefault((robot, alg), []).append(float(ns))
 print()
+print(f"medians over {len(ours_runs[(sys.argv[2], 'rnea')])} rounds")
 print("| robot | algorithm | this crate (ns) | Pinocchio g++ (ns) | Pinocchio clang++ (ns) | fastest | ours / fastest |")
 print("|---|---|---:|---:|---:|---|---:|")
 worst = 0.0
@@ -90,8 +104,7 @@ for name in sys.argv[2:]:
         runs.setdefault((cxx, alg), []).append(float(ns))
     pin_ns = {k: statistics.median(v) for k, v in runs.items()}
     for alg in ["rnea", "crba", "aba", "mass_and_bias"]:
-        est = json.loads(Path(f"target/native/criterion/{name} {alg}/new/estimates.json").read_text())
-        ours = est["median"]["point_estimate"]
+        ours = statistics.median(ours_runs[(name, alg)])
         g, c = pin_ns[("g++", alg)], pin_ns[("clang++", alg)]
         best, who = min((g, "g++"), (c, "clang++"))
         label = "M + bias (crba + nonLinearEffects)" if alg == "mass_and_bias" else alg.upper()
