@@ -182,10 +182,11 @@ def test_the_closed_loop_ssp_runs_in_fmpy_and_tracks(built, name):
 
 @pytest.mark.parametrize("name", ["ErdPandaHand"])
 def test_a_first_run_is_the_clean_model(built, name):
-    """No disturbance and no noise unless asked for: the plant's defaults."""
+    """No disturbance and no noise unless asked for: the plant's defaults. (The disturbance is
+    switched by its scale, a Real, not by the Enumeration `disturbance`: libcosim drops FMI 2
+    Enumeration variables, so a scenario could not switch it on there.)"""
     md = read_model_description(str(next(built[name].glob("*Arm.fmu"))))
     var = {v.name: v for v in md.modelVariables}
-    items = {item.value: item.name for item in var["disturbance"].declaredType.items}
-    assert items[var["disturbance"].start] == "none"
+    assert float(var["disturbance_scale"].start) == 0.0
     assert float(var["noise_q"].start) == 0.0
     assert float(var["noise_dq"].start) == 0.0
