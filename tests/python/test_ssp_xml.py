@@ -112,3 +112,14 @@ def test_validation_catches_a_broken_archive(fake_fmu_dir, tmp_path):
     problems = validate_ssp(broken)
     assert any("endElement" in p for p in problems)
     assert any("0 parameter bindings" in p for p in problems)
+
+
+def test_a_scenario_without_a_trajectory_table_is_valid(fake_fmu_dir, tmp_path):
+    """Every component gets its parameter set, empty when the scenario sets nothing of it."""
+    data = {k: v for k, v in SCENARIO.items() if k != "parameters"}
+    data["parameters"] = {"Plant": SCENARIO["parameters"]["Plant"]}
+    path = build_ssp(scenario_from_dict(data), fake_fmu_dir, tmp_path / "out")
+    assert validate_ssp(path) == []
+    with zipfile.ZipFile(path) as zf:
+        trajectory = etree.fromstring(zf.read("resources/Trajectory.ssv"))
+    assert [p.get("name") for p in trajectory.iter(f"{{{NS['ssv']}}}Parameter")] == []
