@@ -22,6 +22,7 @@ mod fmu_import;
 mod model_description;
 mod package;
 mod rigid_body;
+mod rigid_body_derivatives;
 mod rigid_body_zero_alloc;
 mod robot_descriptions;
 mod robot_fmus;

@@ -107,7 +107,7 @@ fn mdot_minus_2c_is_skew_symmetric_for_every_shipped_robot() {
 
 /// A random chain of revolute and prismatic joints, built through URDF text (so that the
 /// parser is exercised too).
-fn random_chain<const N: usize>(seed: u64) -> Chain<N> {
+pub(crate) fn random_chain<const N: usize>(seed: u64) -> Chain<N> {
     let mut r = Xoshiro256::from_seed(seed);
     let mut s = String::from("<robot name=\"random\"><link name=\"l0\"/>");
     for i in 1..=N {

@@ -4,7 +4,7 @@
 //! time.
 
 use astsmc_fmu::dynamics::Manipulator;
-use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
+use astsmc_fmu::dynamics::rigid_body::{Chain, DerivativesWorkspace, Workspace};
 use astsmc_fmu::robots::Builtin;
 use astsmc_testkit::allocations_in;
 use nalgebra::SVector;
@@ -15,6 +15,7 @@ fn check<const N: usize>(b: Builtin) {
     let dq = SVector::<f64, N>::from_fn(|i, _| 0.5 - 0.2 * i as f64);
     let ddq = SVector::<f64, N>::from_element(0.7);
     let mut ws = Workspace::<N>::default();
+    let mut dws = DerivativesWorkspace::<N>::default();
     let (n, _) = allocations_in(|| {
         let mut acc = 0.0;
         for _ in 0..10 {
@@ -32,6 +33,13 @@ fn check<const N: usize>(b: Builtin) {
             acc += chain.terms(&q, &dq).c.sum();
             acc += chain.mass_matrix(&q).sum();
             acc += chain.kinetic_energy(&mut ws, &q, &dq) + chain.potential_energy(&mut ws, &q);
+            let d = chain.aba_derivatives(&mut dws, &q, &dq, &ddq, 0.1);
+            acc += d.ddq_dq.sum() + d.ddq_ddq.sum() + d.minv.sum();
+            acc += chain.rnea_derivatives(&mut dws, &q, &dq, &ddq).0.sum();
+            acc += chain
+                .plant_forward_dynamics(&mut ws, &q, &dq, &ddq, 0.1)
+                .unwrap()
+                .sum();
         }
         acc
     });

@@ -5,11 +5,14 @@
 //! composite-rigid-body algorithm (`M`), a Christoffel-consistent Coriolis matrix (`C`, with
 //! `Ṁ − 2C` skew-symmetric), gravity `G`, and the articulated-body algorithm (forward
 //! dynamics). Joint armature (reflected rotor inertia) is part of `M`; viscous and Coulomb
-//! friction are a separate plant term. Robot descriptions (URDF, DH tables) that build a
-//! [`Chain`] are in `crate::robots`.
+//! friction are a separate plant term. [`derivatives`] differentiates the plant's forward
+//! dynamics analytically (`∂q̈/∂q`, `∂q̈/∂q̇`, `M⁻¹`). Robot descriptions (URDF, DH tables)
+//! that build a [`Chain`] are in `crate::robots`.
 
 pub mod chain;
+pub mod derivatives;
 pub mod spatial;
 
 pub use chain::{Chain, JointKind, Link, Workspace};
+pub use derivatives::{AbaDerivatives, DerivativesWorkspace};
 pub use spatial::{Force, Inertia, Motion, Se3};
