@@ -7,15 +7,22 @@
 //! rigid_body_eval eval SOURCE [OPTIONS]   reads lines "q dq ddq tau" (4N numbers) on stdin,
 //!                                         prints per line: M (N², row-major), C (N²), G,
 //!                                         RNEA(q, dq, ddq), ABA(q, dq, tau)
+//! rigid_body_eval derivatives SOURCE [OPTIONS]
+//!                                         reads lines "q dq tau" (3N numbers), prints per
+//!                                         line the plant's q̈ (friction included), ∂q̈/∂q
+//!                                         (N², row-major), ∂q̈/∂q̇ (N²), M⁻¹ (N²)
 //! SOURCE: a .urdf or .dh file, or builtin:NAME (puma560, panda, ur5, two_link)
 //! OPTIONS: --armature a1,a2,...   --gravity gx,gy,gz
+//!          --viscous b1,b2,...    --coulomb f1,f2,...   (the friction, default the source's)
+//!          --coulomb-velocity v_s (rad/s, the plant's tanh scale; default 0.1, 0 for sign)
 //! ```
 //! Numbers are printed in shortest round-trip form.
 
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::process::ExitCode;
 
-use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
+use astsmc_fmu::dynamics::rigid_body::{Chain, DerivativesWorkspace, Workspace};
+use astsmc_fmu::plant::robot::COULOMB_VELOCITY_DEFAULT;
 use astsmc_fmu::robots::{self, Builtin, RobotDescription};
 use nalgebra::SVector;
 
@@ -45,6 +52,15 @@ fn load(args: &[String]) -> Result<RobotDescription, String> {
         match opt.as_str() {
             "--armature" => d = d.with_armature(&nums).map_err(|e| e.to_string())?,
             "--gravity" if nums.len() == 3 => d.gravity = nalgebra::Vector3::from_row_slice(&nums),
+            "--viscous" | "--coulomb" if nums.len() == d.dof() => {
+                for (j, &x) in d.joints.iter_mut().zip(&nums) {
+                    if opt == "--viscous" {
+                        j.link.viscous = x;
+                    } else {
+                        j.link.coulomb = x;
+                    }
+                }
+            }
             _ => return Err(format!("bad option {opt}")),
         }
     }
@@ -58,20 +74,54 @@ fn join(v: impl IntoIterator<Item = f64>) -> String {
         .join(" ")
 }
 
-fn eval<const N: usize>(d: &RobotDescription) -> Result<(), String> {
-    let chain: Chain<N> = d.chain().map_err(|e| e.to_string())?;
-    let mut ws = Workspace::<N>::default();
-    let stdin = std::io::stdin();
-    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-    for line in stdin.lock().lines() {
+/// The numbers of each line on stdin, `count` a line.
+fn lines(count: usize) -> impl Iterator<Item = Result<Vec<f64>, String>> {
+    std::io::stdin().lines().map(move |line| {
         let line = line.map_err(|e| e.to_string())?;
         let x: Vec<f64> = line
             .split_whitespace()
             .map(|s| s.parse::<f64>().map_err(|e| e.to_string()))
             .collect::<Result<_, _>>()?;
-        if x.len() != 4 * N {
-            return Err(format!("expected {} numbers, got {}", 4 * N, x.len()));
+        if x.len() != count {
+            return Err(format!("expected {count} numbers, got {}", x.len()));
         }
+        Ok(x)
+    })
+}
+
+fn row_major<const N: usize>(m: &nalgebra::SMatrix<f64, N, N>) -> Vec<f64> {
+    m.transpose().iter().copied().collect()
+}
+
+fn derivatives<const N: usize>(d: &RobotDescription, v_s: f64) -> Result<(), String> {
+    let chain: Chain<N> = d.chain().map_err(|e| e.to_string())?;
+    let mut ws = DerivativesWorkspace::<N>::default();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for x in lines(3 * N) {
+        let x = x?;
+        let q = SVector::<f64, N>::from_column_slice(&x[0..N]);
+        let dq = SVector::<f64, N>::from_column_slice(&x[N..2 * N]);
+        let tau = SVector::<f64, N>::from_column_slice(&x[2 * N..3 * N]);
+        let r = chain.aba_derivatives(&mut ws, &q, &dq, &tau, v_s);
+        writeln!(
+            out,
+            "{} {} {} {}",
+            join(r.ddq.iter().copied()),
+            join(row_major(&r.ddq_dq)),
+            join(row_major(&r.ddq_ddq)),
+            join(row_major(&r.minv))
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+fn eval<const N: usize>(d: &RobotDescription, _: f64) -> Result<(), String> {
+    let chain: Chain<N> = d.chain().map_err(|e| e.to_string())?;
+    let mut ws = Workspace::<N>::default();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for x in lines(4 * N) {
+        let x = x?;
         let q = SVector::<f64, N>::from_column_slice(&x[0..N]);
         let dq = SVector::<f64, N>::from_column_slice(&x[N..2 * N]);
         let ddq = SVector::<f64, N>::from_column_slice(&x[2 * N..3 * N]);
@@ -81,8 +131,6 @@ fn eval<const N: usize>(d: &RobotDescription) -> Result<(), String> {
         let fd = chain
             .aba(&mut ws, &q, &dq, &tau)
             .unwrap_or(SVector::from_element(f64::NAN));
-        let row_major =
-            |m: &nalgebra::SMatrix<f64, N, N>| m.transpose().iter().copied().collect::<Vec<_>>();
         writeln!(
             out,
             "{} {} {} {} {}",
@@ -98,9 +146,9 @@ fn eval<const N: usize>(d: &RobotDescription) -> Result<(), String> {
 }
 
 macro_rules! dispatch {
-    ($d:expr, $($n:literal)*) => {
+    ($f:ident, $d:expr, $v_s:expr, $($n:literal)*) => {
         match $d.dof() {
-            $($n => eval::<$n>($d),)*
+            $($n => $f::<$n>($d, $v_s),)*
             n => Err(format!("{n} joints: this tool handles 1 to 16")),
         }
     };
@@ -109,8 +157,18 @@ macro_rules! dispatch {
 fn run(args: &[String]) -> Result<(), String> {
     let cmd = args
         .first()
-        .ok_or("usage: rigid_body_eval info|urdf|eval SOURCE [OPTIONS]")?;
-    let d = load(&args[1..])?;
+        .ok_or("usage: rigid_body_eval info|urdf|eval|derivatives SOURCE [OPTIONS]")?;
+    // --coulomb-velocity is the plant's, not the description's.
+    let mut rest = args[1..].to_vec();
+    let mut v_s = COULOMB_VELOCITY_DEFAULT;
+    if let Some(k) = rest.iter().position(|a| a == "--coulomb-velocity") {
+        let val = rest.get(k + 1).ok_or("--coulomb-velocity needs a value")?;
+        v_s = val
+            .parse::<f64>()
+            .map_err(|e| format!("--coulomb-velocity: {e}"))?;
+        rest.drain(k..k + 2);
+    }
+    let d = load(&rest)?;
     match cmd.as_str() {
         "info" => {
             let links = d.joints.iter().map(|j| j.link);
@@ -126,7 +184,8 @@ fn run(args: &[String]) -> Result<(), String> {
             print!("{}", robots::to_urdf_string(&d));
             Ok(())
         }
-        "eval" => dispatch!(&d, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+        "eval" => dispatch!(eval, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+        "derivatives" => dispatch!(derivatives, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
         other => Err(format!("unknown command {other}")),
     }
 }

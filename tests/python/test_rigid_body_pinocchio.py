@@ -13,15 +13,14 @@ hold) are set on Pinocchio's model from its ``info`` command.
 
 from __future__ import annotations
 
-import subprocess
 import zlib
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import info, pinocchio_model, random_chain_urdf, rel, rigid_body_eval, run
 
-REPO = Path(__file__).resolve().parents[2]
 TOL = 1e-10
 STATES = 100
 BUILTINS = ["puma560", "panda", "ur5", "two_link"]
@@ -29,36 +28,7 @@ BUILTINS = ["puma560", "panda", "ur5", "two_link"]
 
 @pytest.fixture(scope="module")
 def exe() -> Path:
-    subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "rigid_body_eval"], cwd=REPO, check=True)
-    return REPO / "target" / "release" / "examples" / "rigid_body_eval"
-
-
-def run(exe: Path, args: list[str], stdin: str = "") -> str:
-    p = subprocess.run([str(exe), *args], input=stdin, capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    return p.stdout
-
-
-def info(exe: Path, args: list[str]) -> dict[str, np.ndarray]:
-    out = {}
-    for line in run(exe, ["info", *args]).splitlines():
-        key, *vals = line.split()
-        out[key] = np.array([float(v) for v in vals])
-    return out
-
-
-def pinocchio_model(exe: Path, args: list[str]) -> pin.Model:
-    model = pin.buildModelFromXML(run(exe, ["urdf", *args]))
-    meta = info(exe, args)
-    assert model.nq == model.nv == int(meta["dof"][0])
-    model.gravity.linear = meta["gravity"]
-    model.armature = meta["armature"]
-    return model
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    scale = np.max(np.abs(b))
-    return float(np.max(np.abs(a - b)) / scale) if scale > 1e-12 else float(np.max(np.abs(a - b)))
+    return rigid_body_eval()
 
 
 def compare(exe: Path, args: list[str], seed: int) -> dict[str, float]:
@@ -105,52 +75,6 @@ def test_shipped_robot_agrees_with_pinocchio(exe: Path, name: str) -> None:
     print(f"{name}: " + ", ".join(f"{k} {v:.2e}" for k, v in worst.items()))
     for key, err in worst.items():
         assert err < TOL, f"{name}: {key} differs from Pinocchio by {err:.3e} (relative)"
-
-
-def random_rotation(rng: np.random.Generator) -> np.ndarray:
-    qr, r = np.linalg.qr(rng.normal(size=(3, 3)))
-    qr = qr * np.sign(np.diag(r))
-    return qr if np.linalg.det(qr) > 0 else -qr
-
-
-def random_chain_urdf(rng: np.random.Generator, n: int) -> str:
-    """A serial chain of n moving joints; every other body carries a fixed child link."""
-
-    def v3(scale: float) -> str:
-        return " ".join(repr(float(x)) for x in rng.uniform(-scale, scale, 3))
-
-    def inertial() -> str:
-        a, b, c = rng.uniform(0.0, 1.0, 3)
-        moments = 0.1 * np.array([b + c, a + c, a + b])  # triangle inequality holds
-        rot = random_rotation(rng)
-        i = rot @ np.diag(moments) @ rot.T
-        return (
-            f'<inertial><origin xyz="{v3(0.3)}" rpy="{v3(3.0)}"/>'
-            f'<mass value="{float(rng.uniform(0.1, 5.0))!r}"/>'
-            f'<inertia ixx="{float(i[0, 0])!r}" ixy="{float(i[0, 1])!r}" ixz="{float(i[0, 2])!r}" '
-            f'iyy="{float(i[1, 1])!r}" iyz="{float(i[1, 2])!r}" izz="{float(i[2, 2])!r}"/></inertial>'
-        )
-
-    parts = ['<robot name="random">', '<link name="l0"/>']
-    for k in range(1, n + 1):
-        kind = "prismatic" if rng.uniform() < 0.3 else "revolute"
-        axis = rng.normal(size=3)
-        axis /= np.linalg.norm(axis)
-        parts.append(f'<link name="l{k}">{inertial()}</link>')
-        parts.append(
-            f'<joint name="j{k}" type="{kind}"><parent link="l{k - 1}"/><child link="l{k}"/>'
-            f'<origin xyz="{v3(0.5)}" rpy="{v3(3.0)}"/>'
-            f'<axis xyz="{" ".join(repr(float(x)) for x in axis)}"/>'
-            '<limit lower="-10" upper="10" effort="50" velocity="5"/></joint>'
-        )
-        if k % 2 == 0:
-            parts.append(f'<link name="f{k}">{inertial()}</link>')
-            parts.append(
-                f'<joint name="fix{k}" type="fixed"><parent link="l{k}"/><child link="f{k}"/>'
-                f'<origin xyz="{v3(0.3)}" rpy="{v3(3.0)}"/></joint>'
-            )
-    parts.append("</robot>")
-    return "\n".join(parts)
 
 
 @pytest.mark.parametrize("n", range(1, 9))
