@@ -23,7 +23,8 @@
 //! ```
 //!
 //! with the RNEA derivatives at fixed `q̈` equal to the ABA's result, `M` from the composite
-//! inertias of the same pass and `M⁻¹` from its Cholesky factor.
+//! inertias of the same pass and `M⁻¹` from its Cholesky factor (`M = L Lᵀ`,
+//! `M⁻¹ = L⁻ᵀ L⁻¹`).
 //!
 //! # The RNEA derivatives as implemented
 //!
@@ -167,6 +168,61 @@ fn commutator_sym(j: &Matrix3<f64>, w: &Vector3<f64>) -> Matrix3<f64> {
     let k2 = j * Vector3::new(w[1], -w[0], 0.0);
     let k = Matrix3::from_columns(&[k0, k1, k2]);
     k + k.transpose()
+}
+
+/// The inverse of a symmetric positive definite matrix (its lower triangle is read) by its
+/// Cholesky factor: `M = L Lᵀ`, `M⁻¹ = L⁻ᵀ L⁻¹`, about `N³/2` multiply-adds; `None` if a
+/// pivot is not positive (NaN included). Written out for small N rather than through
+/// nalgebra's general decomposition, which costs three times as much here.
+fn spd_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
+    // Column-major storage: l[(i, j)] is at j * N + i. Work on the lower triangle.
+    let mut l = *m;
+    let mut inv_diag = [0.0; N];
+    for j in 0..N {
+        let mut d = l[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let ljj = d.sqrt();
+        let r = 1.0 / ljj;
+        l[(j, j)] = ljj;
+        inv_diag[j] = r;
+        for i in j + 1..N {
+            let mut x = l[(i, j)];
+            for k in 0..j {
+                x -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = x * r;
+        }
+    }
+    // X = L⁻¹ (lower triangular), column by column of forward substitution.
+    let mut x = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        x[(j, j)] = inv_diag[j];
+        for i in j + 1..N {
+            let mut acc = 0.0;
+            for k in j..i {
+                acc -= l[(i, k)] * x[(k, j)];
+            }
+            x[(i, j)] = acc * inv_diag[i];
+        }
+    }
+    // M⁻¹ = Xᵀ X: entry (i, j) = Σ_{k ≥ max(i, j)} X_ki X_kj.
+    let mut out = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        for i in 0..=j {
+            let mut acc = 0.0;
+            for k in j..N {
+                acc += x[(k, i)] * x[(k, j)];
+            }
+            out[(i, j)] = acc;
+            out[(j, i)] = acc;
+        }
+    }
+    Some(out)
 }
 
 impl<const N: usize> Chain<N> {
@@ -338,15 +394,37 @@ impl<const N: usize> Chain<N> {
         for i in 0..N {
             dtau_ddq[(i, i)] += slope[i];
         }
-        let minv = match m.cholesky() {
-            Some(c) => c.inverse(),
-            None => SMatrix::from_element(nan),
-        };
+        let minv = spd_inverse(&m).unwrap_or(SMatrix::from_element(nan));
         AbaDerivatives {
             ddq,
             ddq_dq: -(minv * dtau_dq),
             ddq_ddq: -(minv * dtau_ddq),
             minv,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Xoshiro256;
+
+    #[test]
+    fn spd_inverse_inverts_and_refuses_what_is_not_positive_definite() {
+        let mut r = Xoshiro256::from_seed(3);
+        for _ in 0..100 {
+            let a = SMatrix::<f64, 7, 7>::from_fn(|_, _| r.uniform_symmetric(1.0));
+            let m = a * a.transpose() + SMatrix::<f64, 7, 7>::identity() * 0.1;
+            let inv = spd_inverse(&m).unwrap();
+            assert!((inv * m - SMatrix::<f64, 7, 7>::identity()).amax() < 1e-10);
+            assert_eq!(inv, inv.transpose());
+        }
+        let mut m = SMatrix::<f64, 3, 3>::identity();
+        m[(1, 1)] = 0.0;
+        assert!(spd_inverse(&m).is_none());
+        m[(1, 1)] = f64::NAN;
+        assert!(spd_inverse(&m).is_none());
+        m[(1, 1)] = -1.0;
+        assert!(spd_inverse(&m).is_none());
     }
 }
