@@ -1,12 +1,14 @@
 //! Cost of the rigid-body algorithms for the Panda (N = 7) and the PUMA 560 (N = 6): RNEA
-//! (inverse dynamics), CRBA (mass matrix) and ABA (forward dynamics), one call each at a
-//! fixed random state. docs/robots.md sets these beside Pinocchio's.
+//! (inverse dynamics), CRBA (mass matrix), ABA (forward dynamics) and the analytical
+//! derivatives of forward dynamics (q̈, ∂q̈/∂q, ∂q̈/∂q̇, M⁻¹), one call each at a fixed random
+//! state. docs/robots.md sets these beside Pinocchio's (benches/pinocchio/compare.sh and
+//! derivatives.sh).
 //!
 //!     cargo bench --bench rigid_body
 
 use std::hint::black_box;
 
-use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
+use astsmc_fmu::dynamics::rigid_body::{Chain, DerivativesWorkspace, Workspace};
 use astsmc_fmu::rng::Xoshiro256;
 use astsmc_fmu::robots::Builtin;
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -27,6 +29,20 @@ fn bench_robot<const N: usize>(c: &mut Criterion, b: Builtin) {
     });
     c.bench_function(&format!("{name} aba"), |bch| {
         bch.iter(|| chain.aba(&mut ws, black_box(&q), black_box(&dq), black_box(&tau)))
+    });
+    // v_s = 0: the description's friction by sign, a few flops per joint (Pinocchio's model
+    // has none; the plant's tanh adds N of them).
+    let mut dws = DerivativesWorkspace::<N>::default();
+    c.bench_function(&format!("{name} aba derivatives"), |bch| {
+        bch.iter(|| {
+            chain.aba_derivatives(
+                &mut dws,
+                black_box(&q),
+                black_box(&dq),
+                black_box(&tau),
+                black_box(0.0),
+            )
+        })
     });
 }
 
