@@ -83,8 +83,8 @@
     <Output valueReference="0" dependencies=""/>
     <Output valueReference="2" dependencies=""/>
     <Output valueReference="4" dependencies=""/>
-    <InitialUnknown valueReference="0"/>
-    <InitialUnknown valueReference="2"/>
-    <InitialUnknown valueReference="4"/>
+    <InitialUnknown valueReference="0" dependencies="6 7 9 11 13 15 17 19 21 22 23 25 27 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="2" dependencies="6 7 9 11 13 15 17 19 21 22 23 25 27 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="4" dependencies="6 7 9 11 13 15 17 19 21 22 23 25 27 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
   </ModelStructure>
 </fmiModelDescription>

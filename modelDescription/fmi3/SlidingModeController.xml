@@ -182,6 +182,6 @@
     <Output valueReference="21" dependencies="88"/>
     <Output valueReference="23" dependencies="88"/>
     <Output valueReference="26" dependencies=""/>
-    <InitialUnknown valueReference="26"/>
+    <InitialUnknown valueReference="26" dependencies="27 28 29 30 31 33 35 37 39 41 43 45 46 47 48 49 50 52 54 56 57 58 59 60 61 62 63 65 67 68 69 71 72 73 74 76 78 80 82 84 86" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
   </ModelStructure>
 </fmiModelDescription>

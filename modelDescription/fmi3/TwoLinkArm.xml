@@ -96,10 +96,10 @@
     <Output valueReference="8" dependencies=""/>
     <Output valueReference="10" dependencies=""/>
     <Output valueReference="12" dependencies=""/>
-    <InitialUnknown valueReference="4"/>
-    <InitialUnknown valueReference="6"/>
-    <InitialUnknown valueReference="8"/>
-    <InitialUnknown valueReference="10"/>
-    <InitialUnknown valueReference="12"/>
+    <InitialUnknown valueReference="4" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="6" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="8" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="10" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="12" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -112,3 +112,64 @@ fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
         }
     }
 }
+
+/// The `dependencies` of each FMI 2 `<InitialUnknowns>` entry, by the unknown's index.
+fn initial_unknowns(xml: &str) -> Vec<(usize, Vec<usize>)> {
+    let start = xml.find("<InitialUnknowns>").expect("InitialUnknowns");
+    let end = xml.find("</InitialUnknowns>").expect("its end");
+    let attr = |line: &str, name: &str| -> Option<String> {
+        let key = format!("{name}=\"");
+        let i = line.find(&key)? + key.len();
+        Some(line[i..i + line[i..].find('"')?].to_string())
+    };
+    xml[start..end]
+        .lines()
+        .filter(|l| l.contains("<Unknown "))
+        .map(|l| {
+            let index = attr(l, "index").unwrap().parse().unwrap();
+            let deps = attr(l, "dependencies").expect("every initial unknown has dependencies");
+            let kinds = attr(l, "dependenciesKind").expect("and their kinds");
+            let deps: Vec<usize> = deps
+                .split_whitespace()
+                .map(|d| d.parse().unwrap())
+                .collect();
+            assert_eq!(kinds.split_whitespace().count(), deps.len(), "{l}");
+            assert!(deps.windows(2).all(|w| w[0] < w[1]), "ascending: {l}");
+            (index, deps)
+        })
+        .collect()
+}
+
+#[test]
+fn initial_unknowns_depend_on_inputs_only_through_feedthrough() {
+    for m in &MODELS {
+        let variables = m.variables();
+        let xml = model_description(&m.info()).unwrap();
+        for (index, deps) in initial_unknowns(&xml) {
+            let v = &variables[index - 1];
+            for &d in &deps {
+                let known = &variables[d - 1];
+                assert!(
+                    known.causality == Causality::Parameter
+                        || (known.causality == Causality::Input && v.depends_on_inputs),
+                    "{}: {} is not a known of {} at initialization",
+                    m.identifier,
+                    known.name,
+                    v.name
+                );
+            }
+        }
+    }
+    // The plant: q and dq at initialization follow from the parameters, never from tau, so
+    // that a controller's tau → plant → q → controller is no algebraic loop there.
+    let plant = MODELS
+        .iter()
+        .find(|m| m.identifier == "TwoLinkArm")
+        .unwrap();
+    let variables = plant.variables();
+    let index = |name: &str| 1 + variables.iter().position(|v| v.name == name).unwrap();
+    let tau = index("tau[1]");
+    let unknowns = initial_unknowns(&model_description(&plant.info()).unwrap());
+    let q = unknowns.iter().find(|(i, _)| *i == index("q[1]")).unwrap();
+    assert!(!q.1.contains(&tau) && !q.1.is_empty(), "{q:?}");
+}

@@ -168,9 +168,29 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
             .unwrap();
         }
         writeln!(w, "    </Outputs>").unwrap();
+        // At initialization the knowns are the inputs and the parameters (initial="exact").
+        // An output depends on the parameters (conservatively all of them) and on the
+        // inputs only with direct feedthrough: without the attribute FMI 2 would read "every
+        // known", and a strict importer would see an algebraic loop through the inputs.
         writeln!(w, "    <InitialUnknowns>").unwrap();
-        for (i, _) in &outputs {
-            writeln!(w, "      <Unknown index=\"{}\"/>", i + 1).unwrap();
+        for (i, d) in &outputs {
+            let deps: Vec<String> = variables
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| {
+                    k.causality == Causality::Parameter
+                        || (d.depends_on_inputs && k.causality == Causality::Input)
+                })
+                .map(|(k, _)| (k + 1).to_string())
+                .collect();
+            let kinds = vec!["dependent"; deps.len()].join(" ");
+            writeln!(
+                w,
+                "      <Unknown index=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
+                i + 1,
+                deps.join(" ")
+            )
+            .unwrap();
         }
         writeln!(w, "    </InitialUnknowns>").unwrap();
     }

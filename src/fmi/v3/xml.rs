@@ -221,11 +221,29 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         .unwrap();
     }
     // Clocked variables are initialized at the clock's first activation, not listed here.
+    // At initialization the knowns are the inputs and the parameters (initial="exact"): an
+    // output depends on the parameters (conservatively all of them) and on the inputs only
+    // with direct feedthrough (without the attribute, on every known).
+    let parameters: Vec<String> = layout
+        .with_causality(Causality::Parameter)
+        .map(|v| v.vr.to_string())
+        .collect();
     for v in layout
         .with_causality(Causality::Output)
         .filter(|v| !v.clocked)
     {
-        writeln!(w, "    <InitialUnknown valueReference=\"{}\"/>", v.vr).unwrap();
+        let mut deps = parameters.clone();
+        if v.decl.depends_on_inputs {
+            deps.extend(inputs.iter().cloned());
+        }
+        let kinds = vec!["dependent"; deps.len()].join(" ");
+        writeln!(
+            w,
+            "    <InitialUnknown valueReference=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
+            v.vr,
+            deps.join(" ")
+        )
+        .unwrap();
     }
     writeln!(w, "  </ModelStructure>").unwrap();
     writeln!(w, "</fmiModelDescription>").unwrap();
@@ -359,8 +377,12 @@ mod tests {
         assert!(x.contains(r#"name="tau" valueReference="2" description="Torque of joint i" causality="output" variability="discrete" initial="calculated" clocks="10""#), "{x}");
         assert!(x.contains(r#"<Output valueReference="2" dependencies="10 0"/>"#));
         assert!(x.contains(r#"<Output valueReference="4" dependencies=""/>"#));
-        assert!(x.contains(r#"<InitialUnknown valueReference="4"/>"#));
-        assert!(!x.contains(r#"<InitialUnknown valueReference="2"/>"#));
+        // ok (4) has no feedthrough: the parameters sel, gains and ts, not the input q.
+        assert!(
+            x.contains(r#"<InitialUnknown valueReference="4" dependencies="5 6 8" dependenciesKind="dependent dependent dependent"/>"#),
+            "{x}"
+        );
+        assert!(!x.contains(r#"<InitialUnknown valueReference="2""#));
         assert!(x.contains(r#"hasEventMode="true""#));
     }
 
