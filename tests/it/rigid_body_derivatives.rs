@@ -238,3 +238,57 @@ fn non_finite_input_gives_nan_not_a_panic() {
             .is_finite()
     );
 }
+
+#[test]
+fn the_differentiated_function_is_the_one_the_plant_integrates() {
+    // One RK4 step of RobotPlant (no disturbance, no noise) against the same RK4 step of
+    // plant_forward_dynamics on τ + τ_ext: equal to the bit, for tanh and sign friction.
+    use astsmc_fmu::plant::Integrator;
+    use astsmc_fmu::plant::integrate::{Work, rk4};
+    use astsmc_fmu::plant::robot::{JointDisturbance, RobotPlant, RobotPlantParams};
+    let chain = builtin::<6>(Builtin::Puma560);
+    assert!(
+        chain
+            .links
+            .iter()
+            .all(|l| l.viscous > 0.0 && l.coulomb > 0.0)
+    );
+    let mut r = Xoshiro256::from_seed(95);
+    for v_s in [0.1, 0.0] {
+        let (q0, dq0) = (random_vec::<6>(&mut r, 2.0), random_vec::<6>(&mut r, 0.5));
+        let (tau, tau_ext) = (random_vec::<6>(&mut r, 20.0), random_vec::<6>(&mut r, 5.0));
+        let h = 1e-3;
+        let params = RobotPlantParams {
+            q0: q0.into(),
+            dq0: dq0.into(),
+            integrator: Integrator::Rk4 { max_step: h },
+            coulomb_velocity: v_s,
+            ..RobotPlantParams::at_rest(JointDisturbance::none())
+        };
+        let mut plant = RobotPlant::<6, 12>::new(chain.clone(), params, 0.0).unwrap();
+        plant.step(0.0, h, tau, tau_ext).unwrap();
+        let mut kin = Workspace::<6>::default();
+        let mut rhs = |_t: f64, x: &SVector<f64, 12>| -> Result<SVector<f64, 12>, ()> {
+            let q = SVector::<f64, 6>::from_fn(|i, _| x[i]);
+            let dq = SVector::<f64, 6>::from_fn(|i, _| x[6 + i]);
+            let ddq = chain
+                .plant_forward_dynamics(&mut kin, &q, &dq, &(tau + tau_ext), v_s)
+                .ok_or(())?;
+            Ok(SVector::<f64, 12>::from_fn(|i, _| {
+                if i < 6 { dq[i] } else { ddq[i - 6] }
+            }))
+        };
+        let x0 = SVector::<f64, 12>::from_fn(|i, _| if i < 6 { q0[i] } else { dq0[i - 6] });
+        let x1 = rk4(&mut rhs, 0.0, &x0, h, 1, &mut Work::default()).unwrap();
+        assert_eq!(
+            plant.q_true().as_slice(),
+            &x1.as_slice()[..6],
+            "v_s = {v_s}"
+        );
+        assert_eq!(
+            plant.dq_true().as_slice(),
+            &x1.as_slice()[6..],
+            "v_s = {v_s}"
+        );
+    }
+}
