@@ -2,8 +2,8 @@
 ``computeABADerivatives``, built from the same URDF with the same gravity and armature.
 
 For every shipped robot, the paper's 2-link arm and 24 random chains (1 to 8 revolute and
-prismatic joints, fixed joints between some bodies; the generator of
-test_rigid_body_pinocchio.py), at 100 random states each: ``q̈``, ``∂q̈/∂q``, ``∂q̈/∂q̇`` and
+prismatic joints, fixed joints between some bodies; helpers.py's generator, which
+test_rigid_body_pinocchio.py uses too), at 100 random states each: ``q̈``, ``∂q̈/∂q``, ``∂q̈/∂q̇`` and
 ``∂q̈/∂τ = M⁻¹`` agree to 1e-9, relative to the largest entry of Pinocchio's value. Pinocchio
 has no joint friction, so the comparison runs with the friction set to zero; the friction
 terms (the shipped robots' viscous and regularised Coulomb friction) are checked against
