@@ -80,9 +80,9 @@
     <Float64 name="duration" valueReference="30" description="Quintic profile: duration of the move" causality="parameter" variability="fixed" initial="exact" declaredType="s" min="0.0" start="5.0"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="0" dependencies=""/>
-    <Output valueReference="2" dependencies=""/>
-    <Output valueReference="4" dependencies=""/>
+    <Output valueReference="0" dependencies="" dependenciesKind=""/>
+    <Output valueReference="2" dependencies="" dependenciesKind=""/>
+    <Output valueReference="4" dependencies="" dependenciesKind=""/>
     <InitialUnknown valueReference="0" dependencies="6 7 9 11 13 15 17 19 21 22 23 25 27 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="2" dependencies="6 7 9 11 13 15 17 19 21 22 23 25 27 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="4" dependencies="6 7 9 11 13 15 17 19 21 22 23 25 27 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>

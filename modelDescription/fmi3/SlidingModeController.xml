@@ -173,15 +173,15 @@
     <Float64 name="sample_period" valueReference="86" description="Sample period Ts of the controller (&gt; 0; &lt; L_min/r for ASTSMC/ASTSMCSC with paper_eq8); a communication step takes every sample instant it spans" causality="parameter" variability="fixed" initial="exact" declaredType="s" start="0.001"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="10" dependencies="88 0 2 4 6 8"/>
-    <Output valueReference="12" dependencies="88 0 2 4 6 8"/>
-    <Output valueReference="14" dependencies="88 0 2 4 6 8"/>
-    <Output valueReference="16" dependencies="88 0 2 4 6 8"/>
-    <Output valueReference="18" dependencies="88"/>
-    <Output valueReference="19" dependencies="88"/>
-    <Output valueReference="21" dependencies="88"/>
-    <Output valueReference="23" dependencies="88"/>
-    <Output valueReference="26" dependencies=""/>
+    <Output valueReference="10" dependencies="88 0 2 4 6 8" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+    <Output valueReference="12" dependencies="88 0 2 4 6 8" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+    <Output valueReference="14" dependencies="88 0 2 4 6 8" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+    <Output valueReference="16" dependencies="88 0 2 4 6 8" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+    <Output valueReference="18" dependencies="88" dependenciesKind="dependent"/>
+    <Output valueReference="19" dependencies="88" dependenciesKind="dependent"/>
+    <Output valueReference="21" dependencies="88" dependenciesKind="dependent"/>
+    <Output valueReference="23" dependencies="88" dependenciesKind="dependent"/>
+    <Output valueReference="26" dependencies="" dependenciesKind=""/>
     <InitialUnknown valueReference="26" dependencies="27 28 29 30 31 33 35 37 39 41 43 45 46 47 48 49 50 52 54 56 57 58 59 60 61 62 63 65 67 68 69 71 72 73 74 76 78 80 82 84 86" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -91,11 +91,11 @@
     <Float64 name="abs_tol" valueReference="34" description="Absolute tolerance of dopri54, in the state's units (rad, rad/s)" causality="parameter" variability="fixed" initial="exact" start="1e-10"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="4" dependencies=""/>
-    <Output valueReference="6" dependencies=""/>
-    <Output valueReference="8" dependencies=""/>
-    <Output valueReference="10" dependencies=""/>
-    <Output valueReference="12" dependencies=""/>
+    <Output valueReference="4" dependencies="" dependenciesKind=""/>
+    <Output valueReference="6" dependencies="" dependenciesKind=""/>
+    <Output valueReference="8" dependencies="" dependenciesKind=""/>
+    <Output valueReference="10" dependencies="" dependenciesKind=""/>
+    <Output valueReference="12" dependencies="" dependenciesKind=""/>
     <InitialUnknown valueReference="4" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="6" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="8" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>

@@ -113,10 +113,11 @@ fn every_input_and_parameter_has_a_start_and_every_variable_a_description() {
     }
 }
 
-/// The `dependencies` of each FMI 2 `<InitialUnknowns>` entry, by the unknown's index.
-fn initial_unknowns(xml: &str) -> Vec<(usize, Vec<usize>)> {
-    let start = xml.find("<InitialUnknowns>").expect("InitialUnknowns");
-    let end = xml.find("</InitialUnknowns>").expect("its end");
+/// The `dependencies` of each entry of an FMI 2 `<ModelStructure>` list (`Outputs`,
+/// `InitialUnknowns`), by the unknown's index; checks that each has its kinds.
+fn unknowns(xml: &str, list: &str) -> Vec<(usize, Vec<usize>)> {
+    let start = xml.find(&format!("<{list}>")).expect("the list");
+    let end = xml.find(&format!("</{list}>")).expect("its end");
     let attr = |line: &str, name: &str| -> Option<String> {
         let key = format!("{name}=\"");
         let i = line.find(&key)? + key.len();
@@ -127,7 +128,7 @@ fn initial_unknowns(xml: &str) -> Vec<(usize, Vec<usize>)> {
         .filter(|l| l.contains("<Unknown "))
         .map(|l| {
             let index = attr(l, "index").unwrap().parse().unwrap();
-            let deps = attr(l, "dependencies").expect("every initial unknown has dependencies");
+            let deps = attr(l, "dependencies").expect("every unknown has dependencies");
             let kinds = attr(l, "dependenciesKind").expect("and their kinds");
             let deps: Vec<usize> = deps
                 .split_whitespace()
@@ -141,11 +142,29 @@ fn initial_unknowns(xml: &str) -> Vec<(usize, Vec<usize>)> {
 }
 
 #[test]
-fn initial_unknowns_depend_on_inputs_only_through_feedthrough() {
+fn outputs_and_initial_unknowns_depend_on_inputs_only_through_feedthrough() {
     for m in &MODELS {
         let variables = m.variables();
         let xml = model_description(&m.info()).unwrap();
-        for (index, deps) in initial_unknowns(&xml) {
+        for (index, deps) in unknowns(&xml, "Outputs") {
+            // At a communication point only the inputs are knowns, with feedthrough.
+            let v = &variables[index - 1];
+            assert!(
+                deps.iter()
+                    .all(|&d| variables[d - 1].causality == Causality::Input),
+                "{}: {}",
+                m.identifier,
+                v.name
+            );
+            assert_eq!(
+                deps.is_empty(),
+                !v.depends_on_inputs,
+                "{}: {}",
+                m.identifier,
+                v.name
+            );
+        }
+        for (index, deps) in unknowns(&xml, "InitialUnknowns") {
             let v = &variables[index - 1];
             for &d in &deps {
                 let known = &variables[d - 1];
@@ -169,7 +188,10 @@ fn initial_unknowns_depend_on_inputs_only_through_feedthrough() {
     let variables = plant.variables();
     let index = |name: &str| 1 + variables.iter().position(|v| v.name == name).unwrap();
     let tau = index("tau[1]");
-    let unknowns = initial_unknowns(&model_description(&plant.info()).unwrap());
-    let q = unknowns.iter().find(|(i, _)| *i == index("q[1]")).unwrap();
+    let initial = unknowns(
+        &model_description(&plant.info()).unwrap(),
+        "InitialUnknowns",
+    );
+    let q = initial.iter().find(|(i, _)| *i == index("q[1]")).unwrap();
     assert!(!q.1.contains(&tau) && !q.1.is_empty(), "{q:?}");
 }

@@ -160,9 +160,15 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
             } else {
                 String::new()
             };
+            let kinds = vec!["dependent"; inputs.len()].join(" ");
+            let kinds = if d.depends_on_inputs {
+                kinds
+            } else {
+                String::new()
+            };
             writeln!(
                 w,
-                "      <Unknown index=\"{}\" dependencies=\"{deps}\"/>",
+                "      <Unknown index=\"{}\" dependencies=\"{deps}\" dependenciesKind=\"{kinds}\"/>",
                 i + 1
             )
             .unwrap();

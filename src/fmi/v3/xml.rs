@@ -212,9 +212,10 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         if v.decl.depends_on_inputs {
             deps.extend(inputs.iter().cloned());
         }
+        let kinds = vec!["dependent"; deps.len()].join(" ");
         writeln!(
             w,
-            "    <Output valueReference=\"{}\" dependencies=\"{}\"/>",
+            "    <Output valueReference=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
             v.vr,
             deps.join(" ")
         )
@@ -375,8 +376,8 @@ mod tests {
         assert!(x.contains(r#"<Clock name="sample_clock" valueReference="10""#));
         assert!(x.contains(r#"intervalVariability="constant" intervalDecimal="0.002""#));
         assert!(x.contains(r#"name="tau" valueReference="2" description="Torque of joint i" causality="output" variability="discrete" initial="calculated" clocks="10""#), "{x}");
-        assert!(x.contains(r#"<Output valueReference="2" dependencies="10 0"/>"#));
-        assert!(x.contains(r#"<Output valueReference="4" dependencies=""/>"#));
+        assert!(x.contains(r#"<Output valueReference="2" dependencies="10 0" dependenciesKind="dependent dependent"/>"#));
+        assert!(x.contains(r#"<Output valueReference="4" dependencies="" dependenciesKind=""/>"#));
         // ok (4) has no feedthrough: the parameters sel, gains and ts, not the input q.
         assert!(
             x.contains(r#"<InitialUnknown valueReference="4" dependencies="5 6 8" dependenciesKind="dependent dependent dependent"/>"#),
