@@ -1,15 +1,16 @@
 //! Cost of the rigid-body algorithms for the Panda (N = 7), the PUMA 560 and the UR5 (N = 6):
-//! RNEA (inverse dynamics), CRBA (mass matrix), ABA (forward dynamics) and `mass_and_bias`
-//! (M and C q̇ + G, what a computed-torque law needs), one call each at a fixed random state.
+//! RNEA (inverse dynamics), CRBA (mass matrix), ABA (forward dynamics), `mass_and_bias`
+//! (M and C q̇ + G, what a computed-torque law needs) and the analytical derivatives of forward
+//! dynamics (q̈, ∂q̈/∂q, ∂q̈/∂q̇, M⁻¹), one call each at a fixed random state.
 //! benches/pinocchio/compare.sh sets these beside Pinocchio's (it builds this bench with
-//! RUSTFLAGS="-C target-cpu=native" into target/native).
+//! RUSTFLAGS="-C target-cpu=native" into target/native); derivatives.sh the derivatives.
 //!
 //!     cargo bench --bench rigid_body
 
 use std::hint::black_box;
 
 use astsmc_fmu::dynamics::Manipulator;
-use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
+use astsmc_fmu::dynamics::rigid_body::{Chain, DerivativesWorkspace, Workspace};
 use astsmc_fmu::rng::Xoshiro256;
 use astsmc_fmu::robots::Builtin;
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -33,6 +34,20 @@ fn bench_robot<const N: usize>(c: &mut Criterion, b: Builtin) {
     });
     c.bench_function(&format!("{name} mass_and_bias"), |bch| {
         bch.iter(|| chain.mass_and_bias(black_box(&q), black_box(&dq)))
+    });
+    // v_s = 0: the description's friction by sign, a few flops per joint (Pinocchio's model
+    // has none; the plant's tanh adds N of them).
+    let mut dws = DerivativesWorkspace::<N>::default();
+    c.bench_function(&format!("{name} aba derivatives"), |bch| {
+        bch.iter(|| {
+            chain.aba_derivatives(
+                &mut dws,
+                black_box(&q),
+                black_box(&dq),
+                black_box(&tau),
+                black_box(0.0),
+            )
+        })
     });
 }
 

@@ -24,6 +24,7 @@ mod model_description;
 mod no_syscall;
 mod package;
 mod rigid_body;
+mod rigid_body_derivatives;
 mod rigid_body_zero_alloc;
 mod robot_descriptions;
 mod robot_fmus;
