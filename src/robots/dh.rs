@@ -6,6 +6,7 @@
 //! convention standard            # or: modified
 //! gravity 0 0 -9.81              # m/s², base frame (optional; this is the default)
 //! joint j1 revolute a=0 alpha=pi/2 d=0 theta=0 mass=1 com=0,0,0 inertia=ixx,ixy,ixz,iyy,iyz,izz effort=97.6
+//! tool flange xyz=0,0,0.107 rpy=0,0,0  # optional: the tool frame in DH frame N
 //! ```
 //!
 //! Standard DH (distal): `T_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)`; modified DH (Craig,
@@ -13,6 +14,12 @@
 //! `a = a_{i−1}`, `alpha = α_{i−1}`. The joint variable adds to `theta` (revolute) or `d`
 //! (prismatic). `com` and `inertia` (about the centre of mass, axes parallel to the frame)
 //! are given in DH frame i.
+//!
+//! The tool frame ([`RobotDescription::tool`]) is DH frame N, named `frameN`, unless a `tool`
+//! line names it and places it in DH frame N: `xyz` (m) and `rpy` (rad, URDF's fixed-axis
+//! roll-pitch-yaw, `R = Rz(y) Ry(p) Rx(r)`), each optional and zero by default. For standard
+//! DH, frame N is `Tx(a_N) Rx(α_N)` beyond the last joint frame; for modified DH it is the
+//! last joint frame.
 
 use nalgebra::Vector3;
 
@@ -149,6 +156,7 @@ pub fn from_dh_str(text: &str) -> Result<RobotDescription, DescriptionError> {
     let mut modified: Option<bool> = None;
     let mut gravity = Vector3::from(super::DEFAULT_GRAVITY);
     let mut rows: Vec<Row> = Vec::new();
+    let mut tool: Option<(String, Se3)> = None;
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         let content = raw.split('#').next().unwrap_or("").trim();
@@ -182,6 +190,12 @@ pub fn from_dh_str(text: &str) -> Result<RobotDescription, DescriptionError> {
                     });
                 }
                 rows.push(parse_row(line, &words[1..])?);
+            }
+            "tool" => {
+                if tool.is_some() {
+                    return Err(syntax(line, "tool given twice"));
+                }
+                tool = Some(parse_tool(line, &words[1..])?);
             }
             other => return Err(syntax(line, format!("unknown keyword {other:?}"))),
         }
@@ -255,18 +269,67 @@ pub fn from_dh_str(text: &str) -> Result<RobotDescription, DescriptionError> {
                 field: "limit",
             });
         }
+        if r.lower >= r.upper {
+            return Err(DescriptionError::Syntax(format!(
+                "joint {n}: lower limit {} is not below upper limit {}",
+                r.lower, r.upper
+            )));
+        }
         j.lower = r.lower;
         j.upper = r.upper;
         joints.push(j);
     }
+    // DH frame N in the last joint frame: standard DH ends the last row with Tx(a) Rx(α).
+    let frame_n = match (modified, rows.last()) {
+        (false, Some(r)) => {
+            Se3::translation(Vector3::new(r.a, 0.0, 0.0)).compose(&Se3::rot_x(r.alpha))
+        }
+        _ => Se3::IDENTITY,
+    };
+    let (tool_name, in_frame_n) =
+        tool.unwrap_or_else(|| (format!("frame{}", rows.len()), Se3::IDENTITY));
     Ok(RobotDescription {
         name,
         joints,
         gravity,
-        // DH frame N, the frame of the last row.
         tool: ToolFrame {
-            name: format!("frame{}", rows.len()),
-            placement: Se3::IDENTITY,
+            name: tool_name,
+            placement: frame_n.compose(&in_frame_n),
         },
     })
+}
+
+/// `tool NAME [xyz=x,y,z] [rpy=r,p,y]`: the tool frame's name and its placement in DH frame N.
+fn parse_tool(line: usize, words: &[&str]) -> Result<(String, Se3), DescriptionError> {
+    let [name, rest @ ..] = words else {
+        return Err(syntax(line, "tool needs a name"));
+    };
+    if name.contains('=') {
+        return Err(syntax(line, "tool needs a name before its xyz= and rpy="));
+    }
+    let (mut xyz, mut rpy) = (None, None);
+    for w in rest {
+        let (k, v) = w
+            .split_once('=')
+            .ok_or_else(|| syntax(line, format!("{w:?}: expected key=value")))?;
+        let slot = match k {
+            "xyz" => &mut xyz,
+            "rpy" => &mut rpy,
+            _ => return Err(syntax(line, format!("unknown tool key {k:?} (xyz, rpy)"))),
+        };
+        if slot.is_some() {
+            return Err(syntax(line, format!("{k} given twice")));
+        }
+        let vals = numbers::<3>(line, v)?;
+        check_finite(name, k_field(k), &vals)?;
+        *slot = Some(vals);
+    }
+    Ok((
+        name.to_string(),
+        Se3::from_xyz_rpy(xyz.unwrap_or([0.0; 3]), rpy.unwrap_or([0.0; 3])),
+    ))
+}
+
+fn k_field(k: &str) -> &'static str {
+    if k == "xyz" { "tool xyz" } else { "tool rpy" }
 }

@@ -5,10 +5,12 @@
 //! composite-rigid-body algorithm (`M`), a Christoffel-consistent Coriolis matrix (`C`, with
 //! `Ṁ − 2C` skew-symmetric), gravity `G`, and the articulated-body algorithm (forward
 //! dynamics). Joint armature (reflected rotor inertia) is part of `M`; viscous and Coulomb
-//! friction are a separate plant term. Robot descriptions (URDF, DH tables) that build a
+//! friction are a separate plant term. [`kinematics`] gives a tool frame's pose and
+//! geometric Jacobian. Robot descriptions (URDF, DH tables) that build a
 //! [`Chain`] are in `crate::robots`.
 
 pub mod chain;
+pub mod kinematics;
 pub mod spatial;
 
 pub use chain::{Chain, JointKind, Link, Workspace};
