@@ -353,6 +353,19 @@ impl VarDecl {
         )
     }
 
+    /// A discrete Integer output.
+    pub const fn integer_output(name: &'static str, description: &'static str) -> Self {
+        Self::base(
+            name,
+            VarType::Integer,
+            Causality::Output,
+            Variability::Discrete,
+            None,
+            None,
+            description,
+        )
+    }
+
     /// A discrete Boolean output.
     pub const fn boolean_output(name: &'static str, description: &'static str) -> Self {
         Self::base(

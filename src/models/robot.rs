@@ -5,7 +5,7 @@
 //! instantiation has static sizes and allocates nothing.
 
 use crate::control::config::DEFAULT_TAU_LIMIT;
-use crate::dynamics::rigid_body::{Chain, Inertia};
+use crate::dynamics::rigid_body::{Chain, Inertia, Se3, Workspace};
 use crate::fmi::codec::fnv1a64;
 use crate::fmi::host::Host;
 use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl, value_count};
@@ -13,7 +13,7 @@ use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
 use crate::fmi::values::Values;
 use crate::robots::{RobotDescription, from_dh_str, from_urdf_str};
 use crate::trajectory::{ProfileKind, Trajectory};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SVector, Vector3};
 
 use super::REFERENCES;
 use super::controller_core::{ControllerFmu, ControllerLayout, Handles};
@@ -276,15 +276,26 @@ crate::declare_variables! {
         QEnd[N] => parameter("q_end", 0.0, "rad", "Quintic profile: end position of joint {i}"),
         TStart => parameter("t_start", 0.0, "s", "Quintic profile: start time of the move"),
         Duration => parameter("duration", 5.0, "s", "Quintic profile: duration of the move").min(0.0),
+        EePositionRef[3] => output("ee_position_ref", "m", "Position of the tool frame in the base frame at q_ref")
+            .describe_each(&[
+                "Position x of the tool frame in the base frame at q_ref",
+                "Position y of the tool frame in the base frame at q_ref",
+                "Position z of the tool frame in the base frame at q_ref",
+            ]),
+        EeRotationRef[9] => dimensionless_output("ee_rotation_ref", "Rotation matrix of the tool frame in the base frame at q_ref, row-major element {i}: R[1..3] is the first row"),
     }
 }
 
 /// Default sinusoid frequency of a robot's reference, Hz (a 10 s period, as Section 5.2's).
 pub const ROBOT_FREQUENCY: f64 = 0.1;
 
-/// A robot's reference FMU. It has no internal state: outputs are the profile at the time.
+/// A robot's reference FMU. It has no internal state: outputs are the profile at the time,
+/// and the tool frame's pose at `q_ref` (forward kinematics of the description's chain).
 #[derive(Clone, Debug)]
-pub struct RobotTrajectory<const N: usize>;
+pub struct RobotTrajectory<const N: usize> {
+    /// The description's chain and tool frame; `None` for a model built without one.
+    kinematics: Option<(Chain<N>, Se3)>,
+}
 
 /// The trajectory the parameters describe.
 pub fn robot_trajectory_from<const N: usize>(v: &Values) -> Trajectory<N> {
@@ -321,12 +332,13 @@ rest-to-rest move from q_start to q_end. Defaults from the robot description: ev
 moves about the middle of its range (offset, q_const, q_start, exp_c0) by a fifth of the range \
 or 0.5 rad, whichever is smaller (amplitude; q_end = offset + amplitude), at 0.1 Hz, the odd \
 joints as cosines (phase pi/2) and the even ones as sines, so that the reference stays inside \
-the joint limits.";
+the joint limits. ee_position_ref (m) and ee_rotation_ref (row-major) are the pose of the \
+description's tool frame in the base frame at q_ref.";
     const VARIABLES: &'static [VarDecl] = TrajectoryVar::<N>::VARIABLES;
     const ENUMS: &'static [&'static EnumType] = &[&PROFILE];
 
     fn new(_values: &Values) -> Self {
-        Self
+        Self { kinematics: None }
     }
 
     fn initialize(
@@ -343,6 +355,12 @@ the joint limits.";
         values.set_array(TrajectoryVar::<N>::QRef, &r.q);
         values.set_array(TrajectoryVar::<N>::DqRef, &r.dq);
         values.set_array(TrajectoryVar::<N>::DdqRef, &r.ddq);
+        if let Some((chain, tool)) = &self.kinematics {
+            let pose = chain.tool_pose(&mut Workspace::default(), &SVector::from(r.q), tool);
+            values.set_array(TrajectoryVar::<N>::EePositionRef, &pose.trans.into());
+            let rows: [f64; 9] = core::array::from_fn(|k| pose.rot[(k / 3, k % 3)]);
+            values.set_array(TrajectoryVar::<N>::EeRotationRef, &rows);
+        }
     }
 
     fn do_step(&mut self, _time: f64, _h: f64, _values: &mut Values) -> ModelResult {
@@ -397,9 +415,15 @@ fn load_trajectory<const N: usize, const D: usize>(
         fingerprint,
     };
     let values = info.start_values();
+    let model = RobotTrajectory::<N> {
+        kinematics: Some((
+            desc.chain::<N>().map_err(|e| e.to_string())?,
+            desc.tool.placement,
+        )),
+    };
     Ok(Described {
         info,
-        host: Box::new(Host::from_parts(RobotTrajectory::<N>, values)),
+        host: Box::new(Host::from_parts(model, values)),
     })
 }
 

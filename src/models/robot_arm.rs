@@ -5,15 +5,16 @@
 
 use nalgebra::SVector;
 
-use crate::dynamics::rigid_body::Chain;
+use crate::control::config::DEFAULT_TAU_LIMIT;
+use crate::dynamics::rigid_body::{Chain, Se3};
 use crate::fmi::codec::{StateReader, StateWriter};
 use crate::fmi::host::Host;
 use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
 use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
 use crate::fmi::values::Values;
 use crate::plant::robot::{
-    COULOMB_VELOCITY_DEFAULT, JointDisturbance, JointDisturbanceKind, RobotPlant, RobotPlantParams,
-    RobotPlantState, plant_chain, plant_defaults,
+    COULOMB_VELOCITY_DEFAULT, DriveState, Drives, JointDisturbance, JointDisturbanceKind,
+    JointStops, RobotPlant, RobotPlantParams, RobotPlantState, plant_chain, plant_defaults,
 };
 use crate::plant::{DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAULT_MAX_STEP};
 use crate::robots::RobotDescription;
@@ -71,6 +72,22 @@ crate::declare_variables! {
         DopriMaxStep => parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
         RelTol => dimensionless_parameter("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
         AbsTol => dimensionless_parameter("abs_tol", dopri_tolerances().1, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
+        EePosition[3] => output("ee_position", "m", "Position of the tool frame in the base frame (true state)")
+            .describe_each(&[
+                "Position x of the tool frame in the base frame (true state)",
+                "Position y of the tool frame in the base frame (true state)",
+                "Position z of the tool frame in the base frame (true state)",
+            ]),
+        EeRotation[9] => dimensionless_output("ee_rotation", "Rotation matrix of the tool frame in the base frame (true state), row-major element {i}: R[1..3] is the first row"),
+        AtLimit[N] => integer_output("at_limit", "Joint {i} beyond its position limit: -1 below the lower, +1 above the upper, 0 inside (true state)"),
+        LimitContacts => integer_output("limit_contacts", "Number of joint-stop contacts so far (a joint entering its stop counts once)"),
+        TauDrive[N] => output("tau_drive", "N.m", "Torque the drive of joint {i} applies at this time: tau clamped to drive_torque_limit and lagged by actuator_time_constant"),
+        JointStopsOn => boolean_parameter("joint_stops", true, "Whether the joint stops act (false: no stops, the plant without them bit for bit)"),
+        LimitStiffness[N] => parameter("limit_stiffness", 0.0, "N.m", "Stiffness k of the stops of joint {i}, N.m/rad (N/m prismatic; >= 0; default: effort limit / 2 mrad)"),
+        LimitDamping[N] => parameter("limit_damping", 0.0, "N.m.s", "Damping c of the stops of joint {i}, N.m.s/rad (>= 0; default: 2 sqrt(k M_ii) at the middle of the ranges, critical)"),
+        DriveTorqueLimit[N] => parameter("drive_torque_limit", 0.0, "N.m", "Largest torque the drive of joint {i} applies: tau is clamped to +-this (>= 0; default: the description's effort limit)"),
+        ActuatorTimeConstant[N] => parameter("actuator_time_constant", 0.0, "s", "Time constant T of the drive's first-order torque lag, joint {i} (>= 0; 0: ideal)"),
+        EncoderResolution[N] => parameter("encoder_resolution", 0.0, "rad", "Resolution r of the encoder of joint {i}: q = r round((q_true + noise) / r) (>= 0; 0: not quantised)"),
     }
 }
 
@@ -79,12 +96,15 @@ crate::declare_variables! {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Restored<const N: usize, const D: usize> {
     state: RobotPlantState<N, D>,
+    drive: DriveState<N>,
 }
 
 /// The plant FMU of a robot; `D = 2 N`.
 #[derive(Clone, Debug)]
 pub struct RobotArm<const N: usize, const D: usize> {
     description: Option<RobotDescription>,
+    /// The description's tool frame in the last joint frame (identity without one).
+    tool: Se3,
     plant: Option<RobotPlant<N, D>>,
     /// Tolerance given by `fmi2SetupExperiment`, if any.
     tolerance: Option<f64>,
@@ -94,11 +114,14 @@ pub struct RobotArm<const N: usize, const D: usize> {
 }
 
 /// Version of this model's part of the serialized state.
-const STATE_VERSION: u32 = 1;
+const STATE_VERSION: u32 = 2;
 
 impl<const N: usize, const D: usize> RobotArm<N, D> {
     fn with_description(description: Option<RobotDescription>) -> Self {
         Self {
+            tool: description
+                .as_ref()
+                .map_or(Se3::IDENTITY, |d| d.tool.placement),
             description,
             plant: None,
             tolerance: None,
@@ -151,6 +174,18 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
                 },
             },
             coulomb_velocity: v.get(V::<N>::CoulombVelocity),
+            stops: JointStops {
+                enabled: v.get_bool(V::<N>::JointStopsOn),
+                lower: core::array::from_fn(|i| desc.joints[i].lower),
+                upper: core::array::from_fn(|i| desc.joints[i].upper),
+                stiffness: v.get_array(V::<N>::LimitStiffness),
+                damping: v.get_array(V::<N>::LimitDamping),
+            },
+            drives: Drives {
+                torque_limit: v.get_array(V::<N>::DriveTorqueLimit),
+                time_constant: v.get_array(V::<N>::ActuatorTimeConstant),
+                encoder_resolution: v.get_array(V::<N>::EncoderResolution),
+            },
         };
         Ok((chain, params))
     }
@@ -163,6 +198,7 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
         let rebuilt = self.plant_from(v).and_then(|(chain, params)| {
             let mut p = RobotPlant::new(chain, params, r.state.t)?;
             p.set_state(r.state)?;
+            p.set_drive_state(r.drive)?;
             Ok(p)
         });
         match rebuilt {
@@ -195,7 +231,13 @@ the reference trajectory's offset; dq0 = 0. Inputs, outputs, noise, integrators,
 and failures are as in the TwoLinkArm FMU: inputs held over each communication step (no \
 direct feedthrough); rk4 with ceil(h / max_step) sub-steps (default max_step 1e-4 s) or \
 adaptive dopri54; q, dq = true state + uniform noise drawn once per communication point from \
-seed; a step that fails leaves the state as it was and returns fmi2Error with the reason.";
+seed; a step that fails leaves the state as it was and returns fmi2Error with the reason.
+
+Joint stops (joint_stops = true, the default): beyond the description's limits [lower, upper] a unilateral spring-damper acts on the joint, tau_s = -max(0, k (q - upper) + c q') above and max(0, k (lower - q) - c q') below (limit_stiffness k, default effort limit / 2 mrad; limit_damping c, default 2 sqrt(k M_ii) at the middle of the ranges); a joint without finite limits has none. RK4 sub-steps that start at or near a stop are split to a fortieth of the contact's natural period. at_limit and limit_contacts report them. joint_stops = false is the plant without stops, bit for bit.
+
+Drives: tau is clamped to +-drive_torque_limit (default the effort limit) and lagged, tau_drive(t0 + s) = tau_c + (tau_drive(t0) - tau_c) exp(-s / actuator_time_constant) over the step (0: ideal; tau_drive starts at 0); tau_ext acts directly. encoder_resolution r > 0 quantises the measured angle: q = r round((q_true + noise) / r).
+
+End effector: ee_position (m) and ee_rotation (row-major) are the pose of the description's tool frame in the base frame at the true state.";
 
 impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
     const IDENTIFIER: &'static str = "RobotArm";
@@ -235,6 +277,19 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         values.set_array(V::<N>::QTrue, &p.q_true().into());
         values.set_array(V::<N>::DqTrue, &p.dq_true().into());
         values.set(V::<N>::Energy, p.energy());
+        let pose = p.tool_pose(&self.tool);
+        values.set_array(V::<N>::EePosition, &pose.trans.into());
+        // Row-major: nalgebra stores by columns, so read the transpose's storage.
+        let rows: [f64; 9] = core::array::from_fn(|k| pose.rot[(k / 3, k % 3)]);
+        values.set_array(V::<N>::EeRotation, &rows);
+        values.set_array(V::<N>::AtLimit, &p.at_limit().map(f64::from));
+        let d = p.drive_state();
+        // An Integer output: the count saturates at i32::MAX.
+        values.set(
+            V::<N>::LimitContacts,
+            d.contacts.min(i32::MAX as u64) as f64,
+        );
+        values.set_array(V::<N>::TauDrive, &d.torque);
     }
 
     fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
@@ -256,9 +311,9 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         // A state restored but not yet applied is still the state of this instance.
         let state = self
             .restored
-            .map(|r| r.state)
-            .or_else(|| self.plant.as_ref().map(|p| *p.state()));
-        let Some(s) = state else {
+            .map(|r| (r.state, r.drive))
+            .or_else(|| self.plant.as_ref().map(|p| (*p.state(), *p.drive_state())));
+        let Some((s, d)) = state else {
             w.bool(false);
             return;
         };
@@ -268,6 +323,15 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
             w.f64(*x);
         }
         write_noise_state(w, &s.rng, &s.noise, s.h_next);
+        for x in d.torque {
+            w.f64(x);
+        }
+        w.u64(d.contacts);
+        w.bool(d.first_contact.is_some());
+        let (t1, joint, side) = d.first_contact.unwrap_or((0.0, 0, 1));
+        w.f64(t1);
+        w.u32(joint as u32);
+        w.bool(side > 0);
     }
 
     fn load_state(&mut self, r: &mut StateReader) -> ModelResult {
@@ -306,7 +370,22 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
                 "serialized plant state holds a non-finite value or a negative step".into(),
             );
         }
-        fresh.restored = Some(Restored { state });
+        let mut torque = [0.0; N];
+        for x in torque.iter_mut() {
+            *x = r.f64()?;
+        }
+        let contacts = r.u64()?;
+        let has_first = r.bool()?;
+        let (t1, joint, upper) = (r.f64()?, r.u32()? as usize, r.bool()?);
+        if !(torque.iter().all(|x| x.is_finite()) && t1.is_finite() && joint < N) {
+            return Err("serialized drive state holds a non-finite value or a bad joint".into());
+        }
+        let drive = DriveState {
+            torque,
+            contacts,
+            first_contact: has_first.then_some((t1, joint, if upper { 1 } else { -1 })),
+        };
+        fresh.restored = Some(Restored { state, drive });
         *self = fresh;
         Ok(())
     }
@@ -325,6 +404,13 @@ fn load_arm<const N: usize, const D: usize>(
     };
     let d = JointDisturbance::paper_style(&limits);
     let (mid, _) = joint_motion(&desc);
+    let q_mid: [f64; N] = core::array::from_fn(|i| mid[i]);
+    let stops = JointStops::for_description(
+        &desc,
+        &desc.chain::<N>().map_err(|e| e.to_string())?,
+        &q_mid,
+    )?;
+    let drive_limit = limits.map(|l| if l.is_finite() { l } else { DEFAULT_TAU_LIMIT });
     let starts: Vec<(usize, f64)> = each(V::<N>::Q0.first(), mid)
         .chain(each(V::<N>::Armature.first(), armature))
         .chain(each(V::<N>::Viscous.first(), viscous))
@@ -333,6 +419,9 @@ fn load_arm<const N: usize, const D: usize>(
         .chain(each(V::<N>::DisturbanceFrequency.first(), d.frequency))
         .chain(each(V::<N>::DisturbancePhase.first(), d.phase))
         .chain(each(V::<N>::DisturbanceRipple.first(), d.ripple))
+        .chain(each(V::<N>::LimitStiffness.first(), stops.stiffness))
+        .chain(each(V::<N>::LimitDamping.first(), stops.damping))
+        .chain(each(V::<N>::DriveTorqueLimit.first(), drive_limit))
         .collect();
     type Arm<const N: usize, const D: usize> = RobotArm<N, D>;
     let info = ModelInfo {

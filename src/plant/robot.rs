@@ -18,11 +18,12 @@
 
 use nalgebra::{SVector, Vector3};
 
+use super::integrate::{MAX_STEPS_PER_CALL, rk4_substeps};
 use super::stepping::{
     ArmState, Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
-    draw_noise,
+    draw_noise, integrate_step,
 };
-use crate::dynamics::rigid_body::{Chain, Inertia, Workspace};
+use crate::dynamics::rigid_body::{Chain, Inertia, Se3, Workspace};
 use crate::rng::Xoshiro256;
 use crate::robots::RobotDescription;
 
@@ -208,6 +209,10 @@ pub struct RobotPlantParams<const N: usize> {
     /// RK4 accuracy (Panda, 1 s of `benches/robot_plant.rs`: 2e-7 rad at 0.1 rad/s, 6e-5 rad
     /// at 0.01 rad/s). `0` applies `sign(q̇)` exactly, as [`Chain::forward_dynamics`] does.
     pub coulomb_velocity: f64,
+    /// The joint stops ([`JointStops::none`]: none, today's plant).
+    pub stops: JointStops<N>,
+    /// The drives and encoders ([`Drives::ideal`]: ideal, today's plant).
+    pub drives: Drives<N>,
 }
 
 impl<const N: usize> RobotPlantParams<N> {
@@ -223,11 +228,15 @@ impl<const N: usize> RobotPlantParams<N> {
             seed: 0,
             integrator: Integrator::DEFAULT,
             coulomb_velocity: COULOMB_VELOCITY_DEFAULT,
+            stops: JointStops::none(),
+            drives: Drives::ideal(),
         }
     }
 
     /// The defaults for a chain: at rest at `q = 0`, its paper-style disturbance
-    /// ([`JointDisturbance::paper_style`] of its effort limits), no noise, RK4.
+    /// ([`JointDisturbance::paper_style`] of its effort limits), no noise, RK4, no joint
+    /// stops and ideal drives (the FMU's defaults add both: [`JointStops::for_description`],
+    /// [`Drives::for_chain`]).
     pub fn for_chain(chain: &Chain<N>) -> Self {
         let limits: [f64; N] = core::array::from_fn(|i| chain.links[i].effort_limit);
         Self::at_rest(JointDisturbance::paper_style(&limits))
@@ -253,7 +262,265 @@ impl<const N: usize> RobotPlantParams<N> {
                 "coulomb_velocity = {v} rad/s is invalid: it must be finite and >= 0"
             ));
         }
+        self.stops.validate()?;
+        self.drives.validate()?;
         self.integrator.validate()
+    }
+}
+
+/// Penetration at which a default stop balances the drive's full torque, rad (m):
+/// [`JointStops::for_description`] sets `k_i = effort_i / LIMIT_PENETRATION`.
+pub const LIMIT_PENETRATION: f64 = 2e-3;
+
+/// Stiffness of a default stop on a joint whose description gives no finite positive effort
+/// limit, N·m/rad (N/m): the stiffness of a 200 N·m drive's stop.
+pub const LIMIT_STIFFNESS_NO_EFFORT: f64 = 1e5;
+
+/// Sub-steps per natural period of the stiffest stop contact while a joint is at or near its
+/// stop (see [`RobotPlant::step`]).
+pub const CONTACT_STEPS_PER_PERIOD: f64 = 40.0;
+
+/// Hard joint stops: beyond `[lower_i, upper_i]` a unilateral spring-damper acts on joint i,
+/// `τ_s,i = −max(0, k_i (q_i − upper_i) + c_i q̇_i)` above the range and
+/// `τ_s,i = max(0, k_i (lower_i − q_i) − c_i q̇_i)` below it (zero inside): the stop pushes
+/// out and never pulls the joint in. A joint with an infinite limit has no stop on that side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointStops<const N: usize> {
+    /// Whether the stops act (false: today's plant, bit for bit).
+    pub enabled: bool,
+    /// Lower position limit of each joint, rad (m); `−∞` for none.
+    pub lower: [f64; N],
+    /// Upper position limit of each joint, rad (m); `∞` for none.
+    pub upper: [f64; N],
+    /// Stiffness `k_i` of each stop, N·m/rad (N/m for a prismatic joint).
+    pub stiffness: [f64; N],
+    /// Damping `c_i` of each stop, N·m·s/rad (N·s/m).
+    pub damping: [f64; N],
+}
+
+impl<const N: usize> JointStops<N> {
+    /// No stops.
+    pub const fn none() -> Self {
+        Self {
+            enabled: false,
+            lower: [f64::NEG_INFINITY; N],
+            upper: [f64::INFINITY; N],
+            stiffness: [0.0; N],
+            damping: [0.0; N],
+        }
+    }
+
+    /// The default stops of a description: its limits, `k_i = effort_i / LIMIT_PENETRATION`
+    /// (the full drive torque holds a joint 2 mrad into its stop;
+    /// [`LIMIT_STIFFNESS_NO_EFFORT`] without an effort limit) and the critical damping
+    /// `c_i = 2 sqrt(k_i M_ii(q_mid))` of the joint's inertia (armature included) with the
+    /// other joints locked at `q_mid` (the FMU's default `q0`, the middle of every range).
+    pub fn for_description(
+        desc: &RobotDescription,
+        chain: &Chain<N>,
+        q_mid: &[f64; N],
+    ) -> Result<Self, String> {
+        if desc.joints.len() != N {
+            return Err(format!(
+                "robot {}: {} joints where {N} are expected",
+                desc.name,
+                desc.joints.len()
+            ));
+        }
+        let m = chain.crba(&mut Workspace::default(), &SVector::from(*q_mid));
+        let stiffness: [f64; N] = core::array::from_fn(|i| {
+            let e = chain.links[i].effort_limit;
+            if e.is_finite() && e > 0.0 {
+                e / LIMIT_PENETRATION
+            } else {
+                LIMIT_STIFFNESS_NO_EFFORT
+            }
+        });
+        Ok(Self {
+            enabled: true,
+            lower: core::array::from_fn(|i| desc.joints[i].lower),
+            upper: core::array::from_fn(|i| desc.joints[i].upper),
+            damping: core::array::from_fn(|i| 2.0 * (stiffness[i] * m[(i, i)].max(0.0)).sqrt()),
+            stiffness,
+        })
+    }
+
+    /// Rejects limits with `lower ≥ upper` (or NaN) and a negative or non-finite stiffness
+    /// or damping, naming the joint (1-based).
+    pub fn validate(&self) -> Result<(), String> {
+        for i in 0..N {
+            let (lo, up) = (self.lower[i], self.upper[i]);
+            if lo.is_nan() || up.is_nan() || lo >= up {
+                return Err(format!(
+                    "joint {}: lower limit {lo} is not below upper limit {up}",
+                    i + 1
+                ));
+            }
+            for (name, v, unit) in [
+                ("limit_stiffness", self.stiffness[i], "N.m/rad"),
+                ("limit_damping", self.damping[i], "N.m.s/rad"),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(format!(
+                        "{name}[{}] = {v} {unit} is invalid: it must be finite and >= 0",
+                        i + 1
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Which side of its range joint `i` is on: −1 below `lower`, +1 above `upper`, 0 inside
+    /// (whether or not the stops act).
+    pub fn side(&self, i: usize, q: f64) -> i32 {
+        if q > self.upper[i] {
+            1
+        } else if q < self.lower[i] {
+            -1
+        } else {
+            0
+        }
+    }
+
+    /// The stop torque on joint `i` at `(q, q̇)`, N·m (N).
+    #[inline]
+    pub fn torque(&self, i: usize, q: f64, dq: f64) -> f64 {
+        let (k, c) = (self.stiffness[i], self.damping[i]);
+        if q > self.upper[i] {
+            -(k * (q - self.upper[i]) + c * dq).max(0.0)
+        } else if q < self.lower[i] {
+            (k * (self.lower[i] - q) - c * dq).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Elastic energy stored in the stops at `q`, J: `½ k_i δ_i²`.
+    pub fn energy(&self, q: &SVector<f64, N>) -> f64 {
+        (0..N)
+            .map(|i| {
+                let d = if q[i] > self.upper[i] {
+                    q[i] - self.upper[i]
+                } else if q[i] < self.lower[i] {
+                    self.lower[i] - q[i]
+                } else {
+                    0.0
+                };
+                0.5 * self.stiffness[i] * d * d
+            })
+            .sum()
+    }
+
+    /// Whether joint `i` has a stop that acts.
+    fn acts(&self, i: usize) -> bool {
+        self.enabled && (self.lower[i].is_finite() || self.upper[i].is_finite())
+    }
+}
+
+/// The drives and sensors of each joint: the drive's torque limit, its first-order torque lag
+/// and the encoder's resolution.
+///
+/// The command `τ_i` of a communication step is clamped to `±L_i`, `τ_c,i = clamp(τ_i, −L_i,
+/// L_i)`, and the drive's torque follows it with the lag `T_i τ̇_a = τ_c − τ_a`, held over the
+/// step in closed form: `τ_a(t + s) = τ_c + (τ_a(t) − τ_c) e^{−s/T_i}` (`T_i = 0`: `τ_a = τ_c`).
+/// Being a convex combination of values within `±L_i`, `τ_a` never exceeds the limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drives<const N: usize> {
+    /// Largest torque `L_i` the drive of joint i applies, N·m (N); `∞` for none.
+    pub torque_limit: [f64; N],
+    /// Time constant `T_i` of the drive's torque lag, s (0: ideal).
+    pub time_constant: [f64; N],
+    /// Encoder resolution `r_i`, rad (m): the measured position is `r_i round(x / r_i)` of
+    /// the true position plus noise `x` (0: not quantised).
+    pub encoder_resolution: [f64; N],
+}
+
+impl<const N: usize> Drives<N> {
+    /// Ideal drives and encoders: no torque limit, no lag, no quantisation.
+    pub const fn ideal() -> Self {
+        Self {
+            torque_limit: [f64::INFINITY; N],
+            time_constant: [0.0; N],
+            encoder_resolution: [0.0; N],
+        }
+    }
+
+    /// The FMU's defaults: the chain's effort limits (none where it gives none), no lag, no
+    /// quantisation.
+    pub fn for_chain(chain: &Chain<N>) -> Self {
+        Self {
+            torque_limit: core::array::from_fn(|i| chain.links[i].effort_limit),
+            ..Self::ideal()
+        }
+    }
+
+    /// Rejects a negative or NaN limit, and a negative or non-finite time constant or
+    /// resolution, naming it (1-based).
+    pub fn validate(&self) -> Result<(), String> {
+        for i in 0..N {
+            let l = self.torque_limit[i];
+            if l.is_nan() || l < 0.0 {
+                return Err(format!(
+                    "drive_torque_limit[{}] = {l} N.m is invalid: it must be >= 0",
+                    i + 1
+                ));
+            }
+            for (name, v, unit) in [
+                ("actuator_time_constant", self.time_constant[i], "s"),
+                ("encoder_resolution", self.encoder_resolution[i], "rad"),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(format!(
+                        "{name}[{}] = {v} {unit} is invalid: it must be finite and >= 0",
+                        i + 1
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The drive torque `s` seconds into a step that started at `start` with the clamped
+    /// command `command` held.
+    #[inline]
+    fn torque(&self, i: usize, start: f64, command: f64, s: f64) -> f64 {
+        let t = self.time_constant[i];
+        if t > 0.0 {
+            command + (start - command) * (-s / t).exp()
+        } else {
+            command
+        }
+    }
+
+    /// The clamped command of joint `i`.
+    #[inline]
+    fn clamp(&self, i: usize, tau: f64) -> f64 {
+        let l = self.torque_limit[i];
+        tau.clamp(-l, l)
+    }
+}
+
+/// The plant's state beyond the arm's ([`RobotPlantState`]): what a saved FMU state holds as
+/// well.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveState<const N: usize> {
+    /// The drives' torques `τ_a` at the state's time, N·m (N).
+    pub torque: [f64; N],
+    /// Number of stop contacts so far: a joint entering its stop counts once.
+    pub contacts: u64,
+    /// The first contact of the run: time (s), joint (0-based), side (−1, +1).
+    pub first_contact: Option<(f64, usize, i32)>,
+}
+
+impl<const N: usize> DriveState<N> {
+    /// At rest: no torque, no contact.
+    pub const fn initial() -> Self {
+        Self {
+            torque: [0.0; N],
+            contacts: 0,
+            first_contact: None,
+        }
     }
 }
 
@@ -290,6 +557,10 @@ pub struct RobotPlant<const N: usize, const D: usize> {
     chain: Chain<N>,
     params: RobotPlantParams<N>,
     state: RobotPlantState<N, D>,
+    drive: DriveState<N>,
+    /// Longest RK4 sub-step (and dopri54 step) while a joint is at or near an acting stop,
+    /// s (`∞`: no stop acts); see [`RobotPlant::step`].
+    contact_step: f64,
 }
 
 impl<const N: usize, const D: usize> RobotPlant<N, D> {
@@ -313,9 +584,12 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
                 m.diagonal().as_slice()
             ));
         }
+        let contact_step = contact_step_bound(&params.stops, &m);
         let mut rng = Xoshiro256::from_seed(params.seed);
         let noise = draw_noise(&mut rng, params.noise_q, params.noise_dq);
         Ok(Self {
+            drive: DriveState::initial(),
+            contact_step,
             chain,
             state: RobotPlantState {
                 t: t0,
@@ -359,6 +633,46 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
         Ok(())
     }
 
+    /// The drives' torques and the stop contacts so far.
+    pub fn drive_state(&self) -> &DriveState<N> {
+        &self.drive
+    }
+
+    /// Replaces the drives' state (e.g. from a saved FMU state). Rejects a non-finite torque
+    /// or a torque beyond its drive's limit, and a non-finite first-contact time.
+    pub fn set_drive_state(&mut self, d: DriveState<N>) -> Result<(), String> {
+        let limits = &self.params.drives.torque_limit;
+        if let Some(i) =
+            (0..N).find(|&i| !(d.torque[i].is_finite() && d.torque[i].abs() <= limits[i]))
+        {
+            return Err(format!(
+                "the drive state's torque {} N.m of joint {} is not finite or beyond the drive's limit",
+                d.torque[i],
+                i + 1
+            ));
+        }
+        if let Some((t, i, side)) = d.first_contact
+            && !(t.is_finite() && i < N && (side == 1 || side == -1))
+        {
+            return Err("the drive state's first contact is invalid".into());
+        }
+        self.drive = d;
+        Ok(())
+    }
+
+    /// Which side of its range each joint's true position is on: −1 below the lower limit,
+    /// +1 above the upper one, 0 inside.
+    pub fn at_limit(&self) -> [i32; N] {
+        core::array::from_fn(|i| self.params.stops.side(i, self.state.q[i]))
+    }
+
+    /// The pose of the tool frame `tool` (its placement in the last joint frame) at the true
+    /// state, in the base frame.
+    pub fn tool_pose(&self, tool: &Se3) -> Se3 {
+        self.chain
+            .tool_pose(&mut Workspace::default(), &self.state.q, tool)
+    }
+
     /// True joint positions, rad (m).
     pub fn q_true(&self) -> SVector<f64, N> {
         self.state.q
@@ -369,9 +683,18 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
         self.state.dq
     }
 
-    /// Measured positions: true positions plus this communication point's noise.
+    /// Measured positions: true positions plus this communication point's noise, then
+    /// quantised to the encoder's resolution `r` where it is positive (`r round(x / r)`).
     pub fn q_measured(&self) -> SVector<f64, N> {
-        self.state.q + SVector::<f64, N>::from_fn(|i, _| self.state.noise[i])
+        let res = &self.params.drives.encoder_resolution;
+        SVector::<f64, N>::from_fn(|i, _| {
+            let x = self.state.q[i] + self.state.noise[i];
+            if res[i] > 0.0 {
+                res[i] * (x / res[i]).round()
+            } else {
+                x
+            }
+        })
     }
 
     /// Measured velocities: true velocities plus this communication point's noise.
@@ -380,16 +703,36 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
     }
 
     /// Kinetic plus potential energy of the true state, J (armature included in the kinetic
-    /// energy; the potential is zero with every centre of mass at the base origin's height).
+    /// energy; the potential is zero with every centre of mass at the base origin's height),
+    /// plus the elastic energy of the acting stops.
     pub fn energy(&self) -> f64 {
         let mut ws = Workspace::<N>::default();
-        self.chain
+        let e = self
+            .chain
             .kinetic_energy(&mut ws, &self.state.q, &self.state.dq)
-            + self.chain.potential_energy(&mut ws, &self.state.q)
+            + self.chain.potential_energy(&mut ws, &self.state.q);
+        if self.params.stops.enabled {
+            e + self.params.stops.energy(&self.state.q)
+        } else {
+            e
+        }
     }
 
-    /// Advances from `t` to `t + h` with `tau + tau_ext` held constant over the step. On
-    /// failure the state is unchanged and the error says when and why.
+    /// Advances from `t` to `t + h` with the command `tau` and `tau_ext` held constant over
+    /// the step. The drives clamp `tau` to their limits and lag it ([`Drives`]); `tau_ext`
+    /// acts directly. On failure the state is unchanged and the error says when and why.
+    ///
+    /// With acting stops ([`JointStops`]), RK4 takes its `ceil(h / max_step)` sub-steps one
+    /// at a time, and a sub-step that starts with a joint at its stop or near enough to reach
+    /// it (within twice the distance its velocity and acceleration cover in the sub-step) is
+    /// split into pieces of at most `contact_step`: the contact's natural period
+    /// `2π sqrt(J_i / k_i)` over [`CONTACT_STEPS_PER_PERIOD`] and `J_i / c_i`, for the
+    /// joint's articulated inertia `J_i` at `q0`, the smallest over the acting stops. So the
+    /// integrator cannot step over a stop, and sub-steps away from the stops are exactly
+    /// today's. dopri54 is bounded by `contact_step` for a communication step that starts
+    /// near a stop, and its error control does the rest. A contact is counted when a joint
+    /// inside its range at a sub-step's start (RK4; a communication step's, dopri54) is
+    /// beyond its limit at any stage of it.
     pub fn step(
         &mut self,
         t: f64,
@@ -397,11 +740,18 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
         tau: SVector<f64, N>,
         tau_ext: SVector<f64, N>,
     ) -> Result<StepWork, StepError> {
-        let applied = tau + tau_ext;
-        check_request(t, h, &applied)?;
+        check_request(t, h, &(tau + tau_ext))?;
         let chain = &self.chain;
-        let dist = &self.params.disturbance;
-        let v_s = self.params.coulomb_velocity;
+        let p = &self.params;
+        let dist = &p.disturbance;
+        let stops = &p.stops;
+        let drives = &p.drives;
+        let v_s = p.coulomb_velocity;
+        let command: [f64; N] = core::array::from_fn(|i| drives.clamp(i, tau[i]));
+        let start = self.drive.torque;
+        let stops_act = (0..N).any(|i| stops.acts(i));
+        // Bit i: joint i was beyond a limit at some stage since the flag was cleared.
+        let touched = core::cell::Cell::new(0u64);
         let mut ws = Workspace::<N>::default();
         // RK4's second and third stages are at the same time: the disturbance is evaluated
         // once for both, the same value as twice (same time, same function).
@@ -412,7 +762,9 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
             if tt.to_bits() != last_dist.0.to_bits() {
                 last_dist = (tt, dist.torque(tt));
             }
-            let b = applied + last_dist.1;
+            let b = SVector::<f64, N>::from_fn(|i, _| {
+                drives.torque(i, start[i], command[i], tt - t) + tau_ext[i]
+            }) + last_dist.1;
             let friction = if v_s > 0.0 {
                 SVector::<f64, N>::from_fn(|i, _| {
                     let l = &chain.links[i];
@@ -421,7 +773,16 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
             } else {
                 chain.friction_torque(&dq)
             };
-            match chain.aba(&mut ws, &q, &dq, &(b - friction)) {
+            let mut net = b - friction;
+            if stops_act {
+                for i in 0..N {
+                    if stops.acts(i) && stops.side(i, q[i]) != 0 {
+                        touched.set(touched.get() | 1 << i);
+                        net[i] += stops.torque(i, q[i], dq[i]);
+                    }
+                }
+            }
+            match chain.aba(&mut ws, &q, &dq, &net) {
                 Some(ddq) => Ok(SVector::<f64, D>::from_fn(|i, _| {
                     if i < N { dq[i] } else { ddq[i - N] }
                 })),
@@ -436,10 +797,168 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
                 None => Err(StepFailure::NonFiniteState),
             }
         };
-        let p = &self.params;
-        self.state
-            .integrate(&p.integrator, &mut rhs, (t, h), (p.noise_q, p.noise_dq))
+        let end_torque: [f64; N] =
+            core::array::from_fn(|i| drives.torque(i, start[i], command[i], h));
+        if !stops_act {
+            let work =
+                self.state
+                    .integrate(&p.integrator, &mut rhs, (t, h), (p.noise_q, p.noise_dq))?;
+            self.drive.torque = end_torque;
+            return Ok(work);
+        }
+        let x0 = SVector::<f64, D>::from_fn(|i, _| {
+            if i < N {
+                self.state.q[i]
+            } else {
+                self.state.dq[i - N]
+            }
+        });
+        // The acceleration at the start, for the first nearness test.
+        let k0 = rhs(t, &x0).map_err(|failure| StepError { time: t, failure })?;
+        let mut acc: [f64; N] = core::array::from_fn(|i| k0[N + i].abs());
+        let contact_step = self.contact_step;
+        let near = |x: &SVector<f64, D>, acc: &[f64; N], dt: f64| {
+            (0..N).any(|i| {
+                if !stops.acts(i) {
+                    return false;
+                }
+                let reach = 2.0 * (x[N + i].abs() * dt + 0.5 * acc[i] * dt * dt);
+                x[i] + reach >= stops.upper[i] || x[i] - reach <= stops.lower[i]
+            })
+        };
+        let mut contacts = self.drive.contacts;
+        let mut first = self.drive.first_contact;
+        let mut count =
+            |x_start: &SVector<f64, D>, x_end: &SVector<f64, D>, t_end: f64, hit: u64| {
+                for i in 0..N {
+                    if stops.acts(i) && stops.side(i, x_start[i]) == 0 {
+                        let side = stops.side(i, x_end[i]);
+                        if hit & (1 << i) != 0 || side != 0 {
+                            contacts += 1;
+                            if first.is_none() {
+                                let s = if side != 0 {
+                                    side
+                                } else if x_end[i] > 0.5 * (stops.lower[i] + stops.upper[i]) {
+                                    1
+                                } else {
+                                    -1
+                                };
+                                first = Some((t_end, i, s));
+                            }
+                        }
+                    }
+                }
+            };
+        let mut h_next = self.state.h_next;
+        let (x, work) = match p.integrator {
+            Integrator::Rk4 { max_step } => {
+                let n = rk4_substeps(h, max_step);
+                if n > MAX_STEPS_PER_CALL {
+                    return Err(StepError {
+                        time: t,
+                        failure: StepFailure::TooManySteps,
+                    });
+                }
+                let dt = h / n as f64;
+                let mut x = x0;
+                let mut work = StepWork::default();
+                let mut unused = 0.0;
+                for k in 0..n {
+                    // The same sub-step times and arithmetic as one RK4 call of n sub-steps.
+                    let ti = t + k as f64 * dt;
+                    let piece = if contact_step < dt && near(&x, &acc, dt) {
+                        contact_step
+                    } else {
+                        dt
+                    };
+                    touched.set(0);
+                    let (xn, w) = integrate_step(
+                        &Integrator::Rk4 { max_step: piece },
+                        &mut rhs,
+                        ti,
+                        dt,
+                        &x,
+                        &mut unused,
+                    )?;
+                    work.rhs_evals += w.rhs_evals;
+                    work.accepted += w.accepted;
+                    work.rejected += w.rejected;
+                    count(&x, &xn, ti + dt, touched.get());
+                    acc = core::array::from_fn(|i| (xn[N + i] - x[N + i]).abs() / dt);
+                    x = xn;
+                }
+                (x, work)
+            }
+            Integrator::DormandPrince54 {
+                rtol,
+                atol,
+                max_step,
+            } => {
+                let bounded = if contact_step < max_step && near(&x0, &acc, h) {
+                    contact_step
+                } else {
+                    max_step
+                };
+                touched.set(0);
+                let r = integrate_step(
+                    &Integrator::DormandPrince54 {
+                        rtol,
+                        atol,
+                        max_step: bounded,
+                    },
+                    &mut rhs,
+                    t,
+                    h,
+                    &x0,
+                    &mut h_next,
+                )?;
+                count(&x0, &r.0, t + h, touched.get());
+                r
+            }
+        };
+        let s = &mut self.state;
+        s.t = t + h;
+        s.q = SVector::from_fn(|i, _| x[i]);
+        s.dq = SVector::from_fn(|i, _| x[N + i]);
+        s.h_next = h_next;
+        s.noise = draw_noise(&mut s.rng, p.noise_q, p.noise_dq);
+        self.drive = DriveState {
+            torque: end_torque,
+            contacts,
+            first_contact: first,
+        };
+        Ok(work)
     }
+}
+
+/// The longest step while a joint is at or near a stop, s: over the acting stops, the
+/// contact's natural period `2π sqrt(J_i / k_i)` over [`CONTACT_STEPS_PER_PERIOD`] and the
+/// damping's time `J_i / c_i`, with `J_i = 1 / (M⁻¹)_ii` the joint's articulated inertia in
+/// the mass matrix `m` at `q0` (the inertia the stop meets with the other joints free, at
+/// most `M_ii`). `∞` when no stop acts.
+fn contact_step_bound<const N: usize>(
+    stops: &JointStops<N>,
+    m: &nalgebra::SMatrix<f64, N, N>,
+) -> f64 {
+    let Some(inv) = m.cholesky().map(|c| c.inverse()) else {
+        return f64::INFINITY;
+    };
+    let mut bound = f64::INFINITY;
+    for i in 0..N {
+        if !stops.acts(i) {
+            continue;
+        }
+        let j = 1.0 / inv[(i, i)];
+        let (k, c) = (stops.stiffness[i], stops.damping[i]);
+        if k > 0.0 {
+            bound =
+                bound.min(2.0 * std::f64::consts::PI * (j / k).sqrt() / CONTACT_STEPS_PER_PERIOD);
+        }
+        if c > 0.0 {
+            bound = bound.min(j / c);
+        }
+    }
+    bound
 }
 
 /// Rejects a chain the plant cannot run: non-finite gravity, or a negative or non-finite
