@@ -727,9 +727,11 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
     /// it (within twice the distance its velocity and acceleration cover in the sub-step) is
     /// split into pieces of at most `contact_step`: the contact's natural period
     /// `2π sqrt(J_i / k_i)` over [`CONTACT_STEPS_PER_PERIOD`] and `J_i / c_i`, for the
-    /// joint's articulated inertia `J_i` at `q0`, the smallest over the acting stops. So the
-    /// integrator cannot step over a stop, and sub-steps away from the stops are exactly
-    /// today's. dopri54 is bounded by `contact_step` for a communication step that starts
+    /// joint's articulated inertia `J_i` at `q0`, the smallest over the acting stops. A
+    /// sub-step that enters or leaves a stop is redone in two, split where the joint meets
+    /// its limit (linear interpolation), so that no RK4 step straddles the stop force's
+    /// kink. So the integrator cannot step over a stop, and sub-steps away from the stops
+    /// are exactly today's. dopri54 is bounded by `contact_step` for a communication step that starts
     /// near a stop, and its error control does the rest. A contact is counted when a joint
     /// inside its range at a sub-step's start (RK4; a communication step's, dopri54) is
     /// beyond its limit at any stage of it.
@@ -872,17 +874,27 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
                         dt
                     };
                     touched.set(0);
-                    let (xn, w) = integrate_step(
-                        &Integrator::Rk4 { max_step: piece },
-                        &mut rhs,
-                        ti,
-                        dt,
-                        &x,
-                        &mut unused,
-                    )?;
-                    work.rhs_evals += w.rhs_evals;
-                    work.accepted += w.accepted;
-                    work.rejected += w.rejected;
+                    let sub = Integrator::Rk4 { max_step: piece };
+                    let (mut xn, w) = integrate_step(&sub, &mut rhs, ti, dt, &x, &mut unused)?;
+                    add(&mut work, w);
+                    // A sub-step that enters or leaves a stop is redone in two, split where
+                    // the joint's position, interpolated linearly, meets the limit: the stop
+                    // force has a kink there, which RK4 would otherwise step across.
+                    if let Some(f) = crossing(stops, &x, &xn) {
+                        touched.set(0);
+                        let (xm, w1) = integrate_step(&sub, &mut rhs, ti, f * dt, &x, &mut unused)?;
+                        let (xe, w2) = integrate_step(
+                            &sub,
+                            &mut rhs,
+                            ti + f * dt,
+                            dt - f * dt,
+                            &xm,
+                            &mut unused,
+                        )?;
+                        add(&mut work, w1);
+                        add(&mut work, w2);
+                        xn = xe;
+                    }
                     count(&x, &xn, ti + dt, touched.get());
                     acc = core::array::from_fn(|i| (xn[N + i] - x[N + i]).abs() / dt);
                     x = xn;
@@ -929,6 +941,40 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
         };
         Ok(work)
     }
+}
+
+fn add(work: &mut StepWork, w: StepWork) {
+    work.rhs_evals += w.rhs_evals;
+    work.accepted += w.accepted;
+    work.rejected += w.rejected;
+}
+
+/// Where in a sub-step from `x0` to `x1` the first joint that enters or leaves its stop
+/// meets its limit, as a fraction of the sub-step (linear interpolation of its position),
+/// if any does; fractions within 1e-6 of either end are not worth a split.
+fn crossing<const N: usize, const D: usize>(
+    stops: &JointStops<N>,
+    x0: &SVector<f64, D>,
+    x1: &SVector<f64, D>,
+) -> Option<f64> {
+    let mut first: Option<f64> = None;
+    for i in 0..N {
+        let (s0, s1) = (stops.side(i, x0[i]), stops.side(i, x1[i]));
+        if !stops.acts(i) || s0 == s1 {
+            continue;
+        }
+        // Entering or leaving: the limit on the side that is not inside.
+        let limit = if s0.max(s1) > 0 {
+            stops.upper[i]
+        } else {
+            stops.lower[i]
+        };
+        let f = (limit - x0[i]) / (x1[i] - x0[i]);
+        if f.is_finite() && f > 1e-6 && f < 1.0 - 1e-6 {
+            first = Some(first.map_or(f, |g: f64| g.min(f)));
+        }
+    }
+    first
 }
 
 /// The longest step while a joint is at or near a stop, s: over the acting stops, the

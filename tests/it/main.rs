@@ -21,6 +21,7 @@ mod fmi3_import;
 mod fmu_import;
 mod model_description;
 mod package;
+mod plant_stops;
 mod rigid_body;
 mod rigid_body_zero_alloc;
 mod robot_descriptions;
