@@ -4,11 +4,16 @@
 //! ```text
 //! rigid_body_eval info SOURCE [OPTIONS]   dof, gravity, armature, friction, effort
 //! rigid_body_eval urdf SOURCE [OPTIONS]   the description written as URDF
+//! rigid_body_eval tool SOURCE [OPTIONS]   the tool frame's name
 //! rigid_body_eval eval SOURCE [OPTIONS]   reads lines "q dq ddq tau" (4N numbers) on stdin,
 //!                                         prints per line: M (N², row-major), C (N²), G,
 //!                                         RNEA(q, dq, ddq), ABA(q, dq, tau)
+//! rigid_body_eval fk SOURCE [OPTIONS]     reads lines "q" (N numbers) on stdin, prints per
+//!                                         line the tool frame's position (3), rotation (9,
+//!                                         row-major) and Jacobian (6×N, row-major)
 //! SOURCE: a .urdf or .dh file, or builtin:NAME (puma560, panda, ur5, two_link)
 //! OPTIONS: --armature a1,a2,...   --gravity gx,gy,gz
+//!          --tool x,y,z,roll,pitch,yaw   (the tool frame's placement in the last body)
 //! ```
 //! Numbers are printed in shortest round-trip form.
 
@@ -45,6 +50,12 @@ fn load(args: &[String]) -> Result<RobotDescription, String> {
         match opt.as_str() {
             "--armature" => d = d.with_armature(&nums).map_err(|e| e.to_string())?,
             "--gravity" if nums.len() == 3 => d.gravity = nalgebra::Vector3::from_row_slice(&nums),
+            "--tool" if nums.len() == 6 => {
+                d.tool.placement = astsmc_fmu::dynamics::rigid_body::Se3::from_xyz_rpy(
+                    [nums[0], nums[1], nums[2]],
+                    [nums[3], nums[4], nums[5]],
+                )
+            }
             _ => return Err(format!("bad option {opt}")),
         }
     }
@@ -97,10 +108,38 @@ fn eval<const N: usize>(d: &RobotDescription) -> Result<(), String> {
     Ok(())
 }
 
+fn fk<const N: usize>(d: &RobotDescription) -> Result<(), String> {
+    let chain: Chain<N> = d.chain().map_err(|e| e.to_string())?;
+    let mut ws = Workspace::<N>::default();
+    let stdin = std::io::stdin();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for line in stdin.lock().lines() {
+        let line = line.map_err(|e| e.to_string())?;
+        let x: Vec<f64> = line
+            .split_whitespace()
+            .map(|s| s.parse::<f64>().map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?;
+        if x.len() != N {
+            return Err(format!("expected {N} numbers, got {}", x.len()));
+        }
+        let q = SVector::<f64, N>::from_column_slice(&x);
+        let (pose, j) = chain.tool_jacobian(&mut ws, &q, &d.tool.placement);
+        writeln!(
+            out,
+            "{} {} {}",
+            join(pose.trans.iter().copied()),
+            join(pose.rot.transpose().iter().copied()),
+            join(j.transpose().iter().copied())
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 macro_rules! dispatch {
-    ($d:expr, $($n:literal)*) => {
+    ($f:ident, $d:expr, $($n:literal)*) => {
         match $d.dof() {
-            $($n => eval::<$n>($d),)*
+            $($n => $f::<$n>($d),)*
             n => Err(format!("{n} joints: this tool handles 1 to 16")),
         }
     };
@@ -109,7 +148,7 @@ macro_rules! dispatch {
 fn run(args: &[String]) -> Result<(), String> {
     let cmd = args
         .first()
-        .ok_or("usage: rigid_body_eval info|urdf|eval SOURCE [OPTIONS]")?;
+        .ok_or("usage: rigid_body_eval info|urdf|tool|eval|fk SOURCE [OPTIONS]")?;
     let d = load(&args[1..])?;
     match cmd.as_str() {
         "info" => {
@@ -122,11 +161,16 @@ fn run(args: &[String]) -> Result<(), String> {
             println!("effort {}", join(links.map(|l| l.effort_limit)));
             Ok(())
         }
+        "tool" => {
+            println!("{}", d.tool.name);
+            Ok(())
+        }
         "urdf" => {
             print!("{}", robots::to_urdf_string(&d));
             Ok(())
         }
-        "eval" => dispatch!(&d, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+        "eval" => dispatch!(eval, &d, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+        "fk" => dispatch!(fk, &d, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
         other => Err(format!("unknown command {other}")),
     }
 }

@@ -239,7 +239,9 @@ pub fn from_urdf_str(text: &str) -> Result<RobotDescription, DescriptionError> {
 
 /// Writes a description as URDF: links `base` and `link1..linkN`, joints `joint1..jointN`
 /// (or the description's joint names), every number in shortest round-trip form. Gravity
-/// and armature are not expressible in URDF and are left out.
+/// and armature are not expressible in URDF and are left out. The tool frame is a massless
+/// link of its name (`NAME_tool` if that is taken) on a fixed joint `NAME_joint` to the last
+/// link, unless it is the last link itself.
 pub fn to_urdf_string(d: &RobotDescription) -> String {
     let mut s = String::new();
     let name = if d.name.is_empty() { "robot" } else { &d.name };
@@ -313,6 +315,31 @@ pub fn to_urdf_string(d: &RobotDescription) -> String {
             l.viscous, l.coulomb
         );
         parent = child;
+    }
+    // The tool frame: a massless link on a fixed joint, unless it is the last link itself.
+    let tool = &d.tool;
+    if !(tool.name == parent && tool.placement == Se3::IDENTITY) {
+        let taken = tool.name == "base"
+            || (1..=d.joints.len()).any(|i| tool.name == format!("link{i}"))
+            || tool.name.is_empty();
+        let name = if taken {
+            format!("{}_tool", tool.name)
+        } else {
+            tool.name.clone()
+        };
+        let p = &tool.placement;
+        let rpy = p.rpy();
+        let _ = writeln!(
+            s,
+            "  <link name=\"{n}\"/>\n  <joint name=\"{n}_joint\" type=\"fixed\">\n    <parent link=\"{parent}\"/>\n    <child link=\"{n}\"/>\n    <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>\n  </joint>",
+            p.trans[0],
+            p.trans[1],
+            p.trans[2],
+            rpy[0],
+            rpy[1],
+            rpy[2],
+            n = xml_escape(&name),
+        );
     }
     s.push_str("</robot>\n");
     s

@@ -181,3 +181,65 @@ def test_the_comparison_can_fail(exe: Path, tmp_path: Path) -> None:
     row = " ".join(repr(float(x)) for x in np.concatenate([q, np.zeros(9)]))
     r = np.array([float(x) for x in run(exe, ["eval", str(path)], row + "\n").split()])
     assert rel(r[18:21], pin.computeGeneralizedGravity(model, data, q)) > 1e-5
+
+
+FK_TOL = 1e-12
+POSTURES = 100
+
+
+def tool_frame_worst(exe: Path, args: list[str], seed: int, urdf_args: list[str] | None = None) -> dict[str, float]:
+    """Largest error of the tool frame's position (m), rotation and Jacobian against
+    Pinocchio's ``framesForwardKinematics`` and ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED)
+    at POSTURES random postures; the URDF (of ``urdf_args``, by default ``args``) carries the
+    tool as a fixed link."""
+    model = pin.buildModelFromXML(run(exe, ["urdf", *(urdf_args or args)]))
+    data = model.createData()
+    name = run(exe, ["tool", *args]).strip()
+    link = name if model.existFrame(name) else f"{name}_tool"
+    if not model.existFrame(link):
+        link = f"link{model.nv}"
+    frame = model.getFrameId(link)
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi, np.pi, (POSTURES, model.nv))
+    stdin = "\n".join(" ".join(repr(float(x)) for x in row) for row in q) + "\n"
+    rows = [np.array([float(x) for x in line.split()]) for line in run(exe, ["fk", *args], stdin).splitlines()]
+    assert len(rows) == POSTURES
+    worst = {"position": 0.0, "rotation": 0.0, "jacobian": 0.0}
+    for k, r in enumerate(rows):
+        pin.framesForwardKinematics(model, data, q[k])
+        pose = data.oMf[frame]
+        jac = pin.computeFrameJacobian(model, data, q[k], frame, pin.LOCAL_WORLD_ALIGNED).reshape(6, -1)
+        worst["position"] = max(worst["position"], float(np.max(np.abs(r[:3] - pose.translation))))
+        worst["rotation"] = max(worst["rotation"], float(np.max(np.abs(r[3:12].reshape(3, 3) - pose.rotation))))
+        worst["jacobian"] = max(worst["jacobian"], float(np.max(np.abs(r[12:].reshape(6, -1) - jac))))
+    return worst
+
+
+def check_tool(worst: dict[str, float], what: str) -> None:
+    print(f"{what}: " + ", ".join(f"{k} {v:.2e}" for k, v in worst.items()))
+    for key, err in worst.items():
+        assert err < FK_TOL, f"{what}: tool {key} differs from Pinocchio by {err:.3e}"
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_shipped_robot_tool_frame_agrees_with_pinocchio(exe: Path, name: str) -> None:
+    check_tool(tool_frame_worst(exe, [f"builtin:{name}"], seed=zlib.crc32(name.encode()) + 1), name)
+
+
+@pytest.mark.parametrize("n", range(1, 9))
+@pytest.mark.parametrize("variant", range(3))
+def test_random_chain_tool_frame_agrees_with_pinocchio(exe: Path, tmp_path: Path, n: int, variant: int) -> None:
+    rng = np.random.default_rng(1000 * n + variant)
+    path = tmp_path / f"chain{n}_{variant}.urdf"
+    path.write_text(random_chain_urdf(rng, n))
+    tool = rng.uniform(-0.3, 0.3, 3).tolist() + rng.uniform(-3.0, 3.0, 3).tolist()
+    args = [str(path), "--tool", ",".join(repr(float(x)) for x in tool)]
+    check_tool(tool_frame_worst(exe, args, seed=n + 31 * variant), f"chain n={n} #{variant}")
+
+
+def test_the_tool_frame_comparison_can_fail(exe: Path) -> None:
+    """A tool placed 1 µm off on the Rust side is seen."""
+    worst = tool_frame_worst(
+        exe, ["builtin:panda", "--tool", "0,0,0.107001,0,0,0"], seed=3, urdf_args=["builtin:panda"]
+    )
+    assert worst["position"] > 1e-7
