@@ -731,8 +731,9 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
     /// sub-step that enters or leaves a stop is redone in two, split where the joint meets
     /// its limit (linear interpolation), so that no RK4 step straddles the stop force's
     /// kink. So the integrator cannot step over a stop, and sub-steps away from the stops
-    /// are exactly today's. dopri54 is bounded by `contact_step` for a communication step that starts
-    /// near a stop, and its error control does the rest. A contact is counted when a joint
+    /// are exactly today's. dopri54 takes such RK4 sub-steps of at most `contact_step` for a
+    /// communication step that starts near a stop (the damper's force jumps as a joint
+    /// enters, which an error-controlled step cannot pass), its own steps elsewhere. A contact is counted when a joint
     /// inside its range at a sub-step's start (RK4; a communication step's, dopri54) is
     /// beyond its limit at any stage of it.
     pub fn step(
@@ -852,81 +853,61 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
                 }
             };
         let mut h_next = self.state.h_next;
-        let (x, work) = match p.integrator {
-            Integrator::Rk4 { max_step } => {
-                let n = rk4_substeps(h, max_step);
-                if n > MAX_STEPS_PER_CALL {
-                    return Err(StepError {
-                        time: t,
-                        failure: StepFailure::TooManySteps,
-                    });
-                }
-                let dt = h / n as f64;
-                let mut x = x0;
-                let mut work = StepWork::default();
-                let mut unused = 0.0;
-                for k in 0..n {
-                    // The same sub-step times and arithmetic as one RK4 call of n sub-steps.
-                    let ti = t + k as f64 * dt;
-                    let piece = if contact_step < dt && near(&x, &acc, dt) {
-                        contact_step
-                    } else {
-                        dt
-                    };
-                    touched.set(0);
-                    let sub = Integrator::Rk4 { max_step: piece };
-                    let (mut xn, w) = integrate_step(&sub, &mut rhs, ti, dt, &x, &mut unused)?;
-                    add(&mut work, w);
-                    // A sub-step that enters or leaves a stop is redone in two, split where
-                    // the joint's position, interpolated linearly, meets the limit: the stop
-                    // force has a kink there, which RK4 would otherwise step across.
-                    if let Some(f) = crossing(stops, &x, &xn) {
-                        touched.set(0);
-                        let (xm, w1) = integrate_step(&sub, &mut rhs, ti, f * dt, &x, &mut unused)?;
-                        let (xe, w2) = integrate_step(
-                            &sub,
-                            &mut rhs,
-                            ti + f * dt,
-                            dt - f * dt,
-                            &xm,
-                            &mut unused,
-                        )?;
-                        add(&mut work, w1);
-                        add(&mut work, w2);
-                        xn = xe;
-                    }
-                    count(&x, &xn, ti + dt, touched.get());
-                    acc = core::array::from_fn(|i| (xn[N + i] - x[N + i]).abs() / dt);
-                    x = xn;
-                }
-                (x, work)
+        // RK4's sub-steps; dopri54 near a stop takes RK4 sub-steps of at most the contact
+        // step too: the damper's force jumps when a joint enters its stop, a discontinuity in
+        // q̈ that an error-controlled step can only pass by shrinking without end.
+        let rk4_steps = match p.integrator {
+            Integrator::Rk4 { max_step } => Some(rk4_substeps(h, max_step)),
+            Integrator::DormandPrince54 { max_step, .. } if near(&x0, &acc, h) => {
+                Some(rk4_substeps(h, contact_step.min(max_step)))
             }
-            Integrator::DormandPrince54 {
-                rtol,
-                atol,
-                max_step,
-            } => {
-                let bounded = if contact_step < max_step && near(&x0, &acc, h) {
+            Integrator::DormandPrince54 { .. } => None,
+        };
+        let (x, work) = if let Some(n) = rk4_steps {
+            if n > MAX_STEPS_PER_CALL {
+                return Err(StepError {
+                    time: t,
+                    failure: StepFailure::TooManySteps,
+                });
+            }
+            let dt = h / n as f64;
+            let mut x = x0;
+            let mut work = StepWork::default();
+            let mut unused = 0.0;
+            for k in 0..n {
+                // The same sub-step times and arithmetic as one RK4 call of n sub-steps.
+                let ti = t + k as f64 * dt;
+                let piece = if contact_step < dt && near(&x, &acc, dt) {
                     contact_step
                 } else {
-                    max_step
+                    dt
                 };
                 touched.set(0);
-                let r = integrate_step(
-                    &Integrator::DormandPrince54 {
-                        rtol,
-                        atol,
-                        max_step: bounded,
-                    },
-                    &mut rhs,
-                    t,
-                    h,
-                    &x0,
-                    &mut h_next,
-                )?;
-                count(&x0, &r.0, t + h, touched.get());
-                r
+                let sub = Integrator::Rk4 { max_step: piece };
+                let (mut xn, w) = integrate_step(&sub, &mut rhs, ti, dt, &x, &mut unused)?;
+                add(&mut work, w);
+                // A sub-step that enters or leaves a stop is redone in two, split where the
+                // joint's position, interpolated linearly, meets the limit: the stop force
+                // has a kink there, which RK4 would otherwise step across.
+                if let Some(f) = crossing(stops, &x, &xn) {
+                    touched.set(0);
+                    let (xm, w1) = integrate_step(&sub, &mut rhs, ti, f * dt, &x, &mut unused)?;
+                    let (xe, w2) =
+                        integrate_step(&sub, &mut rhs, ti + f * dt, dt - f * dt, &xm, &mut unused)?;
+                    add(&mut work, w1);
+                    add(&mut work, w2);
+                    xn = xe;
+                }
+                count(&x, &xn, ti + dt, touched.get());
+                acc = core::array::from_fn(|i| (xn[N + i] - x[N + i]).abs() / dt);
+                x = xn;
             }
+            (x, work)
+        } else {
+            touched.set(0);
+            let r = integrate_step(&p.integrator, &mut rhs, t, h, &x0, &mut h_next)?;
+            count(&x0, &r.0, t + h, touched.get());
+            r
         };
         let s = &mut self.state;
         s.t = t + h;

@@ -376,7 +376,13 @@ fn steps_through_a_contact_with_a_lag_and_an_encoder_allocate_nothing() {
     p.q0[3] = p.stops.upper[3] - 1e-3;
     p.drives.time_constant = [2e-3; 7];
     p.drives.encoder_resolution = [1e-4; 7];
-    for integrator in [Integrator::default(), Integrator::dopri_default()] {
+    // dopri54 at 1e-12 too: the damper's force jumps as the joint enters its stop.
+    let tight = Integrator::DormandPrince54 {
+        rtol: 1e-12,
+        atol: 1e-12,
+        max_step: 1e-3,
+    };
+    for integrator in [Integrator::default(), Integrator::dopri_default(), tight] {
         p.integrator = integrator;
         let mut plant = RobotPlant::<7, 14>::new(chain.clone(), p, 0.0).unwrap();
         let mut tau = chain.gravity_torque(&mut Workspace::default(), &plant.q_true());
