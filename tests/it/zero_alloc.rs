@@ -306,6 +306,27 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
                 &format!("{robot} arm {name}"),
                 count_steps(&mut inst, &m, torque),
             );
+            // Joint 1 (about the vertical) pushed into its upper stop, through a torque lag
+            // and an encoder: the stops' and drives' paths.
+            let d = astsmc_fmu::robots::Builtin::from_name(robot)
+                .unwrap()
+                .description()
+                .unwrap();
+            let mut inst = initialized_in(
+                &m,
+                &dir_arm,
+                &[("integrator", integrator)],
+                &[
+                    ("q0[1]", d.joints[0].upper - 1e-3),
+                    ("actuator_time_constant[1]", 0.01),
+                    ("encoder_resolution[1]", 1e-4),
+                ],
+            );
+            let push = |i: usize, _t: f64| if i == 0 { 50.0 } else { 0.0 };
+            assert_none(
+                &format!("{robot} arm {name} at a stop"),
+                count_steps(&mut inst, &m, push),
+            );
         }
         let (m, dir) = robot_model(robot, "robot-trajectory", "JointTrajectory");
         let mut inst = initialized_in(&m, &dir.path().display().to_string(), &[], &[]);
