@@ -262,7 +262,25 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
     ) -> ModelResult {
         let (chain, params) = self.plant_from(values)?;
         note_tolerance(diag, self.tolerance, &params.integrator);
-        self.plant = Some(RobotPlant::new(chain, params, time)?);
+        let plant = RobotPlant::new(chain, params, time)?;
+        // A run that starts in a stop contact is worth a warning: the stop acts at once.
+        if params.stops.enabled {
+            for (i, side) in plant.at_limit().into_iter().enumerate() {
+                if side != 0 {
+                    let limit = if side > 0 {
+                        params.stops.upper[i]
+                    } else {
+                        params.stops.lower[i]
+                    };
+                    diag.warning(&format!(
+                        "q0[{}] = {} rad is beyond the joint's limit {limit} rad: its stop acts from the start",
+                        i + 1,
+                        params.q0[i]
+                    ));
+                }
+            }
+        }
+        self.plant = Some(plant);
         self.restored = None;
         self.pending = None;
         Ok(())
