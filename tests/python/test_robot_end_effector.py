@@ -210,18 +210,8 @@ def test_a_saved_state_restores_the_drives_and_the_stops() -> None:
     assert run_a[-1][1][0] >= 1  # the run met a stop: the contacts are part of what is restored
 
 
-@pytest.mark.parametrize(
-    ("name", "value", "reason"),
-    [
-        ("limit_stiffness[2]", -1.0, "limit_stiffness[2]"),
-        ("limit_damping[3]", -0.1, "limit_damping[3]"),
-        ("actuator_time_constant[1]", -1e-3, "actuator_time_constant[1]"),
-        ("encoder_resolution[4]", -1e-4, "encoder_resolution[4]"),
-        ("drive_torque_limit[5]", -2.0, "drive_torque_limit[5]"),
-    ],
-)
-def test_bad_stop_and_drive_parameters_fail_initialization(name: str, value: float, reason: str) -> None:
-    fmu = fmu_of("Puma560", "Plant")
+def logged_init(fmu: Path, reals: dict[str, float]) -> tuple[bool, list[str]]:
+    """Whether ``fmi2ExitInitializationMode`` succeeded after setting ``reals``, and the log."""
     messages: list[str] = []
     md = read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -237,18 +227,45 @@ def test_bad_stop_and_drive_parameters_fail_initialization(name: str, value: flo
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     tmp = tempfile.mkdtemp(prefix="astsmc_ee_")
+    ok = True
     try:
         extract(str(fmu), tmp)
         s = FMU2Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier=md.coSimulation.modelIdentifier)
-        s.instantiate(callbacks=callbacks)
+        s.instantiate(callbacks=callbacks, loggingOn=True)
         try:
             s.setupExperiment(startTime=0.0)
-            s.setReal([vr[name]], [value])
+            s.setReal([vr[k] for k in reals], list(reals.values()))
             s.enterInitializationMode()
-            with pytest.raises(FMICallException):
+            try:
                 s.exitInitializationMode()
+            except FMICallException:
+                ok = False
         finally:
             s.freeInstance()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    return ok, messages
+
+
+def test_a_start_beyond_a_limit_is_a_warning() -> None:
+    ok, messages = logged_init(fmu_of("Panda", "Plant"), {"q0[4]": 0.1})  # joint 4: [-3.07, -0.07] rad
+    assert ok
+    assert any("q0[4] = 0.1 rad is beyond the joint's limit" in m for m in messages), messages
+    ok, messages = logged_init(fmu_of("Panda", "Plant"), {"q0[4]": -1.0})
+    assert ok and not any("beyond the joint's limit" in m for m in messages), messages
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "reason"),
+    [
+        ("limit_stiffness[2]", -1.0, "limit_stiffness[2]"),
+        ("limit_damping[3]", -0.1, "limit_damping[3]"),
+        ("actuator_time_constant[1]", -1e-3, "actuator_time_constant[1]"),
+        ("encoder_resolution[4]", -1e-4, "encoder_resolution[4]"),
+        ("drive_torque_limit[5]", -2.0, "drive_torque_limit[5]"),
+    ],
+)
+def test_bad_stop_and_drive_parameters_fail_initialization(name: str, value: float, reason: str) -> None:
+    ok, messages = logged_init(fmu_of("Puma560", "Plant"), {name: value})
+    assert not ok
     assert any(reason in m for m in messages), messages
