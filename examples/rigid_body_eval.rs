@@ -4,6 +4,7 @@
 //! ```text
 //! rigid_body_eval info SOURCE [OPTIONS]   dof, gravity, armature, friction, effort
 //! rigid_body_eval urdf SOURCE [OPTIONS]   the description written as URDF
+//! rigid_body_eval tool SOURCE [OPTIONS]   the tool frame's name
 //! rigid_body_eval eval SOURCE [OPTIONS]   reads lines "q dq ddq tau" (4N numbers) on stdin,
 //!                                         prints per line: M (N², row-major), C (N²), G,
 //!                                         RNEA(q, dq, ddq), ABA(q, dq, tau)
@@ -11,10 +12,14 @@
 //!                                         reads lines "q dq tau" (3N numbers), prints per
 //!                                         line the plant's q̈ (friction included), ∂q̈/∂q
 //!                                         (N², row-major), ∂q̈/∂q̇ (N²), M⁻¹ (N²)
+//! rigid_body_eval fk SOURCE [OPTIONS]     reads lines "q" (N numbers) on stdin, prints per
+//!                                         line the tool frame's position (3), rotation (9,
+//!                                         row-major) and Jacobian (6×N, row-major)
 //! SOURCE: a .urdf or .dh file, or builtin:NAME (puma560, panda, ur5, two_link)
 //! OPTIONS: --armature a1,a2,...   --gravity gx,gy,gz
 //!          --viscous b1,b2,...    --coulomb f1,f2,...   (the friction, default the source's)
 //!          --coulomb-velocity v_s (rad/s, the plant's tanh scale; default 0.1, 0 for sign)
+//!          --tool x,y,z,roll,pitch,yaw   (the tool frame's placement in the last body)
 //!          --base LINK   --tip LINK   --branches merge|drop   (a URDF's chain)
 //! ```
 //! Numbers are printed in shortest round-trip form.
@@ -74,6 +79,12 @@ fn load(args: &[String]) -> Result<RobotDescription, String> {
                         j.link.coulomb = x;
                     }
                 }
+            }
+            "--tool" if nums.len() == 6 => {
+                d.tool.placement = astsmc_fmu::dynamics::rigid_body::Se3::from_xyz_rpy(
+                    [nums[0], nums[1], nums[2]],
+                    [nums[3], nums[4], nums[5]],
+                )
             }
             _ => return Err(format!("bad option {opt}")),
         }
@@ -159,6 +170,25 @@ fn eval<const N: usize>(d: &RobotDescription, _: f64) -> Result<(), String> {
     Ok(())
 }
 
+fn fk<const N: usize>(d: &RobotDescription, _: f64) -> Result<(), String> {
+    let chain: Chain<N> = d.chain().map_err(|e| e.to_string())?;
+    let mut ws = Workspace::<N>::default();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for x in lines(N) {
+        let q = SVector::<f64, N>::from_column_slice(&x?);
+        let (pose, j) = chain.tool_jacobian(&mut ws, &q, &d.tool.placement);
+        writeln!(
+            out,
+            "{} {} {}",
+            join(pose.trans.iter().copied()),
+            join(pose.rot.transpose().iter().copied()),
+            join(j.transpose().iter().copied())
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 macro_rules! dispatch {
     ($f:ident, $d:expr, $v_s:expr, $($n:literal)*) => {
         match $d.dof() {
@@ -171,7 +201,7 @@ macro_rules! dispatch {
 fn run(args: &[String]) -> Result<(), String> {
     let cmd = args
         .first()
-        .ok_or("usage: rigid_body_eval info|urdf|eval|derivatives SOURCE [OPTIONS]")?;
+        .ok_or("usage: rigid_body_eval info|urdf|tool|eval|derivatives|fk SOURCE [OPTIONS]")?;
     // --coulomb-velocity is the plant's, not the description's.
     let mut rest = args[1..].to_vec();
     let mut v_s = COULOMB_VELOCITY_DEFAULT;
@@ -194,12 +224,17 @@ fn run(args: &[String]) -> Result<(), String> {
             println!("effort {}", join(links.map(|l| l.effort_limit)));
             Ok(())
         }
+        "tool" => {
+            println!("{}", d.tool.name);
+            Ok(())
+        }
         "urdf" => {
             print!("{}", robots::to_urdf_string(&d));
             Ok(())
         }
         "eval" => dispatch!(eval, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
         "derivatives" => dispatch!(derivatives, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+        "fk" => dispatch!(fk, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
         other => Err(format!("unknown command {other}")),
     }
 }

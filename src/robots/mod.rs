@@ -170,6 +170,12 @@ pub enum DescriptionError {
     NotBelow { tip: String, base: String },
     /// A mimic joint on the chain (its motion is another joint's, which the chain cannot say).
     MimicOnChain { joint: String, mimics: String },
+    /// Position limits with the lower one not below the upper one.
+    LimitsReversed {
+        joint: String,
+        lower: f64,
+        upper: f64,
+    },
 }
 
 impl fmt::Display for DescriptionError {
@@ -240,6 +246,14 @@ impl fmt::Display for DescriptionError {
                     "--tip {tip}: link {tip} is not below the base link {base}"
                 )
             }
+            LimitsReversed {
+                joint,
+                lower,
+                upper,
+            } => write!(
+                f,
+                "joint {joint}: lower limit {lower} is not below upper limit {upper}"
+            ),
             MimicOnChain { joint, mimics } => write!(
                 f,
                 "joint {joint} mimics joint {mimics} and lies on the arm's chain: mimic joints \

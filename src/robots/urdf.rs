@@ -153,7 +153,8 @@ fn locate(e: DescriptionError, lines: &urdf_text::Lines) -> DescriptionError {
         UnsupportedJoint { joint, .. }
         | ZeroAxis { joint }
         | UnknownLink { joint, .. }
-        | MimicOnChain { joint, .. } => lines.of("joint", joint),
+        | MimicOnChain { joint, .. }
+        | LimitsReversed { joint, .. } => lines.of("joint", joint),
         Duplicate { what, name } => match *what {
             "link" => lines.of("link", name),
             _ => lines.of("joint", name),
@@ -452,6 +453,14 @@ fn moving_joint(
     if lim.effort > 0.0 {
         jd.link.effort_limit = lim.effort;
     }
+    // urdf-rs reads absent limits as lower = upper = 0: no limits, as URDF readers take it.
+    if j.joint_type != JointType::Continuous && lim.lower > lim.upper {
+        return Err(DescriptionError::LimitsReversed {
+            joint: j.name.clone(),
+            lower: lim.lower,
+            upper: lim.upper,
+        });
+    }
     if j.joint_type != JointType::Continuous && lim.lower < lim.upper {
         jd.lower = lim.lower;
         jd.upper = lim.upper;
@@ -467,7 +476,9 @@ fn moving_joint(
 
 /// Writes a description as URDF: links `base` and `link1..linkN`, joints `joint1..jointN`
 /// (or the description's joint names), every number in shortest round-trip form. Gravity
-/// and armature are not expressible in URDF and are left out.
+/// and armature are not expressible in URDF and are left out. The tool frame is a massless
+/// link of its name (`NAME_tool` if that is taken) on a fixed joint `NAME_joint` to the last
+/// link, unless it is the last link itself.
 pub fn to_urdf_string(d: &RobotDescription) -> String {
     let mut s = String::new();
     let name = if d.name.is_empty() { "robot" } else { &d.name };
@@ -541,6 +552,31 @@ pub fn to_urdf_string(d: &RobotDescription) -> String {
             l.viscous, l.coulomb
         );
         parent = child;
+    }
+    // The tool frame: a massless link on a fixed joint, unless it is the last link itself.
+    let tool = &d.tool;
+    if !(tool.name == parent && tool.placement == Se3::IDENTITY) {
+        let taken = tool.name == "base"
+            || (1..=d.joints.len()).any(|i| tool.name == format!("link{i}"))
+            || tool.name.is_empty();
+        let name = if taken {
+            format!("{}_tool", tool.name)
+        } else {
+            tool.name.clone()
+        };
+        let p = &tool.placement;
+        let rpy = p.rpy();
+        let _ = writeln!(
+            s,
+            "  <link name=\"{n}\"/>\n  <joint name=\"{n}_joint\" type=\"fixed\">\n    <parent link=\"{parent}\"/>\n    <child link=\"{n}\"/>\n    <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>\n  </joint>",
+            p.trans[0],
+            p.trans[1],
+            p.trans[2],
+            rpy[0],
+            rpy[1],
+            rpy[2],
+            n = xml_escape(&name),
+        );
     }
     s.push_str("</robot>\n");
     s

@@ -23,6 +23,7 @@ mod model_description;
 #[cfg(target_os = "linux")]
 mod no_syscall;
 mod package;
+mod plant_stops;
 mod rigid_body;
 mod rigid_body_derivatives;
 mod rigid_body_zero_alloc;

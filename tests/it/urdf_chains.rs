@@ -293,3 +293,18 @@ fn one_joint_count_limit_and_a_size_limit() {
         )
     );
 }
+
+#[test]
+fn reversed_limits_are_refused_and_absent_ones_are_none() {
+    let reversed = serial(2).replacen("lower=\"-1\" upper=\"1\"", "lower=\"1\" upper=\"-1\"", 1);
+    assert_eq!(
+        message(&reversed, &UrdfOptions::default()),
+        "line 4: joint j1: lower limit 1 is not below upper limit -1"
+    );
+    let absent = serial(2).replacen("lower=\"-1\" upper=\"1\" ", "", 1);
+    let d = from_urdf_str(&absent).unwrap();
+    assert_eq!(
+        (d.joints[0].lower, d.joints[0].upper),
+        (f64::NEG_INFINITY, f64::INFINITY)
+    );
+}

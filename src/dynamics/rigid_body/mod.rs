@@ -6,11 +6,13 @@
 //! `Ṁ − 2C` skew-symmetric), gravity `G`, and the articulated-body algorithm (forward
 //! dynamics). Joint armature (reflected rotor inertia) is part of `M`; viscous and Coulomb
 //! friction are a separate plant term. [`derivatives`] differentiates the plant's forward
-//! dynamics analytically (`∂q̈/∂q`, `∂q̈/∂q̇`, `M⁻¹`). Robot descriptions (URDF, DH tables)
-//! that build a [`Chain`] are in `crate::robots`.
+//! dynamics analytically (`∂q̈/∂q`, `∂q̈/∂q̇`, `M⁻¹`); [`kinematics`] gives a tool frame's
+//! pose and geometric Jacobian. Robot descriptions (URDF, DH tables) that build a [`Chain`]
+//! are in `crate::robots`.
 
 pub mod chain;
 pub mod derivatives;
+pub mod kinematics;
 pub mod spatial;
 
 pub use chain::{Chain, JointKind, Link, Workspace};
