@@ -20,8 +20,8 @@ pub use urdf::{Branches, UrdfOptions, from_urdf_str, from_urdf_str_with, to_urdf
 /// The most moving joints a description may have (the robot FMUs are built for 1 to 8).
 pub const MAX_JOINTS: usize = 8;
 
-/// The largest description text read, in bytes (4 MiB): a URDF of a serial arm is well under
-/// 1 MiB (the largest of the example-robot-data arms is about 40 KiB); a text this long is
+/// The largest description text read, in bytes (4 MiB): the URDFs of the example-robot-data
+/// wheel are at most 206 KiB (a dual-arm mobile robot; its arms 12-43 KiB); a longer text is
 /// refused before it is parsed.
 pub const MAX_DESCRIPTION_BYTES: usize = 4 << 20;
 
