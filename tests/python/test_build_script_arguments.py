@@ -7,6 +7,7 @@ anything is written. ``dist/`` is the same before and after.
 
 from __future__ import annotations
 
+import os
 import subprocess
 from pathlib import Path
 
@@ -189,3 +190,34 @@ def test_the_path_is_named_as_the_user_wrote_it(tmp_path: Path) -> None:
     )
     assert out.returncode == 1, out.stderr
     assert out.stderr.splitlines() == ["error: arm.urdf: malformed description: the file is empty"]
+
+
+def test_a_build_that_fails_after_the_check_leaves_the_previous_folder(tmp_path: Path) -> None:
+    """A failure past the description check (here fmutool reporting an error on every FMU,
+    through a venv whose fmutool is a stand-in) leaves dist/ThreeLink/ as it was and no
+    partial folder behind. Needs dist/ThreeLink/ (test.sh builds it first)."""
+    venv = REPO / ".venv"
+    fake = tmp_path / "venv"
+    (fake / "bin").mkdir(parents=True)
+    for name in ("python", "fmpy"):
+        (fake / "bin" / name).symlink_to(venv / "bin" / name)
+    (fake / ".requirements.sha256").write_text((venv / ".requirements.sha256").read_text())
+    fmutool = fake / "bin" / "fmutool"
+    fmutool.write_text("#!/bin/sh\necho 'ERROR: a stand-in that fails'\n")
+    fmutool.chmod(0o755)
+    assert (REPO / "dist" / "ThreeLink" / "ThreeLinkArm.fmu").is_file(), "build ThreeLink first (test.sh does)"
+    before = tree(REPO / "dist")
+    out = subprocess.run(
+        ["./build-fmu.sh", "--robot", URDF, "--name", "ThreeLink"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+        env={**os.environ, "VENV": str(fake)},
+    )
+    assert out.returncode == 1, (out.stdout, out.stderr)
+    assert "fmutool -check reported a problem" in out.stderr
+    assert out.stderr.splitlines()[-1] == "error: dist/ThreeLink/ not written (see above); dist/ is as it was"
+    assert tree(REPO / "dist") == before
+    assert not list((REPO / "dist").glob(".*.partial"))
