@@ -1,4 +1,4 @@
-"""Command line: ``astsmc {run,paper,demo,sweep,ssp,list}`` (or ``python -m astsmc_harness``).
+"""Command line: ``astsmc {run,paper,demo,sweep,ssp,list,linearize}`` (or ``python -m astsmc_harness``).
 
 Examples::
 
@@ -10,6 +10,8 @@ Examples::
     astsmc paper --out docs/report --force           # regenerate the committed report
     astsmc demo                                      # 5.2: ASTSMC vs ANFTSMC vs ANSMC
     astsmc ssp --dist dist                           # SSP archives of 5.2, 5.3, 5.4
+    astsmc run beyond-panda --plant-interface me     # the plant's Model Exchange face, CVODE
+    astsmc linearize Panda --q 0,-0.785,0,-2.356,0,1.571,0.785   # A, B at a posture
 
 The FMUs are read from ./dist (or $ASTSMC_DIST, or --fmus DIR); outputs go under ./out.
 An output folder must be new or empty: --force empties a non-empty one first.
@@ -75,7 +77,12 @@ def cmd_run(args) -> int:
         return 0
     overrides = _overrides(args.set)
     runner = ScenarioRunner(
-        args.fmu_dir, stop=args.stop, master=args.master, total=None, connect=_connect(args.connect)
+        args.fmu_dir,
+        stop=args.stop,
+        master=args.master,
+        total=None,
+        connect=_connect(args.connect),
+        plant_interface=args.plant_interface,
     )
     names = args.run or [r.name for r in sc.runs]
     results = {}
@@ -152,6 +159,29 @@ def cmd_demo(args) -> int:
     return demo(args.out, stop=args.stop, fmu_dir=args.fmu_dir, force=args.force)
 
 
+def cmd_linearize(args) -> int:
+    from .core.linearize import linearize, plant_fmu
+    from .core.results import prepare_output_folder
+
+    def vec(text: str | None) -> list[float] | None:
+        return None if text is None else [float(x) for x in text.split(",")]
+
+    params = {}
+    for key, value in _overrides(args.set).items():
+        params[key.split(".", 1)[1] if key.lower().startswith("plant.") else key] = value
+    fmu = plant_fmu(args.robot, args.fmu_dir)
+    lin = linearize(fmu, vec(args.q) or [], vec(args.dq), vec(args.tau), params, inputs=args.inputs, time=args.time)
+    out = prepare_output_folder(Path(args.out) if args.out else OUT_DIR / f"linearize-{fmu.stem}", force=args.force)
+    paths = lin.write(out)
+    print(f"{fmu}: x = ({', '.join(lin.x_names)}), u = ({', '.join(lin.u_names)})")
+    print("eigenvalues of A (1/s):")
+    for ev in lin.eigenvalues():
+        print(f"  {ev.real: .6g} {'+' if ev.imag >= 0 else '-'} {abs(ev.imag):.6g}j")
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
 def _folder_args(p, out: str, force: str, stop: str) -> None:
     """The options of a command that runs the FMUs into an output folder."""
     p.add_argument("--out", help=out)
@@ -194,6 +224,13 @@ def main(argv: list[str] | None = None) -> int:
         "e.g. Plant.theta[1]=q[1], or a whole array: Plant.theta=q (astsmc_harness/README.md)",
     )
     p.add_argument("--plot", action="store_true", help="also draw the runs' figures (PNG) into the output folder")
+    p.add_argument(
+        "--plant-interface",
+        choices=["cs", "me"],
+        default="cs",
+        help="cs: the plant's own integrator (Co-Simulation, default); me: its Model Exchange face, "
+        "integrated by fmpy's CVODE with the inputs held over each step",
+    )
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("paper", help="run every scenario and write the report (Markdown + PNG) to out/report/")
@@ -221,6 +258,24 @@ def main(argv: list[str] | None = None) -> int:
         "stop time instead of 20 s",
     )
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser(
+        "linearize",
+        help="A = dxdot/dx and B = dxdot/du of a plant FMU at a posture, from its exact directional derivatives",
+    )
+    p.add_argument("robot", help="TwoLinkArm, a robot's name (Panda: dist/Panda/PandaArm.fmu) or a plant .fmu")
+    p.add_argument("--q", required=True, help="joint angles, rad, comma-separated")
+    p.add_argument("--dq", help="joint velocities, rad/s (default 0)")
+    p.add_argument("--tau", help="joint torques, N.m (default 0)")
+    p.add_argument("--time", type=float, default=0.0, help="time, s (the disturbance depends on it; default 0)")
+    p.add_argument("--inputs", default="tau", help="the inputs u of B (default tau; or tau_ext)")
+    p.add_argument(
+        "--set", action="append", metavar="name=value", help="a plant parameter (repeatable), e.g. payload_mass=2"
+    )
+    p.add_argument("--out", help="output folder, new or empty (default: out/linearize-<FMU>)")
+    p.add_argument("--force", action="store_true", help="empty a non-empty output folder first")
+    p.add_argument("--fmus", "--fmu-dir", dest="fmu_dir", help="folder with the built FMUs (default: ./dist)")
+    p.set_defaults(func=cmd_linearize)
 
     from .studies.cli import add_sensitivity_parser, add_sweep_parser, add_tune_parser
 

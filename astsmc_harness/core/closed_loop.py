@@ -55,6 +55,7 @@ from fmpy import read_model_description
 from .errors import FmuCallError, ScenarioError
 from .fmu import FmuComponent, ModelInfo, array_base
 from .fmu3 import Fmu3Component
+from .fmu_me import MePlantComponent
 from .paths import FMU_FILES, canonical_role, fmu_paths
 from .progress import Progress
 from .results import SimulationResult
@@ -69,6 +70,9 @@ GS_ORDER = ("Trajectory", "Controller", "Plant")
 ROW_ORDER = ("Trajectory", "Plant", "Controller")
 TIME_GRIDS = ("accumulate", "ns")
 JACOBI_INITS = ("consistent", "zero")
+#: How the plant is run: ``cs`` its own integrator (Co-Simulation), ``me`` its Model Exchange
+#: face integrated by CVODE (:class:`~astsmc_harness.core.fmu_me.MePlantComponent`).
+PLANT_INTERFACES = ("cs", "me")
 _ALL_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
 
 
@@ -262,8 +266,12 @@ class ClosedLoop:
         connect: Mapping[str, Any] | None = None,
         held_inputs: Sequence[str] = HELD_INPUTS,
         robot: str | None = None,
+        plant_interface: str = "cs",
     ):
+        if plant_interface not in PLANT_INTERFACES:
+            raise ScenarioError(f"plant_interface must be one of {PLANT_INTERFACES} (got {plant_interface!r})")
         self.robot = robot
+        self.plant_interface = plant_interface
         paths = fmu_paths(fmu_dir, robot)
         if fmus:
             for role, p in fmus.items():
@@ -279,6 +287,7 @@ class ClosedLoop:
                 self.components[role] = open_component(
                     role,
                     paths[role],
+                    model_exchange=role == "Plant" and plant_interface == "me",
                     instance_name=instance_prefix + role,
                     logging_on=logging_on,
                     echo_log=echo_log,
@@ -512,6 +521,7 @@ class ClosedLoop:
             "final_outputs": final_outputs,
             "n_joints": self.n_joints,
             "robot": self.robot,
+            "plant_interface": self.plant_interface,
         }
         if time_components:
             meta["step_wall_s"] = step_wall
@@ -568,11 +578,21 @@ def run_scenario(
     return res
 
 
-def open_component(role: str, fmu_path: str | Path, **kwargs) -> FmuComponent | Fmu3Component:
+def open_component(
+    role: str, fmu_path: str | Path, model_exchange: bool = False, **kwargs
+) -> FmuComponent | Fmu3Component:
     """The component of ``role``: :class:`FmuComponent` for an FMI 2.0 FMU, the FMI 3.0 one
-    (:class:`~astsmc_harness.core.fmu3.Fmu3Component`) for an FMI 3.0 FMU. (Here, not in
-    fmu.py: fmu3.py builds on fmu.py, so fmu.py must not import it.)"""
+    (:class:`~astsmc_harness.core.fmu3.Fmu3Component`) for an FMI 3.0 FMU, and with
+    ``model_exchange`` the FMI 2.0 Model Exchange face
+    (:class:`~astsmc_harness.core.fmu_me.MePlantComponent`). (Here, not in fmu.py: fmu3.py
+    builds on fmu.py, so fmu.py must not import it.)"""
     md = read_model_description(str(fmu_path), validate=False) if Path(fmu_path).is_file() else None
+    if model_exchange:
+        if md is not None and not str(md.fmiVersion).startswith("2."):
+            raise ScenarioError(
+                f"{fmu_path}: the Model Exchange plant is run through FMI 2.0 (this is FMI {md.fmiVersion})"
+            )
+        return MePlantComponent(role, fmu_path, **kwargs)
     if md is not None and str(md.fmiVersion).startswith("3."):
         return Fmu3Component(role, fmu_path, **kwargs)
     return FmuComponent(role, fmu_path, **kwargs)

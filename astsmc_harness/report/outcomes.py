@@ -30,8 +30,10 @@ class ScenarioRunner:
         total: int | None = None,
         master: str | None = None,
         connect: Mapping[str, Any] | None = None,
+        plant_interface: str = "cs",
     ):
         self.fmu_dir = fmu_dir
+        self.plant_interface = plant_interface
         self.connect = parse_connect(connect or {})  # on top of each scenario's [connect]
         self.stop = stop
         self.progress = progress
@@ -43,7 +45,7 @@ class ScenarioRunner:
     @property
     def loop(self) -> ClosedLoop:
         if self._loop is None:
-            self._loop = ClosedLoop(self.fmu_dir, connect=self.connect)
+            self._loop = ClosedLoop(self.fmu_dir, connect=self.connect, plant_interface=self.plant_interface)
         return self._loop
 
     def loop_for(self, sc: Scenario) -> ClosedLoop:
@@ -56,7 +58,7 @@ class ScenarioRunner:
         if self._loop is not None and (self._loop.renames != renames or self._loop.robot != sc.robot):
             self.close()
         if self._loop is None:
-            self._loop = ClosedLoop(self.fmu_dir, connect=renames, robot=sc.robot)
+            self._loop = ClosedLoop(self.fmu_dir, connect=renames, robot=sc.robot, plant_interface=self.plant_interface)
         return self._loop
 
     def close(self) -> None:
