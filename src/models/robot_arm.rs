@@ -15,7 +15,8 @@ use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
 use crate::fmi::values::Values;
 use crate::plant::robot::{
     COULOMB_VELOCITY_DEFAULT, DriveState, Drives, JointDisturbance, JointDisturbanceKind,
-    JointStops, RobotPlant, RobotPlantParams, RobotPlantState, plant_chain, plant_defaults,
+    JointStops, ROBOT_INTEGRATOR_DEFAULT, RobotPlant, RobotPlantParams, RobotPlantState,
+    plant_chain, plant_defaults,
 };
 use crate::plant::{DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAULT_MAX_STEP};
 use crate::robots::RobotDescription;
@@ -31,13 +32,16 @@ use super::{JOINT_STATES, TORQUES};
 pub static JOINT_DISTURBANCE: EnumType =
     enum_type::<JointDisturbanceKind>("Disturbance", "Built-in disturbance torque on every joint");
 
-/// The dopri54 settings the variables start from.
+/// The dopri54 settings the variables start from: the robot plants' default integrator.
 const fn dopri_tolerances() -> (f64, f64) {
-    match Integrator::dopri_default() {
+    match ROBOT_INTEGRATOR_DEFAULT {
         Integrator::DormandPrince54 { rtol, atol, .. } => (rtol, atol),
-        Integrator::Rk4 { .. } => panic!("dopri_default is a Dormand-Prince integrator"),
+        Integrator::Rk4 { .. } => panic!("the robot default is a Dormand-Prince integrator"),
     }
 }
+
+/// The method the `integrator` variable starts from.
+const DEFAULT_KIND: IntegratorKind = ROBOT_INTEGRATOR_DEFAULT.kind();
 
 crate::declare_variables! {
     pub struct ArmVar<const N: usize>: VARIABLES {
@@ -70,7 +74,7 @@ crate::declare_variables! {
         NoiseQ => parameter("noise_q", 0.0, "rad", "Amplitude a of the uniform noise in [-a, a] on each measured angle (>= 0)"),
         NoiseDq => parameter("noise_dq", 0.0, "rad/s", "Amplitude of the uniform noise on each measured velocity (>= 0)"),
         Seed => integer_parameter("seed", 0, "Seed of the noise generator"),
-        IntegratorSel => enumeration_parameter("integrator", &INTEGRATOR, 0, "Integration method"),
+        IntegratorSel => enumeration_parameter("integrator", &INTEGRATOR, DEFAULT_KIND.ordinal(), "Integration method (default dopri54)"),
         MaxStep => parameter("max_step", RK4_DEFAULT_MAX_STEP, "s", "Largest rk4 step (> 0)"),
         DopriMaxStep => parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
         RelTol => dimensionless_parameter("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
@@ -166,7 +170,7 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
             noise_dq: v.get(V::<N>::NoiseDq),
             // Any Integer names a sequence; negative seeds are as good as positive ones.
             seed: i64::from(v.get_int(V::<N>::Seed)) as u64,
-            integrator: match selected(v, V::<N>::IntegratorSel, IntegratorKind::Rk4) {
+            integrator: match selected(v, V::<N>::IntegratorSel, DEFAULT_KIND) {
                 IntegratorKind::DormandPrince54 => Integrator::DormandPrince54 {
                     rtol,
                     atol: v.get(V::<N>::AbsTol),
@@ -232,8 +236,8 @@ phi_i = 0, pi/2, 0, ... rad, B_i = A_i / 16; evaluated at every stage of the int
 Initial state: q0 defaults to the middle of each joint's range (0 for an unbounded joint), \
 the reference trajectory's offset; dq0 = 0. Inputs, outputs, noise, integrators, tolerances \
 and failures are as in the TwoLinkArm FMU: inputs held over each communication step (no \
-direct feedthrough); rk4 with ceil(h / max_step) sub-steps (default max_step 1e-4 s) or \
-adaptive dopri54; q, dq = true state + uniform noise drawn once per communication point from \
+direct feedthrough); adaptive dopri54 (the default: rel_tol 3e-9, abs_tol 3e-11, \
+dopri_max_step 1e-3 s) or rk4 with ceil(h / max_step) sub-steps (max_step 1e-4 s); q, dq = true state + uniform noise drawn once per communication point from \
 seed; a step that fails leaves the state as it was and returns fmi2Error with the reason.
 
 Joint stops (joint_stops = true, the default): beyond the description's limits [lower, upper] a unilateral spring-damper acts on the joint, tau_s = -max(0, k (q - upper) + c q') above and max(0, k (lower - q) - c q') below (limit_stiffness k, default effort limit / 2 mrad; limit_damping c, default 2 sqrt(k M_ii) at the middle of the ranges); a joint without finite limits has none. RK4 sub-steps that start at or near a stop are split to a fortieth of the contact's natural period. at_limit and limit_contacts report them. joint_stops = false is the plant without stops, bit for bit.

@@ -20,8 +20,8 @@ use nalgebra::{SVector, Vector3};
 
 use super::integrate::{MAX_STEPS_PER_CALL, rk4_substeps};
 use super::stepping::{
-    ArmState, Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
-    draw_noise, integrate_step,
+    ArmState, DOPRI_DEFAULT_MAX_STEP, Integrator, StepError, StepFailure, StepWork, all_finite,
+    check_noise, check_request, draw_noise, integrate_step,
 };
 use crate::dynamics::rigid_body::{Chain, Inertia, Se3, Workspace};
 use crate::rng::Xoshiro256;
@@ -29,6 +29,19 @@ use crate::robots::RobotDescription;
 
 /// Angular frequency of the disturbance's ripple term, rad/s (100 Hz, as in Section 5.2).
 pub const RIPPLE_FREQUENCY: f64 = 200.0 * std::f64::consts::PI;
+
+/// The robot plants' default integrator: adaptive Dormand–Prince 5(4) at `rtol = 3e-9`,
+/// `atol = 3e-11` (rad, rad/s), steps of at most 1 ms. Chosen by accuracy and cost on the
+/// benchmark motion (`benches/pinocchio/plant_integrators.py`, 1 s against SciPy's DOP853 at
+/// 1e-12; docs/robots.md, "Choosing the default integrator"): the Panda 4.2e-9 rad for 11.8
+/// right-hand sides per 1 ms step (RK4 at 0.1 ms, the 2-link plant's default, 1.9e-7 rad for
+/// 40; dopri54 at 5e-9 is 9.2e-9 rad for 11.0, too close to the 1e-8 bound), the PUMA 560
+/// 1.8e-11 rad. The 2-link plant keeps RK4 ([`Integrator::DEFAULT`]).
+pub const ROBOT_INTEGRATOR_DEFAULT: Integrator = Integrator::DormandPrince54 {
+    rtol: 3e-9,
+    atol: 3e-11,
+    max_step: DOPRI_DEFAULT_MAX_STEP,
+};
 
 /// Share of a joint's effort limit taken as the amplitude `A_i` of the default disturbance.
 pub const PAPER_STYLE_AMPLITUDE_SHARE: f64 = 0.05;
@@ -216,8 +229,9 @@ pub struct RobotPlantParams<const N: usize> {
 }
 
 impl<const N: usize> RobotPlantParams<N> {
-    /// At rest at `q = 0`, the given disturbance, no noise, seed 0, RK4 at its default step,
-    /// Coulomb friction regularised at [`COULOMB_VELOCITY_DEFAULT`].
+    /// At rest at `q = 0`, the given disturbance, no noise, seed 0, the robot plants' default
+    /// integrator ([`ROBOT_INTEGRATOR_DEFAULT`]), Coulomb friction regularised at
+    /// [`COULOMB_VELOCITY_DEFAULT`].
     pub const fn at_rest(disturbance: JointDisturbance<N>) -> Self {
         Self {
             q0: [0.0; N],
@@ -226,7 +240,7 @@ impl<const N: usize> RobotPlantParams<N> {
             noise_q: 0.0,
             noise_dq: 0.0,
             seed: 0,
-            integrator: Integrator::DEFAULT,
+            integrator: ROBOT_INTEGRATOR_DEFAULT,
             coulomb_velocity: COULOMB_VELOCITY_DEFAULT,
             stops: JointStops::none(),
             drives: Drives::ideal(),
@@ -234,9 +248,9 @@ impl<const N: usize> RobotPlantParams<N> {
     }
 
     /// The defaults for a chain: at rest at `q = 0`, its paper-style disturbance
-    /// ([`JointDisturbance::paper_style`] of its effort limits), no noise, RK4, no joint
-    /// stops and ideal drives (the FMU's defaults add both: [`JointStops::for_description`],
-    /// [`Drives::for_chain`]).
+    /// ([`JointDisturbance::paper_style`] of its effort limits), no noise, dopri54
+    /// ([`ROBOT_INTEGRATOR_DEFAULT`]), no joint stops and ideal drives (the FMU's defaults
+    /// add both: [`JointStops::for_description`], [`Drives::for_chain`]).
     pub fn for_chain(chain: &Chain<N>) -> Self {
         let limits: [f64; N] = core::array::from_fn(|i| chain.links[i].effort_limit);
         Self::at_rest(JointDisturbance::paper_style(&limits))
@@ -819,6 +833,23 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
         // The acceleration at the start, for the first nearness test.
         let k0 = rhs(t, &x0).map_err(|failure| StepError { time: t, failure })?;
         let mut acc: [f64; N] = core::array::from_fn(|i| k0[N + i].abs());
+        // Both integrators' first stage is this evaluation (at `t`, of `x0`): it is handed
+        // to them once instead of made twice, with the stops it touched. The same numbers,
+        // one right-hand side fewer per communication step.
+        let k0_touched = touched.get();
+        let mut first_stage = Some(k0);
+        let mut rhs = |tt: f64, x: &SVector<f64, D>| -> Result<SVector<f64, D>, StepFailure> {
+            if tt.to_bits() == t.to_bits()
+                && x.iter()
+                    .zip(x0.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+                && let Some(k) = first_stage.take()
+            {
+                touched.set(touched.get() | k0_touched);
+                return Ok(k);
+            }
+            rhs(tt, x)
+        };
         let contact_step = self.contact_step;
         let near = |x: &SVector<f64, D>, acc: &[f64; N], dt: f64| {
             (0..N).any(|i| {

@@ -7,8 +7,8 @@
 
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
 use astsmc_fmu::plant::robot::{
-    Drives, JointDisturbance, JointStops, LIMIT_PENETRATION, RobotPlant, RobotPlantParams,
-    plant_chain, plant_defaults,
+    Drives, JointDisturbance, JointStops, LIMIT_PENETRATION, ROBOT_INTEGRATOR_DEFAULT, RobotPlant,
+    RobotPlantParams, plant_chain, plant_defaults,
 };
 use astsmc_fmu::plant::{Integrator, RK4_DEFAULT_MAX_STEP};
 use astsmc_fmu::robots::{Builtin, RobotDescription};
@@ -119,8 +119,8 @@ fn a_joint_driven_into_each_stop_at_full_torque_stays_within_the_documented_pene
 }
 
 /// Energy before and after joint 2 of the Panda (no gravity, damping or friction) bounces
-/// off its upper stop, RK4 with sub-steps of at most `max_step`: the relative change.
-fn bounce_energy_change(max_step: f64) -> (f64, u64) {
+/// off its upper stop with `integrator`: the relative change.
+fn bounce_energy_change(integrator: Integrator) -> (f64, u64) {
     let (d, _) = described::<7>(Builtin::Panda);
     let (a, _, _) = plant_defaults::<7>(&d).unwrap();
     let mut chain = plant_chain(&d, &a, &[0.0; 7], &[0.0; 7], 0.0, [0.0; 3]).unwrap();
@@ -128,7 +128,7 @@ fn bounce_energy_change(max_step: f64) -> (f64, u64) {
     let mut p = fmu_params(&d, &chain);
     p.disturbance = JointDisturbance::none();
     p.stops.damping = [0.0; 7];
-    p.integrator = Integrator::Rk4 { max_step };
+    p.integrator = integrator;
     p.q0[1] = p.stops.upper[1] - 0.05;
     p.dq0 = [0.0; 7];
     p.dq0[1] = 1.0;
@@ -148,8 +148,9 @@ fn bounce_energy_change(max_step: f64) -> (f64, u64) {
 
 #[test]
 fn a_bounce_without_damping_keeps_the_energy_to_the_integrators_accuracy() {
-    let (e1, _) = bounce_energy_change(RK4_DEFAULT_MAX_STEP);
-    let (e2, _) = bounce_energy_change(RK4_DEFAULT_MAX_STEP / 2.0);
+    let rk4 = |max_step| Integrator::Rk4 { max_step };
+    let (e1, _) = bounce_energy_change(rk4(RK4_DEFAULT_MAX_STEP));
+    let (e2, _) = bounce_energy_change(rk4(RK4_DEFAULT_MAX_STEP / 2.0));
     println!("relative energy change across the bounce: {e1:.3e} (max_step 1e-4), {e2:.3e} (5e-5)");
     assert!(e1.abs() < 1e-8, "{e1:e}");
     // Fourth order: half the step, a sixteenth of the error (8: margin for rounding).
@@ -157,6 +158,16 @@ fn a_bounce_without_damping_keeps_the_energy_to_the_integrators_accuracy() {
         e2.abs() * 8.0 < e1.abs() || e1.abs() < 1e-13,
         "{e1:e} {e2:e}"
     );
+}
+
+#[test]
+fn the_robot_default_integrator_does_not_step_over_a_stop() {
+    // dopri54 takes RK4 sub-steps of at most the contact step near a stop: one contact, the
+    // bounce back, and the energy kept as RK4 at 1e-4 s keeps it.
+    let (e, contacts) = bounce_energy_change(ROBOT_INTEGRATOR_DEFAULT);
+    println!("relative energy change across the bounce, robot default: {e:.3e}");
+    assert_eq!(contacts, 1);
+    assert!(e.abs() < 1e-8, "{e:e}");
 }
 
 /// Runs `steps` communication steps of a PUMA 560 with a smooth torque within its limits.
@@ -186,7 +197,11 @@ fn run<const N: usize, const D: usize>(
 #[test]
 fn stops_off_or_never_reached_and_ideal_drives_are_the_plant_without_them_bit_for_bit() {
     let (d, chain) = described::<6>(Builtin::Puma560);
-    for integrator in [Integrator::default(), Integrator::dopri_default()] {
+    for integrator in [
+        Integrator::default(),
+        Integrator::dopri_default(),
+        ROBOT_INTEGRATOR_DEFAULT,
+    ] {
         let base = RobotPlantParams {
             q0: mid::<6>(&d),
             integrator,
@@ -382,7 +397,12 @@ fn steps_through_a_contact_with_a_lag_and_an_encoder_allocate_nothing() {
         atol: 1e-12,
         max_step: 1e-3,
     };
-    for integrator in [Integrator::default(), Integrator::dopri_default(), tight] {
+    for integrator in [
+        Integrator::default(),
+        Integrator::dopri_default(),
+        ROBOT_INTEGRATOR_DEFAULT,
+        tight,
+    ] {
         p.integrator = integrator;
         let mut plant = RobotPlant::<7, 14>::new(chain.clone(), p, 0.0).unwrap();
         let mut tau = chain.gravity_torque(&mut Workspace::default(), &plant.q_true());

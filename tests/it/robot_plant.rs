@@ -244,6 +244,7 @@ fn coulomb_velocity_zero_is_the_chain_forward_dynamics_exactly() {
         q0,
         dq0,
         coulomb_velocity: 0.0,
+        integrator: Integrator::default(),
         ..RobotPlantParams::at_rest(JointDisturbance::none())
     };
     let mut plant = RobotPlant::<6, 12>::new(chain.clone(), params, 0.0).unwrap();
