@@ -378,7 +378,13 @@ impl<F: Face> Instance<F> {
         let phase = self.set_phase();
         for (i, &vr) in vrs.iter().enumerate() {
             let d = self.decl(vr)?;
-            check_settable(vr, d, read(i), kind, phase)?;
+            let x = read(i);
+            // The common case (an input or tunable Real) in one test of a precomputed flag;
+            // anything else takes the full checks, which give the reason.
+            if kind == ValueType::Real && d.takes_any_finite_real(phase) && x.is_finite() {
+                continue;
+            }
+            check_settable(vr, d, x, kind, phase)?;
         }
         let values = self.host.values_mut();
         for (i, &vr) in vrs.iter().enumerate() {
@@ -453,6 +459,9 @@ impl<F: Face> Instance<F> {
     pub(super) fn outputs_at(&mut self, time: f64) -> Outcome {
         self.host.update_outputs(time);
         let values = self.host.values().as_slice();
+        if all_finite(values) {
+            return Ok(());
+        }
         match values.iter().position(|x| !x.is_finite()) {
             None => Ok(()),
             Some(i) => Err(format!(
@@ -596,8 +605,40 @@ impl Instance<Fmi2> {
     }
 }
 
+/// Whether every value is finite, without an early exit so that it vectorizes: `0 x` is ±0
+/// for a finite `x` and NaN for NaN or ±∞, and NaN survives any sum. Eight running sums (a
+/// fixed order of additions, so LLVM may keep them in vector registers); the state of every
+/// variable is scanned once per step, 300 values for a 7-joint controller.
+fn all_finite(values: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let chunks = values.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
+    }
+    let tail: f64 = rest.iter().map(|x| x * 0.0).sum();
+    (acc.iter().sum::<f64>() + tail) == 0.0
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn all_finite_sees_every_non_finite_value_wherever_it_is() {
+        for len in [0, 1, 7, 8, 9, 300, 301] {
+            let v: Vec<f64> = (0..len).map(|i| (i as f64 - 100.0) * 1e300).collect();
+            assert!(super::all_finite(&v), "{len}");
+            for i in 0..len {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut w = v.clone();
+                    w[i] = bad;
+                    assert!(!super::all_finite(&w), "{len} {i} {bad}");
+                }
+            }
+        }
+    }
+
     use std::cell::RefCell;
     use std::rc::Rc;
 

@@ -656,15 +656,42 @@ pub fn scalar_variables(decls: &[VarDecl]) -> Vec<ScalarVariable> {
 pub struct Element {
     pub decl: &'static VarDecl,
     pub k: usize,
+    /// Bit `1 << phase` ([`SetPhase`]): a Real without bounds that may be set in that phase,
+    /// for which a finite value is all a Real set-call has to check (computed once, so that
+    /// `fmi2SetReal` does not read the declaration per value).
+    plain_real: u8,
 }
 
 impl Element {
+    /// Element `k` of `decl`.
+    pub fn new(decl: &'static VarDecl, k: usize) -> Self {
+        let plain = matches!(decl.ty, VarType::Real) && decl.min.is_none() && decl.max.is_none();
+        let mut plain_real = 0;
+        for phase in [SetPhase::BeforeInitExit, SetPhase::StepComplete] {
+            if plain && settable(decl.causality, decl.variability, phase) {
+                plain_real |= 1 << phase as u8;
+            }
+        }
+        Self {
+            decl,
+            k,
+            plain_real,
+        }
+    }
+
     /// The elements of a declaration table, in value-reference order.
     pub fn all(decls: &'static [VarDecl]) -> Box<[Element]> {
         decls
             .iter()
-            .flat_map(|decl| (0..decl.element_count()).map(move |k| Element { decl, k }))
+            .flat_map(|decl| (0..decl.element_count()).map(move |k| Element::new(decl, k)))
             .collect()
+    }
+
+    /// Whether a Real set-call in `phase` may store any finite value into this variable
+    /// (settable then, of type Real, without bounds); if not, the full checks say.
+    #[inline(always)]
+    pub fn takes_any_finite_real(&self, phase: SetPhase) -> bool {
+        self.plain_real & (1 << phase as u8) != 0
     }
 
     /// The full name: `q[2]` for element 2 of array `q`.
