@@ -1,9 +1,13 @@
 //! The robot FMUs at N joints through the C API, measured side by side in one run and printed
 //! with ratios:
 //!
-//! - one controller step (`fmi2SetReal` of the 5N inputs, `fmi2DoStep`, `fmi2GetReal` of the
-//!   N torques) of the Panda (N = 7) and PUMA 560 (N = 6) controllers, next to the same step
-//!   of the 2-link controller, per law;
+//! - one controller step (`fmi2SetReal` of the 5N inputs, `fmi2GetReal` of the N torques,
+//!   `fmi2DoStep`: the order of a 1 kHz loop and of the harness's Gauss–Seidel master, where
+//!   one evaluation of the law serves the torques and the step) of the Panda (N = 7) and
+//!   PUMA 560 (N = 6) controllers, next to the same step of the 2-link controller, for every
+//!   law; and, for ASTSMC, the order set, step, get (the torques read at the new time with
+//!   the inputs not yet updated: a second evaluation of the law, as direct feedthrough
+//!   requires);
 //! - one plant step (N torques in, `fmi2DoStep`, 2N measurements out) of each robot arm;
 //! - the 20 s Panda closed loop at 1 ms (20 000 steps, three FMUs, Gauss–Seidel order as in
 //!   the harness), with the share of each FMU.
@@ -184,11 +188,12 @@ impl Loop {
     }
 }
 
-/// One replayed FMU: label, instance, inputs and outputs set and read, the recording and its
-/// width (inputs per step).
-type Case = (String, Fmu, Vec<u32>, Vec<u32>, Vec<f64>, usize);
+/// One replayed FMU: label, instance, inputs and outputs set and read, the recording, its
+/// width (inputs per step) and whether the outputs are read before the step.
+type Case = (String, Fmu, Vec<u32>, Vec<u32>, Vec<f64>, usize, bool);
 
-/// Replays recorded inputs into one FMU: set, step, get; `width` inputs per step.
+/// Replays recorded inputs into one FMU: set, step, get (or set, get, step if `get_first`);
+/// `width` inputs per step.
 struct Replay<'a> {
     fmu: &'a mut Fmu,
     ins: Vec<u32>,
@@ -197,6 +202,7 @@ struct Replay<'a> {
     width: usize,
     y: Vec<f64>,
     k: usize,
+    get_first: bool,
 }
 
 impl Replay<'_> {
@@ -211,8 +217,13 @@ impl Replay<'_> {
             let u = &self.data[self.k * self.width..(self.k + 1) * self.width];
             let inst = &mut self.fmu.inst;
             inst.set_real(&self.ins, u).expect("set");
-            inst.do_step(self.k as f64 * H, H, true).expect("step");
-            inst.get_real(&self.outs, &mut self.y).expect("get");
+            if self.get_first {
+                inst.get_real(&self.outs, &mut self.y).expect("get");
+                inst.do_step(self.k as f64 * H, H, true).expect("step");
+            } else {
+                inst.do_step(self.k as f64 * H, H, true).expect("step");
+                inst.get_real(&self.outs, &mut self.y).expect("get");
+            }
             black_box(&self.y);
             self.k += 1;
         }
@@ -224,7 +235,13 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let rounds = if quick { 5 } else { 30 };
     let batch = 1000;
-    let laws = [(1, "ASTSMC"), (2, "ASTSMCSC"), (5, "CTC_PD")];
+    let laws = [
+        (1, "ASTSMC"),
+        (2, "ASTSMCSC"),
+        (3, "ANFTSMC"),
+        (4, "ANSMC"),
+        (5, "CTC_PD"),
+    ];
     println!("robot_step: medians over {rounds} rounds of {batch} steps, thread CPU time\n");
     println!("{:<34} {:>10} {:>18}", "case", "ns/step", "vs 2-link");
     for (law, name) in laws {
@@ -241,12 +258,26 @@ fn main() {
             c_tau,
             rec2.ctrl_in,
             10,
+            true,
         ));
         for (dir, arm, n) in [("Panda", "PandaArm", 7), ("Puma560", "Puma560Arm", 6)] {
             let mut l = Loop::new(dir, arm, n, law);
             let (_, rec) = l.run(STEPS, false, true);
             l.restart();
             let (c_in, c_tau) = (l.c_in.clone(), l.c_tau.clone());
+            if law == 1 {
+                // The other order, on a second instance of the same controller.
+                let other = Fmu::new(&format!("{dir}/SlidingModeController"), Some(law));
+                cases.push((
+                    format!("{dir} controller {name}, set-step-get"),
+                    other,
+                    c_in.clone(),
+                    c_tau.clone(),
+                    rec.ctrl_in.clone(),
+                    5 * n,
+                    false,
+                ));
+            }
             cases.push((
                 format!("{dir} controller {name}"),
                 l.ctrl,
@@ -254,22 +285,24 @@ fn main() {
                 c_tau,
                 rec.ctrl_in,
                 5 * n,
+                true,
             ));
             if law == 1 {
                 let (p_tau, p_meas) = (l.p_tau.clone(), l.p_meas.clone());
                 cases.push((
-                    format!("{dir} plant (rk4)"),
+                    format!("{dir} plant (default integrator)"),
                     l.plant,
                     p_tau,
                     p_meas,
                     rec.plant_in,
                     n,
+                    false,
                 ));
             }
         }
         let mut replays: Vec<Replay> = cases
             .iter_mut()
-            .map(|(_, fmu, ins, outs, data, width)| Replay {
+            .map(|(_, fmu, ins, outs, data, width, get_first)| Replay {
                 y: vec![0.0; outs.len()],
                 fmu,
                 ins: ins.clone(),
@@ -277,6 +310,7 @@ fn main() {
                 data,
                 width: *width,
                 k: 0,
+                get_first: *get_first,
             })
             .collect();
         let mut times = vec![Vec::new(); replays.len()];
@@ -301,17 +335,22 @@ fn main() {
     let mut totals = Vec::new();
     let mut shares = Vec::new();
     for _ in 0..runs {
+        // The total from a run without the per-call clock reads (each is a system call, about
+        // 7 per step), the shares from a timed run.
+        l.restart();
+        let t0 = cpu_ns();
+        l.run(STEPS, false, false);
+        totals.push(cpu_ns() - t0);
         l.restart();
         let t0 = cpu_ns();
         let (spent, _) = l.run(STEPS, true, false);
-        let total = cpu_ns() - t0;
-        totals.push(total);
-        shares.push(spent.map(|s| s / total));
+        let timed = cpu_ns() - t0;
+        shares.push(spent.map(|s| s / timed));
     }
     let total = median(&totals);
     let share = |i: usize| median(&shares.iter().map(|s| s[i]).collect::<Vec<_>>());
     println!(
-        "\nPanda closed loop, 20 s at 1 ms (ASTSMC, 3 FMUs, C API): {:.3} s CPU ({:.1} us/step); plant {:.0} %, controller {:.0} %, trajectory {:.0} %, rest (timing) {:.0} %",
+        "\nPanda closed loop, 20 s at 1 ms (ASTSMC, 3 FMUs, C API): {:.3} s CPU ({:.1} us/step); plant {:.0} %, controller {:.0} %, trajectory {:.0} %, rest (timing) {:.0} % of a timed run",
         total * 1e-9,
         total / STEPS as f64 * 1e-3,
         100.0 * share(0),

@@ -2,9 +2,11 @@
 per-run overhead beyond the simulation itself.
 
     .venv/bin/python benches/python/bench_sweep.py [--runs 48] [--stop 20] [--batch-size 8] [--json out.json]
+    .venv/bin/python benches/python/bench_sweep.py --scenario beyond-panda --runs 64 --stop 8   # issue 26, item 5
 
-A script, not a test (never collected by pytest). The same study (5.2, ASTSMC, ``--runs``
-values of σ) is run
+A script, not a test (never collected by pytest). The same study (``--scenario``, default 5.2,
+ASTSMC, ``--runs`` values of σ for 5.2, of the disturbance scale from 0.5 to 1.5 for a robot
+scenario, whose FMUs are those of ``dist/<Robot>/``) is run
 
 * ``fresh``: in this process, a new ClosedLoop per run (extract and instantiate the three
   FMUs for every run, no Dask, no CSV): what a worker would cost without keeping its FMU
@@ -19,8 +21,8 @@ Reported per mode: wall time, runs/s, runs/s per worker, the mean stepping-loop 
 (``sim_s``: the co-simulation itself), the overhead per run = ``workers × wall / runs − sim_s``,
 split into the part on the worker (``run_s − sim_s``: fmi2Reset or the new instances, setup,
 parameters, metrics) and the rest (scheduling, transfer, CSV), and the share of the run that is
-not the co-simulation, ``1 − sim_s / (workers × wall / runs)``. The machine's load average is printed: other processes on a
-shared machine take cores from the workers.
+not the co-simulation, ``1 − sim_s / (workers × wall / runs)``. The machine's load average is
+printed: other processes on a shared machine take cores from the workers.
 """
 
 from __future__ import annotations
@@ -42,13 +44,18 @@ from astsmc_harness.core.paths import fmu_paths  # noqa: E402
 from astsmc_harness.studies.sweep import BatchRunner, read_results, run_study, study_from_dict  # noqa: E402
 
 
-def bench_study(runs: int, stop: float) -> dict:
-    sigmas = [float(x) for x in np.geomspace(0.005, 0.5, runs)]
+def bench_study(runs: int, stop: float, scenario: str = "5.2") -> dict:
+    if scenario == "5.2":
+        grid = {"Controller.sigma": [float(x) for x in np.geomspace(0.005, 0.5, runs)]}
+        metrics = ["rms_e_ss", "max_abs_e_ss", "tv_tau", "rms_tau", "L_final"]
+    else:  # a robot scenario: its plant's disturbance scale
+        grid = {"Plant.disturbance_scale": [float(x) for x in np.linspace(0.5, 1.5, runs)]}
+        metrics = ["rms_e_ss", "max_abs_e_ss", "tv_tau", "peak_tau"]
     return {
-        "study": {"name": "bench", "scenario": "5.2", "runs": ["ASTSMC"]},
+        "study": {"name": "bench", "scenario": scenario, "runs": ["ASTSMC"]},
         "experiment": {"stop": stop, "t_ss": min(10.0, stop / 2)},
-        "grid": {"Controller.sigma": sigmas},
-        "output": {"metrics": ["rms_e_ss", "max_abs_e_ss", "tv_tau", "rms_tau", "L_final"]},
+        "grid": grid,
+        "output": {"metrics": metrics},
     }
 
 
@@ -68,6 +75,7 @@ def summarize(mode: str, workers: int, wall: float, rows: list[dict]) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenario", default="5.2", help="5.2 (default) or a robot scenario, e.g. beyond-panda")
     ap.add_argument("--runs", type=int, default=48)
     ap.add_argument("--stop", type=float, default=20.0)
     ap.add_argument("--batch-size", type=int, default=8)
@@ -76,9 +84,10 @@ def main() -> int:
     ap.add_argument("--no-fresh", dest="fresh", action="store_false", help="skip the fresh-loop-per-run mode")
     args = ap.parse_args()
     os.environ.setdefault("ASTSMC_PROGRESS", "0")
-    study = study_from_dict(bench_study(args.runs, args.stop))
+    study = study_from_dict(bench_study(args.runs, args.stop, args.scenario))
+    paths = fmu_paths(None, study.scenario.robot)
     out = []
-    print(f"{args.runs} runs of 5.2 ASTSMC, {args.stop:g} s at 1 ms; cores: {os.cpu_count()}, "
+    print(f"{args.runs} runs of {args.scenario} ASTSMC, {args.stop:g} s at 1 ms; cores: {os.cpu_count()}, "
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
 
     # fresh: a new loop (extraction + instantiation of the three FMUs) for every run
@@ -89,7 +98,7 @@ def main() -> int:
         rows = []
         t0 = time.perf_counter()
         for t in tasks:
-            fresh = BatchRunner(fmu_paths())
+            fresh = BatchRunner(paths)
             try:
                 rows.append(fresh.run_one(t))  # its run_s includes extracting and instantiating
             finally:
@@ -97,7 +106,7 @@ def main() -> int:
         out.append(summarize("fresh", 1, time.perf_counter() - t0, rows))
 
     # direct: the floor (one loop, no CSV, no Dask)
-    runner = BatchRunner(fmu_paths())
+    runner = BatchRunner(paths)
     try:
         runner.run_one({"run_id": "warm", "parameters": pts[0].parameters, "experiment": pts[0].experiment,
                         "metrics": study.metrics})
