@@ -144,10 +144,20 @@ impl<const N: usize> JointDisturbance<N> {
             JointDisturbanceKind::None => SVector::zeros(),
             JointDisturbanceKind::PaperStyle => {
                 let r = (RIPPLE_FREQUENCY * t).sin();
+                // Joints with the same frequency and phase (bit for bit) share one sine: the
+                // default alternates two pairs, so 2 sines serve 7 joints, the same values.
+                let mut slow = [0.0; N];
+                for i in 0..N {
+                    let (w, p) = (self.frequency[i].to_bits(), self.phase[i].to_bits());
+                    slow[i] = match (0..i)
+                        .find(|&j| self.frequency[j].to_bits() == w && self.phase[j].to_bits() == p)
+                    {
+                        Some(j) => slow[j],
+                        None => (self.frequency[i] * t + self.phase[i]).sin(),
+                    };
+                }
                 SVector::<f64, N>::from_fn(|i, _| {
-                    self.scale
-                        * (self.amplitude[i] * (self.frequency[i] * t + self.phase[i]).sin()
-                            + self.ripple[i] * r)
+                    self.scale * (self.amplitude[i] * slow[i] + self.ripple[i] * r)
                 })
             }
         }
@@ -1139,6 +1149,29 @@ mod tests {
         let (a, v, c) = plant_defaults::<6>(&d).unwrap();
         let chain = plant_chain(&d, &a, &v, &c, 0.0, [0.0; 3]).unwrap();
         (d, chain)
+    }
+
+    #[test]
+    fn the_shared_sines_are_the_per_joint_formula_bit_for_bit() {
+        let mut d = JointDisturbance::<7>::paper_style(&[87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
+        let direct = |d: &JointDisturbance<7>, t: f64| {
+            let r = (RIPPLE_FREQUENCY * t).sin();
+            SVector::<f64, 7>::from_fn(|i, _| {
+                d.scale
+                    * (d.amplitude[i] * (d.frequency[i] * t + d.phase[i]).sin() + d.ripple[i] * r)
+            })
+        };
+        for k in 0..200 {
+            let t = 0.0137 * k as f64;
+            assert_eq!(d.torque(t), direct(&d, t), "t = {t}");
+        }
+        // Every joint its own term, and one joint sharing a frequency but not the phase.
+        d.frequency = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 1.0];
+        d.phase = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
+        for k in 0..200 {
+            let t = 0.0137 * k as f64;
+            assert_eq!(d.torque(t), direct(&d, t), "t = {t}");
+        }
     }
 
     #[test]
