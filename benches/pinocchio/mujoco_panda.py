@@ -179,18 +179,21 @@ def main() -> None:
             rows.append(("MuJoCo", name, f"{1 / k:g} ms", err(q, ref1), ns))
             if rows[-1][3] <= GOAL:
                 break
-    rows.append(("ours", "rk4 (default)", "0.1 ms", err(q_default, ref1), ns_default))
+    rows.append(("ours", "rk4 (the 2-link plant's default)", "0.1 ms", err(q_default, ref1), ns_default))
     for spec in [
         ("rk4", "1e-3"),
         ("rk4", "5e-4"),
         ("rk4", "2.5e-4"),
         ("rk4", "5e-5"),
         ("dopri54", "1e-8", "1e-10", "1e-3"),
+        ("dopri54", "3e-9", "3e-11", "1e-3"),
         ("dopri54", "1e-10", "1e-12", "1e-3"),
     ]:
         _, q, ns = ours(*spec)
         setting = f"{float(spec[1]) * 1e3:g} ms" if spec[0] == "rk4" else f"rtol {spec[1]}, atol {spec[2]}"
-        rows.append(("ours", spec[0], setting, err(q, ref1), ns))
+        # The robot plants' default (ROBOT_INTEGRATOR_DEFAULT, src/plant/robot.rs).
+        method = "dopri54 (default)" if spec == ("dopri54", "3e-9", "3e-11", "1e-3") else spec[0]
+        rows.append(("ours", method, setting, err(q, ref1), ns))
 
     print()
     print("| simulator | integrator | step / tolerance | max abs(q - q_ref), 1 s (rad) | CPU per simulated ms (us) |")
