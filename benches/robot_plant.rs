@@ -1,7 +1,8 @@
 //! Cost of one 1 ms communication step of the n-joint plant (`plant::robot::RobotPlant`)
 //! for the PUMA 560 (N = 6) and the Panda (N = 7), with the description's armature and
-//! friction and the paper-style disturbance, for RK4 at its default step (1e-4 s: 10
-//! sub-steps, 40 ABA calls) and dopri54 at its defaults. Printed before the timings: each
+//! friction and the paper-style disturbance, for RK4 at the 2-link plant's default step (1e-4 s:
+//! 10 sub-steps, 40 ABA calls), dopri54 at `Integrator::dopri_default` and at the robot plants'
+//! default (`ROBOT_INTEGRATOR_DEFAULT`). Printed before the timings: each
 //! integrator's accuracy over 1 s against RK4 at a 1 µs step, for docs/robots.md.
 //!
 //!     cargo bench --bench robot_plant
@@ -10,7 +11,9 @@ use std::hint::black_box;
 
 use astsmc_fmu::dynamics::rigid_body::{Chain, Workspace};
 use astsmc_fmu::plant::Integrator;
-use astsmc_fmu::plant::robot::{RobotPlant, RobotPlantParams, plant_chain, plant_defaults};
+use astsmc_fmu::plant::robot::{
+    ROBOT_INTEGRATOR_DEFAULT, RobotPlant, RobotPlantParams, plant_chain, plant_defaults,
+};
 use astsmc_fmu::robots::Builtin;
 use astsmc_testkit::timing::restarting;
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -18,10 +21,14 @@ use nalgebra::SVector;
 
 const H: f64 = 1e-3;
 
-fn configs() -> [(&'static str, Integrator); 2] {
+fn configs() -> [(&'static str, Integrator); 3] {
     [
-        ("rk4 max_step 1e-4 (default)", Integrator::default()),
-        ("dopri54 rtol 1e-8 (default)", Integrator::dopri_default()),
+        ("rk4 max_step 1e-4 (2-link default)", Integrator::default()),
+        ("dopri54 rtol 1e-8", Integrator::dopri_default()),
+        (
+            "dopri54 rtol 3e-9 (robot default)",
+            ROBOT_INTEGRATOR_DEFAULT,
+        ),
     ]
 }
 
