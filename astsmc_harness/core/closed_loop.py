@@ -37,8 +37,9 @@ nanosecond grid and steps by ``t_{k+1} − t_k``, as libcosim does. They differ 
 
 Recording: row ``k`` holds every Real output of every FMU at ``t_k`` — for Gauss–Seidel after
 the inputs of ``t_k`` are set (so ``Controller.tau`` is the torque applied on ``[t_k, t_k+1)``),
-for Jacobi the values read at ``t_k`` (the same holds). The last row (``t_N``) is recorded
-after the final exchange, without a further step.
+for Jacobi the values read at ``t_k`` (the same holds) — then every Integer output (a robot
+plant's ``at_limit[i]`` and ``limit_contacts``; recorded, never exchanged), read after the
+Reals. The last row (``t_N``) is recorded after the final exchange, without a further step.
 """
 
 from __future__ import annotations
@@ -328,6 +329,22 @@ class ClosedLoop:
             self.columns += [f"{role}.{n}" for n in names]
             pos += len(names)
         self._row = np.zeros(pos)  # all outputs at the current communication point
+        # Integer outputs (a plant's at_limit[i], limit_contacts) are recorded, not exchanged:
+        # columns after the Real ones, read after the Reals at each communication point.
+        self.integer_names: dict[str, list[str]] = {
+            r: c.names("output", types=("Integer",)) for r, c in self.components.items()
+        }
+        self.integer_columns = [f"{r}.{n}" for r in ROW_ORDER for n in self.integer_names[r]]
+        self._int_row = np.zeros(len(self.integer_columns), dtype=np.int32)
+        int_readers = []
+        ipos = 0
+        for role in ROW_ORDER:
+            names = self.integer_names[role]
+            if names:
+                ints = self._int_row[ipos : ipos + len(names)]
+                int_readers.append(self.components[role].integer_reader(names, ints))
+                ipos += len(names)
+        self._int_readers = int_readers
         col_index = {c: i for i, c in enumerate(self.columns)}
         self._readers = {}
         for role, comp in self.components.items():
@@ -414,7 +431,9 @@ class ClosedLoop:
         comps = self.components
         readers = self._readers
         row = self._row
-        data = np.empty((n + 1, row.size)) if record else np.empty((1, row.size))
+        n_real, int_readers, int_row = row.size, self._int_readers, self._int_row
+        width = n_real + int_row.size
+        data = np.empty((n + 1, width)) if record else np.empty((1, width))
         steppers = {r: c.stepper() for r, c in comps.items()}
         step_wall = dict.fromkeys(comps, 0.0)
         if time_components:
@@ -473,7 +492,11 @@ class ClosedLoop:
                 t = times[k]
                 outputs()
                 if record:
-                    data[k] = row
+                    data[k, :n_real] = row
+                    if int_readers:
+                        for read in int_readers:
+                            read()
+                        data[k, n_real:] = int_row
                 if inputs is not None:
                     inputs(k)
                 hk = steps[k]
@@ -484,7 +507,10 @@ class ClosedLoop:
                     prog.update(t)
             t = times[n]
             outputs()
-            data[n if record else 0] = row
+            data[n if record else 0, :n_real] = row
+            for read in int_readers:
+                read()
+            data[n if record else 0, n_real:] = int_row
         except FmuCallError as exc:
             if exc.time is None:
                 raise FmuCallError(exc.component, exc.model, exc.function, exc.status, float(t), exc.log) from None
@@ -526,7 +552,7 @@ class ClosedLoop:
         if time_components:
             meta["step_wall_s"] = step_wall
         cols = {"time": times if record else times[-1:]}
-        for i, name in enumerate(self.columns):
+        for i, name in enumerate(self.columns + self.integer_columns):
             cols[name] = data[:, i]
         return SimulationResult(cols, meta)
 

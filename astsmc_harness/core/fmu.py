@@ -331,6 +331,7 @@ class Instance(ModelInfo):
     _FREE_INSTANCE: str
     _GET_REAL: str
     _SET_REAL: str
+    _GET_INTEGER: str
     _DO_STEP: str
 
     def __init__(
@@ -392,9 +393,10 @@ class Instance(ModelInfo):
         """The arguments of the DoStep call after the component, the time and the step size."""
         raise NotImplementedError
 
-    def _buffer_args(self, names: Sequence[str], ptr, what: str) -> tuple:
-        """The arguments of a get/set of the Real variables ``names`` on the buffer at ``ptr``
-        (``what``: ``reads`` or ``writes``, for the error message)."""
+    def _buffer_args(self, names: Sequence[str], ptr, what: str, type_: str = "Real") -> tuple:
+        """The arguments of a get/set of the variables ``names`` (of type ``type_``, Real or
+        Integer) on the buffer at ``ptr`` (``what``: ``reads`` or ``writes``, for the error
+        message)."""
         raise NotImplementedError
 
     # ----- logging and status ---------------------------------------------------------------
@@ -476,10 +478,13 @@ class Instance(ModelInfo):
 
     # ----- fast buffer calls (the co-simulation loop) ---------------------------------------
 
-    def _buffer_call(self, function: str, names: Sequence[str], buf: np.ndarray, label: str, what: str):
-        if buf.dtype != np.float64 or not buf.flags.c_contiguous or buf.size != len(names):
-            raise ValueError(f"{label} must be a contiguous float64 array of len(names)")
-        args = self._buffer_args(names, buf.ctypes.data_as(_c_double_p), what)
+    def _buffer_call(
+        self, function: str, names: Sequence[str], buf: np.ndarray, label: str, what: str, type_: str = "Real"
+    ):
+        dtype, ptr_type = (np.float64, _c_double_p) if type_ == "Real" else (np.int32, _c_int_p)
+        if buf.dtype != dtype or not buf.flags.c_contiguous or buf.size != len(names):
+            raise ValueError(f"{label} must be a contiguous {np.dtype(dtype).name} array of len(names)")
+        args = self._buffer_args(names, buf.ctypes.data_as(ptr_type), what, type_)
         # The raw C function on ``buf`` in place (see _raw_functions): no wrapper call, no array
         # or list made per call; Python's check is reached only on a bad status.
         fn, check = self._fn[function], self.check
@@ -495,6 +500,11 @@ class Instance(ModelInfo):
     def real_reader(self, names: Sequence[str], out: np.ndarray):
         """A function that fills ``out`` (float64, contiguous) with the Real variables ``names``."""
         return self._buffer_call(self._GET_REAL, names, out, "out", "reads")
+
+    def integer_reader(self, names: Sequence[str], out: np.ndarray):
+        """A function that fills ``out`` (int32, contiguous) with the Integer variables ``names``
+        (outputs such as a plant's ``at_limit[i]`` and ``limit_contacts``, for the record)."""
+        return self._buffer_call(self._GET_INTEGER, names, out, "out", "reads", "Integer")
 
     def real_writer(self, names: Sequence[str], src: np.ndarray):
         """A function that sets the Real variables ``names`` from ``src`` (float64, contiguous)."""
@@ -539,6 +549,7 @@ class FmuComponent(Instance):
     _FREE_INSTANCE = "fmi2FreeInstance"
     _GET_REAL = "fmi2GetReal"
     _SET_REAL = "fmi2SetReal"
+    _GET_INTEGER = "fmi2GetInteger"
     _DO_STEP = "fmi2DoStep"
 
     def _instantiate(self, logging_on: bool) -> None:
@@ -557,7 +568,7 @@ class FmuComponent(Instance):
     def _step_tail(self) -> tuple:
         return (1,)  # noSetFMUStatePriorToCurrentPoint
 
-    def _buffer_args(self, names: Sequence[str], ptr, what: str) -> tuple:
+    def _buffer_args(self, names: Sequence[str], ptr, what: str, type_: str = "Real") -> tuple:
         n = len(names)
         return (self._c, (ctypes.c_uint * n)(*[self.vr(x) for x in names]), n, ptr)
 

@@ -42,6 +42,7 @@ class Fmu3Component(Instance):
     _FREE_INSTANCE = "fmi3FreeInstance"
     _GET_REAL = "fmi3GetFloat64"
     _SET_REAL = "fmi3SetFloat64"
+    _GET_INTEGER = "fmi3GetInt32"
     _DO_STEP = "fmi3DoStep"
 
     #: the start and stop time :meth:`setup` was given.
@@ -75,8 +76,8 @@ class Fmu3Component(Instance):
         self._step_out = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
         return (True, *(ctypes.byref(x) for x in self._step_out))
 
-    def _buffer_args(self, names: Sequence[str], ptr, what: str) -> tuple:
-        vrs = self._whole_arrays(names, what)
+    def _buffer_args(self, names: Sequence[str], ptr, what: str, type_: str = "Real") -> tuple:
+        vrs = self._whole_arrays(names, what, type_)
         return (self._c, (ctypes.c_uint32 * len(vrs))(*vrs), len(vrs), ptr, len(names))
 
     # ----- life cycle -------------------------------------------------------------------------
@@ -139,14 +140,14 @@ class Fmu3Component(Instance):
 
     # ----- fast buffer calls (the co-simulation loop) ------------------------------------------
 
-    def _whole_arrays(self, names: Sequence[str], what: str) -> list[int]:
+    def _whole_arrays(self, names: Sequence[str], what: str, type_: str = "Real") -> list[int]:
         """The value references of ``names`` when they are whole arrays (and scalars), each
         with its elements in order; FMI 3 reads and writes an array only whole."""
         vrs, i = [], 0
         while i < len(names):
             e = self.variables[names[i]]
-            if e.type != "Real":
-                raise ScenarioError(f"{self.described(names[i])}: only Real values are exchanged")
+            if e.type != type_:
+                raise ScenarioError(f"{self.described(names[i])}: not a {type_} variable")
             run = [self.variables[n] for n in names[i : i + e.size]]
             if (
                 e.index != 0

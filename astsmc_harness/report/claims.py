@@ -108,9 +108,8 @@ def check_lowest(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
             ok = all(values[best][j] < x for x in others.values())
             flags.append(ok)
             parts = ", ".join(f"{ctx.label(r)} {fmt(values[r][j])}" for r in among)
-            ev.append(
-                f"{_label(metric)}, joint {j + 1}: {parts} → {'lowest' if ok else 'not lowest'}: {ctx.label(best)}"
-            )
+            where = f", joint {j + 1}" if len(values[best]) > 1 else ""
+            ev.append(f"{_label(metric)}{where}: {parts} → {'lowest' if ok else 'not lowest'}: {ctx.label(best)}")
     return flags, ev, f"{best} has the lowest value of each metric on each joint"
 
 
@@ -269,6 +268,25 @@ def check_saturates_early(ctx: Context, c: dict) -> tuple[list[bool], list[str],
     return flags, ev, f"some joint saturates during the first {w:g} s, for each run"
 
 
+def check_saturates_share(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
+    """Each run's command is beyond a limit (some joint) for at least ``min_share`` of the run
+    (the run metric ``sat_share``)."""
+    share = float(c.get("min_share", 0.05))
+    flags, ev = [], []
+    for run in c["runs"]:
+        m = ctx.metrics(run)
+        x = m.get("sat_share")
+        ok = x is not None and not math.isnan(x) and x >= share
+        flags.append(ok)
+        text = "not recorded" if x is None else f"{100 * x:.1f} % of the run"
+        episodes = m.get("sat_episodes")
+        ev.append(
+            f"{ctx.label(run)}: some joint's command beyond its limit for {text}"
+            + (f" ({episodes} episodes)" if episodes is not None else "")
+        )
+    return flags, ev, f"some joint saturated for at least {100 * share:g} % of the run, for each run"
+
+
 # ----- checks on 5.1 ----------------------------------------------------------------------
 
 
@@ -332,6 +350,7 @@ CHECKS: dict[str, Callable[[Context, dict], tuple[list[bool], list[str], str]]] 
     "settles": check_settles,
     "keeps_growing": check_keeps_growing,
     "saturates_early": check_saturates_early,
+    "saturates_share": check_saturates_share,
     "surface_closer_with_smaller_theta": check_surface_closer,
     "surface_faster_with_smaller_theta": check_surface_faster,
     "surface_singularity": check_surface_singularity,

@@ -171,6 +171,27 @@ def tracking_figure(
 
 #: Linear range of the symmetric-log error axes of :func:`joints_figure` [mrad].
 JOINT_ERROR_LINTHRESH_MRAD = 1.0
+#: The tool's position error (mm) and orientation error (deg) are drawn linear below these.
+EE_ERROR_LINTHRESH_MM = 0.1
+EE_ROT_LINTHRESH_DEG = 0.01
+
+
+def tool_errors(res) -> tuple[np.ndarray, np.ndarray] | None:
+    """The tool's position error ``‖p − p_ref‖`` (mm) and orientation error (deg, the angle of
+    ``R_refᵀ R``) of a recorded run; ``None`` without the tool frame's columns."""
+    from ..core.metrics import orientation_error
+
+    cols = [f"Plant.ee_position[{i}]" for i in (1, 2, 3)] + [f"Trajectory.ee_position_ref[{i}]" for i in (1, 2, 3)]
+    cols += [f"Plant.ee_rotation[{i}]" for i in range(1, 10)] + [
+        f"Trajectory.ee_rotation_ref[{i}]" for i in range(1, 10)
+    ]
+    if not all(c in res for c in cols):
+        return None
+    p = np.column_stack([res[f"Plant.ee_position[{i}]"] for i in (1, 2, 3)])
+    p_ref = np.column_stack([res[f"Trajectory.ee_position_ref[{i}]"] for i in (1, 2, 3)])
+    R = np.column_stack([res[f"Plant.ee_rotation[{i}]"] for i in range(1, 10)]).reshape(-1, 3, 3)
+    R_ref = np.column_stack([res[f"Trajectory.ee_rotation_ref[{i}]"] for i in range(1, 10)]).reshape(-1, 3, 3)
+    return 1e3 * np.linalg.norm(p - p_ref, axis=1), np.degrees(orientation_error(R, R_ref))
 
 
 def joints_figure(
@@ -186,15 +207,22 @@ def joints_figure(
     first = runs[names[0]]
     nj = _n_joints(first)
     same = identical_runs(runs, nj)
-    fig = plt.figure(figsize=(13, 1.55 * nj + 1.6))
-    grid = fig.add_gridspec(nj + 1, 2, height_ratios=[0.32] + [1.0] * nj)
+    tool = {n: tool_errors(runs[n]) for n in names}
+    has_tool = all(v is not None for v in tool.values())
+    top = 2 if has_tool else 1  # the legend, then the tool's row when recorded
+    fig = plt.figure(figsize=(13, 1.55 * (nj + top - 1) + 1.6))
+    grid = fig.add_gridspec(nj + top, 2, height_ratios=[0.32] + [1.0] * (nj + top - 1))
     ax_legend = fig.add_subplot(grid[0, :])
     ax_legend.axis("off")
     axes = np.empty((nj, 2), dtype=object)
     for j in range(nj):
         for k in range(2):
             share = axes[0, 0] if j or k else None
-            axes[j, k] = fig.add_subplot(grid[j + 1, k], sharex=share)
+            axes[j, k] = fig.add_subplot(grid[j + top, k], sharex=share)
+    if has_tool:
+        ax_p = fig.add_subplot(grid[1, 0], sharex=axes[0, 0])
+        ax_r = fig.add_subplot(grid[1, 1], sharex=axes[0, 0])
+        _tool_panels(ax_p, ax_r, {n: v for n, v in tool.items() if v is not None}, runs, labels, same)
     handles = []
     lin = JOINT_ERROR_LINTHRESH_MRAD
     for j in range(1, nj + 1):
@@ -238,12 +266,43 @@ def joints_figure(
                 ax.set_xlabel("t [s]")
     axes[0, 0].set_title(
         f"tracking error e = q_true − q_ref [mrad], symlog: linear for |e| < {lin:g} mrad (shaded)", fontsize=10
-    )
+    )  # (the joints' titles stay on their first row: the tests and readers find them there)
     axes[0, 1].set_title("applied torque τ (after the limits), per joint", fontsize=10)
     ax_legend.legend(handles=handles, loc="center", ncol=len(handles), fontsize=9, frameon=False)
     if title:
         fig.suptitle(title)
     return plot_style.save_png(fig, path)
+
+
+def _tool_panels(
+    ax_p, ax_r, tool: Mapping[str, tuple[np.ndarray, np.ndarray]], runs: Runs, labels: Labels, same
+) -> None:
+    """The tool's row of :func:`joints_figure`: position error (mm) and orientation error
+    (deg), symmetric-log above small linear bands, the smoothest run on top."""
+    names = list(tool)
+    for ax, k, lin, what in (
+        (ax_p, 0, EE_ERROR_LINTHRESH_MM, "‖p − p_ref‖ [mm]"),
+        (ax_r, 1, EE_ROT_LINTHRESH_DEG, "e_R [deg]"),
+    ):
+        z = dict(zip(names, _smooth_on_top([total_variation(tool[n][k]) for n in names]), strict=True))
+        for i, name in enumerate(names):
+            style: dict = {"color": COLORS[i % len(COLORS)], "zorder": z[name]}
+            if name in same:
+                style |= {"ls": (0, (4, 4)), "zorder": 30}
+            ax.plot(runs[name]["time"], tool[name][k], lw=0.8, **style)
+        ax.set_yscale("symlog", linthresh=lin)
+        ax.set_yticks([y for y in _symlog_ticks(max(float(np.max(tool[n][k])) for n in names), lin) if y >= 0])
+        ax.set_ylim(bottom=0.0)
+        ax.axhspan(0.0, lin, color="0.5", alpha=0.08, lw=0, zorder=0)
+        ax.set_ylabel(what, fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=8, labelbottom=False)
+    ax_p.set_title(
+        f"tool position error ‖p − p_ref‖ [mm], symlog: linear below {EE_ERROR_LINTHRESH_MM:g} mm (shaded)", fontsize=10
+    )
+    ax_r.set_title(
+        f"tool orientation error: angle of R_refᵀ R [deg], linear below {EE_ROT_LINTHRESH_DEG:g} deg", fontsize=10
+    )
 
 
 def identical_runs(runs: Runs, n_joints: int) -> dict[str, str]:

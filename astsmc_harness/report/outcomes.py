@@ -102,6 +102,9 @@ class ScenarioOutcome:
     figures: list[Path] = field(default_factory=list)
     #: run -> the earlier run it repeats bit for bit (:func:`~astsmc_harness.report.figures.identical_runs`)
     identical: dict[str, str] = field(default_factory=dict)
+    #: the controller FMU's start value of each Real parameter (what a run that sets none uses):
+    #: the default gains beside a tuned run's (:func:`controller_defaults`)
+    gain_defaults: dict[str, float] = field(default_factory=dict)
 
     def context(self) -> Context:
         return Context(self.runs, self.sweeps, self.surface)
@@ -273,6 +276,16 @@ def outcome_json(o: ScenarioOutcome) -> dict:
     if o.sweeps:
         d["sweeps"] = o.sweeps
     return d
+
+
+def controller_defaults(loop: ClosedLoop) -> dict[str, float]:
+    """The controller FMU's start value of each Real parameter of the loop."""
+    ctrl = loop.components["Controller"]
+    out = {}
+    for name, v in ctrl.variables.items():
+        if v.causality == "parameter" and v.type == "Real" and v.start is not None:
+            out[name] = float(v.start)
+    return out
 
 
 def n_joints_of(res: SimulationResult) -> int:

@@ -26,6 +26,7 @@ from . import figures
 from .outcomes import (
     ScenarioOutcome,
     ScenarioRunner,
+    controller_defaults,
     count_runs,
     draw_figures,
     n_joints_of,
@@ -34,6 +35,8 @@ from .outcomes import (
 )
 from .robot_section import robot_section_lines
 from .sections import (
+    VERDICT_MARK,
+    claims_lines,
     crosscheck_markdown,
     figure_lines,
     runs_lines,
@@ -41,13 +44,6 @@ from .sections import (
     surface_rows,
     sweep_rows,
 )
-
-_VERDICT_MARK = {
-    "holds": "✅ holds",
-    "partly": "⚠️ partly",
-    "does not hold": "❌ does not hold",
-    "not evaluated": "— not evaluated",
-}
 
 
 def _git(cwd: Path, *args: str) -> subprocess.CompletedProcess | None:
@@ -158,7 +154,7 @@ def write_markdown(
     for o in outcomes:
         for c in o.claims:
             src = "" if c.source == "paper" else f" *({c.source})*"
-            add(f"| {o.scenario.id} | {c.text}{src} | {_VERDICT_MARK.get(c.verdict, c.verdict)} |")
+            add(f"| {o.scenario.id} | {c.text}{src} | {VERDICT_MARK.get(c.verdict, c.verdict)} |")
     add("")
     for o in outcomes:
         sc = o.scenario
@@ -177,14 +173,7 @@ def write_markdown(
         if o.claims:
             add("### Claims")
             add("")
-            for c in o.claims:
-                src = "" if c.source == "paper" else f" *(source: {c.source})*"
-                add(f"- **{c.text}**{src} — {_VERDICT_MARK.get(c.verdict, c.verdict)}.")
-                if c.criterion:
-                    add(f"  Criterion: {c.criterion}.")
-                for e in c.evidence:
-                    add(f"  - {e}")
-            add("")
+            lines += claims_lines(o)
     if checks:
         lines += crosscheck_markdown(checks)
     if robots and robots.get("outcomes"):
@@ -270,6 +259,7 @@ def paper(
                 amplitude = reference_amplitude(runner.loop_for(sc), next(iter(signals.values())))
                 if amplitude is not None:
                     robots["amplitudes"][sc.id] = amplitude
+            o.gain_defaults = controller_defaults(runner.loop_for(sc))
             robots["outcomes"].append(o)
             for r in o.runs.values():
                 r["result"] = _light(r["result"])

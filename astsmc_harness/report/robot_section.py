@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..core.formatting import fmt, markdown_table
-from .sections import crosscheck_table, figure_lines, runs_lines, scenario_head
+from .sections import claims_lines, crosscheck_table, figure_lines, runs_lines, scenario_head
 
 if TYPE_CHECKING:
     from .outcomes import ScenarioOutcome
@@ -74,16 +74,55 @@ def run_summary(entry: Mapping[str, Any]) -> dict[str, Any]:
     out["wall_time_s"] = entry.get("wall_time_s")
     step = entry.get("step_wall_s") or {}
     out["plant_wall_s"] = step.get("Plant")
+    m = entry["metrics"]
+    for key in ("ee_rms_mm", "ee_rms_ss_mm", "ee_max_ss_mm", "rot_rms_ss_deg", "sat_share", "recovery_s"):
+        out[key] = m.get(key)
+    out["limit_contacts"] = m.get("limit_contacts", 0)
+    out["stops"] = sorted(m.get("stops") or [], key=lambda x: x["first_time"])
     return out
+
+
+def at_stop(s: Mapping[str, Any]) -> bool:
+    """Did the run meet a joint stop (a joint beyond a limit, or a contact counted)?"""
+    return bool(s.get("stops")) or bool(s.get("limit_contacts"))
+
+
+def stop_text(s: Mapping[str, Any], most: int = 2) -> str:
+    """Which joints met a stop and when, first ones first: ``joint 6 (upper) at 0.84 s``."""
+    stops = s.get("stops") or []
+    parts = [f"joint {x['joint']} ({x['side']}) at {x['first_time']:.2f} s" for x in stops[:most]]
+    if len(stops) > most:
+        parts.append(f"{len(stops) - most} more")
+    contacts = s.get("limit_contacts") or 0
+    text = ", ".join(parts) if parts else "a joint"
+    return f"{text}; {contacts} contact{'s' if contacts != 1 else ''}"
+
+
+def _mm(x: Any) -> str:
+    return "—" if x is None else fmt(x)
+
+
+def _share(x: Any) -> str:
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f} %"
+
+
+def _recovery(x: Any) -> str:
+    if x is None:
+        return "—"
+    return "never" if math.isinf(x) else fmt(x)
 
 
 def summary_rows(outcomes: Sequence[ScenarioOutcome]) -> tuple[list[str], list[list[str]]]:
     header = [
-        "robot",
+        "scenario",
         "law",
         "worst RMS e (t≥t_ss) [rad] (joint)",
         "worst max|e| (t≥t_ss) [rad] (joint)",
+        "tool: RMS ‖e_p‖ (t≥t_ss) [mm]",
+        "tool: max ‖e_p‖ (t≥t_ss) [mm]",
+        "tool: RMS e_R (t≥t_ss) [deg]",
         "ΣTV(τ) over the joints [N·m]",
+        "share of the run saturated",
         "longest t_sat [s] (joint)",
         "largest peak|τ| / limit (joint)",
         "wall [s]",
@@ -94,19 +133,94 @@ def summary_rows(outcomes: Sequence[ScenarioOutcome]) -> tuple[list[str], list[l
         for entry in o.runs.values():
             s = run_summary(entry)
             share = "—" if math.isnan(s["peak_share"]) else f"{100 * s['peak_share']:.0f} % ({s['peak_share_joint']})"
-            rows.append(
-                [
-                    f"{robot_name(o.scenario.robot)} ({n_joints(o)})",
-                    s["label"],
+            if at_stop(s):  # tens of radians of "error" would only say the joint went round its stop
+                joint_err = [f"at a stop: {stop_text(s)}", "(at a stop)"]
+            else:
+                joint_err = [
                     f"{fmt(s['rms_e_ss'])} ({s['rms_e_ss_joint']})",
                     f"{fmt(s['max_abs_e_ss'])} ({s['max_abs_e_ss_joint']})",
+                ]
+            rows.append(
+                [
+                    f"`{o.scenario.id}`",
+                    s["label"],
+                    *joint_err,
+                    _mm(s["ee_rms_ss_mm"]),
+                    _mm(s["ee_max_ss_mm"]),
+                    _mm(s["rot_rms_ss_deg"]),
                     fmt(s["tv_tau"]),
+                    _share(s["sat_share"]),
                     f"{fmt(s['sat_time'])} ({s['sat_joint']})" if s["sat_time"] else "0",
                     share,
                     fmt(s["wall_time_s"]),
                     fmt(s["plant_wall_s"]),
                 ]
             )
+    return header, rows
+
+
+#: A run tuned by a study is named after the run it tunes with this suffix (``ANSMC_tuned``).
+TUNED_SUFFIX = "_tuned"
+
+
+def gain_rows(o: ScenarioOutcome) -> tuple[list[str], list[list[str]]]:
+    """The gains of each tuned run beside the robot FMU's defaults (the default run's): one
+    row per gain the run sets (one value for every joint, or one per joint)."""
+    header = ["law", "gain", "default (the robot FMU's)", "tuned", "tuned / default"]
+    rows = []
+    for spec in o.scenario.runs:
+        if not spec.name.endswith(TUNED_SUFFIX) or spec.name not in o.runs:
+            continue
+        for key, value in spec.set.items():
+            role, _, name = key.partition(".")
+            if role != "Controller" or name == "controller":
+                continue
+            default = o.gain_defaults.get(name, o.gain_defaults.get(f"{name}[1]"))
+            tuned = value if not isinstance(value, list) else "/".join(fmt(float(v)) for v in value)
+            ratio = (
+                fmt(float(value) / default)
+                if default and not isinstance(value, list) and isinstance(value, (int, float))
+                else "—"
+            )
+            rows.append([o.runs[spec.name]["label"], f"`{name}`", fmt(default), fmt(tuned), ratio])
+    return header, rows
+
+
+def task_rows(o: ScenarioOutcome) -> tuple[list[str], list[list[str]]]:
+    """One scenario's runs in task space: the tool's errors, the saturation and the stops."""
+    header = [
+        "run",
+        "RMS ‖e_p‖ [mm]",
+        "RMS ‖e_p‖ (t≥t_ss) [mm]",
+        "max ‖e_p‖ (t≥t_ss) [mm]",
+        "RMS e_R (t≥t_ss) [deg]",
+        "max e_R (t≥t_ss) [deg]",
+        "share saturated",
+        "episodes",
+        "RMS ‖e_p‖ saturated / not [mm]",
+        "recovery to 1 mm [s]",
+        "ΣTV(τ) [N·m]",
+        "joint stops",
+    ]
+    rows = []
+    for entry in o.runs.values():
+        m, s = entry["metrics"], run_summary(entry)
+        rows.append(
+            [
+                entry["label"],
+                _mm(m.get("ee_rms_mm")),
+                _mm(m.get("ee_rms_ss_mm")),
+                _mm(m.get("ee_max_ss_mm")),
+                _mm(m.get("rot_rms_ss_deg")),
+                _mm(m.get("rot_max_ss_deg")),
+                _share(m.get("sat_share")),
+                _mm(m.get("sat_episodes")),
+                f"{_mm(m.get('ee_rms_sat_mm'))} / {_mm(m.get('ee_rms_unsat_mm'))}",
+                _recovery(m.get("recovery_s")),
+                _mm(m.get("tv_tau_total")),
+                stop_text(s) if at_stop(s) else "none",
+            ]
+        )
     return header, rows
 
 
@@ -145,9 +259,30 @@ def findings(o: ScenarioOutcome, ref_amplitude: float | None = None) -> list[str
     t_ss = next(iter(metrics.values()))["t_ss"]
     out: list[str] = []
 
+    stopped = [n for n in distinct if at_stop(runs[n])]
+    if stopped:
+        parts = [f"{label[n]} ({stop_text(runs[n])})" for n in stopped]
+        out.append(
+            f"**Joint stops.** {_names(parts)}: the arm was driven into its stops (first contacts listed), so "
+            "its joint errors measure how far the joints were thrown, not tracking; they are left out of the "
+            "rankings below."
+        )
+    distinct = [n for n in distinct if n not in stopped]
+    if not distinct:
+        return out
     lost = []
     if ref_amplitude is not None:
         lost = [n for n in distinct if runs[n]["max_abs_e_ss"] > ref_amplitude]
+
+    tool = [n for n in distinct if runs[n].get("ee_rms_ss_mm") is not None]
+    if tool:
+        by_tool = sorted(tool, key=lambda n: runs[n]["ee_rms_ss_mm"])
+        order = "; ".join(
+            f"{label[n]} {fmt(runs[n]['ee_rms_ss_mm'])} mm (max {fmt(runs[n]['ee_max_ss_mm'])} mm, "
+            f"orientation {fmt(runs[n]['rot_rms_ss_deg'])} deg)"
+            for n in by_tool
+        )
+        out.append(f"**At the tool.** RMS position error of the tool for t ≥ {t_ss:g} s, from best to worst: {order}.")
 
     # accuracy: rank by the worst joint's steady-state RMS error
     ranked = sorted(distinct, key=lambda n: runs[n]["rms_e_ss"])
@@ -186,7 +321,7 @@ def findings(o: ScenarioOutcome, ref_amplitude: float | None = None) -> list[str
             f"{fmt(ref_amplitude)} rad amplitude, so the arm does not follow the reference with these gains."
         )
 
-    # smoothness: rank by the summed total variation of τ
+    # smoothness: rank by the summed total variation of τ (of the runs clear of the stops)
     smooth = sorted(distinct, key=lambda n: runs[n]["tv_tau"])
     ref = smooth[0]
     order = "; ".join(
@@ -197,8 +332,9 @@ def findings(o: ScenarioOutcome, ref_amplitude: float | None = None) -> list[str
     out.append(f"**Smoothness.** ΣTV(τ) over the joints, from smoothest: {order}.")
 
     # saturation, and what the compensation of ASTSMCSC does with it
-    never = [n for n in distinct if not runs[n]["sat_time"]]
-    hit = [n for n in distinct if runs[n]["sat_time"]]
+    every = [n for n in runs if n not in o.identical]
+    never = [n for n in every if not runs[n]["sat_time"]]
+    hit = [n for n in every if runs[n]["sat_time"]]
     parts = []
     if never:
         shares = [
@@ -212,7 +348,11 @@ def findings(o: ScenarioOutcome, ref_amplitude: float | None = None) -> list[str
             text += f" (largest peak |τ| as a share of the joint's limit: {', '.join(shares)})"
         parts.append(text)
     if hit:
-        longest = ", ".join(f"{label[n]} {fmt(runs[n]['sat_time'])} s on joint {runs[n]['sat_joint']}" for n in hit)
+        longest = ", ".join(
+            f"{label[n]} {fmt(runs[n]['sat_time'])} s on joint {runs[n]['sat_joint']}"
+            + (f", {_share(runs[n]['sat_share'])} of the run with some joint saturated" if runs[n]["sat_share"] else "")
+            for n in hit
+        )
         verb = "commands" if len(hit) == 1 else "command"
         parts.append(
             f"{_names([label[n] for n in hit])} {verb} torques beyond the limits (longest over the joints: {longest})"
@@ -238,12 +378,36 @@ def findings(o: ScenarioOutcome, ref_amplitude: float | None = None) -> list[str
                 for k in keys
             }
             text = ", ".join(f"{LABELS[k][0]} on {c} of {nj} joints" for k, c in counts.items())
+            ra, rb = runs[a], runs[b]
             sat = (
-                f"With {lb} beyond a limit up to {fmt(runs[b]['sat_time'])} s (joint {runs[b]['sat_joint']})"
-                if runs[b]["sat_time"]
+                f"With {lb} beyond a limit up to {fmt(rb['sat_time'])} s (joint {rb['sat_joint']}"
+                + (f"; some joint saturated {_share(rb['sat_share'])} of the run" if rb["sat_share"] else "")
+                + ")"
+                if rb["sat_time"]
                 else f"With {lb} never beyond a limit"
             )
-            out.append(f"**{la} against {lb}.** {sat}, {la}'s error is lower than {lb}'s in {text}.")
+            if at_stop(rb) and not at_stop(ra):
+                note = (
+                    f", and its tool stays within {fmt(ra['ee_max_ss_mm'])} mm of the reference for t ≥ {t_ss:g} s"
+                    if ra.get("ee_max_ss_mm") is not None
+                    else ""
+                )
+                out.append(
+                    f"**{la} against {lb}.** {sat}, {lb} is driven into the joint stops ({stop_text(rb)}); "
+                    f"{la} (saturated {_share(ra['sat_share'])} of the run) never meets a stop{note}."
+                )
+            elif at_stop(rb) and at_stop(ra):
+                out.append(f"**{la} against {lb}.** {sat}; both are driven into the joint stops.")
+            else:
+                note = ""
+                if ra.get("ee_rms_mm") is not None and rb.get("ee_rms_mm") is not None:
+                    note = (
+                        f" At the tool: RMS position error {fmt(ra['ee_rms_mm'])} against {fmt(rb['ee_rms_mm'])} mm "
+                        f"over the run, {fmt(ra['ee_rms_ss_mm'])} against {fmt(rb['ee_rms_ss_mm'])} mm for "
+                        f"t ≥ {t_ss:g} s; recovery to 1 mm after saturation {_recovery(ra['recovery_s'])} against "
+                        f"{_recovery(rb['recovery_s'])} s; ΣTV(τ) {fmt(ra['tv_tau'])} against {fmt(rb['tv_tau'])} N·m."
+                    )
+                out.append(f"**{la} against {lb}.** {sat}, {la}'s error is lower than {lb}'s in {text}.{note}")
     return out
 
 
@@ -265,11 +429,18 @@ def across(outcomes: Sequence[ScenarioOutcome], amplitudes: Mapping[str, float] 
             ranked = sorted(runs, key=lambda n: runs[n]["rms_e_ss"])
             s = runs[key]
             amp = (amplitudes or {}).get(o.scenario.id)
-            lost = "; does not follow the reference" if amp is not None and s["max_abs_e_ss"] > amp else ""
             sat = f"; beyond a limit up to {fmt(s['sat_time'])} s" if s["sat_time"] else "; never beyond a limit"
+            if s.get("sat_share"):
+                sat += f" ({_share(s['sat_share'])} of the run)"
+            if at_stop(s):
+                parts.append(f"`{o.scenario.id}` at the joint stops ({stop_text(s, 1)}{sat})")
+                continue
+            clear = [n for n in ranked if not at_stop(runs[n])]
+            lost = "; does not follow the reference" if amp is not None and s["max_abs_e_ss"] > amp else ""
+            tool = f", tool {fmt(s['ee_rms_ss_mm'])} mm" if s.get("ee_rms_ss_mm") is not None else ""
             parts.append(
-                f"{robot_name(o.scenario.robot)} {fmt(s['rms_e_ss'])} rad "
-                f"(rank {ranked.index(key) + 1} of {len(ranked)}{lost}{sat})"
+                f"`{o.scenario.id}` {fmt(s['rms_e_ss'])} rad{tool} "
+                f"(rank {clear.index(key) + 1} of {len(clear)} clear of the stops{lost}{sat})"
             )
         twins = {o.runs[o.identical[law]]["label"] for o in outcomes if law in o.identical}
         note = ""
@@ -331,7 +502,29 @@ def robot_section_lines(
         for f in findings(o, (amplitudes or {}).get(sc.id)):
             add(f"- {f}")
         add("")
+        if o.claims:
+            add("The paper's question on this arm (verdicts computed from the runs below):")
+            add("")
+            lines += claims_lines(o)
         lines += figure_lines(o, out_dir)
+        if any("ee_rms_mm" in r["metrics"] for r in o.runs.values()):
+            add(
+                "In task space (the tool frame of the true arm against the reference's, `e_p = p − p_ref`, "
+                "`e_R` the angle of `R_refᵀ R`; saturated: some joint's command beyond its limit; recovery: "
+                "the longest time from the end of a saturation episode until ‖e_p‖ ≤ 1 mm):"
+            )
+            add("")
+            add(markdown_table(*task_rows(o)))
+            add("")
+        gains = gain_rows(o)
+        if gains[1]:
+            add(
+                "Gains of the tuned runs (each law tuned with the same budget on this scenario, one value of each "
+                'gain for every joint; docs/tuning.md, "The saturation scenarios") beside the robot FMU\'s defaults:'
+            )
+            add("")
+            add(markdown_table(*gains))
+            add("")
         lines += runs_lines(o, _plant_wall)
     if checks:
         add("### The robots' SSP archives in fmpy and libcosim")

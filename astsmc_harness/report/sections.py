@@ -31,6 +31,27 @@ def metrics_rows(out: ScenarioOutcome, keys: Iterable[str] = TABLE_KEYS) -> tupl
     return header, rows
 
 
+#: How a verdict is written in the report.
+VERDICT_MARK = {
+    "holds": "✅ holds",
+    "partly": "⚠️ partly",
+    "does not hold": "❌ does not hold",
+    "not evaluated": "— not evaluated",
+}
+
+
+def claims_lines(o: ScenarioOutcome) -> list[str]:
+    """A scenario's claims: each with its verdict, criterion and evidence, then an empty line."""
+    out = []
+    for c in o.claims:
+        src = "" if c.source == "paper" else f" *(source: {c.source})*"
+        out.append(f"- **{c.text}**{src} — {VERDICT_MARK.get(c.verdict, c.verdict)}.")
+        if c.criterion:
+            out.append(f"  Criterion: {c.criterion}.")
+        out += [f"  - {e}" for e in c.evidence]
+    return out + [""]
+
+
 def scenario_head(heading: str, sc: Scenario) -> list[str]:
     """A scenario's section heading and its description, each followed by an empty line."""
     return [heading, ""] + ([sc.description, ""] if sc.description else [])

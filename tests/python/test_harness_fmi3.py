@@ -86,3 +86,26 @@ def test_a_robot_loop_in_fmi3_reproduces_the_fmi2_run_bit_for_bit(dist):
             differ = [n for n in a.names if not np.array_equal(a[n], b[n])]
             assert not differ, f"beyond-panda {run}: {differ[:5]} differ"
             assert np.ptp(a["Controller.tau[7]"]) > 0
+
+
+def test_the_integer_outputs_are_recorded_in_both_versions(dist):
+    # ANFTSMC with Table 1's gains throws the Panda's joints into their stops within 1 s of the
+    # saturation scenario: the plant's at_limit[i] and limit_contacts (Integer outputs) are
+    # recorded at every communication point, the same through FMI 2 and FMI 3.
+    sc = load_scenario("beyond-panda-saturation")
+    exp = sc.experiment.replace(stop=1.0, t_ss=0.5)
+    with ClosedLoop(dist / "Panda") as fmi2, ClosedLoop(dist / "Panda" / "fmi3") as fmi3:
+        a = run_scenario(fmi2, sc, "ANFTSMC", experiment=exp, progress=False)
+        b = run_scenario(fmi3, sc, "ANFTSMC", experiment=exp, progress=False)
+    names = [f"Plant.at_limit[{j}]" for j in range(1, 8)] + ["Plant.limit_contacts"]
+    for n in names:
+        assert n in a.names and np.array_equal(a[n], b[n]), n
+    at = np.column_stack([a[n] for n in names[:-1]])
+    assert set(np.unique(at)) <= {-1.0, 0.0, 1.0} and np.any(at != 0)
+    contacts = a["Plant.limit_contacts"]
+    assert contacts[0] == 0 and np.all(np.diff(contacts) >= 0)
+    assert contacts[-1] == a.meta["final_outputs"]["Plant.limit_contacts"] > 0
+    m = a.metrics()
+    assert m["limit_contacts"] == contacts[-1] and m["stops"]
+    first = min(s["first_time"] for s in m["stops"])
+    assert first == a["time"][np.flatnonzero(np.any(at != 0, axis=1))[0]]

@@ -54,8 +54,8 @@ def test_every_claim_has_a_computed_verdict_with_numbers(report):
     out, path = report
     data = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     n = 0
-    for s in data["scenarios"]:
-        for c in s["claims"]:
+    for s in data["scenarios"] + data["beyond"]["scenarios"]:  # Section 5, then the N-joint arms
+        for c in s.get("claims", []):
             assert c["verdict"] in VERDICTS, c
             assert c["evidence"] and any(ch.isdigit() for ch in " ".join(c["evidence"]))
             n += 1

@@ -32,6 +32,12 @@ from astsmc_harness.report import figures
 
 REPO = Path(__file__).resolve().parents[2]
 ROBOTS = {"beyond-puma560": ("Puma560", 6), "beyond-panda": ("Panda", 7)}
+#: The scenarios where the drives saturate (issue 23, item 5): robot, joints, its rated payload (kg).
+SATURATION = {
+    "beyond-panda-saturation": ("Panda", 7, 3.0),
+    "beyond-puma560-saturation": ("Puma560", 6, 2.5),
+    "beyond-ur5-saturation": ("UR5", 6, 5.0),
+}
 STOP = 0.5
 
 
@@ -39,7 +45,7 @@ STOP = 0.5
 def robot_dists() -> dict[str, Path]:
     """dist/<Robot>/ of the robot scenarios; fails (not skips) when an FMU is missing."""
     out = {}
-    for robot, _ in ROBOTS.values():
+    for robot in {r for r, *_ in (*ROBOTS.values(), *SATURATION.values())}:
         paths = fmu_paths(dist_dir(), robot)
         missing = [str(p) for p in paths.values() if not p.is_file()]
         if missing:
@@ -75,7 +81,32 @@ def test_robot_scenarios_name_their_robot_and_the_paper_ones_do_not():
         assert sc.ssp["run"] == "ASTSMC"
         assert load_scenario(sc.slug) is not None  # `astsmc run beyond-panda`
     assert all(by_id[i].robot is None for i in ("5.1", "5.2", "5.3", "5.4"))
-    assert {sc.id for sc in arm_scenarios()} == set(ROBOTS)
+    assert {sc.id for sc in arm_scenarios()} == set(ROBOTS) | set(SATURATION)
+
+
+@pytest.mark.parametrize("sc_id", list(SATURATION))
+def test_the_saturation_scenarios_load_and_keep_inside_the_joint_ranges(sc_id, robot_dists):
+    from fmpy import read_model_description
+
+    robot, n, rated = SATURATION[sc_id]
+    sc = load_scenario(sc_id)
+    assert sc.robot == robot and sc.experiment.stop == 20.0 and sc.ssp["run"] == "ASTSMCSC"
+    assert {"ASTSMC", "ASTSMCSC", "ANFTSMC", "ANSMC", "CTC_PD"} <= {r.name for r in sc.runs}
+    plant = sc.parameters["Plant"]
+    assert 0.8 * rated <= plant["payload_mass"] <= rated  # near the rated payload, not beyond it
+    desc = description(dist_dir(), robot)
+    ctrl = sc.parameters["Controller"]
+    assert ctrl["tau_max"] == desc["effort"] and ctrl["tau_min"] == [-x for x in desc["effort"]]
+    md = read_model_description(str(robot_dists[robot] / "JointTrajectory.fmu"))
+    start = {v.name: float(v.start) for v in md.modelVariables if v.start is not None and v.type == "Real"}
+    traj = sc.parameters["Trajectory"]
+    assert traj["profile"] == "sinusoid"
+    for j in range(n):
+        amp = abs(float(traj.get("amplitude", start[f"amplitude[{j + 1}]"])))
+        off = start[f"offset[{j + 1}]"]
+        assert desc["lower"][j] < off - amp and off + amp < desc["upper"][j], (robot, j + 1)
+    kinds = {c["kind"] for c in sc.claims}
+    assert {"saturates_share", "lower", "lowest"} <= kinds
 
 
 def test_robot_names_are_checked():
@@ -242,6 +273,51 @@ def test_the_7_joint_figure_is_readable(tmp_path, drawn):
     assert (tmp_path / "j.png").stat().st_size > 10_000
 
 
+def with_tool(res: SimulationResult, scale: float) -> SimulationResult:
+    """``res`` with a tool frame recorded: the tool ``scale`` mm off a fixed reference, and
+    turned by ``scale`` mdeg about z."""
+    t = res["time"]
+    cols = dict(res.columns)
+    angle = np.radians(1e-3 * scale * (1 + np.sin(t)))
+    R = np.zeros((len(t), 3, 3))
+    R[:, 0, 0] = R[:, 1, 1] = np.cos(angle)
+    R[:, 0, 1], R[:, 1, 0], R[:, 2, 2] = -np.sin(angle), np.sin(angle), 1.0
+    for i in range(3):
+        cols[f"Trajectory.ee_position_ref[{i + 1}]"] = np.full(len(t), 0.5)
+        cols[f"Plant.ee_position[{i + 1}]"] = 0.5 + (1e-3 * scale * (1 + np.sin(t)) if i == 0 else np.zeros(len(t)))
+    for k in range(9):
+        cols[f"Trajectory.ee_rotation_ref[{k + 1}]"] = np.full(len(t), float(k in (0, 4, 8)))
+        cols[f"Plant.ee_rotation[{k + 1}]"] = R[:, k // 3, k % 3]
+    return SimulationResult(cols, dict(res.meta))
+
+
+def test_the_7_joint_figure_has_the_tool_in_its_own_row(tmp_path, drawn):
+    runs = {"smooth": with_tool(synthetic(7, 0.01, 1), 0.05), "wild": with_tool(synthetic(7, 5.0, 2), 30.0)}
+    figures.joints_figure(runs, {}, tmp_path / "j.png", title="t", limits=[(-12.0, 12.0)] * 7)
+    fig = drawn[-1]
+    legend_ax, *panels = fig.axes
+    assert len(panels) == 16  # 7 joints x (error, torque), then the tool's position and orientation
+    joints, (ax_p, ax_r) = np.array(panels[:14]).reshape(7, 2), panels[14:]
+    assert ax_p.get_ylabel() == "‖p − p_ref‖ [mm]" and ax_r.get_ylabel() == "e_R [deg]"
+    assert ax_p.get_yscale() == ax_r.get_yscale() == "symlog"
+    assert "mm" in ax_p.get_title() and "deg" in ax_r.get_title()
+    # the tool's row is at the top, under the legend, on the joints' time axis
+    assert ax_p.get_position().y0 > joints[0, 0].get_position().y1
+    assert ax_p.get_shared_x_axes().joined(ax_p, joints[0, 0])
+    peak = max(float(np.max(ln.get_ydata())) for ln in ax_p.get_lines())
+    assert peak == pytest.approx(60.0, rel=1e-3)  # 30 mm × (1 + sin t), t up to 2 s
+    assert len(ax_p.get_yticks()) <= 7 and len(ax_r.get_yticks()) <= 7
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    boxes = [ax.get_tightbbox(renderer) for ax in panels] + [legend_ax.get_legend().get_window_extent(renderer)]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1 :]:
+            assert not _overlap(a, b)
+
+
 # ----- the report's section -----------------------------------------------------------------
 
 
@@ -275,7 +351,7 @@ def test_the_report_gets_the_section_and_section_5_stays_as_it_is(dist, robot_di
     findings = [line for line in beyond.splitlines() if line.startswith("- **")]
     assert any(f.startswith("- **Accuracy.**") for f in findings) and all(re.search(r"\d", f) for f in findings)
     assert "ASTSMCSC" in beyond and "Summary over the robots and laws" in beyond
-    assert "- **ASTSMCSC**: Franka Emika Panda " in beyond and "Identical to ASTSMC on every robot" in beyond
+    assert "- **ASTSMCSC**: `beyond-panda` " in beyond and "Identical to ASTSMC on every robot" in beyond
     # Section 5 is the same with or without the robots (but for wall times and the commit line)
     assert _section5(text) == _section5(alone.read_text(encoding="utf-8"))
     for png in (tmp_path / "b" / "figures").glob("*.png"):
@@ -301,11 +377,11 @@ def test_robot_archives_in_dist_are_valid(robot_dists):
         assert libcosim_ignored_parameters(path) == []  # libcosim runs the same scenario
 
 
-@pytest.mark.parametrize("sc_id", list(ROBOTS))
+@pytest.mark.parametrize("sc_id", list(ROBOTS) + list(SATURATION))
 def test_robot_archive_runs_in_fmpy_and_libcosim_as_in_the_harness(sc_id, robot_dists, tmp_path):
     from astsmc_harness.core.crosscheck import fmpy_pairs, libcosim_pairs, max_rel_diff, run_fmpy, run_libcosim
 
-    robot, n = ROBOTS[sc_id]
+    robot, n, *_ = ROBOTS.get(sc_id) or SATURATION[sc_id]
     sc = load_scenario(sc_id)
     path = build_ssp(sc, dist_dir(), tmp_path)
     assert validate_ssp(path) == []

@@ -23,6 +23,9 @@ def test_every_section_5_scenario_is_there():
     assert {s.id: s.robot for s in list_scenarios() if s.robot} == {
         "beyond-panda": "Panda",
         "beyond-puma560": "Puma560",
+        "beyond-panda-saturation": "Panda",
+        "beyond-puma560-saturation": "Puma560",
+        "beyond-ur5-saturation": "UR5",
     }
 
 
