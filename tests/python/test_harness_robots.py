@@ -90,7 +90,9 @@ def test_the_saturation_scenarios_load_and_keep_inside_the_joint_ranges(sc_id, r
 
     robot, n, rated = SATURATION[sc_id]
     sc = load_scenario(sc_id)
-    assert sc.robot == robot and sc.experiment.stop == 20.0 and sc.ssp["run"] == "ASTSMCSC"
+    assert (
+        sc.robot == robot and sc.experiment.stop == 20.0 and sc.ssp["run"] == "ASTSMC"
+    )  # libcosim: no Enumeration parameters
     assert {"ASTSMC", "ASTSMCSC", "ANFTSMC", "ANSMC", "CTC_PD"} <= {r.name for r in sc.runs}
     plant = sc.parameters["Plant"]
     assert 0.8 * rated <= plant["payload_mass"] <= rated  # near the rated payload, not beyond it
