@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..core.formatting import fmt
-from ..core.metrics import LABELS
+from ..core.metrics import LABELS, RECOVERY_MM
 
 HOLDS, PARTLY, FAILS, MISSING = "holds", "partly", "does not hold", "not evaluated"
 
@@ -123,10 +123,17 @@ def check_lower(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
             flags.append(ok)
             where = f", joint {j + 1}" if len(va) > 1 else ""
             ev.append(
-                f"{_label(metric)}{where}: {ctx.label(a)} {fmt(x)} vs {ctx.label(b)} {fmt(y)} "
+                f"{_label(metric)}{where}: {ctx.label(a)} {_value(metric, x)} vs {ctx.label(b)} {_value(metric, y)} "
                 f"→ {'lower' if ok else 'not lower'}"
             )
     return flags, ev, f"{a} below {b} for each metric and joint"
+
+
+def _value(metric: str, x) -> str:
+    """A metric's value in evidence; an infinite recovery time says what it means."""
+    if metric == "recovery_s" and x is not None and math.isinf(x):
+        return f"never (not back within {RECOVERY_MM:g} mm by the end of the run)"
+    return fmt(x)
 
 
 def check_greater(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:

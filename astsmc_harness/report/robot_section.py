@@ -450,6 +450,67 @@ def across(outcomes: Sequence[ScenarioOutcome], amplitudes: Mapping[str, float] 
     return out
 
 
+def _claim_runs(spec: Mapping[str, Any]) -> list[str]:
+    """The runs a claim's check reads (``a``, ``b``, ``best``, ``among``, ``runs``), in order."""
+    out: list[str] = []
+    for key in ("a", "b", "best", "among", "runs"):
+        v = spec.get(key)
+        for r in [v] if isinstance(v, str) else list(v or []):
+            if r not in out:
+                out.append(r)
+    return out
+
+
+def question_lines(outcomes: Sequence[ScenarioOutcome]) -> list[str]:
+    """The paper's claims posed on each arm: a matrix of the verdicts (claim x arm), then one
+    row per claim and arm with its numbers and the runs that met a joint stop (the scenarios
+    with claims: the saturation scenarios); nothing when no scenario has any."""
+    from .sections import VERDICT_MARK
+
+    posed = [o for o in outcomes if o.claims]
+    if not posed:
+        return []
+    out = [
+        "### The paper's saturation question on the real arms",
+        "",
+        "The paper's contribution is ASTSMCSC, ASTSMC with the saturation compensation (29)-(30); Section 5.4 asks "
+        "whether it tracks better than ASTSMC when the torque limits act. Posed on each arm by its saturation "
+        "scenario (a payload near the rated one, a fast motion inside the joint ranges, the description's torque "
+        "limits in the controller and in the drives; below), at the tool in mm and degrees, with the robot FMUs' "
+        "default gains (Table 1 on every joint) and with every law's gains tuned with the same budget "
+        '(runs "(tuned)"; docs/tuning.md, "The saturation scenarios"). Verdicts are computed from the runs, '
+        "as in Section 5; a run that met a joint stop is named as such (its errors then measure how far the arm "
+        "was thrown, not tracking).",
+        "",
+    ]
+    arms = [robot_name(o.scenario.robot) for o in posed]
+    generic: dict[str, str] = {}  # claim id without the arm's prefix -> its text (the first arm's)
+    verdict: dict[tuple[str, str], str] = {}
+    for o, arm in zip(posed, arms, strict=True):
+        for c in o.claims:
+            key = c.id.split("-", 1)[1] if "-" in c.id else c.id
+            src = "" if c.source == "paper" else f" *({c.source})*"
+            generic.setdefault(key, f"{c.text}{src}")
+            verdict[(key, arm)] = VERDICT_MARK.get(c.verdict, c.verdict)
+    rows = [[text] + [verdict.get((key, arm), "—") for arm in arms] for key, text in generic.items()]
+    out += [markdown_table(["claim", *arms], rows), ""]
+    out += [
+        "The numbers behind each verdict (‖e_p‖ in mm, e_R in deg, recovery in s, ΣTV(τ) in N·m):",
+        "",
+    ]
+    rows = []
+    for o, arm in zip(posed, arms, strict=True):
+        specs = {c["id"]: c for c in o.scenario.claims}
+        for c in o.claims:
+            runs = [r for r in _claim_runs(specs.get(c.id, {})) if r in o.runs]
+            stopped = [r for r in runs if at_stop(run_summary(o.runs[r]))]
+            stops = "; ".join(f"{o.runs[r]['label']}: {stop_text(run_summary(o.runs[r]), 1)}" for r in stopped)
+            evidence = "; ".join(c.evidence)
+            rows.append([arm, c.id, VERDICT_MARK.get(c.verdict, c.verdict), evidence, stops or "none"])
+    out += [markdown_table(["arm", "claim", "verdict", "the numbers", "runs at a joint stop"], rows), ""]
+    return out
+
+
 def robot_section_lines(
     outcomes: Sequence[ScenarioOutcome],
     out_dir: Path,
@@ -477,6 +538,7 @@ def robot_section_lines(
         + "."
     )
     add("")
+    lines += question_lines(outcomes)
     add("### Summary over the robots and laws")
     add("")
     add(markdown_table(*summary_rows(outcomes)))

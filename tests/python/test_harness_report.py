@@ -60,6 +60,18 @@ def test_every_claim_has_a_computed_verdict_with_numbers(report):
             assert c["evidence"] and any(ch.isdigit() for ch in " ".join(c["evidence"]))
             n += 1
     assert n == sum(len(sc.claims) for sc in list_scenarios())
+    # the arms' claims (the saturation scenarios) open "Beyond the paper": a matrix of the verdicts
+    # (one row per claim, one column per arm), then one row per claim and arm with its numbers
+    beyond = path.read_text(encoding="utf-8").split("## Beyond the paper")[1]
+    section = beyond.split("### The paper's saturation question on the real arms")[1].split("### Summary")[0]
+    matrix, details = section.split("The numbers behind each verdict")
+    arm_claims = [c["id"] for s in data["beyond"]["scenarios"] for c in s.get("claims", [])]
+    generic = {i.split("-", 1)[1] for i in arm_claims}
+    rows = [line for line in matrix.splitlines() if line.startswith("| ") and not line.startswith("| claim |")]
+    assert arm_claims and len(rows) == len(generic)
+    rows = [line for line in details.splitlines() if line.startswith("| ") and not line.startswith("| arm |")]
+    assert len(rows) == len(arm_claims) and all(f"| {i} |" in "".join(rows) for i in arm_claims)
+    assert all(any(v in row for v in ("holds", "partly", "does not hold", "not evaluated")) for row in rows)
 
 
 def run_5_2(repo_root, dist, out, stop: str, *overrides: str) -> subprocess.CompletedProcess:
