@@ -420,3 +420,40 @@ def test_a_folder_without_the_2_link_names_gets_its_roles_from_the_model_descrip
         assert lp.n_joints == 7 and len(lp.connections) == 42
     shutil.copy(tmp_path / "fmu2.fmu", tmp_path / "fmu3.fmu")  # two plants: ambiguous, not guessed
     assert "Plant" not in discover_roles(tmp_path)
+
+
+@pytest.mark.parametrize("sc_id", list(SATURATION))
+def test_the_gains_table_puts_each_tuned_gain_beside_the_fmus_default(sc_id, robot_dists):
+    import tomllib
+
+    from astsmc_harness.core.formatting import fmt
+    from astsmc_harness.report.outcomes import ScenarioOutcome, controller_defaults
+    from astsmc_harness.report.robot_section import gain_rows
+
+    laws = ("ASTSMC", "ASTSMCSC", "ANFTSMC", "ANSMC", "CTC_PD")
+
+    robot, *_ = SATURATION[sc_id]
+    sc = load_scenario(sc_id)
+    tuned = [r for r in sc.runs if r.name.endswith("_tuned")]
+    assert sorted(r.name for r in tuned) == sorted(f"{law}_tuned" for law in laws)
+    with ClosedLoop(robot=robot) as loop:
+        defaults = controller_defaults(loop)
+    o = ScenarioOutcome(sc, runs={r.name: {"label": r.label or r.name} for r in tuned}, gain_defaults=defaults)
+    header, rows = gain_rows(o)
+    assert header[2:4] == ["default (the robot FMU's)", "tuned"]
+    slug = {"ASTSMC": "astsmc", "ASTSMCSC": "astsmcsc", "ANFTSMC": "anftsmc", "ANSMC": "ansmc", "CTC_PD": "ctc-pd"}
+    n = 0
+    for r in tuned:
+        law = r.name.removesuffix("_tuned")
+        study = REPO / "astsmc_harness/studies/builtin" / f"tune-{robot.lower()}-sat-{slug[law]}.toml"
+        searched = tomllib.loads(study.read_text())["tune"]["parameters"]
+        gains = {k: v for k, v in r.set.items() if k != "Controller.controller"}
+        assert set(gains) == set(searched)  # each tuned gain is one the study searched, within its box
+        for key, value in gains.items():
+            assert searched[key]["low"] <= value <= searched[key]["high"]
+            name = key.split(".", 1)[1]
+            row = next(x for x in rows if x[0] == (r.label or r.name) and x[1] == f"`{name}`")
+            assert row[2] == fmt(defaults[f"{name}[1]"] if f"{name}[1]" in defaults else defaults[name])
+            assert row[3] == fmt(value)
+            n += 1
+    assert len(rows) == n
