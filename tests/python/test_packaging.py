@@ -94,7 +94,17 @@ def test_pip_install_then_astsmc_list_and_run_from_another_folder(dist, tmp_path
     listed = subprocess.run([astsmc, "list"], cwd=elsewhere, env=env, capture_output=True, text=True)
     assert listed.returncode == 0, listed.stderr
     ids = [line.split()[0] for line in listed.stdout.splitlines() if line.strip()]
-    assert ids == ["5.1", "5.2", "5.3", "5.4", "beyond-panda", "beyond-puma560"], listed.stdout
+    assert ids == [
+        "5.1",
+        "5.2",
+        "5.3",
+        "5.4",
+        "beyond-panda-saturation",  # the files' order: "-" sorts before "."
+        "beyond-panda",
+        "beyond-puma560-saturation",
+        "beyond-puma560",
+        "beyond-ur5-saturation",
+    ], listed.stdout
     same = subprocess.run([py, "-m", "astsmc_harness", "list"], cwd=elsewhere, env=env, capture_output=True, text=True)
     assert same.returncode == 0 and same.stdout == listed.stdout, same.stderr
 
