@@ -524,7 +524,9 @@ def robot_section_lines(
     outcomes = sorted(outcomes, key=n_joints)
     lines: list[str] = [f"## {SECTION_TITLE}", ""]
     add = lines.append
-    robots = _names([f"{robot_name(o.scenario.robot)} ({n_joints(o)} joints)" for o in outcomes])
+    # One name per arm: an arm has several scenarios (its saturation scenario beside the other).
+    arms = dict.fromkeys(f"{robot_name(o.scenario.robot)} ({n_joints(o)} joints)" for o in outcomes)
+    robots = _names(list(arms))
     add(
         f"The five laws on {robots}, with the robot FMUs of `dist/<Robot>/` (`<Robot>Arm.fmu`, "
         "`SlidingModeController.fmu`, `JointTrajectory.fmu`, each carrying the robot's description;"
