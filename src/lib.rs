@@ -14,6 +14,7 @@
 #![deny(unsafe_code)]
 #![deny(clippy::undocumented_unsafe_blocks)]
 
+pub mod cartesian;
 pub mod choice;
 pub mod closed_loop;
 pub mod control;

@@ -5,7 +5,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::chain::{Chain, Workspace};
-use super::spatial::Se3;
+use super::spatial::{Motion, Se3};
 
 impl<const N: usize> Chain<N> {
     /// Pose in the base frame of the frame `tool` fixed to the last body (`tool` is its
@@ -47,6 +47,33 @@ impl<const N: usize> Chain<N> {
             j.fixed_view_mut::<3, 1>(3, i).copy_from(&s.w);
         }
         (pose, j)
+    }
+
+    /// `J̇ q̇` of the tool frame at the kinematics in `ws` (after [`Chain::tool_jacobian`] or
+    /// [`Chain::kinematics`] at the same `q`), for joint velocities `dq`: the tool's linear
+    /// acceleration (rows 0..3) and angular acceleration (rows 3..6) in the base frame when
+    /// `q̈ = 0`, so that `ẍ = J q̈ + J̇ q̇`. `p` is the tool origin in the base frame.
+    ///
+    /// In base-frame coordinates joint i's axis moves with its body, `Ṡ_i = v_i × S_i`
+    /// (`v_i = Σ_{k≤i} S_k q̇_k`), so the last body's spatial acceleration at `q̈ = 0` is
+    /// `a = Σ_i (v_i × S_i) q̇_i`; the classical acceleration of the point `p` is
+    /// `a.v + a.w × p + ω × (v.v + ω × p)`, with `(ω, v.v)` the last body's velocity.
+    pub fn tool_bias_acceleration(
+        ws: &Workspace<N>,
+        dq: &SVector<f64, N>,
+        p: &Vector3<f64>,
+    ) -> SVector<f64, 6> {
+        let mut v = Motion::ZERO;
+        let mut a = Motion::ZERO;
+        for (i, s) in ws.s.iter().enumerate() {
+            let si = Motion::new(s.w * dq[i], s.v * dq[i]);
+            v = Motion::new(v.w + si.w, v.v + si.v);
+            let c = v.cross_motion(&si);
+            a = Motion::new(a.w + c.w, a.v + c.v);
+        }
+        let w = v.w;
+        let lin = a.v + a.w.cross(p) + w.cross(&(v.v + w.cross(p)));
+        SVector::<f64, 6>::new(lin.x, lin.y, lin.z, a.w.x, a.w.y, a.w.z)
     }
 }
 
@@ -118,6 +145,40 @@ mod tests {
         )
         .unwrap();
         assert!(check_jacobian(&d.chain::<2>().unwrap(), &tool, 3) < 1e-8);
+    }
+
+    /// `J̇ q̇` against a central difference of `J(q + t q̇) q̇` in `t`.
+    fn check_bias<const N: usize>(chain: &Chain<N>, tool: &Se3, seed: u64) -> f64 {
+        let mut rng = crate::rng::Xoshiro256::from_seed(seed);
+        let mut ws = Workspace::<N>::default();
+        let mut worst: f64 = 0.0;
+        for _ in 0..50 {
+            let q = SVector::<f64, N>::from_fn(|_, _| rng.uniform_symmetric(3.0));
+            let dq = SVector::<f64, N>::from_fn(|_, _| rng.uniform_symmetric(2.0));
+            let (pose, _) = chain.tool_jacobian(&mut ws, &q, tool);
+            let b = Chain::tool_bias_acceleration(&ws, &dq, &pose.trans);
+            let h = 1e-6;
+            let (_, jp) = chain.tool_jacobian(&mut ws, &(q + dq * h), tool);
+            let (_, jm) = chain.tool_jacobian(&mut ws, &(q - dq * h), tool);
+            let fd = (jp - jm) * dq / (2.0 * h);
+            worst = worst.max((fd - b).abs().max() / (1.0 + b.abs().max()));
+        }
+        worst
+    }
+
+    #[test]
+    fn the_bias_acceleration_is_the_derivative_of_the_jacobian_along_the_motion() {
+        let tool = Se3::new(
+            rotation_matrix(&Vector3::new(0.3, -0.5, 0.8).normalize(), 0.7),
+            Vector3::new(0.05, -0.02, 0.12),
+        );
+        for b in [Builtin::Puma560, Builtin::Ur5] {
+            let e = check_bias(&b.description().unwrap().chain::<6>().unwrap(), &tool, 4);
+            assert!(e < 1e-7, "{}: {e:e}", b.name());
+        }
+        let panda = Builtin::Panda.description().unwrap().chain::<7>().unwrap();
+        let e = check_bias(&panda, &tool, 5);
+        assert!(e < 1e-7, "Panda: {e:e}");
     }
 
     #[test]
