@@ -4,7 +4,7 @@
 use std::any::Any;
 
 use super::codec::{StateReader, StateWriter};
-use super::model::{Diagnostics, FmuModel, VarDecl, scalar_name};
+use super::model::{Diagnostics, FmuModel, MessageBuffer, VarDecl, scalar_name};
 use super::values::Values;
 
 /// A model behind the layer, with its variable values; type-erased so that one `Instance`
@@ -18,6 +18,8 @@ pub trait ModelHost: Send {
     fn initialize(&mut self, time: f64, diag: &mut dyn Diagnostics) -> Result<(), String>;
     fn update_outputs(&mut self, time: f64);
     fn do_step(&mut self, time: f64, h: f64) -> Result<(), String>;
+    /// See [`FmuModel::step_warning`].
+    fn step_warning(&mut self, out: &mut MessageBuffer) -> bool;
     fn save_state(&self, w: &mut StateWriter);
     fn load_state(&mut self, r: &mut StateReader) -> Result<(), String>;
     fn clone_box(&self) -> Box<dyn ModelHost>;
@@ -83,6 +85,9 @@ impl<M: FmuModel> ModelHost for Host<M> {
     }
     fn do_step(&mut self, time: f64, h: f64) -> Result<(), String> {
         self.model.do_step(time, h, &mut self.values)
+    }
+    fn step_warning(&mut self, out: &mut MessageBuffer) -> bool {
+        self.model.step_warning(out)
     }
     fn save_state(&self, w: &mut StateWriter) {
         w.f64s(self.values.as_slice());

@@ -13,7 +13,7 @@ use super::access::{ValueType, check_settable, check_type, type_name};
 use super::capabilities::{CAPABILITIES, unsupported};
 use super::codec::{StateReader, StateWriter};
 use super::host::ModelHost;
-use super::logging::{Category, Collected, LOG_CATEGORIES, LogSink};
+use super::logging::{Category, Collected, LOG_CATEGORIES, LogSink, MessageBuffer};
 use super::model::{Element, SetPhase};
 use super::snapshot::{self, Snapshot};
 use super::status::Status;
@@ -113,6 +113,8 @@ pub struct Instance<F: Face = Fmi2> {
     /// Outputs are stale after a set-call.
     pub(super) dirty: bool,
     pub(super) face: F::Data,
+    /// What a step's model finding is written into (see [`ModelHost::step_warning`]).
+    step_message: MessageBuffer,
 }
 
 impl<F: Face> Instance<F> {
@@ -140,6 +142,7 @@ impl<F: Face> Instance<F> {
             last_successful_time: 0.0,
             dirty: true,
             face,
+            step_message: MessageBuffer::new(),
         }
     }
 
@@ -439,6 +442,14 @@ impl<F: Face> Instance<F> {
         self.refresh()?;
         if let Err(reason) = self.host.do_step(t, h) {
             return Err(format!("step from t = {t} by h = {h} failed: {reason}"));
+        }
+        self.step_message.clear();
+        if self.host.step_warning(&mut self.step_message) {
+            self.log(
+                Status::Warning,
+                Category::Warning,
+                self.step_message.as_str(),
+            );
         }
         self.time = end;
         self.last_successful_time = end;

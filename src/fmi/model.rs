@@ -36,6 +36,7 @@
 //!   once at instantiation keeps static sizes on every call.
 
 use super::codec::{StateReader, StateWriter};
+pub use super::logging::MessageBuffer;
 use super::values::Values;
 
 /// FMI 2.0 causality of a variable.
@@ -752,6 +753,14 @@ pub trait FmuModel: Clone + Send + 'static {
     /// Advance the internal state from `time` to `time + h` with the inputs held.
     /// An `Err` (e.g. a non-finite state) fails the step; outputs are then left as they were.
     fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult;
+
+    /// A finding of the step just taken that the layer logs as a warning (such as a first
+    /// contact): the model writes it into `out` (cleared, allocated once with the instance;
+    /// what does not fit is cut) and returns true. Called after every successful step, so it
+    /// must not allocate; `std::fmt::Write` into `out` does not.
+    fn step_warning(&mut self, _out: &mut MessageBuffer) -> bool {
+        false
+    }
 
     /// Write the internal state (not the variable values, which the layer saves).
     fn save_state(&self, w: &mut StateWriter);

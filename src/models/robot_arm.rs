@@ -4,13 +4,15 @@
 //! [`crate::plant::robot`]. Built at instantiation from the robot description in the FMU's
 //! resources (see [`super::robot`]).
 
+use std::fmt::Write;
+
 use nalgebra::SVector;
 
 use crate::control::config::DEFAULT_TAU_LIMIT;
 use crate::dynamics::rigid_body::{Chain, Se3};
 use crate::fmi::codec::{StateReader, StateWriter};
 use crate::fmi::host::Host;
-use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
+use crate::fmi::model::{Diagnostics, EnumType, FmuModel, MessageBuffer, ModelResult, VarDecl};
 use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
 use crate::fmi::values::Values;
 use crate::plant::robot::{
@@ -114,6 +116,9 @@ pub struct RobotArm<const N: usize, const D: usize> {
     restored: Option<Restored<N, D>>,
     /// Why applying a restored state failed; fails the next step.
     pending: Option<String>,
+    /// Whether the run's first stop contact has been reported (by a step's warning, or at
+    /// initialization for a run that starts in a stop).
+    contact_reported: bool,
 }
 
 /// Version of this model's part of the serialized state.
@@ -130,6 +135,7 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
             tolerance: None,
             restored: None,
             pending: None,
+            contact_reported: false,
         }
     }
 
@@ -267,9 +273,11 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         note_tolerance(diag, self.tolerance, &params.integrator);
         let plant = RobotPlant::new(chain, params, time)?;
         // A run that starts in a stop contact is worth a warning: the stop acts at once.
+        self.contact_reported = false;
         if params.stops.enabled {
             for (i, side) in plant.at_limit().into_iter().enumerate() {
                 if side != 0 {
+                    self.contact_reported = true;
                     let limit = if side > 0 {
                         params.stops.upper[i]
                     } else {
@@ -325,6 +333,32 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
             .step(time, h, tau, tau_ext)
             .map(|_| ())
             .map_err(|e| e.to_string())
+    }
+
+    fn step_warning(&mut self, out: &mut MessageBuffer) -> bool {
+        if self.contact_reported {
+            return false;
+        }
+        let Some((t, i, side)) = self
+            .plant
+            .as_ref()
+            .and_then(|p| p.drive_state().first_contact)
+        else {
+            return false;
+        };
+        self.contact_reported = true;
+        let (which, limit) = match (&self.plant, side > 0) {
+            (Some(p), true) => ("upper", p.params().stops.upper[i]),
+            (Some(p), false) => ("lower", p.params().stops.lower[i]),
+            (None, _) => return false,
+        };
+        // Formatting into the preallocated buffer allocates nothing.
+        let _ = write!(
+            out,
+            "first joint-stop contact of the run: joint {} reached its {which} limit {limit} rad at t = {t} s (at_limit and limit_contacts count the contacts; later ones are not logged)",
+            i + 1
+        );
+        true
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -406,6 +440,8 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
             contacts,
             first_contact: has_first.then_some((t1, joint, if upper { 1 } else { -1 })),
         };
+        // A state past its first contact has had it reported.
+        fresh.contact_reported = drive.first_contact.is_some();
         fresh.restored = Some(Restored { state, drive });
         *self = fresh;
         Ok(())

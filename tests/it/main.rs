@@ -31,6 +31,7 @@ mod robot_descriptions;
 mod robot_fmus;
 mod robot_plant;
 mod sampling;
+mod stop_warning;
 mod threads_determinism;
 mod urdf_chains;
 mod zero_alloc;

@@ -14,7 +14,9 @@
 //! A count, not a time: nothing here depends on the machine's speed.
 //!
 //! Logging is off (`loggingOn = fmi2False`), as in production: the only logger calls left are
-//! errors, and the logger counts them, so the test also asserts that no error is logged.
+//! errors and warnings, and the logger counts them, so the test also asserts that no error is
+//! logged, and that a robot arm's first joint-stop contact is logged once as a warning, through
+//! the layer's preallocated message buffers, allocating nothing.
 //! The logger is the test kit's (it formats in C, into a stack buffer): its receiver only
 //! counts, on the calling thread.
 
@@ -120,12 +122,61 @@ const MEASURED: usize = 2000;
 /// every Real output", with inputs that change every step (so every step recomputes), and
 /// counts the allocations of each call over the measured ones.
 fn count_steps(inst: &mut Inst, m: &impl Model, input: impl Fn(usize, f64) -> f64) -> Counts {
+    let (counts, logged) = run_steps(inst, m, input);
+    assert_eq!(
+        logged,
+        [0, 0],
+        "{}: the logger was called on the hot path (warm-up, measured)",
+        m.identifier()
+    );
+    counts
+}
+
+/// [`count_steps`] of a robot arm: its first stop contact, if any, is logged once as a
+/// warning (and nothing else is logged); `measured` says whether that contact must fall in
+/// the measured steps. Returns the counts and the number of contacts.
+fn count_arm_steps(
+    inst: &mut Inst,
+    m: &impl Model,
+    input: impl Fn(usize, f64) -> f64,
+    measured: bool,
+) -> (Counts, i32) {
+    let (counts, logged) = run_steps(inst, m, input);
+    let (s, contacts) = inst.get_integer(&[vr_of(m, "limit_contacts")]);
+    assert_eq!(s, OK);
+    let expected = u64::from(contacts[0] > 0);
+    assert_eq!(
+        logged[0] + logged[1],
+        expected,
+        "{}: {} contacts, logger calls (warm-up, measured) {logged:?}",
+        m.identifier(),
+        contacts[0]
+    );
+    if measured {
+        assert_eq!(
+            logged,
+            [0, 1],
+            "{}: the first contact was not measured",
+            m.identifier()
+        );
+    }
+    (counts, contacts[0])
+}
+
+/// The steps of [`count_steps`]: the counts, and the logger calls during the warm-up and
+/// during the measured steps.
+fn run_steps(
+    inst: &mut Inst,
+    m: &impl Model,
+    input: impl Fn(usize, f64) -> f64,
+) -> (Counts, [u64; 2]) {
     let ins = reals(m, Causality::Input);
     let outs = reals(m, Causality::Output);
     let mut u = vec![0.0; ins.len()];
     let mut y = vec![0.0; outs.len()];
     let mut counts = Counts::default();
     let logged = LOGGED.with(Cell::get);
+    let mut at_warmup_end = logged;
     for k in 0..WARMUP + MEASURED {
         let t = k as f64 * H;
         for (i, x) in u.iter_mut().enumerate() {
@@ -146,6 +197,9 @@ fn count_steps(inst: &mut Inst, m: &impl Model, input: impl Fn(usize, f64) -> f6
             "{}: step {k} at t = {t}",
             m.identifier()
         );
+        if k + 1 == WARMUP {
+            at_warmup_end = LOGGED.with(Cell::get);
+        }
         if k >= WARMUP {
             counts.set_real += a;
             counts.do_step += b;
@@ -153,13 +207,8 @@ fn count_steps(inst: &mut Inst, m: &impl Model, input: impl Fn(usize, f64) -> f6
         }
     }
     assert!(y.iter().all(|x| x.is_finite()), "{}: {y:?}", m.identifier());
-    assert_eq!(
-        LOGGED.with(Cell::get),
-        logged,
-        "{}: the logger was called on the hot path",
-        m.identifier()
-    );
-    counts
+    let end = LOGGED.with(Cell::get);
+    (counts, [at_warmup_end - logged, end - at_warmup_end])
 }
 
 fn assert_none(what: &str, c: Counts) {
@@ -302,9 +351,10 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
                 &[("integrator", integrator), ("seed", 3)],
                 &[("noise_q", 1e-3)],
             );
+            let (counts, contacts) = count_arm_steps(&mut inst, &m, torque, false);
             assert_none(
-                &format!("{robot} arm {name}"),
-                count_steps(&mut inst, &m, torque),
+                &format!("{robot} arm {name} ({contacts} stop contacts)"),
+                counts,
             );
             // Joint 1 (about the vertical) pushed into its upper stop, through a torque lag
             // and an encoder: the stops' and drives' paths.
@@ -323,13 +373,34 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
                 ],
             );
             let push = |i: usize, _t: f64| if i == 0 { 50.0 } else { 0.0 };
+            let (counts, contacts) = count_arm_steps(&mut inst, &m, push, false);
+            assert!(contacts > 0);
+            assert_none(&format!("{robot} arm {name} at a stop"), counts);
+        }
+        // The first stop contact of the run inside the measured steps: joint 1 at rest 50
+        // mrad below its upper stop, pushed at 50 N.m from t = 0.3 s; its warning is logged
+        // once, through the logger's preallocated buffer.
+        for (integrator, name) in [(1, "rk4"), (2, "dopri54")] {
+            let d = astsmc_fmu::robots::Builtin::from_name(robot)
+                .unwrap()
+                .description()
+                .unwrap();
+            let mut inst = initialized_in(
+                &m,
+                &dir_arm,
+                &[("integrator", integrator), ("disturbance", 1)],
+                &[("q0[1]", d.joints[0].upper - 0.05)],
+            );
+            let push = |i: usize, t: f64| if i == 0 && t >= 0.3 { 50.0 } else { 0.0 };
+            let (counts, _) = count_arm_steps(&mut inst, &m, push, true);
             assert_none(
-                &format!("{robot} arm {name} at a stop"),
-                count_steps(&mut inst, &m, push),
+                &format!("{robot} arm {name}, its first stop contact logged"),
+                counts,
             );
         }
         let (m, dir) = robot_model(robot, "robot-trajectory", "JointTrajectory");
-        let mut inst = initialized_in(&m, &dir.path().display().to_string(), &[], &[]);
+        let dir = dir.path().display().to_string();
+        let mut inst = initialized_in(&m, &dir, &[], &[]);
         assert_none(
             &format!("{robot} JointTrajectory"),
             count_steps(&mut inst, &m, |_, _| 0.0),

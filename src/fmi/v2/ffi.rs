@@ -29,7 +29,7 @@ use crate::fmi::ffi_shared::{
     serialized_size, set_fmu_state, slice, slice_mut, str_arg, with,
 };
 use crate::fmi::instance::Instance;
-use crate::fmi::logging::{Category, LogSink};
+use crate::fmi::logging::{CText, Category, LogSink};
 use crate::fmi::registry::Registry;
 use crate::fmi::status::Status;
 use crate::fmi::v2::machine::{Call, Fmi2};
@@ -72,11 +72,17 @@ struct CLogger {
     logger: Logger,
     env: fmi2ComponentEnvironment,
     name: CString,
+    /// The message's C copy, in a buffer kept for the instance's life.
+    text: CText,
 }
 
 impl CLogger {
     fn emit(&self, status_: Status, category: &CStr, message: &str) {
-        let text = CString::new(message.replace('\0', "\u{FFFD}")).unwrap_or_default();
+        self.text
+            .with(message, |text| self.emit_c(status_, category, text));
+    }
+
+    fn emit_c(&self, status_: Status, category: &CStr, text: &CStr) {
         // SAFETY: `logger` is the non-null function pointer the importer passed to
         // fmi2Instantiate, valid for the instance's lifetime; every string argument is a valid
         // NUL-terminated C string that outlives the call, and "%s" consumes exactly one.
@@ -212,6 +218,7 @@ pub fn instantiate(
                     logger,
                     env: callbacks.componentEnvironment,
                     name: CString::default(),
+                    text: CText::new(),
                 };
                 l.emit(
                     Status::Error,
@@ -225,6 +232,7 @@ pub fn instantiate(
             logger,
             env: callbacks.componentEnvironment,
             name: CString::new(name.clone()).unwrap_or_default(),
+            text: CText::new(),
         };
         let fail = |msg: &str| {
             log.emit(

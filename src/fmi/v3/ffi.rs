@@ -19,7 +19,7 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 #![allow(clippy::too_many_arguments)]
 
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
@@ -31,7 +31,7 @@ use crate::fmi::ffi_shared::{
     serialized_size, set_fmu_state, slice, slice_mut, str_arg,
 };
 use crate::fmi::instance::Instance;
-use crate::fmi::logging::{Category, LogSink};
+use crate::fmi::logging::{CText, Category, LogSink};
 use crate::fmi::registry::Registry;
 use crate::fmi::status::Status;
 use crate::fmi::v3::machine::Call;
@@ -59,12 +59,20 @@ const ERROR: fmi3Status = fmi3Status_fmi3Error;
 struct CLogger3 {
     logger: fmi3LogMessageCallback,
     env: fmi3InstanceEnvironment,
+    /// The message's C copy, in a buffer kept for the instance's life.
+    text: CText,
 }
 
 impl CLogger3 {
     fn emit(&self, status_: Status, category: &CStr, message: &str) {
+        if self.logger.is_some() {
+            self.text
+                .with(message, |text| self.emit_c(status_, category, text));
+        }
+    }
+
+    fn emit_c(&self, status_: Status, category: &CStr, text: &CStr) {
         let Some(logger) = self.logger else { return };
-        let text = CString::new(message.replace('\0', "\u{FFFD}")).unwrap_or_default();
         // SAFETY: `logger` is the function pointer the importer passed to
         // fmi3InstantiateCoSimulation, valid for the instance's lifetime; `env` is its
         // instanceEnvironment, passed back unchanged; both strings are NUL-terminated and
@@ -242,6 +250,7 @@ pub fn instantiate_co_simulation(
         let log = CLogger3 {
             logger: logMessage,
             env: instanceEnvironment,
+            text: CText::new(),
         };
         let fail = |msg: &str| {
             log.emit(
@@ -291,6 +300,7 @@ pub fn instantiate_co_simulation(
                 let log = CLogger3 {
                     logger: logMessage,
                     env: instanceEnvironment,
+                    text: CText::new(),
                 };
                 log.emit(
                     Status::Error,
@@ -314,6 +324,7 @@ fn not_this_interface(
         CLogger3 {
             logger: logMessage,
             env,
+            text: CText::new(),
         }
         .emit(
             Status::Error,
