@@ -407,7 +407,7 @@ impl<const N: usize> CartesianPath<N> {
             };
             if !sol.converged {
                 return Err(at(format!(
-                    "the inverse kinematics did not reach the pose within ik_tolerance = {} after {} iterations (error {:e}): the path leaves the workspace",
+                    "the inverse kinematics did not reach the pose within ik_tolerance = {:e} after {} iterations (error {:e}): the path leaves the workspace",
                     spec.tolerance, sol.iterations, sol.error
                 )));
             }

@@ -4,6 +4,7 @@
 //! families dispatch on it once, to a model monomorphised for N, so that every call after
 //! instantiation has static sizes and allocates nothing.
 
+use crate::cartesian::{CartesianPath, PathKind, PathShape, PathSpec};
 use crate::control::config::DEFAULT_TAU_LIMIT;
 use crate::dynamics::rigid_body::{Chain, Inertia, Se3, Workspace};
 use crate::fmi::codec::fnv1a64;
@@ -12,12 +13,12 @@ use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl, v
 use crate::fmi::registry::{Described, Family, MANIFEST, ModelInfo, Resources};
 use crate::fmi::values::Values;
 use crate::robots::{Branches, RobotDescription, UrdfOptions, from_dh_str, from_urdf_str_with};
-use crate::trajectory::{ProfileKind, Trajectory};
+use crate::trajectory::{ProfileKind, Reference, Trajectory};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 use super::REFERENCES;
 use super::controller_core::{ControllerFmu, ControllerLayout, Handles};
-use super::enumerations::selected;
+use super::enumerations::{enum_type, selected};
 use super::joint_trajectory::PROFILE;
 
 /// The most joints a robot FMU takes (each joint count is a monomorphised model).
@@ -326,9 +327,9 @@ crate::declare_variables! {
         ExpRate1 => parameter("exp_rate1", 1.0, "1/s", "Exponential profile: first decay rate"),
         ExpRate2 => parameter("exp_rate2", 4.0, "1/s", "Exponential profile: second decay rate"),
         QConst[N] => parameter("q_const", 0.0, "rad", "Constant profile: set point of joint {i}").tunable(),
-        QStart[N] => parameter("q_start", 0.0, "rad", "Quintic profile: start position of joint {i}"),
+        QStart[N] => parameter("q_start", 0.0, "rad", "Start posture, joint {i}: the quintic profile's start position and the Cartesian path's start posture"),
         QEnd[N] => parameter("q_end", 0.0, "rad", "Quintic profile: end position of joint {i}"),
-        TStart => parameter("t_start", 0.0, "s", "Quintic profile: start time of the move"),
+        TStart => parameter("t_start", 0.0, "s", "Start time of the quintic move or of the Cartesian path"),
         Duration => parameter("duration", 5.0, "s", "Quintic profile: duration of the move").min(0.0),
         EePositionRef[3] => output("ee_position_ref", "m", "Position of the tool frame in the base frame at q_ref")
             .describe_each(&[
@@ -337,7 +338,87 @@ crate::declare_variables! {
                 "Position z of the tool frame in the base frame at q_ref",
             ]),
         EeRotationRef[9] => dimensionless_output("ee_rotation_ref", "Rotation matrix of the tool frame in the base frame at q_ref, row-major element {i}: R[1..3] is the first row"),
+        CartesianPath => enumeration_parameter("cartesian_path", &CARTESIAN_PATH, PathKind::None.ordinal(), "Whether the tool follows a Cartesian path (q_ref its inverse kinematics from q_start; profile then unused)"),
+        PathSpeed => parameter("path_speed", DEFAULT_PATH.speed, "m/s", "Cartesian path: cruising speed of the tool along the path (> 0)"),
+        PathRampTime => parameter("path_ramp_time", DEFAULT_PATH.ramp_time, "s", "Cartesian path: duration of the smooth start and of the smooth stop (> 0)"),
+        LineOffset[3] => parameter("line_offset", 0.0, "m", "Cartesian line: end minus start of the tool position, base frame")
+            .start_each(&DEFAULT_LINE_OFFSET)
+            .describe_each(&[
+                "Cartesian line: end minus start of the tool position, base frame x",
+                "Cartesian line: end minus start of the tool position, base frame y",
+                "Cartesian line: end minus start of the tool position, base frame z",
+            ]),
+        CircleRadius => parameter("circle_radius", DEFAULT_CIRCLE_RADIUS, "m", "Cartesian circle: radius (> 0)"),
+        CircleNormal[3] => dimensionless_parameter("circle_normal", 0.0, "Cartesian circle: normal of its plane, base frame (the tool goes round counter-clockwise about it)")
+            .start_each(&DEFAULT_CIRCLE_NORMAL)
+            .describe_each(&[
+                "Cartesian circle: normal of its plane, base frame x (the tool goes round counter-clockwise about it)",
+                "Cartesian circle: normal of its plane, base frame y",
+                "Cartesian circle: normal of its plane, base frame z",
+            ]),
+        CircleCenterDirection[3] => dimensionless_parameter("circle_center_direction", 0.0, "Cartesian circle: direction from the start position to the centre, base frame (its part in the plane is used)")
+            .start_each(&DEFAULT_CIRCLE_TOWARD)
+            .describe_each(&[
+                "Cartesian circle: direction from the start position to the centre, base frame x (its part in the plane is used)",
+                "Cartesian circle: direction from the start position to the centre, base frame y",
+                "Cartesian circle: direction from the start position to the centre, base frame z",
+            ]),
+        CircleTurns => dimensionless_parameter("circle_turns", DEFAULT_CIRCLE_TURNS, "Cartesian circle: how many times round (> 0; 0.25 is a quarter circle)"),
+        IkTolerance => dimensionless_parameter("ik_tolerance", DEFAULT_PATH.tolerance, "Cartesian path: Newton stops when the tool's position error (m) and orientation error (rad) are both at most this (> 0)"),
+        MinManipulability => dimensionless_parameter("min_manipulability", DEFAULT_PATH.min_manipulability, "Cartesian path: smallest |det J_e| (m^3) allowed along the path; below it the path is refused as meeting a singularity (>= 0)"),
     }
+}
+
+/// The Cartesian enumeration type.
+pub static CARTESIAN_PATH: EnumType =
+    enum_type::<PathKind>("CartesianPath", "Which Cartesian path of the tool, if any");
+
+/// Defaults of a Cartesian path (its shape and start posture are set apart).
+pub const DEFAULT_PATH: PathSpec<0> = PathSpec {
+    shape: PathShape::Line {
+        offset: DEFAULT_LINE_OFFSET,
+    },
+    q_start: [],
+    speed: 0.1,
+    ramp_time: 0.2,
+    t_start: 0.0,
+    tolerance: 1e-12,
+    max_iterations: IK_MAX_ITERATIONS,
+    min_manipulability: 1e-4,
+};
+/// Newton iterations allowed per solve.
+pub const IK_MAX_ITERATIONS: u32 = 50;
+pub const DEFAULT_LINE_OFFSET: [f64; 3] = [0.1, 0.0, 0.0];
+pub const DEFAULT_CIRCLE_RADIUS: f64 = 0.05;
+pub const DEFAULT_CIRCLE_NORMAL: [f64; 3] = [0.0, 0.0, 1.0];
+pub const DEFAULT_CIRCLE_TOWARD: [f64; 3] = [0.0, 1.0, 0.0];
+pub const DEFAULT_CIRCLE_TURNS: f64 = 1.0;
+
+/// The Cartesian path the parameters describe, if one is selected.
+pub fn path_spec_from<const N: usize>(v: &Values) -> Option<PathSpec<N>> {
+    type V<const N: usize> = TrajectoryVar<N>;
+    let shape = match selected(v, V::<N>::CartesianPath, PathKind::None) {
+        PathKind::None => return None,
+        PathKind::Line => PathShape::Line {
+            offset: v.get_array(V::<N>::LineOffset),
+        },
+        PathKind::Circle => PathShape::Circle {
+            radius: v.get(V::<N>::CircleRadius),
+            normal: v.get_array(V::<N>::CircleNormal),
+            toward: v.get_array(V::<N>::CircleCenterDirection),
+            turns: v.get(V::<N>::CircleTurns),
+        },
+    };
+    Some(PathSpec {
+        shape,
+        q_start: v.get_array(V::<N>::QStart),
+        speed: v.get(V::<N>::PathSpeed),
+        ramp_time: v.get(V::<N>::PathRampTime),
+        t_start: v.get(V::<N>::TStart),
+        tolerance: v.get(V::<N>::IkTolerance),
+        max_iterations: IK_MAX_ITERATIONS,
+        min_manipulability: v.get(V::<N>::MinManipulability),
+    })
 }
 
 /// Default sinusoid frequency of a robot's reference, Hz (a 10 s period, as Section 5.2's).
@@ -349,6 +430,10 @@ pub const ROBOT_FREQUENCY: f64 = 0.1;
 pub struct RobotTrajectory<const N: usize> {
     /// The description's chain and tool frame; `None` for a model built without one.
     kinematics: Option<(Chain<N>, Se3)>,
+    /// The description's joint limits (lower, upper), rad or m.
+    limits: ([f64; N], [f64; N]),
+    /// The Cartesian path, checked at initialization, when one is selected.
+    path: Option<CartesianPath<N>>,
 }
 
 /// The trajectory the parameters describe.
@@ -387,12 +472,29 @@ moves about the middle of its range (offset, q_const, q_start, exp_c0) by a fift
 or 0.5 rad, whichever is smaller (amplitude; q_end = offset + amplitude), at 0.1 Hz, the odd \
 joints as cosines (phase pi/2) and the even ones as sines, so that the reference stays inside \
 the joint limits. ee_position_ref (m) and ee_rotation_ref (row-major) are the pose of the \
-description's tool frame in the base frame at q_ref.";
+description's tool frame in the base frame at q_ref.
+
+Cartesian paths (cartesian_path = line or circle; profile is then unused): the tool leaves its \
+pose at the start posture q_start at t_start and follows a straight line (by line_offset) or \
+a circle (circle_radius, circle_normal, circle_center_direction, circle_turns) in the base \
+frame, orientation held, at path_speed with a smooth start and stop of path_ramp_time each \
+(speed v (10u^3 - 15u^4 + 6u^5), u = time / path_ramp_time), and rests at the end. q_ref \
+solves the pose by Newton's method on the extended Jacobian J_e = [J; C^T] (for more than 6 \
+joints C spans the self-motion at q_start, which stays frozen), dq_ref = J_e^-1 [xdot; 0], \
+ddq_ref = J_e^-1 ([xddot; 0] - [Jdot qdot; 0]): at 6 joints J^-1 xdot and J^-1 (xddot - Jdot \
+qdot). The whole path is checked at exitInitializationMode on a grid of at most 1 ms and 1 mm \
+and refused (fmi2Error, the time and the tool position logged) where Newton does not reach \
+the pose (out of reach), |det J_e| < min_manipulability (a singularity) or a joint leaves \
+its limits.";
     const VARIABLES: &'static [VarDecl] = TrajectoryVar::<N>::VARIABLES;
-    const ENUMS: &'static [&'static EnumType] = &[&PROFILE];
+    const ENUMS: &'static [&'static EnumType] = &[&PROFILE, &CARTESIAN_PATH];
 
     fn new(_values: &Values) -> Self {
-        Self { kinematics: None }
+        Self {
+            kinematics: None,
+            limits: ([f64::NEG_INFINITY; N], [f64::INFINITY; N]),
+            path: None,
+        }
     }
 
     fn initialize(
@@ -401,11 +503,37 @@ description's tool frame in the base frame at q_ref.";
         values: &mut Values,
         _diag: &mut dyn Diagnostics,
     ) -> ModelResult {
-        robot_trajectory_from::<N>(values).validate()
+        robot_trajectory_from::<N>(values).validate()?;
+        self.path = None;
+        if let Some(spec) = path_spec_from::<N>(values) {
+            let (chain, tool) = self
+                .kinematics
+                .as_ref()
+                .ok_or("a Cartesian path needs the robot description's kinematics")?;
+            let (lower, upper) = &self.limits;
+            self.path = Some(CartesianPath::new(spec, chain, tool, lower, upper)?);
+        }
+        Ok(())
     }
 
     fn update_outputs(&mut self, time: f64, values: &mut Values) {
-        let r = robot_trajectory_from::<N>(values).eval(time);
+        let r = match (&self.path, path_spec_from::<N>(values)) {
+            (_, None) => robot_trajectory_from::<N>(values).eval(time),
+            (Some(path), Some(_)) => {
+                let s = path.eval(time);
+                Reference {
+                    q: s.q.into(),
+                    dq: s.dq.into(),
+                    ddq: s.ddq.into(),
+                }
+            }
+            // Before initialization: the start posture, at rest.
+            (None, Some(spec)) => Reference {
+                q: spec.q_start,
+                dq: [0.0; N],
+                ddq: [0.0; N],
+            },
+        };
         values.set_array(TrajectoryVar::<N>::QRef, &r.q);
         values.set_array(TrajectoryVar::<N>::DqRef, &r.dq);
         values.set_array(TrajectoryVar::<N>::DdqRef, &r.ddq);
@@ -475,6 +603,11 @@ fn load_trajectory<const N: usize, const D: usize>(
             desc.chain::<N>().map_err(|e| e.to_string())?,
             desc.tool.placement,
         )),
+        limits: (
+            core::array::from_fn(|i| desc.joints[i].lower),
+            core::array::from_fn(|i| desc.joints[i].upper),
+        ),
+        path: None,
     };
     Ok(Described {
         info,

@@ -10,6 +10,7 @@
 #[global_allocator]
 static ALLOCATOR: astsmc_testkit::CountingAllocator = astsmc_testkit::CountingAllocator;
 
+mod cartesian_fmu;
 mod clocked;
 mod closed_loop;
 mod common;

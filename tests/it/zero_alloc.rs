@@ -405,6 +405,47 @@ fn robot_arms_controllers_and_trajectories_step_without_allocating_at_6_and_7_jo
             &format!("{robot} JointTrajectory"),
             count_steps(&mut inst, &m, |_, _| 0.0),
         );
+        // A line and a circle of the tool (1.9 s and 3.3 s: the motion covers most measured
+        // steps), each step Newton from the nearest node of the path checked at
+        // initialization.
+        let q: Vec<(String, f64)> = cartesian_posture(robot)
+            .iter()
+            .enumerate()
+            .map(|(i, q)| (format!("q_start[{}]", i + 1), *q))
+            .collect();
+        let mut reals: Vec<(&str, f64)> = q.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        reals.extend([
+            ("line_offset[1]", 0.1),
+            ("line_offset[2]", -0.1),
+            ("line_offset[3]", 0.1),
+            ("circle_center_direction[2]", -1.0),
+            ("circle_center_direction[1]", 0.0),
+        ]);
+        for (kind, name) in [(2, "line"), (3, "circle")] {
+            let mut inst = initialized_in(&m, &dir, &[("cartesian_path", kind)], &reals);
+            assert_none(
+                &format!("{robot} JointTrajectory, Cartesian {name}"),
+                count_steps(&mut inst, &m, |_, _| 0.0),
+            );
+        }
+    }
+}
+
+/// Start postures of the Cartesian paths, away from singularities.
+fn cartesian_posture(robot: &str) -> Vec<f64> {
+    use std::f64::consts::PI;
+    match robot {
+        "panda" => vec![
+            0.0,
+            -PI / 4.0,
+            0.0,
+            -3.0 * PI / 4.0,
+            0.0,
+            PI / 2.0,
+            PI / 4.0,
+        ],
+        "puma560" => vec![0.0, -PI / 4.0, PI, 0.0, PI / 4.0, 0.0],
+        _ => unreachable!(),
     }
 }
 
