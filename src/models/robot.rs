@@ -670,6 +670,14 @@ mod tests {
                     .filter(|v| v.name.starts_with(&format!("{per_joint}[")))
                     .count();
                 assert_eq!(count, n, "{} {family}", b.name());
+                // Both faces' modelDescription.xml can be written (every unit defined, ...).
+                for xml in [
+                    crate::fmi::v2::xml::model_description(&d.info),
+                    crate::fmi::v3::xml::model_description(&d.info),
+                ] {
+                    let xml = xml.unwrap_or_else(|e| panic!("{} {family}: {e}", b.name()));
+                    assert!(xml.contains(per_joint));
+                }
                 // The GUID the XML declares is the one instantiation accepts.
                 let guid = d.info.guid();
                 assert!(REGISTRY.resolve(&guid, Some(&uri(&dir))).is_ok());
