@@ -212,14 +212,25 @@ def test_a_saved_state_restores_the_drives_and_the_stops() -> None:
 
 def logged_init(fmu: Path, reals: dict[str, float]) -> tuple[bool, list[str]]:
     """Whether ``fmi2ExitInitializationMode`` succeeded after setting ``reals``, and the log."""
+    ok, messages, _ = logged_run(fmu, {}, reals, 0)
+    return ok, messages
+
+
+def logged_run(
+    fmu: Path, ints: dict[str, int], reals: dict[str, float], steps: int, h: float = 0.01
+) -> tuple[bool, list[str], list[int]]:
+    """Whether ``fmi2ExitInitializationMode`` succeeded after setting ``ints`` and ``reals``,
+    then ``steps`` steps of ``h``; the messages logged and their statuses."""
     messages: list[str] = []
+    statuses: list[int] = []
     md = read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}
 
     # The FMU calls logger(env, name, status, category, "%s", message); on x86_64 Linux a
     # six-argument callback reads the message (as tests/python/test_fmi_layer.py does).
-    def log(_env, _name, _status, _category, _fmt, arg) -> None:
+    def log(_env, _name, status, _category, _fmt, arg) -> None:
         messages.append((arg or b"").decode(errors="replace"))
+        statuses.append(status)
 
     keep = _Logger6(log)
     callbacks = fmi2CallbackFunctions()
@@ -234,17 +245,22 @@ def logged_init(fmu: Path, reals: dict[str, float]) -> tuple[bool, list[str]]:
         s.instantiate(callbacks=callbacks, loggingOn=True)
         try:
             s.setupExperiment(startTime=0.0)
-            s.setReal([vr[k] for k in reals], list(reals.values()))
+            if ints:
+                s.setInteger([vr[k] for k in ints], list(ints.values()))
+            if reals:
+                s.setReal([vr[k] for k in reals], list(reals.values()))
             s.enterInitializationMode()
             try:
                 s.exitInitializationMode()
             except FMICallException:
                 ok = False
+            for k in range(steps if ok else 0):
+                s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
         finally:
             s.freeInstance()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return ok, messages
+    return ok, messages, statuses
 
 
 def test_a_start_beyond_a_limit_is_a_warning() -> None:
@@ -269,3 +285,95 @@ def test_bad_stop_and_drive_parameters_fail_initialization(name: str, value: flo
     ok, messages = logged_init(fmu_of("Puma560", "Plant"), {name: value})
     assert not ok
     assert any(reason in m for m in messages), messages
+
+
+# ----- Cartesian paths of the trajectory FMU ----------------------------------------------
+
+# Start postures away from singularities, inside the limits (as in tests/it/cartesian_fmu.rs).
+POSTURES = {
+    "Panda": [0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4],
+    "Puma560": [0.0, -np.pi / 4, np.pi, 0.0, np.pi / 4, 0.0],
+    "UR5": [0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0],
+}
+LINE, CIRCLE = 2, 3  # cartesian_path: none, line, circle
+
+
+def start(robot: str) -> dict[str, float]:
+    return {f"q_start[{i}]": q for i, q in enumerate(POSTURES[robot], start=1)}
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_a_cartesian_circles_reference_end_effector_agrees_with_pinocchio_and_stays_on_the_circle(
+    exe: Path, tmp_path: Path, robot: str
+) -> None:
+    fmu = fmu_of(robot, "Trajectory")
+    kin = Kinematics(exe, fmu, tmp_path)
+    n = kin.model.nv
+    radius = 0.05
+    reals = {**start(robot), "circle_radius": radius, "circle_center_direction[2]": -1.0, "path_speed": 0.1}
+    worst = [0.0, 0.0]
+    path = [0.0, 0.0, 0.0]
+    positions = []
+    with slave(fmu, {"cartesian_path": CIRCLE}, reals) as (s, vr):
+        q_vr = [vr[k] for k in names("q_ref", n)]
+        p_vr = [vr[k] for k in names("ee_position_ref", 3)]
+        r_vr = [vr[k] for k in names("ee_rotation_ref", 9)]
+        h = 0.01
+        for k in range(360):  # 2 pi 5 cm at 0.1 m/s with 0.2 s ramps: 3.34 s
+            q = np.array(s.getReal(q_vr))
+            pos, rot = np.array(s.getReal(p_vr)), np.array(s.getReal(r_vr))
+            e = pose_error(kin, q, pos, rot)
+            worst = [max(worst[0], e[0]), max(worst[1], e[1])]
+            if k == 0:
+                p0, r0 = pos, rot
+                centre = p0 + np.array([0.0, -radius, 0.0])
+            path = [
+                max(path[0], abs(np.linalg.norm(pos - centre) - radius)),
+                max(path[1], abs(pos[2] - p0[2])),
+                max(path[2], float(np.max(np.abs(rot - r0)))),
+            ]
+            positions.append(pos)
+            s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+    print(
+        f"{robot} Cartesian circle: Pinocchio position {worst[0]:.2e} m, rotation {worst[1]:.2e}; "
+        f"off the circle {path[0]:.2e} m, off its plane {path[1]:.2e} m, orientation {path[2]:.2e}"
+    )
+    assert np.ptp(np.array(positions), axis=0).max() > 0.09  # the tool went round: not vacuous
+    assert worst[0] < TOL and worst[1] < TOL
+    assert max(path) < 1e-9
+    assert np.linalg.norm(positions[-1] - p0) < 1e-9  # a full turn ends where it began
+
+
+@pytest.mark.parametrize(
+    ("ints", "reals", "reason"),
+    [
+        # Beyond the UR5's reach, with the singularity check off (else the stretched elbow's
+        # singularity is met first).
+        ({"cartesian_path": LINE}, {"line_offset[1]": -3.0, "min_manipulability": 0.0}, "leaves the workspace"),
+        ({"cartesian_path": LINE}, {"line_offset[1]": 3.0}, "the path meets a singularity"),
+        ({"cartesian_path": LINE}, {"path_speed": 0.0}, "path_speed = 0 m/s is invalid"),
+        ({"cartesian_path": CIRCLE}, {"circle_radius": -0.05}, "circle_radius = -0.05 m is invalid"),
+    ],
+)
+def test_a_cartesian_path_out_of_reach_or_with_bad_numbers_fails_initialization(
+    ints: dict[str, int], reals: dict[str, float], reason: str
+) -> None:
+    ok, messages, _ = logged_run(fmu_of("UR5", "Trajectory"), ints, {**start("UR5"), **reals}, 0)
+    assert not ok
+    assert any(reason in m for m in messages), messages
+    if "workspace" in reason or "singularity" in reason:
+        assert any("refused at t = " in m and "tool position (" in m for m in messages), messages
+
+
+def test_the_first_stop_contact_of_a_run_is_logged_once_as_a_warning(exe: Path, tmp_path: Path) -> None:
+    fmu = fmu_of("Panda", "Plant")
+    upper = float(Kinematics(exe, fmu, tmp_path).model.upperPositionLimit[0])
+    # Joint 1 at 3 rad/s towards its upper stop, 10 mrad away, without damping or friction:
+    # it bounces off that stop and meets the lower one 2 s later.
+    reals = {"q0[1]": upper - 0.01, "dq0[1]": 3.0, "limit_damping[1]": 0.0, "viscous[1]": 0.0, "coulomb[1]": 0.0}
+    ok, messages, statuses = logged_run(fmu, {"disturbance": 1}, reals, 300)
+    assert ok
+    warnings = [m for m, st in zip(messages, statuses, strict=True) if st == 1]  # fmi2Warning
+    print(warnings)
+    assert len(warnings) == 1, messages
+    assert "first joint-stop contact of the run: joint 1 reached its upper limit" in warnings[0]
