@@ -405,16 +405,18 @@ impl<const N: usize> CartesianPath<N> {
                     fmt3(&path.point(t).p)
                 )
             };
+            // First: a singular J_e (at the start posture, say) stops Newton too, and is not
+            // a pose out of reach.
+            if sol.manipulability < spec.min_manipulability || sol.manipulability == 0.0 {
+                return Err(at(format!(
+                    "|det J_e| = {:e} (min_manipulability = {:e}): the path meets a singularity",
+                    sol.manipulability, spec.min_manipulability
+                )));
+            }
             if !sol.converged {
                 return Err(at(format!(
                     "the inverse kinematics did not reach the pose within ik_tolerance = {:e} after {} iterations (error {:e}): the path leaves the workspace",
                     spec.tolerance, sol.iterations, sol.error
-                )));
-            }
-            if sol.manipulability < spec.min_manipulability {
-                return Err(at(format!(
-                    "|det J_e| = {:e} is below min_manipulability = {:e}: the path meets a singularity",
-                    sol.manipulability, spec.min_manipulability
                 )));
             }
             for i in 0..N {
@@ -800,6 +802,14 @@ mod tests {
         println!("{e}");
         assert!(e.contains("singularity"), "{e}");
         assert!(e.contains("refused at t = 0.1 s"), "{e}");
+        // The PUMA 560 stretched out at q = 0 (elbow and wrist singular): refused at the start,
+        // as a singularity (Newton stops there too, but the pose is within reach).
+        let e = build_with::<6>(Builtin::Puma560, |s, _, _| s.q_start = [0.0; 6]).unwrap_err();
+        println!("{e}");
+        assert!(
+            e.contains("refused at t = 0.1 s") && e.contains("singularity"),
+            "{e}"
+        );
         // A PUMA 560 circle that runs into a singularity.
         let e = build_with::<6>(Builtin::Puma560, |s, _, _| {
             s.shape = PathShape::Circle {
