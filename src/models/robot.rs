@@ -434,6 +434,9 @@ pub struct RobotTrajectory<const N: usize> {
     limits: ([f64; N], [f64; N]),
     /// The Cartesian path, checked at initialization, when one is selected.
     path: Option<CartesianPath<N>>,
+    /// A serialized state was loaded: its parameters may select another path than this
+    /// instance's (a state deserialized into another instance), rebuilt at the next update.
+    reload: bool,
 }
 
 /// The trajectory the parameters describe.
@@ -494,6 +497,7 @@ its limits.";
             kinematics: None,
             limits: ([f64::NEG_INFINITY; N], [f64::INFINITY; N]),
             path: None,
+            reload: false,
         }
     }
 
@@ -505,6 +509,7 @@ its limits.";
     ) -> ModelResult {
         robot_trajectory_from::<N>(values).validate()?;
         self.path = None;
+        self.reload = false;
         if let Some(spec) = path_spec_from::<N>(values) {
             let (chain, tool) = self
                 .kinematics
@@ -517,6 +522,10 @@ its limits.";
     }
 
     fn update_outputs(&mut self, time: f64, values: &mut Values) {
+        if self.reload {
+            self.reload = false;
+            self.reload_path(path_spec_from::<N>(values));
+        }
         let r = match (&self.path, path_spec_from::<N>(values)) {
             (_, None) => robot_trajectory_from::<N>(values).eval(time),
             (Some(path), Some(_)) => {
@@ -552,7 +561,27 @@ its limits.";
     fn save_state(&self, _w: &mut crate::fmi::codec::StateWriter) {}
 
     fn load_state(&mut self, _r: &mut crate::fmi::codec::StateReader) -> ModelResult {
+        self.reload = true;
         Ok(())
+    }
+}
+
+impl<const N: usize> RobotTrajectory<N> {
+    /// After a state was loaded: the path its parameters select, built as at initialization
+    /// if this instance's is another (once; a path the source instance accepted is accepted
+    /// again, the check being deterministic; one refused, from a forged state, leaves none:
+    /// the outputs hold the start posture).
+    fn reload_path(&mut self, spec: Option<PathSpec<N>>) {
+        if self.path.as_ref().map(|p| *p.spec()) == spec {
+            return;
+        }
+        self.path = match (spec, &self.kinematics) {
+            (Some(spec), Some((chain, tool))) => {
+                let (lower, upper) = &self.limits;
+                CartesianPath::new(spec, chain, tool, lower, upper).ok()
+            }
+            _ => None,
+        };
     }
 }
 
@@ -608,6 +637,7 @@ fn load_trajectory<const N: usize, const D: usize>(
             core::array::from_fn(|i| desc.joints[i].upper),
         ),
         path: None,
+        reload: false,
     };
     Ok(Described {
         info,

@@ -289,3 +289,51 @@ fn a_path_out_of_reach_or_with_bad_numbers_fails_exit_initialization_with_the_re
     let (inst, s) = exited(&m, &dir, &[], &[("path_speed".to_string(), -1.0)]);
     assert_eq!(s, OK, "{}", inst.last_message());
 }
+
+#[test]
+fn a_saved_state_continues_the_path_bit_for_bit_also_deserialized_into_another_instance() {
+    let (m, dir) = robot_model("ur5", "robot-trajectory", "JointTrajectory");
+    let dir = dir.path().display().to_string();
+    let mut reals = start_posture("ur5");
+    reals.extend(set3("circle_center_direction", TOWARD));
+    let outs: Vec<u32> = [
+        vrs(&m, "q_ref", 6),
+        vrs(&m, "dq_ref", 6),
+        vrs(&m, "ddq_ref", 6),
+        vrs(&m, "ee_position_ref", 3),
+    ]
+    .concat();
+    let h = 1e-3;
+    let steps = |inst: &mut Inst, from: usize| -> Vec<Vec<f64>> {
+        (from..from + 100)
+            .map(|k| {
+                assert_eq!(inst.step_at(k as f64 * h, h), OK);
+                let (s, y) = inst.get_real(&outs);
+                assert_eq!(s, OK);
+                y
+            })
+            .collect()
+    };
+    let (mut a, s) = exited(&m, &dir, &[("cartesian_path", CIRCLE)], &reals);
+    assert_eq!(s, OK, "{}", a.last_message());
+    steps(&mut a, 0);
+    let (s, saved) = a.get_state();
+    assert_eq!(s, OK);
+    let bytes = a.state_bytes(saved).expect("serialize");
+    let first = steps(&mut a, 100);
+    assert_eq!(a.set_state(saved), OK);
+    assert_eq!(first, steps(&mut a, 100), "restored");
+    // Another instance, initialized with its defaults (no Cartesian path).
+    let (mut b, s) = exited(&m, &dir, &[], &[]);
+    assert_eq!(s, OK);
+    let (s, restored) = b.deserialize(&bytes);
+    assert_eq!(s, OK);
+    assert_eq!(b.set_state(restored), OK);
+    assert_eq!(
+        first,
+        steps(&mut b, 100),
+        "deserialized into another instance"
+    );
+    // The tool moved along the circle meanwhile: not vacuous.
+    assert!(first[0][18..21] != first[99][18..21]);
+}
