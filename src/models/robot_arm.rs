@@ -355,7 +355,7 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         // Formatting into the preallocated buffer allocates nothing.
         let _ = write!(
             out,
-            "first joint-stop contact of the run: joint {} reached its {which} limit {limit} rad at t = {t} s (at_limit and limit_contacts count the contacts; later ones are not logged)",
+            "first joint-stop contact of the run: joint {} reached its {which} limit {limit} rad at t = {t:.6} s (at_limit and limit_contacts count the contacts; later ones are not logged)",
             i + 1
         );
         true
