@@ -757,6 +757,47 @@ mod tests {
         }
     }
 
+    /// At the start posture the Panda's `q̇ = J_e⁻¹ [ẋ; 0]` is the pseudo-inverse's `J⁺ ẋ` (the
+    /// minimum-norm joint velocity), and along the path `J q̇` is the tool's velocity with no
+    /// rotation.
+    #[test]
+    fn at_the_start_the_seven_joint_velocity_is_the_pseudo_inverse_and_along_the_path_j_qdot_is_xdot()
+     {
+        let path = build::<7>(Builtin::Panda, CIRCLE).unwrap();
+        let mut ws = Workspace::<7>::default();
+        let (_, j) = path.chain.tool_jacobian(&mut ws, &path.q0, &path.tool);
+        let lu = Lu::new(path.extended(&j));
+        let pinv = nalgebra::DMatrix::from_column_slice(6, 7, j.as_slice())
+            .pseudo_inverse(1e-12)
+            .unwrap();
+        let mut rng = crate::rng::Xoshiro256::from_seed(11);
+        let mut worst: f64 = 0.0;
+        for _ in 0..20 {
+            let x = SVector::<f64, 6>::from_fn(|_, _| rng.uniform_symmetric(1.0));
+            let (a, b) = (
+                x.fixed_rows::<3>(0).into_owned(),
+                x.fixed_rows::<3>(3).into_owned(),
+            );
+            let dq = lu.solve(&CartesianPath::<7>::rhs(&a, &b, |_| 0.0)).unwrap();
+            let dp = &pinv * nalgebra::DVector::from_column_slice(x.as_slice());
+            worst = worst.max((0..7).map(|i| (dq[i] - dp[i]).abs()).fold(0.0, f64::max));
+        }
+        println!("J_e^-1 [x; 0] - J+ x at q_start: {worst:e}");
+        assert!(worst < 1e-12, "{worst:e}");
+        let mut along: f64 = 0.0;
+        for k in 0..=200 {
+            let t = path.spec.t_start + path.duration * k as f64 / 200.0;
+            let s = path.eval(t);
+            let (_, j) = path.chain.tool_jacobian(&mut ws, &s.q, &path.tool);
+            let v = j * s.dq;
+            let want = path.point(t).dp;
+            along = along.max((v.fixed_rows::<3>(0) - want).abs().max());
+            along = along.max(v.fixed_rows::<3>(3).abs().max());
+        }
+        println!("|J q' - x'| along the path: {along:e}");
+        assert!(along < 1e-12, "{along:e}");
+    }
+
     fn build_with<const N: usize>(
         b: Builtin,
         edit: impl FnOnce(&mut PathSpec<N>, &mut [f64; N], &mut [f64; N]),
