@@ -9,6 +9,11 @@
   a joint moving into its stop meets it, ``at_limit`` and ``limit_contacts`` say so.
 * A saved FMU state restores the drives' and the stops' state.
 * Bad stop and drive parameters fail ``fmi2ExitInitializationMode`` with the reason.
+* A Cartesian circle of the trajectory FMU: ``ee_position_ref`` against Pinocchio at
+  ``q_ref``, on the circle, orientation held; paths out of reach, through a singularity or
+  with bad numbers refused at initialization with the reason.
+* The plant's first joint-stop contact of a run is logged once as a warning, through FMI 2.0
+  and FMI 3.0.
 """
 
 from __future__ import annotations
@@ -377,3 +382,38 @@ def test_the_first_stop_contact_of_a_run_is_logged_once_as_a_warning(exe: Path, 
     print(warnings)
     assert len(warnings) == 1, messages
     assert "first joint-stop contact of the run: joint 1 reached its upper limit" in warnings[0]
+
+
+def test_the_fmi3_plant_logs_the_first_stop_contact_of_a_run_once_as_a_warning() -> None:
+    from astsmc_harness.core.fmu3 import Fmu3Component
+
+    fmu = fmu_of("Panda", "Plant").parent / "fmi3" / "PandaArm.fmu"
+    upper = 2.8973  # joint 1 of the Panda (robots/panda/panda.dh)
+    plant = Fmu3Component("plant", fmu)
+    try:
+        plant.setup(0.0, None)
+        plant.set_values(
+            {
+                "q0[1]": upper - 0.01,
+                "dq0[1]": 3.0,
+                "limit_damping[1]": 0.0,
+                "viscous[1]": 0.0,
+                "coulomb[1]": 0.0,
+                "disturbance": 1,
+            }
+        )
+        plant.enter_initialization()
+        plant.exit_initialization()
+        step = plant.stepper()
+        h = 0.01
+        for k in range(300):
+            step(k * h, h)
+        contacts = plant.get_values(["limit_contacts"])["limit_contacts"]
+        log = list(plant.log)
+    finally:
+        plant.close()
+    warnings = [m for m in log if "first joint-stop contact" in m]
+    print(contacts, warnings)
+    assert contacts >= 2
+    assert len(warnings) == 1, log
+    assert warnings[0].startswith("[Warning] first joint-stop contact of the run: joint 1 reached its upper limit")
