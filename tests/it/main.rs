@@ -10,6 +10,7 @@
 #[global_allocator]
 static ALLOCATOR: astsmc_testkit::CountingAllocator = astsmc_testkit::CountingAllocator;
 
+mod cartesian_fmu;
 mod clocked;
 mod closed_loop;
 mod common;
@@ -31,6 +32,7 @@ mod robot_descriptions;
 mod robot_fmus;
 mod robot_plant;
 mod sampling;
+mod stop_warning;
 mod threads_determinism;
 mod urdf_chains;
 mod zero_alloc;
