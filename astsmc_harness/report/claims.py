@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..core.formatting import fmt
-from ..core.metrics import LABELS
+from ..core.metrics import LABELS, RECOVERY_MM
 
 HOLDS, PARTLY, FAILS, MISSING = "holds", "partly", "does not hold", "not evaluated"
 
@@ -108,9 +108,8 @@ def check_lowest(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
             ok = all(values[best][j] < x for x in others.values())
             flags.append(ok)
             parts = ", ".join(f"{ctx.label(r)} {fmt(values[r][j])}" for r in among)
-            ev.append(
-                f"{_label(metric)}, joint {j + 1}: {parts} → {'lowest' if ok else 'not lowest'}: {ctx.label(best)}"
-            )
+            where = f", joint {j + 1}" if len(values[best]) > 1 else ""
+            ev.append(f"{_label(metric)}{where}: {parts} → {'lowest' if ok else 'not lowest'}: {ctx.label(best)}")
     return flags, ev, f"{best} has the lowest value of each metric on each joint"
 
 
@@ -124,10 +123,17 @@ def check_lower(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
             flags.append(ok)
             where = f", joint {j + 1}" if len(va) > 1 else ""
             ev.append(
-                f"{_label(metric)}{where}: {ctx.label(a)} {fmt(x)} vs {ctx.label(b)} {fmt(y)} "
+                f"{_label(metric)}{where}: {ctx.label(a)} {_value(metric, x)} vs {ctx.label(b)} {_value(metric, y)} "
                 f"→ {'lower' if ok else 'not lower'}"
             )
     return flags, ev, f"{a} below {b} for each metric and joint"
+
+
+def _value(metric: str, x) -> str:
+    """A metric's value in evidence; an infinite recovery time says what it means."""
+    if metric == "recovery_s" and x is not None and math.isinf(x):
+        return f"never (not back within {RECOVERY_MM:g} mm by the end of the run)"
+    return fmt(x)
 
 
 def check_greater(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
@@ -269,6 +275,25 @@ def check_saturates_early(ctx: Context, c: dict) -> tuple[list[bool], list[str],
     return flags, ev, f"some joint saturates during the first {w:g} s, for each run"
 
 
+def check_saturates_share(ctx: Context, c: dict) -> tuple[list[bool], list[str], str]:
+    """Each run's command is beyond a limit (some joint) for at least ``min_share`` of the run
+    (the run metric ``sat_share``)."""
+    share = float(c.get("min_share", 0.05))
+    flags, ev = [], []
+    for run in c["runs"]:
+        m = ctx.metrics(run)
+        x = m.get("sat_share")
+        ok = x is not None and not math.isnan(x) and x >= share
+        flags.append(ok)
+        text = "not recorded" if x is None else f"{100 * x:.1f} % of the run"
+        episodes = m.get("sat_episodes")
+        ev.append(
+            f"{ctx.label(run)}: some joint's command beyond its limit for {text}"
+            + (f" ({episodes} episodes)" if episodes is not None else "")
+        )
+    return flags, ev, f"some joint saturated for at least {100 * share:g} % of the run, for each run"
+
+
 # ----- checks on 5.1 ----------------------------------------------------------------------
 
 
@@ -332,6 +357,7 @@ CHECKS: dict[str, Callable[[Context, dict], tuple[list[bool], list[str], str]]] 
     "settles": check_settles,
     "keeps_growing": check_keeps_growing,
     "saturates_early": check_saturates_early,
+    "saturates_share": check_saturates_share,
     "surface_closer_with_smaller_theta": check_surface_closer,
     "surface_faster_with_smaller_theta": check_surface_faster,
     "surface_singularity": check_surface_singularity,
