@@ -3,7 +3,8 @@
 //! initialize → steps → error paths → free. Run under valgrind by `scripts/valgrind.sh`.
 //!
 //! Usage: `valgrind_driver <path/to/Model.so> <GUID> <repeat> <vr,vr,...>` with the value
-//! references of the model's Real variables (read after every step). Exits non-zero if any call
+//! references of the model's Real variables (read after every step);
+//! `MEMCHECK_INTEGERS=vr=value,...` sets Integers before every initialization. Exits non-zero if any call
 //! does not give the status expected (so a silently broken run cannot pass as leak-free).
 //!
 //! The logger is the test kit's (it formats each message in C, so the formatting path is
@@ -23,11 +24,17 @@ fn main() {
     let (args, []) = memcheck::args("valgrind_driver <Model.so> <GUID> <repeat> <real vr,vr,...>");
     let vrs = &args.vrs;
     let api = Api::open(Path::new(&args.lib));
+    let (uri, _) = memcheck::resources(&args.lib);
     let st = state_fns!(api);
     let calls = Sink::new(Counter::default());
     let cb = calls.callbacks();
     let h = 1e-3;
     let mut y = vec![0.0; vrs.len()];
+    let (int_vrs, ints) = memcheck::integer_settings();
+    let ints: Vec<fmi2Integer> = ints
+        .iter()
+        .map(|&v| fmi2Integer::try_from(v).unwrap_or_else(|_| fail("an Integer out of range")))
+        .collect();
     for r in 0..args.repeat {
         let name = CString::new(format!("valgrind{r}")).unwrap();
         // SAFETY (every call below): `c` is the live instance from fmi2Instantiate; all
@@ -37,7 +44,7 @@ fn main() {
                 name.as_ptr(),
                 fmi2Type_fmi2CoSimulation,
                 args.id.as_ptr(),
-                c"file:///tmp".as_ptr(),
+                uri.as_ptr(),
                 &cb,
                 0,
                 1,
@@ -51,6 +58,10 @@ fn main() {
                 (api.set_debug_logging)(c, 1, 0, std::ptr::null()),
             );
             for pass in 0..2 {
+                ok(
+                    "set Integers",
+                    (api.set_integer)(c, int_vrs.as_ptr(), int_vrs.len(), ints.as_ptr()),
+                );
                 ok("setup", (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0));
                 ok("enter", (api.enter_init)(c));
                 ok("exit", (api.exit_init)(c));
@@ -74,6 +85,10 @@ fn main() {
                 );
                 memcheck::truncated_refused(&st, c, &buf);
                 if pass == 1 {
+                    ok(
+                        "set Integers",
+                        (api.set_integer)(c, int_vrs.as_ptr(), int_vrs.len(), ints.as_ptr()),
+                    );
                     ok("setup", (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0));
                     ok("enter", (api.enter_init)(c));
                     ok("exit", (api.exit_init)(c));

@@ -7,7 +7,8 @@
 //!
 //! Usage: `valgrind_driver3 <Model.so> <instantiationToken> <repeat> <vr,vr,...> <nValues>
 //! <clock vr | ->` with the value references of the model's Float64 variables and their number
-//! of values. Exits non-zero if any call does not give the status expected.
+//! of values; `MEMCHECK_INTEGERS=vr=value,...` sets Int64s (enumerations) before every
+//! initialization. Exits non-zero if any call does not give the status expected.
 
 use std::ffi::CString;
 use std::path::Path;
@@ -26,6 +27,7 @@ fn main() {
     let n_values: usize = n_values.parse().expect("nValues");
     let clock: Option<u32> = (clock != "-").then(|| clock.parse().expect("clock vr"));
     let api = Api3::open(Path::new(&args.lib));
+    let (_, path) = memcheck::resources(&args.lib);
     let st = state_fns!(api);
     let calls = Sink::new(Counter::default());
     let h = 1e-3;
@@ -33,6 +35,7 @@ fn main() {
     let (mut ev, mut term, mut early, mut last) = (false, false, false, 0.0);
     let mut flags = [false; 5];
     let mut next = 0.0;
+    let (int_vrs, ints) = memcheck::integer_settings();
     for r in 0..args.repeat {
         let clocked = clock.filter(|_| r % 2 == 1);
         let name = CString::new(format!("valgrind3-{r}")).unwrap();
@@ -43,7 +46,7 @@ fn main() {
             let c = (api.instantiate_cs)(
                 name.as_ptr(),
                 args.id.as_ptr(),
-                c"/tmp/".as_ptr(),
+                path.as_ptr(),
                 false,
                 true,
                 clocked.is_some(),
@@ -63,6 +66,16 @@ fn main() {
             );
             let [f0, f1, f2, f3, f4] = &mut flags;
             for pass in 0..2 {
+                ok(
+                    "set Int64s",
+                    (api.set_int64)(
+                        c,
+                        int_vrs.as_ptr(),
+                        int_vrs.len(),
+                        ints.as_ptr(),
+                        ints.len(),
+                    ),
+                );
                 ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
                 ok("exit", (api.exit_init)(c));
                 let mut t = 0.0;
@@ -112,6 +125,16 @@ fn main() {
                 memcheck::restore_and_free(&st, c, "set state after the error", s, d);
                 memcheck::truncated_refused(&st, c, &buf);
                 if pass == 1 {
+                    ok(
+                        "set Int64s",
+                        (api.set_int64)(
+                            c,
+                            int_vrs.as_ptr(),
+                            int_vrs.len(),
+                            ints.as_ptr(),
+                            ints.len(),
+                        ),
+                    );
                     ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
                     ok("exit", (api.exit_init)(c));
                     ok("terminate", (api.terminate)(c));

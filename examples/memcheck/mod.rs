@@ -170,3 +170,39 @@ pub fn finish<A>(driver: &str, args: &Args, logger_calls: usize, api: A) {
     );
     std::mem::forget(api);
 }
+
+/// The Integer settings of `$MEMCHECK_INTEGERS` (`vr=value,vr=value`, empty or unset: none):
+/// value references and values, set before every initialization so that a path the defaults
+/// do not take (a robot trajectory's Cartesian path, an enumeration) is checked too.
+pub fn integer_settings() -> (Vec<u32>, Vec<i64>) {
+    let spec = std::env::var("MEMCHECK_INTEGERS").unwrap_or_default();
+    spec.split(',')
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            let (vr, value) = s
+                .split_once('=')
+                .unwrap_or_else(|| fail(&format!("MEMCHECK_INTEGERS: {s:?} is not vr=value")));
+            let parse = |x: &str| x.trim().parse::<i64>().ok();
+            match (parse(vr), parse(value)) {
+                (Some(vr), Some(value)) if u32::try_from(vr).is_ok() => (vr as u32, value),
+                _ => fail(&format!("MEMCHECK_INTEGERS: {s:?} is not vr=value")),
+            }
+        })
+        .unzip()
+}
+
+/// The archive's `resources/` folder beside `binaries/<platform>/<id>.so` (a robot's FMU reads
+/// its description there): FMI 2's URI (`file:///…/resources`) and FMI 3's path (`…/resources/`).
+pub fn resources(lib: &str) -> (CString, CString) {
+    let dir = std::path::Path::new(lib)
+        .ancestors()
+        .nth(3)
+        .unwrap_or_else(|| fail("the binary is not in <archive>/binaries/<platform>/"))
+        .join("resources");
+    let dir = std::fs::canonicalize(&dir).unwrap_or(dir);
+    let dir = dir
+        .to_str()
+        .unwrap_or_else(|| fail("a resource path that is not UTF-8"));
+    let c = |s: String| CString::new(s).unwrap_or_else(|_| fail("a NUL in the resource path"));
+    (c(format!("file://{dir}")), c(format!("{dir}/")))
+}
