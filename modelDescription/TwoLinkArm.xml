@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwoLinkArm" guid="{5c71bd26-743a-013b-4f45-80577e8fdbc8}" description="The 2-link manipulator of the paper (eq. 37) with its Section 5.2 disturbance and optional sensor noise" generationTool="astsmc-fmu 0.1.0" version="0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="TwoLinkArm" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="TwoLinkArm" guid="{1cb5e6ac-8949-2e2c-1245-062d4759437d}" description="The 2-link manipulator of the paper (eq. 37) with its Section 5.2 disturbance and optional sensor noise" generationTool="astsmc-fmu 0.1.0" version="0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="TwoLinkArm" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="TwoLinkArm" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -11,6 +12,7 @@
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="rad/s2"><BaseUnit rad="1" s="-2"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <SimpleType name="ModelForm" description="Equations of motion of the arm">
@@ -182,19 +184,41 @@
     <ScalarVariable name="abs_tol" valueReference="34" description="Absolute tolerance of dopri54, in the state's units (rad, rad/s)" causality="parameter" variability="fixed" initial="exact">
       <Real start="1e-10"/>
     </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="der(q[1])" valueReference="35" description="Time derivative of the angle of joint 1 (Model Exchange: q is the true state)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="5"/>
+    </ScalarVariable>
+    <!-- index 37 -->
+    <ScalarVariable name="der(q[2])" valueReference="36" description="Time derivative of the angle of joint 2 (Model Exchange: q is the true state)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="6"/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="der(dq[1])" valueReference="37" description="Angular acceleration of joint 1 (Model Exchange)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="7"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="der(dq[2])" valueReference="38" description="Angular acceleration of joint 2 (Model Exchange)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="8"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="5" dependencies="" dependenciesKind=""/>
-      <Unknown index="6" dependencies="" dependenciesKind=""/>
-      <Unknown index="7" dependencies="" dependenciesKind=""/>
-      <Unknown index="8" dependencies="" dependenciesKind=""/>
-      <Unknown index="9" dependencies="" dependenciesKind=""/>
-      <Unknown index="10" dependencies="" dependenciesKind=""/>
-      <Unknown index="11" dependencies="" dependenciesKind=""/>
-      <Unknown index="12" dependencies="" dependenciesKind=""/>
-      <Unknown index="13" dependencies="" dependenciesKind=""/>
+      <Unknown index="5" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="6" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="7" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="36" dependencies="7" dependenciesKind="constant"/>
+      <Unknown index="37" dependencies="8" dependenciesKind="constant"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="5" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
       <Unknown index="6" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
@@ -205,6 +229,10 @@
       <Unknown index="11" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
       <Unknown index="12" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
       <Unknown index="13" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="36" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="37" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="38" dependencies="1 2 3 4 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="39" dependencies="1 2 3 4 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

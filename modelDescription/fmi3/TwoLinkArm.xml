@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TwoLinkArm" instantiationToken="{5c71bd26-743a-013b-4f45-80577e8fdbc8}" description="The 2-link manipulator of the paper (eq. 37) with its Section 5.2 disturbance and optional sensor noise" generationTool="astsmc-fmu 0.1.0" version="0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="TwoLinkArm" instantiationToken="{1cb5e6ac-8949-2e2c-1245-062d4759437d}" description="The 2-link manipulator of the paper (eq. 37) with its Section 5.2 disturbance and optional sensor noise" generationTool="astsmc-fmu 0.1.0" version="0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="TwoLinkArm" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
@@ -11,6 +11,7 @@
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="rad/s2"><BaseUnit rad="1" s="-2"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <Float64Type name="N.m" unit="N.m"/>
@@ -22,6 +23,7 @@
     <Float64Type name="kg.m2" unit="kg.m2"/>
     <Float64Type name="m/s2" unit="m/s2"/>
     <Float64Type name="s" unit="s"/>
+    <Float64Type name="rad/s2" unit="rad/s2"/>
     <EnumerationType name="ModelForm" description="Equations of motion of the arm">
       <Item name="consistent" value="1" description="physically consistent form of eq. (37) (see the documentation)"/>
       <Item name="paper_printed" value="2" description="eq. (37) literally as printed in the paper, typos included"/>
@@ -45,7 +47,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="35" description="Simulation time" causality="independent" variability="continuous" declaredType="s"/>
+    <Float64 name="time" valueReference="39" description="Simulation time" causality="independent" variability="continuous" declaredType="s"/>
     <Float64 name="tau" valueReference="0" description="Torque applied at joint i (held over the step)" causality="input" variability="continuous" declaredType="N.m" start="0.0 0.0">
       <Dimension start="2"/>
     </Float64>
@@ -89,6 +91,12 @@
     <Float64 name="dopri_max_step" valueReference="32" description="Largest dopri54 step (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="s" start="0.001"/>
     <Float64 name="rel_tol" valueReference="33" description="Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)" causality="parameter" variability="fixed" initial="exact" start="1e-8"/>
     <Float64 name="abs_tol" valueReference="34" description="Absolute tolerance of dopri54, in the state's units (rad, rad/s)" causality="parameter" variability="fixed" initial="exact" start="1e-10"/>
+    <Float64 name="der(q)" valueReference="35" description="Time derivative of the angle of joint i (Model Exchange: q is the true state)" causality="local" variability="continuous" initial="calculated" declaredType="rad/s">
+      <Dimension start="2"/>
+    </Float64>
+    <Float64 name="der(dq)" valueReference="37" description="Angular acceleration of joint i (Model Exchange)" causality="local" variability="continuous" initial="calculated" declaredType="rad/s2">
+      <Dimension start="2"/>
+    </Float64>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="4" dependencies="" dependenciesKind=""/>

@@ -134,6 +134,84 @@ impl TwoLinkArm {
     }
 }
 
+/// The accelerations of [`TwoLinkArm::acceleration`] and their partial derivatives, in
+/// closed form ([`TwoLinkArm::acceleration_derivatives`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoLinkDerivatives {
+    /// `q̈`, rad/s².
+    pub ddq: Vector2<f64>,
+    /// `∂q̈/∂q`, entry `(i, j) = ∂q̈_i/∂q_j`, 1/s².
+    pub ddq_dq: Matrix2<f64>,
+    /// `∂q̈/∂q̇`, 1/s.
+    pub ddq_ddq: Matrix2<f64>,
+    /// `∂q̈/∂τ = M⁻¹`, 1/(kg·m²).
+    pub minv: Matrix2<f64>,
+}
+
+impl TwoLinkArm {
+    /// `q̈` and its derivatives at `(q, q̇, τ)`, in closed form for either form: with
+    /// `b = τ − C(q, q̇) q̇ − G(q)` and `M q̈ = b`,
+    ///
+    /// ```text
+    /// ∂q̈/∂q_j = M⁻¹ (−∂(C q̇)/∂q_j − ∂G/∂q_j − (∂M/∂q_j) q̈),   ∂q̈/∂q̇_j = −M⁻¹ ∂(C q̇)/∂q̇_j
+    /// ```
+    ///
+    /// where only `q2` enters `M` and `C` (through `h = m2 l1 l2 sin q2`, `∂h/∂q2 =
+    /// m2 l1 l2 cos q2`). Consistent form: `C q̇ = h (−2 q̇1 q̇2 − q̇2², q̇1²)`,
+    /// `∂M/∂q2 = [[−2h, −h], [−h, 0]]`; printed form: `C q̇ = h (−q̇1² − 2 q̇1 q̇2, q̇2²)`,
+    /// `∂M/∂q2 = [[−2h, −h], [−h, −2h]]`, and `G1` with `cos q2` in place of `cos q1`. `q̈`
+    /// is [`TwoLinkArm::acceleration`]'s, bit for bit; `None` as there.
+    pub fn acceleration_derivatives(
+        &self,
+        q: &Vector2<f64>,
+        dq: &Vector2<f64>,
+        tau: &Vector2<f64>,
+    ) -> Option<TwoLinkDerivatives> {
+        let ddq = self.acceleration(q, dq, tau)?;
+        let p = &self.params;
+        let t = self.terms(q, dq);
+        let m = t.m;
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        let minv = Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det;
+        let (s2, c2) = q[1].sin_cos();
+        let s1 = q[0].sin();
+        let s12 = (q[0] + q[1]).sin();
+        let k = p.m2 * p.l1 * p.l2;
+        let (h, dh) = (k * s2, k * c2);
+        let (w1, w2) = (dq[0], dq[1]);
+        let gs12 = p.g * p.m2 * p.l2 * s12;
+        // (∂(C q̇)/∂q2 per unit of h', ∂(C q̇)/∂q̇1, ∂(C q̇)/∂q̇2, ∂M/∂q2, ∂G/∂q1, ∂G/∂q2)
+        let (cq, dc_dw1, dc_dw2, dm_dq2, dg_dq1, dg_dq2) = match self.form {
+            TwoLinkForm::Consistent => (
+                Vector2::new(-2.0 * w1 * w2 - w2 * w2, w1 * w1),
+                Vector2::new(-2.0 * h * w2, 2.0 * h * w1),
+                Vector2::new(-2.0 * h * (w1 + w2), 0.0),
+                Matrix2::new(-2.0 * h, -h, -h, 0.0),
+                Vector2::new(-p.g * (p.m1 + p.m2) * p.l1 * s1 - gs12, -gs12),
+                Vector2::new(-gs12, -gs12),
+            ),
+            TwoLinkForm::PaperPrinted => (
+                Vector2::new(-w1 * w1 - 2.0 * w1 * w2, w2 * w2),
+                Vector2::new(-2.0 * h * (w1 + w2), 0.0),
+                Vector2::new(-2.0 * h * w1, 2.0 * h * w2),
+                Matrix2::new(-2.0 * h, -h, -h, -2.0 * h),
+                Vector2::new(-gs12, -gs12),
+                Vector2::new(-p.g * (p.m1 + p.m2) * p.l1 * s2 - gs12, -gs12),
+            ),
+        };
+        let col_q1 = minv * (-dg_dq1);
+        let col_q2 = minv * (-(cq * dh) - dg_dq2 - dm_dq2 * ddq);
+        let ddq_dq = Matrix2::from_columns(&[col_q1, col_q2]);
+        let ddq_ddq = Matrix2::from_columns(&[minv * (-dc_dw1), minv * (-dc_dw2)]);
+        Some(TwoLinkDerivatives {
+            ddq,
+            ddq_dq,
+            ddq_ddq,
+            minv,
+        })
+    }
+}
+
 fn consistent_mass(p: &TwoLinkParams, c2: f64) -> Matrix2<f64> {
     let m12 = p.m2 * p.l2 * p.l2 + p.m2 * p.l1 * p.l2 * c2;
     let m11 =
@@ -197,6 +275,43 @@ pub fn solve_spd2(m: &Matrix2<f64>, b: &Vector2<f64>) -> Option<Vector2<f64>> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_closed_form_derivatives_are_central_differences_of_the_acceleration() {
+        use crate::rng::Xoshiro256;
+        let mut r = Xoshiro256::from_seed(25);
+        for form in [TwoLinkForm::Consistent, TwoLinkForm::PaperPrinted] {
+            let arm = TwoLinkArm::new(TwoLinkParams::paper_true(), form);
+            for _ in 0..100 {
+                let q = Vector2::new(r.uniform_symmetric(3.0), r.uniform_symmetric(3.0));
+                let dq = Vector2::new(r.uniform_symmetric(3.0), r.uniform_symmetric(3.0));
+                let tau = Vector2::new(r.uniform_symmetric(30.0), r.uniform_symmetric(30.0));
+                let d = arm.acceleration_derivatives(&q, &dq, &tau).unwrap();
+                assert_eq!(d.ddq, arm.acceleration(&q, &dq, &tau).unwrap());
+                let eps = 1e-6;
+                for j in 0..2 {
+                    let e = Vector2::from_fn(|i, _| if i == j { eps } else { 0.0 });
+                    let acc = |q: Vector2<f64>, dq: Vector2<f64>, tau: Vector2<f64>| {
+                        arm.acceleration(&q, &dq, &tau).unwrap()
+                    };
+                    let fd_q = (acc(q + e, dq, tau) - acc(q - e, dq, tau)) / (2.0 * eps);
+                    let fd_dq = (acc(q, dq + e, tau) - acc(q, dq - e, tau)) / (2.0 * eps);
+                    let fd_tau = (acc(q, dq, tau + e) - acc(q, dq, tau - e)) / (2.0 * eps);
+                    for (name, fd, exact) in [
+                        ("q", fd_q, d.ddq_dq.column(j).into_owned()),
+                        ("dq", fd_dq, d.ddq_ddq.column(j).into_owned()),
+                        ("tau", fd_tau, d.minv.column(j).into_owned()),
+                    ] {
+                        let err = (fd - exact).amax();
+                        assert!(
+                            err <= 1e-6 * (1.0 + exact.amax()),
+                            "{form:?}: d ddq / d {name}[{j}]: {exact:?} vs {fd:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     use super::*;
     use crate::rng::Xoshiro256;
 

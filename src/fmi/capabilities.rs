@@ -80,6 +80,51 @@ impl Capabilities {
         ]
     }
 
+    /// These capabilities for a model with continuous states (`continuous`): such a model
+    /// provides directional derivatives, which the Model Exchange face requires of it.
+    pub const fn for_model(self, continuous: bool) -> Self {
+        Self {
+            provides_directional_derivative: continuous,
+            ..self
+        }
+    }
+
+    /// The FMI 2.0 `<ModelExchange>` element of model `identifier` (a model with continuous
+    /// states; the same binary and identifier as its `<CoSimulation>`).
+    pub fn model_exchange_element(&self, identifier: &str) -> String {
+        let attrs: [(&str, String); 7] = [
+            ("needsExecutionTool", self.needs_execution_tool.to_string()),
+            // The model does nothing at an accepted step that an importer may skip: the stop
+            // contacts are counted there.
+            ("completedIntegratorStepNotNeeded", "false".to_string()),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                self.can_be_instantiated_only_once_per_process.to_string(),
+            ),
+            (
+                "canNotUseMemoryManagementFunctions",
+                self.can_not_use_memory_management_functions.to_string(),
+            ),
+            (
+                "canGetAndSetFMUstate",
+                self.can_get_and_set_fmu_state.to_string(),
+            ),
+            (
+                "canSerializeFMUstate",
+                self.can_serialize_fmu_state.to_string(),
+            ),
+            (
+                "providesDirectionalDerivative",
+                self.provides_directional_derivative.to_string(),
+            ),
+        ];
+        let attrs: String = attrs
+            .iter()
+            .map(|(name, value)| format!(" {name}=\"{value}\""))
+            .collect();
+        format!("<ModelExchange modelIdentifier=\"{identifier}\"{attrs}/>")
+    }
+
     /// The `<CoSimulation>` element of model `identifier`.
     pub fn co_simulation_element(&self, identifier: &str) -> String {
         let attrs: String = self
@@ -205,8 +250,9 @@ pub fn unsupported(flag: &str, value: impl std::fmt::Display) -> String {
 // Flags whose behaviour is not a branch in the calls but the layer's design; changing one
 // needs code, so the build stops here first. `fmi2DoStep` takes any positive step; there is
 // no process-wide state, and memory comes from Rust's allocator; steps are synchronous
-// (`fmi2CancelStep` is allowed in no state); there is no input interpolation, no output
-// derivative and no directional derivative (those calls answer with `unsupported`).
+// (`fmi2CancelStep` is allowed in no state); there is no input interpolation and no output
+// derivative (those calls answer with `unsupported`), and directional derivatives only for a
+// model with continuous states (`Capabilities::for_model`).
 const _: () = assert!(
     CAPABILITIES.can_handle_variable_communication_step_size
         && !CAPABILITIES.can_be_instantiated_only_once_per_process

@@ -4,7 +4,7 @@
 use std::any::Any;
 
 use super::codec::{StateReader, StateWriter};
-use super::model::{Diagnostics, FmuModel, VarDecl, scalar_name};
+use super::model::{Diagnostics, FmuModel, Product, VarDecl, scalar_name};
 use super::values::Values;
 
 /// A model behind the layer, with its variable values; type-erased so that one `Instance`
@@ -24,6 +24,23 @@ pub trait ModelHost: Send {
     /// Copies `other` into `self` if both host the same model.
     fn assign_from(&mut self, other: &dyn ModelHost) -> bool;
     fn as_any(&self) -> &dyn Any;
+    // Model Exchange: see the hooks of [`FmuModel`].
+    fn enter_model_exchange(&mut self, time: f64, diag: &mut dyn Diagnostics)
+    -> Result<(), String>;
+    fn continuous_states(&self, x: &mut [f64]);
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
+    fn derivatives(&mut self, time: f64, dx: &mut [f64]) -> Result<(), String>;
+    fn completed_integrator_step(&mut self, time: f64);
+    #[allow(clippy::too_many_arguments)]
+    fn jacobian_product(
+        &mut self,
+        time: f64,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+        product: Product,
+    ) -> Result<(), String>;
 }
 
 /// The generic host of one [`FmuModel`].
@@ -119,5 +136,37 @@ impl<M: FmuModel> ModelHost for Host<M> {
     }
     fn as_any(&self) -> &dyn Any {
         self
+    }
+    fn enter_model_exchange(
+        &mut self,
+        time: f64,
+        diag: &mut dyn Diagnostics,
+    ) -> Result<(), String> {
+        self.model
+            .enter_model_exchange(time, &mut self.values, diag)
+    }
+    fn continuous_states(&self, x: &mut [f64]) {
+        self.model.continuous_states(x);
+    }
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        self.model.set_continuous_states(x)
+    }
+    fn derivatives(&mut self, time: f64, dx: &mut [f64]) -> Result<(), String> {
+        self.model.derivatives(time, &self.values, dx)
+    }
+    fn completed_integrator_step(&mut self, time: f64) {
+        self.model.completed_integrator_step(time, &mut self.values);
+    }
+    fn jacobian_product(
+        &mut self,
+        time: f64,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+        product: Product,
+    ) -> Result<(), String> {
+        self.model
+            .jacobian_product(time, &self.values, unknowns, knowns, seed, out, product)
     }
 }

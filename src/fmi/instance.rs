@@ -14,7 +14,7 @@ use super::capabilities::{CAPABILITIES, unsupported};
 use super::codec::{StateReader, StateWriter};
 use super::host::ModelHost;
 use super::logging::{Category, Collected, LOG_CATEGORIES, LogSink};
-use super::model::{Element, SetPhase};
+use super::model::{Causality, Element, Product, SetPhase, VarType, Variability};
 use super::snapshot::{self, Snapshot};
 use super::status::Status;
 use super::v2::{self, Fmi2};
@@ -92,6 +92,61 @@ pub trait Face: Sized + 'static {
     fn read_saved(r: &mut StateReader) -> Outcome<Self::Saved>;
 }
 
+/// Which interface an instance was instantiated for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+/// A model's continuous states as the layer sees them (from its derivative declarations),
+/// and the scratch its Model Exchange calls use, allocated once at instantiation.
+pub(super) struct Continuous {
+    /// Value reference of each state, in the order of the state vector.
+    pub(super) states: Box<[u32]>,
+    /// Value reference of each state's derivative, same order.
+    pub(super) derivatives: Box<[u32]>,
+    /// The derivatives of the last evaluation.
+    scratch: Box<[f64]>,
+    /// Whether the derivative variables' values are older than the state, time or inputs.
+    stale: bool,
+}
+
+impl Continuous {
+    fn of(variables: &[Element]) -> Self {
+        let mut states = Vec::new();
+        let mut derivatives = Vec::new();
+        for (vr, e) in variables.iter().enumerate() {
+            if let Some(d) = e.decl.derivative {
+                states.push((d.of + e.k) as u32);
+                derivatives.push(vr as u32);
+            }
+        }
+        Self {
+            scratch: vec![0.0; states.len()].into_boxed_slice(),
+            states: states.into_boxed_slice(),
+            derivatives: derivatives.into_boxed_slice(),
+            stale: true,
+        }
+    }
+
+    pub(super) fn count(&self) -> usize {
+        self.states.len()
+    }
+}
+
+/// What `fmi2NewDiscreteStates` (and `fmi3UpdateDiscreteStates`) report: these models have no
+/// discrete states and no events, so nothing ever changes at an event.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: bool,
+    pub terminate_simulation: bool,
+    pub nominals_of_continuous_states_changed: bool,
+    pub values_of_continuous_states_changed: bool,
+    /// The next time event, if any.
+    pub next_event_time: Option<f64>,
+}
+
 /// One FMU instance of face `F`.
 #[repr(C)]
 pub struct Instance<F: Face = Fmi2> {
@@ -113,6 +168,8 @@ pub struct Instance<F: Face = Fmi2> {
     /// Outputs are stale after a set-call.
     pub(super) dirty: bool,
     pub(super) face: F::Data,
+    pub(super) interface: Interface,
+    pub(super) continuous: Continuous,
 }
 
 impl<F: Face> Instance<F> {
@@ -124,7 +181,32 @@ impl<F: Face> Instance<F> {
         logging_on: bool,
         face: F::Data,
     ) -> Self {
+        Self::with_interface(
+            name,
+            guid,
+            host,
+            sink,
+            logging_on,
+            face,
+            Interface::CoSimulation,
+        )
+    }
+
+    /// An instance for `interface`; the caller has checked that a Model Exchange instance's
+    /// model has continuous states ([`has_continuous_states`]).
+    pub fn with_interface(
+        name: String,
+        guid: String,
+        host: Box<dyn ModelHost>,
+        sink: Box<dyn LogSink>,
+        logging_on: bool,
+        face: F::Data,
+        interface: Interface,
+    ) -> Self {
+        let variables = Element::all(host.decls());
         Self {
+            continuous: Continuous::of(&variables),
+            interface,
             magic: F::INSTANCE_MAGIC,
             name,
             guid,
@@ -132,7 +214,7 @@ impl<F: Face> Instance<F> {
             logging_on,
             categories: u32::MAX,
             sink,
-            variables: Element::all(host.decls()),
+            variables,
             host,
             time: 0.0,
             start_time: 0.0,
@@ -282,7 +364,10 @@ impl<F: Face> Instance<F> {
     /// Initializes the model with the values set and computes the outputs, then moves to `to`.
     pub(super) fn exit_initialization(&mut self, to: F::State) -> Outcome {
         let mut diag = Collected::default();
-        let result = self.host.initialize(self.time, &mut diag);
+        let mut result = self.host.initialize(self.time, &mut diag);
+        if result.is_ok() && self.interface == Interface::ModelExchange {
+            result = self.host.enter_model_exchange(self.time, &mut diag);
+        }
         for (status, message) in &diag.messages {
             if *status == Status::Warning {
                 self.log(*status, Category::Warning, message);
@@ -311,6 +396,7 @@ impl<F: Face> Instance<F> {
         self.stop_time = None;
         self.last_successful_time = 0.0;
         self.dirty = true;
+        self.continuous.stale = true;
         Ok(())
     }
 
@@ -346,6 +432,47 @@ impl<F: Face> Instance<F> {
             Phase::Instantiated | Phase::Failed => {}
         }
         self.dirty = false;
+        self.continuous.stale = true;
+        Ok(())
+    }
+
+    /// Brings the derivative variables up to date, if `vrs` reads one (they cost an
+    /// evaluation of the model's dynamics, which a read of the other outputs does not).
+    fn refresh_derivatives(&mut self, vrs: &[u32]) -> Outcome {
+        if !self.continuous.stale
+            || self.continuous.count() == 0
+            || !vrs
+                .iter()
+                .any(|&vr| self.variables[vr as usize].decl.derivative.is_some())
+            || !matches!(
+                F::phase(self.state),
+                Phase::Initialization | Phase::Simulation | Phase::Terminated
+            )
+        {
+            return Ok(());
+        }
+        self.evaluate_derivatives()?;
+        let c = &self.continuous;
+        let values = self.host.values_mut();
+        for (i, &vr) in c.derivatives.iter().enumerate() {
+            values.set_raw(vr as usize, c.scratch[i]);
+        }
+        Ok(())
+    }
+
+    /// The model's derivatives at the current time, state and inputs, into the scratch;
+    /// a non-finite one is an error.
+    fn evaluate_derivatives(&mut self) -> Outcome {
+        let time = self.time;
+        self.host.derivatives(time, &mut self.continuous.scratch)?;
+        if let Some(i) = self.continuous.scratch.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "at t = {time}, {} = {} is not finite",
+                self.variables[self.continuous.derivatives[i] as usize].name(),
+                self.continuous.scratch[i]
+            ));
+        }
+        self.continuous.stale = false;
         Ok(())
     }
 
@@ -365,6 +492,7 @@ impl<F: Face> Instance<F> {
             check_type(vr, self.decl(vr)?, kind)?;
         }
         self.refresh()?;
+        self.refresh_derivatives(vrs)?;
         let values = self.host.values();
         for (i, &vr) in vrs.iter().enumerate() {
             write(i, values.raw(vr as usize));
@@ -386,6 +514,7 @@ impl<F: Face> Instance<F> {
         }
         if !vrs.is_empty() {
             self.dirty = true;
+            self.continuous.stale = true;
         }
         Ok(())
     }
@@ -467,6 +596,182 @@ impl<F: Face> Instance<F> {
         self.last_successful_time
     }
 
+    // ----- Model Exchange ---------------------------------------------------------------
+
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// Number of continuous states of the model (0: Co-Simulation only).
+    pub fn state_count(&self) -> usize {
+        self.continuous.count()
+    }
+
+    fn model_exchange(&self) -> Outcome {
+        match self.interface {
+            Interface::ModelExchange => Ok(()),
+            Interface::CoSimulation => Err(
+                "this instance was instantiated for Co-Simulation; the Model Exchange functions need a Model Exchange instance"
+                    .into(),
+            ),
+        }
+    }
+
+    /// Checks an importer's count `n` (named `what`) against the number of states.
+    fn state_vector(&self, n: usize, what: &str) -> Outcome {
+        self.model_exchange()?;
+        match n == self.continuous.count() {
+            true => Ok(()),
+            false => Err(format!(
+                "{what} = {n}, but the model has {} continuous states",
+                self.continuous.count()
+            )),
+        }
+    }
+
+    pub fn set_time(&mut self, time: f64) -> Outcome {
+        self.model_exchange()?;
+        if !time.is_finite() {
+            return Err(format!("time must be finite (got {time})"));
+        }
+        self.time = time;
+        self.dirty = true;
+        self.continuous.stale = true;
+        Ok(())
+    }
+
+    /// Sets the state vector; a non-finite value is refused, naming its state, and nothing
+    /// is stored.
+    pub fn set_continuous_states(&mut self, x: &[f64], what: &str) -> Outcome {
+        self.state_vector(x.len(), what)?;
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "x[{i}] = {} (the state {}) is not finite",
+                x[i],
+                self.variables[self.continuous.states[i] as usize].name()
+            ));
+        }
+        self.host.set_continuous_states(x)?;
+        self.dirty = true;
+        self.continuous.stale = true;
+        Ok(())
+    }
+
+    pub fn get_continuous_states(&mut self, x: &mut [f64], what: &str) -> Outcome {
+        self.state_vector(x.len(), what)?;
+        self.initialized_for_me()?;
+        self.host.continuous_states(x);
+        Ok(())
+    }
+
+    /// The state derivatives at the current time, state and inputs. Nothing else is
+    /// computed (the outputs wait for a read), so that an integrator's calls cost one
+    /// evaluation of the dynamics.
+    pub fn get_derivatives(&mut self, dx: &mut [f64], what: &str) -> Outcome {
+        self.state_vector(dx.len(), what)?;
+        self.initialized_for_me()?;
+        if self.continuous.stale {
+            self.evaluate_derivatives()?;
+        }
+        dx.copy_from_slice(&self.continuous.scratch);
+        Ok(())
+    }
+
+    /// In initialization mode the model follows the parameters set so far: it is built
+    /// before a state or derivative is read (elsewhere it exists, or the call is refused).
+    fn initialized_for_me(&mut self) -> Outcome {
+        if F::phase(self.state) == Phase::Initialization {
+            self.refresh()?;
+        }
+        Ok(())
+    }
+
+    pub fn get_nominals(&mut self, x: &mut [f64], what: &str) -> Outcome {
+        self.state_vector(x.len(), what)?;
+        // Angles and velocities of order one: the states' nominal values are all 1.
+        x.fill(1.0);
+        Ok(())
+    }
+
+    pub fn get_event_indicators(&mut self, n: usize, what: &str) -> Outcome {
+        self.model_exchange()?;
+        match n {
+            0 => Ok(()),
+            _ => Err(format!(
+                "{what} = {n}, but the model has no event indicators (numberOfEventIndicators = 0)"
+            )),
+        }
+    }
+
+    /// What an event changes: nothing (no discrete states, no time or state events).
+    pub fn new_discrete_states(&mut self) -> Outcome<EventInfo> {
+        self.model_exchange()?;
+        Ok(EventInfo {
+            new_discrete_states_needed: false,
+            terminate_simulation: false,
+            nominals_of_continuous_states_changed: false,
+            values_of_continuous_states_changed: false,
+            next_event_time: None,
+        })
+    }
+
+    /// An accepted integrator step: the model counts what it counts there (stop contacts);
+    /// no event is ever requested.
+    pub fn completed_integrator_step(&mut self) -> Outcome {
+        self.model_exchange()?;
+        self.host.completed_integrator_step(self.time);
+        self.last_successful_time = self.time;
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// `out = J seed` ([`Product::Directional`]) or `Jᵀ seed` ([`Product::Adjoint`]) for
+    /// `J = ∂unknowns/∂knowns`: the knowns are states or continuous Real inputs, the
+    /// unknowns state derivatives or continuous Real outputs; anything else is refused with
+    /// the variable's name.
+    pub fn jacobian_product(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+        product: Product,
+    ) -> Outcome {
+        if self.continuous.count() == 0 {
+            return Err(unsupported("providesDirectionalDerivative", false));
+        }
+        let continuous_real = |e: &Element, c: Causality| {
+            e.decl.causality == c
+                && e.decl.ty == VarType::Real
+                && e.decl.variability == Variability::Continuous
+        };
+        for &vr in knowns {
+            let e = self.decl(vr)?;
+            if !(self.continuous.states.contains(&vr) || continuous_real(e, Causality::Input)) {
+                return Err(format!(
+                    "known value reference {vr} ({}) is not a continuous state or a continuous Real input",
+                    e.name()
+                ));
+            }
+        }
+        for &vr in unknowns {
+            let e = self.decl(vr)?;
+            if !(e.decl.derivative.is_some() || continuous_real(e, Causality::Output)) {
+                return Err(format!(
+                    "unknown value reference {vr} ({}) is not a state derivative or a continuous Real output",
+                    e.name()
+                ));
+            }
+        }
+        if let Some(i) = seed.iter().position(|v| !v.is_finite()) {
+            return Err(format!("the seed's value {i} = {} is not finite", seed[i]));
+        }
+        self.initialized_for_me()?;
+        let time = self.time;
+        self.host
+            .jacobian_product(time, unknowns, knowns, seed, out, product)
+    }
+
     // ----- FMU state --------------------------------------------------------------------
 
     pub fn get_fmu_state(
@@ -507,6 +812,7 @@ impl<F: Face> Instance<F> {
         self.last_successful_time = s.last_successful_time;
         self.state = F::restore(&mut self.face, &s.face, self.state);
         self.dirty = false;
+        self.continuous.stale = true;
         Ok(())
     }
 
@@ -580,15 +886,36 @@ impl<F: Face> Instance<F> {
     }
 }
 
-/// The FMI 2.0 Co-Simulation life cycle (the calls whose states are FMI 2's).
+/// Whether a model can be instantiated for Model Exchange: it declares state derivatives.
+pub fn has_continuous_states(host: &dyn ModelHost) -> bool {
+    host.decls().iter().any(|d| d.derivative.is_some())
+}
+
+/// The FMI 2.0 life cycle (the calls whose states are FMI 2's).
 impl Instance<Fmi2> {
     pub fn enter_initialization_mode(&mut self) -> Outcome {
         self.enter_initialization(v2::State::InitializationMode);
         Ok(())
     }
 
+    /// Into step complete (Co-Simulation) or event mode (Model Exchange).
     pub fn exit_initialization_mode(&mut self) -> Outcome {
-        self.exit_initialization(v2::State::StepComplete)
+        match self.interface {
+            Interface::CoSimulation => self.exit_initialization(v2::State::StepComplete),
+            Interface::ModelExchange => self.exit_initialization(v2::State::EventMode),
+        }
+    }
+
+    pub fn enter_event_mode(&mut self) -> Outcome {
+        self.model_exchange()?;
+        self.state = v2::State::EventMode;
+        Ok(())
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Outcome {
+        self.model_exchange()?;
+        self.state = v2::State::ContinuousTimeMode;
+        Ok(())
     }
 
     pub fn terminate(&mut self) -> Outcome {

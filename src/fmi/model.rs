@@ -167,6 +167,20 @@ pub struct VarDecl {
     pub bus: Option<&'static Bus>,
     /// Its part in the model's sampling (FMI 3 clocks; FMI 2 ignores it).
     pub sampling: Sampling,
+    /// For the derivative of a continuous state (Model Exchange): which state, element by
+    /// element (see [`VarDecl::derivative`]).
+    pub derivative: Option<Derivative>,
+}
+
+/// What a derivative variable is the derivative of: element `k` of the declaration is the
+/// time derivative of the state at value reference `of + k`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Derivative {
+    /// Value reference of the first element of the state (a continuous Real output).
+    pub of: usize,
+    /// Element `k` equals the variable at value reference `equals + k` (`der(q) = dq`), so it
+    /// depends on that state alone; `None`: it depends on every state and input.
+    pub equals: Option<usize>,
 }
 
 impl VarDecl {
@@ -197,7 +211,46 @@ impl VarDecl {
             shape: Shape::Scalar,
             bus: None,
             sampling: Sampling::Unsampled,
+            derivative: None,
         }
+    }
+
+    /// The time derivative of the continuous state whose first element has value reference
+    /// `of` (a continuous Real output of as many elements), for Model Exchange. `name` is
+    /// the state's name wrapped in `der( )`: `der(q_true)`, whose FMI 2 elements are
+    /// `der(q_true[1])`, ...; a local variable computed from the state and the inputs.
+    pub const fn derivative(
+        name: &'static str,
+        of: usize,
+        unit: &'static str,
+        description: &'static str,
+    ) -> Self {
+        let mut d = Self::base(
+            name,
+            VarType::Real,
+            Causality::Local,
+            Variability::Continuous,
+            None,
+            Some(unit),
+            description,
+        );
+        d.derivative = Some(Derivative { of, equals: None });
+        d
+    }
+
+    /// Declares a derivative equal, element by element, to the variable at value reference
+    /// `vr` and up (a state: `der(q) = dq`), so that its dependencies are that state alone.
+    pub const fn equal_to(mut self, vr: usize) -> Self {
+        match self.derivative {
+            Some(d) => {
+                self.derivative = Some(Derivative {
+                    of: d.of,
+                    equals: Some(vr),
+                })
+            }
+            None => panic!("only a derivative is declared equal to a state"),
+        }
+        self
     }
 
     /// A fixed Real parameter (set before initialization is exited).
@@ -490,6 +543,17 @@ impl VarDecl {
 
     /// The full name of element `k`: `q[2]` for element 2 of array `q`, the name of a scalar.
     pub fn write_name(&self, k: usize, out: &mut String) {
+        // A derivative array `der(x)` has the elements `der(x[k])`.
+        if let (Some(_), Shape::Array(_), Some(inner)) = (
+            self.derivative,
+            self.shape,
+            self.name
+                .strip_prefix("der(")
+                .and_then(|n| n.strip_suffix(')')),
+        ) {
+            let _ = std::fmt::Write::write_fmt(out, format_args!("der({inner}[{}])", k + 1));
+            return;
+        }
         match self.shape {
             Shape::Scalar => out.push_str(self.name),
             // Writing to a String cannot fail.
@@ -512,6 +576,7 @@ impl VarDecl {
             max: None,
             description: String::new(),
             depends_on_inputs: self.depends_on_inputs,
+            derivative: None,
         }
     }
 
@@ -560,6 +625,10 @@ impl VarDecl {
         v.min = self.min;
         v.max = self.max;
         v.depends_on_inputs = self.depends_on_inputs;
+        v.derivative = self.derivative.map(|d| Derivative {
+            of: d.of + k,
+            equals: d.equals.map(|e| e + k),
+        });
     }
 }
 
@@ -579,6 +648,9 @@ pub struct ScalarVariable {
     pub max: Option<f64>,
     pub description: String,
     pub depends_on_inputs: bool,
+    /// For a state derivative: the value references of its state (and of the state it
+    /// equals), this element's.
+    pub derivative: Option<Derivative>,
 }
 
 impl ScalarVariable {
@@ -612,7 +684,12 @@ impl ScalarVariable {
             self.max,
             self.description,
             self.depends_on_inputs
-        )
+        )?;
+        // Only derivatives add to the form, so that no other variable's text changes.
+        match self.derivative {
+            Some(d) => write!(out, " derivative of {} equal to {:?}", d.of, d.equals),
+            None => Ok(()),
+        }
     }
 }
 
@@ -758,6 +835,74 @@ pub trait FmuModel: Clone + Send + 'static {
 
     /// Read what [`save_state`](Self::save_state) wrote into `self`.
     fn load_state(&mut self, r: &mut StateReader) -> ModelResult;
+
+    // ----- Model Exchange (optional) ---------------------------------------------------
+    //
+    // A model with continuous states declares their derivatives ([`VarDecl::derivative`]):
+    // the states, in the order of those declarations and element by element, are its state
+    // vector `x`, and the layer then offers the Model Exchange interface and directional
+    // derivatives, through these hooks. The defaults are those of a model without it (the
+    // layer never calls them then).
+
+    /// Called by `fmi2ExitInitializationMode` of a Model Exchange instance, after
+    /// [`initialize`](Self::initialize): what changes when the importer integrates (a
+    /// feature that acts under Co-Simulation only is worth a warning in `diag`).
+    fn enter_model_exchange(
+        &mut self,
+        _time: f64,
+        _values: &mut Values,
+        _diag: &mut dyn Diagnostics,
+    ) -> ModelResult {
+        Err(NO_MODEL_EXCHANGE.into())
+    }
+
+    /// Writes the state vector `x` (as many values as the model has states).
+    fn continuous_states(&self, _x: &mut [f64]) {}
+
+    /// Sets the state vector (finite values, checked by the layer).
+    fn set_continuous_states(&mut self, _x: &[f64]) -> ModelResult {
+        Err(NO_MODEL_EXCHANGE.into())
+    }
+
+    /// Writes `ẋ` at `time` with the inputs in `values`.
+    fn derivatives(&mut self, _time: f64, _values: &Values, _dx: &mut [f64]) -> ModelResult {
+        Err(NO_MODEL_EXCHANGE.into())
+    }
+
+    /// Called by `fmi2CompletedIntegratorStep` at the accepted state, at `time`.
+    fn completed_integrator_step(&mut self, _time: f64, _values: &mut Values) {}
+
+    /// A product with the Jacobian `J = ∂unknowns/∂knowns` at `time`, the inputs in
+    /// `values`: `out = J seed` ([`Product::Directional`]; `out` one value per unknown, `seed`
+    /// one per known) or `out = Jᵀ seed` ([`Product::Adjoint`]: one per known, `seed` one per
+    /// unknown). The layer has checked that every known is a state or a continuous input
+    /// and every unknown a derivative or a continuous output; an unknown the model cannot
+    /// differentiate is an `Err` naming it.
+    #[allow(clippy::too_many_arguments)]
+    fn jacobian_product(
+        &mut self,
+        _time: f64,
+        _values: &Values,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _seed: &[f64],
+        _out: &mut [f64],
+        _product: Product,
+    ) -> ModelResult {
+        Err(NO_MODEL_EXCHANGE.into())
+    }
+}
+
+/// Why a Model Exchange hook of a model without continuous states fails.
+pub const NO_MODEL_EXCHANGE: &str = "this model has no continuous states (Co-Simulation only)";
+
+/// Which product with the Jacobian [`FmuModel::jacobian_product`] forms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Product {
+    /// `J v`: `fmi2GetDirectionalDerivative`, `fmi3GetDirectionalDerivative`.
+    Directional,
+    /// `Jᵀ v`: `fmi3GetAdjointDerivative`.
+    Adjoint,
 }
 
 /// Declares a model's variables once: the table of declarations in value-reference order and

@@ -10,6 +10,7 @@ pub mod controller_core;
 pub mod enumerations;
 pub mod feedthrough;
 pub mod joint_trajectory;
+mod plant_exchange;
 mod plant_state;
 pub mod robot;
 pub mod robot_arm;

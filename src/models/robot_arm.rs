@@ -7,10 +7,10 @@
 use nalgebra::SVector;
 
 use crate::control::config::DEFAULT_TAU_LIMIT;
-use crate::dynamics::rigid_body::{Chain, Se3};
+use crate::dynamics::rigid_body::{Chain, DerivativesWorkspace, Se3, Workspace};
 use crate::fmi::codec::{StateReader, StateWriter};
 use crate::fmi::host::Host;
-use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
+use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, Product, VarDecl};
 use crate::fmi::registry::{Described, Family, ModelInfo, Resources};
 use crate::fmi::values::Values;
 use crate::plant::robot::{
@@ -21,6 +21,7 @@ use crate::plant::{DOPRI_DEFAULT_MAX_STEP, Integrator, IntegratorKind, RK4_DEFAU
 use crate::robots::RobotDescription;
 
 use super::enumerations::{enum_type, selected};
+use super::plant_exchange::{PlantJacobian, PlantRefs};
 use super::plant_state::{read_head, read_noise_state, write_head, write_noise_state};
 use super::robot::{
     dispatch_joints, each, joint_motion, joint_names, read_description, robot_documentation,
@@ -91,6 +92,8 @@ crate::declare_variables! {
         DriveTorqueLimit[N] => parameter("drive_torque_limit", 0.0, "N.m", "Largest torque the drive of joint {i} applies: tau is clamped to +-this (>= 0; default: the description's effort limit)"),
         ActuatorTimeConstant[N] => parameter("actuator_time_constant", 0.0, "s", "Time constant T of the drive's first-order torque lag, joint {i} (>= 0; 0: ideal)"),
         EncoderResolution[N] => parameter("encoder_resolution", 0.0, "rad", "Resolution r of the encoder of joint {i}: q = r round((q_true + noise) / r) (>= 0; 0: not quantised)"),
+        DerQ[N] => derivative("der(q)", Self::Q.first(), "rad/s", "Time derivative of the position of joint {i} (Model Exchange: q is the true state)").equal_to(Self::Dq.first()),
+        DerDq[N] => derivative("der(dq)", Self::Dq.first(), "rad/s2", "Acceleration of joint {i} (Model Exchange)"),
     }
 }
 
@@ -114,6 +117,36 @@ pub struct RobotArm<const N: usize, const D: usize> {
     restored: Option<Restored<N, D>>,
     /// Why applying a restored state failed; fails the next step.
     pending: Option<String>,
+    /// Whether an importer integrates the state (Model Exchange): the outputs q, dq are then
+    /// the true state, without noise or quantisation, and `tau_drive` the clamped command.
+    exchange: bool,
+    /// Under Model Exchange, [`RobotPlant::at_limit`] at the last accepted step.
+    sides: [i32; N],
+    /// Scratch of the dynamics and their derivatives (no allocation per call).
+    ws: Workspace<N>,
+    dws: DerivativesWorkspace<N>,
+}
+
+impl<const N: usize, const D: usize> RobotArm<N, D> {
+    /// The value references of the Model Exchange Jacobian.
+    const REFS: PlantRefs<N> = PlantRefs {
+        tau: ArmVar::<N>::Tau,
+        tau_ext: ArmVar::<N>::TauExt,
+        q: ArmVar::<N>::Q,
+        dq: ArmVar::<N>::Dq,
+        q_true: ArmVar::<N>::QTrue,
+        dq_true: ArmVar::<N>::DqTrue,
+        der_q: ArmVar::<N>::DerQ,
+        der_dq: ArmVar::<N>::DerDq,
+    };
+}
+
+/// The inputs `tau`, `tau_ext`.
+fn inputs<const N: usize>(values: &Values) -> (SVector<f64, N>, SVector<f64, N>) {
+    (
+        SVector::from(values.get_array(ArmVar::<N>::Tau)),
+        SVector::from(values.get_array(ArmVar::<N>::TauExt)),
+    )
 }
 
 /// Version of this model's part of the serialized state.
@@ -130,6 +163,10 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
             tolerance: None,
             restored: None,
             pending: None,
+            exchange: false,
+            sides: [0; N],
+            ws: Workspace::default(),
+            dws: DerivativesWorkspace::default(),
         }
     }
 
@@ -206,6 +243,7 @@ impl<const N: usize, const D: usize> RobotArm<N, D> {
         });
         match rebuilt {
             Ok(p) => {
+                self.sides = p.at_limit();
                 self.plant = Some(p);
                 self.pending = None;
             }
@@ -293,8 +331,13 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         self.apply_restored(values);
         let Some(p) = &self.plant else { return };
         type V<const N: usize> = ArmVar<N>;
-        values.set_array(V::<N>::Q, &p.q_measured().into());
-        values.set_array(V::<N>::Dq, &p.dq_measured().into());
+        if self.exchange {
+            values.set_array(V::<N>::Q, &p.q_true().into());
+            values.set_array(V::<N>::Dq, &p.dq_true().into());
+        } else {
+            values.set_array(V::<N>::Q, &p.q_measured().into());
+            values.set_array(V::<N>::Dq, &p.dq_measured().into());
+        }
         values.set_array(V::<N>::QTrue, &p.q_true().into());
         values.set_array(V::<N>::DqTrue, &p.dq_true().into());
         values.set(V::<N>::Energy, p.energy());
@@ -310,7 +353,12 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
             V::<N>::LimitContacts,
             d.contacts.min(i32::MAX as u64) as f64,
         );
-        values.set_array(V::<N>::TauDrive, &d.torque);
+        if self.exchange {
+            let (tau, _) = inputs::<N>(values);
+            values.set_array(V::<N>::TauDrive, &p.commanded_torque(&tau));
+        } else {
+            values.set_array(V::<N>::TauDrive, &d.torque);
+        }
     }
 
     fn do_step(&mut self, time: f64, h: f64, values: &mut Values) -> ModelResult {
@@ -359,6 +407,7 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         let tolerance = read_head(r, STATE_VERSION, "robot arm")?;
         let mut fresh = Self::with_description(self.description.clone());
         fresh.tolerance = tolerance;
+        fresh.exchange = self.exchange;
         if !r.bool()? {
             *self = fresh;
             return Ok(());
@@ -409,6 +458,119 @@ impl<const N: usize, const D: usize> FmuModel for RobotArm<N, D> {
         fresh.restored = Some(Restored { state, drive });
         *self = fresh;
         Ok(())
+    }
+
+    fn enter_model_exchange(
+        &mut self,
+        _time: f64,
+        values: &mut Values,
+        diag: &mut dyn Diagnostics,
+    ) -> ModelResult {
+        type V<const N: usize> = ArmVar<N>;
+        let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
+        plant.exchange_check()?;
+        for (name, v) in [
+            ("noise_q", values.get(V::<N>::NoiseQ)),
+            ("noise_dq", values.get(V::<N>::NoiseDq)),
+        ] {
+            if v > 0.0 {
+                diag.warning(&format!(
+                    "{name} = {v}: sensor noise acts under Co-Simulation only; under Model Exchange q and dq are the true state"
+                ));
+            }
+        }
+        if let Some(i) = (0..N).find(|&i| plant.params().drives.encoder_resolution[i] > 0.0) {
+            diag.warning(&format!(
+                "encoder_resolution[{}] > 0: the encoders quantise under Co-Simulation only; under Model Exchange q is the true state",
+                i + 1
+            ));
+        }
+        self.sides = plant.at_limit();
+        self.exchange = true;
+        Ok(())
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        // A state restored but not yet applied is the state of this instance.
+        let state = self.restored.map(|r| r.state);
+        if let Some(s) = state.as_ref().or(self.plant.as_ref().map(|p| p.state())) {
+            for (o, v) in x.iter_mut().zip(s.q.iter().chain(s.dq.iter())) {
+                *o = *v;
+            }
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> ModelResult {
+        if let Some(r) = self.restored.as_mut() {
+            r.state.q = SVector::from_fn(|i, _| x[i]);
+            r.state.dq = SVector::from_fn(|i, _| x[N + i]);
+            return Ok(());
+        }
+        let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
+        plant.set_arm_state(
+            SVector::from_fn(|i, _| x[i]),
+            SVector::from_fn(|i, _| x[N + i]),
+        );
+        Ok(())
+    }
+
+    fn derivatives(&mut self, time: f64, values: &Values, dx: &mut [f64]) -> ModelResult {
+        self.apply_restored(values);
+        if let Some(e) = &self.pending {
+            return Err(e.clone());
+        }
+        let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
+        let (tau, tau_ext) = inputs::<N>(values);
+        let ddq = plant
+            .acceleration(&mut self.ws, time, &tau, &tau_ext)
+            .ok_or_else(|| {
+                format!("at t = {time}, the accelerations are not finite (or the mass matrix is not positive definite)")
+            })?;
+        let dq = plant.dq_true();
+        for i in 0..N {
+            dx[i] = dq[i];
+            dx[N + i] = ddq[i];
+        }
+        Ok(())
+    }
+
+    fn completed_integrator_step(&mut self, time: f64, _values: &mut Values) {
+        if let Some(p) = self.plant.as_mut() {
+            p.accept_exchange_step(time, &self.sides);
+            self.sides = p.at_limit();
+        }
+    }
+
+    fn jacobian_product(
+        &mut self,
+        time: f64,
+        values: &Values,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+        product: Product,
+    ) -> ModelResult {
+        Self::REFS.check(unknowns, knowns)?;
+        self.apply_restored(values);
+        if let Some(e) = &self.pending {
+            return Err(e.clone());
+        }
+        let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
+        let (tau, tau_ext) = inputs::<N>(values);
+        let (d, gain) = plant.acceleration_derivatives(&mut self.dws, time, &tau, &tau_ext);
+        if !d.is_finite() {
+            return Err(format!(
+                "at t = {time}, the derivatives are not finite (the mass matrix is not positive definite)"
+            ));
+        }
+        PlantJacobian {
+            ddq_dq: &d.ddq_dq,
+            ddq_ddq: &d.ddq_ddq,
+            minv: &d.minv,
+            command_gain: &gain,
+        }
+        .product(&Self::REFS, unknowns, knowns, seed, out, product)
     }
 }
 

@@ -1,13 +1,14 @@
 //! The `TwoLinkArm` FMU: the paper's 2-link arm (eq. 37) with its Section 5.2 disturbance and
 //! optional sensor noise, over [`crate::plant`].
 
+use super::plant_exchange::{PlantJacobian, PlantRefs};
 use super::plant_state::{read_head, read_noise_state, write_head, write_noise_state};
 use nalgebra::Vector2;
 
 use crate::declare_variables;
 use crate::dynamics::{TwoLinkForm, TwoLinkParams};
 use crate::fmi::codec::{StateReader, StateWriter};
-use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, VarDecl};
+use crate::fmi::model::{Diagnostics, EnumType, FmuModel, ModelResult, Product, VarDecl};
 use crate::fmi::values::Values;
 use crate::plant::{
     DOPRI_DEFAULT_MAX_STEP, Disturbance, DisturbanceKind, Integrator, IntegratorKind, Plant,
@@ -64,6 +65,8 @@ declare_variables! {
         DopriMaxStep => parameter("dopri_max_step", DOPRI_DEFAULT_MAX_STEP, "s", "Largest dopri54 step (> 0)"),
         RelTol => dimensionless_parameter("rel_tol", dopri_tolerances().0, "Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)"),
         AbsTol => dimensionless_parameter("abs_tol", dopri_tolerances().1, "Absolute tolerance of dopri54, in the state's units (rad, rad/s)"),
+        DerQ[2] => derivative("der(q)", Var::Q.first(), "rad/s", "Time derivative of the angle of joint {i} (Model Exchange: q is the true state)").equal_to(Var::Dq.first()),
+        DerDq[2] => derivative("der(dq)", Var::Dq.first(), "rad/s2", "Angular acceleration of joint {i} (Model Exchange)"),
     }
 }
 
@@ -73,7 +76,22 @@ pub struct TwoLinkArm {
     plant: Option<Plant>,
     /// Tolerance given by `fmi2SetupExperiment`, if any.
     tolerance: Option<f64>,
+    /// Whether an importer integrates the state (Model Exchange): the outputs q, dq are then
+    /// the true state, without noise.
+    exchange: bool,
 }
+
+/// The value references of the Model Exchange Jacobian.
+const REFS: PlantRefs<2> = PlantRefs {
+    tau: Var::Tau,
+    tau_ext: Var::TauExt,
+    q: Var::Q,
+    dq: Var::Dq,
+    q_true: Var::QTrue,
+    dq_true: Var::DqTrue,
+    der_q: Var::DerQ,
+    der_dq: Var::DerDq,
+};
 
 /// Version of this model's part of the serialized state.
 const STATE_VERSION: u32 = 1;
@@ -282,6 +300,7 @@ state is left as it was before the step.";
         Self {
             plant: None,
             tolerance: None,
+            exchange: false,
         }
     }
 
@@ -304,8 +323,13 @@ state is left as it was before the step.";
 
     fn update_outputs(&mut self, _time: f64, values: &mut Values) {
         let Some(p) = &self.plant else { return };
-        values.set_array(Var::Q, &p.q_measured().into());
-        values.set_array(Var::Dq, &p.dq_measured().into());
+        if self.exchange {
+            values.set_array(Var::Q, &p.q_true().into());
+            values.set_array(Var::Dq, &p.dq_true().into());
+        } else {
+            values.set_array(Var::Q, &p.q_measured().into());
+            values.set_array(Var::Dq, &p.dq_measured().into());
+        }
         values.set_array(Var::QTrue, &p.q_true().into());
         values.set_array(Var::DqTrue, &p.dq_true().into());
         values.set(Var::Energy, p.energy());
@@ -342,6 +366,7 @@ state is left as it was before the step.";
             *self = Self {
                 plant: None,
                 tolerance,
+                exchange: self.exchange,
             };
             return Ok(());
         }
@@ -365,9 +390,85 @@ state is left as it was before the step.";
         *self = Self {
             plant: Some(plant),
             tolerance,
+            exchange: self.exchange,
         };
         Ok(())
     }
+
+    fn enter_model_exchange(
+        &mut self,
+        _time: f64,
+        values: &mut Values,
+        diag: &mut dyn Diagnostics,
+    ) -> ModelResult {
+        for (name, v) in [
+            ("noise_q", values.get(Var::NoiseQ)),
+            ("noise_dq", values.get(Var::NoiseDq)),
+        ] {
+            if v > 0.0 {
+                diag.warning(&format!(
+                    "{name} = {v}: sensor noise acts under Co-Simulation only; under Model Exchange q and dq are the true state"
+                ));
+            }
+        }
+        self.exchange = true;
+        Ok(())
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        if let Some(p) = &self.plant {
+            let (q, dq) = (p.q_true(), p.dq_true());
+            x.copy_from_slice(&[q[0], q[1], dq[0], dq[1]]);
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> ModelResult {
+        let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
+        plant.set_arm_state(Vector2::new(x[0], x[1]), Vector2::new(x[2], x[3]));
+        Ok(())
+    }
+
+    fn derivatives(&mut self, time: f64, values: &Values, dx: &mut [f64]) -> ModelResult {
+        let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
+        let applied = applied(values);
+        let ddq = plant.acceleration(time, &applied).ok_or_else(|| {
+            format!("at t = {time}, the accelerations are not finite (or the mass matrix is not positive definite)")
+        })?;
+        let dq = plant.dq_true();
+        dx.copy_from_slice(&[dq[0], dq[1], ddq[0], ddq[1]]);
+        Ok(())
+    }
+
+    fn jacobian_product(
+        &mut self,
+        time: f64,
+        values: &Values,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+        product: Product,
+    ) -> ModelResult {
+        REFS.check(unknowns, knowns)?;
+        let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
+        let tau = plant.applied_torque(time, &applied(values));
+        let d = plant
+            .arm()
+            .acceleration_derivatives(&plant.q_true(), &plant.dq_true(), &tau)
+            .ok_or_else(|| format!("at t = {time}, the mass matrix is not positive definite"))?;
+        PlantJacobian {
+            ddq_dq: &d.ddq_dq,
+            ddq_ddq: &d.ddq_ddq,
+            minv: &d.minv,
+            command_gain: &[1.0; 2],
+        }
+        .product(&REFS, unknowns, knowns, seed, out, product)
+    }
+}
+
+/// `tau + tau_ext` of the inputs.
+fn applied(values: &Values) -> Vector2<f64> {
+    Vector2::from(values.get_array(Var::Tau)) + Vector2::from(values.get_array(Var::TauExt))
 }
 
 #[cfg(test)]

@@ -261,6 +261,29 @@ impl Plant {
         self.arm.energy(&self.state.q, &self.state.dq)
     }
 
+    /// Model Exchange: sets the true state `(q, q̇)` an importer's integrator proposes
+    /// (finite values, checked by the caller); time, noise and generator are left alone.
+    pub fn set_arm_state(&mut self, q: Vector2<f64>, dq: Vector2<f64>) {
+        self.state.q = q;
+        self.state.dq = dq;
+    }
+
+    /// Model Exchange: the whole torque acting on the arm at time `t` with `tau + tau_ext =
+    /// applied`: `applied + τ_d(t)`, N·m.
+    pub fn applied_torque(&self, t: f64, applied: &Vector2<f64>) -> Vector2<f64> {
+        applied + self.params.disturbance.torque(t)
+    }
+
+    /// Model Exchange: `q̈` of the state at time `t` with `tau + tau_ext = applied` (the right-
+    /// hand side [`Plant::step`] integrates, bit for bit); `None` for a mass matrix that is
+    /// not positive definite or a non-finite result.
+    pub fn acceleration(&self, t: f64, applied: &Vector2<f64>) -> Option<Vector2<f64>> {
+        let tau = self.applied_torque(t, applied);
+        self.arm
+            .acceleration(&self.state.q, &self.state.dq, &tau)
+            .filter(all_finite)
+    }
+
     /// Advances from `t` to `t + h` with `tau + tau_ext` held constant over the step. On
     /// failure the state is unchanged and the error says when and why.
     pub fn step(

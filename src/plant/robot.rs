@@ -23,7 +23,9 @@ use super::stepping::{
     ArmState, Integrator, StepError, StepFailure, StepWork, all_finite, check_noise, check_request,
     draw_noise, integrate_step,
 };
-use crate::dynamics::rigid_body::{Chain, Inertia, Se3, Workspace};
+use crate::dynamics::rigid_body::{
+    AbaDerivatives, Chain, DerivativesWorkspace, Inertia, Se3, Workspace,
+};
 use crate::rng::Xoshiro256;
 use crate::robots::RobotDescription;
 
@@ -715,6 +717,127 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
             e + self.params.stops.energy(&self.state.q)
         } else {
             e
+        }
+    }
+
+    // ----- Model Exchange: the right-hand side as a function of (t, q, q̇, τ, τ_ext) ------
+    //
+    // Under Model Exchange the importer integrates `(q, q̇)` and the drives are ideal (no
+    // lag: [`RobotPlant::exchange_check`]); the command is clamped to the drive's limit, the
+    // disturbance is a function of time, the friction is [`Chain::plant_friction`] and the
+    // stops act as under Co-Simulation. Noise and encoder quantisation are measurement
+    // effects of the communication points and do not exist here.
+
+    /// Why this plant cannot be integrated by an importer, if it cannot: a drive lag (its
+    /// state is integrated in closed form over each communication step, Co-Simulation only).
+    pub fn exchange_check(&self) -> Result<(), String> {
+        match (0..N).find(|&i| self.params.drives.time_constant[i] > 0.0) {
+            Some(i) => Err(format!(
+                "actuator_time_constant[{}] = {} s: the drive lag acts under Co-Simulation only; set it to 0 for Model Exchange",
+                i + 1,
+                self.params.drives.time_constant[i]
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// Sets the true state `(q, q̇)` an importer's integrator proposes (finite values,
+    /// checked by the caller); time, noise, drives and generator are left alone.
+    pub fn set_arm_state(&mut self, q: SVector<f64, N>, dq: SVector<f64, N>) {
+        self.state.q = q;
+        self.state.dq = dq;
+    }
+
+    /// The command `tau` clamped to the drives' limits (the drives' torque without lag).
+    pub fn commanded_torque(&self, tau: &SVector<f64, N>) -> [f64; N] {
+        core::array::from_fn(|i| self.params.drives.clamp(i, tau[i]))
+    }
+
+    /// The whole torque on the joints at time `t` and the true state, before friction:
+    /// `clamp(τ) + τ_ext + τ_d(t) + τ_stops(q, q̇)`, N·m (N).
+    pub fn applied_torque(
+        &self,
+        t: f64,
+        tau: &SVector<f64, N>,
+        tau_ext: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let stops = &self.params.stops;
+        let command = self.commanded_torque(tau);
+        let dist = self.params.disturbance.torque(t);
+        let (q, dq) = (&self.state.q, &self.state.dq);
+        SVector::<f64, N>::from_fn(|i, _| {
+            let mut b = command[i] + tau_ext[i] + dist[i];
+            if stops.acts(i) && stops.side(i, q[i]) != 0 {
+                b += stops.torque(i, q[i], dq[i]);
+            }
+            b
+        })
+    }
+
+    /// `q̈` at time `t` and the true state (the Model Exchange right-hand side); `None` for a
+    /// vanishing articulated inertia or a non-finite result.
+    pub fn acceleration(
+        &self,
+        ws: &mut Workspace<N>,
+        t: f64,
+        tau: &SVector<f64, N>,
+        tau_ext: &SVector<f64, N>,
+    ) -> Option<SVector<f64, N>> {
+        let applied = self.applied_torque(t, tau, tau_ext);
+        let (q, dq) = (&self.state.q, &self.state.dq);
+        self.chain
+            .plant_forward_dynamics(ws, q, dq, &applied, self.params.coulomb_velocity)
+            .filter(|a| a.iter().all(|x| x.is_finite()))
+    }
+
+    /// [`RobotPlant::acceleration`] and its analytical derivatives
+    /// ([`Chain::aba_derivatives`]), the stops' spring and damper included
+    /// (`∂q̈/∂q += M⁻¹ ∂τ_s/∂q`, `∂q̈/∂q̇ += M⁻¹ ∂τ_s/∂q̇`, diagonal), and the gain of each
+    /// command through its drive (1 inside the limit, 0 where it is clamped): `∂q̈/∂τ =
+    /// M⁻¹ diag(gain)`, `∂q̈/∂τ_ext = M⁻¹`.
+    pub fn acceleration_derivatives(
+        &self,
+        ws: &mut DerivativesWorkspace<N>,
+        t: f64,
+        tau: &SVector<f64, N>,
+        tau_ext: &SVector<f64, N>,
+    ) -> (AbaDerivatives<N>, [f64; N]) {
+        let applied = self.applied_torque(t, tau, tau_ext);
+        let (q, dq) = (&self.state.q, &self.state.dq);
+        let mut d = self
+            .chain
+            .aba_derivatives(ws, q, dq, &applied, self.params.coulomb_velocity);
+        let stops = &self.params.stops;
+        for j in 0..N {
+            if stops.acts(j) && stops.torque(j, q[j], dq[j]) != 0.0 {
+                // τ_s = −(k δ + c q̇) above, k δ' − c q̇ below: slope −k in q, −c in q̇.
+                let (k, c) = (stops.stiffness[j], stops.damping[j]);
+                for i in 0..N {
+                    d.ddq_dq[(i, j)] -= d.minv[(i, j)] * k;
+                    d.ddq_ddq[(i, j)] -= d.minv[(i, j)] * c;
+                }
+            }
+        }
+        let gain = core::array::from_fn(|i| {
+            let l = self.params.drives.torque_limit[i];
+            if tau[i].abs() < l { 1.0 } else { 0.0 }
+        });
+        (d, gain)
+    }
+
+    /// An importer's accepted step at time `t`: the state's time, and a contact for each
+    /// joint inside its range at the last accepted step (`previous`, [`RobotPlant::at_limit`]
+    /// then) and beyond it now.
+    pub fn accept_exchange_step(&mut self, t: f64, previous: &[i32; N]) {
+        self.state.t = t;
+        let now = self.at_limit();
+        for i in 0..N {
+            if self.params.stops.acts(i) && previous[i] == 0 && now[i] != 0 {
+                self.drive.contacts += 1;
+                if self.drive.first_contact.is_none() {
+                    self.drive.first_contact = Some((t, i, now[i]));
+                }
+            }
         }
     }
 

@@ -1,5 +1,5 @@
 //! The built FMUs: where they are, importing them with the `fmi` crate, and loading a binary's
-//! 34 exports with their header types ([`Api`], declared in [`crate::exports`]).
+//! 44 exports with their header types ([`Api`], declared in [`crate::exports`]).
 
 use std::path::{Path, PathBuf};
 

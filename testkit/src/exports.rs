@@ -120,6 +120,16 @@ exports! {
         get_integer_status: fmi2GetIntegerStatusTYPE,
         get_boolean_status: fmi2GetBooleanStatusTYPE,
         get_string_status: fmi2GetStringStatusTYPE,
+        enter_event_mode: fmi2EnterEventModeTYPE,
+        new_discrete_states: fmi2NewDiscreteStatesTYPE,
+        enter_continuous_time_mode: fmi2EnterContinuousTimeModeTYPE,
+        completed_integrator_step: fmi2CompletedIntegratorStepTYPE,
+        set_time: fmi2SetTimeTYPE,
+        set_continuous_states: fmi2SetContinuousStatesTYPE,
+        get_event_indicators: fmi2GetEventIndicatorsTYPE,
+        get_continuous_states: fmi2GetContinuousStatesTYPE,
+        get_derivatives: fmi2GetDerivativesTYPE,
+        get_nominals: fmi2GetNominalsOfContinuousStatesTYPE,
     ]
 
     Api3 ("3.0") from Fmi3Import, via import3, shared_lib3;
@@ -245,6 +255,16 @@ impl Api {
             get_integer_status: f::fmi2GetIntegerStatus,
             get_boolean_status: f::fmi2GetBooleanStatus,
             get_string_status: f::fmi2GetStringStatus,
+            enter_event_mode: f::fmi2EnterEventMode,
+            new_discrete_states: f::fmi2NewDiscreteStates,
+            enter_continuous_time_mode: f::fmi2EnterContinuousTimeMode,
+            completed_integrator_step: f::fmi2CompletedIntegratorStep,
+            set_time: f::fmi2SetTime,
+            set_continuous_states: f::fmi2SetContinuousStates,
+            get_event_indicators: f::fmi2GetEventIndicators,
+            get_continuous_states: f::fmi2GetContinuousStates,
+            get_derivatives: f::fmi2GetDerivatives,
+            get_nominals: f::fmi2GetNominalsOfContinuousStates,
         }
     }
 }

@@ -73,6 +73,28 @@ impl<'a, R: Receiver> Inst2<'a, R> {
         logging_on: bool,
         receiver: R,
     ) -> Result<Self, Box<Sink<R>>> {
+        Self::with_type(
+            api,
+            fmi2Type_fmi2CoSimulation,
+            guid,
+            name,
+            resource_uri,
+            logging_on,
+            receiver,
+        )
+    }
+
+    /// [`Inst2::with`] for the interface `fmu_type` (`fmi2ModelExchange` or
+    /// `fmi2CoSimulation`).
+    pub fn with_type(
+        api: &'a Api,
+        fmu_type: fmi2Type,
+        guid: &str,
+        name: &str,
+        resource_uri: &str,
+        logging_on: bool,
+        receiver: R,
+    ) -> Result<Self, Box<Sink<R>>> {
         let sink = Sink::new(receiver);
         let cb = Box::new(sink.callbacks());
         let cname = CString::new(name).unwrap();
@@ -82,7 +104,7 @@ impl<'a, R: Receiver> Inst2<'a, R> {
         let c = unsafe {
             (api.instantiate)(
                 cname.as_ptr(),
-                fmi2Type_fmi2CoSimulation,
+                fmu_type,
                 guid.as_ptr(),
                 uri.as_ptr(),
                 &*cb,
@@ -155,6 +177,84 @@ impl<'a, R: Receiver> Inst2<'a, R> {
     pub fn step(&mut self, h: f64) -> fmi2Status {
         self.step_at(self.t, h)
     }
+    // ----- Model Exchange --------------------------------------------------------------
+
+    pub fn set_time(&mut self, t: f64) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.set_time)(self.c, t) }
+    }
+    pub fn set_states(&mut self, x: &[f64]) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.set_continuous_states)(self.c, x.as_ptr(), x.len()) }
+    }
+    pub fn get_states(&mut self, x: &mut [f64]) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.get_continuous_states)(self.c, x.as_mut_ptr(), x.len()) }
+    }
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.get_derivatives)(self.c, dx.as_mut_ptr(), dx.len()) }
+    }
+    pub fn get_nominals(&mut self, x: &mut [f64]) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.get_nominals)(self.c, x.as_mut_ptr(), x.len()) }
+    }
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.get_event_indicators)(self.c, z.as_mut_ptr(), z.len()) }
+    }
+    pub fn enter_event_mode(&mut self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.enter_event_mode)(self.c) }
+    }
+    /// `fmi2NewDiscreteStates`; the event info it wrote.
+    pub fn new_discrete_states(&mut self) -> (fmi2Status, fmi2EventInfo) {
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 7,
+            terminateSimulation: 7,
+            nominalsOfContinuousStatesChanged: 7,
+            valuesOfContinuousStatesChanged: 7,
+            nextEventTimeDefined: 7,
+            nextEventTime: f64::NAN,
+        };
+        // SAFETY: see above.
+        let s = unsafe { (self.api.new_discrete_states)(self.c, &mut info) };
+        (s, info)
+    }
+    pub fn enter_continuous_time_mode(&mut self) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.enter_continuous_time_mode)(self.c) }
+    }
+    /// `fmi2CompletedIntegratorStep`; whether the FMU asks for event mode, and to terminate.
+    pub fn completed_integrator_step(&mut self) -> (fmi2Status, fmi2Boolean, fmi2Boolean) {
+        let (mut event, mut stop) = (7, 7);
+        // SAFETY: see above.
+        let s = unsafe { (self.api.completed_integrator_step)(self.c, 1, &mut event, &mut stop) };
+        (s, event, stop)
+    }
+    /// `fmi2GetDirectionalDerivative` into `out` (as long as `unknowns`; `seed` as `knowns`).
+    pub fn directional(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> fmi2Status {
+        assert_eq!((unknowns.len(), knowns.len()), (out.len(), seed.len()));
+        // SAFETY: see above.
+        unsafe {
+            (self.api.get_directional_derivative)(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        }
+    }
+
     pub fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
         let mut out = vec![f64::NAN; vrs.len()];
         let s = self.get_real_into(vrs, &mut out);

@@ -3,7 +3,7 @@
 //!
 //! - [`dist`] (feature `fmu`, default): where the built FMUs are (`dist/<id>.fmu`, or
 //!   `$ASTSMC_DIST/<id>.fmu` for the FMUs of another build), importing them with the `fmi`
-//!   crate, and loading a binary's 34 exports ([`dist::Api`]); [`dist3`], the same for the
+//!   crate, and loading a binary's 44 exports ([`dist::Api`]); [`dist3`], the same for the
 //!   FMI 3.0 FMUs of `dist/fmi3/` ([`dist3::Api3`], 75 exports), both export tables declared
 //!   together in [`exports`] (with [`Api::in_process`], the crate's own FMI 2 functions
 //!   linked in), and [`inst2`] and [`inst3`], one instance of such a binary driven call by

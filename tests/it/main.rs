@@ -20,6 +20,7 @@ mod fmi3_described;
 mod fmi3_import;
 mod fmu_import;
 mod model_description;
+mod model_exchange;
 #[cfg(target_os = "linux")]
 mod no_syscall;
 mod package;

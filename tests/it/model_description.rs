@@ -146,31 +146,40 @@ fn outputs_and_initial_unknowns_depend_on_inputs_only_through_feedthrough() {
     for m in &MODELS {
         let variables = m.variables();
         let xml = model_description(&m.info()).unwrap();
+        // The continuous states (Model Exchange's knowns besides the inputs), 1-based.
+        let states: Vec<usize> = variables
+            .iter()
+            .filter_map(|v| v.derivative.map(|d| d.of + 1))
+            .collect();
         for (index, deps) in unknowns(&xml, "Outputs") {
-            // At a communication point only the inputs are knowns, with feedthrough.
+            // At a communication point only the inputs are knowns, with feedthrough (and in
+            // continuous-time mode the states).
             let v = &variables[index - 1];
             assert!(
-                deps.iter()
-                    .all(|&d| variables[d - 1].causality == Causality::Input),
+                deps.iter().all(|&d| states.contains(&d)
+                    || variables[d - 1].causality == Causality::Input),
                 "{}: {}",
                 m.identifier,
                 v.name
             );
+            let on_inputs = deps
+                .iter()
+                .any(|&d| variables[d - 1].causality == Causality::Input);
             assert_eq!(
-                deps.is_empty(),
-                !v.depends_on_inputs,
+                on_inputs, v.depends_on_inputs,
                 "{}: {}",
-                m.identifier,
-                v.name
+                m.identifier, v.name
             );
         }
         for (index, deps) in unknowns(&xml, "InitialUnknowns") {
             let v = &variables[index - 1];
+            // A state derivative other than der(q) = dq depends on the inputs (the torques).
+            let on_inputs = v.depends_on_inputs || v.derivative.is_some_and(|d| d.equals.is_none());
             for &d in &deps {
                 let known = &variables[d - 1];
                 assert!(
                     known.causality == Causality::Parameter
-                        || (known.causality == Causality::Input && v.depends_on_inputs),
+                        || (known.causality == Causality::Input && on_inputs),
                     "{}: {} is not a known of {} at initialization",
                     m.identifier,
                     known.name,
@@ -194,4 +203,29 @@ fn outputs_and_initial_unknowns_depend_on_inputs_only_through_feedthrough() {
     );
     let q = initial.iter().find(|(i, _)| *i == index("q[1]")).unwrap();
     assert!(!q.1.contains(&tau) && !q.1.is_empty(), "{q:?}");
+    // Model Exchange: der(q) = dq depends on dq alone; der(dq) on the states and inputs.
+    let xml = model_description(&plant.info()).unwrap();
+    let derivatives = unknowns(&xml, "Derivatives");
+    let der = |name: &str| {
+        derivatives
+            .iter()
+            .find(|(i, _)| *i == index(name))
+            .unwrap()
+            .1
+            .clone()
+    };
+    assert_eq!(der("der(q[2])"), vec![index("dq[2]")]);
+    let ddq = der("der(dq[1])");
+    for k in ["q[1]", "q[2]", "dq[1]", "dq[2]", "tau[1]", "tau_ext[2]"] {
+        assert!(
+            ddq.contains(&index(k)),
+            "der(dq[1]) depends on {k}: {ddq:?}"
+        );
+    }
+    assert_eq!(ddq.len(), 8, "{ddq:?}");
+    let initial_ddq = initial
+        .iter()
+        .find(|(i, _)| *i == index("der(dq[1])"))
+        .unwrap();
+    assert!(initial_ddq.1.contains(&tau), "{initial_ddq:?}");
 }

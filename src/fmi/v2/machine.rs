@@ -1,13 +1,18 @@
-//! The FMI 2.0 Co-Simulation state machine: its states, and for every function the set of
-//! states it may be called in (the standard's table of allowed calls, as bit masks). An
-//! FMI 3 state machine is a module of its own beside this one.
+//! The FMI 2.0 state machines, Co-Simulation and Model Exchange: their states, and for every
+//! function the set of states it may be called in (the standard's tables of allowed calls, as
+//! bit masks). Both share the states before and after the simulation; a Co-Simulation
+//! instance then steps (step complete, failed, canceled), a Model Exchange instance moves
+//! between event mode and continuous-time mode, so each function's mask is the union of its
+//! two rows and the states an instance can reach are those of its interface. An FMI 3 state
+//! machine is a module of its own beside this one.
 
 use crate::fmi::codec::{StateReader, StateWriter};
 use crate::fmi::instance::{Face, INSTANCE_MAGIC, Phase};
 use crate::fmi::snapshot::{self, SNAPSHOT_MAGIC};
 
-/// The states of the FMI 2.0 Co-Simulation state machine (the standard's figure 4.2.4;
-/// "start/end" is the absence of an instance).
+/// The states of the FMI 2.0 state machines (Co-Simulation: the standard's figure 4.2.4;
+/// Model Exchange: section 3.2.3, event mode and continuous-time mode; "start/end" is the
+/// absence of an instance).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum State {
     Instantiated,
@@ -15,18 +20,24 @@ pub enum State {
     StepComplete,
     StepFailed,
     StepCanceled,
+    /// Model Exchange only.
+    EventMode,
+    /// Model Exchange only.
+    ContinuousTimeMode,
     Terminated,
     Error,
     Fatal,
 }
 
 impl State {
-    pub const ALL: [State; 8] = [
+    pub const ALL: [State; 10] = [
         State::Instantiated,
         State::InitializationMode,
         State::StepComplete,
         State::StepFailed,
         State::StepCanceled,
+        State::EventMode,
+        State::ContinuousTimeMode,
         State::Terminated,
         State::Error,
         State::Fatal,
@@ -47,6 +58,8 @@ mod mask {
     pub const STEP_COMPLETE: u16 = StepComplete.bit();
     pub const STEP_FAILED: u16 = StepFailed.bit();
     pub const STEP_CANCELED: u16 = StepCanceled.bit();
+    pub const EVENT_MODE: u16 = EventMode.bit();
+    pub const CONTINUOUS_TIME_MODE: u16 = ContinuousTimeMode.bit();
     pub const TERMINATED: u16 = Terminated.bit();
     pub const ERROR: u16 = Error.bit();
     /// Every state with an instance but `fatal`.
@@ -55,16 +68,33 @@ mod mask {
         | STEP_COMPLETE
         | STEP_FAILED
         | STEP_CANCELED
+        | EVENT_MODE
+        | CONTINUOUS_TIME_MODE
         | TERMINATED
         | ERROR;
-    pub const GET: u16 =
-        INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-    pub const SET: u16 = INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE;
+    /// Model Exchange's simulation states.
+    pub const SIMULATING_ME: u16 = EVENT_MODE | CONTINUOUS_TIME_MODE;
+    pub const GET: u16 = INITIALIZATION_MODE
+        | STEP_COMPLETE
+        | STEP_FAILED
+        | STEP_CANCELED
+        | SIMULATING_ME
+        | TERMINATED
+        | ERROR;
+    /// Co-Simulation's setters' states.
+    pub const SET_CS: u16 = INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE;
+    /// `fmi2SetReal`: in continuous-time mode too (continuous inputs).
+    pub const SET_REAL: u16 = SET_CS | SIMULATING_ME;
+    /// The other setters: in event mode, not in continuous-time mode.
+    pub const SET_OTHER: u16 = SET_CS | EVENT_MODE;
     pub const STATUS: u16 = STEP_COMPLETE | STEP_FAILED | TERMINATED;
+    /// The Model Exchange getters of states, derivatives and event indicators.
+    pub const GET_ME: u16 = INITIALIZATION_MODE | SIMULATING_ME | TERMINATED | ERROR;
 }
 
 crate::fmi::calls! {
-    /// Every FMI 2.0 CS function that takes an instance, in the order of `fmi2Functions.h`.
+    /// Every FMI 2.0 function that takes an instance, in the order of `fmi2Functions.h`:
+    /// the common and Co-Simulation ones, then Model Exchange's.
     Call {
         SetDebugLogging = "fmi2SetDebugLogging",
         FreeInstance = "fmi2FreeInstance",
@@ -97,6 +127,16 @@ crate::fmi::calls! {
         GetIntegerStatus = "fmi2GetIntegerStatus",
         GetBooleanStatus = "fmi2GetBooleanStatus",
         GetStringStatus = "fmi2GetStringStatus",
+        EnterEventMode = "fmi2EnterEventMode",
+        NewDiscreteStates = "fmi2NewDiscreteStates",
+        EnterContinuousTimeMode = "fmi2EnterContinuousTimeMode",
+        CompletedIntegratorStep = "fmi2CompletedIntegratorStep",
+        SetTime = "fmi2SetTime",
+        SetContinuousStates = "fmi2SetContinuousStates",
+        GetEventIndicators = "fmi2GetEventIndicators",
+        GetContinuousStates = "fmi2GetContinuousStates",
+        GetDerivatives = "fmi2GetDerivatives",
+        GetNominalsOfContinuousStates = "fmi2GetNominalsOfContinuousStates",
     }
 }
 
@@ -106,7 +146,8 @@ impl Call {
         self.allowed() & state.bit() != 0
     }
 
-    /// The states in which the standard allows this call (FMI 2.0.4, section 4.2.4).
+    /// The states in which the standard allows this call (FMI 2.0.4, sections 4.2.4 and
+    /// 3.2.3: the union of the Co-Simulation and the Model Exchange rows).
     pub fn allowed(self) -> u16 {
         use mask::*;
         match self {
@@ -114,10 +155,10 @@ impl Call {
             Call::FreeInstance | Call::Reset => ANY_BUT_FATAL,
             Call::SetupExperiment | Call::EnterInitializationMode => INSTANTIATED,
             Call::ExitInitializationMode => INITIALIZATION_MODE,
-            Call::Terminate => STEP_COMPLETE | STEP_FAILED,
+            Call::Terminate => STEP_COMPLETE | STEP_FAILED | SIMULATING_ME,
             Call::GetReal | Call::GetInteger | Call::GetBoolean | Call::GetString => GET,
-            Call::SetReal => SET,
-            Call::SetInteger | Call::SetBoolean | Call::SetString => SET,
+            Call::SetReal => SET_REAL,
+            Call::SetInteger | Call::SetBoolean | Call::SetString => SET_OTHER,
             Call::GetFmuState
             | Call::SetFmuState
             | Call::FreeFmuState
@@ -125,7 +166,7 @@ impl Call {
             | Call::SerializeFmuState
             | Call::DeSerializeFmuState => ANY_BUT_FATAL,
             Call::GetDirectionalDerivative => GET,
-            Call::SetRealInputDerivatives => SET,
+            Call::SetRealInputDerivatives => SET_CS,
             Call::GetRealOutputDerivatives => {
                 STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR
             }
@@ -137,6 +178,13 @@ impl Call {
             | Call::GetIntegerStatus
             | Call::GetBooleanStatus
             | Call::GetStringStatus => STATUS,
+            Call::EnterEventMode | Call::SetTime => SIMULATING_ME,
+            Call::NewDiscreteStates | Call::EnterContinuousTimeMode => EVENT_MODE,
+            Call::CompletedIntegratorStep | Call::SetContinuousStates => CONTINUOUS_TIME_MODE,
+            Call::GetEventIndicators | Call::GetContinuousStates | Call::GetDerivatives => GET_ME,
+            Call::GetNominalsOfContinuousStates => {
+                INSTANTIATED | SIMULATING_ME | TERMINATED | ERROR
+            }
         }
     }
 }
@@ -172,7 +220,7 @@ impl Face for Fmi2 {
         match state {
             State::Instantiated => Phase::Instantiated,
             State::InitializationMode => Phase::Initialization,
-            State::StepComplete => Phase::Simulation,
+            State::StepComplete | State::EventMode | State::ContinuousTimeMode => Phase::Simulation,
             State::Terminated => Phase::Terminated,
             State::StepFailed | State::StepCanceled | State::Error | State::Fatal => Phase::Failed,
         }
@@ -201,44 +249,55 @@ mod tests {
     use super::State::*;
     use super::*;
 
-    const STATES: [State; 8] = State::ALL;
+    const STATES: [State; 10] = State::ALL;
 
-    /// The standard's table of allowed calls (FMI 2.0.4, 4.2.4), written out per function:
-    /// one letter per state, in the order of [`STATES`] (i: instantiated, n: initialization
-    /// mode, c: step complete, f: step failed, a: step canceled, t: terminated, e: error,
-    /// x: fatal), '.' where the call is not allowed. "step in progress" never occurs.
-    const TABLE: [(Call, &str); 31] = [
-        (Call::SetDebugLogging, "incfate."),
-        (Call::FreeInstance, "incfate."),
-        (Call::SetupExperiment, "i......."),
-        (Call::EnterInitializationMode, "i......."),
-        (Call::ExitInitializationMode, ".n......"),
-        (Call::Terminate, "..cf...."),
-        (Call::Reset, "incfate."),
-        (Call::GetReal, ".ncfate."),
-        (Call::GetInteger, ".ncfate."),
-        (Call::GetBoolean, ".ncfate."),
-        (Call::GetString, ".ncfate."),
-        (Call::SetReal, "inc....."),
-        (Call::SetInteger, "inc....."),
-        (Call::SetBoolean, "inc....."),
-        (Call::SetString, "inc....."),
-        (Call::GetFmuState, "incfate."),
-        (Call::SetFmuState, "incfate."),
-        (Call::FreeFmuState, "incfate."),
-        (Call::SerializedFmuStateSize, "incfate."),
-        (Call::SerializeFmuState, "incfate."),
-        (Call::DeSerializeFmuState, "incfate."),
-        (Call::GetDirectionalDerivative, ".ncfate."),
-        (Call::SetRealInputDerivatives, "inc....."),
-        (Call::GetRealOutputDerivatives, "..cfate."),
-        (Call::DoStep, "..c....."),
-        (Call::CancelStep, "........"),
-        (Call::GetStatus, "..cf.t.."),
-        (Call::GetRealStatus, "..cf.t.."),
-        (Call::GetIntegerStatus, "..cf.t.."),
-        (Call::GetBooleanStatus, "..cf.t.."),
-        (Call::GetStringStatus, "..cf.t.."),
+    /// The standard's tables of allowed calls (FMI 2.0.4, 4.2.4 and 3.2.3), written out per
+    /// function: one letter per state, in the order of [`STATES`] (i: instantiated, n:
+    /// initialization mode, c: step complete, f: step failed, a: step canceled, v: event
+    /// mode, o: continuous-time mode, t: terminated, e: error, x: fatal), '.' where the call
+    /// is not allowed. "step in progress" never occurs.
+    const TABLE: [(Call, &str); 41] = [
+        (Call::SetDebugLogging, "incfavote."),
+        (Call::FreeInstance, "incfavote."),
+        (Call::SetupExperiment, "i........."),
+        (Call::EnterInitializationMode, "i........."),
+        (Call::ExitInitializationMode, ".n........"),
+        (Call::Terminate, "..cf.vo..."),
+        (Call::Reset, "incfavote."),
+        (Call::GetReal, ".ncfavote."),
+        (Call::GetInteger, ".ncfavote."),
+        (Call::GetBoolean, ".ncfavote."),
+        (Call::GetString, ".ncfavote."),
+        (Call::SetReal, "inc..vo..."),
+        (Call::SetInteger, "inc..v...."),
+        (Call::SetBoolean, "inc..v...."),
+        (Call::SetString, "inc..v...."),
+        (Call::GetFmuState, "incfavote."),
+        (Call::SetFmuState, "incfavote."),
+        (Call::FreeFmuState, "incfavote."),
+        (Call::SerializedFmuStateSize, "incfavote."),
+        (Call::SerializeFmuState, "incfavote."),
+        (Call::DeSerializeFmuState, "incfavote."),
+        (Call::GetDirectionalDerivative, ".ncfavote."),
+        (Call::SetRealInputDerivatives, "inc......."),
+        (Call::GetRealOutputDerivatives, "..cfa..te."),
+        (Call::DoStep, "..c......."),
+        (Call::CancelStep, ".........."),
+        (Call::GetStatus, "..cf...t.."),
+        (Call::GetRealStatus, "..cf...t.."),
+        (Call::GetIntegerStatus, "..cf...t.."),
+        (Call::GetBooleanStatus, "..cf...t.."),
+        (Call::GetStringStatus, "..cf...t.."),
+        (Call::EnterEventMode, ".....vo..."),
+        (Call::NewDiscreteStates, ".....v...."),
+        (Call::EnterContinuousTimeMode, ".....v...."),
+        (Call::CompletedIntegratorStep, "......o..."),
+        (Call::SetTime, ".....vo..."),
+        (Call::SetContinuousStates, "......o..."),
+        (Call::GetEventIndicators, ".n...vote."),
+        (Call::GetContinuousStates, ".n...vote."),
+        (Call::GetDerivatives, ".n...vote."),
+        (Call::GetNominalsOfContinuousStates, "i....vote."),
     ];
 
     #[test]
@@ -297,6 +356,10 @@ mod tests {
                 "fmi2DeSerializeFMUstate",
                 "fmi2GetDirectionalDerivative",
                 "fmi2GetRealOutputDerivatives",
+                "fmi2GetEventIndicators",
+                "fmi2GetContinuousStates",
+                "fmi2GetDerivatives",
+                "fmi2GetNominalsOfContinuousStates",
             ]
         );
     }

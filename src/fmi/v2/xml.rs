@@ -70,9 +70,14 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         ver = env!("CARGO_PKG_VERSION"),
     )
     .unwrap();
-    writeln!(w, "  {}", CAPABILITIES.co_simulation_element(&m.identifier)).unwrap();
-
     let variables = m.variables();
+    let continuous = variables.iter().any(|v| v.derivative.is_some());
+    let caps = CAPABILITIES.for_model(continuous);
+    if continuous {
+        writeln!(w, "  {}", caps.model_exchange_element(&m.identifier)).unwrap();
+    }
+    writeln!(w, "  {}", caps.co_simulation_element(&m.identifier)).unwrap();
+
     let units = used_units(&variables)?;
     if !units.is_empty() {
         writeln!(w, "  <UnitDefinitions>").unwrap();
@@ -134,69 +139,105 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
             write!(w, " initial=\"{i}\"").unwrap();
         }
         writeln!(w, ">").unwrap();
-        writeln!(w, "      {}", type_element(d)).unwrap();
+        let mut element = type_element(d);
+        if let Some(der) = d.derivative {
+            // The state's index (1-based) in ModelVariables.
+            element.insert_str(
+                element.len() - 2,
+                &format!(" derivative=\"{}\"", der.of + 1),
+            );
+        }
+        writeln!(w, "      {element}").unwrap();
         writeln!(w, "    </ScalarVariable>").unwrap();
     }
     writeln!(w, "  </ModelVariables>").unwrap();
 
     // ModelStructure indices are 1-based positions in ModelVariables.
-    let inputs: Vec<String> = variables
+    let indices_where = |f: &dyn Fn(&ScalarVariable) -> bool| -> Vec<usize> {
+        variables
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| f(d))
+            .map(|(i, _)| i + 1)
+            .collect()
+    };
+    let inputs = indices_where(&|d| d.causality == Causality::Input);
+    let parameters = indices_where(&|d| d.causality == Causality::Parameter);
+    // The states: what the derivatives are the derivatives of (ascending, as listed).
+    let mut states: Vec<usize> = variables
         .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == Causality::Input)
-        .map(|(i, _)| (i + 1).to_string())
+        .filter_map(|d| d.derivative.map(|der| der.of + 1))
         .collect();
-    let outputs: Vec<(usize, &ScalarVariable)> = variables
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.causality == Causality::Output)
-        .collect();
+    states.sort_unstable();
+    let outputs = indices_where(&|d| d.causality == Causality::Output);
+    let derivatives = indices_where(&|d| d.derivative.is_some());
+    let unknown = |w: &mut String, index: usize, deps: &[usize], kind: &str| {
+        let kinds = vec![kind; deps.len()].join(" ");
+        let deps: Vec<String> = deps.iter().map(|d| d.to_string()).collect();
+        writeln!(
+            w,
+            "      <Unknown index=\"{index}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
+            deps.join(" ")
+        )
+        .unwrap();
+    };
+    // An output depends on the states (Model Exchange's knowns, conservatively all of them)
+    // and on the inputs only with direct feedthrough; without the attribute FMI 2 would read
+    // "every known", and a strict importer would see an algebraic loop through the inputs.
+    let output_deps = |d: &ScalarVariable| -> Vec<usize> {
+        let mut deps = states.clone();
+        if d.depends_on_inputs {
+            deps.extend(&inputs);
+        }
+        deps.sort_unstable();
+        deps
+    };
     writeln!(w, "  <ModelStructure>").unwrap();
     if !outputs.is_empty() {
         writeln!(w, "    <Outputs>").unwrap();
-        for (i, d) in &outputs {
-            let deps = if d.depends_on_inputs {
-                inputs.join(" ")
-            } else {
-                String::new()
-            };
-            let kinds = vec!["dependent"; inputs.len()].join(" ");
-            let kinds = if d.depends_on_inputs {
-                kinds
-            } else {
-                String::new()
-            };
-            writeln!(
-                w,
-                "      <Unknown index=\"{}\" dependencies=\"{deps}\" dependenciesKind=\"{kinds}\"/>",
-                i + 1
-            )
-            .unwrap();
+        for &i in &outputs {
+            unknown(w, i, &output_deps(&variables[i - 1]), "dependent");
         }
         writeln!(w, "    </Outputs>").unwrap();
-        // At initialization the knowns are the inputs and the parameters (initial="exact").
-        // An output depends on the parameters (conservatively all of them) and on the
-        // inputs only with direct feedthrough: without the attribute FMI 2 would read "every
-        // known", and a strict importer would see an algebraic loop through the inputs.
+    }
+    if !derivatives.is_empty() {
+        // A derivative equal to a state depends on it alone, with factor 1; the others on
+        // every state and input.
+        writeln!(w, "    <Derivatives>").unwrap();
+        for &i in &derivatives {
+            match variables[i - 1].derivative.and_then(|d| d.equals) {
+                Some(vr) => unknown(w, i, &[vr + 1], "constant"),
+                None => {
+                    let mut deps = states.clone();
+                    deps.extend(&inputs);
+                    deps.sort_unstable();
+                    unknown(w, i, &deps, "dependent");
+                }
+            }
+        }
+        writeln!(w, "    </Derivatives>").unwrap();
+    }
+    // At initialization the knowns are the inputs and the parameters (initial="exact"). An
+    // output depends on the parameters (conservatively all of them) and on the inputs only
+    // with direct feedthrough; a derivative on the parameters and, unless it equals a state,
+    // on the inputs.
+    let mut initial = outputs.clone();
+    initial.extend(&derivatives);
+    initial.sort_unstable();
+    if !initial.is_empty() {
         writeln!(w, "    <InitialUnknowns>").unwrap();
-        for (i, d) in &outputs {
-            let deps: Vec<String> = variables
-                .iter()
-                .enumerate()
-                .filter(|(_, k)| {
-                    k.causality == Causality::Parameter
-                        || (d.depends_on_inputs && k.causality == Causality::Input)
-                })
-                .map(|(k, _)| (k + 1).to_string())
-                .collect();
-            let kinds = vec!["dependent"; deps.len()].join(" ");
-            writeln!(
-                w,
-                "      <Unknown index=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
-                i + 1,
-                deps.join(" ")
-            )
-            .unwrap();
+        for &i in &initial {
+            let d = &variables[i - 1];
+            let with_inputs = match d.derivative {
+                Some(der) => der.equals.is_none(),
+                None => d.depends_on_inputs,
+            };
+            let mut deps = parameters.clone();
+            if with_inputs {
+                deps.extend(&inputs);
+            }
+            deps.sort_unstable();
+            unknown(w, i, &deps, "dependent");
         }
         writeln!(w, "    </InitialUnknowns>").unwrap();
     }
@@ -210,7 +251,12 @@ pub fn documentation_html(m: &ModelInfo) -> String {
     documentation_page(
         m,
         &format!(
-            "FMI 2.0 Co-Simulation. GUID <code>{}</code>. Generated by {GENERATION_TOOL}.",
+            "FMI 2.0 {}. GUID <code>{}</code>. Generated by {GENERATION_TOOL}.",
+            if m.declarations.iter().any(|d| d.derivative.is_some()) {
+                "Co-Simulation and Model Exchange"
+            } else {
+                "Co-Simulation"
+            },
             m.guid()
         ),
     )

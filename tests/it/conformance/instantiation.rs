@@ -42,9 +42,13 @@ fn errs_with(recs: &[Rec], w: &str) -> bool {
         .any(|r| r.status == ERROR && r.message.as_deref().is_some_and(|t| t.contains(w)))
 }
 
-/// Each argument valid or not (for the model's GUID `g`): whether an instance is made, and
-/// the word its error names.
-fn argument_table(g: fmi2String) -> [(&'static str, Args, bool, &'static str); 11] {
+/// Each argument valid or not (for the model's GUID `g`; `continuous`: the model has
+/// continuous states, so Model Exchange too): whether an instance is made, and the word its
+/// error names.
+fn argument_table(
+    g: fmi2String,
+    continuous: bool,
+) -> [(&'static str, Args, bool, &'static str); 11] {
     let cs = fmi2Type_fmi2CoSimulation;
     let res = c"file:///tmp".as_ptr();
     let name = c"i".as_ptr();
@@ -96,8 +100,8 @@ fn argument_table(g: fmi2String) -> [(&'static str, Args, bool, &'static str); 1
         (
             "fmuType ModelExchange",
             (name, fmi2Type_fmi2ModelExchange, g, res, true, true),
-            false,
-            "Co-Simulation",
+            continuous,
+            if continuous { "" } else { "Co-Simulation only" },
         ),
         (
             "fmuType 7",
@@ -115,7 +119,7 @@ fn arguments(cases: &mut Cases, api: &Api, m: &ModelEntry) {
     let id = m.identifier;
     let guid = CString::new(m.guid()).unwrap();
     let g = guid.as_ptr();
-    for (what, args, made, word) in argument_table(g) {
+    for (what, args, made, word) in argument_table(g, super::matrix::has_continuous_states(m)) {
         cases.case(format!("{id}: fmi2Instantiate {what}"), |c| {
             let (ok, recs) = instantiate_with(api, args);
             c.expect(ok == made, || format!("instance made: {ok}"));

@@ -273,24 +273,29 @@ fn call_status(i: &mut Inst, f: F, notes: &mut Vec<String>) -> fmi2Status {
 }
 
 /// The status the standard (and these FMUs' documented choices) give `f` in state `s`.
-pub(super) fn expected_status(f: F, s: St) -> fmi2Status {
+pub(super) fn expected_status(m: &ModelEntry, f: F, s: St) -> fmi2Status {
     match f {
         // No instance argument: valid whatever state an existing instance is in.
         F::GetTypesPlatform | F::GetVersion | F::Instantiate => OK,
-        _ if allowed(f, s) => status_when_allowed(f),
+        _ if allowed(f, s) => status_when_allowed(f, has_continuous_states(m)),
         _ => ERROR,
     }
 }
 
+/// Whether `m` declares state derivatives (a plant: Model Exchange too).
+pub(super) fn has_continuous_states(m: &ModelEntry) -> bool {
+    m.variables().iter().any(|d| d.derivative.is_some())
+}
+
 #[test]
-fn all_34_functions_are_exported_under_the_standard_names() {
+fn all_44_functions_are_exported_under_the_standard_names() {
     let mut cases = Cases::new("exports");
-    assert_eq!(SYMBOLS.len(), 34);
+    assert_eq!(SYMBOLS.len(), 44);
     let layer: std::collections::BTreeSet<&str> =
         astsmc_fmu::fmi::v2::ffi::EXPORTED.iter().copied().collect();
     let ours: std::collections::BTreeSet<&str> = SYMBOLS.iter().copied().collect();
     cases.case(
-        "the layer exports exactly the header's 34 CS functions",
+        "the layer exports exactly the header's 34 CS and 10 ME functions",
         |c| {
             c.expect(layer == ours, || {
                 format!("layer {layer:?} vs header {ours:?}")
@@ -299,7 +304,7 @@ fn all_34_functions_are_exported_under_the_standard_names() {
     );
     for m in models() {
         // Loading resolves every symbol (a missing one panics there).
-        cases.case(format!("{}: 34 symbols resolve", m.identifier), |_| {
+        cases.case(format!("{}: 44 symbols resolve", m.identifier), |_| {
             let _ = load(m);
         });
     }
@@ -345,7 +350,16 @@ fn every_function_in_every_state_follows_the_standard_table() {
                     let before = i.n_recs();
                     let (got, notes) = call(&mut i, m, f, s);
                     c.errs.extend(notes);
-                    let want = expected_status(f, s);
+                    // A plant in the error state it reached before initialization has no arm to
+                    // differentiate yet: its directional derivatives are refused, with why.
+                    let want = match (f, r) {
+                        (F::GetDirectionalDerivative, Reach::ErrorFromInstantiated)
+                            if has_continuous_states(m) =>
+                        {
+                            ERROR
+                        }
+                        _ => expected_status(m, f, s),
+                    };
                     c.status(got, want, c_name(f));
                     if got == ERROR && f != F::FreeInstance {
                         let mut words = vec![c_name(f)];

@@ -1,4 +1,4 @@
-//! The standard's table: the states, the 34 functions, where each may be called, the
+//! The standard's table: the states, the 34 Co-Simulation functions, where each may be called, the
 //! state a call leaves the instance in, and how to reach and identify the states.
 
 use super::*;
@@ -123,9 +123,11 @@ pub(super) fn allowed(f: F, s: St) -> bool {
 
 /// The status of an allowed call with valid arguments, as these FMUs document it: the
 /// optional functions they do not provide (capability flags false) return fmi2Error with a
-/// reason; status kinds they cannot report give fmi2Discard (standard, section 4.2.3).
-pub(super) fn status_when_allowed(f: F) -> fmi2Status {
+/// reason; status kinds they cannot report give fmi2Discard (standard, section 4.2.3). A
+/// model with continuous states (`continuous`, the plants) provides directional derivatives.
+pub(super) fn status_when_allowed(f: F, continuous: bool) -> fmi2Status {
     match f {
+        F::GetDirectionalDerivative if continuous => OK,
         F::GetDirectionalDerivative | F::SetRealInputDerivatives | F::GetRealOutputDerivatives => {
             ERROR
         }
