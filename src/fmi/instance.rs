@@ -75,6 +75,11 @@ pub trait Face: Sized + 'static {
     fn allowed(call: Self::Call, state: Self::State) -> bool;
     /// Why `call` may not be made in `state` (asked only when it may not).
     fn refusal(call: Self::Call, state: Self::State) -> String;
+    /// Why `call` is not a function of `interface` (a Co-Simulation function called on a
+    /// Model Exchange instance, or the reverse), if it is not.
+    fn interface_refusal(_call: Self::Call, _interface: Interface) -> Option<&'static str> {
+        None
+    }
     fn phase(state: Self::State) -> Phase;
     /// The data as at instantiation (for a reset).
     fn reset(data: &mut Self::Data);
@@ -269,6 +274,10 @@ impl<F: Face> Instance<F> {
     ) -> Result<T, Status> {
         if !F::allowed(call, self.state) {
             let msg = format!("{}: {}", F::call_name(call), F::refusal(call, self.state));
+            return Err(self.fail(&msg));
+        }
+        if let Some(why) = F::interface_refusal(call, self.interface) {
+            let msg = format!("{}: illegal call sequence: {why}", F::call_name(call));
             return Err(self.fail(&msg));
         }
         match f(self) {

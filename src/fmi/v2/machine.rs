@@ -7,7 +7,7 @@
 //! machine is a module of its own beside this one.
 
 use crate::fmi::codec::{StateReader, StateWriter};
-use crate::fmi::instance::{Face, INSTANCE_MAGIC, Phase};
+use crate::fmi::instance::{Face, INSTANCE_MAGIC, Interface, Phase};
 use crate::fmi::snapshot::{self, SNAPSHOT_MAGIC};
 
 /// The states of the FMI 2.0 state machines (Co-Simulation: the standard's figure 4.2.4;
@@ -141,6 +141,32 @@ crate::fmi::calls! {
 }
 
 impl Call {
+    /// The interface this call belongs to (`None`: both).
+    pub fn interface(self) -> Option<Interface> {
+        match self {
+            Call::SetRealInputDerivatives
+            | Call::GetRealOutputDerivatives
+            | Call::DoStep
+            | Call::CancelStep
+            | Call::GetStatus
+            | Call::GetRealStatus
+            | Call::GetIntegerStatus
+            | Call::GetBooleanStatus
+            | Call::GetStringStatus => Some(Interface::CoSimulation),
+            Call::EnterEventMode
+            | Call::NewDiscreteStates
+            | Call::EnterContinuousTimeMode
+            | Call::CompletedIntegratorStep
+            | Call::SetTime
+            | Call::SetContinuousStates
+            | Call::GetEventIndicators
+            | Call::GetContinuousStates
+            | Call::GetDerivatives
+            | Call::GetNominalsOfContinuousStates => Some(Interface::ModelExchange),
+            _ => None,
+        }
+    }
+
     /// Whether the standard allows this call in `state`.
     pub fn allowed_in(self, state: State) -> bool {
         self.allowed() & state.bit() != 0
@@ -214,6 +240,18 @@ impl Face for Fmi2 {
 
     fn refusal(_: Call, state: State) -> String {
         format!("illegal call sequence: not allowed in state {state:?}")
+    }
+
+    fn interface_refusal(call: Call, interface: Interface) -> Option<&'static str> {
+        match (interface, call.interface()) {
+            (Interface::ModelExchange, Some(Interface::CoSimulation)) => Some(
+                "a Co-Simulation function, and this instance was instantiated for Model Exchange",
+            ),
+            (Interface::CoSimulation, Some(Interface::ModelExchange)) => Some(
+                "a Model Exchange function, and this instance was instantiated for Co-Simulation",
+            ),
+            _ => None,
+        }
     }
 
     fn phase(state: State) -> Phase {

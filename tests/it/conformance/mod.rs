@@ -197,6 +197,7 @@ mod fmu_states;
 mod instantiation;
 mod logging;
 mod matrix;
+mod me_matrix;
 mod null_pointers;
 mod stepping;
 mod table;
