@@ -1,6 +1,7 @@
 //! Random call sequences with random arguments through the C API (the `extern "C"` exports,
-//! linked from the rlib): up to 3 instances of any model, FMU states, every function, null
-//! pointers, unknown references, special values. Findings: a crash, a sanitizer report, a
+//! linked from the rlib): up to 3 instances of any model (Model Exchange instances of the
+//! plants too), FMU states, every function (the Model Exchange ones with right and wrong state
+//! counts), null pointers, unknown references, special values. Findings: a crash, a sanitizer report, a
 //! caught panic or a badly formed log call (see common.rs), a leak at the end of an input.
 //!
 //! Speed: GUIDs are computed once, and instances made with valid arguments are reset and
@@ -33,21 +34,24 @@ struct Slot {
     c: fmi2Component,
     n_vars: u32,
     t: f64,
-    /// (model, loggingOn) when made with valid arguments: it may go back to the pool.
-    pooled: Option<(usize, bool)>,
+    /// (model, loggingOn, Model Exchange) when made with valid arguments: it may go back to
+    /// the pool.
+    pooled: Option<(usize, bool, bool)>,
+    /// Its number of continuous states (0 for a model without them).
+    nx: usize,
 }
 
 /// Instances left by earlier inputs, by (model, loggingOn). fmi2Instantiate still runs when
 /// the pool has none and for every invalid argument, and fmi2FreeInstance for every "free"
 /// of a built-in model's instance in the input.
-static POOL: Pool<(usize, bool)> = Pool::new();
+static POOL: Pool<(usize, bool, bool)> = Pool::new();
 
 /// Back to the state fmi2Instantiate leaves (reset, logging as at instantiation) and into
 /// the pool; freed if that fails or the pool is full.
 fn to_pool(s: Slot) {
     match s.pooled {
-        Some((m, logging)) => POOL.keep(
-            (m, logging),
+        Some((m, logging, me)) => POOL.keep(
+            (m, logging, me),
             s.c,
             // As many per (target, loggingOn) as an input can hold.
             MAX_INSTANCES,
@@ -69,6 +73,8 @@ struct Target {
     resources: CString,
     n_vars: u32,
     described: bool,
+    /// Its number of continuous states (Model Exchange models have some).
+    nx: usize,
 }
 
 /// The built-in models and the robot models (PUMA 560 plant, Panda controller, UR5
@@ -84,6 +90,7 @@ fn targets() -> Vec<Target> {
             resources: CString::new("file:///nonexistent/resources").unwrap(),
             n_vars: n_vrs(m),
             described: false,
+            nx: states_of(m),
         })
         .collect();
     for (m, dir) in robot_targets("staged") {
@@ -92,9 +99,17 @@ fn targets() -> Vec<Target> {
             resources: CString::new(format!("file://{}", dir.display())).unwrap(),
             n_vars: n_vrs(&m),
             described: true,
+            nx: states_of(&m),
         });
     }
     t
+}
+
+fn states_of(m: &impl Model) -> usize {
+    m.variables()
+        .iter()
+        .filter(|d| d.derivative.is_some())
+        .count()
 }
 
 /// The GUID-mismatch path of a described model (files read, model built, GUID compared)
@@ -119,7 +134,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
     let mut ops = 0;
     while !b.done() && ops < 200 {
         ops += 1;
-        let op = b.u8() % 24;
+        let op = b.u8() % 26;
         if op == 0 || inst.is_empty() {
             if inst.len() < MAX_INSTANCES {
                 let k = b.u8() as usize;
@@ -140,8 +155,10 @@ fn one_input(data: &[u8], targets: &[Target]) {
                     fmi2Type_fmi2CoSimulation
                 };
                 let logging = k & 1 == 1;
-                let valid = k & 0xE0 == 0;
-                let c = match valid.then(|| POOL.take(&(m, logging))).flatten() {
+                // Model Exchange is valid for a model with continuous states.
+                let me = k & 0x20 != 0;
+                let valid = k & 0xC0 == 0 && (!me || targets[m].nx > 0);
+                let c = match valid.then(|| POOL.take(&(m, logging, me))).flatten() {
                     Some(c) => c,
                     None => fmi2Instantiate(
                         name,
@@ -158,7 +175,8 @@ fn one_input(data: &[u8], targets: &[Target]) {
                         c,
                         n_vars: targets[m].n_vars,
                         t: 0.0,
-                        pooled: valid.then_some((m, logging)),
+                        pooled: valid.then_some((m, logging, me)),
+                        nx: targets[m].nx,
                     });
                 }
             }
@@ -179,7 +197,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 states.free_all(c);
                 let s = inst.remove(i);
                 match s.pooled {
-                    Some((m, _)) if targets[m].described => to_pool(s),
+                    Some((m, _, _)) if targets[m].described => to_pool(s),
                     _ => fmi2FreeInstance(c),
                 }
             }
@@ -296,6 +314,83 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi2SetFMUstate(c, c);
                 fmi2DoStep(null_mut(), 0.0, 1e-3, 1);
                 fmi2FreeInstance(null_mut());
+            }
+            23 => {
+                // The Model Exchange calls an integrator makes, with the right number of
+                // states or a wrong one, special values and NULLs.
+                let nx = if b.u8().is_multiple_of(8) {
+                    (b.u8() % 16) as usize
+                } else {
+                    inst[i].nx
+                };
+                let x: Vec<f64> = (0..nx).map(|_| b.real()).collect();
+                let mut out = Out::new(0.0, nx);
+                let null_x = b.u8().is_multiple_of(16);
+                match b.u8() % 6 {
+                    0 => {
+                        fmi2SetTime(c, b.real());
+                    }
+                    1 => {
+                        let p = if null_x { null() } else { x.as_ptr() };
+                        fmi2SetContinuousStates(c, p, nx);
+                    }
+                    2 => {
+                        let p = if null_x { null_mut() } else { out.as_mut_ptr() };
+                        fmi2GetDerivatives(c, p, nx);
+                    }
+                    3 => {
+                        fmi2GetContinuousStates(c, out.as_mut_ptr(), nx);
+                    }
+                    4 => {
+                        fmi2GetNominalsOfContinuousStates(c, out.as_mut_ptr(), nx);
+                    }
+                    _ => {
+                        fmi2GetEventIndicators(c, out.as_mut_ptr(), nx);
+                    }
+                }
+            }
+            24 => {
+                // The event iteration and the mode changes; the directional derivative of
+                // every derivative (a Jacobian column) for a seed of random references.
+                match b.u8() % 5 {
+                    0 => {
+                        fmi2EnterEventMode(c);
+                    }
+                    1 => {
+                        let mut info = fmi2EventInfo {
+                            newDiscreteStatesNeeded: 0,
+                            terminateSimulation: 0,
+                            nominalsOfContinuousStatesChanged: 0,
+                            valuesOfContinuousStatesChanged: 0,
+                            nextEventTimeDefined: 0,
+                            nextEventTime: 0.0,
+                        };
+                        let p = if null_vr { null_mut() } else { &mut info as *mut _ };
+                        fmi2NewDiscreteStates(c, p);
+                    }
+                    2 => {
+                        fmi2EnterContinuousTimeMode(c);
+                    }
+                    3 => {
+                        let (mut e, mut t) = (0, 0);
+                        let pe = if null_vr { null_mut() } else { &mut e as *mut _ };
+                        fmi2CompletedIntegratorStep(c, 1, pe, &mut t);
+                    }
+                    _ => {
+                        let unknowns: Vec<u32> = (nv.saturating_sub(inst[i].nx as u32)..nv).collect();
+                        let mut out = Out::new(0.0, unknowns.len());
+                        let dv: Vec<f64> = (0..n).map(|_| b.real()).collect();
+                        fmi2GetDirectionalDerivative(
+                            c,
+                            unknowns.as_ptr(),
+                            unknowns.len(),
+                            vr_p,
+                            n,
+                            dv.as_ptr(),
+                            out.as_mut_ptr(),
+                        );
+                    }
+                }
             }
             _ => {
                 let mut out = Out::new(0.0, nv as usize);
