@@ -203,10 +203,10 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="5" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
-      <Unknown index="6" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
-      <Unknown index="7" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
-      <Unknown index="8" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="5" dependencies="5" dependenciesKind="constant"/>
+      <Unknown index="6" dependencies="6" dependenciesKind="constant"/>
+      <Unknown index="7" dependencies="7" dependenciesKind="constant"/>
+      <Unknown index="8" dependencies="8" dependenciesKind="constant"/>
       <Unknown index="9" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
       <Unknown index="10" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>
       <Unknown index="11" dependencies="5 6 7 8" dependenciesKind="dependent dependent dependent dependent"/>

@@ -228,4 +228,17 @@ fn outputs_and_initial_unknowns_depend_on_inputs_only_through_feedthrough() {
         .find(|(i, _)| *i == index("der(dq[1])"))
         .unwrap();
     assert!(initial_ddq.1.contains(&tau), "{initial_ddq:?}");
+    // An output that is a state depends on itself alone; the others on the states.
+    let outputs = unknowns(&xml, "Outputs");
+    let out = |name: &str| {
+        outputs
+            .iter()
+            .find(|(i, _)| *i == index(name))
+            .unwrap()
+            .1
+            .clone()
+    };
+    assert_eq!(out("q[1]"), vec![index("q[1]")]);
+    assert_eq!(out("dq[2]"), vec![index("dq[2]")]);
+    assert_eq!(out("energy").len(), 4);
 }

@@ -181,8 +181,8 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         )
         .unwrap();
     };
-    // An output depends on the states (Model Exchange's knowns, conservatively all of them)
-    // and on the inputs only with direct feedthrough; without the attribute FMI 2 would read
+    // An output depends on the states (Model Exchange's knowns: itself if it is one, else
+    // conservatively all of them) and on the inputs only with direct feedthrough; without the attribute FMI 2 would read
     // "every known", and a strict importer would see an algebraic loop through the inputs.
     let output_deps = |d: &ScalarVariable| -> Vec<usize> {
         let mut deps = states.clone();
@@ -196,7 +196,11 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
     if !outputs.is_empty() {
         writeln!(w, "    <Outputs>").unwrap();
         for &i in &outputs {
-            unknown(w, i, &output_deps(&variables[i - 1]), "dependent");
+            // An output that is a state is that state (factor 1).
+            match states.contains(&i) {
+                true => unknown(w, i, &[i], "constant"),
+                false => unknown(w, i, &output_deps(&variables[i - 1]), "dependent"),
+            }
         }
         writeln!(w, "    </Outputs>").unwrap();
     }
