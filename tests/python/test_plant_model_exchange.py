@@ -1,0 +1,122 @@
+"""The plant FMUs' Model Exchange face, integrated by fmpy's CVODE, against their Co-Simulation
+face and against Pinocchio's forward dynamics integrated by SciPy's DOP853.
+
+The three integrate ``M(q) q̈ = τ − C(q, q̇) q̇ − G(q) − F(q̇)`` from rest at the FMU's ``q0``
+under one recorded torque history, held over each 1 ms step (the PD with gravity compensation
+of :mod:`test_robot_plant_vs_pinocchio`, recorded while integrating the Pinocchio model):
+
+* ``fmpy.simulate_fmu(fmi_type="ModelExchange", solver="CVode", relative_tolerance=RTOL)``
+  with the torques as an input signal that jumps at every step (each time listed twice, so
+  fmpy stops the solver there and restarts it);
+* the Co-Simulation face with ``integrator = dopri54``, ``rel_tol = abs_tol = 1e-12``;
+* Pinocchio 4.1.0 on the description (the robot's in the FMU, ``robots/two_link`` for the
+  2-link arm, which is the paper's arm: J1, J2 as armature), DOP853 at 1e-12.
+
+The disturbance is off and there is no noise. Stated tolerance: the joint angles of the ME
+run agree with both to 1e-7 rad at every communication point over 2 s (Panda, PUMA 560,
+2-link), with CVODE at RTOL = 1e-14 (fmpy sets the absolute tolerance to RTOL times the
+states' nominal values, 1). The replay is open loop, and the Panda's posture is unstable
+(``astsmc linearize`` gives eigenvalues up to +3.4 /s): a state error grows like e^{3.4 t}
+along it. Measured on the Panda, ME against CS: after 0.5 s 1.6e-9 rad at rtol 1e-10 and
+1.6e-11 rad at 1e-12; over 2 s 5.7e-4, 5.7e-6 and 6.4e-8 rad at 1e-10, 1e-12, 1e-14; the
+Co-Simulation face agrees with Pinocchio to 1.1e-11 rad. So at the issue's rtol 1e-10 what
+separates the runs is the importer's integrator amplified by the arm, not the model: the 2-link
+case checks that the difference shrinks with the tolerance.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from helpers import REPO, info, pinocchio_model
+from test_robot_plant_vs_pinocchio import STOP, H, Reference, fmu_run
+from test_robot_plant_vs_pinocchio import exe as exe  # noqa: F401  (the fixture)
+
+from astsmc_harness.core.linearize import plant_fmu
+
+TOL_Q = 1e-7  # rad
+RTOL = 1e-14
+# Not the UR5: with its description's friction the explicit DOP853 reference is too stiff to
+# integrate here (0.2 s of the replay took more than 400 s at 1e-12).
+ROBOTS = ["Panda", "Puma560", "TwoLinkArm"]
+
+
+class DescriptionReference(Reference):
+    """Pinocchio's model of the description file ``desc``, with the FMU's ``q0``."""
+
+    def __init__(self, exe: Path, fmu: Path, desc: Path):
+        self.model = pinocchio_model(exe, [str(desc)])
+        self.data = self.model.createData()
+        self.n = self.model.nv
+        meta = info(exe, [str(desc)])
+        self.viscous, self.coulomb = meta["viscous"], meta["coulomb"]
+        start = {v.name: v.start for v in read_model_description(str(fmu)).modelVariables}
+        self.v_s = float(start.get("coulomb_velocity", 1.0))
+        self.q0 = np.array([float(start[f"q0[{i}]"]) for i in range(1, self.n + 1)])
+
+
+def _none(fmu: Path) -> int:
+    md = read_model_description(str(fmu))
+    v = next(v for v in md.modelVariables if v.name == "disturbance")
+    return int(next(it.value for it in v.declaredType.items if it.name == "none"))
+
+
+def me_run(fmu: Path, taus: np.ndarray, rtol: float = RTOL) -> np.ndarray:
+    """q at every communication point of the Model Exchange face under ``taus``."""
+    steps, n = taus.shape
+    times = np.arange(steps + 1) * H
+    signal = np.zeros(2 * steps, dtype=[("time", float)] + [(f"tau[{i}]", float) for i in range(1, n + 1)])
+    signal["time"] = np.repeat(times, 2)[1:-1]
+    for i in range(n):
+        signal[f"tau[{i + 1}]"] = np.repeat(taus[:, i], 2)
+    names = [f"q[{i}]" for i in range(1, n + 1)]
+    res = simulate_fmu(
+        str(fmu),
+        fmi_type="ModelExchange",
+        solver="CVode",
+        relative_tolerance=rtol,
+        stop_time=STOP,
+        output_interval=H,
+        input=signal,
+        output=names,
+        start_values={"disturbance": _none(fmu)},
+    )
+    # The state is continuous: at an event time either row (before or after) will do.
+    idx = np.searchsorted(res["time"], times - 1e-12)
+    assert np.allclose(res["time"][idx], times, rtol=0, atol=1e-12)
+    return np.column_stack([res[c][idx] for c in names])
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def case(request, exe, tmp_path_factory):  # noqa: F811
+    robot = request.param
+    fmu = plant_fmu(robot, REPO / "dist")
+    if robot == "TwoLinkArm":
+        ref = DescriptionReference(exe, fmu, REPO / "robots" / "two_link" / "two_link.dh")
+    else:
+        ref = Reference(exe, fmu, tmp_path_factory.mktemp(robot))
+    taus, states = ref.pd_run()
+    return robot, fmu, ref, taus, states
+
+
+def test_model_exchange_agrees_with_co_simulation_and_pinocchio(case):
+    robot, fmu, ref, taus, states = case
+    n = ref.n
+    me = me_run(fmu, taus)
+    cs = fmu_run(fmu, taus)[:, :n]
+    pin_q = states[:, :n]
+    vs_pin = float(np.max(np.abs(me - pin_q)))
+    vs_cs = float(np.max(np.abs(me - cs)))
+    print(f"{robot}: ME vs Pinocchio {vs_pin:.2e} rad, ME vs CS {vs_cs:.2e} rad over {STOP:g} s")
+    # the arm moves: every joint travels
+    assert np.all(np.ptp(pin_q, axis=0) > 0.2)
+    assert vs_pin <= TOL_Q, f"{robot}: ME differs from Pinocchio by {vs_pin:.3e} rad"
+    assert vs_cs <= TOL_Q, f"{robot}: ME differs from Co-Simulation by {vs_cs:.3e} rad"
+    if robot == "TwoLinkArm":
+        # what is left at rtol 1e-10 is the importer's integrator: it shrinks with the tolerance
+        loose = float(np.max(np.abs(me_run(fmu, taus, 1e-10) - pin_q)))
+        print(f"{robot}: ME vs Pinocchio {loose:.2e} rad at rtol 1e-10")
+        assert vs_pin < loose / 10
