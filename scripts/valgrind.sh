@@ -63,6 +63,21 @@ for v in r.find("ModelVariables"):
 print(",".join(out))' "$1" "$2"
 }
 
+# exchange XML: MEMCHECK_ME for an FMI 2 model with a <ModelExchange> face ("nx;derivative vrs;
+# state and Real input vrs"), empty for one without: the driver then runs that face too.
+exchange() {
+    python3 -c 'import sys, xml.etree.ElementTree as E
+r = E.parse(sys.argv[1]).getroot()
+if r.find("ModelExchange") is None:
+    sys.exit()
+sv = list(r.find("ModelVariables"))
+ders = [sv[int(u.get("index")) - 1] for u in r.find("ModelStructure").find("Derivatives")]
+states = [sv[int(d.find("Real").get("derivative")) - 1] for d in ders]
+inputs = [v for v in sv if v.get("causality") == "input" and v.find("Real") is not None]
+vr = lambda vs: ",".join(v.get("valueReference") for v in vs)
+print(f"{len(ders)};{vr(ders)};{vr(states + inputs)}")' "$1"
+}
+
 # fmi2 FMU NAME [CHOICES] / fmi3 FMU NAME [CHOICES]: memcheck of one archive.
 fmi2() {
     local fmu=$1 id dir guid reals
@@ -74,6 +89,7 @@ fmi2() {
 r = E.parse(sys.argv[1]).getroot()
 print(",".join(v.get("valueReference") for v in r.iter("ScalarVariable") if v.find("Real") is not None))' "$dir/modelDescription.xml")
     MEMCHECK_INTEGERS=$(integers "$dir/modelDescription.xml" "${3:-}") \
+        MEMCHECK_ME=$(exchange "$dir/modelDescription.xml") \
         memcheck "$2" "$driver" "$dir/binaries/linux64/$id.so" "$guid" "$repeat" "$reals"
 }
 fmi3() {

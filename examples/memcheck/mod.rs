@@ -206,3 +206,36 @@ pub fn resources(lib: &str) -> (CString, CString) {
     let c = |s: String| CString::new(s).unwrap_or_else(|_| fail("a NUL in the resource path"));
     (c(format!("file://{dir}")), c(format!("{dir}/")))
 }
+
+/// What `$MEMCHECK_ME` (`nx;unknown vr,...;known vr,...`) says of a Model Exchange face: the
+/// number of continuous states, and the unknowns (derivatives) and knowns (states, inputs) of
+/// the directional derivative taken at every step. (The FMI 2 driver's alone: hence the allows.)
+#[allow(dead_code)]
+pub struct Exchange {
+    pub nx: usize,
+    pub unknowns: Vec<u32>,
+    pub knowns: Vec<u32>,
+}
+
+/// `$MEMCHECK_ME`, if set and not empty.
+#[allow(dead_code)]
+pub fn model_exchange() -> Option<Exchange> {
+    let spec = std::env::var("MEMCHECK_ME")
+        .ok()
+        .filter(|s| !s.is_empty())?;
+    let bad = || fail(&format!("MEMCHECK_ME: {spec:?} is not nx;vr,...;vr,..."));
+    let parts: Vec<&str> = spec.split(';').collect();
+    let [nx, unknowns, knowns] = parts[..] else {
+        bad()
+    };
+    let vrs = |s: &str| -> Vec<u32> {
+        s.split(',')
+            .map(|v| v.trim().parse().unwrap_or_else(|_| bad()))
+            .collect()
+    };
+    Some(Exchange {
+        nx: nx.trim().parse().unwrap_or_else(|_| bad()),
+        unknowns: vrs(unknowns),
+        knowns: vrs(knowns),
+    })
+}
