@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="TwoLinkArm" instantiationToken="{1cb5e6ac-8949-2e2c-1245-062d4759437d}" description="The 2-link manipulator of the paper (eq. 37) with its Section 5.2 disturbance and optional sensor noise" generationTool="astsmc-fmu 0.1.0" version="0.1.0" variableNamingConvention="structured">
-  <CoSimulation modelIdentifier="TwoLinkArm" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
+  <ModelExchange modelIdentifier="TwoLinkArm" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="true" providesPerElementDependencies="false" needsCompletedIntegratorStep="true" providesEvaluateDiscreteStates="false"/>
+  <CoSimulation modelIdentifier="TwoLinkArm" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="true" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -91,23 +92,27 @@
     <Float64 name="dopri_max_step" valueReference="32" description="Largest dopri54 step (&gt; 0)" causality="parameter" variability="fixed" initial="exact" declaredType="s" start="0.001"/>
     <Float64 name="rel_tol" valueReference="33" description="Relative tolerance of dopri54 (the stricter of this and the fmi2SetupExperiment tolerance is used)" causality="parameter" variability="fixed" initial="exact" start="1e-8"/>
     <Float64 name="abs_tol" valueReference="34" description="Absolute tolerance of dopri54, in the state's units (rad, rad/s)" causality="parameter" variability="fixed" initial="exact" start="1e-10"/>
-    <Float64 name="der(q)" valueReference="35" description="Time derivative of the angle of joint i (Model Exchange: q is the true state)" causality="local" variability="continuous" initial="calculated" declaredType="rad/s">
+    <Float64 name="der(q)" valueReference="35" description="Time derivative of the angle of joint i (Model Exchange: q is the true state)" causality="local" variability="continuous" initial="calculated" derivative="4" declaredType="rad/s">
       <Dimension start="2"/>
     </Float64>
-    <Float64 name="der(dq)" valueReference="37" description="Angular acceleration of joint i (Model Exchange)" causality="local" variability="continuous" initial="calculated" declaredType="rad/s2">
+    <Float64 name="der(dq)" valueReference="37" description="Angular acceleration of joint i (Model Exchange)" causality="local" variability="continuous" initial="calculated" derivative="6" declaredType="rad/s2">
       <Dimension start="2"/>
     </Float64>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="4" dependencies="" dependenciesKind=""/>
-    <Output valueReference="6" dependencies="" dependenciesKind=""/>
-    <Output valueReference="8" dependencies="" dependenciesKind=""/>
-    <Output valueReference="10" dependencies="" dependenciesKind=""/>
-    <Output valueReference="12" dependencies="" dependenciesKind=""/>
+    <Output valueReference="4" dependencies="4" dependenciesKind="constant"/>
+    <Output valueReference="6" dependencies="6" dependenciesKind="constant"/>
+    <Output valueReference="8" dependencies="4 6" dependenciesKind="dependent dependent"/>
+    <Output valueReference="10" dependencies="4 6" dependenciesKind="dependent dependent"/>
+    <Output valueReference="12" dependencies="4 6" dependenciesKind="dependent dependent"/>
+    <ContinuousStateDerivative valueReference="35" dependencies="6" dependenciesKind="constant"/>
+    <ContinuousStateDerivative valueReference="37" dependencies="0 2 4 6" dependenciesKind="dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="4" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="6" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="8" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="10" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     <InitialUnknown valueReference="12" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="35" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="37" dependencies="13 14 15 16 17 18 19 20 22 24 25 26 27 28 29 30 31 32 33 34 0 2" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -165,10 +165,72 @@ pub const CAPABILITIES3: Capabilities3 = Capabilities3 {
 };
 
 impl Capabilities3 {
+    /// The flags of a model with continuous states (`continuous`): directional and adjoint
+    /// derivatives of its state derivatives and outputs.
+    pub const fn for_model(self, continuous: bool) -> Self {
+        Self {
+            provides_adjoint_derivatives: continuous,
+            ..self
+        }
+    }
+
+    /// The FMI 3.0 `<ModelExchange>` element of model `identifier` (a model with continuous
+    /// states; the same binary and identifier as its `<CoSimulation>`).
+    pub fn model_exchange_element(&self, identifier: &str) -> String {
+        let c = &CAPABILITIES.for_model(true);
+        let attrs: [(&str, String); 9] = [
+            ("needsExecutionTool", c.needs_execution_tool.to_string()),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                c.can_be_instantiated_only_once_per_process.to_string(),
+            ),
+            (
+                "canGetAndSetFMUState",
+                c.can_get_and_set_fmu_state.to_string(),
+            ),
+            (
+                "canSerializeFMUState",
+                c.can_serialize_fmu_state.to_string(),
+            ),
+            (
+                "providesDirectionalDerivatives",
+                c.provides_directional_derivative.to_string(),
+            ),
+            (
+                "providesAdjointDerivatives",
+                self.for_model(true)
+                    .provides_adjoint_derivatives
+                    .to_string(),
+            ),
+            (
+                "providesPerElementDependencies",
+                self.provides_per_element_dependencies.to_string(),
+            ),
+            // The stop contacts are counted at an accepted step.
+            ("needsCompletedIntegratorStep", "true".to_string()),
+            (
+                "providesEvaluateDiscreteStates",
+                self.provides_evaluate_discrete_states.to_string(),
+            ),
+        ];
+        let attrs: String = attrs
+            .iter()
+            .map(|(name, value)| format!(" {name}=\"{value}\""))
+            .collect();
+        format!("<ModelExchange modelIdentifier=\"{identifier}\"{attrs}/>")
+    }
+
     /// The FMI 3.0 `<CoSimulation>` element of model `identifier`; `has_event_mode` for a
-    /// model with a sample clock.
-    pub fn co_simulation_element(&self, identifier: &str, has_event_mode: bool) -> String {
-        let c = &CAPABILITIES;
+    /// model with a sample clock; `continuous` for one with continuous states (whose
+    /// Co-Simulation instances give directional and adjoint derivatives too).
+    pub fn co_simulation_element(
+        &self,
+        identifier: &str,
+        has_event_mode: bool,
+        continuous: bool,
+    ) -> String {
+        let c = &CAPABILITIES.for_model(continuous);
+        let this = self.for_model(continuous);
         let attrs: [(&str, String); 14] = [
             ("needsExecutionTool", c.needs_execution_tool.to_string()),
             (
@@ -189,7 +251,7 @@ impl Capabilities3 {
             ),
             (
                 "providesAdjointDerivatives",
-                self.provides_adjoint_derivatives.to_string(),
+                this.provides_adjoint_derivatives.to_string(),
             ),
             (
                 "providesPerElementDependencies",
@@ -230,8 +292,8 @@ impl Capabilities3 {
 }
 
 // As for FMI 2: these flags are the layer's design (no intermediate update, no early return,
-// no per-element dependencies, no adjoint derivatives, no fraction clocks); the calls answer
-// with `unsupported`.
+// no per-element dependencies, no fraction clocks; adjoint derivatives only for a model with
+// continuous states, `Capabilities3::for_model`); the calls answer with `unsupported`.
 const _: () = assert!(
     !CAPABILITIES3.provides_adjoint_derivatives
         && !CAPABILITIES3.provides_per_element_dependencies

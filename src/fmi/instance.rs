@@ -114,7 +114,7 @@ pub(super) struct Continuous {
     /// The derivatives of the last evaluation.
     scratch: Box<[f64]>,
     /// Whether the derivative variables' values are older than the state, time or inputs.
-    stale: bool,
+    pub(super) stale: bool,
 }
 
 impl Continuous {
@@ -275,12 +275,13 @@ impl<F: Face> Instance<F> {
         call: F::Call,
         f: impl FnOnce(&mut Self) -> Outcome<T>,
     ) -> Result<T, Status> {
-        if !F::allowed(call, self.state) {
-            let msg = format!("{}: {}", F::call_name(call), F::refusal(call, self.state));
-            return Err(self.fail(&msg));
-        }
+        // The other interface's calls first: that is the reason, whatever the state.
         if let Some(why) = F::interface_refusal(call, self.interface) {
             let msg = format!("{}: illegal call sequence: {why}", F::call_name(call));
+            return Err(self.fail(&msg));
+        }
+        if !F::allowed(call, self.state) {
+            let msg = format!("{}: {}", F::call_name(call), F::refusal(call, self.state));
             return Err(self.fail(&msg));
         }
         match f(self) {
@@ -450,7 +451,7 @@ impl<F: Face> Instance<F> {
 
     /// Brings the derivative variables up to date, if `vrs` reads one (they cost an
     /// evaluation of the model's dynamics, which a read of the other outputs does not).
-    fn refresh_derivatives(&mut self, vrs: &[u32]) -> Outcome {
+    pub(super) fn refresh_derivatives(&mut self, vrs: &[u32]) -> Outcome {
         if !self.continuous.stale
             || self.continuous.count() == 0
             || !vrs
@@ -1115,7 +1116,10 @@ mod tests {
                     ran = true;
                     Ok(())
                 });
-                assert_eq!(r.is_ok(), call.allowed_in(state), "{call:?} in {state:?}");
+                // A Model Exchange call on this Co-Simulation instance is refused anywhere.
+                let allowed = call.allowed_in(state)
+                    && Fmi2::interface_refusal(call, Interface::CoSimulation).is_none();
+                assert_eq!(r.is_ok(), allowed, "{call:?} in {state:?}");
                 assert_eq!(ran, r.is_ok());
                 if r.is_err() {
                     assert_eq!(r, Err(Status::Error));

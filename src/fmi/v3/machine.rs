@@ -22,16 +22,19 @@ pub enum State {
     Terminated,
     /// Terminated because a call returned `fmi3Error` (the standard's Terminated state).
     Failed,
+    /// Model Exchange only (after the others, so that the tags of saved states stay).
+    ContinuousTimeMode,
 }
 
 impl State {
-    pub const ALL: [State; 6] = [
+    pub const ALL: [State; 7] = [
         State::Instantiated,
         State::InitializationMode,
         State::EventMode,
         State::StepMode,
         State::Terminated,
         State::Failed,
+        State::ContinuousTimeMode,
     ];
 
     /// The state's bit in the masks of [`Call::allowed`].
@@ -57,6 +60,7 @@ impl State {
             State::StepMode => "Step Mode",
             State::Terminated => "Terminated",
             State::Failed => "Terminated (after an fmi3Error)",
+            State::ContinuousTimeMode => "Continuous-Time Mode",
         }
     }
 }
@@ -69,14 +73,24 @@ mod mask {
     pub const INITIALIZATION_MODE: u8 = InitializationMode.bit();
     pub const EVENT_MODE: u8 = EventMode.bit();
     pub const STEP_MODE: u8 = StepMode.bit();
+    /// Model Exchange's Continuous-Time Mode.
+    pub const CONTINUOUS_TIME_MODE: u8 = ContinuousTimeMode.bit();
     /// Terminated, however it was entered.
     pub const TERMINATED: u8 = Terminated.bit() | Failed.bit();
     /// The super state "FMU State Settable": every state with an instance.
-    pub const ANY: u8 = INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | STEP_MODE | TERMINATED;
+    pub const ANY: u8 = INSTANTIATED
+        | INITIALIZATION_MODE
+        | EVENT_MODE
+        | STEP_MODE
+        | CONTINUOUS_TIME_MODE
+        | TERMINATED;
     /// The super state "Initialized".
-    pub const INITIALIZED: u8 = EVENT_MODE | STEP_MODE;
+    pub const INITIALIZED: u8 = EVENT_MODE | STEP_MODE | CONTINUOUS_TIME_MODE;
     pub const GET: u8 = ANY;
-    pub const SET: u8 = INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | STEP_MODE;
+    pub const SET: u8 =
+        INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | STEP_MODE | CONTINUOUS_TIME_MODE;
+    /// Model Exchange's evaluations of the model equations.
+    pub const EVALUATE: u8 = INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED;
     pub const NONE: u8 = 0;
 }
 
@@ -94,6 +108,7 @@ const MASKS: [u8; Call::ALL.len()] = {
 /// Which interface type a function belongs to, when it is not Co-Simulation or common.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interface {
+    CoSimulation,
     ModelExchange,
     ScheduledExecution,
 }
@@ -190,6 +205,7 @@ impl Call {
             | GetNominalsOfContinuousStates
             | GetNumberOfEventIndicators
             | GetNumberOfContinuousStates => Some(Interface::ModelExchange),
+            EnterStepMode | GetOutputDerivatives | DoStep => Some(Interface::CoSimulation),
             ActivateModelPartition => Some(Interface::ScheduledExecution),
             _ => None,
         }
@@ -201,8 +217,10 @@ impl Call {
         MASKS[self as usize] & state.bit() != 0
     }
 
-    /// The states in which the standard allows this call of a Co-Simulation FMU without
-    /// structural parameters (FMI 3.0, sections 2.3 and 4.2).
+    /// The states in which the standard allows this call of a Co-Simulation or Model
+    /// Exchange FMU without structural parameters (FMI 3.0, sections 2.3, 3.2 and 4.2; the
+    /// union of both interfaces' rows: a call of the other interface is refused by
+    /// [`Interface`], see `Fmi3::interface_refusal`).
     pub const fn allowed(self) -> u8 {
         use Call::*;
         use mask::*;
@@ -210,7 +228,7 @@ impl Call {
             SetDebugLogging | FreeInstance | Reset => ANY,
             EnterInitializationMode => INSTANTIATED,
             ExitInitializationMode => INITIALIZATION_MODE,
-            EnterEventMode => STEP_MODE,
+            EnterEventMode => STEP_MODE | CONTINUOUS_TIME_MODE,
             Terminate => INITIALIZED,
             GetFloat32 | GetFloat64 | GetInt8 | GetUInt8 | GetInt16 | GetUInt16 | GetInt32
             | GetUInt32 | GetInt64 | GetUInt64 | GetBoolean | GetString | GetBinary => GET,
@@ -224,9 +242,7 @@ impl Call {
             | SerializedFmuStateSize
             | SerializeFmuState
             | DeserializeFmuState => ANY,
-            GetDirectionalDerivative | GetAdjointDerivative => {
-                INITIALIZATION_MODE | EVENT_MODE | STEP_MODE | TERMINATED
-            }
+            GetDirectionalDerivative | GetAdjointDerivative => EVALUATE | STEP_MODE,
             // No structural parameters: neither mode exists.
             EnterConfigurationMode | ExitConfigurationMode => NONE,
             GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction => {
@@ -239,9 +255,16 @@ impl Call {
             EnterStepMode => EVENT_MODE,
             GetOutputDerivatives => STEP_MODE | TERMINATED,
             DoStep => STEP_MODE,
-            // The other interface types' calls, listed in `interface` (a test checks that
-            // these are exactly those).
-            _ => NONE,
+            EnterContinuousTimeMode => EVENT_MODE,
+            CompletedIntegratorStep | SetContinuousStates => CONTINUOUS_TIME_MODE,
+            SetTime => EVENT_MODE | CONTINUOUS_TIME_MODE,
+            GetContinuousStateDerivatives
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetNominalsOfContinuousStates => EVALUATE,
+            GetNumberOfEventIndicators | GetNumberOfContinuousStates => ANY,
+            // Scheduled Execution (a test checks that these are exactly its calls).
+            ActivateModelPartition => NONE,
         }
     }
 
@@ -251,11 +274,9 @@ impl Call {
             return None;
         }
         Some(match (self.interface(), self) {
-            (Some(Interface::ModelExchange), _) => {
-                "a Model Exchange function; this FMU is Co-Simulation only".into()
-            }
             (Some(Interface::ScheduledExecution), _) => {
-                "a Scheduled Execution function; this FMU is Co-Simulation only".into()
+                "a Scheduled Execution function; these FMUs do not support Scheduled Execution"
+                    .into()
             }
             (None, Call::EnterConfigurationMode | Call::ExitConfigurationMode) => {
                 "this FMU has no structural parameters, so it has no Configuration Mode".into()
@@ -276,85 +297,87 @@ mod tests {
     /// The standard's allowed calls for a Co-Simulation FMU (FMI 3.0: section 2.3 for the
     /// common states, 4.2 for Step Mode), written out per function, one letter per state in
     /// the order of [`State::ALL`] (i: Instantiated, n: Initialization Mode, e: Event Mode,
-    /// s: Step Mode, t: Terminated, f: Terminated after an error), '.' where not allowed.
+    /// s: Step Mode, t: Terminated, f: Terminated after an error, o: Continuous-Time Mode),
+    /// '.' where not allowed. Model Exchange's rows: FMI 3.0 section 3.2 (as the
+    /// Reference-FMUs' masks read it).
     const TABLE: &[(&str, &str)] = &[
-        ("fmi3SetDebugLogging", "inestf"),
-        ("fmi3FreeInstance", "inestf"),
-        ("fmi3EnterInitializationMode", "i....."),
-        ("fmi3ExitInitializationMode", ".n...."),
-        ("fmi3EnterEventMode", "...s.."),
-        ("fmi3Terminate", "..es.."),
-        ("fmi3Reset", "inestf"),
-        ("fmi3GetFloat32", "inestf"),
-        ("fmi3GetFloat64", "inestf"),
-        ("fmi3GetInt8", "inestf"),
-        ("fmi3GetUInt8", "inestf"),
-        ("fmi3GetInt16", "inestf"),
-        ("fmi3GetUInt16", "inestf"),
-        ("fmi3GetInt32", "inestf"),
-        ("fmi3GetUInt32", "inestf"),
-        ("fmi3GetInt64", "inestf"),
-        ("fmi3GetUInt64", "inestf"),
-        ("fmi3GetBoolean", "inestf"),
-        ("fmi3GetString", "inestf"),
-        ("fmi3GetBinary", "inestf"),
-        ("fmi3GetClock", "..e..."),
-        ("fmi3SetFloat32", "ines.."),
-        ("fmi3SetFloat64", "ines.."),
-        ("fmi3SetInt8", "ines.."),
-        ("fmi3SetUInt8", "ines.."),
-        ("fmi3SetInt16", "ines.."),
-        ("fmi3SetUInt16", "ines.."),
-        ("fmi3SetInt32", "ines.."),
-        ("fmi3SetUInt32", "ines.."),
-        ("fmi3SetInt64", "ines.."),
-        ("fmi3SetUInt64", "ines.."),
-        ("fmi3SetBoolean", "ines.."),
-        ("fmi3SetString", "ines.."),
-        ("fmi3SetBinary", "ines.."),
-        ("fmi3SetClock", "..e..."),
-        ("fmi3GetNumberOfVariableDependencies", "inestf"),
-        ("fmi3GetVariableDependencies", "inestf"),
-        ("fmi3GetFMUState", "inestf"),
-        ("fmi3SetFMUState", "inestf"),
-        ("fmi3FreeFMUState", "inestf"),
-        ("fmi3SerializedFMUStateSize", "inestf"),
-        ("fmi3SerializeFMUState", "inestf"),
-        ("fmi3DeserializeFMUState", "inestf"),
-        ("fmi3GetDirectionalDerivative", ".nestf"),
-        ("fmi3GetAdjointDerivative", ".nestf"),
-        ("fmi3EnterConfigurationMode", "......"),
-        ("fmi3ExitConfigurationMode", "......"),
-        ("fmi3GetIntervalDecimal", ".ne..."),
-        ("fmi3GetIntervalFraction", ".ne..."),
-        ("fmi3GetShiftDecimal", ".ne..."),
-        ("fmi3GetShiftFraction", ".ne..."),
-        ("fmi3SetIntervalDecimal", ".ne..."),
-        ("fmi3SetIntervalFraction", ".ne..."),
-        ("fmi3SetShiftDecimal", ".ne..."),
-        ("fmi3SetShiftFraction", ".ne..."),
-        ("fmi3EvaluateDiscreteStates", "..e..."),
-        ("fmi3UpdateDiscreteStates", "..e..."),
-        ("fmi3EnterContinuousTimeMode", "......"),
-        ("fmi3CompletedIntegratorStep", "......"),
-        ("fmi3SetTime", "......"),
-        ("fmi3SetContinuousStates", "......"),
-        ("fmi3GetContinuousStateDerivatives", "......"),
-        ("fmi3GetEventIndicators", "......"),
-        ("fmi3GetContinuousStates", "......"),
-        ("fmi3GetNominalsOfContinuousStates", "......"),
-        ("fmi3GetNumberOfEventIndicators", "......"),
-        ("fmi3GetNumberOfContinuousStates", "......"),
-        ("fmi3EnterStepMode", "..e..."),
-        ("fmi3GetOutputDerivatives", "...stf"),
-        ("fmi3DoStep", "...s.."),
-        ("fmi3ActivateModelPartition", "......"),
+        ("fmi3SetDebugLogging", "inestfo"),
+        ("fmi3FreeInstance", "inestfo"),
+        ("fmi3EnterInitializationMode", "i......"),
+        ("fmi3ExitInitializationMode", ".n....."),
+        ("fmi3EnterEventMode", "...s..o"),
+        ("fmi3Terminate", "..es..o"),
+        ("fmi3Reset", "inestfo"),
+        ("fmi3GetFloat32", "inestfo"),
+        ("fmi3GetFloat64", "inestfo"),
+        ("fmi3GetInt8", "inestfo"),
+        ("fmi3GetUInt8", "inestfo"),
+        ("fmi3GetInt16", "inestfo"),
+        ("fmi3GetUInt16", "inestfo"),
+        ("fmi3GetInt32", "inestfo"),
+        ("fmi3GetUInt32", "inestfo"),
+        ("fmi3GetInt64", "inestfo"),
+        ("fmi3GetUInt64", "inestfo"),
+        ("fmi3GetBoolean", "inestfo"),
+        ("fmi3GetString", "inestfo"),
+        ("fmi3GetBinary", "inestfo"),
+        ("fmi3GetClock", "..e...."),
+        ("fmi3SetFloat32", "ines..o"),
+        ("fmi3SetFloat64", "ines..o"),
+        ("fmi3SetInt8", "ines..o"),
+        ("fmi3SetUInt8", "ines..o"),
+        ("fmi3SetInt16", "ines..o"),
+        ("fmi3SetUInt16", "ines..o"),
+        ("fmi3SetInt32", "ines..o"),
+        ("fmi3SetUInt32", "ines..o"),
+        ("fmi3SetInt64", "ines..o"),
+        ("fmi3SetUInt64", "ines..o"),
+        ("fmi3SetBoolean", "ines..o"),
+        ("fmi3SetString", "ines..o"),
+        ("fmi3SetBinary", "ines..o"),
+        ("fmi3SetClock", "..e...."),
+        ("fmi3GetNumberOfVariableDependencies", "inestfo"),
+        ("fmi3GetVariableDependencies", "inestfo"),
+        ("fmi3GetFMUState", "inestfo"),
+        ("fmi3SetFMUState", "inestfo"),
+        ("fmi3FreeFMUState", "inestfo"),
+        ("fmi3SerializedFMUStateSize", "inestfo"),
+        ("fmi3SerializeFMUState", "inestfo"),
+        ("fmi3DeserializeFMUState", "inestfo"),
+        ("fmi3GetDirectionalDerivative", ".nestfo"),
+        ("fmi3GetAdjointDerivative", ".nestfo"),
+        ("fmi3EnterConfigurationMode", "......."),
+        ("fmi3ExitConfigurationMode", "......."),
+        ("fmi3GetIntervalDecimal", ".ne...."),
+        ("fmi3GetIntervalFraction", ".ne...."),
+        ("fmi3GetShiftDecimal", ".ne...."),
+        ("fmi3GetShiftFraction", ".ne...."),
+        ("fmi3SetIntervalDecimal", ".ne...."),
+        ("fmi3SetIntervalFraction", ".ne...."),
+        ("fmi3SetShiftDecimal", ".ne...."),
+        ("fmi3SetShiftFraction", ".ne...."),
+        ("fmi3EvaluateDiscreteStates", "..e...."),
+        ("fmi3UpdateDiscreteStates", "..e...."),
+        ("fmi3EnterContinuousTimeMode", "..e...."),
+        ("fmi3CompletedIntegratorStep", "......o"),
+        ("fmi3SetTime", "..e...o"),
+        ("fmi3SetContinuousStates", "......o"),
+        ("fmi3GetContinuousStateDerivatives", ".ne.tfo"),
+        ("fmi3GetEventIndicators", ".ne.tfo"),
+        ("fmi3GetContinuousStates", ".ne.tfo"),
+        ("fmi3GetNominalsOfContinuousStates", ".ne.tfo"),
+        ("fmi3GetNumberOfEventIndicators", "inestfo"),
+        ("fmi3GetNumberOfContinuousStates", "inestfo"),
+        ("fmi3EnterStepMode", "..e...."),
+        ("fmi3GetOutputDerivatives", "...stf."),
+        ("fmi3DoStep", "...s..."),
+        ("fmi3ActivateModelPartition", "......."),
     ];
 
     #[test]
-    fn the_calls_of_other_interface_types_are_allowed_nowhere() {
+    fn scheduled_execution_is_allowed_nowhere() {
         for call in Call::ALL {
-            if call.interface().is_some() {
+            if call.interface() == Some(Interface::ScheduledExecution) {
                 assert_eq!(call.allowed(), 0, "{}", call.name());
             }
         }
@@ -393,7 +416,7 @@ mod tests {
                 assert_eq!(a.bit() & b.bit(), 0, "{a:?} and {b:?}");
             }
         }
-        assert_eq!(State::from_tag(6), None);
+        assert_eq!(State::from_tag(7), None);
     }
 
     #[test]
@@ -402,7 +425,7 @@ mod tests {
             Call::SetTime
                 .refusal(StepMode)
                 .unwrap()
-                .contains("Model Exchange")
+                .contains("not allowed in state Step Mode")
         );
         assert!(
             Call::ActivateModelPartition

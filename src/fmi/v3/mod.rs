@@ -37,9 +37,9 @@ pub mod xml;
 use crate::fmi::access::{check_element, check_settable_now};
 use crate::fmi::codec::{StateReader, StateWriter};
 use crate::fmi::host::ModelHost;
-use crate::fmi::instance::{Face, Instance, Outcome, Phase};
+use crate::fmi::instance::{Face, Instance, Interface, Outcome, Phase, has_continuous_states};
 use crate::fmi::logging::LogSink;
-use crate::fmi::model::VarType;
+use crate::fmi::model::{Product, VarType};
 use crate::fmi::snapshot;
 use crate::fmi::v3::machine::{Call, State};
 use crate::fmi::v3::variables::{CLOCK_NAME, Clock3, Layout3, Named, Variable3, code, type_name3};
@@ -73,6 +73,13 @@ pub struct Fmi3Data {
     pub event_mode_used: bool,
     pub layout: Layout3,
     pub clock: Option<ClockRun>,
+    /// Instantiated by `fmi3InstantiateModelExchange` (its Event Mode needs no
+    /// `eventModeUsed`).
+    pub model_exchange: bool,
+    /// The value indices of a derivative call's unknowns and knowns (FMI 3 names an array
+    /// by one value reference), kept so that the calls allocate nothing.
+    unknowns: Vec<u32>,
+    knowns: Vec<u32>,
 }
 
 impl Fmi3Data {
@@ -112,11 +119,27 @@ impl Face for Fmi3 {
         call.refusal(state).unwrap_or_default()
     }
 
+    fn interface_refusal(call: Call, interface: Interface) -> Option<&'static str> {
+        use crate::fmi::v3::machine::Interface as Of;
+        match (interface, call.interface()) {
+            (Interface::ModelExchange, Some(Of::CoSimulation)) => Some(
+                "a Co-Simulation function, and this instance was instantiated for Model Exchange",
+            ),
+            (Interface::CoSimulation, Some(Of::ModelExchange)) => Some(
+                "a Model Exchange function, and this instance was instantiated for Co-Simulation",
+            ),
+            (_, Some(Of::ScheduledExecution)) => Some(
+                "a Scheduled Execution function; these FMUs do not support Scheduled Execution",
+            ),
+            _ => None,
+        }
+    }
+
     fn phase(state: State) -> Phase {
         match state {
             State::Instantiated => Phase::Instantiated,
             State::InitializationMode => Phase::Initialization,
-            State::EventMode | State::StepMode => Phase::Simulation,
+            State::EventMode | State::StepMode | State::ContinuousTimeMode => Phase::Simulation,
             State::Terminated => Phase::Terminated,
             State::Failed => Phase::Failed,
         }
@@ -139,7 +162,15 @@ impl Face for Fmi3 {
     }
 
     fn admits(data: &Fmi3Data, saved: &Saved3) -> Outcome {
-        if saved.state == State::EventMode && !data.event_mode_used {
+        let me_state = matches!(saved.state, State::ContinuousTimeMode);
+        let cs_state = matches!(saved.state, State::StepMode);
+        if (me_state && !data.model_exchange) || (cs_state && data.model_exchange) {
+            return Err(format!(
+                "the FMU state was saved in {}, which an instance of this interface does not have",
+                saved.state.name()
+            ));
+        }
+        if saved.state == State::EventMode && !data.event_mode_used && !data.model_exchange {
             return Err(
                 "the FMU state was saved in Event Mode, which this instance does not use \
                  (eventModeUsed = fmi3False)"
@@ -265,6 +296,37 @@ impl Instance<Fmi3> {
         logging_on: bool,
         event_mode_used: bool,
     ) -> Outcome<Self> {
+        Self::with_interface3(
+            name,
+            token,
+            host,
+            sink,
+            logging_on,
+            event_mode_used,
+            Interface::CoSimulation,
+        )
+    }
+
+    /// An FMI 3 instance for `interface`; a Model Exchange instance needs a model with
+    /// continuous states (and has Event Mode whatever `event_mode_used` says).
+    pub fn with_interface3(
+        name: String,
+        token: String,
+        host: Box<dyn ModelHost>,
+        sink: Box<dyn LogSink>,
+        logging_on: bool,
+        event_mode_used: bool,
+        interface: Interface,
+    ) -> Outcome<Self> {
+        let model_exchange = interface == Interface::ModelExchange;
+        if model_exchange && !has_continuous_states(&*host) {
+            return Err(
+                "this model has no continuous states and supports Co-Simulation only: use \
+                 fmi3InstantiateCoSimulation"
+                    .into(),
+            );
+        }
+        let event_mode_used = event_mode_used && !model_exchange;
         let layout = Layout3::new(host.decls())?;
         let clock = match layout.clock {
             Some(def) => {
@@ -291,7 +353,8 @@ impl Instance<Fmi3> {
                     .into(),
             );
         }
-        Ok(Instance::new(
+        let scalars: usize = layout.variables.iter().map(|v| v.count).sum();
+        Ok(Instance::with_interface(
             name,
             token,
             host,
@@ -301,7 +364,11 @@ impl Instance<Fmi3> {
                 event_mode_used,
                 layout,
                 clock,
+                model_exchange,
+                unknowns: Vec::with_capacity(scalars),
+                knowns: Vec::with_capacity(scalars),
             },
+            interface,
         ))
     }
 
@@ -338,7 +405,7 @@ impl Instance<Fmi3> {
                 ));
             }
         }
-        let to = match self.face.event_mode_used {
+        let to = match self.face.event_mode_used || self.face.model_exchange {
             true => State::EventMode,
             false => State::StepMode,
         };
@@ -346,7 +413,7 @@ impl Instance<Fmi3> {
     }
 
     pub fn enter_event_mode(&mut self) -> Outcome {
-        if !self.face.event_mode_used {
+        if !self.face.event_mode_used && !self.face.model_exchange {
             return Err(
                 "the instance was created with eventModeUsed = fmi3False, so it has no Event \
                  Mode"
@@ -370,6 +437,79 @@ impl Instance<Fmi3> {
 
     pub fn terminate3(&mut self) -> Outcome {
         self.terminate_into(State::Terminated)
+    }
+
+    // ----- Model Exchange ---------------------------------------------------------------
+
+    pub fn enter_continuous_time_mode3(&mut self) -> Outcome {
+        self.state = State::ContinuousTimeMode;
+        Ok(())
+    }
+
+    /// The value indices of the FMI 3 value references `vrs` (`what`: "unknown" or "known"),
+    /// appended to `into`: each must be a Float64 variable (an array gives all its elements).
+    fn expand3(&self, vrs: &[u32], what: &str, into: &mut Vec<u32>) -> Outcome {
+        into.clear();
+        for &vr in vrs {
+            match self.face.layout.slot(vr) {
+                Some(s) if s.code == code::REAL => {
+                    into.extend(s.first..s.first + s.count);
+                }
+                _ => {
+                    return self
+                        .explain3(vr, Type3::Float64)
+                        .map_err(|e| format!("{what}s: {e}"))
+                        .and_then(|()| {
+                            Err(format!(
+                                "{what} value reference {vr}: not a Float64 variable"
+                            ))
+                        });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `fmi3GetDirectionalDerivative` ([`Product::Directional`]: `sensitivity = J seed`) and
+    /// `fmi3GetAdjointDerivative` ([`Product::Adjoint`]: `sensitivity = seedᵀ J`, that is
+    /// `Jᵀ seed`) for `J = ∂unknowns/∂knowns`, with FMI 3's arrays: an array named among the
+    /// unknowns or knowns stands for all its elements, and `seed` and `sensitivity` hold one
+    /// value per element (`nSeed` and `nSensitivity`, checked).
+    pub fn derivative3(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+        product: Product,
+    ) -> Outcome {
+        let mut u = std::mem::take(&mut self.face.unknowns);
+        let mut k = std::mem::take(&mut self.face.knowns);
+        let result = self
+            .expand3(unknowns, "unknown", &mut u)
+            .and_then(|()| self.expand3(knowns, "known", &mut k))
+            .and_then(|()| {
+                let (n_seed, n_sens) = match product {
+                    Product::Directional => (k.len(), u.len()),
+                    Product::Adjoint => (u.len(), k.len()),
+                };
+                if seed.len() != n_seed || sensitivity.len() != n_sens {
+                    let (of_seed, of_sens) = match product {
+                        Product::Directional => ("knowns", "unknowns"),
+                        Product::Adjoint => ("unknowns", "knowns"),
+                    };
+                    return Err(format!(
+                        "nSeed = {} and nSensitivity = {}, but the {of_seed} hold {n_seed} values \
+                         and the {of_sens} {n_sens}",
+                        seed.len(),
+                        sensitivity.len()
+                    ));
+                }
+                self.jacobian_product(&u, &k, seed, sensitivity, product)
+            });
+        self.face.unknowns = u;
+        self.face.knowns = k;
+        result
     }
 
     // ----- the sample clock -------------------------------------------------------------
@@ -642,6 +782,19 @@ impl Instance<Fmi3> {
         // One pass checks and copies (on an error the values written are undefined, as the
         // standard allows); the outputs are brought up to date first.
         self.refresh()?;
+        if self.continuous.count() != 0 {
+            // A derivative variable costs an evaluation of the dynamics: only when read.
+            for &vr in vrs {
+                if let Some(s) = self.face.layout.slot(vr)
+                    && s.code == kc
+                    && kc == code::REAL
+                    && self.variables[s.first as usize].decl.derivative.is_some()
+                {
+                    self.refresh_derivatives(&[s.first])?;
+                    break;
+                }
+            }
+        }
         let values = self.host.values().as_slice();
         let mut i = 0;
         for &vr in vrs {
@@ -720,6 +873,7 @@ impl Instance<Fmi3> {
         }
         if !vrs.is_empty() {
             self.dirty = true;
+            self.continuous.stale = true;
         }
         Ok(())
     }

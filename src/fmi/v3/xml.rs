@@ -112,10 +112,19 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         ver = env!("CARGO_PKG_VERSION"),
     )
     .unwrap();
+    let continuous = m.declarations.iter().any(|d| d.derivative.is_some());
+    if continuous {
+        writeln!(
+            w,
+            "  {}",
+            CAPABILITIES3.model_exchange_element(&m.identifier)
+        )
+        .unwrap();
+    }
     writeln!(
         w,
         "  {}",
-        CAPABILITIES3.co_simulation_element(&m.identifier, layout.clock.is_some())
+        CAPABILITIES3.co_simulation_element(&m.identifier, layout.clock.is_some(), continuous)
     )
     .unwrap();
 
@@ -195,13 +204,18 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         )
         .unwrap();
     }
+    // The FMI 3 value reference of the variable holding value index `i`.
+    let vr_of = |i: usize| layout.owner_of(i).expect("a value index").vr;
     for v in &layout.variables {
-        writeln!(
-            w,
-            "    {}",
-            variable_element(v, &vars, clock_vr, &m.element_labels)?
-        )
-        .unwrap();
+        let mut element = variable_element(v, &vars, clock_vr, &m.element_labels)?;
+        if let Some(der) = v.decl.derivative {
+            // The state's value reference, after the type's other attributes.
+            let at = element.find(" declaredType=").unwrap_or_else(|| {
+                element.find('>').expect("an element") - usize::from(!v.is_array())
+            });
+            element.insert_str(at, &format!(" derivative=\"{}\"", vr_of(der.of)));
+        }
+        writeln!(w, "    {element}").unwrap();
     }
     writeln!(w, "  </ModelVariables>").unwrap();
 
@@ -209,23 +223,70 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         .with_causality(Causality::Input)
         .map(|v| v.vr.to_string())
         .collect();
+    // The continuous states (Model Exchange's knowns besides the inputs), in order.
+    let mut states: Vec<u32> = layout
+        .variables
+        .iter()
+        .filter_map(|v| v.decl.derivative.map(|d| vr_of(d.of)))
+        .collect();
+    states.sort_unstable();
+    let line = |w: &mut String, tag: &str, vr: u32, deps: &[String], kind: &str| {
+        let kinds = vec![kind; deps.len()].join(" ");
+        writeln!(
+            w,
+            "    <{tag} valueReference=\"{vr}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
+            deps.join(" ")
+        )
+        .unwrap();
+    };
+    let input_vrs: Vec<u32> = layout
+        .with_causality(Causality::Input)
+        .map(|v| v.vr)
+        .collect();
     writeln!(w, "  <ModelStructure>").unwrap();
     for v in layout.with_causality(Causality::Output) {
+        // An output that is a state is that state (factor 1); the others depend on the
+        // states (Model Exchange; conservatively all of them) and on the inputs only with
+        // direct feedthrough.
+        if states.contains(&v.vr) {
+            line(w, "Output", v.vr, &[v.vr.to_string()], "constant");
+            continue;
+        }
         let mut deps: Vec<String> = Vec::new();
         if let (true, Some(c)) = (v.clocked, clock_vr) {
             deps.push(c.to_string());
         }
+        let mut known: Vec<u32> = states.clone();
         if v.decl.depends_on_inputs {
-            deps.extend(inputs.iter().cloned());
+            known.extend(&input_vrs);
         }
-        let kinds = vec!["dependent"; deps.len()].join(" ");
-        writeln!(
-            w,
-            "    <Output valueReference=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
-            v.vr,
-            deps.join(" ")
-        )
-        .unwrap();
+        known.sort_unstable();
+        deps.extend(known.iter().map(|k| k.to_string()));
+        line(w, "Output", v.vr, &deps, "dependent");
+    }
+    // A derivative equal to a state depends on it alone, with factor 1; the others on every
+    // state and input.
+    for v in layout
+        .variables
+        .iter()
+        .filter(|v| v.decl.derivative.is_some())
+    {
+        match v.decl.derivative.and_then(|d| d.equals) {
+            Some(i) => line(
+                w,
+                "ContinuousStateDerivative",
+                v.vr,
+                &[vr_of(i).to_string()],
+                "constant",
+            ),
+            None => {
+                let mut known: Vec<u32> = states.clone();
+                known.extend(&input_vrs);
+                known.sort_unstable();
+                let deps: Vec<String> = known.iter().map(|k| k.to_string()).collect();
+                line(w, "ContinuousStateDerivative", v.vr, &deps, "dependent");
+            }
+        }
     }
     // Clocked variables are initialized at the clock's first activation, not listed here.
     // At initialization the knowns are the inputs and the parameters (initial="exact"): an
@@ -235,22 +296,19 @@ pub fn model_description(m: &ModelInfo) -> Result<String, String> {
         .with_causality(Causality::Parameter)
         .map(|v| v.vr.to_string())
         .collect();
-    for v in layout
-        .with_causality(Causality::Output)
-        .filter(|v| !v.clocked)
-    {
+    // A derivative depends on the parameters and, unless it equals a state, on the inputs.
+    for v in layout.variables.iter().filter(|v| {
+        !v.clocked && (v.decl.causality == Causality::Output || v.decl.derivative.is_some())
+    }) {
+        let with_inputs = match v.decl.derivative {
+            Some(d) => d.equals.is_none(),
+            None => v.decl.depends_on_inputs,
+        };
         let mut deps = parameters.clone();
-        if v.decl.depends_on_inputs {
+        if with_inputs {
             deps.extend(inputs.iter().cloned());
         }
-        let kinds = vec!["dependent"; deps.len()].join(" ");
-        writeln!(
-            w,
-            "    <InitialUnknown valueReference=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
-            v.vr,
-            deps.join(" ")
-        )
-        .unwrap();
+        line(w, "InitialUnknown", v.vr, &deps, "dependent");
     }
     writeln!(w, "  </ModelStructure>").unwrap();
     writeln!(w, "</fmiModelDescription>").unwrap();
@@ -315,10 +373,15 @@ pub fn documentation_html(m: &ModelInfo) -> String {
     documentation_page(
         m,
         &format!(
-            "FMI 3.0 Co-Simulation. instantiationToken <code>{}</code> (the GUID of the FMI 2.0 \
+            "FMI 3.0 {}. instantiationToken <code>{}</code> (the GUID of the FMI 2.0 \
              FMU of the same model). An array <code>q[1]</code> ... <code>q[n]</code> below is \
              the one FMI 3 variable <code>q</code>, at the value reference of <code>q[1]</code>. \
              Generated by {GENERATION_TOOL}.",
+            if m.declarations.iter().any(|d| d.derivative.is_some()) {
+                "Co-Simulation and Model Exchange"
+            } else {
+                "Co-Simulation"
+            },
             m.guid()
         ),
     )

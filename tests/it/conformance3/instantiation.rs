@@ -151,7 +151,8 @@ fn event_mode(cases: &mut Cases, api: &Api3, m: &ModelEntry, token: &CStr) {
     );
 }
 
-/// Model Exchange and Scheduled Execution are refused with the reason.
+/// Scheduled Execution is refused with the reason, and so is Model Exchange of a model
+/// without continuous states.
 fn other_interfaces(cases: &mut Cases, api: &Api3, m: &ModelEntry, token: &CStr) {
     let id = m.identifier;
     cases.case(
@@ -185,15 +186,32 @@ fn other_interfaces(cases: &mut Cases, api: &Api3, m: &ModelEntry, token: &CStr)
                     None,
                 )
             };
-            c.expect(me.is_null() && se.is_null(), || "not NULL".into());
+            // A plant (continuous states) is a Model Exchange FMU too.
+            let continuous = m.variables().iter().any(|d| d.derivative.is_some());
+            c.expect(me.is_null() != continuous && se.is_null(), || {
+                format!("ME {me:?}, SE {se:?}")
+            });
+            if !me.is_null() {
+                // SAFETY: a live instance just made, freed once.
+                unsafe { (api.free_instance)(me) };
+            }
             let r = sink.records();
+            let says = |r: &astsmc_testkit::logger::Record, w: &str| {
+                r.message.as_deref().is_some_and(|t| t.contains(w))
+            };
+            let me_refused = |r: &astsmc_testkit::logger::Record| {
+                says(r, "fmi3InstantiateModelExchange")
+                    && says(r, "no continuous states and supports Co-Simulation only")
+            };
+            let se_refused = |r: &astsmc_testkit::logger::Record| {
+                says(r, "fmi3InstantiateScheduledExecution")
+                    && says(r, "do not support Scheduled Execution")
+            };
             c.expect(
-                r.len() == 2
-                    && r.iter().all(|r| {
-                        r.message
-                            .as_deref()
-                            .is_some_and(|t| t.contains("Co-Simulation only"))
-                    }),
+                match continuous {
+                    true => r.len() == 1 && se_refused(&r[0]),
+                    false => r.len() == 2 && me_refused(&r[0]) && se_refused(&r[1]),
+                },
                 || format!("{r:?}"),
             );
         },

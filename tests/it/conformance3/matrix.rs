@@ -476,8 +476,10 @@ fn every_function_in_every_state_follows_the_standard() {
                     if got == ERROR {
                         let mut words = vec![f];
                         if !allowed(f, s) {
-                            words.push(if is_other_interface(f) {
-                                "this FMU is Co-Simulation only"
+                            words.push(if f == "fmi3ActivateModelPartition" {
+                                "do not support Scheduled Execution"
+                            } else if is_other_interface(f) {
+                                "a Model Exchange function, and this instance was instantiated for Co-Simulation"
                             } else if f.contains("ConfigurationMode") {
                                 "no structural parameters"
                             } else {
