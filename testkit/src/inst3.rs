@@ -42,16 +42,31 @@ impl<'a> Inst3<'a> {
         event_mode: bool,
         logging: bool,
     ) -> Option<Self> {
+        let res = api
+            .fmu
+            .as_ref()
+            .map(crate::dist3::resource_path3)
+            .unwrap_or_default();
+        Self::cs(api, token, name, &res, event_mode, logging)
+    }
+
+    /// `fmi3InstantiateCoSimulation` with resources at `resources` (no event mode).
+    pub fn new_at(api: &'a Api3, token: &str, name: &str, resources: &str) -> Option<Self> {
+        Self::cs(api, token, name, resources, false, false)
+    }
+
+    fn cs(
+        api: &'a Api3,
+        token: &str,
+        name: &str,
+        resources: &str,
+        event_mode: bool,
+        logging: bool,
+    ) -> Option<Self> {
         let sink = Sink::new(Recorder::default());
         let name = CString::new(name).unwrap();
         let token = CString::new(token).unwrap();
-        let res = CString::new(
-            api.fmu
-                .as_ref()
-                .map(crate::dist3::resource_path3)
-                .unwrap_or_default(),
-        )
-        .unwrap();
+        let res = CString::new(resources).unwrap();
         // SAFETY: valid C strings and a logger environment that outlive the instance.
         let c = unsafe {
             (api.instantiate_cs)(
@@ -70,6 +85,46 @@ impl<'a> Inst3<'a> {
             )
         };
         (!c.is_null()).then_some(Inst3 { api, c, sink })
+    }
+
+    /// `fmi3InstantiateModelExchange` of the model with `token`, resources at `resources`
+    /// (a plain path with a trailing separator; "" for none), or the sink with what it logged.
+    pub fn new_me(
+        api: &'a Api3,
+        token: &str,
+        name: &str,
+        resources: &str,
+    ) -> Result<Self, Box<Sink<Recorder>>> {
+        let sink = Sink::new(Recorder::default());
+        let name = CString::new(name).unwrap();
+        let token = CString::new(token).unwrap();
+        let res = CString::new(resources).unwrap();
+        // SAFETY: valid C strings and a logger environment that outlive the instance.
+        let c = unsafe {
+            (api.instantiate_me)(
+                name.as_ptr(),
+                token.as_ptr(),
+                res.as_ptr(),
+                false,
+                false,
+                sink.env(),
+                logger3::<Recorder>(),
+            )
+        };
+        match c.is_null() {
+            true => Err(sink),
+            false => Ok(Inst3 { api, c, sink }),
+        }
+    }
+
+    /// Whether an error naming every word of `words` was logged after record `before`.
+    pub fn logged_error(&self, before: usize, words: &[&str]) -> bool {
+        self.records()[before..].iter().any(|r| {
+            r.status == ERROR
+                && r.message
+                    .as_deref()
+                    .is_some_and(|t| words.iter().all(|w| t.contains(w)))
+        })
     }
 
     pub fn records(&self) -> Vec<Record> {
@@ -116,6 +171,98 @@ impl<'a> Inst3<'a> {
         // SAFETY: see above.
         unsafe { (self.api.terminate)(self.c) }
     }
+    // Model Exchange.
+
+    pub fn enter_continuous_time_mode(&mut self) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.enter_continuous_time_mode)(self.c) }
+    }
+    pub fn set_time(&mut self, t: f64) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.set_time)(self.c, t) }
+    }
+    pub fn set_states(&mut self, x: &[f64]) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.set_continuous_states)(self.c, x.as_ptr(), x.len()) }
+    }
+    pub fn get_states(&mut self, x: &mut [f64]) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.get_continuous_states)(self.c, x.as_mut_ptr(), x.len()) }
+    }
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.get_continuous_state_derivatives)(self.c, dx.as_mut_ptr(), dx.len()) }
+    }
+    pub fn get_nominals(&mut self, x: &mut [f64]) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe { (self.api.get_nominals_of_continuous_states)(self.c, x.as_mut_ptr(), x.len()) }
+    }
+    pub fn n_states(&mut self) -> (fmi3Status, usize) {
+        let mut n = usize::MAX;
+        // SAFETY: see above.
+        let s = unsafe { (self.api.get_number_of_continuous_states)(self.c, &mut n) };
+        (s, n)
+    }
+    pub fn n_event_indicators(&mut self) -> (fmi3Status, usize) {
+        let mut n = usize::MAX;
+        // SAFETY: see above.
+        let s = unsafe { (self.api.get_number_of_event_indicators)(self.c, &mut n) };
+        (s, n)
+    }
+    /// `fmi3CompletedIntegratorStep`: the status, enterEventMode and terminateSimulation.
+    pub fn completed_integrator_step(&mut self) -> (fmi3Status, bool, bool) {
+        let (mut e, mut t) = (true, true);
+        // SAFETY: see above.
+        let s = unsafe { (self.api.completed_integrator_step)(self.c, true, &mut e, &mut t) };
+        (s, e, t)
+    }
+    /// `fmi3GetDirectionalDerivative`: `sensitivity = J seed`.
+    pub fn directional(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe {
+            (self.api.get_directional_derivative)(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                seed.len(),
+                sensitivity.as_mut_ptr(),
+                sensitivity.len(),
+            )
+        }
+    }
+    /// `fmi3GetAdjointDerivative`: `sensitivity = Jᵀ seed`.
+    pub fn adjoint(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe {
+            (self.api.get_adjoint_derivative)(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                seed.len(),
+                sensitivity.as_mut_ptr(),
+                sensitivity.len(),
+            )
+        }
+    }
+
     pub fn reset(&mut self) -> fmi3Status {
         // SAFETY: see above.
         unsafe { (self.api.reset)(self.c) }

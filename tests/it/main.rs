@@ -22,6 +22,7 @@ mod fmi3_import;
 mod fmu_import;
 mod model_description;
 mod model_exchange;
+mod model_exchange3;
 #[cfg(target_os = "linux")]
 mod no_syscall;
 mod package;
