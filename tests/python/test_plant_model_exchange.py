@@ -22,15 +22,23 @@ along it. Measured on the Panda, ME against CS: after 0.5 s 1.6e-9 rad at rtol 1
 Co-Simulation face agrees with Pinocchio to 1.1e-11 rad. So at the issue's rtol 1e-10 what
 separates the runs is the importer's integrator amplified by the arm, not the model: the 2-link
 case checks that the difference shrinks with the tolerance.
+
+The FMI 3.0 archives of the 2-link arm and the Panda (``dist/fmi3/TwoLinkArm.fmu``,
+``dist/Panda/fmi3/PandaArm.fmu``: the same binary's FMI 3 face) are checked the same way, with
+the same tolerances: their Model Exchange face under fmpy's CVODE (the torques an FMI 3 array
+input) against their own Co-Simulation face, driven through ``fmi3DoStep``, and Pinocchio.
 """
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import read_model_description, simulate_fmu
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi3 import FMU3Slave
 from helpers import REPO, info, pinocchio_model
 from test_robot_plant_vs_pinocchio import STOP, H, Reference, fmu_run
 from test_robot_plant_vs_pinocchio import exe as exe  # noqa: F401  (the fixture)
@@ -42,6 +50,8 @@ RTOL = 1e-14
 # Not the UR5: with its description's friction the explicit DOP853 reference is too stiff to
 # integrate here (0.2 s of the replay took more than 400 s at 1e-12).
 ROBOTS = ["Panda", "Puma560", "TwoLinkArm"]
+# The FMI 3 archives checked (the brief's pair: the paper's arm and the 7-joint robot).
+ROBOTS3 = ["Panda", "TwoLinkArm"]
 
 
 class DescriptionReference(Reference):
@@ -119,4 +129,101 @@ def test_model_exchange_agrees_with_co_simulation_and_pinocchio(case):
         # what is left at rtol 1e-10 is the importer's integrator: it shrinks with the tolerance
         loose = float(np.max(np.abs(me_run(fmu, taus, 1e-10) - pin_q)))
         print(f"{robot}: ME vs Pinocchio {loose:.2e} rad at rtol 1e-10")
+        assert vs_pin < loose / 10
+
+
+def fmi3_archive(fmu: Path) -> Path:
+    """The FMI 3.0 archive beside an FMI 2.0 one (``dist/X.fmu`` -> ``dist/fmi3/X.fmu``)."""
+    path = fmu.parent / "fmi3" / fmu.name
+    assert path.is_file(), f"{path}: build it with ./build-fmu.sh"
+    return path
+
+
+def me_run3(fmu: Path, taus: np.ndarray, rtol: float = RTOL) -> np.ndarray:
+    """q at every communication point of the FMI 3 Model Exchange face under ``taus`` (the
+    input ``tau`` an array: one column of ``n`` values)."""
+    steps, n = taus.shape
+    times = np.arange(steps + 1) * H
+    signal = np.zeros(2 * steps, dtype=[("time", float), ("tau", float, (n,))])
+    signal["time"] = np.repeat(times, 2)[1:-1]
+    signal["tau"] = np.repeat(taus, 2, axis=0)
+    res = simulate_fmu(
+        str(fmu),
+        fmi_type="ModelExchange",
+        solver="CVode",
+        relative_tolerance=rtol,
+        stop_time=STOP,
+        output_interval=H,
+        input=signal,
+        output=["q"],
+        start_values={"disturbance": _none(fmu)},
+    )
+    idx = np.searchsorted(res["time"], times - 1e-12)
+    assert np.allclose(res["time"][idx], times, rtol=0, atol=1e-12)
+    return np.asarray(res["q"][idx]).reshape(len(times), n)
+
+
+def cs_run3(fmu: Path, taus: np.ndarray) -> np.ndarray:
+    """q_true at every communication point of the FMI 3 Co-Simulation face under ``taus``,
+    as :func:`test_robot_plant_vs_pinocchio.fmu_run` drives the FMI 2 one (dopri54 at 1e-12)."""
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    items = {
+        v.name: {it.name: int(it.value) for it in v.declaredType.items}
+        for v in md.modelVariables
+        if v.type == "Enumeration"
+    }
+    n = taus.shape[1]
+    tmp = tempfile.mkdtemp(prefix="astsmc_cs3_")
+    try:
+        extract(str(fmu), tmp)
+        slave = FMU3Slave(
+            guid=md.guid, unzipDirectory=tmp, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm"
+        )
+        slave.instantiate()
+        try:
+            slave.enterInitializationMode(startTime=0.0)
+            slave.setInt64(
+                [vr["disturbance"], vr["integrator"]], [items["disturbance"]["none"], items["integrator"]["dopri54"]]
+            )
+            reals = {"noise_q": 0.0, "noise_dq": 0.0, "rel_tol": 1e-12, "abs_tol": 1e-12}
+            slave.setFloat64([vr[k] for k in reals], list(reals.values()))
+            slave.exitInitializationMode()
+            rows = [slave.getFloat64([vr["q_true"]], n)]
+            for k, tau in enumerate(taus):
+                slave.setFloat64([vr["tau"]], list(tau))
+                slave.doStep(currentCommunicationPoint=k * H, communicationStepSize=H)
+                rows.append(slave.getFloat64([vr["q_true"]], n))
+            slave.terminate()
+        finally:
+            slave.freeInstance()
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return np.array(rows)
+
+
+def test_fmi3_model_exchange_agrees_with_fmi3_co_simulation_and_pinocchio(case):
+    robot, fmu, ref, taus, states = case
+    if robot not in ROBOTS3:
+        pytest.skip(f"{robot}: its FMI 3 archive is checked by the Rust tests only")
+    fmu3 = fmi3_archive(fmu)
+    n = ref.n
+    me = me_run3(fmu3, taus)
+    cs = cs_run3(fmu3, taus)
+    pin_q = states[:, :n]
+    vs_pin = float(np.max(np.abs(me - pin_q)))
+    vs_cs = float(np.max(np.abs(me - cs)))
+    cs_vs_pin = float(np.max(np.abs(cs - pin_q)))
+    print(
+        f"{robot} (FMI 3): ME vs Pinocchio {vs_pin:.2e} rad, ME vs CS {vs_cs:.2e} rad, "
+        f"CS vs Pinocchio {cs_vs_pin:.2e} rad over {STOP:g} s"
+    )
+    assert np.all(np.ptp(pin_q, axis=0) > 0.2)
+    assert vs_pin <= TOL_Q, f"{robot}: FMI 3 ME differs from Pinocchio by {vs_pin:.3e} rad"
+    assert vs_cs <= TOL_Q, f"{robot}: FMI 3 ME differs from FMI 3 Co-Simulation by {vs_cs:.3e} rad"
+    # the FMI 3 Co-Simulation face is the FMI 2 one's arithmetic
+    assert cs_vs_pin <= TOL_Q
+    if robot == "TwoLinkArm":
+        loose = float(np.max(np.abs(me_run3(fmu3, taus, 1e-10) - pin_q)))
+        print(f"{robot} (FMI 3): ME vs Pinocchio {loose:.2e} rad at rtol 1e-10")
         assert vs_pin < loose / 10
