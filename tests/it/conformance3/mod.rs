@@ -49,6 +49,7 @@ fn load(m: &ModelEntry) -> Api3 {
 mod fmu_states;
 mod instantiation;
 mod matrix;
+mod me_matrix;
 mod null_pointers;
 mod table;
 mod values;
