@@ -1,9 +1,10 @@
 //! The FMI 3 twin of `call_sequences`: random call sequences with random arguments through the
 //! FMI 3 C API (the `extern "C"` exports, linked from the rlib): up to 3 instances of any
 //! model (the built-in ones, and a PUMA 560 arm, a Panda controller and a UR5 trajectory built
-//! from their resources), with and without event mode, FMU states, every function, null
-//! pointers, unknown references, inner elements of arrays, wrong `nValues`, the clock,
-//! special values.
+//! from their resources), with and without event mode, Co-Simulation and Model Exchange
+//! instances (of the plants), FMU states, every function, null pointers, unknown references,
+//! inner elements of arrays, wrong `nValues` and `nContinuousStates`, the clock, special
+//! values.
 //! Findings: a crash, a sanitizer report, a caught panic or a badly formed log call (see
 //! common.rs), a leak at the end of an input.
 #![no_main]
@@ -16,7 +17,7 @@ use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
 use astsmc_fmu::fmi::v3::ffi::*;
-use astsmc_fmu::fmi3InstantiateCoSimulation;
+use astsmc_fmu::{fmi3InstantiateCoSimulation, fmi3InstantiateModelExchange};
 use astsmc_testkit::{Model, models, n_vrs};
 use common::{
     Bytes, CATEGORIES, Handle, MAX_INSTANCES, Out, Pool, States, logger3_env, read_strings,
@@ -36,7 +37,10 @@ struct Slot {
     /// to its length (as in `call_sequences`).
     max_h: f64,
     /// (model, loggingOn, eventModeUsed) when made with valid arguments: it may be pooled.
+    /// A Model Exchange instance is never pooled.
     pooled: Option<(usize, bool, bool)>,
+    /// The number of continuous states (0 for a Co-Simulation instance).
+    nx: usize,
 }
 
 /// Instances of earlier inputs, reset, as in `call_sequences`.
@@ -181,6 +185,32 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 let event = k & 2 == 2;
                 let valid = k & 0xE0 == 0;
                 let key = (m, logging, event);
+                // Bit 0x10: a Model Exchange instance (of a plant; refused for the others).
+                if k & 0x10 != 0 {
+                    let (logger, env) = logger3_env();
+                    let c = fmi3InstantiateModelExchange(
+                        name,
+                        token,
+                        resources_for(&targets[m], k & 0x80 != 0, false),
+                        false,
+                        logging,
+                        env,
+                        logger,
+                    );
+                    if !c.is_null() {
+                        let mut nx = 0usize;
+                        fmi3GetNumberOfContinuousStates(c, &mut nx);
+                        inst.push(Slot {
+                            c,
+                            n_vrs: targets[m].n_vrs + 2,
+                            t: 0.0,
+                            max_h: 0.01,
+                            pooled: None,
+                            nx,
+                        });
+                    }
+                    continue;
+                }
                 let c = match valid.then(|| POOL.take(&key)).flatten() {
                     Some(c) => c,
                     None => instantiate(
@@ -199,6 +229,7 @@ fn one_input(data: &[u8], targets: &[Target]) {
                         t: 0.0,
                         max_h: if targets[m].described { 0.01 } else { 1.0 },
                         pooled: valid.then_some(key),
+                        nx: 0,
                     });
                 }
             }
@@ -412,13 +443,49 @@ fn one_input(data: &[u8], targets: &[Target]) {
                 fmi3ExitConfigurationMode(c);
             }
             23 => {
-                // Functions of the interface types these FMUs lack.
+                // The Model Exchange functions, with the true number of states or not (on a
+                // Co-Simulation instance: refused, with the reason).
                 fmi3EnterContinuousTimeMode(c);
-                fmi3SetTime(c, b.real());
+                let t = if b.u8().is_multiple_of(8) {
+                    b.real()
+                } else {
+                    inst[i].t + 1e-3
+                };
+                if fmi3SetTime(c, t) == OK {
+                    inst[i].t = t;
+                }
                 let mut k = 0usize;
                 fmi3GetNumberOfContinuousStates(c, &mut k);
+                fmi3GetNumberOfEventIndicators(c, &mut k);
+                let nx = match b.u8() % 4 {
+                    0 => b.u8() as usize % 16,
+                    _ => inst[i].nx,
+                };
+                let mut x = Out::new(0.0, nx);
+                let xp = if b.u8().is_multiple_of(16) {
+                    null_mut()
+                } else {
+                    x.as_mut_ptr()
+                };
+                if fmi3GetContinuousStates(c, xp, nx) == OK && !xp.is_null() {
+                    // Moved a little, or a special value in one of them.
+                    for v in x.values_mut() {
+                        *v += 1e-3 * (b.u8() as f64 - 128.0) / 128.0;
+                    }
+                    if nx > 0 && b.u8().is_multiple_of(8) {
+                        let j = b.u8() as usize % nx;
+                        x.values_mut()[j] = b.real();
+                    }
+                }
+                fmi3SetContinuousStates(c, xp, nx);
+                fmi3GetContinuousStateDerivatives(c, xp, nx);
+                fmi3GetNominalsOfContinuousStates(c, xp, nx);
+                fmi3GetEventIndicators(c, xp, b.u8() as usize % 2);
+                let (mut e, mut te) = (false, false);
+                fmi3CompletedIntegratorStep(c, true, &mut e, &mut te);
+                fmi3EnterEventMode(c);
                 fmi3ActivateModelPartition(c, b.u32(), b.real());
-                // The other interfaces' instantiation: refused, with a reason.
+                // Instantiation with a wrong token: refused, with a reason.
                 let (logger, env) = logger3_env();
                 let (name, token) = (c"fuzz".as_ptr(), c"{x}".as_ptr());
                 let me =
