@@ -341,6 +341,16 @@ fn bad_input_is_refused_with_a_reason_and_the_instance_recovers_after_reset() {
             vec!["knowns".into(), "Int32, not Float64".into()],
         ),
         (
+            "time as a known",
+            |i, r, _, _| {
+                let time = Layout3::new(model("TwoLinkArm").declarations)
+                    .unwrap()
+                    .time_vr;
+                i.directional(&r.unknowns(), &[time], &[1.0], &mut [0.0; 4])
+            },
+            vec!["knowns".into(), "independent variable time".into()],
+        ),
+        (
             "nSeed too short",
             |i, r, _, _| i.directional(&r.unknowns(), &[r.q], &[1.0], &mut [0.0; 4]),
             vec!["nSeed = 1".into(), "hold 2 values".into()],

@@ -447,7 +447,7 @@ impl Instance<Fmi3> {
     }
 
     /// The value indices of the FMI 3 value references `vrs` (`what`: "unknown" or "known"),
-    /// appended to `into`: each must be a Float64 variable (an array gives all its elements).
+    /// put in `into`: each must be a Float64 variable (an array gives all its elements).
     fn expand3(&self, vrs: &[u32], what: &str, into: &mut Vec<u32>) -> Outcome {
         into.clear();
         for &vr in vrs {
@@ -455,19 +455,26 @@ impl Instance<Fmi3> {
                 Some(s) if s.code == code::REAL => {
                     into.extend(s.first..s.first + s.count);
                 }
-                _ => {
-                    return self
-                        .explain3(vr, Type3::Float64)
-                        .map_err(|e| format!("{what}s: {e}"))
-                        .and_then(|()| {
-                            Err(format!(
-                                "{what} value reference {vr}: not a Float64 variable"
-                            ))
-                        });
-                }
+                _ => return Err(self.not_differentiable(vr, what)),
             }
         }
         Ok(())
+    }
+
+    /// Why `vr` cannot be among the `what`s of a derivative call.
+    #[cold]
+    fn not_differentiable(&self, vr: u32, what: &str) -> String {
+        let why = match self.face.layout.named(vr) {
+            Named::Time => format!(
+                "value reference {vr} is the independent variable time, not a state, input, \
+                 state derivative or output"
+            ),
+            _ => match self.explain3(vr, Type3::Float64) {
+                Err(e) => e,
+                Ok(()) => format!("value reference {vr} is not a Float64 variable"),
+            },
+        };
+        format!("{what}s: {why}")
     }
 
     /// `fmi3GetDirectionalDerivative` ([`Product::Directional`]: `sensitivity = J seed`) and
