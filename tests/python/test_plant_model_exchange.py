@@ -13,18 +13,19 @@ of :mod:`test_robot_plant_vs_pinocchio`, recorded while integrating the Pinocchi
   2-link arm, which is the paper's arm: J1, J2 as armature), DOP853 at 1e-12.
 
 The disturbance is off and there is no noise. Stated tolerance: the joint angles of the ME
-run agree with both to 1e-7 rad at every communication point over 2 s (Panda, PUMA 560,
+run agree with both to 1e-7 rad at every communication point over 2 s (Panda, PUMA 560, UR5,
 2-link), with CVODE at RTOL = 1e-14 (fmpy sets the absolute tolerance to RTOL times the
 states' nominal values, 1). The replay is open loop, and the Panda's posture is unstable
 (``astsmc linearize`` gives eigenvalues up to +3.4 /s): a state error grows like e^{3.4 t}
 along it. Measured on the Panda, ME against CS: after 0.5 s 1.6e-9 rad at rtol 1e-10 and
 1.6e-11 rad at 1e-12; over 2 s 5.7e-4, 5.7e-6 and 6.4e-8 rad at 1e-10, 1e-12, 1e-14; the
-Co-Simulation face agrees with Pinocchio to 1.1e-11 rad. So at the issue's rtol 1e-10 what
+Co-Simulation face agrees with Pinocchio to 1.1e-11 rad. The UR5 likewise: 6.1e-4, 5.8e-6 and
+7.6e-8 rad at 1e-10, 1e-12, 1e-14 (the CS face 4.7e-11 rad from Pinocchio). So at the issue's rtol 1e-10 what
 separates the runs is the importer's integrator amplified by the arm, not the model: the 2-link
 case checks that the difference shrinks with the tolerance.
 
-The FMI 3.0 archives of the 2-link arm and the Panda (``dist/fmi3/TwoLinkArm.fmu``,
-``dist/Panda/fmi3/PandaArm.fmu``: the same binary's FMI 3 face) are checked the same way, with
+The FMI 3.0 archives of the same four plants (``dist/fmi3/TwoLinkArm.fmu``,
+``dist/<Robot>/fmi3/<Robot>Arm.fmu``: the same binary's FMI 3 face) are checked the same way, with
 the same tolerances: their Model Exchange face under fmpy's CVODE (the torques an FMI 3 array
 input) against their own Co-Simulation face, driven through ``fmi3DoStep``, and Pinocchio.
 """
@@ -47,11 +48,11 @@ from astsmc_harness.core.linearize import plant_fmu
 
 TOL_Q = 1e-7  # rad
 RTOL = 1e-14
-# Not the UR5: with its description's friction the explicit DOP853 reference is too stiff to
-# integrate here (0.2 s of the replay took more than 400 s at 1e-12).
-ROBOTS = ["Panda", "Puma560", "TwoLinkArm"]
-# The FMI 3 archives checked (the brief's pair: the paper's arm and the 7-joint robot).
-ROBOTS3 = ["Panda", "TwoLinkArm"]
+ROBOTS = ["Panda", "Puma560", "UR5", "TwoLinkArm"]
+# The UR5's last wrist has 1.3e-4 kg·m² about its axis: the recorded PD's gains scale with the
+# true inertia there, not the 0.05 kg·m² floor the other arms' histories use, under which the PD
+# held over 1 ms is unstable on that joint (kd·H/I = 7.6) and spins it up.
+MIN_INERTIA = {"UR5": 0.0}
 
 
 class DescriptionReference(Reference):
@@ -108,7 +109,7 @@ def case(request, exe, tmp_path_factory):  # noqa: F811
         ref = DescriptionReference(exe, fmu, REPO / "robots" / "two_link" / "two_link.dh")
     else:
         ref = Reference(exe, fmu, tmp_path_factory.mktemp(robot))
-    taus, states = ref.pd_run()
+    taus, states = ref.pd_run(**({"min_inertia": MIN_INERTIA[robot]} if robot in MIN_INERTIA else {}))
     return robot, fmu, ref, taus, states
 
 
@@ -204,8 +205,6 @@ def cs_run3(fmu: Path, taus: np.ndarray) -> np.ndarray:
 
 def test_fmi3_model_exchange_agrees_with_fmi3_co_simulation_and_pinocchio(case):
     robot, fmu, ref, taus, states = case
-    if robot not in ROBOTS3:
-        pytest.skip(f"{robot}: its FMI 3 archive is checked by the Rust tests only")
     fmu3 = fmi3_archive(fmu)
     n = ref.n
     me = me_run3(fmu3, taus)

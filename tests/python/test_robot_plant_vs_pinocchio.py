@@ -103,10 +103,14 @@ class Reference:
         friction = self.viscous * dq + self.coulomb * np.tanh(dq / self.v_s)
         return np.concatenate([dq, pin.aba(self.model, self.data, q, dq, tau - friction)])
 
-    def pd_run(self) -> tuple[np.ndarray, np.ndarray]:
-        """The torque history (one row per step) and the states at the communication points."""
+    def pd_run(self, min_inertia: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+        """The torque history (one row per step) and the states at the communication points.
+
+        The gains scale with the diagonal of ``M(q0)``, floored at ``min_inertia`` (kg·m²).
+        The floor must stay well below ``kd·H / 2`` over an arm's lightest joint, or the PD,
+        held over each step, is unstable there and the replay spins that joint up."""
         n, steps = self.n, int(round(STOP / H))
-        m = np.maximum(np.diag(pin.crba(self.model, self.data, self.q0)), 0.05)
+        m = np.maximum(np.diag(pin.crba(self.model, self.data, self.q0)), min_inertia)
         kp, kd = 100.0 * m, 20.0 * m  # 10 rad/s on the nominal diagonal inertia
         sign = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
         x = np.concatenate([self.q0, np.zeros(n)])
