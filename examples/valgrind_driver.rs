@@ -128,7 +128,7 @@ unsafe fn model_exchange(
 ) {
     let (nx, vrs, h) = (me.nx, &args.vrs, 1e-4);
     let (mut x, mut dx, mut jv) = (vec![0.0; nx], vec![0.0; nx], vec![0.0; nx]);
-    let seed: Vec<f64> = (0..me.knowns.len()).map(|k| 1.0 / (k + 1) as f64).collect();
+    let seed: Vec<f64> = (0..me.n_seed).map(|k| 1.0 / (k + 1) as f64).collect();
     let mut y = vec![0.0; vrs.len()];
     let mut info = fmi2EventInfo {
         newDiscreteStatesNeeded: 0,

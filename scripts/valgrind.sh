@@ -4,7 +4,9 @@
 # examples/valgrind_driver.rs (FMI 2) and examples/valgrind_driver3.rs (FMI 3), which dlopen the
 # FMU's binary and run instantiate -> initialize -> 1000 steps -> get/set/serialize/deserialize
 # state -> error paths -> reset -> ... -> free, several times (FMI 3: also under event mode,
-# the clock activated at every step, for the FMU that has one).
+# the clock activated at every step, for the FMU that has one), and for a plant its Model
+# Exchange face: event iteration, explicit Euler steps with directional (FMI 3: and adjoint)
+# derivatives, state round trip, error paths.
 # Fails on any invalid read/write, any use of uninitialised memory, and any leak that is
 # "definitely lost" or "indirectly lost". Installs valgrind (Debian package) if missing.
 #
@@ -63,19 +65,27 @@ for v in r.find("ModelVariables"):
 print(",".join(out))' "$1" "$2"
 }
 
-# exchange XML: MEMCHECK_ME for an FMI 2 model with a <ModelExchange> face ("nx;derivative vrs;
-# state and Real input vrs"), empty for one without: the driver then runs that face too.
+# exchange XML: MEMCHECK_ME for a model with a <ModelExchange> face ("nx;derivative vrs;state
+# and Float64 input vrs;their number of values"; FMI 2 or 3), empty for one without: the driver
+# then runs that face too.
 exchange() {
     python3 -c 'import sys, xml.etree.ElementTree as E
 r = E.parse(sys.argv[1]).getroot()
 if r.find("ModelExchange") is None:
     sys.exit()
 sv = list(r.find("ModelVariables"))
-ders = [sv[int(u.get("index")) - 1] for u in r.find("ModelStructure").find("Derivatives")]
-states = [sv[int(d.find("Real").get("derivative")) - 1] for d in ders]
-inputs = [v for v in sv if v.get("causality") == "input" and v.find("Real") is not None]
+if r.get("fmiVersion", "").startswith("3"):
+    by_vr = {v.get("valueReference"): v for v in sv}
+    ders = [by_vr[d.get("valueReference")] for d in r.find("ModelStructure").iter("ContinuousStateDerivative")]
+    states = [by_vr[d.get("derivative")] for d in ders]
+    inputs = [v for v in sv if v.tag == "Float64" and v.get("causality") == "input"]
+else:
+    ders = [sv[int(u.get("index")) - 1] for u in r.find("ModelStructure").find("Derivatives")]
+    states = [sv[int(d.find("Real").get("derivative")) - 1] for d in ders]
+    inputs = [v for v in sv if v.get("causality") == "input" and v.find("Real") is not None]
+size = lambda vs: sum(int(v.find("Dimension").get("start")) if v.find("Dimension") is not None else 1 for v in vs)
 vr = lambda vs: ",".join(v.get("valueReference") for v in vs)
-print(f"{len(ders)};{vr(ders)};{vr(states + inputs)}")' "$1"
+print(f"{size(ders)};{vr(ders)};{vr(states + inputs)};{size(states + inputs)}")' "$1"
 }
 
 # fmi2 FMU NAME [CHOICES] / fmi3 FMU NAME [CHOICES]: memcheck of one archive.
@@ -105,6 +115,7 @@ n = sum(int(x.find("Dimension").get("start")) if x.find("Dimension") is not None
 c = [x.get("valueReference") for x in r.find("ModelVariables") if x.tag == "Clock"]
 print(r.get("instantiationToken"), ",".join(x.get("valueReference") for x in v), n, c[0] if c else "-")' "$dir/modelDescription.xml")
     MEMCHECK_INTEGERS=$(integers "$dir/modelDescription.xml" "${3:-}") \
+        MEMCHECK_ME=$(exchange "$dir/modelDescription.xml") \
         memcheck "$2" "$driver3" "$dir/binaries/x86_64-linux/$id.so" "$token" "$repeat" "$reals" "$n" "$clock"
 }
 

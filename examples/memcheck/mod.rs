@@ -207,35 +207,43 @@ pub fn resources(lib: &str) -> (CString, CString) {
     (c(format!("file://{dir}")), c(format!("{dir}/")))
 }
 
-/// What `$MEMCHECK_ME` (`nx;unknown vr,...;known vr,...`) says of a Model Exchange face: the
-/// number of continuous states, and the unknowns (derivatives) and knowns (states, inputs) of
-/// the directional derivative taken at every step. (The FMI 2 driver's alone: hence the allows.)
-#[allow(dead_code)]
+/// What `$MEMCHECK_ME` (`nx;unknown vr,...;known vr,...[;nSeed]`) says of a Model Exchange
+/// face: the number of continuous states, the unknowns (derivatives) and knowns (states,
+/// inputs) of the directional derivative taken at every step, and the number of values the
+/// knowns have (FMI 3's arrays; FMI 2's scalars: one per known, the default).
 pub struct Exchange {
     pub nx: usize,
     pub unknowns: Vec<u32>,
     pub knowns: Vec<u32>,
+    pub n_seed: usize,
 }
 
 /// `$MEMCHECK_ME`, if set and not empty.
-#[allow(dead_code)]
 pub fn model_exchange() -> Option<Exchange> {
     let spec = std::env::var("MEMCHECK_ME")
         .ok()
         .filter(|s| !s.is_empty())?;
-    let bad = || fail(&format!("MEMCHECK_ME: {spec:?} is not nx;vr,...;vr,..."));
+    let bad = || -> ! {
+        fail(&format!(
+            "MEMCHECK_ME: {spec:?} is not nx;vr,...;vr,...[;nSeed]"
+        ))
+    };
     let parts: Vec<&str> = spec.split(';').collect();
-    let [nx, unknowns, knowns] = parts[..] else {
-        bad()
+    let (nx, unknowns, knowns, n_seed) = match parts[..] {
+        [nx, u, k] => (nx, u, k, None),
+        [nx, u, k, n] => (nx, u, k, Some(n)),
+        _ => bad(),
     };
     let vrs = |s: &str| -> Vec<u32> {
         s.split(',')
             .map(|v| v.trim().parse().unwrap_or_else(|_| bad()))
             .collect()
     };
+    let knowns = vrs(knowns);
     Some(Exchange {
         nx: nx.trim().parse().unwrap_or_else(|_| bad()),
         unknowns: vrs(unknowns),
-        knowns: vrs(knowns),
+        n_seed: n_seed.map_or(knowns.len(), |n| n.trim().parse().unwrap_or_else(|_| bad())),
+        knowns,
     })
 }
