@@ -118,6 +118,8 @@ impl<const N: usize> PlantJacobian<'_, N> {
         refs.check(unknowns, knowns)?;
         let unknown = |vr: u32| refs.unknown(vr).unwrap_or(Unknown::Q(usize::MAX));
         let known = |vr: u32| refs.known(vr).unwrap_or(Known::Q(usize::MAX));
+        // A seed's zeros are skipped: a zero seed contributes nothing (with a finite entry the
+        // term is an exact ±0), and an importer's seeds are mostly unit vectors.
         match product {
             Product::Directional => {
                 for (o, &u) in out.iter_mut().zip(unknowns) {
@@ -125,6 +127,7 @@ impl<const N: usize> PlantJacobian<'_, N> {
                     *o = knowns
                         .iter()
                         .zip(seed)
+                        .filter(|&(_, &s)| s != 0.0)
                         .map(|(&k, &s)| self.entry(u, known(k)) * s)
                         .sum();
                 }
@@ -135,6 +138,7 @@ impl<const N: usize> PlantJacobian<'_, N> {
                     *o = unknowns
                         .iter()
                         .zip(seed)
+                        .filter(|&(_, &s)| s != 0.0)
                         .map(|(&u, &s)| self.entry(unknown(u), k) * s)
                         .sum();
                 }
