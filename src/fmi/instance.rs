@@ -588,14 +588,7 @@ impl<F: Face> Instance<F> {
         if let Err(reason) = self.host.do_step(t, h) {
             return Err(format!("step from t = {t} by h = {h} failed: {reason}"));
         }
-        self.step_message.clear();
-        if self.host.step_warning(&mut self.step_message) {
-            self.log(
-                Status::Warning,
-                Category::Warning,
-                self.step_message.as_str(),
-            );
-        }
+        self.log_step_warning();
         self.time = end;
         self.last_successful_time = end;
         // Outputs at the new time are computed when first read: in a Gauss-Seidel master the
@@ -750,9 +743,23 @@ impl<F: Face> Instance<F> {
     pub fn completed_integrator_step(&mut self) -> Outcome {
         self.model_exchange()?;
         self.host.completed_integrator_step(self.time);
+        self.log_step_warning();
         self.last_successful_time = self.time;
         self.dirty = true;
         Ok(())
+    }
+
+    /// Logs what the model found in the step just taken (a Co-Simulation step or an
+    /// importer's accepted integrator step), if anything, as a warning.
+    fn log_step_warning(&mut self) {
+        self.step_message.clear();
+        if self.host.step_warning(&mut self.step_message) {
+            self.log(
+                Status::Warning,
+                Category::Warning,
+                self.step_message.as_str(),
+            );
+        }
     }
 
     /// `out = J seed` ([`Product::Directional`]) or `Jᵀ seed` ([`Product::Adjoint`]) for

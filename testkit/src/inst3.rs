@@ -286,6 +286,24 @@ impl<'a> Inst3<'a> {
             )
         }
     }
+    pub fn get_i32(&mut self, vrs: &[u32], n: usize) -> (fmi3Status, Vec<i32>) {
+        let mut v = vec![0; n];
+        // SAFETY: see above.
+        let s = unsafe { (self.api.get_int32)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), n) };
+        (s, v)
+    }
+    pub fn set_i64(&mut self, vrs: &[u32], values: &[i64]) -> fmi3Status {
+        // SAFETY: see above.
+        unsafe {
+            (self.api.set_int64)(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        }
+    }
     pub fn set_clock(&mut self, vr: u32) -> fmi3Status {
         // SAFETY: see above.
         unsafe { (self.api.set_clock)(self.c, &vr, 1, &true) }
