@@ -209,19 +209,13 @@ unsafe fn model_exchange(
                         (api.get_real)(c, vrs.as_ptr(), vrs.len(), y.as_mut_ptr()),
                     );
                 }
-                let (s, d, buf) = memcheck::round_trip(st, c);
-                memcheck::restore_and_free(st, c, "set state", s, d);
-                // Error paths: a wrong number of states, a NaN state (each logs).
-                refused(
-                    "a wrong nx was accepted",
-                    (api.get_derivatives)(c, dx.as_mut_ptr(), nx - 1),
+                memcheck::exchange_error_paths(
+                    st,
+                    c,
+                    nx,
+                    |n| (api.get_derivatives)(c, dx.as_mut_ptr(), n),
+                    |x| (api.set_continuous_states)(c, x.as_ptr(), x.len()),
                 );
-                let nan = vec![f64::NAN; nx];
-                refused(
-                    "a NaN state was accepted",
-                    (api.set_continuous_states)(c, nan.as_ptr(), nx),
-                );
-                memcheck::truncated_refused(st, c, &buf);
                 if pass == 1 {
                     ok("setup", (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0));
                     ok("enter", (api.enter_init)(c));

@@ -18,7 +18,7 @@ use std::path::Path;
 
 use astsmc_testkit::dist3::Api3;
 use astsmc_testkit::{Counter, Sink, logger3};
-use fmi_sys::fmi3::fmi3Float64;
+use fmi_sys::fmi3::{fmi3Float64, fmi3Instance};
 use memcheck::{fail, ok, refused, state_fns};
 
 mod memcheck;
@@ -70,18 +70,7 @@ fn main() {
             );
             let [f0, f1, f2, f3, f4] = &mut flags;
             for pass in 0..2 {
-                ok(
-                    "set Int64s",
-                    (api.set_int64)(
-                        c,
-                        int_vrs.as_ptr(),
-                        int_vrs.len(),
-                        ints.as_ptr(),
-                        ints.len(),
-                    ),
-                );
-                ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
-                ok("exit", (api.exit_init)(c));
+                initialize(&api, c, &int_vrs, &ints);
                 let mut t = 0.0;
                 let n = if pass == 0 { 1000 } else { 100 };
                 for _ in 0..n {
@@ -129,18 +118,7 @@ fn main() {
                 memcheck::restore_and_free(&st, c, "set state after the error", s, d);
                 memcheck::truncated_refused(&st, c, &buf);
                 if pass == 1 {
-                    ok(
-                        "set Int64s",
-                        (api.set_int64)(
-                            c,
-                            int_vrs.as_ptr(),
-                            int_vrs.len(),
-                            ints.as_ptr(),
-                            ints.len(),
-                        ),
-                    );
-                    ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
-                    ok("exit", (api.exit_init)(c));
+                    initialize(&api, c, &int_vrs, &ints);
                     ok("terminate", (api.terminate)(c));
                 }
             }
@@ -152,6 +130,22 @@ fn main() {
         unsafe { model_exchange(&api, &st, &args, &calls, &me, &path, n_values) };
     }
     memcheck::finish("valgrind_driver3", &args, calls.count(), api);
+}
+
+/// Sets the Int64s `vrs` to `values` and initializes instance `c` at t = 0.
+///
+/// # Safety
+/// `c` is a live instance of `api` in the Instantiated state.
+unsafe fn initialize(api: &Api3, c: fmi3Instance, vrs: &[u32], values: &[i64]) {
+    // SAFETY: as the caller promises; the slices are valid for their lengths.
+    unsafe {
+        ok(
+            "set Int64s",
+            (api.set_int64)(c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len()),
+        );
+        ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
+        ok("exit", (api.exit_init)(c));
+    }
 }
 
 /// The Model Exchange face, `REPEAT` times, as the FMI 2 driver runs it: instantiate →
@@ -204,18 +198,7 @@ unsafe fn model_exchange(
                 (api.set_debug_logging)(c, true, 0, std::ptr::null()),
             );
             for pass in 0..2 {
-                ok(
-                    "set Int64s",
-                    (api.set_int64)(
-                        c,
-                        int_vrs.as_ptr(),
-                        int_vrs.len(),
-                        ints.as_ptr(),
-                        ints.len(),
-                    ),
-                );
-                ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
-                ok("exit", (api.exit_init)(c));
+                initialize(api, c, &int_vrs, &ints);
                 flags[0] = true;
                 while flags[0] {
                     let [f0, f1, f2, f3, f4] = &mut flags;
@@ -278,22 +261,15 @@ unsafe fn model_exchange(
                         (api.get_float64)(c, vrs.as_ptr(), vrs.len(), y.as_mut_ptr(), n_values),
                     );
                 }
-                let (s, d, buf) = memcheck::round_trip(st, c);
-                memcheck::restore_and_free(st, c, "set state", s, d);
-                // Error paths: a wrong number of states, a NaN state (each logs).
-                refused(
-                    "a wrong nContinuousStates was accepted",
-                    (api.get_continuous_state_derivatives)(c, dx.as_mut_ptr(), nx - 1),
+                memcheck::exchange_error_paths(
+                    st,
+                    c,
+                    nx,
+                    |n| (api.get_continuous_state_derivatives)(c, dx.as_mut_ptr(), n),
+                    |x| (api.set_continuous_states)(c, x.as_ptr(), x.len()),
                 );
-                let nan = vec![f64::NAN; nx];
-                refused(
-                    "a NaN state was accepted",
-                    (api.set_continuous_states)(c, nan.as_ptr(), nx),
-                );
-                memcheck::truncated_refused(st, c, &buf);
                 if pass == 1 {
-                    ok("enter", (api.enter_init)(c, false, 0.0, 0.0, false, 0.0));
-                    ok("exit", (api.exit_init)(c));
+                    initialize(api, c, &int_vrs, &ints);
                     ok("terminate", (api.terminate)(c));
                 }
             }

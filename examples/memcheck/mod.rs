@@ -160,6 +160,30 @@ pub unsafe fn truncated_refused<B>(f: &StateFns<B>, c: Instance, bytes: &[B]) {
     }
 }
 
+/// What both drivers do on a Model Exchange instance `c` after its steps: a state round trip,
+/// a refused wrong number of states (`derivatives(nx - 1)`), a refused NaN state
+/// (`set_states`), and refused truncated bytes between two resets.
+///
+/// # Safety
+/// `c` is a live Model Exchange instance of the library `f` was loaded from, and the two
+/// closures call that library on `c`.
+pub unsafe fn exchange_error_paths<B: Copy + Default>(
+    f: &StateFns<B>,
+    c: Instance,
+    nx: usize,
+    derivatives: impl FnOnce(usize) -> c_uint,
+    set_states: impl FnOnce(&[f64]) -> c_uint,
+) {
+    // SAFETY: as the caller promises.
+    unsafe {
+        let (s, d, buf) = round_trip(f, c);
+        restore_and_free(f, c, "set state", s, d);
+        refused("a wrong number of states was accepted", derivatives(nx - 1));
+        refused("a NaN state was accepted", set_states(&vec![f64::NAN; nx]));
+        truncated_refused(f, c, &buf);
+    }
+}
+
 /// Prints the summary line and leaves the library `api` loaded until the process ends, as
 /// in an importer: what its statics hold for the process (each model's GUID, computed once)
 /// is then reachable at exit, not lost by dlclose.
