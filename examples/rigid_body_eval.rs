@@ -12,6 +12,9 @@
 //!                                         reads lines "q dq tau" (3N numbers), prints per
 //!                                         line the plant's q̈ (friction included), ∂q̈/∂q
 //!                                         (N², row-major), ∂q̈/∂q̇ (N²), M⁻¹ (N²)
+//! rigid_body_eval crba SOURCE [OPTIONS]   reads lines "q" (N numbers) on stdin, prints per
+//!                                         line M (N², row-major) of the standalone CRBA
+//!                                         (`Chain::crba`; `eval`'s M is `terms_with`'s)
 //! rigid_body_eval fk SOURCE [OPTIONS]     reads lines "q" (N numbers) on stdin, prints per
 //!                                         line the tool frame's position (3), rotation (9,
 //!                                         row-major) and Jacobian (6×N, row-major)
@@ -170,6 +173,18 @@ fn eval<const N: usize>(d: &RobotDescription, _: f64) -> Result<(), String> {
     Ok(())
 }
 
+fn crba<const N: usize>(d: &RobotDescription, _: f64) -> Result<(), String> {
+    let chain: Chain<N> = d.chain().map_err(|e| e.to_string())?;
+    let mut ws = Workspace::<N>::default();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for x in lines(N) {
+        let q = SVector::<f64, N>::from_column_slice(&x?);
+        writeln!(out, "{}", join(row_major(&chain.crba(&mut ws, &q))))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 fn fk<const N: usize>(d: &RobotDescription, _: f64) -> Result<(), String> {
     let chain: Chain<N> = d.chain().map_err(|e| e.to_string())?;
     let mut ws = Workspace::<N>::default();
@@ -201,7 +216,7 @@ macro_rules! dispatch {
 fn run(args: &[String]) -> Result<(), String> {
     let cmd = args
         .first()
-        .ok_or("usage: rigid_body_eval info|urdf|tool|eval|derivatives|fk SOURCE [OPTIONS]")?;
+        .ok_or("usage: rigid_body_eval info|urdf|tool|eval|crba|derivatives|fk SOURCE [OPTIONS]")?;
     // --coulomb-velocity is the plant's, not the description's.
     let mut rest = args[1..].to_vec();
     let mut v_s = COULOMB_VELOCITY_DEFAULT;
@@ -234,6 +249,7 @@ fn run(args: &[String]) -> Result<(), String> {
         }
         "eval" => dispatch!(eval, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
         "derivatives" => dispatch!(derivatives, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+        "crba" => dispatch!(crba, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
         "fk" => dispatch!(fk, &d, v_s, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
         other => Err(format!("unknown command {other}")),
     }

@@ -353,7 +353,7 @@ impl<const N: usize> JointStops<N> {
                 desc.joints.len()
             ));
         }
-        let m = chain.crba(&mut Workspace::default(), &SVector::from(*q_mid));
+        let m = chain.crba_world(&mut Workspace::default(), &SVector::from(*q_mid));
         let stiffness: [f64; N] = core::array::from_fn(|i| {
             let e = chain.links[i].effort_limit;
             if e.is_finite() && e > 0.0 {
@@ -602,7 +602,7 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
         }
         let q0 = SVector::<f64, N>::from(params.q0);
         let mut ws = Workspace::<N>::default();
-        let m = chain.crba(&mut ws, &q0);
+        let m = chain.crba_world(&mut ws, &q0);
         if m.cholesky().is_none() {
             return Err(format!(
                 "the mass matrix at q0 = {:?} is not positive definite (diagonal {:?})",
@@ -940,7 +940,7 @@ impl<const N: usize, const D: usize> RobotPlant<N, D> {
                 // the first, from finite inputs, is a mass matrix that is not definite.
                 None if all_finite(x)
                     && all_finite(&b)
-                    && chain.crba(&mut ws, &q).cholesky().is_none() =>
+                    && chain.crba_world(&mut ws, &q).cholesky().is_none() =>
                 {
                     Err(StepFailure::MassNotPositiveDefinite)
                 }

@@ -161,6 +161,12 @@ fn check_consistency<const N: usize>(chain: &Chain<N>, seed: u64) {
         // What the control laws use: M and C q̇ + G without forming C.
         let (m, bias) = chain.mass_and_bias(&q, &dq);
         assert_eq!(m, t.m);
+        assert_eq!(chain.crba_world(&mut ws, &q), t.m);
+        // The standalone CRBA (its own forward pass) agrees to rounding.
+        let m_fast = chain.crba(&mut ws, &q);
+        assert_eq!(m_fast, m_fast.transpose());
+        let e = max_abs(&(m_fast - t.m)) / max_abs(&t.m);
+        assert!(e < 1e-14, "crba {e:e}");
         let want = t.c * dq + t.g;
         assert!(max_abs(&(bias - want)) < 1e-11 * (1.0 + max_abs(&want)));
         // ABA inverts RNEA.

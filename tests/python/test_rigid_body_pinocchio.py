@@ -2,9 +2,10 @@
 
 For every shipped robot, the paper's 2-link arm and random chains (1 to 8 revolute and
 prismatic joints with random geometry, masses and inertias that satisfy the triangle
-inequality, fixed joints between some bodies), at 100 random states each: ``M``, ``C q̇``,
-``G``, inverse dynamics (RNEA) and forward dynamics (ABA) agree to 1e-10, relative to the
-largest entry of Pinocchio's value.
+inequality, fixed joints between some bodies), at 100 random states each: ``M`` (both the one
+``terms_with`` and ``mass_and_bias`` share and the standalone ``Chain::crba``), ``C q̇``, ``G``,
+inverse dynamics (RNEA) and forward dynamics (ABA) agree to 1e-10, relative to the largest
+entry of Pinocchio's value.
 
 The Rust side is ``examples/rigid_body_eval.rs`` (built here with cargo); its ``urdf``
 command writes the description as URDF, and the armature and gravity (which URDF cannot
@@ -47,7 +48,10 @@ def compare(exe: Path, args: list[str], seed: int) -> dict[str, float]:
     )
     rows = [np.array([float(x) for x in line.split()]) for line in run(exe, ["eval", *args], stdin).splitlines()]
     assert len(rows) == STATES
-    worst = {"M": 0.0, "C dq": 0.0, "G": 0.0, "RNEA": 0.0, "ABA": 0.0}
+    q_stdin = "\n".join(" ".join(repr(float(x)) for x in row) for row in q) + "\n"
+    m_crba = [np.array([float(x) for x in line.split()]) for line in run(exe, ["crba", *args], q_stdin).splitlines()]
+    assert len(m_crba) == STATES
+    worst = {"M": 0.0, "M (crba)": 0.0, "C dq": 0.0, "G": 0.0, "RNEA": 0.0, "ABA": 0.0}
     for k, r in enumerate(rows):
         m_r = r[: n * n].reshape(n, n)
         c_r = r[n * n : 2 * n * n].reshape(n, n)
@@ -60,6 +64,7 @@ def compare(exe: Path, args: list[str], seed: int) -> dict[str, float]:
         fd_p = pin.aba(model, data, q[k], dq[k], tau[k]).copy()
         for key, a, b in [
             ("M", m_r, m_p),
+            ("M (crba)", m_crba[k].reshape(n, n), m_p),
             ("C dq", c_r @ dq[k], cdq_p),
             ("G", g_r, g_p),
             ("RNEA", id_r, id_p),

@@ -195,8 +195,11 @@ impl<const N: usize> Chain<N> {
         m
     }
 
-    /// The mass matrix `M(q)` (composite-rigid-body algorithm), armature included.
-    pub fn crba(&self, ws: &mut Workspace<N>, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+    /// The mass matrix `M(q)` as [`Chain::terms_with`] and `mass_and_bias` form it, bit for
+    /// bit: on [`Chain::kinematics`] and the composites, which it leaves in `ws`.
+    /// [`Chain::crba`] is the same to rounding, and faster; the plant takes this one, so that
+    /// its energy and stop damping agree exactly with the `M` of the other algorithms.
+    pub fn crba_world(&self, ws: &mut Workspace<N>, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         self.kinematics(ws, q);
         self.composites(ws);
         self.crba_from_composites(ws)
@@ -379,14 +382,14 @@ impl<const N: usize> Chain<N> {
             .sum::<f64>()
     }
 
-    /// Kinetic energy `½ q̇ᵀ M q̇`, J (armature included).
+    /// Kinetic energy `½ q̇ᵀ M q̇`, J (armature included; `M` of [`Chain::crba_world`]).
     pub fn kinetic_energy(
         &self,
         ws: &mut Workspace<N>,
         q: &SVector<f64, N>,
         dq: &SVector<f64, N>,
     ) -> f64 {
-        0.5 * dq.dot(&(self.crba(ws, q) * dq))
+        0.5 * dq.dot(&(self.crba_world(ws, q) * dq))
     }
 
     /// The effort limits as a vector, N·m (N).

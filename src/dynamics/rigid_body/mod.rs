@@ -11,6 +11,7 @@
 //! are in `crate::robots`.
 
 pub mod chain;
+pub mod crba;
 pub mod derivatives;
 pub mod kinematics;
 pub mod spatial;
