@@ -1,5 +1,6 @@
 //! Cost of the rigid-body algorithms for the Panda (N = 7), the PUMA 560 and the UR5 (N = 6):
-//! RNEA (inverse dynamics), CRBA (mass matrix), ABA (forward dynamics), `mass_and_bias`
+//! RNEA (inverse dynamics), CRBA (mass matrix; `crba_world`, the world-frame CRBA that
+//! `mass_and_bias` shares, beside it), ABA (forward dynamics), `mass_and_bias`
 //! (M and C q̇ + G, what a computed-torque law needs) and the analytical derivatives of forward
 //! dynamics (q̈, ∂q̈/∂q, ∂q̈/∂q̇, M⁻¹), one call each at a fixed random state.
 //! benches/pinocchio/compare.sh sets these beside Pinocchio's (it builds this bench with
@@ -28,6 +29,9 @@ fn bench_robot<const N: usize>(c: &mut Criterion, b: Builtin) {
     });
     c.bench_function(&format!("{name} crba"), |bch| {
         bch.iter(|| chain.crba(&mut ws, black_box(&q)))
+    });
+    c.bench_function(&format!("{name} crba_world"), |bch| {
+        bch.iter(|| chain.crba_world(&mut ws, black_box(&q)))
     });
     c.bench_function(&format!("{name} aba"), |bch| {
         bch.iter(|| chain.aba(&mut ws, black_box(&q), black_box(&dq), black_box(&tau)))

@@ -1,27 +1,26 @@
-//! The composite-rigid-body algorithm on a forward pass of its own: `M(q)` alone, in fewer
-//! instructions than the world-frame passes the other algorithms share.
+//! The composite-rigid-body algorithm on a forward pass of its own: `M(q)` alone, faster than
+//! the world-frame passes the other algorithms share.
 //!
 //! [`Chain::crba`] computes the same `M_ij = S_i · (I^c_j S_j)` (`i ≤ j`, base frame) as
 //! [`Chain::crba_world`], the CRBA of [`Chain::terms_with`] and `mass_and_bias`, equal to it
 //! to rounding, but
 //!
-//! - keeps rotations and inertias as columns of four lanes (the fourth zero), so that the
-//!   compiler turns each column operation into one vector instruction;
-//! - folds the translation terms of the inertia transform into the new first moment and one
-//!   scalar: `I' = R I Rᵀ − t uᵀ − y tᵀ + (t·(u + y)) E` with `y = R h`, `u = y + m t`, and
-//!   carries the `(·) E` part as a scalar of its own through the composite sums (the
-//!   rotational inertia is `cols + d E`);
-//! - sums the composites in the backward loop that forms column `j` of `M`, as
-//!   `S_i · F_j` for every `i` at once (the axes stored by component), and keeps the upper
-//!   triangle, mirrored.
+//! - keeps the poses and the rotation of each body inertia as columns of four lanes (the
+//!   fourth zero), so that the compiler turns each column operation into vector
+//!   instructions, and takes the joints' sines and cosines before the chain of poses;
+//! - folds the translation terms of the inertia transform into the new first moment:
+//!   `I' = R I Rᵀ − t uᵀ − y tᵀ + (t·(u + y)) E` with `y = R h` and `u = y + m t` (the new
+//!   first moment): two outer products and a dot product, where [`Inertia::transformed`]
+//!   forms `m t tᵀ` and two dot products besides;
+//! - sums the composites in the backward loop that forms column `j` of `M`, so that none is
+//!   stored, and computes the upper triangle only, mirrored as it goes.
 //!
-//! Instruction counts beside Pinocchio's (`benches/pinocchio/crba_instructions.sh`) are in
-//! docs/performance.md §6.
+//! Timings and instruction counts beside Pinocchio's are in docs/performance.md §6.
 
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::chain::{Chain, JointKind, Workspace};
-use super::spatial::rotation_matrix;
+use super::spatial::{Inertia, Motion, rotation_matrix};
 
 /// A 3-vector in four lanes, the fourth zero.
 type V = [f64; 4];
@@ -62,59 +61,12 @@ fn dot(a: V, b: V) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// A body inertia (or a composite) in the base frame, about its origin: mass `m`, first
-/// moment `h`, and the rotational inertia `cols + d E` (columns `c`).
-#[derive(Clone, Copy)]
-struct Body {
-    m: f64,
-    d: f64,
-    h: V,
-    c: [V; 3],
-}
-
-impl Body {
-    const ZERO: Self = Self {
-        m: 0.0,
-        d: 0.0,
-        h: [0.0; 4],
-        c: [[0.0; 4]; 3],
-    };
-
-    #[inline(always)]
-    fn add(&mut self, o: &Body) {
-        self.m += o.m;
-        self.d += o.d;
-        self.h = add(self.h, o.h);
-        for k in 0..3 {
-            self.c[k] = add(self.c[k], o.c[k]);
-        }
-    }
-
-    /// The momentum `(n, f)` of the body moving with `(w, v)`: `n = I w + h × v`,
-    /// `f = m v − h × w`.
-    #[inline(always)]
-    fn apply(&self, w: V, v: V) -> (V, V) {
-        let iw = add(
-            combine(self.c[0], self.c[1], self.c[2], w[0], w[1], w[2]),
-            scale(w, self.d),
-        );
-        (
-            add(iw, cross(self.h, v)),
-            sub(scale(v, self.m), cross(self.h, w)),
-        )
-    }
-}
-
 impl<const N: usize> Chain<N> {
     /// The mass matrix `M(q)` (composite-rigid-body algorithm), armature included: equal to
-    /// [`Chain::crba_world`] to rounding, in fewer instructions (see the module's notes).
-    /// `_ws` is not used (the pass keeps its scratch on the stack); it keeps the signature
-    /// of the other algorithms.
-    pub fn crba(&self, _ws: &mut Workspace<N>, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        // Joint axes S_i = (w, v) in the base frame by component ([k][i], k = wx..vz), and
-        // the bodies' inertias there.
-        let mut s = [[0.0; N]; 6];
-        let mut body = [Body::ZERO; N];
+    /// [`Chain::crba_world`] to rounding, on a forward pass of its own (see the module's
+    /// notes). It leaves the axes `ws.s` and the base-frame inertias `ws.inertia` as
+    /// [`Chain::kinematics`] does (to rounding); the poses and composites are not set.
+    pub fn crba(&self, ws: &mut Workspace<N>, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         // The pose of the previous body: rotation (columns) and origin.
         let mut r: [V; 3] = [
             [1.0, 0.0, 0.0, 0.0],
@@ -122,6 +74,14 @@ impl<const N: usize> Chain<N> {
             [0.0, 0.0, 1.0, 0.0],
         ];
         let mut t: V = [0.0; 4];
+        // The joints' sines and cosines first, so that no call interrupts the chain of
+        // poses (its vector registers would be saved around each call).
+        let mut sc = [(0.0, 1.0); N];
+        for (i, l) in self.links.iter().enumerate() {
+            if l.kind == JointKind::Revolute && l.axis == Vector3::z() {
+                sc[i] = q[i].sin_cos();
+            }
+        }
         for (i, l) in self.links.iter().enumerate() {
             // The joint frame at q = 0: (r, t) ∘ placement.
             let (pr, pt) = (&l.placement.rot, &l.placement.trans);
@@ -132,7 +92,7 @@ impl<const N: usize> Chain<N> {
             match l.kind {
                 // A rotation about the frame's z axis (every DH joint) mixes two columns.
                 JointKind::Revolute if z_axis => {
-                    let (sn, c) = q[i].sin_cos();
+                    let (sn, c) = sc[i];
                     let (c0, c1) = (rr[0], rr[1]);
                     rr[0] = add(scale(c0, c), scale(c1, sn));
                     rr[1] = sub(scale(c1, c), scale(c0, sn));
@@ -160,10 +120,10 @@ impl<const N: usize> Chain<N> {
                 JointKind::Revolute => (ax, cross(tt, ax)),
                 JointKind::Prismatic => ([0.0; 4], ax),
             };
-            for k in 0..3 {
-                s[k][i] = w[k];
-                s[k + 3][i] = v[k];
-            }
+            ws.s[i] = Motion::new(
+                Vector3::new(w[0], w[1], w[2]),
+                Vector3::new(v[0], v[1], v[2]),
+            );
             // The body's inertia in the base frame: y = R h, T = R I, the columns of T Rᵀ
             // (column b is T times row b of R), then the translation terms.
             let (m, h, ib) = (l.inertia.mass, &l.inertia.h, &l.inertia.i);
@@ -179,33 +139,36 @@ impl<const N: usize> Chain<N> {
                     add(scale(tt, u[b]), scale(y, tt[b])),
                 )
             };
-            body[i] = Body {
-                m,
-                d: dot(tt, add(u, y)),
-                h: u,
-                c: [icol(0), icol(1), icol(2)],
+            let (c0, c1, c2, d) = (icol(0), icol(1), icol(2), dot(tt, add(u, y)));
+            ws.inertia[i] = Inertia {
+                mass: m,
+                h: Vector3::new(u[0], u[1], u[2]),
+                i: Matrix3::new(
+                    c0[0] + d,
+                    c1[0],
+                    c2[0],
+                    c0[1],
+                    c1[1] + d,
+                    c2[1],
+                    c0[2],
+                    c1[2],
+                    c2[2] + d,
+                ),
             };
             (r, t) = (rr, tt);
         }
-        // Backward: the composite of bodies j..N, then S_i · F_j for every i (kept for i ≤ j).
+        // Backward: the composite of bodies j..N, F_j = I^c_j S_j, M_ij = S_i · F_j (i ≤ j).
         let mut m = SMatrix::<f64, N, N>::zeros();
-        let mut c = Body::ZERO;
+        let mut c = Inertia::ZERO;
         for j in (0..N).rev() {
-            c.add(&body[j]);
-            let (n, f) = c.apply(
-                [s[0][j], s[1][j], s[2][j], 0.0],
-                [s[3][j], s[4][j], s[5][j], 0.0],
-            );
-            let mut col = [0.0; N];
-            for (i, x) in col.iter_mut().enumerate() {
-                *x = (s[0][i] * n[0] + s[1][i] * n[1] + s[2][i] * n[2])
-                    + (s[3][i] * f[0] + s[4][i] * f[1] + s[5][i] * f[2]);
+            c += ws.inertia[j];
+            let f = c.apply(&ws.s[j]);
+            for (i, si) in ws.s.iter().enumerate().take(j + 1) {
+                let x = si.dot(&f);
+                m[(i, j)] = x;
+                m[(j, i)] = x;
             }
-            for i in 0..j {
-                m[(i, j)] = col[i];
-                m[(j, i)] = col[i];
-            }
-            m[(j, j)] = col[j] + self.links[j].armature;
+            m[(j, j)] += self.links[j].armature;
         }
         m
     }
