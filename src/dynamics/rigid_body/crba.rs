@@ -163,12 +163,12 @@ impl<const N: usize> Chain<N> {
         for j in (0..N).rev() {
             c += ws.inertia[j];
             let f = c.apply(&ws.s[j]);
-            for (i, si) in ws.s.iter().enumerate().take(j + 1) {
+            for (i, si) in ws.s.iter().enumerate().take(j) {
                 let x = si.dot(&f);
                 m[(i, j)] = x;
                 m[(j, i)] = x;
             }
-            m[(j, j)] += self.links[j].armature;
+            m[(j, j)] = ws.s[j].dot(&f) + self.links[j].armature;
         }
         m
     }
