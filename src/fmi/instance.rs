@@ -605,10 +605,19 @@ impl<F: Face> Instance<F> {
         if all_finite(values) {
             return Ok(());
         }
+        // Under Model Exchange the state is the importer's: a non-finite output from finite
+        // states is most often its integrator's divergence.
+        let hint = match self.interface {
+            Interface::CoSimulation => "parameters out of the model's range?",
+            Interface::ModelExchange => {
+                "the continuous states set by the importer out of the model's range: has its \
+                 integrator diverged? A smaller step or a variable-step solver may help"
+            }
+        };
         match values.iter().position(|x| !x.is_finite()) {
             None => Ok(()),
             Some(i) => Err(format!(
-                "at t = {time}, {} = {} is not finite (parameters out of the model's range?)",
+                "at t = {time}, {} = {} is not finite ({hint})",
                 self.variables[i].name(),
                 values[i]
             )),

@@ -255,7 +255,7 @@ fn bad_input_is_refused_with_a_reason_and_the_instance_recovers_after_reset() {
         fn(&mut Inst, &[u32], &[u32], u32, u32, u32) -> fmi2Status,
         &'static [&'static str],
     );
-    let cases: [Bad; 7] = [
+    let cases: [Bad; 8] = [
         (
             "wrong nx to fmi2GetDerivatives",
             |i, _, _, _, _, _| i.get_derivatives(&mut [0.0; 3]),
@@ -290,6 +290,14 @@ fn bad_input_is_refused_with_a_reason_and_the_instance_recovers_after_reset() {
             "a parameter as a known",
             |i, d, _, _, m1, _| i.directional(d, &[m1], &[1.0], &mut [0.0; 4]),
             &["m1", "not a continuous state"],
+        ),
+        (
+            "a finite state too large for the outputs (a diverged importer)",
+            |i, _, _, e, _, _| {
+                assert_eq!(i.set_states(&[0.0, 0.0, 1e200, -1e200]), OK);
+                i.get_real(&[e]).0
+            },
+            &["energy", "not finite", "set by the importer", "diverged"],
         ),
     ];
     for (what, call, words) in cases {
