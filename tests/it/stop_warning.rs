@@ -19,25 +19,19 @@ static API3: LazyLock<Api3> = LazyLock::new(Api3::in_process);
 
 /// The bouncing joint's run under Model Exchange, as an importer's fixed-step integrator
 /// takes it (semi-implicit Euler, 0.1 ms, 2.5 s: joint 1 meets its upper stop at once and
-/// its lower one about 2 s later): `derivatives(x, dx)` evaluates, `accept(x)` sets the
-/// state and completes the step. Returns the number of steps.
-fn euler_run(
-    nx: usize,
-    x: &mut [f64],
-    mut derivatives: impl FnMut(&[f64], &mut [f64]),
-    mut accept: impl FnMut(f64, &[f64]),
-) -> usize {
-    let (h, steps, n) = (1e-4, 25_000, nx / 2);
-    let mut dx = vec![0.0; nx];
+/// its lower one about 2 s later). `accept(t, x, dx)` sets the time and the state, completes
+/// the step and evaluates the derivatives into `dx`; the first call, at t = 0, starts.
+fn euler_run(x: &mut [f64], mut accept: impl FnMut(f64, &[f64], &mut [f64])) {
+    let (h, steps, n) = (1e-4, 25_000, x.len() / 2);
+    let mut dx = vec![0.0; x.len()];
+    accept(0.0, x, &mut dx);
     for k in 0..steps {
-        derivatives(x, &mut dx);
         for j in 0..n {
             x[n + j] += h * dx[n + j];
             x[j] += h * x[n + j];
         }
-        accept((k + 1) as f64 * h, x);
+        accept((k + 1) as f64 * h, x, &mut dx);
     }
-    steps
 }
 
 fn assert_one_contact_warning(contacts: i64, warnings: &[String]) {
@@ -84,23 +78,12 @@ fn under_model_exchange_the_first_stop_contact_is_warned_at_the_accepted_step() 
     assert_eq!(i.enter_continuous_time_mode(), OK);
     let mut x = vec![0.0; 14];
     assert_eq!(i.get_states(&mut x), OK);
-    let i = std::cell::RefCell::new(i);
-    euler_run(
-        14,
-        &mut x,
-        |x, dx| {
-            let mut i = i.borrow_mut();
-            assert_eq!(i.set_states(x), OK);
-            assert_eq!(i.get_derivatives(dx), OK, "{}", i.last_message());
-        },
-        |t, x| {
-            let mut i = i.borrow_mut();
-            assert_eq!(i.set_time(t), OK);
-            assert_eq!(i.set_states(x), OK);
-            assert_eq!(i.completed_integrator_step().0, OK);
-        },
-    );
-    let i = i.into_inner();
+    euler_run(&mut x, |t, x, dx| {
+        assert_eq!(i.set_time(t), OK);
+        assert_eq!(i.set_states(x), OK);
+        assert_eq!(i.completed_integrator_step().0, OK);
+        assert_eq!(i.get_derivatives(dx), OK, "{}", i.last_message());
+    });
     let (s, contacts) = i.get_integer(&[vr_of(&m, "limit_contacts")]);
     assert_eq!(s, OK);
     let warnings: Vec<String> = i
@@ -147,23 +130,12 @@ fn under_fmi3_model_exchange_the_first_stop_contact_is_warned_at_the_accepted_st
     assert_eq!(i.enter_continuous_time_mode(), OK3);
     let mut x = vec![0.0; 14];
     assert_eq!(i.get_states(&mut x), OK3);
-    let i = std::cell::RefCell::new(i);
-    euler_run(
-        14,
-        &mut x,
-        |x, dx| {
-            let mut i = i.borrow_mut();
-            assert_eq!(i.set_states(x), OK3);
-            assert_eq!(i.get_derivatives(dx), OK3, "{}", i.last_message());
-        },
-        |t, x| {
-            let mut i = i.borrow_mut();
-            assert_eq!(i.set_time(t), OK3);
-            assert_eq!(i.set_states(x), OK3);
-            assert_eq!(i.completed_integrator_step().0, OK3);
-        },
-    );
-    let mut i = i.into_inner();
+    euler_run(&mut x, |t, x, dx| {
+        assert_eq!(i.set_time(t), OK3);
+        assert_eq!(i.set_states(x), OK3);
+        assert_eq!(i.completed_integrator_step().0, OK3);
+        assert_eq!(i.get_derivatives(dx), OK3, "{}", i.last_message());
+    });
     let (s, contacts) = i.get_i32(&[vr("limit_contacts")], 1);
     assert_eq!(s, OK3);
     let warnings: Vec<String> = i
